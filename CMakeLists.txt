@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.25)
+project(glyphcast VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(GLYPHCAST_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(GLYPHCAST_TESTS "Build the tests" ON)
+
+find_program(CCACHE_PROGRAM ccache)
+if(CCACHE_PROGRAM)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${CCACHE_PROGRAM}")
+endif()
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(GlyphcastWarnings)
+
+# Debian 12: OpenImageIO's CMake config is broken (platform.md); pkg-config works for it,
+# libepoxy and TurboJPEG.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
+find_package(glm CONFIG REQUIRED)
+find_package(Boost 1.81 REQUIRED CONFIG COMPONENTS json)
+find_package(Threads REQUIRED)
+
+add_subdirectory(protocol)
+add_subdirectory(renderer)
+add_subdirectory(server)
+
+if(GLYPHCAST_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

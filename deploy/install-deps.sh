@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages that glyphcast's build, tests and tools need.
+# Idempotent: safe to run again; run as root (or with sudo) on a fresh Debian 12 machine.
+set -euo pipefail
+
+packages=(
+  # toolchain
+  cmake ninja-build g++ pkg-config ccache git ca-certificates
+  # headless OpenGL 4.5 through EGL (Mesa llvmpipe without a GPU)
+  libegl-dev libgl-dev libopengl-dev libepoxy-dev libegl-mesa0 libgl1-mesa-dri
+  # math, images, compression
+  libglm-dev libopenimageio-dev libturbojpeg0-dev
+  # networking and JSON (Boost 1.81, not the 1.74 default)
+  libboost1.81-dev libboost-json1.81-dev
+  # tests and benchmarks
+  libgtest-dev libbenchmark-dev
+  # shader validation (glslangValidator)
+  glslang-tools
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "install-deps: all ${#packages[@]} packages present"
+  exit 0
+fi
+
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "install-deps: installing ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+$SUDO apt-get update -q
+$SUDO apt-get install -y -q --no-install-recommends "${missing[@]}"

@@ -1,0 +1,11 @@
+# protocol: value types shared by server and clients. No GL, no networking.
+add_library(glyphcast_protocol STATIC
+  Box3.h
+  Camera.h
+  Camera.cpp
+  CameraJson.h
+  CameraJson.cpp
+)
+target_include_directories(glyphcast_protocol PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(glyphcast_protocol PUBLIC glm::glm PRIVATE Boost::json)
+glyphcast_warnings(glyphcast_protocol)

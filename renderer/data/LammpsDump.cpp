@@ -1,0 +1,289 @@
+#include "renderer/data/LammpsDump.h"
+
+#include "renderer/data/Elements.h"
+#include "renderer/data/MappedFile.h"
+#include "renderer/data/TextScan.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace glyphcast::lammps {
+namespace {
+
+using text::LineCursor;
+
+struct BoxBounds {
+    glm::dvec3 lo{0.0}, hi{1.0};
+    double xy = 0, xz = 0, yz = 0;
+    bool triclinic = false;
+};
+
+struct Block {
+    std::uint64_t timestep = 0;
+    std::uint64_t atoms = 0;
+    BoxBounds box;
+    std::vector<std::string> columns;
+    std::size_t dataOffset = 0;
+    std::uint64_t dataLine = 0;  // line number of the first atom line
+};
+
+enum class PositionKind { Wrapped, Unwrapped, Scaled, ScaledUnwrapped };
+
+struct ColumnMap {
+    int x = -1, y = -1, z = -1;
+    PositionKind kind = PositionKind::Wrapped;
+    int type = -1, element = -1, radius = -1, diameter = -1;
+    std::vector<std::pair<std::string, int>> scalars;  // other numeric columns
+};
+
+ColumnMap mapColumns(const std::vector<std::string>& cols) {
+    ColumnMap m;
+    auto find = [&](const char* name) {
+        for (std::size_t i = 0; i < cols.size(); ++i)
+            if (cols[i] == name) return static_cast<int>(i);
+        return -1;
+    };
+    struct Candidate { const char *x, *y, *z; PositionKind kind; };
+    static constexpr std::array<Candidate, 4> candidates = {{{"x", "y", "z", PositionKind::Wrapped},
+                                                             {"xu", "yu", "zu", PositionKind::Unwrapped},
+                                                             {"xs", "ys", "zs", PositionKind::Scaled},
+                                                             {"xsu", "ysu", "zsu", PositionKind::ScaledUnwrapped}}};
+    for (const Candidate& c : candidates) {
+        const int x = find(c.x), y = find(c.y), z = find(c.z);
+        if (x >= 0 && y >= 0 && z >= 0) {
+            m.x = x, m.y = y, m.z = z, m.kind = c.kind;
+            break;
+        }
+    }
+    m.type = find("type");
+    m.element = find("element");
+    m.radius = find("radius");
+    m.diameter = find("diameter");
+    static constexpr std::array<const char*, 16> positional = {"x", "y", "z", "xu", "yu", "zu", "xs", "ys", "zs", "xsu", "ysu", "zsu", "type", "element", "radius", "diameter"};
+    for (std::size_t i = 0; i < cols.size(); ++i) {
+        if (std::find_if(positional.begin(), positional.end(), [&](const char* p) { return cols[i] == p; }) != positional.end()) continue;
+        m.scalars.emplace_back(cols[i], static_cast<int>(i));
+    }
+    return m;
+}
+
+class LammpsSource final : public ParticleSource {
+public:
+    explicit LammpsSource(const std::string& path) : file_(path) {
+        file_.adviseSequential();
+        index();
+    }
+
+    std::string name() const override { return file_.path(); }
+    std::string format() const override { return "lammps"; }
+    std::size_t frameCount() const override { return blocks_.size(); }
+    std::vector<std::string> attributeNames() const override {
+        std::vector<std::string> names;
+        for (const auto& [n, i] : mapColumns(blocks_.front().columns).scalars) names.push_back(n);
+        return names;
+    }
+
+    ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
+        if (frame >= blocks_.size())
+            throw DataError(name(), "", "timestep index " + std::to_string(frame) + " does not exist (the file has " + std::to_string(blocks_.size()) + ")");
+        const Block& b = blocks_[frame];
+        const ColumnMap m = mapColumns(b.columns);
+        LineCursor cur(file_.view(), name(), b.dataOffset, b.dataLine);
+        if (m.x < 0) cur.fail("ITEM: ATOMS has no position columns (x y z, xu yu zu, xs ys zs or xsu ysu zsu)", b.dataLine - 1);
+        int attributeColumn = -1;
+        if (!options.colourBy.empty()) {
+            for (const auto& [n, i] : m.scalars)
+                if (n == options.colourBy) attributeColumn = i;
+            if (attributeColumn < 0) throw DataError(name(), "", "cannot colour by \"" + options.colourBy + "\": no such column in ITEM: ATOMS");
+        }
+        const bool keepRadius = (m.radius >= 0 || m.diameter >= 0) && options.perParticleRadius && !options.radius;
+
+        ParticleSet set;
+        set.positions.reserve(b.atoms);
+        if (m.type >= 0 || m.element >= 0) set.typeIds.reserve(b.atoms);
+        if (keepRadius) set.radii.reserve(b.atoms);
+        if (attributeColumn >= 0) {
+            set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
+            set.attribute->values.reserve(b.atoms);
+        }
+        std::map<std::string, std::uint8_t, std::less<>> elementIndex;
+        std::vector<std::string> elementNames;
+        std::uint32_t maxType = 0;
+        std::vector<std::string_view> tok;
+        const std::size_t needed = b.columns.size();
+        const glm::dvec3 len = b.box.hi - b.box.lo;
+        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+
+        for (std::uint64_t a = 0; a < b.atoms; ++a) {
+            const std::string_view line = cur.expect("an atom line");
+            if (text::split(line, tok) != needed)
+                cur.fail("expected " + std::to_string(needed) + " columns, found " + std::to_string(tok.size()));
+            float v[3];
+            for (int k = 0; k < 3; ++k) {
+                const int col = k == 0 ? m.x : k == 1 ? m.y : m.z;
+                if (!text::parseReal(tok[static_cast<std::size_t>(col)], v[k]))
+                    cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(col)]) + "\" as a number in column " + b.columns[static_cast<std::size_t>(col)]);
+            }
+            glm::dvec3 p(v[0], v[1], v[2]);
+            if (m.kind == PositionKind::Scaled || m.kind == PositionKind::ScaledUnwrapped)
+                p = glm::dvec3(b.box.lo.x + p.x * len.x + p.y * b.box.xy + p.z * b.box.xz,
+                               b.box.lo.y + p.y * len.y + p.z * b.box.yz, b.box.lo.z + p.z * len.z);
+            float radius = 0;
+            if (m.radius >= 0 || m.diameter >= 0) {
+                const int col = m.radius >= 0 ? m.radius : m.diameter;
+                if (!text::parseReal(tok[static_cast<std::size_t>(col)], radius)) cur.fail("cannot parse the radius");
+                if (m.radius < 0) radius *= 0.5f;
+            }
+            const glm::vec3 pf(p);
+            if (!std::isfinite(pf.x) || !std::isfinite(pf.y) || !std::isfinite(pf.z) || !std::isfinite(radius) || radius < 0) {
+                ++set.skippedNonFinite;
+                continue;
+            }
+            if (m.element >= 0) {
+                const std::string_view e = tok[static_cast<std::size_t>(m.element)];
+                auto it = elementIndex.find(e);
+                if (it == elementIndex.end()) {
+                    if (elementNames.size() == 256) cur.fail("more than 256 distinct elements");
+                    it = elementIndex.emplace(std::string(e), static_cast<std::uint8_t>(elementNames.size())).first;
+                    elementNames.emplace_back(e);
+                }
+                set.typeIds.push_back(it->second);
+            } else if (m.type >= 0) {
+                std::uint32_t t = 0;
+                if (!text::parseNumber(tok[static_cast<std::size_t>(m.type)], t) || t < 1 || t > 256)
+                    cur.fail("type \"" + std::string(tok[static_cast<std::size_t>(m.type)]) + "\" is not an integer from 1 to 256");
+                maxType = std::max(maxType, t);
+                set.typeIds.push_back(static_cast<std::uint8_t>(t - 1));
+            }
+            set.positions.push_back(pf);
+            if (keepRadius) set.radii.push_back(radius);
+            if (attributeColumn >= 0) {
+                float s = 0;
+                if (!text::parseReal(tok[static_cast<std::size_t>(attributeColumn)], s)) cur.fail("cannot parse \"" + options.colourBy + "\"");
+                set.attribute->values.push_back(s);
+                if (std::isfinite(s)) {
+                    set.attribute->min = std::min(set.attribute->min, s);
+                    set.attribute->max = std::max(set.attribute->max, s);
+                }
+            }
+            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+        }
+        ticker.finish();
+        if (set.attribute && set.attribute->min > set.attribute->max) set.attribute->min = set.attribute->max = 0.0f;
+
+        const float defaultRadius = defaultRadius_;
+        set.types.clear();
+        if (m.element >= 0) {
+            for (std::size_t i = 0; i < elementNames.size(); ++i) set.types.push_back(typeForElementName(elementNames[i], i, 1.0f));
+        } else {
+            const std::uint32_t count = std::max<std::uint32_t>(maxType, 1);
+            for (std::uint32_t t = 0; t < count; ++t)
+                set.types.push_back(ParticleType{"type " + std::to_string(t + 1), defaultRadius, categoricalColour(t)});
+        }
+        if (set.types.empty()) set.types.push_back(ParticleType{"type 1", defaultRadius, categoricalColour(0)});
+        if ((m.radius >= 0 || m.diameter >= 0) && !set.positions.empty()) {
+            // With per-particle radii in the file, the type radius (used when they are dropped)
+            // is the mean of that type's radii.
+            std::vector<double> sum(set.types.size(), 0.0);
+            std::vector<std::uint64_t> n(set.types.size(), 0);
+            if (keepRadius)
+                for (std::size_t i = 0; i < set.size(); ++i) sum[set.typeOf(i)] += set.radii[i], ++n[set.typeOf(i)];
+            for (std::size_t t = 0; t < set.types.size(); ++t)
+                if (n[t]) set.types[t].radius = static_cast<float>(sum[t] / static_cast<double>(n[t]));
+        }
+        if (options.radius)
+            for (ParticleType& t : set.types) t.radius = *options.radius;
+        set.compactTypes();
+        set.checkInvariants();
+        return set;
+    }
+
+private:
+    void index() {
+        LineCursor cur(file_.view(), name());
+        std::vector<std::string_view> tok;
+        Block b;
+        bool haveTimestep = false, haveAtoms = false, haveBox = false;
+        while (!cur.atEnd()) {
+            const std::string_view raw = cur.next();
+            const std::string_view line = text::trim(raw);
+            if (line.empty()) continue;
+            if (line.substr(0, 5) != "ITEM:") cur.fail("expected an \"ITEM:\" line, found \"" + std::string(line.substr(0, 40)) + "\"");
+            const std::string_view item = text::trim(line.substr(5));
+            if (item == "TIMESTEP") {
+                if (!text::parseNumber(text::trim(cur.expect("the timestep")), b.timestep)) cur.fail("timestep is not an integer");
+                haveTimestep = true;
+            } else if (item == "NUMBER OF ATOMS") {
+                if (!text::parseNumber(text::trim(cur.expect("the number of atoms")), b.atoms)) cur.fail("number of atoms is not a non-negative integer");
+                haveAtoms = true;
+            } else if (item.substr(0, 10) == "BOX BOUNDS") {
+                b.box = BoxBounds{};
+                b.box.triclinic = item.find("xy") != std::string_view::npos;
+                double bound[3][3] = {};
+                for (int k = 0; k < 3; ++k) {
+                    const std::size_t n = text::split(cur.expect("a box bounds line"), tok);
+                    if (n != (b.box.triclinic ? 3u : 2u)) cur.fail(b.box.triclinic ? "a triclinic box line needs 3 numbers" : "a box line needs 2 numbers");
+                    for (std::size_t c = 0; c < n; ++c)
+                        if (!text::parseNumber(tok[c], bound[k][c]) || !std::isfinite(bound[k][c])) cur.fail("box bounds are not finite numbers");
+                }
+                double lo[3] = {bound[0][0], bound[1][0], bound[2][0]}, hi[3] = {bound[0][1], bound[1][1], bound[2][1]};
+                if (b.box.triclinic) {
+                    // The file holds the bounding box of the tilted cell; undo that (LAMMPS
+                    // manual, "Triclinic (non-orthogonal) simulation boxes").
+                    const double xy = bound[0][2], xz = bound[1][2], yz = bound[2][2];
+                    b.box.xy = xy, b.box.xz = xz, b.box.yz = yz;
+                    lo[0] -= std::min({0.0, xy, xz, xy + xz});
+                    hi[0] -= std::max({0.0, xy, xz, xy + xz});
+                    lo[1] -= std::min(0.0, yz);
+                    hi[1] -= std::max(0.0, yz);
+                }
+                b.box.lo = glm::dvec3(lo[0], lo[1], lo[2]);
+                b.box.hi = glm::dvec3(hi[0], hi[1], hi[2]);
+                haveBox = true;
+            } else if (item.substr(0, 5) == "ATOMS") {
+                if (!haveTimestep || !haveAtoms) cur.fail("ITEM: ATOMS before ITEM: TIMESTEP and ITEM: NUMBER OF ATOMS");
+                if (!haveBox) cur.fail("ITEM: ATOMS before ITEM: BOX BOUNDS");
+                b.columns.clear();
+                text::split(item.substr(5), tok);
+                for (std::string_view t : tok) b.columns.emplace_back(t);
+                if (b.columns.empty()) cur.fail("ITEM: ATOMS names no columns");
+                // Each atom line needs at least two bytes a column ("1 1 0 0 0\n"): a count the
+                // rest of the file cannot hold is a lie, caught before anything is allocated.
+                const std::uint64_t remaining = file_.size() - cur.offset();
+                if (b.atoms > remaining / (2 * b.columns.size()))
+                    cur.fail("NUMBER OF ATOMS is " + std::to_string(b.atoms) + " but the rest of the file (" + std::to_string(remaining) +
+                             " bytes) cannot hold that many lines of " + std::to_string(b.columns.size()) + " columns");
+                b.dataOffset = cur.offset();
+                b.dataLine = cur.lineNumber() + 1;
+                if (!cur.skip(b.atoms))
+                    throw DataError(name(), DataError::line(cur.lineNumber()), "file ends inside the atoms of timestep " + std::to_string(b.timestep) +
+                                                                         " (expected " + std::to_string(b.atoms) + " atom lines)");
+                blocks_.push_back(b);
+                haveTimestep = haveAtoms = haveBox = false;
+            } else {
+                // ITEM: UNITS, ITEM: TIME and others carry one value line we do not need.
+                cur.expect("the value of ITEM: " + std::string(item));
+            }
+        }
+        if (blocks_.empty()) throw DataError(name(), "", "no ITEM: ATOMS section: not a LAMMPS dump");
+        const Block& first = blocks_.front();
+        const glm::dvec3 len = first.box.hi - first.box.lo;
+        const double volume = len.x * len.y * len.z;
+        defaultRadius_ = first.atoms > 0 && volume > 0
+                             ? static_cast<float>(0.56 * std::cbrt(volume / static_cast<double>(first.atoms)))
+                             : 0.5f;
+    }
+
+    MappedFile file_;
+    std::vector<Block> blocks_;
+    float defaultRadius_ = 0.5f;
+};
+
+} // namespace
+
+std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<LammpsSource>(path); }
+
+} // namespace glyphcast::lammps

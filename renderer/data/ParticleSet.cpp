@@ -1,0 +1,103 @@
+#include "renderer/data/ParticleSet.h"
+
+#include <algorithm>
+#include <array>
+#include <cstdio>
+#include <cstdlib>
+
+namespace glyphcast {
+
+float ParticleSet::maxRadius() const {
+    float r = 0.0f;
+    if (!radii.empty()) {
+        for (float v : radii) r = std::max(r, v);
+        return r;
+    }
+    for (const ParticleType& t : types) r = std::max(r, t.radius);
+    return r;
+}
+
+Box3 ParticleSet::centreBounds() const {
+    // Float accumulation per axis is exact for min/max; widen once at the end.
+    if (positions.empty()) return {};
+    glm::vec3 lo = positions[0], hi = positions[0];
+    for (const glm::vec3& p : positions) {
+        lo = glm::min(lo, p);
+        hi = glm::max(hi, p);
+    }
+    return Box3{glm::dvec3(lo), glm::dvec3(hi)};
+}
+
+Box3 ParticleSet::sphereBounds() const {
+    if (positions.empty()) return {};
+    if (radii.empty()) return centreBounds().inflated(maxRadius());
+    Box3 box;
+    for (std::size_t i = 0; i < positions.size(); ++i) {
+        const glm::dvec3 p(positions[i]);
+        box.extend(p - glm::dvec3(radii[i]));
+        box.extend(p + glm::dvec3(radii[i]));
+    }
+    return box;
+}
+
+std::size_t ParticleSet::hostBytes() const {
+    std::size_t bytes = positions.size() * sizeof(glm::vec3) + typeIds.size() * sizeof(std::uint8_t) +
+                        radii.size() * sizeof(float) + colours.size() * sizeof(glm::u8vec4);
+    if (attribute) bytes += attribute->values.size() * sizeof(float);
+    return bytes;
+}
+
+double ParticleSet::bytesPerParticle() const {
+    return positions.empty() ? 0.0 : static_cast<double>(hostBytes()) / static_cast<double>(positions.size());
+}
+
+void ParticleSet::compactTypes() {
+    if (typeIds.empty()) {
+        types.resize(1);
+        return;
+    }
+    std::array<std::uint32_t, 256> used{};
+    for (std::uint8_t t : typeIds) used[t] = 1;
+    std::array<std::uint8_t, 256> remap{};
+    std::vector<ParticleType> kept;
+    for (std::size_t t = 0; t < types.size(); ++t) {
+        if (used[t]) {
+            remap[t] = static_cast<std::uint8_t>(kept.size());
+            kept.push_back(types[t]);
+        }
+    }
+    if (kept.empty()) kept.push_back(types.front());
+    if (kept.size() == 1) {
+        typeIds.clear();
+        typeIds.shrink_to_fit();
+    } else if (kept.size() != types.size()) {
+        for (std::uint8_t& t : typeIds) t = remap[t];
+    }
+    types = std::move(kept);
+}
+
+void ParticleSet::checkInvariants() const {
+    auto fail = [](const char* what) {
+        std::fprintf(stderr, "glyphcast: ParticleSet invariant broken: %s\n", what);
+        std::abort();
+    };
+    const std::size_t n = positions.size();
+    if (types.empty() || types.size() > 256) fail("types must hold 1 to 256 entries");
+    if (!typeIds.empty() && typeIds.size() != n) fail("typeIds size");
+    if (!radii.empty() && radii.size() != n) fail("radii size");
+    if (!colours.empty() && colours.size() != n) fail("colours size");
+    if (attribute && attribute->values.size() != n) fail("attribute size");
+    for (std::uint8_t t : typeIds)
+        if (t >= types.size()) fail("type id out of range");
+}
+
+glm::u8vec4 categoricalColour(std::size_t index) {
+    // Tableau 10: distinct under the headlight shading and for colour-blind viewers.
+    static constexpr std::array<std::uint32_t, 10> palette = {0x4e79a7, 0xf28e2b, 0xe15759, 0x76b7b2,
+                                                              0x59a14f, 0xedc948, 0xb07aa1, 0xff9da7,
+                                                              0x9c755f, 0xbab0ac};
+    const std::uint32_t c = palette[index % palette.size()];
+    return {static_cast<std::uint8_t>(c >> 16), static_cast<std::uint8_t>(c >> 8), static_cast<std::uint8_t>(c), 255};
+}
+
+} // namespace glyphcast

@@ -1,0 +1,73 @@
+#pragma once
+
+#include "protocol/Box3.h"
+
+#include <glm/vec3.hpp>
+#include <glm/gtc/type_precision.hpp>
+#include <glm/vec4.hpp>
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace glyphcast {
+
+// What every particle of one type shares.
+struct ParticleType {
+    std::string name;
+    float radius = 1.0f;
+    glm::u8vec4 colour{200, 200, 200, 255};
+};
+
+// A scalar per particle that the scene colours by (through a colour map over [min, max]).
+struct ParticleAttribute {
+    std::string name;
+    std::vector<float> values;
+    float min = 0.0f;
+    float max = 1.0f;
+};
+
+// One frame of particles, holding only what the scene needs: float32 positions, a one-byte
+// type index (absent when there is a single type), and per-type radius and colour. Per-particle
+// radius, colour or a scalar attribute are held only when the source has them and the load
+// options ask for them.
+//
+// Invariants (checkInvariants): types is non-empty and has at most 256 entries; typeIds, radii,
+// colours and attribute->values are each empty or exactly positions.size() long; every type id
+// indexes `types`.
+struct ParticleSet {
+    std::vector<glm::vec3> positions;
+    std::vector<std::uint8_t> typeIds;
+    std::vector<ParticleType> types{ParticleType{}};
+    std::vector<float> radii;
+    std::vector<glm::u8vec4> colours;
+    std::optional<ParticleAttribute> attribute;
+
+    // Particles the loader dropped because a coordinate was NaN or Inf.
+    std::uint64_t skippedNonFinite = 0;
+
+    std::size_t size() const { return positions.size(); }
+    std::uint32_t typeOf(std::size_t i) const { return typeIds.empty() ? 0u : typeIds[i]; }
+    float radiusOf(std::size_t i) const { return radii.empty() ? types[typeOf(i)].radius : radii[i]; }
+    float maxRadius() const;
+
+    // Bounds of the particle centres, and of the spheres (centres inflated by their radii).
+    Box3 centreBounds() const;
+    Box3 sphereBounds() const;
+
+    // Bytes held on the host for the particles (not counting the per-type table).
+    std::size_t hostBytes() const;
+    double bytesPerParticle() const;
+
+    // Drops typeIds when only one type is in use and re-indexes types to those in use.
+    void compactTypes();
+
+    // Aborts with a message when an invariant is broken: that is a loader bug, not bad input.
+    void checkInvariants() const;
+};
+
+// Colours and radii used when a format names elements or numbers its types.
+glm::u8vec4 categoricalColour(std::size_t index);
+
+} // namespace glyphcast

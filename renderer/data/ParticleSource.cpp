@@ -1,0 +1,167 @@
+#include "renderer/data/ParticleSource.h"
+
+#include "renderer/data/LammpsDump.h"
+#include "renderer/data/Mmpld.h"
+#include "renderer/data/Synthetic.h"
+#include "renderer/data/TextFormats.h"
+#include "renderer/data/TextScan.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <new>
+
+namespace glyphcast {
+namespace {
+
+class SyntheticSource final : public ParticleSource {
+public:
+    SyntheticSource(std::string spec, SyntheticParams params) : spec_(std::move(spec)), params_(std::move(params)) {}
+    std::string name() const override { return spec_; }
+    std::string format() const override { return "synthetic"; }
+    std::size_t frameCount() const override { return 1; }
+    ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
+        if (frame != 0) throw DataError(spec_, "", "synthetic data sets have one frame");
+        if (!options.colourBy.empty()) throw DataError(spec_, "", "synthetic data sets have no attribute \"" + options.colourBy + "\"");
+        ParticleSet set = generateSynthetic(params_);
+        if (options.radius)
+            for (ParticleType& t : set.types) t.radius = *options.radius;
+        return set;
+    }
+
+private:
+    std::string spec_;
+    SyntheticParams params_;
+};
+
+std::string extensionOf(std::string_view path) {
+    const std::size_t slash = path.find_last_of('/');
+    const std::size_t dot = path.find_last_of('.');
+    if (dot == std::string_view::npos || (slash != std::string_view::npos && dot < slash)) return {};
+    std::string ext(path.substr(dot + 1));
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    return ext;
+}
+
+std::uint64_t parseCount(const std::string& source, const std::string& key, const std::string& value) {
+    // Accepts 1000000, 1e6 and 4.5e6.
+    double v = 0;
+    if (!text::parseNumber(std::string_view(value), v) || !(v >= 0) || v > 1e12 || v != std::floor(v))
+        throw DataError(source, "", key + "=" + value + " is not a whole number");
+    return static_cast<std::uint64_t>(v);
+}
+
+std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
+    const DataSpec spec = parseDataSpec(specText);
+    for (const auto& [key, value] : spec.params) {
+        static constexpr std::string_view known[] = {"n", "seed", "aspect", "format", "frame", "radius", "colour", "color"};
+        if (std::find(std::begin(known), std::end(known), key) == std::end(known))
+            throw DataError(spec.location, "", "unknown parameter \"" + key + "\" (known: n, seed, aspect, format, frame, radius, colour)");
+    }
+    if (spec.location.rfind("synthetic:", 0) == 0) {
+        SyntheticParams p;
+        p.kind = spec.location.substr(10);
+        if (p.kind != "crack" && p.kind != "ablation" && p.kind != "random")
+            throw DataError(spec.location, "", "unknown synthetic data set (known: crack, ablation, random)");
+        if (auto it = spec.params.find("n"); it != spec.params.end()) p.count = parseCount(spec.location, "n", it->second);
+        if (auto it = spec.params.find("seed"); it != spec.params.end()) p.seed = parseCount(spec.location, "seed", it->second);
+        if (auto it = spec.params.find("aspect"); it != spec.params.end()) {
+            if (!text::parseNumber(std::string_view(it->second), p.aspect) || !(p.aspect >= 0.1 && p.aspect <= 1000))
+                throw DataError(spec.location, "", "aspect must be a number from 0.1 to 1000");
+        }
+        if (p.count == 0) throw DataError(spec.location, "", "n must be at least 1");
+        return std::make_unique<SyntheticSource>(std::string(specText), p);
+    }
+
+    const std::string& path = spec.location;
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random)");
+    std::string format;
+    if (auto it = spec.params.find("format"); it != spec.params.end()) format = it->second;
+    else {
+        char head[4096] = {};
+        std::size_t got = 0;
+        if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+            got = std::fread(head, 1, sizeof head, f);
+            std::fclose(f);
+        } else {
+            throw DataError(path, "", "cannot open for reading");
+        }
+        format = detectFormat(std::string_view(head, got), path);
+        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB); name one with ?format=");
+    }
+    if (format == "mmpld") return mmpld::open(path);
+    if (format == "lammps") return lammps::open(path);
+    if (format == "xyz") return xyz::open(path);
+    if (format == "gro") return gro::open(path);
+    if (format == "pdb") return pdb::open(path);
+    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb)");
+}
+
+} // namespace
+
+DataSpec parseDataSpec(std::string_view text) {
+    DataSpec spec;
+    std::error_code ec;
+    const std::size_t q = text.find('?');
+    if (q == std::string_view::npos || std::filesystem::exists(std::string(text), ec)) {
+        spec.location = std::string(text);
+        return spec;
+    }
+    spec.location = std::string(text.substr(0, q));
+    std::string_view rest = text.substr(q + 1);
+    while (!rest.empty()) {
+        const std::size_t amp = rest.find('&');
+        const std::string_view pair = rest.substr(0, amp);
+        const std::size_t eq = pair.find('=');
+        if (!pair.empty()) {
+            std::string key(pair.substr(0, eq));
+            std::string value = eq == std::string_view::npos ? std::string() : std::string(pair.substr(eq + 1));
+            spec.params[key] = value;
+        }
+        if (amp == std::string_view::npos) break;
+        rest.remove_prefix(amp + 1);
+    }
+    return spec;
+}
+
+std::string detectFormat(std::string_view head, std::string_view path) {
+    if (head.size() >= 6 && head.substr(0, 6) == std::string_view("MMPLD\0", 6)) return "mmpld";
+    const std::string_view trimmed = text::trim(head.substr(0, std::min<std::size_t>(head.size(), 64)));
+    if (trimmed.substr(0, 5) == "ITEM:") return "lammps";
+    if (pdb::looksLike(head)) return "pdb";
+    if (xyz::looksLike(head)) return "xyz";
+    if (gro::looksLike(head)) return "gro";
+    const std::string ext = extensionOf(path);
+    if (ext == "mmpld") return "mmpld";
+    if (ext == "lammpstrj" || ext == "dump" || ext == "lammps") return "lammps";
+    if (ext == "xyz" || ext == "extxyz") return "xyz";
+    if (ext == "gro") return "gro";
+    if (ext == "pdb" || ext == "ent") return "pdb";
+    return {};
+}
+
+DataResult<std::unique_ptr<ParticleSource>> openSource(std::string_view spec) noexcept {
+    try {
+        return openOrThrow(spec);
+    } catch (const DataError& e) {
+        return e;
+    } catch (const std::bad_alloc&) {
+        return DataError(std::string(spec), "", "out of memory while opening");
+    } catch (const std::exception& e) {
+        return DataError(std::string(spec), "", e.what());
+    }
+}
+
+DataResult<ParticleSet> loadFrame(ParticleSource& source, std::size_t frame, const LoadOptions& options) noexcept {
+    try {
+        return source.loadFrame(frame, options);
+    } catch (const DataError& e) {
+        return e;
+    } catch (const std::bad_alloc&) {
+        return DataError(source.name(), "", "out of memory while loading frame " + std::to_string(frame));
+    } catch (const std::exception& e) {
+        return DataError(source.name(), "", e.what());
+    }
+}
+
+} // namespace glyphcast

@@ -1,0 +1,69 @@
+#pragma once
+
+#include "renderer/data/DataError.h"
+#include "renderer/data/ParticleSet.h"
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace glyphcast {
+
+// Called with (bytes done, bytes total) while a large source (over 100 MB) is read.
+using ProgressFn = std::function<void(std::uint64_t, std::uint64_t)>;
+inline constexpr std::uint64_t kProgressThresholdBytes = 100ull << 20;
+
+// What the scene asks of a load: per-particle data is kept only when asked for and present.
+struct LoadOptions {
+    std::string colourBy;            // a scalar column to keep as the colour attribute; "" = by type
+    bool perParticleRadius = true;   // keep per-particle radii when the source has them
+    bool perParticleColour = true;   // keep per-particle colours when the source has them
+    std::optional<float> radius;     // replaces every type's radius (and drops per-particle radii)
+    ProgressFn progress;
+};
+
+// A data set of one or more frames (timesteps). Implementations index their input once when
+// opened, so any frame loads on demand. loadFrame throws DataError on bad input; use the
+// non-throwing loadFrame() below at trust boundaries.
+class ParticleSource {
+public:
+    virtual ~ParticleSource() = default;
+    virtual std::string name() const = 0;     // the file path or synthetic spec
+    virtual std::string format() const = 0;   // "mmpld", "lammps", "xyz", "gro", "pdb", "synthetic"
+    virtual std::size_t frameCount() const = 0;
+    // Scalar per-particle columns that LoadOptions::colourBy may name.
+    virtual std::vector<std::string> attributeNames() const { return {}; }
+    virtual ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) = 0;
+};
+
+// "path/to/file?frame=2&radius=0.5" or "synthetic:crack?n=1000000&seed=7". Parameters after
+// '?' are `key=value` pairs joined by '&'. A path that exists as written (even with a '?')
+// is taken whole.
+struct DataSpec {
+    std::string location;
+    std::map<std::string, std::string> params;
+};
+DataSpec parseDataSpec(std::string_view text);
+
+template <class T>
+using DataResult = std::variant<T, DataError>;
+
+// Opens a source by spec. Files are recognised by content (magic bytes, headers) before their
+// extension; `format=NAME` forces a reader. Never throws: errors come back as DataError values.
+DataResult<std::unique_ptr<ParticleSource>> openSource(std::string_view spec) noexcept;
+
+// Loads one frame, applying the spec's radius= and colour= parameters to `options` when given
+// there. Never throws.
+DataResult<ParticleSet> loadFrame(ParticleSource& source, std::size_t frame, const LoadOptions& options) noexcept;
+
+// The recognised formats of a file's first bytes and name, in the order they were tried; empty
+// when nothing matches.
+std::string detectFormat(std::string_view head, std::string_view path);
+
+} // namespace glyphcast

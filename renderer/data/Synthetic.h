@@ -1,0 +1,30 @@
+#pragma once
+
+#include "renderer/data/ParticleSet.h"
+
+#include <cstdint>
+#include <string>
+
+namespace glyphcast {
+
+// Deterministic analogues of the excerpt's data sets (Table 7), in Angstrom, built from a
+// jittered fcc aluminium crystal (a = 4.05, atom radius 1.43 so neighbours touch):
+//   crack:    a slab (aspect : 1 : 0.5) with a wedge-shaped crack from its top face (D2, D3)
+//   ablation: a slab with a hemispherical crater under an expanding plume of ejected atoms,
+//             two types (crystal, plume) (D1, D4)
+//   random:   uniformly random positions in a cube at the crystal's density, 4 types (D5)
+// Exactly `count` particles; the same (kind, count, seed, aspect) always gives the same set.
+struct SyntheticParams {
+    std::string kind = "crack";
+    std::uint64_t count = 1'000'000;
+    std::uint64_t seed = 1;
+    double aspect = 2.0;  // crack: slab width over height
+};
+
+// Throws DataError for an unknown kind or a count that would not fit in memory.
+ParticleSet generateSynthetic(const SyntheticParams& params);
+
+inline constexpr float kAluminiumLattice = 4.05f;
+inline constexpr float kAluminiumRadius = 1.43f;
+
+} // namespace glyphcast

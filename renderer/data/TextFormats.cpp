@@ -1,0 +1,452 @@
+#include "renderer/data/TextFormats.h"
+
+#include "renderer/data/Elements.h"
+#include "renderer/data/MappedFile.h"
+#include "renderer/data/TextScan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <map>
+
+namespace glyphcast {
+namespace {
+
+using text::LineCursor;
+
+// Assigns type indices to element or species names in order of first appearance.
+class ElementTyper {
+public:
+    ElementTyper(float lengthScale, const LineCursor& cursor) : scale_(lengthScale), cursor_(cursor) {}
+    std::uint8_t typeOf(std::string_view name) {
+        auto it = index_.find(name);
+        if (it != index_.end()) return it->second;
+        if (types_.size() == 256) cursor_.fail("more than 256 distinct element names");
+        const auto t = static_cast<std::uint8_t>(types_.size());
+        index_.emplace(std::string(name), t);
+        types_.push_back(typeForElementName(name, types_.size(), scale_));
+        return t;
+    }
+    std::vector<ParticleType> takeTypes() { return std::move(types_); }
+
+private:
+    float scale_;
+    const LineCursor& cursor_;
+    std::map<std::string, std::uint8_t, std::less<>> index_;
+    std::vector<ParticleType> types_;
+};
+
+void finishSet(ParticleSet& set, std::vector<ParticleType> types, const LoadOptions& options) {
+    set.types = types.empty() ? std::vector<ParticleType>{ParticleType{}} : std::move(types);
+    if (set.typeIds.empty() && set.types.size() > 1) set.types.resize(1);
+    if (options.radius)
+        for (ParticleType& t : set.types) t.radius = *options.radius;
+    set.compactTypes();
+    set.checkInvariants();
+}
+
+bool finite3(const glm::vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
+
+void requireNoColourBy(const LoadOptions& options, const std::string& source, const std::vector<std::string>& known) {
+    if (options.colourBy.empty()) return;
+    if (std::find(known.begin(), known.end(), options.colourBy) != known.end()) return;
+    throw DataError(source, "", "cannot colour by \"" + options.colourBy + "\": no such column");
+}
+
+std::string_view firstLines(std::string_view head, int n, std::vector<std::string_view>& lines) {
+    lines.clear();
+    std::size_t pos = 0;
+    while (static_cast<int>(lines.size()) < n && pos < head.size()) {
+        std::size_t nl = head.find('\n', pos);
+        if (nl == std::string_view::npos) nl = head.size();
+        std::string_view l = head.substr(pos, nl - pos);
+        if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
+        lines.push_back(l);
+        pos = nl + 1;
+    }
+    return head;
+}
+
+// ---------------------------------------------------------------------------------------- XYZ
+
+struct XyzColumn {
+    std::string name;
+    char kind;      // 'S' string, 'R' real, 'I' integer, 'L' logical
+    int count;
+    int first;      // first token index
+};
+
+// key=value pairs of an extended XYZ comment line; values may be "quoted".
+std::map<std::string, std::string> parseKeyValues(std::string_view s) {
+    std::map<std::string, std::string> kv;
+    std::size_t i = 0;
+    while (i < s.size()) {
+        while (i < s.size() && text::isSpace(s[i])) ++i;
+        const std::size_t keyStart = i;
+        while (i < s.size() && s[i] != '=' && !text::isSpace(s[i])) ++i;
+        std::string key(s.substr(keyStart, i - keyStart));
+        if (i >= s.size() || s[i] != '=') {
+            if (!key.empty()) kv.emplace(key, "");
+            continue;
+        }
+        ++i;
+        std::string value;
+        if (i < s.size() && (s[i] == '"' || s[i] == '\'')) {
+            const char quote = s[i++];
+            const std::size_t start = i;
+            while (i < s.size() && s[i] != quote) ++i;
+            value = std::string(s.substr(start, i - start));
+            if (i < s.size()) ++i;
+        } else {
+            const std::size_t start = i;
+            while (i < s.size() && !text::isSpace(s[i])) ++i;
+            value = std::string(s.substr(start, i - start));
+        }
+        kv[key] = value;
+    }
+    return kv;
+}
+
+// Parses "species:S:1:pos:R:3:..."; empty on a malformed spec.
+std::vector<XyzColumn> parseProperties(std::string_view spec) {
+    std::vector<XyzColumn> cols;
+    std::vector<std::string> parts;
+    std::size_t start = 0;
+    for (std::size_t i = 0; i <= spec.size(); ++i)
+        if (i == spec.size() || spec[i] == ':') {
+            parts.emplace_back(spec.substr(start, i - start));
+            start = i + 1;
+        }
+    if (parts.size() % 3 != 0) return {};
+    int token = 0;
+    for (std::size_t i = 0; i < parts.size(); i += 3) {
+        int count = 0;
+        if (parts[i + 1].size() != 1 || !text::parseNumber(std::string_view(parts[i + 2]), count) || count < 1 || count > 64) return {};
+        cols.push_back({parts[i], parts[i + 1][0], count, token});
+        token += count;
+    }
+    return cols;
+}
+
+class XyzSource final : public ParticleSource {
+public:
+    explicit XyzSource(const std::string& path) : file_(path) {
+        LineCursor cur(file_.view(), path);
+        while (!cur.atEnd()) {
+            const std::size_t offset = cur.offset();
+            const std::uint64_t firstLine = cur.lineNumber() + 1;
+            const std::string_view countLine = text::trim(cur.next());
+            if (countLine.empty()) {
+                if (cur.atEnd()) break;
+                cur.fail("expected the atom count of a frame, found an empty line");
+            }
+            std::uint64_t n = 0;
+            if (!text::parseNumber(countLine, n)) cur.fail("expected the atom count of a frame, found \"" + std::string(countLine.substr(0, 40)) + "\"");
+            const std::uint64_t remaining = file_.size() - cur.offset();
+            if (n > remaining / 8)  // "H 0 0 0\n" is the shortest atom line
+                cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
+            cur.expect("the comment line");
+            if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
+            frames_.push_back({offset, firstLine, n});
+        }
+        if (frames_.empty()) throw DataError(path, "", "no frames: not an XYZ file");
+    }
+
+    std::string name() const override { return file_.path(); }
+    std::string format() const override { return "xyz"; }
+    std::size_t frameCount() const override { return frames_.size(); }
+
+    std::vector<std::string> attributeNames() const override {
+        LineCursor cur(file_.view(), name(), frames_[0].offset, frames_[0].line);
+        cur.next();
+        std::vector<std::string> names;
+        for (const XyzColumn& c : columns(cur.next(), cur))
+            if (c.count == 1 && (c.kind == 'R' || c.kind == 'I') && c.name != "radius") names.push_back(c.name);
+        return names;
+    }
+
+    ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
+        if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        requireNoColourBy(options, name(), attributeNames());
+        const FrameIndex& f = frames_[frame];
+        LineCursor cur(file_.view(), name(), f.offset, f.line);
+        cur.next();
+        const std::vector<XyzColumn> cols = columns(cur.next(), cur);
+        int species = -1, pos = -1, radius = -1, attribute = -1;
+        std::size_t tokens = 0;
+        for (const XyzColumn& c : cols) {
+            if ((c.name == "species" || c.name == "element") && c.kind == 'S') species = c.first;
+            else if (c.name == "pos" && c.kind == 'R' && c.count == 3) pos = c.first;
+            else if (c.name == "radius" && c.kind == 'R' && c.count == 1) radius = c.first;
+            else if (c.name == options.colourBy && c.count == 1) attribute = c.first;
+            tokens += static_cast<std::size_t>(c.count);
+        }
+        if (pos < 0) cur.fail("Properties has no pos:R:3 column");
+        const bool keepRadius = radius >= 0 && options.perParticleRadius && !options.radius;
+
+        ParticleSet set;
+        set.positions.reserve(f.atoms);
+        if (species >= 0) set.typeIds.reserve(f.atoms);
+        if (attribute >= 0) set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
+        ElementTyper typer(1.0f, cur);
+        std::vector<std::string_view> tok;
+        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        for (std::uint64_t a = 0; a < f.atoms; ++a) {
+            const std::size_t n = text::split(cur.next(), tok);
+            if (n < tokens) cur.fail("expected " + std::to_string(tokens) + " columns, found " + std::to_string(n));
+            glm::vec3 p;
+            for (int k = 0; k < 3; ++k)
+                if (!text::parseReal(tok[static_cast<std::size_t>(pos + k)], p[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(pos + k)]) + "\" as a coordinate");
+            float r = 0;
+            if (radius >= 0 && !text::parseReal(tok[static_cast<std::size_t>(radius)], r)) cur.fail("cannot parse the radius");
+            if (!finite3(p) || !std::isfinite(r)) {
+                ++set.skippedNonFinite;
+                continue;
+            }
+            set.positions.push_back(p);
+            if (species >= 0) set.typeIds.push_back(typer.typeOf(tok[static_cast<std::size_t>(species)]));
+            if (keepRadius) set.radii.push_back(r);
+            if (attribute >= 0) {
+                float v = 0;
+                if (!text::parseReal(tok[static_cast<std::size_t>(attribute)], v)) cur.fail("cannot parse \"" + options.colourBy + "\"");
+                set.attribute->values.push_back(v);
+                set.attribute->min = std::min(set.attribute->min, v);
+                set.attribute->max = std::max(set.attribute->max, v);
+            }
+            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+        }
+        ticker.finish();
+        finishSet(set, typer.takeTypes(), options);
+        return set;
+    }
+
+private:
+    struct FrameIndex {
+        std::size_t offset;
+        std::uint64_t line;
+        std::uint64_t atoms;
+    };
+
+    static std::vector<XyzColumn> columns(std::string_view comment, const LineCursor& cur) {
+        const auto kv = parseKeyValues(comment);
+        auto it = kv.find("Properties");
+        if (it == kv.end()) it = kv.find("properties");
+        if (it == kv.end()) return {{"species", 'S', 1, 0}, {"pos", 'R', 3, 1}};
+        std::vector<XyzColumn> cols = parseProperties(it->second);
+        if (cols.empty()) cur.fail("malformed Properties=\"" + it->second + "\"");
+        return cols;
+    }
+
+    MappedFile file_;
+    std::vector<FrameIndex> frames_;
+};
+
+// ---------------------------------------------------------------------------------------- GRO
+
+class GroSource final : public ParticleSource {
+public:
+    explicit GroSource(const std::string& path) : file_(path) {
+        LineCursor cur(file_.view(), path);
+        while (!cur.atEnd()) {
+            const std::size_t offset = cur.offset();
+            const std::uint64_t line = cur.lineNumber() + 1;
+            const std::string_view title = cur.next();
+            if (text::trim(title).empty() && cur.atEnd()) break;
+            std::uint64_t n = 0;
+            if (!text::parseNumber(text::trim(cur.expect("the atom count")), n)) cur.fail("the second line of a frame must be the atom count");
+            const std::uint64_t remaining = file_.size() - cur.offset();
+            if (n > remaining / 45)  // fixed columns: at least 44 characters and a newline
+                cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
+            if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
+            cur.expect("the box line");
+            frames_.push_back({offset, line, n});
+        }
+        if (frames_.empty()) throw DataError(path, "", "no frames: not a .gro file");
+    }
+
+    std::string name() const override { return file_.path(); }
+    std::string format() const override { return "gro"; }
+    std::size_t frameCount() const override { return frames_.size(); }
+
+    ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
+        if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        requireNoColourBy(options, name(), {});
+        const auto& f = frames_[frame];
+        LineCursor cur(file_.view(), name(), f.offset, f.line);
+        cur.next();
+        cur.next();
+        ParticleSet set;
+        set.positions.reserve(f.atoms);
+        set.typeIds.reserve(f.atoms);
+        ElementTyper typer(0.1f, cur);  // nm
+        std::size_t width = 0;
+        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        for (std::uint64_t a = 0; a < f.atoms; ++a) {
+            const std::string_view line = cur.next();
+            if (width == 0) {
+                // Field width = distance between the decimal points of x and y (8 for %8.3f).
+                const std::size_t d1 = line.find('.', 20);
+                const std::size_t d2 = d1 == std::string_view::npos ? d1 : line.find('.', d1 + 1);
+                if (d2 == std::string_view::npos || d2 - d1 < 4 || d2 - d1 > 20) cur.fail("cannot find the coordinate columns (expected fixed-width fields from column 21)");
+                width = d2 - d1;
+            }
+            if (line.size() < 20 + 3 * width) cur.fail("atom line is " + std::to_string(line.size()) + " characters, needs " + std::to_string(20 + 3 * width));
+            glm::vec3 p;
+            for (int k = 0; k < 3; ++k) {
+                const std::string_view field = text::trim(line.substr(20 + static_cast<std::size_t>(k) * width, width));
+                if (!text::parseReal(field, p[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
+            }
+            if (!finite3(p)) {
+                ++set.skippedNonFinite;
+                continue;
+            }
+            const std::string_view atomName = text::trim(line.substr(10, 5));
+            const auto element = elementFromAtomName(atomName);
+            set.positions.push_back(p);
+            set.typeIds.push_back(typer.typeOf(element ? element->symbol : atomName));
+            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+        }
+        ticker.finish();
+        finishSet(set, typer.takeTypes(), options);
+        return set;
+    }
+
+private:
+    struct FrameIndex {
+        std::size_t offset;
+        std::uint64_t line;
+        std::uint64_t atoms;
+    };
+    MappedFile file_;
+    std::vector<FrameIndex> frames_;
+};
+
+// ---------------------------------------------------------------------------------------- PDB
+
+class PdbSource final : public ParticleSource {
+public:
+    explicit PdbSource(const std::string& path) : file_(path) {
+        LineCursor cur(file_.view(), path);
+        bool inModel = false;
+        std::size_t start = 0;
+        std::uint64_t startLine = 1;
+        bool anyAtom = false;
+        while (!cur.atEnd()) {
+            const std::size_t offset = cur.offset();
+            const std::string_view line = cur.next();
+            if (line.substr(0, 5) == "MODEL") {
+                inModel = true;
+                start = cur.offset();
+                startLine = cur.lineNumber() + 1;
+            } else if (line.substr(0, 6) == "ENDMDL") {
+                if (!inModel) cur.fail("ENDMDL without MODEL");
+                frames_.push_back({start, startLine, offset});
+                inModel = false;
+            } else if (line.substr(0, 4) == "ATOM" || line.substr(0, 6) == "HETATM") {
+                anyAtom = true;
+            }
+        }
+        if (inModel) frames_.push_back({start, startLine, file_.size()});  // unterminated last model
+        if (frames_.empty() && anyAtom) frames_.push_back({0, 1, file_.size()});
+        if (frames_.empty()) throw DataError(path, "", "no ATOM or HETATM records: not a PDB file");
+    }
+
+    std::string name() const override { return file_.path(); }
+    std::string format() const override { return "pdb"; }
+    std::size_t frameCount() const override { return frames_.size(); }
+    std::vector<std::string> attributeNames() const override { return {"bfactor", "occupancy"}; }
+
+    ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
+        if (frame >= frames_.size()) throw DataError(name(), "", "model " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        requireNoColourBy(options, name(), attributeNames());
+        const auto& f = frames_[frame];
+        LineCursor cur(file_.view().substr(0, f.end), name(), f.offset, f.line);
+        ParticleSet set;
+        set.positions.reserve(std::min<std::size_t>((f.end - f.offset) / 54, 1u << 26));
+        if (!options.colourBy.empty()) set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
+        ElementTyper typer(1.0f, cur);
+        while (!cur.atEnd()) {
+            const std::string_view line = cur.next();
+            if (line.substr(0, 4) != "ATOM" && line.substr(0, 6) != "HETATM") continue;
+            if (line.size() < 54) cur.fail("ATOM record is " + std::to_string(line.size()) + " characters; coordinates need columns 31-54");
+            glm::vec3 p;
+            for (int k = 0; k < 3; ++k) {
+                const std::string_view field = text::trim(line.substr(30 + 8 * static_cast<std::size_t>(k), 8));
+                if (!text::parseReal(field, p[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
+            }
+            if (!finite3(p)) {
+                ++set.skippedNonFinite;
+                continue;
+            }
+            std::string_view symbol = line.size() >= 78 ? text::trim(line.substr(76, 2)) : std::string_view{};
+            std::optional<ElementInfo> element = symbol.empty() ? std::nullopt : findElement(symbol);
+            if (!element) element = elementFromAtomName(text::trim(line.substr(12, 4)));
+            set.positions.push_back(p);
+            set.typeIds.push_back(typer.typeOf(element ? element->symbol : (symbol.empty() ? std::string_view("X") : symbol)));
+            if (set.attribute) {
+                const std::size_t col = options.colourBy == "occupancy" ? 54 : 60;
+                float v = 0;
+                if (line.size() < col + 6 || !text::parseReal(text::trim(line.substr(col, 6)), v)) cur.fail("record has no " + options.colourBy + " column");
+                set.attribute->values.push_back(v);
+                set.attribute->min = std::min(set.attribute->min, v);
+                set.attribute->max = std::max(set.attribute->max, v);
+            }
+        }
+        finishSet(set, typer.takeTypes(), options);
+        return set;
+    }
+
+private:
+    struct FrameIndex {
+        std::size_t offset;
+        std::uint64_t line;
+        std::size_t end;
+    };
+    MappedFile file_;
+    std::vector<FrameIndex> frames_;
+};
+
+bool isInteger(std::string_view s) {
+    std::uint64_t v = 0;
+    return text::parseNumber(text::trim(s), v);
+}
+
+} // namespace
+
+namespace xyz {
+std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<XyzSource>(path); }
+bool looksLike(std::string_view head) {
+    std::vector<std::string_view> lines;
+    firstLines(head, 3, lines);
+    if (lines.size() < 2 || !isInteger(lines[0])) return false;
+    if (lines[1].find("Properties=") != std::string_view::npos || lines[1].find("Lattice=") != std::string_view::npos) return true;
+    if (lines.size() < 3) return true;  // "0" atoms and a comment
+    std::vector<std::string_view> tok;
+    if (text::split(lines[2], tok) < 4) return false;
+    float v = 0;
+    return !text::parseReal(tok[0], v) && text::parseReal(tok[1], v) && text::parseReal(tok[2], v) && text::parseReal(tok[3], v);
+}
+} // namespace xyz
+
+namespace gro {
+std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<GroSource>(path); }
+bool looksLike(std::string_view head) {
+    std::vector<std::string_view> lines;
+    firstLines(head, 3, lines);
+    if (lines.size() < 3 || !isInteger(lines[1])) return false;
+    const std::string_view atom = lines[2];
+    return atom.size() >= 44 && isInteger(atom.substr(0, 5)) && atom.find('.', 20) != std::string_view::npos;
+}
+} // namespace gro
+
+namespace pdb {
+std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<PdbSource>(path); }
+bool looksLike(std::string_view head) {
+    static constexpr std::string_view records[] = {"HEADER", "TITLE ", "COMPND", "REMARK", "ATOM  ", "HETATM", "CRYST1", "MODEL ", "EXPDTA", "AUTHOR", "KEYWDS", "SOURCE", "SEQRES"};
+    for (std::string_view r : records)
+        if (head.substr(0, r.size()) == r) return true;
+    return false;
+}
+} // namespace pdb
+
+} // namespace glyphcast

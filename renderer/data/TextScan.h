@@ -1,0 +1,136 @@
+#pragma once
+
+// Small, allocation-free helpers for the text loaders: a line cursor that counts lines and
+// number parsing through std::from_chars (locale-independent, no exceptions).
+
+#include "renderer/data/DataError.h"
+
+#include <charconv>
+#include <cstdint>
+#include <cstring>
+#include <functional>
+#include <string>
+#include <string_view>
+#include <system_error>
+#include <vector>
+
+namespace glyphcast::text {
+
+inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
+
+inline std::string_view trim(std::string_view s) {
+    while (!s.empty() && isSpace(s.front())) s.remove_prefix(1);
+    while (!s.empty() && isSpace(s.back())) s.remove_suffix(1);
+    return s;
+}
+
+// Splits on blanks into `out` (cleared first); returns the count.
+inline std::size_t split(std::string_view line, std::vector<std::string_view>& out) {
+    out.clear();
+    const char* p = line.data();
+    const char* end = p + line.size();
+    while (p < end) {
+        while (p < end && isSpace(*p)) ++p;
+        const char* start = p;
+        while (p < end && !isSpace(*p)) ++p;
+        if (p > start) out.emplace_back(start, static_cast<std::size_t>(p - start));
+    }
+    return out.size();
+}
+
+template <class T>
+inline bool parseNumber(std::string_view token, T& value) {
+    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+    const char* end = token.data() + token.size();
+    auto [ptr, ec] = std::from_chars(token.data(), end, value);
+    return ec == std::errc() && ptr == end && !token.empty();
+}
+
+// Like parseNumber, but NaN and Inf spelled out ("nan", "inf", "-inf") also parse, so the
+// loader can count and skip such particles instead of failing the whole file.
+inline bool parseReal(std::string_view token, float& value) {
+    if (parseNumber(token, value)) return true;
+    double d = 0;
+    if (parseNumber(token, d)) {  // out of float range: becomes +-Inf and gets skipped
+        value = static_cast<float>(d);
+        return true;
+    }
+    return false;
+}
+
+// Walks lines of a mapped text; line numbers start at 1.
+class LineCursor {
+public:
+    LineCursor(std::string_view text, std::string source, std::size_t offset = 0, std::uint64_t firstLine = 1)
+        : text_(text), pos_(offset), line_(firstLine - 1), source_(std::move(source)) {}
+
+    bool atEnd() const { return pos_ >= text_.size(); }
+    std::size_t offset() const { return pos_; }
+    std::uint64_t lineNumber() const { return line_; }  // number of the line last returned
+    const std::string& source() const { return source_; }
+
+    // The next line without its terminator (and without a trailing '\r').
+    std::string_view next() {
+        const char* begin = text_.data() + pos_;
+        const std::size_t remaining = text_.size() - pos_;
+        const void* nl = std::memchr(begin, '\n', remaining);
+        std::size_t length = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - begin) : remaining;
+        pos_ += nl ? length + 1 : length;
+        ++line_;
+        if (length > 0 && begin[length - 1] == '\r') --length;
+        return {begin, length};
+    }
+
+    // Like next(), but a missing line is an error that names `what` was expected.
+    std::string_view expect(std::string_view what) {
+        if (atEnd()) fail("file ends where " + std::string(what) + " was expected", line_ + 1);
+        return next();
+    }
+
+    // Skips `count` lines; false when the text ends first.
+    bool skip(std::uint64_t count) {
+        for (std::uint64_t i = 0; i < count; ++i) {
+            if (atEnd()) return false;
+            const void* nl = std::memchr(text_.data() + pos_, '\n', text_.size() - pos_);
+            pos_ = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - text_.data()) + 1 : text_.size();
+            ++line_;
+        }
+        return true;
+    }
+
+    [[noreturn]] void fail(const std::string& reason) const { fail(reason, line_); }
+    [[noreturn]] void fail(const std::string& reason, std::uint64_t line) const {
+        throw DataError(source_, DataError::line(line), reason);
+    }
+
+private:
+    std::string_view text_;
+    std::size_t pos_;
+    std::uint64_t line_;
+    std::string source_;
+};
+
+// Reports progress every ~1% of a large input.
+class ProgressTicker {
+public:
+    template <class Fn>
+    ProgressTicker(const Fn& fn, std::uint64_t total, std::uint64_t threshold) : total_(total) {
+        if (fn && total >= threshold) fn_ = fn;
+        step_ = total / 100 + 1;
+    }
+    void update(std::uint64_t done) {
+        if (fn_ && done >= next_) {
+            fn_(done, total_);
+            next_ = done + step_;
+        }
+    }
+    void finish() {
+        if (fn_) fn_(total_, total_);
+    }
+
+private:
+    std::function<void(std::uint64_t, std::uint64_t)> fn_;
+    std::uint64_t total_ = 0, step_ = 1, next_ = 0;
+};
+
+} // namespace glyphcast::text

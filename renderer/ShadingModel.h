@@ -1,0 +1,39 @@
+#pragma once
+
+// The one shading model of glyphcast, shared by the GL shaders (injected as #defines) and the
+// CPU reference: Blinn-Phong with a white headlight at the eye, so L = V = H and the terms
+// depend only on n.v. Colours are used as stored (no gamma step), so images compare directly.
+
+#include <string>
+
+namespace glyphcast::shading {
+
+inline constexpr float kAmbient = 0.25f;
+inline constexpr float kDiffuse = 0.75f;
+inline constexpr float kSpecular = 0.30f;
+inline constexpr float kShininess = 40.0f;
+
+// Glyphs whose projected diameter is below this many pixels are drawn as one flat splat: the
+// pixel holding the projected centre, at the sphere's nearest depth, with the mean shading of
+// the sphere's disc (splatShade).
+inline constexpr float kDefaultSplatThresholdPx = 1.0f;
+
+// shade() of the shaders: colour of a surface point with normal.view = nDotV, per channel.
+inline float shade(float base, float nDotV) {
+    const float d = nDotV > 0.0f ? nDotV : 0.0f;
+    float spec = 1.0f;
+    for (int i = 0; i < static_cast<int>(kShininess); ++i) spec *= d;  // kShininess is integral
+    return base * (kAmbient + kDiffuse * d) + kSpecular * spec;
+}
+
+// shadeSplat() of the shaders: the disc-area mean of shade() over a distant sphere.
+inline float shadeSplat(float base) {
+    return base * (kAmbient + kDiffuse * (2.0f / 3.0f)) + kSpecular * 2.0f / (kShininess + 2.0f);
+}
+
+inline std::string glslDefines() {
+    return "#define K_AMBIENT " + std::to_string(kAmbient) + "\n#define K_DIFFUSE " + std::to_string(kDiffuse) +
+           "\n#define K_SPECULAR " + std::to_string(kSpecular) + "\n#define K_SHININESS " + std::to_string(kShininess) + "\n";
+}
+
+} // namespace glyphcast::shading

@@ -1,0 +1,26 @@
+#pragma once
+
+#include "protocol/Camera.h"
+
+#include <glm/mat3x3.hpp>
+#include <glm/vec2.hpp>
+#include <glm/vec3.hpp>
+
+namespace glyphcast {
+
+// Everything the glyph shaders need to know about the view, in the precision they use it.
+// Pure math, no GL: tests and the CPU reference use it too.
+struct ViewParams {
+    glm::vec3 eyeHigh{0.0f};   // float(eye)
+    glm::vec3 eyeLow{0.0f};    // float(eye - double(eyeHigh)): the rounding error of eyeHigh
+    glm::mat3 viewRotation{1.0f};
+    glm::vec2 projScale{1.0f};  // (1 / (aspect tan(fov/2)), 1 / tan(fov/2))
+    glm::ivec2 viewport{1, 1};
+    float nearPlane = 1e-3f;
+    float farPlane = 1.0f;      // only reported: the depth buffer is reversed and infinite
+};
+
+// Precondition: validateCamera(camera) is nullopt, width and height > 0.
+ViewParams makeViewParams(const Camera& camera, const ClipRange& clip, int width, int height);
+
+} // namespace glyphcast

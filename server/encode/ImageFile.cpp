@@ -1,0 +1,69 @@
+#include "server/encode/ImageFile.h"
+
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cctype>
+#include <limits>
+
+namespace glyphcast {
+
+std::optional<ImageFormat> imageFormatForPath(std::string_view path) {
+    const std::size_t dot = path.find_last_of('.');
+    if (dot == std::string_view::npos) return std::nullopt;
+    std::string ext(path.substr(dot + 1));
+    for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (ext == "png") return ImageFormat::Png;
+    if (ext == "jpg" || ext == "jpeg") return ImageFormat::Jpeg;
+    if (ext == "exr") return ImageFormat::Exr;
+    return std::nullopt;
+}
+
+void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options) {
+    const auto format = imageFormatForPath(path);
+    if (!format) throw ImageWriteError(path + ": unknown image format (use .png, .jpg or .exr)");
+    auto out = OIIO::ImageOutput::create(path);
+    if (!out) throw ImageWriteError(path + ": " + OIIO::geterror());
+    bool ok = false;
+    if (*format == ImageFormat::Exr) {
+        const bool withDepth = !image.viewDepth.empty();
+        const int channels = withDepth ? 5 : 4;
+        OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
+        spec.channelnames = {"R", "G", "B", "A"};
+        if (withDepth) {
+            spec.channelnames.push_back("Z");
+            spec.z_channel = 4;
+        }
+        std::vector<float> pixels(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * static_cast<std::size_t>(channels));
+        for (std::size_t i = 0, n = pixels.size() / static_cast<std::size_t>(channels); i < n; ++i) {
+            for (std::size_t c = 0; c < 4; ++c) pixels[i * static_cast<std::size_t>(channels) + c] = image.rgba[4 * i + c] / 255.0f;
+            if (withDepth) pixels[i * 5 + 4] = image.viewDepth[i];
+        }
+        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+    } else {
+        OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
+        if (*format == ImageFormat::Jpeg) spec.attribute("Compression", "jpeg:" + std::to_string(std::clamp(options.jpegQuality, 1, 100)));
+        else spec.attribute("png:compressionLevel", std::clamp(options.pngCompression, 0, 9));
+        // Three channels read out of RGBA pixels: a 4-byte x stride skips alpha.
+        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
+    }
+    ok = out->close() && ok;
+    if (!ok) throw ImageWriteError(path + ": " + out->geterror());
+}
+
+Image readImageFile(const std::string& path) {
+    auto in = OIIO::ImageInput::open(path);
+    if (!in) throw ImageWriteError(path + ": " + OIIO::geterror());
+    const OIIO::ImageSpec& spec = in->spec();
+    Image image;
+    image.width = spec.width;
+    image.height = spec.height;
+    image.rgba.assign(static_cast<std::size_t>(spec.width) * static_cast<std::size_t>(spec.height) * 4, 255);
+    const int channels = std::min(spec.nchannels, 4);
+    const bool ok = in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
+    in->close();
+    if (!ok) throw ImageWriteError(path + ": " + in->geterror());
+    return image;
+}
+
+} // namespace glyphcast

@@ -1,0 +1,34 @@
+#pragma once
+
+#include "renderer/Image.h"
+
+#include <optional>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+namespace glyphcast {
+
+enum class ImageFormat { Png, Jpeg, Exr };
+
+// By extension: .png, .jpg/.jpeg, .exr (case-insensitive); nullopt for anything else.
+std::optional<ImageFormat> imageFormatForPath(std::string_view path);
+
+class ImageWriteError : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+
+struct ImageWriteOptions {
+    int jpegQuality = 92;
+    int pngCompression = 6;  // zlib level; OIIO ignores "Compression" for PNG (platform.md)
+};
+
+// Writes `image` through OpenImageIO: PNG and JPEG as 8-bit RGB; EXR as float RGBA plus a Z
+// channel holding the view distance when the image has depth. Throws ImageWriteError.
+void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options = {});
+
+// Reads an image file back as RGBA8 (tests and tools). Throws ImageWriteError.
+Image readImageFile(const std::string& path);
+
+} // namespace glyphcast

@@ -1,0 +1,225 @@
+// glyphcast-render: one still of a data set, offline. See --help.
+
+#include "protocol/CameraJson.h"
+#include "renderer/ShadingModel.h"
+#include "renderer/ViewParams.h"
+#include "renderer/data/ParticleSource.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/GlError.h"
+#include "renderer/gl/GpuParticles.h"
+#include "renderer/gl/RenderTarget.h"
+#include "renderer/gl/SphereRenderer.h"
+#include "server/encode/ImageFile.h"
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace glyphcast;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kUsage = R"(usage: glyphcast-render --data SPEC --out FILE [options]
+
+Renders one still of a particle data set as ray-cast spheres, headless (EGL).
+
+  --data SPEC          a file (MMPLD, LAMMPS dump, XYZ/extended XYZ, GRO, PDB; recognised by
+                       content) or synthetic:crack | synthetic:ablation | synthetic:random,
+                       with parameters after '?': n=, seed=, aspect= (synthetic);
+                       frame=, radius=, colour=, format= (files)
+  --out FILE           .png, .jpg or .exr (EXR adds a Z channel of view distances)
+  --size WxH           image size in pixels (default 1024x1024)
+  --view NAME          front | back | top | side | iso (default front)
+  --camera JSON|@FILE  {"eye":[x,y,z],"target":[x,y,z],"up":[x,y,z],"fov":deg} instead of --view
+  --fov DEG            vertical field of view for --view (default 30)
+  --frame N            timestep / frame index (default 0)
+  --colour-by NAME     colour by a scalar column with viridis (see the loader's columns)
+  --radius R           one radius for every particle type
+  --splat-threshold PX glyphs smaller than this many pixels are drawn as one-pixel splats (1)
+  --background R,G,B   background colour in 0..1 (default 0.08,0.09,0.11)
+  --quality Q          JPEG quality 1..100 (default 92)
+  --egl-device N       EGL device index (default: the first hardware device, else software)
+  --list-devices       print the EGL devices and exit
+)";
+
+[[noreturn]] void usageError(const std::string& message) {
+    std::fprintf(stderr, "glyphcast-render: %s\n(see --help)\n", message.c_str());
+    std::exit(2);
+}
+
+double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+bool parseSize(const std::string& s, int& w, int& h) {
+    const std::size_t x = s.find('x');
+    if (x == std::string::npos) return false;
+    try {
+        std::size_t used = 0;
+        w = std::stoi(s.substr(0, x), &used);
+        if (used != x) return false;
+        h = std::stoi(s.substr(x + 1), &used);
+        if (used != s.size() - x - 1) return false;
+    } catch (const std::exception&) {
+        return false;
+    }
+    return w > 0 && h > 0 && w <= 16384 && h <= 16384;
+}
+
+double parseNumberArg(const std::string& flag, const std::string& value) {
+    try {
+        std::size_t used = 0;
+        const double v = std::stod(value, &used);
+        if (used == value.size() && std::isfinite(v)) return v;
+    } catch (const std::exception&) {
+    }
+    usageError(flag + " needs a number, got \"" + value + "\"");
+}
+
+std::string readTextFile(const std::string& path) {
+    std::ifstream in(path);
+    if (!in) usageError("cannot read " + path);
+    std::stringstream ss;
+    ss << in.rdbuf();
+    return ss.str();
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::string dataSpec, outPath, cameraArg, viewArg = "front", colourBy;
+    int width = 1024, height = 1024, quality = 92, device = -1;
+    std::size_t frame = 0;
+    double fov = 30.0, splat = shading::kDefaultSplatThresholdPx;
+    std::optional<float> radius;
+    glm::vec4 background(0.08f, 0.09f, 0.11f, 1.0f);
+
+    std::vector<std::string> args(argv + 1, argv + argc);
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&]() -> const std::string& {
+            if (i + 1 >= args.size()) usageError(a + " needs a value");
+            return args[++i];
+        };
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return 0;
+        } else if (a == "--list-devices") {
+            std::fputs(EglContext::describeDevices().c_str(), stdout);
+            return 0;
+        } else if (a == "--data") dataSpec = value();
+        else if (a == "--out") outPath = value();
+        else if (a == "--size") {
+            if (!parseSize(value(), width, height)) usageError("--size needs WxH with 1..16384 pixels each, got \"" + args[i] + "\"");
+        } else if (a == "--view") viewArg = value();
+        else if (a == "--camera") cameraArg = value();
+        else if (a == "--fov") fov = parseNumberArg(a, value());
+        else if (a == "--frame") frame = static_cast<std::size_t>(std::max(0.0, parseNumberArg(a, value())));
+        else if (a == "--colour-by" || a == "--color-by") colourBy = value();
+        else if (a == "--radius") radius = static_cast<float>(parseNumberArg(a, value()));
+        else if (a == "--splat-threshold") splat = parseNumberArg(a, value());
+        else if (a == "--quality") quality = static_cast<int>(parseNumberArg(a, value()));
+        else if (a == "--egl-device") device = static_cast<int>(parseNumberArg(a, value()));
+        else if (a == "--background") {
+            const std::string& v = value();
+            if (std::sscanf(v.c_str(), "%f,%f,%f", &background.r, &background.g, &background.b) != 3) usageError("--background needs R,G,B");
+        } else usageError("unknown option " + a);
+    }
+    if (dataSpec.empty()) usageError("--data is required");
+    if (outPath.empty()) usageError("--out is required");
+    if (!imageFormatForPath(outPath)) usageError("--out must end in .png, .jpg or .exr");
+    if (radius && !(*radius > 0)) usageError("--radius must be positive");
+
+    // Load.
+    auto t0 = Clock::now();
+    auto opened = openSource(dataSpec);
+    if (auto* err = std::get_if<DataError>(&opened)) {
+        std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
+        return 1;
+    }
+    auto& source = *std::get<std::unique_ptr<ParticleSource>>(opened);
+    const DataSpec spec = parseDataSpec(dataSpec);
+    LoadOptions options;
+    options.colourBy = colourBy;
+    options.radius = radius;
+    if (auto it = spec.params.find("frame"); it != spec.params.end()) frame = static_cast<std::size_t>(std::strtoull(it->second.c_str(), nullptr, 10));
+    if (auto it = spec.params.find("radius"); it != spec.params.end() && !radius) options.radius = std::strtof(it->second.c_str(), nullptr);
+    if (auto it = spec.params.find("colour"); it != spec.params.end() && colourBy.empty()) options.colourBy = it->second;
+    options.progress = [](std::uint64_t done, std::uint64_t total) {
+        std::fprintf(stderr, "\rloading %3.0f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total));
+        if (done == total) std::fputc('\n', stderr);
+    };
+    auto loaded = loadFrame(source, frame, options);
+    if (auto* err = std::get_if<DataError>(&loaded)) {
+        std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
+        return 1;
+    }
+    const ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+    const double loadMs = msSince(t0);
+    if (set.size() == 0) {
+        std::fprintf(stderr, "glyphcast-render: %s frame %zu holds no particles\n", source.name().c_str(), frame);
+        return 1;
+    }
+
+    // Camera.
+    const Box3 bounds = set.sphereBounds();
+    Camera camera;
+    if (!cameraArg.empty()) {
+        const std::string text = cameraArg[0] == '@' ? readTextFile(cameraArg.substr(1)) : cameraArg;
+        auto parsed = parseCameraJson(text);
+        if (auto* err = std::get_if<CameraParseError>(&parsed)) usageError("--camera: " + err->message);
+        camera = std::get<Camera>(parsed);
+    } else {
+        const auto view = parseViewName(viewArg);
+        if (!view) usageError("--view must be front, back, top, side or iso");
+        if (!(fov > 0 && fov < 180)) usageError("--fov must be inside (0, 180)");
+        camera = namedView(*view, bounds, static_cast<double>(width) / height, fov);
+    }
+    const ClipRange clip = fitClipRange(camera, bounds);
+
+    try {
+        t0 = Clock::now();
+        EglContext context(EglOptions{device, false});
+        const double contextMs = msSince(t0);
+        t0 = Clock::now();
+        GpuParticles gpu(set);
+        SphereRenderer renderer;
+        RenderTarget target(width, height);
+        glFinish();
+        const double uploadMs = msSince(t0);
+        GlyphSettings settings;
+        settings.splatThresholdPx = static_cast<float>(splat);
+        settings.colourByScalar = set.attribute.has_value();
+        const ViewParams view = makeViewParams(camera, clip, width, height);
+        const FrameStats stats = renderer.render(gpu, view, settings, target, background);
+        t0 = Clock::now();
+        const Image image = target.read(imageFormatForPath(outPath) == ImageFormat::Exr ? view.nearPlane : 0.0f);
+        const double readMs = msSince(t0);
+        t0 = Clock::now();
+        ImageWriteOptions writeOptions;
+        writeOptions.jpegQuality = quality;
+        writeImageFile(outPath, image, writeOptions);
+        const double writeMs = msSince(t0);
+
+        std::printf("data      %s (%s, frame %zu of %zu)\n", source.name().c_str(), source.format().c_str(), frame, source.frameCount());
+        std::printf("particles %zu in %zu type%s; %.2f B/particle on the host, %.2f on the GPU", set.size(), set.types.size(),
+                    set.types.size() == 1 ? "" : "s", set.bytesPerParticle(), static_cast<double>(gpu.gpuBytes()) / static_cast<double>(set.size()));
+        if (set.skippedNonFinite) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(set.skippedNonFinite));
+        std::printf("\ncamera    %s\n", cameraToJson(camera).c_str());
+        std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());
+        std::printf("drew      %zu glyphs at %dx%d\n", stats.glyphsSubmitted, width, height);
+        std::printf("time      load %.1f ms, context %.1f ms, upload %.1f ms, render %.1f ms (GPU %.1f ms), readback %.1f ms, write %.1f ms\n",
+                    loadMs, contextMs, uploadMs, stats.wallMs, stats.gpuMs, readMs, writeMs);
+        std::printf("wrote     %s\n", outPath.c_str());
+    } catch (const GlError& e) {
+        std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
+        return 1;
+    } catch (const ImageWriteError& e) {
+        std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
+        return 1;
+    }
+    return 0;
+}

@@ -63,3 +63,13 @@ add_library(glyphcast_renderer STATIC
 )
 target_link_libraries(glyphcast_renderer PUBLIC glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)
 glyphcast_warnings(glyphcast_renderer)
+
+# renderer/reference: a double-precision CPU ray caster with the same camera and shading, the
+# yardstick for the GL images. No GL.
+add_library(glyphcast_reference STATIC
+  reference/CpuRaycaster.h
+  reference/CpuRaycaster.cpp
+  reference/RaySphere.h
+)
+target_link_libraries(glyphcast_reference PUBLIC glyphcast_data glyphcast_protocol glm::glm)
+glyphcast_warnings(glyphcast_reference)

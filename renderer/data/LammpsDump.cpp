@@ -112,10 +112,14 @@ public:
         std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string> elementNames;
         std::uint32_t maxType = 0;
+        // Per-type radius sums: a type's radius is the mean of its atoms' radii, used when the
+        // scene does not hold per-particle radii.
+        std::array<double, 256> radiusSum{};
+        std::array<std::uint64_t, 256> radiusCount{};
         std::vector<std::string_view> tok;
         const std::size_t needed = b.columns.size();
         const glm::dvec3 len = b.box.hi - b.box.lo;
-        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
 
         for (std::uint64_t a = 0; a < b.atoms; ++a) {
             const std::string_view line = cur.expect("an atom line");
@@ -159,6 +163,9 @@ public:
                 set.typeIds.push_back(static_cast<std::uint8_t>(t - 1));
             }
             set.positions.push_back(pf);
+            const std::size_t typeIndex = set.typeIds.empty() ? 0 : set.typeIds.back();
+            radiusSum[typeIndex] += radius;
+            ++radiusCount[typeIndex];
             if (keepRadius) set.radii.push_back(radius);
             if (attributeColumn >= 0) {
                 float s = 0;
@@ -184,16 +191,9 @@ public:
                 set.types.push_back(ParticleType{"type " + std::to_string(t + 1), defaultRadius, categoricalColour(t)});
         }
         if (set.types.empty()) set.types.push_back(ParticleType{"type 1", defaultRadius, categoricalColour(0)});
-        if ((m.radius >= 0 || m.diameter >= 0) && !set.positions.empty()) {
-            // With per-particle radii in the file, the type radius (used when they are dropped)
-            // is the mean of that type's radii.
-            std::vector<double> sum(set.types.size(), 0.0);
-            std::vector<std::uint64_t> n(set.types.size(), 0);
-            if (keepRadius)
-                for (std::size_t i = 0; i < set.size(); ++i) sum[set.typeOf(i)] += set.radii[i], ++n[set.typeOf(i)];
+        if (m.radius >= 0 || m.diameter >= 0)
             for (std::size_t t = 0; t < set.types.size(); ++t)
-                if (n[t]) set.types[t].radius = static_cast<float>(sum[t] / static_cast<double>(n[t]));
-        }
+                if (radiusCount[t]) set.types[t].radius = static_cast<float>(radiusSum[t] / static_cast<double>(radiusCount[t]));
         if (options.radius)
             for (ParticleType& t : set.types) t.radius = *options.radius;
         set.compactTypes();
@@ -250,10 +250,11 @@ private:
                 text::split(item.substr(5), tok);
                 for (std::string_view t : tok) b.columns.emplace_back(t);
                 if (b.columns.empty()) cur.fail("ITEM: ATOMS names no columns");
-                // Each atom line needs at least two bytes a column ("1 1 0 0 0\n"): a count the
+                // Each atom line needs at least two bytes a column ("1 1 0 0 0\n", the last
+                // newline optional): a count the
                 // rest of the file cannot hold is a lie, caught before anything is allocated.
                 const std::uint64_t remaining = file_.size() - cur.offset();
-                if (b.atoms > remaining / (2 * b.columns.size()))
+                if (b.atoms > (remaining + 1) / (2 * b.columns.size()))
                     cur.fail("NUMBER OF ATOMS is " + std::to_string(b.atoms) + " but the rest of the file (" + std::to_string(remaining) +
                              " bytes) cannot hold that many lines of " + std::to_string(b.columns.size()) + " columns");
                 b.dataOffset = cur.offset();

@@ -206,7 +206,7 @@ private:
             set.attribute = ParticleAttribute{"intensity", {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
             set.attribute->values.reserve(total);
         }
-        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
 
         for (std::size_t li = 0; li < lists.size(); ++li) {
             const ListLayout& l = lists[li];

@@ -6,6 +6,8 @@
 #include "renderer/data/TextFormats.h"
 #include "renderer/data/TextScan.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <new>
@@ -56,6 +58,15 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
         static constexpr std::string_view known[] = {"n", "seed", "aspect", "format", "frame", "radius", "colour", "color"};
         if (std::find(std::begin(known), std::end(known), key) == std::end(known))
             throw DataError(spec.location, "", "unknown parameter \"" + key + "\" (known: n, seed, aspect, format, frame, radius, colour)");
+    }
+    if (auto it = spec.params.find("radius"); it != spec.params.end()) {
+        float r = 0;
+        if (!text::parseNumber(std::string_view(it->second), r) || !(r > 0) || !std::isfinite(r))
+            throw DataError(spec.location, "", "radius=" + it->second + " is not a positive number");
+    }
+    if (auto it = spec.params.find("frame"); it != spec.params.end()) {
+        std::uint64_t f = 0;
+        if (!text::parseNumber(std::string_view(it->second), f)) throw DataError(spec.location, "", "frame=" + it->second + " is not a frame index");
     }
     if (spec.location.rfind("synthetic:", 0) == 0) {
         SyntheticParams p;
@@ -138,6 +149,19 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     if (ext == "gro") return "gro";
     if (ext == "pdb" || ext == "ent") return "pdb";
     return {};
+}
+
+void applySpecParams(const DataSpec& spec, LoadOptions& options, std::size_t& frame) {
+    if (auto it = spec.params.find("radius"); it != spec.params.end() && !options.radius) {
+        float r = 0;
+        if (text::parseNumber(std::string_view(it->second), r)) options.radius = r;
+    }
+    for (const char* key : {"colour", "color"})
+        if (auto it = spec.params.find(key); it != spec.params.end() && options.colourBy.empty()) options.colourBy = it->second;
+    if (auto it = spec.params.find("frame"); it != spec.params.end() && frame == 0) {
+        std::uint64_t f = 0;
+        if (text::parseNumber(std::string_view(it->second), f)) frame = static_cast<std::size_t>(f);
+    }
 }
 
 DataResult<std::unique_ptr<ParticleSource>> openSource(std::string_view spec) noexcept {

@@ -26,6 +26,7 @@ struct LoadOptions {
     bool perParticleColour = true;   // keep per-particle colours when the source has them
     std::optional<float> radius;     // replaces every type's radius (and drops per-particle radii)
     ProgressFn progress;
+    std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
 };
 
 // A data set of one or more frames (timesteps). Implementations index their input once when
@@ -58,9 +59,12 @@ using DataResult = std::variant<T, DataError>;
 // extension; `format=NAME` forces a reader. Never throws: errors come back as DataError values.
 DataResult<std::unique_ptr<ParticleSource>> openSource(std::string_view spec) noexcept;
 
-// Loads one frame, applying the spec's radius= and colour= parameters to `options` when given
-// there. Never throws.
+// Loads one frame. Never throws.
 DataResult<ParticleSet> loadFrame(ParticleSource& source, std::size_t frame, const LoadOptions& options) noexcept;
+
+// The spec's frame=, radius= and colour= parameters (checked by openSource) applied where
+// `options` and `frame` do not already say otherwise (explicit settings win).
+void applySpecParams(const DataSpec& spec, LoadOptions& options, std::size_t& frame);
 
 // The recognised formats of a file's first bytes and name, in the order they were tried; empty
 // when nothing matches.

@@ -143,7 +143,7 @@ public:
             std::uint64_t n = 0;
             if (!text::parseNumber(countLine, n)) cur.fail("expected the atom count of a frame, found \"" + std::string(countLine.substr(0, 40)) + "\"");
             const std::uint64_t remaining = file_.size() - cur.offset();
-            if (n > remaining / 8)  // "H 0 0 0\n" is the shortest atom line
+            if (n > (remaining + 1) / 8)  // "H 0 0 0\n" is the shortest atom line
                 cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
             cur.expect("the comment line");
             if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
@@ -190,7 +190,7 @@ public:
         if (attribute >= 0) set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
         ElementTyper typer(1.0f, cur);
         std::vector<std::string_view> tok;
-        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
         for (std::uint64_t a = 0; a < f.atoms; ++a) {
             const std::size_t n = text::split(cur.next(), tok);
             if (n < tokens) cur.fail("expected " + std::to_string(tokens) + " columns, found " + std::to_string(n));
@@ -255,7 +255,7 @@ public:
             std::uint64_t n = 0;
             if (!text::parseNumber(text::trim(cur.expect("the atom count")), n)) cur.fail("the second line of a frame must be the atom count");
             const std::uint64_t remaining = file_.size() - cur.offset();
-            if (n > remaining / 45)  // fixed columns: at least 44 characters and a newline
+            if (n > (remaining + 1) / 45)  // fixed columns: at least 44 characters and a newline
                 cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
             if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
             cur.expect("the box line");
@@ -280,7 +280,7 @@ public:
         set.typeIds.reserve(f.atoms);
         ElementTyper typer(0.1f, cur);  // nm
         std::size_t width = 0;
-        text::ProgressTicker ticker(options.progress, file_.size(), kProgressThresholdBytes);
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
         for (std::uint64_t a = 0; a < f.atoms; ++a) {
             const std::string_view line = cur.next();
             if (width == 0) {

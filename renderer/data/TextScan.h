@@ -7,6 +7,7 @@
 
 #include <charconv>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <functional>
 #include <string>
@@ -46,16 +47,24 @@ inline bool parseNumber(std::string_view token, T& value) {
     return ec == std::errc() && ptr == end && !token.empty();
 }
 
-// Like parseNumber, but NaN and Inf spelled out ("nan", "inf", "-inf") also parse, so the
-// loader can count and skip such particles instead of failing the whole file.
+// Like parseNumber, but NaN and Inf spelled out ("nan", "inf", "-inf") and numbers beyond
+// float range ("1e999" becomes Inf, "1e-999" zero) also parse, so the loader can count and
+// skip such particles instead of failing the whole file.
 inline bool parseReal(std::string_view token, float& value) {
-    if (parseNumber(token, value)) return true;
-    double d = 0;
-    if (parseNumber(token, d)) {  // out of float range: becomes +-Inf and gets skipped
-        value = static_cast<float>(d);
-        return true;
-    }
-    return false;
+    if (!token.empty() && token.front() == '+') token.remove_prefix(1);
+    if (token.empty()) return false;
+    const char* end = token.data() + token.size();
+    auto [ptr, ec] = std::from_chars(token.data(), end, value);
+    if (ptr != end) return false;
+    if (ec == std::errc()) return true;
+    if (ec != std::errc::result_out_of_range) return false;
+    // Out of range: strtod (on a bounded copy) gives +-HUGE_VAL or 0 with the right sign.
+    if (token.size() > 64) return false;
+    char buffer[65];
+    std::memcpy(buffer, token.data(), token.size());
+    buffer[token.size()] = '\0';
+    value = static_cast<float>(std::strtod(buffer, nullptr));
+    return true;
 }
 
 // Walks lines of a mapped text; line numbers start at 1.

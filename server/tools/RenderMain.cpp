@@ -141,13 +141,10 @@ int main(int argc, char** argv) {
         return 1;
     }
     auto& source = *std::get<std::unique_ptr<ParticleSource>>(opened);
-    const DataSpec spec = parseDataSpec(dataSpec);
     LoadOptions options;
     options.colourBy = colourBy;
     options.radius = radius;
-    if (auto it = spec.params.find("frame"); it != spec.params.end()) frame = static_cast<std::size_t>(std::strtoull(it->second.c_str(), nullptr, 10));
-    if (auto it = spec.params.find("radius"); it != spec.params.end() && !radius) options.radius = std::strtof(it->second.c_str(), nullptr);
-    if (auto it = spec.params.find("colour"); it != spec.params.end() && colourBy.empty()) options.colourBy = it->second;
+    applySpecParams(parseDataSpec(dataSpec), options, frame);
     options.progress = [](std::uint64_t done, std::uint64_t total) {
         std::fprintf(stderr, "\rloading %3.0f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total));
         if (done == total) std::fputc('\n', stderr);

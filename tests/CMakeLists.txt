@@ -1,0 +1,53 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# Test helpers: temp dirs, image comparison with actual/expected/diff images on failure.
+add_library(glyphcast_test_support STATIC support/TestSupport.h support/TestSupport.cpp)
+target_link_libraries(glyphcast_test_support PUBLIC glyphcast_encode GTest::gtest)
+glyphcast_warnings(glyphcast_test_support)
+
+function(glyphcast_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE glyphcast_test_support GTest::gtest_main)
+  glyphcast_warnings(${name})
+  # Discovery runs at test time so a build without a working EGL still configures.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+                       PROPERTIES ENVIRONMENT "GLYPHCAST_TEST_OUTPUT=${CMAKE_BINARY_DIR}/test-output")
+endfunction()
+
+# GL-free: protocol and data.
+glyphcast_test(protocol_tests protocol/CameraTest.cpp)
+target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
+
+glyphcast_test(data_tests
+  renderer/LammpsTest.cpp
+  renderer/LoaderTestUtil.h
+  renderer/MmpldTest.cpp
+  renderer/RaySphereTest.cpp
+  renderer/SyntheticTest.cpp
+  renderer/TextFormatsTest.cpp
+)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference)
+
+# GL: need an EGL context (llvmpipe is enough).
+glyphcast_test(gl_tests renderer/SphereGLTest.cpp)
+target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
+
+glyphcast_test(cli_tests server/RenderCliTest.cpp)
+target_link_libraries(cli_tests PRIVATE glyphcast_data)
+target_compile_definitions(cli_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>")
+add_dependencies(cli_tests glyphcast-render)
+
+# Every shader file through glslang, as MegaMol's CI does, when glslangValidator is installed.
+find_program(GLSLANG_VALIDATOR glslangValidator)
+if(GLSLANG_VALIDATOR)
+  add_test(NAME shaders.glslang
+           COMMAND ${CMAKE_COMMAND} -DVALIDATOR=${GLSLANG_VALIDATOR} -DSHADER_DIR=${PROJECT_SOURCE_DIR}/renderer/shaders
+                   -DWORK_DIR=${CMAKE_BINARY_DIR}/glslang -P ${PROJECT_SOURCE_DIR}/tests/CheckShaders.cmake)
+endif()
+
+# Benchmarks: built with the tests, never run by ctest (speed targets are measured, not asserted).
+find_package(benchmark REQUIRED)
+add_executable(glyphcast-bench-data benchmarks/DataBench.cpp)
+target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark)
+glyphcast_warnings(glyphcast-bench-data)

@@ -1,0 +1,117 @@
+// Loader and generator throughput (issue 2's targets: LAMMPS text >= 50 MB/s, synthetic
+// >= 10M particles/s, MMPLD mapped and copied once). Run:
+//   build/tests/glyphcast-bench-data --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+// Inputs are generated once into $TMPDIR and removed at exit.
+
+#include "renderer/data/Mmpld.h"
+#include "renderer/data/ParticleSource.h"
+#include "renderer/data/Synthetic.h"
+
+#include <benchmark/benchmark.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+namespace glyphcast {
+namespace {
+
+namespace fs = std::filesystem;
+
+const fs::path& workDir() {
+    static const fs::path dir = [] {
+        fs::path d = fs::temp_directory_path() / ("glyphcast-bench-" + std::to_string(::getpid()));
+        fs::create_directories(d);
+        return d;
+    }();
+    return dir;
+}
+
+struct Cleanup {
+    ~Cleanup() {
+        std::error_code ec;
+        fs::remove_all(workDir(), ec);
+    }
+} cleanup;
+
+// A LAMMPS "dump custom" of `n` atoms as LAMMPS writes them (%g-style, 6 significant digits).
+const std::string& lammpsFile(std::size_t n) {
+    static std::string path;
+    if (!path.empty()) return path;
+    const ParticleSet s = generateSynthetic({"crack", n, 1, 2.0});
+    path = (workDir() / "crack.lammpstrj").string();
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    const Box3 b = s.centreBounds();
+    std::fprintf(f, "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS pp pp pp\n%g %g\n%g %g\n%g %g\nITEM: ATOMS id type x y z c_pe\n", s.size(),
+                 b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z);
+    for (std::size_t i = 0; i < s.size(); ++i)
+        std::fprintf(f, "%zu 1 %g %g %g %g\n", i + 1, s.positions[i].x, s.positions[i].y, s.positions[i].z, -3.36 + 0.001 * static_cast<double>(i % 1000));
+    std::fclose(f);
+    return path;
+}
+
+const std::string& xyzFile(std::size_t n) {
+    static std::string path;
+    if (!path.empty()) return path;
+    const ParticleSet s = generateSynthetic({"crack", n, 1, 2.0});
+    path = (workDir() / "crack.xyz").string();
+    std::FILE* f = std::fopen(path.c_str(), "w");
+    std::fprintf(f, "%zu\ncrack\n", s.size());
+    for (const glm::vec3& p : s.positions) std::fprintf(f, "Al %.5f %.5f %.5f\n", p.x, p.y, p.z);
+    std::fclose(f);
+    return path;
+}
+
+const std::string& mmpldFile(std::size_t n) {
+    static std::string path;
+    if (!path.empty()) return path;
+    path = (workDir() / "crack.mmpld").string();
+    mmpld::write(path, {mmpld::frameFromParticles(generateSynthetic({"crack", n, 1, 2.0}))});
+    return path;
+}
+
+void loadFile(benchmark::State& state, const std::string& path, const LoadOptions& options = {}) {
+    const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
+    std::size_t particles = 0;
+    for (auto _ : state) {
+        auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+        auto set = loadFrame(*src, 0, options);
+        particles = std::get<ParticleSet>(set).size();
+        benchmark::DoNotOptimize(particles);
+    }
+    state.SetBytesProcessed(state.iterations() * bytes);
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(particles));
+}
+
+void BM_LammpsText(benchmark::State& state) { loadFile(state, lammpsFile(2'000'000)); }
+void BM_LammpsTextWithAttribute(benchmark::State& state) {
+    LoadOptions o;
+    o.colourBy = "c_pe";
+    loadFile(state, lammpsFile(2'000'000), o);
+}
+void BM_XyzText(benchmark::State& state) { loadFile(state, xyzFile(2'000'000)); }
+void BM_Mmpld(benchmark::State& state) { loadFile(state, mmpldFile(10'000'000)); }
+
+void BM_Synthetic(benchmark::State& state, const char* kind) {
+    const auto n = static_cast<std::uint64_t>(state.range(0));
+    for (auto _ : state) {
+        ParticleSet s = generateSynthetic({kind, n, 1, 2.0});
+        benchmark::DoNotOptimize(s.positions.data());
+    }
+    state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
+}
+
+BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LammpsTextWithAttribute)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_XyzText)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Mmpld)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Synthetic, crack, "crack")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Synthetic, ablation, "ablation")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Synthetic, random, "random")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
+
+} // namespace
+} // namespace glyphcast
+
+BENCHMARK_MAIN();

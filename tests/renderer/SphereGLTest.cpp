@@ -1,0 +1,235 @@
+// GL tests: need an EGL context (Mesa llvmpipe is enough), no GPU.
+
+#include "renderer/ShadingModel.h"
+#include "renderer/ViewParams.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/GpuParticles.h"
+#include "renderer/gl/RenderTarget.h"
+#include "renderer/gl/ShaderProgram.h"
+#include "renderer/gl/SphereRenderer.h"
+#include "renderer/reference/CpuRaycaster.h"
+#include "renderer/reference/RaySphere.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+#include <random>
+
+namespace glyphcast {
+namespace {
+
+const glm::vec4 kBackground(0.08f, 0.09f, 0.11f, 1.0f);
+
+class SphereGL : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        context = std::make_unique<EglContext>();
+        renderer = std::make_unique<SphereRenderer>();
+    }
+    static void TearDownTestSuite() {
+        renderer.reset();
+        context.reset();
+    }
+
+    // Renders `set` on the GPU with the near plane glyphcast-render would use.
+    static Image render(const ParticleSet& set, const Camera& camera, int w, int h, float splat = 1.0f, double nearPlane = 0.0) {
+        GpuParticles gpu(set);
+        RenderTarget target(w, h);
+        ClipRange clip = fitClipRange(camera, set.sphereBounds());
+        if (nearPlane > 0) clip.nearPlane = nearPlane;
+        const ViewParams view = makeViewParams(camera, clip, w, h);
+        GlyphSettings settings;
+        settings.splatThresholdPx = splat;
+        settings.colourByScalar = set.attribute.has_value();
+        renderer->render(gpu, view, settings, target, kBackground);
+        return target.read(view.nearPlane);
+    }
+
+    static ReferenceImage reference(const ParticleSet& set, const Camera& camera, int w, int h, double splat = 1.0, double nearPlane = 0.0) {
+        ReferenceSettings s;
+        s.splatThresholdPx = splat;
+        s.background = glm::dvec3(kBackground);
+        s.nearPlane = nearPlane > 0 ? nearPlane : static_cast<float>(fitClipRange(camera, set.sphereBounds()).nearPlane);
+        return renderReference(set, camera, w, h, s);
+    }
+
+    static inline std::unique_ptr<EglContext> context;
+    static inline std::unique_ptr<SphereRenderer> renderer;
+};
+
+ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200, 120, 60, 255}) {
+    ParticleSet s;
+    s.positions = {centre};
+    s.types = {ParticleType{"s", radius, colour}};
+    return s;
+}
+
+Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
+    Camera c;
+    c.eye = eye;
+    c.target = target;
+    c.fovYDegrees = fov;
+    return c;
+}
+
+TEST_F(SphereGL, ContextIsOpenGL45) {
+    EXPECT_NE(context->version().find("4.5"), std::string::npos) << context->version();
+    EXPECT_FALSE(context->renderer().empty());
+}
+
+TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
+    const auto names = gl::embeddedShaderNames();
+    ASSERT_FALSE(names.empty());
+    EXPECT_NO_THROW(gl::buildProgram({"sphere.vert", "sphere.frag"}, shading::glslDefines()));
+}
+
+// One sphere against the analytic answer computed in double: every pixel whose coverage
+// differs lies on the silhouette (a neighbour within one pixel has the other coverage), and
+// the depth of every covered pixel is within 1e-5 of the exact one, relative.
+TEST_F(SphereGL, OneSphereSilhouetteAndDepthMatchTheAnalyticOnes) {
+    const int w = 256, h = 192;
+    for (const glm::vec3 centre : {glm::vec3(0, 0, 0), glm::vec3(1.4f, 0.9f, -0.5f), glm::vec3(-1.8f, -0.2f, 0.3f)}) {
+        SCOPED_TRACE(testing::Message() << "centre " << centre.x << "," << centre.y << "," << centre.z);
+        const ParticleSet set = oneSphere(centre, 0.8f);
+        const Camera cam = lookAt({0.2, 0.1, 6.0}, {0, 0, 0}, 40.0);
+        const Image img = render(set, cam, w, h);
+        const glm::dmat3 rot = viewRotation(cam);
+        const glm::dvec3 c = rot * (glm::dvec3(centre) - cam.eye);
+        const double tanHalf = std::tan(glm::radians(cam.fovYDegrees) / 2);
+        std::vector<int> analytic(static_cast<std::size_t>(w * h));
+        std::vector<double> exactDepth(analytic.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const double nx = ((x + 0.5) / w * 2 - 1) * tanHalf * w / h;
+                const double ny = ((h - 1 - y + 0.5) / h * 2 - 1) * tanHalf;
+                const glm::dvec3 d = glm::normalize(glm::dvec3(nx, ny, -1));
+                const auto hit = intersectSphere(-c, d, 0.8);
+                const std::size_t i = static_cast<std::size_t>(y * w + x);
+                analytic[i] = hit ? 1 : 0;
+                exactDepth[i] = hit ? hit->tNear * -d.z : 0.0;
+            }
+        int mismatches = 0, covered = 0;
+        double worstDepth = 0;
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t i = static_cast<std::size_t>(y * w + x);
+                const bool gpu = std::isfinite(img.viewDepth[i]);
+                if (gpu != (analytic[i] == 1)) {
+                    ++mismatches;
+                    bool nearEdge = false;
+                    for (int dy = -1; dy <= 1; ++dy)
+                        for (int dx = -1; dx <= 1; ++dx) {
+                            const int xx = x + dx, yy = y + dy;
+                            if (xx >= 0 && yy >= 0 && xx < w && yy < h && analytic[static_cast<std::size_t>(yy * w + xx)] != analytic[i]) nearEdge = true;
+                        }
+                    EXPECT_TRUE(nearEdge) << "pixel " << x << "," << y << " is off by more than one pixel from the silhouette";
+                }
+                if (gpu && analytic[i]) {
+                    ++covered;
+                    worstDepth = std::max(worstDepth, std::abs(img.viewDepth[i] - exactDepth[i]) / exactDepth[i]);
+                }
+            }
+        EXPECT_GT(covered, 1000);
+        EXPECT_LT(mismatches, covered / 50);
+        EXPECT_LT(worstDepth, 1e-5);
+    }
+}
+
+TEST_F(SphereGL, OverlappingSpheresOccludeInDepthOrder) {
+    ParticleSet s;
+    s.positions = {{0, 0, 0}, {0.9f, 0, -1.2f}, {-0.6f, 0.2f, 0.4f}};
+    s.types = {{"red", 1.0f, {220, 30, 30, 255}}, {"blue", 1.0f, {30, 30, 220, 255}}, {"green", 0.5f, {30, 220, 30, 255}}};
+    s.typeIds = {0, 1, 2};
+    const Camera cam = lookAt({0, 0, 8}, {0, 0, 0});
+    const int w = 200, h = 200;
+    const Image img = render(s, cam, w, h);
+    const ReferenceImage ref = reference(s, cam, w, h);
+    // Where the reference sees sphere k, the GPU pixel has sphere k's hue.
+    std::uint64_t checked = 0, wrong = 0;
+    for (std::size_t i = 0; i < ref.ids.size(); ++i) {
+        if (ref.ids[i] < 0) continue;
+        const std::uint8_t* p = &img.rgba[4 * i];
+        const int dominant = p[0] > p[1] && p[0] > p[2] ? 0 : p[2] > p[1] ? 1 : 2;
+        ++checked;
+        wrong += dominant != ref.ids[i] ? 1 : 0;
+    }
+    EXPECT_GT(checked, 5000u);
+    EXPECT_LE(wrong, checked / 200) << "pixels showing the wrong sphere";  // only along intersection curves
+    const test::ImageDiff d = test::compareImages(img, ref.image, 3, 40, "occlusion");
+    EXPECT_LE(d.differing, 40u);
+}
+
+// A small random scene of mixed sizes (ray cast and splatted glyphs, per-particle colours
+// and radii) matches the CPU reference: at most 0.5% of pixels may differ by more than 3/255
+// in a channel (silhouettes, where float and double disagree on a pixel centre).
+TEST_F(SphereGL, SmallSceneMatchesTheCpuReference) {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<float> u(-10.0f, 10.0f), r(0.05f, 1.2f);
+    ParticleSet s;
+    for (int i = 0; i < 400; ++i) {
+        s.positions.emplace_back(u(rng), u(rng), u(rng));
+        s.radii.push_back(i % 10 == 0 ? 0.02f : r(rng));  // every tenth one is a splat
+        s.colours.emplace_back(static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), 255);
+    }
+    const int w = 320, h = 240;
+    for (ViewName v : {ViewName::Front, ViewName::Iso}) {
+        const Camera cam = namedView(v, s.sphereBounds(), double(w) / h);
+        const Image img = render(s, cam, w, h);
+        const ReferenceImage ref = reference(s, cam, w, h);
+        const test::ImageDiff d = test::compareImages(img, ref.image, 3, w * h / 200, std::string("scene-") + std::string(viewNameString(v)));
+        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << viewNameString(v) << ": largest difference " << d.largest;
+        EXPECT_GT(test::coveredPixels(img, reference(ParticleSet{}, cam, w, h).image), static_cast<std::uint64_t>(w * h / 10));
+    }
+}
+
+TEST_F(SphereGL, SubPixelGlyphsBecomeOneFlatSplatEach) {
+    ParticleSet s;
+    for (int i = 0; i < 50; ++i) s.positions.emplace_back(static_cast<float>(i % 10) * 10.0f, static_cast<float>(i / 10) * 10.0f, 0.0f);
+    s.types = {{"dust", 0.01f, {100, 150, 200, 255}}};
+    const Camera cam = lookAt({45, 20, 300}, {45, 20, 0});
+    const Image img = render(s, cam, 256, 256);
+    const ReferenceImage ref = reference(s, cam, 256, 256);
+    EXPECT_EQ(test::coveredPixels(img, reference(ParticleSet{}, cam, 256, 256).image), 50u);
+    const test::ImageDiff d = test::compareImages(img, ref.image, 1, 0, "splats");
+    EXPECT_EQ(d.differing, 0u);
+}
+
+TEST_F(SphereGL, SceneFarFromTheOriginLooksTheSame) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+    ParticleSet base;
+    for (int i = 0; i < 200; ++i) base.positions.emplace_back(u(rng), u(rng), u(rng));
+    base.types = {{"a", 0.7f, {180, 180, 90, 255}}};
+    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const Image atOrigin = render(base, cam, 200, 200);
+    for (double offset : {1e3, 1e4}) {
+        ParticleSet moved = base;
+        for (glm::vec3& p : moved.positions) p += glm::vec3(static_cast<float>(offset));
+        Camera c = cam;
+        c.eye += glm::dvec3(offset);
+        c.target += glm::dvec3(offset);
+        const Image img = render(moved, c, 200, 200);
+        // Moving to 1e4 rounds positions to 1e-3 (float32): a few silhouette pixels may change.
+        const test::ImageDiff d = test::compareImages(img, atOrigin, 4, 200, "offset-" + std::to_string(static_cast<int>(offset)));
+        EXPECT_LE(d.differing, 200u) << "offset " << offset;
+    }
+}
+
+TEST_F(SphereGL, CameraInsideASphereSeesItsInsideAndNoNaN) {
+    const ParticleSet s = oneSphere({0, 0, 0}, 5.0f);
+    const Camera cam = lookAt({0.5, 0.2, 1.0}, {0, 0, -1});
+    const Image img = render(s, cam, 64, 64, 1.0f, 0.01);
+    for (std::size_t i = 0; i < img.viewDepth.size(); ++i) {
+        ASSERT_TRUE(std::isfinite(img.viewDepth[i])) << "pixel " << i << " is not covered";
+        ASSERT_GT(img.viewDepth[i], 0.0f);
+    }
+    const ReferenceImage ref = reference(s, cam, 64, 64, 1.0, 0.01);
+    EXPECT_LE(test::compareImages(img, ref.image, 3, 8, "inside").differing, 8u);
+}
+
+} // namespace
+} // namespace glyphcast

@@ -1,0 +1,107 @@
+#include "renderer/data/ParticleSource.h"
+#include "renderer/data/Synthetic.h"
+
+#include <gtest/gtest.h>
+
+namespace glyphcast {
+namespace {
+
+TEST(Synthetic, ExactCountsForEveryKind) {
+    for (const char* kind : {"crack", "ablation", "random"})
+        for (std::uint64_t n : {1ull, 7ull, 1000ull, 54321ull}) {
+            const ParticleSet s = generateSynthetic({kind, n, 3, 2.0});
+            EXPECT_EQ(s.size(), n) << kind;
+            EXPECT_EQ(s.skippedNonFinite, 0u);
+        }
+}
+
+TEST(Synthetic, DeterministicPerSeed) {
+    for (const char* kind : {"crack", "ablation", "random"}) {
+        const ParticleSet a = generateSynthetic({kind, 20000, 11, 2.0});
+        const ParticleSet b = generateSynthetic({kind, 20000, 11, 2.0});
+        const ParticleSet c = generateSynthetic({kind, 20000, 12, 2.0});
+        EXPECT_EQ(a.positions, b.positions) << kind;
+        EXPECT_EQ(a.typeIds, b.typeIds) << kind;
+        EXPECT_NE(a.positions, c.positions) << kind;
+    }
+}
+
+TEST(Synthetic, OneTypeCrackStoresTwelveBytesPerParticle) {
+    const ParticleSet s = generateSynthetic({"crack", 1'000'000, 1, 2.0});
+    EXPECT_EQ(s.types.size(), 1u);
+    EXPECT_TRUE(s.typeIds.empty());
+    EXPECT_TRUE(s.radii.empty());
+    EXPECT_TRUE(s.colours.empty());
+    EXPECT_DOUBLE_EQ(s.bytesPerParticle(), 12.0);
+}
+
+TEST(Synthetic, MultiTypeSetsStoreOneByteOfType) {
+    const ParticleSet a = generateSynthetic({"ablation", 100'000, 1, 2.0});
+    EXPECT_EQ(a.types.size(), 2u);
+    EXPECT_DOUBLE_EQ(a.bytesPerParticle(), 13.0);
+    const ParticleSet r = generateSynthetic({"random", 100'000, 1, 2.0});
+    EXPECT_EQ(r.types.size(), 4u);
+    EXPECT_DOUBLE_EQ(r.bytesPerParticle(), 13.0);
+}
+
+TEST(Synthetic, CrackHasAGapAndTheCrystalIsDense) {
+    const ParticleSet s = generateSynthetic({"crack", 200'000, 1, 2.0});
+    const Box3 b = s.centreBounds();
+    const double cx = b.centre().x, top = b.hi.y, h = b.size().y;
+    // Near the top face at mid-width (inside the crack mouth) there are no atoms.
+    std::size_t inMouth = 0, nearMouth = 0;
+    for (const glm::vec3& p : s.positions) {
+        if (p.y > top - 0.1 * h && std::abs(p.x - cx) < 0.02 * h) ++inMouth;
+        if (p.y > top - 0.1 * h && std::abs(p.x - cx - 0.2 * h) < 0.02 * h) ++nearMouth;
+    }
+    EXPECT_EQ(inMouth, 0u);
+    EXPECT_GT(nearMouth, 100u);
+    // fcc density 4 / a^3, within the jitter and the crack's share.
+    const double volume = b.size().x * b.size().y * b.size().z;
+    const double density = static_cast<double>(s.size()) / volume;
+    EXPECT_NEAR(density, 4.0 / std::pow(kAluminiumLattice, 3), 0.15 * 4.0 / std::pow(kAluminiumLattice, 3));
+}
+
+TEST(Synthetic, SpecParametersAndErrors) {
+    auto ok = openSource("synthetic:random?n=1e3&seed=5");
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(ok)) << std::get<DataError>(ok).what();
+    auto& src = *std::get<std::unique_ptr<ParticleSource>>(ok);
+    auto set = loadFrame(src, 0, {});
+    ASSERT_TRUE(std::holds_alternative<ParticleSet>(set));
+    EXPECT_EQ(std::get<ParticleSet>(set).size(), 1000u);
+
+    struct Case {
+        const char* spec;
+        const char* error;
+    };
+    for (const Case& c : {Case{"synthetic:donut", "unknown synthetic data set"}, Case{"synthetic:crack?n=0", "n must be at least 1"},
+                          Case{"synthetic:crack?n=abc", "n=abc is not a whole number"}, Case{"synthetic:crack?n=1.5", "is not a whole number"},
+                          Case{"synthetic:crack?size=3", "unknown parameter \"size\""}, Case{"synthetic:crack?aspect=0", "aspect must be"}}) {
+        auto r = openSource(c.spec);
+        ASSERT_TRUE(std::holds_alternative<DataError>(r)) << c.spec;
+        EXPECT_NE(std::string(std::get<DataError>(r).what()).find(c.error), std::string::npos) << std::get<DataError>(r).what();
+    }
+}
+
+TEST(ParticleSet, CompactTypesDropsUnusedAndSingleTypeIds) {
+    ParticleSet s;
+    s.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
+    s.types = {{"a", 1, {}}, {"b", 2, {}}, {"c", 3, {}}};
+    s.typeIds = {2, 0, 2};
+    s.compactTypes();
+    ASSERT_EQ(s.types.size(), 2u);
+    EXPECT_EQ(s.types[0].name, "a");
+    EXPECT_EQ(s.types[1].name, "c");
+    EXPECT_EQ(s.typeIds, (std::vector<std::uint8_t>{1, 0, 1}));
+    s.typeIds = {1, 1, 1};
+    s.compactTypes();
+    EXPECT_TRUE(s.typeIds.empty());
+    ASSERT_EQ(s.types.size(), 1u);
+    EXPECT_EQ(s.types[0].name, "c");
+    EXPECT_FLOAT_EQ(s.maxRadius(), 3.0f);
+    EXPECT_EQ(s.sphereBounds().lo, glm::dvec3(-3, -3, -3));
+    EXPECT_EQ(s.sphereBounds().hi, glm::dvec3(5, 3, 3));
+}
+
+} // namespace
+} // namespace glyphcast

@@ -1,0 +1,124 @@
+// glyphcast-render end to end, as a user runs it: one generated file per loader.
+
+#include "renderer/data/Mmpld.h"
+#include "renderer/data/Synthetic.h"
+#include "server/encode/ImageFile.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <sstream>
+#include <sys/wait.h>
+
+namespace glyphcast {
+namespace {
+
+struct CliRun {
+    int status;
+    std::string output;
+};
+
+CliRun runRender(const std::string& args) {
+    const std::string cmd = std::string(GLYPHCAST_RENDER_EXE) + " " + args + " 2>&1";
+    CliRun r{-1, {}};
+    if (std::FILE* p = popen(cmd.c_str(), "r")) {
+        char buf[4096];
+        while (std::size_t n = std::fread(buf, 1, sizeof buf, p)) r.output.append(buf, n);
+        const int s = pclose(p);
+        r.status = WIFEXITED(s) ? WEXITSTATUS(s) : -1;
+    }
+    return r;
+}
+
+// The fraction of pixels that are not the default background (0.08, 0.09, 0.11).
+double coverage(const Image& img) {
+    std::uint64_t n = 0;
+    for (std::size_t i = 0; i < img.rgba.size() / 4; ++i)
+        n += (std::abs(img.rgba[4 * i] - 20) + std::abs(img.rgba[4 * i + 1] - 23) + std::abs(img.rgba[4 * i + 2] - 28)) > 6;
+    return static_cast<double>(n) / static_cast<double>(img.width * img.height);
+}
+
+// 6 x 6 x 6 atoms, spacing 2.5 A, in the given text format.
+std::string lattice(const std::string& format) {
+    std::ostringstream s;
+    const int n = 216;
+    char line[128];
+    if (format == "lammps") {
+        s << "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" << n << "\nITEM: BOX BOUNDS pp pp pp\n0 15\n0 15\n0 15\nITEM: ATOMS id type xs ys zs\n";
+        for (int i = 0; i < n; ++i) s << i + 1 << " " << 1 + i % 2 << " " << (i % 6) / 6.0 << " " << (i / 6 % 6) / 6.0 << " " << (i / 36) / 6.0 << "\n";
+    } else if (format == "xyz") {
+        s << n << "\nlattice\n";
+        for (int i = 0; i < n; ++i) s << (i % 2 ? "Cu " : "O ") << (i % 6) * 2.5 << " " << (i / 6 % 6) * 2.5 << " " << (i / 36) * 2.5 << "\n";
+    } else if (format == "gro") {
+        s << "lattice\n" << n << "\n";
+        for (int i = 0; i < n; ++i) {
+            std::snprintf(line, sizeof line, "%5d%-5s%5s%5d%8.3f%8.3f%8.3f\n", i + 1, "SOL", i % 2 ? "OW" : "HW1", i + 1, (i % 6) * 0.25, (i / 6 % 6) * 0.25, (i / 36) * 0.25);
+            s << line;
+        }
+        s << "   1.5   1.5   1.5\n";
+    } else if (format == "pdb") {
+        for (int i = 0; i < n; ++i) {
+            std::snprintf(line, sizeof line, "ATOM  %5d  CA  ALA A%4d    %8.3f%8.3f%8.3f  1.00  0.00           C\n", i + 1, i + 1, (i % 6) * 2.5, (i / 6 % 6) * 2.5, (i / 36) * 2.5);
+            s << line;
+        }
+    }
+    return s.str();
+}
+
+TEST(RenderCli, EveryLoaderRendersAPicture) {
+    test::TempDir dir;
+    std::vector<std::pair<std::string, std::string>> inputs;  // (spec, expected format)
+    for (const char* f : {"lammps", "xyz", "gro", "pdb"}) inputs.emplace_back(dir.write(std::string("lattice.") + f, lattice(f)), f);
+    const std::string mmpld = dir.file("lattice.mmpld");
+    mmpld::write(mmpld, {mmpld::frameFromParticles(generateSynthetic({"random", 300, 1, 2.0}))});
+    inputs.emplace_back(mmpld, "mmpld");
+    inputs.emplace_back("'synthetic:crack?n=20000'", "synthetic");
+    for (const auto& [spec, format] : inputs) {
+        const std::string out = dir.file(format + ".png");
+        const CliRun r = runRender("--data " + spec + " --view iso --size 160x120 --out " + out);
+        ASSERT_EQ(r.status, 0) << r.output;
+        EXPECT_NE(r.output.find("(" + format + ","), std::string::npos) << r.output;
+        EXPECT_NE(r.output.find("wrote     " + out), std::string::npos) << r.output;
+        const Image img = readImageFile(out);
+        EXPECT_EQ(img.width, 160);
+        EXPECT_EQ(img.height, 120);
+        EXPECT_GT(coverage(img), 0.05) << format;
+    }
+}
+
+TEST(RenderCli, JpegExrAndCameraJson) {
+    test::TempDir dir;
+    const std::string cam = R"('{"eye":[0,0,400],"target":[0,0,0],"fov":40}')";
+    CliRun r = runRender("--data 'synthetic:random?n=5000' --camera " + cam + " --size 64x48 --out " + dir.file("a.jpg"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(readImageFile(dir.file("a.jpg")).width, 64);
+    r = runRender("--data 'synthetic:random?n=5000' --view top --size 64x48 --out " + dir.file("a.exr"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_EQ(readImageFile(dir.file("a.exr")).height, 48);
+}
+
+TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
+    test::TempDir dir;
+    struct Case {
+        std::string args;
+        int status;
+        const char* error;
+    };
+    const std::string out = " --out " + dir.file("x.png");
+    for (const Case& c : {Case{"--data synthetic:crack --size 10" + out, 2, "--size needs WxH"},
+                          Case{"--data synthetic:crack --view diagonal" + out, 2, "--view must be"},
+                          Case{"--data synthetic:crack --out x.gif", 2, "--out must end in .png, .jpg or .exr"},
+                          Case{"--data 'synthetic:crack?n=100' --camera '{\"eye\":[0,0,0],\"target\":[0,0,0]}'" + out, 2, "camera eye and target coincide"},
+                          Case{"--data " + dir.file("nothing.dump") + out, 1, "no such file or data set"},
+                          Case{"--data " + dir.write("bad.dump", "ITEM: TIMESTEP\nx\n") + out, 1, "line 2: timestep is not an integer"},
+                          Case{"--data 'synthetic:crack?n=100' --frame 3" + out, 1, "synthetic data sets have one frame"},
+                          Case{"--bogus" + out, 2, "unknown option --bogus"}}) {
+        const CliRun r = runRender(c.args);
+        EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
+        EXPECT_NE(r.output.find(c.error), std::string::npos) << c.args << "\n" << r.output;
+    }
+}
+
+} // namespace
+} // namespace glyphcast

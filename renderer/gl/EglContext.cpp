@@ -76,9 +76,9 @@ EglContext::EglContext(const EglOptions& options) {
     display_ = display;
 
     const char* displayExts = eglQueryString(display, EGL_EXTENSIONS);
-    if (!hasExtension(displayExts, "EGL_KHR_no_config_context") || !hasExtension(displayExts, "EGL_KHR_surfaceless_context")) {
+    if (!hasExtension(displayExts, "EGL_KHR_surfaceless_context")) {
         eglTerminate(display);
-        throw GlError("EGL display lacks EGL_KHR_no_config_context or EGL_KHR_surfaceless_context");
+        throw GlError("EGL display lacks EGL_KHR_surfaceless_context (needed to render without a window)");
     }
     if (!eglBindAPI(EGL_OPENGL_API)) {
         eglTerminate(display);
@@ -91,10 +91,23 @@ EglContext::EglContext(const EglOptions& options) {
 #endif
     const EGLint attributes[] = {EGL_CONTEXT_MAJOR_VERSION, 4, EGL_CONTEXT_MINOR_VERSION, 5, EGL_CONTEXT_OPENGL_PROFILE_MASK,
                                  EGL_CONTEXT_OPENGL_CORE_PROFILE_BIT, EGL_CONTEXT_OPENGL_DEBUG, debug ? EGL_TRUE : EGL_FALSE, EGL_NONE};
-    EGLContext context = eglCreateContext(display, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attributes);
+    // Mesa offers config-less contexts; where a driver does not, any desktop-GL config will do,
+    // since we never draw to an EGL surface.
+    EGLConfig config = EGL_NO_CONFIG_KHR;
+    if (!hasExtension(displayExts, "EGL_KHR_no_config_context")) {
+        const EGLint configAttributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT, EGL_NONE};
+        EGLint found = 0;
+        if (!eglChooseConfig(display, configAttributes, &config, 1, &found) || found < 1) {
+            eglTerminate(display);
+            throw GlError("EGL display offers neither config-less contexts nor a desktop OpenGL config");
+        }
+    }
+    EGLContext context = eglCreateContext(display, config, EGL_NO_CONTEXT, attributes);
     if (context == EGL_NO_CONTEXT) {
+        char code[16];
+        std::snprintf(code, sizeof code, "0x%04x", static_cast<unsigned>(eglGetError()));
         eglTerminate(display);
-        throw GlError("cannot create an OpenGL 4.5 core context (EGL error 0x" + std::to_string(eglGetError()) + ")");
+        throw GlError(std::string("cannot create an OpenGL 4.5 core context (EGL error ") + code + ")");
     }
     context_ = context;
     makeCurrent();

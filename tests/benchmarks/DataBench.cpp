@@ -107,7 +107,7 @@ BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsTextWithAttribute)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_XyzText)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mmpld)->Unit(benchmark::kMillisecond);
-BENCHMARK_CAPTURE(BM_Synthetic, crack, "crack")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
+BENCHMARK_CAPTURE(BM_Synthetic, crack, "crack")->Arg(10'000'000)->Arg(100'000'000)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Synthetic, ablation, "ablation")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Synthetic, random, "random")->Arg(10'000'000)->Unit(benchmark::kMillisecond);
 

@@ -113,6 +113,7 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
                           Case{"--data " + dir.file("nothing.dump") + out, 1, "no such file or data set"},
                           Case{"--data " + dir.write("bad.dump", "ITEM: TIMESTEP\nx\n") + out, 1, "line 2: timestep is not an integer"},
                           Case{"--data 'synthetic:crack?n=100' --frame 3" + out, 1, "synthetic data sets have one frame"},
+                          Case{"--data 'synthetic:crack?n=100' --egl-device 99" + out, 1, "EGL device 99 does not exist"},
                           Case{"--bogus" + out, 2, "unknown option --bogus"}}) {
         const CliRun r = runRender(c.args);
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;

@@ -105,10 +105,7 @@ public:
         set.positions.reserve(b.atoms);
         if (m.type >= 0 || m.element >= 0) set.typeIds.reserve(b.atoms);
         if (keepRadius) set.radii.reserve(b.atoms);
-        if (attributeColumn >= 0) {
-            set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
-            set.attribute->values.reserve(b.atoms);
-        }
+        if (attributeColumn >= 0) set.attribute = ParticleAttribute::accumulating(options.colourBy, b.atoms);
         std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string> elementNames;
         std::uint32_t maxType = 0;
@@ -170,16 +167,12 @@ public:
             if (attributeColumn >= 0) {
                 float s = 0;
                 if (!text::parseReal(tok[static_cast<std::size_t>(attributeColumn)], s)) cur.fail("cannot parse \"" + options.colourBy + "\"");
-                set.attribute->values.push_back(s);
-                if (std::isfinite(s)) {
-                    set.attribute->min = std::min(set.attribute->min, s);
-                    set.attribute->max = std::max(set.attribute->max, s);
-                }
+                set.attribute->append(s);
             }
             if ((a & 0xffff) == 0) ticker.update(cur.offset());
         }
         ticker.finish();
-        if (set.attribute && set.attribute->min > set.attribute->max) set.attribute->min = set.attribute->max = 0.0f;
+        if (set.attribute) set.attribute->finishRange();
 
         const float defaultRadius = defaultRadius_;
         set.types.clear();

@@ -202,10 +202,7 @@ private:
         if (lists.size() > 1) set.typeIds.reserve(total);
         if (keepRadius) set.radii.reserve(total);
         if (keepColour) set.colours.reserve(total);
-        if (keepIntensity) {
-            set.attribute = ParticleAttribute{"intensity", {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
-            set.attribute->values.reserve(total);
-        }
+        if (keepIntensity) set.attribute = ParticleAttribute::accumulating("intensity", total);
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
 
         for (std::size_t li = 0; li < lists.size(); ++li) {
@@ -249,11 +246,7 @@ private:
                     float v = l.colourType == ColourType::FloatI ? readAt<float>(c)
                               : l.colourType == ColourType::DoubleI ? static_cast<float>(readAt<double>(c))
                                                                      : std::numeric_limits<float>::quiet_NaN();
-                    set.attribute->values.push_back(v);
-                    if (std::isfinite(v)) {
-                        set.attribute->min = std::min(set.attribute->min, v);
-                        set.attribute->max = std::max(set.attribute->max, v);
-                    }
+                    set.attribute->append(v);
                 }
                 if ((i & 0xfffff) == 0) ticker.update(static_cast<std::uint64_t>(p - file_.data()));
             }
@@ -264,7 +257,7 @@ private:
             set.types.push_back(type);
         }
         if (set.types.empty()) set.types.push_back(ParticleType{});
-        if (set.attribute && set.attribute->min > set.attribute->max) set.attribute->min = set.attribute->max = 0.0f;
+        if (set.attribute) set.attribute->finishRange();
         // Prefer the range the lists declare, when they do.
         if (set.attribute) {
             bool declared = false;

@@ -2,10 +2,33 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
+#include <limits>
 #include <cstdio>
 #include <cstdlib>
 
 namespace glyphcast {
+
+ParticleAttribute ParticleAttribute::accumulating(std::string name, std::size_t reserve) {
+    ParticleAttribute a;
+    a.name = std::move(name);
+    a.values.reserve(reserve);
+    a.min = std::numeric_limits<float>::max();
+    a.max = std::numeric_limits<float>::lowest();
+    return a;
+}
+
+void ParticleAttribute::append(float v) {
+    values.push_back(v);
+    if (std::isfinite(v)) {
+        min = std::min(min, v);
+        max = std::max(max, v);
+    }
+}
+
+void ParticleAttribute::finishRange() {
+    if (min > max) min = max = 0.0f;
+}
 
 float ParticleSet::maxRadius() const {
     float r = 0.0f;

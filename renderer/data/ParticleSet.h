@@ -26,6 +26,13 @@ struct ParticleAttribute {
     std::vector<float> values;
     float min = 0.0f;
     float max = 1.0f;
+
+    // An empty column whose range grows with append().
+    static ParticleAttribute accumulating(std::string name, std::size_t reserve = 0);
+    // Appends a value; NaN and Inf are kept (drawn grey) but do not widen the range.
+    void append(float v);
+    // After the last append: an empty or all-NaN column gets the range [0, 0].
+    void finishRange();
 };
 
 // One frame of particles, holding only what the scene needs: float32 positions, a one-byte

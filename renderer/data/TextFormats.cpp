@@ -37,6 +37,7 @@ private:
 };
 
 void finishSet(ParticleSet& set, std::vector<ParticleType> types, const LoadOptions& options) {
+    if (set.attribute) set.attribute->finishRange();
     set.types = types.empty() ? std::vector<ParticleType>{ParticleType{}} : std::move(types);
     if (set.typeIds.empty() && set.types.size() > 1) set.types.resize(1);
     if (options.radius)
@@ -44,6 +45,13 @@ void finishSet(ParticleSet& set, std::vector<ParticleType> types, const LoadOpti
     set.compactTypes();
     set.checkInvariants();
 }
+
+// Where a frame of a counted text format (XYZ, GRO) starts, and how many atoms it holds.
+struct CountedFrame {
+    std::size_t offset;
+    std::uint64_t line;
+    std::uint64_t atoms;
+};
 
 bool finite3(const glm::vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
 
@@ -168,7 +176,7 @@ public:
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
         requireNoColourBy(options, name(), attributeNames());
-        const FrameIndex& f = frames_[frame];
+        const CountedFrame& f = frames_[frame];
         LineCursor cur(file_.view(), name(), f.offset, f.line);
         cur.next();
         const std::vector<XyzColumn> cols = columns(cur.next(), cur);
@@ -187,7 +195,7 @@ public:
         ParticleSet set;
         set.positions.reserve(f.atoms);
         if (species >= 0) set.typeIds.reserve(f.atoms);
-        if (attribute >= 0) set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
+        if (attribute >= 0) set.attribute = ParticleAttribute::accumulating(options.colourBy, f.atoms);
         ElementTyper typer(1.0f, cur);
         std::vector<std::string_view> tok;
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
@@ -209,9 +217,7 @@ public:
             if (attribute >= 0) {
                 float v = 0;
                 if (!text::parseReal(tok[static_cast<std::size_t>(attribute)], v)) cur.fail("cannot parse \"" + options.colourBy + "\"");
-                set.attribute->values.push_back(v);
-                set.attribute->min = std::min(set.attribute->min, v);
-                set.attribute->max = std::max(set.attribute->max, v);
+                set.attribute->append(v);
             }
             if ((a & 0xffff) == 0) ticker.update(cur.offset());
         }
@@ -221,11 +227,6 @@ public:
     }
 
 private:
-    struct FrameIndex {
-        std::size_t offset;
-        std::uint64_t line;
-        std::uint64_t atoms;
-    };
 
     static std::vector<XyzColumn> columns(std::string_view comment, const LineCursor& cur) {
         const auto kv = parseKeyValues(comment);
@@ -238,7 +239,7 @@ private:
     }
 
     MappedFile file_;
-    std::vector<FrameIndex> frames_;
+    std::vector<CountedFrame> frames_;
 };
 
 // ---------------------------------------------------------------------------------------- GRO
@@ -312,13 +313,8 @@ public:
     }
 
 private:
-    struct FrameIndex {
-        std::size_t offset;
-        std::uint64_t line;
-        std::uint64_t atoms;
-    };
     MappedFile file_;
-    std::vector<FrameIndex> frames_;
+    std::vector<CountedFrame> frames_;
 };
 
 // ---------------------------------------------------------------------------------------- PDB
@@ -363,7 +359,7 @@ public:
         LineCursor cur(file_.view().substr(0, f.end), name(), f.offset, f.line);
         ParticleSet set;
         set.positions.reserve(std::min<std::size_t>((f.end - f.offset) / 54, 1u << 26));
-        if (!options.colourBy.empty()) set.attribute = ParticleAttribute{options.colourBy, {}, std::numeric_limits<float>::max(), std::numeric_limits<float>::lowest()};
+        if (!options.colourBy.empty()) set.attribute = ParticleAttribute::accumulating(options.colourBy);
         ElementTyper typer(1.0f, cur);
         while (!cur.atEnd()) {
             const std::string_view line = cur.next();
@@ -387,9 +383,7 @@ public:
                 const std::size_t col = options.colourBy == "occupancy" ? 54 : 60;
                 float v = 0;
                 if (line.size() < col + 6 || !text::parseReal(text::trim(line.substr(col, 6)), v)) cur.fail("record has no " + options.colourBy + " column");
-                set.attribute->values.push_back(v);
-                set.attribute->min = std::min(set.attribute->min, v);
-                set.attribute->max = std::max(set.attribute->max, v);
+                set.attribute->append(v);
             }
         }
         finishSet(set, typer.takeTypes(), options);

@@ -1,6 +1,8 @@
 # renderer/data: particle data, loaders and generators. No GL: tools and tests use it without
 # a context (MegaMol's moldyn vs moldyn_gl split).
 add_library(glyphcast_data STATIC
+  data/CellGrid.h
+  data/CellGrid.cpp
   data/DataError.h
   data/Elements.h
   data/Elements.cpp
@@ -41,6 +43,8 @@ add_custom_command(
 
 # renderer: GL-free view math, and the GL renderer itself (EGL context, passes).
 add_library(glyphcast_renderer STATIC
+  CellCulling.h
+  CellCulling.cpp
   Image.h
   ShadingModel.h
   ViewParams.h

@@ -20,6 +20,7 @@ glyphcast_test(protocol_tests protocol/CameraTest.cpp)
 target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
 
 glyphcast_test(data_tests
+  renderer/CellGridTest.cpp
   renderer/LammpsTest.cpp
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
@@ -27,7 +28,7 @@ glyphcast_test(data_tests
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )
-target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_renderer)
 
 # GL: need an EGL context (llvmpipe is enough).
 glyphcast_test(gl_tests renderer/SphereGLTest.cpp)

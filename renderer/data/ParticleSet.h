@@ -1,6 +1,7 @@
 #pragma once
 
 #include "protocol/Box3.h"
+#include "renderer/data/LargeAllocator.h"
 
 #include <glm/vec3.hpp>
 #include <glm/gtc/type_precision.hpp>
@@ -23,7 +24,7 @@ struct ParticleType {
 // A scalar per particle that the scene colours by (through a colour map over [min, max]).
 struct ParticleAttribute {
     std::string name;
-    std::vector<float> values;
+    ParticleArray<float> values;
     float min = 0.0f;
     float max = 1.0f;
 
@@ -44,11 +45,11 @@ struct ParticleAttribute {
 // colours and attribute->values are each empty or exactly positions.size() long; every type id
 // indexes `types`.
 struct ParticleSet {
-    std::vector<glm::vec3> positions;
-    std::vector<std::uint8_t> typeIds;
+    ParticleArray<glm::vec3> positions;
+    ParticleArray<std::uint8_t> typeIds;
     std::vector<ParticleType> types{ParticleType{}};
-    std::vector<float> radii;
-    std::vector<glm::u8vec4> colours;
+    ParticleArray<float> radii;
+    ParticleArray<glm::u8vec4> colours;
     std::optional<ParticleAttribute> attribute;
 
     // Particles the loader dropped because a coordinate was NaN or Inf.

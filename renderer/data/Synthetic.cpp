@@ -46,7 +46,7 @@ void forEachSite(const Lattice& l, Fn&& fn) {
 // Picks exactly `want` of the lattice sites that `keep` accepts, uniformly (selection
 // sampling, Knuth's Algorithm S), jitters them and appends them to `out`.
 void sampleLattice(const Lattice& l, const std::function<bool(const glm::vec3&)>& keep, std::uint64_t available,
-                   std::uint64_t want, Rng& rng, std::vector<glm::vec3>& out) {
+                   std::uint64_t want, Rng& rng, ParticleArray<glm::vec3>& out) {
     std::uint64_t seen = 0, taken = 0;
     const float jitter = 0.04f * kAluminiumLattice;
     forEachSite(l, [&](const glm::vec3& p) {

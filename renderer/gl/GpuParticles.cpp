@@ -6,7 +6,7 @@ namespace glyphcast {
 namespace {
 
 template <class T>
-gl::Buffer upload(const std::vector<T>& v, std::size_t& bytes) {
+gl::Buffer upload(const ParticleArray<T>& v, std::size_t& bytes) {
     if (v.empty()) return {};
     const auto size = static_cast<GLsizeiptr>(v.size() * sizeof(T));
     bytes += static_cast<std::size_t>(size);

@@ -3,6 +3,7 @@
 //   build/tests/glyphcast-bench-data --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
 // Inputs are generated once into $TMPDIR and removed at exit.
 
+#include "renderer/data/CellGrid.h"
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/ParticleSource.h"
 #include "renderer/data/Synthetic.h"
@@ -103,6 +104,19 @@ void BM_Synthetic(benchmark::State& state, const char* kind) {
     state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
 }
 
+void BM_GridBuild(benchmark::State& state) {
+    const ParticleSet source = generateSynthetic({"crack", static_cast<std::uint64_t>(state.range(0)), 1, 2.0});
+    for (auto _ : state) {
+        state.PauseTiming();
+        ParticleSet s = source;
+        state.ResumeTiming();
+        CellGrid g = CellGrid::build(s, {15, 15, 15});
+        benchmark::DoNotOptimize(g.cells().data());
+    }
+    state.SetItemsProcessed(state.iterations() * state.range(0));
+}
+
+BENCHMARK(BM_GridBuild)->Arg(4'456'963)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsTextWithAttribute)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_XyzText)->Unit(benchmark::kMillisecond);

@@ -70,7 +70,7 @@ TEST(Lammps, ExtraColumnsAsAttributesAndRadiusColumns) {
     o.colourBy = "c_pe";
     const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 0, o));
     ASSERT_TRUE(s.attribute);
-    EXPECT_EQ(s.attribute->values, (std::vector<float>{-3.5f, -1.5f, -2.0f}));
+    EXPECT_EQ(s.attribute->values, (ParticleArray<float>{-3.5f, -1.5f, -2.0f}));
     EXPECT_FLOAT_EQ(s.attribute->min, -3.5f);
     EXPECT_FLOAT_EQ(s.attribute->max, -1.5f);
     ASSERT_EQ(s.radii.size(), 3u);

@@ -92,7 +92,7 @@ TEST(ParticleSet, CompactTypesDropsUnusedAndSingleTypeIds) {
     ASSERT_EQ(s.types.size(), 2u);
     EXPECT_EQ(s.types[0].name, "a");
     EXPECT_EQ(s.types[1].name, "c");
-    EXPECT_EQ(s.typeIds, (std::vector<std::uint8_t>{1, 0, 1}));
+    EXPECT_EQ(s.typeIds, (ParticleArray<std::uint8_t>{1, 0, 1}));
     s.typeIds = {1, 1, 1};
     s.compactTypes();
     EXPECT_TRUE(s.typeIds.empty());

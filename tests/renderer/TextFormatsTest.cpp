@@ -36,7 +36,7 @@ TEST(Xyz, ExtendedPropertiesAndLattice) {
     o.colourBy = "energy";
     const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 0, o));
     EXPECT_EQ(s.positions[1], glm::vec3(2.5f, 2.5f, 0));
-    EXPECT_EQ(s.radii, (std::vector<float>{1.3f, 1.6f}));
+    EXPECT_EQ(s.radii, (ParticleArray<float>{1.3f, 1.6f}));
     ASSERT_TRUE(s.attribute);
     EXPECT_FLOAT_EQ(s.attribute->min, -2.0f);
     EXPECT_EQ(s.types[1].name, "Au");

@@ -1,0 +1,128 @@
+#include "renderer/data/CellGrid.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+
+namespace glyphcast {
+namespace {
+
+// Spreads the low 10 bits of v so there are two zero bits between each (for 3D Morton codes).
+std::uint32_t spread10(std::uint32_t v) {
+    v &= 0x3ff;
+    v = (v | (v << 16)) & 0x030000ff;
+    v = (v | (v << 8)) & 0x0300f00f;
+    v = (v | (v << 4)) & 0x030c30c3;
+    v = (v | (v << 2)) & 0x09249249;
+    return v;
+}
+
+// LSD radix sort of (key, index) pairs by the low `bits` bits of key, 11 bits a pass; passes
+// whose digit is the same for every key are skipped. Stable.
+void radixSort(ParticleArray<std::uint64_t>& keys, ParticleArray<std::uint32_t>& index, int bits) {
+    const std::size_t n = keys.size();
+    ParticleArray<std::uint64_t> keys2(n);
+    ParticleArray<std::uint32_t> index2(n);
+    constexpr int kDigit = 11;
+    std::array<std::uint32_t, 1u << kDigit> count{};
+    for (int shift = 0; shift < bits; shift += kDigit) {
+        count.fill(0);
+        for (std::uint64_t k : keys) ++count[(k >> shift) & ((1u << kDigit) - 1)];
+        if (std::any_of(count.begin(), count.end(), [n](std::uint32_t c) { return c == n; })) continue;
+        std::uint32_t sum = 0;
+        for (std::uint32_t& c : count) {
+            const std::uint32_t v = c;
+            c = sum;
+            sum += v;
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint32_t slot = count[(keys[i] >> shift) & ((1u << kDigit) - 1)]++;
+            keys2[slot] = keys[i];
+            index2[slot] = index[i];
+        }
+        keys.swap(keys2);
+        index.swap(index2);
+    }
+}
+
+template <class T>
+void permute(ParticleArray<T>& v, const ParticleArray<std::uint32_t>& order) {
+    if (v.empty()) return;
+    ParticleArray<T> out(v.size());
+    for (std::size_t i = 0; i < order.size(); ++i) out[i] = v[order[i]];
+    v.swap(out);
+}
+
+} // namespace
+
+CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
+    set.checkInvariants();
+    CellGrid grid;
+    grid.resolution_ = glm::clamp(resolution, glm::ivec3(1), glm::ivec3(1024));
+    const glm::ivec3 res = grid.resolution_;
+    const std::size_t cellCount = static_cast<std::size_t>(res.x) * static_cast<std::size_t>(res.y) * static_cast<std::size_t>(res.z);
+    grid.cells_.resize(cellCount);
+    grid.domain_ = set.centreBounds();
+    const std::size_t n = set.size();
+    if (n == 0) return grid;
+
+    // Index arithmetic in float: positions are float, and a float cell coordinate is exact
+    // enough for binning (a particle on a boundary may fall either side; boxes stay tight).
+    const glm::dvec3 lo = grid.domain_.lo;
+    glm::dvec3 extent = grid.domain_.size();
+    for (int a = 0; a < 3; ++a)
+        if (!(extent[a] > 0)) extent[a] = 1.0;
+    const glm::vec3 toCell = glm::vec3(glm::dvec3(res) / extent);
+    const glm::vec3 origin(lo);
+    const glm::vec3 maxCell(res - 1);
+    // Morton bits per axis inside a cell: 10 (30 bits) after at most 30 bits of cell index.
+    ParticleArray<std::uint64_t> keys(n);
+    ParticleArray<std::uint32_t> order(n);
+    for (std::size_t i = 0; i < n; ++i) {
+        const glm::vec3 c = glm::clamp((set.positions[i] - origin) * toCell, glm::vec3(0.0f), glm::vec3(res) - 1e-3f);
+        const glm::vec3 cell = glm::min(glm::floor(c), maxCell);
+        const glm::vec3 frac = (c - cell) * 1023.0f;
+        const auto cx = static_cast<std::uint32_t>(cell.x), cy = static_cast<std::uint32_t>(cell.y), cz = static_cast<std::uint32_t>(cell.z);
+        const std::uint64_t cellIndex = (static_cast<std::uint64_t>(cz) * static_cast<std::uint64_t>(res.y) + cy) * static_cast<std::uint64_t>(res.x) + cx;
+        const std::uint32_t morton = spread10(static_cast<std::uint32_t>(frac.x)) | (spread10(static_cast<std::uint32_t>(frac.y)) << 1) |
+                                     (spread10(static_cast<std::uint32_t>(frac.z)) << 2);
+        keys[i] = (cellIndex << 30) | morton;
+        order[i] = static_cast<std::uint32_t>(i);
+    }
+    int cellBits = 0;
+    while ((std::size_t{1} << cellBits) < cellCount) ++cellBits;
+    radixSort(keys, order, 30 + cellBits);
+
+    permute(set.positions, order);
+    permute(set.typeIds, order);
+    permute(set.radii, order);
+    permute(set.colours, order);
+    if (set.attribute) permute(set.attribute->values, order);
+
+    // Cell ranges and tight sphere boxes.
+    for (std::size_t i = 0; i < n;) {
+        const std::size_t cellIndex = static_cast<std::size_t>(keys[i] >> 30);
+        std::size_t j = i;
+        GridCell& cell = grid.cells_[cellIndex];
+        cell.begin = i;
+        glm::vec3 cl = set.positions[i], ch = set.positions[i];
+        float maxRadius = 0;
+        while (j < n && static_cast<std::size_t>(keys[j] >> 30) == cellIndex) {
+            cl = glm::min(cl, set.positions[j]);
+            ch = glm::max(ch, set.positions[j]);
+            maxRadius = std::max(maxRadius, set.radiusOf(j));
+            ++j;
+        }
+        cell.count = j - i;
+        cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
+        ++grid.nonEmpty_;
+        i = j;
+    }
+    for (std::size_t c = 0, next = 0; c < cellCount; ++c) {  // empty cells: begin at the next range
+        if (grid.cells_[c].count == 0) grid.cells_[c].begin = next;
+        else next = grid.cells_[c].begin + grid.cells_[c].count;
+    }
+    return grid;
+}
+
+} // namespace glyphcast

@@ -1,0 +1,42 @@
+#pragma once
+
+#include "protocol/Box3.h"
+#include "renderer/data/ParticleSet.h"
+
+#include <glm/vec3.hpp>
+
+#include <cstdint>
+#include <vector>
+
+namespace glyphcast {
+
+// One cell of the culling grid: a contiguous range of the (reordered) particle arrays and the
+// tight box of those particles' spheres (centres inflated by their radii). An empty cell has
+// count 0 and an empty box.
+struct GridCell {
+    std::uint64_t begin = 0;
+    std::uint64_t count = 0;
+    Box3 bounds;
+};
+
+// A regular grid over the particle centres' bounding box, for cell-level culling. Building it
+// reorders the set so each cell's particles are contiguous (cells in x-fastest order) and, inside
+// a cell, in Morton order (spatially sorted glyphs rasterise 1.4-3x faster on llvmpipe).
+class CellGrid {
+public:
+    // Reorders `set` in place. Resolution components are clamped to [1, 1024].
+    static CellGrid build(ParticleSet& set, glm::ivec3 resolution = {15, 15, 15});
+
+    const glm::ivec3& resolution() const { return resolution_; }
+    const std::vector<GridCell>& cells() const { return cells_; }
+    std::size_t nonEmptyCells() const { return nonEmpty_; }
+    const Box3& domain() const { return domain_; }
+
+private:
+    glm::ivec3 resolution_{1};
+    Box3 domain_;
+    std::vector<GridCell> cells_;
+    std::size_t nonEmpty_ = 0;
+};
+
+} // namespace glyphcast

@@ -1,0 +1,120 @@
+#include "renderer/CellCulling.h"
+#include "renderer/data/CellGrid.h"
+#include "renderer/data/Synthetic.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
+#include <set>
+
+namespace glyphcast {
+namespace {
+
+TEST(CellGrid, EveryParticleIsInItsCellsRangeAndBox) {
+    ParticleSet s = generateSynthetic({"random", 20000, 4, 2.0});
+    std::multiset<std::tuple<float, float, float, int>> before;
+    for (std::size_t i = 0; i < s.size(); ++i) before.emplace(s.positions[i].x, s.positions[i].y, s.positions[i].z, int(s.typeOf(i)));
+    const CellGrid g = CellGrid::build(s, {7, 5, 3});
+    ASSERT_EQ(g.cells().size(), 105u);
+    std::uint64_t total = 0, next = 0;
+    const glm::dvec3 cellSize = g.domain().size() / glm::dvec3(7, 5, 3);
+    for (std::size_t c = 0; c < g.cells().size(); ++c) {
+        const GridCell& cell = g.cells()[c];
+        EXPECT_EQ(cell.begin, next) << "cells are contiguous and in index order";
+        next += cell.count;
+        total += cell.count;
+        const glm::ivec3 idx(static_cast<int>(c % 7), static_cast<int>(c / 7 % 5), static_cast<int>(c / 35));
+        for (std::uint64_t i = cell.begin; i < cell.begin + cell.count; ++i) {
+            const glm::dvec3 p(s.positions[i]);
+            const double r = s.radiusOf(i);
+            EXPECT_TRUE(cell.bounds.contains(p + glm::dvec3(r)) && cell.bounds.contains(p - glm::dvec3(r)));
+            const glm::dvec3 rel = (p - g.domain().lo) / cellSize;
+            for (int a = 0; a < 3; ++a) EXPECT_NEAR(std::clamp(rel[a], 0.0, double(glm::ivec3(7, 5, 3)[a]) - 1e-9), idx[a] + 0.5, 0.5 + 1e-4);
+        }
+    }
+    EXPECT_EQ(total, s.size());
+    // A permutation: the same particles with their types.
+    std::multiset<std::tuple<float, float, float, int>> after;
+    for (std::size_t i = 0; i < s.size(); ++i) after.emplace(s.positions[i].x, s.positions[i].y, s.positions[i].z, int(s.typeOf(i)));
+    EXPECT_EQ(before, after);
+}
+
+TEST(CellGrid, CellBoxesAreTightAndEmptyCellsAreEmpty) {
+    ParticleSet s;
+    s.positions = {{0, 0, 0}, {10, 10, 10}, {1, 2, 3}};
+    s.radii = {0.5f, 2.0f, 0.25f};
+    const CellGrid g = CellGrid::build(s, {2, 2, 2});
+    EXPECT_EQ(g.nonEmptyCells(), 2u);
+    const GridCell& first = g.cells()[0];
+    ASSERT_EQ(first.count, 2u);
+    EXPECT_EQ(first.bounds.lo, glm::dvec3(-0.5));
+    EXPECT_EQ(first.bounds.hi, glm::dvec3(1.5, 2.5, 3.5));  // tight box, inflated by the cell's largest radius
+    EXPECT_TRUE(g.cells()[1].bounds.empty());
+    EXPECT_EQ(g.cells()[7].count, 1u);
+    EXPECT_EQ(s.radii[2], 2.0f) << "per-particle arrays move with their positions";
+}
+
+TEST(CellGrid, MortonOrderInsideACell) {
+    ParticleSet s;
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(0, 1);
+    for (int i = 0; i < 4096; ++i) s.positions.emplace_back(u(rng), u(rng), u(rng));
+    CellGrid::build(s, {1, 1, 1});
+    // Consecutive particles are close: mean step far below the random-order mean (~0.66).
+    double step = 0;
+    for (std::size_t i = 1; i < s.size(); ++i) step += glm::length(glm::dvec3(s.positions[i] - s.positions[i - 1]));
+    EXPECT_LT(step / double(s.size() - 1), 0.12);
+}
+
+TEST(CellGrid, FlatAndSinglePointData) {
+    ParticleSet flat;
+    for (int i = 0; i < 100; ++i) flat.positions.emplace_back(static_cast<float>(i), 0.0f, 5.0f);
+    const CellGrid g = CellGrid::build(flat, {10, 10, 10});
+    std::uint64_t total = 0;
+    for (const GridCell& c : g.cells()) total += c.count;
+    EXPECT_EQ(total, 100u);
+    ParticleSet one;
+    one.positions = {{3, 3, 3}};
+    EXPECT_EQ(CellGrid::build(one).nonEmptyCells(), 1u);
+}
+
+TEST(CellCulling, FrustumClassifiesBoxes) {
+    Camera cam;
+    cam.eye = {0, 0, 10};
+    cam.target = {0, 0, 0};
+    const Frustum f = makeFrustum(cam, 1.0, 1.0);
+    EXPECT_EQ(classifyBox(f, {{-1, -1, -1}, {1, 1, 1}}), BoxClass::Testable);
+    EXPECT_EQ(classifyBox(f, {{50, -1, -1}, {52, 1, 1}}), BoxClass::Outside);     // far to the right
+    EXPECT_EQ(classifyBox(f, {{-1, -1, 20}, {1, 1, 30}}), BoxClass::Outside);     // behind the eye
+    EXPECT_EQ(classifyBox(f, {{-1, -1, 5}, {1, 1, 11}}), BoxClass::NearOrInside);   // holds the eye
+    EXPECT_EQ(classifyBox(f, {{-1, -1, 9.5}, {1, 1, 11}}), BoxClass::Outside);      // holds it, all before the near plane
+    EXPECT_EQ(classifyBox(f, {{-1, -1, 8.5}, {1, 1, 9.5}}), BoxClass::NearOrInside); // crosses the near plane
+    EXPECT_EQ(classifyBox(f, {{-1, -1, 9.2}, {1, 1, 9.5}}), BoxClass::Outside);   // between eye and near plane
+    EXPECT_EQ(classifyBox(f, {}), BoxClass::Outside);
+    // A box just touching the frustum's edge at depth 10: tan(15 deg) * 10 = 2.68.
+    EXPECT_EQ(classifyBox(f, {{2.6, -0.1, -0.1}, {3.0, 0.1, 0.1}}), BoxClass::Testable);
+    EXPECT_EQ(classifyBox(f, {{2.8, -0.1, -0.1}, {3.0, 0.1, 0.1}}), BoxClass::Outside);
+}
+
+TEST(CellCulling, OrderIsFrontToBackAndStable) {
+    std::vector<Box3> boxes;
+    for (int i = 0; i < 10; ++i) boxes.push_back({glm::dvec3(i * 2, 0, 0), glm::dvec3(i * 2 + 1, 1, 1)});
+    boxes.push_back({glm::dvec3(4, 0, 0), glm::dvec3(5, 1, 1)});  // the same distance as box 2
+    boxes.emplace_back();                                           // empty: last
+    CellOrder order;
+    order.update(boxes, {-5, 0.5, 0.5});
+    EXPECT_EQ(order.order().front(), 0u);
+    EXPECT_EQ(order.order()[2], 2u);
+    EXPECT_EQ(order.order()[3], 10u) << "ties keep the previous order";
+    EXPECT_EQ(order.order().back(), 11u);
+    order.update(boxes, {30, 0.5, 0.5});
+    EXPECT_EQ(order.order().front(), 9u);
+    EXPECT_EQ(order.order().back(), 11u);
+    const auto& o = order.order();
+    for (std::size_t i = 1; i + 1 < o.size(); ++i)
+        EXPECT_LE(distanceToBox({30, 0.5, 0.5}, boxes[o[i - 1]]), distanceToBox({30, 0.5, 0.5}, boxes[o[i]]));
+}
+
+} // namespace
+} // namespace glyphcast

@@ -7,6 +7,11 @@
 namespace glyphcast {
 namespace {
 
+// Morton code bits per axis inside a cell: 64 steps per axis is finer than the particle
+// spacing of any cell the grid is meant for (thousands of particles), and keeps the key at
+// cell bits + 18, three radix passes for the default 15^3 grid.
+constexpr int kMortonBits = 6;
+
 // Spreads the low 10 bits of v so there are two zero bits between each (for 3D Morton codes).
 std::uint32_t spread10(std::uint32_t v) {
     v &= 0x3ff;
@@ -75,23 +80,22 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     const glm::vec3 toCell = glm::vec3(glm::dvec3(res) / extent);
     const glm::vec3 origin(lo);
     const glm::vec3 maxCell(res - 1);
-    // Morton bits per axis inside a cell: 10 (30 bits) after at most 30 bits of cell index.
     ParticleArray<std::uint64_t> keys(n);
     ParticleArray<std::uint32_t> order(n);
     for (std::size_t i = 0; i < n; ++i) {
         const glm::vec3 c = glm::clamp((set.positions[i] - origin) * toCell, glm::vec3(0.0f), glm::vec3(res) - 1e-3f);
         const glm::vec3 cell = glm::min(glm::floor(c), maxCell);
-        const glm::vec3 frac = (c - cell) * 1023.0f;
+        const glm::vec3 frac = (c - cell) * static_cast<float>((1 << kMortonBits) - 1);
         const auto cx = static_cast<std::uint32_t>(cell.x), cy = static_cast<std::uint32_t>(cell.y), cz = static_cast<std::uint32_t>(cell.z);
         const std::uint64_t cellIndex = (static_cast<std::uint64_t>(cz) * static_cast<std::uint64_t>(res.y) + cy) * static_cast<std::uint64_t>(res.x) + cx;
         const std::uint32_t morton = spread10(static_cast<std::uint32_t>(frac.x)) | (spread10(static_cast<std::uint32_t>(frac.y)) << 1) |
                                      (spread10(static_cast<std::uint32_t>(frac.z)) << 2);
-        keys[i] = (cellIndex << 30) | morton;
+        keys[i] = (cellIndex << (3 * kMortonBits)) | morton;
         order[i] = static_cast<std::uint32_t>(i);
     }
     int cellBits = 0;
     while ((std::size_t{1} << cellBits) < cellCount) ++cellBits;
-    radixSort(keys, order, 30 + cellBits);
+    radixSort(keys, order, 3 * kMortonBits + cellBits);
 
     permute(set.positions, order);
     permute(set.typeIds, order);
@@ -101,13 +105,13 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
 
     // Cell ranges and tight sphere boxes.
     for (std::size_t i = 0; i < n;) {
-        const std::size_t cellIndex = static_cast<std::size_t>(keys[i] >> 30);
+        const std::size_t cellIndex = static_cast<std::size_t>(keys[i] >> (3 * kMortonBits));
         std::size_t j = i;
         GridCell& cell = grid.cells_[cellIndex];
         cell.begin = i;
         glm::vec3 cl = set.positions[i], ch = set.positions[i];
         float maxRadius = 0;
-        while (j < n && static_cast<std::size_t>(keys[j] >> 30) == cellIndex) {
+        while (j < n && static_cast<std::size_t>(keys[j] >> (3 * kMortonBits)) == cellIndex) {
             cl = glm::min(cl, set.positions[j]);
             ch = glm::max(ch, set.positions[j]);
             maxRadius = std::max(maxRadius, set.radiusOf(j));

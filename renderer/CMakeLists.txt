@@ -27,9 +27,20 @@ glyphcast_warnings(glyphcast_data)
 
 # Shaders are embedded into the binary at build time; editing one rebuilds.
 set(GLYPHCAST_SHADERS
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_box.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_test.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/sphere.vert
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/sphere.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/empty.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_init.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_reduce.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/occluders.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owners.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/shade.frag
 )
 set(GLYPHCAST_SHADERS ${GLYPHCAST_SHADERS} PARENT_SCOPE)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedShaders.cpp)
@@ -49,20 +60,36 @@ add_library(glyphcast_renderer STATIC
   ShadingModel.h
   ViewParams.h
   ViewParams.cpp
+  gl/CellTests.h
+  gl/CellTests.cpp
+  gl/DeferredShading.h
+  gl/DeferredShading.cpp
+  gl/DepthPyramid.h
+  gl/DepthPyramid.cpp
   gl/EglContext.h
   gl/EglContext.cpp
+  gl/FrameRenderer.h
+  gl/FrameRenderer.cpp
+  gl/GBuffer.h
+  gl/GBuffer.cpp
   gl/GlError.h
   gl/GlObjects.h
-  gl/GlyphPass.h
-  gl/GlyphPass.cpp
+  gl/GlyphCulling.h
+  gl/GlyphCulling.cpp
+  gl/GlyphDraw.h
+  gl/GlyphDraw.cpp
+  gl/GlyphList.h
+  gl/GlyphList.cpp
   gl/GpuParticles.h
   gl/GpuParticles.cpp
-  gl/RenderTarget.h
-  gl/RenderTarget.cpp
+  gl/OccluderUpdate.h
+  gl/OccluderUpdate.cpp
+  gl/Scene.h
+  gl/Scene.cpp
   gl/ShaderProgram.h
   gl/ShaderProgram.cpp
-  gl/SphereRenderer.h
-  gl/SphereRenderer.cpp
+  gl/ViewUniforms.h
+  gl/ViewUniforms.cpp
   ${embedded}
 )
 target_link_libraries(glyphcast_renderer PUBLIC glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)

@@ -83,6 +83,8 @@ using Shader = Handle<ShaderTraits>;
 using Texture2D = Handle<TextureTraits<GL_TEXTURE_2D>>;
 using Texture1D = Handle<TextureTraits<GL_TEXTURE_1D>>;
 using TimerQuery = Handle<QueryTraits<GL_TIME_ELAPSED>>;
+using TimestampQuery = Handle<QueryTraits<GL_TIMESTAMP>>;
+using OcclusionQuery = Handle<QueryTraits<GL_ANY_SAMPLES_PASSED_CONSERVATIVE>>;
 
 // An immutable buffer (glNamedBufferStorage) holding `bytes` from `data`.
 Buffer makeBuffer(const void* data, GLsizeiptr bytes, GLbitfield flags = 0);

@@ -10,7 +10,16 @@ gl::Buffer upload(const ParticleArray<T>& v, std::size_t& bytes) {
     if (v.empty()) return {};
     const auto size = static_cast<GLsizeiptr>(v.size() * sizeof(T));
     bytes += static_cast<std::size_t>(size);
-    return gl::makeBuffer(v.data(), size);
+    // Shaders read the byte-sized arrays as 32-bit words: pad the storage to whole words.
+    gl::Buffer b = gl::makeBuffer(nullptr, (size + 3) / 4 * 4, GL_DYNAMIC_STORAGE_BIT);
+    glNamedBufferSubData(b.id(), 0, size, v.data());
+    return b;
+}
+
+template <class T>
+void updateRange(GLuint buffer, const ParticleArray<T>& v, std::size_t begin, std::size_t count) {
+    if (buffer && count > 0)
+        glNamedBufferSubData(buffer, static_cast<GLintptr>(begin * sizeof(T)), static_cast<GLsizeiptr>(count * sizeof(T)), v.data() + begin);
 }
 
 } // namespace
@@ -31,6 +40,14 @@ GpuParticles::GpuParticles(const ParticleSet& set) : count_(set.size()) {
         table[t] = glm::vec4(glm::vec3(type.colour) / 255.0f, type.radius);
     }
     typeTable_ = gl::makeBuffer(table.data(), sizeof table);
+}
+
+void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t count) {
+    updateRange(positions_.id(), set.positions, begin, count);
+    updateRange(types_.id(), set.typeIds, begin, count);
+    updateRange(radii_.id(), set.radii, begin, count);
+    updateRange(colours_.id(), set.colours, begin, count);
+    if (set.attribute) updateRange(scalar_.id(), set.attribute->values, begin, count);
 }
 
 } // namespace glyphcast

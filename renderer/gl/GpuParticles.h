@@ -15,6 +15,9 @@ public:
     explicit GpuParticles(const ParticleSet& set);
 
     std::size_t count() const { return count_; }
+
+    // Re-sends particles [begin, begin + count) from the host (the "caching off" mode).
+    void update(const ParticleSet& set, std::size_t begin, std::size_t count);
     std::size_t gpuBytes() const { return gpuBytes_; }
     bool hasTypes() const { return static_cast<bool>(types_); }
     bool hasRadii() const { return static_cast<bool>(radii_); }

@@ -1,10 +1,7 @@
 // Shared by the glyph shaders. View space: the eye at the origin looking along -z; "w" is the
 // distance along the view direction (w = -z). Depth is reversed and infinite: depth = near / w,
-// 1 at the near plane, approaching 0 far away (float depth buffer, GL_GREATER).
-
-layout(std140, binding = 0) uniform TypeTable {
-    vec4 typeColourRadius[256];  // rgb colour, radius in w
-};
+// 1 at the near plane, approaching 0 far away (float depth buffer, GL_GREATER). "Farther"
+// therefore means a smaller depth value, and the HZB keeps the minimum of each 2 x 2 block.
 
 uniform vec3 uEyeHigh;        // the eye, split into two floats so that eye == hi + lo exactly
 uniform vec3 uEyeLow;         //   as a double; (p - hi) - lo keeps precision far from the origin
@@ -12,8 +9,11 @@ uniform mat3 uViewRotation;
 uniform vec2 uProjScale;      // (1 / (aspect tan(fov/2)), 1 / tan(fov/2))
 uniform vec2 uViewport;       // pixels
 uniform float uNear;
+uniform float uSplatThreshold;  // glyphs whose projection is narrower (pixels) become splats
 
 float reversedDepth(float w) { return uNear / w; }
+
+vec3 toView(vec3 worldPosition) { return uViewRotation * ((worldPosition - uEyeHigh) - uEyeLow); }
 
 vec3 shade(vec3 base, float nDotV) {
     float d = max(nDotV, 0.0);
@@ -37,4 +37,88 @@ vec3 viridis(float t) {
     const vec3 c5 = vec3(4.776384997670288, -13.74514537774601, -65.35303263337234);
     const vec3 c6 = vec3(-5.435455855934631, 4.645852612178535, 26.3124352495832);
     return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
+}
+
+// Slopes (u / w) of the two tangents from the eye to a circle of radius r centred at (u, w),
+// in one view-space axis plane. Needs u^2 + w^2 > r^2 and w > 0.
+vec2 tangentSlopes(float u, float w, float r) {
+    float t = sqrt(max(u * u + w * w - r * r, 0.0));
+    float denLo = w * t + u * r;
+    float denHi = w * t - u * r;
+    float lo = denLo > 0.0 ? (u * t - w * r) / denLo : -1e30;
+    float hi = denHi > 0.0 ? (u * t + w * r) / denHi : 1e30;
+    return vec2(lo, hi);
+}
+
+const int kGlyphHidden = 0;     // behind the near plane, off screen or without radius
+const int kGlyphRayCast = 1;
+const int kGlyphSplat = 2;      // narrower than uSplatThreshold: one pixel, flat
+const int kGlyphNearPlane = 3;  // crosses the near plane: full-screen quad, never culled
+
+// Where a sphere (view-space centre c, radius r) lands on screen: the NDC rectangle of its
+// exact projection (clamped to the screen), or for a splat a quarter-pixel quad around the
+// centre of the pixel that holds its projected centre. Every glyph shader uses this one
+// function, so the culling pass and the draw passes always agree.
+struct Footprint {
+    vec2 lo;
+    vec2 hi;
+    int kind;
+};
+
+Footprint glyphFootprint(vec3 c, float r) {
+    Footprint f;
+    f.lo = vec2(-1.0);
+    f.hi = vec2(1.0);
+    float w = -c.z;
+    if (!(r > 0.0) || w + r <= uNear) {
+        f.kind = kGlyphHidden;
+        return f;
+    }
+    if (w - r <= uNear) {
+        f.kind = kGlyphNearPlane;
+        return f;
+    }
+    vec2 sx = tangentSlopes(c.x, w, r) * uProjScale.x;
+    vec2 sy = tangentSlopes(c.y, w, r) * uProjScale.y;
+    f.lo = vec2(sx.x, sy.x);
+    f.hi = vec2(sx.y, sy.y);
+    f.kind = kGlyphRayCast;
+    vec2 extentPx = (f.hi - f.lo) * 0.5 * uViewport;
+    if (max(extentPx.x, extentPx.y) < uSplatThreshold) {
+        vec2 pixel = floor((c.xy / w * uProjScale * 0.5 + 0.5) * uViewport);
+        f.lo = (pixel + 0.25) / uViewport * 2.0 - 1.0;
+        f.hi = (pixel + 0.75) / uViewport * 2.0 - 1.0;
+        f.kind = kGlyphSplat;
+    }
+    if (any(greaterThan(f.lo, vec2(1.0))) || any(lessThan(f.hi, vec2(-1.0)))) {
+        f.kind = kGlyphHidden;
+        return f;
+    }
+    f.lo = max(f.lo, vec2(-1.0));
+    f.hi = min(f.hi, vec2(1.0));
+    return f;
+}
+
+// The ray through this fragment's pixel centre (unit, view space).
+vec3 pixelRay(vec2 fragCoord) {
+    vec2 ndc = fragCoord / uViewport * 2.0 - 1.0;
+    return normalize(vec3(ndc / uProjScale, -1.0));
+}
+
+// Ray/sphere in the sphere's own frame (origin = eye - centre) with the cancellation-free
+// quadratic of Haines et al. (Ray Tracing Gems, 2019); renderer/reference/RaySphere.h is the
+// same in C++. Returns false on a miss; tNear/tFar along the unit ray.
+bool intersectSphere(vec3 centre, float r, vec3 dir, out float tNear, out float tFar) {
+    vec3 f = -centre;
+    float b = -dot(f, dir);
+    vec3 l = f + b * dir;
+    float ll = length(l);
+    float disc = (r - ll) * (r + ll);
+    if (disc < 0.0) return false;
+    float q = b + (b >= 0.0 ? 1.0 : -1.0) * sqrt(disc);
+    float c = dot(f, f) - r * r;
+    float t0 = q != 0.0 ? c / q : 0.0;
+    tNear = min(t0, q);
+    tFar = max(t0, q);
+    return true;
 }

@@ -6,9 +6,8 @@
 #include "renderer/data/ParticleSource.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/GlError.h"
-#include "renderer/gl/GpuParticles.h"
-#include "renderer/gl/RenderTarget.h"
-#include "renderer/gl/SphereRenderer.h"
+#include "renderer/gl/FrameRenderer.h"
+#include "renderer/gl/Scene.h"
 #include "server/encode/ImageFile.h"
 
 #include <chrono>
@@ -43,6 +42,11 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
   --splat-threshold PX glyphs smaller than this many pixels are drawn as one-pixel splats (1)
   --background R,G,B   background colour in 0..1 (default 0.08,0.09,0.11)
   --quality Q          JPEG quality 1..100 (default 92)
+  --culling MODE       none | cell | vertex | both (default both); the image is the same
+  --cell-test METHOD   hzb | queries: cell boxes against the HZB in one compute dispatch, or
+                       one hardware occlusion query each (default hzb)
+  --grid N|NxMxK       culling grid resolution (default 15)
+  --frames K           render K frames and report the last (the first has no occluders)
   --egl-device N       EGL device index (default: the first hardware device, else software)
   --list-devices       print the EGL devices and exit
 )";
@@ -96,6 +100,9 @@ int main(int argc, char** argv) {
     double fov = 30.0, splat = shading::kDefaultSplatThresholdPx;
     std::optional<float> radius;
     glm::vec4 background(0.08f, 0.09f, 0.11f, 1.0f);
+    FrameSettings frameSettings;
+    glm::ivec3 gridResolution(15);
+    int frames = 1;
 
     std::vector<std::string> args(argv + 1, argv + argc);
     for (std::size_t i = 0; i < args.size(); ++i) {
@@ -123,6 +130,25 @@ int main(int argc, char** argv) {
         else if (a == "--splat-threshold") splat = parseNumberArg(a, value());
         else if (a == "--quality") quality = static_cast<int>(parseNumberArg(a, value()));
         else if (a == "--egl-device") device = static_cast<int>(parseNumberArg(a, value()));
+        else if (a == "--culling") {
+            const auto m = parseCullingMode(value());
+            if (!m) usageError("--culling must be none, cell, vertex or both");
+            frameSettings.culling = *m;
+        } else if (a == "--cell-test") {
+            const auto m = parseCellTestMethod(value());
+            if (!m) usageError("--cell-test must be hzb or queries");
+            frameSettings.cellTest = *m;
+        } else if (a == "--grid") {
+            const std::string& v = value();
+            int x = 0, y = 0, z = 0;
+            if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) gridResolution = {x, y, z};
+            else if (std::sscanf(v.c_str(), "%d", &x) == 1) gridResolution = glm::ivec3(x);
+            if (glm::any(glm::lessThan(gridResolution, glm::ivec3(1))) || glm::any(glm::greaterThan(gridResolution, glm::ivec3(1024))))
+                usageError("--grid needs N or NxMxK with 1..1024 cells per axis");
+        } else if (a == "--frames") {
+            frames = static_cast<int>(parseNumberArg(a, value()));
+            if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
+        }
         else if (a == "--background") {
             const std::string& v = value();
             if (std::sscanf(v.c_str(), "%f,%f,%f", &background.r, &background.g, &background.b) != 3) usageError("--background needs R,G,B");
@@ -154,12 +180,13 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
         return 1;
     }
-    const ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+    ParticleSet loadedSet = std::move(std::get<ParticleSet>(loaded));
     const double loadMs = msSince(t0);
-    if (set.size() == 0) {
+    if (loadedSet.size() == 0) {
         std::fprintf(stderr, "glyphcast-render: %s frame %zu holds no particles\n", source.name().c_str(), frame);
         return 1;
     }
+    const ParticleSet& set = loadedSet;
 
     // Camera.
     const Box3 bounds = set.sphereBounds();
@@ -182,18 +209,20 @@ int main(int argc, char** argv) {
         EglContext context(EglOptions{device, false});
         const double contextMs = msSince(t0);
         t0 = Clock::now();
-        GpuParticles gpu(set);
-        SphereRenderer renderer;
-        RenderTarget target(width, height);
+        const std::size_t count = set.size();
+        const double hostBytes = set.bytesPerParticle();
+        const std::uint64_t skipped = set.skippedNonFinite;
+        const std::size_t typeCount = set.types.size();
+        Scene scene(std::move(loadedSet), gridResolution);
+        FrameRenderer renderer;
         glFinish();
         const double uploadMs = msSince(t0);
-        GlyphSettings settings;
-        settings.splatThresholdPx = static_cast<float>(splat);
-        settings.colourByScalar = set.attribute.has_value();
-        const ViewParams view = makeViewParams(camera, clip, width, height);
-        const FrameStats stats = renderer.render(gpu, view, settings, target, background);
+        frameSettings.splatThresholdPx = static_cast<float>(splat);
+        frameSettings.background = glm::vec3(background);
+        FrameStats stats;
+        for (int f = 0; f < frames; ++f) stats = renderer.render(scene, camera, width, height, frameSettings);
         t0 = Clock::now();
-        const Image image = target.read(imageFormatForPath(outPath) == ImageFormat::Exr ? view.nearPlane : 0.0f);
+        const Image image = renderer.read(imageFormatForPath(outPath) == ImageFormat::Exr);
         const double readMs = msSince(t0);
         t0 = Clock::now();
         ImageWriteOptions writeOptions;
@@ -202,14 +231,24 @@ int main(int argc, char** argv) {
         const double writeMs = msSince(t0);
 
         std::printf("data      %s (%s, frame %zu of %zu)\n", source.name().c_str(), source.format().c_str(), frame, source.frameCount());
-        std::printf("particles %zu in %zu type%s; %.2f B/particle on the host, %.2f on the GPU", set.size(), set.types.size(),
-                    set.types.size() == 1 ? "" : "s", set.bytesPerParticle(), static_cast<double>(gpu.gpuBytes()) / static_cast<double>(set.size()));
-        if (set.skippedNonFinite) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(set.skippedNonFinite));
+        std::printf("particles %zu in %zu type%s; %.2f B/particle on the host, %.2f on the GPU", count, typeCount, typeCount == 1 ? "" : "s",
+                    hostBytes, static_cast<double>(scene.gpu().gpuBytes()) / static_cast<double>(count));
+        if (skipped) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(skipped));
         std::printf("\ncamera    %s\n", cameraToJson(camera).c_str());
         std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());
-        std::printf("drew      %zu glyphs at %dx%d\n", stats.glyphsSubmitted, width, height);
-        std::printf("time      load %.1f ms, context %.1f ms, upload %.1f ms, render %.1f ms (GPU %.1f ms), readback %.1f ms, write %.1f ms\n",
-                    loadMs, contextMs, uploadMs, stats.wallMs, stats.gpuMs, readMs, writeMs);
+        std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
+                    std::string(cullingModeName(frameSettings.culling)).c_str(), std::string(cellTestMethodName(frameSettings.cellTest)).c_str(),
+                    gridResolution.x, gridResolution.y, gridResolution.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), frames, frames);
+        std::printf("drew      %llu glyphs ray cast, %llu splatted at %dx%d; culled %llu by cell, %llu by HZB, %llu outside the view\n",
+                    static_cast<unsigned long long>(stats.rayCast), static_cast<unsigned long long>(stats.splatted), width, height,
+                    static_cast<unsigned long long>(stats.culledByCell), static_cast<unsigned long long>(stats.culledByHzb),
+                    static_cast<unsigned long long>(stats.culledByView));
+        std::printf("gpu       ");
+        for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
+            std::printf("%s%s %.1f", i ? ", " : "", std::string(stageName(static_cast<Stage>(i))).c_str(), stats.gpuMs[static_cast<std::size_t>(i)]);
+        std::printf(" ms; total %.1f ms\n", stats.gpuTotalMs);
+        std::printf("time      load %.1f ms, context %.1f ms, grid and upload %.1f ms, frame %.1f ms, readback %.1f ms, write %.1f ms\n", loadMs,
+                    contextMs, uploadMs, stats.wallMs, readMs, writeMs);
         std::printf("wrote     %s\n", outPath.c_str());
     } catch (const GlError& e) {
         std::fprintf(stderr, "glyphcast-render: %s\n", e.what());

@@ -3,10 +3,8 @@
 #include "renderer/ShadingModel.h"
 #include "renderer/ViewParams.h"
 #include "renderer/gl/EglContext.h"
-#include "renderer/gl/GpuParticles.h"
-#include "renderer/gl/RenderTarget.h"
+#include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/ShaderProgram.h"
-#include "renderer/gl/SphereRenderer.h"
 #include "renderer/reference/CpuRaycaster.h"
 #include "renderer/reference/RaySphere.h"
 #include "tests/support/TestSupport.h"
@@ -28,25 +26,24 @@ class SphereGL : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
         context = std::make_unique<EglContext>();
-        renderer = std::make_unique<SphereRenderer>();
+        renderer = std::make_unique<FrameRenderer>();
     }
     static void TearDownTestSuite() {
         renderer.reset();
         context.reset();
     }
 
-    // Renders `set` on the GPU with the near plane glyphcast-render would use.
+    // Renders `set` on the GPU with the near plane glyphcast-render would use, without culling
+    // (the culling modes are compared against this in CullingGLTest).
     static Image render(const ParticleSet& set, const Camera& camera, int w, int h, float splat = 1.0f, double nearPlane = 0.0) {
-        GpuParticles gpu(set);
-        RenderTarget target(w, h);
-        ClipRange clip = fitClipRange(camera, set.sphereBounds());
-        if (nearPlane > 0) clip.nearPlane = nearPlane;
-        const ViewParams view = makeViewParams(camera, clip, w, h);
-        GlyphSettings settings;
+        Scene scene(set);
+        FrameSettings settings;
+        settings.culling = CullingMode::None;
         settings.splatThresholdPx = splat;
-        settings.colourByScalar = set.attribute.has_value();
-        renderer->render(gpu, view, settings, target, kBackground);
-        return target.read(view.nearPlane);
+        settings.nearPlane = nearPlane;
+        settings.background = glm::vec3(kBackground);
+        renderer->render(scene, camera, w, h, settings);
+        return renderer->read(true);
     }
 
     static ReferenceImage reference(const ParticleSet& set, const Camera& camera, int w, int h, double splat = 1.0, double nearPlane = 0.0) {
@@ -58,7 +55,7 @@ protected:
     }
 
     static inline std::unique_ptr<EglContext> context;
-    static inline std::unique_ptr<SphereRenderer> renderer;
+    static inline std::unique_ptr<FrameRenderer> renderer;
 };
 
 ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200, 120, 60, 255}) {
@@ -82,9 +79,19 @@ TEST_F(SphereGL, ContextIsOpenGL45) {
 }
 
 TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
-    const auto names = gl::embeddedShaderNames();
-    ASSERT_FALSE(names.empty());
-    EXPECT_NO_THROW(gl::buildProgram({"sphere.vert", "sphere.frag"}, shading::glslDefines()));
+    // Every program the renderer builds, so a broken shader names itself here.
+    const std::vector<std::vector<std::string>> programs = {
+        {"glyph.vert", "glyph.frag"}, {"fullscreen.vert", "shade.frag"}, {"cell_box.vert", "empty.frag"},
+        {"cell_test.comp"}, {"cull.comp"}, {"hzb_init.comp"}, {"hzb_reduce.comp"}, {"owners.comp"}, {"occluders.comp"}};
+    std::size_t stages = 0;
+    for (const auto& files : programs) {
+        EXPECT_NO_THROW(gl::buildProgram(files, shading::glslDefines())) << files.front();
+        stages += files.size();
+    }
+    std::size_t shaderFiles = 0;
+    for (const std::string& name : gl::embeddedShaderNames()) shaderFiles += name.ends_with(".glsl") ? 0 : 1;
+    EXPECT_EQ(shaderFiles, 12u) << "a new shader file should join the list above";
+    EXPECT_GE(stages, shaderFiles);
 }
 
 // One sphere against the analytic answer computed in double: every pixel whose coverage

@@ -1,0 +1,77 @@
+#include "renderer/gl/CellTests.h"
+
+#include "renderer/ShadingModel.h"
+#include "renderer/gl/ShaderProgram.h"
+
+#include <glm/vec4.hpp>
+
+namespace glyphcast {
+
+CellTests::CellTests()
+    : boxProgram_(gl::buildProgram({"cell_box.vert", "empty.frag"}, shading::glslDefines())),
+      testProgram_(gl::buildProgram({"cell_test.comp"}, shading::glslDefines())), boxView_(boxProgram_.id()), testView_(testProgram_.id()),
+      boxLo_(glGetUniformLocation(boxProgram_.id(), "uBoxLo")), boxHi_(glGetUniformLocation(boxProgram_.id(), "uBoxHi")),
+      testCount_(glGetUniformLocation(testProgram_.id(), "uCount")),
+      emptyVao_(gl::VertexArray::create()) {}
+
+void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewParams& view) {
+    while (queries_.size() < boxes.size()) queries_.push_back(gl::OcclusionQuery::create());
+    boxView_.set(view, 0.0f);
+    glUseProgram(boxProgram_.id());
+    glBindVertexArray(emptyVao_.id());
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_GEQUAL);  // reversed depth: nearer or level with the occluders passes
+    glDepthMask(GL_FALSE);
+    glDisable(GL_CULL_FACE);
+    for (std::size_t i = 0; i < boxes.size(); ++i) {
+        glProgramUniform3f(boxProgram_.id(), boxLo_, boxes[i].lo.x, boxes[i].lo.y, boxes[i].lo.z);
+        glProgramUniform3f(boxProgram_.id(), boxHi_, boxes[i].hi.x, boxes[i].hi.y, boxes[i].hi.z);
+        glBeginQuery(GL_ANY_SAMPLES_PASSED_CONSERVATIVE, queries_[i].id());
+        glDrawArrays(GL_TRIANGLES, 0, 36);
+        glEndQuery(GL_ANY_SAMPLES_PASSED_CONSERVATIVE);
+    }
+    glDepthMask(GL_TRUE);
+    glBindVertexArray(0);
+    issued_ = boxes.size();
+}
+
+std::vector<std::uint8_t> CellTests::queryResults() {
+    std::vector<std::uint8_t> visible(issued_);
+    for (std::size_t i = 0; i < issued_; ++i) {
+        GLuint passed = 0;
+        glGetQueryObjectuiv(queries_[i].id(), GL_QUERY_RESULT, &passed);
+        visible[i] = passed ? 1 : 0;
+    }
+    return visible;
+}
+
+std::vector<std::uint8_t> CellTests::testHzb(const std::vector<RelativeBox>& boxes, const ViewParams& view, const DepthPyramid& hzb) {
+    std::vector<std::uint8_t> result(boxes.size(), 1);
+    if (boxes.empty()) return result;
+    if (boxes.size() > boxCapacity_) {
+        boxCapacity_ = boxes.size() * 2;
+        boxes_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(boxCapacity_ * 2 * sizeof(glm::vec4)), GL_DYNAMIC_STORAGE_BIT);
+        visible_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(boxCapacity_ * sizeof(std::uint32_t)), GL_DYNAMIC_STORAGE_BIT);
+    }
+    std::vector<glm::vec4> packed;
+    packed.reserve(boxes.size() * 2);
+    for (const RelativeBox& b : boxes) {
+        packed.emplace_back(b.lo, 0.0f);
+        packed.emplace_back(b.hi, 0.0f);
+    }
+    glNamedBufferSubData(boxes_.id(), 0, static_cast<GLsizeiptr>(packed.size() * sizeof(glm::vec4)), packed.data());
+    testView_.set(view, 0.0f);
+    glProgramUniform1ui(testProgram_.id(), testCount_, static_cast<GLuint>(boxes.size()));
+    hzb.bindFor(testProgram_.id());
+    glUseProgram(testProgram_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, boxes_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, visible_.id());
+    glDispatchCompute(static_cast<GLuint>((boxes.size() + 63) / 64), 1, 1);
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::vector<std::uint32_t> flags(boxes.size());
+    glGetNamedBufferSubData(visible_.id(), 0, static_cast<GLsizeiptr>(flags.size() * sizeof(std::uint32_t)), flags.data());
+    for (std::size_t i = 0; i < flags.size(); ++i) result[i] = flags[i] ? 1 : 0;
+    return result;
+}
+
+} // namespace glyphcast

@@ -1,0 +1,26 @@
+#include "renderer/gl/DeferredShading.h"
+
+#include "renderer/ShadingModel.h"
+#include "renderer/gl/ShaderProgram.h"
+
+namespace glyphcast {
+
+DeferredShading::DeferredShading()
+    : program_(gl::buildProgram({"fullscreen.vert", "shade.frag"}, shading::glslDefines())), view_(program_.id()),
+      background_(glGetUniformLocation(program_.id(), "uBackground")), vao_(gl::VertexArray::create()) {}
+
+void DeferredShading::run(GBuffer& target, const ViewParams& view, const glm::vec3& background) {
+    target.bindForShading();
+    view_.set(view, 0.0f);
+    glProgramUniform3f(program_.id(), background_, background.r, background.g, background.b);
+    glUseProgram(program_.id());
+    glBindTextureUnit(0, target.albedo());
+    glBindTextureUnit(1, target.nDotV());
+    glBindTextureUnit(2, target.ids());
+    glDisable(GL_DEPTH_TEST);
+    glBindVertexArray(vao_.id());
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+}
+
+} // namespace glyphcast

@@ -1,0 +1,45 @@
+#pragma once
+
+#include "renderer/gl/GlObjects.h"
+
+#include <glm/vec2.hpp>
+
+#include <vector>
+
+namespace glyphcast {
+
+// Stage 3: the hierarchical depth buffer of the pre-pass depth, built with compute shaders.
+// Level 0 is padded to powers of two; every level keeps the farthest depth of the 2 x 2 texels
+// below it. The levels are packed into one shader-storage buffer (see hzb.glsl for why).
+// Render thread only.
+class DepthPyramid {
+public:
+    static constexpr int kMaxLevels = 16;
+
+    DepthPyramid();  // throws GlError
+
+    void build(GLuint depthTexture, int width, int height);
+
+    GLuint buffer() const { return buffer_.id(); }
+    int maxLevel() const { return static_cast<int>(offsets_.size()) - 1; }
+    const std::vector<GLint>& offsets() const { return offsets_; }
+    const std::vector<glm::ivec2>& sizes() const { return sizes_; }
+    std::size_t gpuBytes() const { return bytes_; }
+
+    // Binds the buffer at binding 9 and sets hzb.glsl's uniforms in `program`.
+    void bindFor(GLuint program) const;
+
+    // One level read back (tests).
+    std::vector<float> readLevel(int level) const;
+
+private:
+    gl::Program init_, reduce_;
+    gl::Buffer buffer_;
+    int width_ = 0, height_ = 0;
+    std::size_t bytes_ = 0;
+    std::vector<GLint> offsets_;
+    std::vector<glm::ivec2> sizes_;
+    GLint depthSize_, levelSize_, finerOffset_, finerSize_, coarserOffset_, coarserSize_;
+};
+
+} // namespace glyphcast

@@ -1,0 +1,186 @@
+#include "renderer/gl/FrameRenderer.h"
+
+#include <chrono>
+
+namespace glyphcast {
+
+std::optional<CullingMode> parseCullingMode(std::string_view name) {
+    if (name == "none") return CullingMode::None;
+    if (name == "cell") return CullingMode::Cell;
+    if (name == "vertex") return CullingMode::Vertex;
+    if (name == "both") return CullingMode::Both;
+    return std::nullopt;
+}
+
+std::string_view cullingModeName(CullingMode mode) {
+    switch (mode) {
+    case CullingMode::None: return "none";
+    case CullingMode::Cell: return "cell";
+    case CullingMode::Vertex: return "vertex";
+    case CullingMode::Both: return "both";
+    }
+    return "both";
+}
+
+std::optional<CellTestMethod> parseCellTestMethod(std::string_view name) {
+    if (name == "hzb") return CellTestMethod::Hzb;
+    if (name == "queries") return CellTestMethod::OcclusionQueries;
+    return std::nullopt;
+}
+
+std::string_view cellTestMethodName(CellTestMethod method) { return method == CellTestMethod::Hzb ? "hzb" : "queries"; }
+
+std::string_view stageName(Stage stage) {
+    static constexpr std::string_view names[] = {"prepass", "queries", "pyramid", "cell test", "upload", "cull", "glyphs", "shading", "occluders"};
+    return names[static_cast<int>(stage)];
+}
+
+FrameRenderer::FrameRenderer() {
+    // Depth 0..1 straight from z/w (no 0.5 bias): with a float buffer and depth = near / w this
+    // keeps ~24 bits of relative precision at every distance.
+    glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
+    for (auto& q : timestamps_) q = gl::TimestampQuery::create();
+}
+
+FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s) {
+    const auto wallStart = std::chrono::steady_clock::now();
+    if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
+    const CellGrid& grid = scene.grid();
+    if (scene.id() != sceneId_) {
+        sceneId_ = scene.id();
+        occludersValid_ = false;
+        order_ = CellOrder{};
+        boxes_.clear();
+        for (const GridCell& c : grid.cells()) boxes_.push_back(c.bounds);
+    }
+    ClipRange clip = fitClipRange(camera, scene.bounds());
+    if (s.nearPlane > 0) clip.nearPlane = s.nearPlane;
+    view_ = makeViewParams(camera, clip, width, height);
+    const bool cellCulling = s.culling == CullingMode::Cell || s.culling == CullingMode::Both;
+    const bool vertexCulling = s.culling == CullingMode::Vertex || s.culling == CullingMode::Both;
+    const bool culling = s.culling != CullingMode::None;
+
+    FrameStats stats;
+    stats.cells = grid.cells().size();
+    stats.cellsNonEmpty = grid.nonEmptyCells();
+    stats.particles = scene.particles().size();
+
+    // Cells front to back; with cell culling, frustum-classified on the CPU.
+    order_.update(boxes_, camera.eye);
+    const Frustum frustum = makeFrustum(camera, clip.nearPlane, static_cast<double>(width) / height);
+    std::vector<std::uint8_t> draw(grid.cells().size(), 0);
+    std::vector<std::uint32_t> tested;
+    std::vector<CellTests::RelativeBox> testBoxes;
+    for (std::uint32_t c : order_.order()) {
+        const GridCell& cell = grid.cells()[c];
+        if (cell.count == 0) continue;
+        if (!cellCulling) {
+            draw[c] = 1;
+            continue;
+        }
+        const BoxClass k = classifyBox(frustum, cell.bounds);
+        if (k == BoxClass::Outside) continue;
+        ++stats.cellsInFrustum;
+        if (k == BoxClass::NearOrInside) {
+            draw[c] = 1;
+        } else {
+            tested.push_back(c);
+            testBoxes.push_back({glm::vec3(cell.bounds.lo - camera.eye), glm::vec3(cell.bounds.hi - camera.eye)});
+        }
+    }
+    if (!cellCulling) stats.cellsInFrustum = stats.cellsNonEmpty;
+    stats.cellsTested = tested.size();
+
+    auto stamp = [&](Stage stage) { glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP); };
+    glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
+
+    // Stage 1: pre-pass.
+    if (culling) {
+        gbuffer_->bindForPrepass();
+        if (occludersValid_) draw_.drawPrepass(occluders_, view_, s.splatThresholdPx);
+    }
+    stamp(Stage::Prepass);
+    // Stage 2, first half: queries go out before the HZB is built, which hides their latency.
+    const bool queries = cellCulling && s.cellTest == CellTestMethod::OcclusionQueries && !testBoxes.empty();
+    if (queries) cellTests_.issueQueries(testBoxes, view_);
+    stamp(Stage::Queries);
+    // Stage 3: HZB.
+    const bool hzb = vertexCulling || (cellCulling && s.cellTest == CellTestMethod::Hzb && !testBoxes.empty());
+    if (hzb) pyramid_.build(gbuffer_->depth(), width, height);
+    stamp(Stage::Pyramid);
+    // Stage 2, second half: results.
+    if (cellCulling && !testBoxes.empty()) {
+        const std::vector<std::uint8_t> visible =
+            queries ? cellTests_.queryResults() : cellTests_.testHzb(testBoxes, view_, pyramid_);
+        for (std::size_t i = 0; i < tested.size(); ++i)
+            if (visible[i]) draw[tested[i]] = 1;
+    }
+    stamp(Stage::CellTest);
+
+    std::vector<ParticleRange> ranges;
+    for (std::uint32_t c : order_.order()) {
+        const GridCell& cell = grid.cells()[c];
+        if (cell.count == 0) continue;
+        if (!draw[c]) {
+            stats.culledByCell += cell.count;
+            continue;
+        }
+        ++stats.cellsVisible;
+        stats.candidates += cell.count;
+        ranges.push_back({cell.begin, cell.count});
+    }
+    if (!s.caching)
+        for (const ParticleRange& r : ranges) scene.gpu().update(scene.particles(), r.begin, r.count);
+    stamp(Stage::Upload);
+
+    // Stage 4.1: per-glyph culling, then the glyphs.
+    glyphs_.reserve(stats.candidates);
+    glyphs_.reset();
+    GlyphCulling::Settings cs;
+    cs.testView = culling;
+    cs.testHzb = vertexCulling;
+    cs.colourByScalar = s.colourByScalar;
+    cs.splatThresholdPx = s.splatThresholdPx;
+    cs.hzb = hzb ? &pyramid_ : nullptr;
+    culling_.run(scene.gpu(), ranges, view_, cs, glyphs_);
+    stamp(Stage::Cull);
+    gbuffer_->bindForGlyphs(!culling);
+    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER);
+    stamp(Stage::Glyphs);
+    // Stage 4.2.
+    shading_.run(*gbuffer_, view_, s.background);
+    stamp(Stage::Shading);
+    // Next frame's occluders.
+    const GlyphCommand command = glyphs_.readCommand();
+    occluderUpdate_.run(*gbuffer_, glyphs_, command.instanceCount, occluders_);
+    occludersValid_ = true;
+    stamp(Stage::Occluders);
+    stats.occluders = occluders_.readCommand().instanceCount;
+
+    stats.rayCast = command.rayCast;
+    stats.splatted = command.splatted;
+    stats.culledByHzb = command.culledHzb;
+    stats.culledByView = command.culledView;
+    GLuint64 previous = 0;
+    glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &previous);
+    const GLuint64 start = previous;
+    for (int i = 0; i < static_cast<int>(Stage::Count); ++i) {
+        GLuint64 t = 0;
+        glGetQueryObjectui64v(timestamps_[static_cast<std::size_t>(i)].id(), GL_QUERY_RESULT, &t);
+        stats.gpuMs[static_cast<std::size_t>(i)] = static_cast<double>(t - previous) * 1e-6;
+        previous = t;
+    }
+    stats.gpuTotalMs = static_cast<double>(previous - start) * 1e-6;
+    stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart).count();
+    return stats;
+}
+
+Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
+
+std::size_t FrameRenderer::gpuBytes() const {
+    std::size_t bytes = glyphs_.gpuBytes() + occluders_.gpuBytes() + pyramid_.gpuBytes();
+    if (gbuffer_) bytes += static_cast<std::size_t>(gbuffer_->width()) * static_cast<std::size_t>(gbuffer_->height()) * (4 + 4 + 4 + 4 + 4);
+    return bytes;
+}
+
+} // namespace glyphcast

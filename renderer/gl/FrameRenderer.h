@@ -1,0 +1,101 @@
+#pragma once
+
+#include "protocol/Camera.h"
+#include "renderer/CellCulling.h"
+#include "renderer/Image.h"
+#include "renderer/gl/CellTests.h"
+#include "renderer/gl/DeferredShading.h"
+#include "renderer/gl/DepthPyramid.h"
+#include "renderer/gl/GBuffer.h"
+#include "renderer/gl/GlyphCulling.h"
+#include "renderer/gl/GlyphDraw.h"
+#include "renderer/gl/GlyphList.h"
+#include "renderer/gl/OccluderUpdate.h"
+#include "renderer/gl/Scene.h"
+
+#include <array>
+#include <memory>
+#include <optional>
+#include <string_view>
+
+namespace glyphcast {
+
+enum class CullingMode { None, Cell, Vertex, Both };
+enum class CellTestMethod { Hzb, OcclusionQueries };
+
+std::optional<CullingMode> parseCullingMode(std::string_view name);
+std::string_view cullingModeName(CullingMode mode);
+std::optional<CellTestMethod> parseCellTestMethod(std::string_view name);
+std::string_view cellTestMethodName(CellTestMethod method);
+
+struct FrameSettings {
+    CullingMode culling = CullingMode::Both;
+    CellTestMethod cellTest = CellTestMethod::Hzb;
+    bool caching = true;              // false: the visible cells' particles are uploaded every frame
+    float splatThresholdPx = 1.0f;
+    bool colourByScalar = true;       // when the scene holds a scalar attribute
+    glm::vec3 background{0.08f, 0.09f, 0.11f};
+    double nearPlane = 0.0;           // 0: fitted to the scene's bounds
+};
+
+enum class Stage : int { Prepass, Queries, Pyramid, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
+std::string_view stageName(Stage stage);
+
+struct FrameStats {
+    std::size_t cells = 0, cellsNonEmpty = 0, cellsInFrustum = 0, cellsTested = 0, cellsVisible = 0;
+    std::uint64_t particles = 0;
+    std::uint64_t candidates = 0;   // particles of visible cells, read by the culling pass
+    std::uint64_t culledByCell = 0; // particles of non-empty cells culled (frustum or occlusion)
+    std::uint64_t culledByView = 0; // glyphs behind the near plane or off screen
+    std::uint64_t culledByHzb = 0;
+    std::uint64_t rayCast = 0, splatted = 0;
+    std::uint64_t occluders = 0;    // glyphs owning pixels: the next frame's pre-pass
+    std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
+    double gpuTotalMs = 0.0;
+    double wallMs = 0.0;
+    double cellsVisiblePercent() const { return cellsNonEmpty ? 100.0 * static_cast<double>(cellsVisible) / static_cast<double>(cellsNonEmpty) : 0.0; }
+};
+
+// The culled frame of Grottel et al. (docs in ../shared/design/culling.md), stage by stage:
+// 1 depth pre-pass of last frame's pixel-owning glyphs at their farthest depth; 2 cell tests
+// (frustum on the CPU, then HZB compute or occlusion queries); 3 HZB; 4.1 per-glyph culling
+// with the nearest depth (compute) and the ray-cast glyph pass into a G-buffer; 4.2 deferred
+// shading. Every mode, "none" included, goes through the same glyph and shading passes, so the
+// modes differ only in which hidden glyphs are skipped. Render thread only.
+class FrameRenderer {
+public:
+    FrameRenderer();  // throws GlError
+
+    FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings);
+
+    // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
+    Image read(bool withDepth = false) const;
+    std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }
+    const GlyphList& glyphs() const { return glyphs_; }
+    const GlyphList& occluders() const { return occluders_; }
+    const ViewParams& view() const { return view_; }
+    const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one
+
+    // Forgets last frame's occluders (as after a data change): the next frame pre-passes nothing.
+    void invalidate() { occludersValid_ = false; }
+
+    std::size_t gpuBytes() const;  // transient buffers: G-buffer, HZB, glyph lists
+
+private:
+    GlyphDraw draw_;
+    GlyphCulling culling_;
+    CellTests cellTests_;
+    DepthPyramid pyramid_;
+    DeferredShading shading_;
+    OccluderUpdate occluderUpdate_;
+    std::unique_ptr<GBuffer> gbuffer_;
+    GlyphList glyphs_, occluders_;
+    bool occludersValid_ = false;
+    std::uint64_t sceneId_ = 0;
+    std::vector<Box3> boxes_;
+    CellOrder order_;
+    ViewParams view_;
+    std::array<gl::TimestampQuery, static_cast<int>(Stage::Count) + 1> timestamps_;
+};
+
+} // namespace glyphcast

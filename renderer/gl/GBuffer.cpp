@@ -1,0 +1,116 @@
+#include "renderer/gl/GBuffer.h"
+
+#include "renderer/gl/GlError.h"
+
+#include <cstring>
+#include <limits>
+
+namespace glyphcast {
+namespace {
+
+gl::Texture2D makeTexture(GLenum format, int w, int h) {
+    gl::Texture2D t = gl::Texture2D::create();
+    glTextureStorage2D(t.id(), 1, format, w, h);
+    glTextureParameteri(t.id(), GL_TEXTURE_MIN_FILTER, GL_NEAREST);  // integer textures need it
+    glTextureParameteri(t.id(), GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+    return t;
+}
+
+void requireComplete(GLuint fbo, const char* what) {
+    if (glCheckNamedFramebufferStatus(fbo, GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+        throw GlError(std::string("the ") + what + " framebuffer is incomplete");
+}
+
+template <class T>
+std::vector<T> flipRows(const std::vector<T>& bottomUp, int w, int h, int channels) {
+    std::vector<T> out(bottomUp.size());
+    const std::size_t row = static_cast<std::size_t>(w) * static_cast<std::size_t>(channels);
+    for (int y = 0; y < h; ++y)
+        std::memcpy(out.data() + row * static_cast<std::size_t>(y), bottomUp.data() + row * static_cast<std::size_t>(h - 1 - y), row * sizeof(T));
+    return out;
+}
+
+} // namespace
+
+GBuffer::GBuffer(int width, int height) : width_(width), height_(height) {
+    GLint maxSize = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
+    if (width <= 0 || height <= 0 || width > maxSize || height > maxSize)
+        throw GlError("render size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1.." + std::to_string(maxSize));
+    albedo_ = makeTexture(GL_RGBA8, width, height);
+    nDotV_ = makeTexture(GL_R32F, width, height);
+    ids_ = makeTexture(GL_R32UI, width, height);
+    depth_ = makeTexture(GL_DEPTH_COMPONENT32F, width, height);
+    colour_ = makeTexture(GL_RGBA8, width, height);
+
+    gbuffer_ = gl::Framebuffer::create();
+    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT0, albedo_.id(), 0);
+    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT1, nDotV_.id(), 0);
+    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT2, ids_.id(), 0);
+    glNamedFramebufferTexture(gbuffer_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+    const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
+    glNamedFramebufferDrawBuffers(gbuffer_.id(), 3, buffers);
+    requireComplete(gbuffer_.id(), "G-buffer");
+
+    prepass_ = gl::Framebuffer::create();
+    glNamedFramebufferTexture(prepass_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
+    glNamedFramebufferDrawBuffer(prepass_.id(), GL_NONE);
+    glNamedFramebufferReadBuffer(prepass_.id(), GL_NONE);
+    requireComplete(prepass_.id(), "pre-pass");
+
+    shaded_ = gl::Framebuffer::create();
+    glNamedFramebufferTexture(shaded_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
+    requireComplete(shaded_.id(), "shading");
+}
+
+void GBuffer::bindForPrepass() {
+    glBindFramebuffer(GL_FRAMEBUFFER, prepass_.id());
+    glViewport(0, 0, width_, height_);
+    const float zero = 0.0f;
+    glClearNamedFramebufferfv(prepass_.id(), GL_DEPTH, 0, &zero);
+}
+
+void GBuffer::bindForGlyphs(bool clearDepth) {
+    glBindFramebuffer(GL_FRAMEBUFFER, gbuffer_.id());
+    glViewport(0, 0, width_, height_);
+    const float zeros[4] = {0, 0, 0, 0};
+    const GLuint none[4] = {0, 0, 0, 0};
+    glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 0, zeros);
+    glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 1, zeros);
+    glClearNamedFramebufferuiv(gbuffer_.id(), GL_COLOR, 2, none);
+    if (clearDepth) glClearNamedFramebufferfv(gbuffer_.id(), GL_DEPTH, 0, zeros);
+}
+
+void GBuffer::bindForShading() {
+    glBindFramebuffer(GL_FRAMEBUFFER, shaded_.id());
+    glViewport(0, 0, width_, height_);
+}
+
+Image GBuffer::read(float nearPlane) const {
+    Image image;
+    image.width = width_;
+    image.height = height_;
+    const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+    std::vector<std::uint8_t> rgba(pixels * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(colour_.id(), 0, GL_RGBA, GL_UNSIGNED_BYTE, static_cast<GLsizei>(rgba.size()), rgba.data());
+    image.rgba = flipRows(rgba, width_, height_, 4);
+    if (nearPlane > 0.0f) {
+        std::vector<float> depth(pixels);
+        glGetTextureImage(depth_.id(), 0, GL_DEPTH_COMPONENT, GL_FLOAT, static_cast<GLsizei>(depth.size() * sizeof(float)), depth.data());
+        image.viewDepth = flipRows(depth, width_, height_, 1);
+        const std::vector<std::uint32_t> ids = readIds();
+        for (std::size_t i = 0; i < pixels; ++i)
+            image.viewDepth[i] = ids[i] != 0 && image.viewDepth[i] > 0.0f ? nearPlane / image.viewDepth[i] : std::numeric_limits<float>::infinity();
+    }
+    return image;
+}
+
+std::vector<std::uint32_t> GBuffer::readIds() const {
+    std::vector<std::uint32_t> ids(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(ids_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, static_cast<GLsizei>(ids.size() * sizeof(std::uint32_t)), ids.data());
+    return flipRows(ids, width_, height_, 1);
+}
+
+} // namespace glyphcast

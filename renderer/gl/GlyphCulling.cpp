@@ -1,0 +1,109 @@
+#include "renderer/gl/GlyphCulling.h"
+
+#include "renderer/ShadingModel.h"
+#include "renderer/gl/ShaderProgram.h"
+
+#include <glm/gtc/type_ptr.hpp>
+
+#include <algorithm>
+
+namespace glyphcast {
+
+GlyphCulling::GlyphCulling() : program_(gl::buildProgram({"cull.comp"}, shading::glslDefines())), view_(program_.id()) {
+    const GLuint p = program_.id();
+    positionShift_ = glGetUniformLocation(p, "uPositionShift");
+    typeShift_ = glGetUniformLocation(p, "uTypeShift");
+    radiusShift_ = glGetUniformLocation(p, "uRadiusShift");
+    colourShift_ = glGetUniformLocation(p, "uColourShift");
+    scalarShift_ = glGetUniformLocation(p, "uScalarShift");
+    hasTypes_ = glGetUniformLocation(p, "uHasTypes");
+    hasRadii_ = glGetUniformLocation(p, "uHasRadii");
+    hasColours_ = glGetUniformLocation(p, "uHasColours");
+    colourByScalar_ = glGetUniformLocation(p, "uColourByScalar");
+    scalarRange_ = glGetUniformLocation(p, "uScalarRange");
+    testView_ = glGetUniformLocation(p, "uTestView");
+    testHzb_ = glGetUniformLocation(p, "uTestHzb");
+    workOffset_ = glGetUniformLocation(p, "uWorkOffset");
+    glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &alignment_);
+    const std::uint32_t zeros[4] = {0, 0, 0, 0};
+    dummy_ = gl::makeBuffer(zeros, sizeof zeros);
+}
+
+void GlyphCulling::run(const GpuParticles& particles, const std::vector<ParticleRange>& ranges, const ViewParams& view,
+                       const Settings& settings, GlyphList& out) {
+    const GLuint p = program_.id();
+    view_.set(view, settings.splatThresholdPx);
+    glProgramUniform1i(p, hasTypes_, particles.hasTypes());
+    glProgramUniform1i(p, hasRadii_, particles.hasRadii());
+    glProgramUniform1i(p, hasColours_, particles.hasColours());
+    glProgramUniform1i(p, colourByScalar_, settings.colourByScalar && particles.hasScalar());
+    glProgramUniform2fv(p, scalarRange_, 1, glm::value_ptr(particles.scalarRange()));
+    glProgramUniform1i(p, testView_, settings.testView);
+    glProgramUniform1i(p, testHzb_, settings.testHzb);
+    glUseProgram(p);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
+    if (settings.hzb) settings.hzb->bindFor(p);
+    else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, dummy_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out.command());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
+
+    // Work items per chunk of kChunkParticles, each at most kMaxWorkItem particles of one range.
+    struct Chunk {
+        std::uint64_t first = 0, last = 0;  // particle span covered by the items
+        std::size_t itemBegin = 0, itemEnd = 0;
+    };
+    std::vector<std::uint32_t> items;  // (first relative to the chunk, count) pairs
+    std::vector<Chunk> chunks;
+    for (const ParticleRange& r : ranges) {
+        for (std::uint64_t b = r.begin; b < r.begin + r.count;) {
+            const std::uint64_t chunkStart = b / kChunkParticles * kChunkParticles;
+            const std::uint64_t end = std::min({r.begin + r.count, b + kMaxWorkItem, chunkStart + kChunkParticles});
+            if (chunks.empty() || chunks.back().first != chunkStart) {
+                if (!chunks.empty()) chunks.back().itemEnd = items.size() / 2;
+                chunks.push_back({chunkStart, chunkStart, items.size() / 2, 0});
+            }
+            chunks.back().last = std::max(chunks.back().last, end);
+            items.push_back(static_cast<std::uint32_t>(b - chunkStart));
+            items.push_back(static_cast<std::uint32_t>(end - b));
+            b = end;
+        }
+    }
+    if (chunks.empty()) return;
+    chunks.back().itemEnd = items.size() / 2;
+    if (items.size() > workCapacity_) {
+        workCapacity_ = items.size() * 2;
+        work_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(workCapacity_ * sizeof(std::uint32_t)), GL_DYNAMIC_STORAGE_BIT);
+    }
+    glNamedBufferSubData(work_.id(), 0, static_cast<GLsizeiptr>(items.size() * sizeof(std::uint32_t)), items.data());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, work_.id());
+
+    const auto align = static_cast<std::uint64_t>(alignment_);
+    // Binds [first, last) of an array with `elementBytes` per particle; returns the shift, in
+    // 4-byte words (or bytes for the type array), of particle `first` from the bound start.
+    auto bindRange = [&](GLuint binding, GLuint buffer, std::uint64_t elementBytes, std::uint64_t first, std::uint64_t last, bool inBytes) -> GLuint {
+        if (!buffer) {
+            glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, dummy_.id());
+            return 0;
+        }
+        const std::uint64_t start = first * elementBytes / align * align;
+        const std::uint64_t end = (last * elementBytes + 3) / 4 * 4;
+        glBindBufferRange(GL_SHADER_STORAGE_BUFFER, binding, buffer, static_cast<GLintptr>(start), static_cast<GLsizeiptr>(end - start));
+        const std::uint64_t shift = first * elementBytes - start;
+        return static_cast<GLuint>(inBytes ? shift : shift / 4);
+    };
+    for (const Chunk& c : chunks) {
+        glProgramUniform1ui(p, positionShift_, bindRange(1, particles.positions(), 12, c.first, c.last, false));
+        glProgramUniform1ui(p, typeShift_, bindRange(2, particles.types(), 1, c.first, c.last, true));
+        glProgramUniform1ui(p, radiusShift_, bindRange(3, particles.radii(), 4, c.first, c.last, false));
+        glProgramUniform1ui(p, colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, false));
+        glProgramUniform1ui(p, scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, false));
+        constexpr std::size_t kMaxGroups = 65535;
+        for (std::size_t at = c.itemBegin; at < c.itemEnd; at += kMaxGroups) {
+            glProgramUniform1ui(p, workOffset_, static_cast<GLuint>(at));
+            glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, c.itemEnd - at)), 1, 1);
+        }
+    }
+    glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+}
+
+} // namespace glyphcast

@@ -1,0 +1,55 @@
+#pragma once
+
+#include "renderer/ViewParams.h"
+#include "renderer/gl/DepthPyramid.h"
+#include "renderer/gl/GlObjects.h"
+#include "renderer/gl/GlyphList.h"
+#include "renderer/gl/GpuParticles.h"
+#include "renderer/gl/ViewUniforms.h"
+
+#include <cstdint>
+#include <vector>
+
+namespace glyphcast {
+
+// A run of consecutive particles (one cell, or part of a large one) to process.
+struct ParticleRange {
+    std::uint64_t begin = 0;
+    std::uint64_t count = 0;
+};
+
+// Stage 4.1's per-glyph half, as a compute pass: resolves each particle of the given ranges
+// into a glyph (radius, colour), drops those behind the near plane or off screen (testView)
+// and those behind the HZB by their nearest depth (testHzb), and appends the rest to a
+// GlyphList. Particle buffers are bound in ranges of at most kChunkParticles, so sets of any
+// size stay within the 128 MiB shader-storage binding limit. Render thread only.
+class GlyphCulling {
+public:
+    static constexpr std::uint64_t kChunkParticles = 8u << 20;
+    static constexpr std::uint64_t kMaxWorkItem = 4096;
+
+    struct Settings {
+        bool testView = true;
+        bool testHzb = false;
+        bool colourByScalar = false;
+        float splatThresholdPx = 1.0f;
+        const DepthPyramid* hzb = nullptr;  // required with testHzb
+    };
+
+    GlyphCulling();  // throws GlError
+
+    // Appends to `out`, which must have room for every particle of `ranges`.
+    void run(const GpuParticles& particles, const std::vector<ParticleRange>& ranges, const ViewParams& view, const Settings& settings,
+             GlyphList& out);
+
+private:
+    gl::Program program_;
+    ViewUniforms view_;
+    GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
+        scalarRange_, testView_, testHzb_, workOffset_;
+    gl::Buffer work_, dummy_;
+    std::size_t workCapacity_ = 0;
+    GLint alignment_ = 256;
+};
+
+} // namespace glyphcast

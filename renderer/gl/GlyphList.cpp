@@ -1,0 +1,30 @@
+#include "renderer/gl/GlyphList.h"
+
+#include <algorithm>
+
+namespace glyphcast {
+
+GlyphList::GlyphList() {
+    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0};
+    command_ = gl::makeBuffer(&empty, sizeof empty, GL_DYNAMIC_STORAGE_BIT);
+    reserve(1024);
+}
+
+void GlyphList::reserve(std::size_t glyphs) {
+    if (glyphs <= capacity_) return;
+    capacity_ = std::max(glyphs, capacity_ + capacity_ / 2);
+    glyphs_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(capacity_ * kGlyphBytes));
+}
+
+void GlyphList::reset() {
+    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0};
+    glNamedBufferSubData(command_.id(), 0, sizeof empty, &empty);
+}
+
+GlyphCommand GlyphList::readCommand() const {
+    GlyphCommand c{};
+    glGetNamedBufferSubData(command_.id(), 0, sizeof c, &c);
+    return c;
+}
+
+} // namespace glyphcast

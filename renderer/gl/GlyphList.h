@@ -1,0 +1,42 @@
+#pragma once
+
+#include "renderer/gl/GlObjects.h"
+
+#include <cstddef>
+#include <cstdint>
+
+namespace glyphcast {
+
+// A compact list of resolved glyphs on the GPU: 5 words each (x, y, z, radius, RGBA8), drawn
+// as instances by glDrawArraysIndirect from `command` (whose instanceCount the culling shader
+// increments) followed by four stats words (ray cast, splatted, culled by HZB, culled by view).
+// Render thread only.
+struct GlyphCommand {
+    std::uint32_t vertexCount, instanceCount, firstVertex, baseInstance;
+    std::uint32_t rayCast, splatted, culledHzb, culledView;
+};
+
+class GlyphList {
+public:
+    static constexpr std::size_t kGlyphBytes = 20;
+
+    GlyphList();
+
+    // Grows (discarding the contents) so `glyphs` fit.
+    void reserve(std::size_t glyphs);
+    // Empties the list (count and stats to 0). A GPU-side write, ordered with other GL commands.
+    void reset();
+    // Reads the command back (waits for the GPU).
+    GlyphCommand readCommand() const;
+
+    std::size_t capacity() const { return capacity_; }
+    std::size_t gpuBytes() const { return capacity_ * kGlyphBytes; }
+    GLuint glyphs() const { return glyphs_.id(); }
+    GLuint command() const { return command_.id(); }
+
+private:
+    std::size_t capacity_ = 0;
+    gl::Buffer glyphs_, command_;
+};
+
+} // namespace glyphcast

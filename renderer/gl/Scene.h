@@ -1,0 +1,34 @@
+#pragma once
+
+#include "renderer/data/CellGrid.h"
+#include "renderer/data/ParticleSet.h"
+#include "renderer/gl/GpuParticles.h"
+
+#include <cstdint>
+
+namespace glyphcast {
+
+// A particle set prepared for culled rendering: sorted into its grid (cell-contiguous, Morton
+// inside cells) and resident on the GPU. Render thread only (it owns GL buffers).
+class Scene {
+public:
+    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15});
+    Scene(const Scene&) = delete;
+    Scene& operator=(const Scene&) = delete;
+
+    const ParticleSet& particles() const { return set_; }
+    const CellGrid& grid() const { return grid_; }
+    GpuParticles& gpu() { return gpu_; }
+    const GpuParticles& gpu() const { return gpu_; }
+    const Box3& bounds() const { return bounds_; }  // of the spheres
+    std::uint64_t id() const { return id_; }        // unique per Scene object
+
+private:
+    ParticleSet set_;
+    CellGrid grid_;
+    Box3 bounds_;
+    GpuParticles gpu_;
+    std::uint64_t id_;
+};
+
+} // namespace glyphcast

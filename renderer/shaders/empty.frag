@@ -1,0 +1,2 @@
+layout(early_fragment_tests) in;
+void main() {}

@@ -1,0 +1,49 @@
+// Reading the HZB: a mip pyramid of the pre-pass depth whose level 0 is padded to a power of
+// two (padding = 0, "infinitely far", occludes nothing); each texel holds the farthest (least,
+// reversed) depth of the pixels it covers. The levels are packed into one storage buffer, not a
+// mipmapped texture: llvmpipe's texelFetch takes one LOD per SIMD vector in compute shaders,
+// so lanes asking for different levels read wrong texels (found by CullingGLTest).
+layout(std430, binding = 9) readonly buffer Hzb { float hzb[]; };
+uniform int uHzbMaxLevel;
+uniform int uHzbOffset[16];    // first texel of each level in hzb[]
+uniform ivec2 uHzbSize[16];    // texels per level
+
+// The pixels whose centres a footprint (NDC rectangle) may cover: a superset, clamped.
+ivec4 pixelRect(vec2 lo, vec2 hi) {
+    ivec2 last = ivec2(uViewport) - 1;
+    ivec2 p0 = clamp(ivec2(floor((lo * 0.5 + 0.5) * uViewport)), ivec2(0), last);
+    ivec2 p1 = clamp(ivec2(floor((hi * 0.5 + 0.5) * uViewport)), ivec2(0), last);
+    return ivec4(p0, p1);
+}
+
+float hzbTexel(int level, ivec2 t) { return hzb[uHzbOffset[level] + t.y * uHzbSize[level].x + t.x]; }
+
+// The farthest depth over the inclusive pixel rectangle r: at the level where it spans at
+// most two texels per axis, the least of those (at most 2 x 2) texels. For glyphs.
+float hzbFarthest(ivec4 r) {
+    int extent = max(r.z - r.x, r.w - r.y) + 1;
+    int level = 0;
+    while ((1 << level) < extent && level < uHzbMaxLevel) ++level;
+    ivec2 t0 = r.xy >> level;
+    ivec2 t1 = min(r.zw >> level, uHzbSize[level] - 1);
+    float d = hzbTexel(level, t0);
+    d = min(d, hzbTexel(level, ivec2(t1.x, t0.y)));
+    d = min(d, hzbTexel(level, ivec2(t0.x, t1.y)));
+    d = min(d, hzbTexel(level, t1));
+    return d;
+}
+
+// The same, at the finest level where r spans at most `span` texels per axis, reading all of
+// them: a tighter answer for the few, large cell boxes (2 x 2 texels of a coarse level can
+// cover four times the box's footprint).
+float hzbFarthestFine(ivec4 r, int span) {
+    int extent = max(r.z - r.x, r.w - r.y) + 1;
+    int level = 0;
+    while ((1 << level) * (span - 1) < extent && level < uHzbMaxLevel) ++level;
+    ivec2 t0 = r.xy >> level;
+    ivec2 t1 = min(r.zw >> level, uHzbSize[level] - 1);
+    float d = 1.0;
+    for (int y = t0.y; y <= t1.y; ++y)
+        for (int x = t0.x; x <= t1.x; ++x) d = min(d, hzbTexel(level, ivec2(x, y)));
+    return d;
+}

@@ -1,0 +1,219 @@
+// Culling must never change the picture: every mode against "none", frame after frame along
+// camera paths (so last frame's occluders carry over, camera jumps included), on dense and
+// sparse data, from outside, at the edge of and inside the data.
+
+#include "renderer/data/Synthetic.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/FrameRenderer.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+#include <random>
+
+namespace glyphcast {
+namespace {
+
+constexpr int kWidth = 256, kHeight = 192;
+
+struct FrameDiff {
+    std::uint64_t ties = 0;    // differing pixels where both images hold the same depth
+    std::uint64_t errors = 0;  // differing pixels at different depths: a culling bug
+    double worstGap = 0.0;     // largest relative depth gap of an error
+};
+
+// A pixel may differ only where two glyphs meet at the same depth (the draw order decides
+// which one shows there, and the order depends on what was culled).
+FrameDiff compareFrames(const Image& expected, const Image& actual) {
+    FrameDiff d;
+    for (std::size_t i = 0; i < expected.viewDepth.size(); ++i) {
+        const bool same = std::equal(expected.rgba.begin() + 4 * i, expected.rgba.begin() + 4 * i + 3, actual.rgba.begin() + 4 * i);
+        const float a = expected.viewDepth[i], b = actual.viewDepth[i];
+        const bool bothEmpty = std::isinf(a) && std::isinf(b);
+        const double gap = bothEmpty ? 0.0 : std::abs(double(a) - double(b)) / std::min(double(a), double(b));
+        if (same && (bothEmpty || gap <= 2e-6)) continue;
+        if (!bothEmpty && gap <= 2e-6) ++d.ties;
+        else {
+            ++d.errors;
+            d.worstGap = std::max(d.worstGap, std::isfinite(gap) ? gap : 1e30);
+        }
+    }
+    return d;
+}
+
+class CullingGL : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() { context = std::make_unique<EglContext>(); }
+    static void TearDownTestSuite() { context.reset(); }
+
+    // Renders the path with "none" and with `settings`, each renderer keeping its state across
+    // the path, and checks every frame. Returns the glyphs culled over the path.
+    static std::uint64_t checkPath(Scene& scene, const std::vector<Camera>& path, const FrameSettings& settings, const std::string& name,
+                                   double nearPlane = 0.0) {
+        FrameRenderer reference, culled;
+        FrameSettings none;
+        none.culling = CullingMode::None;
+        none.nearPlane = nearPlane;
+        FrameSettings s = settings;
+        s.nearPlane = nearPlane;
+        std::uint64_t culledGlyphs = 0;
+        for (std::size_t f = 0; f < path.size(); ++f) {
+            reference.render(scene, path[f], kWidth, kHeight, none);
+            const FrameStats stats = culled.render(scene, path[f], kWidth, kHeight, s);
+            culledGlyphs += stats.culledByCell + stats.culledByHzb;
+            const Image expected = reference.read(true), actual = culled.read(true);
+            const FrameDiff d = compareFrames(expected, actual);
+            const std::string frame = name + "-" + std::string(cullingModeName(s.culling)) + "-" + std::to_string(f);
+            EXPECT_EQ(d.errors, 0u) << frame << ": pixels that culling changed (largest relative depth gap " << d.worstGap << ")";
+            EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << frame << ": equal-depth ties";
+            if (d.errors > 0) test::compareImages(actual, expected, 0, 0, frame);
+        }
+        return culledGlyphs;
+    }
+
+    static std::vector<FrameSettings> allModes() {
+        std::vector<FrameSettings> modes;
+        for (CullingMode m : {CullingMode::Cell, CullingMode::Vertex, CullingMode::Both}) {
+            FrameSettings s;
+            s.culling = m;
+            modes.push_back(s);
+        }
+        FrameSettings queries;
+        queries.cellTest = CellTestMethod::OcclusionQueries;
+        modes.push_back(queries);
+        FrameSettings uncached;
+        uncached.caching = false;
+        modes.push_back(uncached);
+        return modes;
+    }
+
+    static inline std::unique_ptr<EglContext> context;
+};
+
+std::vector<Camera> orbitPath(const Box3& box, ViewName start, int frames, double stepDegrees) {
+    std::vector<Camera> path;
+    Camera c = namedView(start, box, double(kWidth) / kHeight);
+    for (int f = 0; f < frames; ++f) {
+        path.push_back(c);
+        c = orbit(c, glm::radians(stepDegrees), glm::radians(stepDegrees * 0.3));
+    }
+    return path;
+}
+
+TEST_F(CullingGL, DenseCrystalFromOutsideAlongAPathWithJumps) {
+    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
+    std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 4, 7.0);
+    for (ViewName jump : {ViewName::Back, ViewName::Top, ViewName::Iso}) path.push_back(namedView(jump, scene.bounds(), double(kWidth) / kHeight));
+    for (const FrameSettings& s : allModes()) {
+        const std::uint64_t culled = checkPath(scene, path, s, "crystal");
+        // Of 7 x 60000 glyph-frames (the first frame has no occluders, three are jumps with
+        // stale ones) per-glyph culling removes over a fifth. Whole cells of this thin slab
+        // hide less: a box is only culled more than about two radii behind the occluders.
+        const std::uint64_t expected = s.culling == CullingMode::Cell ? 5000u : 90000u;
+        EXPECT_GT(culled, expected) << cullingModeName(s.culling);
+    }
+}
+
+TEST_F(CullingGL, SparsePlumeAndEmptyCells) {
+    Scene scene(generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
+    std::size_t empty = 0;
+    for (const GridCell& c : scene.grid().cells()) empty += c.count == 0;
+    EXPECT_GT(empty, 1000u);
+    const std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Iso, 4, 20.0);
+    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "plume");
+}
+
+TEST_F(CullingGL, CameraAtTheEdgeAndInsideTheData) {
+    Scene scene(generateSynthetic({"random", 40000, 5, 2.0}), {10, 10, 10});
+    const Box3 b = scene.bounds();
+    const glm::dvec3 c = b.centre(), size = b.size();
+    std::vector<Camera> path;
+    Camera edge;
+    edge.eye = glm::dvec3(c.x, c.y, b.hi.z);  // on the box face: cells cross the near plane
+    edge.target = c;
+    path.push_back(edge);
+    Camera inside;
+    inside.eye = c + glm::dvec3(0.1, 0.05, 0.2) * size;
+    inside.target = c + glm::dvec3(-0.3, 0.0, 0.0) * size;
+    inside.fovYDegrees = 70;
+    path.push_back(inside);
+    path.push_back(orbit(inside, 0.6, 0.2));
+    path.push_back(edge);
+    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "inside", 0.05);
+}
+
+TEST_F(CullingGL, OneHugeParticleSpanningManyCells) {
+    ParticleSet set = generateSynthetic({"crack", 40000, 7, 2.0});
+    const Box3 b = set.centreBounds();
+    set.radii.assign(set.size(), 1.43f);
+    set.positions.push_back(glm::vec3(b.centre() + glm::dvec3(0, 0, b.size().z * 0.6)));
+    set.radii.push_back(static_cast<float>(b.size().y * 0.3));
+    Scene scene(std::move(set));
+    const std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 4, 15.0);
+    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "huge");
+}
+
+TEST_F(CullingGL, FarViewOfSplats) {
+    Scene scene(generateSynthetic({"crack", 60000, 9, 2.0}));
+    Camera far = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    far = dolly(far, 4.0);  // the glyphs become sub-pixel splats
+    const std::vector<Camera> path = {far, orbit(far, 0.1, 0.05), orbit(far, 0.2, 0.1)};
+    FrameRenderer probe;
+    FrameSettings none;
+    none.culling = CullingMode::None;
+    const FrameStats s = probe.render(scene, far, kWidth, kHeight, none);
+    EXPECT_GT(s.splatted, s.rayCast) << "the view is meant to be mostly splats";
+    for (const FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
+}
+
+TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
+    const int w = 200, h = 120;  // not powers of two: level 0 is padded to 256 x 128
+    GBuffer gbuffer(w, h);
+    std::vector<float> depth(static_cast<std::size_t>(w * h));
+    std::mt19937 rng(3);
+    for (float& d : depth) d = rng() % 5 == 0 ? 0.0f : static_cast<float>(rng() % 1000) / 1000.0f;
+    glTextureSubImage2D(gbuffer.depth(), 0, 0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
+    DepthPyramid pyramid;
+    pyramid.build(gbuffer.depth(), w, h);
+    ASSERT_EQ(pyramid.sizes().front(), glm::ivec2(256, 128));
+    ASSERT_EQ(pyramid.sizes().back(), glm::ivec2(1, 1));
+    glm::ivec2 size(256, 128);
+    std::vector<float> level(static_cast<std::size_t>(size.x * size.y), 0.0f);
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) level[static_cast<std::size_t>(y * size.x + x)] = depth[static_cast<std::size_t>(y * w + x)];
+    for (int l = 0; l <= pyramid.maxLevel(); ++l) {
+        EXPECT_EQ(pyramid.readLevel(l), level) << "level " << l;
+        const glm::ivec2 next = glm::max(size / 2, glm::ivec2(1));
+        std::vector<float> coarser(static_cast<std::size_t>(next.x * next.y));
+        for (int y = 0; y < next.y; ++y)
+            for (int x = 0; x < next.x; ++x) {
+                float m = 1.0f;
+                for (int dy = 0; dy < 2; ++dy)
+                    for (int dx = 0; dx < 2; ++dx)
+                        m = std::min(m, level[static_cast<std::size_t>(std::min(2 * y + dy, size.y - 1) * size.x + std::min(2 * x + dx, size.x - 1))]);
+                coarser[static_cast<std::size_t>(y * next.x + x)] = m;
+            }
+        level = coarser;
+        size = next;
+    }
+}
+
+TEST_F(CullingGL, StatisticsAddUp) {
+    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
+    FrameRenderer r;
+    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    const FrameStats s = r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    EXPECT_EQ(s.particles, 60000u);
+    EXPECT_EQ(s.candidates + s.culledByCell, s.particles);
+    EXPECT_EQ(s.rayCast + s.splatted + s.culledByHzb + s.culledByView, s.candidates);
+    EXPECT_LT(s.cellsVisible, s.cellsNonEmpty);
+    EXPECT_GT(s.occluders, 0u);
+    EXPECT_LT(s.occluders, s.rayCast + s.splatted);
+    EXPECT_GT(s.gpuTotalMs, 0.0);
+}
+
+} // namespace
+} // namespace glyphcast

@@ -10,3 +10,7 @@ glyphcast_warnings(glyphcast_encode)
 add_executable(glyphcast-render tools/RenderMain.cpp)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
 glyphcast_warnings(glyphcast-render)
+
+add_executable(glyphcast-bench tools/BenchMain.cpp)
+target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_protocol)
+glyphcast_warnings(glyphcast-bench)

@@ -175,6 +175,28 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     return stats;
 }
 
+FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
+    const auto wallStart = std::chrono::steady_clock::now();
+    FrameStats stats;
+    glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
+    gbuffer_->bindForGlyphs(true);
+    draw_.drawGlyphs(occluders_, view_, s.splatThresholdPx, GL_GREATER);
+    glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
+    shading_.run(*gbuffer_, view_, s.background);
+    glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
+    const GlyphCommand owners = occluders_.readCommand();
+    stats.rayCast = owners.instanceCount;
+    GLuint64 start = 0, glyphs = 0, shaded = 0;
+    glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &start);
+    glGetQueryObjectui64v(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_QUERY_RESULT, &glyphs);
+    glGetQueryObjectui64v(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_QUERY_RESULT, &shaded);
+    stats.gpuMs[static_cast<int>(Stage::Glyphs)] = static_cast<double>(glyphs - start) * 1e-6;
+    stats.gpuMs[static_cast<int>(Stage::Shading)] = static_cast<double>(shaded - glyphs) * 1e-6;
+    stats.gpuTotalMs = static_cast<double>(shaded - start) * 1e-6;
+    stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart).count();
+    return stats;
+}
+
 Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
 
 std::size_t FrameRenderer::gpuBytes() const {

@@ -68,6 +68,11 @@ public:
 
     FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings);
 
+    // The oracle: a frame of exactly the glyphs that owned a pixel in the last frame (its
+    // occluder list), drawn and shaded without any culling work, with the last frame's camera.
+    // After an exact ("none") frame it is the lower bound every culling mode approaches.
+    FrameStats renderOwners(const FrameSettings& settings);
+
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
     Image read(bool withDepth = false) const;
     std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }

@@ -1,0 +1,276 @@
+// glyphcast-bench: measured benchmarks. `table8` reproduces Table 8 of the culling excerpt
+// (../shared/seeds/) on the synthetic analogues of its data sets D1-D5. See --help.
+
+#include "renderer/data/DataError.h"
+#include "renderer/data/Synthetic.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/FrameRenderer.h"
+#include "renderer/gl/GlError.h"
+#include "protocol/CameraJson.h"
+#include "renderer/gl/Scene.h"
+
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+namespace {
+
+using namespace glyphcast;
+
+constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]
+
+Table 8 of Grottel et al.'s culling paper on glyphcast's synthetic analogues of D1-D5: for each
+data set and view (S-Best, S-Worst: large ray-cast spheres; P-Best, P-Worst: sub-pixel splats;
+Best/Worst: the direction with the fewest/most cells visible), the median fps of culling none,
+cell, vertex, both, both without caching, and the oracle (only the glyphs that own a pixel,
+found with an id pass after an exact frame), with the cells visible and glyphs drawn by both.
+
+  --scale S        particle counts as a fraction of the paper's (default 0.01; 1 = the paper's)
+  --size N         image N x N (default 1024)
+  --frames K       timed frames per cell after 2 warm-up frames; fps from the median (default 5)
+  --sets LIST      comma-separated subset of D1,D2,D3,D4,D5 (default all)
+  --cell-test M    hzb | queries (default hzb)
+  --json FILE      also write every cell of the table as JSON
+  --egl-device N   EGL device index
+)";
+
+struct DataSetSpec {
+    const char* name;
+    const char* kind;
+    double count;
+    double aspect;
+    const char* description;
+};
+
+// Table 7 of the excerpt; D3 is D2 ten times wider, as in the paper.
+constexpr DataSetSpec kDataSets[] = {
+    {"D1", "ablation", 107391, 2.0, "small laser ablation"},
+    {"D2", "crack", 4456963, 2.0, "small crack propagation"},
+    {"D3", "crack", 44569630, 20.0, "large crack propagation"},
+    {"D4", "ablation", 48000000, 2.0, "large laser ablation"},
+    {"D5", "random", 100000000, 2.0, "artificial test data"},
+};
+
+struct Measurement {
+    double medianMs = 0.0;
+    double fps = 0.0;
+    FrameStats last;
+};
+
+struct Row {
+    std::string set, view;
+    std::uint64_t particles = 0;
+    Camera camera;
+    Measurement none, cell, vertex, both, uncached, oracle;
+};
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
+}
+
+// The distance at which a glyph of radius r at the view's target spans `px` pixels.
+double distanceForGlyphSize(double r, int height, double fovY, double px) {
+    return r * height / (px * std::tan(glm::radians(fovY) * 0.5));
+}
+
+// The camera of a named view moved along its axis to `distance`, never inside the data.
+Camera atDistance(Camera c, const Box3& box, double distance, double radius) {
+    const glm::dvec3 dir = glm::normalize(c.eye - c.target);
+    const glm::dvec3 half = box.size() * 0.5;
+    double surface = 1e300;
+    for (int a = 0; a < 3; ++a)
+        if (std::abs(dir[a]) > 1e-9) surface = std::min(surface, half[a] / std::abs(dir[a]));
+    distance = std::max(distance, surface * 1.02 + 10.0 * radius);
+    c.eye = c.target + dir * distance;
+    return c;
+}
+
+Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, bool oracle) {
+    FrameRenderer r;
+    Measurement m;
+    std::vector<double> times;
+    for (int f = 0; f < frames + 2; ++f) {
+        m.last = r.render(scene, cam, size, size, s);
+        if (f >= 2) times.push_back(m.last.wallMs);
+    }
+    if (oracle) {
+        times.clear();
+        FrameStats o;
+        for (int f = 0; f < frames; ++f) {
+            r.render(scene, cam, size, size, s);  // exact frame: its owners are the oracle's glyphs
+            o = r.renderOwners(s);
+            times.push_back(o.wallMs);
+        }
+        m.last = o;
+    }
+    m.medianMs = median(times);
+    m.fps = m.medianMs > 0 ? 1000.0 / m.medianMs : 0.0;
+    return m;
+}
+
+void writeMeasurement(std::ostream& out, const char* name, const Measurement& m, bool last) {
+    const FrameStats& s = m.last;
+    out << "      \"" << name << "\": {\"median_ms\": " << m.medianMs << ", \"fps\": " << m.fps << ", \"cells_visible\": " << s.cellsVisible
+        << ", \"cells_visible_percent\": " << s.cellsVisiblePercent() << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted
+        << ", \"culled_by_cell\": " << s.culledByCell << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"gpu_ms\": {";
+    for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
+        out << (i ? ", " : "") << "\"" << stageName(static_cast<Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
+    out << "}}" << (last ? "\n" : ",\n");
+}
+
+int table8(const std::vector<std::string>& args) {
+    double scale = 0.01;
+    int size = 1024, frames = 5, device = -1;
+    std::string jsonPath, sets = "D1,D2,D3,D4,D5";
+    FrameSettings base;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        auto value = [&]() -> std::string {
+            if (i + 1 >= args.size()) {
+                std::fprintf(stderr, "glyphcast-bench: %s needs a value\n", args[i].c_str());
+                std::exit(2);
+            }
+            return args[++i];
+        };
+        const std::string& a = args[i];
+        if (a == "--scale") scale = std::atof(value().c_str());
+        else if (a == "--size") size = std::atoi(value().c_str());
+        else if (a == "--frames") frames = std::atoi(value().c_str());
+        else if (a == "--sets") sets = value();
+        else if (a == "--json") jsonPath = value();
+        else if (a == "--egl-device") device = std::atoi(value().c_str());
+        else if (a == "--cell-test") {
+            const auto m = parseCellTestMethod(value());
+            if (!m) {
+                std::fprintf(stderr, "glyphcast-bench: --cell-test must be hzb or queries\n");
+                return 2;
+            }
+            base.cellTest = *m;
+        } else {
+            std::fprintf(stderr, "glyphcast-bench: unknown option %s\n%s", a.c_str(), kUsage);
+            return 2;
+        }
+    }
+    if (!(scale > 0 && scale <= 4) || size < 16 || size > 8192 || frames < 1 || frames > 1000) {
+        std::fprintf(stderr, "glyphcast-bench: --scale must be in (0, 4], --size 16..8192, --frames 1..1000\n");
+        return 2;
+    }
+
+    EglContext context(EglOptions{device, false});
+    std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s\n", context.renderer().c_str(),
+                context.platform().c_str(), size, size, scale, frames, std::string(cellTestMethodName(base.cellTest)).c_str());
+    std::vector<Row> rows;
+    for (const DataSetSpec& d : kDataSets) {
+        if (sets.find(d.name) == std::string::npos) continue;
+        const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * scale)));
+        const auto t0 = std::chrono::steady_clock::now();
+        Scene scene(generateSynthetic({d.kind, count, 1, d.aspect}));
+        std::fprintf(stderr, "%s: %llu particles (%s), prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
+                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        const float radius = scene.particles().types.front().radius;
+        for (const char* kind : {"S", "P"}) {
+            // Candidate directions; Best and Worst by the share of cells "both" leaves visible.
+            struct Candidate {
+                Camera camera;
+                double percent;
+            };
+            std::vector<Candidate> candidates;
+            for (ViewName v : {ViewName::Front, ViewName::Back, ViewName::Side, ViewName::Top, ViewName::Iso}) {
+                Camera c = namedView(v, scene.bounds(), 1.0);
+                const double fitted = glm::length(c.eye - c.target);
+                const double wanted = kind[0] == 'S' ? std::min(fitted, distanceForGlyphSize(radius, size, c.fovYDegrees, 8.0))
+                                                     : std::max(fitted, distanceForGlyphSize(radius, size, c.fovYDegrees, 0.5));
+                c = atDistance(c, scene.bounds(), wanted, radius);
+                FrameRenderer probe;
+                FrameStats s;
+                for (int f = 0; f < 3; ++f) s = probe.render(scene, c, size, size, base);
+                candidates.push_back({c, s.cellsVisiblePercent()});
+            }
+            const auto best = std::min_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
+            const auto worst = std::max_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
+            for (const auto& [label, cand] : {std::pair{"Best", best}, std::pair{"Worst", worst}}) {
+                Row row;
+                row.set = d.name;
+                row.view = std::string(kind) + "-" + label;
+                row.particles = count;
+                row.camera = cand->camera;
+                FrameSettings s = base;
+                s.culling = CullingMode::None;
+                row.none = measure(scene, row.camera, size, s, frames, false);
+                row.oracle = measure(scene, row.camera, size, s, frames, true);
+                s.culling = CullingMode::Cell;
+                row.cell = measure(scene, row.camera, size, s, frames, false);
+                s.culling = CullingMode::Vertex;
+                row.vertex = measure(scene, row.camera, size, s, frames, false);
+                s.culling = CullingMode::Both;
+                row.both = measure(scene, row.camera, size, s, frames, false);
+                s.caching = false;
+                row.uncached = measure(scene, row.camera, size, s, frames, false);
+                std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps\n", row.set.c_str(), row.view.c_str(), row.none.fps,
+                             row.both.fps, row.oracle.fps);
+                rows.push_back(row);
+            }
+        }
+    }
+
+    std::printf("\n| data | particles | view | none | cell | vertex | both | both, no caching | oracle | cells visible %% | glyphs drawn | both / none | both ms / oracle ms |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const Row& r : rows)
+        std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %llu | %.1fx | %.2f |\n", r.set.c_str(),
+                    static_cast<unsigned long long>(r.particles), r.view.c_str(), r.none.fps, r.cell.fps, r.vertex.fps, r.both.fps, r.uncached.fps,
+                    r.oracle.fps, r.both.last.cellsVisiblePercent(), static_cast<unsigned long long>(r.both.last.rayCast + r.both.last.splatted),
+                    r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs);
+    std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", frames,
+                "a frame of only the glyphs owning a pixel of the exact image.");
+
+    if (!jsonPath.empty()) {
+        std::ofstream out(jsonPath);
+        out << "{\n  \"renderer\": \"" << context.renderer() << "\",\n  \"size\": " << size << ",\n  \"scale\": " << scale << ",\n  \"frames\": " << frames
+            << ",\n  \"cell_test\": \"" << cellTestMethodName(base.cellTest) << "\",\n  \"rows\": [\n";
+        for (std::size_t i = 0; i < rows.size(); ++i) {
+            const Row& r = rows[i];
+            out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << cameraToJson(r.camera)
+                << ",\n";
+            writeMeasurement(out, "none", r.none, false);
+            writeMeasurement(out, "cell", r.cell, false);
+            writeMeasurement(out, "vertex", r.vertex, false);
+            writeMeasurement(out, "both", r.both, false);
+            writeMeasurement(out, "both_no_caching", r.uncached, false);
+            writeMeasurement(out, "oracle", r.oracle, true);
+            out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
+        }
+        out << "  ]\n}\n";
+        std::printf("wrote %s\n", jsonPath.c_str());
+    }
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    std::vector<std::string> args(argv + 1, argv + argc);
+    if (args.empty() || args[0] == "--help" || args[0] == "-h") {
+        std::fputs(kUsage, args.empty() ? stderr : stdout);
+        return args.empty() ? 2 : 0;
+    }
+    try {
+        if (args[0] == "table8") return table8({args.begin() + 1, args.end()});
+    } catch (const GlError& e) {
+        std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
+        return 1;
+    } catch (const DataError& e) {
+        std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
+        return 1;
+    }
+    std::fprintf(stderr, "glyphcast-bench: unknown benchmark %s\n%s", args[0].c_str(), kUsage);
+    return 2;
+}

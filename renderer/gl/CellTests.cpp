@@ -5,6 +5,8 @@
 
 #include <glm/vec4.hpp>
 
+#include <algorithm>
+
 namespace glyphcast {
 
 CellTests::CellTests()
@@ -24,8 +26,18 @@ void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewPa
     glDepthMask(GL_FALSE);
     glDisable(GL_CULL_FACE);
     for (std::size_t i = 0; i < boxes.size(); ++i) {
-        glProgramUniform3f(boxProgram_.id(), boxLo_, boxes[i].lo.x, boxes[i].lo.y, boxes[i].lo.z);
-        glProgramUniform3f(boxProgram_.id(), boxHi_, boxes[i].hi.x, boxes[i].hi.y, boxes[i].hi.z);
+        // A query counts covered pixel *centres*: a box smaller than a pixel on screen could
+        // hold a visible splat and cover none. Grown by 0.75 px at its farthest corner, every
+        // pixel the box touches has its centre inside (conservative rasterisation, by hand).
+        float wMax = 0.0f;
+        for (int k = 0; k < 8; ++k) {
+            const glm::vec3 corner((k & 1) ? boxes[i].hi.x : boxes[i].lo.x, (k & 2) ? boxes[i].hi.y : boxes[i].lo.y, (k & 4) ? boxes[i].hi.z : boxes[i].lo.z);
+            wMax = std::max(wMax, -(view.viewRotation * corner).z);
+        }
+        const float grow = 0.75f * 2.0f * wMax / (view.projScale.y * static_cast<float>(view.viewport.y)) * 1.01f;
+        const glm::vec3 lo = boxes[i].lo - glm::vec3(grow), hi = boxes[i].hi + glm::vec3(grow);
+        glProgramUniform3f(boxProgram_.id(), boxLo_, lo.x, lo.y, lo.z);
+        glProgramUniform3f(boxProgram_.id(), boxHi_, hi.x, hi.y, hi.z);
         glBeginQuery(GL_ANY_SAMPLES_PASSED_CONSERVATIVE, queries_[i].id());
         glDrawArrays(GL_TRIANGLES, 0, 36);
         glEndQuery(GL_ANY_SAMPLES_PASSED_CONSERVATIVE);

@@ -57,7 +57,7 @@ struct FrameStats {
 };
 
 // The culled frame of Grottel et al. (docs in ../shared/design/culling.md), stage by stage:
-// 1 depth pre-pass of last frame's pixel-owning glyphs at their farthest depth; 2 cell tests
+// 1 depth pre-pass of last frame's pixel-owning glyphs at their exact depth; 2 cell tests
 // (frustum on the CPU, then HZB compute or occlusion queries); 3 HZB; 4.1 per-glyph culling
 // with the nearest depth (compute) and the ray-cast glyph pass into a G-buffer; 4.2 deferred
 // shading. Every mode, "none" included, goes through the same glyph and shading passes, so the

@@ -8,15 +8,15 @@
 namespace glyphcast {
 
 // Draws a GlyphList with one indirect instanced draw: either ray cast into the G-buffer
-// (stage 4.1) or, as the depth pre-pass (stage 1), each glyph's exact silhouette at its
-// farthest depth. Both use one program, so a pixel a glyph covers in the pre-pass is a pixel
-// it covers in the frame, to the last bit. The caller binds the framebuffer. Render thread only.
+// (stage 4.1) or, as the depth pre-pass (stage 1), depth only. Both use one program, so a
+// glyph's pre-pass pixels and depths are its frame pixels and depths, to the last bit. The
+// caller binds the framebuffer. Render thread only.
 class GlyphDraw {
 public:
     GlyphDraw();  // throws GlError
 
-    // depthFunc: GL_GREATER on a cleared buffer, GL_GEQUAL over the pre-pass depth (its
-    // far-depth silhouettes are never nearer than the glyphs' exact depth, but can be level).
+    // depthFunc: GL_GREATER on a cleared buffer, GL_GEQUAL over the pre-pass depth (never
+    // nearer than the frame's depth, and level with it where an occluder shows).
     void drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc);
     void drawPrepass(const GlyphList& list, const ViewParams& view, float splatThresholdPx);
 

@@ -9,9 +9,9 @@
 namespace glyphcast {
 
 // After a frame: the glyphs of its list that own at least one pixel (from the G-buffer ids)
-// become the occluders of the next frame's depth pre-pass. Any set of current glyphs drawn at
-// their farthest depth is a valid occluder set; these are the smallest that cover everything
-// visible. Render thread only.
+// become the occluders of the next frame's depth pre-pass. Any set of current glyphs, drawn at
+// their exact depth, is a valid occluder set (the frame's depth at a pixel is never farther
+// than any sphere's there); these are the smallest that cover everything visible. Render thread only.
 class OccluderUpdate {
 public:
     OccluderUpdate();  // throws GlError

@@ -1,7 +1,9 @@
 // Ray casts the glyph and writes the G-buffer: albedo, n.v along the pixel ray (all the
 // headlight model needs; -1 marks a splat, shaded with the disc mean), the glyph's id in the
-// compact list (+1; 0 = background) and the exact depth. In the pre-pass (uPrepass, a
-// depth-only framebuffer) the same coverage test runs and the flat far depth is written.
+// compact list (+1; 0 = background) and the exact depth. The depth pre-pass (uPrepass, a
+// depth-only framebuffer) runs the same code and keeps only the depth: an occluder at its exact
+// depth is conservative (the frame's depth at a pixel is never farther than that of any sphere
+// covering it) and, being the glyph pass's own depth to the bit, never fails GL_GEQUAL there.
 #include "common.glsl"
 
 uniform bool uPrepass;
@@ -20,7 +22,7 @@ layout(location = 2) out uint outId;
 void main() {
     outAlbedo = vec4(vColour, 1.0);
     outId = vId;
-    if (vSplat != 0) {  // one pixel; in the pre-pass gl_FragCoord.z is the far depth
+    if (vSplat != 0) {  // one pixel, at the sphere's nearest depth
         outNDotV = -1.0;
         gl_FragDepth = gl_FragCoord.z;
         return;
@@ -36,11 +38,8 @@ void main() {
         facing = -1.0;
         if (tFar * wPerT < uNear) discard;
     }
-    if (uPrepass) {
-        gl_FragDepth = gl_FragCoord.z;
-        return;
-    }
+    gl_FragDepth = min(reversedDepth(t * wPerT), gl_FragCoord.z);
+    if (uPrepass) return;
     vec3 normal = facing * (t * dir - vCentre) / vRadius;
     outNDotV = clamp(dot(normal, -dir), 0.0, 1.0);
-    gl_FragDepth = min(reversedDepth(t * wPerT), gl_FragCoord.z);
 }

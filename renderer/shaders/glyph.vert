@@ -1,12 +1,8 @@
 // One instance per glyph of a compact glyph list (written by cull.comp), four vertices (a
-// triangle strip) per instance over glyphFootprint(). The glyph pass puts the quad at the
-// sphere's nearest depth (the ray-cast depth is never nearer, so depth_less holds); the depth
-// pre-pass (uPrepass) at its farthest, a conservative occluder. The pre-pass runs this same
-// program, so its silhouettes are the glyph pass's to the last bit: a pixel a pre-pass glyph
-// covers is a pixel that glyph covers in the frame.
+// triangle strip) per instance over glyphFootprint(), at the sphere's nearest depth (the
+// ray-cast depth is never nearer, so depth_less holds). The depth pre-pass runs this same
+// program (glyph.frag's uPrepass), so its coverage and depth are the glyph pass's to the bit.
 #include "common.glsl"
-
-uniform bool uPrepass;
 
 layout(location = 0) in vec4 inPositionRadius;
 layout(location = 1) in vec4 inColour;
@@ -31,7 +27,7 @@ void main() {
         return;
     }
     float w = -c.z;
-    float z = uPrepass ? reversedDepth(w + r) : (f.kind == kGlyphNearPlane ? 1.0 : reversedDepth(w - r));
+    float z = f.kind == kGlyphNearPlane ? 1.0 : reversedDepth(w - r);
     vec2 corner = vec2(gl_VertexID & 1, gl_VertexID >> 1);
     gl_Position = vec4(mix(f.lo, f.hi, corner), z, 1.0);
 }

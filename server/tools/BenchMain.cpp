@@ -83,14 +83,19 @@ double distanceForGlyphSize(double r, int height, double fovY, double px) {
     return r * height / (px * std::tan(glm::radians(fovY) * 0.5));
 }
 
-// The camera of a named view moved along its axis to `distance`, never inside the data.
-Camera atDistance(Camera c, const Box3& box, double distance, double radius) {
+// Distance from the centre of the box to its surface along the view axis of `c`.
+double surfaceDistance(const Camera& c, const Box3& box) {
     const glm::dvec3 dir = glm::normalize(c.eye - c.target);
     const glm::dvec3 half = box.size() * 0.5;
     double surface = 1e300;
     for (int a = 0; a < 3; ++a)
         if (std::abs(dir[a]) > 1e-9) surface = std::min(surface, half[a] / std::abs(dir[a]));
-    distance = std::max(distance, surface * 1.02 + 10.0 * radius);
+    return surface;
+}
+
+// The camera of a named view moved along its axis so the eye is `distance` from the centre.
+Camera atDistance(Camera c, double distance) {
+    const glm::dvec3 dir = glm::normalize(c.eye - c.target);
     c.eye = c.target + dir * distance;
     return c;
 }
@@ -185,11 +190,14 @@ int table8(const std::vector<std::string>& args) {
             };
             std::vector<Candidate> candidates;
             for (ViewName v : {ViewName::Front, ViewName::Back, ViewName::Side, ViewName::Top, ViewName::Iso}) {
+                // Glyph size is set at the data's near surface: S ~8 px (closer than the fitted
+                // view only), P ~0.5 px (farther only).
                 Camera c = namedView(v, scene.bounds(), 1.0);
                 const double fitted = glm::length(c.eye - c.target);
-                const double wanted = kind[0] == 'S' ? std::min(fitted, distanceForGlyphSize(radius, size, c.fovYDegrees, 8.0))
-                                                     : std::max(fitted, distanceForGlyphSize(radius, size, c.fovYDegrees, 0.5));
-                c = atDistance(c, scene.bounds(), wanted, radius);
+                const double surface = surfaceDistance(c, scene.bounds());
+                const double wanted = kind[0] == 'S' ? std::min(fitted, surface + distanceForGlyphSize(radius, size, c.fovYDegrees, 8.0))
+                                                     : std::max(fitted, surface + distanceForGlyphSize(radius, size, c.fovYDegrees, 0.5));
+                c = atDistance(c, wanted);
                 FrameRenderer probe;
                 FrameStats s;
                 for (int f = 0; f < 3; ++f) s = probe.render(scene, c, size, size, base);

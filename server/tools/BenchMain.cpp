@@ -38,6 +38,7 @@ found with an id pass after an exact frame), with the cells visible and glyphs d
   --size N         image N x N (default 1024)
   --frames K       timed frames per cell after 2 warm-up frames; fps from the median (default 5)
   --sets LIST      comma-separated subset of D1,D2,D3,D4,D5 (default all)
+  --views LIST     comma-separated subset of S-Best,S-Worst,P-Best,P-Worst (default all)
   --cell-test M    hzb | queries (default hzb)
   --json FILE      also write every cell of the table as JSON
   --egl-device N   EGL device index
@@ -136,7 +137,7 @@ void writeMeasurement(std::ostream& out, const char* name, const Measurement& m,
 int table8(const std::vector<std::string>& args) {
     double scale = 0.01;
     int size = 1024, frames = 5, device = -1;
-    std::string jsonPath, sets = "D1,D2,D3,D4,D5";
+    std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
     FrameSettings base;
     for (std::size_t i = 0; i < args.size(); ++i) {
         auto value = [&]() -> std::string {
@@ -151,6 +152,7 @@ int table8(const std::vector<std::string>& args) {
         else if (a == "--size") size = std::atoi(value().c_str());
         else if (a == "--frames") frames = std::atoi(value().c_str());
         else if (a == "--sets") sets = value();
+        else if (a == "--views") views = value();
         else if (a == "--json") jsonPath = value();
         else if (a == "--egl-device") device = std::atoi(value().c_str());
         else if (a == "--cell-test") {
@@ -183,6 +185,7 @@ int table8(const std::vector<std::string>& args) {
                      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         const float radius = scene.particles().types.front().radius;
         for (const char* kind : {"S", "P"}) {
+            if (views.find(std::string(kind) + "-") == std::string::npos) continue;
             // Candidate directions; Best and Worst by the share of cells "both" leaves visible.
             struct Candidate {
                 Camera camera;
@@ -206,6 +209,7 @@ int table8(const std::vector<std::string>& args) {
             const auto best = std::min_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
             const auto worst = std::max_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
             for (const auto& [label, cand] : {std::pair{"Best", best}, std::pair{"Worst", worst}}) {
+                if (views.find(std::string(kind) + "-" + label) == std::string::npos) continue;
                 Row row;
                 row.set = d.name;
                 row.view = std::string(kind) + "-" + label;

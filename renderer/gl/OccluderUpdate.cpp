@@ -8,7 +8,7 @@ namespace glyphcast {
 
 OccluderUpdate::OccluderUpdate()
     : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})),
-      count_(glGetUniformLocation(compact_.id(), "uCount")) {}
+      count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")) {}
 
 void OccluderUpdate::run(const GBuffer& gbuffer, const GlyphList& frame, std::size_t drawn, GlyphList& occluders) {
     occluders.reserve(std::max<std::size_t>(drawn, 1));
@@ -32,7 +32,11 @@ void OccluderUpdate::run(const GBuffer& gbuffer, const GlyphList& frame, std::si
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, frame.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, occluders.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, occluders.command());
-    glDispatchCompute(static_cast<GLuint>((drawn + 127) / 128), 1, 1);
+    constexpr std::size_t kGroupSize = 128, kMaxGroups = 65535;
+    for (std::size_t first = 0; first < drawn; first += kGroupSize * kMaxGroups) {
+        glProgramUniform1ui(compact_.id(), first_, static_cast<GLuint>(first));
+        glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, (drawn - first + kGroupSize - 1) / kGroupSize)), 1, 1);
+    }
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }
 

@@ -21,7 +21,7 @@ public:
 
 private:
     gl::Program owners_, compact_;
-    GLint count_;
+    GLint count_, first_;
     gl::Buffer flags_;
     std::size_t flagCapacity_ = 0;
 };

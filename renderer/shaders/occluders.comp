@@ -6,11 +6,12 @@ layout(std430, binding = 2) readonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 3) writeonly buffer Occluders { uint occluders[]; };
 layout(std430, binding = 4) buffer Command { uint vertexCount; uint instanceCount; uint firstVertex; uint baseInstance; };
 uniform uint uCount;
+uniform uint uFirst;  // first glyph of this dispatch (dispatches hold at most 65535 groups)
 
 shared uint sKept, sBase;
 
 void main() {
-    uint i = gl_GlobalInvocationID.x;
+    uint i = uFirst + gl_GlobalInvocationID.x;
     uint lane = gl_LocalInvocationID.x;
     if (lane == 0u) sKept = 0u;
     barrier();

@@ -98,6 +98,23 @@ TEST(RenderCli, JpegExrAndCameraJson) {
     EXPECT_EQ(readImageFile(dir.file("a.exr")).height, 48);
 }
 
+// The culling flags change the speed and the statistics, never the picture (PNG is lossless).
+TEST(RenderCli, CullingModesGiveTheSamePicture) {
+    test::TempDir dir;
+    const std::string data = "--data 'synthetic:crack?n=30000' --view iso --size 200x150 --frames 2";
+    const CliRun none = runRender(data + " --culling none --out " + dir.file("none.png"));
+    ASSERT_EQ(none.status, 0) << none.output;
+    const Image reference = readImageFile(dir.file("none.png"));
+    for (const std::string mode : {"--culling cell", "--culling vertex", "--culling both --cell-test queries", "--culling both --grid 8x4x2"}) {
+        const std::string out = dir.file("culled.png");
+        const CliRun r = runRender(data + " " + mode + " --out " + out);
+        ASSERT_EQ(r.status, 0) << r.output;
+        EXPECT_NE(r.output.find("culled "), std::string::npos) << r.output;
+        // Equal-depth ties may flip a handful of pixels (CullingGLTest checks their depths).
+        EXPECT_LE(test::compareImages(readImageFile(out), reference, 0, 20, "cli-" + std::to_string(mode.size())).differing, 20u) << mode;
+    }
+}
+
 TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
     test::TempDir dir;
     struct Case {
@@ -114,6 +131,9 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
                           Case{"--data " + dir.write("bad.dump", "ITEM: TIMESTEP\nx\n") + out, 1, "line 2: timestep is not an integer"},
                           Case{"--data 'synthetic:crack?n=100' --frame 3" + out, 1, "synthetic data sets have one frame"},
                           Case{"--data 'synthetic:crack?n=100' --egl-device 99" + out, 1, "EGL device 99 does not exist"},
+                          Case{"--data synthetic:crack --culling some" + out, 2, "--culling must be none, cell, vertex or both"},
+                          Case{"--data synthetic:crack --cell-test guess" + out, 2, "--cell-test must be hzb or queries"},
+                          Case{"--data synthetic:crack --grid 0" + out, 2, "--grid needs N or NxMxK"},
                           Case{"--bogus" + out, 2, "unknown option --bogus"}}) {
         const CliRun r = runRender(c.args);
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;

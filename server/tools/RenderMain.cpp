@@ -202,7 +202,6 @@ int main(int argc, char** argv) {
         if (!(fov > 0 && fov < 180)) usageError("--fov must be inside (0, 180)");
         camera = namedView(*view, bounds, static_cast<double>(width) / height, fov);
     }
-    const ClipRange clip = fitClipRange(camera, bounds);
 
     try {
         t0 = Clock::now();

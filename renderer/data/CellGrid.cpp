@@ -119,6 +119,21 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
         }
         cell.count = j - i;
         cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
+        cell.firstBlock = grid.blocks_.size();
+        for (std::size_t b = i; b < j; b += kBlockParticles) {
+            const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
+            glm::vec3 bl = set.positions[b], bh = set.positions[b];
+            float br = 0;
+            for (std::size_t k = b; k < e; ++k) {
+                bl = glm::min(bl, set.positions[k]);
+                bh = glm::max(bh, set.positions[k]);
+                br = std::max(br, set.radiusOf(k));
+            }
+            // Float rounding must not shrink the box below the spheres: pad by a few ulps.
+            const float scale = std::max({glm::length(bl), glm::length(bh), br});
+            const float pad = br + 4e-7f * scale;
+            grid.blocks_.push_back({bl - glm::vec3(pad), bh + glm::vec3(pad)});
+        }
         ++grid.nonEmpty_;
         i = j;
     }

@@ -17,6 +17,15 @@ struct GridCell {
     std::uint64_t begin = 0;
     std::uint64_t count = 0;
     Box3 bounds;
+    std::uint64_t firstBlock = 0;  // its blocks: [firstBlock, firstBlock + ceil(count / kBlock))
+};
+
+// Inside a cell, each run of kBlock consecutive (Morton-ordered, so spatially compact)
+// particles is a block with its own tight sphere box, so culling can drop a hidden block with
+// one test. Float boxes: they go to the GPU as they are.
+inline constexpr std::uint64_t kBlockParticles = 128;
+struct BlockBox {
+    glm::vec3 lo, hi;
 };
 
 // A regular grid over the particle centres' bounding box, for cell-level culling. Building it
@@ -29,6 +38,7 @@ public:
 
     const glm::ivec3& resolution() const { return resolution_; }
     const std::vector<GridCell>& cells() const { return cells_; }
+    const std::vector<BlockBox>& blocks() const { return blocks_; }
     std::size_t nonEmptyCells() const { return nonEmpty_; }
     const Box3& domain() const { return domain_; }
 
@@ -36,6 +46,7 @@ private:
     glm::ivec3 resolution_{1};
     Box3 domain_;
     std::vector<GridCell> cells_;
+    std::vector<BlockBox> blocks_;
     std::size_t nonEmpty_ = 0;
 };
 

@@ -127,7 +127,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
         }
         ++stats.cellsVisible;
         stats.candidates += cell.count;
-        ranges.push_back({cell.begin, cell.count});
+        ranges.push_back({cell.begin, cell.count, cell.firstBlock});
     }
     if (!s.caching)
         for (const ParticleRange& r : ranges) scene.gpu().update(scene.particles(), r.begin, r.count);
@@ -142,7 +142,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     cs.colourByScalar = s.colourByScalar;
     cs.splatThresholdPx = s.splatThresholdPx;
     cs.hzb = hzb ? &pyramid_ : nullptr;
-    culling_.run(scene.gpu(), ranges, view_, cs, glyphs_);
+    culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
     gbuffer_->bindForGlyphs(!culling);
     draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER);

@@ -29,7 +29,7 @@ GlyphCulling::GlyphCulling() : program_(gl::buildProgram({"cull.comp"}, shading:
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
 }
 
-void GlyphCulling::run(const GpuParticles& particles, const std::vector<ParticleRange>& ranges, const ViewParams& view,
+void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
                        const Settings& settings, GlyphList& out) {
     const GLuint p = program_.id();
     view_.set(view, settings.splatThresholdPx);
@@ -46,30 +46,32 @@ void GlyphCulling::run(const GpuParticles& particles, const std::vector<Particle
     else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, dummy_.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out.command());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, blockBoxes ? blockBoxes : dummy_.id());
 
     // Work items per chunk of kChunkParticles, each at most kMaxWorkItem particles of one range.
     struct Chunk {
         std::uint64_t first = 0, last = 0;  // particle span covered by the items
         std::size_t itemBegin = 0, itemEnd = 0;
     };
-    std::vector<std::uint32_t> items;  // (first relative to the chunk, count) pairs
+    std::vector<std::uint32_t> items;  // (first relative to the chunk, count, block, 0)
     std::vector<Chunk> chunks;
     for (const ParticleRange& r : ranges) {
         for (std::uint64_t b = r.begin; b < r.begin + r.count;) {
             const std::uint64_t chunkStart = b / kChunkParticles * kChunkParticles;
-            const std::uint64_t end = std::min({r.begin + r.count, b + kMaxWorkItem, chunkStart + kChunkParticles});
+            const std::uint64_t block = r.firstBlock + (b - r.begin) / kBlockParticles;
+            const std::uint64_t blockEnd = r.begin + (block - r.firstBlock + 1) * kBlockParticles;
+            const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkStart + kChunkParticles});
             if (chunks.empty() || chunks.back().first != chunkStart) {
-                if (!chunks.empty()) chunks.back().itemEnd = items.size() / 2;
-                chunks.push_back({chunkStart, chunkStart, items.size() / 2, 0});
+                if (!chunks.empty()) chunks.back().itemEnd = items.size() / 4;
+                chunks.push_back({chunkStart, chunkStart, items.size() / 4, 0});
             }
             chunks.back().last = std::max(chunks.back().last, end);
-            items.push_back(static_cast<std::uint32_t>(b - chunkStart));
-            items.push_back(static_cast<std::uint32_t>(end - b));
+            items.insert(items.end(), {static_cast<std::uint32_t>(b - chunkStart), static_cast<std::uint32_t>(end - b), static_cast<std::uint32_t>(block), 0u});
             b = end;
         }
     }
     if (chunks.empty()) return;
-    chunks.back().itemEnd = items.size() / 2;
+    chunks.back().itemEnd = items.size() / 4;
     if (items.size() > workCapacity_) {
         workCapacity_ = items.size() * 2;
         work_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(workCapacity_ * sizeof(std::uint32_t)), GL_DYNAMIC_STORAGE_BIT);

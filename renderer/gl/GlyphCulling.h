@@ -1,6 +1,7 @@
 #pragma once
 
 #include "renderer/ViewParams.h"
+#include "renderer/data/CellGrid.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/GlyphList.h"
@@ -12,21 +13,23 @@
 
 namespace glyphcast {
 
-// A run of consecutive particles (one cell, or part of a large one) to process.
+// A cell's particles to process: a run of consecutive particles and the cell's first block.
 struct ParticleRange {
     std::uint64_t begin = 0;
     std::uint64_t count = 0;
+    std::uint64_t firstBlock = 0;
 };
 
 // Stage 4.1's per-glyph half, as a compute pass: resolves each particle of the given ranges
 // into a glyph (radius, colour), drops those behind the near plane or off screen (testView)
 // and those behind the HZB by their nearest depth (testHzb), and appends the rest to a
-// GlyphList. Particle buffers are bound in ranges of at most kChunkParticles, so sets of any
+// GlyphList. With testHzb, each block of kBlockParticles is first tested as a whole by its
+// box: a hidden block costs one test instead of 128. Particle buffers are bound in ranges of at most kChunkParticles, so sets of any
 // size stay within the 128 MiB shader-storage binding limit. Render thread only.
 class GlyphCulling {
 public:
     static constexpr std::uint64_t kChunkParticles = 8u << 20;
-    static constexpr std::uint64_t kMaxWorkItem = 4096;
+    static constexpr std::uint64_t kMaxWorkItem = kBlockParticles;  // one block, one workgroup
 
     struct Settings {
         bool testView = true;
@@ -39,8 +42,8 @@ public:
     GlyphCulling();  // throws GlError
 
     // Appends to `out`, which must have room for every particle of `ranges`.
-    void run(const GpuParticles& particles, const std::vector<ParticleRange>& ranges, const ViewParams& view, const Settings& settings,
-             GlyphList& out);
+    void run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
+             const Settings& settings, GlyphList& out);
 
 private:
     gl::Program program_;

@@ -21,6 +21,7 @@ public:
     GpuParticles& gpu() { return gpu_; }
     const GpuParticles& gpu() const { return gpu_; }
     const Box3& bounds() const { return bounds_; }  // of the spheres
+    GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     std::uint64_t id() const { return id_; }        // unique per Scene object
 
 private:
@@ -28,6 +29,7 @@ private:
     CellGrid grid_;
     Box3 bounds_;
     GpuParticles gpu_;
+    gl::Buffer blockBoxes_;
     std::uint64_t id_;
 };
 

@@ -14,7 +14,7 @@ layout(std430, binding = 2) readonly buffer TypeIds { uint typeWords[]; };
 layout(std430, binding = 3) readonly buffer Radii { float radii[]; };
 layout(std430, binding = 4) readonly buffer Colours { uint colours[]; };
 layout(std430, binding = 5) readonly buffer Scalars { float scalars[]; };
-layout(std430, binding = 6) readonly buffer Work { uvec2 work[]; };  // (first particle in the chunk, count)
+layout(std430, binding = 6) readonly buffer Work { uvec4 work[]; };  // (first particle in the chunk, count, block, 0)
 layout(std430, binding = 7) buffer Command {
     uint vertexCount;
     uint instanceCount;
@@ -26,6 +26,7 @@ layout(std430, binding = 7) buffer Command {
     uint culledView;
 };
 layout(std430, binding = 8) writeonly buffer Glyphs { uint glyphs[]; };
+layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // world lo.xyz, hi.xyz
 
 // Offsets of particle 0 of this chunk in each bound range (ranges start at aligned offsets).
 uniform uint uPositionShift;  // floats
@@ -40,11 +41,40 @@ uniform bool uTestHzb;
 uniform uint uWorkOffset;  // first work item of this dispatch
 
 shared uint sKept, sBase, sRayCast, sSplat, sHzb, sView;
+shared bool sBlockHidden;
+
+// Whether a block's box (which holds all its spheres) is entirely behind the HZB.
+bool blockHidden(uint block) {
+    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]);
+    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]);
+    vec2 ndcLo = vec2(1e30), ndcHi = vec2(-1e30);
+    float wMin = 1e30;
+    for (int k = 0; k < 8; ++k) {
+        vec3 c = toView(mix(lo, hi, vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1)));
+        float w = -c.z;
+        if (w <= uNear) return false;  // reaches the near plane: test its glyphs one by one
+        wMin = min(wMin, w);
+        vec2 ndc = c.xy / w * uProjScale;
+        ndcLo = min(ndcLo, ndc);
+        ndcHi = max(ndcHi, ndc);
+    }
+    if (any(greaterThan(ndcLo, vec2(1.0))) || any(lessThan(ndcHi, vec2(-1.0)))) return false;  // left to the view test
+    return reversedDepth(wMin) < hzbFarthest(pixelRect(ndcLo, ndcHi));
+}
 
 void main() {
-    uvec2 item = work[uWorkOffset + gl_WorkGroupID.x];
+    uvec4 item = work[uWorkOffset + gl_WorkGroupID.x];
     uint lane = gl_LocalInvocationID.x;
-    if (lane == 0u) { sRayCast = 0u; sSplat = 0u; sHzb = 0u; sView = 0u; }
+    if (lane == 0u) {
+        sRayCast = 0u; sSplat = 0u; sHzb = 0u; sView = 0u;
+        sBlockHidden = uTestHzb && blockHidden(item.z);
+    }
+    memoryBarrierShared();
+    barrier();
+    if (sBlockHidden) {  // the same for the whole workgroup
+        if (lane == 0u) atomicAdd(culledHzb, item.y);
+        return;
+    }
     for (uint k0 = 0u; k0 < item.y; k0 += gl_WorkGroupSize.x) {
         if (lane == 0u) sKept = 0u;
         barrier();
@@ -93,8 +123,10 @@ void main() {
         }
         uint slot = 0u;
         if (keep) slot = atomicAdd(sKept, 1u);
+        memoryBarrierShared();
         barrier();
         if (lane == 0u) sBase = atomicAdd(instanceCount, sKept);
+        memoryBarrierShared();
         barrier();
         if (keep) {
             uint o = 5u * (sBase + slot);

@@ -16,7 +16,6 @@ ViewParams makeViewParams(const Camera& camera, const ClipRange& clip, int width
     v.projScale = glm::vec2(static_cast<float>(1.0 / (aspect * tanHalf)), static_cast<float>(1.0 / tanHalf));
     v.viewport = {width, height};
     v.nearPlane = static_cast<float>(clip.nearPlane);
-    v.farPlane = static_cast<float>(clip.farPlane);
     return v;
 }
 

@@ -16,8 +16,7 @@ struct ViewParams {
     glm::mat3 viewRotation{1.0f};
     glm::vec2 projScale{1.0f};  // (1 / (aspect tan(fov/2)), 1 / tan(fov/2))
     glm::ivec2 viewport{1, 1};
-    float nearPlane = 1e-3f;
-    float farPlane = 1.0f;      // only reported: the depth buffer is reversed and infinite
+    float nearPlane = 1e-3f;    // no far plane: the depth buffer is reversed and infinite
 };
 
 // Precondition: validateCamera(camera) is nullopt, width and height > 0.

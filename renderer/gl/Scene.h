@@ -22,6 +22,8 @@ public:
     const GpuParticles& gpu() const { return gpu_; }
     const Box3& bounds() const { return bounds_; }  // of the spheres
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
+    // Resident GPU bytes: the particle arrays and the block boxes.
+    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox); }
     std::uint64_t id() const { return id_; }        // unique per Scene object
 
 private:

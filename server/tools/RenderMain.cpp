@@ -231,7 +231,8 @@ int main(int argc, char** argv) {
 
         std::printf("data      %s (%s, frame %zu of %zu)\n", source.name().c_str(), source.format().c_str(), frame, source.frameCount());
         std::printf("particles %zu in %zu type%s; %.2f B/particle on the host, %.2f on the GPU", count, typeCount, typeCount == 1 ? "" : "s",
-                    hostBytes, static_cast<double>(scene.gpu().gpuBytes()) / static_cast<double>(count));
+                    hostBytes, static_cast<double>(scene.gpuBytes()) / static_cast<double>(count));
+        std::printf(" (with block boxes); frame buffers and glyph lists %.1f MB", static_cast<double>(renderer.gpuBytes()) / 1e6);
         if (skipped) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(skipped));
         std::printf("\ncamera    %s\n", cameraToJson(camera).c_str());
         std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());

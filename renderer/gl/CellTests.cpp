@@ -18,6 +18,7 @@ CellTests::CellTests()
 
 void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewParams& view) {
     while (queries_.size() < boxes.size()) queries_.push_back(gl::OcclusionQuery::create());
+    alwaysVisible_.assign(boxes.size(), 0);
     boxView_.set(view, 0.0f);
     glUseProgram(boxProgram_.id());
     glBindVertexArray(emptyVao_.id());
@@ -29,12 +30,18 @@ void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewPa
         // A query counts covered pixel *centres*: a box smaller than a pixel on screen could
         // hold a visible splat and cover none. Grown by 0.75 px at its farthest corner, every
         // pixel the box touches has its centre inside (conservative rasterisation, by hand).
-        float wMax = 0.0f;
+        float wMax = 0.0f, wMin = 1e30f;
         for (int k = 0; k < 8; ++k) {
             const glm::vec3 corner((k & 1) ? boxes[i].hi.x : boxes[i].lo.x, (k & 2) ? boxes[i].hi.y : boxes[i].lo.y, (k & 4) ? boxes[i].hi.z : boxes[i].lo.z);
-            wMax = std::max(wMax, -(view.viewRotation * corner).z);
+            const float w = -(view.viewRotation * corner).z;
+            wMax = std::max(wMax, w);
+            wMin = std::min(wMin, w);
         }
         const float grow = 0.75f * 2.0f * wMax / (view.projScale.y * static_cast<float>(view.viewport.y)) * 1.01f;
+        // Growing moves the box nearer too: should it reach the near plane, clipping would cut
+        // away its front faces and the query would see only the far ones. Such a box is kept.
+        alwaysVisible_[i] = wMin - 1.8f * grow <= view.nearPlane ? 1 : 0;
+        if (alwaysVisible_[i]) continue;
         const glm::vec3 lo = boxes[i].lo - glm::vec3(grow), hi = boxes[i].hi + glm::vec3(grow);
         glProgramUniform3f(boxProgram_.id(), boxLo_, lo.x, lo.y, lo.z);
         glProgramUniform3f(boxProgram_.id(), boxHi_, hi.x, hi.y, hi.z);
@@ -50,6 +57,10 @@ void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewPa
 std::vector<std::uint8_t> CellTests::queryResults() {
     std::vector<std::uint8_t> visible(issued_);
     for (std::size_t i = 0; i < issued_; ++i) {
+        if (alwaysVisible_[i]) {
+            visible[i] = 1;
+            continue;
+        }
         GLuint passed = 0;
         glGetQueryObjectuiv(queries_[i].id(), GL_QUERY_RESULT, &passed);
         visible[i] = passed ? 1 : 0;

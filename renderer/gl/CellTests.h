@@ -38,6 +38,7 @@ private:
     GLint boxLo_, boxHi_, testCount_;
     gl::VertexArray emptyVao_;
     std::vector<gl::OcclusionQuery> queries_;
+    std::vector<std::uint8_t> alwaysVisible_;  // boxes that got no query
     std::size_t issued_ = 0;
     gl::Buffer boxes_, visible_;
     std::size_t boxCapacity_ = 0;

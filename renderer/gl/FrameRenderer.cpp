@@ -1,5 +1,6 @@
 #include "renderer/gl/FrameRenderer.h"
 
+#include <algorithm>
 #include <chrono>
 
 namespace glyphcast {
@@ -93,6 +94,29 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
 
     auto stamp = [&](Stage stage) { glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP); };
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
+
+    // Without last frame's owners (a scene's first frame), seed the pre-pass with the glyphs of
+    // the nearest cells in view: any current glyphs are valid occluders at their exact depth.
+    if (culling && !occludersValid_) {
+        std::vector<ParticleRange> seed;
+        const std::uint64_t budget = std::max<std::uint64_t>(65536, scene.particles().size() / 8);
+        std::uint64_t taken = 0;
+        for (std::uint32_t c : order_.order()) {
+            const GridCell& cell = grid.cells()[c];
+            if (cell.count == 0 || classifyBox(frustum, cell.bounds) == BoxClass::Outside) continue;
+            seed.push_back({cell.begin, cell.count, cell.firstBlock});
+            taken += cell.count;
+            if (taken >= budget) break;
+        }
+        occluders_.reserve(std::max<std::uint64_t>(taken, 1));
+        occluders_.reset();
+        GlyphCulling::Settings ss;
+        ss.colourByScalar = s.colourByScalar;
+        ss.splatThresholdPx = s.splatThresholdPx;
+        culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, occluders_);
+        occludersValid_ = true;
+        stats.seededOccluders = taken;
+    }
 
     // Stage 1: pre-pass.
     if (culling) {

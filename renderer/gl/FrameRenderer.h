@@ -50,6 +50,7 @@ struct FrameStats {
     std::uint64_t culledByHzb = 0;
     std::uint64_t rayCast = 0, splatted = 0;
     std::uint64_t occluders = 0;    // glyphs owning pixels: the next frame's pre-pass
+    std::uint64_t seededOccluders = 0;  // first frame only: particles of the nearest cells used instead
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
     double wallMs = 0.0;
@@ -81,7 +82,8 @@ public:
     const ViewParams& view() const { return view_; }
     const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one
 
-    // Forgets last frame's occluders (as after a data change): the next frame pre-passes nothing.
+    // Forgets last frame's occluders (as after a data change): the next frame seeds its pre-pass
+    // with the nearest cells' glyphs.
     void invalidate() { occludersValid_ = false; }
 
     std::size_t gpuBytes() const;  // transient buffers: G-buffer, HZB, glyph lists

@@ -60,6 +60,16 @@ void permute(ParticleArray<T>& v, const ParticleArray<std::uint32_t>& order) {
 
 } // namespace
 
+glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells) {
+    glm::dvec3 size = box.size();
+    const double longest = std::max({size.x, size.y, size.z, 1e-300});
+    for (int a = 0; a < 3; ++a) size[a] = std::max(size[a], longest * 1e-3);  // flat data: one layer
+    const double edge = std::cbrt(size.x * size.y * size.z / static_cast<double>(std::max<std::size_t>(cells, 1)));
+    glm::ivec3 r;
+    for (int a = 0; a < 3; ++a) r[a] = static_cast<int>(std::clamp(std::lround(size[a] / edge), 1l, 1024l));
+    return r;
+}
+
 CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     set.checkInvariants();
     CellGrid grid;

@@ -31,6 +31,10 @@ struct BlockBox {
 // A regular grid over the particle centres' bounding box, for cell-level culling. Building it
 // reorders the set so each cell's particles are contiguous (cells in x-fastest order) and, inside
 // a cell, in Morton order (spatially sorted glyphs rasterise 1.4-3x faster on llvmpipe).
+// A resolution of about `cells` cells in total whose cells are as close to cubes as the box
+// allows (a 15^3 grid on a 20 : 1 : 0.5 slab has cells 20 times longer in x than in z).
+glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells = 15 * 15 * 15);
+
 class CellGrid {
 public:
     // Reorders `set` in place. Resolution components are clamped to [1, 1024].

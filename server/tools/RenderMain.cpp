@@ -45,8 +45,10 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
   --culling MODE       none | cell | vertex | both (default both); the image is the same
   --cell-test METHOD   hzb | queries: cell boxes against the HZB in one compute dispatch, or
                        one hardware occlusion query each (default hzb)
-  --grid N|NxMxK       culling grid resolution (default 15)
-  --frames K           render K frames and report the last (the first has no occluders)
+  --grid N|NxMxK|auto  culling grid resolution (default 15); auto: about 15^3 cells, shaped
+                       to the data so cells are near cubes
+  --frames K           render K frames and report the last (the first frame has no owners
+                       from a previous one and pre-passes the nearest cells instead)
   --egl-device N       EGL device index (default: the first hardware device, else software)
   --list-devices       print the EGL devices and exit
 )";
@@ -102,6 +104,7 @@ int main(int argc, char** argv) {
     glm::vec4 background(0.08f, 0.09f, 0.11f, 1.0f);
     FrameSettings frameSettings;
     glm::ivec3 gridResolution(15);
+    bool gridAuto = false;
     int frames = 1;
 
     std::vector<std::string> args(argv + 1, argv + argc);
@@ -141,10 +144,12 @@ int main(int argc, char** argv) {
         } else if (a == "--grid") {
             const std::string& v = value();
             int x = 0, y = 0, z = 0;
-            if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) gridResolution = {x, y, z};
+            if (v == "auto") gridAuto = true;
+            else if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) gridResolution = {x, y, z};
             else if (std::sscanf(v.c_str(), "%d", &x) == 1) gridResolution = glm::ivec3(x);
+            else gridResolution = glm::ivec3(0);
             if (glm::any(glm::lessThan(gridResolution, glm::ivec3(1))) || glm::any(glm::greaterThan(gridResolution, glm::ivec3(1024))))
-                usageError("--grid needs N or NxMxK with 1..1024 cells per axis");
+                usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
         } else if (a == "--frames") {
             frames = static_cast<int>(parseNumberArg(a, value()));
             if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
@@ -212,6 +217,7 @@ int main(int argc, char** argv) {
         const double hostBytes = set.bytesPerParticle();
         const std::uint64_t skipped = set.skippedNonFinite;
         const std::size_t typeCount = set.types.size();
+        if (gridAuto) gridResolution = gridShapedTo(loadedSet.centreBounds());
         Scene scene(std::move(loadedSet), gridResolution);
         FrameRenderer renderer;
         glFinish();

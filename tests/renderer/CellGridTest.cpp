@@ -79,6 +79,15 @@ TEST(CellGrid, FlatAndSinglePointData) {
     EXPECT_EQ(CellGrid::build(one).nonEmptyCells(), 1u);
 }
 
+TEST(CellGrid, ShapedToTheData) {
+    EXPECT_EQ(gridShapedTo({glm::dvec3(0), glm::dvec3(10)}), glm::ivec3(15));
+    const glm::ivec3 slab = gridShapedTo({glm::dvec3(0), glm::dvec3(200, 10, 5)});
+    EXPECT_EQ(slab, glm::ivec3(139, 7, 3)) << "cells near cubes (edge 1.44), about 15^3 of them";
+    EXPECT_NEAR(double(slab.x) * slab.y * slab.z, 3375.0, 700.0);
+    const glm::ivec3 flat = gridShapedTo({glm::dvec3(0), glm::dvec3(100, 100, 0)});
+    EXPECT_EQ(flat.z, 1);
+}
+
 TEST(CellCulling, FrustumClassifiesBoxes) {
     Camera cam;
     cam.eye = {0, 0, 10};

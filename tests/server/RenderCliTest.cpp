@@ -133,7 +133,7 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
                           Case{"--data 'synthetic:crack?n=100' --egl-device 99" + out, 1, "EGL device 99 does not exist"},
                           Case{"--data synthetic:crack --culling some" + out, 2, "--culling must be none, cell, vertex or both"},
                           Case{"--data synthetic:crack --cell-test guess" + out, 2, "--cell-test must be hzb or queries"},
-                          Case{"--data synthetic:crack --grid 0" + out, 2, "--grid needs N or NxMxK"},
+                          Case{"--data synthetic:crack --grid 0" + out, 2, "--grid needs N, NxMxK"},
                           Case{"--bogus" + out, 2, "unknown option --bogus"}}) {
         const CliRun r = runRender(c.args);
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;

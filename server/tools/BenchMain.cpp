@@ -40,6 +40,7 @@ found with an id pass after an exact frame), with the cells visible and glyphs d
   --sets LIST      comma-separated subset of D1,D2,D3,D4,D5 (default all)
   --views LIST     comma-separated subset of S-Best,S-Worst,P-Best,P-Worst (default all)
   --cell-test M    hzb | queries (default hzb)
+  --grid G         N, NxMxK or auto (about 15^3 cells shaped to each data set); default 15
   --json FILE      also write every cell of the table as JSON
   --egl-device N   EGL device index
 )";
@@ -139,6 +140,8 @@ int table8(const std::vector<std::string>& args) {
     int size = 1024, frames = 5, device = -1;
     std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
     FrameSettings base;
+    glm::ivec3 grid(15);
+    bool gridAuto = false;
     for (std::size_t i = 0; i < args.size(); ++i) {
         auto value = [&]() -> std::string {
             if (i + 1 >= args.size()) {
@@ -155,6 +158,17 @@ int table8(const std::vector<std::string>& args) {
         else if (a == "--views") views = value();
         else if (a == "--json") jsonPath = value();
         else if (a == "--egl-device") device = std::atoi(value().c_str());
+        else if (a == "--grid") {
+            const std::string v = value();
+            int x = 0, y = 0, z = 0;
+            if (v == "auto") gridAuto = true;
+            else if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) grid = {x, y, z};
+            else if (std::sscanf(v.c_str(), "%d", &x) == 1) grid = glm::ivec3(x);
+            if (!gridAuto && (glm::any(glm::lessThan(grid, glm::ivec3(1))) || glm::any(glm::greaterThan(grid, glm::ivec3(1024))))) {
+                std::fprintf(stderr, "glyphcast-bench: --grid needs N, NxMxK with 1..1024 cells per axis, or auto\n");
+                return 2;
+            }
+        }
         else if (a == "--cell-test") {
             const auto m = parseCellTestMethod(value());
             if (!m) {
@@ -173,16 +187,19 @@ int table8(const std::vector<std::string>& args) {
     }
 
     EglContext context(EglOptions{device, false});
-    std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s\n", context.renderer().c_str(),
-                context.platform().c_str(), size, size, scale, frames, std::string(cellTestMethodName(base.cellTest)).c_str());
+    std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s, grid %s\n", context.renderer().c_str(),
+                context.platform().c_str(), size, size, scale, frames, std::string(cellTestMethodName(base.cellTest)).c_str(),
+                gridAuto ? "auto" : (std::to_string(grid.x) + "x" + std::to_string(grid.y) + "x" + std::to_string(grid.z)).c_str());
     std::vector<Row> rows;
     for (const DataSetSpec& d : kDataSets) {
         if (sets.find(d.name) == std::string::npos) continue;
         const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * scale)));
         const auto t0 = std::chrono::steady_clock::now();
-        Scene scene(generateSynthetic({d.kind, count, 1, d.aspect}));
-        std::fprintf(stderr, "%s: %llu particles (%s), prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
-                     std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        ParticleSet set = generateSynthetic({d.kind, count, 1, d.aspect});
+        const glm::ivec3 resolution = gridAuto ? gridShapedTo(set.centreBounds()) : grid;
+        Scene scene(std::move(set), resolution);
+        std::fprintf(stderr, "%s: %llu particles (%s), grid %dx%dx%d, prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
+                     resolution.x, resolution.y, resolution.z, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         const float radius = scene.particles().types.front().radius;
         for (const char* kind : {"S", "P"}) {
             if (views.find(std::string(kind) + "-") == std::string::npos) continue;

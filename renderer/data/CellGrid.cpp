@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstdio>
 
 namespace glyphcast {
 namespace {
@@ -68,6 +69,26 @@ glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells) {
     glm::ivec3 r;
     for (int a = 0; a < 3; ++a) r[a] = static_cast<int>(std::clamp(std::lround(size[a] / edge), 1l, 1024l));
     return r;
+}
+
+std::optional<GridSpec> parseGridSpec(std::string_view text) {
+    GridSpec spec;
+    if (text == "auto") {
+        spec.shaped = true;
+        return spec;
+    }
+    const std::string s(text);
+    int x = 0, y = 0, z = 0;
+    char tail = 0;
+    if (std::sscanf(s.c_str(), "%dx%dx%d%c", &x, &y, &z, &tail) == 3) spec.resolution = {x, y, z};
+    else if (std::sscanf(s.c_str(), "%d%c", &x, &tail) == 1) spec.resolution = glm::ivec3(x);
+    else return std::nullopt;
+    if (glm::any(glm::lessThan(spec.resolution, glm::ivec3(1))) || glm::any(glm::greaterThan(spec.resolution, glm::ivec3(1024)))) return std::nullopt;
+    return spec;
+}
+
+std::string GridSpec::describe() const {
+    return shaped ? "auto" : std::to_string(resolution.x) + "x" + std::to_string(resolution.y) + "x" + std::to_string(resolution.z);
 }
 
 CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {

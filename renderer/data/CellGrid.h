@@ -6,6 +6,9 @@
 #include <glm/vec3.hpp>
 
 #include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
 #include <vector>
 
 namespace glyphcast {
@@ -34,6 +37,16 @@ struct BlockBox {
 // A resolution of about `cells` cells in total whose cells are as close to cubes as the box
 // allows (a 15^3 grid on a 20 : 1 : 0.5 slab has cells 20 times longer in x than in z).
 glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells = 15 * 15 * 15);
+
+// A grid resolution as users write it: "15", "60x20x10" (1..1024 a side) or "auto" (15^3
+// cells shaped to the data by gridShapedTo).
+struct GridSpec {
+    bool shaped = false;
+    glm::ivec3 resolution{15};
+    glm::ivec3 resolve(const Box3& centreBounds) const { return shaped ? gridShapedTo(centreBounds) : resolution; }
+    std::string describe() const;
+};
+std::optional<GridSpec> parseGridSpec(std::string_view text);
 
 class CellGrid {
 public:

@@ -140,8 +140,7 @@ int table8(const std::vector<std::string>& args) {
     int size = 1024, frames = 5, device = -1;
     std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
     FrameSettings base;
-    glm::ivec3 grid(15);
-    bool gridAuto = false;
+    GridSpec grid;
     for (std::size_t i = 0; i < args.size(); ++i) {
         auto value = [&]() -> std::string {
             if (i + 1 >= args.size()) {
@@ -159,15 +158,12 @@ int table8(const std::vector<std::string>& args) {
         else if (a == "--json") jsonPath = value();
         else if (a == "--egl-device") device = std::atoi(value().c_str());
         else if (a == "--grid") {
-            const std::string v = value();
-            int x = 0, y = 0, z = 0;
-            if (v == "auto") gridAuto = true;
-            else if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) grid = {x, y, z};
-            else if (std::sscanf(v.c_str(), "%d", &x) == 1) grid = glm::ivec3(x);
-            if (!gridAuto && (glm::any(glm::lessThan(grid, glm::ivec3(1))) || glm::any(glm::greaterThan(grid, glm::ivec3(1024))))) {
+            const auto g = parseGridSpec(value());
+            if (!g) {
                 std::fprintf(stderr, "glyphcast-bench: --grid needs N, NxMxK with 1..1024 cells per axis, or auto\n");
                 return 2;
             }
+            grid = *g;
         }
         else if (a == "--cell-test") {
             const auto m = parseCellTestMethod(value());
@@ -189,14 +185,14 @@ int table8(const std::vector<std::string>& args) {
     EglContext context(EglOptions{device, false});
     std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s, grid %s\n", context.renderer().c_str(),
                 context.platform().c_str(), size, size, scale, frames, std::string(cellTestMethodName(base.cellTest)).c_str(),
-                gridAuto ? "auto" : (std::to_string(grid.x) + "x" + std::to_string(grid.y) + "x" + std::to_string(grid.z)).c_str());
+                grid.describe().c_str());
     std::vector<Row> rows;
     for (const DataSetSpec& d : kDataSets) {
         if (sets.find(d.name) == std::string::npos) continue;
         const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * scale)));
         const auto t0 = std::chrono::steady_clock::now();
         ParticleSet set = generateSynthetic({d.kind, count, 1, d.aspect});
-        const glm::ivec3 resolution = gridAuto ? gridShapedTo(set.centreBounds()) : grid;
+        const glm::ivec3 resolution = grid.resolve(set.centreBounds());
         Scene scene(std::move(set), resolution);
         std::fprintf(stderr, "%s: %llu particles (%s), grid %dx%dx%d, prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
                      resolution.x, resolution.y, resolution.z, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());

@@ -103,8 +103,7 @@ int main(int argc, char** argv) {
     std::optional<float> radius;
     glm::vec4 background(0.08f, 0.09f, 0.11f, 1.0f);
     FrameSettings frameSettings;
-    glm::ivec3 gridResolution(15);
-    bool gridAuto = false;
+    GridSpec gridSpec;
     int frames = 1;
 
     std::vector<std::string> args(argv + 1, argv + argc);
@@ -142,14 +141,9 @@ int main(int argc, char** argv) {
             if (!m) usageError("--cell-test must be hzb or queries");
             frameSettings.cellTest = *m;
         } else if (a == "--grid") {
-            const std::string& v = value();
-            int x = 0, y = 0, z = 0;
-            if (v == "auto") gridAuto = true;
-            else if (std::sscanf(v.c_str(), "%dx%dx%d", &x, &y, &z) == 3) gridResolution = {x, y, z};
-            else if (std::sscanf(v.c_str(), "%d", &x) == 1) gridResolution = glm::ivec3(x);
-            else gridResolution = glm::ivec3(0);
-            if (glm::any(glm::lessThan(gridResolution, glm::ivec3(1))) || glm::any(glm::greaterThan(gridResolution, glm::ivec3(1024))))
-                usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+            const auto g = parseGridSpec(value());
+            if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+            gridSpec = *g;
         } else if (a == "--frames") {
             frames = static_cast<int>(parseNumberArg(a, value()));
             if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
@@ -217,7 +211,7 @@ int main(int argc, char** argv) {
         const double hostBytes = set.bytesPerParticle();
         const std::uint64_t skipped = set.skippedNonFinite;
         const std::size_t typeCount = set.types.size();
-        if (gridAuto) gridResolution = gridShapedTo(loadedSet.centreBounds());
+        const glm::ivec3 gridResolution = gridSpec.resolve(loadedSet.centreBounds());
         Scene scene(std::move(loadedSet), gridResolution);
         FrameRenderer renderer;
         glFinish();

@@ -88,6 +88,15 @@ TEST(CellGrid, ShapedToTheData) {
     EXPECT_EQ(flat.z, 1);
 }
 
+TEST(CellGrid, GridSpecs) {
+    EXPECT_EQ(parseGridSpec("15")->resolution, glm::ivec3(15));
+    EXPECT_EQ(parseGridSpec("60x20x10")->resolution, glm::ivec3(60, 20, 10));
+    EXPECT_TRUE(parseGridSpec("auto")->shaped);
+    EXPECT_EQ(parseGridSpec("auto")->resolve({glm::dvec3(0), glm::dvec3(200, 10, 5)}), glm::ivec3(139, 7, 3));
+    EXPECT_EQ(parseGridSpec("60x20x10")->describe(), "60x20x10");
+    for (const char* bad : {"0", "2000", "4x4", "4x4x0", "15cells", "", "auto2", "-3"}) EXPECT_FALSE(parseGridSpec(bad)) << bad;
+}
+
 TEST(CellCulling, FrustumClassifiesBoxes) {
     Camera cam;
     cam.eye = {0, 0, 10};

@@ -25,6 +25,7 @@ void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewPa
     glEnable(GL_DEPTH_TEST);
     glDepthFunc(GL_GEQUAL);  // reversed depth: nearer or level with the occluders passes
     glDepthMask(GL_FALSE);
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);  // the bound G-buffer holds the pre-pass
     glDisable(GL_CULL_FACE);
     for (std::size_t i = 0; i < boxes.size(); ++i) {
         // A query counts covered pixel *centres*: a box smaller than a pixel on screen could
@@ -50,6 +51,7 @@ void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewPa
         glEndQuery(GL_ANY_SAMPLES_PASSED_CONSERVATIVE);
     }
     glDepthMask(GL_TRUE);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
     glBindVertexArray(0);
     issued_ = boxes.size();
 }

@@ -24,7 +24,8 @@ public:
         glm::vec3 lo, hi;
     };
 
-    // Issues the queries; the pre-pass framebuffer must be bound. Results come from results().
+    // Issues the queries against the bound framebuffer's depth (the pre-pass), writing no
+    // colour. Results come from queryResults().
     void issueQueries(const std::vector<RelativeBox>& boxes, const ViewParams& view);
     // Reads the query results (waits for the GPU).
     std::vector<std::uint8_t> queryResults();

@@ -47,6 +47,8 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     const auto wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     const CellGrid& grid = scene.grid();
+    const bool colourByScalar = s.colourByScalar && scene.gpu().hasScalar();
+    if (colourByScalar != occluderColourByScalar_) occludersValid_ = false;  // owners carry their colours
     if (scene.id() != sceneId_) {
         sceneId_ = scene.id();
         occludersValid_ = false;
@@ -92,9 +94,21 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     if (!cellCulling) stats.cellsInFrustum = stats.cellsNonEmpty;
     stats.cellsTested = tested.size();
 
-    auto stamp = [&](Stage stage) { glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP); };
+    std::array<std::chrono::steady_clock::time_point, static_cast<int>(Stage::Count)> finished{};
+    const auto frameStart = std::chrono::steady_clock::now();
+    auto stamp = [&](Stage stage) {
+        if (s.syncStages) {
+            glFinish();
+            finished[static_cast<std::size_t>(stage)] = std::chrono::steady_clock::now();
+        }
+        glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP);
+    };
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
 
+    if (!occludersValid_) {  // no owners: sized to the scene, every bit clear
+        occluderUpdate_.reset(scene.particles().size());
+        occluderCount_ = 0;
+    }
     // Without last frame's owners (a scene's first frame), seed the pre-pass with the glyphs of
     // the nearest cells in view: any current glyphs are valid occluders at their exact depth.
     if (culling && !occludersValid_) {
@@ -114,14 +128,18 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
         ss.colourByScalar = s.colourByScalar;
         ss.splatThresholdPx = s.splatThresholdPx;
         culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, occluders_);
+        occluderCount_ = occluders_.readCommand().instanceCount;
+        occluderUpdate_.mark(occluders_, occluderCount_);
         occludersValid_ = true;
+        occluderColourByScalar_ = colourByScalar;
         stats.seededOccluders = taken;
     }
 
-    // Stage 1: pre-pass.
+    // Stage 1: pre-pass, straight into the G-buffer.
     if (culling) {
-        gbuffer_->bindForPrepass();
-        if (occludersValid_) draw_.drawPrepass(occluders_, view_, s.splatThresholdPx);
+        gbuffer_->bindForGlyphs(true);
+        draw_.drawGlyphs(occluders_, view_, s.splatThresholdPx, GL_GREATER);
+        stats.ownersDrawn = occluderCount_;
     }
     stamp(Stage::Prepass);
     // Stage 2, first half: queries go out before the HZB is built, which hides their latency.
@@ -166,25 +184,32 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     cs.colourByScalar = s.colourByScalar;
     cs.splatThresholdPx = s.splatThresholdPx;
     cs.hzb = hzb ? &pyramid_ : nullptr;
+    cs.ownerBits = culling ? occluderUpdate_.bits() : 0;
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
-    gbuffer_->bindForGlyphs(!culling);
-    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER);
+    gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
+    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr);
     stamp(Stage::Glyphs);
     // Stage 4.2.
     shading_.run(*gbuffer_, view_, s.background);
     stamp(Stage::Shading);
     // Next frame's occluders.
     const GlyphCommand command = glyphs_.readCommand();
-    occluderUpdate_.run(*gbuffer_, glyphs_, command.instanceCount, occluders_);
+    if (culling)
+        occluderCount_ = occluderUpdate_.run(*gbuffer_, {{&occluders_, occluderCount_}, {&glyphs_, command.instanceCount}}, occluders_,
+                                             occluderCount_, spare_);
+    else
+        occluderCount_ = occluderUpdate_.run(*gbuffer_, {{&glyphs_, command.instanceCount}}, occluders_, occluderCount_, spare_);
     occludersValid_ = true;
+    occluderColourByScalar_ = colourByScalar;
     stamp(Stage::Occluders);
-    stats.occluders = occluders_.readCommand().instanceCount;
+    stats.occluders = occluderCount_;
 
     stats.rayCast = command.rayCast;
     stats.splatted = command.splatted;
     stats.culledByHzb = command.culledHzb;
     stats.culledByView = command.culledView;
+    stats.skippedOwners = command.skippedOwners;
     GLuint64 previous = 0;
     glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &previous);
     const GLuint64 start = previous;
@@ -195,6 +220,14 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
         previous = t;
     }
     stats.gpuTotalMs = static_cast<double>(previous - start) * 1e-6;
+    if (s.syncStages) {  // wall time from one finished stage to the next: honest on llvmpipe too
+        auto before = frameStart;
+        for (std::size_t i = 0; i < finished.size(); ++i) {
+            stats.gpuMs[i] = std::chrono::duration<double, std::milli>(finished[i] - before).count();
+            before = finished[i];
+        }
+        stats.gpuTotalMs = std::chrono::duration<double, std::milli>(before - frameStart).count();
+    }
     stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart).count();
     return stats;
 }
@@ -208,8 +241,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
     shading_.run(*gbuffer_, view_, s.background);
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
-    const GlyphCommand owners = occluders_.readCommand();
-    stats.rayCast = owners.instanceCount;
+    stats.ownersDrawn = occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;
     glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &start);
     glGetQueryObjectui64v(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_QUERY_RESULT, &glyphs);

@@ -36,6 +36,10 @@ struct FrameSettings {
     bool colourByScalar = true;       // when the scene holds a scalar attribute
     glm::vec3 background{0.08f, 0.09f, 0.11f};
     double nearPlane = 0.0;           // 0: fitted to the scene's bounds
+    // Waits for each stage to finish before the next starts. llvmpipe runs the rasteriser
+    // behind the command stream, so its timestamps credit a stage's work to later ones; this
+    // makes the per-stage times honest at the cost of the overlap (diagnostics only).
+    bool syncStages = false;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -48,17 +52,21 @@ struct FrameStats {
     std::uint64_t culledByCell = 0; // particles of non-empty cells culled (frustum or occlusion)
     std::uint64_t culledByView = 0; // glyphs behind the near plane or off screen
     std::uint64_t culledByHzb = 0;
-    std::uint64_t rayCast = 0, splatted = 0;
+    std::uint64_t ownersDrawn = 0;    // last frame's pixel owners, drawn first (the pre-pass)
+    std::uint64_t skippedOwners = 0;  // candidates skipped by the culling pass as drawn already
+    std::uint64_t rayCast = 0, splatted = 0;  // the frame's other glyphs
     std::uint64_t occluders = 0;    // glyphs owning pixels: the next frame's pre-pass
     std::uint64_t seededOccluders = 0;  // first frame only: particles of the nearest cells used instead
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
     double wallMs = 0.0;
+    std::uint64_t glyphsDrawn() const { return ownersDrawn + rayCast + splatted; }
     double cellsVisiblePercent() const { return cellsNonEmpty ? 100.0 * static_cast<double>(cellsVisible) / static_cast<double>(cellsNonEmpty) : 0.0; }
 };
 
 // The culled frame of Grottel et al. (docs in ../shared/design/culling.md), stage by stage:
-// 1 depth pre-pass of last frame's pixel-owning glyphs at their exact depth; 2 cell tests
+// 1 pre-pass of last frame's pixel-owning glyphs at their exact depth, into the full G-buffer
+// (they are part of the frame; the culling pass skips them); 2 cell tests
 // (frustum on the CPU, then HZB compute or occlusion queries); 3 HZB; 4.1 per-glyph culling
 // with the nearest depth (compute) and the ray-cast glyph pass into a G-buffer; 4.2 deferred
 // shading. Every mode, "none" included, goes through the same glyph and shading passes, so the
@@ -85,6 +93,7 @@ public:
     // Forgets last frame's occluders (as after a data change): the next frame seeds its pre-pass
     // with the nearest cells' glyphs.
     void invalidate() { occludersValid_ = false; }
+    std::size_t occluderCount() const { return occluderCount_; }
 
     std::size_t gpuBytes() const;  // transient buffers: G-buffer, HZB, glyph lists
 
@@ -96,8 +105,10 @@ private:
     DeferredShading shading_;
     OccluderUpdate occluderUpdate_;
     std::unique_ptr<GBuffer> gbuffer_;
-    GlyphList glyphs_, occluders_;
+    GlyphList glyphs_, occluders_, spare_;
+    std::size_t occluderCount_ = 0;
     bool occludersValid_ = false;
+    bool occluderColourByScalar_ = false;  // the colouring the occluder list was resolved with
     std::uint64_t sceneId_ = 0;
     std::vector<Box3> boxes_;
     CellOrder order_;

@@ -52,33 +52,21 @@ GBuffer::GBuffer(int width, int height) : width_(width), height_(height) {
     glNamedFramebufferDrawBuffers(gbuffer_.id(), 3, buffers);
     requireComplete(gbuffer_.id(), "G-buffer");
 
-    prepass_ = gl::Framebuffer::create();
-    glNamedFramebufferTexture(prepass_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
-    glNamedFramebufferDrawBuffer(prepass_.id(), GL_NONE);
-    glNamedFramebufferReadBuffer(prepass_.id(), GL_NONE);
-    requireComplete(prepass_.id(), "pre-pass");
-
     shaded_ = gl::Framebuffer::create();
     glNamedFramebufferTexture(shaded_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
     requireComplete(shaded_.id(), "shading");
 }
 
-void GBuffer::bindForPrepass() {
-    glBindFramebuffer(GL_FRAMEBUFFER, prepass_.id());
-    glViewport(0, 0, width_, height_);
-    const float zero = 0.0f;
-    glClearNamedFramebufferfv(prepass_.id(), GL_DEPTH, 0, &zero);
-}
-
-void GBuffer::bindForGlyphs(bool clearDepth) {
+void GBuffer::bindForGlyphs(bool clear) {
     glBindFramebuffer(GL_FRAMEBUFFER, gbuffer_.id());
     glViewport(0, 0, width_, height_);
+    if (!clear) return;
     const float zeros[4] = {0, 0, 0, 0};
     const GLuint none[4] = {0, 0, 0, 0};
     glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 0, zeros);
     glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 1, zeros);
     glClearNamedFramebufferuiv(gbuffer_.id(), GL_COLOR, 2, none);
-    if (clearDepth) glClearNamedFramebufferfv(gbuffer_.id(), GL_DEPTH, 0, zeros);
+    glClearNamedFramebufferfv(gbuffer_.id(), GL_DEPTH, 0, zeros);
 }
 
 void GBuffer::bindForShading() {

@@ -7,9 +7,8 @@
 
 namespace glyphcast {
 
-// The frame's render targets: the G-buffer written by the glyph pass (albedo RGBA8, n.v R32F,
-// glyph id R32UI, reversed float depth), a depth-only framebuffer over the same depth for the
-// pre-pass, and the shaded RGBA8 colour. Render thread only.
+// The frame's render targets: the G-buffer written by the glyph passes (albedo RGBA8, n.v R32F,
+// particle id + 1 R32UI, reversed float depth) and the shaded RGBA8 colour. Render thread only.
 class GBuffer {
 public:
     GBuffer(int width, int height);  // throws GlError
@@ -17,8 +16,8 @@ public:
     int width() const { return width_; }
     int height() const { return height_; }
 
-    void bindForPrepass();      // depth only; clears depth to 0 (infinitely far)
-    void bindForGlyphs(bool clearDepth);
+    // With `clear`, every target is cleared first (depth to 0, infinitely far).
+    void bindForGlyphs(bool clear);
     void bindForShading();
 
     GLuint albedo() const { return albedo_.id(); }
@@ -28,13 +27,13 @@ public:
 
     // The shaded colour (rows top-down) and, with nearPlane > 0, the view distance per pixel.
     Image read(float nearPlane = 0.0f) const;
-    // The glyph id per pixel (0 = background), rows top-down.
+    // The particle index + 1 per pixel (0 = background), rows top-down.
     std::vector<std::uint32_t> readIds() const;
 
 private:
     int width_, height_;
     gl::Texture2D albedo_, nDotV_, ids_, depth_, colour_;
-    gl::Framebuffer gbuffer_, prepass_, shaded_;
+    gl::Framebuffer gbuffer_, shaded_;
 };
 
 } // namespace glyphcast

@@ -24,6 +24,8 @@ GlyphCulling::GlyphCulling() : program_(gl::buildProgram({"cull.comp"}, shading:
     testView_ = glGetUniformLocation(p, "uTestView");
     testHzb_ = glGetUniformLocation(p, "uTestHzb");
     workOffset_ = glGetUniformLocation(p, "uWorkOffset");
+    particleBase_ = glGetUniformLocation(p, "uParticleBase");
+    skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &alignment_);
     const std::uint32_t zeros[4] = {0, 0, 0, 0};
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
@@ -40,6 +42,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glProgramUniform2fv(p, scalarRange_, 1, glm::value_ptr(particles.scalarRange()));
     glProgramUniform1i(p, testView_, settings.testView);
     glProgramUniform1i(p, testHzb_, settings.testHzb);
+    glProgramUniform1i(p, skipOwners_, settings.ownerBits != 0);
     glUseProgram(p);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
     if (settings.hzb) settings.hzb->bindFor(p);
@@ -47,6 +50,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out.command());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, blockBoxes ? blockBoxes : dummy_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, settings.ownerBits ? settings.ownerBits : dummy_.id());
 
     // Work items per chunk of kChunkParticles, each at most kMaxWorkItem particles of one range.
     struct Chunk {
@@ -99,6 +103,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
         glProgramUniform1ui(p, radiusShift_, bindRange(3, particles.radii(), 4, c.first, c.last, false));
         glProgramUniform1ui(p, colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, false));
         glProgramUniform1ui(p, scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, false));
+        glProgramUniform1ui(p, particleBase_, static_cast<GLuint>(c.first));
         constexpr std::size_t kMaxGroups = 65535;
         for (std::size_t at = c.itemBegin; at < c.itemEnd; at += kMaxGroups) {
             glProgramUniform1ui(p, workOffset_, static_cast<GLuint>(at));

@@ -23,7 +23,8 @@ struct ParticleRange {
 // Stage 4.1's per-glyph half, as a compute pass: resolves each particle of the given ranges
 // into a glyph (radius, colour), drops those behind the near plane or off screen (testView)
 // and those behind the HZB by their nearest depth (testHzb), and appends the rest to a
-// GlyphList. With testHzb, each block of kBlockParticles is first tested as a whole by its
+// GlyphList. With ownerBits, particles marked there (already drawn this frame) are skipped.
+// With testHzb, each block of kBlockParticles is first tested as a whole by its
 // box: a hidden block costs one test instead of 128. Particle buffers are bound in ranges of at most kChunkParticles, so sets of any
 // size stay within the 128 MiB shader-storage binding limit. Render thread only.
 class GlyphCulling {
@@ -37,6 +38,7 @@ public:
         bool colourByScalar = false;
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
+        GLuint ownerBits = 0;               // a bitset by particle index, or 0
     };
 
     GlyphCulling();  // throws GlError
@@ -49,7 +51,7 @@ private:
     gl::Program program_;
     ViewUniforms view_;
     GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
-        scalarRange_, testView_, testHzb_, workOffset_;
+        scalarRange_, testView_, testHzb_, workOffset_, particleBase_, skipOwners_;
     gl::Buffer work_, dummy_;
     std::size_t workCapacity_ = 0;
     GLint alignment_ = 256;

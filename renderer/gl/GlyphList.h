@@ -7,18 +7,19 @@
 
 namespace glyphcast {
 
-// A compact list of resolved glyphs on the GPU: 5 words each (x, y, z, radius, RGBA8), drawn
-// as instances by glDrawArraysIndirect from `command` (whose instanceCount the culling shader
-// increments) followed by four stats words (ray cast, splatted, culled by HZB, culled by view).
-// Render thread only.
+// A compact list of resolved glyphs on the GPU: 6 words each (x, y, z, radius, RGBA8, particle
+// index), drawn as instances by glDrawArraysIndirect from `command` (whose instanceCount the
+// culling shader increments) followed by five stats words (ray cast, splatted, culled by HZB,
+// culled by view, skipped as already drawn). Render thread only.
 struct GlyphCommand {
     std::uint32_t vertexCount, instanceCount, firstVertex, baseInstance;
-    std::uint32_t rayCast, splatted, culledHzb, culledView;
+    std::uint32_t rayCast, splatted, culledHzb, culledView, skippedOwners;
 };
 
 class GlyphList {
 public:
-    static constexpr std::size_t kGlyphBytes = 20;
+    static constexpr std::size_t kGlyphWords = 6;
+    static constexpr std::size_t kGlyphBytes = kGlyphWords * 4;
 
     GlyphList();
 

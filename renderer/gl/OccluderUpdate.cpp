@@ -3,41 +3,87 @@
 #include "renderer/gl/ShaderProgram.h"
 
 #include <algorithm>
+#include <utility>
 
 namespace glyphcast {
+namespace {
+
+constexpr std::size_t kGroupSize = 128, kMaxGroups = 65535;
+
+// Dispatches one thread per glyph in slices of at most kMaxGroups workgroups (more would
+// silently do nothing), telling each slice its first glyph.
+template <class SetFirst>
+void dispatchPerGlyph(std::size_t count, SetFirst setFirst) {
+    for (std::size_t first = 0; first < count; first += kGroupSize * kMaxGroups) {
+        setFirst(static_cast<GLuint>(first));
+        glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, (count - first + kGroupSize - 1) / kGroupSize)), 1, 1);
+    }
+}
+
+} // namespace
 
 OccluderUpdate::OccluderUpdate()
-    : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})),
-      count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")) {}
+    : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})), bitsProgram_(gl::buildProgram({"owner_bits.comp"})),
+      count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")),
+      bitsCount_(glGetUniformLocation(bitsProgram_.id(), "uCount")), bitsFirst_(glGetUniformLocation(bitsProgram_.id(), "uFirst")),
+      bitsSet_(glGetUniformLocation(bitsProgram_.id(), "uSet")) {
+    reset(0);
+}
 
-void OccluderUpdate::run(const GBuffer& gbuffer, const GlyphList& frame, std::size_t drawn, GlyphList& occluders) {
-    occluders.reserve(std::max<std::size_t>(drawn, 1));
-    occluders.reset();
-    if (drawn == 0) return;
-    if (drawn > flagCapacity_) {
-        flagCapacity_ = std::max(drawn, frame.capacity());
-        flags_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(flagCapacity_ * sizeof(std::uint32_t)));
-        const std::uint32_t zero = 0;
-        glClearNamedBufferData(flags_.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+void OccluderUpdate::reset(std::uint64_t particles) {
+    const std::uint64_t words = std::max<std::uint64_t>((particles + 31) / 32, 1);
+    if (particles != particles_ || !bits_) {
+        particles_ = particles;
+        bits_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(words * sizeof(std::uint32_t)));
     }
+    const std::uint32_t zero = 0;
+    glClearNamedBufferData(bits_.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+}
+
+void OccluderUpdate::setBits(const GlyphList& list, std::size_t count, bool set) {
+    if (count == 0) return;
+    const GLuint p = bitsProgram_.id();
+    glProgramUniform1ui(p, bitsCount_, static_cast<GLuint>(count));
+    glProgramUniform1i(p, bitsSet_, set ? 1 : 0);
+    glUseProgram(p);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, list.glyphs());
+    dispatchPerGlyph(count, [&](GLuint first) { glProgramUniform1ui(p, bitsFirst_, first); });
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+}
+
+void OccluderUpdate::mark(const GlyphList& list, std::size_t count) { setBits(list, count, true); }
+
+std::size_t OccluderUpdate::run(const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
+                                GlyphList& spare) {
+    setBits(occluders, occluderCount, false);  // the bitset is all zero again
+
     glUseProgram(owners_.id());
     glBindTextureUnit(0, gbuffer.ids());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, flags_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
     glDispatchCompute(static_cast<GLuint>((gbuffer.width() + 15) / 16), static_cast<GLuint>((gbuffer.height() + 15) / 16), 1);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
-    glProgramUniform1ui(compact_.id(), count_, static_cast<GLuint>(drawn));
-    glUseProgram(compact_.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, flags_.id());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, frame.glyphs());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, occluders.glyphs());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, occluders.command());
-    constexpr std::size_t kGroupSize = 128, kMaxGroups = 65535;
-    for (std::size_t first = 0; first < drawn; first += kGroupSize * kMaxGroups) {
-        glProgramUniform1ui(compact_.id(), first_, static_cast<GLuint>(first));
-        glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, (drawn - first + kGroupSize - 1) / kGroupSize)), 1, 1);
+    std::size_t total = 0;
+    for (const Drawn& d : drawn) total += d.count;
+    spare.reserve(std::max<std::size_t>(total, 1));
+    spare.reset();
+    const GLuint p = compact_.id();
+    glUseProgram(p);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, spare.glyphs());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, spare.command());
+    for (const Drawn& d : drawn) {
+        if (d.count == 0) continue;
+        glProgramUniform1ui(p, count_, static_cast<GLuint>(d.count));
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, d.list->glyphs());
+        dispatchPerGlyph(d.count, [&](GLuint first) { glProgramUniform1ui(p, first_, first); });
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     }
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::swap(occluders, spare);
+    return occluders.readCommand().instanceCount;
 }
 
 } // namespace glyphcast

@@ -5,25 +5,42 @@
 #include "renderer/gl/GlyphList.h"
 
 #include <cstddef>
+#include <cstdint>
+#include <initializer_list>
 
 namespace glyphcast {
 
-// After a frame: the glyphs of its list that own at least one pixel (from the G-buffer ids)
-// become the occluders of the next frame's depth pre-pass. Any set of current glyphs, drawn at
-// their exact depth, is a valid occluder set (the frame's depth at a pixel is never farther
-// than any sphere's there); these are the smallest that cover everything visible. Render thread only.
+// Last frame's pixel owners, kept two ways: as a glyph list (the occluders, drawn first in the
+// next frame as its pre-pass, at their exact depth and into the full G-buffer, so they are
+// part of the image) and as a bitset by particle index (so the culling pass skips them rather
+// than draw them twice). Any set of current glyphs at their exact depth is a valid occluder set
+// (the frame's depth at a pixel is never farther than any sphere's there); the owners are the
+// smallest that cover everything visible. The bitset always equals the list. Render thread only.
 class OccluderUpdate {
 public:
     OccluderUpdate();  // throws GlError
 
-    // `drawn` is the number of glyphs in `frame` (its command's instanceCount).
-    void run(const GBuffer& gbuffer, const GlyphList& frame, std::size_t drawn, GlyphList& occluders);
+    // Forgets every owner (a new scene of `particles`, or settings that change glyph colours).
+    void reset(std::uint64_t particles);
+    // Marks the glyphs of `list` (its first `count`) as owners: a freshly seeded occluder list.
+    void mark(const GlyphList& list, std::size_t count);
+    GLuint bits() const { return bits_.id(); }
+
+    // After a frame: replaces `occluders` (holding `occluderCount` glyphs) with the glyphs of the
+    // `drawn` lists that own a pixel of `gbuffer`, via `spare` (swapped in). Returns the new count.
+    struct Drawn {
+        const GlyphList* list;
+        std::size_t count;
+    };
+    std::size_t run(const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
+                    GlyphList& spare);
 
 private:
-    gl::Program owners_, compact_;
-    GLint count_, first_;
-    gl::Buffer flags_;
-    std::size_t flagCapacity_ = 0;
+    void setBits(const GlyphList& list, std::size_t count, bool set);
+    gl::Program owners_, compact_, bitsProgram_;
+    GLint count_, first_, bitsCount_, bitsFirst_, bitsSet_;
+    gl::Buffer bits_;
+    std::uint64_t particles_ = 0;
 };
 
 } // namespace glyphcast

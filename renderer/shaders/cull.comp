@@ -1,8 +1,10 @@
 // Per-glyph stage: reads the particles of the visible cells (one work item = a run of one
 // cell's particles), resolves radius and colour, drops glyphs behind the near plane or off
 // screen (uTestView) and glyphs whose nearest depth is behind the HZB (uTestHzb), and appends
-// the rest to a compact glyph list: 5 words each (x, y, z, radius, RGBA8), counted in the
-// instanceCount of the indirect draw command that draws them. One global atomic a workgroup.
+// the rest to a compact glyph list: 6 words each (x, y, z, radius, RGBA8, particle index),
+// counted in the instanceCount of the indirect draw command that draws them. With uSkipOwners,
+// particles marked in the owner bitset (last frame's pixel owners, drawn already this frame)
+// are skipped. One global atomic a workgroup.
 #include "common.glsl"
 #include "hzb.glsl"
 
@@ -24,9 +26,11 @@ layout(std430, binding = 7) buffer Command {
     uint splatted;
     uint culledHzb;
     uint culledView;
+    uint skippedOwners;
 };
 layout(std430, binding = 8) writeonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // world lo.xyz, hi.xyz
+layout(std430, binding = 11) readonly buffer OwnerBits { uint ownerBits[]; };  // by particle index
 
 // Offsets of particle 0 of this chunk in each bound range (ranges start at aligned offsets).
 uniform uint uPositionShift;  // floats
@@ -39,8 +43,10 @@ uniform vec2 uScalarRange;
 uniform bool uTestView;
 uniform bool uTestHzb;
 uniform uint uWorkOffset;  // first work item of this dispatch
+uniform uint uParticleBase;  // particle index of the chunk's particle 0
+uniform bool uSkipOwners;
 
-shared uint sKept, sBase, sRayCast, sSplat, sHzb, sView;
+shared uint sKept, sBase, sRayCast, sSplat, sHzb, sView, sOwners;
 shared bool sBlockHidden;
 
 // Whether a block's box (which holds all its spheres) is entirely behind the HZB.
@@ -59,14 +65,14 @@ bool blockHidden(uint block) {
         ndcHi = max(ndcHi, ndc);
     }
     if (any(greaterThan(ndcLo, vec2(1.0))) || any(lessThan(ndcHi, vec2(-1.0)))) return false;  // left to the view test
-    return reversedDepth(wMin) < hzbFarthest(pixelRect(ndcLo, ndcHi));
+    return reversedDepth(wMin) < hzbFarthestFine(pixelRect(ndcLo, ndcHi), 4);
 }
 
 void main() {
     uvec4 item = work[uWorkOffset + gl_WorkGroupID.x];
     uint lane = gl_LocalInvocationID.x;
     if (lane == 0u) {
-        sRayCast = 0u; sSplat = 0u; sHzb = 0u; sView = 0u;
+        sRayCast = 0u; sSplat = 0u; sHzb = 0u; sView = 0u; sOwners = 0u;
         sBlockHidden = uTestHzb && blockHidden(item.z);
     }
     memoryBarrierShared();
@@ -82,7 +88,10 @@ void main() {
         bool keep = false;
         vec4 pr = vec4(0.0);
         uint packedColour = 0u;
-        if (k < item.y) {
+        uint pid = uParticleBase + item.x + k;
+        bool owner = k < item.y && uSkipOwners && (ownerBits[pid >> 5u] & (1u << (pid & 31u))) != 0u;
+        if (owner) atomicAdd(sOwners, 1u);
+        if (k < item.y && !owner) {
             uint i = item.x + k;
             vec3 p = vec3(positions[uPositionShift + 3u * i], positions[uPositionShift + 3u * i + 1u], positions[uPositionShift + 3u * i + 2u]);
             uint type = 0u;
@@ -109,7 +118,7 @@ void main() {
                 ivec4 rect = pixelRect(f.lo, f.hi);
                 // The vertex shader may round a splat's centre into a neighbouring pixel.
                 if (f.kind == kGlyphSplat) rect = clamp(rect + ivec4(-1, -1, 1, 1), ivec4(0), ivec4(ivec2(uViewport) - 1, ivec2(uViewport) - 1));
-                if (nearest < hzbFarthest(rect)) {
+                if (nearest < hzbFarthestFine(rect, 4)) {
                     keep = false;
                     atomicAdd(sHzb, 1u);
                 }
@@ -129,12 +138,13 @@ void main() {
         memoryBarrierShared();
         barrier();
         if (keep) {
-            uint o = 5u * (sBase + slot);
+            uint o = 6u * (sBase + slot);
             glyphs[o] = floatBitsToUint(pr.x);
             glyphs[o + 1u] = floatBitsToUint(pr.y);
             glyphs[o + 2u] = floatBitsToUint(pr.z);
             glyphs[o + 3u] = floatBitsToUint(pr.w);
             glyphs[o + 4u] = packedColour;
+            glyphs[o + 5u] = pid;
         }
     }
     barrier();
@@ -143,5 +153,6 @@ void main() {
         atomicAdd(splatted, sSplat);
         atomicAdd(culledHzb, sHzb);
         atomicAdd(culledView, sView);
+        atomicAdd(skippedOwners, sOwners);
     }
 }

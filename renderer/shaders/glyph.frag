@@ -1,12 +1,12 @@
 // Ray casts the glyph and writes the G-buffer: albedo, n.v along the pixel ray (all the
-// headlight model needs; -1 marks a splat, shaded with the disc mean), the glyph's id in the
-// compact list (+1; 0 = background) and the exact depth. The depth pre-pass (uPrepass, a
-// depth-only framebuffer) runs the same code and keeps only the depth: an occluder at its exact
-// depth is conservative (the frame's depth at a pixel is never farther than that of any sphere
-// covering it) and, being the glyph pass's own depth to the bit, never fails GL_GEQUAL there.
+// headlight model needs; -1 marks a splat, shaded with the disc mean), the particle index + 1
+// (0 = background) and the exact depth. The pre-pass (last frame's owners) writes the same
+// targets: an occluder at its exact depth is conservative (the frame's depth at a pixel is
+// never farther than that of any sphere covering it) and is part of the final image.
 #include "common.glsl"
+#include "hzb.glsl"
 
-uniform bool uPrepass;
+uniform bool uEarlyTest;  // HZB level 0 holds the pre-pass depth (see below)
 
 flat in vec3 vCentre;
 flat in float vRadius;
@@ -20,6 +20,11 @@ layout(location = 1) out float outNDotV;
 layout(location = 2) out uint outId;
 
 void main() {
+    // The quad lies at the sphere's nearest depth and the ray-cast depth is never nearer, so a
+    // fragment whose quad is already behind the pre-pass depth fails GL_GEQUAL anyway: dropping
+    // it before the ray cast changes nothing but the cost (llvmpipe cannot test early itself,
+    // the shader writes gl_FragDepth).
+    if (uEarlyTest && gl_FragCoord.z < hzbTexel(0, ivec2(gl_FragCoord.xy))) discard;
     outAlbedo = vec4(vColour, 1.0);
     outId = vId;
     if (vSplat != 0) {  // one pixel, at the sphere's nearest depth
@@ -39,7 +44,6 @@ void main() {
         if (tFar * wPerT < uNear) discard;
     }
     gl_FragDepth = min(reversedDepth(t * wPerT), gl_FragCoord.z);
-    if (uPrepass) return;
     vec3 normal = facing * (t * dir - vCentre) / vRadius;
     outNDotV = clamp(dot(normal, -dir), 0.0, 1.0);
 }

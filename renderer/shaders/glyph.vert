@@ -1,11 +1,13 @@
 // One instance per glyph of a compact glyph list (written by cull.comp), four vertices (a
 // triangle strip) per instance over glyphFootprint(), at the sphere's nearest depth (the
-// ray-cast depth is never nearer, so depth_less holds). The depth pre-pass runs this same
-// program (glyph.frag's uPrepass), so its coverage and depth are the glyph pass's to the bit.
+// ray-cast depth is never nearer, so depth_less holds). Last frame's owners (the pre-pass) and
+// the frame's other glyphs go through this one program, so their pixels and depths agree to
+// the bit.
 #include "common.glsl"
 
 layout(location = 0) in vec4 inPositionRadius;
 layout(location = 1) in vec4 inColour;
+layout(location = 2) in uint inParticle;
 
 flat out vec3 vCentre;
 flat out float vRadius;
@@ -21,7 +23,7 @@ void main() {
     vRadius = r;
     vColour = inColour.rgb;
     vSplat = f.kind == kGlyphSplat ? 1 : 0;
-    vId = uint(gl_InstanceID) + 1u;
+    vId = inParticle + 1u;
     if (f.kind == kGlyphHidden) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;

@@ -128,7 +128,8 @@ Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettin
 void writeMeasurement(std::ostream& out, const char* name, const Measurement& m, bool last) {
     const FrameStats& s = m.last;
     out << "      \"" << name << "\": {\"median_ms\": " << m.medianMs << ", \"fps\": " << m.fps << ", \"cells_visible\": " << s.cellsVisible
-        << ", \"cells_visible_percent\": " << s.cellsVisiblePercent() << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted
+        << ", \"cells_visible_percent\": " << s.cellsVisiblePercent() << ", \"glyphs_drawn\": " << s.glyphsDrawn() << ", \"owners_drawn_first\": " << s.ownersDrawn
+        << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted
         << ", \"culled_by_cell\": " << s.culledByCell << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"gpu_ms\": {";
     for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
         out << (i ? ", " : "") << "\"" << stageName(static_cast<Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
@@ -252,7 +253,7 @@ int table8(const std::vector<std::string>& args) {
     for (const Row& r : rows)
         std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %llu | %.1fx | %.2f |\n", r.set.c_str(),
                     static_cast<unsigned long long>(r.particles), r.view.c_str(), r.none.fps, r.cell.fps, r.vertex.fps, r.both.fps, r.uncached.fps,
-                    r.oracle.fps, r.both.last.cellsVisiblePercent(), static_cast<unsigned long long>(r.both.last.rayCast + r.both.last.splatted),
+                    r.oracle.fps, r.both.last.cellsVisiblePercent(), static_cast<unsigned long long>(r.both.last.glyphsDrawn()),
                     r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs);
     std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", frames,
                 "a frame of only the glyphs owning a pixel of the exact image.");

@@ -49,6 +49,8 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        to the data so cells are near cubes
   --frames K           render K frames and report the last (the first frame has no owners
                        from a previous one and pre-passes the nearest cells instead)
+  --sync-stages        finish each stage before the next, so the per-stage GPU times are
+                       honest on llvmpipe (whose rasteriser runs behind); slower
   --egl-device N       EGL device index (default: the first hardware device, else software)
   --list-devices       print the EGL devices and exit
 )";
@@ -147,7 +149,7 @@ int main(int argc, char** argv) {
         } else if (a == "--frames") {
             frames = static_cast<int>(parseNumberArg(a, value()));
             if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
-        }
+        } else if (a == "--sync-stages") frameSettings.syncStages = true;
         else if (a == "--background") {
             const std::string& v = value();
             if (std::sscanf(v.c_str(), "%f,%f,%f", &background.r, &background.g, &background.b) != 3) usageError("--background needs R,G,B");
@@ -239,8 +241,9 @@ int main(int argc, char** argv) {
         std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
                     std::string(cullingModeName(frameSettings.culling)).c_str(), std::string(cellTestMethodName(frameSettings.cellTest)).c_str(),
                     gridResolution.x, gridResolution.y, gridResolution.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), frames, frames);
-        std::printf("drew      %llu glyphs ray cast, %llu splatted at %dx%d; culled %llu by cell, %llu by HZB, %llu outside the view\n",
-                    static_cast<unsigned long long>(stats.rayCast), static_cast<unsigned long long>(stats.splatted), width, height,
+        std::printf("drew      %llu glyphs at %dx%d: %llu last frame's owners first, then %llu ray cast and %llu splatted; culled %llu by cell, %llu by HZB, %llu outside the view\n",
+                    static_cast<unsigned long long>(stats.glyphsDrawn()), width, height, static_cast<unsigned long long>(stats.ownersDrawn),
+                    static_cast<unsigned long long>(stats.rayCast), static_cast<unsigned long long>(stats.splatted),
                     static_cast<unsigned long long>(stats.culledByCell), static_cast<unsigned long long>(stats.culledByHzb),
                     static_cast<unsigned long long>(stats.culledByView));
         std::printf("gpu       ");

@@ -65,7 +65,9 @@ protected:
             culledGlyphs += stats.culledByCell + stats.culledByHzb;
             const Image expected = reference.read(true), actual = culled.read(true);
             const FrameDiff d = compareFrames(expected, actual);
-            const std::string frame = name + "-" + std::string(cullingModeName(s.culling)) + "-" + std::to_string(f);
+            const std::string frame = name + "-" + std::string(cullingModeName(s.culling)) +
+                                      (s.cellTest == CellTestMethod::OcclusionQueries ? "-queries" : "") + (s.caching ? "" : "-uncached") + "-" +
+                                      std::to_string(f);
             EXPECT_EQ(d.errors, 0u) << frame << ": pixels that culling changed (largest relative depth gap " << d.worstGap << ")";
             EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << frame << ": equal-depth ties";
             if (d.errors > 0) test::compareImages(actual, expected, 0, 0, frame);
@@ -200,6 +202,29 @@ TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
     }
 }
 
+// Last frame's owners are drawn with the colours they were resolved with: switching the
+// colouring must not leave them in the old one.
+TEST_F(CullingGL, ChangingTheColouringRecolours) {
+    ParticleSet set = generateSynthetic({"crack", 30000, 4, 2.0});
+    ParticleAttribute scalar = ParticleAttribute::accumulating("x", set.positions.size());
+    for (const glm::vec3& p : set.positions) scalar.append(p.x);
+    scalar.finishRange();
+    set.attribute = std::move(scalar);
+    Scene scene(std::move(set));
+    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    FrameRenderer culled, reference;
+    FrameSettings byScalar, plain, none;
+    plain.colourByScalar = false;
+    none.colourByScalar = false;
+    none.culling = CullingMode::None;
+    culled.render(scene, cam, kWidth, kHeight, byScalar);
+    culled.render(scene, cam, kWidth, kHeight, byScalar);
+    culled.render(scene, cam, kWidth, kHeight, plain);
+    reference.render(scene, cam, kWidth, kHeight, none);
+    const FrameDiff d = compareFrames(reference.read(true), culled.read(true));
+    EXPECT_EQ(d.errors + d.ties, 0u);
+}
+
 TEST_F(CullingGL, StatisticsAddUp) {
     Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
     FrameRenderer r;
@@ -208,10 +233,14 @@ TEST_F(CullingGL, StatisticsAddUp) {
     const FrameStats s = r.render(scene, cam, kWidth, kHeight, FrameSettings{});
     EXPECT_EQ(s.particles, 60000u);
     EXPECT_EQ(s.candidates + s.culledByCell, s.particles);
-    EXPECT_EQ(s.rayCast + s.splatted + s.culledByHzb + s.culledByView, s.candidates);
+    // Last frame's owners are drawn first and skipped where the culling pass meets them.
+    EXPECT_GT(s.ownersDrawn, 0u);
+    EXPECT_LE(s.skippedOwners, s.ownersDrawn);
+    EXPECT_EQ(s.rayCast + s.splatted + s.culledByHzb + s.culledByView + s.skippedOwners, s.candidates);
+    EXPECT_EQ(s.glyphsDrawn(), s.ownersDrawn + s.rayCast + s.splatted);
     EXPECT_LT(s.cellsVisible, s.cellsNonEmpty);
     EXPECT_GT(s.occluders, 0u);
-    EXPECT_LT(s.occluders, s.rayCast + s.splatted);
+    EXPECT_LT(s.occluders, s.glyphsDrawn());
     EXPECT_GT(s.gpuTotalMs, 0.0);
 }
 

@@ -1,9 +1,20 @@
 #include "renderer/gl/Scene.h"
 
+#include "renderer/gl/GlError.h"
+
 #include <atomic>
+#include <string>
 
 namespace glyphcast {
 namespace {
+
+// Glyph lists, the id buffer and the owner bitset hold particle indices as 32 bits, and id 0
+// means "no glyph".
+ParticleSet checkedSize(ParticleSet set) {
+    if (set.positions.size() > 0xfffffffeull)
+        throw GlError("a scene holds at most 4294967294 particles, this one has " + std::to_string(set.positions.size()));
+    return set;
+}
 
 std::uint64_t nextSceneId() {
     static std::atomic<std::uint64_t> counter{0};
@@ -14,7 +25,7 @@ std::uint64_t nextSceneId() {
 
 // Members initialise in declaration order: the grid sorts set_ before the GPU copy is made.
 Scene::Scene(ParticleSet set, glm::ivec3 gridResolution)
-    : set_(std::move(set)), grid_(CellGrid::build(set_, gridResolution)), bounds_(set_.sphereBounds()), gpu_(set_),
+    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)), bounds_(set_.sphereBounds()), gpu_(set_),
       blockBoxes_(gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)))), id_(nextSceneId()) {
     static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
 }

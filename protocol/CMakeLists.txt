@@ -5,6 +5,10 @@ add_library(glyphcast_protocol STATIC
   Camera.cpp
   CameraJson.h
   CameraJson.cpp
+  FrameHeader.h
+  FrameHeader.cpp
+  Messages.h
+  Messages.cpp
 )
 target_include_directories(glyphcast_protocol PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_protocol PUBLIC glm::glm PRIVATE Boost::json)

@@ -16,7 +16,7 @@ function(glyphcast_test name)
 endfunction()
 
 # GL-free: protocol and data.
-glyphcast_test(protocol_tests protocol/CameraTest.cpp)
+glyphcast_test(protocol_tests protocol/CameraTest.cpp protocol/MessagesTest.cpp)
 target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
 
 glyphcast_test(data_tests
@@ -52,3 +52,14 @@ find_package(benchmark REQUIRED)
 add_executable(glyphcast-bench-data benchmarks/DataBench.cpp)
 target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark)
 glyphcast_warnings(glyphcast-bench-data)
+
+# libFuzzer target for the protocol parser (clang only; see the file for how to run it).
+option(GLYPHCAST_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  add_executable(fuzz-client-message fuzz/ClientMessageFuzz.cpp)
+  target_compile_options(fuzz-client-message PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_options(fuzz-client-message PRIVATE -fsanitize=fuzzer,address,undefined)
+  target_link_libraries(fuzz-client-message PRIVATE glyphcast_protocol)
+elseif(GLYPHCAST_FUZZ)
+  message(WARNING "GLYPHCAST_FUZZ needs clang; the fuzz targets are not built")
+endif()

@@ -1,0 +1,42 @@
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <span>
+#include <string>
+
+namespace glyphcast::protocol {
+
+// The fixed little-endian header in front of every binary frame message (docs/PROTOCOL.md):
+//   0 u32 magic "GCF1"   4 u16 version   6 u16 header bytes (48)
+//   8 u64 frame id      16 u64 camera sequence answered
+//  24 u32 width         28 u32 height
+//  32 u8 codec (1 JPEG, 2 PNG)   33 u8 kind (0 interactive, 1 still)   34 u16 reserved (0)
+//  36 f32 render ms     40 f32 encode ms    44 u32 payload bytes
+// followed by the encoded image.
+enum class Codec : std::uint8_t { Jpeg = 1, Png = 2 };
+enum class FrameKind : std::uint8_t { Interactive = 0, Still = 1 };
+
+struct FrameHeader {
+    static constexpr std::uint32_t kMagic = 0x31464347;  // "GCF1" read as little-endian u32
+    static constexpr std::uint16_t kVersion = 1;
+    static constexpr std::size_t kBytes = 48;
+
+    std::uint64_t frameId = 0;
+    std::uint64_t cameraSeq = 0;
+    std::uint32_t width = 0, height = 0;
+    Codec codec = Codec::Jpeg;
+    FrameKind kind = FrameKind::Interactive;
+    float renderMs = 0, encodeMs = 0;
+    std::uint32_t payloadBytes = 0;
+};
+
+std::array<std::uint8_t, FrameHeader::kBytes> encodeFrameHeader(const FrameHeader& header);
+
+// Decodes and checks a frame message (header and payload): nullopt with `error` set when the
+// magic, version, sizes or codec are wrong or the payload length disagrees.
+std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> message, std::string* error = nullptr);
+
+} // namespace glyphcast::protocol

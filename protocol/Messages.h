@@ -1,0 +1,126 @@
+#pragma once
+
+#include "protocol/Camera.h"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace glyphcast::protocol {
+
+// The WebSocket protocol between the page (or any client) and glyphcast-server, as values.
+// Client messages are JSON text, parsed and validated here from untrusted input: a parse gives
+// a message or an Error, never throws, never allocates beyond the message's own size.
+// docs/PROTOCOL.md is the reference; keep the two in step.
+
+inline constexpr std::size_t kMaxClientMessageBytes = 64 * 1024;
+inline constexpr int kMaxImageSide = 8192;  // per axis, in pixels, after the device pixel ratio
+
+struct Limits {
+    int maxWidth = 4096;
+    int maxHeight = 4096;
+};
+
+// Error codes sent to clients (and the reason strings a human reads).
+enum class ErrorCode {
+    BadJson,         // not JSON, or not an object
+    BadMessage,      // a field is missing, of the wrong type, out of range, or unknown
+    UnknownType,     // "type" names no message
+    TooLarge,        // over kMaxClientMessageBytes
+    Unauthorized,    // no token, or the wrong one
+    UnknownDataset,  // settings name a data set the server does not hold
+    Unavailable,     // the server cannot do it now (loading, shutting down, too many sessions)
+    Internal,        // a failure on the server's side (rendering, encoding)
+};
+std::string_view errorCodeName(ErrorCode code);
+
+struct Error {
+    ErrorCode code = ErrorCode::BadMessage;
+    std::string message;
+};
+
+struct Hello {
+    std::string token;                // may be empty when the socket is authenticated already
+    std::vector<std::string> codecs;  // what the client decodes: "jpeg", "png"
+    std::string client;               // free text, for logs
+};
+
+struct CameraUpdate {
+    Camera camera;
+    std::uint64_t seq = 0;  // echoed in the frame that shows this camera
+};
+
+struct Viewport {
+    int width = 0;              // device pixels wanted (CSS pixels x devicePixelRatio)
+    int height = 0;
+    double devicePixelRatio = 1.0;
+};
+
+enum class StillFormat { Png, Jpeg };
+
+// A partial update: only the fields present change.
+struct Settings {
+    std::optional<std::string> dataset;
+    std::optional<std::uint64_t> timestep;
+    std::optional<std::string> culling;   // none | cell | vertex | both
+    std::optional<std::string> cellTest;  // hzb | queries
+    std::optional<std::string> colourBy;  // "" = type colours
+    std::optional<int> interactiveQuality;       // JPEG 1..100
+    std::optional<double> interactiveScale;      // resolution scale while moving, 0.1..1
+    std::optional<StillFormat> stillFormat;
+    std::optional<int> stillQuality;             // JPEG 1..100, for stillFormat jpeg
+};
+
+struct Ack {
+    std::uint64_t frame = 0;
+};
+
+struct Ping {
+    double time = 0.0;  // echoed in the pong
+};
+
+using ClientMessage = std::variant<Hello, CameraUpdate, Viewport, Settings, Ack, Ping>;
+using ParseResult = std::variant<ClientMessage, Error>;
+
+ParseResult parseClientMessage(std::string_view text, const Limits& limits = {});
+
+// ---- server to client, JSON text ----
+
+struct DatasetInfo {
+    std::string name;
+    std::string source;          // the spec it was loaded from
+    std::uint64_t particles = 0;
+    std::uint64_t timesteps = 1;
+    Box3 bounds;                 // of the spheres (radius included)
+    std::vector<std::string> colourBy;  // scalar columns available
+};
+
+struct Welcome {
+    std::uint64_t session = 0;
+    std::vector<DatasetInfo> datasets;
+    std::string dataset;          // the one this session shows
+    std::vector<std::string> codecs;
+    Limits limits;
+    std::string renderer;         // GL renderer string
+};
+
+struct FrameStats {
+    std::uint64_t frame = 0;
+    double renderMs = 0, encodeMs = 0;
+    std::uint64_t bytes = 0;
+    std::uint64_t particles = 0, glyphsDrawn = 0;
+    double cellsVisiblePercent = 0;
+    std::string culling;
+};
+
+std::string toJson(const Welcome& welcome);
+std::string toJson(const FrameStats& stats);
+std::string toJson(const Error& error);
+std::string pongJson(double time);
+std::string toJson(const DatasetInfo& dataset);
+std::string toJson(const std::vector<DatasetInfo>& datasets);  // {"datasets":[...]}
+
+} // namespace glyphcast::protocol

@@ -1,0 +1,17 @@
+// libFuzzer target for the client-message parser and the frame-header decoder: neither may
+// crash, hang or throw on any input. Build with clang:
+//   CC=clang CXX=clang++ cmake -B build-fuzz -G Ninja -DGLYPHCAST_FUZZ=ON && cmake --build build-fuzz --target fuzz-client-message
+//   build-fuzz/tests/fuzz-client-message -max_len=70000 -runs=1000000
+#include "protocol/FrameHeader.h"
+#include "protocol/Messages.h"
+
+#include <cstddef>
+#include <cstdint>
+#include <string_view>
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+    const std::string_view text(reinterpret_cast<const char*>(data), size);
+    (void)glyphcast::protocol::parseClientMessage(text);
+    (void)glyphcast::protocol::decodeFrameHeader(std::span<const std::uint8_t>(data, size));
+    return 0;
+}

@@ -1,11 +1,22 @@
 # server/encode: image files and (later) frame encoders. No networking here.
 add_library(glyphcast_encode STATIC
+  encode/FrameEncoder.h
+  encode/FrameEncoder.cpp
   encode/ImageFile.h
   encode/ImageFile.cpp
 )
 target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(glyphcast_encode PUBLIC glyphcast_renderer PRIVATE PkgConfig::OIIO)
+target_link_libraries(glyphcast_encode PUBLIC glyphcast_renderer PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
 glyphcast_warnings(glyphcast_encode)
+
+# server/service: the render thread that serves every session (GL, no networking).
+add_library(glyphcast_service STATIC
+  service/RenderService.h
+  service/RenderService.cpp
+)
+target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode)
+glyphcast_warnings(glyphcast_service)
 
 add_executable(glyphcast-render tools/RenderMain.cpp)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
@@ -14,3 +25,21 @@ glyphcast_warnings(glyphcast-render)
 add_executable(glyphcast-bench tools/BenchMain.cpp)
 target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_protocol)
 glyphcast_warnings(glyphcast-bench)
+
+# server/net: Boost.Beast HTTP + WebSocket. Beast is compiled once (BeastSrc.cpp) and used in
+# as few translation units as possible: each costs ~30 s of compile time (platform.md).
+find_package(Threads REQUIRED)
+add_library(glyphcast_net STATIC
+  net/BeastSrc.cpp
+  net/HttpServer.h
+  net/HttpServer.cpp
+)
+target_include_directories(glyphcast_net PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_definitions(glyphcast_net PUBLIC BOOST_BEAST_SEPARATE_COMPILATION BOOST_ASIO_SEPARATE_COMPILATION BOOST_ASIO_NO_DEPRECATED)
+target_link_libraries(glyphcast_net PUBLIC glyphcast_service Boost::headers Boost::json Threads::Threads)
+glyphcast_warnings(glyphcast_net)
+
+add_executable(glyphcast-server ServerMain.cpp)
+target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service)
+target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
+glyphcast_warnings(glyphcast-server)

@@ -1,0 +1,58 @@
+#pragma once
+
+#include "server/service/RenderService.h"
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace glyphcast::server {
+
+struct NetConfig {
+    std::string bind = "127.0.0.1";
+    unsigned short port = 8080;          // 0: any free port (see HttpServer::port())
+    std::optional<std::string> token;    // nullopt: no authentication (--token none)
+    std::vector<std::string> allowOrigins;  // extra browser origins allowed to open the WebSocket
+    std::filesystem::path webRoot;       // the web_client folder
+    int ioThreads = 1;
+    std::size_t maxBodyBytes = 1 << 20;  // HTTP request bodies
+    std::function<void(const std::string&)> log;
+};
+
+// HTTP and WebSocket on one port (Boost.Beast; everything Beast lives in HttpServer.cpp):
+// the web_client files, /api/datasets, /api/stats, /healthz, and /ws, the frame stream of
+// docs/PROTOCOL.md. Security: a token (query parameter exchanged for a cookie, Authorization
+// header, or the hello message), a Host check against DNS rebinding when bound to loopback,
+// an Origin check on the WebSocket, bounded message and body sizes, timeouts; an
+// unauthenticated socket is sent nothing but a refusal.
+//
+// Lifetime: stop the RenderService (after run() returns) before destroying the HttpServer; its
+// sessions post frames to this server's executor.
+class HttpServer {
+public:
+    // Binds and listens; throws std::runtime_error when it cannot.
+    HttpServer(NetConfig config, RenderService& service);
+    ~HttpServer();
+    HttpServer(const HttpServer&) = delete;
+    HttpServer& operator=(const HttpServer&) = delete;
+
+    unsigned short port() const;
+
+    // Serves on the calling thread (and ioThreads - 1 more) until stop() or, with
+    // handleSignals, SIGINT/SIGTERM. Returns once every connection is closed (or after a grace
+    // period of two seconds).
+    void run(bool handleSignals = false);
+
+    // Graceful: stops accepting, closes every WebSocket with "going away". Any thread.
+    void stop();
+
+    struct Impl;  // opaque: the connections in HttpServer.cpp share it
+
+private:
+    std::unique_ptr<Impl> impl_;
+};
+
+} // namespace glyphcast::server

@@ -1,0 +1,125 @@
+#pragma once
+
+#include "protocol/Camera.h"
+#include "protocol/Messages.h"
+#include "renderer/data/CellGrid.h"
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <functional>
+#include <future>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace glyphcast::server {
+
+struct DatasetSpec {
+    std::string name;  // what clients call it
+    std::string spec;  // a file or synthetic:... (see glyphcast-render --help)
+};
+
+struct ServiceConfig {
+    std::vector<DatasetSpec> datasets;
+    int eglDevice = -1;
+    protocol::Limits limits;
+    std::chrono::milliseconds stillDelay{300};  // camera still this long: one full-quality frame
+    std::size_t maxSessions = 16;
+    std::size_t sceneCache = 2;                 // data set frames held at once (dataset, timestep, colouring)
+    GridSpec grid;
+    std::function<void(const std::string&)> log;  // progress and errors, from any thread
+};
+
+// What a session wants shown, resolved and validated (names checked against the data).
+struct SessionSettings {
+    std::size_t dataset = 0;
+    std::uint64_t timestep = 0;
+    std::string culling = "both";
+    std::string cellTest = "hzb";
+    std::string colourBy;
+    int interactiveQuality = 80;
+    double interactiveScale = 1.0;
+    protocol::StillFormat stillFormat = protocol::StillFormat::Png;
+    int stillQuality = 95;
+};
+
+// Rendering for every connected session, on one thread that owns the GL context and the data.
+// Sessions post what they want (camera, viewport, settings) from any thread; the render thread
+// serves them round-robin, latest camera wins, at most one frame in flight per session until
+// the client acknowledges it, and nothing is rendered when nothing changed. While the camera
+// moves a session gets JPEG at its interactive quality and resolution scale; once it has been
+// still for stillDelay, one full-resolution still (PNG or high-quality JPEG).
+// Frames and text go out through the session's sinks, called on the render thread: they must
+// not block (the network layer posts them to its own executor).
+class RenderService {
+public:
+    using FrameSink = std::function<void(std::shared_ptr<const std::string> message)>;
+    using TextSink = std::function<void(std::string message)>;
+    using Clock = std::chrono::steady_clock;
+
+    // Starts the render thread, creates the GL context and loads every data set (frame 0);
+    // returns when all are ready. Throws std::runtime_error naming what failed.
+    explicit RenderService(ServiceConfig config);
+    ~RenderService();  // stop()
+    RenderService(const RenderService&) = delete;
+    RenderService& operator=(const RenderService&) = delete;
+
+    // Stops the render thread; sessions get nothing more. Idempotent.
+    void stop();
+
+    // nullopt when the server is full (maxSessions) or stopping.
+    std::optional<std::uint64_t> openSession(FrameSink frames, TextSink text);
+    void closeSession(std::uint64_t session);
+
+    // Handles one parsed client message of an authenticated session: an Error to send back when
+    // it cannot be applied (unknown data set, ...), else nullopt. Hello and ping are the
+    // network layer's.
+    std::optional<protocol::Error> apply(std::uint64_t session, const protocol::ClientMessage& message);
+
+    protocol::Welcome welcome(std::uint64_t session) const;
+    std::vector<protocol::DatasetInfo> datasets() const;
+    std::string rendererName() const;
+    const ServiceConfig& config() const { return config_; }
+
+    struct Stats {
+        std::size_t sessions = 0;
+        std::uint64_t frames = 0, stills = 0, dropped = 0;
+        double fps = 0;  // frames per second over the last 5 s, all sessions
+        double renderP50 = 0, renderP95 = 0, renderP99 = 0;
+        double encodeP50 = 0, encodeP95 = 0, encodeP99 = 0;
+        std::uint64_t bytesSent = 0;
+        std::uint64_t hostBytes = 0;  // resident set
+        std::uint64_t gpuBytes = 0;   // scenes and per-session frame buffers
+    };
+    Stats stats() const;
+
+private:
+    struct Session;
+    struct RenderState;  // render thread only: GL context, sources, scenes, renderers, encoder
+    void run(std::promise<void>* ready);
+    bool due(const Session& s, Clock::time_point now, Clock::time_point* wakeAt) const;
+    void renderOne(RenderState& state, std::uint64_t id);
+    void log(const std::string& line) const;
+
+    ServiceConfig config_;
+    mutable std::mutex mutex_;
+    std::condition_variable wake_;
+    bool stopping_ = false;
+    std::map<std::uint64_t, std::shared_ptr<Session>> sessions_;
+    std::vector<std::uint64_t> closed_;  // sessions whose renderers the render thread frees
+    std::uint64_t nextSession_ = 1, lastServed_ = 0, nextFrame_ = 1;
+    std::vector<protocol::DatasetInfo> datasetInfo_;
+    std::string renderer_;
+    // Statistics (under mutex_).
+    std::deque<std::pair<Clock::time_point, double>> renderTimes_, encodeTimes_;
+    std::uint64_t frames_ = 0, stills_ = 0, dropped_ = 0, bytesSent_ = 0, gpuBytes_ = 0;
+    std::thread thread_;
+};
+
+} // namespace glyphcast::server

@@ -63,3 +63,10 @@ if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
 elseif(GLYPHCAST_FUZZ)
   message(WARNING "GLYPHCAST_FUZZ needs clang; the fuzz targets are not built")
 endif()
+
+# The server in-process, driven by Beast clients (one more Beast translation unit).
+glyphcast_test(server_tests server/ServerTest.cpp)
+target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)
+target_compile_definitions(server_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
+                                                GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
+add_dependencies(server_tests glyphcast-render)

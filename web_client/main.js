@@ -1,0 +1,187 @@
+// The glyphcast page: sends camera, viewport and settings; shows the frames the server sends.
+import { viewOf, orbit, pan, dolly } from './camera.js';
+import { Connection } from './connection.js';
+import { Overlay } from './overlay.js';
+
+const $ = (id) => document.getElementById(id);
+const canvas = $('view');
+const context = canvas.getContext('2d');
+const overlay = new Overlay($('stats'), $('graph'));
+const status = $('status');
+
+// State visible to tests (tests/browser).
+const state = { framesReceived: 0, stillsReceived: 0, lastFrame: null, connection: 'connecting', errors: [] };
+window.glyphcast = state;
+
+let welcome = null;
+let camera = null;
+let cameraDirty = false;
+let seq = 0;
+const sentAt = new Map(); // camera seq -> performance.now() when sent
+let viewportDirty = true;
+
+function setStatus(text, isError = false) {
+  status.textContent = text;
+  status.classList.toggle('error', isError);
+}
+
+function dataset() {
+  return welcome?.datasets.find((d) => d.name === $('dataset').value) || welcome?.datasets[0];
+}
+
+function resetView() {
+  const d = dataset();
+  if (!d) return;
+  camera = viewOf(d.bounds, canvas.width / Math.max(canvas.height, 1));
+  cameraDirty = true;
+}
+
+// ---- connection ----
+const hashToken = new URLSearchParams(location.hash.slice(1)).get('token') || '';
+const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`, {
+  token: hashToken,
+  onOpen: () => {
+    viewportDirty = true;
+    if (camera) cameraDirty = true;
+  },
+  onState: (s, detail) => {
+    state.connection = s;
+    if (s === 'open') setStatus('connected, loading…');
+    else if (s === 'refused') setStatus(`refused: ${detail}. Open the URL with the token that glyphcast-server printed.`, true);
+    else if (s === 'closed') setStatus(`disconnected, ${detail}`, true);
+    else setStatus('connecting…');
+  },
+  onText: (m) => {
+    if (m.type === 'welcome') {
+      welcome = m;
+      const select = $('dataset');
+      select.replaceChildren(...m.datasets.map((d) => new Option(`${d.name} (${d.particles.toLocaleString()})`, d.name)));
+      select.value = m.dataset;
+      $('timestep').max = Math.max(0, (dataset()?.timesteps || 1) - 1);
+      if (!camera) resetView();
+      sendSettings();
+      setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
+    } else if (m.type === 'stats') overlay.stats(m);
+    else if (m.type === 'error') {
+      state.errors.push(m);
+      setStatus(`server: ${m.message}`, true);
+    }
+  },
+  onFrame: async ({ header, payload }) => {
+    const received = performance.now();
+    try {
+      const bitmap = await createImageBitmap(new Blob([payload], { type: header.codec === 'png' ? 'image/png' : 'image/jpeg' }));
+      context.imageSmoothingEnabled = true;
+      context.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
+      bitmap.close();
+    } finally {
+      connection.send({ type: 'ack', frame: header.frameId }); // the server sends the next frame only after this
+    }
+    const sent = sentAt.get(header.seq);
+    for (const k of sentAt.keys()) if (k <= header.seq) sentAt.delete(k);
+    state.framesReceived += 1;
+    state.stillsReceived += header.still ? 1 : 0;
+    state.lastFrame = header;
+    overlay.frame(received, payload.byteLength, sent === undefined ? undefined : received - sent, header);
+  },
+});
+
+function sendSettings() {
+  const [quality, scale] = $('quality').value.split(',').map(Number);
+  connection.send({
+    type: 'settings',
+    dataset: $('dataset').value || undefined,
+    timestep: Number($('timestep').value) || 0,
+    culling: $('culling').value,
+    interactiveQuality: quality,
+    interactiveScale: scale,
+    stillFormat: $('still').value,
+  });
+}
+
+$('controls').addEventListener('change', (event) => {
+  if (event.target.id === 'dataset') {
+    $('timestep').value = 0;
+    sendSettings();
+    resetView();
+  } else sendSettings();
+});
+$('reset').addEventListener('click', resetView);
+
+// ---- input: orbit (drag), pan (right or shift drag), zoom (wheel, pinch), touch ----
+const pointers = new Map();
+let pinch = null;
+canvas.addEventListener('contextmenu', (e) => e.preventDefault());
+canvas.addEventListener('pointerdown', (e) => {
+  canvas.setPointerCapture(e.pointerId);
+  pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey });
+  canvas.classList.add('dragging');
+  pinch = null;
+});
+canvas.addEventListener('pointermove', (e) => {
+  const p = pointers.get(e.pointerId);
+  if (!p || !camera) return;
+  const h = canvas.clientHeight || 1;
+  if (pointers.size === 2) {
+    const [a, b] = [...pointers.values()];
+    const before = { d: Math.hypot(a.x - b.x, a.y - b.y), x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
+    p.x = e.clientX;
+    p.y = e.clientY;
+    const after = { d: Math.hypot(a.x - b.x, a.y - b.y), x: (a.x + b.x) / 2, y: (a.y + b.y) / 2 };
+    if (pinch !== null && before.d > 0 && after.d > 0) camera = dolly(camera, before.d / after.d);
+    camera = pan(camera, (after.x - before.x) / h, (after.y - before.y) / h);
+    pinch = after;
+  } else {
+    const dx = e.clientX - p.x, dy = e.clientY - p.y;
+    p.x = e.clientX;
+    p.y = e.clientY;
+    camera = p.pan ? pan(camera, dx / h, dy / h) : orbit(camera, (dx / h) * Math.PI, (dy / h) * Math.PI);
+  }
+  cameraDirty = true;
+});
+const release = (e) => {
+  pointers.delete(e.pointerId);
+  if (!pointers.size) canvas.classList.remove('dragging');
+  pinch = null;
+};
+canvas.addEventListener('pointerup', release);
+canvas.addEventListener('pointercancel', release);
+canvas.addEventListener('wheel', (e) => {
+  e.preventDefault();
+  if (!camera) return;
+  camera = dolly(camera, Math.exp(e.deltaY * (e.deltaMode === 1 ? 0.05 : 0.0015)));
+  cameraDirty = true;
+}, { passive: false });
+canvas.addEventListener('keydown', (e) => {
+  if (e.key === 'r') resetView();
+});
+
+// ---- HiDPI canvas and the send loop: one camera message per animation frame at most ----
+function resize() {
+  const dpr = window.devicePixelRatio || 1;
+  const w = Math.max(1, Math.round(canvas.clientWidth * dpr));
+  const h = Math.max(1, Math.round(canvas.clientHeight * dpr));
+  if (canvas.width !== w || canvas.height !== h) {
+    canvas.width = w;
+    canvas.height = h;
+    viewportDirty = true;
+  }
+}
+new ResizeObserver(resize).observe(canvas);
+resize();
+
+function tick() {
+  if (viewportDirty && welcome) {
+    const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
+    connection.send({ type: 'viewport', width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h), dpr: window.devicePixelRatio || 1 });
+    viewportDirty = false;
+  }
+  if (cameraDirty && camera && welcome) {
+    seq += 1;
+    sentAt.set(seq, performance.now());
+    connection.send({ type: 'camera', seq, ...camera });
+    cameraDirty = false;
+  }
+  requestAnimationFrame(tick);
+}
+requestAnimationFrame(tick);

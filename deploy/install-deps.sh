@@ -16,7 +16,12 @@ packages=(
   libgtest-dev libbenchmark-dev
   # shader validation (glslangValidator)
   glslang-tools
+  # the browser test: Debian's chromium, driven by playwright-core from npm
+  chromium
 )
+# Node and npm from Debian unless a node with npm is already there (a NodeSource nodejs
+# bundles npm, and Debian's npm package would conflict with it).
+command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
 missing=()
 for p in "${packages[@]}"; do

@@ -1,13 +1,9 @@
 #!/usr/bin/env bash
-# Quick start: installs what is needed, builds, and renders the built-in data set (a
-# 1M-atom synthetic crack) to a PNG. Arguments replace the default render options.
+# Quick start: installs what is needed, builds, and starts glyphcast-server on the built-in
+# data set (a 1M-atom synthetic crack) at 127.0.0.1:8080. It prints the URL to open (with the
+# access token). Arguments replace the defaults: see glyphcast-server --help.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${GLYPHCAST_BUILD_DIR:-$root/build}"
 bash "$root/deploy/build.sh"
-
-mkdir -p "$root/out"
-if [ $# -eq 0 ]; then
-  set -- --data 'synthetic:crack?n=1000000' --view iso --size 1024x1024 --out "$root/out/glyphcast-crack.png"
-fi
-"$build/server/glyphcast-render" "$@"
+exec "$build/server/glyphcast-server" --web-root "$root/web_client" "$@"

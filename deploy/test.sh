@@ -5,6 +5,10 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${GLYPHCAST_BUILD_DIR:-$root/build}"
 bash "$root/deploy/build.sh"
+# playwright-core for the browser test (pinned by tests/browser/package-lock.json).
+(cd "$root/tests/browser" && npm ci --no-audit --no-fund --loglevel=error)
+# Configure again so CMake sees node_modules and registers the browser test.
+cmake "$build" > /dev/null
 
 # Keep Mesa's compiled-shader cache with the build: warm after the first test.
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"

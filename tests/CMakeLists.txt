@@ -70,3 +70,15 @@ target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyph
 target_compile_definitions(server_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
                                                 GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
 add_dependencies(server_tests glyphcast-render)
+
+# The page in headless Chromium (playwright-core from npm, Debian's chromium), when both are
+# installed: deploy/test.sh installs them.
+find_program(NODE_EXECUTABLE node)
+find_program(CHROMIUM_EXECUTABLE chromium)
+if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
+  add_test(NAME browser.page
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/page.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
+  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+else()
+  message(STATUS "browser test off: needs node, chromium and tests/browser/node_modules (npm ci in tests/browser)")
+endif()

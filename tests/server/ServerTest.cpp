@@ -274,6 +274,9 @@ TEST_F(Server, ACameraGetsAJpegOfTheAskedSizeThenALosslessStillEqualToGlyphcastR
     }
     EXPECT_EQ(h.kind, protocol::FrameKind::Still);
     const Image still = imageOf(*first);
+    // Nothing changed since: nothing more is rendered (the still's stats message aside).
+    c->sendAck(*first);
+    for (auto m = c->read(1500ms); m; m = c->read(1500ms)) EXPECT_FALSE(m->binary) << "a frame although nothing changed";
 
     // The same camera through glyphcast-render.
     const std::string out = (test::outputDir() / "server-still-reference.png").string();
@@ -368,6 +371,36 @@ TEST_F(Server, HttpApiAndStaticFilesAreGuarded) {
     EXPECT_EQ(get(port, "/", nullptr, "evil.example"), http::status::forbidden);
     EXPECT_EQ(get(port, "/?token=" + kToken), http::status::found);
     EXPECT_EQ(get(port, "/?token=wrong"), http::status::unauthorized);
+}
+
+// Its own server of one seat: a second viewer is turned away; stopping the server closes
+// every WebSocket with "going away" (as SIGINT/SIGTERM do in glyphcast-server).
+TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {
+    ServiceConfig sc;
+    sc.datasets = {{"small", "synthetic:random?n=1000"}};
+    sc.maxSessions = 1;
+    RenderService service(sc);
+    NetConfig nc;
+    nc.port = 0;
+    nc.token.reset();  // --token none
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    HttpServer server(nc, service);
+    std::thread thread([&] { server.run(); });
+    Client c;
+    ASSERT_FALSE(c.connect(server.port(), "/ws"));
+    EXPECT_TRUE(c.until("welcome"));
+    Client second;
+    ASSERT_FALSE(second.connect(server.port(), "/ws"));
+    const auto refusal = second.until("error");
+    ASSERT_TRUE(refusal);
+    EXPECT_EQ(refusal->text().as_object().at("code").as_string(), "unavailable");
+    EXPECT_FALSE(second.read(5s));
+    EXPECT_EQ(second.closeCode, websocket::close_code::try_again_later);
+    server.stop();
+    EXPECT_FALSE(c.read(5s));
+    EXPECT_EQ(c.closeCode, websocket::close_code::going_away);
+    thread.join();
+    service.stop();
 }
 
 } // namespace

@@ -282,8 +282,8 @@ void RenderService::run(std::promise<void>* ready) {
             const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
             auto scene = std::make_unique<Scene>(std::move(set), grid);
             char line[256];
-            std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.2f GB on the GPU, in %.1f s", d.name.c_str(),
-                          static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e9,
+            std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s", d.name.c_str(),
+                          static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
                           std::chrono::duration<double>(Clock::now() - t0).count());
             log(line);
             state.scenes.push_back({{infos.size(), frame, ""}, std::move(scene)});

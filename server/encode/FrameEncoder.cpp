@@ -45,25 +45,4 @@ std::vector<std::uint8_t> FrameEncoder::png(const Image& image, int level) {
     return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
 }
 
-Image decodeImage(std::span<const std::uint8_t> bytes) {
-    const bool png = bytes.size() >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
-    const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8;
-    if (!png && !jpeg) throw ImageWriteError("not a PNG or JPEG image");
-    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t*>(bytes.data()), bytes.size());
-    OIIO::ImageSpec config;
-    void* proxyPointer = &proxy;
-    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxyPointer);
-    auto in = OIIO::ImageInput::open(png ? "frame.png" : "frame.jpg", &config);
-    if (!in) throw ImageWriteError("decoding: " + OIIO::geterror());
-    const OIIO::ImageSpec& spec = in->spec();
-    Image image;
-    image.width = spec.width;
-    image.height = spec.height;
-    image.rgba.assign(static_cast<std::size_t>(spec.width) * static_cast<std::size_t>(spec.height) * 4, 255);
-    const bool ok = in->read_image(0, 0, 0, std::min(spec.nchannels, 4), OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
-    in->close();
-    if (!ok) throw ImageWriteError("decoding: " + in->geterror());
-    return image;
-}
-
 } // namespace glyphcast

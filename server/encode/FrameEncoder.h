@@ -28,7 +28,4 @@ private:
     void* tj_ = nullptr;  // tjhandle
 };
 
-// Decodes a PNG or JPEG held in memory to RGBA8 (tests and the load-test tool).
-Image decodeImage(std::span<const std::uint8_t> bytes);
-
 } // namespace glyphcast

@@ -1,5 +1,6 @@
 #include "server/encode/ImageFile.h"
 
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -51,9 +52,11 @@ void writeImageFile(const std::string& path, const Image& image, const ImageWrit
     if (!ok) throw ImageWriteError(path + ": " + out->geterror());
 }
 
-Image readImageFile(const std::string& path) {
-    auto in = OIIO::ImageInput::open(path);
-    if (!in) throw ImageWriteError(path + ": " + OIIO::geterror());
+namespace {
+
+// The first subimage as RGBA8 (alpha 255 where the file has none); `what` names it in errors.
+Image readRgba(std::unique_ptr<OIIO::ImageInput> in, const std::string& what) {
+    if (!in) throw ImageWriteError(what + ": " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
     Image image;
     image.width = spec.width;
@@ -62,8 +65,23 @@ Image readImageFile(const std::string& path) {
     const int channels = std::min(spec.nchannels, 4);
     const bool ok = in->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
     in->close();
-    if (!ok) throw ImageWriteError(path + ": " + in->geterror());
+    if (!ok) throw ImageWriteError(what + ": " + in->geterror());
     return image;
+}
+
+} // namespace
+
+Image readImageFile(const std::string& path) { return readRgba(OIIO::ImageInput::open(path), path); }
+
+Image decodeImage(std::span<const std::uint8_t> bytes) {
+    const bool png = bytes.size() >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
+    const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8;
+    if (!png && !jpeg) throw ImageWriteError("not a PNG or JPEG image");
+    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t*>(bytes.data()), bytes.size());
+    OIIO::ImageSpec config;
+    void* proxyPointer = &proxy;
+    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxyPointer);
+    return readRgba(OIIO::ImageInput::open(png ? "frame.png" : "frame.jpg", &config), "decoding an in-memory image");
 }
 
 } // namespace glyphcast

@@ -2,7 +2,9 @@
 
 #include "renderer/Image.h"
 
+#include <cstdint>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
@@ -30,5 +32,8 @@ void writeImageFile(const std::string& path, const Image& image, const ImageWrit
 
 // Reads an image file back as RGBA8 (tests and tools). Throws ImageWriteError.
 Image readImageFile(const std::string& path);
+
+// Decodes a PNG or JPEG held in memory to RGBA8 (tests and tools). Throws ImageWriteError.
+Image decodeImage(std::span<const std::uint8_t> bytes);
 
 } // namespace glyphcast

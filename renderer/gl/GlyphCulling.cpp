@@ -1,15 +1,30 @@
 #include "renderer/gl/GlyphCulling.h"
 
 #include "renderer/ShadingModel.h"
+#include "renderer/gl/GlError.h"
 #include "renderer/gl/ShaderProgram.h"
 
 #include <glm/gtc/type_ptr.hpp>
 
 #include <algorithm>
+#include <string>
 
 namespace glyphcast {
 
-GlyphCulling::GlyphCulling() : program_(gl::buildProgram({"cull.comp"}, shading::glslDefines())), view_(program_.id()) {
+namespace {
+
+gl::Program buildCullProgram() {
+    // Checked first so that a driver without them says so instead of printing a compile log.
+    for (const char* ext : {"GL_ARB_shader_ballot", "GL_ARB_gpu_shader_int64"})
+        if (!epoxy_has_gl_extension(ext))
+            throw GlError(std::string("the culling pass needs the OpenGL extension ") + ext +
+                          " (Mesa llvmpipe, NVIDIA, AMD and Intel drivers have it); this driver does not");
+    return gl::buildProgram({"cull.comp"}, shading::glslDefines());
+}
+
+} // namespace
+
+GlyphCulling::GlyphCulling() : program_(buildCullProgram()), view_(program_.id()) {
     const GLuint p = program_.id();
     positionShift_ = glGetUniformLocation(p, "uPositionShift");
     typeShift_ = glGetUniformLocation(p, "uTypeShift");

@@ -1,10 +1,17 @@
-// Per-glyph stage: reads the particles of the visible cells (one work item = a run of one
-// cell's particles), resolves radius and colour, drops glyphs behind the near plane or off
-// screen (uTestView) and glyphs whose nearest depth is behind the HZB (uTestHzb), and appends
-// the rest to a compact glyph list: 6 words each (x, y, z, radius, RGBA8, particle index),
-// counted in the instanceCount of the indirect draw command that draws them. With uSkipOwners,
-// particles marked in the owner bitset (last frame's pixel owners, drawn already this frame)
-// are skipped. One global atomic a workgroup.
+// Per-glyph stage: reads the particles of the visible cells (one workgroup = one work item, a
+// run of at most 128 particles of one block), resolves radius and colour, drops glyphs behind
+// the near plane or off screen (uTestView) and glyphs whose nearest depth is behind the HZB
+// (uTestHzb), and appends the rest to a compact glyph list: 6 words each (x, y, z, radius,
+// RGBA8, particle index), counted in the instanceCount of the indirect draw command that draws
+// them. With uSkipOwners, particles marked in the owner bitset (last frame's pixel owners, drawn
+// already this frame) are skipped.
+//
+// Compaction is per subgroup with ARB_shader_ballot: a lane's slot is the number of kept lanes
+// below it, and one lane a subgroup takes the subgroup's room with one global atomic. There are
+// two barriers a workgroup (the shared block test, the statistics), not five: on llvmpipe a
+// workgroup is a set of coroutines, one per SIMD vector, and every barrier switches all of them.
+#extension GL_ARB_shader_ballot : require
+#extension GL_ARB_gpu_shader_int64 : require
 #include "common.glsl"
 #include "hzb.glsl"
 
@@ -46,8 +53,13 @@ uniform uint uWorkOffset;  // first work item of this dispatch
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
 
-shared uint sKept, sBase, sRayCast, sSplat, sHzb, sView, sOwners;
+shared uint sRayCast, sSplat, sHzb, sView, sOwners;
 shared bool sBlockHidden;
+
+uint lanesIn(uint64_t mask) {
+    uvec2 m = unpackUint2x32(mask);
+    return uint(bitCount(m.x) + bitCount(m.y));
+}
 
 // Whether a block's box (which holds all its spheres) is entirely behind the HZB.
 bool blockHidden(uint block) {
@@ -81,78 +93,82 @@ void main() {
         if (lane == 0u) atomicAdd(culledHzb, item.y);
         return;
     }
-    for (uint k0 = 0u; k0 < item.y; k0 += gl_WorkGroupSize.x) {
-        if (lane == 0u) sKept = 0u;
-        barrier();
-        uint k = k0 + lane;
-        bool keep = false;
-        vec4 pr = vec4(0.0);
-        uint packedColour = 0u;
-        uint pid = uParticleBase + item.x + k;
-        bool owner = k < item.y && uSkipOwners && (ownerBits[pid >> 5u] & (1u << (pid & 31u))) != 0u;
-        if (owner) atomicAdd(sOwners, 1u);
-        if (k < item.y && !owner) {
-            uint i = item.x + k;
-            vec3 p = vec3(positions[uPositionShift + 3u * i], positions[uPositionShift + 3u * i + 1u], positions[uPositionShift + 3u * i + 2u]);
-            uint type = 0u;
-            if (uHasTypes) {
-                uint b = uTypeShift + i;
-                type = (typeWords[b >> 2u] >> ((b & 3u) * 8u)) & 0xffu;
-            }
-            vec4 td = typeColourRadius[type];
-            float r = uHasRadii ? radii[uRadiusShift + i] : td.w;
-            vec3 colour = uHasColours ? unpackUnorm4x8(colours[uColourShift + i]).rgb : td.rgb;
-            if (uColourByScalar) {
-                float s = scalars[uScalarShift + i];
-                float range = uScalarRange.y - uScalarRange.x;
-                colour = isnan(s) ? vec3(0.5) : viridis(range > 0.0 ? clamp((s - uScalarRange.x) / range, 0.0, 1.0) : 0.5);
-            }
-            keep = true;
-            vec3 c = toView(p);
-            Footprint f = glyphFootprint(c, r);
-            if (uTestView && f.kind == kGlyphHidden) {
-                keep = false;
-                atomicAdd(sView, 1u);
-            } else if (uTestHzb && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat)) {
-                float nearest = reversedDepth(-c.z - r);
-                ivec4 rect = pixelRect(f.lo, f.hi);
-                // The vertex shader may round a splat's centre into a neighbouring pixel.
-                if (f.kind == kGlyphSplat) rect = clamp(rect + ivec4(-1, -1, 1, 1), ivec4(0), ivec4(ivec2(uViewport) - 1, ivec2(uViewport) - 1));
-                if (nearest < hzbFarthestFine(rect, 4)) {
-                    keep = false;
-                    atomicAdd(sHzb, 1u);
-                }
-            }
-            if (keep) {
-                if (f.kind == kGlyphSplat) atomicAdd(sSplat, 1u);
-                else if (f.kind != kGlyphHidden) atomicAdd(sRayCast, 1u);
-            }
-            pr = vec4(p, r);
-            packedColour = packUnorm4x8(vec4(colour, 1.0));
+    // From here on every lane of a subgroup runs the same code (no early return), as ballots need.
+    bool inRange = lane < item.y;
+    uint i = item.x + lane;
+    uint pid = uParticleBase + i;
+    bool owner = inRange && uSkipOwners && (ownerBits[pid >> 5u] & (1u << (pid & 31u))) != 0u;
+    bool keep = false, viewCulled = false, hzbCulled = false;
+    vec4 pr = vec4(0.0);
+    uint packedColour = 0u;
+    int kind = kGlyphHidden;
+    if (inRange && !owner) {
+        vec3 p = vec3(positions[uPositionShift + 3u * i], positions[uPositionShift + 3u * i + 1u], positions[uPositionShift + 3u * i + 2u]);
+        uint type = 0u;
+        if (uHasTypes) {
+            uint b = uTypeShift + i;
+            type = (typeWords[b >> 2u] >> ((b & 3u) * 8u)) & 0xffu;
         }
-        uint slot = 0u;
-        if (keep) slot = atomicAdd(sKept, 1u);
-        memoryBarrierShared();
-        barrier();
-        if (lane == 0u) sBase = atomicAdd(instanceCount, sKept);
-        memoryBarrierShared();
-        barrier();
-        if (keep) {
-            uint o = 6u * (sBase + slot);
-            glyphs[o] = floatBitsToUint(pr.x);
-            glyphs[o + 1u] = floatBitsToUint(pr.y);
-            glyphs[o + 2u] = floatBitsToUint(pr.z);
-            glyphs[o + 3u] = floatBitsToUint(pr.w);
-            glyphs[o + 4u] = packedColour;
-            glyphs[o + 5u] = pid;
+        vec4 td = typeColourRadius[type];
+        float r = uHasRadii ? radii[uRadiusShift + i] : td.w;
+        vec3 colour = uHasColours ? unpackUnorm4x8(colours[uColourShift + i]).rgb : td.rgb;
+        if (uColourByScalar) {
+            float s = scalars[uScalarShift + i];
+            float range = uScalarRange.y - uScalarRange.x;
+            colour = isnan(s) ? vec3(0.5) : viridis(range > 0.0 ? clamp((s - uScalarRange.x) / range, 0.0, 1.0) : 0.5);
         }
+        vec3 c = toView(p);
+        Footprint f = glyphFootprint(c, r);
+        kind = f.kind;
+        if (uTestView && f.kind == kGlyphHidden) {
+            viewCulled = true;
+        } else if (uTestHzb && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat)) {
+            float nearest = reversedDepth(-c.z - r);
+            ivec4 rect = pixelRect(f.lo, f.hi);
+            // The vertex shader may round a splat's centre into a neighbouring pixel.
+            if (f.kind == kGlyphSplat) rect = clamp(rect + ivec4(-1, -1, 1, 1), ivec4(0), ivec4(ivec2(uViewport) - 1, ivec2(uViewport) - 1));
+            hzbCulled = nearest < hzbFarthestFine(rect, 4);
+        }
+        keep = !viewCulled && !hzbCulled;
+        pr = vec4(p, r);
+        packedColour = packUnorm4x8(vec4(colour, 1.0));
     }
+
+    uint64_t kept = ballotARB(keep);
+    uint count = lanesIn(kept);
+    uint base = 0u;
+    uvec2 awake = unpackUint2x32(ballotARB(true));
+    bool leader = gl_SubGroupInvocationARB == uint(awake.x != 0u ? findLSB(awake.x) : 32 + findLSB(awake.y));
+    if (leader && count > 0u) base = atomicAdd(instanceCount, count);
+    base = readFirstInvocationARB(base);
+    if (keep) {
+        uint o = 6u * (base + lanesIn(kept & gl_SubGroupLtMaskARB));
+        glyphs[o] = floatBitsToUint(pr.x);
+        glyphs[o + 1u] = floatBitsToUint(pr.y);
+        glyphs[o + 2u] = floatBitsToUint(pr.z);
+        glyphs[o + 3u] = floatBitsToUint(pr.w);
+        glyphs[o + 4u] = packedColour;
+        glyphs[o + 5u] = pid;
+    }
+    uint splats = lanesIn(ballotARB(keep && kind == kGlyphSplat));
+    uint rayCasts = lanesIn(ballotARB(keep && kind != kGlyphSplat && kind != kGlyphHidden));
+    uint hzbs = lanesIn(ballotARB(hzbCulled));
+    uint views = lanesIn(ballotARB(viewCulled));
+    uint owners = lanesIn(ballotARB(owner));
+    if (leader) {
+        if (rayCasts > 0u) atomicAdd(sRayCast, rayCasts);
+        if (splats > 0u) atomicAdd(sSplat, splats);
+        if (hzbs > 0u) atomicAdd(sHzb, hzbs);
+        if (views > 0u) atomicAdd(sView, views);
+        if (owners > 0u) atomicAdd(sOwners, owners);
+    }
+    memoryBarrierShared();
     barrier();
     if (lane == 0u) {
-        atomicAdd(rayCast, sRayCast);
-        atomicAdd(splatted, sSplat);
-        atomicAdd(culledHzb, sHzb);
-        atomicAdd(culledView, sView);
-        atomicAdd(skippedOwners, sOwners);
+        if (sRayCast > 0u) atomicAdd(rayCast, sRayCast);
+        if (sSplat > 0u) atomicAdd(splatted, sSplat);
+        if (sHzb > 0u) atomicAdd(culledHzb, sHzb);
+        if (sView > 0u) atomicAdd(culledView, sView);
+        if (sOwners > 0u) atomicAdd(skippedOwners, sOwners);
     }
 }

@@ -5,6 +5,8 @@ add_library(glyphcast_protocol STATIC
   Camera.cpp
   CameraJson.h
   CameraJson.cpp
+  CameraPath.h
+  CameraPath.cpp
   FrameHeader.h
   FrameHeader.cpp
   Messages.h

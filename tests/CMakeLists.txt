@@ -16,7 +16,7 @@ function(glyphcast_test name)
 endfunction()
 
 # GL-free: protocol and data.
-glyphcast_test(protocol_tests protocol/CameraTest.cpp protocol/MessagesTest.cpp)
+glyphcast_test(protocol_tests protocol/CameraTest.cpp protocol/CameraPathTest.cpp protocol/MessagesTest.cpp)
 target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
 
 glyphcast_test(data_tests

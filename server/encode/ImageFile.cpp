@@ -20,13 +20,20 @@ std::optional<ImageFormat> imageFormatForPath(std::string_view path) {
     return std::nullopt;
 }
 
-void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options) {
-    const auto format = imageFormatForPath(path);
-    if (!format) throw ImageWriteError(path + ": unknown image format (use .png, .jpg or .exr)");
-    auto out = OIIO::ImageOutput::create(path);
-    if (!out) throw ImageWriteError(path + ": " + OIIO::geterror());
+namespace {
+
+// Writes through OIIO to `name` (its extension picks the format), or into `proxy` when given.
+void writeImage(const std::string& name, ImageFormat format, const Image& image, const ImageWriteOptions& options, OIIO::Filesystem::IOProxy* proxy) {
+    auto out = OIIO::ImageOutput::create(name);
+    if (!out) throw ImageWriteError(name + ": " + OIIO::geterror());
+    if (proxy && !out->supports("ioproxy")) throw ImageWriteError(name + ": this OpenImageIO cannot write the format to memory");
+    auto attachProxy = [&](OIIO::ImageSpec& spec) {
+        if (!proxy) return;
+        void* pointer = proxy;
+        spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &pointer);
+    };
     bool ok = false;
-    if (*format == ImageFormat::Exr) {
+    if (format == ImageFormat::Exr) {
         const bool withDepth = !image.viewDepth.empty();
         const int channels = withDepth ? 5 : 4;
         OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
@@ -35,21 +42,57 @@ void writeImageFile(const std::string& path, const Image& image, const ImageWrit
             spec.channelnames.push_back("Z");
             spec.z_channel = 4;
         }
+        attachProxy(spec);
         std::vector<float> pixels(static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height) * static_cast<std::size_t>(channels));
         for (std::size_t i = 0, n = pixels.size() / static_cast<std::size_t>(channels); i < n; ++i) {
             for (std::size_t c = 0; c < 4; ++c) pixels[i * static_cast<std::size_t>(channels) + c] = image.rgba[4 * i + c] / 255.0f;
             if (withDepth) pixels[i * 5 + 4] = image.viewDepth[i];
         }
-        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
+        ok = out->open(name, spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
     } else {
         OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-        if (*format == ImageFormat::Jpeg) spec.attribute("Compression", "jpeg:" + std::to_string(std::clamp(options.jpegQuality, 1, 100)));
+        if (format == ImageFormat::Jpeg) spec.attribute("Compression", "jpeg:" + std::to_string(std::clamp(options.jpegQuality, 1, 100)));
         else spec.attribute("png:compressionLevel", std::clamp(options.pngCompression, 0, 9));
+        attachProxy(spec);
         // Three channels read out of RGBA pixels: a 4-byte x stride skips alpha.
-        ok = out->open(path, spec) && out->write_image(OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
+        ok = out->open(name, spec) && out->write_image(OIIO::TypeDesc::UINT8, image.rgba.data(), 4);
     }
     ok = out->close() && ok;
-    if (!ok) throw ImageWriteError(path + ": " + out->geterror());
+    if (!ok) throw ImageWriteError(name + ": " + out->geterror());
+}
+
+} // namespace
+
+void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options) {
+    const auto format = imageFormatForPath(path);
+    if (!format) throw ImageWriteError(path + ": unknown image format (use .png, .jpg or .exr)");
+    writeImage(path, *format, image, options, nullptr);
+}
+
+std::vector<std::uint8_t> encodeImage(const Image& image, ImageFormat format, const ImageWriteOptions& options) {
+    std::vector<unsigned char> bytes;
+    OIIO::Filesystem::IOVecOutput proxy(bytes);
+    const char* name = format == ImageFormat::Png ? "image.png" : format == ImageFormat::Jpeg ? "image.jpg" : "image.exr";
+    writeImage(name, format, image, options, &proxy);
+    return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
+}
+
+std::string_view imageContentType(ImageFormat format) {
+    switch (format) {
+    case ImageFormat::Png: return "image/png";
+    case ImageFormat::Jpeg: return "image/jpeg";
+    case ImageFormat::Exr: return "image/x-exr";
+    }
+    return "application/octet-stream";
+}
+
+std::string_view imageExtension(ImageFormat format) {
+    switch (format) {
+    case ImageFormat::Png: return "png";
+    case ImageFormat::Jpeg: return "jpg";
+    case ImageFormat::Exr: return "exr";
+    }
+    return "bin";
 }
 
 namespace {

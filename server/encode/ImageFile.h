@@ -8,6 +8,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace glyphcast {
 
@@ -29,6 +30,12 @@ struct ImageWriteOptions {
 // Writes `image` through OpenImageIO: PNG and JPEG as 8-bit RGB; EXR as float RGBA plus a Z
 // channel holding the view distance when the image has depth. Throws ImageWriteError.
 void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options = {});
+
+// The same into memory: the bytes of the file writeImageFile would write. Throws ImageWriteError.
+std::vector<std::uint8_t> encodeImage(const Image& image, ImageFormat format, const ImageWriteOptions& options = {});
+
+std::string_view imageContentType(ImageFormat format);  // image/png, image/jpeg, image/x-exr
+std::string_view imageExtension(ImageFormat format);    // png, jpg, exr
 
 // Reads an image file back as RGBA8 (tests and tools). Throws ImageWriteError.
 Image readImageFile(const std::string& path);

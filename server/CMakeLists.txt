@@ -9,13 +9,19 @@ target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_encode PUBLIC glyphcast_renderer PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
 glyphcast_warnings(glyphcast_encode)
 
-# server/service: the render thread that serves every session (GL, no networking).
+# server/service: the render thread that serves every session, and movie jobs (GL, no networking).
 add_library(glyphcast_service STATIC
   service/RenderService.h
   service/RenderService.cpp
+  service/Jobs.h
+  service/Jobs.cpp
+  service/ApiRequests.h
+  service/ApiRequests.cpp
+  service/Tar.h
+  service/Tar.cpp
 )
 target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode)
+target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json)
 glyphcast_warnings(glyphcast_service)
 
 add_executable(glyphcast-render tools/RenderMain.cpp)

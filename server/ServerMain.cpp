@@ -42,6 +42,11 @@ Serves particle data sets as ray-cast spheres to browsers over WebSocket, and an
   --max-sessions N     concurrent viewers (default 16)
   --still-delay MS     camera still this long before the full-quality frame (default 300)
   --grid N|NxMxK|auto  culling grid (default 15)
+  --jobs-dir DIR|none  where movie jobs keep their frames (default
+                       $XDG_STATE_HOME/glyphcast/jobs, i.e. ~/.local/state/glyphcast/jobs);
+                       none: no /api/jobs. One server per folder.
+  --jobs-max-mb N      frames on disk, all jobs (default 2048); the oldest finished jobs go
+  --jobs-max N         jobs queued or running at once (default 8); more are answered 503
   --io-threads N       network threads (default 1)
   --egl-device N       EGL device index (default: the first hardware device, else software)
 )";
@@ -100,6 +105,8 @@ int main(int argc, char** argv) {
     NetConfig net;
     net.webRoot = GLYPHCAST_WEB_ROOT;
     std::string tokenArg = "auto";
+    std::string jobsDir;
+    JobConfig jobs;
     std::vector<std::string> args(argv + 1, argv + argc);
     for (std::size_t i = 0; i < args.size(); ++i) {
         const std::string& a = args[i];
@@ -130,6 +137,9 @@ int main(int argc, char** argv) {
         else if (a == "--max-sessions") service.maxSessions = static_cast<std::size_t>(number(1, 1024));
         else if (a == "--still-delay") service.stillDelay = std::chrono::milliseconds(number(0, 60000));
         else if (a == "--io-threads") net.ioThreads = static_cast<int>(number(1, 64));
+        else if (a == "--jobs-dir") jobsDir = value();
+        else if (a == "--jobs-max-mb") jobs.maxBytes = static_cast<std::uint64_t>(number(1, 1 << 24)) << 20;
+        else if (a == "--jobs-max") jobs.maxActive = static_cast<std::size_t>(number(1, 1024));
         else if (a == "--egl-device") service.eglDevice = static_cast<int>(number(0, 64));
         else if (a == "--grid") {
             const auto g = parseGridSpec(value());
@@ -150,10 +160,24 @@ int main(int argc, char** argv) {
     } else usageError("--token must be auto, none or @FILE");
     service.log = logLine;
     net.log = logLine;
+    jobs.log = logLine;
+    if (jobsDir.empty()) {
+        const char* state = std::getenv("XDG_STATE_HOME");
+        const char* home = std::getenv("HOME");
+        if (state && *state) jobsDir = std::string(state) + "/glyphcast/jobs";
+        else if (home && *home) jobsDir = std::string(home) + "/.local/state/glyphcast/jobs";
+        else jobsDir = "glyphcast-jobs";
+    }
 
     try {
         RenderService renderService(service);
-        HttpServer server(net, renderService);
+        std::optional<JobManager> jobManager;
+        if (jobsDir != "none") {
+            jobs.directory = jobsDir;
+            jobManager.emplace(renderService, jobs);
+            logLine("jobs: frames in " + jobsDir);
+        }
+        HttpServer server(net, renderService, jobManager ? &*jobManager : nullptr);
         const std::string host = net.bind == "0.0.0.0" ? "127.0.0.1" : net.bind;
         logLine("renderer: " + renderService.rendererName());
         std::printf("glyphcast-server: serving %zu data set%s on %s:%u\n", service.datasets.size(), service.datasets.size() == 1 ? "" : "s",

@@ -1,6 +1,8 @@
 #include "server/net/HttpServer.h"
 
 #include "protocol/Messages.h"
+#include "server/service/ApiRequests.h"
+#include "server/service/Tar.h"
 
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -12,6 +14,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <ctime>
 #include <deque>
 #include <fstream>
 #include <map>
@@ -128,6 +131,7 @@ struct HttpServer::Impl {
     // unregister themselves, so the registry must outlive `ioc`, and the acceptor must not.
     NetConfig config;
     RenderService& service;
+    JobManager* jobs = nullptr;  // optional: the /api/jobs endpoints answer 404 without it
     std::mutex mutex;
     std::map<WsSession*, std::weak_ptr<WsSession>> sockets;
     std::atomic<bool> stopping{false};
@@ -138,7 +142,7 @@ struct HttpServer::Impl {
     tcp::acceptor acceptor;
     std::optional<net::signal_set> signals;
 
-    Impl(NetConfig c, RenderService& s) : config(std::move(c)), service(s), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
+    Impl(NetConfig c, RenderService& s, JobManager* j) : config(std::move(c)), service(s), jobs(j), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
 
     void log(const std::string& line) const {
         if (config.log) config.log(line);
@@ -390,7 +394,195 @@ private:
         Request req = parser_->release();
         if (!server_.hostAllowed(req[http::field::host])) return send(error(req, http::status::forbidden, "forbidden", "Host not allowed"));
         if (websocket::is_upgrade(req)) return upgrade(std::move(req));
+        dispatch(std::move(req));
+    }
+
+    // The API that does not answer at once (a render) or answers in pieces (an archive);
+    // everything else is handle()'s.
+    void dispatch(Request req) {
+        const std::string path(targetPath(req.target()));
+        const bool api = path.starts_with("/api/");
+        if (api && !server_.tokenValid(server_.presentedToken(req))) return send(error(req, http::status::unauthorized, "unauthorized", "a valid token is required"));
+        if (api && req.method() != http::verb::get && req.method() != http::verb::head &&
+            !server_.originAllowed(req[http::field::origin], req[http::field::host]))
+            return send(error(req, http::status::forbidden, "forbidden", "Origin not allowed (see --allow-origin)"));
+        if (path == "/api/render") {
+            if (req.method() != http::verb::post) return send(error(req, http::status::method_not_allowed, "method_not_allowed", "POST a JSON body here"));
+            return renderStill(std::move(req));
+        }
+        if (auto id = archiveJob(path); id && req.method() == http::verb::get) return sendArchive(std::move(req), *id);
+        if (path.starts_with("/api/jobs")) return send(handleJobs(req, path));
         send(handle(req));
+    }
+
+    static std::optional<std::string> archiveJob(std::string_view path) {
+        constexpr std::string_view prefix = "/api/jobs/", suffix = "/archive";
+        if (!path.starts_with(prefix) || !path.ends_with(suffix) || path.size() <= prefix.size() + suffix.size()) return std::nullopt;
+        return std::string(path.substr(prefix.size(), path.size() - prefix.size() - suffix.size()));
+    }
+
+    static http::status refusalStatus(int status) { return static_cast<http::status>(status); }
+
+    void renderStill(Request req) {
+        auto parsed = parseRenderRequest(req.body(), server_.service.datasets(), server_.service.config().limits);
+        if (auto* r = std::get_if<JobRefusal>(&parsed)) return send(error(req, refusalStatus(r->status), r->code, r->message));
+        const unsigned version = req.version();
+        const bool keepAlive = req.keep_alive();
+        auto self = shared_from_this();
+        try {
+            server_.service.renderStill(std::get<StillRequest>(parsed), [self, version, keepAlive](StillResult result) {
+                net::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
+                    Response res{result.error.empty() ? http::status::ok : http::status::internal_server_error, version};
+                    res.set(http::field::server, "glyphcast");
+                    res.set(http::field::cache_control, "no-store");
+                    res.keep_alive(keepAlive);
+                    if (result.error.empty()) {
+                        res.set(http::field::content_type, imageContentType(result.format));
+                        res.set("X-Render-Ms", std::to_string(result.renderMs));
+                        res.set("X-Encode-Ms", std::to_string(result.encodeMs));
+                        res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
+                    } else {
+                        res.set(http::field::content_type, "application/json");
+                        res.body() = errorJson("internal", result.error);
+                    }
+                    res.prepare_payload();
+                    self->send(std::move(res));
+                });
+            });
+        } catch (const BadStillRequest& e) {
+            send(error(req, http::status::bad_request, "bad_request", e.what()));
+        } catch (const StillQueueFull& e) {
+            Response res = error(req, http::status::service_unavailable, "queue_full", e.what());
+            res.set(http::field::retry_after, "1");
+            send(std::move(res));
+        }
+    }
+
+    Response handleJobs(const Request& req, std::string_view path) {
+        if (!server_.jobs) return error(req, http::status::not_found, "not_found", "this server runs no jobs (see --jobs-dir)");
+        JobManager& jobs = *server_.jobs;
+        const bool get = req.method() == http::verb::get || req.method() == http::verb::head;
+        if (path == "/api/jobs" || path == "/api/jobs/") {
+            if (get) return jsonResponse(req, toJson(jobs.list()));
+            if (req.method() != http::verb::post) return error(req, http::status::method_not_allowed, "method_not_allowed", "GET or POST here");
+            auto parsed = parseJobRequest(req.body(), server_.service.datasets(), server_.service.config().limits, jobs.config().maxFrames);
+            if (auto* r = std::get_if<JobRefusal>(&parsed)) return error(req, refusalStatus(r->status), r->code, r->message);
+            auto submitted = jobs.submit(std::move(std::get<JobRequest>(parsed)));
+            if (auto* r = std::get_if<JobRefusal>(&submitted)) {
+                Response res = error(req, refusalStatus(r->status), r->code, r->message);
+                if (r->status == 503) res.set(http::field::retry_after, "10");
+                return res;
+            }
+            const std::string& id = std::get<std::string>(submitted);
+            Response res = jsonResponse(req, toJson(*jobs.status(id)));
+            res.result(http::status::accepted);
+            res.set(http::field::location, "/api/jobs/" + id);
+            return res;
+        }
+        // /api/jobs/ID[/frames/K]
+        std::string_view rest = path.substr(std::string_view("/api/jobs/").size());
+        const std::string id(rest.substr(0, rest.find('/')));
+        rest = rest.substr(id.size());
+        if (rest.empty()) {
+            if (req.method() == http::verb::delete_) {
+                switch (jobs.remove(id)) {
+                case JobManager::Removal::Unknown: return error(req, http::status::not_found, "not_found", "no job " + id);
+                case JobManager::Removal::Cancelled: return jsonResponse(req, toJson(*jobs.status(id)));
+                case JobManager::Removal::Deleted: return jsonResponse(req, R"({"deleted":true})");
+                }
+            }
+            if (!get) return error(req, http::status::method_not_allowed, "method_not_allowed", "GET or DELETE here");
+            const auto st = jobs.status(id);
+            if (!st) return error(req, http::status::not_found, "not_found", "no job " + id);
+            return jsonResponse(req, toJson(*st));
+        }
+        constexpr std::string_view framesPrefix = "/frames/";
+        if (!rest.starts_with(framesPrefix) || !get) return error(req, http::status::not_found, "not_found", "no such API");
+        const std::string k(rest.substr(framesPrefix.size()));
+        std::size_t index = 0;
+        if (k.empty() || k.size() > 9 || k.find_first_not_of("0123456789") != std::string::npos)
+            return error(req, http::status::bad_request, "bad_request", "frame numbers count from 0");
+        index = std::stoul(k);
+        const auto st = jobs.status(id);
+        if (!st) return error(req, http::status::not_found, "not_found", "no job " + id);
+        if (index >= st->frames)
+            return error(req, http::status::not_found, "not_found", "job " + id + " has " + std::to_string(st->frames) + " frames, numbered from 0");
+        const auto file = jobs.frame(id, index);
+        if (!file) return error(req, http::status::not_found, "not_found", "frame " + k + " of job " + id + " is not rendered (" + std::to_string(st->framesDone) + " of " + std::to_string(st->frames) + " are)");
+        std::ifstream in(*file, std::ios::binary);
+        std::ostringstream body;
+        body << in.rdbuf();
+        if (!in) return error(req, http::status::not_found, "not_found", "frame " + k + " is gone (the job was deleted)");
+        Response res{http::status::ok, req.version()};
+        res.set(http::field::server, "glyphcast");
+        res.set(http::field::content_type, imageContentType(st->format));
+        res.set(http::field::cache_control, "no-store");
+        res.keep_alive(req.keep_alive());
+        if (req.method() != http::verb::head) res.body() = body.str();
+        res.prepare_payload();
+        return res;
+    }
+
+    // The frames of a finished job as one tar, read from disk 64 KiB at a time.
+    void sendArchive(Request req, const std::string& id) {
+        if (!server_.jobs) return send(error(req, http::status::not_found, "not_found", "this server runs no jobs (see --jobs-dir)"));
+        const auto st = server_.jobs->status(id);
+        if (!st) return send(error(req, http::status::not_found, "not_found", "no job " + id));
+        if (st->state == JobState::Queued || st->state == JobState::Running)
+            return send(error(req, http::status::conflict, "not_finished",
+                              "job " + id + " is " + std::string(jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
+                                  std::to_string(st->frames) + " frames); its archive is ready when it ends"));
+        const auto files = server_.jobs->frameFiles(id);
+        std::vector<TarStream::Entry> entries;
+        for (const auto& f : *files) entries.push_back({f.name, f.path, f.size});
+        auto stream = std::make_shared<Archive>(std::move(entries), static_cast<std::int64_t>(std::time(nullptr)));
+        stream->response = http::response<http::buffer_body>{http::status::ok, req.version()};
+        auto& res = stream->response;
+        res.set(http::field::server, "glyphcast");
+        res.set(http::field::content_type, "application/x-tar");
+        res.set(http::field::content_disposition, "attachment; filename=\"" + id + ".tar\"");
+        res.set(http::field::cache_control, "no-store");
+        res.keep_alive(req.keep_alive());
+        res.content_length(stream->tar.size());
+        res.body().data = nullptr;
+        res.body().more = true;
+        stream->serializer.emplace(res);
+        stream_.expires_after(kHttpTimeout);
+        http::async_write_header(stream_, *stream->serializer, [self = shared_from_this(), stream](beast::error_code ec, std::size_t) {
+            if (ec) return;
+            self->writeArchive(stream);
+        });
+    }
+
+    struct Archive {
+        Archive(std::vector<TarStream::Entry> entries, std::int64_t mtime) : tar(std::move(entries), mtime) {}
+        TarStream tar;
+        http::response<http::buffer_body> response;
+        std::optional<http::response_serializer<http::buffer_body>> serializer;
+        std::vector<char> chunk = std::vector<char>(64 * 1024);
+    };
+
+    void writeArchive(const std::shared_ptr<Archive>& a) {
+        std::size_t n = 0;
+        try {
+            n = a->tar.read(a->chunk.data(), a->chunk.size());
+        } catch (const std::exception& e) {
+            server_.log(std::string("archive: ") + e.what());
+            beast::error_code ignored;
+            stream_.socket().close(ignored);  // the length is promised: cut the connection
+            return;
+        }
+        a->response.body().data = n ? a->chunk.data() : nullptr;
+        a->response.body().size = n;
+        a->response.body().more = !a->tar.done();
+        stream_.expires_after(kHttpTimeout);
+        http::async_write(stream_, *a->serializer, [self = shared_from_this(), a](beast::error_code ec, std::size_t) {
+            if (ec == http::error::need_buffer) ec = {};
+            if (ec) return;
+            if (!a->serializer->is_done()) return self->writeArchive(a);
+            if (!a->response.keep_alive()) return self->shutdown();
+            self->read();
+        });
     }
 
     Response error(const Request& req, http::status status, std::string_view code, std::string_view message) const {
@@ -433,7 +625,7 @@ private:
     Response handle(const Request& req) {
         const std::string_view path = targetPath(req.target());
         if (req.method() != http::verb::get && req.method() != http::verb::head)
-            return error(req, http::status::method_not_allowed, "method_not_allowed", "only GET and HEAD here");
+            return error(req, http::status::method_not_allowed, "method_not_allowed", "only GET and HEAD here (POST: /api/render, /api/jobs)");
         if (path == "/healthz") return jsonResponse(req, R"({"ok":true})");
         if (path.starts_with("/api/")) {
             if (!server_.tokenValid(server_.presentedToken(req))) return error(req, http::status::unauthorized, "unauthorized", "a valid token is required");
@@ -548,7 +740,7 @@ std::size_t HttpServer::Impl::closeAll() {
     return live.size();
 }
 
-HttpServer::HttpServer(NetConfig config, RenderService& service) : impl_(std::make_unique<Impl>(std::move(config), service)) {
+HttpServer::HttpServer(NetConfig config, RenderService& service, JobManager* jobs) : impl_(std::make_unique<Impl>(std::move(config), service, jobs)) {
     Impl& m = *impl_;
     std::error_code fsError;
     m.webRoot = std::filesystem::canonical(m.config.webRoot, fsError);

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "server/service/Jobs.h"
 #include "server/service/RenderService.h"
 
 #include <filesystem>
@@ -23,8 +24,8 @@ struct NetConfig {
 };
 
 // HTTP and WebSocket on one port (Boost.Beast; everything Beast lives in HttpServer.cpp):
-// the web_client files, /api/datasets, /api/stats, /healthz, and /ws, the frame stream of
-// docs/PROTOCOL.md. Security: a token (query parameter exchanged for a cookie, Authorization
+// the web_client files, /api/datasets, /api/stats, /healthz, POST /api/render (one still),
+// /api/jobs (movie jobs, with a JobManager), and /ws, the frame stream of docs/PROTOCOL.md. Security: a token (query parameter exchanged for a cookie, Authorization
 // header, or the hello message), a Host check against DNS rebinding when bound to loopback,
 // an Origin check on the WebSocket, bounded message and body sizes, timeouts; an
 // unauthenticated socket is sent nothing but a refusal.
@@ -34,7 +35,7 @@ struct NetConfig {
 class HttpServer {
 public:
     // Binds and listens; throws std::runtime_error when it cannot.
-    HttpServer(NetConfig config, RenderService& service);
+    HttpServer(NetConfig config, RenderService& service, JobManager* jobs = nullptr);
     ~HttpServer();
     HttpServer(const HttpServer&) = delete;
     HttpServer& operator=(const HttpServer&) = delete;

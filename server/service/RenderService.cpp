@@ -69,7 +69,8 @@ struct RenderService::RenderState {
     std::unique_ptr<EglContext> context;
     std::vector<std::unique_ptr<ParticleSource>> sources;
     std::list<CachedScene> scenes;  // most recently used first
-    std::map<std::uint64_t, std::unique_ptr<FrameRenderer>> renderers;
+    std::map<std::uint64_t, std::unique_ptr<FrameRenderer>> renderers;       // by session
+    std::map<std::uint64_t, std::unique_ptr<FrameRenderer>> stillRenderers;  // by StillRequest::rendererKey
     std::unique_ptr<FrameEncoder> encoder;
 };
 
@@ -302,11 +303,13 @@ void RenderService::run(std::promise<void>* ready) {
     for (;;) {
         std::unique_lock lock(mutex_);
         if (stopping_) break;
-        if (!closed_.empty()) {
-            const std::vector<std::uint64_t> closed = std::move(closed_);
+        if (!closed_.empty() || !releasedRenderers_.empty()) {
+            const std::vector<std::uint64_t> closed = std::move(closed_), released = std::move(releasedRenderers_);
             closed_.clear();
+            releasedRenderers_.clear();
             lock.unlock();
             for (std::uint64_t id : closed) state.renderers.erase(id);  // GL objects: this thread
+            for (std::uint64_t key : released) state.stillRenderers.erase(key);
             continue;
         }
         const auto now = Clock::now();
@@ -317,6 +320,11 @@ void RenderService::run(std::promise<void>* ready) {
             if (due(*it->second, now, &wakeAt)) next = it->first;
         for (auto it = sessions_.begin(); it != sessions_.end() && it->first <= lastServed_ && !next; ++it)
             if (due(*it->second, now, &wakeAt)) next = it->first;
+        if (!next && !stillQueue_.empty()) {  // nothing interactive is due: one still
+            lock.unlock();
+            renderQueuedStill(state);
+            continue;
+        }
         if (!next) {
             if (wakeAt == Clock::time_point::max()) wake_.wait(lock);
             else wake_.wait_until(lock, wakeAt);
@@ -326,8 +334,116 @@ void RenderService::run(std::promise<void>* ready) {
         lock.unlock();
         renderOne(state, *next);
     }
+    // Stills still queued are answered, not dropped silently.
+    std::deque<QueuedStill> unserved;
+    {
+        std::lock_guard lock(mutex_);
+        unserved.swap(stillQueue_);
+    }
+    for (QueuedStill& q : unserved) {
+        StillResult r;
+        r.format = q.request.format;
+        r.error = "the server is shutting down";
+        q.done(std::move(r));
+    }
+    state.stillRenderers.clear();
     state.renderers.clear();
     state.scenes.clear();
+}
+
+// The scene of (data set, timestep, colouring): cached, most recent first; loaded when missing.
+Scene& RenderService::sceneFor(RenderState& state, std::size_t dataset, std::uint64_t timestep, const std::string& colourBy) {
+    const RenderState::Key key{dataset, timestep, colourBy};
+    auto cached = std::find_if(state.scenes.begin(), state.scenes.end(), [&](const auto& c) { return c.key == key; });
+    if (cached == state.scenes.end()) {
+        LoadOptions options;
+        std::size_t ignoredFrame = 0;
+        applySpecParams(parseDataSpec(config_.datasets[dataset].spec), options, ignoredFrame);
+        options.colourBy = colourBy;
+        auto loaded = loadFrame(*state.sources[dataset], static_cast<std::size_t>(timestep), options);
+        if (auto* e = std::get_if<DataError>(&loaded)) throw std::runtime_error(e->what());
+        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+        const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
+        while (state.scenes.size() >= std::max<std::size_t>(config_.sceneCache, 1)) state.scenes.pop_back();
+        state.scenes.push_front({key, std::make_unique<Scene>(std::move(set), grid)});
+        cached = state.scenes.begin();
+    } else if (cached != state.scenes.begin()) {
+        state.scenes.splice(state.scenes.begin(), state.scenes, cached);
+        cached = state.scenes.begin();
+    }
+    return *cached->scene;
+}
+
+void RenderService::renderStill(StillRequest request, std::function<void(StillResult)> done) {
+    if (auto invalid = validateCamera(request.camera)) throw BadStillRequest(*invalid);
+    if (request.width < 1 || request.height < 1 || request.width > config_.limits.maxWidth || request.height > config_.limits.maxHeight)
+        throw BadStillRequest("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) +
+                              " pixels");
+    if (!parseCullingMode(request.culling)) throw BadStillRequest("culling must be none, cell, vertex or both");
+    if (!parseCellTestMethod(request.cellTest)) throw BadStillRequest("cell test must be hzb or queries");
+    if (request.quality < 1 || request.quality > 100) throw BadStillRequest("quality must be 1..100");
+    {
+        std::lock_guard lock(mutex_);
+        if (request.dataset >= datasetInfo_.size()) throw BadStillRequest("no such data set");
+        const protocol::DatasetInfo& info = datasetInfo_[request.dataset];
+        if (request.timestep >= info.timesteps)
+            throw BadStillRequest("timestep " + std::to_string(request.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
+        if (!request.colourBy.empty() && std::find(info.colourBy.begin(), info.colourBy.end(), request.colourBy) == info.colourBy.end())
+            throw BadStillRequest("\"" + info.name + "\" has no column \"" + request.colourBy + "\" to colour by");
+        if (stopping_) throw StillQueueFull("the server is shutting down");
+        if (stillQueue_.size() >= kMaxQueuedStills) throw StillQueueFull("the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)");
+        stillQueue_.push_back({std::move(request), std::move(done)});
+    }
+    wake_.notify_all();
+}
+
+void RenderService::releaseRenderer(std::uint64_t rendererKey) {
+    {
+        std::lock_guard lock(mutex_);
+        releasedRenderers_.push_back(rendererKey);
+    }
+    wake_.notify_all();
+}
+
+std::size_t RenderService::queuedStills() const {
+    std::lock_guard lock(mutex_);
+    return stillQueue_.size();
+}
+
+void RenderService::renderQueuedStill(RenderState& state) {
+    std::unique_lock lock(mutex_);
+    if (stillQueue_.empty()) return;
+    QueuedStill job = std::move(stillQueue_.front());
+    stillQueue_.pop_front();
+    lock.unlock();
+    const StillRequest& r = job.request;
+    StillResult result;
+    result.format = r.format;
+    result.width = r.width;
+    result.height = r.height;
+    try {
+        Scene& scene = sceneFor(state, r.dataset, r.timestep, r.colourBy);
+        std::unique_ptr<FrameRenderer>& renderer = state.stillRenderers[r.rendererKey];
+        if (!renderer) renderer = std::make_unique<FrameRenderer>();
+        FrameSettings fs;
+        fs.culling = parseCullingMode(r.culling).value_or(CullingMode::Both);
+        fs.cellTest = parseCellTestMethod(r.cellTest).value_or(CellTestMethod::Hzb);
+        fs.colourByScalar = !r.colourBy.empty();
+        const auto t0 = Clock::now();
+        renderer->render(scene, r.camera, r.width, r.height, fs);
+        const Image image = renderer->read(r.format == ImageFormat::Exr);
+        result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        const auto t1 = Clock::now();
+        if (r.format == ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
+        else if (r.format == ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
+        else result.bytes = encodeImage(image, r.format);
+        result.encodeMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+    } catch (const std::exception& e) {
+        result.bytes.clear();
+        result.error = std::string("rendering failed: ") + e.what();
+        log("still: " + result.error);
+    }
+    job.done(std::move(result));
 }
 
 void RenderService::renderOne(RenderState& state, std::uint64_t id) {
@@ -357,26 +473,7 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
         }
     };
     try {
-        // The scene: cached per (data set, timestep, colouring), most recent first.
-        const RenderState::Key key{settings.dataset, settings.timestep, settings.colourBy};
-        auto cached = std::find_if(state.scenes.begin(), state.scenes.end(), [&](const auto& c) { return c.key == key; });
-        if (cached == state.scenes.end()) {
-            LoadOptions options;
-            std::size_t ignoredFrame = 0;
-            applySpecParams(parseDataSpec(config_.datasets[settings.dataset].spec), options, ignoredFrame);
-            options.colourBy = settings.colourBy;
-            auto loaded = loadFrame(*state.sources[settings.dataset], static_cast<std::size_t>(settings.timestep), options);
-            if (auto* e = std::get_if<DataError>(&loaded)) throw std::runtime_error(e->what());
-            ParticleSet set = std::move(std::get<ParticleSet>(loaded));
-            const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-            while (state.scenes.size() >= std::max<std::size_t>(config_.sceneCache, 1)) state.scenes.pop_back();
-            state.scenes.push_front({key, std::make_unique<Scene>(std::move(set), grid)});
-            cached = state.scenes.begin();
-        } else if (cached != state.scenes.begin()) {
-            state.scenes.splice(state.scenes.begin(), state.scenes, cached);
-            cached = state.scenes.begin();
-        }
-        Scene& scene = *cached->scene;
+        Scene& scene = sceneFor(state, settings.dataset, settings.timestep, settings.colourBy);
 
         std::unique_ptr<FrameRenderer>& renderer = state.renderers[id];
         if (!renderer) renderer = std::make_unique<FrameRenderer>();

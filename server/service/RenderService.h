@@ -3,6 +3,7 @@
 #include "protocol/Camera.h"
 #include "protocol/Messages.h"
 #include "renderer/data/CellGrid.h"
+#include "server/encode/ImageFile.h"
 
 #include <chrono>
 #include <condition_variable>
@@ -14,9 +15,14 @@
 #include <memory>
 #include <mutex>
 #include <optional>
+#include <stdexcept>
 #include <string>
 #include <thread>
 #include <vector>
+
+namespace glyphcast {
+class Scene;
+}
 
 namespace glyphcast::server {
 
@@ -47,6 +53,41 @@ struct SessionSettings {
     double interactiveScale = 1.0;
     protocol::StillFormat stillFormat = protocol::StillFormat::Png;
     int stillQuality = 95;
+};
+
+// One image rendered off the interactive path: an HTTP still or a frame of a job.
+struct StillRequest {
+    std::size_t dataset = 0;
+    std::uint64_t timestep = 0;
+    std::string colourBy;
+    std::string culling = "both";
+    std::string cellTest = "hzb";
+    Camera camera;
+    int width = 1024, height = 1024;
+    ImageFormat format = ImageFormat::Png;
+    int quality = 95;  // JPEG
+    // Frames with the same nonzero key share one renderer, so a job's frames carry their
+    // occluders from one to the next; 0: the renderer shared by one-off stills.
+    std::uint64_t rendererKey = 0;
+};
+
+struct StillResult {
+    std::vector<std::uint8_t> bytes;  // the encoded file
+    ImageFormat format = ImageFormat::Png;
+    int width = 0, height = 0;
+    double renderMs = 0, encodeMs = 0;
+    std::string error;  // non-empty: rendering failed (bytes empty)
+};
+
+// Thrown by renderStill for a request that names what the server does not hold.
+class BadStillRequest : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
+};
+// Thrown by renderStill when its queue is full.
+class StillQueueFull : public std::runtime_error {
+public:
+    using std::runtime_error::runtime_error;
 };
 
 // Rendering for every connected session, on one thread that owns the GL context and the data.
@@ -82,6 +123,16 @@ public:
     // network layer's.
     std::optional<protocol::Error> apply(std::uint64_t session, const protocol::ClientMessage& message);
 
+    // Queues a still; `done` is called once, on the render thread, with the image or the
+    // failure. Interactive sessions come first: a still renders only when no session is due.
+    // Throws BadStillRequest (unknown data set, timestep or column, bad size, bad camera) or
+    // StillQueueFull (kMaxQueuedStills waiting), and then never calls `done`.
+    static constexpr std::size_t kMaxQueuedStills = 64;
+    void renderStill(StillRequest request, std::function<void(StillResult)> done);
+    // Frees the renderer of a key (a finished job). Any thread.
+    void releaseRenderer(std::uint64_t rendererKey);
+    std::size_t queuedStills() const;
+
     protocol::Welcome welcome(std::uint64_t session) const;
     std::vector<protocol::DatasetInfo> datasets() const;
     std::string rendererName() const;
@@ -105,6 +156,14 @@ private:
     void run(std::promise<void>* ready);
     bool due(const Session& s, Clock::time_point now, Clock::time_point* wakeAt) const;
     void renderOne(RenderState& state, std::uint64_t id);
+    void renderQueuedStill(RenderState& state);
+    Scene& sceneFor(RenderState& state, std::size_t dataset, std::uint64_t timestep, const std::string& colourBy);
+    struct QueuedStill {
+        StillRequest request;
+        std::function<void(StillResult)> done;
+    };
+    std::deque<QueuedStill> stillQueue_;
+    std::vector<std::uint64_t> releasedRenderers_;
     void log(const std::string& line) const;
 
     ServiceConfig config_;

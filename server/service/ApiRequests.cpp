@@ -1,0 +1,199 @@
+#include "server/service/ApiRequests.h"
+
+#include "protocol/CameraJson.h"
+#include "protocol/CameraPath.h"
+
+#include <boost/json.hpp>
+
+#include <cmath>
+
+namespace glyphcast::server {
+namespace {
+
+namespace json = boost::json;
+
+JobRefusal bad(std::string message) { return JobRefusal{400, "bad_request", std::move(message)}; }
+
+bool readInt(const json::value& v, std::int64_t lo, std::int64_t hi, std::int64_t& out) {
+    if (v.is_int64()) out = v.get_int64();
+    else if (v.is_uint64() && v.get_uint64() <= static_cast<std::uint64_t>(hi)) out = static_cast<std::int64_t>(v.get_uint64());
+    else if (v.is_double() && std::floor(v.get_double()) == v.get_double() && std::abs(v.get_double()) < 9e15) out = static_cast<std::int64_t>(v.get_double());
+    else return false;
+    return out >= lo && out <= hi;
+}
+
+// The fields a still and a job share; `extra` handles the rest (returns false for unknown).
+template <class Extra>
+std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<protocol::DatasetInfo>& datasets, const protocol::Limits& limits,
+                                      StillRequest& r, Extra&& extra) {
+    for (const auto& [key, value] : o) {
+        if (key == "dataset") {
+            const json::string* s = value.if_string();
+            if (!s) return bad("\"dataset\" must be a string");
+            std::size_t i = 0;
+            while (i < datasets.size() && datasets[i].name != std::string_view(*s)) ++i;
+            if (i == datasets.size()) return JobRefusal{404, "unknown_dataset", "no data set named \"" + std::string(*s) + "\""};
+            r.dataset = i;
+        } else if (key == "width" || key == "height") {
+            const int max = key == "width" ? limits.maxWidth : limits.maxHeight;
+            std::int64_t n = 0;
+            if (!readInt(value, 1, max, n)) return bad("\"" + std::string(key) + "\" must be an integer in 1.." + std::to_string(max));
+            (key == "width" ? r.width : r.height) = static_cast<int>(n);
+        } else if (key == "format") {
+            const json::string* s = value.if_string();
+            if (s && *s == "png") r.format = ImageFormat::Png;
+            else if (s && (*s == "jpg" || *s == "jpeg")) r.format = ImageFormat::Jpeg;
+            else if (s && *s == "exr") r.format = ImageFormat::Exr;
+            else return bad("\"format\" must be png, jpg or exr");
+        } else if (key == "quality") {
+            std::int64_t n = 0;
+            if (!readInt(value, 1, 100, n)) return bad("\"quality\" must be an integer in 1..100");
+            r.quality = static_cast<int>(n);
+        } else if (key == "culling") {
+            const json::string* s = value.if_string();
+            if (!s || (*s != "none" && *s != "cell" && *s != "vertex" && *s != "both")) return bad("\"culling\" must be none, cell, vertex or both");
+            r.culling = std::string(*s);
+        } else if (key == "cellTest") {
+            const json::string* s = value.if_string();
+            if (!s || (*s != "hzb" && *s != "queries")) return bad("\"cellTest\" must be hzb or queries");
+            r.cellTest = std::string(*s);
+        } else if (key == "colourBy" || key == "colorBy") {
+            const json::string* s = value.if_string();
+            if (!s || s->size() > 64) return bad("\"colourBy\" must be a string of at most 64 characters");
+            r.colourBy = std::string(*s);
+        } else if (!extra(key, value)) {
+            return bad("unknown field \"" + std::string(key) + "\"");
+        }
+    }
+    if (!r.colourBy.empty()) {
+        const auto& columns = datasets[r.dataset].colourBy;
+        if (std::find(columns.begin(), columns.end(), r.colourBy) == columns.end())
+            return bad("\"" + datasets[r.dataset].name + "\" has no column \"" + r.colourBy + "\" to colour by");
+    }
+    return std::nullopt;
+}
+
+std::variant<json::object, JobRefusal> parseBody(std::string_view body) {
+    boost::system::error_code ec;
+    json::parse_options options;
+    options.max_depth = 16;
+    json::value v = json::parse(json::string_view(body.data(), body.size()), ec, {}, options);
+    if (ec) return bad("the body is not valid JSON: " + ec.message());
+    if (!v.is_object()) return bad("the body must be a JSON object");
+    return std::move(v.as_object());
+}
+
+} // namespace
+
+std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+                                                          const protocol::Limits& limits) {
+    auto parsed = parseBody(body);
+    if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
+    const json::object& o = std::get<json::object>(parsed);
+    StillRequest r;
+    std::optional<Camera> camera;
+    std::optional<ViewName> view;
+    std::optional<JobRefusal> fieldError;
+    std::optional<std::uint64_t> timestep;
+    auto extra = [&](std::string_view key, const json::value& value) {
+        if (key == "camera") {
+            auto c = parseCameraJson(json::serialize(value));
+            if (auto* e = std::get_if<CameraParseError>(&c)) fieldError = bad("\"camera\": " + e->message);
+            else camera = std::get<Camera>(c);
+        } else if (key == "view") {
+            const json::string* s = value.if_string();
+            view = s ? parseViewName(std::string_view(*s)) : std::nullopt;
+            if (!view) fieldError = bad("\"view\" must be front, back, top, side or iso");
+        } else if (key == "timestep") {
+            std::int64_t n = 0;
+            if (!readInt(value, 0, INT64_MAX, n)) fieldError = bad("\"timestep\" must be a non-negative integer");
+            else timestep = static_cast<std::uint64_t>(n);
+        } else return false;
+        return true;
+    };
+    if (auto e = parseCommon(o, datasets, limits, r, extra)) return *e;
+    if (fieldError) return *fieldError;
+    if (camera && view) return bad("give \"camera\" or \"view\", not both");
+    const protocol::DatasetInfo& info = datasets[r.dataset];
+    if (timestep) {
+        if (*timestep >= info.timesteps)
+            return bad("timestep " + std::to_string(*timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
+        r.timestep = *timestep;
+    }
+    r.camera = camera ? *camera : namedView(view.value_or(ViewName::Front), info.bounds, static_cast<double>(r.width) / r.height);
+    return r;
+}
+
+std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+                                                     const protocol::Limits& limits, std::size_t maxFrames) {
+    auto parsed = parseBody(body);
+    if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
+    const json::object& o = std::get<json::object>(parsed);
+    JobRequest job;
+    std::optional<CameraPath> path;
+    std::optional<std::int64_t> frames;
+    std::optional<double> fps;
+    std::optional<JobRefusal> fieldError;
+    auto extra = [&](std::string_view key, const json::value& value) {
+        if (key == "path") {
+            auto p = parseCameraPath(json::serialize(value));
+            if (auto* e = std::get_if<std::string>(&p)) fieldError = bad("\"path\": " + *e);
+            else path = std::get<CameraPath>(p);
+        } else if (key == "frames") {
+            std::int64_t n = 0;
+            if (!readInt(value, 1, static_cast<std::int64_t>(maxFrames), n)) fieldError = bad("\"frames\" must be an integer in 1.." + std::to_string(maxFrames));
+            else frames = n;
+        } else if (key == "fps") {
+            if (!value.is_number() || !(value.to_number<double>() > 0.0) || !(value.to_number<double>() <= 1000.0))
+                fieldError = bad("\"fps\" must be a number in (0, 1000]");
+            else fps = value.to_number<double>();
+        } else return false;
+        return true;
+    };
+    if (auto e = parseCommon(o, datasets, limits, job.still, extra)) return *e;
+    if (fieldError) return *fieldError;
+    if (!path) return bad("a job needs a \"path\"");
+    if (frames && fps) return bad("give \"frames\" or \"fps\", not both");
+    const std::size_t count = frames ? static_cast<std::size_t>(*frames) : pathFrameCount(*path, fps.value_or(24.0));
+    if (count > maxFrames) return bad("the path at that frame rate is " + std::to_string(count) + " frames; the limit is " + std::to_string(maxFrames));
+    const protocol::DatasetInfo& info = datasets[job.still.dataset];
+    auto samples = samplePath(*path, count, info.bounds, static_cast<double>(job.still.width) / job.still.height);
+    if (auto* e = std::get_if<std::string>(&samples)) return bad("\"path\": " + *e);
+    job.frames = std::move(std::get<std::vector<CameraSample>>(samples));
+    for (const CameraSample& s : job.frames)
+        if (s.timestep >= info.timesteps)
+            return bad("the path asks for timestep " + std::to_string(s.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
+    return job;
+}
+
+namespace {
+
+json::object statusObject(const JobStatus& s) {
+    json::object o{{"id", s.id},
+                   {"state", jobStateName(s.state)},
+                   {"frames", s.frames},
+                   {"frames_done", s.framesDone},
+                   {"progress", s.frames ? static_cast<double>(s.framesDone) / static_cast<double>(s.frames) : 0.0},
+                   {"dataset", s.dataset},
+                   {"width", s.width},
+                   {"height", s.height},
+                   {"format", imageExtension(s.format)},
+                   {"elapsed_s", s.elapsedSeconds},
+                   {"bytes", s.bytes}};
+    if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
+    else o["seconds_left"] = nullptr;
+    if (!s.error.empty()) o["error"] = s.error;
+    return o;
+}
+
+} // namespace
+
+std::string toJson(const JobStatus& status) { return json::serialize(statusObject(status)); }
+
+std::string toJson(const std::vector<JobStatus>& jobs) {
+    json::array a;
+    for (const JobStatus& s : jobs) a.push_back(statusObject(s));
+    return json::serialize(json::object{{"jobs", std::move(a)}});
+}
+
+} // namespace glyphcast::server

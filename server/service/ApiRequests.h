@@ -1,0 +1,30 @@
+#pragma once
+
+#include "protocol/Messages.h"
+#include "server/service/Jobs.h"
+#include "server/service/RenderService.h"
+
+#include <string>
+#include <string_view>
+#include <variant>
+#include <vector>
+
+namespace glyphcast::server {
+
+// Bodies of the HTTP API (docs/PROTOCOL.md, "HTTP"), parsed from untrusted JSON against the
+// data sets the server holds. A refusal carries the HTTP status (400, 404) and the message.
+
+// POST /api/render: {"dataset", "camera" | "view", "width", "height", "format", "quality",
+// "culling", "cellTest", "timestep", "colourBy"}; all optional.
+std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+                                                          const protocol::Limits& limits);
+
+// POST /api/jobs: the same fields less camera/view/timestep, plus "path" (required) and
+// "frames" or "fps" (default 24 fps over the path's duration).
+std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+                                                     const protocol::Limits& limits, std::size_t maxFrames);
+
+std::string toJson(const JobStatus& status);
+std::string toJson(const std::vector<JobStatus>& jobs);  // {"jobs":[...]}
+
+} // namespace glyphcast::server

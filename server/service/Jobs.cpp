@@ -1,0 +1,375 @@
+#include "server/service/Jobs.h"
+
+#include <boost/json.hpp>
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <future>
+#include <random>
+#include <sstream>
+
+namespace glyphcast::server {
+namespace {
+
+namespace json = boost::json;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+std::string newJobId() {
+    std::random_device random;
+    char id[17];
+    std::snprintf(id, sizeof id, "%08x%08x", random(), random());
+    return id;
+}
+
+std::optional<JobState> parseJobState(std::string_view s) {
+    for (JobState st : {JobState::Queued, JobState::Running, JobState::Done, JobState::Failed, JobState::Cancelled})
+        if (jobStateName(st) == s) return st;
+    return std::nullopt;
+}
+
+bool finished(JobState s) { return s == JobState::Done || s == JobState::Failed || s == JobState::Cancelled; }
+
+std::string frameName(std::size_t k, ImageFormat format) {
+    char name[32];
+    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(imageExtension(format)).c_str());
+    return name;
+}
+
+} // namespace
+
+std::string_view jobStateName(JobState state) {
+    switch (state) {
+    case JobState::Queued: return "queued";
+    case JobState::Running: return "running";
+    case JobState::Done: return "done";
+    case JobState::Failed: return "failed";
+    case JobState::Cancelled: return "cancelled";
+    }
+    return "unknown";
+}
+
+struct JobManager::Job {
+    JobStatus status;
+    JobRequest request;
+    fs::path dir;
+    std::uint64_t order = 0;  // submission order, for eviction
+    std::uint64_t rendererKey = 0;
+    bool cancel = false;
+};
+
+JobManager::JobManager(RenderService& service, JobConfig config) : service_(service), config_(std::move(config)) {
+    std::error_code ec;
+    fs::create_directories(config_.directory, ec);
+    if (ec || !fs::is_directory(config_.directory)) throw std::runtime_error("job folder " + config_.directory.string() + ": cannot create it");
+    // One server per folder: a second would fail the first one's running jobs as "unfinished".
+    lockFd_ = ::open((config_.directory / ".lock").c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0600);
+    if (lockFd_ < 0 || ::flock(lockFd_, LOCK_EX | LOCK_NB) != 0) {
+        if (lockFd_ >= 0) ::close(lockFd_);
+        throw std::runtime_error("job folder " + config_.directory.string() + " is in use by another glyphcast-server (give this one its own --jobs-dir)");
+    }
+    // Jobs of an earlier run: finished ones are served again, unfinished ones are failed.
+    std::vector<std::shared_ptr<Job>> found;
+    for (const fs::directory_entry& entry : fs::directory_iterator(config_.directory, ec)) {
+        const fs::path manifest = entry.path() / "job.json";
+        if (!entry.is_directory() || !fs::exists(manifest)) continue;
+        std::ifstream in(manifest);
+        std::stringstream text;
+        text << in.rdbuf();
+        boost::system::error_code jsonError;
+        const json::value v = json::parse(text.str(), jsonError);
+        const json::object* o = v.if_object();
+        auto job = std::make_shared<Job>();
+        try {
+            if (jsonError || !o) throw std::runtime_error("not a JSON object");
+            JobStatus& st = job->status;
+            st.id = std::string(o->at("id").as_string());
+            if (st.id != entry.path().filename().string()) throw std::runtime_error("id does not match its folder");
+            st.state = parseJobState(o->at("state").as_string()).value_or(JobState::Failed);
+            st.frames = json::value_to<std::size_t>(o->at("frames"));
+            st.framesDone = json::value_to<std::size_t>(o->at("frames_done"));
+            st.dataset = std::string(o->at("dataset").as_string());
+            st.width = json::value_to<int>(o->at("width"));
+            st.height = json::value_to<int>(o->at("height"));
+            const std::string format(o->at("format").as_string());
+            st.format = format == "jpg" ? ImageFormat::Jpeg : format == "exr" ? ImageFormat::Exr : ImageFormat::Png;
+            st.elapsedSeconds = o->at("elapsed_s").to_number<double>();
+            if (const auto* e = o->if_contains("error"); e && e->is_string()) st.error = std::string(e->as_string());
+            job->order = json::value_to<std::uint64_t>(o->at("order"));
+        } catch (const std::exception& e) {
+            if (config_.log) config_.log("job folder " + entry.path().string() + ": unreadable job.json (" + e.what() + "), ignored");
+            continue;
+        }
+        job->dir = entry.path();
+        JobStatus& st = job->status;
+        // Only the frames that are on disk count.
+        std::size_t onDisk = 0;
+        while (onDisk < st.framesDone && fs::is_regular_file(job->dir / frameName(onDisk, st.format))) {
+            st.bytes += fs::file_size(job->dir / frameName(onDisk, st.format), ec);
+            ++onDisk;
+        }
+        st.framesDone = onDisk;
+        if (!finished(st.state)) {
+            st.state = JobState::Failed;
+            st.error = "the server stopped before the job finished (" + std::to_string(onDisk) + " of " + std::to_string(st.frames) + " frames)";
+        }
+        found.push_back(job);
+    }
+    std::lock_guard lock(mutex_);
+    for (auto& job : found) {
+        nextKey_ = std::max(nextKey_, job->order + 1);
+        bytesUsed_ += job->status.bytes;
+        save(*job);
+        jobs_[job->status.id] = job;
+    }
+    if (config_.log && !found.empty()) config_.log("jobs: " + std::to_string(found.size()) + " from an earlier run in " + config_.directory.string());
+    worker_ = std::thread([this] { work(); });
+}
+
+JobManager::~JobManager() {
+    {
+        std::lock_guard lock(mutex_);
+        stopping_ = true;
+    }
+    wake_.notify_all();
+    if (worker_.joinable()) worker_.join();
+    ::close(lockFd_);
+}
+
+void JobManager::save(const Job& job) const {
+    const JobStatus& st = job.status;
+    json::object o{{"id", st.id},
+                   {"state", jobStateName(st.state)},
+                   {"frames", st.frames},
+                   {"frames_done", st.framesDone},
+                   {"dataset", st.dataset},
+                   {"width", st.width},
+                   {"height", st.height},
+                   {"format", imageExtension(st.format)},
+                   {"elapsed_s", st.elapsedSeconds},
+                   {"order", job.order}};
+    if (!st.error.empty()) o["error"] = st.error;
+    // Written whole, then renamed: a crash leaves the old manifest or the new one.
+    const fs::path tmp = job.dir / "job.json.tmp";
+    {
+        std::ofstream out(tmp, std::ios::trunc);
+        out << json::serialize(o) << '\n';
+    }
+    std::error_code ec;
+    fs::rename(tmp, job.dir / "job.json", ec);
+}
+
+JobStatus JobManager::statusOf(const Job& job) const {
+    JobStatus st = job.status;
+    if (st.state == JobState::Running && st.framesDone > 0)
+        st.secondsLeft = st.elapsedSeconds / static_cast<double>(st.framesDone) * static_cast<double>(st.frames - st.framesDone);
+    else if (st.state == JobState::Done) st.secondsLeft = 0;
+    return st;
+}
+
+std::variant<std::string, JobRefusal> JobManager::submit(JobRequest request) {
+    if (request.frames.empty() || request.frames.size() > config_.maxFrames)
+        return JobRefusal{400, "bad_request", "a job renders 1.." + std::to_string(config_.maxFrames) + " frames"};
+    const std::vector<protocol::DatasetInfo> datasets = service_.datasets();
+    if (request.still.dataset >= datasets.size()) return JobRefusal{404, "unknown_dataset", "no such data set"};
+    for (const CameraSample& s : request.frames)
+        if (s.timestep >= datasets[request.still.dataset].timesteps)
+            return JobRefusal{400, "bad_request", "the path asks for timestep " + std::to_string(s.timestep) + " of \"" + datasets[request.still.dataset].name +
+                                                      "\", which has " + std::to_string(datasets[request.still.dataset].timesteps)};
+    auto job = std::make_shared<Job>();
+    job->status.frames = request.frames.size();
+    job->status.dataset = datasets[request.still.dataset].name;
+    job->status.width = request.still.width;
+    job->status.height = request.still.height;
+    job->status.format = request.still.format;
+    job->request = std::move(request);
+    std::lock_guard lock(mutex_);
+    if (stopping_) return JobRefusal{503, "unavailable", "the server is shutting down"};
+    std::size_t active = 0;
+    for (const auto& [id, j] : jobs_) active += !finished(j->status.state);
+    if (active >= config_.maxActive)
+        return JobRefusal{503, "queue_full", "the job queue is full (" + std::to_string(config_.maxActive) + " jobs queued or running); try again later"};
+    do job->status.id = newJobId();
+    while (jobs_.count(job->status.id));
+    job->dir = config_.directory / job->status.id;
+    std::error_code ec;
+    fs::create_directory(job->dir, ec);
+    if (ec) return JobRefusal{500, "internal", "cannot create the job's folder: " + ec.message()};
+    job->order = nextKey_++;
+    job->rendererKey = job->order;
+    save(*job);
+    jobs_[job->status.id] = job;
+    queue_.push_back(job->status.id);
+    wake_.notify_all();
+    return job->status.id;
+}
+
+std::optional<JobStatus> JobManager::status(const std::string& id) const {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) return std::nullopt;
+    return statusOf(*it->second);
+}
+
+std::vector<JobStatus> JobManager::list() const {
+    std::lock_guard lock(mutex_);
+    std::vector<std::pair<std::uint64_t, JobStatus>> all;
+    for (const auto& [id, job] : jobs_) all.emplace_back(job->order, statusOf(*job));
+    std::sort(all.begin(), all.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<JobStatus> out;
+    for (auto& [order, st] : all) out.push_back(std::move(st));
+    return out;
+}
+
+std::optional<fs::path> JobManager::frame(const std::string& id, std::size_t k) const {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end() || k >= it->second->status.framesDone) return std::nullopt;
+    return it->second->dir / frameName(k, it->second->status.format);
+}
+
+std::optional<std::vector<JobManager::FrameFile>> JobManager::frameFiles(const std::string& id) const {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) return std::nullopt;
+    std::vector<FrameFile> files;
+    const Job& job = *it->second;
+    for (std::size_t k = 0; k < job.status.framesDone; ++k) {
+        const std::string name = frameName(k, job.status.format);
+        std::error_code ec;
+        const std::uint64_t size = fs::file_size(job.dir / name, ec);
+        if (ec) break;
+        files.push_back({job.status.id + "/" + name, job.dir / name, size});
+    }
+    return files;
+}
+
+JobManager::Removal JobManager::remove(const std::string& id) {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) return Removal::Unknown;
+    Job& job = *it->second;
+    if (!finished(job.status.state)) {
+        job.cancel = true;  // a running job stops at its next frame
+        job.status.state = JobState::Cancelled;
+        queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
+        save(job);
+        return Removal::Cancelled;
+    }
+    std::error_code ec;
+    fs::remove_all(job.dir, ec);
+    bytesUsed_ -= std::min(bytesUsed_, job.status.bytes);
+    jobs_.erase(it);
+    return Removal::Deleted;
+}
+
+bool JobManager::makeRoom(std::uint64_t bytes, const std::string& keep) {
+    while (bytesUsed_ + bytes > config_.maxBytes) {
+        std::shared_ptr<Job> oldest;
+        for (const auto& [id, job] : jobs_)
+            if (id != keep && finished(job->status.state) && job->status.bytes > 0 && (!oldest || job->order < oldest->order)) oldest = job;
+        if (!oldest) return false;
+        if (config_.log) config_.log("jobs: deleting job " + oldest->status.id + " to make room");
+        std::error_code ec;
+        fs::remove_all(oldest->dir, ec);
+        bytesUsed_ -= std::min(bytesUsed_, oldest->status.bytes);
+        jobs_.erase(oldest->status.id);
+    }
+    return true;
+}
+
+void JobManager::work() {
+    for (;;) {
+        std::shared_ptr<Job> job;
+        {
+            std::unique_lock lock(mutex_);
+            wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+            if (stopping_) return;
+            job = jobs_.at(queue_.front());
+            queue_.erase(queue_.begin());
+            job->status.state = JobState::Running;
+            save(*job);
+        }
+        std::string failure;
+        const auto started = Clock::now();
+        for (std::size_t k = 0; k < job->request.frames.size() && failure.empty(); ++k) {
+            {
+                std::lock_guard lock(mutex_);
+                if (job->cancel) break;
+                if (stopping_) {
+                    failure = "the server stopped before the job finished";
+                    break;
+                }
+            }
+            StillRequest r = job->request.still;
+            r.camera = job->request.frames[k].camera;
+            r.timestep = job->request.frames[k].timestep;
+            r.rendererKey = job->rendererKey;
+            std::promise<StillResult> promise;
+            std::future<StillResult> result = promise.get_future();
+            bool submitted = false;
+            while (!submitted && failure.empty()) {
+                try {
+                    service_.renderStill(r, [&promise](StillResult res) { promise.set_value(std::move(res)); });
+                    submitted = true;
+                } catch (const StillQueueFull&) {
+                    std::this_thread::sleep_for(std::chrono::milliseconds(20));  // HTTP stills fill it; ours is one at a time
+                    std::lock_guard lock(mutex_);
+                    if (stopping_) failure = "the server stopped before the job finished";
+                } catch (const std::exception& e) {
+                    failure = std::string("frame ") + std::to_string(k) + ": " + e.what();
+                }
+            }
+            if (!failure.empty()) break;
+            const StillResult image = result.get();
+            if (!image.error.empty()) {
+                failure = "frame " + std::to_string(k) + ": " + image.error;
+                break;
+            }
+            const fs::path file = job->dir / frameName(k, job->status.format);
+            std::lock_guard lock(mutex_);
+            if (!makeRoom(image.bytes.size(), job->status.id)) {
+                failure = "the job folder is full (limit " + std::to_string(config_.maxBytes >> 20) + " MiB)";
+                break;
+            }
+            {
+                const fs::path tmp = file.string() + ".tmp";
+                std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+                out.write(reinterpret_cast<const char*>(image.bytes.data()), static_cast<std::streamsize>(image.bytes.size()));
+                out.close();
+                std::error_code ec;
+                if (!out || (fs::rename(tmp, file, ec), ec)) {
+                    failure = "cannot write " + file.string();
+                    break;
+                }
+            }
+            bytesUsed_ += image.bytes.size();
+            job->status.bytes += image.bytes.size();
+            job->status.framesDone = k + 1;
+            job->status.elapsedSeconds = std::chrono::duration<double>(Clock::now() - started).count();
+            save(*job);
+        }
+        service_.releaseRenderer(job->rendererKey);
+        std::lock_guard lock(mutex_);
+        if (!failure.empty()) {
+            job->status.state = JobState::Failed;
+            job->status.error = failure;
+            if (config_.log) config_.log("job " + job->status.id + " failed: " + failure);
+        } else if (job->cancel) {
+            job->status.state = JobState::Cancelled;
+        } else {
+            job->status.state = JobState::Done;
+        }
+        job->request.frames.clear();
+        job->request.frames.shrink_to_fit();
+        if (jobs_.count(job->status.id)) save(*job);
+    }
+}
+
+} // namespace glyphcast::server

@@ -20,6 +20,8 @@
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
+#include <fstream>
+#include <map>
 #include <thread>
 
 namespace glyphcast::server {
@@ -160,6 +162,45 @@ http::status get(unsigned short port, const std::string& target, std::string* bo
     return res.result();
 }
 
+struct HttpReply {
+    http::status status{};
+    std::string body;
+    std::string contentType;
+    std::string location;
+};
+
+// Any HTTP request with the token as a bearer (unless `token` is false).
+HttpReply request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "", bool token = true) {
+    net::io_context ioc;
+    beast::tcp_stream stream(ioc);
+    tcp::resolver resolver(ioc);
+    stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+    http::request<http::string_body> req{verb, target, 11};
+    req.set(http::field::host, "127.0.0.1:" + std::to_string(port));
+    if (token) req.set(http::field::authorization, "Bearer " + kToken);
+    if (!body.empty()) {
+        req.set(http::field::content_type, "application/json");
+        req.body() = body;
+    }
+    req.prepare_payload();
+    http::write(stream, req);
+    beast::flat_buffer buffer;
+    http::response_parser<http::string_body> parser;
+    parser.body_limit(256 << 20);
+    http::read(stream, buffer, parser);
+    const auto& res = parser.get();
+    return {res.result(), res.body(), std::string(res[http::field::content_type]), std::string(res[http::field::location])};
+}
+
+std::string errorMessage(const HttpReply& r) {
+    boost::system::error_code ec;
+    const json::value v = json::parse(r.body, ec);
+    if (ec || !v.is_object() || !v.as_object().contains("error")) return "(not an error body: " + r.body.substr(0, 200) + ")";
+    return std::string(v.at("error").at("message").as_string());
+}
+
+Image decodeBody(const std::string& body) { return decodeImage(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size())); }
+
 class Server : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
@@ -172,7 +213,14 @@ protected:
         nc.port = 0;
         nc.token = kToken;
         nc.webRoot = GLYPHCAST_WEB_ROOT;
-        http = new HttpServer(nc, *service);
+        jobsDir = test::outputDir() / "server-jobs";
+        std::filesystem::remove_all(jobsDir);
+        JobConfig jc;
+        jc.directory = jobsDir;
+        jc.maxActive = 2;
+        jc.maxFrames = 500;
+        jobs = new JobManager(*service, jc);
+        http = new HttpServer(nc, *service, jobs);
         port = http->port();
         thread = std::thread([] { http->run(); });
     }
@@ -180,6 +228,7 @@ protected:
         http->stop();
         thread.join();
         service->stop();
+        delete jobs;
         delete http;
         delete service;
     }
@@ -202,6 +251,8 @@ protected:
 
     static inline RenderService* service = nullptr;
     static inline HttpServer* http = nullptr;
+    static inline JobManager* jobs = nullptr;
+    static inline std::filesystem::path jobsDir;
     static inline std::thread thread;
     static inline unsigned short port = 0;
 };
@@ -371,6 +422,242 @@ TEST_F(Server, HttpApiAndStaticFilesAreGuarded) {
     EXPECT_EQ(get(port, "/", nullptr, "evil.example"), http::status::forbidden);
     EXPECT_EQ(get(port, "/?token=" + kToken), http::status::found);
     EXPECT_EQ(get(port, "/?token=wrong"), http::status::unauthorized);
+}
+
+// ---- the HTTP render API and movie jobs ----
+
+// Files of a ustar archive: name -> contents. Fails the test on a malformed archive.
+std::map<std::string, std::string> untar(const std::string& tar) {
+    std::map<std::string, std::string> files;
+    std::size_t at = 0;
+    while (at + 512 <= tar.size()) {
+        const std::string_view h(tar.data() + at, 512);
+        if (h.find_first_not_of('\0') == std::string_view::npos) return files;  // the end blocks
+        EXPECT_EQ(h.substr(257, 5), "ustar");
+        unsigned sum = 0;
+        for (std::size_t i = 0; i < 512; ++i) sum += (i >= 148 && i < 156) ? ' ' : static_cast<unsigned char>(h[i]);
+        EXPECT_EQ(std::stoul(std::string(h.substr(148, 6)), nullptr, 8), sum) << "header checksum";
+        const std::string name(h.substr(0, h.find('\0')));
+        const std::size_t size = std::stoul(std::string(h.substr(124, 11)), nullptr, 8);
+        if (at + 512 + size > tar.size()) {
+            ADD_FAILURE() << "archive cut short in " << name;
+            return files;
+        }
+        files[name] = tar.substr(at + 512, size);
+        at += 512 + (size + 511) / 512 * 512;
+    }
+    ADD_FAILURE() << "archive without its end blocks";
+    return files;
+}
+
+// Polls a job until it leaves queued/running; returns its last status.
+json::object waitForJob(unsigned short port, const std::string& id, std::chrono::seconds timeout = 120s) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    json::object st;
+    while (std::chrono::steady_clock::now() < end) {
+        const HttpReply r = request(port, http::verb::get, "/api/jobs/" + id);
+        EXPECT_EQ(r.status, http::status::ok) << r.body;
+        st = json::parse(r.body).as_object();
+        const std::string state(st.at("state").as_string());
+        if (state != "queued" && state != "running") return st;
+        std::this_thread::sleep_for(50ms);
+    }
+    ADD_FAILURE() << "job " << id << " did not finish";
+    return st;
+}
+
+std::string renderReference(const Camera& cam, int w, int h, const std::string& name) {
+    const std::string out = (test::outputDir() / name).string();
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + cameraToJson(cam) + "' --size " +
+                                std::to_string(w) + "x" + std::to_string(h) + " --out " + out + " > /dev/null";
+    EXPECT_EQ(std::system(command.c_str()), 0) << command;
+    return out;
+}
+
+TEST_F(Server, PostRenderAnswersTheImageEqualToGlyphcastRender) {
+    const Camera cam = front();
+    const HttpReply r = request(port, http::verb::post, "/api/render",
+                                R"({"dataset":"crack","width":200,"height":150,"format":"png","camera":)" + cameraToJson(cam) + "}");
+    ASSERT_EQ(r.status, http::status::ok) << r.body;
+    EXPECT_EQ(r.contentType, "image/png");
+    const Image image = decodeBody(r.body);
+    const Image reference = readImageFile(renderReference(cam, 200, 150, "http-render-reference.png"));
+    ASSERT_EQ(image.width, 200);
+    ASSERT_EQ(image.height, 150);
+    EXPECT_TRUE(image.rgba == reference.rgba) << "POST /api/render differs from glyphcast-render";
+
+    const HttpReply jpeg = request(port, http::verb::post, "/api/render", R"({"width":64,"height":48,"format":"jpg","quality":90,"view":"iso"})");
+    ASSERT_EQ(jpeg.status, http::status::ok) << jpeg.body;
+    EXPECT_EQ(jpeg.contentType, "image/jpeg");
+    EXPECT_EQ(decodeBody(jpeg.body).width, 64);
+    const HttpReply exr = request(port, http::verb::post, "/api/render", R"({"width":32,"height":32,"format":"exr"})");
+    ASSERT_EQ(exr.status, http::status::ok) << exr.body;
+    EXPECT_EQ(exr.contentType, "image/x-exr");
+    EXPECT_EQ(exr.body.substr(0, 4), std::string("\x76\x2f\x31\x01", 4));  // the OpenEXR magic
+}
+
+TEST_F(Server, BadRenderAndJobRequestsAreAnsweredWithTheirError) {
+    struct Case {
+        http::verb verb;
+        std::string target, body;
+        http::status status;
+        std::string message;  // a part of it
+    };
+    const std::vector<Case> cases = {
+        {http::verb::post, "/api/render", "{", http::status::bad_request, "not valid JSON"},
+        {http::verb::post, "/api/render", "[1]", http::status::bad_request, "must be a JSON object"},
+        {http::verb::post, "/api/render", R"({"format":"gif"})", http::status::bad_request, "\"format\" must be png, jpg or exr"},
+        {http::verb::post, "/api/render", R"({"dataset":"nope"})", http::status::not_found, "no data set named \"nope\""},
+        {http::verb::post, "/api/render", R"({"width":0})", http::status::bad_request, "\"width\" must be an integer in 1..4096"},
+        {http::verb::post, "/api/render", R"({"height":100000})", http::status::bad_request, "\"height\" must be an integer in 1..4096"},
+        {http::verb::post, "/api/render", R"({"camera":{"eye":[0,0,1e999],"target":[0,0,0]}})", http::status::bad_request, "\"camera\""},
+        {http::verb::post, "/api/render", R"({"camera":{"eye":[1,1,1],"target":[1,1,1]}})", http::status::bad_request, "coincide"},
+        {http::verb::post, "/api/render", R"({"timestep":3})", http::status::bad_request, "timestep 3 of \"crack\", which has 1"},
+        {http::verb::post, "/api/render", R"({"colourBy":"charge"})", http::status::bad_request, "no column \"charge\""},
+        {http::verb::post, "/api/render", R"({"zoom":2})", http::status::bad_request, "unknown field \"zoom\""},
+        {http::verb::get, "/api/render", "", http::status::method_not_allowed, "POST"},
+        {http::verb::post, "/api/jobs", R"({"frames":3})", http::status::bad_request, "a job needs a \"path\""},
+        {http::verb::post, "/api/jobs", R"({"path":{"keyframes":[{"time":0,"eye":[0,0,1]}]}})", http::status::bad_request,
+         "\"path\": keyframe 0 needs \"target\""},
+        {http::verb::post, "/api/jobs", R"({"path":{"orbit":{}},"frames":501})", http::status::bad_request, "\"frames\" must be an integer in 1..500"},
+        {http::verb::post, "/api/jobs", R"({"path":{"orbit":{"duration":60}},"fps":30})", http::status::bad_request, "1800 frames; the limit is 500"},
+        {http::verb::post, "/api/jobs", R"({"path":{"orbit":{}},"timesteps":[0,4]})", http::status::bad_request, "unknown field"},
+        {http::verb::post, "/api/jobs", R"({"path":{"orbit":{},"timesteps":[0,4]},"frames":5})", http::status::bad_request,
+         "timestep 1 of \"crack\", which has 1"},
+        {http::verb::post, "/api/jobs", R"({"path":{"orbit":{}},"width":5000})", http::status::bad_request, "\"width\""},
+        {http::verb::get, "/api/jobs/0123456789abcdef", "", http::status::not_found, "no job 0123456789abcdef"},
+        {http::verb::get, "/api/jobs/0123456789abcdef/archive", "", http::status::not_found, "no job"},
+        {http::verb::delete_, "/api/jobs/0123456789abcdef", "", http::status::not_found, "no job"},
+        {http::verb::put, "/api/jobs", "{}", http::status::method_not_allowed, "GET or POST"},
+    };
+    for (const Case& c : cases) {
+        const HttpReply r = request(port, c.verb, c.target, c.body);
+        EXPECT_EQ(r.status, c.status) << c.target << " " << c.body << " -> " << r.body;
+        EXPECT_EQ(r.contentType, "application/json") << c.body;
+        EXPECT_NE(errorMessage(r).find(c.message), std::string::npos) << c.body << " -> " << errorMessage(r);
+    }
+    EXPECT_EQ(request(port, http::verb::post, "/api/render", "{}", false).status, http::status::unauthorized);
+    EXPECT_EQ(request(port, http::verb::get, "/api/jobs", "", false).status, http::status::unauthorized);
+    // Still serving after all of that.
+    EXPECT_EQ(request(port, http::verb::post, "/api/render", R"({"width":16,"height":16})").status, http::status::ok);
+}
+
+TEST_F(Server, AJobRendersItsPathToFramesEqualToGlyphcastRenderAndAnArchive) {
+    // A linear two-key path sampled at three frames: frame 0 is the first key's camera exactly.
+    const Camera a = front();
+    const Camera b = orbit(a, 0.4, 0.1);
+    auto key = [](double t, const Camera& c) {
+        const std::string j = cameraToJson(c);
+        return R"({"time":)" + std::to_string(t) + "," + j.substr(1, j.size() - 2) + "}";
+    };
+    const std::string body = R"({"dataset":"crack","width":120,"height":90,"format":"png","frames":3,"path":{"interpolation":"linear","keyframes":[)" +
+                             key(0, a) + "," + key(2, b) + "]}}";
+    const HttpReply submitted = request(port, http::verb::post, "/api/jobs", body);
+    ASSERT_EQ(submitted.status, http::status::accepted) << submitted.body;
+    const json::object created = json::parse(submitted.body).as_object();
+    const std::string id(created.at("id").as_string());
+    EXPECT_EQ(submitted.location, "/api/jobs/" + id);
+    EXPECT_EQ(created.at("frames").as_int64(), 3);
+
+    const json::object done = waitForJob(port, id);
+    ASSERT_EQ(done.at("state").as_string(), "done") << json::serialize(done);
+    EXPECT_EQ(done.at("frames_done").as_int64(), 3);
+    EXPECT_EQ(done.at("progress").as_double(), 1.0);
+
+    const HttpReply f0 = request(port, http::verb::get, "/api/jobs/" + id + "/frames/0");
+    ASSERT_EQ(f0.status, http::status::ok);
+    EXPECT_EQ(f0.contentType, "image/png");
+    EXPECT_TRUE(decodeBody(f0.body).rgba == readImageFile(renderReference(a, 120, 90, "job-frame0-reference.png")).rgba)
+        << "job frame 0 differs from glyphcast-render";
+    const HttpReply f2 = request(port, http::verb::get, "/api/jobs/" + id + "/frames/2");
+    ASSERT_EQ(f2.status, http::status::ok);
+    EXPECT_TRUE(decodeBody(f2.body).rgba == readImageFile(renderReference(b, 120, 90, "job-frame2-reference.png")).rgba)
+        << "job frame 2 differs from glyphcast-render";
+    EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id + "/frames/3").status, http::status::not_found);
+    EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id + "/frames/x").status, http::status::bad_request);
+
+    const HttpReply archive = request(port, http::verb::get, "/api/jobs/" + id + "/archive");
+    ASSERT_EQ(archive.status, http::status::ok);
+    EXPECT_EQ(archive.contentType, "application/x-tar");
+    const auto files = untar(archive.body);
+    ASSERT_EQ(files.size(), 3u);
+    EXPECT_EQ(files.at(id + "/00000.png"), f0.body);
+    EXPECT_EQ(files.at(id + "/00002.png"), f2.body);
+
+    const HttpReply list = request(port, http::verb::get, "/api/jobs");
+    EXPECT_NE(list.body.find(id), std::string::npos);
+    EXPECT_EQ(request(port, http::verb::delete_, "/api/jobs/" + id).status, http::status::ok);  // finished: deleted
+    EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id).status, http::status::not_found);
+    EXPECT_FALSE(std::filesystem::exists(jobsDir / id));
+}
+
+TEST_F(Server, AJobCanBeCancelledAndAFullQueueIsRefused) {
+    const std::string longJob = R"({"width":64,"height":48,"frames":400,"path":{"orbit":{}}})";
+    const HttpReply first = request(port, http::verb::post, "/api/jobs", longJob);
+    const HttpReply second = request(port, http::verb::post, "/api/jobs", longJob);
+    ASSERT_EQ(first.status, http::status::accepted) << first.body;
+    ASSERT_EQ(second.status, http::status::accepted) << second.body;
+    const HttpReply third = request(port, http::verb::post, "/api/jobs", longJob);  // two at most (the fixture's limit)
+    EXPECT_EQ(third.status, http::status::service_unavailable);
+    EXPECT_NE(errorMessage(third).find("queue is full"), std::string::npos) << third.body;
+
+    // A viewer is served while the jobs run: interactive frames come first.
+    auto viewerClient = viewer(front());
+    EXPECT_TRUE(viewerClient->until("frame", true, 10s));
+
+    for (const HttpReply* r : {&first, &second}) {
+        const std::string id(json::parse(r->body).at("id").as_string());
+        const HttpReply cancelled = request(port, http::verb::delete_, "/api/jobs/" + id);
+        ASSERT_EQ(cancelled.status, http::status::ok) << cancelled.body;
+        EXPECT_EQ(json::parse(cancelled.body).at("state").as_string(), "cancelled");
+        const json::object st = waitForJob(port, id);
+        EXPECT_EQ(st.at("state").as_string(), "cancelled");
+        EXPECT_LT(st.at("frames_done").as_int64(), 400);
+        // Cancelled jobs keep the frames they have; DELETE again removes them.
+        EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id + "/archive").status, http::status::ok);
+        EXPECT_EQ(request(port, http::verb::delete_, "/api/jobs/" + id).status, http::status::ok);
+    }
+    EXPECT_EQ(request(port, http::verb::post, "/api/jobs", R"({"width":32,"height":32,"frames":1,"path":{"orbit":{}}})").status, http::status::accepted);
+}
+
+TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
+    const std::filesystem::path dir = test::outputDir() / "restart-jobs";
+    std::filesystem::remove_all(dir);
+    JobConfig jc;
+    jc.directory = dir;
+    std::string id;
+    {
+        JobManager first(*service, jc);
+        JobRequest job;
+        job.still.width = 32;
+        job.still.height = 24;
+        CameraSample s;
+        s.camera = front();
+        job.frames = {s, s};
+        auto submitted = first.submit(job);
+        ASSERT_TRUE(std::holds_alternative<std::string>(submitted));
+        id = std::get<std::string>(submitted);
+        for (int i = 0; i < 400 && first.status(id)->state != JobState::Done; ++i) std::this_thread::sleep_for(25ms);
+        ASSERT_EQ(first.status(id)->state, JobState::Done);
+        EXPECT_THROW(JobManager(*service, jc), std::runtime_error);  // one server per folder
+    }
+    // A job the server was rendering when it died: its manifest still says running.
+    const std::filesystem::path crashed = dir / "00000000deadbeef";
+    std::filesystem::create_directories(crashed);
+    std::ofstream(crashed / "job.json") << R"({"id":"00000000deadbeef","state":"running","frames":10,"frames_done":4,"dataset":"crack",)"
+                                        << R"("width":32,"height":24,"format":"png","elapsed_s":1.5,"order":99})";
+    std::ofstream(crashed / "00000.png") << "x";
+    JobManager second(*service, jc);
+    const auto failed = second.status("00000000deadbeef");
+    ASSERT_TRUE(failed);
+    EXPECT_EQ(failed->state, JobState::Failed);
+    EXPECT_EQ(failed->framesDone, 1u);  // only what is on disk counts
+    EXPECT_EQ(failed->error, "the server stopped before the job finished (1 of 10 frames)");
+    const auto kept = second.status(id);
+    ASSERT_TRUE(kept);
+    EXPECT_EQ(kept->state, JobState::Done);
+    EXPECT_EQ(kept->framesDone, 2u);
+    EXPECT_TRUE(second.frame(id, 1));
 }
 
 // Its own server of one seat: a second viewer is turned away; stopping the server closes

@@ -1,6 +1,7 @@
 // glyphcast-render: one still of a data set, offline. See --help.
 
 #include "protocol/CameraJson.h"
+#include "protocol/CameraPath.h"
 #include "renderer/ShadingModel.h"
 #include "renderer/ViewParams.h"
 #include "renderer/data/ParticleSource.h"
@@ -13,6 +14,11 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <algorithm>
+#include <cctype>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -47,6 +53,10 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        one hardware occlusion query each (default hzb)
   --grid N|NxMxK|auto  culling grid resolution (default 15); auto: about 15^3 cells, shaped
                        to the data so cells are near cubes
+  --path FILE.json     render a camera path (docs/PROTOCOL.md, "Camera paths") instead of one
+                       still: --out then needs a frame number pattern, e.g. frames/%05d.png
+  --fps N              frames per second of path time (default 24), or
+  --path-frames K      exactly K frames along the path
   --frames K           render K frames and report the last (the first frame has no owners
                        from a previous one and pre-passes the nearest cells instead)
   --sync-stages        finish each stage before the next, so the per-stage GPU times are
@@ -87,12 +97,117 @@ double parseNumberArg(const std::string& flag, const std::string& value) {
     usageError(flag + " needs a number, got \"" + value + "\"");
 }
 
+// `pattern` with its one %d / %0Nd replaced by k; nullopt when it has none, more, or another %.
+std::optional<std::string> framePattern(const std::string& pattern, std::size_t k) {
+    std::string out;
+    int conversions = 0;
+    for (std::size_t i = 0; i < pattern.size(); ++i) {
+        if (pattern[i] != '%') {
+            out.push_back(pattern[i]);
+            continue;
+        }
+        if (i + 1 < pattern.size() && pattern[i + 1] == '%') {
+            out.push_back('%');
+            ++i;
+            continue;
+        }
+        std::size_t j = i + 1;
+        const bool zero = j < pattern.size() && pattern[j] == '0';
+        if (zero) ++j;
+        int width = 0;
+        while (j < pattern.size() && std::isdigit(static_cast<unsigned char>(pattern[j])) && width < 100) width = width * 10 + (pattern[j++] - '0');
+        if (j >= pattern.size() || pattern[j] != 'd' || width > 20) return std::nullopt;
+        std::string number = std::to_string(k);
+        if (static_cast<int>(number.size()) < width) number.insert(0, static_cast<std::size_t>(width) - number.size(), zero ? '0' : ' ');
+        out += number;
+        ++conversions;
+        i = j;
+    }
+    if (conversions != 1) return std::nullopt;
+    return out;
+}
+
 std::string readTextFile(const std::string& path) {
     std::ifstream in(path);
     if (!in) usageError("cannot read " + path);
     std::stringstream ss;
     ss << in.rdbuf();
     return ss.str();
+}
+
+double median(std::vector<double> v) {
+    if (v.empty()) return 0.0;
+    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+    return v[v.size() / 2];
+}
+
+// --path: every camera of the path into its own file; the renderer keeps its occluders from
+// frame to frame, as the server's jobs do. Timesteps the path keys are loaded as it reaches them.
+int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, ParticleSource& source, const LoadOptions& options,
+               std::size_t loadedFrame, Scene& scene, FrameRenderer& renderer, const GridSpec& gridSpec, const Box3& bounds, int width,
+               int height, const FrameSettings& settings, const std::string& outPattern, const ImageWriteOptions& writeOptions) {
+    auto parsed = parseCameraPath(readTextFile(pathFile));
+    if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + pathFile + ": " + *e);
+    const CameraPath& path = std::get<CameraPath>(parsed);
+    const std::size_t n = frameCount ? frameCount : pathFrameCount(path, fps);
+    auto sampled = samplePath(path, n, bounds, static_cast<double>(width) / height);
+    if (auto* e = std::get_if<std::string>(&sampled)) {
+        std::fprintf(stderr, "glyphcast-render: --path %s: %s\n", pathFile.c_str(), e->c_str());
+        return 1;
+    }
+    const auto& samples = std::get<std::vector<CameraSample>>(sampled);
+    for (const CameraSample& c : samples)
+        if (c.timestep >= source.frameCount()) {
+            std::fprintf(stderr, "glyphcast-render: --path %s asks for timestep %llu; %s has %zu\n", pathFile.c_str(),
+                         static_cast<unsigned long long>(c.timestep), source.name().c_str(), source.frameCount());
+            return 1;
+        }
+    const bool exr = imageFormatForPath(outPattern) == ImageFormat::Exr;
+    std::unique_ptr<Scene> other;  // a timestep other than the loaded one
+    std::uint64_t otherStep = 0;
+    std::vector<double> renderMs, writeMs;
+    double loadMs = 0;
+    const auto start = Clock::now();
+    for (std::size_t k = 0; k < samples.size(); ++k) {
+        const CameraSample& c = samples[k];
+        Scene* current = &scene;
+        if (c.timestep != loadedFrame) {
+            if (!other || otherStep != c.timestep) {
+                const auto t0 = Clock::now();
+                LoadOptions quiet = options;
+                quiet.progress = nullptr;
+                auto loaded = loadFrame(source, static_cast<std::size_t>(c.timestep), quiet);
+                if (auto* err = std::get_if<DataError>(&loaded)) {
+                    std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
+                    return 1;
+                }
+                ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+                const glm::ivec3 grid = gridSpec.resolve(set.centreBounds());
+                other.reset();
+                other = std::make_unique<Scene>(std::move(set), grid);
+                otherStep = c.timestep;
+                loadMs += msSince(t0);
+            }
+            current = other.get();
+        }
+        auto t0 = Clock::now();
+        renderer.render(*current, c.camera, width, height, settings);
+        const Image image = renderer.read(exr);
+        renderMs.push_back(msSince(t0));
+        t0 = Clock::now();
+        const std::string file = *framePattern(outPattern, k);
+        const std::filesystem::path parent = std::filesystem::path(file).parent_path();
+        if (!parent.empty()) std::filesystem::create_directories(parent);
+        writeImageFile(file, image, writeOptions);
+        writeMs.push_back(msSince(t0));
+    }
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    std::printf("path      %s: %zu frames over %.3g s of path time, %dx%d\n", pathFile.c_str(), samples.size(), path.duration() - path.startTime(),
+                width, height);
+    std::printf("time      %.2f s, %.2f frames/s; per frame (median) render and readback %.1f ms, write %.1f ms; loading timesteps %.0f ms\n",
+                seconds, static_cast<double>(samples.size()) / seconds, median(renderMs), median(writeMs), loadMs);
+    std::printf("wrote     %s ... %s\n", framePattern(outPattern, 0)->c_str(), framePattern(outPattern, samples.size() - 1)->c_str());
+    return 0;
 }
 
 } // namespace
@@ -107,6 +222,9 @@ int main(int argc, char** argv) {
     FrameSettings frameSettings;
     GridSpec gridSpec;
     int frames = 1;
+    std::string pathArg;
+    double pathFps = 24.0;
+    std::size_t pathFrames = 0;
 
     std::vector<std::string> args(argv + 1, argv + argc);
     for (std::size_t i = 0; i < args.size(); ++i) {
@@ -150,6 +268,15 @@ int main(int argc, char** argv) {
             frames = static_cast<int>(parseNumberArg(a, value()));
             if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
         } else if (a == "--sync-stages") frameSettings.syncStages = true;
+        else if (a == "--path") pathArg = value();
+        else if (a == "--fps") {
+            pathFps = parseNumberArg(a, value());
+            if (!(pathFps > 0 && pathFps <= 1000)) usageError("--fps must be in (0, 1000]");
+        } else if (a == "--path-frames") {
+            const double k = parseNumberArg(a, value());
+            if (!(k >= 1 && k <= static_cast<double>(kMaxPathFrames))) usageError("--path-frames must be 1.." + std::to_string(kMaxPathFrames));
+            pathFrames = static_cast<std::size_t>(k);
+        }
         else if (a == "--background") {
             const std::string& v = value();
             if (std::sscanf(v.c_str(), "%f,%f,%f", &background.r, &background.g, &background.b) != 3) usageError("--background needs R,G,B");
@@ -158,6 +285,8 @@ int main(int argc, char** argv) {
     if (dataSpec.empty()) usageError("--data is required");
     if (outPath.empty()) usageError("--out is required");
     if (!imageFormatForPath(outPath)) usageError("--out must end in .png, .jpg or .exr");
+    if (!pathArg.empty() && !framePattern(outPath, 0)) usageError("with --path, --out needs one frame number pattern such as %05d (frames/%05d.png)");
+    if (!pathArg.empty() && !cameraArg.empty()) usageError("give --path or --camera, not both");
     if (radius && !(*radius > 0)) usageError("--radius must be positive");
 
     // Load.
@@ -220,14 +349,16 @@ int main(int argc, char** argv) {
         const double uploadMs = msSince(t0);
         frameSettings.splatThresholdPx = static_cast<float>(splat);
         frameSettings.background = glm::vec3(background);
+        ImageWriteOptions writeOptions;
+        writeOptions.jpegQuality = quality;
+        if (!pathArg.empty()) return renderPath(pathArg, pathFrames, pathFps, source, options, frame, scene, renderer, gridSpec, bounds, width, height,
+                                                frameSettings, outPath, writeOptions);
         FrameStats stats;
         for (int f = 0; f < frames; ++f) stats = renderer.render(scene, camera, width, height, frameSettings);
         t0 = Clock::now();
         const Image image = renderer.read(imageFormatForPath(outPath) == ImageFormat::Exr);
         const double readMs = msSince(t0);
         t0 = Clock::now();
-        ImageWriteOptions writeOptions;
-        writeOptions.jpegQuality = quality;
         writeImageFile(outPath, image, writeOptions);
         const double writeMs = msSince(t0);
 

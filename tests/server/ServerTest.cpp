@@ -591,6 +591,31 @@ TEST_F(Server, AJobRendersItsPathToFramesEqualToGlyphcastRenderAndAnArchive) {
     EXPECT_FALSE(std::filesystem::exists(jobsDir / id));
 }
 
+TEST_F(Server, AJobAndGlyphcastRenderPathRenderTheSameFrames) {
+    const std::string path = R"({"orbit":{"degrees":90,"duration":3},"interpolation":"catmull-rom"})";
+    const HttpReply submitted =
+        request(port, http::verb::post, "/api/jobs", R"({"width":96,"height":72,"frames":4,"path":)" + path + "}");
+    ASSERT_EQ(submitted.status, http::status::accepted) << submitted.body;
+    const std::string id(json::parse(submitted.body).at("id").as_string());
+    const std::filesystem::path dir = test::outputDir() / "render-path";
+    std::filesystem::remove_all(dir);
+    std::filesystem::create_directories(dir);
+    std::ofstream(dir / "path.json") << path;
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --path " + (dir / "path.json").string() +
+                                " --path-frames 4 --size 96x72 --out " + (dir / "f%03d.png").string() + " > /dev/null";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    ASSERT_EQ(waitForJob(port, id).at("state").as_string(), "done");
+    for (int k = 0; k < 4; ++k) {
+        const HttpReply f = request(port, http::verb::get, "/api/jobs/" + id + "/frames/" + std::to_string(k));
+        ASSERT_EQ(f.status, http::status::ok);
+        char name[16];
+        std::snprintf(name, sizeof name, "f%03d.png", k);
+        EXPECT_TRUE(decodeBody(f.body).rgba == readImageFile((dir / name).string()).rgba) << "frame " << k;
+    }
+    EXPECT_NE(readImageFile((dir / "f000.png").string()).rgba, readImageFile((dir / "f003.png").string()).rgba) << "the camera did not move";
+    request(port, http::verb::delete_, "/api/jobs/" + id);
+}
+
 TEST_F(Server, AJobCanBeCancelledAndAFullQueueIsRefused) {
     const std::string longJob = R"({"width":64,"height":48,"frames":400,"path":{"orbit":{}}})";
     const HttpReply first = request(port, http::verb::post, "/api/jobs", longJob);

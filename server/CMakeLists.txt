@@ -49,3 +49,8 @@ add_executable(glyphcast-server ServerMain.cpp)
 target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service)
 target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
 glyphcast_warnings(glyphcast-server)
+
+# The load-test tool: Beast WebSocket clients (its own translation unit, like the server's).
+add_executable(glyphcast-loadtest tools/LoadTestMain.cpp)
+target_link_libraries(glyphcast-loadtest PRIVATE glyphcast_net glyphcast_protocol)
+glyphcast_warnings(glyphcast-loadtest)

@@ -22,6 +22,9 @@
 #include <filesystem>
 #include <fstream>
 #include <map>
+#include <sstream>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <thread>
 
 namespace glyphcast::server {
@@ -213,7 +216,8 @@ protected:
         nc.port = 0;
         nc.token = kToken;
         nc.webRoot = GLYPHCAST_WEB_ROOT;
-        jobsDir = test::outputDir() / "server-jobs";
+        // One folder per process: ctest runs each test in its own, in parallel.
+        jobsDir = test::outputDir() / ("server-jobs-" + std::to_string(::getpid()));
         std::filesystem::remove_all(jobsDir);
         JobConfig jc;
         jc.directory = jobsDir;
@@ -231,6 +235,7 @@ protected:
         delete jobs;
         delete http;
         delete service;
+        std::filesystem::remove_all(jobsDir);
     }
 
     // An authenticated client that has its welcome, a viewport and the given camera.
@@ -643,6 +648,36 @@ TEST_F(Server, AJobCanBeCancelledAndAFullQueueIsRefused) {
         EXPECT_EQ(request(port, http::verb::delete_, "/api/jobs/" + id).status, http::status::ok);
     }
     EXPECT_EQ(request(port, http::verb::post, "/api/jobs", R"({"width":32,"height":32,"frames":1,"path":{"orbit":{}}})").status, http::status::accepted);
+}
+
+// The load-test tool against this live server: a few clients for a few seconds, frames for
+// every one of them, no errors; and a wrong token is reported as an error (exit status 1).
+TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
+    const std::string out = (test::outputDir() / "loadtest.json").string();
+    const std::string base = std::string(GLYPHCAST_LOADTEST_EXE) + " --url ws://127.0.0.1:" + std::to_string(port) + " --size 96x72 --duration 2";
+    const std::string command = base + " --token " + kToken + " --clients 3 --json " + out + " > /dev/null";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    std::ifstream in(out);
+    std::stringstream text;
+    text << in.rdbuf();
+    const json::object result = json::parse(text.str()).at("result").as_object();
+    EXPECT_EQ(result.at("clients").as_int64(), 3);
+    EXPECT_EQ(result.at("errors").as_int64(), 0);
+    const json::array& clients = result.at("per_client").as_array();
+    ASSERT_EQ(clients.size(), 3u);
+    for (const json::value& c : clients) {
+        EXPECT_GT(c.at("frames").as_int64(), 0) << json::serialize(c);
+        EXPECT_GT(c.at("latency_ms").at("p50").as_double(), 0.0);
+        EXPECT_GT(c.at("bytes_per_s").as_double(), 0.0);
+    }
+    const std::string wrong = base + " --token wrong-token --clients 1 --json " + out + " > /dev/null";
+    const int status = std::system(wrong.c_str());
+    ASSERT_TRUE(WIFEXITED(status));
+    EXPECT_EQ(WEXITSTATUS(status), 1);
+    std::ifstream again(out);
+    std::stringstream refused;
+    refused << again.rdbuf();
+    EXPECT_NE(refused.str().find("401"), std::string::npos) << refused.str();
 }
 
 TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {

@@ -1,0 +1,585 @@
+// glyphcast-loadtest: N WebSocket clients that behave like the page against a live server,
+// reporting frame rate, latency, bytes and errors. See --help.
+
+#include "protocol/Camera.h"
+#include "protocol/CameraPath.h"
+#include "protocol/FrameHeader.h"
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/websocket.hpp>
+#include <boost/json.hpp>
+#include <glm/geometric.hpp>
+#include <glm/trigonometric.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <functional>
+#include <utility>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <random>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace {
+
+namespace beast = boost::beast;
+namespace websocket = beast::websocket;
+namespace net = boost::asio;
+namespace json = boost::json;
+using tcp = net::ip::tcp;
+using Clock = std::chrono::steady_clock;
+using namespace glyphcast;
+
+constexpr const char* kUsage = R"(usage: glyphcast-loadtest --url ws://HOST:PORT [options]
+
+Opens N WebSocket clients that act like the browser page (a viewport, a camera update every
+animation frame, an acknowledgement for every frame) and reports, per client and in total,
+frames per second, the latency from a camera being sent to the frame that shows it (p50, p95,
+p99), that latency less the server's render and encode time, bytes per second, camera
+updates superseded before they were rendered, and errors. Exits 1 if any client saw an error.
+
+  --url URL          ws://HOST:PORT[/ws][?token=T] (the URL glyphcast-server prints works,
+                     with http:// and without /ws)
+  --token T          the access token (or in the URL)
+  --clients N        clients at once (default 4)
+  --duration S       seconds to measure (default 10), after a one-second warm-up
+  --path KIND        orbit (default): each client orbits the data set, 30 degrees a second,
+                     from its own starting angle; random: a random walk around it; or a
+                     camera path JSON file (docs/PROTOCOL.md), looped
+  --size WxH         viewport in device pixels (default 1024x1024)
+  --rate HZ          camera updates per second (default 60, as requestAnimationFrame);
+                     0: the next camera as soon as a frame arrives (measures pure latency)
+  --quality Q        interactive JPEG quality to ask for (default: the server's, 80)
+  --dataset NAME     the data set to view (default: the server's first)
+  --ramp             1, 2, 4, ... clients (--duration each) until the median frame rate per
+                     client falls below --floor; reports the largest N that held it
+  --floor FPS        for --ramp (default 10)
+  --max-clients N    for --ramp (default 256)
+  --json FILE        also write the results as JSON
+)";
+
+[[noreturn]] void usageError(const std::string& message) {
+    std::fprintf(stderr, "glyphcast-loadtest: %s\n(see --help)\n", message.c_str());
+    std::exit(2);
+}
+
+struct Options {
+    std::string host = "127.0.0.1", port = "8080", target = "/ws", token;
+    int clients = 4;
+    double duration = 10.0, warmup = 1.0;
+    std::string path = "orbit";
+    std::optional<CameraPath> pathFile;
+    int width = 1024, height = 1024;
+    double rate = 60.0;
+    int quality = 0;
+    std::string dataset;
+    bool ramp = false;
+    double floor = 10.0;
+    int maxClients = 256;
+    std::string jsonFile;
+};
+
+double percentile(std::vector<double> v, double p) {
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const double at = p * static_cast<double>(v.size() - 1);
+    const auto lo = static_cast<std::size_t>(std::floor(at));
+    const std::size_t hi = std::min(lo + 1, v.size() - 1);
+    return v[lo] + (v[hi] - v[lo]) * (at - static_cast<double>(lo));
+}
+
+struct ClientResult {
+    std::uint64_t frames = 0, bytes = 0, superseded = 0, errors = 0;
+    std::vector<double> latencyMs, overheadMs;
+    std::string firstError;
+    double seconds = 0;  // measured span
+};
+
+// One client: connect, welcome, viewport, cameras, acks. All on one io_context thread.
+class LoadClient : public std::enable_shared_from_this<LoadClient> {
+public:
+    LoadClient(net::io_context& ioc, const Options& options, int index, Clock::time_point measureFrom, Clock::time_point end,
+               std::function<void()> finished)
+        : finished_(std::move(finished)), options_(options), index_(index), ws_(net::make_strand(ioc)), timer_(ws_.get_executor()), resolver_(ws_.get_executor()),
+          measureFrom_(measureFrom), end_(end), random_(static_cast<unsigned>(index) * 7919u + 1u) {}
+
+    void start() {
+        resolver_.async_resolve(options_.host, options_.port, [self = shared_from_this()](beast::error_code ec, tcp::resolver::results_type r) {
+            if (ec) return self->fail("resolve: " + ec.message());
+            beast::get_lowest_layer(self->ws_).async_connect(r, [self](beast::error_code ec2, const tcp::endpoint&) {
+                if (ec2) return self->fail("connect: " + ec2.message());
+                beast::get_lowest_layer(self->ws_).socket().set_option(tcp::no_delay(true));
+                self->handshake();
+            });
+        });
+    }
+
+    const ClientResult& result() const { return result_; }
+
+private:
+    void handshake() {
+        beast::get_lowest_layer(ws_).expires_never();
+        ws_.set_option(websocket::stream_base::timeout::suggested(beast::role_type::client));
+        ws_.read_message_max(256 << 20);
+        std::string target = options_.target;
+        if (!options_.token.empty()) target += (target.find('?') == std::string::npos ? "?token=" : "&token=") + options_.token;
+        ws_.async_handshake(handshakeResponse_, options_.host + ":" + options_.port, target, [self = shared_from_this()](beast::error_code ec) {
+            if (ec) {
+                const unsigned status = self->handshakeResponse_.result_int();
+                std::string what = "handshake: " + ec.message();
+                if (status >= 400) what += " (HTTP " + std::to_string(status) + (status == 401 ? ": a wrong or missing token? --token" : "") + ")";
+                return self->fail(what);
+            }
+            self->send(R"({"type":"hello","client":"glyphcast-loadtest","codecs":["jpeg","png"]})");
+            self->read();
+        });
+    }
+
+    void read() {
+        ws_.async_read(buffer_, [self = shared_from_this()](beast::error_code ec, std::size_t) {
+            if (ec) {
+                if (self->closing_) return;
+                if (ec == websocket::error::closed) {
+                    const websocket::close_reason& why = self->ws_.reason();
+                    std::string what = "the server closed the socket (" + std::to_string(why.code) + (why.reason.empty() ? "" : " " + std::string(why.reason.data(), why.reason.size())) + ")";
+                    if (why.code == websocket::close_code::policy_error) what += ": a wrong or missing token? (--token)";
+                    if (why.code == websocket::close_code::try_again_later) what += ": the server is full (--max-sessions)";
+                    return self->fail(what);
+                }
+                return self->fail("read: " + ec.message());
+            }
+            if (self->ws_.got_binary()) self->onFrame();
+            else self->onText(beast::buffers_to_string(self->buffer_.data()));
+            self->buffer_.consume(self->buffer_.size());
+            if (!self->closing_) self->read();
+        });
+    }
+
+    void onText(const std::string& text) {
+        boost::system::error_code ec;
+        const json::value v = json::parse(text, ec);
+        if (ec || !v.is_object()) return fail("the server sent text that is not a JSON object");
+        const json::object& o = v.as_object();
+        const json::string* type = o.contains("type") ? o.at("type").if_string() : nullptr;
+        if (!type) return fail("a server message without a type");
+        if (*type == "error") {
+            const json::value* msg = o.if_contains("message");
+            return fail("server error: " + (msg && msg->is_string() ? std::string(msg->as_string()) : text));
+        }
+        if (*type != "welcome") return;  // stats, pong
+        const json::array& datasets = o.at("datasets").as_array();
+        const std::string shown = options_.dataset.empty() ? std::string(o.at("dataset").as_string()) : options_.dataset;
+        bool found = false;
+        for (const json::value& d : datasets) {
+            if (d.at("name").as_string() != shown) continue;
+            const json::array& lo = d.at("bounds").at("lo").as_array();
+            const json::array& hi = d.at("bounds").at("hi").as_array();
+            for (int i = 0; i < 3; ++i) {
+                bounds_.lo[i] = lo[static_cast<std::size_t>(i)].to_number<double>();
+                bounds_.hi[i] = hi[static_cast<std::size_t>(i)].to_number<double>();
+            }
+            found = true;
+        }
+        if (!found) return fail("the server holds no data set \"" + shown + "\"");
+        send(R"({"type":"viewport","width":)" + std::to_string(options_.width) + R"(,"height":)" + std::to_string(options_.height) + "}");
+        std::string settings;
+        if (!options_.dataset.empty()) settings += R"(,"dataset":)" + json::serialize(json::string(options_.dataset));
+        if (options_.quality) settings += R"(,"interactiveQuality":)" + std::to_string(options_.quality);
+        if (!settings.empty()) send(R"({"type":"settings")" + settings + "}");
+        started_ = Clock::now();
+        if (options_.rate > 0) tick();
+        else sendCamera();
+        scheduleEnd();
+    }
+
+    void onFrame() {
+        const auto now = Clock::now();
+        const auto* bytes = static_cast<const std::uint8_t*>(buffer_.data().data());
+        std::string error;
+        const auto h = protocol::decodeFrameHeader(std::span(bytes, buffer_.size()), &error);
+        if (!h) return fail("bad frame: " + error);
+        send(R"({"type":"ack","frame":)" + std::to_string(h->frameId) + "}");
+        // The camera this frame shows, and the ones before it that no frame will show.
+        double latency = -1;
+        while (!sent_.empty() && sent_.front().first <= h->cameraSeq) {
+            if (sent_.front().first == h->cameraSeq) latency = std::chrono::duration<double, std::milli>(now - sent_.front().second).count();
+            else if (now >= measureFrom_) ++result_.superseded;
+            sent_.pop_front();
+        }
+        if (now >= measureFrom_ && now < end_) {
+            ++result_.frames;
+            result_.bytes += buffer_.size();
+            if (latency >= 0) {
+                result_.latencyMs.push_back(latency);
+                result_.overheadMs.push_back(latency - h->renderMs - h->encodeMs);
+            }
+        }
+        if (options_.rate <= 0 && !closing_) sendCamera();
+    }
+
+    Camera cameraAt(double t) {
+        const glm::dvec3 centre = bounds_.empty() ? glm::dvec3(0.0) : bounds_.centre();
+        const double radius = std::max(glm::length(bounds_.hi - bounds_.lo) * 0.5, 1e-6);
+        const double distance = radius * 1.05 / std::sin(glm::radians(15.0));
+        Camera c;
+        c.target = centre;
+        if (options_.pathFile) {  // sampled once, 1024 cameras over the path, looped in time
+            const double span = options_.pathFile->duration() - options_.pathFile->startTime();
+            if (pathSamples_.empty()) {
+                auto all = samplePath(*options_.pathFile, span > 0 ? 1024 : 1, bounds_, static_cast<double>(options_.width) / options_.height);
+                if (auto* e = std::get_if<std::string>(&all)) {
+                    fail("--path: " + *e);
+                    return c;
+                }
+                pathSamples_ = std::get<std::vector<CameraSample>>(all);
+            }
+            const double u = span > 0 ? std::fmod(t, span) / span : 0.0;
+            return pathSamples_[std::min(pathSamples_.size() - 1, static_cast<std::size_t>(u * static_cast<double>(pathSamples_.size() - 1)))].camera;
+        }
+        if (options_.path == "random") {
+            std::normal_distribution<double> step(0.0, 0.05);
+            yaw_ += step(random_);
+            pitch_ = std::clamp(pitch_ + step(random_), -1.2, 1.2);
+        } else {
+            yaw_ = index_ * 2.399963 + glm::radians(30.0) * t;  // golden angle apart
+            pitch_ = 0.3;
+        }
+        c.eye = centre + distance * glm::dvec3(std::cos(pitch_) * std::sin(yaw_), std::sin(pitch_), std::cos(pitch_) * std::cos(yaw_));
+        return c;
+    }
+
+    void sendCamera() {
+        const auto now = Clock::now();
+        const Camera c = cameraAt(std::chrono::duration<double>(now - started_).count());
+        ++seq_;
+        char text[512];
+        std::snprintf(text, sizeof text, R"({"type":"camera","seq":%llu,"eye":[%.17g,%.17g,%.17g],"target":[%.17g,%.17g,%.17g],"up":[%.17g,%.17g,%.17g],"fov":%.17g})",
+                      static_cast<unsigned long long>(seq_), c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z, c.up.x, c.up.y,
+                      c.up.z, c.fovYDegrees);
+        sent_.emplace_back(seq_, now);
+        send(text);
+    }
+
+    void tick() {
+        if (closing_) return;
+        sendCamera();
+        next_ = (next_ == Clock::time_point{} ? Clock::now() : next_) +
+                std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / options_.rate));
+        timer_.expires_at(next_);
+        timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+            if (!ec) self->tick();
+        });
+    }
+
+    void scheduleEnd() {
+        endTimer_.emplace(ws_.get_executor());
+        endTimer_->expires_at(end_);
+        endTimer_->async_wait([self = shared_from_this()](beast::error_code) { self->close(); });
+    }
+
+    void close() {
+        if (closing_) return;
+        closing_ = true;
+        result_.seconds = std::chrono::duration<double>(end_ - measureFrom_).count();
+        timer_.cancel();
+        if (writing_) return;  // closed when the last write finishes
+        ws_.async_close(websocket::close_code::normal, [self = shared_from_this()](beast::error_code) { self->done(); });
+    }
+
+    void done() {
+        if (auto f = std::exchange(finished_, nullptr)) f();
+    }
+
+    void send(std::string text) {
+        if (closing_) return;
+        outbox_.push_back(std::move(text));
+        if (!writing_) write();
+    }
+
+    void write() {
+        writing_ = true;
+        ws_.text(true);
+        ws_.async_write(net::buffer(outbox_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+            self->outbox_.pop_front();
+            self->writing_ = false;
+            if (ec) return self->fail("write: " + ec.message());
+            if (self->closing_) {
+                self->ws_.async_close(websocket::close_code::normal, [self](beast::error_code) { self->done(); });
+                return;
+            }
+            if (!self->outbox_.empty()) self->write();
+        });
+    }
+
+    void fail(const std::string& what) {
+        ++result_.errors;
+        if (result_.firstError.empty()) result_.firstError = what;
+        if (!closing_) {
+            closing_ = true;
+            result_.seconds = std::chrono::duration<double>(end_ - measureFrom_).count();
+            timer_.cancel();
+            if (endTimer_) endTimer_->cancel();
+            beast::error_code ignored;
+            beast::get_lowest_layer(ws_).socket().close(ignored);
+        }
+        done();
+    }
+
+    std::function<void()> finished_;  // called once, when the client has closed or failed
+    const Options& options_;
+    int index_;
+    websocket::stream<beast::tcp_stream> ws_;
+    net::steady_timer timer_;
+    std::optional<net::steady_timer> endTimer_;
+    tcp::resolver resolver_;
+    beast::flat_buffer buffer_;
+    websocket::response_type handshakeResponse_;
+    std::deque<std::string> outbox_;
+    bool writing_ = false, closing_ = false;
+    Clock::time_point measureFrom_, end_, started_, next_{};
+    std::deque<std::pair<std::uint64_t, Clock::time_point>> sent_;
+    std::uint64_t seq_ = 0;
+    Box3 bounds_;
+    double yaw_ = 0, pitch_ = 0.3;
+    std::mt19937 random_;
+    std::vector<CameraSample> pathSamples_;
+    ClientResult result_;
+};
+
+struct Phase {
+    int clients = 0;
+    std::vector<ClientResult> results;
+    double fpsPerClientMedian = 0, fpsTotal = 0;
+    double latencyP50 = 0, latencyP95 = 0, latencyP99 = 0, overheadP50 = 0;
+    double megabytesPerSecond = 0;
+    std::uint64_t frames = 0, superseded = 0, errors = 0;
+};
+
+Phase runPhase(const Options& options, int clients) {
+    net::io_context ioc;
+    const auto start = Clock::now();
+    const auto measureFrom = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.warmup));
+    const auto end = measureFrom + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.duration));
+    // A phase ends when every client has closed or failed (early, when all fail), or at the
+    // deadline for clients that hang.
+    std::atomic<int> running{clients};
+    net::steady_timer deadline(ioc, end + std::chrono::seconds(5));
+    std::vector<std::shared_ptr<LoadClient>> all;
+    for (int i = 0; i < clients; ++i) {
+        all.push_back(std::make_shared<LoadClient>(ioc, options, i, measureFrom, end, [&] {
+            if (--running == 0) net::post(ioc, [&] { ioc.stop(); });  // Beast's own timers may linger
+        }));
+        all.back()->start();
+    }
+    deadline.async_wait([&](beast::error_code ec) {
+        if (!ec) ioc.stop();
+    });
+    std::vector<std::thread> threads;
+    const int threadCount = std::clamp(clients / 16, 1, 4);
+    for (int i = 1; i < threadCount; ++i) threads.emplace_back([&] { ioc.run(); });
+    ioc.run();
+    for (auto& t : threads) t.join();
+
+    Phase p;
+    p.clients = clients;
+    std::vector<double> fps, latency, overhead;
+    double bytes = 0;
+    for (const auto& c : all) {
+        ClientResult r = c->result();
+        if (r.seconds <= 0) r.seconds = options.duration;
+        if (r.frames == 0 && r.errors == 0) {
+            ++r.errors;
+            r.firstError = "no frame arrived";
+        }
+        fps.push_back(static_cast<double>(r.frames) / r.seconds);
+        latency.insert(latency.end(), r.latencyMs.begin(), r.latencyMs.end());
+        overhead.insert(overhead.end(), r.overheadMs.begin(), r.overheadMs.end());
+        bytes += static_cast<double>(r.bytes);
+        p.frames += r.frames;
+        p.superseded += r.superseded;
+        p.errors += r.errors;
+        p.results.push_back(std::move(r));
+    }
+    p.fpsPerClientMedian = percentile(fps, 0.5);
+    for (double f : fps) p.fpsTotal += f;
+    p.latencyP50 = percentile(latency, 0.5);
+    p.latencyP95 = percentile(latency, 0.95);
+    p.latencyP99 = percentile(latency, 0.99);
+    p.overheadP50 = percentile(overhead, 0.5);
+    p.megabytesPerSecond = bytes / options.duration / 1e6;
+    return p;
+}
+
+void printPhase(const Phase& p, bool perClient) {
+    if (perClient) {
+        std::printf("client   fps   latency p50    p95    p99 ms   over render+encode p50   MB/s  superseded  errors\n");
+        for (std::size_t i = 0; i < p.results.size(); ++i) {
+            const ClientResult& r = p.results[i];
+            std::printf("%6zu %6.2f   %8.1f %6.1f %6.1f      %8.1f               %6.2f  %10llu  %6llu%s%s\n", i, static_cast<double>(r.frames) / r.seconds,
+                        percentile(r.latencyMs, 0.5), percentile(r.latencyMs, 0.95), percentile(r.latencyMs, 0.99), percentile(r.overheadMs, 0.5),
+                        static_cast<double>(r.bytes) / r.seconds / 1e6, static_cast<unsigned long long>(r.superseded),
+                        static_cast<unsigned long long>(r.errors), r.firstError.empty() ? "" : "  ", r.firstError.c_str());
+        }
+    }
+    std::printf("total  %d client%s: %.2f fps per client (median), %.1f fps in all; latency p50 %.1f, p95 %.1f, p99 %.1f ms "
+                "(p50 %.1f ms over render + encode); %.2f MB/s; %llu frames, %llu cameras superseded, %llu errors\n",
+                p.clients, p.clients == 1 ? "" : "s", p.fpsPerClientMedian, p.fpsTotal, p.latencyP50, p.latencyP95, p.latencyP99, p.overheadP50,
+                p.megabytesPerSecond, static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.superseded),
+                static_cast<unsigned long long>(p.errors));
+    std::fflush(stdout);
+}
+
+json::object phaseJson(const Phase& p) {
+    json::array clients;
+    for (const ClientResult& r : p.results)
+        clients.push_back(json::object{{"fps", static_cast<double>(r.frames) / r.seconds},
+                                       {"frames", r.frames},
+                                       {"latency_ms", json::object{{"p50", percentile(r.latencyMs, 0.5)}, {"p95", percentile(r.latencyMs, 0.95)}, {"p99", percentile(r.latencyMs, 0.99)}}},
+                                       {"overhead_ms_p50", percentile(r.overheadMs, 0.5)},
+                                       {"bytes_per_s", static_cast<double>(r.bytes) / r.seconds},
+                                       {"superseded", r.superseded},
+                                       {"errors", r.errors},
+                                       {"first_error", r.firstError}});
+    return json::object{{"clients", p.clients},
+                        {"fps_per_client_median", p.fpsPerClientMedian},
+                        {"fps_total", p.fpsTotal},
+                        {"latency_ms", json::object{{"p50", p.latencyP50}, {"p95", p.latencyP95}, {"p99", p.latencyP99}}},
+                        {"overhead_ms_p50", p.overheadP50},
+                        {"megabytes_per_s", p.megabytesPerSecond},
+                        {"frames", p.frames},
+                        {"superseded", p.superseded},
+                        {"errors", p.errors},
+                        {"per_client", std::move(clients)}};
+}
+
+// ws://host:port/path?query, also http:// (the URL glyphcast-server prints).
+void parseUrl(const std::string& url, Options& o) {
+    std::string rest;
+    for (const char* scheme : {"ws://", "http://"})
+        if (url.rfind(scheme, 0) == 0) rest = url.substr(std::string(scheme).size());
+    if (rest.empty()) usageError("--url must start with ws:// (wss:// is not supported: use the SSH tunnel)");
+    const std::size_t slash = rest.find_first_of("/?");
+    const std::string hostPort = rest.substr(0, slash);
+    std::string pathQuery = slash == std::string::npos ? "" : rest.substr(slash);
+    const std::size_t colon = hostPort.rfind(':');
+    if (colon == std::string::npos) {
+        o.host = hostPort;
+        o.port = "80";
+    } else {
+        o.host = hostPort.substr(0, colon);
+        o.port = hostPort.substr(colon + 1);
+    }
+    if (o.host.empty()) usageError("--url has no host");
+    const std::size_t q = pathQuery.find('?');
+    std::string path = pathQuery.substr(0, q);
+    if (q != std::string::npos) {
+        const std::string query = pathQuery.substr(q + 1);
+        const std::size_t t = query.find("token=");
+        if (t != std::string::npos && (t == 0 || query[t - 1] == '&')) o.token = query.substr(t + 6, query.find('&', t) - t - 6);
+    }
+    o.target = path.empty() || path == "/" ? "/ws" : path;
+}
+
+} // namespace
+
+int main(int argc, char** argv) {
+    Options o;
+    std::string url;
+    std::vector<std::string> args(argv + 1, argv + argc);
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        const std::string& a = args[i];
+        auto value = [&]() -> const std::string& {
+            if (i + 1 >= args.size()) usageError(a + " needs a value");
+            return args[++i];
+        };
+        auto number = [&](double lo, double hi) {
+            const std::string& v = value();
+            char* end = nullptr;
+            const double n = std::strtod(v.c_str(), &end);
+            if (v.empty() || *end || !(n >= lo && n <= hi)) usageError(a + " needs a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+            return n;
+        };
+        if (a == "--help" || a == "-h") {
+            std::fputs(kUsage, stdout);
+            return 0;
+        } else if (a == "--url") url = value();
+        else if (a == "--token") o.token = value();
+        else if (a == "--clients") o.clients = static_cast<int>(number(1, 4096));
+        else if (a == "--duration") o.duration = number(0.5, 86400);
+        else if (a == "--path") o.path = value();
+        else if (a == "--size") {
+            const std::string& v = value();
+            if (std::sscanf(v.c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 1 || o.height < 1 || o.width > 8192 || o.height > 8192)
+                usageError("--size needs WxH");
+        } else if (a == "--rate") o.rate = number(0, 1000);
+        else if (a == "--quality") o.quality = static_cast<int>(number(1, 100));
+        else if (a == "--dataset") o.dataset = value();
+        else if (a == "--ramp") o.ramp = true;
+        else if (a == "--floor") o.floor = number(0.01, 1000);
+        else if (a == "--max-clients") o.maxClients = static_cast<int>(number(1, 4096));
+        else if (a == "--json") o.jsonFile = value();
+        else usageError("unknown option " + a);
+    }
+    if (url.empty()) usageError("--url is required");
+    const std::string tokenArg = o.token;
+    parseUrl(url, o);
+    if (!tokenArg.empty()) o.token = tokenArg;
+    if (o.path != "orbit" && o.path != "random") {
+        std::ifstream in(o.path);
+        if (!in) usageError("--path must be orbit, random or a readable path file, got " + o.path);
+        std::stringstream text;
+        text << in.rdbuf();
+        auto parsed = parseCameraPath(text.str());
+        if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + o.path + ": " + *e);
+        o.pathFile = std::get<CameraPath>(parsed);
+    }
+
+    std::printf("glyphcast-loadtest: %s:%s%s, %dx%d, camera %s at %s, %.0f s each (after %.0f s warm-up)\n", o.host.c_str(), o.port.c_str(),
+                o.target.c_str(), o.width, o.height, o.path.c_str(), o.rate > 0 ? (std::to_string(static_cast<int>(o.rate)) + " Hz").c_str() : "each frame",
+                o.duration, o.warmup);
+    json::object out{{"url", url}, {"size", json::array{o.width, o.height}}, {"path", o.path}, {"rate_hz", o.rate}, {"duration_s", o.duration}};
+    std::uint64_t errors = 0;
+    if (!o.ramp) {
+        const Phase p = runPhase(o, o.clients);
+        printPhase(p, true);
+        errors = p.errors;
+        out["result"] = phaseJson(p);
+    } else {
+        json::array phases;
+        int held = 0;
+        for (int n = 1; n <= o.maxClients; n *= 2) {
+            const Phase p = runPhase(o, n);
+            printPhase(p, false);
+            errors += p.errors;
+            phases.push_back(phaseJson(p));
+            if (p.errors > 0 || p.fpsPerClientMedian < o.floor) break;
+            held = n;
+        }
+        std::printf("ramp   the largest client count that held %.1f fps per client: %d\n", o.floor, held);
+        out["ramp"] = std::move(phases);
+        out["floor_fps"] = o.floor;
+        out["largest_held"] = held;
+    }
+    if (!o.jsonFile.empty()) {
+        std::ofstream f(o.jsonFile);
+        f << json::serialize(out) << '\n';
+        if (!f) {
+            std::fprintf(stderr, "glyphcast-loadtest: cannot write %s\n", o.jsonFile.c_str());
+            return 1;
+        }
+    }
+    return errors ? 1 : 0;
+}

@@ -44,6 +44,20 @@ FrameRenderer::FrameRenderer() {
 }
 
 FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s) {
+    return render(scene, camera, width, height, s, own_);
+}
+
+FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+    last_ = &h;
+    // The view's own state, under the names it had when a renderer served one view.
+    GlyphList& occluders_ = h.occluders_;
+    std::size_t& occluderCount_ = h.occluderCount_;
+    bool& occludersValid_ = h.valid_;
+    bool& occluderColourByScalar_ = h.colourByScalar_;
+    std::uint64_t& sceneId_ = h.sceneId_;
+    std::vector<Box3>& boxes_ = h.boxes_;
+    CellOrder& order_ = h.order_;
+    OwnerBits& bits = h.bits_;
     const auto wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     const CellGrid& grid = scene.grid();
@@ -106,7 +120,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
 
     if (!occludersValid_) {  // no owners: sized to the scene, every bit clear
-        occluderUpdate_.reset(scene.particles().size());
+        occluderUpdate_.reset(bits, scene.particles().size());
         occluderCount_ = 0;
     }
     // Without last frame's owners (a scene's first frame), seed the pre-pass with the glyphs of
@@ -129,7 +143,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
         ss.splatThresholdPx = s.splatThresholdPx;
         culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, occluders_);
         occluderCount_ = occluders_.readCommand().instanceCount;
-        occluderUpdate_.mark(occluders_, occluderCount_);
+        occluderUpdate_.mark(bits, occluders_, occluderCount_);
         occludersValid_ = true;
         occluderColourByScalar_ = colourByScalar;
         stats.seededOccluders = taken;
@@ -184,7 +198,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     cs.colourByScalar = s.colourByScalar;
     cs.splatThresholdPx = s.splatThresholdPx;
     cs.hzb = hzb ? &pyramid_ : nullptr;
-    cs.ownerBits = culling ? occluderUpdate_.bits() : 0;
+    cs.ownerBits = culling ? bits.bits.id() : 0;
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
@@ -196,10 +210,10 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     // Next frame's occluders.
     const GlyphCommand command = glyphs_.readCommand();
     if (culling)
-        occluderCount_ = occluderUpdate_.run(*gbuffer_, {{&occluders_, occluderCount_}, {&glyphs_, command.instanceCount}}, occluders_,
+        occluderCount_ = occluderUpdate_.run(bits, *gbuffer_, {{&occluders_, occluderCount_}, {&glyphs_, command.instanceCount}}, occluders_,
                                              occluderCount_, spare_);
     else
-        occluderCount_ = occluderUpdate_.run(*gbuffer_, {{&glyphs_, command.instanceCount}}, occluders_, occluderCount_, spare_);
+        occluderCount_ = occluderUpdate_.run(bits, *gbuffer_, {{&glyphs_, command.instanceCount}}, occluders_, occluderCount_, spare_);
     occludersValid_ = true;
     occluderColourByScalar_ = colourByScalar;
     stamp(Stage::Occluders);
@@ -235,6 +249,9 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
 FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     const auto wallStart = std::chrono::steady_clock::now();
     FrameStats stats;
+    if (!last_ || !gbuffer_) return stats;
+    const GlyphList& occluders_ = last_->occluders_;
+    const std::size_t occluderCount_ = last_->occluderCount_;
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
     gbuffer_->bindForGlyphs(true);
     draw_.drawGlyphs(occluders_, view_, s.splatThresholdPx, GL_GREATER);
@@ -256,7 +273,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
 Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
 
 std::size_t FrameRenderer::gpuBytes() const {
-    std::size_t bytes = glyphs_.gpuBytes() + occluders_.gpuBytes() + pyramid_.gpuBytes();
+    std::size_t bytes = glyphs_.gpuBytes() + spare_.gpuBytes() + own_.gpuBytes() + pyramid_.gpuBytes();
     if (gbuffer_) bytes += static_cast<std::size_t>(gbuffer_->width()) * static_cast<std::size_t>(gbuffer_->height()) * (4 + 4 + 4 + 4 + 4);
     return bytes;
 }

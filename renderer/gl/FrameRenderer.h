@@ -17,6 +17,7 @@
 #include <memory>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 namespace glyphcast {
 
@@ -64,6 +65,26 @@ struct FrameStats {
     double cellsVisiblePercent() const { return cellsNonEmpty ? 100.0 * static_cast<double>(cellsVisible) / static_cast<double>(cellsNonEmpty) : 0.0; }
 };
 
+// What one viewer's frames carry from one to the next: last frame's pixel owners (as a glyph
+// list and a bitset) and the cell order. A FrameRenderer renders any number of views with one
+// set of frame buffers, so a server keeps one of these per session (about 3% of a 1024 x 1024
+// renderer's buffers for 1M particles) rather than a renderer per session. Render thread only.
+class ViewHistory {
+public:
+    std::size_t gpuBytes() const { return occluders_.gpuBytes() + bits_.gpuBytes(); }
+
+private:
+    friend class FrameRenderer;
+    GlyphList occluders_;
+    OwnerBits bits_;
+    std::size_t occluderCount_ = 0;
+    bool valid_ = false;
+    bool colourByScalar_ = false;  // the colouring the occluder list was resolved with
+    std::uint64_t sceneId_ = 0;
+    std::vector<Box3> boxes_;
+    CellOrder order_;
+};
+
 // The culled frame of Grottel et al. (docs in ../shared/design/culling.md), stage by stage:
 // 1 pre-pass of last frame's pixel-owning glyphs at their exact depth, into the full G-buffer
 // (they are part of the frame; the culling pass skips them); 2 cell tests
@@ -76,6 +97,9 @@ public:
     FrameRenderer();  // throws GlError
 
     FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings);
+    // The same for one of several views sharing this renderer's buffers: `history` is that
+    // view's, read and updated. The image is the same either way.
+    FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings, ViewHistory& history);
 
     // The oracle: a frame of exactly the glyphs that owned a pixel in the last frame (its
     // occluder list), drawn and shaded without any culling work, with the last frame's camera.
@@ -86,16 +110,21 @@ public:
     Image read(bool withDepth = false) const;
     std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }
     const GlyphList& glyphs() const { return glyphs_; }
-    const GlyphList& occluders() const { return occluders_; }
+    const GlyphList& occluders() const { return (last_ ? *last_ : own_).occluders_; }
     const ViewParams& view() const { return view_; }
     const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one
 
     // Forgets last frame's occluders (as after a data change): the next frame seeds its pre-pass
-    // with the nearest cells' glyphs.
-    void invalidate() { occludersValid_ = false; }
-    std::size_t occluderCount() const { return occluderCount_; }
+    // with the nearest cells' glyphs. Of render()'s own history.
+    void invalidate() { own_.valid_ = false; }
+    std::size_t occluderCount() const { return (last_ ? *last_ : own_).occluderCount_; }
 
-    std::size_t gpuBytes() const;  // transient buffers: G-buffer, HZB, glyph lists
+    // Call before destroying a history this renderer may have rendered last.
+    void forget(const ViewHistory& history) {
+        if (last_ == &history) last_ = nullptr;
+    }
+
+    std::size_t gpuBytes() const;  // frame buffers: G-buffer, HZB, glyph lists, and its own history
 
 private:
     GlyphDraw draw_;
@@ -105,13 +134,9 @@ private:
     DeferredShading shading_;
     OccluderUpdate occluderUpdate_;
     std::unique_ptr<GBuffer> gbuffer_;
-    GlyphList glyphs_, occluders_, spare_;
-    std::size_t occluderCount_ = 0;
-    bool occludersValid_ = false;
-    bool occluderColourByScalar_ = false;  // the colouring the occluder list was resolved with
-    std::uint64_t sceneId_ = 0;
-    std::vector<Box3> boxes_;
-    CellOrder order_;
+    GlyphList glyphs_, spare_;
+    ViewHistory own_;                   // render() without a history
+    ViewHistory* last_ = nullptr;       // the history of the last frame (renderOwners)
     ViewParams view_;
     std::array<gl::TimestampQuery, static_cast<int>(Stage::Count) + 1> timestamps_;
 };

@@ -26,42 +26,40 @@ OccluderUpdate::OccluderUpdate()
     : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})), bitsProgram_(gl::buildProgram({"owner_bits.comp"})),
       count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")),
       bitsCount_(glGetUniformLocation(bitsProgram_.id(), "uCount")), bitsFirst_(glGetUniformLocation(bitsProgram_.id(), "uFirst")),
-      bitsSet_(glGetUniformLocation(bitsProgram_.id(), "uSet")) {
-    reset(0);
-}
+      bitsSet_(glGetUniformLocation(bitsProgram_.id(), "uSet")) {}
 
-void OccluderUpdate::reset(std::uint64_t particles) {
+void OccluderUpdate::reset(OwnerBits& owners, std::uint64_t particles) {
     const std::uint64_t words = std::max<std::uint64_t>((particles + 31) / 32, 1);
-    if (particles != particles_ || !bits_) {
-        particles_ = particles;
-        bits_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(words * sizeof(std::uint32_t)));
+    if (particles != owners.particles || !owners.bits) {
+        owners.particles = particles;
+        owners.bits = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(words * sizeof(std::uint32_t)));
     }
     const std::uint32_t zero = 0;
-    glClearNamedBufferData(bits_.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    glClearNamedBufferData(owners.bits.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }
 
-void OccluderUpdate::setBits(const GlyphList& list, std::size_t count, bool set) {
+void OccluderUpdate::setBits(OwnerBits& owners, const GlyphList& list, std::size_t count, bool set) {
     if (count == 0) return;
     const GLuint p = bitsProgram_.id();
     glProgramUniform1ui(p, bitsCount_, static_cast<GLuint>(count));
     glProgramUniform1i(p, bitsSet_, set ? 1 : 0);
     glUseProgram(p);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, owners.bits.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, list.glyphs());
     dispatchPerGlyph(count, [&](GLuint first) { glProgramUniform1ui(p, bitsFirst_, first); });
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 }
 
-void OccluderUpdate::mark(const GlyphList& list, std::size_t count) { setBits(list, count, true); }
+void OccluderUpdate::mark(OwnerBits& owners, const GlyphList& list, std::size_t count) { setBits(owners, list, count, true); }
 
-std::size_t OccluderUpdate::run(const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
+std::size_t OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
                                 GlyphList& spare) {
-    setBits(occluders, occluderCount, false);  // the bitset is all zero again
+    setBits(owners, occluders, occluderCount, false);  // the bitset is all zero again
 
     glUseProgram(owners_.id());
     glBindTextureUnit(0, gbuffer.ids());
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, owners.bits.id());
     glDispatchCompute(static_cast<GLuint>((gbuffer.width() + 15) / 16), static_cast<GLuint>((gbuffer.height() + 15) / 16), 1);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
 
@@ -71,7 +69,7 @@ std::size_t OccluderUpdate::run(const GBuffer& gbuffer, std::initializer_list<Dr
     spare.reset();
     const GLuint p = compact_.id();
     glUseProgram(p);
-    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, bits_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, owners.bits.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, spare.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, spare.command());
     for (const Drawn& d : drawn) {

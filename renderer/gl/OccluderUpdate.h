@@ -16,15 +16,22 @@ namespace glyphcast {
 // than draw them twice). Any set of current glyphs at their exact depth is a valid occluder set
 // (the frame's depth at a pixel is never farther than any sphere's there); the owners are the
 // smallest that cover everything visible. The bitset always equals the list. Render thread only.
+// The owner bitset of one view (one bit a particle); OccluderUpdate keeps it equal to the
+// view's occluder list.
+struct OwnerBits {
+    gl::Buffer bits;
+    std::uint64_t particles = 0;
+    std::size_t gpuBytes() const { return static_cast<std::size_t>((particles + 31) / 32 * 4); }
+};
+
 class OccluderUpdate {
 public:
     OccluderUpdate();  // throws GlError
 
     // Forgets every owner (a new scene of `particles`, or settings that change glyph colours).
-    void reset(std::uint64_t particles);
+    void reset(OwnerBits& owners, std::uint64_t particles);
     // Marks the glyphs of `list` (its first `count`) as owners: a freshly seeded occluder list.
-    void mark(const GlyphList& list, std::size_t count);
-    GLuint bits() const { return bits_.id(); }
+    void mark(OwnerBits& owners, const GlyphList& list, std::size_t count);
 
     // After a frame: replaces `occluders` (holding `occluderCount` glyphs) with the glyphs of the
     // `drawn` lists that own a pixel of `gbuffer`, via `spare` (swapped in). Returns the new count.
@@ -32,15 +39,13 @@ public:
         const GlyphList* list;
         std::size_t count;
     };
-    std::size_t run(const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
+    std::size_t run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
                     GlyphList& spare);
 
 private:
-    void setBits(const GlyphList& list, std::size_t count, bool set);
+    void setBits(OwnerBits& owners, const GlyphList& list, std::size_t count, bool set);
     gl::Program owners_, compact_, bitsProgram_;
     GLint count_, first_, bitsCount_, bitsFirst_, bitsSet_;
-    gl::Buffer bits_;
-    std::uint64_t particles_ = 0;
 };
 
 } // namespace glyphcast

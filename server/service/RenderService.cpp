@@ -69,8 +69,45 @@ struct RenderService::RenderState {
     std::unique_ptr<EglContext> context;
     std::vector<std::unique_ptr<ParticleSource>> sources;
     std::list<CachedScene> scenes;  // most recently used first
-    std::map<std::uint64_t, std::unique_ptr<FrameRenderer>> renderers;       // by session
-    std::map<std::uint64_t, std::unique_ptr<FrameRenderer>> stillRenderers;  // by StillRequest::rendererKey
+    // Frame buffers are shared: one renderer per frame size (most recently used first, at most
+    // kMaxRenderers), and per viewer only what its frames carry over (ViewHistory).
+    static constexpr std::size_t kMaxRenderers = 4;
+    struct SizedRenderer {
+        int width, height;
+        std::unique_ptr<FrameRenderer> renderer;
+    };
+    std::list<SizedRenderer> renderers;
+    std::map<std::uint64_t, ViewHistory> histories;       // by session
+    std::map<std::uint64_t, ViewHistory> stillHistories;  // by StillRequest::rendererKey
+
+    FrameRenderer& rendererFor(int width, int height) {
+        auto it = std::find_if(renderers.begin(), renderers.end(), [&](const SizedRenderer& r) { return r.width == width && r.height == height; });
+        if (it == renderers.end()) {
+            if (renderers.size() < kMaxRenderers) renderers.push_front({width, height, std::make_unique<FrameRenderer>()});
+            else {  // the least recently used one takes the new size (its buffers are reallocated)
+                renderers.splice(renderers.begin(), renderers, std::prev(renderers.end()));
+                renderers.front().width = width;
+                renderers.front().height = height;
+            }
+        } else if (it != renderers.begin()) {
+            renderers.splice(renderers.begin(), renderers, it);
+        }
+        return *renderers.front().renderer;
+    }
+    void eraseHistory(std::map<std::uint64_t, ViewHistory>& map, std::uint64_t key) {
+        const auto it = map.find(key);
+        if (it == map.end()) return;
+        for (SizedRenderer& r : renderers) r.renderer->forget(it->second);
+        map.erase(it);
+    }
+    std::uint64_t gpuBytes() const {
+        std::uint64_t bytes = 0;
+        for (const CachedScene& c : scenes) bytes += c.scene->gpuBytes();
+        for (const SizedRenderer& r : renderers) bytes += r.renderer->gpuBytes();
+        for (const auto& [id, h] : histories) bytes += h.gpuBytes();
+        for (const auto& [id, h] : stillHistories) bytes += h.gpuBytes();
+        return bytes;
+    }
     std::unique_ptr<FrameEncoder> encoder;
 };
 
@@ -308,8 +345,8 @@ void RenderService::run(std::promise<void>* ready) {
             closed_.clear();
             releasedRenderers_.clear();
             lock.unlock();
-            for (std::uint64_t id : closed) state.renderers.erase(id);  // GL objects: this thread
-            for (std::uint64_t key : released) state.stillRenderers.erase(key);
+            for (std::uint64_t id : closed) state.eraseHistory(state.histories, id);  // GL objects: this thread
+            for (std::uint64_t key : released) state.eraseHistory(state.stillHistories, key);
             continue;
         }
         const auto now = Clock::now();
@@ -346,8 +383,9 @@ void RenderService::run(std::promise<void>* ready) {
         r.error = "the server is shutting down";
         q.done(std::move(r));
     }
-    state.stillRenderers.clear();
     state.renderers.clear();
+    state.histories.clear();
+    state.stillHistories.clear();
     state.scenes.clear();
 }
 
@@ -423,15 +461,15 @@ void RenderService::renderQueuedStill(RenderState& state) {
     result.height = r.height;
     try {
         Scene& scene = sceneFor(state, r.dataset, r.timestep, r.colourBy);
-        std::unique_ptr<FrameRenderer>& renderer = state.stillRenderers[r.rendererKey];
-        if (!renderer) renderer = std::make_unique<FrameRenderer>();
+        FrameRenderer& renderer = state.rendererFor(r.width, r.height);
+        ViewHistory& history = state.stillHistories[r.rendererKey];
         FrameSettings fs;
         fs.culling = parseCullingMode(r.culling).value_or(CullingMode::Both);
         fs.cellTest = parseCellTestMethod(r.cellTest).value_or(CellTestMethod::Hzb);
         fs.colourByScalar = !r.colourBy.empty();
         const auto t0 = Clock::now();
-        renderer->render(scene, r.camera, r.width, r.height, fs);
-        const Image image = renderer->read(r.format == ImageFormat::Exr);
+        renderer.render(scene, r.camera, r.width, r.height, fs, history);
+        const Image image = renderer.read(r.format == ImageFormat::Exr);
         result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         const auto t1 = Clock::now();
         if (r.format == ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
@@ -475,8 +513,6 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
     try {
         Scene& scene = sceneFor(state, settings.dataset, settings.timestep, settings.colourBy);
 
-        std::unique_ptr<FrameRenderer>& renderer = state.renderers[id];
-        if (!renderer) renderer = std::make_unique<FrameRenderer>();
         const double scale = kind == FrameKind::Interactive ? settings.interactiveScale : 1.0;
         const int width = std::max(1, static_cast<int>(std::lround(fullWidth * scale)));
         const int height = std::max(1, static_cast<int>(std::lround(fullHeight * scale)));
@@ -485,8 +521,9 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
         fs.cellTest = parseCellTestMethod(settings.cellTest).value_or(CellTestMethod::Hzb);
         fs.colourByScalar = !settings.colourBy.empty();
         const auto t0 = Clock::now();
-        const glyphcast::FrameStats stats = renderer->render(scene, camera, width, height, fs);
-        const Image image = renderer->read();
+        FrameRenderer& renderer = state.rendererFor(width, height);
+        const glyphcast::FrameStats stats = renderer.render(scene, camera, width, height, fs, state.histories[id]);
+        const Image image = renderer.read();
         const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         const auto t1 = Clock::now();
         protocol::FrameHeader header;
@@ -533,10 +570,7 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
             ++frames_;
             stills_ += kind == FrameKind::Still;
             bytesSent_ += message->size();
-            std::uint64_t gpu = 0;
-            for (const auto& c : state.scenes) gpu += c.scene->gpuBytes();
-            for (const auto& [rid, r] : state.renderers) gpu += r->gpuBytes();
-            gpuBytes_ = gpu;
+            gpuBytes_ = state.gpuBytes();
         }
         finish(true);
         s.frames(std::move(message));

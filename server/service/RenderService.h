@@ -146,7 +146,7 @@ public:
         double encodeP50 = 0, encodeP95 = 0, encodeP99 = 0;
         std::uint64_t bytesSent = 0;
         std::uint64_t hostBytes = 0;  // resident set
-        std::uint64_t gpuBytes = 0;   // scenes and per-session frame buffers
+        std::uint64_t gpuBytes = 0;   // scenes, the shared frame buffers, every view's history
     };
     Stats stats() const;
 

@@ -163,6 +163,10 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
             return 1;
         }
     const bool exr = imageFormatForPath(outPattern) == ImageFormat::Exr;
+    // Movie frames: zlib level 1, as the server's stills and jobs (about twice as fast as 6 for
+    // ~10% more bytes, platform.md).
+    ImageWriteOptions frameOptions = writeOptions;
+    frameOptions.pngCompression = 1;
     std::unique_ptr<Scene> other;  // a timestep other than the loaded one
     std::uint64_t otherStep = 0;
     std::vector<double> renderMs, writeMs;
@@ -198,7 +202,7 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
         const std::string file = *framePattern(outPattern, k);
         const std::filesystem::path parent = std::filesystem::path(file).parent_path();
         if (!parent.empty()) std::filesystem::create_directories(parent);
-        writeImageFile(file, image, writeOptions);
+        writeImageFile(file, image, frameOptions);
         writeMs.push_back(msSince(t0));
     }
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();

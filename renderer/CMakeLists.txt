@@ -97,11 +97,13 @@ target_link_libraries(glyphcast_renderer PUBLIC glyphcast_data glyphcast_protoco
 glyphcast_warnings(glyphcast_renderer)
 
 # renderer/reference: a double-precision CPU ray caster with the same camera and shading, the
-# yardstick for the GL images. No GL.
+# yardstick for the GL images, and image error metrics (PSNR, SSIM). No GL.
 add_library(glyphcast_reference STATIC
   reference/CpuRaycaster.h
   reference/CpuRaycaster.cpp
   reference/RaySphere.h
+  ImageMetrics.h
+  ImageMetrics.cpp
 )
 target_link_libraries(glyphcast_reference PUBLIC glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_reference)

@@ -25,6 +25,7 @@ glyphcast_test(data_tests
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
   renderer/RaySphereTest.cpp
+  renderer/ImageMetricsTest.cpp
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )

@@ -36,6 +36,7 @@ std::uint64_t residentBytes() {
 }
 
 constexpr std::size_t kTimesKept = 2000;
+constexpr auto kStillStarvation = std::chrono::milliseconds(1000);
 
 } // namespace
 
@@ -357,10 +358,20 @@ void RenderService::run(std::promise<void>* ready) {
             if (due(*it->second, now, &wakeAt)) next = it->first;
         for (auto it = sessions_.begin(); it != sessions_.end() && it->first <= lastServed_ && !next; ++it)
             if (due(*it->second, now, &wakeAt)) next = it->first;
-        if (!next && !stillQueue_.empty()) {  // nothing interactive is due: one still
-            lock.unlock();
-            renderQueuedStill(state);
-            continue;
+        // Nothing interactive is due: one still, unless a viewer is moving. Between a viewer's
+        // frame and its next camera the thread is idle for a network round trip; a still started
+        // there would delay that next frame by a whole still, halving the viewer's frame rate. So
+        // while a viewer has moved within the still delay, stills wait, but never more than
+        // kStillStarvation since the last one, so a job keeps going (about 1 frame a second).
+        if (!next && !stillQueue_.empty()) {
+            const auto heldUntil = std::min(lastInteractive_ + config_.stillDelay, lastStill_ + kStillStarvation);
+            if (now >= heldUntil) {
+                lastStill_ = now;
+                lock.unlock();
+                renderQueuedStill(state);
+                continue;
+            }
+            wakeAt = std::min(wakeAt, heldUntil);
         }
         if (!next) {
             if (wakeAt == Clock::time_point::max()) wake_.wait(lock);
@@ -503,7 +514,10 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
         std::lock_guard relock(mutex_);
         s.rendering = false;
         // A frame that failed is not retried for the same state (the error went out instead).
-        if (kind == FrameKind::Interactive) s.shownVersion = version;
+        if (kind == FrameKind::Interactive) {
+            s.shownVersion = version;
+            lastInteractive_ = Clock::now();
+        }
         else s.stillVersion = version;
         if (sent) {
             s.inFlight = true;

@@ -124,7 +124,9 @@ public:
     std::optional<protocol::Error> apply(std::uint64_t session, const protocol::ClientMessage& message);
 
     // Queues a still; `done` is called once, on the render thread, with the image or the
-    // failure. Interactive sessions come first: a still renders only when no session is due.
+    // failure. Interactive sessions come first: a still renders only when no session is due,
+    // and while a viewer is moving (an interactive frame within the still delay) at most one
+    // still a second.
     // Throws BadStillRequest (unknown data set, timestep or column, bad size, bad camera) or
     // StillQueueFull (kMaxQueuedStills waiting), and then never calls `done`.
     static constexpr std::size_t kMaxQueuedStills = 64;
@@ -163,6 +165,7 @@ private:
         std::function<void(StillResult)> done;
     };
     std::deque<QueuedStill> stillQueue_;
+    Clock::time_point lastInteractive_{}, lastStill_{};  // when the last interactive frame / still was rendered
     std::vector<std::uint64_t> releasedRenderers_;
     void log(const std::string& line) const;
 

@@ -1,5 +1,8 @@
 // glyphcast-bench: measured benchmarks. `table8` reproduces Table 8 of the culling excerpt
-// (../shared/seeds/) on the synthetic analogues of its data sets D1-D5. See --help.
+// (../shared/seeds/) on the synthetic analogues of its data sets D1-D5; `accuracy`
+// (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
+
+#include "server/tools/Bench.h"
 
 #include "renderer/data/DataError.h"
 #include "renderer/data/Synthetic.h"
@@ -27,6 +30,7 @@ namespace {
 using namespace glyphcast;
 
 constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]
+       glyphcast-bench accuracy [options]   (speed knobs against image error; accuracy --help)
 
 Table 8 of Grottel et al.'s culling paper on glyphcast's synthetic analogues of D1-D5: for each
 data set and view (S-Best, S-Worst: large ray-cast spheres; P-Best, P-Worst: sub-pixel splats;
@@ -290,6 +294,7 @@ int main(int argc, char** argv) {
     }
     try {
         if (args[0] == "table8") return table8({args.begin() + 1, args.end()});
+        if (args[0] == "accuracy") return bench::accuracy({args.begin() + 1, args.end()});
     } catch (const GlError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;

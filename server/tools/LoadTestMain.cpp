@@ -66,6 +66,8 @@ updates superseded before they were rendered, and errors. Exits 1 if any client 
   --dataset NAME     the data set to view (default: the server's first)
   --ramp             1, 2, 4, ... clients (--duration each) until the median frame rate per
                      client falls below --floor; reports the largest N that held it
+A client that gets no frame inside the window is counted apart ("got no frame"): with many
+clients the server's frames per second can be fewer than the clients per window.
   --floor FPS        for --ramp (default 10)
   --max-clients N    for --ramp (default 256)
   --json FILE        also write the results as JSON
@@ -365,7 +367,7 @@ struct Phase {
     double fpsPerClientMedian = 0, fpsTotal = 0;
     double latencyP50 = 0, latencyP95 = 0, latencyP99 = 0, overheadP50 = 0;
     double megabytesPerSecond = 0;
-    std::uint64_t frames = 0, superseded = 0, errors = 0;
+    std::uint64_t frames = 0, superseded = 0, errors = 0, starved = 0;
 };
 
 Phase runPhase(const Options& options, int clients) {
@@ -400,10 +402,9 @@ Phase runPhase(const Options& options, int clients) {
     for (const auto& c : all) {
         ClientResult r = c->result();
         if (r.seconds <= 0) r.seconds = options.duration;
-        if (r.frames == 0 && r.errors == 0) {
-            ++r.errors;
-            r.firstError = "no frame arrived";
-        }
+        // Connected and served, but no frame of its own inside the window (a server with more
+        // viewers than frames per window): starved, which is a measurement, not an error.
+        if (r.frames == 0 && r.errors == 0) ++p.starved;
         fps.push_back(static_cast<double>(r.frames) / r.seconds);
         latency.insert(latency.end(), r.latencyMs.begin(), r.latencyMs.end());
         overhead.insert(overhead.end(), r.overheadMs.begin(), r.overheadMs.end());
@@ -435,10 +436,11 @@ void printPhase(const Phase& p, bool perClient) {
         }
     }
     std::printf("total  %d client%s: %.2f fps per client (median), %.1f fps in all; latency p50 %.1f, p95 %.1f, p99 %.1f ms "
-                "(p50 %.1f ms over render + encode); %.2f MB/s; %llu frames, %llu cameras superseded, %llu errors\n",
+                "(p50 %.1f ms over render + encode); %.2f MB/s; %llu frames, %llu cameras superseded, %llu errors%s\n",
                 p.clients, p.clients == 1 ? "" : "s", p.fpsPerClientMedian, p.fpsTotal, p.latencyP50, p.latencyP95, p.latencyP99, p.overheadP50,
                 p.megabytesPerSecond, static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.superseded),
-                static_cast<unsigned long long>(p.errors));
+                static_cast<unsigned long long>(p.errors),
+                p.starved ? ("; " + std::to_string(p.starved) + " clients got no frame in the window (lengthen --duration)").c_str() : "");
     std::fflush(stdout);
 }
 
@@ -462,6 +464,7 @@ json::object phaseJson(const Phase& p) {
                         {"frames", p.frames},
                         {"superseded", p.superseded},
                         {"errors", p.errors},
+                        {"clients_without_frames", p.starved},
                         {"per_client", std::move(clients)}};
 }
 

@@ -82,15 +82,15 @@ def main():
 
         print(f"# serving benchmarks, D1 analogue ({D1}), {args.size}, {args.runs} runs of {args.duration:g} s, "
               f"{time.strftime('%Y-%m-%d %H:%M')}\n")
-        print("| clients | fps per client (median client) | fps in all | latency p50 ms | latency p95 ms | MB/s | errors |")
-        print("|---|---|---|---|---|---|---|")
+        print("| clients | fps per client (median client) | fps in all | latency p50 ms | latency p95 ms | MB/s | errors | clients without a frame |")
+        print("|---|---|---|---|---|---|---|---|")
         for n in (int(c) for c in args.clients.split(",")):
             runs = [run_loadtest(n) for _ in range(args.runs)]
             med = lambda key: statistics.median(r[key] for r in runs)
             print(f"| {n} | {med('fps_per_client_median'):.2f} | {med('fps_total'):.1f} | "
                   f"{statistics.median(r['latency_ms']['p50'] for r in runs):.0f} | "
                   f"{statistics.median(r['latency_ms']['p95'] for r in runs):.0f} | {med('megabytes_per_s'):.2f} | "
-                  f"{sum(r['errors'] for r in runs)} |", flush=True)
+                  f"{sum(r['errors'] for r in runs)} | {statistics.median(r['clients_without_frames'] for r in runs):.0f} |", flush=True)
 
         closed = [run_loadtest(1, ("--rate", "0")) for _ in range(args.runs)]
         paced = [run_loadtest(1) for _ in range(args.runs)]

@@ -1,0 +1,25 @@
+#pragma once
+
+#include "renderer/Image.h"
+
+#include <cstdint>
+
+namespace glyphcast {
+
+// How far an image is from a reference of the same size (RGB; alpha ignored).
+struct ImageError {
+    double psnr = 0;             // dB over RGB; +inf for identical images
+    double ssim = 1;             // mean SSIM of the luma over 8 x 8 windows, stride 4 (Wang et al. 2004)
+    double differingShare = 0;   // pixels with any channel different, as a share of all
+    double visibleShare = 0;     // pixels with a channel more than 3/255 off
+    int largest = 0;             // largest channel difference, 0..255
+};
+
+// Throws std::invalid_argument when the sizes differ.
+ImageError compareToReference(const Image& image, const Image& reference);
+
+// Bilinear resampling to width x height (pixel centres aligned), as a browser scales a canvas
+// image drawn at a lower resolution.
+Image resizeBilinear(const Image& image, int width, int height);
+
+} // namespace glyphcast

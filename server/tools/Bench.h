@@ -1,0 +1,11 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace glyphcast::bench {
+
+// glyphcast-bench accuracy (AccuracyBench.cpp): arguments after the subcommand; exit status.
+int accuracy(const std::vector<std::string>& args);
+
+} // namespace glyphcast::bench

@@ -32,7 +32,7 @@ glyphcast_test(data_tests
 target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_renderer)
 
 # GL: need an EGL context (llvmpipe is enough).
-glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/SphereGLTest.cpp)
+glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp)

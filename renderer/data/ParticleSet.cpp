@@ -74,6 +74,34 @@ double ParticleSet::bytesPerParticle() const {
     return positions.empty() ? 0.0 : static_cast<double>(hostBytes()) / static_cast<double>(positions.size());
 }
 
+void ParticleSet::dropNonFinite() {
+    auto bad = [&](std::size_t i) {
+        const glm::vec3& p = positions[i];
+        if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return true;
+        return !radii.empty() && !(std::isfinite(radii[i]) && radii[i] >= 0.0f);
+    };
+    std::size_t kept = 0;
+    const std::size_t n = positions.size();
+    for (std::size_t i = 0; i < n; ++i) {
+        if (bad(i)) continue;
+        if (kept != i) {
+            positions[kept] = positions[i];
+            if (!typeIds.empty()) typeIds[kept] = typeIds[i];
+            if (!radii.empty()) radii[kept] = radii[i];
+            if (!colours.empty()) colours[kept] = colours[i];
+            if (attribute) attribute->values[kept] = attribute->values[i];
+        }
+        ++kept;
+    }
+    if (kept == n) return;
+    skippedNonFinite += n - kept;
+    positions.resize(kept);
+    if (!typeIds.empty()) typeIds.resize(kept);
+    if (!radii.empty()) radii.resize(kept);
+    if (!colours.empty()) colours.resize(kept);
+    if (attribute) attribute->values.resize(kept);
+}
+
 void ParticleSet::compactTypes() {
     if (typeIds.empty()) {
         types.resize(1);

@@ -70,6 +70,10 @@ struct ParticleSet {
 
     // Drops typeIds when only one type is in use and re-indexes types to those in use.
     void compactTypes();
+    // Removes particles whose position or own radius is NaN or Inf (or whose radius is
+    // negative), counting them in skippedNonFinite. Loaders skip them as they read; this is
+    // for sets built in code, and what a Scene does to whatever it is given. Linear, in place.
+    void dropNonFinite();
 
     // Aborts with a message when an invariant is broken: that is a loader bug, not bad input.
     void checkInvariants() const;

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <stdexcept>
 
 namespace glyphcast {
 
@@ -48,6 +49,9 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
 }
 
 FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+    // Nothing degenerate reaches the GPU: it would come back as a NaN image.
+    if (auto invalid = validateCamera(camera)) throw std::invalid_argument(*invalid);
+    if (width < 1 || height < 1) throw std::invalid_argument("frame size must be at least 1 x 1");
     last_ = &h;
     // The view's own state, under the names it had when a renderer served one view.
     GlyphList& occluders_ = h.occluders_;

@@ -98,7 +98,8 @@ public:
 
     FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings);
     // The same for one of several views sharing this renderer's buffers: `history` is that
-    // view's, read and updated. The image is the same either way.
+    // view's, read and updated. The image is the same either way. Both throw
+    // std::invalid_argument for a camera validateCamera refuses, or an empty size.
     FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings, ViewHistory& history);
 
     // The oracle: a frame of exactly the glyphs that owned a pixel in the last frame (its

@@ -10,7 +10,9 @@ namespace {
 
 // Glyph lists, the id buffer and the owner bitset hold particle indices as 32 bits, and id 0
 // means "no glyph".
+// Non-finite particles out (a NaN would give the grid a nonsense cell), then the size limit.
 ParticleSet checkedSize(ParticleSet set) {
+    set.dropNonFinite();
     if (set.positions.size() > 0xfffffffeull)
         throw GlError("a scene holds at most 4294967294 particles, this one has " + std::to_string(set.positions.size()));
     return set;

@@ -31,7 +31,9 @@ Each speed knob, varied alone from the defaults (culling both, HZB cell test, 1 
 threshold, 15^3 grid, caching on, lossless, full resolution), against the full-quality
 reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame time (render
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
-differ, share off by more than 3/255, largest difference). Prints a Markdown table.
+differ, share off by more than 3/255, largest difference). The splat threshold is measured
+again from eight times as far (glyphs of a pixel or two), against the reference there.
+Prints a Markdown table.
 
   --data SPEC      data set (default synthetic:crack?n=300000)
   --size WxH       image size (default 1024x768)
@@ -229,6 +231,20 @@ int accuracy(const std::vector<std::string>& args) {
         FrameSettings s = defaults;
         s.splatThresholdPx = px;
         add("splat threshold", fmt("%g px", px), timeRender(renderer, scene, camera, width, height, s, frames));
+    }
+    {
+        // The same from eight times as far, where glyphs are a pixel or two: splats matter there.
+        const Camera far = dolly(camera, 8.0);
+        const Rendered farReference = timeRender(renderer, scene, far, width, height, referenceSettings, frames);
+        for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
+            FrameSettings s = defaults;
+            s.splatThresholdPx = px;
+            const Rendered r = timeRender(renderer, scene, far, width, height, s, frames);
+            Row row{"splat threshold, far", fmt("%g px", px), r.ms, 0, 0, compareToReference(r.image, farReference.image)};
+            std::fprintf(stderr, "  %-18s %-14s %8.1f ms  PSNR %s (against the far reference, %.1f ms)\n", row.knob.c_str(), row.setting.c_str(),
+                         row.renderMs, psnrText(row.error.psnr).c_str(), farReference.ms);
+            rows.push_back(std::move(row));
+        }
     }
     for (int g : {8, 30}) {
         Scene gridScene(ParticleSet(set), {g, g, g});

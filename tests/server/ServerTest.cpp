@@ -720,6 +720,50 @@ TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
     EXPECT_TRUE(second.frame(id, 1));
 }
 
+TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
+    const std::filesystem::path dir = test::outputDir() / ("limited-jobs-" + std::to_string(::getpid()));
+    std::filesystem::remove_all(dir);
+    JobConfig jc;
+    jc.directory = dir;
+    std::optional<JobManager> holder;
+    holder.emplace(*service, jc);
+    auto runJob = [&](std::size_t frames, int size) {
+        JobManager& manager = *holder;
+        JobRequest job;
+        job.still.width = size;
+        job.still.height = size;
+        CameraSample s;
+        s.camera = front();
+        job.frames.assign(frames, s);
+        auto submitted = manager.submit(job);
+        EXPECT_TRUE(std::holds_alternative<std::string>(submitted));
+        const std::string id = std::get<std::string>(submitted);
+        for (int i = 0; i < 1200 && !(manager.status(id)->state == JobState::Done || manager.status(id)->state == JobState::Failed); ++i)
+            std::this_thread::sleep_for(25ms);
+        return id;
+    };
+    // Measure one job's bytes, then allow about two and a half such jobs.
+    const std::string first = runJob(2, 64);
+    const std::uint64_t perJob = holder->status(first)->bytes;
+    ASSERT_GT(perJob, 0u);
+    holder.reset();  // the same folder again, now with a limit
+    JobConfig limited = jc;
+    limited.maxBytes = perJob * 5 / 2;
+    holder.emplace(*service, limited);
+    JobManager& manager = *holder;
+    const std::string second = runJob(2, 64);
+    ASSERT_EQ(manager.status(second)->state, JobState::Done);
+    const std::string third = runJob(2, 64);  // over the limit: the oldest finished job goes
+    ASSERT_EQ(manager.status(third)->state, JobState::Done);
+    EXPECT_FALSE(manager.status(first)) << "the oldest job should have been deleted";
+    EXPECT_FALSE(std::filesystem::exists(dir / first));
+    EXPECT_TRUE(manager.status(second));
+    // A job larger than the whole folder fails, naming the limit.
+    const std::string huge = runJob(2, 512);
+    ASSERT_EQ(manager.status(huge)->state, JobState::Failed);
+    EXPECT_NE(manager.status(huge)->error.find("the job folder is full"), std::string::npos) << manager.status(huge)->error;
+}
+
 // Its own server of one seat: a second viewer is turned away; stopping the server closes
 // every WebSocket with "going away" (as SIGINT/SIGTERM do in glyphcast-server).
 TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {

@@ -1,0 +1,253 @@
+// Numerically hard cases (issue 6, section 3) on llvmpipe against the double-precision CPU
+// reference: huge coordinates, radii over eight orders of magnitude, near/far ratios of 1e7,
+// grazing rays, degenerate cameras, NaN particles.
+
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/FrameRenderer.h"
+#include "renderer/reference/CpuRaycaster.h"
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <memory>
+#include <random>
+
+namespace glyphcast {
+namespace {
+
+const glm::vec3 kBackground(0.08f, 0.09f, 0.11f);
+
+class HardCasesGL : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() {
+        context = std::make_unique<EglContext>();
+        renderer = std::make_unique<FrameRenderer>();
+    }
+    static void TearDownTestSuite() {
+        renderer.reset();
+        context.reset();
+    }
+
+    static Image render(const ParticleSet& set, const Camera& camera, int w, int h, CullingMode culling = CullingMode::None, double nearPlane = 0) {
+        Scene scene{ParticleSet(set)};
+        FrameSettings s;
+        s.culling = culling;
+        s.nearPlane = nearPlane;
+        s.background = kBackground;
+        renderer->render(scene, camera, w, h, s);
+        if (culling != CullingMode::None) renderer->render(scene, camera, w, h, s);  // with last frame's owners
+        return renderer->read(true);
+    }
+
+    static Image reference(const ParticleSet& set, const Camera& camera, int w, int h, double nearPlane = 0) {
+        ReferenceSettings s;
+        s.background = glm::dvec3(kBackground);
+        s.nearPlane = nearPlane > 0 ? nearPlane : fitClipRange(camera, set.sphereBounds()).nearPlane;
+        return renderReference(set, camera, w, h, s).image;
+    }
+
+    static inline std::unique_ptr<EglContext> context;
+    static inline std::unique_ptr<FrameRenderer> renderer;
+};
+
+Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
+    Camera c;
+    c.eye = eye;
+    c.target = target;
+    c.fovYDegrees = fov;
+    return c;
+}
+
+bool allFinite(const Image& img) {
+    for (float d : img.viewDepth)
+        if (std::isnan(d)) return false;
+    return true;
+}
+
+// A cluster of 300 spheres of radius 0.7 in a 10-unit box, seen from 30 units away.
+ParticleSet cluster() {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-5.0f, 5.0f);
+    ParticleSet s;
+    for (int i = 0; i < 300; ++i) s.positions.emplace_back(u(rng), u(rng), u(rng));
+    s.types = {{"a", 0.7f, {180, 170, 90, 255}}};
+    return s;
+}
+
+// The renderer subtracts the eye (split into two floats) before anything is float, but the
+// positions themselves are float32: at an offset D they are rounded to D * 2^-24. The image
+// holds while that rounding stays well below a pixel; this test finds where it stops.
+TEST_F(HardCasesGL, OffsetsFromTheOriginHoldUntilFloatRoundingReachesAPixel) {
+    const ParticleSet base = cluster();
+    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const int w = 200, h = 200;
+    const Image atOrigin = render(base, cam, w, h);
+    std::printf("offset      pixels off by > 4/255   float rounding of a position\n");
+    double lastHeld = 0;
+    for (double offset : {1e3, 1e4, 1e5, 1e6, 1e7}) {
+        ParticleSet moved = base;
+        for (glm::vec3& p : moved.positions) p = glm::vec3(glm::dvec3(p) + glm::dvec3(offset));
+        Camera c = cam;
+        c.eye += glm::dvec3(offset);
+        c.target += glm::dvec3(offset);
+        const Image img = render(moved, c, w, h);
+        ASSERT_TRUE(allFinite(img)) << "NaN depth at offset " << offset;
+        const test::ImageDiff d = test::compareImages(img, atOrigin, 4, w * h, "");
+        const double share = static_cast<double>(d.differing) / (w * h);
+        std::printf("%8.0e    %6.2f%%                 %.2g units (radius 0.7)\n", offset, 100.0 * share, offset * std::ldexp(1.0, -24));
+        if (share <= 0.005) lastHeld = offset;
+        // At any offset the picture is still the cluster: covered where it was.
+        const std::uint64_t covered = test::coveredPixels(img, reference(ParticleSet{}, c, w, h));
+        EXPECT_GT(covered, static_cast<std::uint64_t>(w * h / 20)) << "offset " << offset;
+    }
+    std::printf("the image holds (<= 0.5%% of pixels off) up to an offset of %.0e\n", lastHeld);
+    EXPECT_GE(lastHeld, 1e4);  // float32 positions: 1e4 rounds by 6e-4 units, far below a pixel here
+}
+
+TEST_F(HardCasesGL, RadiiOverEightOrdersOfMagnitudeMatchTheReference) {
+    // Log-uniform radii from 1e-4 to 1e0 of the scene size (100 units): splats to large spheres.
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(-50.0f, 50.0f), e(-4.0f, 0.0f);
+    ParticleSet s;
+    for (int i = 0; i < 300; ++i) {
+        s.positions.emplace_back(u(rng), u(rng), u(rng));
+        s.radii.push_back(std::pow(10.0f, e(rng)) * 100.0f * (i % 50 == 0 ? 0.3f : 0.05f));
+        s.colours.emplace_back(static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), 255);
+    }
+    const int w = 256, h = 256;
+    const Camera cam = namedView(ViewName::Iso, s.sphereBounds(), 1.0);
+    for (CullingMode m : {CullingMode::None, CullingMode::Both}) {
+        const Image img = render(s, cam, w, h, m);
+        const test::ImageDiff d = test::compareImages(img, reference(s, cam, w, h), 3, w * h / 200, std::string("radii-") + std::string(cullingModeName(m)));
+        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << cullingModeName(m) << ": largest " << d.largest;
+    }
+    // And a sphere 1e4 times the scene's size around the camera: the inside of it, everywhere.
+    ParticleSet huge = s;
+    huge.positions.emplace_back(0.0f, 0.0f, 0.0f);
+    huge.radii.push_back(1e6f);
+    huge.colours.emplace_back(40, 200, 90, 255);
+    const Image inside = render(huge, cam, w, h, CullingMode::Both, 0.01);
+    ASSERT_TRUE(allFinite(inside));
+    for (std::size_t i = 0; i < inside.viewDepth.size(); ++i) ASSERT_TRUE(std::isfinite(inside.viewDepth[i])) << "pixel " << i << " sees nothing";
+}
+
+TEST_F(HardCasesGL, DepthOrderHoldsAtANearFarRatioOf1e7) {
+    // A small sphere 1 unit from the eye sets the near plane; 1e7 units away a red sphere hides
+    // a blue one of the same size only 10 units (one part in a million) behind it. With the
+    // reversed float depth the blue one must not show through anywhere.
+    ParticleSet s;
+    s.positions = {{0.0f, -0.2f, -1.0f}, {0.0f, 0.0f, -1e7f}, {0.0f, 0.0f, -10000010.0f}};
+    s.radii = {0.01f, 4e5f, 4e5f};
+    s.colours = {{200, 200, 200, 255}, {220, 60, 40, 255}, {40, 80, 220, 255}};
+    const Camera cam = lookAt({0, 0, 0}, {0, 0, -1});
+    const int w = 128, h = 128;
+    const ClipRange clip = fitClipRange(cam, s.sphereBounds());
+    EXPECT_LT(clip.nearPlane / clip.farPlane, 1e-6);
+    const Image img = render(s, cam, w, h);
+    std::uint64_t red = 0, blue = 0;
+    for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
+        const bool covered = img.rgba[i] > 30 || img.rgba[i + 2] > 30;
+        if (!covered) continue;
+        (img.rgba[i] > img.rgba[i + 2] ? red : blue) += 1;
+    }
+    EXPECT_GT(red, 200u);  // about 10 px of radius
+    EXPECT_EQ(blue, 0u) << "the farther sphere showed through";
+    const test::ImageDiff d = test::compareImages(img, reference(s, cam, w, h), 3, 20, "near-far-1e7");
+    EXPECT_LE(d.differing, 20u);
+}
+
+TEST_F(HardCasesGL, GrazingRaysLeaveNoHolesOrSpeckles) {
+    // A row of touching spheres seen almost edge-on, and a large sphere whose silhouette crosses
+    // many pixels at a grazing angle: every pixel the reference covers is covered, and colour
+    // differences stay on silhouettes (no isolated wrong pixels inside a sphere).
+    ParticleSet s;
+    for (int i = 0; i < 40; ++i) s.positions.emplace_back(static_cast<float>(i) * 2.0f, 0.0f, 0.0f);
+    s.positions.emplace_back(40.0f, 30.0f, -20.0f);
+    s.radii.assign(40, 1.0f);
+    s.radii.push_back(25.0f);
+    s.colours.assign(41, {190, 150, 100, 255});
+    const Camera cam = lookAt({-30, 6, 4}, {80, 0, 0}, 40.0);
+    const int w = 320, h = 240;
+    const Image img = render(s, cam, w, h, CullingMode::Both);
+    const Image ref = reference(s, cam, w, h);
+    std::uint64_t holes = 0, speckles = 0;
+    for (int y = 1; y + 1 < h; ++y)
+        for (int x = 1; x + 1 < w; ++x) {
+            const bool refCovered = std::isfinite(ref.depth(x, y)), covered = std::isfinite(img.depth(x, y));
+            // A hole: the reference covers the pixel and all 8 neighbours, the GL image does not.
+            bool interior = refCovered;
+            for (int dy = -1; dy <= 1 && interior; ++dy)
+                for (int dx = -1; dx <= 1 && interior; ++dx) interior = std::isfinite(ref.depth(x + dx, y + dy));
+            if (interior && !covered) ++holes;
+            // A speckle: a pixel off by more than 8/255 whose 8 neighbours all match.
+            auto off = [&](int px, int py) {
+                const std::uint8_t* a = img.pixel(px, py);
+                const std::uint8_t* b = ref.pixel(px, py);
+                return std::max({std::abs(a[0] - b[0]), std::abs(a[1] - b[1]), std::abs(a[2] - b[2])}) > 8;
+            };
+            if (off(x, y)) {
+                bool isolated = true;
+                for (int dy = -1; dy <= 1 && isolated; ++dy)
+                    for (int dx = -1; dx <= 1 && isolated; ++dx)
+                        if ((dx || dy) && off(x + dx, y + dy)) isolated = false;
+                speckles += isolated && interior;
+            }
+        }
+    EXPECT_EQ(holes, 0u);
+    EXPECT_EQ(speckles, 0u);
+}
+
+TEST_F(HardCasesGL, DegenerateCamerasAreRefusedNotRenderedAsNaN) {
+    const ParticleSet s = cluster();
+    Scene scene{ParticleSet(s)};
+    auto bad = [](glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov) {
+        Camera c;
+        c.eye = eye;
+        c.target = target;
+        c.up = up;
+        c.fovYDegrees = fov;
+        return c;
+    };
+    const Camera cameras[] = {
+        bad({0, 0, 30}, {0, 0, 0}, {0, 0, 1}, 30),   // up parallel to the view
+        bad({0, 0, 30}, {0, 0, 0}, {0, 0, 0}, 30),   // zero up
+        bad({0, 0, 30}, {0, 0, 30}, {0, 1, 0}, 30),  // eye == target
+        bad({0, 0, 30}, {0, 0, 0}, {0, 1, 0}, 0),    // fov 0
+        bad({0, 0, 30}, {0, 0, 0}, {0, 1, 0}, 180),  // fov 180
+        bad({0, 0, std::numeric_limits<double>::quiet_NaN()}, {0, 0, 0}, {0, 1, 0}, 30),
+    };
+    for (const Camera& c : cameras) {
+        ASSERT_TRUE(validateCamera(c)) << "accepted " << c.eye.z << " " << c.fovYDegrees;
+        EXPECT_THROW(renderer->render(scene, c, 64, 64, FrameSettings{}), std::invalid_argument) << *validateCamera(c);
+    }
+    // The renderer still works afterwards.
+    const Image img = render(s, lookAt({3, 4, 30}, {0, 0, 0}), 64, 64);
+    EXPECT_TRUE(allFinite(img));
+}
+
+TEST_F(HardCasesGL, NonFiniteParticlesAreSkippedAndCounted) {
+    // Loaders drop them (tests/renderer/*Test.cpp); a set built in code is cleaned by the scene.
+    ParticleSet s = cluster();
+    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const Image clean = render(s, cam, 128, 128);
+    const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
+    s.positions.insert(s.positions.begin() + 10, {nan, 0.0f, 0.0f});
+    s.positions.push_back({0.0f, inf, 0.0f});
+    s.positions.push_back({1.0f, 2.0f, -inf});
+    Scene scene{ParticleSet(s)};
+    EXPECT_EQ(scene.particles().size(), 300u);
+    EXPECT_EQ(scene.particles().skippedNonFinite, 3u);
+    FrameSettings settings;
+    settings.culling = CullingMode::None;
+    settings.background = kBackground;
+    renderer->render(scene, cam, 128, 128, settings);
+    const Image img = renderer->read(true);
+    EXPECT_TRUE(allFinite(img));
+    EXPECT_TRUE(img.rgba == clean.rgba);
+}
+
+} // namespace
+} // namespace glyphcast

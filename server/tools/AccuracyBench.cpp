@@ -112,10 +112,12 @@ void writePlot(const std::string& path, const std::vector<Row>& rows, const std:
     const double minDb = 20, maxDb = 62;  // "exact" is drawn at 60 dB
     auto x = [&](double ms) { return left + (W - left - right) * ms / maxMs; };
     auto y = [&](double db) { return top + (H - top - bottom) * (1.0 - (std::clamp(db, minDb, maxDb) - minDb) / (maxDb - minDb)); };
-    static const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22", "#17becf"};
+    static const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
+                                    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#000000", "#aec7e8"};
+    constexpr int kColours = sizeof colours / sizeof colours[0];
     std::map<std::string, int> knobColour;
     for (const Row& r : rows)
-        if (!knobColour.count(r.knob)) knobColour[r.knob] = static_cast<int>(knobColour.size()) % 10;
+        if (!knobColour.count(r.knob)) knobColour[r.knob] = static_cast<int>(knobColour.size()) % kColours;
     std::ofstream out(path);
     out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
     out << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";

@@ -37,8 +37,9 @@ target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp)
 target_link_libraries(cli_tests PRIVATE glyphcast_data)
-target_compile_definitions(cli_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>")
-add_dependencies(cli_tests glyphcast-render)
+target_compile_definitions(cli_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
+                                             GLYPHCAST_BENCH_EXE="$<TARGET_FILE:glyphcast-bench>")
+add_dependencies(cli_tests glyphcast-render glyphcast-bench)
 
 # Every shader file through glslang, as MegaMol's CI does, when glslangValidator is installed.
 find_program(GLSLANG_VALIDATOR glslangValidator)

@@ -7,5 +7,7 @@ namespace glyphcast::bench {
 
 // glyphcast-bench accuracy (AccuracyBench.cpp): arguments after the subcommand; exit status.
 int accuracy(const std::vector<std::string>& args);
+// glyphcast-bench memory (MemoryBench.cpp): bytes per particle for every loader and option.
+int memory(const std::vector<std::string>& args);
 
 } // namespace glyphcast::bench

@@ -31,6 +31,7 @@ using namespace glyphcast;
 
 constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]
        glyphcast-bench accuracy [options]   (speed knobs against image error; accuracy --help)
+       glyphcast-bench memory [options]     (bytes per particle for every loader and option)
 
 Table 8 of Grottel et al.'s culling paper on glyphcast's synthetic analogues of D1-D5: for each
 data set and view (S-Best, S-Worst: large ray-cast spheres; P-Best, P-Worst: sub-pixel splats;
@@ -295,6 +296,7 @@ int main(int argc, char** argv) {
     try {
         if (args[0] == "table8") return table8({args.begin() + 1, args.end()});
         if (args[0] == "accuracy") return bench::accuracy({args.begin() + 1, args.end()});
+        if (args[0] == "memory") return bench::memory({args.begin() + 1, args.end()});
     } catch (const GlError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;

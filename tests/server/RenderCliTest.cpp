@@ -19,8 +19,8 @@ struct CliRun {
     std::string output;
 };
 
-CliRun runRender(const std::string& args) {
-    const std::string cmd = std::string(GLYPHCAST_RENDER_EXE) + " " + args + " 2>&1";
+CliRun runTool(const std::string& exe, const std::string& args) {
+    const std::string cmd = exe + " " + args + " 2>&1";
     CliRun r{-1, {}};
     if (std::FILE* p = popen(cmd.c_str(), "r")) {
         char buf[4096];
@@ -30,6 +30,8 @@ CliRun runRender(const std::string& args) {
     }
     return r;
 }
+
+CliRun runRender(const std::string& args) { return runTool(GLYPHCAST_RENDER_EXE, args); }
 
 // The fraction of pixels that are not the default background (0.08, 0.09, 0.11).
 double coverage(const Image& img) {
@@ -139,6 +141,17 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
         EXPECT_NE(r.output.find(c.error), std::string::npos) << c.args << "\n" << r.output;
     }
+}
+
+// glyphcast-bench memory keeps telling the truth about what a loaded set holds.
+TEST(BenchCli, MemoryTableReportsBytesPerParticleOfEveryLoader) {
+    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "memory --particles 3000");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("| synthetic crack (1 type) | 3000 | 12.00 |"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| LAMMPS with a radius column | 3000 | 17.00 |"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("|   the same, radius=0.5 (per-particle radii dropped) | 3000 | 13.00 |"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| MMPLD FLOAT_XYZR + RGBA8 | 3000 | 20.00 |"), std::string::npos) << r.output;
+    for (const char* loader : {"XYZ", "GRO", "PDB"}) EXPECT_NE(r.output.find(std::string("| ") + loader), std::string::npos) << loader;
 }
 
 } // namespace

@@ -1,0 +1,192 @@
+// glyphcast-bench memory: host and GPU bytes per particle for every loader and load option.
+
+#include "server/tools/Bench.h"
+
+#include "renderer/data/Mmpld.h"
+#include "renderer/data/ParticleSource.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/FrameRenderer.h"
+#include "renderer/gl/Scene.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <unistd.h>
+
+namespace glyphcast::bench {
+namespace {
+
+constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--egl-device N]
+
+Writes a small file of every format glyphcast reads (N particles each, default 100000, in a
+temporary folder), loads each with the load options that change what is kept, and prints the
+bytes per particle on the host (ParticleSet) and on the GPU (particle buffers and block boxes),
+and what each option keeps. Also the synthetic generators.
+)";
+
+struct Case {
+    std::string what;  // the file and option, in words
+    std::string spec;  // what glyphcast-render --data takes
+    LoadOptions options;
+};
+
+std::string lammps(std::size_t n, bool radius) {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<float> u(0.0f, 100.0f);
+    std::string s = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" + std::to_string(n) + "\nITEM: BOX BOUNDS pp pp pp\n0 100\n0 100\n0 100\n";
+    s += radius ? "ITEM: ATOMS id type x y z radius c_pe\n" : "ITEM: ATOMS id type x y z c_pe\n";
+    char line[160];
+    for (std::size_t i = 0; i < n; ++i) {
+        if (radius)
+            std::snprintf(line, sizeof line, "%zu %zu %.4f %.4f %.4f %.3f %.3f\n", i + 1, i % 2 + 1, u(rng), u(rng), u(rng), 0.3 + 0.1 * (i % 3), -3.0 + 0.001 * static_cast<double>(i % 997));
+        else
+            std::snprintf(line, sizeof line, "%zu %zu %.4f %.4f %.4f %.3f\n", i + 1, i % 2 + 1, u(rng), u(rng), u(rng), -3.0 + 0.001 * static_cast<double>(i % 997));
+        s += line;
+    }
+    return s;
+}
+
+std::string xyz(std::size_t n) {
+    std::mt19937 rng(2);
+    std::uniform_real_distribution<float> u(0.0f, 50.0f);
+    static const char* species[] = {"C", "O", "H"};
+    std::string s = std::to_string(n) + "\nframe 0\n";
+    char line[96];
+    for (std::size_t i = 0; i < n; ++i) {
+        std::snprintf(line, sizeof line, "%s %.4f %.4f %.4f\n", species[i % 3], u(rng), u(rng), u(rng));
+        s += line;
+    }
+    return s;
+}
+
+std::string gro(std::size_t n) {
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> u(0.0f, 9.0f);
+    std::string s = "generated\n" + std::to_string(n) + "\n";
+    char line[96];
+    for (std::size_t i = 0; i < n; ++i) {
+        std::snprintf(line, sizeof line, "%5zuSOL  %5s%5zu%8.3f%8.3f%8.3f\n", (i / 3 + 1) % 100000, i % 3 ? "HW" : "OW", (i + 1) % 100000, u(rng), u(rng), u(rng));
+        s += line;
+    }
+    return s + "   9.00000   9.00000   9.00000\n";
+}
+
+std::string pdb(std::size_t n) {
+    std::mt19937 rng(4);
+    std::uniform_real_distribution<float> u(0.0f, 99.0f);
+    static const char* elements[] = {"C", "N", "O", "S"};
+    std::string s;
+    char line[96];
+    for (std::size_t i = 0; i < n; ++i) {
+        std::snprintf(line, sizeof line, "ATOM  %5zu  %-3s ALA A%4zu    %8.3f%8.3f%8.3f  1.00  0.00          %2s\n", (i + 1) % 100000, elements[i % 4],
+                      (i / 10 + 1) % 10000, u(rng), u(rng), u(rng), elements[i % 4]);
+        s += line;
+    }
+    return s + "END\n";
+}
+
+void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour) {
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<float> u(0.0f, 100.0f);
+    mmpld::List list;
+    list.vertexType = withRadiusAndColour ? mmpld::VertexType::FloatXyzr : mmpld::VertexType::FloatXyz;
+    list.colourType = withRadiusAndColour ? mmpld::ColourType::Rgba8 : mmpld::ColourType::None;
+    list.globalRadius = 0.5f;
+    list.count = n;
+    list.bounds[3] = list.bounds[4] = list.bounds[5] = 100.0f;
+    list.data.resize(n * list.stride());
+    for (std::size_t i = 0; i < n; ++i) {
+        float v[4] = {u(rng), u(rng), u(rng), 0.4f + 0.1f * static_cast<float>(i % 3)};
+        std::uint8_t* p = list.data.data() + i * list.stride();
+        std::memcpy(p, v, withRadiusAndColour ? 16 : 12);
+        if (withRadiusAndColour) {
+            const std::uint8_t c[4] = {static_cast<std::uint8_t>(i), 100, 200, 255};
+            std::memcpy(p + 16, c, 4);
+        }
+    }
+    mmpld::Frame frame;
+    frame.lists.push_back(std::move(list));
+    mmpld::write(path, {frame});
+}
+
+} // namespace
+
+int memory(const std::vector<std::string>& args) {
+    std::size_t n = 100000;
+    int device = -1;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        if (args[i] == "--help" || args[i] == "-h") {
+            std::fputs(kUsage, stdout);
+            return 0;
+        } else if (args[i] == "--particles" && i + 1 < args.size()) n = std::strtoull(args[++i].c_str(), nullptr, 10);
+        else if (args[i] == "--egl-device" && i + 1 < args.size()) device = std::atoi(args[++i].c_str());
+        else {
+            std::fprintf(stderr, "glyphcast-bench memory: unknown option %s\n%s", args[i].c_str(), kUsage);
+            return 2;
+        }
+    }
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("glyphcast-memory-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    auto put = [&](const std::string& name, const std::string& text) {
+        std::ofstream(dir / name, std::ios::binary) << text;
+        return (dir / name).string();
+    };
+    const std::string lmp = put("atoms.lammpstrj", lammps(n, false)), lmpR = put("radii.lammpstrj", lammps(n, true));
+    const std::string xyzFile = put("mol.xyz", xyz(n)), groFile = put("water.gro", gro(n)), pdbFile = put("protein.pdb", pdb(n));
+    const std::string mm = (dir / "plain.mmpld").string(), mmRC = (dir / "rich.mmpld").string();
+    writeMmpld(mm, n, false);
+    writeMmpld(mmRC, n, true);
+    const std::string count = std::to_string(n);
+
+    auto with = [](auto f) {
+        LoadOptions o;
+        f(o);
+        return o;
+    };
+    const std::vector<Case> cases = {
+        {"synthetic crack (1 type)", "synthetic:crack?n=" + count, {}},
+        {"synthetic ablation (2 types)", "synthetic:ablation?n=" + count, {}},
+        {"synthetic random (4 types)", "synthetic:random?n=" + count, {}},
+        {"LAMMPS id type x y z c_pe (2 types)", lmp, {}},
+        {"  the same, colour by c_pe", lmp, with([](LoadOptions& o) { o.colourBy = "c_pe"; })},
+        {"LAMMPS with a radius column", lmpR, {}},
+        {"  the same, radius=0.5 (per-particle radii dropped)", lmpR, with([](LoadOptions& o) { o.radius = 0.5f; })},
+        {"  the same, per-particle radii not kept", lmpR, with([](LoadOptions& o) { o.perParticleRadius = false; })},
+        {"XYZ, 3 species", xyzFile, {}},
+        {"GRO, water (2 atom names)", groFile, {}},
+        {"PDB, 4 elements", pdbFile, {}},
+        {"MMPLD FLOAT_XYZ, one list", mm, {}},
+        {"MMPLD FLOAT_XYZR + RGBA8", mmRC, {}},
+        {"  the same, per-particle colours not kept", mmRC, with([](LoadOptions& o) { o.perParticleColour = false; })},
+    };
+    EglContext context(EglOptions{device, false});
+    std::printf("glyphcast-bench memory: %zu particles per file, %s\n\n", n, context.renderer().c_str());
+    std::printf("| data, load option | particles | host B/particle | GPU B/particle (with block boxes) | kept per particle |\n|---|---|---|---|---|\n");
+    for (const Case& c : cases) {
+        auto opened = openSource(c.spec);
+        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
+        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
+        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
+        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+        const std::size_t particles = set.size();
+        const double host = set.bytesPerParticle();
+        std::string kept = "position";
+        if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
+        if (!set.radii.empty()) kept += ", radius";
+        if (!set.colours.empty()) kept += ", colour";
+        if (set.attribute) kept += ", " + set.attribute->name;
+        Scene scene(std::move(set));
+        std::printf("| %s | %zu | %.2f | %.2f | %s |\n", c.what.c_str(), particles, host, static_cast<double>(scene.gpuBytes()) / static_cast<double>(particles),
+                    kept.c_str());
+    }
+    std::filesystem::remove_all(dir);
+    return 0;
+}
+
+} // namespace glyphcast::bench

@@ -98,7 +98,7 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     const glm::ivec3 res = grid.resolution_;
     const std::size_t cellCount = static_cast<std::size_t>(res.x) * static_cast<std::size_t>(res.y) * static_cast<std::size_t>(res.z);
     grid.cells_.resize(cellCount);
-    grid.domain_ = set.centreBounds();
+    grid.domain_ = set.localCentreBounds();  // the grid lives in the set's own frame
     const std::size_t n = set.size();
     if (n == 0) return grid;
 

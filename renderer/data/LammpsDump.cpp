@@ -102,6 +102,12 @@ public:
         const bool keepRadius = (m.radius >= 0 || m.diameter >= 0) && options.perParticleRadius && !options.radius;
 
         ParticleSet set;
+        // A box centred far from (0, 0, 0) (beyond 1e3) gets its rounded centre as the set's
+        // origin: positions are parsed in double and stored relative to it, so float32 keeps
+        // its precision (docs/ACCURACY.md, hard cases).
+        const glm::dvec3 boxCentre = (b.box.lo + b.box.hi) * 0.5;
+        if (std::max({std::abs(boxCentre.x), std::abs(boxCentre.y), std::abs(boxCentre.z)}) > 1e3)
+            set.origin = glm::dvec3(std::round(boxCentre.x), std::round(boxCentre.y), std::round(boxCentre.z));
         set.positions.reserve(b.atoms);
         if (m.type >= 0 || m.element >= 0) set.typeIds.reserve(b.atoms);
         if (keepRadius) set.radii.reserve(b.atoms);
@@ -122,7 +128,7 @@ public:
             const std::string_view line = cur.expect("an atom line");
             if (text::split(line, tok) != needed)
                 cur.fail("expected " + std::to_string(needed) + " columns, found " + std::to_string(tok.size()));
-            float v[3];
+            double v[3];
             for (int k = 0; k < 3; ++k) {
                 const int col = k == 0 ? m.x : k == 1 ? m.y : m.z;
                 if (!text::parseReal(tok[static_cast<std::size_t>(col)], v[k]))
@@ -138,7 +144,7 @@ public:
                 if (!text::parseReal(tok[static_cast<std::size_t>(col)], radius)) cur.fail("cannot parse the radius");
                 if (m.radius < 0) radius *= 0.5f;
             }
-            const glm::vec3 pf(p);
+            const glm::vec3 pf(p - set.origin);
             if (!std::isfinite(pf.x) || !std::isfinite(pf.y) || !std::isfinite(pf.z) || !std::isfinite(radius) || radius < 0) {
                 ++set.skippedNonFinite;
                 continue;

@@ -41,6 +41,16 @@ float ParticleSet::maxRadius() const {
 }
 
 Box3 ParticleSet::centreBounds() const {
+    const Box3 b = localCentreBounds();
+    return b.empty() ? b : Box3{b.lo + origin, b.hi + origin};
+}
+
+Box3 ParticleSet::sphereBounds() const {
+    const Box3 b = localSphereBounds();
+    return b.empty() ? b : Box3{b.lo + origin, b.hi + origin};
+}
+
+Box3 ParticleSet::localCentreBounds() const {
     // Float accumulation per axis is exact for min/max; widen once at the end.
     if (positions.empty()) return {};
     glm::vec3 lo = positions[0], hi = positions[0];
@@ -51,9 +61,9 @@ Box3 ParticleSet::centreBounds() const {
     return Box3{glm::dvec3(lo), glm::dvec3(hi)};
 }
 
-Box3 ParticleSet::sphereBounds() const {
+Box3 ParticleSet::localSphereBounds() const {
     if (positions.empty()) return {};
-    if (radii.empty()) return centreBounds().inflated(maxRadius());
+    if (radii.empty()) return localCentreBounds().inflated(maxRadius());
     Box3 box;
     for (std::size_t i = 0; i < positions.size(); ++i) {
         const glm::dvec3 p(positions[i]);

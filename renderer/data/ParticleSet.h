@@ -45,6 +45,10 @@ struct ParticleAttribute {
 // colours and attribute->values are each empty or exactly positions.size() long; every type id
 // indexes `types`.
 struct ParticleSet {
+    // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
+    // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the
+    // renderer works relative to it (FrameRenderer moves the camera into the set's frame).
+    glm::dvec3 origin{0.0};
     ParticleArray<glm::vec3> positions;
     ParticleArray<std::uint8_t> typeIds;
     std::vector<ParticleType> types{ParticleType{}};
@@ -60,9 +64,12 @@ struct ParticleSet {
     float radiusOf(std::size_t i) const { return radii.empty() ? types[typeOf(i)].radius : radii[i]; }
     float maxRadius() const;
 
-    // Bounds of the particle centres, and of the spheres (centres inflated by their radii).
+    // Bounds of the particle centres, and of the spheres (centres inflated by their radii), in
+    // world coordinates; the local ones are relative to `origin` (what the renderer uses).
     Box3 centreBounds() const;
     Box3 sphereBounds() const;
+    Box3 localCentreBounds() const;
+    Box3 localSphereBounds() const;
 
     // Bytes held on the host for the particles (not counting the per-type table).
     std::size_t hostBytes() const;

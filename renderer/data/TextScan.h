@@ -50,7 +50,8 @@ inline bool parseNumber(std::string_view token, T& value) {
 // Like parseNumber, but NaN and Inf spelled out ("nan", "inf", "-inf") and numbers beyond
 // float range ("1e999" becomes Inf, "1e-999" zero) also parse, so the loader can count and
 // skip such particles instead of failing the whole file.
-inline bool parseReal(std::string_view token, float& value) {
+template <class Real>
+inline bool parseReal(std::string_view token, Real& value) {
     if (!token.empty() && token.front() == '+') token.remove_prefix(1);
     if (token.empty()) return false;
     const char* end = token.data() + token.size();
@@ -63,7 +64,7 @@ inline bool parseReal(std::string_view token, float& value) {
     char buffer[65];
     std::memcpy(buffer, token.data(), token.size());
     buffer[token.size()] = '\0';
-    value = static_cast<float>(std::strtod(buffer, nullptr));
+    value = static_cast<Real>(std::strtod(buffer, nullptr));
     return true;
 }
 

@@ -48,9 +48,14 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     return render(scene, camera, width, height, s, own_);
 }
 
-FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h) {
     // Nothing degenerate reaches the GPU: it would come back as a NaN image.
-    if (auto invalid = validateCamera(camera)) throw std::invalid_argument(*invalid);
+    if (auto invalid = validateCamera(worldCamera)) throw std::invalid_argument(*invalid);
+    // Everything below is in the scene's own frame (world minus its origin), in double until
+    // the eye is subtracted: far from (0, 0, 0) positions keep their float precision.
+    Camera camera = worldCamera;
+    camera.eye -= scene.origin();
+    camera.target -= scene.origin();
     if (width < 1 || height < 1) throw std::invalid_argument("frame size must be at least 1 x 1");
     last_ = &h;
     // The view's own state, under the names it had when a renderer served one view.

@@ -27,7 +27,7 @@ std::uint64_t nextSceneId() {
 
 // Members initialise in declaration order: the grid sorts set_ before the GPU copy is made.
 Scene::Scene(ParticleSet set, glm::ivec3 gridResolution)
-    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)), bounds_(set_.sphereBounds()), gpu_(set_),
+    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)), bounds_(set_.localSphereBounds()), gpu_(set_),
       blockBoxes_(gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)))), id_(nextSceneId()) {
     static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
 }

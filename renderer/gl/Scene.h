@@ -20,7 +20,8 @@ public:
     const CellGrid& grid() const { return grid_; }
     GpuParticles& gpu() { return gpu_; }
     const GpuParticles& gpu() const { return gpu_; }
-    const Box3& bounds() const { return bounds_; }  // of the spheres
+    const Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
+    const glm::dvec3& origin() const { return set_.origin; }  // world = origin + local
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     // Resident GPU bytes: the particle arrays and the block boxes.
     std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox); }

@@ -35,7 +35,10 @@ glm::dvec3 viridis(double t) {
 
 } // namespace
 
-ReferenceImage renderReference(const ParticleSet& set, const Camera& camera, int width, int height, const ReferenceSettings& settings) {
+ReferenceImage renderReference(const ParticleSet& set, const Camera& worldCamera, int width, int height, const ReferenceSettings& settings) {
+    Camera camera = worldCamera;  // in the set's own frame, as the GPU renderer works
+    camera.eye -= set.origin;
+    camera.target -= set.origin;
     ReferenceImage out;
     Image& img = out.image;
     img.width = width;
@@ -56,7 +59,7 @@ ReferenceImage renderReference(const ParticleSet& set, const Camera& camera, int
     const double tanHalf = std::tan(glm::radians(camera.fovYDegrees) * 0.5);
     const double aspect = static_cast<double>(width) / height;
     const glm::dvec2 projScale(1.0 / (aspect * tanHalf), 1.0 / tanHalf);
-    const double nearPlane = settings.nearPlane > 0 ? settings.nearPlane : fitClipRange(camera, set.sphereBounds()).nearPlane;
+    const double nearPlane = settings.nearPlane > 0 ? settings.nearPlane : fitClipRange(camera, set.localSphereBounds()).nearPlane;
     const glm::dvec2 viewport(width, height);
 
     auto write = [&](int x, int y, double w, std::size_t id, const glm::dvec3& colour) {

@@ -2,6 +2,7 @@
 // reference: huge coordinates, radii over eight orders of magnitude, near/far ratios of 1e7,
 // grazing rays, degenerate cameras, NaN particles.
 
+#include "renderer/data/ParticleSource.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/reference/CpuRaycaster.h"
@@ -11,6 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <memory>
 #include <random>
@@ -77,9 +79,10 @@ ParticleSet cluster() {
     return s;
 }
 
-// The renderer subtracts the eye (split into two floats) before anything is float, but the
-// positions themselves are float32: at an offset D they are rounded to D * 2^-24. The image
-// holds while that rounding stays well below a pixel; this test finds where it stops.
+// World coordinates stored straight in float32 (a set whose origin is (0, 0, 0), as from a file
+// format that holds floats): the renderer subtracts the eye in double, but the positions
+// themselves are rounded to D * 2^-24 at an offset D. The image holds while that rounding stays
+// well below a pixel; this test finds where it stops. (Sets with an origin: the next test.)
 TEST_F(HardCasesGL, OffsetsFromTheOriginHoldUntilFloatRoundingReachesAPixel) {
     const ParticleSet base = cluster();
     const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
@@ -105,6 +108,66 @@ TEST_F(HardCasesGL, OffsetsFromTheOriginHoldUntilFloatRoundingReachesAPixel) {
     }
     std::printf("the image holds (<= 0.5%% of pixels off) up to an offset of %.0e\n", lastHeld);
     EXPECT_GE(lastHeld, 1e4);  // float32 positions: 1e4 rounds by 6e-4 units, far below a pixel here
+}
+
+// The same scene with its offset held in the set's double origin (as the LAMMPS loader does
+// for a box far from (0, 0, 0)): the image is the one at the origin up to 1e7 and beyond.
+TEST_F(HardCasesGL, OffsetsHeldInTheSetsOriginKeepTheImageAt1e7) {
+    const ParticleSet base = cluster();
+    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const int w = 200, h = 200;
+    const Image atOrigin = render(base, cam, w, h);
+    for (double offset : {1e5, 1e7, 1e9}) {
+        ParticleSet moved = base;
+        moved.origin = glm::dvec3(offset, -offset, offset);
+        Camera c = cam;
+        c.eye += moved.origin;
+        c.target += moved.origin;
+        for (CullingMode m : {CullingMode::None, CullingMode::Both}) {
+            const Image img = render(moved, c, w, h, m);
+            const test::ImageDiff d = test::compareImages(img, atOrigin, 1, 0, "");
+            EXPECT_EQ(d.differing, 0u) << "offset " << offset << ", culling " << cullingModeName(m);
+        }
+        EXPECT_EQ(moved.sphereBounds().centre(), base.sphereBounds().centre() + moved.origin);  // world bounds
+    }
+}
+
+TEST_F(HardCasesGL, ALammpsBoxFarFromTheOriginLoadsRelativeToItsCentre) {
+    // The same atoms in a box at 0 and in a box at 1e7: the loader keeps the far one's
+    // positions relative to its box centre, and both render alike.
+    auto dump = [](double shift) {
+        std::string text = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n300\nITEM: BOX BOUNDS pp pp pp\n";
+        char line[128];
+        for (int k = 0; k < 3; ++k) {
+            std::snprintf(line, sizeof line, "%.3f %.3f\n", shift - 6.0, shift + 6.0);
+            text += line;
+        }
+        text += "ITEM: ATOMS id type x y z\n";
+        const ParticleSet c = cluster();
+        for (std::size_t i = 0; i < c.size(); ++i) {
+            std::snprintf(line, sizeof line, "%zu 1 %.6f %.6f %.6f\n", i + 1, shift + c.positions[i].x, shift + c.positions[i].y, shift + c.positions[i].z);
+            text += line;
+        }
+        const std::string path = (test::outputDir() / ("far-box-" + std::to_string(static_cast<long long>(shift)) + ".lammpstrj")).string();
+        std::ofstream(path) << text;
+        auto source = openSource(path);
+        EXPECT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(source));
+        LoadOptions options;
+        options.radius = 0.7f;
+        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(source), 0, options);
+        EXPECT_TRUE(std::holds_alternative<ParticleSet>(loaded));
+        return std::get<ParticleSet>(std::move(loaded));
+    };
+    const ParticleSet near = dump(0.0), far = dump(1e7);
+    EXPECT_EQ(near.origin, glm::dvec3(0.0));
+    EXPECT_EQ(far.origin, glm::dvec3(1e7));
+    EXPECT_NEAR(far.positions[0].x, near.positions[0].x, 1e-5);  // relative, at full float precision
+    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    Camera farCam = cam;
+    farCam.eye += glm::dvec3(1e7);
+    farCam.target += glm::dvec3(1e7);
+    const test::ImageDiff d = test::compareImages(render(far, farCam, 200, 200), render(near, cam, 200, 200), 4, 40, "far-lammps-box");
+    EXPECT_LE(d.differing, 40u);
 }
 
 TEST_F(HardCasesGL, RadiiOverEightOrdersOfMagnitudeMatchTheReference) {

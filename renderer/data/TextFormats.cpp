@@ -202,16 +202,21 @@ public:
         for (std::uint64_t a = 0; a < f.atoms; ++a) {
             const std::size_t n = text::split(cur.next(), tok);
             if (n < tokens) cur.fail("expected " + std::to_string(tokens) + " columns, found " + std::to_string(n));
-            glm::vec3 p;
+            glm::dvec3 pd;
             for (int k = 0; k < 3; ++k)
-                if (!text::parseReal(tok[static_cast<std::size_t>(pos + k)], p[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(pos + k)]) + "\" as a coordinate");
+                if (!text::parseReal(tok[static_cast<std::size_t>(pos + k)], pd[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(pos + k)]) + "\" as a coordinate");
             float r = 0;
             if (radius >= 0 && !text::parseReal(tok[static_cast<std::size_t>(radius)], r)) cur.fail("cannot parse the radius");
+            const glm::vec3 p(pd);
             if (!finite3(p) || !std::isfinite(r)) {
                 ++set.skippedNonFinite;
                 continue;
             }
-            set.positions.push_back(p);
+            // Far from (0, 0, 0) (beyond 1e3), the first atom's rounded position becomes the set's
+            // origin and positions are kept relative to it, at full float precision.
+            if (set.positions.empty() && std::max({std::abs(pd.x), std::abs(pd.y), std::abs(pd.z)}) > 1e3)
+                set.origin = glm::dvec3(std::round(pd.x), std::round(pd.y), std::round(pd.z));
+            set.positions.push_back(glm::vec3(pd - set.origin));
             if (species >= 0) set.typeIds.push_back(typer.typeOf(tok[static_cast<std::size_t>(species)]));
             if (keepRadius) set.radii.push_back(r);
             if (attribute >= 0) {

@@ -170,6 +170,29 @@ TEST_F(HardCasesGL, ALammpsBoxFarFromTheOriginLoadsRelativeToItsCentre) {
     EXPECT_LE(d.differing, 40u);
 }
 
+TEST_F(HardCasesGL, AnXyzFileFarFromTheOriginLoadsRelativeToItsFirstAtom) {
+    const ParticleSet c = cluster();
+    std::string text = std::to_string(c.size()) + "\nfar away\n";
+    char line[128];
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        std::snprintf(line, sizeof line, "C %.6f %.6f %.6f\n", 5e6 + c.positions[i].x, c.positions[i].y, -5e6 + c.positions[i].z);
+        text += line;
+    }
+    const std::string path = (test::outputDir() / "far.xyz").string();
+    std::ofstream(path) << text;
+    auto source = openSource(path);
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(source));
+    auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(source), 0, LoadOptions{});
+    ASSERT_TRUE(std::holds_alternative<ParticleSet>(loaded));
+    const ParticleSet& far = std::get<ParticleSet>(loaded);
+    EXPECT_EQ(far.origin, glm::dvec3(std::round(5e6 + c.positions[0].x), std::round(c.positions[0].y), std::round(-5e6 + c.positions[0].z)));
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        const glm::dvec3 world = far.origin + glm::dvec3(far.positions[i]);
+        ASSERT_NEAR(world.x, 5e6 + c.positions[i].x, 1e-5) << i;
+        ASSERT_NEAR(world.z, -5e6 + c.positions[i].z, 1e-5) << i;
+    }
+}
+
 TEST_F(HardCasesGL, RadiiOverEightOrdersOfMagnitudeMatchTheReference) {
     // Log-uniform radii from 1e-4 to 1e0 of the scene size (100 units): splats to large spheres.
     std::mt19937 rng(5);

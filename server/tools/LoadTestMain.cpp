@@ -182,6 +182,14 @@ private:
             return fail("server error: " + (msg && msg->is_string() ? std::string(msg->as_string()) : text));
         }
         if (*type != "welcome") return;  // stats, pong
+        try {
+            onWelcome(o);
+        } catch (const std::exception& e) {  // a welcome without the fields the protocol names
+            fail(std::string("a malformed welcome message: ") + e.what());
+        }
+    }
+
+    void onWelcome(const json::object& o) {
         const json::array& datasets = o.at("datasets").as_array();
         const std::string shown = options_.dataset.empty() ? std::string(o.at("dataset").as_string()) : options_.dataset;
         bool found = false;

@@ -10,6 +10,9 @@ void main() {
     uint id = texelFetch(uIds, p, 0).r;
     if (id != 0u) {
         uint pid = id - 1u;
-        atomicOr(ownerBits[pid >> 5u], 1u << (pid & 31u));
+        uint bit = 1u << (pid & 31u);
+        // A glyph owns tens of pixels: read first and skip the atomic once its bit is set (a
+        // stale read only costs the atomic). llvmpipe runs atomics lane by lane.
+        if ((ownerBits[pid >> 5u] & bit) == 0u) atomicOr(ownerBits[pid >> 5u], bit);
     }
 }

@@ -334,6 +334,7 @@ void JobManager::work() {
             }
             const fs::path file = job->dir / frameName(k, job->status.format);
             std::lock_guard lock(mutex_);
+            if (job->cancel) break;  // cancelled (and perhaps deleted) while this frame rendered
             if (!makeRoom(image.bytes.size(), job->status.id)) {
                 failure = "the job folder is full (limit " + std::to_string(config_.maxBytes >> 20) + " MiB)";
                 break;

@@ -194,7 +194,8 @@ TEST_F(HardCasesGL, AnXyzFileFarFromTheOriginLoadsRelativeToItsFirstAtom) {
 }
 
 TEST_F(HardCasesGL, RadiiOverEightOrdersOfMagnitudeMatchTheReference) {
-    // Log-uniform radii from 1e-4 to 1e0 of the scene size (100 units): splats to large spheres.
+    // Log-uniform radii from 5e-6 to 0.05 of the scene size (100 units), one in fifty up to 0.3:
+    // sub-pixel splats to spheres spanning much of the view.
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-50.0f, 50.0f), e(-4.0f, 0.0f);
     ParticleSet s;

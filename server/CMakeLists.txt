@@ -24,11 +24,11 @@ target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json)
 glyphcast_warnings(glyphcast_service)
 
-add_executable(glyphcast-render tools/RenderMain.cpp)
+add_executable(glyphcast-render tools/RenderMain.cpp tools/Median.h)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
 glyphcast_warnings(glyphcast-render)
 
-add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp)
+add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/Median.h)
 target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol)
 glyphcast_warnings(glyphcast-bench)
 

@@ -1,6 +1,7 @@
 // glyphcast-bench accuracy: every speed knob's frame time against its image error. See kUsage.
 
 #include "server/tools/Bench.h"
+#include "server/tools/Median.h"
 
 #include "renderer/ImageMetrics.h"
 #include "renderer/data/ParticleSource.h"
@@ -48,11 +49,7 @@ using Clock = std::chrono::steady_clock;
 
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-double median(std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    return v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using tools::median;
 
 struct Row {
     std::string knob, setting;
@@ -211,8 +208,11 @@ int accuracy(const std::vector<std::string>& args) {
     const Rendered reference = timeRender(renderer, scene, camera, width, height, referenceSettings, frames);
     const FrameSettings defaults;
     std::vector<Row> rows;
-    auto add = [&](std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const Image* shown = nullptr) {
-        Row row{std::move(knob), std::move(setting), r.ms, encodeMs, bytes, compareToReference(shown ? *shown : r.image, reference.image)};
+    // `shown`: what the viewer sees when it is not the rendered image (decoded, scaled up);
+    // `against`: another reference (the far view's).
+    auto add = [&](std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const Image* shown = nullptr,
+                   const Image* against = nullptr) {
+        Row row{std::move(knob), std::move(setting), r.ms, encodeMs, bytes, compareToReference(shown ? *shown : r.image, against ? *against : reference.image)};
         std::fprintf(stderr, "  %-18s %-14s %8.1f ms %6.1f ms  PSNR %s\n", row.knob.c_str(), row.setting.c_str(), row.renderMs, row.encodeMs,
                      psnrText(row.error.psnr).c_str());
         rows.push_back(std::move(row));
@@ -241,11 +241,7 @@ int accuracy(const std::vector<std::string>& args) {
         for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
             FrameSettings s = defaults;
             s.splatThresholdPx = px;
-            const Rendered r = timeRender(renderer, scene, far, width, height, s, frames);
-            Row row{"splat threshold, far", fmt("%g px", px), r.ms, 0, 0, compareToReference(r.image, farReference.image)};
-            std::fprintf(stderr, "  %-18s %-14s %8.1f ms  PSNR %s (against the far reference, %.1f ms)\n", row.knob.c_str(), row.setting.c_str(),
-                         row.renderMs, psnrText(row.error.psnr).c_str(), farReference.ms);
-            rows.push_back(std::move(row));
+            add("splat threshold, far", fmt("%g px", px), timeRender(renderer, scene, far, width, height, s, frames), 0, 0, nullptr, &farReference.image);
         }
     }
     for (int g : {8, 30}) {

@@ -2,6 +2,7 @@
 // (../shared/seeds/) on the synthetic analogues of its data sets D1-D5; `accuracy`
 // (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
 
+#include "server/tools/Median.h"
 #include "server/tools/Bench.h"
 
 #include "renderer/data/DataError.h"
@@ -80,10 +81,7 @@ struct Row {
     Measurement none, cell, vertex, both, uncached, oracle;
 };
 
-double median(std::vector<double> v) {
-    std::sort(v.begin(), v.end());
-    return v.empty() ? 0.0 : v.size() % 2 ? v[v.size() / 2] : 0.5 * (v[v.size() / 2 - 1] + v[v.size() / 2]);
-}
+using tools::median;
 
 // The distance at which a glyph of radius r at the view's target spans `px` pixels.
 double distanceForGlyphSize(double r, int height, double fovY, double px) {

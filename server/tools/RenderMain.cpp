@@ -1,5 +1,6 @@
 // glyphcast-render: one still of a data set, offline. See --help.
 
+#include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
 #include "renderer/ShadingModel.h"
@@ -135,11 +136,7 @@ std::string readTextFile(const std::string& path) {
     return ss.str();
 }
 
-double median(std::vector<double> v) {
-    if (v.empty()) return 0.0;
-    std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
-    return v[v.size() / 2];
-}
+using tools::median;
 
 // --path: every camera of the path into its own file; the renderer keeps its occluders from
 // frame to frame, as the server's jobs do. Timesteps the path keys are loaded as it reaches them.

@@ -160,40 +160,7 @@ std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, cons
     auto samples = samplePath(*path, count, info.bounds, static_cast<double>(job.still.width) / job.still.height);
     if (auto* e = std::get_if<std::string>(&samples)) return bad("\"path\": " + *e);
     job.frames = std::move(std::get<std::vector<CameraSample>>(samples));
-    for (const CameraSample& s : job.frames)
-        if (s.timestep >= info.timesteps)
-            return bad("the path asks for timestep " + std::to_string(s.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
-    return job;
-}
-
-namespace {
-
-json::object statusObject(const JobStatus& s) {
-    json::object o{{"id", s.id},
-                   {"state", jobStateName(s.state)},
-                   {"frames", s.frames},
-                   {"frames_done", s.framesDone},
-                   {"progress", s.frames ? static_cast<double>(s.framesDone) / static_cast<double>(s.frames) : 0.0},
-                   {"dataset", s.dataset},
-                   {"width", s.width},
-                   {"height", s.height},
-                   {"format", imageExtension(s.format)},
-                   {"elapsed_s", s.elapsedSeconds},
-                   {"bytes", s.bytes}};
-    if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
-    else o["seconds_left"] = nullptr;
-    if (!s.error.empty()) o["error"] = s.error;
-    return o;
-}
-
-} // namespace
-
-std::string toJson(const JobStatus& status) { return json::serialize(statusObject(status)); }
-
-std::string toJson(const std::vector<JobStatus>& jobs) {
-    json::array a;
-    for (const JobStatus& s : jobs) a.push_back(statusObject(s));
-    return json::serialize(json::object{{"jobs", std::move(a)}});
+    return job;  // JobManager::submit checks the timesteps against the data set
 }
 
 } // namespace glyphcast::server

@@ -24,7 +24,5 @@ std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body,
 std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                      const protocol::Limits& limits, std::size_t maxFrames);
 
-std::string toJson(const JobStatus& status);
-std::string toJson(const std::vector<JobStatus>& jobs);  // {"jobs":[...]}
 
 } // namespace glyphcast::server

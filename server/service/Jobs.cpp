@@ -42,6 +42,24 @@ std::string frameName(std::size_t k, ImageFormat format) {
     return name;
 }
 
+json::object statusObject(const JobStatus& s) {
+    json::object o{{"id", s.id},
+                   {"state", jobStateName(s.state)},
+                   {"frames", s.frames},
+                   {"frames_done", s.framesDone},
+                   {"progress", s.frames ? static_cast<double>(s.framesDone) / static_cast<double>(s.frames) : 0.0},
+                   {"dataset", s.dataset},
+                   {"width", s.width},
+                   {"height", s.height},
+                   {"format", imageExtension(s.format)},
+                   {"elapsed_s", s.elapsedSeconds},
+                   {"bytes", s.bytes}};
+    if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
+    else o["seconds_left"] = nullptr;
+    if (!s.error.empty()) o["error"] = s.error;
+    return o;
+}
+
 } // namespace
 
 std::string_view jobStateName(JobState state) {
@@ -53,6 +71,14 @@ std::string_view jobStateName(JobState state) {
     case JobState::Cancelled: return "cancelled";
     }
     return "unknown";
+}
+
+std::string toJson(const JobStatus& status) { return json::serialize(statusObject(status)); }
+
+std::string toJson(const std::vector<JobStatus>& jobs) {
+    json::array a;
+    for (const JobStatus& s : jobs) a.push_back(statusObject(s));
+    return json::serialize(json::object{{"jobs", std::move(a)}});
 }
 
 struct JobManager::Job {
@@ -143,18 +169,8 @@ JobManager::~JobManager() {
 }
 
 void JobManager::save(const Job& job) const {
-    const JobStatus& st = job.status;
-    json::object o{{"id", st.id},
-                   {"state", jobStateName(st.state)},
-                   {"frames", st.frames},
-                   {"frames_done", st.framesDone},
-                   {"dataset", st.dataset},
-                   {"width", st.width},
-                   {"height", st.height},
-                   {"format", imageExtension(st.format)},
-                   {"elapsed_s", st.elapsedSeconds},
-                   {"order", job.order}};
-    if (!st.error.empty()) o["error"] = st.error;
+    json::object o = statusObject(job.status);
+    o["order"] = job.order;
     // Written whole, then renamed: a crash leaves the old manifest or the new one.
     const fs::path tmp = job.dir / "job.json.tmp";
     {

@@ -47,6 +47,10 @@ struct JobStatus {
     std::string error;           // Failed: why
 };
 
+// As GET /api/jobs/ID answers it (docs/PROTOCOL.md); job.json holds the same and "order".
+std::string toJson(const JobStatus& status);
+std::string toJson(const std::vector<JobStatus>& jobs);  // {"jobs":[...]}
+
 // Why a job was not taken, as an HTTP status and a message.
 struct JobRefusal {
     int status = 400;

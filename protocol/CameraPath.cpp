@@ -165,7 +165,13 @@ glm::dvec3 catmullRom(const glm::dvec3& p0, const glm::dvec3& p1, const glm::dve
     return lerp(b1, b2, t1, t2);
 }
 
-// What a path asks for at time t, before the up vector is made orthogonal.
+glm::dvec3 unit(const glm::dvec3& v) {
+    const double l = glm::length(v);
+    return l > 0.0 ? v / l : v;
+}
+
+// What a path asks for at time t, before the up vector is made orthogonal. `up` is at most
+// unit length: keyframes blend their unit ups linearly (shorter between opposite ones).
 struct RawSample {
     glm::dvec3 eye, target, up;
     double fov = 30.0;
@@ -248,13 +254,13 @@ RawSample evaluate(const CameraPath& path, double t, const Box3& bounds, double 
     } else if (const auto* f = std::get_if<FlyPath>(&path.shape)) {
         r.eye = glm::mix(f->from, f->to, s);
         r.target = f->target.value_or(r.eye + (f->to - f->from));
-        r.up = f->up;
+        r.up = unit(f->up);
         r.fov = f->fov;
     } else if (const auto* z = std::get_if<ZoomPath>(&path.shape)) {
         r.target = z->target.value_or(centre);
         const glm::dvec3 eye0 = z->eye.value_or(defaultEye(r.target, bounds, z->fov, aspect));
         r.eye = r.target + (eye0 - r.target) * std::pow(z->factor, s);
-        r.up = z->up;
+        r.up = unit(z->up);
         r.fov = z->fov;
     }
     if (path.timesteps) r.timestep = glm::mix(path.timesteps->first, path.timesteps->second, s);
@@ -349,8 +355,8 @@ std::variant<std::vector<CameraSample>, std::string> samplePath(const CameraPath
     std::vector<CameraSample> out;
     out.reserve(frames);
     std::optional<glm::dvec3> previousUp;
+    const double steps = path.closed() ? static_cast<double>(frames) : static_cast<double>(std::max<std::size_t>(frames - 1, 1));
     for (std::size_t k = 0; k < frames; ++k) {
-        const double steps = path.closed() ? static_cast<double>(frames) : static_cast<double>(std::max<std::size_t>(frames - 1, 1));
         const double t = frames == 1 ? start : start + span * static_cast<double>(k) / steps;
         const RawSample r = evaluate(path, t, bounds, aspect);
         char when[64];
@@ -363,15 +369,27 @@ std::variant<std::vector<CameraSample>, std::string> samplePath(const CameraPath
         auto orthogonal = [&](const glm::dvec3& u) { return u - glm::dot(u, forward) * forward; };
         // The keyed up, made orthogonal to the view; where the view nears it, the previous
         // frame's up carried over (parallel transport) takes over smoothly.
-        const double upLength = glm::length(r.up);
-        const glm::dvec3 keyed = upLength > 0.0 ? orthogonal(r.up / upLength) : glm::dvec3(0.0);
+        // r.up is at most unit length, shorter where keyframes' ups blend towards cancelling;
+        // its part orthogonal to the view is shorter still where the view nears it. That length
+        // is how far the keyed up can be trusted at this frame.
+        const glm::dvec3 keyed = orthogonal(r.up);
         const double keyedLength = glm::length(keyed);
         glm::dvec3 up;
-        if (previousUp) {
-            const glm::dvec3 carried = orthogonal(*previousUp);
-            const double w = std::clamp((keyedLength - 0.02) / (0.2 - 0.02), 0.0, 1.0);
+        const glm::dvec3 carried = previousUp ? orthogonal(*previousUp) : glm::dvec3(0.0);
+        if (glm::length(carried) > 1e-9) {
+            // Turn the carried up towards the keyed one about the view axis, by the whole angle
+            // where the keyed up is well defined and by less where it fades: a rotation, not a
+            // linear blend, so that opposite ups roll over a few frames instead of flipping at
+            // the frame where a blend would pass through zero.
+            const glm::dvec3 from = glm::normalize(carried);
+            const double w = std::clamp((keyedLength - 0.05) / (0.5 - 0.05), 0.0, 1.0);
             const double wSmooth = w * w * (3.0 - 2.0 * w);
-            up = (keyedLength > 0.0 ? keyed / keyedLength : glm::dvec3(0.0)) * wSmooth + (glm::length(carried) > 0.0 ? glm::normalize(carried) : glm::dvec3(0.0)) * (1.0 - wSmooth);
+            double angle = 0.0;
+            if (keyedLength > 0.0) {
+                const glm::dvec3 to = keyed / keyedLength;
+                angle = std::atan2(glm::dot(glm::cross(from, to), forward), glm::dot(from, to));
+            }
+            up = rotate(from, forward, wSmooth * angle);
         } else {
             up = keyed;
         }

@@ -77,9 +77,11 @@ std::variant<CameraPath, std::string> parseCameraPath(std::string_view json);
 
 // `frames` cameras evenly spaced in time: t_k = duration * k / (frames - 1), both ends included,
 // or duration * k / frames for a closed path. `bounds` (spheres' box) and `aspect` place the
-// generators' defaults. The up vector is kept continuous: keyed up vectors are blended and
-// made orthogonal to the view, and where the view turns parallel to them the previous frame's
-// up is carried on. An error when a sample is not a valid camera (a path through its target).
+// generators' defaults. The up vector is kept continuous: each frame turns the previous one's
+// up about the view axis towards the keyed up (keyframes' ups blended, made orthogonal to the
+// view), all the way where that is well defined and less where it fades (the view nearly along
+// it, or opposite keyed ups cancelling), so the image rolls instead of flipping. An error when a
+// sample is not a valid camera (a path through its target).
 std::variant<std::vector<CameraSample>, std::string> samplePath(const CameraPath& path, std::size_t frames, const Box3& bounds, double aspect);
 
 // Frames for `fps` over the path's duration (at least 1).

@@ -114,6 +114,11 @@ TEST(CameraPath, OppositeKeyedUpsRollInsteadOfVanishing) {
     const auto frames = sample(path, 101);
     ASSERT_EQ(frames.size(), 101u);
     EXPECT_NEAR(angleDegrees(frames.front().camera.up, glm::dvec3(0, 1, 0)), 0.0, 1e-9);
+    EXPECT_NEAR(angleDegrees(frames.back().camera.up, glm::dvec3(0, -1, 0)), 0.0, 1e-6);
+    // The half turn is spread over frames, not taken in one.
+    double worst = 0.0;
+    for (std::size_t k = 1; k < frames.size(); ++k) worst = std::max(worst, angleDegrees(frames[k - 1].camera.up, frames[k].camera.up));
+    EXPECT_LT(worst, 30.0) << "largest change of up between frames, degrees";
 }
 
 TEST(CameraPath, UpIsCarriedWhereTheViewTurnsParallelToIt) {

@@ -67,8 +67,8 @@ struct FrameStats {
 
 // What one viewer's frames carry from one to the next: last frame's pixel owners (as a glyph
 // list and a bitset) and the cell order. A FrameRenderer renders any number of views with one
-// set of frame buffers, so a server keeps one of these per session (about 3% of a 1024 x 1024
-// renderer's buffers for 1M particles) rather than a renderer per session. Render thread only.
+// set of frame buffers, so a server keeps one of these per session (a bit a particle and 24 B
+// an owner) rather than a renderer (frame-sized buffers) per session. Render thread only.
 class ViewHistory {
 public:
     std::size_t gpuBytes() const { return occluders_.gpuBytes() + bits_.gpuBytes(); }

@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Test helpers: temp dirs, image comparison with actual/expected/diff images on failure.
-add_library(glyphcast_test_support STATIC support/TestSupport.h support/TestSupport.cpp)
+add_library(glyphcast_test_support STATIC support/TestSupport.h support/TestSupport.cpp support/GlSuite.h)
 target_link_libraries(glyphcast_test_support PUBLIC glyphcast_encode GTest::gtest)
 glyphcast_warnings(glyphcast_test_support)
 

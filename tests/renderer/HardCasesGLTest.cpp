@@ -6,6 +6,7 @@
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/reference/CpuRaycaster.h"
+#include "tests/support/GlSuite.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -22,17 +23,8 @@ namespace {
 
 const glm::vec3 kBackground(0.08f, 0.09f, 0.11f);
 
-class HardCasesGL : public ::testing::Test {
+class HardCasesGL : public test::GlSuite {
 protected:
-    static void SetUpTestSuite() {
-        context = std::make_unique<EglContext>();
-        renderer = std::make_unique<FrameRenderer>();
-    }
-    static void TearDownTestSuite() {
-        renderer.reset();
-        context.reset();
-    }
-
     static Image render(const ParticleSet& set, const Camera& camera, int w, int h, CullingMode culling = CullingMode::None, double nearPlane = 0) {
         Scene scene{ParticleSet(set)};
         FrameSettings s;
@@ -50,9 +42,6 @@ protected:
         s.nearPlane = nearPlane > 0 ? nearPlane : fitClipRange(camera, set.sphereBounds()).nearPlane;
         return renderReference(set, camera, w, h, s).image;
     }
-
-    static inline std::unique_ptr<EglContext> context;
-    static inline std::unique_ptr<FrameRenderer> renderer;
 };
 
 Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {

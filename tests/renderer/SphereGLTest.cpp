@@ -7,6 +7,7 @@
 #include "renderer/gl/ShaderProgram.h"
 #include "renderer/reference/CpuRaycaster.h"
 #include "renderer/reference/RaySphere.h"
+#include "tests/support/GlSuite.h"
 #include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
@@ -22,17 +23,8 @@ namespace {
 
 const glm::vec4 kBackground(0.08f, 0.09f, 0.11f, 1.0f);
 
-class SphereGL : public ::testing::Test {
+class SphereGL : public test::GlSuite {
 protected:
-    static void SetUpTestSuite() {
-        context = std::make_unique<EglContext>();
-        renderer = std::make_unique<FrameRenderer>();
-    }
-    static void TearDownTestSuite() {
-        renderer.reset();
-        context.reset();
-    }
-
     // Renders `set` on the GPU with the near plane glyphcast-render would use, without culling
     // (the culling modes are compared against this in CullingGLTest).
     static Image render(const ParticleSet& set, const Camera& camera, int w, int h, float splat = 1.0f, double nearPlane = 0.0) {
@@ -53,9 +45,6 @@ protected:
         s.nearPlane = nearPlane > 0 ? nearPlane : static_cast<float>(fitClipRange(camera, set.sphereBounds()).nearPlane);
         return renderReference(set, camera, w, h, s);
     }
-
-    static inline std::unique_ptr<EglContext> context;
-    static inline std::unique_ptr<FrameRenderer> renderer;
 };
 
 ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200, 120, 60, 255}) {

@@ -58,26 +58,17 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     camera.target -= scene.origin();
     if (width < 1 || height < 1) throw std::invalid_argument("frame size must be at least 1 x 1");
     last_ = &h;
-    // The view's own state, under the names it had when a renderer served one view.
-    GlyphList& occluders_ = h.occluders_;
-    std::size_t& occluderCount_ = h.occluderCount_;
-    bool& occludersValid_ = h.valid_;
-    bool& occluderColourByScalar_ = h.colourByScalar_;
-    std::uint64_t& sceneId_ = h.sceneId_;
-    std::vector<Box3>& boxes_ = h.boxes_;
-    CellOrder& order_ = h.order_;
-    OwnerBits& bits = h.bits_;
     const auto wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     const CellGrid& grid = scene.grid();
     const bool colourByScalar = s.colourByScalar && scene.gpu().hasScalar();
-    if (colourByScalar != occluderColourByScalar_) occludersValid_ = false;  // owners carry their colours
-    if (scene.id() != sceneId_) {
-        sceneId_ = scene.id();
-        occludersValid_ = false;
-        order_ = CellOrder{};
-        boxes_.clear();
-        for (const GridCell& c : grid.cells()) boxes_.push_back(c.bounds);
+    if (colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
+    if (scene.id() != h.sceneId_) {
+        h.sceneId_ = scene.id();
+        h.valid_ = false;
+        h.order_ = CellOrder{};
+        h.boxes_.clear();
+        for (const GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
     ClipRange clip = fitClipRange(camera, scene.bounds());
     if (s.nearPlane > 0) clip.nearPlane = s.nearPlane;
@@ -92,12 +83,12 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     stats.particles = scene.particles().size();
 
     // Cells front to back; with cell culling, frustum-classified on the CPU.
-    order_.update(boxes_, camera.eye);
+    h.order_.update(h.boxes_, camera.eye);
     const Frustum frustum = makeFrustum(camera, clip.nearPlane, static_cast<double>(width) / height);
     std::vector<std::uint8_t> draw(grid.cells().size(), 0);
     std::vector<std::uint32_t> tested;
     std::vector<CellTests::RelativeBox> testBoxes;
-    for (std::uint32_t c : order_.order()) {
+    for (std::uint32_t c : h.order_.order()) {
         const GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
         if (!cellCulling) {
@@ -128,41 +119,41 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     };
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
 
-    if (!occludersValid_) {  // no owners: sized to the scene, every bit clear
-        occluderUpdate_.reset(bits, scene.particles().size());
-        occluderCount_ = 0;
+    if (!h.valid_) {  // no owners: sized to the scene, every bit clear
+        occluderUpdate_.reset(h.bits_, scene.particles().size());
+        h.occluderCount_ = 0;
     }
     // Without last frame's owners (a scene's first frame), seed the pre-pass with the glyphs of
     // the nearest cells in view: any current glyphs are valid occluders at their exact depth.
-    if (culling && !occludersValid_) {
+    if (culling && !h.valid_) {
         std::vector<ParticleRange> seed;
         const std::uint64_t budget = std::max<std::uint64_t>(65536, scene.particles().size() / 8);
         std::uint64_t taken = 0;
-        for (std::uint32_t c : order_.order()) {
+        for (std::uint32_t c : h.order_.order()) {
             const GridCell& cell = grid.cells()[c];
             if (cell.count == 0 || classifyBox(frustum, cell.bounds) == BoxClass::Outside) continue;
             seed.push_back({cell.begin, cell.count, cell.firstBlock});
             taken += cell.count;
             if (taken >= budget) break;
         }
-        occluders_.reserve(std::max<std::uint64_t>(taken, 1));
-        occluders_.reset();
+        h.occluders_.reserve(std::max<std::uint64_t>(taken, 1));
+        h.occluders_.reset();
         GlyphCulling::Settings ss;
         ss.colourByScalar = s.colourByScalar;
         ss.splatThresholdPx = s.splatThresholdPx;
-        culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, occluders_);
-        occluderCount_ = occluders_.readCommand().instanceCount;
-        occluderUpdate_.mark(bits, occluders_, occluderCount_);
-        occludersValid_ = true;
-        occluderColourByScalar_ = colourByScalar;
+        culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, h.occluders_);
+        h.occluderCount_ = h.occluders_.readCommand().instanceCount;
+        occluderUpdate_.mark(h.bits_, h.occluders_, h.occluderCount_);
+        h.valid_ = true;
+        h.colourByScalar_ = colourByScalar;
         stats.seededOccluders = taken;
     }
 
     // Stage 1: pre-pass, straight into the G-buffer.
     if (culling) {
         gbuffer_->bindForGlyphs(true);
-        draw_.drawGlyphs(occluders_, view_, s.splatThresholdPx, GL_GREATER);
-        stats.ownersDrawn = occluderCount_;
+        draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER);
+        stats.ownersDrawn = h.occluderCount_;
     }
     stamp(Stage::Prepass);
     // Stage 2, first half: queries go out before the HZB is built, which hides their latency.
@@ -183,7 +174,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     stamp(Stage::CellTest);
 
     std::vector<ParticleRange> ranges;
-    for (std::uint32_t c : order_.order()) {
+    for (std::uint32_t c : h.order_.order()) {
         const GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
         if (!draw[c]) {
@@ -207,7 +198,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     cs.colourByScalar = s.colourByScalar;
     cs.splatThresholdPx = s.splatThresholdPx;
     cs.hzb = hzb ? &pyramid_ : nullptr;
-    cs.ownerBits = culling ? bits.bits.id() : 0;
+    cs.ownerBits = culling ? h.bits_.bits.id() : 0;
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
@@ -219,14 +210,14 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     // Next frame's occluders.
     const GlyphCommand command = glyphs_.readCommand();
     if (culling)
-        occluderCount_ = occluderUpdate_.run(bits, *gbuffer_, {{&occluders_, occluderCount_}, {&glyphs_, command.instanceCount}}, occluders_,
-                                             occluderCount_, spare_);
+        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, h.occluderCount_}, {&glyphs_, command.instanceCount}}, h.occluders_,
+                                             h.occluderCount_, spare_);
     else
-        occluderCount_ = occluderUpdate_.run(bits, *gbuffer_, {{&glyphs_, command.instanceCount}}, occluders_, occluderCount_, spare_);
-    occludersValid_ = true;
-    occluderColourByScalar_ = colourByScalar;
+        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&glyphs_, command.instanceCount}}, h.occluders_, h.occluderCount_, spare_);
+    h.valid_ = true;
+    h.colourByScalar_ = colourByScalar;
     stamp(Stage::Occluders);
-    stats.occluders = occluderCount_;
+    stats.occluders = h.occluderCount_;
 
     stats.rayCast = command.rayCast;
     stats.splatted = command.splatted;
@@ -259,15 +250,14 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     const auto wallStart = std::chrono::steady_clock::now();
     FrameStats stats;
     if (!last_ || !gbuffer_) return stats;
-    const GlyphList& occluders_ = last_->occluders_;
-    const std::size_t occluderCount_ = last_->occluderCount_;
+
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
     gbuffer_->bindForGlyphs(true);
-    draw_.drawGlyphs(occluders_, view_, s.splatThresholdPx, GL_GREATER);
+    draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER);
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
     shading_.run(*gbuffer_, view_, s.background);
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
-    stats.ownersDrawn = occluderCount_;
+    stats.ownersDrawn = last_->occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;
     glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &start);
     glGetQueryObjectui64v(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_QUERY_RESULT, &glyphs);

@@ -16,6 +16,8 @@ add_library(glyphcast_data STATIC
   data/ParticleSet.cpp
   data/ParticleSource.h
   data/ParticleSource.cpp
+  data/Quantize.h
+  data/Quantize.cpp
   data/Synthetic.h
   data/Synthetic.cpp
   data/TextFormats.h

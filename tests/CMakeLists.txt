@@ -24,6 +24,7 @@ glyphcast_test(data_tests
   renderer/LammpsTest.cpp
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
+  renderer/QuantizeTest.cpp
   renderer/RaySphereTest.cpp
   renderer/ImageMetricsTest.cpp
   renderer/SyntheticTest.cpp

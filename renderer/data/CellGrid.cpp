@@ -93,6 +93,10 @@ std::string GridSpec::describe() const {
 
 CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     set.checkInvariants();
+    if (set.isQuantized()) {
+        std::fprintf(stderr, "glyphcast: CellGrid::build needs float positions (quantize after building)\n");
+        std::abort();
+    }
     CellGrid grid;
     grid.resolution_ = glm::clamp(resolution, glm::ivec3(1), glm::ivec3(1024));
     const glm::ivec3 res = grid.resolution_;
@@ -134,23 +138,45 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     permute(set.colours, order);
     if (set.attribute) permute(set.attribute->values, order);
 
-    // Cell ranges and tight sphere boxes.
+    // Cell ranges, then their boxes.
     for (std::size_t i = 0; i < n;) {
         const std::size_t cellIndex = static_cast<std::size_t>(keys[i] >> (3 * kMortonBits));
         std::size_t j = i;
-        GridCell& cell = grid.cells_[cellIndex];
-        cell.begin = i;
+        while (j < n && static_cast<std::size_t>(keys[j] >> (3 * kMortonBits)) == cellIndex) ++j;
+        grid.cells_[cellIndex].begin = i;
+        grid.cells_[cellIndex].count = j - i;
+        i = j;
+    }
+    for (std::size_t c = 0, next = 0; c < cellCount; ++c) {  // empty cells: begin at the next range
+        if (grid.cells_[c].count == 0) grid.cells_[c].begin = next;
+        else next = grid.cells_[c].begin + grid.cells_[c].count;
+    }
+    grid.refit(set);
+    return grid;
+}
+
+void CellGrid::refit(const ParticleSet& set) {
+    if (set.isQuantized()) {
+        std::fprintf(stderr, "glyphcast: CellGrid::refit needs float positions\n");
+        std::abort();
+    }
+    blocks_.clear();
+    nonEmpty_ = 0;
+    for (GridCell& cell : cells_) {
+        cell.firstBlock = blocks_.size();
+        if (cell.count == 0) {
+            cell.bounds = Box3{};
+            continue;
+        }
+        const std::size_t i = cell.begin, j = cell.begin + cell.count;
         glm::vec3 cl = set.positions[i], ch = set.positions[i];
         float maxRadius = 0;
-        while (j < n && static_cast<std::size_t>(keys[j] >> (3 * kMortonBits)) == cellIndex) {
-            cl = glm::min(cl, set.positions[j]);
-            ch = glm::max(ch, set.positions[j]);
-            maxRadius = std::max(maxRadius, set.radiusOf(j));
-            ++j;
+        for (std::size_t k = i; k < j; ++k) {
+            cl = glm::min(cl, set.positions[k]);
+            ch = glm::max(ch, set.positions[k]);
+            maxRadius = std::max(maxRadius, set.radiusOf(k));
         }
-        cell.count = j - i;
         cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
-        cell.firstBlock = grid.blocks_.size();
         for (std::size_t b = i; b < j; b += kBlockParticles) {
             const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
             glm::vec3 bl = set.positions[b], bh = set.positions[b];
@@ -163,16 +189,10 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
             // Float rounding must not shrink the box below the spheres: pad by a few ulps.
             const float scale = std::max({glm::length(bl), glm::length(bh), br});
             const float pad = br + 4e-7f * scale;
-            grid.blocks_.push_back({bl - glm::vec3(pad), bh + glm::vec3(pad)});
+            blocks_.push_back({bl - glm::vec3(pad), bh + glm::vec3(pad)});
         }
-        ++grid.nonEmpty_;
-        i = j;
+        ++nonEmpty_;
     }
-    for (std::size_t c = 0, next = 0; c < cellCount; ++c) {  // empty cells: begin at the next range
-        if (grid.cells_[c].count == 0) grid.cells_[c].begin = next;
-        else next = grid.cells_[c].begin + grid.cells_[c].count;
-    }
-    return grid;
 }
 
 } // namespace glyphcast

@@ -52,6 +52,9 @@ class CellGrid {
 public:
     // Reorders `set` in place. Resolution components are clamped to [1, 1024].
     static CellGrid build(ParticleSet& set, glm::ivec3 resolution = {15, 15, 15});
+    // Recomputes the cell and block boxes from set's (float) positions, keeping the ranges:
+    // after the positions moved a little (snapped onto quantization lattices).
+    void refit(const ParticleSet& set);
 
     const glm::ivec3& resolution() const { return resolution_; }
     const std::vector<GridCell>& cells() const { return cells_; }

@@ -408,15 +408,15 @@ Frame frameFromParticles(const ParticleSet& set) {
         }
     }
     std::vector<Box3> boxes(set.types.size());
-    for (std::size_t i = 0; i < set.size(); ++i) {
+    set.forEachPosition([&](std::size_t i, const glm::vec3& p) {
         List& l = frame.lists[set.typeOf(i)];
         ++l.count;
-        boxes[set.typeOf(i)].extend(glm::dvec3(set.positions[i]));
-        if (set.radii.empty()) append(l.data, set.positions[i]);
-        else append(l.data, glm::vec4(set.positions[i], set.radii[i]));
+        boxes[set.typeOf(i)].extend(glm::dvec3(p));
+        if (set.radii.empty()) append(l.data, p);
+        else append(l.data, glm::vec4(p, set.radii[i]));
         if (set.attribute) append(l.data, set.attribute->values[i]);
         else if (!set.colours.empty()) append(l.data, set.colours[i]);
-    }
+    });
     for (std::size_t t = 0; t < boxes.size(); ++t) {
         const Box3 b = boxes[t].empty() ? Box3{glm::dvec3(0), glm::dvec3(0)} : boxes[t];
         const float v[6] = {float(b.lo.x), float(b.lo.y), float(b.lo.z), float(b.hi.x), float(b.hi.y), float(b.hi.z)};

@@ -52,39 +52,46 @@ Box3 ParticleSet::sphereBounds() const {
 
 Box3 ParticleSet::localCentreBounds() const {
     // Float accumulation per axis is exact for min/max; widen once at the end.
-    if (positions.empty()) return {};
-    glm::vec3 lo = positions[0], hi = positions[0];
-    for (const glm::vec3& p : positions) {
+    if (size() == 0) return {};
+    glm::vec3 lo = positionOf(0), hi = lo;
+    forEachPosition([&](std::size_t, const glm::vec3& p) {
         lo = glm::min(lo, p);
         hi = glm::max(hi, p);
-    }
+    });
     return Box3{glm::dvec3(lo), glm::dvec3(hi)};
 }
 
 Box3 ParticleSet::localSphereBounds() const {
-    if (positions.empty()) return {};
+    if (size() == 0) return {};
     if (radii.empty()) return localCentreBounds().inflated(maxRadius());
     Box3 box;
-    for (std::size_t i = 0; i < positions.size(); ++i) {
-        const glm::dvec3 p(positions[i]);
+    forEachPosition([&](std::size_t i, const glm::vec3& position) {
+        const glm::dvec3 p(position);
         box.extend(p - glm::dvec3(radii[i]));
         box.extend(p + glm::dvec3(radii[i]));
-    }
+    });
     return box;
 }
 
 std::size_t ParticleSet::hostBytes() const {
     std::size_t bytes = positions.size() * sizeof(glm::vec3) + typeIds.size() * sizeof(std::uint8_t) +
                         radii.size() * sizeof(float) + colours.size() * sizeof(glm::u8vec4);
+    bytes += quantized.offsets.size() * sizeof(glm::u16vec3) + quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t));
     if (attribute) bytes += attribute->values.size() * sizeof(float);
     return bytes;
 }
 
 double ParticleSet::bytesPerParticle() const {
-    return positions.empty() ? 0.0 : static_cast<double>(hostBytes()) / static_cast<double>(positions.size());
+    return size() == 0 ? 0.0 : static_cast<double>(hostBytes()) / static_cast<double>(size());
 }
 
 void ParticleSet::dropNonFinite() {
+    if (isQuantized()) {
+        // Lattice positions are finite; only own radii can be bad, and removing particles would
+        // shift the runs. Quantizing happens after the drop (Scene), so this is a caller bug.
+        std::fprintf(stderr, "glyphcast: dropNonFinite on a quantized set\n");
+        std::abort();
+    }
     auto bad = [&](std::size_t i) {
         const glm::vec3& p = positions[i];
         if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z)) return true;
@@ -142,8 +149,12 @@ void ParticleSet::checkInvariants() const {
         std::fprintf(stderr, "glyphcast: ParticleSet invariant broken: %s\n", what);
         std::abort();
     };
-    const std::size_t n = positions.size();
+    const std::size_t n = size();
     if (types.empty() || types.size() > 256) fail("types must hold 1 to 256 entries");
+    if (!positions.empty() && !quantized.offsets.empty()) fail("positions both float and quantized");
+    if (quantized.boxes.size() != quantized.firstOfBox.size()) fail("quantized: a first particle per box");
+    if (!quantized.offsets.empty() && (quantized.boxes.empty() || quantized.firstOfBox.front() != 0)) fail("quantized: runs start at 0");
+    if (!std::is_sorted(quantized.firstOfBox.begin(), quantized.firstOfBox.end())) fail("quantized: runs ascending");
     if (!typeIds.empty() && typeIds.size() != n) fail("typeIds size");
     if (!radii.empty() && radii.size() != n) fail("radii size");
     if (!colours.empty() && colours.size() != n) fail("colours size");

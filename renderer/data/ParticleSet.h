@@ -7,6 +7,7 @@
 #include <glm/gtc/type_precision.hpp>
 #include <glm/vec4.hpp>
 
+#include <algorithm>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -36,20 +37,55 @@ struct ParticleAttribute {
     void finishRange();
 };
 
+// One lattice of quantized positions: decoded = lo + vec3(q) * step for q in [0, 65535]^3.
+// Each step is a power of two and lo a multiple of it, so the decode is exact in float, in any
+// order of operations (a fused multiply-add gives the same): the GPU and the CPU see bit-identical
+// positions. Goes to the GPU as 6 floats.
+struct QuantBox {
+    glm::vec3 lo{0.0f};
+    glm::vec3 step{1.0f};
+    glm::vec3 decode(glm::u16vec3 q) const { return lo + glm::vec3(q) * step; }
+};
+
+// Positions stored as three 16-bit offsets (6 B a particle instead of 12), each run of particles
+// on its own lattice: a Scene quantizes on its grid's blocks (runs of up to 128 spatially close
+// particles), so the lattice step is about the block's extent / 65535. Built by
+// quantizePositions (renderer/data/Quantize.h).
+struct QuantizedPositions {
+    ParticleArray<glm::u16vec3> offsets;
+    std::vector<QuantBox> boxes;
+    std::vector<std::uint32_t> firstOfBox;  // particle index where each box's run begins (ascending)
+
+    std::size_t size() const { return offsets.size(); }
+    std::size_t boxOf(std::size_t i) const {
+        return static_cast<std::size_t>(std::upper_bound(firstOfBox.begin(), firstOfBox.end(), i) - firstOfBox.begin()) - 1;
+    }
+    // Calls f(i, position) for every particle in order (a linear walk, no search).
+    template <class F>
+    void forEach(F&& f) const {
+        for (std::size_t b = 0; b < boxes.size(); ++b) {
+            const std::size_t end = b + 1 < boxes.size() ? firstOfBox[b + 1] : offsets.size();
+            for (std::size_t i = firstOfBox[b]; i < end; ++i) f(i, boxes[b].decode(offsets[i]));
+        }
+    }
+};
+
 // One frame of particles, holding only what the scene needs: float32 positions, a one-byte
 // type index (absent when there is a single type), and per-type radius and colour. Per-particle
 // radius, colour or a scalar attribute are held only when the source has them and the load
 // options ask for them.
 //
-// Invariants (checkInvariants): types is non-empty and has at most 256 entries; typeIds, radii,
-// colours and attribute->values are each empty or exactly positions.size() long; every type id
-// indexes `types`.
+// Invariants (checkInvariants): types is non-empty and has at most 256 entries; positions or
+// quantized is empty; typeIds, radii, colours and attribute->values are each empty or exactly
+// size() long; every type id indexes `types`; quantized has a box per run, the first at 0.
 struct ParticleSet {
     // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
     // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the
     // renderer works relative to it (FrameRenderer moves the camera into the set's frame).
     glm::dvec3 origin{0.0};
+    // Float positions, or (after quantizePositions) none here and 16-bit ones in `quantized`.
     ParticleArray<glm::vec3> positions;
+    QuantizedPositions quantized;
     ParticleArray<std::uint8_t> typeIds;
     std::vector<ParticleType> types{ParticleType{}};
     ParticleArray<float> radii;
@@ -59,7 +95,17 @@ struct ParticleSet {
     // Particles the loader dropped because a coordinate was NaN or Inf.
     std::uint64_t skippedNonFinite = 0;
 
-    std::size_t size() const { return positions.size(); }
+    std::size_t size() const { return quantized.size() > 0 ? quantized.size() : positions.size(); }
+    bool isQuantized() const { return quantized.size() > 0; }
+    // Particle i's position, in either storage (a binary search over the lattices when quantized).
+    glm::vec3 positionOf(std::size_t i) const { return isQuantized() ? quantized.boxes[quantized.boxOf(i)].decode(quantized.offsets[i]) : positions[i]; }
+    // Calls f(i, position) for every particle in order, in either storage.
+    template <class F>
+    void forEachPosition(F&& f) const {
+        if (isQuantized()) quantized.forEach(f);
+        else
+            for (std::size_t i = 0; i < positions.size(); ++i) f(i, positions[i]);
+    }
     std::uint32_t typeOf(std::size_t i) const { return typeIds.empty() ? 0u : typeIds[i]; }
     float radiusOf(std::size_t i) const { return radii.empty() ? types[typeOf(i)].radius : radii[i]; }
     float maxRadius() const;
@@ -80,6 +126,7 @@ struct ParticleSet {
     // Removes particles whose position or own radius is NaN or Inf (or whose radius is
     // negative), counting them in skippedNonFinite. Loaders skip them as they read; this is
     // for sets built in code, and what a Scene does to whatever it is given. Linear, in place.
+    // Float positions only (quantized ones are finite by construction).
     void dropNonFinite();
 
     // Aborts with a message when an invariant is broken: that is a loader bug, not bad input.

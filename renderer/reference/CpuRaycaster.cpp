@@ -73,7 +73,7 @@ ReferenceImage renderReference(const ParticleSet& set, const Camera& worldCamera
     };
 
     for (std::size_t i = 0; i < set.size(); ++i) {
-        const glm::dvec3 c = rotation * (glm::dvec3(set.positions[i]) - camera.eye);
+        const glm::dvec3 c = rotation * (glm::dvec3(set.positionOf(i)) - camera.eye);
         const double r = set.radiusOf(i);
         const ParticleType& type = set.types[set.typeOf(i)];
         glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;

@@ -41,6 +41,7 @@ GlyphCulling::GlyphCulling() : program_(buildCullProgram()), view_(program_.id()
     workOffset_ = glGetUniformLocation(p, "uWorkOffset");
     particleBase_ = glGetUniformLocation(p, "uParticleBase");
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
+    quantized_ = glGetUniformLocation(p, "uQuantized");
     glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &alignment_);
     const std::uint32_t zeros[4] = {0, 0, 0, 0};
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
@@ -58,6 +59,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glProgramUniform1i(p, testView_, settings.testView);
     glProgramUniform1i(p, testHzb_, settings.testHzb);
     glProgramUniform1i(p, skipOwners_, settings.ownerBits != 0);
+    glProgramUniform1i(p, quantized_, particles.quantized());
     glUseProgram(p);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
     if (settings.hzb) settings.hzb->bindFor(p);
@@ -66,6 +68,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, blockBoxes ? blockBoxes : dummy_.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, settings.ownerBits ? settings.ownerBits : dummy_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 12, particles.quantized() ? particles.lattices() : dummy_.id());
 
     // Work items per chunk of kChunkParticles, each at most kMaxWorkItem particles of one range.
     struct Chunk {
@@ -100,8 +103,8 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
 
     const auto align = static_cast<std::uint64_t>(alignment_);
     // Binds [first, last) of an array with `elementBytes` per particle; returns the shift, in
-    // 4-byte words (or bytes for the type array), of particle `first` from the bound start.
-    auto bindRange = [&](GLuint binding, GLuint buffer, std::uint64_t elementBytes, std::uint64_t first, std::uint64_t last, bool inBytes) -> GLuint {
+    // units of `unitBytes` (4: words, 2: halfwords, 1: bytes), of particle `first` from the bound start.
+    auto bindRange = [&](GLuint binding, GLuint buffer, std::uint64_t elementBytes, std::uint64_t first, std::uint64_t last, std::uint64_t unitBytes) -> GLuint {
         if (!buffer) {
             glBindBufferBase(GL_SHADER_STORAGE_BUFFER, binding, dummy_.id());
             return 0;
@@ -110,14 +113,15 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
         const std::uint64_t end = (last * elementBytes + 3) / 4 * 4;
         glBindBufferRange(GL_SHADER_STORAGE_BUFFER, binding, buffer, static_cast<GLintptr>(start), static_cast<GLsizeiptr>(end - start));
         const std::uint64_t shift = first * elementBytes - start;
-        return static_cast<GLuint>(inBytes ? shift : shift / 4);
+        return static_cast<GLuint>(shift / unitBytes);
     };
     for (const Chunk& c : chunks) {
-        glProgramUniform1ui(p, positionShift_, bindRange(1, particles.positions(), 12, c.first, c.last, false));
-        glProgramUniform1ui(p, typeShift_, bindRange(2, particles.types(), 1, c.first, c.last, true));
-        glProgramUniform1ui(p, radiusShift_, bindRange(3, particles.radii(), 4, c.first, c.last, false));
-        glProgramUniform1ui(p, colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, false));
-        glProgramUniform1ui(p, scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, false));
+        const std::uint64_t positionUnit = particles.quantized() ? 2 : 4;
+        glProgramUniform1ui(p, positionShift_, bindRange(1, particles.positions(), particles.positionBytes(), c.first, c.last, positionUnit));
+        glProgramUniform1ui(p, typeShift_, bindRange(2, particles.types(), 1, c.first, c.last, 1));
+        glProgramUniform1ui(p, radiusShift_, bindRange(3, particles.radii(), 4, c.first, c.last, 4));
+        glProgramUniform1ui(p, colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, 4));
+        glProgramUniform1ui(p, scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, 4));
         glProgramUniform1ui(p, particleBase_, static_cast<GLuint>(c.first));
         constexpr std::size_t kMaxGroups = 65535;
         for (std::size_t at = c.itemBegin; at < c.itemEnd; at += kMaxGroups) {

@@ -51,7 +51,7 @@ private:
     gl::Program program_;
     ViewUniforms view_;
     GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
-        scalarRange_, testView_, testHzb_, workOffset_, particleBase_, skipOwners_;
+        scalarRange_, testView_, testHzb_, workOffset_, particleBase_, skipOwners_, quantized_;
     gl::Buffer work_, dummy_;
     std::size_t workCapacity_ = 0;
     GLint alignment_ = 256;

@@ -26,7 +26,14 @@ void updateRange(GLuint buffer, const ParticleArray<T>& v, std::size_t begin, st
 
 GpuParticles::GpuParticles(const ParticleSet& set) : count_(set.size()) {
     set.checkInvariants();
-    positions_ = upload(set.positions, gpuBytes_);
+    if (set.isQuantized()) {
+        static_assert(sizeof(glm::u16vec3) == 6 && sizeof(QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
+        positions_ = upload(set.quantized.offsets, gpuBytes_);
+        lattices_ = gl::makeBuffer(set.quantized.boxes.data(), static_cast<GLsizeiptr>(set.quantized.boxes.size() * sizeof(QuantBox)));
+        gpuBytes_ += set.quantized.boxes.size() * sizeof(QuantBox);
+    } else {
+        positions_ = upload(set.positions, gpuBytes_);
+    }
     types_ = upload(set.typeIds, gpuBytes_);
     radii_ = upload(set.radii, gpuBytes_);
     colours_ = upload(set.colours, gpuBytes_);
@@ -43,7 +50,8 @@ GpuParticles::GpuParticles(const ParticleSet& set) : count_(set.size()) {
 }
 
 void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t count) {
-    updateRange(positions_.id(), set.positions, begin, count);
+    if (set.isQuantized()) updateRange(positions_.id(), set.quantized.offsets, begin, count);
+    else updateRange(positions_.id(), set.positions, begin, count);
     updateRange(types_.id(), set.typeIds, begin, count);
     updateRange(radii_.id(), set.radii, begin, count);
     updateRange(colours_.id(), set.colours, begin, count);

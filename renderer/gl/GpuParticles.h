@@ -7,9 +7,9 @@
 
 namespace glyphcast {
 
-// A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions,
-// a byte per type, optional radius, RGBA8 colour and scalar), plus the per-type table as a
-// uniform buffer. Render thread only.
+// A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions or
+// 16-bit ones with their lattices, a byte per type, optional radius, RGBA8 colour and scalar),
+// plus the per-type table as a uniform buffer. Render thread only.
 class GpuParticles {
 public:
     explicit GpuParticles(const ParticleSet& set);
@@ -23,6 +23,8 @@ public:
     bool hasRadii() const { return static_cast<bool>(radii_); }
     bool hasColours() const { return static_cast<bool>(colours_); }
     bool hasScalar() const { return static_cast<bool>(scalar_); }
+    bool quantized() const { return static_cast<bool>(lattices_); }
+    std::size_t positionBytes() const { return quantized() ? 6 : 12; }  // per particle
     glm::vec2 scalarRange() const { return scalarRange_; }
 
     GLuint positions() const { return positions_.id(); }
@@ -31,12 +33,13 @@ public:
     GLuint colours() const { return colours_.id(); }
     GLuint scalar() const { return scalar_.id(); }
     GLuint typeTable() const { return typeTable_.id(); }
+    GLuint lattices() const { return lattices_.id(); }  // QuantBoxes, one per grid block; 0 for float
 
 private:
     std::size_t count_ = 0;
     std::size_t gpuBytes_ = 0;
     glm::vec2 scalarRange_{0.0f, 1.0f};
-    gl::Buffer positions_, types_, radii_, colours_, scalar_, typeTable_;
+    gl::Buffer positions_, types_, radii_, colours_, scalar_, typeTable_, lattices_;
 };
 
 } // namespace glyphcast

@@ -12,6 +12,7 @@ namespace {
 // means "no glyph".
 // Non-finite particles out (a NaN would give the grid a nonsense cell), then the size limit.
 ParticleSet checkedSize(ParticleSet set) {
+    if (set.isQuantized()) throw GlError("a scene is made from float positions (it quantizes them itself)");
     set.dropNonFinite();
     if (set.positions.size() > 0xfffffffeull)
         throw GlError("a scene holds at most 4294967294 particles, this one has " + std::to_string(set.positions.size()));
@@ -25,9 +26,12 @@ std::uint64_t nextSceneId() {
 
 } // namespace
 
-// Members initialise in declaration order: the grid sorts set_ before the GPU copy is made.
-Scene::Scene(ParticleSet set, glm::ivec3 gridResolution)
-    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)), bounds_(set_.localSphereBounds()), gpu_(set_),
+// Members initialise in declaration order: the grid sorts set_, and quantizing refits the grid's
+// boxes, before the bounds and the GPU copy are made.
+Scene::Scene(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions)
+    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)),
+      quantization_(positions == PositionStorage::Quantized16 && set_.size() > 0 ? quantizePositions(set_, grid_) : QuantizeReport{}),
+      bounds_(set_.localSphereBounds()), gpu_(set_),
       blockBoxes_(gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)))), id_(nextSceneId()) {
     static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
 }

@@ -2,6 +2,7 @@
 
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/ParticleSet.h"
+#include "renderer/data/Quantize.h"
 #include "renderer/gl/GpuParticles.h"
 
 #include <cstdint>
@@ -9,10 +10,11 @@
 namespace glyphcast {
 
 // A particle set prepared for culled rendering: sorted into its grid (cell-contiguous, Morton
-// inside cells) and resident on the GPU. Render thread only (it owns GL buffers).
+// inside cells), its positions quantized on the grid's blocks if asked, and resident on the GPU.
+// Render thread only (it owns GL buffers).
 class Scene {
 public:
-    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15});
+    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, PositionStorage positions = PositionStorage::Float);
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
 
@@ -25,11 +27,20 @@ public:
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     // Resident GPU bytes: the particle arrays and the block boxes.
     std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox); }
+    // Host bytes, all of them: the particle arrays (with the lattices when quantized), the block
+    // boxes and the cells.
+    std::size_t hostBytes() const {
+        return set_.hostBytes() + grid_.blocks().size() * sizeof(BlockBox) + grid_.cells().size() * sizeof(GridCell);
+    }
+    PositionStorage positionStorage() const { return set_.isQuantized() ? PositionStorage::Quantized16 : PositionStorage::Float; }
+    // How far quantizing moved the centres (zeros for float positions).
+    const QuantizeReport& quantization() const { return quantization_; }
     std::uint64_t id() const { return id_; }        // unique per Scene object
 
 private:
     ParticleSet set_;
     CellGrid grid_;
+    QuantizeReport quantization_;
     Box3 bounds_;
     GpuParticles gpu_;
     gl::Buffer blockBoxes_;

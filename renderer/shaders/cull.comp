@@ -18,7 +18,9 @@
 layout(local_size_x = 128) in;
 
 layout(std140, binding = 0) uniform TypeTable { vec4 typeColourRadius[256]; };
-layout(std430, binding = 1) readonly buffer Positions { float positions[]; };
+// float x, y, z a particle; or, with uQuantized, 16-bit x, y, z (3 halfwords, packed two a word)
+// on the lattice of the particle's block: position = lo + offset * step, exact in float.
+layout(std430, binding = 1) readonly buffer Positions { uint positionWords[]; };
 layout(std430, binding = 2) readonly buffer TypeIds { uint typeWords[]; };
 layout(std430, binding = 3) readonly buffer Radii { float radii[]; };
 layout(std430, binding = 4) readonly buffer Colours { uint colours[]; };
@@ -38,9 +40,10 @@ layout(std430, binding = 7) buffer Command {
 layout(std430, binding = 8) writeonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // world lo.xyz, hi.xyz
 layout(std430, binding = 11) readonly buffer OwnerBits { uint ownerBits[]; };  // by particle index
+layout(std430, binding = 12) readonly buffer Lattices { float lattices[]; };  // by block: lo.xyz, step.xyz
 
 // Offsets of particle 0 of this chunk in each bound range (ranges start at aligned offsets).
-uniform uint uPositionShift;  // floats
+uniform uint uPositionShift;  // floats, or halfwords when quantized
 uniform uint uTypeShift;      // bytes
 uniform uint uRadiusShift;    // floats
 uniform uint uColourShift;    // words
@@ -52,9 +55,23 @@ uniform bool uTestHzb;
 uniform uint uWorkOffset;  // first work item of this dispatch
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
+uniform bool uQuantized;
 
 shared uint sRayCast, sSplat, sHzb, sView, sOwners;
 shared bool sBlockHidden;
+
+uint halfword(uint h) { return (positionWords[h >> 1u] >> ((h & 1u) * 16u)) & 0xffffu; }
+
+vec3 particlePosition(uint i, uint block) {
+    if (uQuantized) {
+        uint h = uPositionShift + 3u * i;
+        vec3 lo = vec3(lattices[6u * block], lattices[6u * block + 1u], lattices[6u * block + 2u]);
+        vec3 step = vec3(lattices[6u * block + 3u], lattices[6u * block + 4u], lattices[6u * block + 5u]);
+        return lo + vec3(uvec3(halfword(h), halfword(h + 1u), halfword(h + 2u))) * step;
+    }
+    uint w = uPositionShift + 3u * i;
+    return uintBitsToFloat(uvec3(positionWords[w], positionWords[w + 1u], positionWords[w + 2u]));
+}
 
 uint lanesIn(uint64_t mask) {
     uvec2 m = unpackUint2x32(mask);
@@ -103,7 +120,7 @@ void main() {
     uint packedColour = 0u;
     int kind = kGlyphHidden;
     if (inRange && !owner) {
-        vec3 p = vec3(positions[uPositionShift + 3u * i], positions[uPositionShift + 3u * i + 1u], positions[uPositionShift + 3u * i + 2u]);
+        vec3 p = particlePosition(i, item.z);
         uint type = 0u;
         if (uHasTypes) {
             uint b = uTypeShift + i;

@@ -118,6 +118,19 @@ TEST_F(CullingGL, DenseCrystalFromOutsideAlongAPathWithJumps) {
     }
 }
 
+// Quantized positions: the culling pass decodes them, caching off re-sends the 16-bit offsets,
+// and the refitted boxes keep culling conservative.
+TEST_F(CullingGL, QuantizedPositionsCullExactlyToo) {
+    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}), {15, 15, 15}, PositionStorage::Quantized16);
+    ASSERT_TRUE(scene.particles().isQuantized());
+    std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 3, 7.0);
+    path.push_back(namedView(ViewName::Back, scene.bounds(), double(kWidth) / kHeight));
+    for (const FrameSettings& s : allModes()) {
+        const std::uint64_t culled = checkPath(scene, path, s, "quantized");
+        EXPECT_GT(culled, s.culling == CullingMode::Cell ? 2000u : 40000u) << cullingModeName(s.culling);
+    }
+}
+
 TEST_F(CullingGL, SparsePlumeAndEmptyCells) {
     Scene scene(generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
     std::size_t empty = 0;

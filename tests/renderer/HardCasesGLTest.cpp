@@ -2,7 +2,9 @@
 // reference: huge coordinates, radii over eight orders of magnitude, near/far ratios of 1e7,
 // grazing rays, degenerate cameras, NaN particles.
 
+#include "renderer/ImageMetrics.h"
 #include "renderer/data/ParticleSource.h"
+#include "renderer/data/Synthetic.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/reference/CpuRaycaster.h"
@@ -323,6 +325,48 @@ TEST_F(HardCasesGL, NonFiniteParticlesAreSkippedAndCounted) {
     const Image img = renderer->read(true);
     EXPECT_TRUE(allFinite(img));
     EXPECT_TRUE(img.rgba == clean.rgba);
+}
+
+// Quantized positions (section 4): the GPU decodes exactly what the CPU does, and at default
+// settings the picture is the float one but for silhouette pixels a few levels off.
+TEST_F(HardCasesGL, QuantizedPositionsDecodeExactlyAndLookTheSame) {
+    for (const char* kind : {"crack", "random"}) {
+        const ParticleSet set = generateSynthetic({kind, 60000, 3, 2.0});
+        Scene floats{ParticleSet(set)};
+        Scene quantized{ParticleSet(set), {15, 15, 15}, PositionStorage::Quantized16};
+        const Camera cam = namedView(ViewName::Iso, floats.bounds(), 4.0 / 3.0);
+        FrameSettings defaults;
+        defaults.background = kBackground;
+        renderer->render(floats, cam, 512, 384, defaults);
+        renderer->render(floats, cam, 512, 384, defaults);
+        const Image f = renderer->read(true);
+        renderer->render(quantized, cam, 512, 384, defaults);
+        renderer->render(quantized, cam, 512, 384, defaults);
+        const Image q = renderer->read(true);
+        const ImageError e = compareToReference(q, f);
+        std::printf("[ quantized %s ] largest move %.3g radii, PSNR %.1f dB, %.3f%% of pixels differ, %.3f%% by more than 3/255, largest %d\n", kind,
+                    quantized.quantization().largestErrorInRadii, e.psnr, 100 * e.differingShare, 100 * e.visibleShare, e.largest);
+        EXPECT_LT(quantized.quantization().largestErrorInRadii, 1e-3) << kind;
+        EXPECT_LE(e.visibleShare, 5e-4) << kind << ": at most 0.05% of pixels visibly off (more than 3/255)";
+        EXPECT_GE(e.psnr, 50.0) << kind;
+
+        // The same decoded floats as a float scene: bit-identical frames (the lattice is exact
+        // in float on both sides), so what the CPU reference sees is what the GPU draws.
+        ParticleSet decoded = quantized.particles();
+        decoded.positions.resize(decoded.size());
+        decoded.forEachPosition([&](std::size_t i, const glm::vec3& p) { decoded.positions[i] = p; });
+        decoded.quantized = {};
+        Scene same{std::move(decoded)};
+        FrameSettings none;
+        none.culling = CullingMode::None;
+        none.background = kBackground;
+        renderer->render(quantized, cam, 256, 192, none);
+        const Image a = renderer->read(true);
+        renderer->render(same, cam, 256, 192, none);
+        const Image b = renderer->read(true);
+        EXPECT_TRUE(a.viewDepth == b.viewDepth) << kind;
+        EXPECT_TRUE(a.rgba == b.rgba) << kind;
+    }
 }
 
 } // namespace

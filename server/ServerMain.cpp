@@ -42,6 +42,9 @@ Serves particle data sets as ray-cast spheres to browsers over WebSocket, and an
   --max-sessions N     concurrent viewers (default 16)
   --still-delay MS     camera still this long before the full-quality frame (default 300)
   --grid N|NxMxK|auto  culling grid (default 15)
+  --positions float|16bit
+                       how positions are held (default float); 16bit: 16-bit offsets on a
+                       lattice per block of 128 particles, 6 B instead of 12 (docs/ACCURACY.md)
   --jobs-dir DIR|none  where movie jobs keep their frames (default
                        $XDG_STATE_HOME/glyphcast/jobs, i.e. ~/.local/state/glyphcast/jobs);
                        none: no /api/jobs. One server per folder.
@@ -145,6 +148,10 @@ int main(int argc, char** argv) {
             const auto g = parseGridSpec(value());
             if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
             service.grid = *g;
+        } else if (a == "--positions") {
+            const auto p = parsePositionStorage(value());
+            if (!p) usageError("--positions must be float or 16bit");
+            service.positions = *p;
         } else usageError("unknown option " + a);
     }
     if (service.datasets.empty()) service.datasets.push_back({"crack", "synthetic:crack?n=1000000"});

@@ -319,7 +319,7 @@ void RenderService::run(std::promise<void>* ready) {
             info.bounds = set.sphereBounds();
             info.colourBy = source->attributeNames();
             const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-            auto scene = std::make_unique<Scene>(std::move(set), grid);
+            auto scene = std::make_unique<Scene>(std::move(set), grid, config_.positions);
             char line[256];
             std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s", d.name.c_str(),
                           static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
@@ -414,7 +414,7 @@ Scene& RenderService::sceneFor(RenderState& state, std::size_t dataset, std::uin
         ParticleSet set = std::move(std::get<ParticleSet>(loaded));
         const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
         while (state.scenes.size() >= std::max<std::size_t>(config_.sceneCache, 1)) state.scenes.pop_back();
-        state.scenes.push_front({key, std::make_unique<Scene>(std::move(set), grid)});
+        state.scenes.push_front({key, std::make_unique<Scene>(std::move(set), grid, config_.positions)});
         cached = state.scenes.begin();
     } else if (cached != state.scenes.begin()) {
         state.scenes.splice(state.scenes.begin(), state.scenes, cached);

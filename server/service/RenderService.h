@@ -3,6 +3,7 @@
 #include "protocol/Camera.h"
 #include "protocol/Messages.h"
 #include "renderer/data/CellGrid.h"
+#include "renderer/data/Quantize.h"
 #include "server/encode/ImageFile.h"
 
 #include <chrono>
@@ -39,6 +40,7 @@ struct ServiceConfig {
     std::size_t maxSessions = 16;
     std::size_t sceneCache = 2;                 // data set frames held at once (dataset, timestep, colouring)
     GridSpec grid;
+    PositionStorage positions = PositionStorage::Float;
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
 };
 

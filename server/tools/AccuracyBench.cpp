@@ -29,7 +29,7 @@ namespace {
 constexpr const char* kUsage = R"(usage: glyphcast-bench accuracy [options]
 
 Each speed knob, varied alone from the defaults (culling both, HZB cell test, 1 px splat
-threshold, 15^3 grid, caching on, lossless, full resolution), against the full-quality
+threshold, 15^3 grid, caching on, float positions, lossless, full resolution), against the full-quality
 reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame time (render
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
 differ, share off by more than 3/255, largest difference). The splat threshold is measured
@@ -261,6 +261,18 @@ int accuracy(const std::vector<std::string>& args) {
         s.caching = false;
         add("caching", "off", timeRender(renderer, scene, camera, width, height, s, frames));
     }
+    // Quantized positions: what they save and how far they moved the centres, reported below.
+    double floatBytes = scene.particles().bytesPerParticle(), quantizedBytes = 0, largestMove = 0;
+    {
+        Scene quantized(ParticleSet(set), {15, 15, 15}, PositionStorage::Quantized16);
+        quantizedBytes = quantized.particles().bytesPerParticle();
+        largestMove = quantized.quantization().largestErrorInRadii;
+        FrameRenderer r;
+        add("positions", "16-bit", timeRender(r, quantized, camera, width, height, defaults, frames));
+        FrameSettings s = defaults;
+        s.caching = false;
+        add("positions", "16-bit, caching off", timeRender(r, quantized, camera, width, height, s, frames));
+    }
     // Encoding, of the default frame: what a viewer decodes.
     const Rendered frameDefault = timeRender(renderer, scene, camera, width, height, defaults, frames);
     auto timeEncode = [&](auto encode) {
@@ -304,9 +316,13 @@ int accuracy(const std::vector<std::string>& args) {
         std::printf("| %s | %s | %.1f | %s | %s | %s | %.4f | %.2f%% | %.2f%% | %d |\n", r.knob.c_str(), r.setting.c_str(), r.renderMs,
                     r.encodeMs > 0 ? fmt("%.1f", r.encodeMs).c_str() : "", r.bytes ? std::to_string(r.bytes).c_str() : "", psnrText(r.error.psnr).c_str(),
                     r.error.ssim, 100.0 * r.error.differingShare, 100.0 * r.error.visibleShare, r.error.largest);
+    std::printf("\nPositions: float %.2f B/particle on the host, 16-bit %.2f (with the lattices); quantizing moved no centre more than "
+                "%.1e of its radius.\n",
+                floatBytes, quantizedBytes, largestMove);
     const std::string header = "\"data\": \"" + spec + "\", \"particles\": " + std::to_string(set.size()) + ", \"width\": " + std::to_string(width) +
                                ", \"height\": " + std::to_string(height) + ", \"view\": \"" + viewName + "\", \"renderer\": \"" + context.renderer() +
-                               "\", \"date\": \"" + date + "\"";
+                               "\", \"date\": \"" + date + "\", \"positions\": {\"float_bytes\": " + fmt("%.3f", floatBytes) +
+                               ", \"quantized_bytes\": " + fmt("%.3f", quantizedBytes) + ", \"largest_move_radii\": " + fmt("%.3g", largestMove) + "}";
     if (!jsonPath.empty()) writeJson(jsonPath, rows, header);
     if (!plotPath.empty())
         writePlot(plotPath, rows, spec + ", " + std::to_string(width) + "x" + std::to_string(height) + ", " + context.renderer() + ", " + date);

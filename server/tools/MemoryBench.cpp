@@ -22,12 +22,14 @@
 namespace glyphcast::bench {
 namespace {
 
-constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--egl-device N]
+constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC] [--egl-device N]
 
 Writes a small file of every format glyphcast reads (N particles each, default 100000, in a
 temporary folder), loads each with the load options that change what is kept, and prints the
-bytes per particle on the host (ParticleSet) and on the GPU (particle buffers and block boxes),
-and what each option keeps. Also the synthetic generators.
+bytes per particle of the scene on the host (particle arrays and the culling grid) and on the
+GPU (particle buffers and block boxes), with float and with 16-bit positions (--positions
+16bit), the largest move quantizing made, and what each option keeps. Also the synthetic
+generators. --data SPEC measures that one data set instead (e.g. synthetic:crack?n=100000000).
 )";
 
 struct Case {
@@ -120,16 +122,64 @@ void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour
 int memory(const std::vector<std::string>& args) {
     std::size_t n = 100000;
     int device = -1;
+    std::string only;
     for (std::size_t i = 0; i < args.size(); ++i) {
         if (args[i] == "--help" || args[i] == "-h") {
             std::fputs(kUsage, stdout);
             return 0;
         } else if (args[i] == "--particles" && i + 1 < args.size()) n = std::strtoull(args[++i].c_str(), nullptr, 10);
         else if (args[i] == "--egl-device" && i + 1 < args.size()) device = std::atoi(args[++i].c_str());
+        else if (args[i] == "--data" && i + 1 < args.size()) only = args[++i];
         else {
             std::fprintf(stderr, "glyphcast-bench memory: unknown option %s\n%s", args[i].c_str(), kUsage);
             return 2;
         }
+    }
+    EglContext context(EglOptions{device, false});
+    auto header = [] {
+        std::printf("\n| data, load option | particles | host B/particle, float / 16-bit | GPU B/particle, float / 16-bit | largest move, radii | kept per particle |\n|---|---|---|---|---|---|\n");
+    };
+    // `breakdown`: also every host array of the quantized scene, the grid included.
+    auto measure = [](const Case& c, bool breakdown) {
+        auto opened = openSource(c.spec);
+        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
+        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
+        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
+        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+        const double particles = static_cast<double>(std::max<std::size_t>(set.size(), 1));
+        std::string kept = "position";
+        if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
+        if (!set.radii.empty()) kept += ", radius";
+        if (!set.colours.empty()) kept += ", colour";
+        if (set.attribute) kept += ", " + set.attribute->name;
+        double host[2], gpu[2], moved = 0;
+        const std::size_t count = set.size();
+        for (int q = 0; q < 2; ++q) {
+            // The float scene first, from a copy; then the set itself, quantized (one copy at a time).
+            Scene scene(q == 0 ? ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? PositionStorage::Float : PositionStorage::Quantized16);
+            host[q] = scene.particles().bytesPerParticle();
+            gpu[q] = static_cast<double>(scene.gpuBytes()) / particles;
+            if (q == 1) moved = scene.quantization().largestErrorInRadii;
+            if (q == 1 && breakdown) {
+                const ParticleSet& s = scene.particles();
+                const auto per = [&](double bytes) { return bytes / particles; };
+                std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, "
+                            "block boxes %.2f, cells %.3f: %.2f in all\n",
+                            per(double(s.quantized.offsets.size() * sizeof(glm::u16vec3))),
+                            per(double(s.quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
+                            per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0),
+                            per(double(scene.grid().blocks().size() * sizeof(BlockBox))), per(double(scene.grid().cells().size() * sizeof(GridCell))),
+                            per(double(scene.hostBytes())));
+            }
+        }
+        std::printf("| %s | %zu | %.2f / %.2f | %.2f / %.2f | %.1e | %s |\n", c.what.c_str(), count, host[0], host[1], gpu[0], gpu[1], moved, kept.c_str());
+        std::fflush(stdout);
+    };
+    if (!only.empty()) {
+        std::printf("glyphcast-bench memory: %s, %s\n", only.c_str(), context.renderer().c_str());
+        header();
+        measure({only, only, {}}, true);
+        return 0;
     }
     const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("glyphcast-memory-" + std::to_string(::getpid()));
     std::filesystem::create_directories(dir);
@@ -165,26 +215,12 @@ int memory(const std::vector<std::string>& args) {
         {"MMPLD FLOAT_XYZR + RGBA8", mmRC, {}},
         {"  the same, per-particle colours not kept", mmRC, with([](LoadOptions& o) { o.perParticleColour = false; })},
     };
-    EglContext context(EglOptions{device, false});
-    std::printf("glyphcast-bench memory: %zu particles per file, %s\n\n", n, context.renderer().c_str());
-    std::printf("| data, load option | particles | host B/particle | GPU B/particle (with block boxes) | kept per particle |\n|---|---|---|---|---|\n");
-    for (const Case& c : cases) {
-        auto opened = openSource(c.spec);
-        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
-        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
-        const std::size_t particles = set.size();
-        const double host = set.bytesPerParticle();
-        std::string kept = "position";
-        if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
-        if (!set.radii.empty()) kept += ", radius";
-        if (!set.colours.empty()) kept += ", colour";
-        if (set.attribute) kept += ", " + set.attribute->name;
-        Scene scene(std::move(set));
-        std::printf("| %s | %zu | %.2f | %.2f | %s |\n", c.what.c_str(), particles, host, static_cast<double>(scene.gpuBytes()) / static_cast<double>(particles),
-                    kept.c_str());
-    }
+    std::printf("glyphcast-bench memory: %zu particles per file, %s\n", n, context.renderer().c_str());
+    header();
+    for (const Case& c : cases) measure(c, false);
+    std::printf("\nHost: the particle arrays (for 16-bit with the lattices, 28 B a block of at most 128 particles). The grid\n"
+                "adds 24 B a block and 72 B a cell (243 KB at 15^3). A cell of fewer than 128 particles is still a block, so\n"
+                "small sets pay more a particle for lattices and block boxes; at 1e7 particles and more they cost 0.4 B.\n");
     std::filesystem::remove_all(dir);
     return 0;
 }

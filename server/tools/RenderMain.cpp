@@ -54,6 +54,10 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        one hardware occlusion query each (default hzb)
   --grid N|NxMxK|auto  culling grid resolution (default 15); auto: about 15^3 cells, shaped
                        to the data so cells are near cubes
+  --positions float|16bit
+                       how positions are held (default float): 16bit stores 16-bit offsets on
+                       a lattice per block of 128 particles (6 B instead of 12, the largest
+                       move is printed; docs/ACCURACY.md)
   --path FILE.json     render a camera path (docs/PROTOCOL.md, "Camera paths") instead of one
                        still: --out then needs a frame number pattern, e.g. frames/%05d.png
   --fps N              frames per second of path time (default 24), or
@@ -141,7 +145,7 @@ using tools::median;
 // --path: every camera of the path into its own file; the renderer keeps its occluders from
 // frame to frame, as the server's jobs do. Timesteps the path keys are loaded as it reaches them.
 int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, ParticleSource& source, const LoadOptions& options,
-               std::size_t loadedFrame, Scene& scene, FrameRenderer& renderer, const GridSpec& gridSpec, const Box3& bounds, int width,
+               std::size_t loadedFrame, Scene& scene, FrameRenderer& renderer, const GridSpec& gridSpec, PositionStorage positions, const Box3& bounds, int width,
                int height, const FrameSettings& settings, const std::string& outPattern, const ImageWriteOptions& writeOptions) {
     auto parsed = parseCameraPath(readTextFile(pathFile));
     if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + pathFile + ": " + *e);
@@ -185,7 +189,7 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
                 ParticleSet set = std::move(std::get<ParticleSet>(loaded));
                 const glm::ivec3 grid = gridSpec.resolve(set.centreBounds());
                 other.reset();
-                other = std::make_unique<Scene>(std::move(set), grid);
+                other = std::make_unique<Scene>(std::move(set), grid, positions);
                 otherStep = c.timestep;
                 loadMs += msSince(t0);
             }
@@ -222,6 +226,7 @@ int main(int argc, char** argv) {
     glm::vec4 background(0.08f, 0.09f, 0.11f, 1.0f);
     FrameSettings frameSettings;
     GridSpec gridSpec;
+    PositionStorage positions = PositionStorage::Float;
     int frames = 1;
     std::string pathArg;
     double pathFps = 24.0;
@@ -265,6 +270,10 @@ int main(int argc, char** argv) {
             const auto g = parseGridSpec(value());
             if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
             gridSpec = *g;
+        } else if (a == "--positions") {
+            const auto p = parsePositionStorage(value());
+            if (!p) usageError("--positions must be float or 16bit");
+            positions = *p;
         } else if (a == "--frames") {
             frames = static_cast<int>(parseNumberArg(a, value()));
             if (frames < 1 || frames > 1000) usageError("--frames must be 1..1000");
@@ -340,11 +349,12 @@ int main(int argc, char** argv) {
         const double contextMs = msSince(t0);
         t0 = Clock::now();
         const std::size_t count = set.size();
-        const double hostBytes = set.bytesPerParticle();
         const std::uint64_t skipped = set.skippedNonFinite;
         const std::size_t typeCount = set.types.size();
         const glm::ivec3 gridResolution = gridSpec.resolve(loadedSet.centreBounds());
-        Scene scene(std::move(loadedSet), gridResolution);
+        Scene scene(std::move(loadedSet), gridResolution, positions);
+        const double hostBytes = scene.particles().bytesPerParticle();
+        const double gridMb = static_cast<double>(scene.hostBytes() - scene.particles().hostBytes()) / 1e6;
         FrameRenderer renderer;
         glFinish();
         const double uploadMs = msSince(t0);
@@ -352,7 +362,7 @@ int main(int argc, char** argv) {
         frameSettings.background = glm::vec3(background);
         ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = quality;
-        if (!pathArg.empty()) return renderPath(pathArg, pathFrames, pathFps, source, options, frame, scene, renderer, gridSpec, bounds, width, height,
+        if (!pathArg.empty()) return renderPath(pathArg, pathFrames, pathFps, source, options, frame, scene, renderer, gridSpec, positions, bounds, width, height,
                                                 frameSettings, outPath, writeOptions);
         FrameStats stats;
         for (int f = 0; f < frames; ++f) stats = renderer.render(scene, camera, width, height, frameSettings);
@@ -364,9 +374,11 @@ int main(int argc, char** argv) {
         const double writeMs = msSince(t0);
 
         std::printf("data      %s (%s, frame %zu of %zu)\n", source.name().c_str(), source.format().c_str(), frame, source.frameCount());
-        std::printf("particles %zu in %zu type%s; %.2f B/particle on the host, %.2f on the GPU", count, typeCount, typeCount == 1 ? "" : "s",
-                    hostBytes, static_cast<double>(scene.gpuBytes()) / static_cast<double>(count));
-        std::printf(" (with block boxes); frame buffers and glyph lists %.1f MB", static_cast<double>(renderer.gpuBytes()) / 1e6);
+        std::printf("particles %zu in %zu type%s; %.2f B/particle on the host (and the grid, %.2f MB), %.2f on the GPU", count, typeCount,
+                    typeCount == 1 ? "" : "s", hostBytes, gridMb, static_cast<double>(scene.gpuBytes()) / static_cast<double>(count));
+        std::printf(" (with the block boxes); frame buffers and glyph lists %.1f MB", static_cast<double>(renderer.gpuBytes()) / 1e6);
+        if (scene.positionStorage() == PositionStorage::Quantized16)
+            std::printf("; 16-bit positions, largest move %.2g radii", scene.quantization().largestErrorInRadii);
         if (skipped) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(skipped));
         std::printf("\ncamera    %s\n", cameraToJson(camera).c_str());
         std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());

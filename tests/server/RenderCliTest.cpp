@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <fstream>
+#include <iterator>
 #include <sstream>
 #include <sys/wait.h>
 
@@ -117,6 +119,25 @@ TEST(RenderCli, CullingModesGiveTheSamePicture) {
     }
 }
 
+// --positions 16bit: half the bytes a position, the move printed, the picture the float one but
+// for silhouette pixels (HardCasesGLTest bounds the difference).
+TEST(RenderCli, QuantizedPositionsSaveMemoryAndKeepThePicture) {
+    test::TempDir dir;
+    // Big enough that most cells hold several blocks (each block's lattice costs 28 B).
+    const std::string data = "--data 'synthetic:crack?n=200000' --view iso --size 200x150 --frames 2";
+    const CliRun f = runRender(data + " --out " + dir.file("float.png"));
+    const CliRun q = runRender(data + " --positions 16bit --out " + dir.file("16bit.png"));
+    ASSERT_EQ(f.status, 0) << f.output;
+    ASSERT_EQ(q.status, 0) << q.output;
+    EXPECT_NE(q.output.find("16-bit positions, largest move "), std::string::npos) << q.output;
+    auto hostBytes = [](const std::string& out) {
+        const std::size_t at = out.find(" B/particle on the host");
+        return at == std::string::npos ? 0.0 : std::strtod(out.c_str() + out.rfind(' ', at - 1), nullptr);
+    };
+    EXPECT_LT(hostBytes(q.output), hostBytes(f.output) - 4.0) << f.output << q.output;
+    EXPECT_LE(test::compareImages(readImageFile(dir.file("16bit.png")), readImageFile(dir.file("float.png")), 3, 15, "cli-16bit").differing, 15u);
+}
+
 TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
     test::TempDir dir;
     struct Case {
@@ -136,6 +157,7 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
                           Case{"--data synthetic:crack --culling some" + out, 2, "--culling must be none, cell, vertex or both"},
                           Case{"--data synthetic:crack --cell-test guess" + out, 2, "--cell-test must be hzb or queries"},
                           Case{"--data synthetic:crack --grid 0" + out, 2, "--grid needs N, NxMxK"},
+                          Case{"--data synthetic:crack --positions half" + out, 2, "--positions must be float or 16bit"},
                           Case{"--bogus" + out, 2, "unknown option --bogus"}}) {
         const CliRun r = runRender(c.args);
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
@@ -147,11 +169,48 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
 TEST(BenchCli, MemoryTableReportsBytesPerParticleOfEveryLoader) {
     const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "memory --particles 3000");
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_NE(r.output.find("| synthetic crack (1 type) | 3000 | 12.00 |"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("| LAMMPS with a radius column | 3000 | 17.00 |"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("|   the same, radius=0.5 (per-particle radii dropped) | 3000 | 13.00 |"), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("| MMPLD FLOAT_XYZR + RGBA8 | 3000 | 20.00 |"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| synthetic crack (1 type) | 3000 | 12.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| LAMMPS with a radius column | 3000 | 17.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("|   the same, radius=0.5 (per-particle radii dropped) | 3000 | 13.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| MMPLD FLOAT_XYZR + RGBA8 | 3000 | 20.00 / "), std::string::npos) << r.output;
     for (const char* loader : {"XYZ", "GRO", "PDB"}) EXPECT_NE(r.output.find(std::string("| ") + loader), std::string::npos) << loader;
+}
+
+// Quantized positions: 6 B a position plus the lattices, itemised, for a set of a useful size.
+TEST(BenchCli, MemoryOfOneDataSetWithQuantizedPositions) {
+    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "memory --data 'synthetic:crack?n=300000'");
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::string row = "| synthetic:crack?n=300000 | 300000 | 12.00 / ";
+    const std::size_t at = r.output.find(row);
+    ASSERT_NE(at, std::string::npos) << r.output;
+    const double quantized = std::strtod(r.output.c_str() + at + row.size(), nullptr);
+    EXPECT_GT(quantized, 6.0);
+    EXPECT_LT(quantized, 7.0) << "6 B offsets and well under 1 B of lattices a particle";
+    EXPECT_NE(r.output.find("host, 16-bit, B/particle: positions 6.00, lattices 0."), std::string::npos) << r.output;
+}
+
+// The accuracy table has a row for every knob, with quantized positions, and JSON that says so.
+TEST(BenchCli, AccuracyTableCoversEveryKnob) {
+    test::TempDir dir;
+    const std::string json = dir.file("accuracy.json");
+    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "accuracy --data 'synthetic:crack?n=5000' --size 96x72 --frames 1 --json " + json);
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (const char* knob : {"| culling | both |", "| cell test | queries |", "| splat threshold | 2 px |", "| splat threshold, far | 4 px |",
+                             "| grid | 30^3 |", "| caching | off |", "| positions | 16-bit |", "| positions | 16-bit, caching off |", "| PNG level 1 |",
+                             "| JPEG 4:2:0 | q80 |", "| JPEG 4:4:4 | q95 |", "| resolution scale | 0.50 |"})
+        EXPECT_NE(r.output.find(knob), std::string::npos) << knob << "\n" << r.output;
+    EXPECT_NE(r.output.find("| culling | both | "), std::string::npos);
+    std::ifstream in(json);
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_NE(text.find("\"knob\": \"positions\", \"setting\": \"16-bit\""), std::string::npos) << text;
+    EXPECT_NE(text.find("\"quantized_bytes\": "), std::string::npos) << text;
+    // Culling is exact: its rows say so (PSNR "exact", no pixel differs).
+    for (const char* mode : {"none", "cell", "vertex", "both"}) {
+        const std::size_t at = r.output.find(std::string("| culling | ") + mode + " | ");
+        ASSERT_NE(at, std::string::npos) << mode;
+        const std::string line = r.output.substr(at, r.output.find('\n', at) - at);
+        EXPECT_NE(line.find("| exact | 1.0000 | 0.00% | 0.00% | 0 |"), std::string::npos) << line;
+    }
 }
 
 } // namespace

@@ -471,10 +471,10 @@ json::object waitForJob(unsigned short port, const std::string& id, std::chrono:
     return st;
 }
 
-std::string renderReference(const Camera& cam, int w, int h, const std::string& name) {
+std::string renderReference(const Camera& cam, int w, int h, const std::string& name, const std::string& extra = "") {
     const std::string out = (test::outputDir() / name).string();
     const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + cameraToJson(cam) + "' --size " +
-                                std::to_string(w) + "x" + std::to_string(h) + " --out " + out + " > /dev/null";
+                                std::to_string(w) + "x" + std::to_string(h) + extra + " --out " + out + " > /dev/null";
     EXPECT_EQ(std::system(command.c_str()), 0) << command;
     return out;
 }
@@ -766,6 +766,32 @@ TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
 
 // Its own server of one seat: a second viewer is turned away; stopping the server closes
 // every WebSocket with "going away" (as SIGINT/SIGTERM do in glyphcast-server).
+// --positions 16bit: the server's scenes are quantized as glyphcast-render's are.
+TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
+    ServiceConfig sc;
+    sc.datasets = {{"crack", kData}};
+    sc.positions = PositionStorage::Quantized16;
+    RenderService service(sc);
+    NetConfig nc;
+    nc.port = 0;
+    nc.token.reset();
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    HttpServer server(nc, service);
+    std::thread thread([&] { server.run(); });
+    const Box3 b{{0, 0, 0}, {240, 120, 60}};
+    const Camera cam = namedView(ViewName::Iso, b, 4.0 / 3.0);
+    const HttpReply r = request(server.port(), http::verb::post, "/api/render",
+                                R"({"width":200,"height":150,"format":"png","camera":)" + cameraToJson(cam) + "}");
+    server.stop();
+    thread.join();
+    service.stop();
+    ASSERT_EQ(r.status, http::status::ok) << r.body;
+    const Image image = decodeBody(r.body);
+    EXPECT_TRUE(image.rgba == readImageFile(renderReference(cam, 200, 150, "http-16bit-reference.png", " --positions 16bit")).rgba);
+    EXPECT_FALSE(image.rgba == readImageFile(renderReference(cam, 200, 150, "http-float-reference.png")).rgba)
+        << "quantizing moves some silhouette pixels: an image equal to the float one means the option was not applied";
+}
+
 TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {
     ServiceConfig sc;
     sc.datasets = {{"small", "synthetic:random?n=1000"}};

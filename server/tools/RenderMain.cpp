@@ -62,8 +62,9 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        still: --out then needs a frame number pattern, e.g. frames/%05d.png
   --fps N              frames per second of path time (default 24), or
   --path-frames K      exactly K frames along the path
-  --frames K           render K frames and report the last (the first frame has no owners
-                       from a previous one and pre-passes the nearest cells instead)
+  --frames K           render K frames and report the last, and the median time of frames 2-K
+                       (the first frame has no owners from a previous one and pre-passes the
+                       nearest cells instead)
   --sync-stages        finish each stage before the next, so the per-stage GPU times are
                        honest on llvmpipe (whose rasteriser runs behind); slower
   --egl-device N       EGL device index (default: the first hardware device, else software)
@@ -365,7 +366,11 @@ int main(int argc, char** argv) {
         if (!pathArg.empty()) return renderPath(pathArg, pathFrames, pathFps, source, options, frame, scene, renderer, gridSpec, positions, bounds, width, height,
                                                 frameSettings, outPath, writeOptions);
         FrameStats stats;
-        for (int f = 0; f < frames; ++f) stats = renderer.render(scene, camera, width, height, frameSettings);
+        std::vector<double> laterFrames;  // wall times of frames 2..K: with last frame's owners
+        for (int f = 0; f < frames; ++f) {
+            stats = renderer.render(scene, camera, width, height, frameSettings);
+            if (f > 0) laterFrames.push_back(stats.wallMs);
+        }
         t0 = Clock::now();
         const Image image = renderer.read(imageFormatForPath(outPath) == ImageFormat::Exr);
         const double readMs = msSince(t0);
@@ -396,6 +401,8 @@ int main(int argc, char** argv) {
         std::printf(" ms; total %.1f ms\n", stats.gpuTotalMs);
         std::printf("time      load %.1f ms, context %.1f ms, grid and upload %.1f ms, frame %.1f ms, readback %.1f ms, write %.1f ms\n", loadMs,
                     contextMs, uploadMs, stats.wallMs, readMs, writeMs);
+        if (laterFrames.size() > 1)
+            std::printf("frames    median of frames 2-%d: %.1f ms\n", frames, tools::median(laterFrames));
         std::printf("wrote     %s\n", outPath.c_str());
     } catch (const GlError& e) {
         std::fprintf(stderr, "glyphcast-render: %s\n", e.what());

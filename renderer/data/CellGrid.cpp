@@ -115,12 +115,17 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution) {
     const glm::vec3 toCell = glm::vec3(glm::dvec3(res) / extent);
     const glm::vec3 origin(lo);
     const glm::vec3 maxCell(res - 1);
+    // Morton steps of the same length on every axis (the longest cell side over 64): on cells
+    // of other shapes than cubes, a block of 128 particles is then near a cube in space, not a
+    // slab along the long axis, so its box hides behind less of the data.
+    const glm::dvec3 cellSize = extent / glm::dvec3(res);
+    const glm::vec3 isotropic(cellSize / std::max({cellSize.x, cellSize.y, cellSize.z}));
     ParticleArray<std::uint64_t> keys(n);
     ParticleArray<std::uint32_t> order(n);
     for (std::size_t i = 0; i < n; ++i) {
         const glm::vec3 c = glm::clamp((set.positions[i] - origin) * toCell, glm::vec3(0.0f), glm::vec3(res) - 1e-3f);
         const glm::vec3 cell = glm::min(glm::floor(c), maxCell);
-        const glm::vec3 frac = (c - cell) * static_cast<float>((1 << kMortonBits) - 1);
+        const glm::vec3 frac = (c - cell) * isotropic * static_cast<float>((1 << kMortonBits) - 1);
         const auto cx = static_cast<std::uint32_t>(cell.x), cy = static_cast<std::uint32_t>(cell.y), cz = static_cast<std::uint32_t>(cell.z);
         const std::uint64_t cellIndex = (static_cast<std::uint64_t>(cz) * static_cast<std::uint64_t>(res.y) + cy) * static_cast<std::uint64_t>(res.x) + cx;
         const std::uint32_t morton = spread10(static_cast<std::uint32_t>(frac.x)) | (spread10(static_cast<std::uint32_t>(frac.y)) << 1) |

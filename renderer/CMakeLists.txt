@@ -33,6 +33,7 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_test.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull_blocks.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/empty.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.frag

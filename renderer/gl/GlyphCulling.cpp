@@ -13,19 +13,35 @@ namespace glyphcast {
 
 namespace {
 
-gl::Program buildCullProgram() {
+gl::Program buildCullProgram(const char* file) {
     // Checked first so that a driver without them says so instead of printing a compile log.
     for (const char* ext : {"GL_ARB_shader_ballot", "GL_ARB_gpu_shader_int64"})
         if (!epoxy_has_gl_extension(ext))
             throw GlError(std::string("the culling pass needs the OpenGL extension ") + ext +
                           " (Mesa llvmpipe, NVIDIA, AMD and Intel drivers have it); this driver does not");
-    return gl::buildProgram({"cull.comp"}, shading::glslDefines());
+    return gl::buildProgram({file}, shading::glslDefines());
+}
+
+// Workgroups of the culling pass, which loop over the listed items. A GPU wants one an item
+// (up to the dispatch limit); a CPU rasteriser pays about 4.5 us a workgroup before any work
+// (llvmpipe, measured), so there a few dozen, enough to keep every thread busy, loop instead.
+std::size_t cullGroupLimit() {
+    const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+    const std::string name = renderer ? renderer : "";
+    const bool software = name.find("llvmpipe") != std::string::npos || name.find("softpipe") != std::string::npos ||
+                          name.find("SwiftShader") != std::string::npos;
+    return software ? 64 : 65535;
 }
 
 } // namespace
 
-GlyphCulling::GlyphCulling() : program_(buildCullProgram()), view_(program_.id()) {
+GlyphCulling::GlyphCulling()
+    : program_(buildCullProgram("cull.comp")), blockProgram_(buildCullProgram("cull_blocks.comp")), view_(program_.id()), blockView_(blockProgram_.id()),
+      groupLimit_(cullGroupLimit()) {
     const GLuint p = program_.id();
+    itemBegin_ = glGetUniformLocation(blockProgram_.id(), "uItemBegin");
+    itemCount_ = glGetUniformLocation(blockProgram_.id(), "uItemCount");
+    blockTestHzb_ = glGetUniformLocation(blockProgram_.id(), "uTestHzb");
     positionShift_ = glGetUniformLocation(p, "uPositionShift");
     typeShift_ = glGetUniformLocation(p, "uTypeShift");
     radiusShift_ = glGetUniformLocation(p, "uRadiusShift");
@@ -38,7 +54,6 @@ GlyphCulling::GlyphCulling() : program_(buildCullProgram()), view_(program_.id()
     scalarRange_ = glGetUniformLocation(p, "uScalarRange");
     testView_ = glGetUniformLocation(p, "uTestView");
     testHzb_ = glGetUniformLocation(p, "uTestHzb");
-    workOffset_ = glGetUniformLocation(p, "uWorkOffset");
     particleBase_ = glGetUniformLocation(p, "uParticleBase");
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     quantized_ = glGetUniformLocation(p, "uQuantized");
@@ -49,8 +64,10 @@ GlyphCulling::GlyphCulling() : program_(buildCullProgram()), view_(program_.id()
 
 void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
                        const Settings& settings, GlyphList& out) {
-    const GLuint p = program_.id();
+    const GLuint p = program_.id(), bp = blockProgram_.id();
     view_.set(view, settings.splatThresholdPx);
+    blockView_.set(view, settings.splatThresholdPx);
+    glProgramUniform1i(bp, blockTestHzb_, settings.testHzb);
     glProgramUniform1i(p, hasTypes_, particles.hasTypes());
     glProgramUniform1i(p, hasRadii_, particles.hasRadii());
     glProgramUniform1i(p, hasColours_, particles.hasColours());
@@ -60,10 +77,13 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glProgramUniform1i(p, testHzb_, settings.testHzb);
     glProgramUniform1i(p, skipOwners_, settings.ownerBits != 0);
     glProgramUniform1i(p, quantized_, particles.quantized());
-    glUseProgram(p);
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
-    if (settings.hzb) settings.hzb->bindFor(p);
-    else glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, dummy_.id());
+    if (settings.hzb) {
+        settings.hzb->bindFor(p);
+        settings.hzb->bindFor(bp);
+    } else {
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, dummy_.id());
+    }
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 7, out.command());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 10, blockBoxes ? blockBoxes : dummy_.id());
@@ -97,9 +117,12 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     if (items.size() > workCapacity_) {
         workCapacity_ = items.size() * 2;
         work_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(workCapacity_ * sizeof(std::uint32_t)), GL_DYNAMIC_STORAGE_BIT);
+        // The listed items of one chunk: a count, then indices into the work items.
+        listed_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>((workCapacity_ / 4 + 1) * sizeof(std::uint32_t)), GL_DYNAMIC_STORAGE_BIT);
     }
     glNamedBufferSubData(work_.id(), 0, static_cast<GLsizeiptr>(items.size() * sizeof(std::uint32_t)), items.data());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, work_.id());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 13, listed_.id());
 
     const auto align = static_cast<std::uint64_t>(alignment_);
     // Binds [first, last) of an array with `elementBytes` per particle; returns the shift, in
@@ -123,11 +146,23 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
         glProgramUniform1ui(p, colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, 4));
         glProgramUniform1ui(p, scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, 4));
         glProgramUniform1ui(p, particleBase_, static_cast<GLuint>(c.first));
-        constexpr std::size_t kMaxGroups = 65535;
-        for (std::size_t at = c.itemBegin; at < c.itemEnd; at += kMaxGroups) {
-            glProgramUniform1ui(p, workOffset_, static_cast<GLuint>(at));
-            glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, c.itemEnd - at)), 1, 1);
+        // The chunk's items whose block may show (all of them without the HZB test) ...
+        const std::uint32_t zero = 0;
+        glClearNamedBufferSubData(listed_.id(), GL_R32UI, 0, sizeof zero, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+        const std::size_t itemCount = c.itemEnd - c.itemBegin;
+        glUseProgram(bp);
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        constexpr std::size_t kItemsADispatch = 65535 * 64;  // the group count limit, 64 items a group
+        for (std::size_t at = c.itemBegin; at < c.itemEnd; at += kItemsADispatch) {
+            const std::size_t n = std::min(kItemsADispatch, c.itemEnd - at);
+            glProgramUniform1ui(bp, itemBegin_, static_cast<GLuint>(at));
+            glProgramUniform1ui(bp, itemCount_, static_cast<GLuint>(n));
+            glDispatchCompute(static_cast<GLuint>((n + 63) / 64), 1, 1);
         }
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+        // ... then their glyphs, each workgroup taking items in turn.
+        glUseProgram(p);
+        glDispatchCompute(static_cast<GLuint>(std::min(groupLimit_, itemCount)), 1, 1);
     }
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }

@@ -24,9 +24,11 @@ struct ParticleRange {
 // into a glyph (radius, colour), drops those behind the near plane or off screen (testView)
 // and those behind the HZB by their nearest depth (testHzb), and appends the rest to a
 // GlyphList. With ownerBits, particles marked there (already drawn this frame) are skipped.
-// With testHzb, each block of kBlockParticles is first tested as a whole by its
-// box: a hidden block costs one test instead of 128. Particle buffers are bound in ranges of at most kChunkParticles, so sets of any
-// size stay within the 128 MiB shader-storage binding limit. Render thread only.
+// With testHzb, each block of kBlockParticles is first tested as a whole by its box
+// (cull_blocks.comp): a hidden block costs one test instead of 128, and only the items of blocks
+// that may show reach the per-glyph pass. Particle buffers are bound in ranges of at most
+// kChunkParticles, so sets of any size stay within the 128 MiB shader-storage binding limit.
+// Render thread only.
 class GlyphCulling {
 public:
     static constexpr std::uint64_t kChunkParticles = 8u << 20;
@@ -48,11 +50,12 @@ public:
              const Settings& settings, GlyphList& out);
 
 private:
-    gl::Program program_;
-    ViewUniforms view_;
+    gl::Program program_, blockProgram_;  // cull.comp, cull_blocks.comp
+    ViewUniforms view_, blockView_;
+    std::size_t groupLimit_;
     GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
-        scalarRange_, testView_, testHzb_, workOffset_, particleBase_, skipOwners_, quantized_;
-    gl::Buffer work_, dummy_;
+        scalarRange_, testView_, testHzb_, particleBase_, skipOwners_, quantized_, itemBegin_, itemCount_, blockTestHzb_;
+    gl::Buffer work_, listed_, dummy_;
     std::size_t workCapacity_ = 0;
     GLint alignment_ = 256;
 };

@@ -1,0 +1,74 @@
+// The block half of the per-glyph stage: one invocation per work item (a run of at most 128
+// particles of one block) tests the block's box against the HZB and appends the items whose
+// block may show to a compact list, which the culling pass (cull.comp) then walks. A hidden
+// block's particles count as culled by the HZB. Without uTestHzb every item is listed.
+//
+// A pass of its own because on llvmpipe a workgroup costs about 4.5 us before it does anything
+// (measured: an empty 128-wide culling workgroup), so the culling pass runs few workgroups that
+// loop over the listed items instead of one workgroup an item.
+#extension GL_ARB_shader_ballot : require
+#extension GL_ARB_gpu_shader_int64 : require
+#include "common.glsl"
+#include "hzb.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 6) readonly buffer Work { uvec4 work[]; };  // (first particle in the chunk, count, block, 0)
+layout(std430, binding = 7) buffer Command {
+    uint vertexCount;
+    uint instanceCount;
+    uint firstVertex;
+    uint baseInstance;
+    uint rayCast;
+    uint splatted;
+    uint culledHzb;
+    uint culledView;
+    uint skippedOwners;
+};
+layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // lo.xyz, hi.xyz
+layout(std430, binding = 13) buffer Listed { uint listedCount; uint listed[]; };  // indices into work[]
+
+uniform uint uItemBegin;  // this chunk's items: [uItemBegin, uItemBegin + uItemCount)
+uniform uint uItemCount;
+uniform bool uTestHzb;
+
+uint lanesIn(uint64_t mask) {
+    uvec2 m = unpackUint2x32(mask);
+    return uint(bitCount(m.x) + bitCount(m.y));
+}
+
+// Whether a block's box (which holds all its spheres) is entirely behind the HZB.
+bool blockHidden(uint block) {
+    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]);
+    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]);
+    vec2 ndcLo = vec2(1e30), ndcHi = vec2(-1e30);
+    float wMin = 1e30;
+    for (int k = 0; k < 8; ++k) {
+        vec3 c = toView(mix(lo, hi, vec3(k & 1, (k >> 1) & 1, (k >> 2) & 1)));
+        float w = -c.z;
+        if (w <= uNear) return false;  // reaches the near plane: test its glyphs one by one
+        wMin = min(wMin, w);
+        vec2 ndc = c.xy / w * uProjScale;
+        ndcLo = min(ndcLo, ndc);
+        ndcHi = max(ndcHi, ndc);
+    }
+    if (any(greaterThan(ndcLo, vec2(1.0))) || any(lessThan(ndcHi, vec2(-1.0)))) return false;  // left to the view test
+    return reversedDepth(wMin) < hzbFarthestFine(pixelRect(ndcLo, ndcHi), 4);
+}
+
+void main() {
+    uint k = gl_GlobalInvocationID.x;
+    bool inRange = k < uItemCount;
+    uvec4 item = inRange ? work[uItemBegin + k] : uvec4(0u);
+    bool hidden = inRange && uTestHzb && blockHidden(item.z);
+    bool listedHere = inRange && !hidden;
+    uint64_t mask = ballotARB(listedHere);
+    uvec2 awake = unpackUint2x32(ballotARB(true));
+    bool leader = gl_SubGroupInvocationARB == uint(awake.x != 0u ? findLSB(awake.x) : 32 + findLSB(awake.y));
+    uint count = lanesIn(mask);
+    uint base = 0u;
+    if (leader && count > 0u) base = atomicAdd(listedCount, count);
+    base = readFirstInvocationARB(base);
+    if (listedHere) listed[base + lanesIn(mask & gl_SubGroupLtMaskARB)] = uItemBegin + k;
+    if (hidden) atomicAdd(culledHzb, item.y);
+}

@@ -39,8 +39,7 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb.glsl
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_init.comp
-  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_reduce.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_build.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/occluders.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owner_bits.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owners.comp

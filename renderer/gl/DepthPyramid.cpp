@@ -15,15 +15,15 @@ int nextPowerOfTwo(int v) {
     return p;
 }
 
-GLuint groups(int n) { return static_cast<GLuint>((n + 15) / 16); }
+// Workgroups of 16 x 16 invocations, one invocation a 4 x 4 block of n texels.
+GLuint groups(int n) { return static_cast<GLuint>((std::max((n + 3) / 4, 1) + 15) / 16); }
 
 } // namespace
 
 DepthPyramid::DepthPyramid()
-    : init_(gl::buildProgram({"hzb_init.comp"})), reduce_(gl::buildProgram({"hzb_reduce.comp"})),
-      depthSize_(glGetUniformLocation(init_.id(), "uDepthSize")), levelSize_(glGetUniformLocation(init_.id(), "uLevelSize")),
-      finerOffset_(glGetUniformLocation(reduce_.id(), "uFinerOffset")), finerSize_(glGetUniformLocation(reduce_.id(), "uFinerSize")),
-      coarserOffset_(glGetUniformLocation(reduce_.id(), "uCoarserOffset")), coarserSize_(glGetUniformLocation(reduce_.id(), "uCoarserSize")) {}
+    : build_(gl::buildProgram({"hzb_build.comp"})), fromDepth_(glGetUniformLocation(build_.id(), "uFromDepth")),
+      depthSize_(glGetUniformLocation(build_.id(), "uDepthSize")), offset_(glGetUniformLocation(build_.id(), "uOffset")),
+      size_(glGetUniformLocation(build_.id(), "uSize")), second_(glGetUniformLocation(build_.id(), "uSecond")) {}
 
 void DepthPyramid::build(GLuint depthTexture, int width, int height) {
     if (width != width_ || height != height_) {
@@ -44,19 +44,30 @@ void DepthPyramid::build(GLuint depthTexture, int width, int height) {
         buffer_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(bytes_));
     }
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, buffer_.id());
-    glProgramUniform2i(init_.id(), depthSize_, width, height);
-    glProgramUniform2i(init_.id(), levelSize_, sizes_[0].x, sizes_[0].y);
-    glUseProgram(init_.id());
+    const GLuint p = build_.id();
+    glUseProgram(p);
     glBindTextureUnit(0, depthTexture);
-    glDispatchCompute(groups(sizes_[0].x), groups(sizes_[0].y), 1);
-    glUseProgram(reduce_.id());
-    for (std::size_t level = 1; level < sizes_.size(); ++level) {
-        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
-        glProgramUniform1i(reduce_.id(), finerOffset_, offsets_[level - 1]);
-        glProgramUniform2i(reduce_.id(), finerSize_, sizes_[level - 1].x, sizes_[level - 1].y);
-        glProgramUniform1i(reduce_.id(), coarserOffset_, offsets_[level]);
-        glProgramUniform2i(reduce_.id(), coarserSize_, sizes_[level].x, sizes_[level].y);
+    glProgramUniform2i(p, depthSize_, width, height);
+    // Levels 0 (from the depth), 1 and 2 first, then two levels a pass from the last one made.
+    for (std::size_t level = 0; level + 1 < sizes_.size(); level += 2) {
+        const std::size_t l1 = level + 1, l2 = std::min(level + 2, sizes_.size() - 1);
+        const GLint offsets[3] = {offsets_[level], offsets_[l1], offsets_[l2]};
+        const glm::ivec2 sizes[3] = {sizes_[level], sizes_[l1], sizes_[l2]};
+        glProgramUniform1i(p, fromDepth_, level == 0);
+        glProgramUniform1iv(p, offset_, 3, offsets);
+        glProgramUniform2iv(p, size_, 3, &sizes[0].x);
+        glProgramUniform1i(p, second_, l2 == level + 2);
+        if (level > 0) glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         glDispatchCompute(groups(sizes_[level].x), groups(sizes_[level].y), 1);
+    }
+    if (sizes_.size() == 1) {  // a 1 x 1 frame: level 0 alone
+        glProgramUniform1i(p, fromDepth_, 1);
+        const GLint offsets[3] = {0, 0, 0};
+        const glm::ivec2 sizes[3] = {sizes_[0], sizes_[0], sizes_[0]};
+        glProgramUniform1iv(p, offset_, 3, offsets);
+        glProgramUniform2iv(p, size_, 3, &sizes[0].x);
+        glProgramUniform1i(p, second_, 0);
+        glDispatchCompute(1, 1, 1);
     }
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }

@@ -8,7 +8,8 @@
 
 namespace glyphcast {
 
-// Stage 3: the hierarchical depth buffer of the pre-pass depth, built with compute shaders.
+// Stage 3: the hierarchical depth buffer of the pre-pass depth, built with compute shaders, two
+// levels a pass (hzb_build.comp).
 // Level 0 is padded to powers of two; every level keeps the farthest depth of the 2 x 2 texels
 // below it. The levels are packed into one shader-storage buffer (see hzb.glsl for why).
 // Render thread only.
@@ -33,13 +34,13 @@ public:
     std::vector<float> readLevel(int level) const;
 
 private:
-    gl::Program init_, reduce_;
+    gl::Program build_;  // hzb_build.comp
     gl::Buffer buffer_;
     int width_ = 0, height_ = 0;
     std::size_t bytes_ = 0;
     std::vector<GLint> offsets_;
     std::vector<glm::ivec2> sizes_;
-    GLint depthSize_, levelSize_, finerOffset_, finerSize_, coarserOffset_, coarserSize_;
+    GLint fromDepth_, depthSize_, offset_, size_, second_;
 };
 
 } // namespace glyphcast

@@ -184,34 +184,40 @@ TEST_F(CullingGL, FarViewOfSplats) {
 }
 
 TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
-    const int w = 200, h = 120;  // not powers of two: level 0 is padded to 256 x 128
-    GBuffer gbuffer(w, h);
-    std::vector<float> depth(static_cast<std::size_t>(w * h));
-    std::mt19937 rng(3);
-    for (float& d : depth) d = rng() % 5 == 0 ? 0.0f : static_cast<float>(rng() % 1000) / 1000.0f;
-    glTextureSubImage2D(gbuffer.depth(), 0, 0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
-    DepthPyramid pyramid;
-    pyramid.build(gbuffer.depth(), w, h);
-    ASSERT_EQ(pyramid.sizes().front(), glm::ivec2(256, 128));
-    ASSERT_EQ(pyramid.sizes().back(), glm::ivec2(1, 1));
-    glm::ivec2 size(256, 128);
-    std::vector<float> level(static_cast<std::size_t>(size.x * size.y), 0.0f);
-    for (int y = 0; y < h; ++y)
-        for (int x = 0; x < w; ++x) level[static_cast<std::size_t>(y * size.x + x)] = depth[static_cast<std::size_t>(y * w + x)];
-    for (int l = 0; l <= pyramid.maxLevel(); ++l) {
-        EXPECT_EQ(pyramid.readLevel(l), level) << "level " << l;
-        const glm::ivec2 next = glm::max(size / 2, glm::ivec2(1));
-        std::vector<float> coarser(static_cast<std::size_t>(next.x * next.y));
-        for (int y = 0; y < next.y; ++y)
-            for (int x = 0; x < next.x; ++x) {
-                float m = 1.0f;
-                for (int dy = 0; dy < 2; ++dy)
-                    for (int dx = 0; dx < 2; ++dx)
-                        m = std::min(m, level[static_cast<std::size_t>(std::min(2 * y + dy, size.y - 1) * size.x + std::min(2 * x + dx, size.x - 1))]);
-                coarser[static_cast<std::size_t>(y * next.x + x)] = m;
-            }
-        level = coarser;
-        size = next;
+    // Not powers of two (200 x 120: level 0 is padded to 256 x 128), odd level counts, one row.
+    for (const glm::ivec2 frame : {glm::ivec2(200, 120), glm::ivec2(1, 1), glm::ivec2(5, 3), glm::ivec2(64, 2), glm::ivec2(3, 17)}) {
+        const int w = frame.x, h = frame.y;
+        SCOPED_TRACE(testing::Message() << w << " x " << h);
+        GBuffer gbuffer(w, h);
+        std::vector<float> depth(static_cast<std::size_t>(w * h));
+        std::mt19937 rng(3);
+        for (float& d : depth) d = rng() % 5 == 0 ? 0.0f : static_cast<float>(rng() % 1000) / 1000.0f;
+        glTextureSubImage2D(gbuffer.depth(), 0, 0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
+        DepthPyramid pyramid;
+        pyramid.build(gbuffer.depth(), w, h);
+        glm::ivec2 size(1);
+        while (size.x < w) size.x *= 2;
+        while (size.y < h) size.y *= 2;
+        ASSERT_EQ(pyramid.sizes().front(), size);
+        ASSERT_EQ(pyramid.sizes().back(), glm::ivec2(1, 1));
+        std::vector<float> level(static_cast<std::size_t>(size.x * size.y), 0.0f);
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) level[static_cast<std::size_t>(y * size.x + x)] = depth[static_cast<std::size_t>(y * w + x)];
+        for (int l = 0; l <= pyramid.maxLevel(); ++l) {
+            EXPECT_EQ(pyramid.readLevel(l), level) << "level " << l;
+            const glm::ivec2 next = glm::max(size / 2, glm::ivec2(1));
+            std::vector<float> coarser(static_cast<std::size_t>(next.x * next.y));
+            for (int y = 0; y < next.y; ++y)
+                for (int x = 0; x < next.x; ++x) {
+                    float m = 1.0f;
+                    for (int dy = 0; dy < 2; ++dy)
+                        for (int dx = 0; dx < 2; ++dx)
+                            m = std::min(m, level[static_cast<std::size_t>(std::min(2 * y + dy, size.y - 1) * size.x + std::min(2 * x + dx, size.x - 1))]);
+                    coarser[static_cast<std::size_t>(y * next.x + x)] = m;
+                }
+            level = coarser;
+            size = next;
+        }
     }
 }
 

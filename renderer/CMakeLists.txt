@@ -44,6 +44,8 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owner_bits.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owners.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/shade.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splat_resolve.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splats.comp
 )
 set(GLYPHCAST_SHADERS ${GLYPHCAST_SHADERS} PARENT_SCOPE)
 set(embedded ${CMAKE_CURRENT_BINARY_DIR}/EmbeddedShaders.cpp)
@@ -69,6 +71,7 @@ add_library(glyphcast_renderer STATIC
   gl/DeferredShading.cpp
   gl/DepthPyramid.h
   gl/DepthPyramid.cpp
+  gl/Device.h
   gl/EglContext.h
   gl/EglContext.cpp
   gl/FrameRenderer.h

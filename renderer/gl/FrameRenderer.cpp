@@ -1,5 +1,7 @@
 #include "renderer/gl/FrameRenderer.h"
 
+#include "renderer/gl/Device.h"
+
 #include <algorithm>
 #include <chrono>
 #include <stdexcept>
@@ -37,7 +39,7 @@ std::string_view stageName(Stage stage) {
     return names[static_cast<int>(stage)];
 }
 
-FrameRenderer::FrameRenderer() {
+FrameRenderer::FrameRenderer() : software_(gl::softwareRasterizer()) {
     // Depth 0..1 straight from z/w (no 0.5 bias): with a float buffer and depth = near / w this
     // keeps ~24 bits of relative precision at every distance.
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -152,7 +154,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     // Stage 1: pre-pass, straight into the G-buffer.
     if (culling) {
         gbuffer_->bindForGlyphs(true);
-        draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER);
+        draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, h.occluderCount_), h.occluderCount_, gbuffer_.get());
         stats.ownersDrawn = h.occluderCount_;
     }
     stamp(Stage::Prepass);
@@ -202,7 +204,11 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
-    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr);
+    // The computed splats need the glyph count now (on llvmpipe the culling pass has finished).
+    const bool mayCompute = s.splats == SplatMode::Compute || (s.splats == SplatMode::Auto && software_);
+    const std::size_t drawnCount = mayCompute ? glyphs_.readCommand().instanceCount : 0;
+    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
+                     mayCompute ? splatPath(s, drawnCount) : SplatPath::Raster, drawnCount, gbuffer_.get());
     stamp(Stage::Glyphs);
     // Stage 4.2.
     shading_.run(*gbuffer_, view_, s.background);
@@ -253,7 +259,8 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
 
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
     gbuffer_->bindForGlyphs(true);
-    draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER);
+    draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->occluderCount_), last_->occluderCount_,
+                     gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
     shading_.run(*gbuffer_, view_, s.background);
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
@@ -272,7 +279,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
 Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
 
 std::size_t FrameRenderer::gpuBytes() const {
-    std::size_t bytes = glyphs_.gpuBytes() + spare_.gpuBytes() + own_.gpuBytes() + pyramid_.gpuBytes();
+    std::size_t bytes = glyphs_.gpuBytes() + spare_.gpuBytes() + own_.gpuBytes() + pyramid_.gpuBytes() + draw_.gpuBytes();
     if (gbuffer_) bytes += static_cast<std::size_t>(gbuffer_->width()) * static_cast<std::size_t>(gbuffer_->height()) * (4 + 4 + 4 + 4 + 4);
     return bytes;
 }

@@ -23,6 +23,10 @@ namespace glyphcast {
 
 enum class CullingMode { None, Cell, Vertex, Both };
 enum class CellTestMethod { Hzb, OcclusionQueries };
+// How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a list
+// holds at least kComputeSplatsFrom glyphs, and rasterises them elsewhere; the image is the same.
+enum class SplatMode { Auto, Raster, Compute };
+inline constexpr std::size_t kComputeSplatsFrom = 4096;
 
 std::optional<CullingMode> parseCullingMode(std::string_view name);
 std::string_view cullingModeName(CullingMode mode);
@@ -41,6 +45,7 @@ struct FrameSettings {
     // behind the command stream, so its timestamps credit a stage's work to later ones; this
     // makes the per-stage times honest at the cost of the overlap (diagnostics only).
     bool syncStages = false;
+    SplatMode splats = SplatMode::Auto;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -128,6 +133,12 @@ public:
     std::size_t gpuBytes() const;  // frame buffers: G-buffer, HZB, glyph lists, and its own history
 
 private:
+    SplatPath splatPath(const FrameSettings& s, std::size_t glyphs) const {
+        if (s.splats == SplatMode::Auto) return software_ && glyphs >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;
+        return s.splats == SplatMode::Compute ? SplatPath::Compute : SplatPath::Raster;
+    }
+
+    bool software_;
     GlyphDraw draw_;
     GlyphCulling culling_;
     CellTests cellTests_;

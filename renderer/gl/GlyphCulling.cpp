@@ -1,6 +1,7 @@
 #include "renderer/gl/GlyphCulling.h"
 
 #include "renderer/ShadingModel.h"
+#include "renderer/gl/Device.h"
 #include "renderer/gl/GlError.h"
 #include "renderer/gl/ShaderProgram.h"
 
@@ -22,22 +23,11 @@ gl::Program buildCullProgram(const char* file) {
     return gl::buildProgram({file}, shading::glslDefines());
 }
 
-// Workgroups of the culling pass, which loop over the listed items. A GPU wants one an item
-// (up to the dispatch limit); a CPU rasteriser pays about 4.5 us a workgroup before any work
-// (llvmpipe, measured), so there a few dozen, enough to keep every thread busy, loop instead.
-std::size_t cullGroupLimit() {
-    const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-    const std::string name = renderer ? renderer : "";
-    const bool software = name.find("llvmpipe") != std::string::npos || name.find("softpipe") != std::string::npos ||
-                          name.find("SwiftShader") != std::string::npos;
-    return software ? 64 : 65535;
-}
-
 } // namespace
 
 GlyphCulling::GlyphCulling()
     : program_(buildCullProgram("cull.comp")), blockProgram_(buildCullProgram("cull_blocks.comp")), view_(program_.id()), blockView_(blockProgram_.id()),
-      groupLimit_(cullGroupLimit()) {
+      groupLimit_(gl::loopingGroupLimit(gl::softwareRasterizer())) {
     const GLuint p = program_.id();
     itemBegin_ = glGetUniformLocation(blockProgram_.id(), "uItemBegin");
     itemCount_ = glGetUniformLocation(blockProgram_.id(), "uItemCount");

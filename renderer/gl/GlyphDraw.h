@@ -2,6 +2,7 @@
 
 #include "renderer/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
+#include "renderer/gl/GBuffer.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/GlyphList.h"
 #include "renderer/gl/ViewUniforms.h"
@@ -11,7 +12,15 @@ namespace glyphcast {
 // Draws a GlyphList with one indirect instanced draw, ray cast into the G-buffer: last frame's
 // owners first (stage 1, the pre-pass, on a cleared buffer), then the frame's other glyphs
 // (stage 4.1). One program for both, so a glyph's pixels and depths agree to the last bit.
-// The caller binds the framebuffer. Render thread only.
+// The caller binds the G-buffer. Render thread only.
+//
+// Splats (glyphs under the splat threshold, one pixel each) go through the rasteriser
+// (SplatPath::Raster) or, with SplatPath::Compute, through splats.comp and a full-screen resolve
+// that writes the same pixels, depths and ids (tests/renderer/CullingGLTest compares the two):
+// on llvmpipe a one-pixel quad costs about 1.3 us, a computed splat tens of nanoseconds, and the
+// resolve a few milliseconds a frame, so a frame of many splats is many times faster computed.
+enum class SplatPath { Raster, Compute };
+
 class GlyphDraw {
 public:
     GlyphDraw();  // throws GlError
@@ -20,14 +29,24 @@ public:
     // nearer than the frame's depth, and level with it where an occluder shows).
     // With `prepassDepth` (the pyramid of the pre-pass depth now in the depth buffer), fragments
     // behind it are dropped before their ray cast; the image is the same.
+    // SplatPath::Compute needs the list's glyph count (`count`, read back) and the G-buffer.
     void drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc,
-                    const DepthPyramid* prepassDepth = nullptr);
+                    const DepthPyramid* prepassDepth = nullptr, SplatPath splats = SplatPath::Raster, std::size_t count = 0,
+                    const GBuffer* gbuffer = nullptr);
+
+    std::size_t gpuBytes() const { return splatPixels_ * 8; }
 
 private:
-    gl::Program program_;
-    ViewUniforms view_;
-    GLint earlyTest_;
-    gl::VertexArray vao_;
+    void computeSplats(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer);
+
+    gl::Program program_, splatProgram_, resolveProgram_;
+    ViewUniforms view_, splatView_;
+    GLint earlyTest_, skipSplats_, splatCount_, splatPass_, splatGreater_, resolveGreater_, resolveWidth_;
+    gl::VertexArray vao_, emptyVao_;
+    gl::Buffer splatDepth_, splatWinner_;  // by pixel, zero between uses
+    gl::Buffer found_;                     // splats in the list, counted by pass 0
+    std::size_t splatPixels_ = 0;
+    std::size_t groupLimit_;
 };
 
 } // namespace glyphcast

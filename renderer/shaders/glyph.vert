@@ -8,6 +8,7 @@
 layout(location = 0) in vec4 inPositionRadius;
 layout(location = 1) in vec4 inColour;
 layout(location = 2) in uint inParticle;
+uniform bool uSkipSplats;  // splats are computed (splats.comp), not rasterised
 
 flat out vec3 vCentre;
 flat out float vRadius;
@@ -24,7 +25,7 @@ void main() {
     vColour = inColour.rgb;
     vSplat = f.kind == kGlyphSplat ? 1 : 0;
     vId = inParticle + 1u;
-    if (f.kind == kGlyphHidden) {
+    if (f.kind == kGlyphHidden || (uSkipSplats && f.kind == kGlyphSplat)) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }

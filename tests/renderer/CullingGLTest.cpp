@@ -183,6 +183,41 @@ TEST_F(CullingGL, FarViewOfSplats) {
     for (const FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
 }
 
+// Computed splats (SplatMode::Compute: splats.comp and a resolve) give the rasterised image: the
+// same pixels, colours, depths and the same winner of equal depths, in the pre-pass and the
+// glyph pass, with culling and without, on a far view of splats and a near one mixing them
+// with ray-cast glyphs (threshold 3 px).
+TEST_F(CullingGL, ComputedSplatsEqualRasterisedOnes) {
+    Scene scene(generateSynthetic({"random", 60000, 11, 2.0}));
+    const Camera near = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    const Camera far = dolly(near, 4.0);
+    for (const float threshold : {1.0f, 3.0f}) {
+        const Camera start = threshold > 1.0f ? near : far;
+        const std::vector<Camera> path = {start, orbit(start, 0.1, 0.05), orbit(start, 0.25, 0.1)};
+        for (CullingMode mode : {CullingMode::None, CullingMode::Both}) {
+            FrameRenderer raster, computed;
+            FrameSettings a, b;
+            a.culling = b.culling = mode;
+            a.splatThresholdPx = b.splatThresholdPx = threshold;
+            a.splats = SplatMode::Raster;
+            b.splats = SplatMode::Compute;
+            for (std::size_t f = 0; f < path.size(); ++f) {
+                const FrameStats sa = raster.render(scene, path[f], kWidth, kHeight, a);
+                const FrameStats sb = computed.render(scene, path[f], kWidth, kHeight, b);
+                const std::string frame = std::string(cullingModeName(mode)) + " " + std::to_string(threshold) + " px, frame " + std::to_string(f);
+                EXPECT_GT(sa.splatted + sa.ownersDrawn, 500u) << frame << ": the view is meant to hold splats";
+                EXPECT_EQ(sa.glyphsDrawn(), sb.glyphsDrawn()) << frame;
+                const Image ia = raster.read(true), ib = computed.read(true);
+                const FrameDiff d = compareFrames(ia, ib);
+                EXPECT_EQ(d.errors, 0u) << frame << " (largest relative depth gap " << d.worstGap << ")";
+                EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << frame;
+                EXPECT_TRUE(raster.readIds() == computed.readIds() || d.ties > 0) << frame << ": ids differ";
+                if (d.errors > 0) test::compareImages(ib, ia, 0, 0, "splats-" + std::to_string(f));
+            }
+        }
+    }
+}
+
 TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
     // Not powers of two (200 x 120: level 0 is padded to 256 x 128), odd level counts, one row.
     for (const glm::ivec2 frame : {glm::ivec2(200, 120), glm::ivec2(1, 1), glm::ivec2(5, 3), glm::ivec2(64, 2), glm::ivec2(3, 17)}) {

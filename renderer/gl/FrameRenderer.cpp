@@ -152,9 +152,12 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     }
 
     // Stage 1: pre-pass, straight into the G-buffer.
+    std::size_t prepassSplats = 0;
     if (culling) {
         gbuffer_->bindForGlyphs(true);
-        draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, h.occluderCount_), h.occluderCount_, gbuffer_.get());
+        // The owners' splats are as many as last frame's, about.
+        prepassSplats = draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, h.lastSplats_), h.occluderCount_,
+                                         gbuffer_.get());
         stats.ownersDrawn = h.occluderCount_;
     }
     stamp(Stage::Prepass);
@@ -206,9 +209,9 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
     // The computed splats need the glyph count now (on llvmpipe the culling pass has finished).
     const bool mayCompute = s.splats == SplatMode::Compute || (s.splats == SplatMode::Auto && software_);
-    const std::size_t drawnCount = mayCompute ? glyphs_.readCommand().instanceCount : 0;
+    const GlyphCommand culled = mayCompute ? glyphs_.readCommand() : GlyphCommand{};
     draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
-                     mayCompute ? splatPath(s, drawnCount) : SplatPath::Raster, drawnCount, gbuffer_.get());
+                     mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());
     stamp(Stage::Glyphs);
     // Stage 4.2.
     shading_.run(*gbuffer_, view_, s.background);
@@ -227,6 +230,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
 
     stats.rayCast = command.rayCast;
     stats.splatted = command.splatted;
+    h.lastSplats_ = command.splatted + prepassSplats;
     stats.culledByHzb = command.culledHzb;
     stats.culledByView = command.culledView;
     stats.skippedOwners = command.skippedOwners;
@@ -259,7 +263,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
 
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
     gbuffer_->bindForGlyphs(true);
-    draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->occluderCount_), last_->occluderCount_,
+    draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->lastSplats_), last_->occluderCount_,
                      gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
     shading_.run(*gbuffer_, view_, s.background);

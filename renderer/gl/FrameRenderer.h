@@ -23,10 +23,11 @@ namespace glyphcast {
 
 enum class CullingMode { None, Cell, Vertex, Both };
 enum class CellTestMethod { Hzb, OcclusionQueries };
-// How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a list
-// holds at least kComputeSplatsFrom glyphs, and rasterises them elsewhere; the image is the same.
+// How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a pass
+// is expected to draw at least kComputeSplatsFrom of them (the glyph pass: the culling pass's
+// count; the pre-pass: the view's last frame), and rasterises them elsewhere; the image is the same.
 enum class SplatMode { Auto, Raster, Compute };
-inline constexpr std::size_t kComputeSplatsFrom = 4096;
+inline constexpr std::size_t kComputeSplatsFrom = 16384;
 
 std::optional<CullingMode> parseCullingMode(std::string_view name);
 std::string_view cullingModeName(CullingMode mode);
@@ -85,6 +86,7 @@ private:
     std::size_t occluderCount_ = 0;
     bool valid_ = false;
     bool colourByScalar_ = false;  // the colouring the occluder list was resolved with
+    std::size_t lastSplats_ = 0;   // splats the last frame drew (those of its pre-pass when computed)
     std::uint64_t sceneId_ = 0;
     std::vector<Box3> boxes_;
     CellOrder order_;
@@ -133,8 +135,9 @@ public:
     std::size_t gpuBytes() const;  // frame buffers: G-buffer, HZB, glyph lists, and its own history
 
 private:
-    SplatPath splatPath(const FrameSettings& s, std::size_t glyphs) const {
-        if (s.splats == SplatMode::Auto) return software_ && glyphs >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;
+    // `splats`: how many the pass is expected to draw.
+    SplatPath splatPath(const FrameSettings& s, std::size_t splats) const {
+        if (s.splats == SplatMode::Auto) return software_ && splats >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;
         return s.splats == SplatMode::Compute ? SplatPath::Compute : SplatPath::Raster;
     }
 

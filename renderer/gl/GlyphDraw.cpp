@@ -16,7 +16,7 @@ GlyphDraw::GlyphDraw()
       splatCount_(glGetUniformLocation(splatProgram_.id(), "uCount")), splatPass_(glGetUniformLocation(splatProgram_.id(), "uPass")),
       splatGreater_(glGetUniformLocation(splatProgram_.id(), "uGreater")), resolveGreater_(glGetUniformLocation(resolveProgram_.id(), "uGreater")),
       resolveWidth_(glGetUniformLocation(resolveProgram_.id(), "uWidth")), vao_(gl::VertexArray::create()), emptyVao_(gl::VertexArray::create()),
-      found_(gl::makeBuffer(nullptr, 4)), groupLimit_(gl::loopingGroupLimit(gl::softwareRasterizer())) {
+      found_(gl::makeBuffer(nullptr, 5 * sizeof(std::uint32_t), GL_DYNAMIC_STORAGE_BIT)), groupLimit_(gl::loopingGroupLimit(gl::softwareRasterizer())) {
     const GLuint v = vao_.id();
     glVertexArrayAttribFormat(v, 0, 4, GL_FLOAT, GL_FALSE, 0);
     glVertexArrayAttribFormat(v, 1, 4, GL_UNSIGNED_BYTE, GL_TRUE, 16);
@@ -28,8 +28,8 @@ GlyphDraw::GlyphDraw()
     glVertexArrayBindingDivisor(v, 0, 1);
 }
 
-void GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, const DepthPyramid* early, SplatPath splats,
-                           std::size_t count, const GBuffer* gbuffer) {
+std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, const DepthPyramid* early, SplatPath splats,
+                                  std::size_t count, const GBuffer* gbuffer) {
     const bool computed = splats == SplatPath::Compute && gbuffer && count > 0;
     glDepthFunc(depthFunc);
     view_.set(view, splat);
@@ -47,10 +47,10 @@ void GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view, float 
     glDrawArraysIndirect(GL_TRIANGLE_STRIP, nullptr);
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
     glBindVertexArray(0);
-    if (computed) computeSplats(list, view, splat, depthFunc, count, *gbuffer);
+    return computed ? computeSplats(list, view, splat, depthFunc, count, *gbuffer) : 0;
 }
 
-void GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer) {
+std::size_t GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer) {
     const std::size_t pixels = static_cast<std::size_t>(gbuffer.width()) * static_cast<std::size_t>(gbuffer.height());
     if (pixels > splatPixels_) {
         splatPixels_ = pixels;
@@ -72,8 +72,9 @@ void GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, flo
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, splatWinner_.id());
     const GLuint groups = static_cast<GLuint>(std::min(groupLimit_, (count + 63) / 64));
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, found_.id());
-    const std::uint32_t zero = 0;
-    glClearNamedBufferData(found_.id(), GL_R32UI, GL_RED_INTEGER, GL_UNSIGNED_INT, &zero);
+    const std::uint32_t empty[5] = {0, 0xffffffffu, 0xffffffffu, 0, 0};  // count, then the pixel bounds
+    std::uint32_t found[5] = {};
+    glNamedBufferSubData(found_.id(), 0, sizeof empty, empty);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT);
     for (int pass = 0; pass < 2; ++pass) {
         glProgramUniform1i(p, splatPass_, pass);
@@ -81,9 +82,8 @@ void GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, flo
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         if (pass == 0) {
             // A list without splats skips the rest (the resolve alone is a full-screen pass).
-            std::uint32_t found = 0;
-            glGetNamedBufferSubData(found_.id(), 0, sizeof found, &found);
-            if (found == 0) return;
+            glGetNamedBufferSubData(found_.id(), 0, sizeof found, found);
+            if (found[0] == 0) return 0;
         }
     }
     // The winners into the G-buffer (bound by the caller), at their own depth.
@@ -92,11 +92,16 @@ void GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, flo
     glProgramUniform1i(r, resolveWidth_, gbuffer.width());
     glUseProgram(r);
     glDepthFunc(GL_ALWAYS);
+    glEnable(GL_SCISSOR_TEST);  // far views put their splats in a small part of the frame
+    glScissor(static_cast<GLint>(found[1]), static_cast<GLint>(found[2]), static_cast<GLsizei>(found[3] - found[1] + 1),
+              static_cast<GLsizei>(found[4] - found[2] + 1));
     glBindVertexArray(emptyVao_.id());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);
+    glDisable(GL_SCISSOR_TEST);
     glDepthFunc(depthFunc);
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    return found[0];
 }
 
 } // namespace glyphcast

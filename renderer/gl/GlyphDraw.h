@@ -17,8 +17,8 @@ namespace glyphcast {
 // Splats (glyphs under the splat threshold, one pixel each) go through the rasteriser
 // (SplatPath::Raster) or, with SplatPath::Compute, through splats.comp and a full-screen resolve
 // that writes the same pixels, depths and ids (tests/renderer/CullingGLTest compares the two):
-// on llvmpipe a one-pixel quad costs about 1.3 us, a computed splat tens of nanoseconds, and the
-// resolve a few milliseconds a frame, so a frame of many splats is many times faster computed.
+// on llvmpipe a one-pixel quad costs about 1.3 us, a computed splat a tenth of that, and the
+// resolve a few milliseconds a frame, so a frame of thousands of splats is faster computed.
 enum class SplatPath { Raster, Compute };
 
 class GlyphDraw {
@@ -29,15 +29,16 @@ public:
     // nearer than the frame's depth, and level with it where an occluder shows).
     // With `prepassDepth` (the pyramid of the pre-pass depth now in the depth buffer), fragments
     // behind it are dropped before their ray cast; the image is the same.
-    // SplatPath::Compute needs the list's glyph count (`count`, read back) and the G-buffer.
-    void drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc,
+    // SplatPath::Compute needs the list's glyph count (`count`, read back) and the G-buffer, and
+    // returns the number of splats it computed (0 for SplatPath::Raster).
+    std::size_t drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc,
                     const DepthPyramid* prepassDepth = nullptr, SplatPath splats = SplatPath::Raster, std::size_t count = 0,
                     const GBuffer* gbuffer = nullptr);
 
     std::size_t gpuBytes() const { return splatPixels_ * 8; }
 
 private:
-    void computeSplats(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer);
+    std::size_t computeSplats(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer);
 
     gl::Program program_, splatProgram_, resolveProgram_;
     ViewUniforms view_, splatView_;

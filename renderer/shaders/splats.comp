@@ -15,13 +15,16 @@ layout(binding = 0) uniform sampler2D uDepth;
 layout(std430, binding = 1) readonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 2) buffer SplatDepth { uint splatDepth[]; };    // reversed depth bits, 0: none
 layout(std430, binding = 3) buffer SplatWinner { uint splatWinner[]; };  // see above, 0: none
-layout(std430, binding = 4) buffer Found { uint splatsFound; };            // pass 0 sets it to 1 if there are any
+// Pass 0 counts the list's splats and bounds their pixels (the resolve draws that rectangle only).
+layout(std430, binding = 4) buffer Found { uint splatsFound; uint xMin; uint yMin; uint xMax; uint yMax; };
 uniform uint uCount;
 uniform int uPass;
 uniform bool uGreater;
 
 void main() {
     uint stride = gl_NumWorkGroups.x * gl_WorkGroupSize.x;
+    uint mine = 0u;
+    uvec2 lo = uvec2(0xffffffffu), hi = uvec2(0u);
     for (uint i = gl_GlobalInvocationID.x; i < uCount; i += stride) {
         vec4 pr = uintBitsToFloat(uvec4(glyphs[6u * i], glyphs[6u * i + 1u], glyphs[6u * i + 2u], glyphs[6u * i + 3u]));
         vec3 c = toView(pr.xyz);
@@ -37,10 +40,19 @@ void main() {
             // Read first: most splats are not the nearest at their pixel, and llvmpipe runs
             // atomics lane by lane (a stale read only costs the atomic).
             if ((uGreater ? depth > below : depth >= below) && bits > splatDepth[pixel]) atomicMax(splatDepth[pixel], bits);
-            splatsFound = 1u;  // the same value from every writer
+            ++mine;
+            lo = min(lo, uvec2(p));
+            hi = max(hi, uvec2(p));
         } else if (splatDepth[pixel] == bits) {
             uint key = uGreater ? ~i : i + 1u;
             if (key > splatWinner[pixel]) atomicMax(splatWinner[pixel], key);
         }
+    }
+    if (mine > 0u) {
+        atomicAdd(splatsFound, mine);
+        atomicMin(xMin, lo.x);
+        atomicMin(yMin, lo.y);
+        atomicMax(xMax, hi.x);
+        atomicMax(yMax, hi.y);
     }
 }

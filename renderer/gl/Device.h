@@ -8,7 +8,7 @@ namespace glyphcast::gl {
 
 // Whether the current context renders on the CPU (Mesa llvmpipe or softpipe, SwiftShader). Some
 // passes choose their shape by it: on llvmpipe a compute workgroup costs about 4.5 us before it
-// works and a one-pixel quad about 1.3 us, where a GPU pays next to nothing for either.
+// works and a one-pixel quad about 0.75 us, where a GPU pays next to nothing for either.
 inline bool softwareRasterizer() {
     const char* renderer = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
     const std::string name = renderer ? renderer : "";

@@ -15,10 +15,11 @@ namespace glyphcast {
 // The caller binds the G-buffer. Render thread only.
 //
 // Splats (glyphs under the splat threshold, one pixel each) go through the rasteriser
-// (SplatPath::Raster) or, with SplatPath::Compute, through splats.comp and a full-screen resolve
-// that writes the same pixels, depths and ids (tests/renderer/CullingGLTest compares the two):
-// on llvmpipe a one-pixel quad costs about 1.3 us, a computed splat a tenth of that, and the
-// resolve a few milliseconds a frame, so a frame of thousands of splats is faster computed.
+// (SplatPath::Raster) or, with SplatPath::Compute, through splats.comp and a resolve over their
+// pixel rectangle that writes the same pixels, depths and ids (tests/renderer/CullingGLTest
+// compares the two): on llvmpipe a one-pixel quad costs about 0.75 us, a computed splat a third
+// of that, and the resolve up to a few milliseconds a frame, so a frame of tens of thousands of
+// splats or more is faster computed.
 enum class SplatPath { Raster, Compute };
 
 class GlyphDraw {

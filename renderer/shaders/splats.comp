@@ -1,5 +1,5 @@
 // Splats without the rasteriser (GlyphDraw, SplatPath::Compute): on llvmpipe a one-pixel quad
-// costs about 1.3 us to set up and rasterise, a glyph here tens of nanoseconds. Each splat of
+// costs about 0.75 us to set up and rasterise, a splat here about a third of that. Each splat of
 // the list writes, into buffers by pixel, in two passes (a barrier between):
 //   pass 0: the nearest splat depth at its pixel, among splats that pass the depth test against
 //           the G-buffer after the rasterised glyphs (uGreater: GL_GREATER, else GL_GEQUAL);

@@ -208,7 +208,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     stamp(Stage::Cull);
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
     // The computed splats need the glyph count now (on llvmpipe the culling pass has finished).
-    const bool mayCompute = s.splats == SplatMode::Compute || (s.splats == SplatMode::Auto && software_);
+    const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
     const GlyphCommand culled = mayCompute ? glyphs_.readCommand() : GlyphCommand{};
     draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
                      mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());

@@ -26,7 +26,7 @@ enum class CellTestMethod { Hzb, OcclusionQueries };
 // How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a pass
 // is expected to draw at least kComputeSplatsFrom of them (the glyph pass: the culling pass's
 // count; the pre-pass: the view's last frame), and rasterises them elsewhere; the image is the same.
-enum class SplatMode { Auto, Raster, Compute };
+enum class SplatMode { Auto, Raster, Compute, Points };
 inline constexpr std::size_t kComputeSplatsFrom = 16384;
 
 std::optional<CullingMode> parseCullingMode(std::string_view name);
@@ -138,6 +138,7 @@ private:
     // `splats`: how many the pass is expected to draw.
     SplatPath splatPath(const FrameSettings& s, std::size_t splats) const {
         if (s.splats == SplatMode::Auto) return software_ && splats >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;
+        if (s.splats == SplatMode::Points) return SplatPath::Points;
         return s.splats == SplatMode::Compute ? SplatPath::Compute : SplatPath::Raster;
     }
 

@@ -13,6 +13,7 @@ GlyphDraw::GlyphDraw()
       splatProgram_(gl::buildProgram({"splats.comp"}, shading::glslDefines())),
       resolveProgram_(gl::buildProgram({"fullscreen.vert", "splat_resolve.frag"})), view_(program_.id()), splatView_(splatProgram_.id()),
       earlyTest_(glGetUniformLocation(program_.id(), "uEarlyTest")), skipSplats_(glGetUniformLocation(program_.id(), "uSkipSplats")),
+      points_(glGetUniformLocation(program_.id(), "uPoints")),
       splatCount_(glGetUniformLocation(splatProgram_.id(), "uCount")), splatPass_(glGetUniformLocation(splatProgram_.id(), "uPass")),
       splatGreater_(glGetUniformLocation(splatProgram_.id(), "uGreater")), resolveGreater_(glGetUniformLocation(resolveProgram_.id(), "uGreater")),
       resolveWidth_(glGetUniformLocation(resolveProgram_.id(), "uWidth")), vao_(gl::VertexArray::create()), emptyVao_(gl::VertexArray::create()),
@@ -31,10 +32,12 @@ GlyphDraw::GlyphDraw()
 std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, const DepthPyramid* early, SplatPath splats,
                                   std::size_t count, const GBuffer* gbuffer) {
     const bool computed = splats == SplatPath::Compute && gbuffer && count > 0;
+    const bool points = splats == SplatPath::Points && count > 0;
     glDepthFunc(depthFunc);
     view_.set(view, splat);
     glProgramUniform1i(program_.id(), earlyTest_, early ? 1 : 0);
-    glProgramUniform1i(program_.id(), skipSplats_, computed ? 1 : 0);
+    glProgramUniform1i(program_.id(), skipSplats_, computed || points ? 1 : 0);
+    glProgramUniform1i(program_.id(), points_, 0);
     if (early) early->bindFor(program_.id());
     glUseProgram(program_.id());
     glVertexArrayVertexBuffer(vao_.id(), 0, list.glyphs(), 0, GlyphList::kGlyphBytes);
@@ -46,6 +49,12 @@ std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view,
     glDepthMask(GL_TRUE);
     glDrawArraysIndirect(GL_TRIANGLE_STRIP, nullptr);
     glBindBuffer(GL_DRAW_INDIRECT_BUFFER, 0);
+    if (points) {  // the splats the quads left out
+        glProgramUniform1i(program_.id(), skipSplats_, 0);
+        glProgramUniform1i(program_.id(), points_, 1);
+        glDrawArraysInstanced(GL_POINTS, 0, 1, static_cast<GLsizei>(count));
+        glProgramUniform1i(program_.id(), points_, 0);
+    }
     glBindVertexArray(0);
     return computed ? computeSplats(list, view, splat, depthFunc, count, *gbuffer) : 0;
 }

@@ -20,7 +20,9 @@ namespace glyphcast {
 // compares the two): on llvmpipe a one-pixel quad costs about 0.75 us, a computed splat a third
 // of that, and the resolve up to a few milliseconds a frame, so a frame of tens of thousands of
 // splats or more is faster computed.
-enum class SplatPath { Raster, Compute };
+// SplatPath::Points draws them as GL_POINTS after the quads (the comparison: VTK's splats
+// are triangles); measured, not chosen by Auto.
+enum class SplatPath { Raster, Compute, Points };
 
 class GlyphDraw {
 public:
@@ -30,7 +32,8 @@ public:
     // nearer than the frame's depth, and level with it where an occluder shows).
     // With `prepassDepth` (the pyramid of the pre-pass depth now in the depth buffer), fragments
     // behind it are dropped before their ray cast; the image is the same.
-    // SplatPath::Compute needs the list's glyph count (`count`, read back) and the G-buffer, and
+    // SplatPath::Compute and ::Points need the list's glyph count (`count`, read back); Compute
+    // also the G-buffer, and
     // returns the number of splats it computed (0 for SplatPath::Raster).
     std::size_t drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc,
                     const DepthPyramid* prepassDepth = nullptr, SplatPath splats = SplatPath::Raster, std::size_t count = 0,
@@ -43,7 +46,7 @@ private:
 
     gl::Program program_, splatProgram_, resolveProgram_;
     ViewUniforms view_, splatView_;
-    GLint earlyTest_, skipSplats_, splatCount_, splatPass_, splatGreater_, resolveGreater_, resolveWidth_;
+    GLint earlyTest_, skipSplats_, points_, splatCount_, splatPass_, splatGreater_, resolveGreater_, resolveWidth_;
     gl::VertexArray vao_, emptyVao_;
     gl::Buffer splatDepth_, splatWinner_;  // by pixel, zero between uses
     gl::Buffer found_;                     // splats in the list, counted by pass 0

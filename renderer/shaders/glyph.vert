@@ -8,7 +8,8 @@
 layout(location = 0) in vec4 inPositionRadius;
 layout(location = 1) in vec4 inColour;
 layout(location = 2) in uint inParticle;
-uniform bool uSkipSplats;  // splats are computed (splats.comp), not rasterised
+uniform bool uSkipSplats;  // splats are computed (splats.comp) or drawn as points, not as quads
+uniform bool uPoints;      // drawing GL_POINTS: splats only, one pixel at the quad's pixel centre
 
 flat out vec3 vCentre;
 flat out float vRadius;
@@ -25,12 +26,13 @@ void main() {
     vColour = inColour.rgb;
     vSplat = f.kind == kGlyphSplat ? 1 : 0;
     vId = inParticle + 1u;
-    if (f.kind == kGlyphHidden || (uSkipSplats && f.kind == kGlyphSplat)) {
+    if (f.kind == kGlyphHidden || (uSkipSplats && f.kind == kGlyphSplat) || (uPoints && f.kind != kGlyphSplat)) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }
     float w = -c.z;
     float z = f.kind == kGlyphNearPlane ? 1.0 : reversedDepth(w - r);
-    vec2 corner = vec2(gl_VertexID & 1, gl_VertexID >> 1);
+    vec2 corner = uPoints ? vec2(0.5) : vec2(gl_VertexID & 1, gl_VertexID >> 1);
     gl_Position = vec4(mix(f.lo, f.hi, corner), z, 1.0);
+    gl_PointSize = 1.0;
 }

@@ -65,10 +65,10 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
   --frames K           render K frames and report the last, and the median time of frames 2-K
                        (the first frame has no owners from a previous one and pre-passes the
                        nearest cells instead)
-  --splats auto|raster|compute
+  --splats auto|raster|compute|points
                        how splats reach the G-buffer (default auto: computed on a CPU
-                       rasteriser when a pass draws many, rasterised on a GPU); the image is
-                       the same
+                       rasteriser when a pass draws many, else quads; points: GL_POINTS, for
+                       comparison); the image is the same
   --sync-stages        finish each stage before the next, so the per-stage GPU times are
                        honest on llvmpipe (whose rasteriser runs behind); slower
   --egl-device N       EGL device index (default: the first hardware device, else software)
@@ -287,7 +287,8 @@ int main(int argc, char** argv) {
             if (v == "auto") frameSettings.splats = SplatMode::Auto;
             else if (v == "raster") frameSettings.splats = SplatMode::Raster;
             else if (v == "compute") frameSettings.splats = SplatMode::Compute;
-            else usageError("--splats must be auto, raster or compute");
+            else if (v == "points") frameSettings.splats = SplatMode::Points;
+            else usageError("--splats must be auto, raster, compute or points");
         } else if (a == "--sync-stages") frameSettings.syncStages = true;
         else if (a == "--path") pathArg = value();
         else if (a == "--fps") {

@@ -183,7 +183,8 @@ TEST_F(CullingGL, FarViewOfSplats) {
     for (const FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
 }
 
-// Computed splats (SplatMode::Compute: splats.comp and a resolve) give the rasterised image: the
+// Computed splats (SplatMode::Compute: splats.comp and a resolve), and splats drawn as GL_POINTS,
+// give the image of splats drawn as quads: the
 // same pixels, colours, depths and the same winner of equal depths, in the pre-pass and the
 // glyph pass, with culling and without, on a far view of splats and a near one mixing them
 // with ray-cast glyphs (threshold 3 px).
@@ -194,17 +195,19 @@ TEST_F(CullingGL, ComputedSplatsEqualRasterisedOnes) {
     for (const float threshold : {1.0f, 3.0f}) {
         const Camera start = threshold > 1.0f ? near : far;
         const std::vector<Camera> path = {start, orbit(start, 0.1, 0.05), orbit(start, 0.25, 0.1)};
-        for (CullingMode mode : {CullingMode::None, CullingMode::Both}) {
+        for (const auto& [mode, other] : {std::pair{CullingMode::None, SplatMode::Compute}, std::pair{CullingMode::Both, SplatMode::Compute},
+                                          std::pair{CullingMode::Both, SplatMode::Points}}) {
             FrameRenderer raster, computed;
             FrameSettings a, b;
             a.culling = b.culling = mode;
             a.splatThresholdPx = b.splatThresholdPx = threshold;
             a.splats = SplatMode::Raster;
-            b.splats = SplatMode::Compute;
+            b.splats = other;
             for (std::size_t f = 0; f < path.size(); ++f) {
                 const FrameStats sa = raster.render(scene, path[f], kWidth, kHeight, a);
                 const FrameStats sb = computed.render(scene, path[f], kWidth, kHeight, b);
-                const std::string frame = std::string(cullingModeName(mode)) + " " + std::to_string(threshold) + " px, frame " + std::to_string(f);
+                const std::string frame = std::string(cullingModeName(mode)) + (other == SplatMode::Points ? " points " : " computed ") +
+                                          std::to_string(threshold) + " px, frame " + std::to_string(f);
                 EXPECT_GT(sa.splatted + sa.ownersDrawn, 500u) << frame << ": the view is meant to hold splats";
                 EXPECT_EQ(sa.glyphsDrawn(), sb.glyphsDrawn()) << frame;
                 const Image ia = raster.read(true), ib = computed.read(true);

@@ -141,6 +141,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         h.occluders_.reserve(std::max<std::uint64_t>(taken, 1));
         h.occluders_.reset();
         GlyphCulling::Settings ss;
+        if (s.cullChunkParticles) ss.chunkParticles = s.cullChunkParticles;
         ss.colourByScalar = s.colourByScalar;
         ss.splatThresholdPx = s.splatThresholdPx;
         culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, h.occluders_);
@@ -198,6 +199,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     glyphs_.reserve(stats.candidates);
     glyphs_.reset();
     GlyphCulling::Settings cs;
+    if (s.cullChunkParticles) cs.chunkParticles = s.cullChunkParticles;
     cs.testView = culling;
     cs.testHzb = vertexCulling;
     cs.colourByScalar = s.colourByScalar;

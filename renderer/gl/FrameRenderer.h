@@ -47,6 +47,9 @@ struct FrameSettings {
     // makes the per-stage times honest at the cost of the overlap (diagnostics only).
     bool syncStages = false;
     SplatMode splats = SplatMode::Auto;
+    // Particles a culling dispatch binds at most (0: GlyphCulling::kChunkParticles, 8M). Tests
+    // set it small to run the many-chunk path of big sets on small data.
+    std::uint64_t cullChunkParticles = 0;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };

@@ -80,7 +80,8 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, settings.ownerBits ? settings.ownerBits : dummy_.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 12, particles.quantized() ? particles.lattices() : dummy_.id());
 
-    // Work items per chunk of kChunkParticles, each at most kMaxWorkItem particles of one range.
+    // Work items per chunk of settings.chunkParticles, each at most kMaxWorkItem particles of one range.
+    const std::uint64_t chunkSize = std::clamp<std::uint64_t>(settings.chunkParticles, 1, kChunkParticles);
     struct Chunk {
         std::uint64_t first = 0, last = 0;  // particle span covered by the items
         std::size_t itemBegin = 0, itemEnd = 0;
@@ -89,10 +90,10 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     std::vector<Chunk> chunks;
     for (const ParticleRange& r : ranges) {
         for (std::uint64_t b = r.begin; b < r.begin + r.count;) {
-            const std::uint64_t chunkStart = b / kChunkParticles * kChunkParticles;
+            const std::uint64_t chunkStart = b / chunkSize * chunkSize;
             const std::uint64_t block = r.firstBlock + (b - r.begin) / kBlockParticles;
             const std::uint64_t blockEnd = r.begin + (block - r.firstBlock + 1) * kBlockParticles;
-            const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkStart + kChunkParticles});
+            const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkStart + chunkSize});
             if (chunks.empty() || chunks.back().first != chunkStart) {
                 if (!chunks.empty()) chunks.back().itemEnd = items.size() / 4;
                 chunks.push_back({chunkStart, chunkStart, items.size() / 4, 0});

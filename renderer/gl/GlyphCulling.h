@@ -41,6 +41,7 @@ public:
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0
+        std::uint64_t chunkParticles = kChunkParticles;  // smaller in tests, to run many chunks on small data
     };
 
     GlyphCulling();  // throws GlError

@@ -131,6 +131,31 @@ TEST_F(CullingGL, QuantizedPositionsCullExactlyToo) {
     }
 }
 
+// Sets over 8M particles are culled in several binding chunks, each with its own block listing
+// and glyph pass. Chunks of 7,000 particles (not a multiple of a block, so blocks straddle
+// chunk ends) run that path here: every mode stays exact, and so does 16-bit storage.
+TEST_F(CullingGL, ManyBindingChunksCullExactlyToo) {
+    for (PositionStorage storage : {PositionStorage::Float, PositionStorage::Quantized16}) {
+        Scene scene(generateSynthetic({"crack", 30000, 5, 2.0}), {15, 15, 15}, storage);
+        std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Iso, 2, 9.0);
+        path.push_back(namedView(ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
+        for (FrameSettings s : allModes()) {
+            s.cullChunkParticles = 7000;
+            checkPath(scene, path, s, storage == PositionStorage::Float ? "chunks" : "chunks-16bit");
+        }
+        // The chunked "none" frame is the default one.
+        FrameRenderer a, b;
+        FrameSettings none, chunked;
+        none.culling = chunked.culling = CullingMode::None;
+        chunked.cullChunkParticles = 7000;
+        a.render(scene, path[0], kWidth, kHeight, none);
+        b.render(scene, path[0], kWidth, kHeight, chunked);
+        const FrameDiff d = compareFrames(a.read(true), b.read(true));
+        EXPECT_EQ(d.errors, 0u);
+        EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
+    }
+}
+
 TEST_F(CullingGL, SparsePlumeAndEmptyCells) {
     Scene scene(generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
     std::size_t empty = 0;

@@ -47,6 +47,7 @@ GlyphCulling::GlyphCulling()
     particleBase_ = glGetUniformLocation(p, "uParticleBase");
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     quantized_ = glGetUniformLocation(p, "uQuantized");
+    listedMax_ = glGetUniformLocation(p, "uListedMax");
     glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &alignment_);
     const std::uint32_t zeros[4] = {0, 0, 0, 0};
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
@@ -152,6 +153,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
         }
         glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         // ... then their glyphs, each workgroup taking items in turn.
+        glProgramUniform1ui(p, listedMax_, static_cast<GLuint>(itemCount));
         glUseProgram(p);
         glDispatchCompute(static_cast<GLuint>(std::min(groupLimit_, itemCount)), 1, 1);
     }

@@ -55,7 +55,7 @@ private:
     ViewUniforms view_, blockView_;
     std::size_t groupLimit_;
     GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
-        scalarRange_, testView_, testHzb_, particleBase_, skipOwners_, quantized_, itemBegin_, itemCount_, blockTestHzb_;
+        scalarRange_, testView_, testHzb_, particleBase_, skipOwners_, quantized_, itemBegin_, itemCount_, blockTestHzb_, listedMax_;
     gl::Buffer work_, listed_, dummy_;
     std::size_t workCapacity_ = 0;
     GLint alignment_ = 256;

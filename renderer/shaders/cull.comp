@@ -56,6 +56,7 @@ uniform bool uTestHzb;
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
 uniform bool uQuantized;
+uniform uint uListedMax;  // the chunk's work items: the list can hold no more (a guard, not a limit)
 
 uint halfword(uint h) { return (positionWords[h >> 1u] >> ((h & 1u) * 16u)) & 0xffffu; }
 
@@ -81,7 +82,8 @@ void main() {
     uint lane = gl_LocalInvocationID.x;
     uint rayCasts = 0u, splats = 0u, hzbs = 0u, views = 0u, owners = 0u;  // this subgroup's, summed by the leader
     // The same k for the whole workgroup: every lane of a subgroup runs the same code, as ballots need.
-    for (uint k = gl_WorkGroupID.x; k < listedCount; k += gl_NumWorkGroups.x) {
+    uint listedHere = min(listedCount, uListedMax);
+    for (uint k = gl_WorkGroupID.x; k < listedHere; k += gl_NumWorkGroups.x) {
         uvec4 item = work[listed[k]];
         bool inRange = lane < item.y;
         uint i = item.x + lane;

@@ -219,7 +219,8 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     shading_.run(*gbuffer_, view_, s.background);
     stamp(Stage::Shading);
     // Next frame's occluders.
-    const GlyphCommand command = glyphs_.readCommand();
+    // Drawing does not change the culling pass's counts: reuse them when read for the splats.
+    const GlyphCommand command = mayCompute ? culled : glyphs_.readCommand();
     if (culling)
         h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, h.occluderCount_}, {&glyphs_, command.instanceCount}}, h.occluders_,
                                              h.occluderCount_, spare_);

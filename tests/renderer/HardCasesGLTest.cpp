@@ -23,6 +23,8 @@
 namespace glyphcast {
 namespace {
 
+using test::lookAt;
+
 const glm::vec3 kBackground(0.08f, 0.09f, 0.11f);
 
 class HardCasesGL : public test::GlSuite {
@@ -45,14 +47,6 @@ protected:
         return renderReference(set, camera, w, h, s).image;
     }
 };
-
-Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
-    Camera c;
-    c.eye = eye;
-    c.target = target;
-    c.fovYDegrees = fov;
-    return c;
-}
 
 bool allFinite(const Image& img) {
     for (float d : img.viewDepth)

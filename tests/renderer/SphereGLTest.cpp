@@ -21,6 +21,8 @@
 namespace glyphcast {
 namespace {
 
+using test::lookAt;
+
 const glm::vec4 kBackground(0.08f, 0.09f, 0.11f, 1.0f);
 
 class SphereGL : public test::GlSuite {
@@ -52,14 +54,6 @@ ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200,
     s.positions = {centre};
     s.types = {ParticleType{"s", radius, colour}};
     return s;
-}
-
-Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
-    Camera c;
-    c.eye = eye;
-    c.target = target;
-    c.fovYDegrees = fov;
-    return c;
 }
 
 TEST_F(SphereGL, ContextIsOpenGL45) {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "protocol/Camera.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 
@@ -8,6 +9,15 @@
 #include <memory>
 
 namespace glyphcast::test {
+
+// A camera at `eye` looking at `target`, up +y.
+inline Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
+    Camera c;
+    c.eye = eye;
+    c.target = target;
+    c.fovYDegrees = fov;
+    return c;
+}
 
 // A GL test suite: one EGL context (llvmpipe is enough) and one FrameRenderer for all its
 // tests, made before the first and destroyed after the last (renderer first).

@@ -235,6 +235,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     stats.splatted = command.splatted;
     h.lastSplats_ = command.splatted + prepassSplats;
     stats.culledByHzb = command.culledHzb;
+    stats.culledByBlock = command.culledBlocks;
     stats.culledByView = command.culledView;
     stats.skippedOwners = command.skippedOwners;
     GLuint64 previous = 0;

@@ -62,6 +62,7 @@ struct FrameStats {
     std::uint64_t culledByCell = 0; // particles of non-empty cells culled (frustum or occlusion)
     std::uint64_t culledByView = 0; // glyphs behind the near plane or off screen
     std::uint64_t culledByHzb = 0;
+    std::uint64_t culledByBlock = 0;  // of culledByHzb, in blocks whose box was hidden
     std::uint64_t ownersDrawn = 0;    // last frame's pixel owners, drawn first (the pre-pass)
     std::uint64_t skippedOwners = 0;  // candidates skipped by the culling pass as drawn already
     std::uint64_t rayCast = 0, splatted = 0;  // the frame's other glyphs

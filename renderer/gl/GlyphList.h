@@ -9,11 +9,12 @@ namespace glyphcast {
 
 // A compact list of resolved glyphs on the GPU: 6 words each (x, y, z, radius, RGBA8, particle
 // index), drawn as instances by glDrawArraysIndirect from `command` (whose instanceCount the
-// culling shader increments) followed by five stats words (ray cast, splatted, culled by HZB,
-// culled by view, skipped as already drawn). Render thread only.
+// culling shader increments) followed by six stats words (ray cast, splatted, culled by HZB,
+// culled by view, skipped as already drawn, and of those culled by HZB the ones culled with
+// their whole block). Render thread only.
 struct GlyphCommand {
     std::uint32_t vertexCount, instanceCount, firstVertex, baseInstance;
-    std::uint32_t rayCast, splatted, culledHzb, culledView, skippedOwners;
+    std::uint32_t rayCast, splatted, culledHzb, culledView, skippedOwners, culledBlocks;
 };
 
 class GlyphList {

@@ -37,6 +37,7 @@ layout(std430, binding = 7) buffer Command {
     uint culledHzb;
     uint culledView;
     uint skippedOwners;
+    uint culledBlocks;  // of culledHzb, the particles of whole hidden blocks
 };
 layout(std430, binding = 8) writeonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 11) readonly buffer OwnerBits { uint ownerBits[]; };  // by particle index

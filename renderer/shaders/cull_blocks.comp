@@ -24,6 +24,7 @@ layout(std430, binding = 7) buffer Command {
     uint culledHzb;
     uint culledView;
     uint skippedOwners;
+    uint culledBlocks;  // of culledHzb, the particles of whole hidden blocks
 };
 layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // lo.xyz, hi.xyz
 layout(std430, binding = 13) buffer Listed { uint listedCount; uint listed[]; };  // indices into work[]
@@ -70,5 +71,8 @@ void main() {
     if (leader && count > 0u) base = atomicAdd(listedCount, count);
     base = readFirstInvocationARB(base);
     if (listedHere) listed[base + lanesIn(mask & gl_SubGroupLtMaskARB)] = uItemBegin + k;
-    if (hidden) atomicAdd(culledHzb, item.y);
+    if (hidden) {
+        atomicAdd(culledHzb, item.y);
+        atomicAdd(culledBlocks, item.y);
+    }
 }

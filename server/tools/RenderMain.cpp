@@ -401,10 +401,10 @@ int main(int argc, char** argv) {
         std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
                     std::string(cullingModeName(frameSettings.culling)).c_str(), std::string(cellTestMethodName(frameSettings.cellTest)).c_str(),
                     gridResolution.x, gridResolution.y, gridResolution.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), frames, frames);
-        std::printf("drew      %llu glyphs at %dx%d: %llu last frame's owners first, then %llu ray cast and %llu splatted; culled %llu by cell, %llu by HZB, %llu outside the view\n",
+        std::printf("drew      %llu glyphs at %dx%d: %llu last frame's owners first, then %llu ray cast and %llu splatted; culled %llu by cell, %llu by HZB (%llu in whole blocks), %llu outside the view\n",
                     static_cast<unsigned long long>(stats.glyphsDrawn()), width, height, static_cast<unsigned long long>(stats.ownersDrawn),
                     static_cast<unsigned long long>(stats.rayCast), static_cast<unsigned long long>(stats.splatted),
-                    static_cast<unsigned long long>(stats.culledByCell), static_cast<unsigned long long>(stats.culledByHzb),
+                    static_cast<unsigned long long>(stats.culledByCell), static_cast<unsigned long long>(stats.culledByHzb), static_cast<unsigned long long>(stats.culledByBlock),
                     static_cast<unsigned long long>(stats.culledByView));
         std::printf("gpu       ");
         for (int i = 0; i < static_cast<int>(Stage::Count); ++i)

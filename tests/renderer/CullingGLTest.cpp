@@ -307,6 +307,18 @@ TEST_F(CullingGL, ChangingTheColouringRecolours) {
     EXPECT_EQ(d.errors + d.ties, 0u);
 }
 
+// With cells of thousands of particles a crystal face hides whole blocks behind it, and those
+// are counted apart (glyphcast-render prints them).
+TEST_F(CullingGL, HiddenBlocksAreCounted) {
+    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}), {4, 4, 4});
+    FrameRenderer r;
+    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    const FrameStats s = r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    EXPECT_GT(s.culledByBlock, 1000u);
+    EXPECT_LE(s.culledByBlock, s.culledByHzb);
+}
+
 TEST_F(CullingGL, StatisticsAddUp) {
     Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
     FrameRenderer r;
@@ -319,6 +331,7 @@ TEST_F(CullingGL, StatisticsAddUp) {
     EXPECT_GT(s.ownersDrawn, 0u);
     EXPECT_LE(s.skippedOwners, s.ownersDrawn);
     EXPECT_EQ(s.rayCast + s.splatted + s.culledByHzb + s.culledByView + s.skippedOwners, s.candidates);
+    EXPECT_LE(s.culledByBlock, s.culledByHzb);
     EXPECT_EQ(s.glyphsDrawn(), s.ownersDrawn + s.rayCast + s.splatted);
     EXPECT_LT(s.cellsVisible, s.cellsNonEmpty);
     EXPECT_GT(s.occluders, 0u);

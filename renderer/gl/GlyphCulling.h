@@ -32,7 +32,7 @@ struct ParticleRange {
 class GlyphCulling {
 public:
     static constexpr std::uint64_t kChunkParticles = 8u << 20;
-    static constexpr std::uint64_t kMaxWorkItem = kBlockParticles;  // one block, one workgroup
+    static constexpr std::uint64_t kMaxWorkItem = kBlockParticles;  // a work item: at most one block, one workgroup's lanes
 
     struct Settings {
         bool testView = true;

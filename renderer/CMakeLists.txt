@@ -29,12 +29,14 @@ glyphcast_warnings(glyphcast_data)
 
 # Shaders are embedded into the binary at build time; editing one rebuilds.
 set(GLYPHCAST_SHADERS
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/ballot.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_box.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_test.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull_blocks.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/empty.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fill.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/glyph.vert
@@ -42,7 +44,10 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/hzb_build.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/occluders.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owner_bits.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owner_blocks.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owners.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/particle_walk.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/recull.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/shade.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splat_resolve.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splats.comp
@@ -72,6 +77,7 @@ add_library(glyphcast_renderer STATIC
   gl/DepthPyramid.h
   gl/DepthPyramid.cpp
   gl/Device.h
+  gl/Dispatch.h
   gl/EglContext.h
   gl/EglContext.cpp
   gl/FrameRenderer.h
@@ -88,8 +94,12 @@ add_library(glyphcast_renderer STATIC
   gl/GlyphList.cpp
   gl/GpuParticles.h
   gl/GpuParticles.cpp
+  gl/HoleFill.h
+  gl/HoleFill.cpp
   gl/OccluderUpdate.h
   gl/OccluderUpdate.cpp
+  gl/ParticleWalk.h
+  gl/ParticleWalk.cpp
   gl/Scene.h
   gl/Scene.cpp
   gl/ShaderProgram.h

@@ -17,6 +17,8 @@ struct ViewParams {
     glm::vec2 projScale{1.0f};  // (1 / (aspect tan(fov/2)), 1 / tan(fov/2))
     glm::ivec2 viewport{1, 1};
     float nearPlane = 1e-3f;    // no far plane: the depth buffer is reversed and infinite
+
+    bool operator==(const ViewParams&) const = default;
 };
 
 // Precondition: validateCamera(camera) is nullopt, width and height > 0.

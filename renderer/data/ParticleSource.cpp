@@ -71,8 +71,8 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
     if (spec.location.rfind("synthetic:", 0) == 0) {
         SyntheticParams p;
         p.kind = spec.location.substr(10);
-        if (p.kind != "crack" && p.kind != "ablation" && p.kind != "random")
-            throw DataError(spec.location, "", "unknown synthetic data set (known: crack, ablation, random)");
+        if (p.kind != "crack" && p.kind != "ablation" && p.kind != "random" && p.kind != "fcc")
+            throw DataError(spec.location, "", "unknown synthetic data set (known: crack, ablation, random, fcc)");
         if (auto it = spec.params.find("n"); it != spec.params.end()) p.count = parseCount(spec.location, "n", it->second);
         if (auto it = spec.params.find("seed"); it != spec.params.end()) p.seed = parseCount(spec.location, "seed", it->second);
         if (auto it = spec.params.find("aspect"); it != spec.params.end()) {
@@ -85,7 +85,7 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
 
     const std::string& path = spec.location;
     std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random)");
+    if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random, synthetic:fcc)");
     std::string format;
     if (auto it = spec.params.find("format"); it != spec.params.end()) format = it->second;
     else {

@@ -161,6 +161,30 @@ ParticleSet randomCloud(const SyntheticParams& params, Rng& rng) {
     return set;
 }
 
+ParticleSet fccBlock(const SyntheticParams& params, Rng& rng) {
+    // The first n sites of an m^3-cell cube, x slowest, z fastest, four basis atoms a cell (the
+    // order of the ParaView peer's generator), each moved by a gaussian of sigma 0.05.
+    std::uint64_t m = static_cast<std::uint64_t>(std::ceil(std::cbrt(static_cast<double>(params.count) / 4.0)));
+    while (4 * m * m * m < params.count) ++m;
+    ParticleSet set;
+    set.positions.resize(params.count);
+    auto gaussian = [&rng]() {
+        const double u = 1.0 - rng.uniform(), v = rng.uniform();
+        return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * kPi * v);
+    };
+    std::uint64_t n = 0;
+    for (std::uint64_t i = 0; i < m && n < params.count; ++i)
+        for (std::uint64_t j = 0; j < m && n < params.count; ++j)
+            for (std::uint64_t k = 0; k < m && n < params.count; ++k)
+                for (const auto& b : kBasis) {
+                    if (n == params.count) break;
+                    const glm::dvec3 site(static_cast<double>(i) + b[0], static_cast<double>(j) + b[1], static_cast<double>(k) + b[2]);
+                    set.positions[n++] = glm::vec3(site + kFccJitter * glm::dvec3(gaussian(), gaussian(), gaussian()));
+                }
+    set.types = {ParticleType{"atom", kFccTouchingRadius, {217, 140, 64, 255}}};
+    return set;
+}
+
 } // namespace
 
 ParticleSet generateSynthetic(const SyntheticParams& params) {
@@ -173,7 +197,8 @@ ParticleSet generateSynthetic(const SyntheticParams& params) {
     if (params.kind == "crack") set = crack(params, rng);
     else if (params.kind == "ablation") set = ablation(params, rng);
     else if (params.kind == "random") set = randomCloud(params, rng);
-    else throw DataError(source, "", "unknown synthetic data set (known: crack, ablation, random)");
+    else if (params.kind == "fcc") set = fccBlock(params, rng);
+    else throw DataError(source, "", "unknown synthetic data set (known: crack, ablation, random, fcc)");
     set.checkInvariants();
     return set;
 }

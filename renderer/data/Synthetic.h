@@ -13,6 +13,9 @@ namespace glyphcast {
 //   ablation: a slab with a hemispherical crater under an expanding plume of ejected atoms,
 //             two types (crystal, plume) (D1, D4)
 //   random:   uniformly random positions in a cube at the crystal's density, 4 types (D5)
+//   fcc:      a cube of jittered fcc crystal with lattice constant 1 and touching spheres
+//             (radius 1 / (2 sqrt 2)), whose one-pixel gaps show deeper layers: the data set of
+//             the ParaView comparison (docs/BENCHMARKS.md) and the moving-camera culling tests
 // Exactly `count` particles; the same (kind, count, seed, aspect) always gives the same set.
 struct SyntheticParams {
     std::string kind = "crack";
@@ -26,5 +29,7 @@ ParticleSet generateSynthetic(const SyntheticParams& params);
 
 inline constexpr float kAluminiumLattice = 4.05f;
 inline constexpr float kAluminiumRadius = 1.43f;
+inline constexpr float kFccTouchingRadius = 0.353553f;  // 1 / (2 sqrt 2): neighbours touch
+inline constexpr double kFccJitter = 0.05;              // gaussian sigma, in lattice constants
 
 } // namespace glyphcast

@@ -43,24 +43,33 @@ void DepthPyramid::build(GLuint depthTexture, int width, int height) {
         bytes_ = static_cast<std::size_t>(offset) * sizeof(float);
         buffer_ = gl::makeBuffer(nullptr, static_cast<GLsizeiptr>(bytes_));
     }
+    glBindTextureUnit(0, depthTexture);
+    glProgramUniform2i(build_.id(), depthSize_, width, height);
+    buildLevels(true);
+}
+
+void DepthPyramid::refine() {
+    if (sizes_.size() > 1) buildLevels(false);
+}
+
+void DepthPyramid::buildLevels(bool fromDepth) {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, buffer_.id());
     const GLuint p = build_.id();
     glUseProgram(p);
-    glBindTextureUnit(0, depthTexture);
-    glProgramUniform2i(p, depthSize_, width, height);
-    // Levels 0 (from the depth), 1 and 2 first, then two levels a pass from the last one made.
+    if (!fromDepth) glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    // From the depth: levels 0, 1 and 2 first; then (or from level 0) two levels a pass from the last one made.
     for (std::size_t level = 0; level + 1 < sizes_.size(); level += 2) {
         const std::size_t l1 = level + 1, l2 = std::min(level + 2, sizes_.size() - 1);
         const GLint offsets[3] = {offsets_[level], offsets_[l1], offsets_[l2]};
         const glm::ivec2 sizes[3] = {sizes_[level], sizes_[l1], sizes_[l2]};
-        glProgramUniform1i(p, fromDepth_, level == 0);
+        glProgramUniform1i(p, fromDepth_, fromDepth && level == 0);
         glProgramUniform1iv(p, offset_, 3, offsets);
         glProgramUniform2iv(p, size_, 3, &sizes[0].x);
         glProgramUniform1i(p, second_, l2 == level + 2);
         if (level > 0) glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
         glDispatchCompute(groups(sizes_[level].x), groups(sizes_[level].y), 1);
     }
-    if (sizes_.size() == 1) {  // a 1 x 1 frame: level 0 alone
+    if (fromDepth && sizes_.size() == 1) {  // a 1 x 1 frame: level 0 alone
         glProgramUniform1i(p, fromDepth_, 1);
         const GLint offsets[3] = {0, 0, 0};
         const glm::ivec2 sizes[3] = {sizes_[0], sizes_[0], sizes_[0]};

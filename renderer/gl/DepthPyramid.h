@@ -20,6 +20,8 @@ public:
     DepthPyramid();  // throws GlError
 
     void build(GLuint depthTexture, int width, int height);
+    // Rebuilds levels 1 and up from level 0, after a pass (HoleFill) wrote nearer depths there.
+    void refine();
 
     GLuint buffer() const { return buffer_.id(); }
     int maxLevel() const { return static_cast<int>(offsets_.size()) - 1; }
@@ -34,6 +36,7 @@ public:
     std::vector<float> readLevel(int level) const;
 
 private:
+    void buildLevels(bool fromDepth);
     gl::Program build_;  // hzb_build.comp
     gl::Buffer buffer_;
     int width_ = 0, height_ = 0;

@@ -7,6 +7,19 @@
 #include <stdexcept>
 
 namespace glyphcast {
+namespace {
+
+// The hole fill reads at most this many particles a pixel (owners' blocks beyond are left out:
+// any subset of current glyphs fills correctly, only less).
+constexpr std::uint64_t kMaxFillParticlesPerPixel = 4;
+// Near misses: glyphs the HZB culls that would pass nearer by this many radii (cull.comp). On
+// the 1M crack's 1-degree orbit, 1 radius left 61% of cells visible, 2 left 47%, 4 left 39% (the
+// still camera's share), 8 the same for twice the glyphs to fill with.
+constexpr float kNearMissRadii = 4.0f;
+// A second round runs when the first lets more glyphs through than this and than last frame's owners.
+constexpr std::size_t kSecondRoundFrom = 16384;
+
+} // namespace
 
 std::optional<CullingMode> parseCullingMode(std::string_view name) {
     if (name == "none") return CullingMode::None;
@@ -34,8 +47,24 @@ std::optional<CellTestMethod> parseCellTestMethod(std::string_view name) {
 
 std::string_view cellTestMethodName(CellTestMethod method) { return method == CellTestMethod::Hzb ? "hzb" : "queries"; }
 
+std::optional<HoleFillMode> parseHoleFillMode(std::string_view name) {
+    if (name == "runners-up") return HoleFillMode::RunnersUp;
+    if (name == "owner-blocks") return HoleFillMode::OwnerBlocks;
+    if (name == "off") return HoleFillMode::Off;
+    return std::nullopt;
+}
+
+std::string_view holeFillModeName(HoleFillMode mode) {
+    switch (mode) {
+    case HoleFillMode::RunnersUp: return "runners-up";
+    case HoleFillMode::OwnerBlocks: return "owner-blocks";
+    case HoleFillMode::Off: return "off";
+    }
+    return "runners-up";
+}
+
 std::string_view stageName(Stage stage) {
-    static constexpr std::string_view names[] = {"prepass", "queries", "pyramid", "cell test", "upload", "cull", "glyphs", "shading", "occluders"};
+    static constexpr std::string_view names[] = {"prepass", "queries", "pyramid", "fill", "cell test", "upload", "cull", "glyphs", "shading", "occluders"};
     return names[static_cast<int>(stage)];
 }
 
@@ -121,35 +150,28 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     };
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
 
-    if (!h.valid_) {  // no owners: sized to the scene, every bit clear
+    const bool fresh = !h.valid_;
+    if (fresh) {  // no owners: sized to the scene, every bit clear
         occluderUpdate_.reset(h.bits_, scene.particles().size());
-        h.occluderCount_ = 0;
-    }
-    // Without last frame's owners (a scene's first frame), seed the pre-pass with the glyphs of
-    // the nearest cells in view: any current glyphs are valid occluders at their exact depth.
-    if (culling && !h.valid_) {
-        std::vector<ParticleRange> seed;
-        const std::uint64_t budget = std::max<std::uint64_t>(65536, scene.particles().size() / 8);
-        std::uint64_t taken = 0;
-        for (std::uint32_t c : h.order_.order()) {
-            const GridCell& cell = grid.cells()[c];
-            if (cell.count == 0 || classifyBox(frustum, cell.bounds) == BoxClass::Outside) continue;
-            seed.push_back({cell.begin, cell.count, cell.firstBlock});
-            taken += cell.count;
-            if (taken >= budget) break;
-        }
-        h.occluders_.reserve(std::max<std::uint64_t>(taken, 1));
         h.occluders_.reset();
-        GlyphCulling::Settings ss;
-        if (s.cullChunkParticles) ss.chunkParticles = s.cullChunkParticles;
-        ss.colourByScalar = s.colourByScalar;
-        ss.splatThresholdPx = s.splatThresholdPx;
-        culling_.run(scene.gpu(), scene.blockBoxes(), seed, view_, ss, h.occluders_);
-        h.occluderCount_ = h.occluders_.readCommand().instanceCount;
-        occluderUpdate_.mark(h.bits_, h.occluders_, h.occluderCount_);
+        h.occluderCount_ = 0;
+        h.runnersUpCount_ = 0;
+        // Without last frame's owners (a scene's first frame), the hole fill takes the nearest
+        // cells in view instead of the owners' blocks: any current glyphs are valid occluders.
+        h.fill_.clear();
+        if (culling && s.holeFill != HoleFillMode::Off) {
+            const std::uint64_t budget = std::max<std::uint64_t>(65536, scene.particles().size() / 8);
+            std::uint64_t taken = 0;
+            for (std::uint32_t c : h.order_.order()) {
+                const GridCell& cell = grid.cells()[c];
+                if (cell.count == 0 || classifyBox(frustum, cell.bounds) == BoxClass::Outside) continue;
+                h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
+                taken += cell.count;
+                if (taken >= budget) break;
+            }
+        }
         h.valid_ = true;
         h.colourByScalar_ = colourByScalar;
-        stats.seededOccluders = taken;
     }
 
     // Stage 1: pre-pass, straight into the G-buffer.
@@ -170,6 +192,23 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     const bool hzb = vertexCulling || (cellCulling && s.cellTest == CellTestMethod::Hzb && !testBoxes.empty());
     if (hzb) pyramid_.build(gbuffer_->depth(), width, height);
     stamp(Stage::Pyramid);
+    // The pre-pass's gaps filled with the depths of the glyphs just behind the owners. With the
+    // last frame's view the owners cover every pixel they covered: there are none.
+    if (culling) holeFill_.resetCounts();
+    const bool moved = fresh || !(view_ == h.view_);
+    h.view_ = view_;
+    if (hzb && moved && !h.fill_.empty()) {
+        HoleFill::Settings fs;
+        fs.ownerBits = h.bits_.bits.id();
+        fs.splatThresholdPx = s.splatThresholdPx;
+        if (s.cullChunkParticles) fs.chunkParticles = s.cullChunkParticles;
+        holeFill_.run(scene, h.fill_, view_, fs, pyramid_);
+        for (const ParticleRange& r : h.fill_) stats.fillParticles += r.count;
+    } else if (hzb && moved && h.runnersUpCount_ > 0) {
+        holeFill_.run(h.runnersUp_, h.runnersUpCount_, view_, s.splatThresholdPx, pyramid_);
+        stats.fillParticles = h.runnersUpCount_;
+    }
+    stamp(Stage::Fill);
     // Stage 2, second half: results.
     if (cellCulling && !testBoxes.empty()) {
         const std::vector<std::uint8_t> visible =
@@ -206,30 +245,70 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     cs.splatThresholdPx = s.splatThresholdPx;
     cs.hzb = hzb ? &pyramid_ : nullptr;
     cs.ownerBits = culling ? h.bits_.bits.id() : 0;
+    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    const bool fillRunnersUp = culling && s.holeFill == HoleFillMode::RunnersUp;
+    if (fillRunnersUp) {  // the next frame's runners-up: this frame's near misses, then its drawn glyphs that own no pixel
+        h.runnersUp_.reserve(pixels);
+        h.runnersUp_.reset();
+        cs.nearMisses = &h.runnersUp_;
+        cs.nearMissRadii = kNearMissRadii;
+    }
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
     stamp(Stage::Cull);
-    gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
-    // The computed splats need the glyph count now (on llvmpipe the culling pass has finished).
+    // The glyph count is needed now for the computed splats and the second round (on llvmpipe
+    // the culling pass has finished by then).
     const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
-    const GlyphCommand culled = mayCompute ? glyphs_.readCommand() : GlyphCommand{};
-    draw_.drawGlyphs(glyphs_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
+    const bool maySecondRound = vertexCulling && hzb && s.holeFill != HoleFillMode::Off && s.secondRound;
+    const GlyphCommand firstRound = mayCompute || maySecondRound ? glyphs_.readCommand() : GlyphCommand{};
+    GlyphCommand culled = firstRound;
+    const GlyphList* drawn = &glyphs_;
+    // More glyphs passed than last frame's owners: gaps the hole fill did not close let glyphs
+    // behind them through. Their own depths fill the gaps, and the round drops the rest.
+    if (maySecondRound && firstRound.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_)) {
+        holeFill_.run(glyphs_, firstRound.instanceCount, view_, s.splatThresholdPx, pyramid_);
+        reculled_.reserve(firstRound.instanceCount);
+        culling_.recull(glyphs_, firstRound.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, fillRunnersUp ? &h.runnersUp_ : nullptr,
+                        kNearMissRadii);
+        const GlyphCommand second = reculled_.readCommand();
+        culled.instanceCount = second.instanceCount;
+        culled.rayCast = second.rayCast;
+        culled.splatted = second.splatted;
+        culled.culledHzb += second.culledHzb;
+        stats.secondRound = firstRound.instanceCount;
+        stats.fillParticles += firstRound.instanceCount;
+        drawn = &reculled_;
+    }
+    gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
+    draw_.drawGlyphs(*drawn, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
                      mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());
     stamp(Stage::Glyphs);
     // Stage 4.2.
     shading_.run(*gbuffer_, view_, s.background);
     stamp(Stage::Shading);
     // Next frame's occluders.
-    // Drawing does not change the culling pass's counts: reuse them when read for the splats.
-    const GlyphCommand command = mayCompute ? culled : glyphs_.readCommand();
-    if (culling)
-        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, h.occluderCount_}, {&glyphs_, command.instanceCount}}, h.occluders_,
-                                             h.occluderCount_, spare_);
-    else
-        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&glyphs_, command.instanceCount}}, h.occluders_, h.occluderCount_, spare_);
+    // Drawing does not change the culling pass's counts: reuse them when read already.
+    const GlyphCommand command = mayCompute || maySecondRound ? culled : glyphs_.readCommand();
+    if (culling) {
+        const auto counts = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, h.occluderCount_}, {drawn, command.instanceCount}}, h.occluders_,
+                                                h.occluderCount_, spare_, fillRunnersUp ? &h.runnersUp_ : nullptr);
+        h.occluderCount_ = counts.occluders;
+        h.runnersUpCount_ = counts.runnersUp;
+    } else {
+        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&glyphs_, command.instanceCount}}, h.occluders_, h.occluderCount_, spare_).occluders;
+    }
     h.valid_ = true;
     h.colourByScalar_ = colourByScalar;
+    // Or the next frame fills with the blocks of this frame's ray-cast owners.
+    h.fill_.clear();
+    if (culling && s.holeFill == HoleFillMode::OwnerBlocks)
+        h.fill_ = holeFill_.ownerBlocks(scene, h.occluders_, h.occluderCount_, view_, s.splatThresholdPx, kMaxFillParticlesPerPixel * pixels);
     stamp(Stage::Occluders);
     stats.occluders = h.occluderCount_;
+    if (stats.fillParticles) {
+        const HoleFill::Counts filled = holeFill_.counts();
+        stats.fillers = filled.fillers;
+        stats.filledPixels = filled.filledPixels;
+    }
 
     stats.rayCast = command.rayCast;
     stats.splatted = command.splatted;

@@ -10,6 +10,7 @@
 #include "renderer/gl/GlyphCulling.h"
 #include "renderer/gl/GlyphDraw.h"
 #include "renderer/gl/GlyphList.h"
+#include "renderer/gl/HoleFill.h"
 #include "renderer/gl/OccluderUpdate.h"
 #include "renderer/gl/Scene.h"
 
@@ -34,6 +35,13 @@ std::string_view cullingModeName(CullingMode mode);
 std::optional<CellTestMethod> parseCellTestMethod(std::string_view name);
 std::string_view cellTestMethodName(CellTestMethod method);
 
+// What the hole fill (HoleFill) fills the pre-pass's gaps with after a camera move: last frame's
+// runners-up (its near misses and the glyphs it drew that own no pixel), the blocks of its
+// owners, or nothing (the culling of the paper). Speed only: the image is the same.
+enum class HoleFillMode { RunnersUp, OwnerBlocks, Off };
+std::optional<HoleFillMode> parseHoleFillMode(std::string_view name);
+std::string_view holeFillModeName(HoleFillMode mode);
+
 struct FrameSettings {
     CullingMode culling = CullingMode::Both;
     CellTestMethod cellTest = CellTestMethod::Hzb;
@@ -50,9 +58,13 @@ struct FrameSettings {
     // Particles a culling dispatch binds at most (0: GlyphCulling::kChunkParticles, 8M). Tests
     // set it small to run the many-chunk path of big sets on small data.
     std::uint64_t cullChunkParticles = 0;
+    HoleFillMode holeFill = HoleFillMode::RunnersUp;
+    // A second culling round when the first lets many glyphs through (FrameRenderer.cpp): those
+    // glyphs fill the HZB and are tested again. Needs vertex culling and a hole fill.
+    bool secondRound = true;
 };
 
-enum class Stage : int { Prepass, Queries, Pyramid, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
+enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
 std::string_view stageName(Stage stage);
 
 struct FrameStats {
@@ -67,7 +79,10 @@ struct FrameStats {
     std::uint64_t skippedOwners = 0;  // candidates skipped by the culling pass as drawn already
     std::uint64_t rayCast = 0, splatted = 0;  // the frame's other glyphs
     std::uint64_t occluders = 0;    // glyphs owning pixels: the next frame's pre-pass
-    std::uint64_t seededOccluders = 0;  // first frame only: particles of the nearest cells used instead
+    // The hole fill (HoleFill): particles it read (last frame's owner blocks, or on a first
+    // frame the nearest cells), of those the glyphs that filled pixels, and the pixels filled.
+    std::uint64_t fillParticles = 0, fillers = 0, filledPixels = 0;
+    std::uint64_t secondRound = 0;  // glyphs the second culling round tested again (0: none ran)
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
     double wallMs = 0.0;
@@ -81,7 +96,7 @@ struct FrameStats {
 // an owner) rather than a renderer (frame-sized buffers) per session. Render thread only.
 class ViewHistory {
 public:
-    std::size_t gpuBytes() const { return occluders_.gpuBytes() + bits_.gpuBytes(); }
+    std::size_t gpuBytes() const { return occluders_.gpuBytes() + bits_.gpuBytes() + runnersUp_.gpuBytes(); }
 
 private:
     friend class FrameRenderer;
@@ -91,6 +106,10 @@ private:
     bool valid_ = false;
     bool colourByScalar_ = false;  // the colouring the occluder list was resolved with
     std::size_t lastSplats_ = 0;   // splats the last frame drew (those of its pre-pass when computed)
+    std::vector<ParticleRange> fill_;  // a first frame's hole fill: the nearest cells
+    GlyphList runnersUp_;              // the next frame's hole fill: near misses and glyphs drawn that own no pixel
+    std::size_t runnersUpCount_ = 0;
+    ViewParams view_;                  // of the last frame: the same view again leaves no gaps to fill
     std::uint64_t sceneId_ = 0;
     std::vector<Box3> boxes_;
     CellOrder order_;
@@ -153,8 +172,9 @@ private:
     DepthPyramid pyramid_;
     DeferredShading shading_;
     OccluderUpdate occluderUpdate_;
+    HoleFill holeFill_;
     std::unique_ptr<GBuffer> gbuffer_;
-    GlyphList glyphs_, spare_;
+    GlyphList glyphs_, spare_, reculled_;
     ViewHistory own_;                   // render() without a history
     ViewHistory* last_ = nullptr;       // the history of the last frame (renderOwners)
     ViewParams view_;

@@ -1,5 +1,6 @@
 #include "renderer/gl/OccluderUpdate.h"
 
+#include "renderer/gl/Dispatch.h"
 #include "renderer/gl/ShaderProgram.h"
 
 #include <algorithm>
@@ -8,23 +9,17 @@
 namespace glyphcast {
 namespace {
 
-constexpr std::size_t kGroupSize = 128, kMaxGroups = 65535;
+constexpr std::size_t kGroupSize = 128;
 
-// Dispatches one thread per glyph in slices of at most kMaxGroups workgroups (more would
-// silently do nothing), telling each slice its first glyph.
 template <class SetFirst>
-void dispatchPerGlyph(std::size_t count, SetFirst setFirst) {
-    for (std::size_t first = 0; first < count; first += kGroupSize * kMaxGroups) {
-        setFirst(static_cast<GLuint>(first));
-        glDispatchCompute(static_cast<GLuint>(std::min(kMaxGroups, (count - first + kGroupSize - 1) / kGroupSize)), 1, 1);
-    }
-}
+void dispatchPerGlyph(std::size_t count, SetFirst setFirst) { gl::dispatchSliced(count, kGroupSize, setFirst); }
 
 } // namespace
 
 OccluderUpdate::OccluderUpdate()
     : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})), bitsProgram_(gl::buildProgram({"owner_bits.comp"})),
       count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")),
+      runnersUp_(glGetUniformLocation(compact_.id(), "uRunnersUp")), runnersUpCapacity_(glGetUniformLocation(compact_.id(), "uRunnersUpCapacity")),
       bitsCount_(glGetUniformLocation(bitsProgram_.id(), "uCount")), bitsFirst_(glGetUniformLocation(bitsProgram_.id(), "uFirst")),
       bitsSet_(glGetUniformLocation(bitsProgram_.id(), "uSet")) {}
 
@@ -53,8 +48,8 @@ void OccluderUpdate::setBits(OwnerBits& owners, const GlyphList& list, std::size
 
 void OccluderUpdate::mark(OwnerBits& owners, const GlyphList& list, std::size_t count) { setBits(owners, list, count, true); }
 
-std::size_t OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
-                                GlyphList& spare) {
+OccluderUpdate::Counts OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders,
+                                           std::size_t occluderCount, GlyphList& spare, GlyphList* runnersUp) {
     setBits(owners, occluders, occluderCount, false);  // the bitset is all zero again
 
     glUseProgram(owners_.id());
@@ -72,6 +67,15 @@ std::size_t OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, owners.bits.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, spare.glyphs());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, spare.command());
+    glProgramUniform1i(p, runnersUp_, runnersUp ? 1 : 0);
+    if (runnersUp) {
+        glProgramUniform1ui(p, runnersUpCapacity_, static_cast<GLuint>(runnersUp->capacity()));
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, runnersUp->glyphs());
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, runnersUp->command());
+    } else {
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, spare.glyphs());  // bound, never written
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 6, spare.command());
+    }
     for (const Drawn& d : drawn) {
         if (d.count == 0) continue;
         glProgramUniform1ui(p, count_, static_cast<GLuint>(d.count));
@@ -81,7 +85,10 @@ std::size_t OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::
     }
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
     std::swap(occluders, spare);
-    return occluders.readCommand().instanceCount;
+    Counts counts;
+    counts.occluders = occluders.readCommand().instanceCount;
+    if (runnersUp) counts.runnersUp = std::min<std::size_t>(runnersUp->readCommand().instanceCount, runnersUp->capacity());
+    return counts;
 }
 
 } // namespace glyphcast

@@ -34,18 +34,23 @@ public:
     void mark(OwnerBits& owners, const GlyphList& list, std::size_t count);
 
     // After a frame: replaces `occluders` (holding `occluderCount` glyphs) with the glyphs of the
-    // `drawn` lists that own a pixel of `gbuffer`, via `spare` (swapped in). Returns the new count.
+    // `drawn` lists that own a pixel of `gbuffer`, via `spare` (swapped in). With `runnersUp`, the
+    // glyphs of `drawn` that own none are appended there, as many as it holds (the rest are left out).
+    // Returns the new counts.
     struct Drawn {
         const GlyphList* list;
         std::size_t count;
     };
-    std::size_t run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
-                    GlyphList& spare);
+    struct Counts {
+        std::size_t occluders = 0, runnersUp = 0;
+    };
+    Counts run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
+               GlyphList& spare, GlyphList* runnersUp = nullptr);
 
 private:
     void setBits(OwnerBits& owners, const GlyphList& list, std::size_t count, bool set);
     gl::Program owners_, compact_, bitsProgram_;
-    GLint count_, first_, bitsCount_, bitsFirst_, bitsSet_;
+    GLint count_, first_, runnersUp_, runnersUpCapacity_, bitsCount_, bitsFirst_, bitsSet_;
 };
 
 } // namespace glyphcast

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <string>
+#include <vector>
 
 namespace glyphcast {
 namespace {
@@ -34,6 +35,13 @@ Scene::Scene(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positio
       bounds_(set_.localSphereBounds()), gpu_(set_),
       blockBoxes_(gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)))), id_(nextSceneId()) {
     static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
+    // Cells are in index order and so in particle order (the grid sorted them so).
+    std::vector<std::uint32_t> starts;
+    for (const GridCell& c : grid_.cells())
+        if (c.count) starts.insert(starts.end(), {static_cast<std::uint32_t>(c.begin), static_cast<std::uint32_t>(c.firstBlock)});
+    if (starts.empty()) starts = {0, 0};
+    cellStartCount_ = static_cast<std::uint32_t>(starts.size() / 2);
+    cellStarts_ = gl::makeBuffer(starts.data(), static_cast<GLsizeiptr>(starts.size() * sizeof(std::uint32_t)));
 }
 
 } // namespace glyphcast

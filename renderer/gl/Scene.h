@@ -25,8 +25,12 @@ public:
     const Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
     const glm::dvec3& origin() const { return set_.origin; }  // world = origin + local
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
-    // Resident GPU bytes: the particle arrays and the block boxes.
-    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox); }
+    // (first particle, first block) of each non-empty cell, in particle order: uvec2 each, for
+    // finding a particle's block on the GPU.
+    GLuint cellStarts() const { return cellStarts_.id(); }
+    std::uint32_t cellStartCount() const { return cellStartCount_; }
+    // Resident GPU bytes: the particle arrays, the block boxes and the cell starts.
+    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox) + cellStartCount_ * std::size_t{8}; }
     // Host bytes, all of them: the particle arrays (with the lattices when quantized), the block
     // boxes and the cells.
     std::size_t hostBytes() const {
@@ -43,7 +47,8 @@ private:
     QuantizeReport quantization_;
     Box3 bounds_;
     GpuParticles gpu_;
-    gl::Buffer blockBoxes_;
+    gl::Buffer blockBoxes_, cellStarts_;
+    std::uint32_t cellStartCount_ = 0;
     std::uint64_t id_;
 };
 

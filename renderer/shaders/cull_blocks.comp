@@ -10,6 +10,7 @@
 #extension GL_ARB_gpu_shader_int64 : require
 #include "common.glsl"
 #include "hzb.glsl"
+#include "ballot.glsl"
 
 layout(local_size_x = 64) in;
 
@@ -33,10 +34,6 @@ uniform uint uItemBegin;  // this chunk's items: [uItemBegin, uItemBegin + uItem
 uniform uint uItemCount;
 uniform bool uTestHzb;
 
-uint lanesIn(uint64_t mask) {
-    uvec2 m = unpackUint2x32(mask);
-    return uint(bitCount(m.x) + bitCount(m.y));
-}
 
 // Whether a block's box (which holds all its spheres) is entirely behind the HZB.
 bool blockHidden(uint block) {
@@ -64,8 +61,7 @@ void main() {
     bool hidden = inRange && uTestHzb && blockHidden(item.z);
     bool listedHere = inRange && !hidden;
     uint64_t mask = ballotARB(listedHere);
-    uvec2 awake = unpackUint2x32(ballotARB(true));
-    bool leader = gl_SubGroupInvocationARB == uint(awake.x != 0u ? findLSB(awake.x) : 32 + findLSB(awake.y));
+    bool leader = subgroupLeader();
     uint count = lanesIn(mask);
     uint base = 0u;
     if (leader && count > 0u) base = atomicAdd(listedCount, count);

@@ -18,19 +18,22 @@ ivec4 pixelRect(vec2 lo, vec2 hi) {
 
 float hzbTexel(int level, ivec2 t) { return hzb[uHzbOffset[level] + t.y * uHzbSize[level].x + t.x]; }
 
+// The functions below read a level's offset and row length once, not once a texel: llvmpipe
+// indexes a uniform array with a varying index lane by lane (measured: a third of the hole
+// fill's time went there).
+
 // The farthest depth over the inclusive pixel rectangle r: at the level where it spans at
 // most two texels per axis, the least of those (at most 2 x 2) texels. For glyphs.
 float hzbFarthest(ivec4 r) {
     int extent = max(r.z - r.x, r.w - r.y) + 1;
     int level = 0;
     while ((1 << level) < extent && level < uHzbMaxLevel) ++level;
+    ivec2 size = uHzbSize[level];
+    int offset = uHzbOffset[level];
     ivec2 t0 = r.xy >> level;
-    ivec2 t1 = min(r.zw >> level, uHzbSize[level] - 1);
-    float d = hzbTexel(level, t0);
-    d = min(d, hzbTexel(level, ivec2(t1.x, t0.y)));
-    d = min(d, hzbTexel(level, ivec2(t0.x, t1.y)));
-    d = min(d, hzbTexel(level, t1));
-    return d;
+    ivec2 t1 = min(r.zw >> level, size - 1);
+    int row0 = offset + t0.y * size.x, row1 = offset + t1.y * size.x;
+    return min(min(hzb[row0 + t0.x], hzb[row0 + t1.x]), min(hzb[row1 + t0.x], hzb[row1 + t1.x]));
 }
 
 // The same, at the finest level where r spans at most `span` texels per axis, reading all of
@@ -40,10 +43,14 @@ float hzbFarthestFine(ivec4 r, int span) {
     int extent = max(r.z - r.x, r.w - r.y) + 1;
     int level = 0;
     while ((1 << level) * (span - 1) < extent && level < uHzbMaxLevel) ++level;
+    ivec2 size = uHzbSize[level];
+    int offset = uHzbOffset[level];
     ivec2 t0 = r.xy >> level;
-    ivec2 t1 = min(r.zw >> level, uHzbSize[level] - 1);
+    ivec2 t1 = min(r.zw >> level, size - 1);
     float d = 1.0;
-    for (int y = t0.y; y <= t1.y; ++y)
-        for (int x = t0.x; x <= t1.x; ++x) d = min(d, hzbTexel(level, ivec2(x, y)));
+    for (int y = t0.y; y <= t1.y; ++y) {
+        int row = offset + y * size.x;
+        for (int x = t0.x; x <= t1.x; ++x) d = min(d, hzb[row + x]);
+    }
     return d;
 }

@@ -118,6 +118,56 @@ TEST_F(CullingGL, DenseCrystalFromOutsideAlongAPathWithJumps) {
     }
 }
 
+// A camera turning about its up axis through its target, as glyphcast-bench table8's orbits.
+std::vector<Camera> turningPath(const Camera& start, int frames, double stepDegrees) {
+    std::vector<Camera> path;
+    for (int f = 0; f < frames; ++f) path.push_back(orbit(start, glm::radians(stepDegrees * f), 0.0));
+    return path;
+}
+
+// A crystal of touching spheres shows deeper layers through one-pixel gaps, and a camera that
+// moves opens gaps last frame's owners do not cover (docs/RENDERING.md, "A moving camera"):
+// every hole-fill mode, with and without the second round, stays exact on 1- and 5-degree
+// orbits; and with the default fill a moving frame culls about as much as a still one, where
+// without it the gaps let glyphs through (which shows the data has gaps at all).
+TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
+    Scene scene(generateSynthetic({"fcc", 30000, 1, 1.0}));
+    const Camera start = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    FrameRenderer still;
+    FrameStats held;
+    for (int f = 0; f < 3; ++f) held = still.render(scene, start, kWidth, kHeight, FrameSettings{});
+    for (const double step : {1.0, 5.0}) {
+        const std::vector<Camera> path = turningPath(start, 6, step);
+        const std::string name = "fcc-" + std::to_string(static_cast<int>(step)) + "deg";
+        // Every mode with the default fill; the other fills (and one round only) with "both".
+        for (const FrameSettings& s : allModes()) checkPath(scene, path, s, name);
+        for (const HoleFillMode fill : {HoleFillMode::RunnersUp, HoleFillMode::OwnerBlocks, HoleFillMode::Off}) {
+            for (const bool second : {true, false}) {
+                if (fill == HoleFillMode::RunnersUp && second) continue;  // the default, above
+                if (fill == HoleFillMode::Off && !second) continue;       // the second round needs a fill
+                FrameSettings s;
+                s.holeFill = fill;
+                s.secondRound = second;
+                checkPath(scene, path, s, name + "-" + std::string(holeFillModeName(fill)) + (second ? "" : "-one-round"));
+            }
+        }
+        for (const HoleFillMode fill : {HoleFillMode::RunnersUp, HoleFillMode::Off}) {
+            FrameRenderer moving;
+            FrameSettings s;
+            s.holeFill = fill;
+            std::uint64_t most = 0;
+            for (std::size_t f = 0; f < path.size(); ++f) {
+                const FrameStats m = moving.render(scene, path[f], kWidth, kHeight, s);
+                if (f >= 2) most = std::max(most, m.glyphsDrawn());
+            }
+            SCOPED_TRACE(testing::Message() << step << " degrees a frame, fill " << holeFillModeName(fill) << ": at most " << most << " glyphs a frame, "
+                                            << held.glyphsDrawn() << " with the camera held still");
+            if (fill == HoleFillMode::RunnersUp) EXPECT_LE(most, held.glyphsDrawn() * 3 / 2);
+            else EXPECT_GT(most, held.glyphsDrawn() * 2);
+        }
+    }
+}
+
 // Quantized positions: the culling pass decodes them, caching off re-sends the 16-bit offsets,
 // and the refitted boxes keep culling conservative.
 TEST_F(CullingGL, QuantizedPositionsCullExactlyToo) {

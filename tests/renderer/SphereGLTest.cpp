@@ -65,15 +65,18 @@ TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
     // Every program the renderer builds, so a broken shader names itself here.
     const std::vector<std::vector<std::string>> programs = {
         {"glyph.vert", "glyph.frag"}, {"fullscreen.vert", "shade.frag"}, {"cell_box.vert", "empty.frag"},
-        {"cell_test.comp"}, {"cull.comp"}, {"cull_blocks.comp"}, {"hzb_build.comp"}, {"splats.comp"}, {"fullscreen.vert", "splat_resolve.frag"}, {"owners.comp"}, {"owner_bits.comp"}, {"occluders.comp"}};
+        {"cell_test.comp"}, {"cull.comp"}, {"cull_blocks.comp"}, {"hzb_build.comp"}, {"splats.comp"}, {"fullscreen.vert", "splat_resolve.frag"}, {"owners.comp"}, {"owner_bits.comp"}, {"occluders.comp"},
+        {"fill.comp"}, {"owner_blocks.comp"}, {"recull.comp"}};
     std::size_t stages = 0;
     for (const auto& files : programs) {
         EXPECT_NO_THROW(gl::buildProgram(files, shading::glslDefines())) << files.front();
         stages += files.size();
     }
+    // fill.comp is also built from a glyph list (HoleFill).
+    EXPECT_NO_THROW(gl::buildProgram({"fill.comp"}, shading::glslDefines() + "#define FILL_FROM_LIST 1\n")) << "fill.comp from a list";
     std::size_t shaderFiles = 0;
     for (const std::string& name : gl::embeddedShaderNames()) shaderFiles += name.ends_with(".glsl") ? 0 : 1;
-    EXPECT_EQ(shaderFiles, 15u) << "a new shader file should join the list above";
+    EXPECT_EQ(shaderFiles, 18u) << "a new shader file should join the list above";
     EXPECT_GE(stages, shaderFiles);
 }
 

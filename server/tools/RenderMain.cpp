@@ -1,5 +1,6 @@
 // glyphcast-render: one still of a data set, offline. See --help.
 
+#include "server/tools/FrameStatsReport.h"
 #include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
@@ -52,6 +53,10 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
   --culling MODE       none | cell | vertex | both (default both); the image is the same
   --cell-test METHOD   hzb | queries: cell boxes against the HZB in one compute dispatch, or
                        one hardware occlusion query each (default hzb)
+  --hole-fill MODE     runners-up | owner-blocks | off: what fills the gaps last frame's owners
+                       leave after a camera move before anything is tested (default
+                       runners-up; docs/RENDERING.md, "A moving camera"); the image is the same
+  --one-round          no second culling round when the first lets many glyphs through
   --grid N|NxMxK|auto  culling grid resolution (default 15); auto: about 15^3 cells, shaped
                        to the data so cells are near cubes
   --positions float|16bit
@@ -62,6 +67,8 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        still: --out then needs a frame number pattern, e.g. frames/%05d.png
   --fps N              frames per second of path time (default 24), or
   --path-frames K      exactly K frames along the path
+  --stats-json FILE    with --path: every frame's statistics (cells visible, owners, glyphs
+                       drawn, culled by cell and HZB, frame ms, GPU stages) as a JSON array
   --frames K           render K frames and report the last, and the median time of frames 2-K
                        (the first frame has no owners from a previous one and pre-passes the
                        nearest cells instead)
@@ -151,7 +158,8 @@ using tools::median;
 // frame to frame, as the server's jobs do. Timesteps the path keys are loaded as it reaches them.
 int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, ParticleSource& source, const LoadOptions& options,
                std::size_t loadedFrame, Scene& scene, FrameRenderer& renderer, const GridSpec& gridSpec, PositionStorage positions, const Box3& bounds, int width,
-               int height, const FrameSettings& settings, const std::string& outPattern, const ImageWriteOptions& writeOptions) {
+               int height, const FrameSettings& settings, const std::string& outPattern, const ImageWriteOptions& writeOptions,
+               const std::string& statsJson) {
     auto parsed = parseCameraPath(readTextFile(pathFile));
     if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + pathFile + ": " + *e);
     const CameraPath& path = std::get<CameraPath>(parsed);
@@ -176,6 +184,7 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
     std::unique_ptr<Scene> other;  // a timestep other than the loaded one
     std::uint64_t otherStep = 0;
     std::vector<double> renderMs, writeMs;
+    std::vector<FrameStats> frameStats;
     double loadMs = 0;
     const auto start = Clock::now();
     for (std::size_t k = 0; k < samples.size(); ++k) {
@@ -201,9 +210,10 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
             current = other.get();
         }
         auto t0 = Clock::now();
-        renderer.render(*current, c.camera, width, height, settings);
+        frameStats.push_back(renderer.render(*current, c.camera, width, height, settings));
         const Image image = renderer.read(exr);
         renderMs.push_back(msSince(t0));
+        std::printf("frame %-4zu %s\n", k, tools::frameStatsLine(frameStats.back()).c_str());
         t0 = Clock::now();
         const std::string file = *framePattern(outPattern, k);
         const std::filesystem::path parent = std::filesystem::path(file).parent_path();
@@ -216,7 +226,29 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
                 width, height);
     std::printf("time      %.2f s, %.2f frames/s; per frame (median) render and readback %.1f ms, write %.1f ms; loading timesteps %.0f ms\n",
                 seconds, static_cast<double>(samples.size()) / seconds, median(renderMs), median(writeMs), loadMs);
+    std::vector<double> frameMs, drawn;
+    for (std::size_t k = std::min<std::size_t>(1, frameStats.size() - 1); k < frameStats.size(); ++k) {
+        frameMs.push_back(frameStats[k].wallMs);
+        drawn.push_back(static_cast<double>(frameStats[k].glyphsDrawn()));
+    }
+    std::printf("frames    median of frames %zu-%zu: frame %.1f ms, %.0f glyphs drawn\n", std::min<std::size_t>(2, samples.size()), samples.size(),
+                median(frameMs), median(drawn));
     std::printf("wrote     %s ... %s\n", framePattern(outPattern, 0)->c_str(), framePattern(outPattern, samples.size() - 1)->c_str());
+    if (!statsJson.empty()) {
+        std::ofstream out(statsJson);
+        out << "[\n";
+        for (std::size_t k = 0; k < frameStats.size(); ++k) {
+            out << "  ";
+            tools::writeFrameStatsJson(out, frameStats[k]);
+            out << (k + 1 < frameStats.size() ? ",\n" : "\n");
+        }
+        out << "]\n";
+        if (!out) {
+            std::fprintf(stderr, "glyphcast-render: cannot write %s\n", statsJson.c_str());
+            return 1;
+        }
+        std::printf("wrote     %s\n", statsJson.c_str());
+    }
     return 0;
 }
 
@@ -233,7 +265,7 @@ int main(int argc, char** argv) {
     GridSpec gridSpec;
     PositionStorage positions = PositionStorage::Float;
     int frames = 1;
-    std::string pathArg;
+    std::string pathArg, statsJson;
     double pathFps = 24.0;
     std::size_t pathFrames = 0;
 
@@ -271,7 +303,12 @@ int main(int argc, char** argv) {
             const auto m = parseCellTestMethod(value());
             if (!m) usageError("--cell-test must be hzb or queries");
             frameSettings.cellTest = *m;
-        } else if (a == "--grid") {
+        } else if (a == "--hole-fill") {
+            const auto m = parseHoleFillMode(value());
+            if (!m) usageError("--hole-fill must be runners-up, owner-blocks or off");
+            frameSettings.holeFill = *m;
+        } else if (a == "--one-round") frameSettings.secondRound = false;
+        else if (a == "--grid") {
             const auto g = parseGridSpec(value());
             if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
             gridSpec = *g;
@@ -291,6 +328,7 @@ int main(int argc, char** argv) {
             else usageError("--splats must be auto, raster, compute or points");
         } else if (a == "--sync-stages") frameSettings.syncStages = true;
         else if (a == "--path") pathArg = value();
+        else if (a == "--stats-json") statsJson = value();
         else if (a == "--fps") {
             pathFps = parseNumberArg(a, value());
             if (!(pathFps > 0 && pathFps <= 1000)) usageError("--fps must be in (0, 1000]");
@@ -309,6 +347,7 @@ int main(int argc, char** argv) {
     if (!imageFormatForPath(outPath)) usageError("--out must end in .png, .jpg or .exr");
     if (!pathArg.empty() && !framePattern(outPath, 0)) usageError("with --path, --out needs one frame number pattern such as %05d (frames/%05d.png)");
     if (!pathArg.empty() && !cameraArg.empty()) usageError("give --path or --camera, not both");
+    if (!statsJson.empty() && pathArg.empty()) usageError("--stats-json needs --path");
     if (radius && !(*radius > 0)) usageError("--radius must be positive");
 
     // Load.
@@ -375,7 +414,7 @@ int main(int argc, char** argv) {
         ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = quality;
         if (!pathArg.empty()) return renderPath(pathArg, pathFrames, pathFps, source, options, frame, scene, renderer, gridSpec, positions, bounds, width, height,
-                                                frameSettings, outPath, writeOptions);
+                                                frameSettings, outPath, writeOptions, statsJson);
         FrameStats stats;
         std::vector<double> laterFrames;  // wall times of frames 2..K: with last frame's owners
         for (int f = 0; f < frames; ++f) {
@@ -406,6 +445,11 @@ int main(int argc, char** argv) {
                     static_cast<unsigned long long>(stats.rayCast), static_cast<unsigned long long>(stats.splatted),
                     static_cast<unsigned long long>(stats.culledByCell), static_cast<unsigned long long>(stats.culledByHzb), static_cast<unsigned long long>(stats.culledByBlock),
                     static_cast<unsigned long long>(stats.culledByView));
+        if (stats.fillParticles)
+            std::printf("filled    %llu pixels with %llu of %llu glyphs (hole fill %s)%s\n", static_cast<unsigned long long>(stats.filledPixels),
+                        static_cast<unsigned long long>(stats.fillers), static_cast<unsigned long long>(stats.fillParticles),
+                        std::string(holeFillModeName(frameSettings.holeFill)).c_str(),
+                        stats.secondRound ? (", second round over " + std::to_string(stats.secondRound) + " glyphs").c_str() : "");
         std::printf("gpu       ");
         for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
             std::printf("%s%s %.1f", i ? ", " : "", std::string(stageName(static_cast<Stage>(i))).c_str(), stats.gpuMs[static_cast<std::size_t>(i)]);

@@ -1,0 +1,35 @@
+#pragma once
+
+// One frame's FrameStats as the tools report them: a JSON object (glyphcast-bench --json,
+// glyphcast-render --stats-json) and a one-line summary (glyphcast-render --path).
+
+#include "renderer/gl/FrameRenderer.h"
+
+#include <cstdio>
+#include <ostream>
+#include <string>
+
+namespace glyphcast::tools {
+
+inline void writeFrameStatsJson(std::ostream& out, const FrameStats& s) {
+    out << "{\"frame_ms\": " << s.wallMs << ", \"cells_visible\": " << s.cellsVisible << ", \"cells_visible_percent\": " << s.cellsVisiblePercent()
+        << ", \"cells_non_empty\": " << s.cellsNonEmpty << ", \"glyphs_drawn\": " << s.glyphsDrawn() << ", \"owners_drawn_first\": " << s.ownersDrawn
+        << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted << ", \"culled_by_cell\": " << s.culledByCell
+        << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"culled_in_whole_blocks\": " << s.culledByBlock << ", \"culled_by_view\": " << s.culledByView
+        << ", \"occluders\": " << s.occluders << ", \"gpu_ms\": {";
+    for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
+        out << (i ? ", " : "") << "\"" << stageName(static_cast<Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
+    out << "}}";
+}
+
+// "cells 1328 (39.3%), owners 41210, drew 55289 (...)": what a path's frame did, on one line.
+inline std::string frameStatsLine(const FrameStats& s) {
+    char line[320];
+    std::snprintf(line, sizeof line, "cells %zu (%.1f%%), owners first %llu, drew %llu (%llu ray cast, %llu splatted), culled %llu by cell, %llu by HZB, %.1f ms",
+                  s.cellsVisible, s.cellsVisiblePercent(), static_cast<unsigned long long>(s.ownersDrawn), static_cast<unsigned long long>(s.glyphsDrawn()),
+                  static_cast<unsigned long long>(s.rayCast), static_cast<unsigned long long>(s.splatted), static_cast<unsigned long long>(s.culledByCell),
+                  static_cast<unsigned long long>(s.culledByHzb), s.wallMs);
+    return line;
+}
+
+} // namespace glyphcast::tools

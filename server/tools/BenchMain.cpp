@@ -2,8 +2,9 @@
 // (../shared/seeds/) on the synthetic analogues of its data sets D1-D5; `accuracy`
 // (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
 
-#include "server/tools/Median.h"
 #include "server/tools/Bench.h"
+#include "server/tools/FrameStatsReport.h"
+#include "server/tools/Median.h"
 
 #include "renderer/data/DataError.h"
 #include "renderer/data/Synthetic.h"
@@ -39,6 +40,9 @@ data set and view (S-Best, S-Worst: large ray-cast spheres; P-Best, P-Worst: sub
 Best/Worst: the direction with the fewest/most cells visible), the median fps of culling none,
 cell, vertex, both, both without caching, and the oracle (only the glyphs that own a pixel,
 found with an id pass after an exact frame), with the cells visible and glyphs drawn by both.
+Then "both" with a moving camera: an orbit from the row's view about the view's up axis through
+its target, 20 frames at 1 and at 5 degrees a frame, median frame time and glyphs drawn of frames
+3-20 (the first two are not counted), beside the still camera's.
 
   --scale S        particle counts as a fraction of the paper's (default 0.01; 1 = the paper's)
   --size N         image N x N (default 1024)
@@ -47,6 +51,8 @@ found with an id pass after an exact frame), with the cells visible and glyphs d
   --views LIST     comma-separated subset of S-Best,S-Worst,P-Best,P-Worst (default all)
   --cell-test M    hzb | queries (default hzb)
   --grid G         N, NxMxK or auto (about 15^3 cells shaped to each data set); default 15
+  --hole-fill MODE runners-up | owner-blocks | off (docs/RENDERING.md, "A moving camera")
+  --orbit-frames K frames of each orbit, the first two not counted (default 20; 0: no orbits)
   --json FILE      also write every cell of the table as JSON
   --egl-device N   EGL device index
 )";
@@ -71,6 +77,8 @@ constexpr DataSetSpec kDataSets[] = {
 struct Measurement {
     double medianMs = 0.0;
     double fps = 0.0;
+    double medianGlyphs = 0.0;  // glyphs drawn, median of the timed frames
+    double medianCellsPercent = 0.0;
     FrameStats last;
 };
 
@@ -79,7 +87,10 @@ struct Row {
     std::uint64_t particles = 0;
     Camera camera;
     Measurement none, cell, vertex, both, uncached, oracle;
+    Measurement orbit1, orbit5;  // "both" on 1- and 5-degree orbits from the row's camera
 };
+
+constexpr int kUncountedOrbitFrames = 2;
 
 using tools::median;
 
@@ -105,43 +116,62 @@ Camera atDistance(Camera c, double distance) {
     return c;
 }
 
-Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, bool oracle) {
-    FrameRenderer r;
+Measurement fromFrames(const std::vector<FrameStats>& frames) {
     Measurement m;
-    std::vector<double> times;
-    for (int f = 0; f < frames + 2; ++f) {
-        m.last = r.render(scene, cam, size, size, s);
-        if (f >= 2) times.push_back(m.last.wallMs);
-    }
-    if (oracle) {
-        times.clear();
-        FrameStats o;
-        for (int f = 0; f < frames; ++f) {
-            r.render(scene, cam, size, size, s);  // exact frame: its owners are the oracle's glyphs
-            o = r.renderOwners(s);
-            times.push_back(o.wallMs);
-        }
-        m.last = o;
+    std::vector<double> times, glyphs, cells;
+    for (const FrameStats& f : frames) {
+        times.push_back(f.wallMs);
+        glyphs.push_back(static_cast<double>(f.glyphsDrawn()));
+        cells.push_back(f.cellsVisiblePercent());
     }
     m.medianMs = median(times);
     m.fps = m.medianMs > 0 ? 1000.0 / m.medianMs : 0.0;
+    m.medianGlyphs = median(glyphs);
+    m.medianCellsPercent = median(cells);
+    if (!frames.empty()) m.last = frames.back();
+    return m;
+}
+
+// A camera turning `degrees` a frame about its up axis through its target, from `cam`.
+Measurement measureOrbit(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, double degrees) {
+    FrameRenderer r;
+    std::vector<FrameStats> timed;
+    for (int f = 0; f < frames; ++f) {
+        const FrameStats stats = r.render(scene, orbit(cam, glm::radians(degrees * f), 0.0), size, size, s);
+        if (f >= kUncountedOrbitFrames) timed.push_back(stats);
+    }
+    return fromFrames(timed);
+}
+
+Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, bool oracle) {
+    FrameRenderer r;
+    std::vector<FrameStats> timed;
+    for (int f = 0; f < frames + 2; ++f) {
+        const FrameStats stats = r.render(scene, cam, size, size, s);
+        if (f >= 2) timed.push_back(stats);
+    }
+    Measurement m = fromFrames(timed);
+    if (oracle) {
+        timed.clear();
+        for (int f = 0; f < frames; ++f) {
+            r.render(scene, cam, size, size, s);  // exact frame: its owners are the oracle's glyphs
+            timed.push_back(r.renderOwners(s));
+        }
+        m = fromFrames(timed);
+    }
     return m;
 }
 
 void writeMeasurement(std::ostream& out, const char* name, const Measurement& m, bool last) {
-    const FrameStats& s = m.last;
-    out << "      \"" << name << "\": {\"median_ms\": " << m.medianMs << ", \"fps\": " << m.fps << ", \"cells_visible\": " << s.cellsVisible
-        << ", \"cells_visible_percent\": " << s.cellsVisiblePercent() << ", \"glyphs_drawn\": " << s.glyphsDrawn() << ", \"owners_drawn_first\": " << s.ownersDrawn
-        << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted
-        << ", \"culled_by_cell\": " << s.culledByCell << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"gpu_ms\": {";
-    for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
-        out << (i ? ", " : "") << "\"" << stageName(static_cast<Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
-    out << "}}" << (last ? "\n" : ",\n");
+    out << "      \"" << name << "\": {\"median_ms\": " << m.medianMs << ", \"fps\": " << m.fps << ", \"median_glyphs_drawn\": " << m.medianGlyphs
+        << ", \"median_cells_visible_percent\": " << m.medianCellsPercent << ", \"last_frame\": ";
+    tools::writeFrameStatsJson(out, m.last);
+    out << "}" << (last ? "\n" : ",\n");
 }
 
 int table8(const std::vector<std::string>& args) {
     double scale = 0.01;
-    int size = 1024, frames = 5, device = -1;
+    int size = 1024, frames = 5, device = -1, orbitFrames = 20;
     std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
     FrameSettings base;
     GridSpec grid;
@@ -161,6 +191,15 @@ int table8(const std::vector<std::string>& args) {
         else if (a == "--views") views = value();
         else if (a == "--json") jsonPath = value();
         else if (a == "--egl-device") device = std::atoi(value().c_str());
+        else if (a == "--orbit-frames") orbitFrames = std::atoi(value().c_str());
+        else if (a == "--hole-fill") {
+            const auto m = parseHoleFillMode(value());
+            if (!m) {
+                std::fprintf(stderr, "glyphcast-bench: --hole-fill must be runners-up, owner-blocks or off\n");
+                return 2;
+            }
+            base.holeFill = *m;
+        }
         else if (a == "--grid") {
             const auto g = parseGridSpec(value());
             if (!g) {
@@ -181,8 +220,9 @@ int table8(const std::vector<std::string>& args) {
             return 2;
         }
     }
-    if (!(scale > 0 && scale <= 4) || size < 16 || size > 8192 || frames < 1 || frames > 1000) {
-        std::fprintf(stderr, "glyphcast-bench: --scale must be in (0, 4], --size 16..8192, --frames 1..1000\n");
+    if (!(scale > 0 && scale <= 4) || size < 16 || size > 8192 || frames < 1 || frames > 1000 ||
+        (orbitFrames != 0 && (orbitFrames <= kUncountedOrbitFrames || orbitFrames > 1000))) {
+        std::fprintf(stderr, "glyphcast-bench: --scale must be in (0, 4], --size 16..8192, --frames 1..1000, --orbit-frames 0 or 3..1000\n");
         return 2;
     }
 
@@ -244,8 +284,13 @@ int table8(const std::vector<std::string>& args) {
                 row.both = measure(scene, row.camera, size, s, frames, false);
                 s.caching = false;
                 row.uncached = measure(scene, row.camera, size, s, frames, false);
-                std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps\n", row.set.c_str(), row.view.c_str(), row.none.fps,
-                             row.both.fps, row.oracle.fps);
+                s.caching = true;
+                if (orbitFrames > 0) {
+                    row.orbit1 = measureOrbit(scene, row.camera, size, s, orbitFrames, 1.0);
+                    row.orbit5 = measureOrbit(scene, row.camera, size, s, orbitFrames, 5.0);
+                }
+                std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps; orbits %.1f / %.1f ms a frame (still %.1f)\n", row.set.c_str(),
+                             row.view.c_str(), row.none.fps, row.both.fps, row.oracle.fps, row.orbit1.medianMs, row.orbit5.medianMs, row.both.medianMs);
                 rows.push_back(row);
             }
         }
@@ -260,11 +305,25 @@ int table8(const std::vector<std::string>& args) {
                     r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs);
     std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", frames,
                 "a frame of only the glyphs owning a pixel of the exact image.");
+    if (orbitFrames > 0) {
+        std::printf("\nA moving camera (both): orbits of %d frames about the view's up axis, medians of frames %d-%d, beside the still camera.\n\n", orbitFrames,
+                    kUncountedOrbitFrames + 1, orbitFrames);
+        std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | cells visible %% still / 1 / 5 deg |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for (const Row& r : rows) {
+            auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
+            std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.1f / %.1f / %.1f |\n", r.set.c_str(), r.view.c_str(),
+                        r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs, ratio(r.orbit1.medianMs, r.both.medianMs),
+                        ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
+                        ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
+        }
+    }
 
     if (!jsonPath.empty()) {
         std::ofstream out(jsonPath);
         out << "{\n  \"renderer\": \"" << context.renderer() << "\",\n  \"size\": " << size << ",\n  \"scale\": " << scale << ",\n  \"frames\": " << frames
-            << ",\n  \"cell_test\": \"" << cellTestMethodName(base.cellTest) << "\",\n  \"rows\": [\n";
+            << ",\n  \"cell_test\": \"" << cellTestMethodName(base.cellTest) << "\",\n  \"hole_fill\": \"" << holeFillModeName(base.holeFill)
+            << "\",\n  \"orbit_frames\": " << orbitFrames << ",\n  \"orbit_frames_not_counted\": " << kUncountedOrbitFrames << ",\n  \"rows\": [\n";
         for (std::size_t i = 0; i < rows.size(); ++i) {
             const Row& r = rows[i];
             out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << cameraToJson(r.camera)
@@ -274,7 +333,11 @@ int table8(const std::vector<std::string>& args) {
             writeMeasurement(out, "vertex", r.vertex, false);
             writeMeasurement(out, "both", r.both, false);
             writeMeasurement(out, "both_no_caching", r.uncached, false);
-            writeMeasurement(out, "oracle", r.oracle, true);
+            writeMeasurement(out, "oracle", r.oracle, orbitFrames == 0);
+            if (orbitFrames > 0) {
+                writeMeasurement(out, "both_orbit_1deg", r.orbit1, false);
+                writeMeasurement(out, "both_orbit_5deg", r.orbit5, true);
+            }
             out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
         }
         out << "  ]\n}\n";

@@ -5,6 +5,7 @@
 #include "server/encode/ImageFile.h"
 #include "tests/support/TestSupport.h"
 
+#include <boost/json.hpp>
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -163,6 +164,68 @@ TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {
         EXPECT_EQ(r.status, c.status) << c.args << "\n" << r.output;
         EXPECT_NE(r.output.find(c.error), std::string::npos) << c.args << "\n" << r.output;
     }
+}
+
+std::string readText(const std::string& path) {
+    std::ifstream in(path);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A moving camera's frames, one by one: a line each, and all of them in --stats-json.
+TEST(RenderCli, PathReportsEachFramesStatistics) {
+    test::TempDir dir;
+    const std::string path = dir.file("orbit.json"), stats = dir.file("stats.json");
+    std::ofstream(path) << R"({"orbit":{"axis":[0,1,0],"degrees":12,"duration":3}})";
+    const CliRun r = runRender("--data 'synthetic:fcc?n=4000' --size 96x72 --path " + path + " --path-frames 4 --stats-json " + stats + " --out " +
+                               dir.file("f%02d.png"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    for (int k = 0; k < 4; ++k) EXPECT_NE(r.output.find("frame " + std::to_string(k) + " "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("frames    median of frames 2-4: frame "), std::string::npos) << r.output;
+    const boost::json::value v = boost::json::parse(readText(stats));
+    const boost::json::array& frames = v.as_array();
+    ASSERT_EQ(frames.size(), 4u);
+    for (const boost::json::value& f : frames) {
+        const boost::json::object& o = f.as_object();
+        EXPECT_GT(o.at("glyphs_drawn").to_number<double>(), 0.0);
+        EXPECT_GT(o.at("frame_ms").to_number<double>(), 0.0);
+        EXPECT_GE(o.at("cells_visible_percent").to_number<double>(), 0.0);
+        EXPECT_LE(o.at("cells_visible_percent").to_number<double>(), 100.0);
+        EXPECT_TRUE(o.at("gpu_ms").as_object().contains("fill"));
+        // What the frame drew is what its line says, and it adds up.
+        EXPECT_EQ(o.at("glyphs_drawn").to_number<double>(),
+                  o.at("owners_drawn_first").to_number<double>() + o.at("glyphs_ray_cast").to_number<double>() + o.at("glyphs_splatted").to_number<double>());
+    }
+    EXPECT_EQ(frames[0].as_object().at("owners_drawn_first").to_number<double>(), 0.0) << "a first frame has no owners yet";
+    EXPECT_GT(frames[3].as_object().at("owners_drawn_first").to_number<double>(), 0.0);
+    const CliRun bad = runRender("--data synthetic:fcc --stats-json " + stats + " --out " + dir.file("a.png"));
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.output.find("--stats-json needs --path"), std::string::npos) << bad.output;
+    const CliRun badFill = runRender("--data synthetic:fcc --hole-fill some --out " + dir.file("a.png"));
+    EXPECT_EQ(badFill.status, 2);
+    EXPECT_NE(badFill.output.find("--hole-fill must be runners-up, owner-blocks or off"), std::string::npos) << badFill.output;
+}
+
+// table8 measures every row with the camera held still and on 1- and 5-degree orbits.
+TEST(BenchCli, Table8HasMovingCameraColumns) {
+    test::TempDir dir;
+    const std::string json = dir.file("t8.json");
+    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "table8 --scale 0.002 --size 96 --frames 1 --sets D2 --views S-Best --orbit-frames 4 --json " + json);
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("| data | view | still ms | still glyphs | 1 deg ms |"), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| D2 | S-Best | "), std::string::npos) << r.output;
+    const boost::json::object root = boost::json::parse(readText(json)).as_object();
+    EXPECT_EQ(root.at("orbit_frames").to_number<double>(), 4.0);
+    const boost::json::object& row = root.at("rows").as_array().at(0).as_object();
+    for (const char* column : {"both", "both_orbit_1deg", "both_orbit_5deg"}) {
+        ASSERT_TRUE(row.contains(column)) << column;
+        const boost::json::object& m = row.at(column).as_object();
+        EXPECT_GT(m.at("median_ms").to_number<double>(), 0.0) << column;
+        EXPECT_GT(m.at("median_glyphs_drawn").to_number<double>(), 0.0) << column;
+        EXPECT_TRUE(m.at("last_frame").as_object().contains("cells_visible_percent")) << column;
+    }
+    const CliRun bad = runTool(GLYPHCAST_BENCH_EXE, "table8 --orbit-frames 2");
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.output.find("--orbit-frames 0 or 3..1000"), std::string::npos) << bad.output;
 }
 
 // glyphcast-bench memory keeps telling the truth about what a loaded set holds.

@@ -106,6 +106,7 @@ double percentile(std::vector<double> v, double p) {
 struct ClientResult {
     std::uint64_t frames = 0, bytes = 0, superseded = 0, errors = 0;
     std::vector<double> latencyMs, overheadMs;
+    std::vector<double> glyphsDrawn, cellsVisiblePercent;  // of each frame, as its stats message says
     std::string firstError;
     double seconds = 0;  // measured span
 };
@@ -181,12 +182,24 @@ private:
             const json::value* msg = o.if_contains("message");
             return fail("server error: " + (msg && msg->is_string() ? std::string(msg->as_string()) : text));
         }
-        if (*type != "welcome") return;  // stats, pong
+        if (*type == "stats") return onStats(o);
+        if (*type != "welcome") return;  // pong
         try {
             onWelcome(o);
         } catch (const std::exception& e) {  // a welcome without the fields the protocol names
             fail(std::string("a malformed welcome message: ") + e.what());
         }
+    }
+
+    // The server's statistics of a frame it sent (docs/PROTOCOL.md, "stats").
+    void onStats(const json::object& o) {
+        const auto now = Clock::now();
+        if (now < measureFrom_ || now >= end_) return;
+        const json::value* glyphs = o.if_contains("glyphsDrawn");
+        const json::value* cells = o.if_contains("cellsVisiblePercent");
+        if (!glyphs || !cells || !glyphs->is_number() || !cells->is_number()) return fail("a stats message without glyphsDrawn and cellsVisiblePercent");
+        result_.glyphsDrawn.push_back(glyphs->to_number<double>());
+        result_.cellsVisiblePercent.push_back(cells->to_number<double>());
     }
 
     void onWelcome(const json::object& o) {
@@ -374,6 +387,7 @@ struct Phase {
     std::vector<ClientResult> results;
     double fpsPerClientMedian = 0, fpsTotal = 0;
     double latencyP50 = 0, latencyP95 = 0, latencyP99 = 0, overheadP50 = 0;
+    double glyphsP50 = 0, glyphsP95 = 0, cellsP50 = 0, cellsP95 = 0;  // the server's, a frame
     double megabytesPerSecond = 0;
     std::uint64_t frames = 0, superseded = 0, errors = 0, starved = 0;
 };
@@ -405,7 +419,7 @@ Phase runPhase(const Options& options, int clients) {
 
     Phase p;
     p.clients = clients;
-    std::vector<double> fps, latency, overhead;
+    std::vector<double> fps, latency, overhead, glyphs, cells;
     double bytes = 0;
     for (const auto& c : all) {
         ClientResult r = c->result();
@@ -416,6 +430,8 @@ Phase runPhase(const Options& options, int clients) {
         fps.push_back(static_cast<double>(r.frames) / r.seconds);
         latency.insert(latency.end(), r.latencyMs.begin(), r.latencyMs.end());
         overhead.insert(overhead.end(), r.overheadMs.begin(), r.overheadMs.end());
+        glyphs.insert(glyphs.end(), r.glyphsDrawn.begin(), r.glyphsDrawn.end());
+        cells.insert(cells.end(), r.cellsVisiblePercent.begin(), r.cellsVisiblePercent.end());
         bytes += static_cast<double>(r.bytes);
         p.frames += r.frames;
         p.superseded += r.superseded;
@@ -428,18 +444,23 @@ Phase runPhase(const Options& options, int clients) {
     p.latencyP95 = percentile(latency, 0.95);
     p.latencyP99 = percentile(latency, 0.99);
     p.overheadP50 = percentile(overhead, 0.5);
+    p.glyphsP50 = percentile(glyphs, 0.5);
+    p.glyphsP95 = percentile(glyphs, 0.95);
+    p.cellsP50 = percentile(cells, 0.5);
+    p.cellsP95 = percentile(cells, 0.95);
     p.megabytesPerSecond = bytes / options.duration / 1e6;
     return p;
 }
 
 void printPhase(const Phase& p, bool perClient) {
     if (perClient) {
-        std::printf("client   fps   latency p50    p95    p99 ms   over render+encode p50   MB/s  superseded  errors\n");
+        std::printf("client   fps   latency p50    p95    p99 ms   over render+encode p50   MB/s  superseded  glyphs p50  cells %% p50  errors\n");
         for (std::size_t i = 0; i < p.results.size(); ++i) {
             const ClientResult& r = p.results[i];
-            std::printf("%6zu %6.2f   %8.1f %6.1f %6.1f      %8.1f               %6.2f  %10llu  %6llu%s%s\n", i, static_cast<double>(r.frames) / r.seconds,
-                        percentile(r.latencyMs, 0.5), percentile(r.latencyMs, 0.95), percentile(r.latencyMs, 0.99), percentile(r.overheadMs, 0.5),
-                        static_cast<double>(r.bytes) / r.seconds / 1e6, static_cast<unsigned long long>(r.superseded),
+            std::printf("%6zu %6.2f   %8.1f %6.1f %6.1f      %8.1f               %6.2f  %10llu  %10.0f  %11.1f  %6llu%s%s\n", i,
+                        static_cast<double>(r.frames) / r.seconds, percentile(r.latencyMs, 0.5), percentile(r.latencyMs, 0.95), percentile(r.latencyMs, 0.99),
+                        percentile(r.overheadMs, 0.5), static_cast<double>(r.bytes) / r.seconds / 1e6, static_cast<unsigned long long>(r.superseded),
+                        percentile(r.glyphsDrawn, 0.5), percentile(r.cellsVisiblePercent, 0.5),
                         static_cast<unsigned long long>(r.errors), r.firstError.empty() ? "" : "  ", r.firstError.c_str());
         }
     }
@@ -449,6 +470,7 @@ void printPhase(const Phase& p, bool perClient) {
                 p.megabytesPerSecond, static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.superseded),
                 static_cast<unsigned long long>(p.errors),
                 p.starved ? ("; " + std::to_string(p.starved) + " clients got no frame in the window (lengthen --duration)").c_str() : "");
+    std::printf("server a frame: glyphs drawn p50 %.0f, p95 %.0f; cells visible p50 %.1f%%, p95 %.1f%%\n", p.glyphsP50, p.glyphsP95, p.cellsP50, p.cellsP95);
     std::fflush(stdout);
 }
 
@@ -459,6 +481,8 @@ json::object phaseJson(const Phase& p) {
                                        {"frames", r.frames},
                                        {"latency_ms", json::object{{"p50", percentile(r.latencyMs, 0.5)}, {"p95", percentile(r.latencyMs, 0.95)}, {"p99", percentile(r.latencyMs, 0.99)}}},
                                        {"overhead_ms_p50", percentile(r.overheadMs, 0.5)},
+                                       {"glyphs_drawn_p50", percentile(r.glyphsDrawn, 0.5)},
+                                       {"cells_visible_percent_p50", percentile(r.cellsVisiblePercent, 0.5)},
                                        {"bytes_per_s", static_cast<double>(r.bytes) / r.seconds},
                                        {"superseded", r.superseded},
                                        {"errors", r.errors},
@@ -468,6 +492,8 @@ json::object phaseJson(const Phase& p) {
                         {"fps_total", p.fpsTotal},
                         {"latency_ms", json::object{{"p50", p.latencyP50}, {"p95", p.latencyP95}, {"p99", p.latencyP99}}},
                         {"overhead_ms_p50", p.overheadP50},
+                        {"glyphs_drawn", json::object{{"p50", p.glyphsP50}, {"p95", p.glyphsP95}}},
+                        {"cells_visible_percent", json::object{{"p50", p.cellsP50}, {"p95", p.cellsP95}}},
                         {"megabytes_per_s", p.megabytesPerSecond},
                         {"frames", p.frames},
                         {"superseded", p.superseded},

@@ -651,7 +651,8 @@ TEST_F(Server, AJobCanBeCancelledAndAFullQueueIsRefused) {
 }
 
 // The load-test tool against this live server: a few clients for a few seconds, frames for
-// every one of them, no errors; and a wrong token is reported as an error (exit status 1).
+// every one of them with the server's glyphs and cells, no errors; and a wrong token is
+// reported as an error (exit status 1).
 TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
     const std::string out = (test::outputDir() / "loadtest.json").string();
     const std::string base = std::string(GLYPHCAST_LOADTEST_EXE) + " --url ws://127.0.0.1:" + std::to_string(port) + " --size 96x72 --duration 2";
@@ -669,7 +670,13 @@ TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
         EXPECT_GT(c.at("frames").as_int64(), 0) << json::serialize(c);
         EXPECT_GT(c.at("latency_ms").at("p50").as_double(), 0.0);
         EXPECT_GT(c.at("bytes_per_s").as_double(), 0.0);
+        // The server's own statistics of those frames, as the page's stats overlay shows them.
+        EXPECT_GT(c.at("glyphs_drawn_p50").as_double(), 0.0) << json::serialize(c);
+        EXPECT_GT(c.at("cells_visible_percent_p50").as_double(), 0.0) << json::serialize(c);
+        EXPECT_LE(c.at("cells_visible_percent_p50").as_double(), 100.0) << json::serialize(c);
     }
+    EXPECT_GT(result.at("glyphs_drawn").at("p50").as_double(), 0.0);
+    EXPECT_GE(result.at("glyphs_drawn").at("p95").as_double(), result.at("glyphs_drawn").at("p50").as_double());
     const std::string wrong = base + " --token wrong-token --clients 1 --json " + out + " > /dev/null";
     const int status = std::system(wrong.c_str());
     ASSERT_TRUE(WIFEXITED(status));

@@ -71,7 +71,7 @@ void main() {
                 if (f.kind == kGlyphSplat) rect = clamp(rect + ivec4(-1, -1, 1, 1), ivec4(0), ivec4(ivec2(uViewport) - 1, ivec2(uViewport) - 1));
                 float farthest = hzbFarthestFine(rect, 4);
                 hzbCulled = nearest < farthest;
-                nearMiss = hzbCulled && uNearMissRadii > 0.0 && f.kind == kGlyphRayCast && reversedDepth(-c.z - r * (1.0 + uNearMissRadii)) >= farthest;
+                nearMiss = hzbCulled && uNearMissRadii > 0.0 && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat) && reversedDepth(-c.z - r * (1.0 + uNearMissRadii)) >= farthest;
             }
             keep = !viewCulled && !hzbCulled;
             pr = vec4(p, r);

@@ -12,8 +12,8 @@
 //
 // Depths are written a hair farther than the ray cast's (a sphere shrunk by 1/4096 of its
 // radius, then 4e-6 of the depth): a pixel is filled only where the glyph pass is sure to draw
-// the sphere, at a depth never nearer than the one it draws. Splats and glyphs crossing the
-// near plane fill nothing (they are drawn anyway).
+// the sphere, at a depth never nearer than the one it draws. A splat fills its one pixel at its
+// nearest depth (4e-6 farther); glyphs crossing the near plane fill nothing (they are drawn anyway).
 #extension GL_ARB_shader_ballot : require
 #extension GL_ARB_gpu_shader_int64 : require
 #include "common.glsl"
@@ -51,8 +51,20 @@ uint fillSphere(vec3 c, float r, out bool hidden, out bool outside) {
     hidden = false;
     Footprint f = glyphFootprint(c, r);
     outside = f.kind == kGlyphHidden;
-    if (f.kind != kGlyphRayCast) return 0u;
+    if (f.kind != kGlyphRayCast && f.kind != kGlyphSplat) return 0u;
     float nearest = reversedDepth(-c.z - r);
+    int stride = uHzbSize[0].x;
+    if (f.kind == kGlyphSplat) {
+        // One pixel at the sphere's nearest depth: the one whose centre its quarter-pixel quad
+        // holds, found as splats.comp finds it (tested equal to the rasteriser's).
+        ivec2 p = ivec2(floor((f.lo * 0.5 + 0.5) * uViewport));
+        uint at = uint(p.y * stride + p.x);
+        float depth = nearest * kFartherDepth;
+        hidden = !(depth > uintBitsToFloat(level0[at]));
+        if (hidden) return 0u;
+        atomicMax(level0[at], floatBitsToUint(depth));
+        return 1u;
+    }
     ivec4 rect = pixelRect(f.lo, f.hi);
     ivec2 extent = rect.zw - rect.xy + 1;
     if (extent.x * extent.y > uMaxFillPixels) return 0u;
@@ -61,7 +73,6 @@ uint fillSphere(vec3 c, float r, out bool hidden, out bool outside) {
     vec2 lo = (f.lo * 0.5 + 0.5) * uViewport + 1.0 / 64.0;
     vec2 hi = (f.hi * 0.5 + 0.5) * uViewport - 1.0 / 64.0;
     float shrunk = r * kShrink;
-    int stride = uHzbSize[0].x;
     uint writes = 0u;
     // By 2 x 2 texels of level 1 (the pre-pass's farthest there, never nearer than level 0 now):
     // most hold no gap, and one read skips four pixels.

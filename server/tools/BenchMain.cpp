@@ -42,7 +42,8 @@ cell, vertex, both, both without caching, and the oracle (only the glyphs that o
 found with an id pass after an exact frame), with the cells visible and glyphs drawn by both.
 Then "both" with a moving camera: an orbit from the row's view about the view's up axis through
 its target, 20 frames at 1 and at 5 degrees a frame, median frame time and glyphs drawn of frames
-3-20 (the first two are not counted), beside the still camera's.
+3-20 (the first two are not counted), beside the still camera's and beside each orbit camera
+held still (rendered twice, the second timed: what the view costs without the motion).
 
   --scale S        particle counts as a fraction of the paper's (default 0.01; 1 = the paper's)
   --size N         image N x N (default 1024)
@@ -88,6 +89,11 @@ struct Row {
     Camera camera;
     Measurement none, cell, vertex, both, uncached, oracle;
     Measurement orbit1, orbit5;  // "both" on 1- and 5-degree orbits from the row's camera
+    Measurement held1, held5;    // each of those orbits' cameras held still (rendered twice, the second timed)
+};
+
+struct OrbitMeasurement {
+    Measurement moving, held;
 };
 
 constexpr int kUncountedOrbitFrames = 2;
@@ -132,15 +138,22 @@ Measurement fromFrames(const std::vector<FrameStats>& frames) {
     return m;
 }
 
-// A camera turning `degrees` a frame about its up axis through its target, from `cam`.
-Measurement measureOrbit(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, double degrees) {
-    FrameRenderer r;
-    std::vector<FrameStats> timed;
+// A camera turning `degrees` a frame about its up axis through its target, from `cam`; and,
+// beside it, each of its cameras held still: an orbit sees more of some data than its first
+// camera does (a slab seen end-on shows its long faces once it turns), so the fair question,
+// whether culling holds while the camera moves, compares each frame with its own camera held.
+OrbitMeasurement measureOrbit(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, double degrees) {
+    FrameRenderer moving, held;
+    std::vector<FrameStats> timed, still;
     for (int f = 0; f < frames; ++f) {
-        const FrameStats stats = r.render(scene, orbit(cam, glm::radians(degrees * f), 0.0), size, size, s);
-        if (f >= kUncountedOrbitFrames) timed.push_back(stats);
+        const Camera c = orbit(cam, glm::radians(degrees * f), 0.0);
+        const FrameStats stats = moving.render(scene, c, size, size, s);
+        if (f < kUncountedOrbitFrames) continue;
+        timed.push_back(stats);
+        held.render(scene, c, size, size, s);
+        still.push_back(held.render(scene, c, size, size, s));
     }
-    return fromFrames(timed);
+    return {fromFrames(timed), fromFrames(still)};
 }
 
 Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, bool oracle) {
@@ -286,8 +299,12 @@ int table8(const std::vector<std::string>& args) {
                 row.uncached = measure(scene, row.camera, size, s, frames, false);
                 s.caching = true;
                 if (orbitFrames > 0) {
-                    row.orbit1 = measureOrbit(scene, row.camera, size, s, orbitFrames, 1.0);
-                    row.orbit5 = measureOrbit(scene, row.camera, size, s, orbitFrames, 5.0);
+                    OrbitMeasurement o = measureOrbit(scene, row.camera, size, s, orbitFrames, 1.0);
+                    row.orbit1 = o.moving;
+                    row.held1 = o.held;
+                    o = measureOrbit(scene, row.camera, size, s, orbitFrames, 5.0);
+                    row.orbit5 = o.moving;
+                    row.held5 = o.held;
                 }
                 std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps; orbits %.1f / %.1f ms a frame (still %.1f)\n", row.set.c_str(),
                              row.view.c_str(), row.none.fps, row.both.fps, row.oracle.fps, row.orbit1.medianMs, row.orbit5.medianMs, row.both.medianMs);
@@ -308,14 +325,18 @@ int table8(const std::vector<std::string>& args) {
     if (orbitFrames > 0) {
         std::printf("\nA moving camera (both): orbits of %d frames about the view's up axis, medians of frames %d-%d, beside the still camera.\n\n", orbitFrames,
                     kUncountedOrbitFrames + 1, orbitFrames);
-        std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | cells visible %% still / 1 / 5 deg |\n");
-        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        std::printf("\"still\": the row's camera held still; \"held\": each orbit camera held still (the median of those frames).\n\n");
+        std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 1 deg / held ms | 1 deg / held glyphs "
+                    "| 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | 5 deg / held ms | 5 deg / held glyphs | cells visible %% still / 1 / 5 deg |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
         for (const Row& r : rows) {
             auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
-            std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.1f / %.1f / %.1f |\n", r.set.c_str(), r.view.c_str(),
-                        r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs, ratio(r.orbit1.medianMs, r.both.medianMs),
-                        ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
-                        ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
+            std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f / %.1f |\n",
+                        r.set.c_str(), r.view.c_str(), r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs,
+                        ratio(r.orbit1.medianMs, r.both.medianMs), ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit1.medianMs, r.held1.medianMs),
+                        ratio(r.orbit1.medianGlyphs, r.held1.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
+                        ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit5.medianMs, r.held5.medianMs),
+                        ratio(r.orbit5.medianGlyphs, r.held5.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
         }
     }
 
@@ -336,7 +357,9 @@ int table8(const std::vector<std::string>& args) {
             writeMeasurement(out, "oracle", r.oracle, orbitFrames == 0);
             if (orbitFrames > 0) {
                 writeMeasurement(out, "both_orbit_1deg", r.orbit1, false);
-                writeMeasurement(out, "both_orbit_5deg", r.orbit5, true);
+                writeMeasurement(out, "both_orbit_1deg_held", r.held1, false);
+                writeMeasurement(out, "both_orbit_5deg", r.orbit5, false);
+                writeMeasurement(out, "both_orbit_5deg_held", r.held5, true);
             }
             out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
         }

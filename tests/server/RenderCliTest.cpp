@@ -216,7 +216,7 @@ TEST(BenchCli, Table8HasMovingCameraColumns) {
     const boost::json::object root = boost::json::parse(readText(json)).as_object();
     EXPECT_EQ(root.at("orbit_frames").to_number<double>(), 4.0);
     const boost::json::object& row = root.at("rows").as_array().at(0).as_object();
-    for (const char* column : {"both", "both_orbit_1deg", "both_orbit_5deg"}) {
+    for (const char* column : {"both", "both_orbit_1deg", "both_orbit_5deg", "both_orbit_1deg_held", "both_orbit_5deg_held"}) {
         ASSERT_TRUE(row.contains(column)) << column;
         const boost::json::object& m = row.at(column).as_object();
         EXPECT_GT(m.at("median_ms").to_number<double>(), 0.0) << column;

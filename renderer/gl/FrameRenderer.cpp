@@ -75,6 +75,84 @@ FrameRenderer::FrameRenderer() : software_(gl::softwareRasterizer()) {
     for (auto& q : timestamps_) q = gl::TimestampQuery::create();
 }
 
+std::vector<std::vector<ParticleRange>> FrameRenderer::splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs) {
+    // Batches end on block boundaries (a range's blocks start at its begin): at least one block each.
+    const std::uint64_t limit = std::max<std::uint64_t>(batchGlyphs / kBlockParticles, 1) * kBlockParticles;
+    std::vector<std::vector<ParticleRange>> batches;
+    std::uint64_t room = 0;
+    for (const ParticleRange& r : ranges) {
+        for (std::uint64_t done = 0; done < r.count;) {
+            if (room == 0) {
+                batches.emplace_back();
+                room = limit;
+            }
+            const std::uint64_t n = std::min(r.count - done, room);
+            const std::uint64_t taken = n == r.count - done ? n : n / kBlockParticles * kBlockParticles;
+            if (taken == 0) {  // the rest of this batch is smaller than a block
+                room = 0;
+                continue;
+            }
+            batches.back().push_back({r.begin + done, taken, r.firstBlock + done / kBlockParticles});
+            done += taken;
+            room -= taken;
+        }
+    }
+    return batches;
+}
+
+void FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, bool culling, bool vertexCulling,
+                              bool hzb, bool fillRunnersUp, FrameStats& stats) {
+    std::uint64_t candidates = 0;
+    for (const ParticleRange& r : ranges) candidates += r.count;
+    glyphs_.reserve(candidates);
+    glyphs_.reset();
+    GlyphCulling::Settings cs;
+    if (s.cullChunkParticles) cs.chunkParticles = s.cullChunkParticles;
+    cs.testView = culling;
+    cs.testHzb = vertexCulling;
+    cs.colourByScalar = s.colourByScalar;
+    cs.splatThresholdPx = s.splatThresholdPx;
+    cs.hzb = hzb ? &pyramid_ : nullptr;
+    cs.ownerBits = culling ? h.bits_.bits.id() : 0;
+    if (fillRunnersUp) {
+        cs.nearMisses = &h.runnersUp_;
+        cs.nearMissRadii = kNearMissRadii;
+    }
+    culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
+    // The count is needed for the computed splats, the second round and the owners (on llvmpipe
+    // the culling pass has finished by then).
+    GlyphCommand culled = glyphs_.readCommand();
+    drawn_ = &glyphs_;
+    // More glyphs passed than last frame's owners: gaps the hole fill did not close let glyphs
+    // behind them through. Their own depths fill the gaps, and the round drops the rest.
+    const bool maySecondRound = vertexCulling && hzb && s.holeFill != HoleFillMode::Off && s.secondRound;
+    if (maySecondRound && culled.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_)) {
+        holeFill_.run(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_);
+        reculled_.reserve(culled.instanceCount);
+        culling_.recull(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, fillRunnersUp ? &h.runnersUp_ : nullptr,
+                        kNearMissRadii);
+        const GlyphCommand second = reculled_.readCommand();
+        stats.secondRound += culled.instanceCount;
+        stats.fillParticles += culled.instanceCount;
+        culled.instanceCount = second.instanceCount;
+        culled.rayCast = second.rayCast;
+        culled.splatted = second.splatted;
+        culled.culledHzb += second.culledHzb;
+        drawn_ = &reculled_;
+    }
+    const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
+    draw_.drawGlyphs(*drawn_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
+                     mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());
+    drawnCount_ = culled.instanceCount;
+    stats.rayCast += culled.rayCast;
+    stats.splatted += culled.splatted;
+    stats.culledByHzb += culled.culledHzb;
+    stats.culledByBlock += culled.culledBlocks;
+    stats.culledByView += culled.culledView;
+    stats.skippedOwners += culled.skippedOwners;
+    h.lastSplats_ += culled.splatted;
+}
+
 FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s) {
     return render(scene, camera, width, height, s, own_);
 }
@@ -234,69 +312,47 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         for (const ParticleRange& r : ranges) scene.gpu().update(scene.particles(), r.begin, r.count);
     stamp(Stage::Upload);
 
-    // Stage 4.1: per-glyph culling, then the glyphs.
-    glyphs_.reserve(stats.candidates);
-    glyphs_.reset();
-    GlyphCulling::Settings cs;
-    if (s.cullChunkParticles) cs.chunkParticles = s.cullChunkParticles;
-    cs.testView = culling;
-    cs.testHzb = vertexCulling;
-    cs.colourByScalar = s.colourByScalar;
-    cs.splatThresholdPx = s.splatThresholdPx;
-    cs.hzb = hzb ? &pyramid_ : nullptr;
-    cs.ownerBits = culling ? h.bits_.bits.id() : 0;
+    // Stage 4.1: per-glyph culling, then the glyphs, in batches of at most batchGlyphs candidates.
     const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
     const bool fillRunnersUp = culling && s.holeFill == HoleFillMode::RunnersUp;
     if (fillRunnersUp) {  // the next frame's runners-up: this frame's near misses, then its drawn glyphs that own no pixel
         h.runnersUp_.reserve(pixels);
         h.runnersUp_.reset();
-        cs.nearMisses = &h.runnersUp_;
-        cs.nearMissRadii = kNearMissRadii;
-    }
-    culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
-    stamp(Stage::Cull);
-    // The glyph count is needed now for the computed splats and the second round (on llvmpipe
-    // the culling pass has finished by then).
-    const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
-    const bool maySecondRound = vertexCulling && hzb && s.holeFill != HoleFillMode::Off && s.secondRound;
-    const GlyphCommand firstRound = mayCompute || maySecondRound ? glyphs_.readCommand() : GlyphCommand{};
-    GlyphCommand culled = firstRound;
-    const GlyphList* drawn = &glyphs_;
-    // More glyphs passed than last frame's owners: gaps the hole fill did not close let glyphs
-    // behind them through. Their own depths fill the gaps, and the round drops the rest.
-    if (maySecondRound && firstRound.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_)) {
-        holeFill_.run(glyphs_, firstRound.instanceCount, view_, s.splatThresholdPx, pyramid_);
-        reculled_.reserve(firstRound.instanceCount);
-        culling_.recull(glyphs_, firstRound.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, fillRunnersUp ? &h.runnersUp_ : nullptr,
-                        kNearMissRadii);
-        const GlyphCommand second = reculled_.readCommand();
-        culled.instanceCount = second.instanceCount;
-        culled.rayCast = second.rayCast;
-        culled.splatted = second.splatted;
-        culled.culledHzb += second.culledHzb;
-        stats.secondRound = firstRound.instanceCount;
-        stats.fillParticles += firstRound.instanceCount;
-        drawn = &reculled_;
     }
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
-    draw_.drawGlyphs(*drawn, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
-                     mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());
+    h.lastSplats_ = 0;
+    const std::vector<std::vector<ParticleRange>> batches = splitIntoBatches(ranges, s.batchGlyphs ? s.batchGlyphs : std::max(pixels, kMinBatchGlyphs));
+    // The owners so far (at most one a pixel) replace h.occluders_ after each batch, so the
+    // batch's list can be reused; the pre-pass's are the first (in "none" there are none).
+    bool folded = culling, overflowed = false;
+    auto fold = [&](const GlyphList* list, std::size_t count) {
+        const OccluderUpdate::Counts counts = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, folded ? h.occluderCount_ : 0}, {list, count}},
+                                                                  h.occluders_, h.occluderCount_, spare_, fillRunnersUp ? &h.runnersUp_ : nullptr, pixels);
+        h.occluderCount_ = counts.occluders;
+        h.runnersUpCount_ = counts.runnersUp;
+        overflowed = overflowed || counts.overflowed;
+        folded = true;
+    };
+    for (std::size_t b = 0; b < batches.size(); ++b) {
+        drawBatch(scene, h, s, batches[b], culling, vertexCulling, hzb, fillRunnersUp, stats);
+        if (b == 0) stamp(Stage::Cull);
+        if (b + 1 < batches.size()) fold(drawn_, drawnCount_);
+    }
+    if (batches.empty()) {
+        stamp(Stage::Cull);
+        drawn_ = &glyphs_;
+        drawnCount_ = 0;
+    }
+    stats.batches = batches.size();
     stamp(Stage::Glyphs);
     // Stage 4.2.
     shading_.run(*gbuffer_, view_, s.background);
     stamp(Stage::Shading);
-    // Next frame's occluders.
-    // Drawing does not change the culling pass's counts: reuse them when read already.
-    const GlyphCommand command = mayCompute || maySecondRound ? culled : glyphs_.readCommand();
-    if (culling) {
-        const auto counts = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, h.occluderCount_}, {drawn, command.instanceCount}}, h.occluders_,
-                                                h.occluderCount_, spare_, fillRunnersUp ? &h.runnersUp_ : nullptr);
-        h.occluderCount_ = counts.occluders;
-        h.runnersUpCount_ = counts.runnersUp;
-    } else {
-        h.occluderCount_ = occluderUpdate_.run(h.bits_, *gbuffer_, {{&glyphs_, command.instanceCount}}, h.occluders_, h.occluderCount_, spare_).occluders;
-    }
-    h.valid_ = true;
+    // Next frame's occluders: the owners of the finished frame.
+    fold(drawn_, drawnCount_);
+    // Owners beyond the list's room (never seen: the lists share no particle, so there is at
+    // most one a pixel) would be marked without being drawn next frame: start afresh instead.
+    h.valid_ = !overflowed;
     h.colourByScalar_ = colourByScalar;
     // Or the next frame fills with the blocks of this frame's ray-cast owners.
     h.fill_.clear();
@@ -310,13 +366,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         stats.filledPixels = filled.filledPixels;
     }
 
-    stats.rayCast = command.rayCast;
-    stats.splatted = command.splatted;
-    h.lastSplats_ = command.splatted + prepassSplats;
-    stats.culledByHzb = command.culledHzb;
-    stats.culledByBlock = command.culledBlocks;
-    stats.culledByView = command.culledView;
-    stats.skippedOwners = command.skippedOwners;
+    h.lastSplats_ += prepassSplats;
     GLuint64 previous = 0;
     glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &previous);
     const GLuint64 start = previous;

@@ -29,6 +29,7 @@ enum class CellTestMethod { Hzb, OcclusionQueries };
 // count; the pre-pass: the view's last frame), and rasterises them elsewhere; the image is the same.
 enum class SplatMode { Auto, Raster, Compute, Points };
 inline constexpr std::size_t kComputeSplatsFrom = 16384;
+inline constexpr std::size_t kMinBatchGlyphs = std::size_t{1} << 20;
 
 std::optional<CullingMode> parseCullingMode(std::string_view name);
 std::string_view cullingModeName(CullingMode mode);
@@ -58,6 +59,9 @@ struct FrameSettings {
     // Particles a culling dispatch binds at most (0: GlyphCulling::kChunkParticles, 8M). Tests
     // set it small to run the many-chunk path of big sets on small data.
     std::uint64_t cullChunkParticles = 0;
+    // Candidates culled and drawn in one batch, so the glyph lists are sized by this, not by
+    // the data (0: the frame's pixels, at least kMinBatchGlyphs). Tests set it small.
+    std::size_t batchGlyphs = 0;
     HoleFillMode holeFill = HoleFillMode::RunnersUp;
     // A second culling round when the first lets many glyphs through (FrameRenderer.cpp): those
     // glyphs fill the HZB and are tested again. Needs vertex culling and a hole fill.
@@ -83,6 +87,7 @@ struct FrameStats {
     // frame the nearest cells), of those the glyphs that filled pixels, and the pixels filled.
     std::uint64_t fillParticles = 0, fillers = 0, filledPixels = 0;
     std::uint64_t secondRound = 0;  // glyphs the second culling round tested again (0: none ran)
+    std::size_t batches = 0;        // of at most FrameSettings::batchGlyphs candidates each
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
     double wallMs = 0.0;
@@ -158,6 +163,12 @@ public:
     std::size_t gpuBytes() const;  // frame buffers: G-buffer, HZB, glyph lists, and its own history
 
 private:
+    // Ranges cut into batches of at most `batchGlyphs` particles, on block boundaries.
+    static std::vector<std::vector<ParticleRange>> splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs);
+    // Culls one batch (with the second round when it lets many through) and draws it; leaves
+    // what it drew in drawn_ / drawnCount_ and adds its counts to `stats`.
+    void drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, bool culling, bool vertexCulling,
+                   bool hzb, bool fillRunnersUp, FrameStats& stats);
     // `splats`: how many the pass is expected to draw.
     SplatPath splatPath(const FrameSettings& s, std::size_t splats) const {
         if (s.splats == SplatMode::Auto) return software_ && splats >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;
@@ -175,6 +186,8 @@ private:
     HoleFill holeFill_;
     std::unique_ptr<GBuffer> gbuffer_;
     GlyphList glyphs_, spare_, reculled_;
+    const GlyphList* drawn_ = nullptr;  // the last batch's drawn list (glyphs_ or reculled_) and count
+    std::size_t drawnCount_ = 0;
     ViewHistory own_;                   // render() without a history
     ViewHistory* last_ = nullptr;       // the history of the last frame (renderOwners)
     ViewParams view_;

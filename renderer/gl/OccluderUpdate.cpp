@@ -19,6 +19,7 @@ void dispatchPerGlyph(std::size_t count, SetFirst setFirst) { gl::dispatchSliced
 OccluderUpdate::OccluderUpdate()
     : owners_(gl::buildProgram({"owners.comp"})), compact_(gl::buildProgram({"occluders.comp"})), bitsProgram_(gl::buildProgram({"owner_bits.comp"})),
       count_(glGetUniformLocation(compact_.id(), "uCount")), first_(glGetUniformLocation(compact_.id(), "uFirst")),
+      capacity_(glGetUniformLocation(compact_.id(), "uCapacity")),
       runnersUp_(glGetUniformLocation(compact_.id(), "uRunnersUp")), runnersUpCapacity_(glGetUniformLocation(compact_.id(), "uRunnersUpCapacity")),
       bitsCount_(glGetUniformLocation(bitsProgram_.id(), "uCount")), bitsFirst_(glGetUniformLocation(bitsProgram_.id(), "uFirst")),
       bitsSet_(glGetUniformLocation(bitsProgram_.id(), "uSet")) {}
@@ -49,7 +50,7 @@ void OccluderUpdate::setBits(OwnerBits& owners, const GlyphList& list, std::size
 void OccluderUpdate::mark(OwnerBits& owners, const GlyphList& list, std::size_t count) { setBits(owners, list, count, true); }
 
 OccluderUpdate::Counts OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders,
-                                           std::size_t occluderCount, GlyphList& spare, GlyphList* runnersUp) {
+                                           std::size_t occluderCount, GlyphList& spare, GlyphList* runnersUp, std::size_t maxOccluders) {
     setBits(owners, occluders, occluderCount, false);  // the bitset is all zero again
 
     glUseProgram(owners_.id());
@@ -60,9 +61,10 @@ OccluderUpdate::Counts OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbu
 
     std::size_t total = 0;
     for (const Drawn& d : drawn) total += d.count;
-    spare.reserve(std::max<std::size_t>(total, 1));
+    spare.reserve(std::max<std::size_t>(maxOccluders ? std::min(total, maxOccluders) : total, 1));
     spare.reset();
     const GLuint p = compact_.id();
+    glProgramUniform1ui(p, capacity_, static_cast<GLuint>(spare.capacity()));
     glUseProgram(p);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, owners.bits.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 3, spare.glyphs());
@@ -86,7 +88,9 @@ OccluderUpdate::Counts OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbu
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
     std::swap(occluders, spare);
     Counts counts;
-    counts.occluders = occluders.readCommand().instanceCount;
+    const std::size_t kept = occluders.readCommand().instanceCount;
+    counts.occluders = std::min(kept, occluders.capacity());
+    counts.overflowed = kept > occluders.capacity();
     if (runnersUp) counts.runnersUp = std::min<std::size_t>(runnersUp->readCommand().instanceCount, runnersUp->capacity());
     return counts;
 }

@@ -36,21 +36,23 @@ public:
     // After a frame: replaces `occluders` (holding `occluderCount` glyphs) with the glyphs of the
     // `drawn` lists that own a pixel of `gbuffer`, via `spare` (swapped in). With `runnersUp`, the
     // glyphs of `drawn` that own none are appended there, as many as it holds (the rest are left out).
-    // Returns the new counts.
+    // At most `maxOccluders` are kept (a glyph a pixel of `gbuffer` when the lists share no
+    // particle, as the frame's are; 0: as many as `drawn` holds). Returns the new counts.
     struct Drawn {
         const GlyphList* list;
         std::size_t count;
     };
     struct Counts {
         std::size_t occluders = 0, runnersUp = 0;
+        bool overflowed = false;  // more owners than maxOccluders: the list and the bitset differ
     };
     Counts run(OwnerBits& owners, const GBuffer& gbuffer, std::initializer_list<Drawn> drawn, GlyphList& occluders, std::size_t occluderCount,
-               GlyphList& spare, GlyphList* runnersUp = nullptr);
+               GlyphList& spare, GlyphList* runnersUp = nullptr, std::size_t maxOccluders = 0);
 
 private:
     void setBits(OwnerBits& owners, const GlyphList& list, std::size_t count, bool set);
     gl::Program owners_, compact_, bitsProgram_;
-    GLint count_, first_, runnersUp_, runnersUpCapacity_, bitsCount_, bitsFirst_, bitsSet_;
+    GLint count_, first_, capacity_, runnersUp_, runnersUpCapacity_, bitsCount_, bitsFirst_, bitsSet_;
 };
 
 } // namespace glyphcast

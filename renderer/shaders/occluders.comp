@@ -15,6 +15,7 @@ layout(std430, binding = 5) writeonly buffer RunnersUp { uint runnersUp[]; };
 layout(std430, binding = 6) buffer RunnersUpCommand { uint ruVertexCount; uint ruCount; uint ruFirstVertex; uint ruBaseInstance; };
 uniform uint uCount;
 uniform uint uFirst;  // first glyph of this dispatch (dispatches hold at most 65535 groups)
+uniform uint uCapacity;  // of the occluder list (never reached by a frame's lists: a guard)
 uniform bool uRunnersUp;
 uniform uint uRunnersUpCapacity;
 
@@ -32,10 +33,9 @@ void main() {
     uint base = 0u;
     if (leader && count > 0u) base = atomicAdd(instanceCount, count);
     base = readFirstInvocationARB(base);
-    if (keep) {
-        uint o = 6u * (base + lanesIn(kept & gl_SubGroupLtMaskARB));
-        for (uint w = 0u; w < 6u; ++w) occluders[o + w] = glyphs[6u * i + w];
-    }
+    uint keptSlot = base + lanesIn(kept & gl_SubGroupLtMaskARB);
+    if (keep && keptSlot < uCapacity)
+        for (uint w = 0u; w < 6u; ++w) occluders[6u * keptSlot + w] = glyphs[6u * i + w];
     uint64_t others = ballotARB(other);
     uint otherCount = lanesIn(others);
     uint otherBase = 0u;

@@ -206,6 +206,33 @@ TEST_F(CullingGL, ManyBindingChunksCullExactlyToo) {
     }
 }
 
+// Glyph lists are sized by a batch, not by the data: a frame's candidates are culled and drawn
+// in batches, the owners folded in after each one. Batches of 3,000 (not a multiple of a block)
+// on 30,000 particles: every mode stays exact, "none" batched equals "none", and the owner list
+// never holds more than a glyph a pixel.
+TEST_F(CullingGL, ManyBatchesDrawExactlyToo) {
+    Scene scene(generateSynthetic({"fcc", 30000, 3, 1.0}));
+    const Camera start = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    std::vector<Camera> path = turningPath(start, 3, 4.0);
+    path.push_back(namedView(ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
+    for (FrameSettings s : allModes()) {
+        s.batchGlyphs = 3000;
+        checkPath(scene, path, s, "batches");
+    }
+    FrameRenderer a, b;
+    FrameSettings none, batched;
+    none.culling = batched.culling = CullingMode::None;
+    batched.batchGlyphs = 3000;
+    a.render(scene, path[0], kWidth, kHeight, none);
+    const FrameStats stats = b.render(scene, path[0], kWidth, kHeight, batched);
+    EXPECT_GE(stats.batches, 10u);  // batches end on block boundaries: 2,944 particles or fewer each
+    const FrameDiff d = compareFrames(a.read(true), b.read(true));
+    EXPECT_EQ(d.errors, 0u);
+    EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
+    EXPECT_LE(b.occluderCount(), static_cast<std::size_t>(kWidth * kHeight));
+    EXPECT_EQ(b.occluderCount(), a.occluderCount());
+}
+
 TEST_F(CullingGL, SparsePlumeAndEmptyCells) {
     Scene scene(generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
     std::size_t empty = 0;

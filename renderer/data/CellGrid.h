@@ -6,6 +6,7 @@
 #include <glm/vec3.hpp>
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -48,10 +49,28 @@ struct GridSpec {
 };
 std::optional<GridSpec> parseGridSpec(std::string_view text);
 
+struct QuantizeReport;
+
+// How CellGrid::build works: on how many threads, whether it quantizes positions as it goes,
+// and what it tells its caller while it runs.
+struct GridBuildOptions {
+    unsigned threads = 0;   // 0: the machine's hardware threads (at most 16)
+    bool quantize = false;  // end with 16-bit positions on a lattice per block (renderer/data/Quantize.h)
+    QuantizeReport* report = nullptr;  // with quantize: how far the centres moved
+    // Called on the calling thread, in order, for runs [begin, end) of particles whose arrays
+    // (and, quantizing, offsets) are final while the other threads go on: a Scene uploads them.
+    std::function<void(std::uint64_t begin, std::uint64_t end)> finished;
+};
+
 class CellGrid {
 public:
-    // Reorders `set` in place. Resolution components are clamped to [1, 1024].
-    static CellGrid build(ParticleSet& set, glm::ivec3 resolution = {15, 15, 15});
+    // Reorders `set` in place: by cell (cells in x-fastest index order), then by Morton code
+    // inside a cell (ties by position, so every thread count gives the same order). No
+    // per-particle temporaries: an in-place bucket sort, split across threads by cell ranges;
+    // then the cells' Morton sorts, boxes and lattices on all threads. Quantizing, the float
+    // positions' pages are returned as the cells before them are done, so the float and the
+    // 16-bit arrays are never both whole. Resolution components are clamped to [1, 1024].
+    static CellGrid build(ParticleSet& set, glm::ivec3 resolution = {15, 15, 15}, const GridBuildOptions& options = {});
     // Recomputes the cell and block boxes from set's (float) positions, keeping the ranges:
     // after the positions moved a little (snapped onto quantization lattices).
     void refit(const ParticleSet& set);
@@ -61,10 +80,13 @@ public:
     const std::vector<BlockBox>& blocks() const { return blocks_; }
     std::size_t nonEmptyCells() const { return nonEmpty_; }
     const Box3& domain() const { return domain_; }
+    // The box of the centres as the build left them (quantized: as they moved), exactly what
+    // ParticleSet::localCentreBounds() gives, without a pass over the set.
+    const Box3& centreBounds() const { return centreBounds_; }
 
 private:
     glm::ivec3 resolution_{1};
-    Box3 domain_;
+    Box3 domain_, centreBounds_;
     std::vector<GridCell> cells_;
     std::vector<BlockBox> blocks_;
     std::size_t nonEmpty_ = 0;

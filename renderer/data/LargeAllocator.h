@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <cstdlib>
 #include <new>
+#include <type_traits>
+#include <utility>
 #include <vector>
 
 #include <sys/mman.h>
@@ -40,6 +42,15 @@ struct LargeAllocator {
         return static_cast<T*>(p);
     }
     void deallocate(T* p, std::size_t) noexcept { std::free(p); }
+
+    // resize(n) and ParticleArray<T>(n) leave new elements of trivial types uninitialised, not
+    // zero: a fresh array's pages are touched only where it is written (CellGrid::build writes
+    // 16-bit offsets cell by cell while it returns the float positions' pages).
+    template <class U, class... Args>
+    void construct(U* p, Args&&... args) {
+        if constexpr (sizeof...(Args) == 0 && std::is_trivially_default_constructible_v<U>) ::new (static_cast<void*>(p)) U;
+        else ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+    }
 
     template <class U>
     bool operator==(const LargeAllocator<U>&) const noexcept { return true; }

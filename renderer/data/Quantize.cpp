@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 
 namespace glyphcast {
 namespace {
@@ -50,6 +51,38 @@ QuantBox latticeFor(glm::vec3 lo, glm::vec3 hi) {
     return box;
 }
 
+QuantBox quantizeRun(const ParticleSet& set, std::size_t first, std::size_t last, glm::u16vec3* offsets, QuantizeReport& report, glm::vec3& movedLo,
+                     glm::vec3& movedHi) {
+    glm::vec3 lo = set.positions[first], hi = lo;
+    for (std::size_t i = first; i < last; ++i) {
+        lo = glm::min(lo, set.positions[i]);
+        hi = glm::max(hi, set.positions[i]);
+    }
+    const QuantBox box = latticeFor(lo, hi);
+    movedLo = glm::vec3(std::numeric_limits<float>::max());
+    movedHi = glm::vec3(std::numeric_limits<float>::lowest());
+    // Steps are powers of two: multiplying by the inverse is the division, exactly.
+    const glm::dvec3 inverse = 1.0 / glm::dvec3(box.step), base(box.lo);
+    double worst = 0, worstInRadii = 0;  // squared
+    for (std::size_t i = first; i < last; ++i) {
+        const glm::vec3 p = set.positions[i];
+        const glm::dvec3 t = glm::clamp(glm::round((glm::dvec3(p) - base) * inverse), glm::dvec3(0.0), glm::dvec3(kLevels));
+        const glm::u16vec3 o(t);
+        const glm::vec3 moved = box.decode(o);
+        const glm::dvec3 d = glm::dvec3(moved) - glm::dvec3(p);
+        const double d2 = glm::dot(d, d);
+        worst = std::max(worst, d2);
+        const double r = set.radiusOf(i);
+        if (r > 0) worstInRadii = std::max(worstInRadii, d2 / (r * r));
+        offsets[i] = o;
+        movedLo = glm::min(movedLo, moved);
+        movedHi = glm::max(movedHi, moved);
+    }
+    report.largestError = std::max(report.largestError, std::sqrt(worst));
+    report.largestErrorInRadii = std::max(report.largestErrorInRadii, std::sqrt(worstInRadii));
+    return box;
+}
+
 QuantizeReport quantizePositions(ParticleSet& set, CellGrid& grid) {
     set.checkInvariants();
     if (set.isQuantized()) {
@@ -64,30 +97,14 @@ QuantizeReport quantizePositions(ParticleSet& set, CellGrid& grid) {
     for (const GridCell& cell : grid.cells()) {
         for (std::uint64_t b = cell.begin; b < cell.begin + cell.count; b += kBlockParticles) {
             const std::uint64_t e = std::min(cell.begin + cell.count, b + kBlockParticles);
-            glm::vec3 lo = set.positions[b], hi = lo;
-            for (std::uint64_t i = b; i < e; ++i) {
-                lo = glm::min(lo, set.positions[i]);
-                hi = glm::max(hi, set.positions[i]);
-            }
-            const QuantBox box = latticeFor(lo, hi);
-            for (std::uint64_t i = b; i < e; ++i) {
-                const glm::vec3 p = set.positions[i];
-                glm::u16vec3 o;
-                for (int a = 0; a < 3; ++a) {
-                    const double t = std::nearbyint((static_cast<double>(p[a]) - box.lo[a]) / box.step[a]);
-                    o[a] = static_cast<std::uint16_t>(std::clamp(t, 0.0, kLevels));
-                }
-                const glm::vec3 moved = box.decode(o);
-                const double d = glm::length(glm::dvec3(moved) - glm::dvec3(p));
-                report.largestError = std::max(report.largestError, d);
-                const double r = set.radiusOf(static_cast<std::size_t>(i));
-                if (r > 0) report.largestErrorInRadii = std::max(report.largestErrorInRadii, d / r);
-                q.offsets[i] = o;
-                set.positions[i] = moved;
-            }
-            q.boxes.push_back(box);
+            glm::vec3 movedLo, movedHi;
+            q.boxes.push_back(quantizeRun(set, b, e, q.offsets.data(), report, movedLo, movedHi));
             q.firstOfBox.push_back(static_cast<std::uint32_t>(b));
         }
+    }
+    for (std::size_t b = 0; b < q.boxes.size(); ++b) {  // the moved centres, for the boxes
+        const std::size_t end = b + 1 < q.boxes.size() ? q.firstOfBox[b + 1] : q.offsets.size();
+        for (std::size_t i = q.firstOfBox[b]; i < end; ++i) set.positions[i] = q.boxes[b].decode(q.offsets[i]);
     }
     grid.refit(set);  // the boxes now hold the moved centres' spheres
     set.positions = {};  // frees the float array

@@ -24,6 +24,12 @@ struct QuantizeReport {
     double largestErrorInRadii = 0;   // largest distance a centre moved over that particle's radius
 };
 
+// One run of particles [first, last) of `set` (float positions) onto latticeFor(their box):
+// writes their offsets to offsets[first, last), widens `report`, and returns the lattice and, in
+// `movedLo`/`movedHi`, the box of the moved centres. What quantizePositions does a block at a time.
+QuantBox quantizeRun(const ParticleSet& set, std::size_t first, std::size_t last, glm::u16vec3* offsets, QuantizeReport& report, glm::vec3& movedLo,
+                     glm::vec3& movedHi);
+
 // Puts each of grid's blocks on its own lattice (latticeFor of its centres), moves the centres to
 // their nearest lattice points, refits grid's cell and block boxes to the moved centres (culling
 // stays conservative), and replaces set's float positions by the 16-bit offsets (the float

@@ -1,46 +1,74 @@
 #include "renderer/gl/GpuParticles.h"
 
+#include <algorithm>
 #include <array>
 
 namespace glyphcast {
 namespace {
 
-template <class T>
-gl::Buffer upload(const ParticleArray<T>& v, std::size_t& bytes) {
-    if (v.empty()) return {};
-    const auto size = static_cast<GLsizeiptr>(v.size() * sizeof(T));
-    bytes += static_cast<std::size_t>(size);
-    // Shaders read the byte-sized arrays as 32-bit words: pad the storage to whole words.
-    gl::Buffer b = gl::makeBuffer(nullptr, (size + 3) / 4 * 4, GL_DYNAMIC_STORAGE_BIT);
-    glNamedBufferSubData(b.id(), 0, size, v.data());
-    return b;
+// A buffer for `count` elements of `elementBytes`, or none. Shaders read the byte-sized arrays
+// as 32-bit words: the storage is padded to whole words.
+gl::Buffer allocate(bool present, std::size_t count, std::size_t elementBytes) {
+    if (!present || count == 0) return {};
+    return gl::makeBuffer(nullptr, static_cast<GLsizeiptr>((count * elementBytes + 3) / 4 * 4), GL_DYNAMIC_STORAGE_BIT);
 }
 
+// Particles [begin, begin + count) of `v` into `buffer`, which holds the chunk from `chunkFirst`.
 template <class T>
-void updateRange(GLuint buffer, const ParticleArray<T>& v, std::size_t begin, std::size_t count) {
+void send(GLuint buffer, const ParticleArray<T>& v, std::size_t chunkFirst, std::size_t begin, std::size_t count) {
     if (buffer && count > 0)
-        glNamedBufferSubData(buffer, static_cast<GLintptr>(begin * sizeof(T)), static_cast<GLsizeiptr>(count * sizeof(T)), v.data() + begin);
+        glNamedBufferSubData(buffer, static_cast<GLintptr>((begin - chunkFirst) * sizeof(T)), static_cast<GLsizeiptr>(count * sizeof(T)), v.data() + begin);
 }
 
 } // namespace
 
-GpuParticles::GpuParticles(const ParticleSet& set) : count_(set.size()) {
+GpuParticles::GpuParticles(const ParticleSet& set) : GpuParticles(set, set.isQuantized() ? PositionStorage::Quantized16 : PositionStorage::Float) {
+    update(set, 0, set.size());
+    finish(set);
+}
+
+GpuParticles::GpuParticles(const ParticleSet& set, PositionStorage storage)
+    : count_(set.size()), quantized_(storage == PositionStorage::Quantized16 && set.size() > 0), hasTypes_(!set.typeIds.empty()),
+      hasRadii_(!set.radii.empty()), hasColours_(!set.colours.empty()), hasScalar_(set.attribute && !set.attribute->values.empty()),
+      chunks_((count_ + kChunkParticles - 1) / kChunkParticles) {
+    static_assert(sizeof(glm::u16vec3) == 6 && sizeof(QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
+}
+
+void GpuParticles::makeChunk(std::size_t k) {
+    Chunk& c = chunks_[k];
+    if (c.positions) return;
+    const std::size_t n = std::min<std::size_t>(kChunkParticles, count_ - k * kChunkParticles);
+    c.positions = allocate(true, n, positionBytes());
+    c.types = allocate(hasTypes_, n, 1);
+    c.radii = allocate(hasRadii_, n, sizeof(float));
+    c.colours = allocate(hasColours_, n, sizeof(glm::u8vec4));
+    c.scalar = allocate(hasScalar_, n, sizeof(float));
+}
+
+void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t count) {
+    for (std::size_t at = begin, end = begin + count; at < end;) {
+        const std::size_t k = at / kChunkParticles, first = k * kChunkParticles;
+        const std::size_t n = std::min(end, first + kChunkParticles) - at;
+        makeChunk(k);
+        const Chunk& c = chunks_[k];
+        if (set.isQuantized()) send(c.positions.id(), set.quantized.offsets, first, at, n);
+        else send(c.positions.id(), set.positions, first, at, n);
+        send(c.types.id(), set.typeIds, first, at, n);
+        send(c.radii.id(), set.radii, first, at, n);
+        send(c.colours.id(), set.colours, first, at, n);
+        if (set.attribute) send(c.scalar.id(), set.attribute->values, first, at, n);
+        at += n;
+    }
+}
+
+void GpuParticles::finish(const ParticleSet& set) {
     set.checkInvariants();
-    if (set.isQuantized()) {
-        static_assert(sizeof(glm::u16vec3) == 6 && sizeof(QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
-        positions_ = upload(set.quantized.offsets, gpuBytes_);
+    for (std::size_t k = 0; k < chunks_.size(); ++k) makeChunk(k);  // a chunk nothing was sent to (none, normally)
+    if (quantized_) {
         lattices_ = gl::makeBuffer(set.quantized.boxes.data(), static_cast<GLsizeiptr>(set.quantized.boxes.size() * sizeof(QuantBox)));
-        gpuBytes_ += set.quantized.boxes.size() * sizeof(QuantBox);
-    } else {
-        positions_ = upload(set.positions, gpuBytes_);
+        latticeBytes_ = set.quantized.boxes.size() * sizeof(QuantBox);
     }
-    types_ = upload(set.typeIds, gpuBytes_);
-    radii_ = upload(set.radii, gpuBytes_);
-    colours_ = upload(set.colours, gpuBytes_);
-    if (set.attribute) {
-        scalar_ = upload(set.attribute->values, gpuBytes_);
-        scalarRange_ = {set.attribute->min, set.attribute->max};
-    }
+    if (set.attribute) scalarRange_ = {set.attribute->min, set.attribute->max};
     std::array<glm::vec4, 256> table{};
     for (std::size_t t = 0; t < set.types.size(); ++t) {
         const ParticleType& type = set.types[t];
@@ -49,13 +77,9 @@ GpuParticles::GpuParticles(const ParticleSet& set) : count_(set.size()) {
     typeTable_ = gl::makeBuffer(table.data(), sizeof table);
 }
 
-void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t count) {
-    if (set.isQuantized()) updateRange(positions_.id(), set.quantized.offsets, begin, count);
-    else updateRange(positions_.id(), set.positions, begin, count);
-    updateRange(types_.id(), set.typeIds, begin, count);
-    updateRange(radii_.id(), set.radii, begin, count);
-    updateRange(colours_.id(), set.colours, begin, count);
-    if (set.attribute) updateRange(scalar_.id(), set.attribute->values, begin, count);
+std::size_t GpuParticles::gpuBytes() const {
+    const std::size_t perParticle = positionBytes() + (hasTypes_ ? 1 : 0) + (hasRadii_ ? 4 : 0) + (hasColours_ ? 4 : 0) + (hasScalar_ ? 4 : 0);
+    return count_ * perParticle + latticeBytes_;
 }
 
 } // namespace glyphcast

@@ -1,45 +1,67 @@
 #pragma once
 
 #include "renderer/data/ParticleSet.h"
+#include "renderer/data/Quantize.h"
 #include "renderer/gl/GlObjects.h"
 
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 namespace glyphcast {
 
 // A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions or
 // 16-bit ones with their lattices, a byte per type, optional radius, RGBA8 colour and scalar),
-// plus the per-type table as a uniform buffer. Render thread only.
+// plus the per-type table as a uniform buffer. Each array is held in chunks of kChunkParticles,
+// a buffer each: a pass binds one chunk at a time (within the 128 MiB shader-storage binding
+// limit), and a chunk's buffers are made when its first particles are sent, so a set being
+// built (CellGrid::build returning its float pages as it goes) never holds its GPU copy whole
+// beside its float positions. Render thread only.
 class GpuParticles {
 public:
-    explicit GpuParticles(const ParticleSet& set);
+    static constexpr std::uint64_t kChunkParticles = 8u << 20;
+
+    explicit GpuParticles(const ParticleSet& set);  // the whole set, uploaded now
+    // No buffers yet for the arrays `set` holds, positions as `storage` says: update() makes
+    // and fills them (while CellGrid::build finishes cells), finish() adds the lattices and types.
+    GpuParticles(const ParticleSet& set, PositionStorage storage);
+    void finish(const ParticleSet& set);
 
     std::size_t count() const { return count_; }
 
-    // Re-sends particles [begin, begin + count) from the host (the "caching off" mode).
+    // Sends particles [begin, begin + count) from the host (and again in the "caching off" mode).
     void update(const ParticleSet& set, std::size_t begin, std::size_t count);
-    std::size_t gpuBytes() const { return gpuBytes_; }
-    bool hasTypes() const { return static_cast<bool>(types_); }
-    bool hasRadii() const { return static_cast<bool>(radii_); }
-    bool hasColours() const { return static_cast<bool>(colours_); }
-    bool hasScalar() const { return static_cast<bool>(scalar_); }
-    bool quantized() const { return static_cast<bool>(lattices_); }
+    std::size_t gpuBytes() const;
+    bool hasTypes() const { return hasTypes_; }
+    bool hasRadii() const { return hasRadii_; }
+    bool hasColours() const { return hasColours_; }
+    bool hasScalar() const { return hasScalar_; }
+    bool quantized() const { return quantized_; }
     std::size_t positionBytes() const { return quantized() ? 6 : 12; }  // per particle
     glm::vec2 scalarRange() const { return scalarRange_; }
 
-    GLuint positions() const { return positions_.id(); }
-    GLuint types() const { return types_.id(); }
-    GLuint radii() const { return radii_.id(); }
-    GLuint colours() const { return colours_.id(); }
-    GLuint scalar() const { return scalar_.id(); }
+    // The buffers of chunk k (particles [k kChunkParticles, (k + 1) kChunkParticles)); 0 for an
+    // array the set does not hold.
+    std::size_t chunkCount() const { return chunks_.size(); }
+    GLuint positions(std::size_t k) const { return chunks_[k].positions.id(); }
+    GLuint types(std::size_t k) const { return chunks_[k].types.id(); }
+    GLuint radii(std::size_t k) const { return chunks_[k].radii.id(); }
+    GLuint colours(std::size_t k) const { return chunks_[k].colours.id(); }
+    GLuint scalar(std::size_t k) const { return chunks_[k].scalar.id(); }
     GLuint typeTable() const { return typeTable_.id(); }
     GLuint lattices() const { return lattices_.id(); }  // QuantBoxes, one per grid block; 0 for float
 
 private:
+    struct Chunk {
+        gl::Buffer positions, types, radii, colours, scalar;
+    };
+    void makeChunk(std::size_t k);
     std::size_t count_ = 0;
-    std::size_t gpuBytes_ = 0;
+    std::size_t latticeBytes_ = 0;
+    bool quantized_ = false, hasTypes_ = false, hasRadii_ = false, hasColours_ = false, hasScalar_ = false;
     glm::vec2 scalarRange_{0.0f, 1.0f};
-    gl::Buffer positions_, types_, radii_, colours_, scalar_, typeTable_, lattices_;
+    std::vector<Chunk> chunks_;
+    gl::Buffer typeTable_, lattices_;
 };
 
 } // namespace glyphcast

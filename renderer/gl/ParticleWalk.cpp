@@ -79,7 +79,8 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 11, settings.ownerBits ? settings.ownerBits : dummy_.id());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 12, particles.quantized() ? particles.lattices() : dummy_.id());
 
-    // Work items per chunk of settings.chunkParticles, each at most kMaxWorkItem particles of one range.
+    // Work items per chunk of settings.chunkParticles, each at most kMaxWorkItem particles of one
+    // range; no chunk crosses the end of one of the particles' buffers (GpuParticles' chunks).
     const std::uint64_t chunkSize = std::clamp<std::uint64_t>(settings.chunkParticles, 1, kChunkParticles);
     struct Chunk {
         std::uint64_t first = 0, last = 0;  // particle span covered by the items
@@ -89,10 +90,12 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     std::vector<Chunk> chunks;
     for (const ParticleRange& r : ranges) {
         for (std::uint64_t b = r.begin; b < r.begin + r.count;) {
-            const std::uint64_t chunkStart = b / chunkSize * chunkSize;
+            const std::uint64_t storageStart = b / GpuParticles::kChunkParticles * GpuParticles::kChunkParticles;
+            const std::uint64_t chunkStart = std::max(b / chunkSize * chunkSize, storageStart);
+            const std::uint64_t chunkEnd = std::min(b / chunkSize * chunkSize + chunkSize, storageStart + GpuParticles::kChunkParticles);
             const std::uint64_t block = r.firstBlock + (b - r.begin) / kBlockParticles;
             const std::uint64_t blockEnd = r.begin + (block - r.firstBlock + 1) * kBlockParticles;
-            const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkStart + chunkSize});
+            const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkEnd});
             if (chunks.empty() || chunks.back().first != chunkStart) {
                 if (!chunks.empty()) chunks.back().itemEnd = items.size() / 4;
                 chunks.push_back({chunkStart, chunkStart, items.size() / 4, 0});
@@ -130,11 +133,14 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     };
     for (const Chunk& c : chunks) {
         const std::uint64_t positionUnit = particles.quantized() ? 2 : 4;
-        glProgramUniform1ui(p, g.positionShift_, bindRange(1, particles.positions(), particles.positionBytes(), c.first, c.last, positionUnit));
-        glProgramUniform1ui(p, g.typeShift_, bindRange(2, particles.types(), 1, c.first, c.last, 1));
-        glProgramUniform1ui(p, g.radiusShift_, bindRange(3, particles.radii(), 4, c.first, c.last, 4));
-        glProgramUniform1ui(p, g.colourShift_, bindRange(4, particles.colours(), 4, c.first, c.last, 4));
-        glProgramUniform1ui(p, g.scalarShift_, bindRange(5, particles.scalar(), 4, c.first, c.last, 4));
+        // The buffers of the particles' chunk that holds this one, bound from its first particle.
+        const std::size_t k = c.first / GpuParticles::kChunkParticles;
+        const std::uint64_t first = c.first - k * GpuParticles::kChunkParticles, last = c.last - k * GpuParticles::kChunkParticles;
+        glProgramUniform1ui(p, g.positionShift_, bindRange(1, particles.positions(k), particles.positionBytes(), first, last, positionUnit));
+        glProgramUniform1ui(p, g.typeShift_, bindRange(2, particles.types(k), 1, first, last, 1));
+        glProgramUniform1ui(p, g.radiusShift_, bindRange(3, particles.radii(k), 4, first, last, 4));
+        glProgramUniform1ui(p, g.colourShift_, bindRange(4, particles.colours(k), 4, first, last, 4));
+        glProgramUniform1ui(p, g.scalarShift_, bindRange(5, particles.scalar(k), 4, first, last, 4));
         glProgramUniform1ui(p, g.particleBase_, static_cast<GLuint>(c.first));
         // The chunk's items whose block may show (all of them without the HZB test) ...
         const std::uint32_t zero = 0;

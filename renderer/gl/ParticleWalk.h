@@ -44,7 +44,7 @@ private:
 // turn (64 workgroups on a CPU rasteriser, one an item on a GPU). Render thread only.
 class ParticleWalk {
 public:
-    static constexpr std::uint64_t kChunkParticles = 8u << 20;
+    static constexpr std::uint64_t kChunkParticles = GpuParticles::kChunkParticles;
     static constexpr std::uint64_t kMaxWorkItem = kBlockParticles;  // a work item: at most one block, one workgroup's lanes
 
     struct Settings {

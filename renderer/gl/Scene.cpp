@@ -27,13 +27,20 @@ std::uint64_t nextSceneId() {
 
 } // namespace
 
-// Members initialise in declaration order: the grid sorts set_, and quantizing refits the grid's
-// boxes, before the bounds and the GPU copy are made.
-Scene::Scene(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions)
-    : set_(checkedSize(std::move(set))), grid_(CellGrid::build(set_, gridResolution)),
-      quantization_(positions == PositionStorage::Quantized16 && set_.size() > 0 ? quantizePositions(set_, grid_) : QuantizeReport{}),
-      bounds_(set_.localSphereBounds()), gpu_(set_),
-      blockBoxes_(gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)))), id_(nextSceneId()) {
+// The grid sorts (and, for 16-bit, quantizes) set_ in place, and each run of finished cells is
+// uploaded while the other threads finish the next ones; then the lattices, bounds and boxes.
+Scene::Scene(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads)
+    : set_(checkedSize(std::move(set))), gpu_(set_, set_.size() > 0 ? positions : PositionStorage::Float), id_(nextSceneId()) {
+    GridBuildOptions options;
+    options.threads = threads;
+    options.quantize = positions == PositionStorage::Quantized16 && set_.size() > 0;
+    options.report = &quantization_;
+    options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
+    grid_ = CellGrid::build(set_, gridResolution, options);
+    gpu_.finish(set_);
+    // As set_.localSphereBounds(), without a pass over the set when radii are per type.
+    bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
+    blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)));
     static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
     // Cells are in index order and so in particle order (the grid sorted them so).
     std::vector<std::uint32_t> starts;

@@ -14,7 +14,9 @@ namespace glyphcast {
 // Render thread only (it owns GL buffers).
 class Scene {
 public:
-    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, PositionStorage positions = PositionStorage::Float);
+    // `threads` builds the grid (0: the machine's hardware threads); the GPU copy is uploaded
+    // from this thread as the grid's cells are finished.
+    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, PositionStorage positions = PositionStorage::Float, unsigned threads = 0);
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
 
@@ -43,10 +45,10 @@ public:
 
 private:
     ParticleSet set_;
+    GpuParticles gpu_;
     CellGrid grid_;
     QuantizeReport quantization_;
     Box3 bounds_;
-    GpuParticles gpu_;
     gl::Buffer blockBoxes_, cellStarts_;
     std::uint32_t cellStartCount_ = 0;
     std::uint64_t id_;

@@ -1,14 +1,20 @@
 // glyphcast-bench memory: host and GPU bytes per particle for every loader and load option.
 
 #include "server/tools/Bench.h"
+#include "server/tools/Median.h"
 
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/ParticleSource.h"
+#include "renderer/data/Synthetic.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/Scene.h"
 
+#include <chrono>
 #include <cstdio>
+#include <memory>
+#include <optional>
+#include <thread>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -17,12 +23,13 @@
 #include <string>
 #include <vector>
 
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace glyphcast::bench {
 namespace {
 
-constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC] [--egl-device N]
+constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC [--positions float|16bit [--threads N] [--runs K]]] [--egl-device N]
 
 Writes a small file of every format glyphcast reads (N particles each, default 100000, in a
 temporary folder), loads each with the load options that change what is kept, and prints the
@@ -30,6 +37,11 @@ bytes per particle of the scene on the host (particle arrays and the culling gri
 GPU (particle buffers and block boxes), with float and with 16-bit positions (--positions
 16bit), the largest move quantizing made, and what each option keeps. Also the synthetic
 generators. --data SPEC measures that one data set instead (e.g. synthetic:crack?n=100000000).
+
+With --positions, --data SPEC is loaded and made a scene with that storage twice, the grid built
+and the GPU copy uploaded on 1 thread and then on N (--threads, default: the machine's), both
+timed (K times each, alternately, and the medians taken: --runs, default 1); then one iso frame is rendered at 1024 x 1024, and the process's peak resident memory is
+set against the scene's host bytes plus its GPU copy (host memory on llvmpipe).
 )";
 
 struct Case {
@@ -119,9 +131,65 @@ void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour
 
 } // namespace
 
+// Peak resident memory of this process so far, in bytes.
+double peakRssBytes() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    return static_cast<double>(u.ru_maxrss) * 1024.0;
+}
+
+// --data SPEC --positions P: the build on 1 thread and on `threads`, then a frame; peak memory.
+int buildAndPeak(const std::string& spec, PositionStorage storage, unsigned threads, int runs) {
+    auto load = [&] {
+        auto opened = openSource(spec);
+        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
+        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, LoadOptions{});
+        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
+        return std::move(std::get<ParticleSet>(loaded));
+    };
+    using Clock = std::chrono::steady_clock;
+    // The renderer first, its shaders compiled by a frame of a small set (llvmpipe compiles a
+    // program's variants at its first draws): the compiler's memory is then not added to the set's.
+    FrameRenderer renderer;
+    {
+        Scene warmUp(generateSynthetic({"crack", 20000, 1, 2.0}));
+        const Camera c = namedView(ViewName::Iso, warmUp.bounds(), 1.0);
+        for (int f = 0; f < 2; ++f) renderer.render(warmUp, c, 1024, 1024, FrameSettings{});
+        std::fprintf(stderr, "peak RSS after a warm-up frame: %.0f MB\n", peakRssBytes() / 1e6);
+    }
+    // Alternately on 1 thread and on `threads`, `runs` times each: the machine drifts.
+    std::vector<double> seconds[2];
+    std::unique_ptr<Scene> scene;
+    const unsigned counts[2] = {1, threads};
+    for (int run = 0; run < 2 * runs; ++run) {
+        scene.reset();
+        ParticleSet set = load();
+        const glm::ivec3 grid = GridSpec{}.resolve(set.centreBounds());
+        const auto t0 = Clock::now();
+        scene = std::make_unique<Scene>(std::move(set), grid, storage, counts[run % 2]);
+        glFinish();
+        seconds[run % 2].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+        std::fprintf(stderr, "built on %u thread%s in %.2f s\n", counts[run % 2], counts[run % 2] == 1 ? "" : "s", seconds[run % 2].back());
+    }
+    const double one = tools::median(seconds[0]), many = tools::median(seconds[1]);
+    std::printf("build     grid and upload of %zu particles (%s), medians of %d: 1 thread %.2f s, %u threads %.2f s: %.2fx\n", scene->particles().size(),
+                std::string(positionStorageName(storage)).c_str(), runs, one, threads, many, many > 0 ? one / many : 0.0);
+    const Camera camera = namedView(ViewName::Iso, scene->bounds(), 1.0);
+    const FrameStats stats = renderer.render(*scene, camera, 1024, 1024, FrameSettings{});
+    const double host = static_cast<double>(scene->hostBytes()), gpu = static_cast<double>(scene->gpuBytes()), peak = peakRssBytes();
+    std::printf("frame     iso, 1024 x 1024: %.0f ms, %llu glyphs drawn; frame buffers and glyph lists %.1f MB\n", stats.wallMs,
+                static_cast<unsigned long long>(stats.glyphsDrawn()), static_cast<double>(renderer.gpuBytes()) / 1e6);
+    std::printf("memory    peak RSS %.0f MB = the scene's host bytes %.0f MB + its GPU copy %.0f MB + %.0f MB (the budget: + 300 MB)\n", peak / 1e6, host / 1e6,
+                gpu / 1e6, (peak - host - gpu) / 1e6);
+    return 0;
+}
+
 int memory(const std::vector<std::string>& args) {
     std::size_t n = 100000;
     int device = -1;
+    unsigned threads = std::max(1u, std::thread::hardware_concurrency());
+    int runs = 1;
+    std::optional<PositionStorage> storage;
     std::string only;
     for (std::size_t i = 0; i < args.size(); ++i) {
         if (args[i] == "--help" || args[i] == "-h") {
@@ -130,12 +198,29 @@ int memory(const std::vector<std::string>& args) {
         } else if (args[i] == "--particles" && i + 1 < args.size()) n = std::strtoull(args[++i].c_str(), nullptr, 10);
         else if (args[i] == "--egl-device" && i + 1 < args.size()) device = std::atoi(args[++i].c_str());
         else if (args[i] == "--data" && i + 1 < args.size()) only = args[++i];
+        else if (args[i] == "--runs" && i + 1 < args.size()) runs = static_cast<int>(std::clamp(std::strtol(args[++i].c_str(), nullptr, 10), 1l, 100l));
+        else if (args[i] == "--threads" && i + 1 < args.size()) threads = static_cast<unsigned>(std::max(1l, std::strtol(args[++i].c_str(), nullptr, 10)));
+        else if (args[i] == "--positions" && i + 1 < args.size()) {
+            storage = parsePositionStorage(args[++i]);
+            if (!storage) {
+                std::fprintf(stderr, "glyphcast-bench memory: --positions must be float or 16bit\n");
+                return 2;
+            }
+        }
         else {
             std::fprintf(stderr, "glyphcast-bench memory: unknown option %s\n%s", args[i].c_str(), kUsage);
             return 2;
         }
     }
+    if (storage && only.empty()) {
+        std::fprintf(stderr, "glyphcast-bench memory: --positions needs --data\n");
+        return 2;
+    }
     EglContext context(EglOptions{device, false});
+    if (storage) {
+        std::printf("glyphcast-bench memory: %s, %s\n", only.c_str(), context.renderer().c_str());
+        return buildAndPeak(only, *storage, threads, runs);
+    }
     auto header = [] {
         std::printf("\n| data, load option | particles | host B/particle, float / 16-bit | GPU B/particle, float / 16-bit | largest move, radii | kept per particle |\n|---|---|---|---|---|---|\n");
     };

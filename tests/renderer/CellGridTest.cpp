@@ -1,5 +1,6 @@
 #include "renderer/CellCulling.h"
 #include "renderer/data/CellGrid.h"
+#include "renderer/data/Quantize.h"
 #include "renderer/data/Synthetic.h"
 
 #include <gtest/gtest.h>
@@ -65,6 +66,65 @@ TEST(CellGrid, MortonOrderInsideACell) {
     double step = 0;
     for (std::size_t i = 1; i < s.size(); ++i) step += glm::length(glm::dvec3(s.positions[i] - s.positions[i - 1]));
     EXPECT_LT(step / double(s.size() - 1), 0.12);
+}
+
+// The order a build leaves does not depend on the threads it ran on (each particle's cell,
+// then Morton code, then position decide it), and the cells' runs are reported in order,
+// each once, covering the set.
+TEST(CellGrid, EveryThreadCountGivesTheSameOrder) {
+    const ParticleSet original = generateSynthetic({"ablation", 150000, 3, 2.0});  // two types: the type ids move too
+    ParticleSet one = original;
+    GridBuildOptions single;
+    single.threads = 1;
+    const CellGrid g1 = CellGrid::build(one, {9, 7, 5}, single);
+    for (unsigned threads : {2u, 3u, 8u}) {
+        ParticleSet s = original;
+        GridBuildOptions options;
+        options.threads = threads;
+        std::uint64_t next = 0;
+        options.finished = [&](std::uint64_t begin, std::uint64_t end) {
+            EXPECT_EQ(begin, next);
+            EXPECT_GT(end, begin);
+            next = end;
+        };
+        const CellGrid g = CellGrid::build(s, {9, 7, 5}, options);
+        EXPECT_EQ(next, s.size()) << threads << " threads";
+        EXPECT_TRUE(s.positions == one.positions) << threads << " threads";
+        EXPECT_TRUE(s.typeIds == one.typeIds) << threads << " threads";
+        ASSERT_EQ(g.blocks().size(), g1.blocks().size());
+        for (std::size_t c = 0; c < g.cells().size(); ++c) {
+            EXPECT_EQ(g.cells()[c].begin, g1.cells()[c].begin);
+            EXPECT_EQ(g.cells()[c].bounds.lo, g1.cells()[c].bounds.lo);
+        }
+    }
+}
+
+// Quantizing while the grid is built (a Scene's way) gives what quantizing after it gives.
+TEST(CellGrid, QuantizingWhileBuildingEqualsQuantizingAfter) {
+    const ParticleSet original = generateSynthetic({"crack", 120000, 5, 2.0});
+    ParticleSet after = original;
+    CellGrid ga = CellGrid::build(after, {15, 15, 15});
+    const QuantizeReport ra = quantizePositions(after, ga);
+    ParticleSet during = original;
+    QuantizeReport rd;
+    GridBuildOptions options;
+    options.quantize = true;
+    options.report = &rd;
+    options.threads = 2;
+    const CellGrid gd = CellGrid::build(during, {15, 15, 15}, options);
+    ASSERT_TRUE(during.isQuantized());
+    EXPECT_TRUE(during.positions.empty());
+    EXPECT_TRUE(during.quantized.offsets == after.quantized.offsets);
+    EXPECT_EQ(during.quantized.firstOfBox, after.quantized.firstOfBox);
+    ASSERT_EQ(during.quantized.boxes.size(), after.quantized.boxes.size());
+    for (std::size_t b = 0; b < during.quantized.boxes.size(); ++b) {
+        EXPECT_EQ(during.quantized.boxes[b].lo, after.quantized.boxes[b].lo);
+        EXPECT_EQ(during.quantized.boxes[b].step, after.quantized.boxes[b].step);
+        EXPECT_EQ(gd.blocks()[b].lo, ga.blocks()[b].lo);
+        EXPECT_EQ(gd.blocks()[b].hi, ga.blocks()[b].hi);
+    }
+    EXPECT_EQ(rd.largestError, ra.largestError);
+    EXPECT_EQ(rd.largestErrorInRadii, ra.largestErrorInRadii);
 }
 
 TEST(CellGrid, FlatAndSinglePointData) {

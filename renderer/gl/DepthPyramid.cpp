@@ -23,7 +23,8 @@ GLuint groups(int n) { return static_cast<GLuint>((std::max((n + 3) / 4, 1) + 15
 DepthPyramid::DepthPyramid()
     : build_(gl::buildProgram({"hzb_build.comp"})), fromDepth_(glGetUniformLocation(build_.id(), "uFromDepth")),
       depthSize_(glGetUniformLocation(build_.id(), "uDepthSize")), offset_(glGetUniformLocation(build_.id(), "uOffset")),
-      size_(glGetUniformLocation(build_.id(), "uSize")), second_(glGetUniformLocation(build_.id(), "uSecond")) {}
+      size_(glGetUniformLocation(build_.id(), "uSize")), second_(glGetUniformLocation(build_.id(), "uSecond")),
+      merge_(glGetUniformLocation(build_.id(), "uMerge")) {}
 
 void DepthPyramid::build(GLuint depthTexture, int width, int height) {
     if (width != width_ || height != height_) {
@@ -52,10 +53,18 @@ void DepthPyramid::refine() {
     if (sizes_.size() > 1) buildLevels(false);
 }
 
-void DepthPyramid::buildLevels(bool fromDepth) {
+void DepthPyramid::merge(GLuint depthTexture) {
+    glBindTextureUnit(0, depthTexture);
+    glProgramUniform2i(build_.id(), depthSize_, width_, height_);
+    buildLevels(true, true);
+}
+
+void DepthPyramid::buildLevels(bool fromDepth, bool merge) {
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 9, buffer_.id());
     const GLuint p = build_.id();
     glUseProgram(p);
+    glProgramUniform1i(p, merge_, merge ? 1 : 0);
+    if (merge) glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_TEXTURE_FETCH_BARRIER_BIT | GL_FRAMEBUFFER_BARRIER_BIT);
     if (!fromDepth) glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
     // From the depth: levels 0, 1 and 2 first; then (or from level 0) two levels a pass from the last one made.
     for (std::size_t level = 0; level + 1 < sizes_.size(); level += 2) {

@@ -22,6 +22,9 @@ public:
     void build(GLuint depthTexture, int width, int height);
     // Rebuilds levels 1 and up from level 0, after a pass (HoleFill) wrote nearer depths there.
     void refine();
+    // Level 0 becomes the nearer of what it holds and the depth buffer (the same size as at
+    // build()), then the levels above: after more glyphs were drawn into it.
+    void merge(GLuint depthTexture);
 
     GLuint buffer() const { return buffer_.id(); }
     int maxLevel() const { return static_cast<int>(offsets_.size()) - 1; }
@@ -36,14 +39,14 @@ public:
     std::vector<float> readLevel(int level) const;
 
 private:
-    void buildLevels(bool fromDepth);
+    void buildLevels(bool fromDepth, bool merge = false);
     gl::Program build_;  // hzb_build.comp
     gl::Buffer buffer_;
     int width_ = 0, height_ = 0;
     std::size_t bytes_ = 0;
     std::vector<GLint> offsets_;
     std::vector<glm::ivec2> sizes_;
-    GLint fromDepth_, depthSize_, offset_, size_, second_;
+    GLint fromDepth_, depthSize_, offset_, size_, second_, merge_;
 };
 
 } // namespace glyphcast

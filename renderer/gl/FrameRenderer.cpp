@@ -336,7 +336,11 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     for (std::size_t b = 0; b < batches.size(); ++b) {
         drawBatch(scene, h, s, batches[b], culling, vertexCulling, hzb, fillRunnersUp, stats);
         if (b == 0) stamp(Stage::Cull);
-        if (b + 1 < batches.size()) fold(drawn_, drawnCount_);
+        if (b + 1 < batches.size()) {
+            fold(drawn_, drawnCount_);
+            // The batches go front to back: the next is tested against what this one drew too.
+            if (hzb) pyramid_.merge(gbuffer_->depth());
+        }
     }
     if (batches.empty()) {
         stamp(Stage::Cull);

@@ -11,10 +11,14 @@ uniform ivec2 uDepthSize;
 uniform int uOffset[3];    // levels L, L + 1, L + 2 in hzb[]
 uniform ivec2 uSize[3];
 uniform bool uSecond;      // whether there is a level L + 2 to write
+uniform bool uMerge;       // with uFromDepth: level 0 keeps what it holds where that is nearer (HoleFill's fills)
 
 float below(ivec2 q) {
     q = min(q, uSize[0] - 1);
-    if (uFromDepth) return all(lessThan(q, uDepthSize)) ? texelFetch(uDepth, q, 0).r : 0.0;
+    if (uFromDepth) {
+        float d = all(lessThan(q, uDepthSize)) ? texelFetch(uDepth, q, 0).r : 0.0;
+        return uMerge ? max(d, hzb[q.y * uSize[0].x + q.x]) : d;
+    }
     return hzb[uOffset[0] + q.y * uSize[0].x + q.x];
 }
 

@@ -18,6 +18,8 @@ constexpr std::uint64_t kMaxFillParticlesPerPixel = 4;
 constexpr float kNearMissRadii = 4.0f;
 // A second round runs when the first lets more glyphs through than this and than last frame's owners.
 constexpr std::size_t kSecondRoundFrom = 16384;
+// Candidates, in glyph lists, up to which a frame first tries one culling pass before batches.
+constexpr std::uint64_t kOptimisticCandidates = 16;
 
 } // namespace
 
@@ -100,11 +102,12 @@ std::vector<std::vector<ParticleRange>> FrameRenderer::splitIntoBatches(const st
     return batches;
 }
 
-void FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, bool culling, bool vertexCulling,
-                              bool hzb, bool fillRunnersUp, FrameStats& stats) {
+template <class AfterCull>
+bool FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, std::size_t capacity, bool culling,
+                              bool vertexCulling, bool hzb, bool fillRunnersUp, FrameStats& stats, AfterCull afterCull) {
     std::uint64_t candidates = 0;
     for (const ParticleRange& r : ranges) candidates += r.count;
-    glyphs_.reserve(candidates);
+    glyphs_.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(capacity, std::max<std::uint64_t>(candidates, 1))));
     glyphs_.reset();
     GlyphCulling::Settings cs;
     if (s.cullChunkParticles) cs.chunkParticles = s.cullChunkParticles;
@@ -119,25 +122,32 @@ void FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings&
         cs.nearMissRadii = kNearMissRadii;
     }
     culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
+    afterCull();
     // The count is needed for the computed splats, the second round and the owners (on llvmpipe
     // the culling pass has finished by then).
     GlyphCommand culled = glyphs_.readCommand();
+    if (culled.instanceCount > glyphs_.capacity()) return false;
     drawn_ = &glyphs_;
-    // More glyphs passed than last frame's owners: gaps the hole fill did not close let glyphs
-    // behind them through. Their own depths fill the gaps, and the round drops the rest.
-    const bool maySecondRound = vertexCulling && hzb && s.holeFill != HoleFillMode::Off && s.secondRound;
-    if (maySecondRound && culled.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_)) {
-        holeFill_.run(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_);
+    // With per-glyph culling, what passed is tested again, as a dense list (recull.comp): small
+    // glyphs pixel by pixel on their own pixels, which the culling pass's texel test (and its
+    // SIMD lanes, which run in step) cannot afford for every candidate. And when more passed
+    // than last frame's owners, gaps the hole fill did not close let glyphs behind them through:
+    // their own depths fill the gaps first (the second round), and the test drops the rest.
+    if (vertexCulling && hzb && culled.instanceCount > 0 && s.exactTest) {
+        const bool secondRound = s.holeFill != HoleFillMode::Off && s.secondRound && culled.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_);
+        if (secondRound) {
+            holeFill_.run(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_);
+            stats.secondRound += culled.instanceCount;
+            stats.fillParticles += culled.instanceCount;
+        }
         reculled_.reserve(culled.instanceCount);
         culling_.recull(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, fillRunnersUp ? &h.runnersUp_ : nullptr,
                         kNearMissRadii);
-        const GlyphCommand second = reculled_.readCommand();
-        stats.secondRound += culled.instanceCount;
-        stats.fillParticles += culled.instanceCount;
-        culled.instanceCount = second.instanceCount;
-        culled.rayCast = second.rayCast;
-        culled.splatted = second.splatted;
-        culled.culledHzb += second.culledHzb;
+        const GlyphCommand again = reculled_.readCommand();
+        culled.instanceCount = again.instanceCount;
+        culled.rayCast = again.rayCast;
+        culled.splatted = again.splatted;
+        culled.culledHzb += again.culledHzb;
         drawn_ = &reculled_;
     }
     const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
@@ -151,6 +161,7 @@ void FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings&
     stats.culledByView += culled.culledView;
     stats.skippedOwners += culled.skippedOwners;
     h.lastSplats_ += culled.splatted;
+    return true;
 }
 
 FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s) {
@@ -312,7 +323,7 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         for (const ParticleRange& r : ranges) scene.gpu().update(scene.particles(), r.begin, r.count);
     stamp(Stage::Upload);
 
-    // Stage 4.1: per-glyph culling, then the glyphs, in batches of at most batchGlyphs candidates.
+    // Stage 4.1: per-glyph culling, then the glyphs.
     const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
     const bool fillRunnersUp = culling && s.holeFill == HoleFillMode::RunnersUp;
     if (fillRunnersUp) {  // the next frame's runners-up: this frame's near misses, then its drawn glyphs that own no pixel
@@ -321,7 +332,25 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
     }
     gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
     h.lastSplats_ = 0;
-    const std::vector<std::vector<ParticleRange>> batches = splitIntoBatches(ranges, s.batchGlyphs ? s.batchGlyphs : std::max(pixels, kMinBatchGlyphs));
+    // Glyph lists hold a frame's pixels (at least kMinBatchGlyphs). With per-glyph culling,
+    // what passes is usually far fewer than the candidates: one pass into such a list, and only
+    // if it overflows (a first frame, a jump), again in batches of that many candidates, which
+    // cannot. Without it every candidate in view passes: batches at once.
+    const std::size_t capacity = s.batchGlyphs ? s.batchGlyphs : std::max(pixels, kMinBatchGlyphs);
+    std::uint64_t candidates = 0;
+    for (const ParticleRange& r : ranges) candidates += r.count;
+    std::vector<std::vector<ParticleRange>> batches;
+    bool stamped = false;
+    auto stampCull = [&] {
+        if (!stamped) stamp(Stage::Cull);
+        stamped = true;
+    };
+    if (candidates > capacity && vertexCulling && !fresh && candidates <= kOptimisticCandidates * capacity) {
+        if (drawBatch(scene, h, s, ranges, capacity, culling, vertexCulling, hzb, fillRunnersUp, stats, stampCull)) batches.push_back(ranges);
+        else if (fillRunnersUp) h.runnersUp_.reset();  // its near misses come again with the batches
+    }
+    const bool done = !batches.empty();
+    if (!done) batches = splitIntoBatches(ranges, capacity);
     // The owners so far (at most one a pixel) replace h.occluders_ after each batch, so the
     // batch's list can be reused; the pre-pass's are the first (in "none" there are none).
     bool folded = culling, overflowed = false;
@@ -333,9 +362,8 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         overflowed = overflowed || counts.overflowed;
         folded = true;
     };
-    for (std::size_t b = 0; b < batches.size(); ++b) {
-        drawBatch(scene, h, s, batches[b], culling, vertexCulling, hzb, fillRunnersUp, stats);
-        if (b == 0) stamp(Stage::Cull);
+    for (std::size_t b = 0; !done && b < batches.size(); ++b) {
+        drawBatch(scene, h, s, batches[b], capacity, culling, vertexCulling, hzb, fillRunnersUp, stats, stampCull);
         if (b + 1 < batches.size()) {
             fold(drawn_, drawnCount_);
             // The batches go front to back: the next is tested against what this one drew too.
@@ -343,10 +371,10 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         }
     }
     if (batches.empty()) {
-        stamp(Stage::Cull);
         drawn_ = &glyphs_;
         drawnCount_ = 0;
     }
+    stampCull();
     stats.batches = batches.size();
     stamp(Stage::Glyphs);
     // Stage 4.2.

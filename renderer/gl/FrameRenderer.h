@@ -66,6 +66,9 @@ struct FrameSettings {
     // A second culling round when the first lets many glyphs through (FrameRenderer.cpp): those
     // glyphs fill the HZB and are tested again. Needs vertex culling and a hole fill.
     bool secondRound = true;
+    // What the culling pass let through is tested again pixel by pixel (small glyphs) before it
+    // is drawn, and the second round runs there; off: the culling pass's test only.
+    bool exactTest = true;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -165,10 +168,13 @@ public:
 private:
     // Ranges cut into batches of at most `batchGlyphs` particles, on block boundaries.
     static std::vector<std::vector<ParticleRange>> splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs);
-    // Culls one batch (with the second round when it lets many through) and draws it; leaves
-    // what it drew in drawn_ / drawnCount_ and adds its counts to `stats`.
-    void drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, bool culling, bool vertexCulling,
-                   bool hzb, bool fillRunnersUp, FrameStats& stats);
+    // Culls one batch into a list of `capacity` glyphs (with the second round when it lets many
+    // through) and draws it; leaves what it drew in drawn_ / drawnCount_ and adds its counts to
+    // `stats`. Returns false, drawing nothing, when more than `capacity` passed. `culled` runs
+    // after the culling pass (the frame's timestamp).
+    template <class AfterCull>
+    bool drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, std::size_t capacity, bool culling,
+                   bool vertexCulling, bool hzb, bool fillRunnersUp, FrameStats& stats, AfterCull culled);
     // `splats`: how many the pass is expected to draw.
     SplatPath splatPath(const FrameSettings& s, std::size_t splats) const {
         if (s.splats == SplatMode::Auto) return software_ && splats >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;

@@ -9,6 +9,7 @@ namespace glyphcast {
 GlyphCulling::GlyphCulling()
     : program_("cull.comp"), testView_(glGetUniformLocation(program_.id(), "uTestView")), testHzb_(glGetUniformLocation(program_.id(), "uTestHzb")),
       nearMissRadii_(glGetUniformLocation(program_.id(), "uNearMissRadii")), nearMissCapacity_(glGetUniformLocation(program_.id(), "uNearMissCapacity")),
+      capacity_(glGetUniformLocation(program_.id(), "uCapacity")),
       recullProgram_(gl::buildProgram({"recull.comp"}, shading::glslDefines())), recullView_(recullProgram_.id()),
       recullCount_(glGetUniformLocation(recullProgram_.id(), "uCount")), recullFirst_(glGetUniformLocation(recullProgram_.id(), "uFirst")),
       recullNearMissRadii_(glGetUniformLocation(recullProgram_.id(), "uNearMissRadii")),
@@ -45,6 +46,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     glProgramUniform1i(program_.id(), testView_, settings.testView);
     glProgramUniform1i(program_.id(), testHzb_, settings.testHzb);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
+    glProgramUniform1ui(program_.id(), capacity_, static_cast<GLuint>(out.capacity()));
     bindNearMisses(program_.id(), nearMissRadii_, nearMissCapacity_, settings.testHzb ? settings.nearMisses : nullptr, settings.nearMissRadii, out);
     ParticleWalk::Settings walk;
     walk.hzb = settings.hzb;

@@ -36,7 +36,8 @@ public:
 
     GlyphCulling();  // throws GlError
 
-    // Appends to `out`, which must have room for every particle of `ranges`.
+    // Appends to `out`, as many as it holds: its count then says how many passed (more than its
+    // capacity when it overflowed; the caller culls again in smaller batches).
     void run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
              const Settings& settings, GlyphList& out);
     // The second round (recull.comp): the first `count` glyphs of `in` tested against `hzb`
@@ -48,7 +49,7 @@ public:
 private:
     ParticleProgram program_;  // cull.comp
     ParticleWalk walk_;
-    GLint testView_, testHzb_, nearMissRadii_, nearMissCapacity_;
+    GLint testView_, testHzb_, nearMissRadii_, nearMissCapacity_, capacity_;
     gl::Program recullProgram_;  // recull.comp
     ViewUniforms recullView_;
     GLint recullCount_, recullFirst_, recullNearMissRadii_, recullNearMissCapacity_;

@@ -38,13 +38,14 @@ uniform bool uTestView;
 uniform bool uTestHzb;
 uniform float uNearMissRadii;  // 0: none recorded
 uniform uint uNearMissCapacity;
+uniform uint uCapacity;  // glyphs the list holds: beyond, they are counted but not written (the caller re-runs in batches)
 
 void main() {
     bool leader = subgroupLeader();
     uint lane = gl_LocalInvocationID.x;
     uint rayCasts = 0u, splats = 0u, hzbs = 0u, views = 0u, owners = 0u;  // this subgroup's, summed by the leader
-    uint listedHere = listedItems();
-    for (uint k = gl_WorkGroupID.x; k < listedHere; k += gl_NumWorkGroups.x) {
+    uvec2 items = myItems();
+    for (uint k = items.x; k < items.y; ++k) {
         uvec4 item = work[listed[k]];
         bool inRange = lane < item.y;
         uint i = item.x + lane;
@@ -83,8 +84,9 @@ void main() {
         uint base = 0u;
         if (leader && count > 0u) base = atomicAdd(instanceCount, count);
         base = readFirstInvocationARB(base);
-        if (keep) {
-            uint o = 6u * (base + lanesIn(kept & gl_SubGroupLtMaskARB));
+        uint slot = base + lanesIn(kept & gl_SubGroupLtMaskARB);
+        if (keep && slot < uCapacity) {
+            uint o = 6u * slot;
             glyphs[o] = floatBitsToUint(pr.x);
             glyphs[o + 1u] = floatBitsToUint(pr.y);
             glyphs[o + 2u] = floatBitsToUint(pr.z);

@@ -127,8 +127,8 @@ void main() {
         bool owner = false;
 #else
     uint lane = gl_LocalInvocationID.x;
-    uint listedHere = listedItems();
-    for (uint k = gl_WorkGroupID.x; k < listedHere; k += gl_NumWorkGroups.x) {
+    uvec2 items = myItems();
+    for (uint k = items.x; k < items.y; ++k) {
         uvec4 item = work[listed[k]];
         bool inRange = lane < item.y;
         uint i = item.x + lane;

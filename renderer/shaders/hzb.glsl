@@ -36,6 +36,29 @@ float hzbFarthest(ivec4 r) {
     return min(min(hzb[row0 + t0.x], hzb[row0 + t1.x]), min(hzb[row1 + t0.x], hzb[row1 + t1.x]));
 }
 
+// Whether a small ray-cast glyph (view-space centre c, radius r, footprint f, nearest depth
+// `nearest`) is behind HZB level 0 at every pixel its sphere covers: the per-pixel test after the
+// coarse one, which reads whole texels around the footprint and lets through a glyph hidden
+// everywhere on its own pixels while a deeper gap shows beside it (a crystal of touching spheres
+// has them all over). Conservative: a pixel counts when its ray meets the sphere grown by 1/1024
+// of its radius, and the glyph pass discards the same fragments (glyph.frag's early test), so
+// no pixel the glyph would draw is left out.
+const int kExactTestPixels = 10;  // footprints up to 10 x 10 pixels: larger ones are few
+bool hiddenAtItsPixels(vec3 c, float r, vec2 lo, vec2 hi, float nearest) {
+    ivec4 rect = pixelRect(lo, hi);
+    if (rect.z - rect.x >= kExactTestPixels || rect.w - rect.y >= kExactTestPixels) return false;
+    int stride = uHzbSize[0].x;
+    float grown = r * (1.0 + 1.0 / 1024.0);
+    for (int y = rect.y; y <= rect.w; ++y)
+        for (int x = rect.x; x <= rect.z; ++x) {
+            if (!(nearest > hzb[y * stride + x])) continue;  // covered nearer here
+            vec3 dir = pixelRay(vec2(x, y) + 0.5);
+            float tNear, tFar;
+            if (intersectSphere(c, grown, dir, tNear, tFar)) return false;
+        }
+    return true;
+}
+
 // The same, at the finest level where r spans at most `span` texels per axis, reading all of
 // them: a tighter answer for the few, large cell boxes (2 x 2 texels of a coarse level can
 // cover four times the box's footprint).

@@ -1,9 +1,12 @@
 // What the per-glyph passes that walk particles (cull.comp, fill.comp) share: the particle
 // arrays of a GpuParticles bound in chunks (ParticleWalk binds them), the work items that
 // cull_blocks.comp listed, and the owner bitset. Each pass runs a few workgroups on a CPU
-// rasteriser (one an item on a GPU) that take listed items in turn (item k, k + the number of
-// workgroups, ...): on llvmpipe a workgroup costs about 4.5 us before it does anything, more
-// than most items' work. A work item is at most one block of 128 particles: one workgroup's lanes.
+// rasteriser (one an item on a GPU), each taking a contiguous run of the listed items: on
+// llvmpipe a workgroup costs about 4.5 us before it does anything, more than most items' work,
+// and a thread runs a whole workgroup before the next, so a run of neighbouring items keeps
+// the glyphs a pass appends in the data's (spatial) order, which the rasteriser draws faster
+// than items taken in turn (item k, k + 64, ...). A work item is at most one block of 128
+// particles: one workgroup's lanes.
 // Needs ballot.glsl's extensions.
 #include "ballot.glsl"
 layout(local_size_x = 128) in;
@@ -67,5 +70,11 @@ vec3 particleColour(uint i, uint type) {
 
 bool isOwner(uint pid) { return uSkipOwners && (ownerBits[pid >> 5u] & (1u << (pid & 31u))) != 0u; }
 
-// The listed items this chunk may walk: the same for the whole workgroup, as ballots need.
-uint listedItems() { return min(listedCount, uListedMax); }
+// The listed items this workgroup walks, [first, end): the same for the whole workgroup, as
+// ballots need.
+uvec2 myItems() {
+    uint listed = min(listedCount, uListedMax);
+    uint per = (listed + gl_NumWorkGroups.x - 1u) / gl_NumWorkGroups.x;
+    uint first = min(gl_WorkGroupID.x * per, listed);
+    return uvec2(first, min(first + per, listed));
+}

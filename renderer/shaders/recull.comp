@@ -41,7 +41,8 @@ void main() {
             ivec4 rect = pixelRect(f.lo, f.hi);
             if (f.kind == kGlyphSplat) rect = clamp(rect + ivec4(-1, -1, 1, 1), ivec4(0), ivec4(ivec2(uViewport) - 1, ivec2(uViewport) - 1));
             float farthest = hzbFarthestFine(rect, 4);
-            hzbCulled = reversedDepth(-c.z - pr.w) < farthest;
+            float nearest = reversedDepth(-c.z - pr.w);
+            hzbCulled = nearest < farthest || (f.kind == kGlyphRayCast && hiddenAtItsPixels(c, pr.w, f.lo, f.hi, nearest));
             nearMiss = hzbCulled && uNearMissRadii > 0.0 && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat) && reversedDepth(-c.z - pr.w * (1.0 + uNearMissRadii)) >= farthest;
         }
         keep = !hzbCulled;

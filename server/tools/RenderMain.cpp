@@ -57,6 +57,8 @@ Renders one still of a particle data set as ray-cast spheres, headless (EGL).
                        leave after a camera move before anything is tested (default
                        runners-up; docs/RENDERING.md, "A moving camera"); the image is the same
   --one-round          no second culling round when the first lets many glyphs through
+  --no-pixel-test      what the culling pass lets through is drawn without being tested again
+                       pixel by pixel (docs/RENDERING.md); the image is the same
   --grid N|NxMxK|auto  culling grid resolution (default 15); auto: about 15^3 cells, shaped
                        to the data so cells are near cubes
   --positions float|16bit
@@ -308,6 +310,7 @@ int main(int argc, char** argv) {
             if (!m) usageError("--hole-fill must be runners-up, owner-blocks or off");
             frameSettings.holeFill = *m;
         } else if (a == "--one-round") frameSettings.secondRound = false;
+        else if (a == "--no-pixel-test") frameSettings.exactTest = false;
         else if (a == "--grid") {
             const auto g = parseGridSpec(value());
             if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");

@@ -127,9 +127,10 @@ std::vector<Camera> turningPath(const Camera& start, int frames, double stepDegr
 
 // A crystal of touching spheres shows deeper layers through one-pixel gaps, and a camera that
 // moves opens gaps last frame's owners do not cover (docs/RENDERING.md, "A moving camera"):
-// every hole-fill mode, with and without the second round, stays exact on 1- and 5-degree
-// orbits; and with the default fill a moving frame culls about as much as a still one, where
-// without it the gaps let glyphs through (which shows the data has gaps at all).
+// every hole-fill mode, with and without the second round and the pixel test, stays exact on
+// 1- and 5-degree orbits; and with the default fill a moving frame culls about as much as a
+// still one, where the paper's culling lets glyphs through the gaps (which shows the data has
+// gaps at all).
 TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
     Scene scene(generateSynthetic({"fcc", 30000, 1, 1.0}));
     const Camera start = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
@@ -151,10 +152,14 @@ TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
                 checkPath(scene, path, s, name + "-" + std::string(holeFillModeName(fill)) + (second ? "" : "-one-round"));
             }
         }
+        FrameSettings texelsOnly;  // no pixel test after the culling pass
+        texelsOnly.exactTest = false;
+        checkPath(scene, path, texelsOnly, name + "-texels-only");
         for (const HoleFillMode fill : {HoleFillMode::RunnersUp, HoleFillMode::Off}) {
             FrameRenderer moving;
             FrameSettings s;
             s.holeFill = fill;
+            s.exactTest = fill != HoleFillMode::Off;  // off: the paper's culling, tested by texels only
             std::uint64_t most = 0;
             for (std::size_t f = 0; f < path.size(); ++f) {
                 const FrameStats m = moving.render(scene, path[f], kWidth, kHeight, s);

@@ -51,7 +51,10 @@ bool blockHidden(uint block) {
         ndcHi = max(ndcHi, ndc);
     }
     if (any(greaterThan(ndcLo, vec2(1.0))) || any(lessThan(ndcHi, vec2(-1.0)))) return false;  // left to the view test
-    return reversedDepth(wMin) < hzbFarthestFine(pixelRect(ndcLo, ndcHi), 4);
+    // Up to 8 x 8 texels of the finest level that fits: on the 4.5M fcc orbit, 4 x 4 culled
+    // 332k particles in whole blocks, 8 x 8 457k, 16 x 16 503k, for a block test that costs
+    // little next to the per-glyph one it saves (docs/RENDERING.md).
+    return reversedDepth(wMin) < hzbFarthestFine(pixelRect(ndcLo, ndcHi), 8);
 }
 
 void main() {

@@ -59,7 +59,6 @@ void main() {
             vec3 p = particlePosition(i, item.z);
             uint type = particleType(i);
             float r = particleRadius(i, type);
-            vec3 colour = particleColour(i, type);
             vec3 c = toView(p);
             Footprint f = glyphFootprint(c, r);
             kind = f.kind;
@@ -76,7 +75,9 @@ void main() {
             }
             keep = !viewCulled && !hzbCulled;
             pr = vec4(p, r);
-            packedColour = packUnorm4x8(vec4(colour, 1.0));
+            // Resolved for the glyphs kept only (and the near misses, which the fill reads, do
+            // not need it): most candidates are culled.
+            if (keep || nearMiss) packedColour = packUnorm4x8(vec4(particleColour(i, type), 1.0));
         }
 
         uint64_t kept = ballotARB(keep);

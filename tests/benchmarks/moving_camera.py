@@ -6,7 +6,8 @@
 
 For each step (degrees a frame), `glyphcast-render --path` renders an orbit of --frames frames
 about the view's up axis through its target (the first two not counted) with every hole fill
-(runners-up, owner-blocks, off) and with one culling round only; `--frames 4` renders the orbit's
+(runners-up, owner-blocks, off), with one culling round only, and as the paper culls (no fill,
+no pixel test); `--frames 4` renders the orbit's
 first camera held still. All of one run are interleaved, --runs times, and medians are taken
 (these machines drift by several times between runs). Prints a Markdown table of median frame
 time, glyphs drawn, cells visible and the fill stage's GPU time (docs/RENDERING.md).
@@ -25,7 +26,8 @@ VARIANTS = [
     ("runners-up (default)", []),
     ("runners-up, one round", ["--one-round"]),
     ("owner blocks", ["--hole-fill", "owner-blocks"]),
-    ("off (the paper's culling)", ["--hole-fill", "off"]),
+    ("no hole fill", ["--hole-fill", "off"]),
+    ("no hole fill, no pixel test (the paper's culling)", ["--hole-fill", "off", "--no-pixel-test"]),
 ]
 
 

@@ -10,7 +10,7 @@ const overlay = new Overlay($('stats'), $('graph'));
 const status = $('status');
 
 // State visible to tests (tests/browser).
-const state = { framesReceived: 0, stillsReceived: 0, lastFrame: null, connection: 'connecting', errors: [] };
+const state = { framesReceived: 0, stillsReceived: 0, lastFrame: null, connection: 'connecting', errors: [], serverStats: [] };
 window.glyphcast = state;
 
 let welcome = null;
@@ -61,7 +61,11 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       if (!camera) resetView();
       sendSettings();
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
-    } else if (m.type === 'stats') overlay.stats(m);
+    } else if (m.type === 'stats') {
+      overlay.stats(m);
+      state.serverStats.push({ cellsVisiblePercent: m.cellsVisiblePercent, glyphsDrawn: m.glyphsDrawn });
+      if (state.serverStats.length > 200) state.serverStats.shift();
+    }
     else if (m.type === 'error') {
       state.errors.push(m);
       setStatus(`server: ${m.message}`, true);

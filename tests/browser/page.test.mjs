@@ -61,6 +61,7 @@ try {
   const before = await canvasHash();
   if (before.lit < 1000) fail(`the first frame shows almost nothing (${before.lit} lit pixels)`);
   const framesBefore = await page.evaluate(() => window.glyphcast.framesReceived);
+  const statsBefore = await page.evaluate(() => window.glyphcast.serverStats.length);
   // Drag across the canvas: orbit.
   await page.mouse.move(320, 240);
   await page.mouse.down();
@@ -70,6 +71,14 @@ try {
   await page.waitForFunction((n) => window.glyphcast.stillsReceived > n, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 60000 });
   const after = await canvasHash();
   if (after.h === before.h) fail('the canvas did not change after the drag');
+  // What the overlay shows for the frames of the drag: culling holds while the camera moves.
+  // Measured on this page and set: the paper's culling (no hole fill, no pixel test) showed
+  // 85-99.6% of cells while dragging, the default 45-54%; a still frame 45.5%.
+  const during = await page.evaluate((n) => window.glyphcast.serverStats.slice(n), statsBefore);
+  if (during.length < 2) fail(`only ${during.length} stats messages for the drag's frames`);
+  const cells = during.map((s) => s.cellsVisiblePercent);
+  if (Math.max(...cells) >= 60) fail(`cells visible while dragging: ${cells.map((c) => c.toFixed(1)).join(', ')}% (expected under 60%)`);
+  console.log(`cells visible while dragging: ${cells.map((c) => c.toFixed(1)).join(', ')}%`);
   const state = await page.evaluate(() => ({ ...window.glyphcast, lastFrame: window.glyphcast.lastFrame }));
   if (state.errors.length) fail(`server errors: ${JSON.stringify(state.errors)}`);
   await page.screenshot({ path: join(outputDir, 'browser-page.png') });

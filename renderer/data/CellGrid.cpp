@@ -11,6 +11,7 @@
 #include <limits>
 #include <mutex>
 #include <thread>
+#include <utility>
 
 #include <sys/mman.h>
 #include <unistd.h>
@@ -139,10 +140,71 @@ struct MortonSort {
     }
 };
 
-void mortonSort(const Columns& c, const Binning& bin, std::size_t first, std::size_t last, std::vector<std::uint32_t>& keys) {
-    keys.resize(last - first);
-    for (std::size_t i = first; i < last; ++i) keys[i - first] = bin.mortonOf(c.pos[i]);
-    MortonSort{c, keys.data(), first}.run(first, last, 0);
+// A thread's scratch for sorting one cell: its Morton codes and, for cells up to
+// kMaxScratchCell particles, an index and a column's worth of bytes.
+struct CellScratch {
+    std::vector<std::uint32_t> keys, keys2, index, index2;
+    std::vector<unsigned char> bytes;
+};
+constexpr std::size_t kMaxScratchCell = std::size_t{1} << 20;
+
+// Moves column `v` of [first, first + n) into the order `index` gives, through `bytes`.
+template <class T>
+void permuteColumn(T* v, std::size_t first, const std::vector<std::uint32_t>& index, std::vector<unsigned char>& bytes) {
+    if (!v) return;
+    const std::size_t n = index.size();
+    bytes.resize(n * sizeof(T));
+    T* tmp = reinterpret_cast<T*>(bytes.data());
+    for (std::size_t i = 0; i < n; ++i) tmp[i] = v[first + index[i]];
+    std::copy(tmp, tmp + n, v + first);
+}
+
+// Morton order of one cell. Up to kMaxScratchCell particles (all cells but pathological ones):
+// the codes computed once, an LSD radix sort of (code, index) in the thread's scratch (the cell
+// fits in cache), runs of equal codes by position (so the order does not depend on the order
+// before, and so not on the thread count), then each column permuted through the scratch.
+// Larger cells: in place (MortonSort), with no scratch the size of the cell.
+void mortonSort(const Columns& c, const Binning& bin, std::size_t first, std::size_t last, CellScratch& sc) {
+    const std::size_t n = last - first;
+    sc.keys.resize(n);
+    for (std::size_t i = first; i < last; ++i) sc.keys[i - first] = bin.mortonOf(c.pos[i]);
+    if (n > kMaxScratchCell) {
+        MortonSort{c, sc.keys.data(), first}.run(first, last, 0);
+        return;
+    }
+    sc.index.resize(n);
+    for (std::size_t i = 0; i < n; ++i) sc.index[i] = static_cast<std::uint32_t>(i);
+    sc.keys2.resize(n);
+    sc.index2.resize(n);
+    constexpr int kDigit = 9;  // two passes cover the 18-bit codes
+    std::array<std::uint32_t, 1u << kDigit> count{};
+    for (int shift = 0; shift < 3 * kMortonBits; shift += kDigit) {
+        count.fill(0);
+        for (std::uint32_t k : sc.keys) ++count[(k >> shift) & ((1u << kDigit) - 1)];
+        if (std::any_of(count.begin(), count.end(), [n](std::uint32_t k) { return k == n; })) continue;
+        std::uint32_t sum = 0;
+        for (std::uint32_t& k : count) sum += std::exchange(k, sum);
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint32_t slot = count[(sc.keys[i] >> shift) & ((1u << kDigit) - 1)]++;
+            sc.keys2[slot] = sc.keys[i];
+            sc.index2[slot] = sc.index[i];
+        }
+        sc.keys.swap(sc.keys2);
+        sc.index.swap(sc.index2);
+    }
+    for (std::size_t a = 0; a < n;) {  // ties by position
+        std::size_t b = a + 1;
+        while (b < n && sc.keys[b] == sc.keys[a]) ++b;
+        if (b - a > 1 && b - a <= kMaxTieRun)
+            for (std::size_t i = a + 1; i < b; ++i)
+                for (std::size_t j = i; j > a && lessByPosition(c.pos[first + sc.index[j]], c.pos[first + sc.index[j - 1]]); --j) std::swap(sc.index[j], sc.index[j - 1]);
+        a = b;
+    }
+    permuteColumn(c.pos, first, sc.index, sc.bytes);
+    permuteColumn(c.type, first, sc.index, sc.bytes);
+    permuteColumn(c.radius, first, sc.index, sc.bytes);
+    permuteColumn(c.colour, first, sc.index, sc.bytes);
+    permuteColumn(c.scalar, first, sc.index, sc.bytes);
 }
 
 // The box of n centres (float min and max, exact), a slice a thread.
@@ -341,7 +403,7 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
         q.firstOfBox.resize(blocks);
     }
     std::vector<QuantizeReport> reports(threads);
-    std::vector<std::vector<std::uint32_t>> keys(threads);  // a thread's Morton codes of its cell
+    std::vector<CellScratch> scratch(threads);  // a thread's, for one cell at a time
     std::vector<Box3> centreBoxes(cellCount);  // of the centres as they end (moved, when quantized)
 
     // Each cell: Morton order, then its block boxes (and lattices) and its box. On every thread,
@@ -350,7 +412,7 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
         QuantizeReport& report = reports[t];
         GridCell& cell = grid.cells_[c];
         const std::size_t i = cell.begin, j = cell.begin + cell.count;
-        mortonSort(columns, bin, i, j, keys[t]);
+        mortonSort(columns, bin, i, j, scratch[t]);
         glm::vec3 cl(std::numeric_limits<float>::max()), ch(std::numeric_limits<float>::lowest());
         float maxRadius = 0;
         for (std::size_t b = i, k = cell.firstBlock; b < j; b += kBlockParticles, ++k) {

@@ -24,7 +24,7 @@ target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json)
 glyphcast_warnings(glyphcast_service)
 
-add_executable(glyphcast-render tools/RenderMain.cpp tools/Median.h)
+add_executable(glyphcast-render tools/RenderMain.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
 glyphcast_warnings(glyphcast-render)
 

@@ -1,6 +1,7 @@
 // glyphcast-server: loads data sets, then serves the page, the HTTP API and the frame stream
 // on one port (docs/PROTOCOL.md, docs/DEPLOY.md).
 
+#include "server/tools/HugePages.h"
 #include "renderer/data/CellGrid.h"
 #include "server/net/HttpServer.h"
 #include "server/service/RenderService.h"
@@ -104,6 +105,7 @@ void logLine(const std::string& line) {
 } // namespace
 
 int main(int argc, char** argv) {
+    glyphcast::tools::useHugePagesForMalloc(argv);
     ServiceConfig service;
     NetConfig net;
     net.webRoot = GLYPHCAST_WEB_ROOT;

@@ -3,6 +3,7 @@
 // (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
 
 #include "server/tools/Bench.h"
+#include "server/tools/HugePages.h"
 #include "server/tools/FrameStatsReport.h"
 #include "server/tools/Median.h"
 
@@ -372,6 +373,7 @@ int table8(const std::vector<std::string>& args) {
 } // namespace
 
 int main(int argc, char** argv) {
+    glyphcast::tools::useHugePagesForMalloc(argv);
     std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty() || args[0] == "--help" || args[0] == "-h") {
         std::fputs(kUsage, args.empty() ? stderr : stdout);

@@ -1,6 +1,7 @@
 // glyphcast-render: one still of a data set, offline. See --help.
 
 #include "server/tools/FrameStatsReport.h"
+#include "server/tools/HugePages.h"
 #include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
@@ -257,6 +258,7 @@ int renderPath(const std::string& pathFile, std::size_t frameCount, double fps, 
 } // namespace
 
 int main(int argc, char** argv) {
+    glyphcast::tools::useHugePagesForMalloc(argv);
     std::string dataSpec, outPath, cameraArg, viewArg = "front", colourBy;
     int width = 1024, height = 1024, quality = 92, device = -1;
     std::size_t frame = 0;

@@ -123,7 +123,7 @@ private:
     CellOrder order_;
 };
 
-// The culled frame of Grottel et al. (docs in ../shared/design/culling.md), stage by stage:
+// The culled frame of Grottel et al. (docs/RENDERING.md), stage by stage:
 // 1 pre-pass of last frame's pixel-owning glyphs at their exact depth, into the full G-buffer
 // (they are part of the frame; the culling pass skips them); 2 cell tests
 // (frustum on the CPU, then HZB compute or occlusion queries); 3 HZB; 4.1 per-glyph culling

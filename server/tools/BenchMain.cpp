@@ -1,5 +1,5 @@
-// glyphcast-bench: measured benchmarks. `table8` reproduces Table 8 of the culling excerpt
-// (../shared/seeds/) on the synthetic analogues of its data sets D1-D5; `accuracy`
+// glyphcast-bench: measured benchmarks. `table8` reproduces Table 8 of Grottel et al. (EuroVis
+// 2010; docs/RENDERING.md) on the synthetic analogues of its data sets D1-D5; `accuracy`
 // (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
 
 #include "server/tools/Bench.h"

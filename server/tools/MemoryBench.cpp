@@ -174,6 +174,7 @@ int buildAndPeak(const std::string& spec, PositionStorage storage, unsigned thre
     const double one = tools::median(seconds[0]), many = tools::median(seconds[1]);
     std::printf("build     grid and upload of %zu particles (%s), medians of %d: 1 thread %.2f s, %u threads %.2f s: %.2fx\n", scene->particles().size(),
                 std::string(positionStorageName(storage)).c_str(), runs, one, threads, many, many > 0 ? one / many : 0.0);
+    std::fprintf(stderr, "peak RSS after the builds: %.0f MB\n", peakRssBytes() / 1e6);
     const Camera camera = namedView(ViewName::Iso, scene->bounds(), 1.0);
     const FrameStats stats = renderer.render(*scene, camera, 1024, 1024, FrameSettings{});
     const double host = static_cast<double>(scene->hostBytes()), gpu = static_cast<double>(scene->gpuBytes()), peak = peakRssBytes();

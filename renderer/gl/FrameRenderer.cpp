@@ -102,26 +102,50 @@ std::vector<std::vector<ParticleRange>> FrameRenderer::splitIntoBatches(const st
     return batches;
 }
 
+// One frame's working state, from render() through its stages (render() for the order).
+struct FrameRenderer::Frame {
+    Frame(Scene& sc, ViewHistory& hist, const FrameSettings& set) : scene(sc), h(hist), s(set) {}
+    Scene& scene;
+    ViewHistory& h;
+    const FrameSettings& s;
+    Camera camera;  // in the scene's own frame
+    int width = 0, height = 0;
+    std::size_t pixels = 0;
+    ClipRange clip;
+    Frustum frustum;
+    bool cellCulling = false, vertexCulling = false, culling = false, colourByScalar = false;
+    bool fresh = false, queries = false, hzb = false, fillRunnersUp = false;
+    bool folded = false;      // h.occluders_ holds this frame's owners so far (else last frame's)
+    bool overflowed = false;  // an owner fold ran out of room
+    FrameStats stats;
+    std::vector<std::uint8_t> draw;                 // by cell: its particles are candidates
+    std::vector<std::uint32_t> tested;              // cells whose occlusion is tested on the GPU
+    std::vector<CellTests::RelativeBox> testBoxes;  // their boxes, relative to the eye
+    std::vector<ParticleRange> ranges;              // the candidates, cells front to back
+    GlyphCulling::Settings cull;                    // the culling pass's, built once a frame
+    std::size_t prepassSplats = 0;
+    std::chrono::steady_clock::time_point wallStart, frameStart;
+    std::array<std::chrono::steady_clock::time_point, static_cast<int>(Stage::Count)> finished{};
+};
+
+void FrameRenderer::stamp(Frame& f, Stage stage) {
+    if (f.s.syncStages) {
+        glFinish();
+        f.finished[static_cast<std::size_t>(stage)] = std::chrono::steady_clock::now();
+    }
+    glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP);
+}
+
 template <class AfterCull>
-bool FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, std::size_t capacity, bool culling,
-                              bool vertexCulling, bool hzb, bool fillRunnersUp, FrameStats& stats, AfterCull afterCull) {
+bool FrameRenderer::drawBatch(Frame& f, const std::vector<ParticleRange>& ranges, std::size_t capacity, AfterCull afterCull) {
+    const FrameSettings& s = f.s;
+    ViewHistory& h = f.h;
+    FrameStats& stats = f.stats;
     std::uint64_t candidates = 0;
     for (const ParticleRange& r : ranges) candidates += r.count;
     glyphs_.reserve(static_cast<std::size_t>(std::min<std::uint64_t>(capacity, std::max<std::uint64_t>(candidates, 1))));
     glyphs_.reset();
-    GlyphCulling::Settings cs;
-    if (s.cullChunkParticles) cs.chunkParticles = s.cullChunkParticles;
-    cs.testView = culling;
-    cs.testHzb = vertexCulling;
-    cs.colourByScalar = s.colourByScalar;
-    cs.splatThresholdPx = s.splatThresholdPx;
-    cs.hzb = hzb ? &pyramid_ : nullptr;
-    cs.ownerBits = culling ? h.bits_.bits.id() : 0;
-    if (fillRunnersUp) {
-        cs.nearMisses = &h.runnersUp_;
-        cs.nearMissRadii = kNearMissRadii;
-    }
-    culling_.run(scene.gpu(), scene.blockBoxes(), ranges, view_, cs, glyphs_);
+    culling_.run(f.scene.gpu(), f.scene.blockBoxes(), ranges, view_, f.cull, glyphs_);
     afterCull();
     // The count is needed for the computed splats, the second round and the owners (on llvmpipe
     // the culling pass has finished by then).
@@ -133,7 +157,7 @@ bool FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings&
     // SIMD lanes, which run in step) cannot afford for every candidate. And when more passed
     // than last frame's owners, gaps the hole fill did not close let glyphs behind them through:
     // their own depths fill the gaps first (the second round), and the test drops the rest.
-    if (vertexCulling && hzb && culled.instanceCount > 0 && s.exactTest) {
+    if (f.vertexCulling && f.hzb && culled.instanceCount > 0 && s.exactTest) {
         const bool secondRound = s.holeFill != HoleFillMode::Off && s.secondRound && culled.instanceCount > std::max<std::size_t>(kSecondRoundFrom, h.occluderCount_);
         if (secondRound) {
             holeFill_.run(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_);
@@ -141,7 +165,7 @@ bool FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings&
             stats.fillParticles += culled.instanceCount;
         }
         reculled_.reserve(culled.instanceCount);
-        culling_.recull(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, fillRunnersUp ? &h.runnersUp_ : nullptr,
+        culling_.recull(glyphs_, culled.instanceCount, view_, s.splatThresholdPx, pyramid_, reculled_, f.fillRunnersUp ? &h.runnersUp_ : nullptr,
                         kNearMissRadii);
         const GlyphCommand again = reculled_.readCommand();
         culled.instanceCount = again.instanceCount;
@@ -151,7 +175,7 @@ bool FrameRenderer::drawBatch(Scene& scene, ViewHistory& h, const FrameSettings&
         drawn_ = &reculled_;
     }
     const bool mayCompute = s.splats == SplatMode::Compute || s.splats == SplatMode::Points || (s.splats == SplatMode::Auto && software_);
-    draw_.drawGlyphs(*drawn_, view_, s.splatThresholdPx, culling ? GL_GEQUAL : GL_GREATER, culling && hzb ? &pyramid_ : nullptr,
+    draw_.drawGlyphs(*drawn_, view_, s.splatThresholdPx, f.culling ? GL_GEQUAL : GL_GREATER, f.culling && f.hzb ? &pyramid_ : nullptr,
                      mayCompute ? splatPath(s, culled.splatted) : SplatPath::Raster, culled.instanceCount, gbuffer_.get());
     drawnCount_ = culled.instanceCount;
     stats.rayCast += culled.rayCast;
@@ -168,206 +192,251 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, 
     return render(scene, camera, width, height, s, own_);
 }
 
+// The frame's stages in order (the class comment and docs/RENDERING.md).
 FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+    Frame f(scene, h, s);
+    begin(f, worldCamera, width, height);
+    classifyCells(f);
+    f.frameStart = std::chrono::steady_clock::now();
+    glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
+    seedIfFresh(f);
+    prepass(f);
+    testCells(f);
+    collectCandidates(f);
+    cullAndDraw(f);
+    shadeAndKeepOwners(f);
+    readTimings(f);
+    return f.stats;
+}
+
+// The camera in the scene's frame, the frame buffers, the view's history checked against the
+// scene and colouring, the view parameters and the modes.
+void FrameRenderer::begin(Frame& f, const Camera& worldCamera, int width, int height) {
     // Nothing degenerate reaches the GPU: it would come back as a NaN image.
     if (auto invalid = validateCamera(worldCamera)) throw std::invalid_argument(*invalid);
     // Everything below is in the scene's own frame (world minus its origin), in double until
     // the eye is subtracted: far from (0, 0, 0) positions keep their float precision.
-    Camera camera = worldCamera;
-    camera.eye -= scene.origin();
-    camera.target -= scene.origin();
+    f.camera = worldCamera;
+    f.camera.eye -= f.scene.origin();
+    f.camera.target -= f.scene.origin();
     if (width < 1 || height < 1) throw std::invalid_argument("frame size must be at least 1 x 1");
+    f.width = width;
+    f.height = height;
+    f.pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    ViewHistory& h = f.h;
     last_ = &h;
-    const auto wallStart = std::chrono::steady_clock::now();
+    f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
-    const CellGrid& grid = scene.grid();
-    const bool colourByScalar = s.colourByScalar && scene.gpu().hasScalar();
-    if (colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
-    if (scene.id() != h.sceneId_) {
-        h.sceneId_ = scene.id();
+    const CellGrid& grid = f.scene.grid();
+    f.colourByScalar = f.s.colourByScalar && f.scene.gpu().hasScalar();
+    if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
+    if (f.scene.id() != h.sceneId_) {
+        h.sceneId_ = f.scene.id();
         h.valid_ = false;
         h.order_ = CellOrder{};
         h.boxes_.clear();
         for (const GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
-    ClipRange clip = fitClipRange(camera, scene.bounds());
-    if (s.nearPlane > 0) clip.nearPlane = s.nearPlane;
-    view_ = makeViewParams(camera, clip, width, height);
-    const bool cellCulling = s.culling == CullingMode::Cell || s.culling == CullingMode::Both;
-    const bool vertexCulling = s.culling == CullingMode::Vertex || s.culling == CullingMode::Both;
-    const bool culling = s.culling != CullingMode::None;
+    f.clip = fitClipRange(f.camera, f.scene.bounds());
+    if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
+    view_ = makeViewParams(f.camera, f.clip, width, height);
+    f.cellCulling = f.s.culling == CullingMode::Cell || f.s.culling == CullingMode::Both;
+    f.vertexCulling = f.s.culling == CullingMode::Vertex || f.s.culling == CullingMode::Both;
+    f.culling = f.s.culling != CullingMode::None;
+    f.fillRunnersUp = f.culling && f.s.holeFill == HoleFillMode::RunnersUp;
+    f.stats.cells = grid.cells().size();
+    f.stats.cellsNonEmpty = grid.nonEmptyCells();
+    f.stats.particles = f.scene.particles().size();
+}
 
-    FrameStats stats;
-    stats.cells = grid.cells().size();
-    stats.cellsNonEmpty = grid.nonEmptyCells();
-    stats.particles = scene.particles().size();
-
-    // Cells front to back; with cell culling, frustum-classified on the CPU.
-    h.order_.update(h.boxes_, camera.eye);
-    const Frustum frustum = makeFrustum(camera, clip.nearPlane, static_cast<double>(width) / height);
-    std::vector<std::uint8_t> draw(grid.cells().size(), 0);
-    std::vector<std::uint32_t> tested;
-    std::vector<CellTests::RelativeBox> testBoxes;
-    for (std::uint32_t c : h.order_.order()) {
+// Cells front to back; with cell culling, frustum-classified on the CPU: inside or crossing the
+// near plane drawn, in the frustum tested on the GPU (testCells), outside culled.
+void FrameRenderer::classifyCells(Frame& f) {
+    const CellGrid& grid = f.scene.grid();
+    f.h.order_.update(f.h.boxes_, f.camera.eye);
+    f.frustum = makeFrustum(f.camera, f.clip.nearPlane, static_cast<double>(f.width) / f.height);
+    f.draw.assign(grid.cells().size(), 0);
+    for (std::uint32_t c : f.h.order_.order()) {
         const GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
-        if (!cellCulling) {
-            draw[c] = 1;
+        if (!f.cellCulling) {
+            f.draw[c] = 1;
             continue;
         }
-        const BoxClass k = classifyBox(frustum, cell.bounds);
+        const BoxClass k = classifyBox(f.frustum, cell.bounds);
         if (k == BoxClass::Outside) continue;
-        ++stats.cellsInFrustum;
+        ++f.stats.cellsInFrustum;
         if (k == BoxClass::NearOrInside) {
-            draw[c] = 1;
+            f.draw[c] = 1;
         } else {
-            tested.push_back(c);
-            testBoxes.push_back({glm::vec3(cell.bounds.lo - camera.eye), glm::vec3(cell.bounds.hi - camera.eye)});
+            f.tested.push_back(c);
+            f.testBoxes.push_back({glm::vec3(cell.bounds.lo - f.camera.eye), glm::vec3(cell.bounds.hi - f.camera.eye)});
         }
     }
-    if (!cellCulling) stats.cellsInFrustum = stats.cellsNonEmpty;
-    stats.cellsTested = tested.size();
+    if (!f.cellCulling) f.stats.cellsInFrustum = f.stats.cellsNonEmpty;
+    f.stats.cellsTested = f.tested.size();
+}
 
-    std::array<std::chrono::steady_clock::time_point, static_cast<int>(Stage::Count)> finished{};
-    const auto frameStart = std::chrono::steady_clock::now();
-    auto stamp = [&](Stage stage) {
-        if (s.syncStages) {
-            glFinish();
-            finished[static_cast<std::size_t>(stage)] = std::chrono::steady_clock::now();
+// A view without owners (its first frame, or the scene or colouring changed): the owner bits
+// sized to the scene and clear, and the hole fill given the nearest cells in view instead.
+void FrameRenderer::seedIfFresh(Frame& f) {
+    ViewHistory& h = f.h;
+    f.fresh = !h.valid_;
+    if (!f.fresh) return;
+    occluderUpdate_.reset(h.bits_, f.scene.particles().size());
+    h.occluders_.reset();
+    h.occluderCount_ = 0;
+    h.runnersUpCount_ = 0;
+    // Without last frame's owners (a scene's first frame), the hole fill takes the nearest
+    // cells in view instead of the owners' blocks: any current glyphs are valid occluders.
+    h.fill_.clear();
+    if (f.culling && f.s.holeFill != HoleFillMode::Off) {
+        const CellGrid& grid = f.scene.grid();
+        const std::uint64_t budget = std::max<std::uint64_t>(65536, f.scene.particles().size() / 8);
+        std::uint64_t taken = 0;
+        for (std::uint32_t c : h.order_.order()) {
+            const GridCell& cell = grid.cells()[c];
+            if (cell.count == 0 || classifyBox(f.frustum, cell.bounds) == BoxClass::Outside) continue;
+            h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
+            taken += cell.count;
+            if (taken >= budget) break;
         }
-        glQueryCounter(timestamps_[static_cast<int>(stage)].id(), GL_TIMESTAMP);
-    };
-    glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);  // frame start
-
-    const bool fresh = !h.valid_;
-    if (fresh) {  // no owners: sized to the scene, every bit clear
-        occluderUpdate_.reset(h.bits_, scene.particles().size());
-        h.occluders_.reset();
-        h.occluderCount_ = 0;
-        h.runnersUpCount_ = 0;
-        // Without last frame's owners (a scene's first frame), the hole fill takes the nearest
-        // cells in view instead of the owners' blocks: any current glyphs are valid occluders.
-        h.fill_.clear();
-        if (culling && s.holeFill != HoleFillMode::Off) {
-            const std::uint64_t budget = std::max<std::uint64_t>(65536, scene.particles().size() / 8);
-            std::uint64_t taken = 0;
-            for (std::uint32_t c : h.order_.order()) {
-                const GridCell& cell = grid.cells()[c];
-                if (cell.count == 0 || classifyBox(frustum, cell.bounds) == BoxClass::Outside) continue;
-                h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
-                taken += cell.count;
-                if (taken >= budget) break;
-            }
-        }
-        h.valid_ = true;
-        h.colourByScalar_ = colourByScalar;
     }
+    h.valid_ = true;
+    h.colourByScalar_ = f.colourByScalar;
+}
 
-    // Stage 1: pre-pass, straight into the G-buffer.
-    std::size_t prepassSplats = 0;
-    if (culling) {
+// Stage 1: last frame's owners, straight into the G-buffer.
+void FrameRenderer::prepass(Frame& f) {
+    if (f.culling) {
         gbuffer_->bindForGlyphs(true);
         // The owners' splats are as many as last frame's, about.
-        prepassSplats = draw_.drawGlyphs(h.occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, h.lastSplats_), h.occluderCount_,
-                                         gbuffer_.get());
-        stats.ownersDrawn = h.occluderCount_;
+        f.prepassSplats = draw_.drawGlyphs(f.h.occluders_, view_, f.s.splatThresholdPx, GL_GREATER, nullptr, splatPath(f.s, f.h.lastSplats_),
+                                           f.h.occluderCount_, gbuffer_.get());
+        f.stats.ownersDrawn = f.h.occluderCount_;
     }
-    stamp(Stage::Prepass);
+    stamp(f, Stage::Prepass);
+}
+
+// Stages 2 and 3: the cell tests' queries, the HZB, the hole fill, the cell tests' results.
+void FrameRenderer::testCells(Frame& f) {
+    const FrameSettings& s = f.s;
+    ViewHistory& h = f.h;
     // Stage 2, first half: queries go out before the HZB is built, which hides their latency.
-    const bool queries = cellCulling && s.cellTest == CellTestMethod::OcclusionQueries && !testBoxes.empty();
-    if (queries) cellTests_.issueQueries(testBoxes, view_);
-    stamp(Stage::Queries);
+    f.queries = f.cellCulling && s.cellTest == CellTestMethod::OcclusionQueries && !f.testBoxes.empty();
+    if (f.queries) cellTests_.issueQueries(f.testBoxes, view_);
+    stamp(f, Stage::Queries);
     // Stage 3: HZB.
-    const bool hzb = vertexCulling || (cellCulling && s.cellTest == CellTestMethod::Hzb && !testBoxes.empty());
-    if (hzb) pyramid_.build(gbuffer_->depth(), width, height);
-    stamp(Stage::Pyramid);
+    f.hzb = f.vertexCulling || (f.cellCulling && s.cellTest == CellTestMethod::Hzb && !f.testBoxes.empty());
+    if (f.hzb) pyramid_.build(gbuffer_->depth(), f.width, f.height);
+    stamp(f, Stage::Pyramid);
     // The pre-pass's gaps filled with the depths of the glyphs just behind the owners. With the
     // last frame's view the owners cover every pixel they covered: there are none.
-    if (culling) holeFill_.resetCounts();
-    const bool moved = fresh || !(view_ == h.view_);
+    if (f.culling) holeFill_.resetCounts();
+    const bool moved = f.fresh || !(view_ == h.view_);
     h.view_ = view_;
-    if (hzb && moved && !h.fill_.empty()) {
+    if (f.hzb && moved && !h.fill_.empty()) {
         HoleFill::Settings fs;
         fs.ownerBits = h.bits_.bits.id();
         fs.splatThresholdPx = s.splatThresholdPx;
         if (s.cullChunkParticles) fs.chunkParticles = s.cullChunkParticles;
-        holeFill_.run(scene, h.fill_, view_, fs, pyramid_);
-        for (const ParticleRange& r : h.fill_) stats.fillParticles += r.count;
-    } else if (hzb && moved && h.runnersUpCount_ > 0) {
+        holeFill_.run(f.scene, h.fill_, view_, fs, pyramid_);
+        for (const ParticleRange& r : h.fill_) f.stats.fillParticles += r.count;
+    } else if (f.hzb && moved && h.runnersUpCount_ > 0) {
         holeFill_.run(h.runnersUp_, h.runnersUpCount_, view_, s.splatThresholdPx, pyramid_);
-        stats.fillParticles = h.runnersUpCount_;
+        f.stats.fillParticles = h.runnersUpCount_;
     }
-    stamp(Stage::Fill);
+    stamp(f, Stage::Fill);
     // Stage 2, second half: results.
-    if (cellCulling && !testBoxes.empty()) {
-        const std::vector<std::uint8_t> visible =
-            queries ? cellTests_.queryResults() : cellTests_.testHzb(testBoxes, view_, pyramid_);
-        for (std::size_t i = 0; i < tested.size(); ++i)
-            if (visible[i]) draw[tested[i]] = 1;
+    if (f.cellCulling && !f.testBoxes.empty()) {
+        const std::vector<std::uint8_t> visible = f.queries ? cellTests_.queryResults() : cellTests_.testHzb(f.testBoxes, view_, pyramid_);
+        for (std::size_t i = 0; i < f.tested.size(); ++i)
+            if (visible[i]) f.draw[f.tested[i]] = 1;
     }
-    stamp(Stage::CellTest);
+    stamp(f, Stage::CellTest);
+}
 
-    std::vector<ParticleRange> ranges;
-    for (std::uint32_t c : h.order_.order()) {
+// The visible cells' particles, front to back (uploaded again without caching), and the
+// culling pass's settings for the frame.
+void FrameRenderer::collectCandidates(Frame& f) {
+    const CellGrid& grid = f.scene.grid();
+    for (std::uint32_t c : f.h.order_.order()) {
         const GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
-        if (!draw[c]) {
-            stats.culledByCell += cell.count;
+        if (!f.draw[c]) {
+            f.stats.culledByCell += cell.count;
             continue;
         }
-        ++stats.cellsVisible;
-        stats.candidates += cell.count;
-        ranges.push_back({cell.begin, cell.count, cell.firstBlock});
+        ++f.stats.cellsVisible;
+        f.stats.candidates += cell.count;
+        f.ranges.push_back({cell.begin, cell.count, cell.firstBlock});
     }
-    if (!s.caching)
-        for (const ParticleRange& r : ranges) scene.gpu().update(scene.particles(), r.begin, r.count);
-    stamp(Stage::Upload);
+    if (!f.s.caching)
+        for (const ParticleRange& r : f.ranges) f.scene.gpu().update(f.scene.particles(), r.begin, r.count);
+    stamp(f, Stage::Upload);
 
-    // Stage 4.1: per-glyph culling, then the glyphs.
-    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-    const bool fillRunnersUp = culling && s.holeFill == HoleFillMode::RunnersUp;
-    if (fillRunnersUp) {  // the next frame's runners-up: this frame's near misses, then its drawn glyphs that own no pixel
-        h.runnersUp_.reserve(pixels);
-        h.runnersUp_.reset();
+    GlyphCulling::Settings& cs = f.cull;
+    if (f.s.cullChunkParticles) cs.chunkParticles = f.s.cullChunkParticles;
+    cs.testView = f.culling;
+    cs.testHzb = f.vertexCulling;
+    cs.colourByScalar = f.s.colourByScalar;
+    cs.splatThresholdPx = f.s.splatThresholdPx;
+    cs.hzb = f.hzb ? &pyramid_ : nullptr;
+    cs.ownerBits = f.culling ? f.h.bits_.bits.id() : 0;
+    if (f.fillRunnersUp) {
+        cs.nearMisses = &f.h.runnersUp_;
+        cs.nearMissRadii = kNearMissRadii;
     }
-    gbuffer_->bindForGlyphs(!culling);  // over the pre-pass, or cleared
-    h.lastSplats_ = 0;
-    // Glyph lists hold a frame's pixels (at least kMinBatchGlyphs). With per-glyph culling,
-    // what passes is usually far fewer than the candidates: one pass into such a list, and only
-    // if it overflows (a first frame, a jump), again in batches of that many candidates, which
-    // cannot. Without it every candidate in view passes: batches at once.
-    const std::size_t capacity = s.batchGlyphs ? s.batchGlyphs : std::max(pixels, kMinBatchGlyphs);
+}
+
+// The owners so far (at most one a pixel: the lists share no particle) replace h.occluders_,
+// from it (the pre-pass's, or the batches' before; in "none" at first nothing) and the first
+// `count` of `list`.
+void FrameRenderer::foldOwners(Frame& f, const GlyphList* list, std::size_t count) {
+    ViewHistory& h = f.h;
+    const OccluderUpdate::Counts counts = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, f.folded ? h.occluderCount_ : 0}, {list, count}},
+                                                              h.occluders_, h.occluderCount_, spare_, f.fillRunnersUp ? &h.runnersUp_ : nullptr, f.pixels);
+    h.occluderCount_ = counts.occluders;
+    h.runnersUpCount_ = counts.runnersUp;
+    f.overflowed = f.overflowed || counts.overflowed;
+    f.folded = true;
+}
+
+// Stage 4.1: per-glyph culling and the glyphs. Glyph lists hold a frame's pixels (at least
+// kMinBatchGlyphs). With per-glyph culling, what passes is usually far fewer than the
+// candidates: one pass into such a list, and only if it overflows (a first frame, a jump),
+// again in batches of that many candidates, which cannot. Without it every candidate in view
+// passes: batches at once. Leaves the last batch's list in drawn_ / drawnCount_.
+void FrameRenderer::cullAndDraw(Frame& f) {
+    if (f.fillRunnersUp) {  // the next frame's runners-up: this frame's near misses, then its drawn glyphs that own no pixel
+        f.h.runnersUp_.reserve(f.pixels);
+        f.h.runnersUp_.reset();
+    }
+    gbuffer_->bindForGlyphs(!f.culling);  // over the pre-pass, or cleared
+    f.h.lastSplats_ = 0;
+    const std::size_t capacity = f.s.batchGlyphs ? f.s.batchGlyphs : std::max(f.pixels, kMinBatchGlyphs);
     std::uint64_t candidates = 0;
-    for (const ParticleRange& r : ranges) candidates += r.count;
+    for (const ParticleRange& r : f.ranges) candidates += r.count;
     std::vector<std::vector<ParticleRange>> batches;
     bool stamped = false;
     auto stampCull = [&] {
-        if (!stamped) stamp(Stage::Cull);
+        if (!stamped) stamp(f, Stage::Cull);
         stamped = true;
     };
-    if (candidates > capacity && vertexCulling && !fresh && candidates <= kOptimisticCandidates * capacity) {
-        if (drawBatch(scene, h, s, ranges, capacity, culling, vertexCulling, hzb, fillRunnersUp, stats, stampCull)) batches.push_back(ranges);
-        else if (fillRunnersUp) h.runnersUp_.reset();  // its near misses come again with the batches
+    if (candidates > capacity && f.vertexCulling && !f.fresh && candidates <= kOptimisticCandidates * capacity) {
+        if (drawBatch(f, f.ranges, capacity, stampCull)) batches.push_back(f.ranges);
+        else if (f.fillRunnersUp) f.h.runnersUp_.reset();  // its near misses come again with the batches
     }
     const bool done = !batches.empty();
-    if (!done) batches = splitIntoBatches(ranges, capacity);
-    // The owners so far (at most one a pixel) replace h.occluders_ after each batch, so the
-    // batch's list can be reused; the pre-pass's are the first (in "none" there are none).
-    bool folded = culling, overflowed = false;
-    auto fold = [&](const GlyphList* list, std::size_t count) {
-        const OccluderUpdate::Counts counts = occluderUpdate_.run(h.bits_, *gbuffer_, {{&h.occluders_, folded ? h.occluderCount_ : 0}, {list, count}},
-                                                                  h.occluders_, h.occluderCount_, spare_, fillRunnersUp ? &h.runnersUp_ : nullptr, pixels);
-        h.occluderCount_ = counts.occluders;
-        h.runnersUpCount_ = counts.runnersUp;
-        overflowed = overflowed || counts.overflowed;
-        folded = true;
-    };
+    if (!done) batches = splitIntoBatches(f.ranges, capacity);
+    // The owners so far replace h.occluders_ after each batch, so the batch's list can be reused.
+    f.folded = f.culling;
     for (std::size_t b = 0; !done && b < batches.size(); ++b) {
-        drawBatch(scene, h, s, batches[b], capacity, culling, vertexCulling, hzb, fillRunnersUp, stats, stampCull);
+        drawBatch(f, batches[b], capacity, stampCull);
         if (b + 1 < batches.size()) {
-            fold(drawn_, drawnCount_);
+            foldOwners(f, drawn_, drawnCount_);
             // The batches go front to back: the next is tested against what this one drew too.
-            if (hzb) pyramid_.merge(gbuffer_->depth());
+            if (f.hzb) pyramid_.merge(gbuffer_->depth());
         }
     }
     if (batches.empty()) {
@@ -375,30 +444,38 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         drawnCount_ = 0;
     }
     stampCull();
-    stats.batches = batches.size();
-    stamp(Stage::Glyphs);
-    // Stage 4.2.
-    shading_.run(*gbuffer_, view_, s.background);
-    stamp(Stage::Shading);
-    // Next frame's occluders: the owners of the finished frame.
-    fold(drawn_, drawnCount_);
+    f.stats.batches = batches.size();
+    stamp(f, Stage::Glyphs);
+}
+
+// Stage 4.2, then the next frame's occluders: the owners of the finished frame.
+void FrameRenderer::shadeAndKeepOwners(Frame& f) {
+    ViewHistory& h = f.h;
+    shading_.run(*gbuffer_, view_, f.s.background);
+    stamp(f, Stage::Shading);
+    foldOwners(f, drawn_, drawnCount_);
     // Owners beyond the list's room (never seen: the lists share no particle, so there is at
     // most one a pixel) would be marked without being drawn next frame: start afresh instead.
-    h.valid_ = !overflowed;
-    h.colourByScalar_ = colourByScalar;
+    h.valid_ = !f.overflowed;
+    h.colourByScalar_ = f.colourByScalar;
     // Or the next frame fills with the blocks of this frame's ray-cast owners.
     h.fill_.clear();
-    if (culling && s.holeFill == HoleFillMode::OwnerBlocks)
-        h.fill_ = holeFill_.ownerBlocks(scene, h.occluders_, h.occluderCount_, view_, s.splatThresholdPx, kMaxFillParticlesPerPixel * pixels);
-    stamp(Stage::Occluders);
-    stats.occluders = h.occluderCount_;
-    if (stats.fillParticles) {
+    if (f.culling && f.s.holeFill == HoleFillMode::OwnerBlocks)
+        h.fill_ = holeFill_.ownerBlocks(f.scene, h.occluders_, h.occluderCount_, view_, f.s.splatThresholdPx, kMaxFillParticlesPerPixel * f.pixels);
+    stamp(f, Stage::Occluders);
+    f.stats.occluders = h.occluderCount_;
+    if (f.stats.fillParticles) {
         const HoleFill::Counts filled = holeFill_.counts();
-        stats.fillers = filled.fillers;
-        stats.filledPixels = filled.filledPixels;
+        f.stats.fillers = filled.fillers;
+        f.stats.filledPixels = filled.filledPixels;
     }
+    h.lastSplats_ += f.prepassSplats;
+}
 
-    h.lastSplats_ += prepassSplats;
+// The stages' GPU times from the timestamp queries (or, with syncStages, the wall time from
+// one finished stage to the next) and the frame's wall time.
+void FrameRenderer::readTimings(Frame& f) {
+    FrameStats& stats = f.stats;
     GLuint64 previous = 0;
     glGetQueryObjectui64v(timestamps_.back().id(), GL_QUERY_RESULT, &previous);
     const GLuint64 start = previous;
@@ -409,16 +486,15 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
         previous = t;
     }
     stats.gpuTotalMs = static_cast<double>(previous - start) * 1e-6;
-    if (s.syncStages) {  // wall time from one finished stage to the next: honest on llvmpipe too
-        auto before = frameStart;
-        for (std::size_t i = 0; i < finished.size(); ++i) {
-            stats.gpuMs[i] = std::chrono::duration<double, std::milli>(finished[i] - before).count();
-            before = finished[i];
+    if (f.s.syncStages) {  // wall time from one finished stage to the next: honest on llvmpipe too
+        auto before = f.frameStart;
+        for (std::size_t i = 0; i < f.finished.size(); ++i) {
+            stats.gpuMs[i] = std::chrono::duration<double, std::milli>(f.finished[i] - before).count();
+            before = f.finished[i];
         }
-        stats.gpuTotalMs = std::chrono::duration<double, std::milli>(before - frameStart).count();
+        stats.gpuTotalMs = std::chrono::duration<double, std::milli>(before - f.frameStart).count();
     }
-    stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - wallStart).count();
-    return stats;
+    stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f.wallStart).count();
 }
 
 FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {

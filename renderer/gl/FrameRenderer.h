@@ -168,13 +168,25 @@ public:
 private:
     // Ranges cut into batches of at most `batchGlyphs` particles, on block boundaries.
     static std::vector<std::vector<ParticleRange>> splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs);
+    // The stages of render(), in order, on one frame's state (FrameRenderer.cpp).
+    struct Frame;
+    void begin(Frame& f, const Camera& worldCamera, int width, int height);
+    void classifyCells(Frame& f);
+    void seedIfFresh(Frame& f);
+    void prepass(Frame& f);
+    void testCells(Frame& f);
+    void collectCandidates(Frame& f);
+    void cullAndDraw(Frame& f);
+    void shadeAndKeepOwners(Frame& f);
+    void readTimings(Frame& f);
+    void stamp(Frame& f, Stage stage);  // the end of a stage: timestamp (and with syncStages, its wall time)
+    void foldOwners(Frame& f, const GlyphList* list, std::size_t count);
     // Culls one batch into a list of `capacity` glyphs (with the second round when it lets many
     // through) and draws it; leaves what it drew in drawn_ / drawnCount_ and adds its counts to
-    // `stats`. Returns false, drawing nothing, when more than `capacity` passed. `culled` runs
-    // after the culling pass (the frame's timestamp).
+    // the frame's stats. Returns false, drawing nothing, when more than `capacity` passed.
+    // `culled` runs after the culling pass (the frame's timestamp).
     template <class AfterCull>
-    bool drawBatch(Scene& scene, ViewHistory& h, const FrameSettings& s, const std::vector<ParticleRange>& ranges, std::size_t capacity, bool culling,
-                   bool vertexCulling, bool hzb, bool fillRunnersUp, FrameStats& stats, AfterCull culled);
+    bool drawBatch(Frame& f, const std::vector<ParticleRange>& ranges, std::size_t capacity, AfterCull culled);
     // `splats`: how many the pass is expected to draw.
     SplatPath splatPath(const FrameSettings& s, std::size_t splats) const {
         if (s.splats == SplatMode::Auto) return software_ && splats >= kComputeSplatsFrom ? SplatPath::Compute : SplatPath::Raster;

@@ -24,6 +24,12 @@ target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json)
 glyphcast_warnings(glyphcast_service)
 
+# Every tool's command line (tools/CommandLine.h).
+add_library(glyphcast_cli STATIC tools/CommandLine.h tools/CommandLine.cpp)
+target_include_directories(glyphcast_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(glyphcast_cli PUBLIC Boost::program_options)
+glyphcast_warnings(glyphcast_cli)
+
 add_executable(glyphcast-render tools/RenderMain.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
 glyphcast_warnings(glyphcast-render)
@@ -46,7 +52,7 @@ target_link_libraries(glyphcast_net PUBLIC glyphcast_service Boost::headers Boos
 glyphcast_warnings(glyphcast_net)
 
 add_executable(glyphcast-server ServerMain.cpp)
-target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service)
+target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service glyphcast_cli)
 target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
 glyphcast_warnings(glyphcast-server)
 

@@ -1,6 +1,7 @@
 // glyphcast-server: loads data sets, then serves the page, the HTTP API and the frame stream
 // on one port (docs/PROTOCOL.md, docs/DEPLOY.md).
 
+#include "server/tools/CommandLine.h"
 #include "server/tools/HugePages.h"
 #include "renderer/data/CellGrid.h"
 #include "server/net/HttpServer.h"
@@ -24,40 +25,40 @@ namespace {
 
 using namespace glyphcast;
 using namespace glyphcast::server;
+using glyphcast::tools::CommandLine;
 
-constexpr const char* kUsage = R"(usage: glyphcast-server [--data [NAME=]SPEC ...] [options]
+constexpr const char* kSynopsis = R"(usage: glyphcast-server [--data [NAME=]SPEC ...] [options]
 
-Serves particle data sets as ray-cast spheres to browsers over WebSocket, and an HTTP API.
+Serves particle data sets as ray-cast spheres to browsers over WebSocket, and an HTTP API.)";
 
-  --data [NAME=]SPEC   a data set (repeatable): a file or synthetic:... as glyphcast-render
-                       takes it; NAME defaults to the synthetic kind or the file name.
-                       Without --data: the built-in 1M-atom crack (synthetic:crack?n=1000000)
-  --bind ADDRESS       listen address (default 127.0.0.1; 0.0.0.0 exposes it to the network)
-  --port N             TCP port (default 8080; 0 picks a free one)
-  --token auto|none|@FILE
-                       auto (default): 24 random bytes, printed once in the URL; @FILE: read
-                       from FILE; none: no authentication (only behind another guard)
-  --allow-origin URL   a browser origin, besides the server's own, allowed to open the
-                       WebSocket, e.g. https://viz.example.org (repeatable)
-  --web-root DIR       the web client files (default: the source tree's web_client)
-  --max-sessions N     concurrent viewers (default 16)
-  --still-delay MS     camera still this long before the full-quality frame (default 300)
-  --grid N|NxMxK|auto  culling grid (default 15)
-  --positions float|16bit
-                       how positions are held (default float); 16bit: 16-bit offsets on a
-                       lattice per block of 128 particles, 6 B instead of 12 (docs/ACCURACY.md)
-  --jobs-dir DIR|none  where movie jobs keep their frames (default
-                       $XDG_STATE_HOME/glyphcast/jobs, i.e. ~/.local/state/glyphcast/jobs);
-                       none: no /api/jobs. One server per folder.
-  --jobs-max-mb N      frames on disk, all jobs (default 2048); the oldest finished jobs go
-  --jobs-max N         jobs queued or running at once (default 8); more are answered 503
-  --io-threads N       network threads (default 1)
-  --egl-device N       EGL device index (default: the first hardware device, else software)
-)";
-
-[[noreturn]] void usageError(const std::string& message) {
-    std::fprintf(stderr, "glyphcast-server: %s\n(see glyphcast-server --help)\n", message.c_str());
-    std::exit(2);
+// The options, as --help lists them.
+CommandLine commandLine() {
+    CommandLine cl("glyphcast-server", kSynopsis);
+    cl.add()("data", CommandLine::value("[NAME=]SPEC"),
+             "a data set (repeatable): a file or synthetic:... as glyphcast-render takes it; NAME defaults to the synthetic kind or the "
+             "file name. Without --data: the built-in 1M-atom crack (synthetic:crack?n=1000000)")
+        ("bind", CommandLine::value("ADDRESS"), "listen address (default 127.0.0.1; 0.0.0.0 exposes it to the network)")
+        ("port", CommandLine::value("N"), "TCP port (default 8080; 0 picks a free one)")
+        ("token", CommandLine::value("auto|none|@FILE"),
+         "auto (default): 24 random bytes, printed once in the URL; @FILE: read from FILE; none: no authentication (only behind another "
+         "guard)")
+        ("allow-origin", CommandLine::value("URL"),
+         "a browser origin, besides the server's own, allowed to open the WebSocket, e.g. https://viz.example.org (repeatable)")
+        ("web-root", CommandLine::value("DIR"), "the web client files (default: the source tree's web_client)")
+        ("max-sessions", CommandLine::value("N"), "concurrent viewers (default 16)")
+        ("still-delay", CommandLine::value("MS"), "camera still this long before the full-quality frame (default 300)")
+        ("grid", CommandLine::value("N|NxMxK|auto"), "culling grid (default 15)")
+        ("positions", CommandLine::value("float|16bit"),
+         "how positions are held (default float); 16bit: 16-bit offsets on a lattice per block of 128 particles, 6 B instead of 12 "
+         "(docs/ACCURACY.md)")
+        ("jobs-dir", CommandLine::value("DIR|none"),
+         "where movie jobs keep their frames (default $XDG_STATE_HOME/glyphcast/jobs, i.e. ~/.local/state/glyphcast/jobs); none: no "
+         "/api/jobs. One server per folder.")
+        ("jobs-max-mb", CommandLine::value("N"), "frames on disk, all jobs (default 2048); the oldest finished jobs go")
+        ("jobs-max", CommandLine::value("N"), "jobs queued or running at once (default 8); more are answered 503")
+        ("io-threads", CommandLine::value("N"), "network threads (default 1)")
+        ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)");
+    return cl;
 }
 
 std::string randomToken() {
@@ -72,7 +73,7 @@ std::string randomToken() {
     return token;
 }
 
-DatasetSpec parseDataArg(const std::string& arg) {
+DatasetSpec parseDataArg(const CommandLine& cl, const std::string& arg) {
     DatasetSpec d;
     const std::size_t eq = arg.find('=');
     const std::size_t special = arg.find_first_of(":?/.");
@@ -89,7 +90,7 @@ DatasetSpec parseDataArg(const std::string& arg) {
             d.name = base.substr(0, base.find('.'));
         }
     }
-    if (d.name.empty() || d.spec.empty()) usageError("--data needs [NAME=]SPEC, got \"" + arg + "\"");
+    if (d.name.empty() || d.spec.empty()) cl.fail("--data needs [NAME=]SPEC, got \"" + arg + "\"");
     return d;
 }
 
@@ -102,81 +103,71 @@ void logLine(const std::string& line) {
     std::fprintf(stderr, "%s %s\n", stamp, line.c_str());
 }
 
+// The access token --token names (none: no authentication).
+std::optional<std::string> readToken(const CommandLine& cl, const std::string& tokenArg) {
+    if (tokenArg == "auto") return randomToken();
+    if (tokenArg == "none") return std::nullopt;
+    if (tokenArg.size() > 1 && tokenArg[0] == '@') {
+        std::ifstream in(tokenArg.substr(1));
+        std::string token;
+        if (!in || !std::getline(in, token)) cl.fail("cannot read a token from " + tokenArg.substr(1));
+        while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
+        if (token.size() < 16 || token.size() > 256) cl.fail("the token in " + tokenArg.substr(1) + " must be 16..256 characters");
+        return token;
+    }
+    cl.fail("--token must be auto, none or @FILE");
+}
+
+// The default folder of movie jobs: $XDG_STATE_HOME/glyphcast/jobs, else ~/.local/state/glyphcast/jobs.
+std::string defaultJobsDir() {
+    const char* state = std::getenv("XDG_STATE_HOME");
+    const char* home = std::getenv("HOME");
+    if (state && *state) return std::string(state) + "/glyphcast/jobs";
+    if (home && *home) return std::string(home) + "/.local/state/glyphcast/jobs";
+    return "glyphcast-jobs";
+}
+
 } // namespace
 
 int main(int argc, char** argv) {
     glyphcast::tools::useHugePagesForMalloc(argv);
+    CommandLine cl = commandLine();
+    cl.parse(argc, argv);
     ServiceConfig service;
     NetConfig net;
-    net.webRoot = GLYPHCAST_WEB_ROOT;
-    std::string tokenArg = "auto";
-    std::string jobsDir;
     JobConfig jobs;
-    std::vector<std::string> args(argv + 1, argv + argc);
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const std::string& {
-            if (i + 1 >= args.size()) usageError(a + " needs a value");
-            return args[++i];
-        };
-        auto number = [&](long lo, long hi) {
-            const std::string& v = value();
-            char* end = nullptr;
-            const long n = std::strtol(v.c_str(), &end, 10);
-            if (v.empty() || *end || n < lo || n > hi) usageError(a + " needs an integer in " + std::to_string(lo) + ".." + std::to_string(hi));
-            return n;
-        };
-        if (a == "--help" || a == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        } else if (a == "--data") {
-            DatasetSpec d = parseDataArg(value());
-            for (const DatasetSpec& other : service.datasets)
-                if (other.name == d.name) usageError("two data sets are named \"" + d.name + "\"; use NAME=SPEC");
-            service.datasets.push_back(std::move(d));
-        } else if (a == "--bind") net.bind = value();
-        else if (a == "--port") net.port = static_cast<unsigned short>(number(0, 65535));
-        else if (a == "--token") tokenArg = value();
-        else if (a == "--allow-origin") net.allowOrigins.push_back(value());
-        else if (a == "--web-root") net.webRoot = value();
-        else if (a == "--max-sessions") service.maxSessions = static_cast<std::size_t>(number(1, 1024));
-        else if (a == "--still-delay") service.stillDelay = std::chrono::milliseconds(number(0, 60000));
-        else if (a == "--io-threads") net.ioThreads = static_cast<int>(number(1, 64));
-        else if (a == "--jobs-dir") jobsDir = value();
-        else if (a == "--jobs-max-mb") jobs.maxBytes = static_cast<std::uint64_t>(number(1, 1 << 24)) << 20;
-        else if (a == "--jobs-max") jobs.maxActive = static_cast<std::size_t>(number(1, 1024));
-        else if (a == "--egl-device") service.eglDevice = static_cast<int>(number(0, 64));
-        else if (a == "--grid") {
-            const auto g = parseGridSpec(value());
-            if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-            service.grid = *g;
-        } else if (a == "--positions") {
-            const auto p = parsePositionStorage(value());
-            if (!p) usageError("--positions must be float or 16bit");
-            service.positions = *p;
-        } else usageError("unknown option " + a);
+    for (const std::string& arg : cl.all("data")) {
+        DatasetSpec d = parseDataArg(cl, arg);
+        for (const DatasetSpec& other : service.datasets)
+            if (other.name == d.name) cl.fail("two data sets are named \"" + d.name + "\"; use NAME=SPEC");
+        service.datasets.push_back(std::move(d));
     }
     if (service.datasets.empty()) service.datasets.push_back({"crack", "synthetic:crack?n=1000000"});
-    if (tokenArg == "auto") net.token = randomToken();
-    else if (tokenArg == "none") net.token.reset();
-    else if (tokenArg.size() > 1 && tokenArg[0] == '@') {
-        std::ifstream in(tokenArg.substr(1));
-        std::string token;
-        if (!in || !std::getline(in, token)) usageError("cannot read a token from " + tokenArg.substr(1));
-        while (!token.empty() && (token.back() == '\r' || token.back() == ' ')) token.pop_back();
-        if (token.size() < 16 || token.size() > 256) usageError("the token in " + tokenArg.substr(1) + " must be 16..256 characters");
-        net.token = token;
-    } else usageError("--token must be auto, none or @FILE");
+    net.bind = cl.get("bind", net.bind);
+    net.port = static_cast<unsigned short>(cl.integer("port", 0, 65535, net.port));
+    net.allowOrigins = cl.all("allow-origin");
+    net.webRoot = cl.get("web-root", GLYPHCAST_WEB_ROOT);
+    service.maxSessions = static_cast<std::size_t>(cl.integer("max-sessions", 1, 1024, static_cast<long>(service.maxSessions)));
+    service.stillDelay = std::chrono::milliseconds(cl.integer("still-delay", 0, 60000, static_cast<long>(service.stillDelay.count())));
+    net.ioThreads = static_cast<int>(cl.integer("io-threads", 1, 64, net.ioThreads));
+    if (cl.has("jobs-max-mb")) jobs.maxBytes = static_cast<std::uint64_t>(cl.integer("jobs-max-mb", 1, 1 << 24, 0)) << 20;
+    jobs.maxActive = static_cast<std::size_t>(cl.integer("jobs-max", 1, 1024, static_cast<long>(jobs.maxActive)));
+    service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
+    if (auto g = cl.get("grid")) {
+        const auto grid = parseGridSpec(*g);
+        if (!grid) cl.fail("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+        service.grid = *grid;
+    }
+    if (auto p = cl.get("positions")) {
+        const auto positions = parsePositionStorage(*p);
+        if (!positions) cl.fail("--positions must be float or 16bit");
+        service.positions = *positions;
+    }
+    net.token = readToken(cl, cl.get("token", "auto"));
+    const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());
     service.log = logLine;
     net.log = logLine;
     jobs.log = logLine;
-    if (jobsDir.empty()) {
-        const char* state = std::getenv("XDG_STATE_HOME");
-        const char* home = std::getenv("HOME");
-        if (state && *state) jobsDir = std::string(state) + "/glyphcast/jobs";
-        else if (home && *home) jobsDir = std::string(home) + "/.local/state/glyphcast/jobs";
-        else jobsDir = "glyphcast-jobs";
-    }
 
     try {
         RenderService renderService(service);

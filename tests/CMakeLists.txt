@@ -36,8 +36,8 @@ target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyp
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
 
-glyphcast_test(cli_tests server/RenderCliTest.cpp)
-target_link_libraries(cli_tests PRIVATE glyphcast_data Boost::json)
+glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
+target_link_libraries(cli_tests PRIVATE glyphcast_data glyphcast_cli Boost::json)
 target_compile_definitions(cli_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
                                              GLYPHCAST_BENCH_EXE="$<TARGET_FILE:glyphcast-bench>")
 add_dependencies(cli_tests glyphcast-render glyphcast-bench)

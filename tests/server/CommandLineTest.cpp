@@ -1,0 +1,71 @@
+// tools::CommandLine, the parser every tool uses: the forms it takes and the errors it gives.
+
+#include "server/tools/CommandLine.h"
+
+#include <gtest/gtest.h>
+
+namespace {
+
+using glyphcast::tools::CommandLine;
+
+// A death test's regular expression that matches `text` literally.
+std::string literal(const std::string& text) {
+    std::string out;
+    for (char c : text) {
+        if (std::string("\\^$.|?*+()[]{}").find(c) != std::string::npos) out += '\\';
+        out += c;
+    }
+    return out;
+}
+
+CommandLine exampleTool() {
+    CommandLine cl("example", "usage: example [options]\n\nDoes nothing, carefully.", "Notes after the options.");
+    cl.add()("data", CommandLine::value("SPEC"), "a data set (repeatable)")("port", CommandLine::value("N"), "a port")(
+        "rate", CommandLine::value("HZ"), "a rate")("ramp", CommandLine::flag(), "a switch");
+    return cl;
+}
+
+TEST(CommandLine, TakesBothValueFormsKeepsTheLastAndEveryRepeat) {
+    CommandLine cl = exampleTool();
+    cl.parse({"--data", "a", "--port=80", "--data=b", "--port", "81", "--ramp"});
+    EXPECT_EQ(cl.all("data"), (std::vector<std::string>{"a", "b"}));
+    EXPECT_EQ(cl.get("data"), "b");
+    EXPECT_EQ(cl.integer("port", 0, 65535, 8080), 81) << "the last value wins, as wrappers that pass defaults first rely on";
+    EXPECT_TRUE(cl.has("ramp"));
+    EXPECT_FALSE(cl.has("rate"));
+    EXPECT_EQ(cl.number("rate", 0, 1000, 60), 60) << "an absent option gives the fallback";
+    EXPECT_EQ(cl.get("rate", "none"), "none");
+}
+
+TEST(CommandLine, HelpListsTheSynopsisEveryOptionAndTheNotes) {
+    const std::string help = exampleTool().help();
+    EXPECT_EQ(help.rfind("usage: example [options]\n\nDoes nothing, carefully.\n", 0), 0u) << help;
+    for (const char* line : {"--data SPEC", "--port N", "--ramp", "-h [ --help ]", "Notes after the options."})
+        EXPECT_NE(help.find(line), std::string::npos) << line << "\n" << help;
+}
+
+// The death tests run in a fresh process ("threadsafe"): a forked child of this one, whose
+// libraries (OpenImageIO's) started threads, can hang in exit().
+TEST(CommandLine, MalformedCommandLinesExitWithTheirReason) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    struct Case {
+        std::vector<std::string> args;
+        const char* error;
+    };
+    for (const Case& c : {Case{{"--bogus"}, "example: unknown option --bogus"}, Case{{"--dat", "x"}, "unknown option --dat"},
+                          Case{{"--port"}, "example: --port needs a value"}, Case{{"stray"}, "unexpected argument stray"},
+                          Case{{"--ramp=yes"}, "example: "}}) {
+        EXPECT_EXIT(exampleTool().parse(c.args), testing::ExitedWithCode(2), literal(c.error)) << c.args.front();
+        EXPECT_EXIT(exampleTool().parse(c.args), testing::ExitedWithCode(2), literal("(see example --help)"));
+    }
+}
+
+TEST(CommandLine, NumbersOutsideTheirRangeAreRefusedByName) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    CommandLine cl = exampleTool();
+    cl.parse({"--port", "70000", "--rate", "fast"});
+    EXPECT_EXIT(cl.integer("port", 0, 65535, 8080), testing::ExitedWithCode(2), literal("--port needs an integer in 0..65535"));
+    EXPECT_EXIT(cl.number("rate", 0, 1000, 60), testing::ExitedWithCode(2), literal("--rate needs a number in [0.000000, 1000.000000]"));
+}
+
+} // namespace

@@ -58,5 +58,5 @@ glyphcast_warnings(glyphcast-server)
 
 # The load-test tool: Beast WebSocket clients (its own translation unit, like the server's).
 add_executable(glyphcast-loadtest tools/LoadTestMain.cpp)
-target_link_libraries(glyphcast-loadtest PRIVATE glyphcast_net glyphcast_protocol)
+target_link_libraries(glyphcast-loadtest PRIVATE glyphcast_net glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-loadtest)

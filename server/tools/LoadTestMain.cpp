@@ -4,6 +4,7 @@
 #include "protocol/Camera.h"
 #include "protocol/CameraPath.h"
 #include "protocol/FrameHeader.h"
+#include "server/tools/CommandLine.h"
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
@@ -42,40 +43,42 @@ namespace json = boost::json;
 using tcp = net::ip::tcp;
 using Clock = std::chrono::steady_clock;
 using namespace glyphcast;
+using glyphcast::tools::CommandLine;
 
-constexpr const char* kUsage = R"(usage: glyphcast-loadtest --url ws://HOST:PORT [options]
+constexpr const char* kSynopsis = R"(usage: glyphcast-loadtest --url ws://HOST:PORT [options]
 
 Opens N WebSocket clients that act like the browser page (a viewport, a camera update every
 animation frame, an acknowledgement for every frame) and reports, per client and in total,
 frames per second, the latency from a camera being sent to the frame that shows it (p50, p95,
 p99), that latency less the server's render and encode time, bytes per second, camera
-updates superseded before they were rendered, and errors. Exits 1 if any client saw an error.
+updates superseded before they were rendered, and errors. Exits 1 if any client saw an error.)";
 
-  --url URL          ws://HOST:PORT[/ws][?token=T] (the URL glyphcast-server prints works,
-                     with http:// and without /ws)
-  --token T          the access token (or in the URL)
-  --clients N        clients at once (default 4)
-  --duration S       seconds to measure (default 10), after a one-second warm-up
-  --path KIND        orbit (default): each client orbits the data set, 30 degrees a second,
-                     from its own starting angle; random: a random walk around it; or a
-                     camera path JSON file (docs/PROTOCOL.md), looped
-  --size WxH         viewport in device pixels (default 1024x1024)
-  --rate HZ          camera updates per second (default 60, as requestAnimationFrame);
-                     0: the next camera as soon as a frame arrives (measures pure latency)
-  --quality Q        interactive JPEG quality to ask for (default: the server's, 80)
-  --dataset NAME     the data set to view (default: the server's first)
-  --ramp             1, 2, 4, ... clients (--duration each) until the median frame rate per
-                     client falls below --floor; reports the largest N that held it
-A client that gets no frame inside the window is counted apart ("got no frame"): with many
-clients the server's frames per second can be fewer than the clients per window.
-  --floor FPS        for --ramp (default 10)
-  --max-clients N    for --ramp (default 256)
-  --json FILE        also write the results as JSON
-)";
+constexpr const char* kNotes = R"(With --ramp, a client that gets no frame inside the window is counted apart ("got no frame"):
+with many clients the server's frames per second can be fewer than the clients per window.)";
 
-[[noreturn]] void usageError(const std::string& message) {
-    std::fprintf(stderr, "glyphcast-loadtest: %s\n(see --help)\n", message.c_str());
-    std::exit(2);
+// The options, as --help lists them.
+CommandLine commandLine() {
+    CommandLine cl("glyphcast-loadtest", kSynopsis, kNotes);
+    cl.add()("url", CommandLine::value("URL"), "ws://HOST:PORT[/ws][?token=T] (the URL glyphcast-server prints works, with http:// and without /ws)")
+        ("token", CommandLine::value("T"), "the access token (or in the URL)")
+        ("clients", CommandLine::value("N"), "clients at once (default 4)")
+        ("duration", CommandLine::value("S"), "seconds to measure (default 10), after a one-second warm-up")
+        ("path", CommandLine::value("KIND"),
+         "orbit (default): each client orbits the data set, 30 degrees a second, from its own starting angle; random: a random walk "
+         "around it; or a camera path JSON file (docs/PROTOCOL.md), looped")
+        ("size", CommandLine::value("WxH"), "viewport in device pixels (default 1024x1024)")
+        ("rate", CommandLine::value("HZ"),
+         "camera updates per second (default 60, as requestAnimationFrame); 0: the next camera as soon as a frame arrives (measures pure "
+         "latency)")
+        ("quality", CommandLine::value("Q"), "interactive JPEG quality to ask for (default: the server's, 80)")
+        ("dataset", CommandLine::value("NAME"), "the data set to view (default: the server's first)")
+        ("ramp", CommandLine::flag(),
+         "1, 2, 4, ... clients (--duration each) until the median frame rate per client falls below --floor; reports the largest N "
+         "that held it")
+        ("floor", CommandLine::value("FPS"), "for --ramp (default 10)")
+        ("max-clients", CommandLine::value("N"), "for --ramp (default 256)")
+        ("json", CommandLine::value("FILE"), "also write the results as JSON");
+    return cl;
 }
 
 struct Options {
@@ -92,6 +95,7 @@ struct Options {
     double floor = 10.0;
     int maxClients = 256;
     std::string jsonFile;
+    std::string url;  // as given
 };
 
 double percentile(std::vector<double> v, double p) {
@@ -503,11 +507,11 @@ json::object phaseJson(const Phase& p) {
 }
 
 // ws://host:port/path?query, also http:// (the URL glyphcast-server prints).
-void parseUrl(const std::string& url, Options& o) {
+void parseUrl(const CommandLine& cl, const std::string& url, Options& o) {
     std::string rest;
     for (const char* scheme : {"ws://", "http://"})
         if (url.rfind(scheme, 0) == 0) rest = url.substr(std::string(scheme).size());
-    if (rest.empty()) usageError("--url must start with ws:// (wss:// is not supported: use the SSH tunnel)");
+    if (rest.empty()) cl.fail("--url must start with ws:// (wss:// is not supported: use the SSH tunnel)");
     const std::size_t slash = rest.find_first_of("/?");
     const std::string hostPort = rest.substr(0, slash);
     std::string pathQuery = slash == std::string::npos ? "" : rest.substr(slash);
@@ -519,7 +523,7 @@ void parseUrl(const std::string& url, Options& o) {
         o.host = hostPort.substr(0, colon);
         o.port = hostPort.substr(colon + 1);
     }
-    if (o.host.empty()) usageError("--url has no host");
+    if (o.host.empty()) cl.fail("--url has no host");
     const std::size_t q = pathQuery.find('?');
     std::string path = pathQuery.substr(0, q);
     if (q != std::string::npos) {
@@ -530,60 +534,46 @@ void parseUrl(const std::string& url, Options& o) {
     o.target = path.empty() || path == "/" ? "/ws" : path;
 }
 
-} // namespace
-
-int main(int argc, char** argv) {
+// The options, checked; a camera path file read and parsed.
+Options readOptions(const CommandLine& cl) {
     Options o;
-    std::string url;
-    std::vector<std::string> args(argv + 1, argv + argc);
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const std::string& {
-            if (i + 1 >= args.size()) usageError(a + " needs a value");
-            return args[++i];
-        };
-        auto number = [&](double lo, double hi) {
-            const std::string& v = value();
-            char* end = nullptr;
-            const double n = std::strtod(v.c_str(), &end);
-            if (v.empty() || *end || !(n >= lo && n <= hi)) usageError(a + " needs a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-            return n;
-        };
-        if (a == "--help" || a == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        } else if (a == "--url") url = value();
-        else if (a == "--token") o.token = value();
-        else if (a == "--clients") o.clients = static_cast<int>(number(1, 4096));
-        else if (a == "--duration") o.duration = number(0.5, 86400);
-        else if (a == "--path") o.path = value();
-        else if (a == "--size") {
-            const std::string& v = value();
-            if (std::sscanf(v.c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 1 || o.height < 1 || o.width > 8192 || o.height > 8192)
-                usageError("--size needs WxH");
-        } else if (a == "--rate") o.rate = number(0, 1000);
-        else if (a == "--quality") o.quality = static_cast<int>(number(1, 100));
-        else if (a == "--dataset") o.dataset = value();
-        else if (a == "--ramp") o.ramp = true;
-        else if (a == "--floor") o.floor = number(0.01, 1000);
-        else if (a == "--max-clients") o.maxClients = static_cast<int>(number(1, 4096));
-        else if (a == "--json") o.jsonFile = value();
-        else usageError("unknown option " + a);
-    }
-    if (url.empty()) usageError("--url is required");
-    const std::string tokenArg = o.token;
-    parseUrl(url, o);
-    if (!tokenArg.empty()) o.token = tokenArg;
+    const std::optional<std::string> url = cl.get("url");
+    if (!url) cl.fail("--url is required");
+    o.url = *url;
+    parseUrl(cl, o.url, o);
+    if (auto token = cl.get("token"); token && !token->empty()) o.token = *token;  // over the URL's
+    o.clients = static_cast<int>(cl.number("clients", 1, 4096, o.clients));
+    o.duration = cl.number("duration", 0.5, 86400, o.duration);
+    o.path = cl.get("path", o.path);
+    if (auto size = cl.get("size"))
+        if (std::sscanf(size->c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 1 || o.height < 1 || o.width > 8192 || o.height > 8192)
+            cl.fail("--size needs WxH");
+    o.rate = cl.number("rate", 0, 1000, o.rate);
+    o.quality = static_cast<int>(cl.number("quality", 1, 100, o.quality));
+    o.dataset = cl.get("dataset", o.dataset);
+    o.ramp = cl.has("ramp");
+    o.floor = cl.number("floor", 0.01, 1000, o.floor);
+    o.maxClients = static_cast<int>(cl.number("max-clients", 1, 4096, o.maxClients));
+    o.jsonFile = cl.get("json", o.jsonFile);
     if (o.path != "orbit" && o.path != "random") {
         std::ifstream in(o.path);
-        if (!in) usageError("--path must be orbit, random or a readable path file, got " + o.path);
+        if (!in) cl.fail("--path must be orbit, random or a readable path file, got " + o.path);
         std::stringstream text;
         text << in.rdbuf();
         auto parsed = parseCameraPath(text.str());
-        if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + o.path + ": " + *e);
+        if (auto* e = std::get_if<std::string>(&parsed)) cl.fail("--path " + o.path + ": " + *e);
         o.pathFile = std::get<CameraPath>(parsed);
     }
+    return o;
+}
 
+} // namespace
+
+int main(int argc, char** argv) {
+    CommandLine cl = commandLine();
+    cl.parse(argc, argv);
+    Options o = readOptions(cl);
+    const std::string& url = o.url;
     std::printf("glyphcast-loadtest: %s:%s%s, %dx%d, camera %s at %s, %.0f s each (after %.0f s warm-up)\n", o.host.c_str(), o.port.c_str(),
                 o.target.c_str(), o.width, o.height, o.path.c_str(), o.rate > 0 ? (std::to_string(static_cast<int>(o.rate)) + " Hz").c_str() : "each frame",
                 o.duration, o.warmup);

@@ -30,8 +30,8 @@ target_include_directories(glyphcast_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_cli PUBLIC Boost::program_options)
 glyphcast_warnings(glyphcast_cli)
 
-add_executable(glyphcast-render tools/RenderMain.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
-target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol)
+add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/RenderPath.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
+target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-render)
 
 add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/Median.h)

@@ -91,6 +91,20 @@ double CommandLine::number(const std::string& name, double lo, double hi, double
     return n;
 }
 
+void CommandLine::size(const std::string& name, int maxSide, int& width, int& height) const {
+    const std::optional<std::string> v = get(name);
+    if (!v) return;
+    const std::size_t x = v->find('x');
+    char* end = nullptr;
+    const long w = x == std::string::npos ? 0 : std::strtol(v->c_str(), &end, 10);
+    const bool wOk = x != std::string::npos && x > 0 && end == v->c_str() + x;
+    const long h = wOk ? std::strtol(v->c_str() + x + 1, &end, 10) : 0;
+    if (!wOk || x + 1 >= v->size() || *end || w < 1 || h < 1 || w > maxSide || h > maxSide)
+        fail("--" + name + " needs WxH with 1.." + std::to_string(maxSide) + " pixels each, got \"" + *v + "\"");
+    width = static_cast<int>(w);
+    height = static_cast<int>(h);
+}
+
 std::string CommandLine::help() const {
     std::ostringstream out;
     out << synopsis_;

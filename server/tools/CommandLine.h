@@ -50,6 +50,9 @@ public:
     // The last value as a number in [lo, hi], else fails "--NAME needs a number in [LO, HI]".
     double number(const std::string& name, double lo, double hi, double fallback) const;
 
+    // The last value as WxH, each side 1..maxSide, else fails "--NAME needs WxH ...".
+    void size(const std::string& name, int maxSide, int& width, int& height) const;
+
     std::string help() const;
     const std::string& tool() const { return tool_; }
     [[noreturn]] void fail(const std::string& message) const;

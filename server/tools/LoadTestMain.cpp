@@ -545,9 +545,7 @@ Options readOptions(const CommandLine& cl) {
     o.clients = static_cast<int>(cl.number("clients", 1, 4096, o.clients));
     o.duration = cl.number("duration", 0.5, 86400, o.duration);
     o.path = cl.get("path", o.path);
-    if (auto size = cl.get("size"))
-        if (std::sscanf(size->c_str(), "%dx%d", &o.width, &o.height) != 2 || o.width < 1 || o.height < 1 || o.width > 8192 || o.height > 8192)
-            cl.fail("--size needs WxH");
+    cl.size("size", 8192, o.width, o.height);
     o.rate = cl.number("rate", 0, 1000, o.rate);
     o.quality = static_cast<int>(cl.number("quality", 1, 100, o.quality));
     o.dataset = cl.get("dataset", o.dataset);

@@ -65,6 +65,19 @@ TEST(CommandLine, NumbersOutsideTheirRangeAreRefusedByName) {
     CommandLine cl = exampleTool();
     cl.parse({"--port", "70000", "--rate", "fast"});
     EXPECT_EXIT(cl.integer("port", 0, 65535, 8080), testing::ExitedWithCode(2), literal("--port needs an integer in 0..65535"));
+    int w = 1, h = 1;
+    CommandLine sized = exampleTool();
+    sized.add()("size", CommandLine::value("WxH"), "a size");
+    sized.parse({"--size", "640x480"});
+    sized.size("size", 8192, w, h);
+    EXPECT_EQ(w, 640);
+    EXPECT_EQ(h, 480);
+    for (const char* bad : {"640", "640x", "x480", "0x480", "640x480x2", "9000x10", "640 x480"}) {
+        CommandLine b = exampleTool();
+        b.add()("size", CommandLine::value("WxH"), "a size");
+        b.parse({"--size", bad});
+        EXPECT_EXIT(b.size("size", 8192, w, h), testing::ExitedWithCode(2), literal("--size needs WxH with 1..8192 pixels each")) << bad;
+    }
     EXPECT_EXIT(cl.number("rate", 0, 1000, 60), testing::ExitedWithCode(2), literal("--rate needs a number in [0.000000, 1000.000000]"));
 }
 

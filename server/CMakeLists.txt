@@ -35,7 +35,7 @@ target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_render
 glyphcast_warnings(glyphcast-render)
 
 add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/Median.h)
-target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol)
+target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-bench)
 
 # server/net: Boost.Beast HTTP + WebSocket. Beast is compiled once (BeastSrc.cpp) and used in

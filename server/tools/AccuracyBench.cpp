@@ -1,6 +1,7 @@
-// glyphcast-bench accuracy: every speed knob's frame time against its image error. See kUsage.
+// glyphcast-bench accuracy: every speed knob's frame time against its image error. See --help.
 
 #include "server/tools/Bench.h"
+#include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
 
 #include "renderer/ImageMetrics.h"
@@ -26,7 +27,7 @@
 namespace glyphcast::bench {
 namespace {
 
-constexpr const char* kUsage = R"(usage: glyphcast-bench accuracy [options]
+constexpr const char* kSynopsis = R"(usage: glyphcast-bench accuracy [options]
 
 Each speed knob, varied alone from the defaults (culling both, HZB cell test, 1 px splat
 threshold, 15^3 grid, caching on, float positions, lossless, full resolution), against the full-quality
@@ -34,16 +35,7 @@ reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
 differ, share off by more than 3/255, largest difference). The splat threshold is measured
 again from eight times as far (glyphs of a pixel or two), against the reference there.
-Prints a Markdown table.
-
-  --data SPEC      data set (default synthetic:crack?n=300000)
-  --size WxH       image size (default 1024x768)
-  --view NAME      front | back | top | side | iso (default iso)
-  --frames K       timed frames per setting after 2 warm-up frames; the median (default 5)
-  --json FILE      also write the rows as JSON
-  --plot FILE.svg  also draw frame time against PSNR
-  --egl-device N   EGL device index
-)";
+Prints a Markdown table.)";
 
 using Clock = std::chrono::steady_clock;
 
@@ -148,137 +140,134 @@ void writePlot(const std::string& path, const std::vector<Row>& rows, const std:
     out << "</svg>\n";
 }
 
-} // namespace
-
-int accuracy(const std::vector<std::string>& args) {
+// What the accuracy command line says, checked.
+struct AccuracyArgs {
     std::string spec = "synthetic:crack?n=300000", jsonPath, plotPath, viewName = "iso";
+    ViewName view = ViewName::Iso;
     int width = 1024, height = 768, frames = 5, device = -1;
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        const std::string& a = args[i];
-        auto value = [&]() -> const std::string& {
-            if (i + 1 >= args.size()) {
-                std::fprintf(stderr, "glyphcast-bench accuracy: %s needs a value\n", a.c_str());
-                std::exit(2);
-            }
-            return args[++i];
-        };
-        if (a == "--help" || a == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        } else if (a == "--data") spec = value();
-        else if (a == "--size") {
-            if (std::sscanf(value().c_str(), "%dx%d", &width, &height) != 2 || width < 8 || height < 8 || width > 8192 || height > 8192) {
-                std::fprintf(stderr, "glyphcast-bench accuracy: --size needs WxH\n");
-                return 2;
-            }
-        } else if (a == "--view") viewName = value();
-        else if (a == "--frames") frames = std::clamp(std::atoi(value().c_str()), 1, 1000);
-        else if (a == "--json") jsonPath = value();
-        else if (a == "--plot") plotPath = value();
-        else if (a == "--egl-device") device = std::atoi(value().c_str());
-        else {
-            std::fprintf(stderr, "glyphcast-bench accuracy: unknown option %s\n%s", a.c_str(), kUsage);
-            return 2;
-        }
-    }
-    const auto view = parseViewName(viewName);
-    if (!view) {
-        std::fprintf(stderr, "glyphcast-bench accuracy: --view must be front, back, top, side or iso\n");
-        return 2;
-    }
-    auto opened = openSource(spec);
-    if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-    auto& source = *std::get<std::unique_ptr<ParticleSource>>(opened);
-    LoadOptions options;
-    std::size_t frame = 0;
-    applySpecParams(parseDataSpec(spec), options, frame);
-    auto loaded = loadFrame(source, frame, options);
-    if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-    const ParticleSet set = std::move(std::get<ParticleSet>(loaded));
-    const Camera camera = namedView(*view, set.sphereBounds(), static_cast<double>(width) / height);
+};
 
-    EglContext context(EglOptions{device, false});
-    FrameRenderer renderer;
-    FrameEncoder encoder;
-    Scene scene(ParticleSet(set), {15, 15, 15});
+AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
+    using tools::CommandLine;
+    CommandLine cl("glyphcast-bench accuracy", kSynopsis);
+    cl.add()("data", CommandLine::value("SPEC"), "data set (default synthetic:crack?n=300000)")
+        ("size", CommandLine::value("WxH"), "image size (default 1024x768)")
+        ("view", CommandLine::value("NAME"), "front | back | top | side | iso (default iso)")
+        ("frames", CommandLine::value("K"), "timed frames per setting after 2 warm-up frames; the median (default 5)")
+        ("json", CommandLine::value("FILE"), "also write the rows as JSON")
+        ("plot", CommandLine::value("FILE.svg"), "also draw frame time against PSNR")
+        ("egl-device", CommandLine::value("N"), "EGL device index");
+    cl.parse(args);
+    AccuracyArgs a;
+    a.spec = cl.get("data", a.spec);
+    cl.size("size", 8192, a.width, a.height);
+    if (a.width < 8 || a.height < 8) cl.fail("--size needs WxH of at least 8x8");
+    a.viewName = cl.get("view", a.viewName);
+    const auto view = parseViewName(a.viewName);
+    if (!view) cl.fail("--view must be front, back, top, side or iso");
+    a.view = *view;
+    a.frames = static_cast<int>(std::clamp(cl.integer("frames", -1000000, 1000000, a.frames), 1l, 1000l));
+    a.jsonPath = cl.get("json", "");
+    a.plotPath = cl.get("plot", "");
+    a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
+    return a;
+}
 
-    FrameSettings referenceSettings;
-    referenceSettings.culling = CullingMode::None;
-    referenceSettings.splatThresholdPx = 0.0f;
-    const Rendered reference = timeRender(renderer, scene, camera, width, height, referenceSettings, frames);
-    const FrameSettings defaults;
+// The rows measured so far, and what every measurement needs.
+struct Knobs {
+    const AccuracyArgs& a;
+    const ParticleSet& set;
+    Scene& scene;
+    FrameRenderer& renderer;
+    Camera camera;
+    Rendered reference;
     std::vector<Row> rows;
+
+    Rendered render(FrameRenderer& r, Scene& s, const Camera& c, const FrameSettings& fs) { return timeRender(r, s, c, a.width, a.height, fs, a.frames); }
+    Rendered render(const FrameSettings& fs) { return render(renderer, scene, camera, fs); }
     // `shown`: what the viewer sees when it is not the rendered image (decoded, scaled up);
     // `against`: another reference (the far view's).
-    auto add = [&](std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const Image* shown = nullptr,
-                   const Image* against = nullptr) {
+    void add(std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const Image* shown = nullptr,
+             const Image* against = nullptr) {
         Row row{std::move(knob), std::move(setting), r.ms, encodeMs, bytes, compareToReference(shown ? *shown : r.image, against ? *against : reference.image)};
         std::fprintf(stderr, "  %-18s %-14s %8.1f ms %6.1f ms  PSNR %s\n", row.knob.c_str(), row.setting.c_str(), row.renderMs, row.encodeMs,
                      psnrText(row.error.psnr).c_str());
         rows.push_back(std::move(row));
-    };
-    add("reference", "all ray cast", reference);
+    }
+};
 
+// Culling, the cell test and the splat threshold (near and far).
+void measureRenderKnobs(Knobs& k, const FrameSettings& referenceSettings) {
+    const FrameSettings defaults;
     for (CullingMode m : {CullingMode::None, CullingMode::Cell, CullingMode::Vertex, CullingMode::Both}) {
         FrameSettings s = defaults;
         s.culling = m;
-        add("culling", std::string(cullingModeName(m)), timeRender(renderer, scene, camera, width, height, s, frames));
+        k.add("culling", std::string(cullingModeName(m)), k.render(s));
     }
-    {
-        FrameSettings s = defaults;
-        s.cellTest = CellTestMethod::OcclusionQueries;
-        add("cell test", "queries", timeRender(renderer, scene, camera, width, height, s, frames));
-    }
+    FrameSettings queries = defaults;
+    queries.cellTest = CellTestMethod::OcclusionQueries;
+    k.add("cell test", "queries", k.render(queries));
     for (float px : {0.0f, 0.5f, 1.0f, 2.0f, 4.0f}) {
         FrameSettings s = defaults;
         s.splatThresholdPx = px;
-        add("splat threshold", fmt("%g px", px), timeRender(renderer, scene, camera, width, height, s, frames));
+        k.add("splat threshold", fmt("%g px", px), k.render(s));
     }
-    {
-        // The same from eight times as far, where glyphs are a pixel or two: splats matter there.
-        const Camera far = dolly(camera, 8.0);
-        const Rendered farReference = timeRender(renderer, scene, far, width, height, referenceSettings, frames);
-        for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
-            FrameSettings s = defaults;
-            s.splatThresholdPx = px;
-            add("splat threshold, far", fmt("%g px", px), timeRender(renderer, scene, far, width, height, s, frames), 0, 0, nullptr, &farReference.image);
-        }
+    // The same from eight times as far, where glyphs are a pixel or two: splats matter there.
+    const Camera far = dolly(k.camera, 8.0);
+    const Rendered farReference = k.render(k.renderer, k.scene, far, referenceSettings);
+    for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
+        FrameSettings s = defaults;
+        s.splatThresholdPx = px;
+        k.add("splat threshold, far", fmt("%g px", px), k.render(k.renderer, k.scene, far, s), 0, 0, nullptr, &farReference.image);
     }
+}
+
+// Grids of other resolutions, the auto grid shaped to the data, and caching off.
+void measureGridsAndCaching(Knobs& k) {
     for (int g : {8, 30}) {
-        Scene gridScene(ParticleSet(set), {g, g, g});
+        Scene gridScene(ParticleSet(k.set), {g, g, g});
         FrameRenderer r;
-        add("grid", std::to_string(g) + "^3", timeRender(r, gridScene, camera, width, height, defaults, frames));
+        k.add("grid", std::to_string(g) + "^3", k.render(r, gridScene, k.camera, FrameSettings{}));
     }
-    {
-        const glm::ivec3 shaped = GridSpec{true, {15, 15, 15}}.resolve(set.centreBounds());
-        Scene gridScene(ParticleSet(set), shaped);
-        FrameRenderer r;
-        add("grid", "auto " + std::to_string(shaped.x) + "x" + std::to_string(shaped.y) + "x" + std::to_string(shaped.z),
-            timeRender(r, gridScene, camera, width, height, defaults, frames));
-    }
-    {
-        FrameSettings s = defaults;
-        s.caching = false;
-        add("caching", "off", timeRender(renderer, scene, camera, width, height, s, frames));
-    }
-    // Quantized positions: what they save and how far they moved the centres, reported below.
-    double floatBytes = scene.particles().bytesPerParticle(), quantizedBytes = 0, largestMove = 0;
-    {
-        Scene quantized(ParticleSet(set), {15, 15, 15}, PositionStorage::Quantized16);
-        quantizedBytes = quantized.particles().bytesPerParticle();
-        largestMove = quantized.quantization().largestErrorInRadii;
-        FrameRenderer r;
-        add("positions", "16-bit", timeRender(r, quantized, camera, width, height, defaults, frames));
-        FrameSettings s = defaults;
-        s.caching = false;
-        add("positions", "16-bit, caching off", timeRender(r, quantized, camera, width, height, s, frames));
-    }
-    // Encoding, of the default frame: what a viewer decodes.
-    const Rendered frameDefault = timeRender(renderer, scene, camera, width, height, defaults, frames);
+    const glm::ivec3 shaped = GridSpec{true, {15, 15, 15}}.resolve(k.set.centreBounds());
+    Scene gridScene(ParticleSet(k.set), shaped);
+    FrameRenderer r;
+    k.add("grid", "auto " + std::to_string(shaped.x) + "x" + std::to_string(shaped.y) + "x" + std::to_string(shaped.z),
+          k.render(r, gridScene, k.camera, FrameSettings{}));
+    FrameSettings uncached;
+    uncached.caching = false;
+    k.add("caching", "off", k.render(uncached));
+}
+
+struct PositionsReport {
+    double floatBytes = 0, quantizedBytes = 0, largestMove = 0;
+};
+
+// Quantized positions: what they save and how far they moved the centres.
+PositionsReport measurePositions(Knobs& k) {
+    PositionsReport p;
+    p.floatBytes = k.scene.particles().bytesPerParticle();
+    Scene quantized(ParticleSet(k.set), {15, 15, 15}, PositionStorage::Quantized16);
+    p.quantizedBytes = quantized.particles().bytesPerParticle();
+    p.largestMove = quantized.quantization().largestErrorInRadii;
+    FrameRenderer r;
+    k.add("positions", "16-bit", k.render(r, quantized, k.camera, FrameSettings{}));
+    FrameSettings s;
+    s.caching = false;
+    k.add("positions", "16-bit, caching off", k.render(r, quantized, k.camera, s));
+    return p;
+}
+
+// Encoding the default frame (what a viewer decodes), and rendering it smaller, shown scaled
+// up (bilinear, as the page's canvas).
+void measureEncodingAndResolution(Knobs& k) {
+    FrameEncoder encoder;
+    const FrameSettings defaults;
+    const Rendered frameDefault = k.render(defaults);
     auto timeEncode = [&](auto encode) {
         std::vector<double> times;
         std::vector<std::uint8_t> bytes;
-        for (int f = 0; f < frames; ++f) {
+        for (int f = 0; f < k.a.frames; ++f) {
             const auto t0 = Clock::now();
             bytes = encode();
             times.push_back(msSince(t0));
@@ -288,44 +277,81 @@ int accuracy(const std::vector<std::string>& args) {
     {
         auto [ms, bytes] = timeEncode([&] { return encoder.png(frameDefault.image, 1); });
         const Image decoded = decodeImage(bytes);
-        add("encoding", "PNG level 1", frameDefault, ms, bytes.size(), &decoded);
+        k.add("encoding", "PNG level 1", frameDefault, ms, bytes.size(), &decoded);
     }
     for (bool full : {false, true})
         for (int q : {30, 50, 70, 80, 90, 95}) {
             auto [ms, bytes] = timeEncode([&] { return encoder.jpeg(frameDefault.image, q, full); });
             const Image decoded = decodeImage(bytes);
-            add(full ? "JPEG 4:4:4" : "JPEG 4:2:0", "q" + std::to_string(q), frameDefault, ms, bytes.size(), &decoded);
+            k.add(full ? "JPEG 4:4:4" : "JPEG 4:2:0", "q" + std::to_string(q), frameDefault, ms, bytes.size(), &decoded);
         }
-    // Interactive resolution: rendered smaller, shown scaled up (bilinear, as the page's canvas).
     for (double scale : {0.25, 0.5, 0.75}) {
-        const int w = std::max(1, static_cast<int>(std::lround(width * scale))), h = std::max(1, static_cast<int>(std::lround(height * scale)));
+        const int w = std::max(1, static_cast<int>(std::lround(k.a.width * scale))), h = std::max(1, static_cast<int>(std::lround(k.a.height * scale)));
         FrameRenderer r;
-        const Rendered small = timeRender(r, scene, camera, w, h, defaults, frames);
-        const Image shown = resizeBilinear(small.image, width, height);
-        add("resolution scale", fmt("%.2f", scale), small, 0, 0, &shown);
+        const Rendered small = timeRender(r, k.scene, k.camera, w, h, defaults, k.a.frames);
+        const Image shown = resizeBilinear(small.image, k.a.width, k.a.height);
+        k.add("resolution scale", fmt("%.2f", scale), small, 0, 0, &shown);
     }
+}
 
-    char date[32];
-    const std::time_t now = std::time(nullptr);
-    std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-    std::printf("glyphcast-bench accuracy: %s, %zu particles, %dx%d, view %s, %s, %s; median of %d frames\n\n", spec.c_str(), set.size(), width,
-                height, viewName.c_str(), context.renderer().c_str(), date, frames);
+void printAccuracy(const Knobs& k, const PositionsReport& p, const std::string& renderer, const char* date) {
+    const AccuracyArgs& a = k.a;
+    std::printf("glyphcast-bench accuracy: %s, %zu particles, %dx%d, view %s, %s, %s; median of %d frames\n\n", a.spec.c_str(), k.set.size(), a.width,
+                a.height, a.viewName.c_str(), renderer.c_str(), date, a.frames);
     std::printf("| knob | setting | render ms | encode ms | bytes | PSNR dB | SSIM | pixels differing | off by > 3/255 | largest |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
-    for (const Row& r : rows)
+    for (const Row& r : k.rows)
         std::printf("| %s | %s | %.1f | %s | %s | %s | %.4f | %.2f%% | %.2f%% | %d |\n", r.knob.c_str(), r.setting.c_str(), r.renderMs,
                     r.encodeMs > 0 ? fmt("%.1f", r.encodeMs).c_str() : "", r.bytes ? std::to_string(r.bytes).c_str() : "", psnrText(r.error.psnr).c_str(),
                     r.error.ssim, 100.0 * r.error.differingShare, 100.0 * r.error.visibleShare, r.error.largest);
     std::printf("\nPositions: float %.2f B/particle on the host, 16-bit %.2f (with the lattices); quantizing moved no centre more than "
                 "%.1e of its radius.\n",
-                floatBytes, quantizedBytes, largestMove);
-    const std::string header = "\"data\": \"" + spec + "\", \"particles\": " + std::to_string(set.size()) + ", \"width\": " + std::to_string(width) +
-                               ", \"height\": " + std::to_string(height) + ", \"view\": \"" + viewName + "\", \"renderer\": \"" + context.renderer() +
-                               "\", \"date\": \"" + date + "\", \"positions\": {\"float_bytes\": " + fmt("%.3f", floatBytes) +
-                               ", \"quantized_bytes\": " + fmt("%.3f", quantizedBytes) + ", \"largest_move_radii\": " + fmt("%.3g", largestMove) + "}";
-    if (!jsonPath.empty()) writeJson(jsonPath, rows, header);
-    if (!plotPath.empty())
-        writePlot(plotPath, rows, spec + ", " + std::to_string(width) + "x" + std::to_string(height) + ", " + context.renderer() + ", " + date);
+                p.floatBytes, p.quantizedBytes, p.largestMove);
+}
+
+ParticleSet loadSet(const std::string& spec) {
+    auto opened = openSource(spec);
+    if (auto* e = std::get_if<DataError>(&opened)) throw *e;
+    auto& source = *std::get<std::unique_ptr<ParticleSource>>(opened);
+    LoadOptions options;
+    std::size_t frame = 0;
+    applySpecParams(parseDataSpec(spec), options, frame);
+    auto loaded = loadFrame(source, frame, options);
+    if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
+    return std::move(std::get<ParticleSet>(loaded));
+}
+
+} // namespace
+
+int accuracy(const std::vector<std::string>& args) {
+    const AccuracyArgs a = readAccuracyArgs(args);
+    const ParticleSet set = loadSet(a.spec);
+    const Camera camera = namedView(a.view, set.sphereBounds(), static_cast<double>(a.width) / a.height);
+    EglContext context(EglOptions{a.device, false});
+    FrameRenderer renderer;
+    Scene scene(ParticleSet(set), {15, 15, 15});
+    FrameSettings referenceSettings;
+    referenceSettings.culling = CullingMode::None;
+    referenceSettings.splatThresholdPx = 0.0f;
+    Knobs k{a, set, scene, renderer, camera, timeRender(renderer, scene, camera, a.width, a.height, referenceSettings, a.frames), {}};
+    k.add("reference", "all ray cast", k.reference);
+    measureRenderKnobs(k, referenceSettings);
+    measureGridsAndCaching(k);
+    const PositionsReport positions = measurePositions(k);
+    measureEncodingAndResolution(k);
+
+    char date[32];
+    const std::time_t now = std::time(nullptr);
+    std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
+    printAccuracy(k, positions, context.renderer(), date);
+    const std::string header = "\"data\": \"" + a.spec + "\", \"particles\": " + std::to_string(set.size()) + ", \"width\": " + std::to_string(a.width) +
+                               ", \"height\": " + std::to_string(a.height) + ", \"view\": \"" + a.viewName + "\", \"renderer\": \"" + context.renderer() +
+                               "\", \"date\": \"" + date + "\", \"positions\": {\"float_bytes\": " + fmt("%.3f", positions.floatBytes) +
+                               ", \"quantized_bytes\": " + fmt("%.3f", positions.quantizedBytes) + ", \"largest_move_radii\": " +
+                               fmt("%.3g", positions.largestMove) + "}";
+    if (!a.jsonPath.empty()) writeJson(a.jsonPath, k.rows, header);
+    if (!a.plotPath.empty())
+        writePlot(a.plotPath, k.rows, a.spec + ", " + std::to_string(a.width) + "x" + std::to_string(a.height) + ", " + context.renderer() + ", " + date);
     return 0;
 }
 

@@ -3,6 +3,7 @@
 // (AccuracyBench.cpp) sets each speed knob's frame time against its image error. See --help.
 
 #include "server/tools/Bench.h"
+#include "server/tools/CommandLine.h"
 #include "server/tools/HugePages.h"
 #include "server/tools/FrameStatsReport.h"
 #include "server/tools/Median.h"
@@ -32,9 +33,12 @@ namespace {
 
 using namespace glyphcast;
 
-constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]
+constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]     (the culling paper's Table 8; table8 --help)
        glyphcast-bench accuracy [options]   (speed knobs against image error; accuracy --help)
-       glyphcast-bench memory [options]     (bytes per particle for every loader and option)
+       glyphcast-bench memory [options]     (bytes per particle for every loader and option; memory --help)
+)";
+
+constexpr const char* kTable8Synopsis = R"(usage: glyphcast-bench table8 [options]
 
 Table 8 of Grottel et al.'s culling paper on glyphcast's synthetic analogues of D1-D5: for each
 data set and view (S-Best, S-Worst: large ray-cast spheres; P-Best, P-Worst: sub-pixel splats;
@@ -44,20 +48,7 @@ found with an id pass after an exact frame), with the cells visible and glyphs d
 Then "both" with a moving camera: an orbit from the row's view about the view's up axis through
 its target, 20 frames at 1 and at 5 degrees a frame, median frame time and glyphs drawn of frames
 3-20 (the first two are not counted), beside the still camera's and beside each orbit camera
-held still (rendered twice, the second timed: what the view costs without the motion).
-
-  --scale S        particle counts as a fraction of the paper's (default 0.01; 1 = the paper's)
-  --size N         image N x N (default 1024)
-  --frames K       timed frames per cell after 2 warm-up frames; fps from the median (default 5)
-  --sets LIST      comma-separated subset of D1,D2,D3,D4,D5 (default all)
-  --views LIST     comma-separated subset of S-Best,S-Worst,P-Best,P-Worst (default all)
-  --cell-test M    hzb | queries (default hzb)
-  --grid G         N, NxMxK or auto (about 15^3 cells shaped to each data set); default 15
-  --hole-fill MODE runners-up | owner-blocks | off (docs/RENDERING.md, "A moving camera")
-  --orbit-frames K frames of each orbit, the first two not counted (default 20; 0: no orbits)
-  --json FILE      also write every cell of the table as JSON
-  --egl-device N   EGL device index
-)";
+held still (rendered twice, the second timed: what the view costs without the motion).)";
 
 struct DataSetSpec {
     const char* name;
@@ -183,137 +174,121 @@ void writeMeasurement(std::ostream& out, const char* name, const Measurement& m,
     out << "}" << (last ? "\n" : ",\n");
 }
 
-int table8(const std::vector<std::string>& args) {
+// What table8's command line says, checked.
+struct Table8Args {
     double scale = 0.01;
     int size = 1024, frames = 5, device = -1, orbitFrames = 20;
     std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
     FrameSettings base;
     GridSpec grid;
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        auto value = [&]() -> std::string {
-            if (i + 1 >= args.size()) {
-                std::fprintf(stderr, "glyphcast-bench: %s needs a value\n", args[i].c_str());
-                std::exit(2);
-            }
-            return args[++i];
-        };
-        const std::string& a = args[i];
-        if (a == "--scale") scale = std::atof(value().c_str());
-        else if (a == "--size") size = std::atoi(value().c_str());
-        else if (a == "--frames") frames = std::atoi(value().c_str());
-        else if (a == "--sets") sets = value();
-        else if (a == "--views") views = value();
-        else if (a == "--json") jsonPath = value();
-        else if (a == "--egl-device") device = std::atoi(value().c_str());
-        else if (a == "--orbit-frames") orbitFrames = std::atoi(value().c_str());
-        else if (a == "--hole-fill") {
-            const auto m = parseHoleFillMode(value());
-            if (!m) {
-                std::fprintf(stderr, "glyphcast-bench: --hole-fill must be runners-up, owner-blocks or off\n");
-                return 2;
-            }
-            base.holeFill = *m;
-        }
-        else if (a == "--grid") {
-            const auto g = parseGridSpec(value());
-            if (!g) {
-                std::fprintf(stderr, "glyphcast-bench: --grid needs N, NxMxK with 1..1024 cells per axis, or auto\n");
-                return 2;
-            }
-            grid = *g;
-        }
-        else if (a == "--cell-test") {
-            const auto m = parseCellTestMethod(value());
-            if (!m) {
-                std::fprintf(stderr, "glyphcast-bench: --cell-test must be hzb or queries\n");
-                return 2;
-            }
-            base.cellTest = *m;
-        } else {
-            std::fprintf(stderr, "glyphcast-bench: unknown option %s\n%s", a.c_str(), kUsage);
-            return 2;
-        }
-    }
-    if (!(scale > 0 && scale <= 4) || size < 16 || size > 8192 || frames < 1 || frames > 1000 ||
-        (orbitFrames != 0 && (orbitFrames <= kUncountedOrbitFrames || orbitFrames > 1000))) {
-        std::fprintf(stderr, "glyphcast-bench: --scale must be in (0, 4], --size 16..8192, --frames 1..1000, --orbit-frames 0 or 3..1000\n");
-        return 2;
-    }
+};
 
-    EglContext context(EglOptions{device, false});
-    std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s, grid %s\n", context.renderer().c_str(),
-                context.platform().c_str(), size, size, scale, frames, std::string(cellTestMethodName(base.cellTest)).c_str(),
-                grid.describe().c_str());
-    std::vector<Row> rows;
-    for (const DataSetSpec& d : kDataSets) {
-        if (sets.find(d.name) == std::string::npos) continue;
-        const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * scale)));
-        const auto t0 = std::chrono::steady_clock::now();
-        ParticleSet set = generateSynthetic({d.kind, count, 1, d.aspect});
-        const glm::ivec3 resolution = grid.resolve(set.centreBounds());
-        Scene scene(std::move(set), resolution);
-        std::fprintf(stderr, "%s: %llu particles (%s), grid %dx%dx%d, prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
-                     resolution.x, resolution.y, resolution.z, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
-        const float radius = scene.particles().types.front().radius;
-        for (const char* kind : {"S", "P"}) {
-            if (views.find(std::string(kind) + "-") == std::string::npos) continue;
-            // Candidate directions; Best and Worst by the share of cells "both" leaves visible.
-            struct Candidate {
-                Camera camera;
-                double percent;
-            };
-            std::vector<Candidate> candidates;
-            for (ViewName v : {ViewName::Front, ViewName::Back, ViewName::Side, ViewName::Top, ViewName::Iso}) {
-                // Glyph size is set at the data's near surface: S ~8 px (closer than the fitted
-                // view only), P ~0.5 px (farther only).
-                Camera c = namedView(v, scene.bounds(), 1.0);
-                const double fitted = glm::length(c.eye - c.target);
-                const double surface = surfaceDistance(c, scene.bounds());
-                const double wanted = kind[0] == 'S' ? std::min(fitted, surface + distanceForGlyphSize(radius, size, c.fovYDegrees, 8.0))
-                                                     : std::max(fitted, surface + distanceForGlyphSize(radius, size, c.fovYDegrees, 0.5));
-                c = atDistance(c, wanted);
-                FrameRenderer probe;
-                FrameStats s;
-                for (int f = 0; f < 3; ++f) s = probe.render(scene, c, size, size, base);
-                candidates.push_back({c, s.cellsVisiblePercent()});
-            }
-            const auto best = std::min_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
-            const auto worst = std::max_element(candidates.begin(), candidates.end(), [](auto& a, auto& b) { return a.percent < b.percent; });
-            for (const auto& [label, cand] : {std::pair{"Best", best}, std::pair{"Worst", worst}}) {
-                if (views.find(std::string(kind) + "-" + label) == std::string::npos) continue;
-                Row row;
-                row.set = d.name;
-                row.view = std::string(kind) + "-" + label;
-                row.particles = count;
-                row.camera = cand->camera;
-                FrameSettings s = base;
-                s.culling = CullingMode::None;
-                row.none = measure(scene, row.camera, size, s, frames, false);
-                row.oracle = measure(scene, row.camera, size, s, frames, true);
-                s.culling = CullingMode::Cell;
-                row.cell = measure(scene, row.camera, size, s, frames, false);
-                s.culling = CullingMode::Vertex;
-                row.vertex = measure(scene, row.camera, size, s, frames, false);
-                s.culling = CullingMode::Both;
-                row.both = measure(scene, row.camera, size, s, frames, false);
-                s.caching = false;
-                row.uncached = measure(scene, row.camera, size, s, frames, false);
-                s.caching = true;
-                if (orbitFrames > 0) {
-                    OrbitMeasurement o = measureOrbit(scene, row.camera, size, s, orbitFrames, 1.0);
-                    row.orbit1 = o.moving;
-                    row.held1 = o.held;
-                    o = measureOrbit(scene, row.camera, size, s, orbitFrames, 5.0);
-                    row.orbit5 = o.moving;
-                    row.held5 = o.held;
-                }
-                std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps; orbits %.1f / %.1f ms a frame (still %.1f)\n", row.set.c_str(),
-                             row.view.c_str(), row.none.fps, row.both.fps, row.oracle.fps, row.orbit1.medianMs, row.orbit5.medianMs, row.both.medianMs);
-                rows.push_back(row);
-            }
-        }
+Table8Args readTable8Args(const std::vector<std::string>& args) {
+    tools::CommandLine cl("glyphcast-bench table8", kTable8Synopsis);
+    using tools::CommandLine;
+    cl.add()("scale", CommandLine::value("S"), "particle counts as a fraction of the paper's (default 0.01; 1 = the paper's)")
+        ("size", CommandLine::value("N"), "image N x N (default 1024)")
+        ("frames", CommandLine::value("K"), "timed frames per cell after 2 warm-up frames; fps from the median (default 5)")
+        ("sets", CommandLine::value("LIST"), "comma-separated subset of D1,D2,D3,D4,D5 (default all)")
+        ("views", CommandLine::value("LIST"), "comma-separated subset of S-Best,S-Worst,P-Best,P-Worst (default all)")
+        ("cell-test", CommandLine::value("M"), "hzb | queries (default hzb)")
+        ("grid", CommandLine::value("G"), "N, NxMxK or auto (about 15^3 cells shaped to each data set); default 15")
+        ("hole-fill", CommandLine::value("MODE"), "runners-up | owner-blocks | off (docs/RENDERING.md, \"A moving camera\")")
+        ("orbit-frames", CommandLine::value("K"), "frames of each orbit, the first two not counted (default 20; 0: no orbits)")
+        ("json", CommandLine::value("FILE"), "also write every cell of the table as JSON")
+        ("egl-device", CommandLine::value("N"), "EGL device index");
+    cl.parse(args);
+    Table8Args a;
+    a.scale = cl.number("scale", 0, 1e9, a.scale);
+    a.size = static_cast<int>(cl.integer("size", 0, 1 << 20, a.size));
+    a.frames = static_cast<int>(cl.integer("frames", 0, 1 << 20, a.frames));
+    a.orbitFrames = static_cast<int>(cl.integer("orbit-frames", 0, 1 << 20, a.orbitFrames));
+    if (!(a.scale > 0 && a.scale <= 4) || a.size < 16 || a.size > 8192 || a.frames < 1 || a.frames > 1000 ||
+        (a.orbitFrames != 0 && (a.orbitFrames <= kUncountedOrbitFrames || a.orbitFrames > 1000)))
+        cl.fail("--scale must be in (0, 4], --size 16..8192, --frames 1..1000, --orbit-frames 0 or 3..1000");
+    a.sets = cl.get("sets", a.sets);
+    a.views = cl.get("views", a.views);
+    a.jsonPath = cl.get("json", "");
+    a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
+    if (auto v = cl.get("hole-fill")) {
+        const auto m = parseHoleFillMode(*v);
+        if (!m) cl.fail("--hole-fill must be runners-up, owner-blocks or off");
+        a.base.holeFill = *m;
     }
+    if (auto v = cl.get("grid")) {
+        const auto g = parseGridSpec(*v);
+        if (!g) cl.fail("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+        a.grid = *g;
+    }
+    if (auto v = cl.get("cell-test")) {
+        const auto m = parseCellTestMethod(*v);
+        if (!m) cl.fail("--cell-test must be hzb or queries");
+        a.base.cellTest = *m;
+    }
+    return a;
+}
 
+// The best and worst of the named views for `kind` (S: glyphs of ~8 px at the data's near
+// surface, closer than the fitted view only; P: ~0.5 px, farther only), by the share of cells
+// "both" leaves visible.
+std::pair<Camera, Camera> bestAndWorstViews(Scene& scene, char kind, const Table8Args& a) {
+    struct Candidate {
+        Camera camera;
+        double percent;
+    };
+    const float radius = scene.particles().types.front().radius;
+    std::vector<Candidate> candidates;
+    for (ViewName v : {ViewName::Front, ViewName::Back, ViewName::Side, ViewName::Top, ViewName::Iso}) {
+        Camera c = namedView(v, scene.bounds(), 1.0);
+        const double fitted = glm::length(c.eye - c.target);
+        const double surface = surfaceDistance(c, scene.bounds());
+        const double wanted = kind == 'S' ? std::min(fitted, surface + distanceForGlyphSize(radius, a.size, c.fovYDegrees, 8.0))
+                                          : std::max(fitted, surface + distanceForGlyphSize(radius, a.size, c.fovYDegrees, 0.5));
+        c = atDistance(c, wanted);
+        FrameRenderer probe;
+        FrameStats s;
+        for (int f = 0; f < 3; ++f) s = probe.render(scene, c, a.size, a.size, a.base);
+        candidates.push_back({c, s.cellsVisiblePercent()});
+    }
+    auto byPercent = [](const Candidate& x, const Candidate& y) { return x.percent < y.percent; };
+    return {std::min_element(candidates.begin(), candidates.end(), byPercent)->camera,
+            std::max_element(candidates.begin(), candidates.end(), byPercent)->camera};
+}
+
+// Every column of one row: the culling modes, the oracle, and the orbits.
+Row measureRow(Scene& scene, const DataSetSpec& d, std::uint64_t count, const std::string& view, const Camera& camera, const Table8Args& a) {
+    Row row;
+    row.set = d.name;
+    row.view = view;
+    row.particles = count;
+    row.camera = camera;
+    FrameSettings s = a.base;
+    s.culling = CullingMode::None;
+    row.none = measure(scene, camera, a.size, s, a.frames, false);
+    row.oracle = measure(scene, camera, a.size, s, a.frames, true);
+    s.culling = CullingMode::Cell;
+    row.cell = measure(scene, camera, a.size, s, a.frames, false);
+    s.culling = CullingMode::Vertex;
+    row.vertex = measure(scene, camera, a.size, s, a.frames, false);
+    s.culling = CullingMode::Both;
+    row.both = measure(scene, camera, a.size, s, a.frames, false);
+    s.caching = false;
+    row.uncached = measure(scene, camera, a.size, s, a.frames, false);
+    s.caching = true;
+    if (a.orbitFrames > 0) {
+        OrbitMeasurement o = measureOrbit(scene, camera, a.size, s, a.orbitFrames, 1.0);
+        row.orbit1 = o.moving;
+        row.held1 = o.held;
+        o = measureOrbit(scene, camera, a.size, s, a.orbitFrames, 5.0);
+        row.orbit5 = o.moving;
+        row.held5 = o.held;
+    }
+    std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps; orbits %.1f / %.1f ms a frame (still %.1f)\n", row.set.c_str(),
+                 row.view.c_str(), row.none.fps, row.both.fps, row.oracle.fps, row.orbit1.medianMs, row.orbit5.medianMs, row.both.medianMs);
+    return row;
+}
+
+void printTable8(const std::vector<Row>& rows, const Table8Args& a) {
     std::printf("\n| data | particles | view | none | cell | vertex | both | both, no caching | oracle | cells visible %% | glyphs drawn | both / none | both ms / oracle ms |\n");
     std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Row& r : rows)
@@ -321,52 +296,78 @@ int table8(const std::vector<std::string>& args) {
                     static_cast<unsigned long long>(r.particles), r.view.c_str(), r.none.fps, r.cell.fps, r.vertex.fps, r.both.fps, r.uncached.fps,
                     r.oracle.fps, r.both.last.cellsVisiblePercent(), static_cast<unsigned long long>(r.both.last.glyphsDrawn()),
                     r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs);
-    std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", frames,
+    std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", a.frames,
                 "a frame of only the glyphs owning a pixel of the exact image.");
-    if (orbitFrames > 0) {
-        std::printf("\nA moving camera (both): orbits of %d frames about the view's up axis, medians of frames %d-%d, beside the still camera.\n\n", orbitFrames,
-                    kUncountedOrbitFrames + 1, orbitFrames);
-        std::printf("\"still\": the row's camera held still; \"held\": each orbit camera held still (the median of those frames).\n\n");
-        std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 1 deg / held ms | 1 deg / held glyphs "
-                    "| 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | 5 deg / held ms | 5 deg / held glyphs | cells visible %% still / 1 / 5 deg |\n");
-        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
-        for (const Row& r : rows) {
-            auto ratio = [](double a, double b) { return b > 0 ? a / b : 0.0; };
-            std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f / %.1f |\n",
-                        r.set.c_str(), r.view.c_str(), r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs,
-                        ratio(r.orbit1.medianMs, r.both.medianMs), ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit1.medianMs, r.held1.medianMs),
-                        ratio(r.orbit1.medianGlyphs, r.held1.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
-                        ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit5.medianMs, r.held5.medianMs),
-                        ratio(r.orbit5.medianGlyphs, r.held5.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
-        }
-    }
+    if (a.orbitFrames == 0) return;
+    std::printf("\nA moving camera (both): orbits of %d frames about the view's up axis, medians of frames %d-%d, beside the still camera.\n\n", a.orbitFrames,
+                kUncountedOrbitFrames + 1, a.orbitFrames);
+    std::printf("\"still\": the row's camera held still; \"held\": each orbit camera held still (the median of those frames).\n\n");
+    std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 1 deg / held ms | 1 deg / held glyphs "
+                "| 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | 5 deg / held ms | 5 deg / held glyphs | cells visible %% still / 1 / 5 deg |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    auto ratio = [](double x, double y) { return y > 0 ? x / y : 0.0; };
+    for (const Row& r : rows)
+        std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f / %.1f |\n",
+                    r.set.c_str(), r.view.c_str(), r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs,
+                    ratio(r.orbit1.medianMs, r.both.medianMs), ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit1.medianMs, r.held1.medianMs),
+                    ratio(r.orbit1.medianGlyphs, r.held1.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
+                    ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit5.medianMs, r.held5.medianMs),
+                    ratio(r.orbit5.medianGlyphs, r.held5.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
+}
 
-    if (!jsonPath.empty()) {
-        std::ofstream out(jsonPath);
-        out << "{\n  \"renderer\": \"" << context.renderer() << "\",\n  \"size\": " << size << ",\n  \"scale\": " << scale << ",\n  \"frames\": " << frames
-            << ",\n  \"cell_test\": \"" << cellTestMethodName(base.cellTest) << "\",\n  \"hole_fill\": \"" << holeFillModeName(base.holeFill)
-            << "\",\n  \"orbit_frames\": " << orbitFrames << ",\n  \"orbit_frames_not_counted\": " << kUncountedOrbitFrames << ",\n  \"rows\": [\n";
-        for (std::size_t i = 0; i < rows.size(); ++i) {
-            const Row& r = rows[i];
-            out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << cameraToJson(r.camera)
-                << ",\n";
-            writeMeasurement(out, "none", r.none, false);
-            writeMeasurement(out, "cell", r.cell, false);
-            writeMeasurement(out, "vertex", r.vertex, false);
-            writeMeasurement(out, "both", r.both, false);
-            writeMeasurement(out, "both_no_caching", r.uncached, false);
-            writeMeasurement(out, "oracle", r.oracle, orbitFrames == 0);
-            if (orbitFrames > 0) {
-                writeMeasurement(out, "both_orbit_1deg", r.orbit1, false);
-                writeMeasurement(out, "both_orbit_1deg_held", r.held1, false);
-                writeMeasurement(out, "both_orbit_5deg", r.orbit5, false);
-                writeMeasurement(out, "both_orbit_5deg_held", r.held5, true);
-            }
-            out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
+void writeTable8Json(const std::vector<Row>& rows, const Table8Args& a, const std::string& renderer) {
+    std::ofstream out(a.jsonPath);
+    out << "{\n  \"renderer\": \"" << renderer << "\",\n  \"size\": " << a.size << ",\n  \"scale\": " << a.scale << ",\n  \"frames\": " << a.frames
+        << ",\n  \"cell_test\": \"" << cellTestMethodName(a.base.cellTest) << "\",\n  \"hole_fill\": \"" << holeFillModeName(a.base.holeFill)
+        << "\",\n  \"orbit_frames\": " << a.orbitFrames << ",\n  \"orbit_frames_not_counted\": " << kUncountedOrbitFrames << ",\n  \"rows\": [\n";
+    for (std::size_t i = 0; i < rows.size(); ++i) {
+        const Row& r = rows[i];
+        out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << cameraToJson(r.camera)
+            << ",\n";
+        writeMeasurement(out, "none", r.none, false);
+        writeMeasurement(out, "cell", r.cell, false);
+        writeMeasurement(out, "vertex", r.vertex, false);
+        writeMeasurement(out, "both", r.both, false);
+        writeMeasurement(out, "both_no_caching", r.uncached, false);
+        writeMeasurement(out, "oracle", r.oracle, a.orbitFrames == 0);
+        if (a.orbitFrames > 0) {
+            writeMeasurement(out, "both_orbit_1deg", r.orbit1, false);
+            writeMeasurement(out, "both_orbit_1deg_held", r.held1, false);
+            writeMeasurement(out, "both_orbit_5deg", r.orbit5, false);
+            writeMeasurement(out, "both_orbit_5deg_held", r.held5, true);
         }
-        out << "  ]\n}\n";
-        std::printf("wrote %s\n", jsonPath.c_str());
+        out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
     }
+    out << "  ]\n}\n";
+    std::printf("wrote %s\n", a.jsonPath.c_str());
+}
+
+int table8(const std::vector<std::string>& args) {
+    const Table8Args a = readTable8Args(args);
+    EglContext context(EglOptions{a.device, false});
+    std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s, grid %s\n", context.renderer().c_str(),
+                context.platform().c_str(), a.size, a.size, a.scale, a.frames, std::string(cellTestMethodName(a.base.cellTest)).c_str(),
+                a.grid.describe().c_str());
+    std::vector<Row> rows;
+    for (const DataSetSpec& d : kDataSets) {
+        if (a.sets.find(d.name) == std::string::npos) continue;
+        const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * a.scale)));
+        const auto t0 = std::chrono::steady_clock::now();
+        ParticleSet set = generateSynthetic({d.kind, count, 1, d.aspect});
+        const glm::ivec3 resolution = a.grid.resolve(set.centreBounds());
+        Scene scene(std::move(set), resolution);
+        std::fprintf(stderr, "%s: %llu particles (%s), grid %dx%dx%d, prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
+                     resolution.x, resolution.y, resolution.z, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+        for (const char kind : {'S', 'P'}) {
+            const std::string prefix = std::string(1, kind) + "-";
+            if (a.views.find(prefix) == std::string::npos) continue;
+            const auto [best, worst] = bestAndWorstViews(scene, kind, a);
+            if (a.views.find(prefix + "Best") != std::string::npos) rows.push_back(measureRow(scene, d, count, prefix + "Best", best, a));
+            if (a.views.find(prefix + "Worst") != std::string::npos) rows.push_back(measureRow(scene, d, count, prefix + "Worst", worst, a));
+        }
+    }
+    printTable8(rows, a);
+    if (!a.jsonPath.empty()) writeTable8Json(rows, a, context.renderer());
     return 0;
 }
 

@@ -1,6 +1,7 @@
 // glyphcast-bench memory: host and GPU bytes per particle for every loader and load option.
 
 #include "server/tools/Bench.h"
+#include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
 
 #include "renderer/data/Mmpld.h"
@@ -29,7 +30,7 @@
 namespace glyphcast::bench {
 namespace {
 
-constexpr const char* kUsage = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC [--positions float|16bit [--threads N] [--runs K]]] [--egl-device N]
+constexpr const char* kSynopsis = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC [--positions float|16bit [--threads N] [--runs K]]] [--egl-device N]
 
 Writes a small file of every format glyphcast reads (N particles each, default 100000, in a
 temporary folder), loads each with the load options that change what is kept, and prints the
@@ -41,8 +42,7 @@ generators. --data SPEC measures that one data set instead (e.g. synthetic:crack
 With --positions, --data SPEC is loaded and made a scene with that storage twice, the grid built
 and the GPU copy uploaded on 1 thread and then on N (--threads, default: the machine's), both
 timed (K times each, alternately, and the medians taken: --runs, default 1); then one iso frame is rendered at 1024 x 1024, and the process's peak resident memory is
-set against the scene's host bytes plus its GPU copy (host memory on llvmpipe).
-)";
+set against the scene's host bytes plus its GPU copy (host memory on llvmpipe).)";
 
 struct Case {
     std::string what;  // the file and option, in words
@@ -185,90 +185,45 @@ int buildAndPeak(const std::string& spec, PositionStorage storage, unsigned thre
     return 0;
 }
 
-int memory(const std::vector<std::string>& args) {
-    std::size_t n = 100000;
+namespace {
+
+// What the memory command line says, checked.
+struct MemoryArgs {
+    std::size_t particles = 100000;
     int device = -1;
     unsigned threads = std::max(1u, std::thread::hardware_concurrency());
     int runs = 1;
     std::optional<PositionStorage> storage;
-    std::string only;
-    for (std::size_t i = 0; i < args.size(); ++i) {
-        if (args[i] == "--help" || args[i] == "-h") {
-            std::fputs(kUsage, stdout);
-            return 0;
-        } else if (args[i] == "--particles" && i + 1 < args.size()) n = std::strtoull(args[++i].c_str(), nullptr, 10);
-        else if (args[i] == "--egl-device" && i + 1 < args.size()) device = std::atoi(args[++i].c_str());
-        else if (args[i] == "--data" && i + 1 < args.size()) only = args[++i];
-        else if (args[i] == "--runs" && i + 1 < args.size()) runs = static_cast<int>(std::clamp(std::strtol(args[++i].c_str(), nullptr, 10), 1l, 100l));
-        else if (args[i] == "--threads" && i + 1 < args.size()) threads = static_cast<unsigned>(std::max(1l, std::strtol(args[++i].c_str(), nullptr, 10)));
-        else if (args[i] == "--positions" && i + 1 < args.size()) {
-            storage = parsePositionStorage(args[++i]);
-            if (!storage) {
-                std::fprintf(stderr, "glyphcast-bench memory: --positions must be float or 16bit\n");
-                return 2;
-            }
-        }
-        else {
-            std::fprintf(stderr, "glyphcast-bench memory: unknown option %s\n%s", args[i].c_str(), kUsage);
-            return 2;
-        }
+    std::string only;  // --data
+};
+
+MemoryArgs readMemoryArgs(const std::vector<std::string>& args) {
+    using tools::CommandLine;
+    CommandLine cl("glyphcast-bench memory", kSynopsis);
+    cl.add()("particles", CommandLine::value("N"), "particles in each file written (default 100000)")
+        ("data", CommandLine::value("SPEC"), "measure this data set instead")
+        ("positions", CommandLine::value("float|16bit"), "with --data: time the grid build and upload, and report the peak memory")
+        ("threads", CommandLine::value("N"), "threads of the timed build (default: the machine's)")
+        ("runs", CommandLine::value("K"), "timed builds of each kind, alternately; the medians (default 1)")
+        ("egl-device", CommandLine::value("N"), "EGL device index");
+    cl.parse(args);
+    MemoryArgs a;
+    a.particles = static_cast<std::size_t>(cl.integer("particles", 1, 1l << 40, static_cast<long>(a.particles)));
+    a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
+    a.only = cl.get("data", "");
+    a.runs = static_cast<int>(std::clamp(cl.integer("runs", -1000000, 1000000, a.runs), 1l, 100l));
+    a.threads = static_cast<unsigned>(std::max(1l, cl.integer("threads", -1000000, 1000000, a.threads)));
+    if (auto v = cl.get("positions")) {
+        a.storage = parsePositionStorage(*v);
+        if (!a.storage) cl.fail("--positions must be float or 16bit");
     }
-    if (storage && only.empty()) {
-        std::fprintf(stderr, "glyphcast-bench memory: --positions needs --data\n");
-        return 2;
-    }
-    EglContext context(EglOptions{device, false});
-    if (storage) {
-        std::printf("glyphcast-bench memory: %s, %s\n", only.c_str(), context.renderer().c_str());
-        return buildAndPeak(only, *storage, threads, runs);
-    }
-    auto header = [] {
-        std::printf("\n| data, load option | particles | host B/particle, float / 16-bit | GPU B/particle, float / 16-bit | largest move, radii | kept per particle |\n|---|---|---|---|---|---|\n");
-    };
-    // `breakdown`: also every host array of the quantized scene, the grid included.
-    auto measure = [](const Case& c, bool breakdown) {
-        auto opened = openSource(c.spec);
-        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
-        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
-        const double particles = static_cast<double>(std::max<std::size_t>(set.size(), 1));
-        std::string kept = "position";
-        if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
-        if (!set.radii.empty()) kept += ", radius";
-        if (!set.colours.empty()) kept += ", colour";
-        if (set.attribute) kept += ", " + set.attribute->name;
-        double host[2], gpu[2], moved = 0;
-        const std::size_t count = set.size();
-        for (int q = 0; q < 2; ++q) {
-            // The float scene first, from a copy; then the set itself, quantized (one copy at a time).
-            Scene scene(q == 0 ? ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? PositionStorage::Float : PositionStorage::Quantized16);
-            host[q] = scene.particles().bytesPerParticle();
-            gpu[q] = static_cast<double>(scene.gpuBytes()) / particles;
-            if (q == 1) moved = scene.quantization().largestErrorInRadii;
-            if (q == 1 && breakdown) {
-                const ParticleSet& s = scene.particles();
-                const auto per = [&](double bytes) { return bytes / particles; };
-                std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, "
-                            "block boxes %.2f, cells %.3f: %.2f in all\n",
-                            per(double(s.quantized.offsets.size() * sizeof(glm::u16vec3))),
-                            per(double(s.quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
-                            per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0),
-                            per(double(scene.grid().blocks().size() * sizeof(BlockBox))), per(double(scene.grid().cells().size() * sizeof(GridCell))),
-                            per(double(scene.hostBytes())));
-            }
-        }
-        std::printf("| %s | %zu | %.2f / %.2f | %.2f / %.2f | %.1e | %s |\n", c.what.c_str(), count, host[0], host[1], gpu[0], gpu[1], moved, kept.c_str());
-        std::fflush(stdout);
-    };
-    if (!only.empty()) {
-        std::printf("glyphcast-bench memory: %s, %s\n", only.c_str(), context.renderer().c_str());
-        header();
-        measure({only, only, {}}, true);
-        return 0;
-    }
-    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("glyphcast-memory-" + std::to_string(::getpid()));
-    std::filesystem::create_directories(dir);
+    if (a.storage && a.only.empty()) cl.fail("--positions needs --data");
+    return a;
+}
+
+// The files of every format, written into `dir`, each loaded as it is and with the options
+// that change what is kept.
+std::vector<Case> memoryCases(const std::filesystem::path& dir, std::size_t n) {
     auto put = [&](const std::string& name, const std::string& text) {
         std::ofstream(dir / name, std::ios::binary) << text;
         return (dir / name).string();
@@ -279,13 +234,12 @@ int memory(const std::vector<std::string>& args) {
     writeMmpld(mm, n, false);
     writeMmpld(mmRC, n, true);
     const std::string count = std::to_string(n);
-
     auto with = [](auto f) {
         LoadOptions o;
         f(o);
         return o;
     };
-    const std::vector<Case> cases = {
+    return {
         {"synthetic crack (1 type)", "synthetic:crack?n=" + count, {}},
         {"synthetic ablation (2 types)", "synthetic:ablation?n=" + count, {}},
         {"synthetic random (4 types)", "synthetic:random?n=" + count, {}},
@@ -301,9 +255,71 @@ int memory(const std::vector<std::string>& args) {
         {"MMPLD FLOAT_XYZR + RGBA8", mmRC, {}},
         {"  the same, per-particle colours not kept", mmRC, with([](LoadOptions& o) { o.perParticleColour = false; })},
     };
-    std::printf("glyphcast-bench memory: %zu particles per file, %s\n", n, context.renderer().c_str());
-    header();
-    for (const Case& c : cases) measure(c, false);
+}
+
+void printMemoryHeader() {
+    std::printf("\n| data, load option | particles | host B/particle, float / 16-bit | GPU B/particle, float / 16-bit | largest move, radii | kept per particle |\n|---|---|---|---|---|---|\n");
+}
+
+// One row: the set of `c` as a float and as a quantized scene; `breakdown`: also every host
+// array of the quantized scene, the grid included.
+void measureMemory(const Case& c, bool breakdown) {
+    auto opened = openSource(c.spec);
+    if (auto* e = std::get_if<DataError>(&opened)) throw *e;
+    auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
+    if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
+    ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+    const double particles = static_cast<double>(std::max<std::size_t>(set.size(), 1));
+    std::string kept = "position";
+    if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
+    if (!set.radii.empty()) kept += ", radius";
+    if (!set.colours.empty()) kept += ", colour";
+    if (set.attribute) kept += ", " + set.attribute->name;
+    double host[2], gpu[2], moved = 0;
+    const std::size_t count = set.size();
+    for (int q = 0; q < 2; ++q) {
+        // The float scene first, from a copy; then the set itself, quantized (one copy at a time).
+        Scene scene(q == 0 ? ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? PositionStorage::Float : PositionStorage::Quantized16);
+        host[q] = scene.particles().bytesPerParticle();
+        gpu[q] = static_cast<double>(scene.gpuBytes()) / particles;
+        if (q == 1) moved = scene.quantization().largestErrorInRadii;
+        if (q == 1 && breakdown) {
+            const ParticleSet& s = scene.particles();
+            const auto per = [&](double bytes) { return bytes / particles; };
+            std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, "
+                        "block boxes %.2f, cells %.3f: %.2f in all\n",
+                        per(double(s.quantized.offsets.size() * sizeof(glm::u16vec3))),
+                        per(double(s.quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
+                        per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0),
+                        per(double(scene.grid().blocks().size() * sizeof(BlockBox))), per(double(scene.grid().cells().size() * sizeof(GridCell))),
+                        per(double(scene.hostBytes())));
+        }
+    }
+    std::printf("| %s | %zu | %.2f / %.2f | %.2f / %.2f | %.1e | %s |\n", c.what.c_str(), count, host[0], host[1], gpu[0], gpu[1], moved, kept.c_str());
+    std::fflush(stdout);
+}
+
+} // namespace
+
+int memory(const std::vector<std::string>& args) {
+    const MemoryArgs a = readMemoryArgs(args);
+    EglContext context(EglOptions{a.device, false});
+    if (a.storage) {
+        std::printf("glyphcast-bench memory: %s, %s\n", a.only.c_str(), context.renderer().c_str());
+        return buildAndPeak(a.only, *a.storage, a.threads, a.runs);
+    }
+    if (!a.only.empty()) {
+        std::printf("glyphcast-bench memory: %s, %s\n", a.only.c_str(), context.renderer().c_str());
+        printMemoryHeader();
+        measureMemory({a.only, a.only, {}}, true);
+        return 0;
+    }
+    const std::filesystem::path dir = std::filesystem::temp_directory_path() / ("glyphcast-memory-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::vector<Case> cases = memoryCases(dir, a.particles);
+    std::printf("glyphcast-bench memory: %zu particles per file, %s\n", a.particles, context.renderer().c_str());
+    printMemoryHeader();
+    for (const Case& c : cases) measureMemory(c, false);
     std::printf("\nHost: the particle arrays (for 16-bit with the lattices, 28 B a block of at most 128 particles). The grid\n"
                 "adds 24 B a block and 72 B a cell (243 KB at 15^3). A cell of fewer than 128 particles is still a block, so\n"
                 "small sets pay more a particle for lattices and block boxes; at 1e7 particles and more they cost 0.4 B.\n");

@@ -33,100 +33,126 @@ glm::dvec3 viridis(double t) {
     return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
 }
 
+// The image being drawn: colours, view distances and ids, nearest first.
+struct Target {
+    ReferenceImage out;
+    std::vector<double> depth;
+    int width = 0, height = 0;
+
+    Target(int w, int h, const glm::dvec3& background) : width(w), height(h) {
+        Image& img = out.image;
+        img.width = w;
+        img.height = h;
+        const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
+        img.rgba.resize(pixels * 4);
+        img.viewDepth.assign(pixels, std::numeric_limits<float>::infinity());
+        out.ids.assign(pixels, -1);
+        depth.assign(pixels, std::numeric_limits<double>::infinity());
+        for (std::size_t i = 0; i < pixels; ++i) {
+            img.rgba[4 * i + 0] = toByte(background.r);
+            img.rgba[4 * i + 1] = toByte(background.g);
+            img.rgba[4 * i + 2] = toByte(background.b);
+            img.rgba[4 * i + 3] = 255;
+        }
+    }
+
+    void write(int x, int y, double w, std::size_t id, const glm::dvec3& colour) {
+        // Rows top-down, like RenderTarget::read(); GL's y runs bottom-up.
+        const std::size_t idx = static_cast<std::size_t>(height - 1 - y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
+        if (!(w < depth[idx])) return;
+        depth[idx] = w;
+        out.image.viewDepth[idx] = static_cast<float>(w);
+        out.ids[idx] = static_cast<std::int64_t>(id);
+        for (int c = 0; c < 3; ++c) out.image.rgba[4 * idx + static_cast<std::size_t>(c)] = toByte(colour[c]);
+    }
+};
+
+// The view: the camera's rotation, the projection and the near plane.
+struct View {
+    glm::dmat3 rotation;
+    glm::dvec2 projScale, viewport;
+    double nearPlane = 0;
+    double splatThresholdPx = 0;
+};
+
+// Particle i's colour before shading: its type's or its own, or the colour map of its scalar.
+glm::dvec3 baseColour(const ParticleSet& set, std::size_t i) {
+    const ParticleType& type = set.types[set.typeOf(i)];
+    glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;
+    if (set.attribute) {
+        const double range = set.attribute->max - set.attribute->min;
+        const double v = set.attribute->values[i];
+        base = std::isnan(v) ? glm::dvec3(0.5) : viridis(range > 0 ? std::clamp((v - set.attribute->min) / range, 0.0, 1.0) : 0.5);
+    }
+    return base;
+}
+
+// One sphere (view-space centre c, radius r): a splat when narrower than the threshold, else
+// ray cast at the centre of every pixel of its projected box.
+void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::size_t id, const glm::dvec3& base) {
+    const double w = -c.z;
+    if (!(r > 0) || w + r <= v.nearPlane) return;
+    glm::dvec2 lo(-1.0), hi(1.0);
+    if (w - r > v.nearPlane) {
+        tangentSlopes(c.x, w, r, lo.x, hi.x);
+        tangentSlopes(c.y, w, r, lo.y, hi.y);
+        lo *= v.projScale;
+        hi *= v.projScale;
+        const glm::dvec2 extent = (hi - lo) * 0.5 * v.viewport;
+        if (std::max(extent.x, extent.y) < v.splatThresholdPx) {
+            const glm::dvec2 p = glm::floor((glm::dvec2(c.x, c.y) / w * v.projScale * 0.5 + 0.5) * v.viewport);
+            if (p.x >= 0 && p.y >= 0 && p.x < t.width && p.y < t.height) {
+                glm::dvec3 colour;
+                for (int k = 0; k < 3; ++k) colour[k] = shading::shadeSplat(static_cast<float>(base[k]));
+                t.write(static_cast<int>(p.x), static_cast<int>(p.y), w - r, id, colour);
+            }
+            return;
+        }
+    }
+    // Pixels whose centres fall inside the projected box.
+    const int x0 = std::max(0, static_cast<int>(std::floor((lo.x * 0.5 + 0.5) * t.width - 0.5)));
+    const int x1 = std::min(t.width - 1, static_cast<int>(std::ceil((hi.x * 0.5 + 0.5) * t.width - 0.5)));
+    const int y0 = std::max(0, static_cast<int>(std::floor((lo.y * 0.5 + 0.5) * t.height - 0.5)));
+    const int y1 = std::min(t.height - 1, static_cast<int>(std::ceil((hi.y * 0.5 + 0.5) * t.height - 0.5)));
+    for (int y = y0; y <= y1; ++y)
+        for (int x = x0; x <= x1; ++x) {
+            const glm::dvec2 ndc = (glm::dvec2(x + 0.5, y + 0.5) / v.viewport) * 2.0 - 1.0;
+            const glm::dvec3 dir = glm::normalize(glm::dvec3(ndc / v.projScale, -1.0));
+            const auto hits = intersectSphere(-c, dir, r);
+            if (!hits) continue;
+            const double wPerT = -dir.z;
+            double tHit = hits->tNear, facing = 1.0;
+            if (tHit * wPerT < v.nearPlane) {
+                tHit = hits->tFar;
+                facing = -1.0;
+                if (tHit * wPerT < v.nearPlane) continue;
+            }
+            const glm::dvec3 normal = facing * (-c + tHit * dir) / r;
+            const double nDotV = glm::dot(normal, -dir);
+            glm::dvec3 colour;
+            for (int k = 0; k < 3; ++k) colour[k] = shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
+            t.write(x, y, tHit * wPerT, id, colour);
+        }
+}
+
 } // namespace
 
 ReferenceImage renderReference(const ParticleSet& set, const Camera& worldCamera, int width, int height, const ReferenceSettings& settings) {
     Camera camera = worldCamera;  // in the set's own frame, as the GPU renderer works
     camera.eye -= set.origin;
     camera.target -= set.origin;
-    ReferenceImage out;
-    Image& img = out.image;
-    img.width = width;
-    img.height = height;
-    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
-    img.rgba.resize(pixels * 4);
-    img.viewDepth.assign(pixels, std::numeric_limits<float>::infinity());
-    out.ids.assign(pixels, -1);
-    std::vector<double> depth(pixels, std::numeric_limits<double>::infinity());
-    for (std::size_t i = 0; i < pixels; ++i) {
-        img.rgba[4 * i + 0] = toByte(settings.background.r);
-        img.rgba[4 * i + 1] = toByte(settings.background.g);
-        img.rgba[4 * i + 2] = toByte(settings.background.b);
-        img.rgba[4 * i + 3] = 255;
-    }
-
-    const glm::dmat3 rotation = viewRotation(camera);
+    Target target(width, height, settings.background);
+    View v;
+    v.rotation = viewRotation(camera);
     const double tanHalf = std::tan(glm::radians(camera.fovYDegrees) * 0.5);
     const double aspect = static_cast<double>(width) / height;
-    const glm::dvec2 projScale(1.0 / (aspect * tanHalf), 1.0 / tanHalf);
-    const double nearPlane = settings.nearPlane > 0 ? settings.nearPlane : fitClipRange(camera, set.localSphereBounds()).nearPlane;
-    const glm::dvec2 viewport(width, height);
-
-    auto write = [&](int x, int y, double w, std::size_t id, const glm::dvec3& colour) {
-        // Rows top-down, like RenderTarget::read(); GL's y runs bottom-up.
-        const std::size_t idx = static_cast<std::size_t>(height - 1 - y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
-        if (!(w < depth[idx])) return;
-        depth[idx] = w;
-        img.viewDepth[idx] = static_cast<float>(w);
-        out.ids[idx] = static_cast<std::int64_t>(id);
-        for (int c = 0; c < 3; ++c) img.rgba[4 * idx + static_cast<std::size_t>(c)] = toByte(colour[c]);
-    };
-
-    for (std::size_t i = 0; i < set.size(); ++i) {
-        const glm::dvec3 c = rotation * (glm::dvec3(set.positionOf(i)) - camera.eye);
-        const double r = set.radiusOf(i);
-        const ParticleType& type = set.types[set.typeOf(i)];
-        glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;
-        if (set.attribute) {
-            const double range = set.attribute->max - set.attribute->min;
-            const double v = set.attribute->values[i];
-            base = std::isnan(v) ? glm::dvec3(0.5) : viridis(range > 0 ? std::clamp((v - set.attribute->min) / range, 0.0, 1.0) : 0.5);
-        }
-        const double w = -c.z;
-        if (!(r > 0) || w + r <= nearPlane) continue;
-        glm::dvec2 lo(-1.0), hi(1.0);
-        if (w - r > nearPlane) {
-            tangentSlopes(c.x, w, r, lo.x, hi.x);
-            tangentSlopes(c.y, w, r, lo.y, hi.y);
-            lo *= projScale;
-            hi *= projScale;
-            const glm::dvec2 extent = (hi - lo) * 0.5 * viewport;
-            if (std::max(extent.x, extent.y) < settings.splatThresholdPx) {
-                const glm::dvec2 p = glm::floor((glm::dvec2(c.x, c.y) / w * projScale * 0.5 + 0.5) * viewport);
-                if (p.x >= 0 && p.y >= 0 && p.x < width && p.y < height) {
-                    glm::dvec3 colour;
-                    for (int k = 0; k < 3; ++k) colour[k] = shading::shadeSplat(static_cast<float>(base[k]));
-                    write(static_cast<int>(p.x), static_cast<int>(p.y), w - r, i, colour);
-                }
-                continue;
-            }
-        }
-        // Pixels whose centres fall inside the projected box.
-        const int x0 = std::max(0, static_cast<int>(std::floor((lo.x * 0.5 + 0.5) * width - 0.5)));
-        const int x1 = std::min(width - 1, static_cast<int>(std::ceil((hi.x * 0.5 + 0.5) * width - 0.5)));
-        const int y0 = std::max(0, static_cast<int>(std::floor((lo.y * 0.5 + 0.5) * height - 0.5)));
-        const int y1 = std::min(height - 1, static_cast<int>(std::ceil((hi.y * 0.5 + 0.5) * height - 0.5)));
-        for (int y = y0; y <= y1; ++y)
-            for (int x = x0; x <= x1; ++x) {
-                const glm::dvec2 ndc = (glm::dvec2(x + 0.5, y + 0.5) / viewport) * 2.0 - 1.0;
-                const glm::dvec3 dir = glm::normalize(glm::dvec3(ndc / projScale, -1.0));
-                const auto hits = intersectSphere(-c, dir, r);
-                if (!hits) continue;
-                const double wPerT = -dir.z;
-                double t = hits->tNear, facing = 1.0;
-                if (t * wPerT < nearPlane) {
-                    t = hits->tFar;
-                    facing = -1.0;
-                    if (t * wPerT < nearPlane) continue;
-                }
-                const glm::dvec3 normal = facing * (-c + t * dir) / r;
-                const double nDotV = glm::dot(normal, -dir);
-                glm::dvec3 colour;
-                for (int k = 0; k < 3; ++k) colour[k] = shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
-                write(x, y, t * wPerT, i, colour);
-            }
-    }
-    return out;
+    v.projScale = glm::dvec2(1.0 / (aspect * tanHalf), 1.0 / tanHalf);
+    v.nearPlane = settings.nearPlane > 0 ? settings.nearPlane : fitClipRange(camera, set.localSphereBounds()).nearPlane;
+    v.viewport = glm::dvec2(width, height);
+    v.splatThresholdPx = settings.splatThresholdPx;
+    for (std::size_t i = 0; i < set.size(); ++i)
+        drawSphere(target, v, v.rotation * (glm::dvec3(set.positionOf(i)) - camera.eye), set.radiusOf(i), i, baseColour(set, i));
+    return std::move(target.out);
 }
 
 } // namespace glyphcast

@@ -331,6 +331,146 @@ std::string GridSpec::describe() const {
     return shaped ? "auto" : std::to_string(resolution.x) + "x" + std::to_string(resolution.y) + "x" + std::to_string(resolution.z);
 }
 
+namespace {
+
+// Cell counts, a slice of the set a thread.
+std::vector<std::size_t> countByCell(const ParticleSet& set, const Binning& bin, std::size_t cellCount, unsigned threads) {
+    const std::size_t n = set.size();
+    std::vector<std::vector<std::size_t>> partial(threads, std::vector<std::size_t>(cellCount, 0));
+    std::vector<std::thread> pool;
+    for (unsigned t = 0; t < threads; ++t)
+        pool.emplace_back([&, t] {
+            for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i) ++partial[t][bin.cellOf(set.positions[i])];
+        });
+    for (std::thread& th : pool) th.join();
+    std::vector<std::size_t> counts(cellCount, 0);
+    for (const auto& p : partial)
+        for (std::size_t c = 0; c < cellCount; ++c) counts[c] += p[c];
+    return counts;
+}
+
+// Cell ranges and block numbers, known before the cells are finished; returns the non-empty
+// cells in particle order and sets `blocks` to the number of blocks.
+std::vector<std::uint32_t> layOutCells(std::vector<GridCell>& cells, const std::vector<std::size_t>& counts, std::size_t& blocks) {
+    std::vector<std::uint32_t> tasks;
+    blocks = 0;
+    for (std::size_t c = 0, next = 0; c < cells.size(); ++c) {
+        GridCell& cell = cells[c];
+        cell.begin = next;
+        cell.count = counts[c];
+        cell.firstBlock = blocks;
+        next += counts[c];
+        if (cell.count == 0) continue;
+        tasks.push_back(static_cast<std::uint32_t>(c));
+        blocks += (cell.count + kBlockParticles - 1) / kBlockParticles;
+    }
+    return tasks;
+}
+
+// Finishing the cells: each in Morton order, then its block boxes (and lattices) and its box.
+struct CellFinisher {
+    ParticleSet& set;
+    const Columns& columns;
+    const Binning& bin;
+    bool quantize;
+    std::vector<GridCell>& cells;
+    std::vector<BlockBox>& blocks;
+    std::vector<Box3> centreBoxes;         // of the centres as they end (moved, when quantized)
+    std::vector<QuantizeReport> reports;   // a thread's
+    std::vector<CellScratch> scratch;      // a thread's, for one cell at a time
+
+    void finish(std::uint32_t c, unsigned t) {
+        QuantizeReport& report = reports[t];
+        QuantizedPositions& q = set.quantized;
+        GridCell& cell = cells[c];
+        const std::size_t i = cell.begin, j = cell.begin + cell.count;
+        mortonSort(columns, bin, i, j, scratch[t]);
+        glm::vec3 cl(std::numeric_limits<float>::max()), ch(std::numeric_limits<float>::lowest());
+        float maxRadius = 0;
+        for (std::size_t b = i, k = cell.firstBlock; b < j; b += kBlockParticles, ++k) {
+            const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
+            glm::vec3 bl, bh;
+            if (quantize) {
+                q.boxes[k] = quantizeRun(set, b, e, q.offsets.data(), report, bl, bh);
+                q.firstOfBox[k] = static_cast<std::uint32_t>(b);
+            } else {
+                bl = bh = set.positions[b];
+                for (std::size_t p = b; p < e; ++p) {
+                    bl = glm::min(bl, set.positions[p]);
+                    bh = glm::max(bh, set.positions[p]);
+                }
+            }
+            float br = 0;
+            for (std::size_t p = b; p < e; ++p) br = std::max(br, set.radiusOf(p));
+            blocks[k] = paddedBlock(bl, bh, br);
+            cl = glm::min(cl, bl);
+            ch = glm::max(ch, bh);
+            maxRadius = std::max(maxRadius, br);
+        }
+        cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
+        centreBoxes[c] = Box3{glm::dvec3(cl), glm::dvec3(ch)};
+    }
+};
+
+// Every cell of `tasks` finished on all threads, taken in order. The caller's thread also hands
+// each finished prefix of the set to options.finished (the upload) and, quantizing, returns
+// the float pages before it (no longer read).
+void finishInOrder(CellFinisher& f, const std::vector<std::uint32_t>& tasks, unsigned threads, const GridBuildOptions& options) {
+    std::atomic<std::size_t> nextTask{0};
+    std::vector<std::uint8_t> done(tasks.size(), 0);
+    std::mutex mutex;
+    std::condition_variable progressed;
+    std::size_t frontier = 0;  // tasks done before the first one that is not
+    const char* const floats = reinterpret_cast<const char*>(f.set.positions.data());
+    std::uintptr_t released = 0;
+    const std::size_t n = f.set.size();
+    auto markDone = [&](std::size_t k) {  // under `mutex`
+        done[k] = 1;
+        while (frontier < tasks.size() && done[frontier]) ++frontier;
+        if (f.quantize) {
+            const std::size_t upTo = frontier < tasks.size() ? f.cells[tasks[frontier]].begin : n;
+            releasePages(floats, released, upTo * sizeof(glm::vec3));
+        }
+    };
+    auto work = [&](unsigned t) {
+        for (std::size_t k; (k = nextTask.fetch_add(1)) < tasks.size();) {
+            f.finish(tasks[k], t);
+            std::lock_guard<std::mutex> lock(mutex);
+            markDone(k);
+            progressed.notify_all();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
+    std::size_t reported = 0;  // tasks handed to options.finished
+    auto report = [&](bool wait) {
+        std::size_t upTo;
+        {
+            std::unique_lock<std::mutex> lock(mutex);
+            if (wait) progressed.wait(lock, [&] { return frontier > reported; });
+            upTo = frontier;
+        }
+        if (upTo > reported && options.finished) {
+            const GridCell& last = f.cells[tasks[upTo - 1]];
+            options.finished(f.cells[tasks[reported]].begin, last.begin + last.count);
+        }
+        reported = upTo;
+    };
+    // The caller's thread: a cell, then whatever became final; at the end, wait for the rest.
+    for (std::size_t k; (k = nextTask.load()) < tasks.size();) {
+        if (nextTask.compare_exchange_strong(k, k + 1)) {
+            f.finish(tasks[k], 0);
+            std::lock_guard<std::mutex> lock(mutex);
+            markDone(k);
+        }
+        report(false);
+    }
+    while (reported < tasks.size()) report(true);
+    for (std::thread& th : pool) th.join();
+}
+
+} // namespace
+
 CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuildOptions& options) {
     set.checkInvariants();
     if (set.isQuantized()) {
@@ -362,140 +502,27 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
     const glm::dvec3 cellSize = extent / glm::dvec3(res);
     bin.isotropic = glm::vec3(cellSize / std::max({cellSize.x, cellSize.y, cellSize.z}));
     const Columns columns(set);
-
-    // Cell counts, a slice of the set a thread.
-    std::vector<std::vector<std::size_t>> partial(threads, std::vector<std::size_t>(cellCount, 0));
-    {
-        std::vector<std::thread> pool;
-        for (unsigned t = 0; t < threads; ++t)
-            pool.emplace_back([&, t] {
-                for (std::size_t i = n * t / threads; i < n * (t + 1) / threads; ++i) ++partial[t][bin.cellOf(set.positions[i])];
-            });
-        for (std::thread& th : pool) th.join();
-    }
-    std::vector<std::size_t> counts(cellCount, 0);
-    for (const auto& p : partial)
-        for (std::size_t c = 0; c < cellCount; ++c) counts[c] += p[c];
-    partial.clear();
+    const std::vector<std::size_t> counts = countByCell(set, bin, cellCount, threads);
     sortByCell(columns, bin, 0, n, 0, static_cast<std::uint32_t>(cellCount), counts, threads);
-
-    // Cell ranges and block numbers, known before the cells are finished.
-    std::vector<std::uint32_t> tasks;  // the non-empty cells, in particle order
     std::size_t blocks = 0;
-    for (std::size_t c = 0, next = 0; c < cellCount; ++c) {
-        GridCell& cell = grid.cells_[c];
-        cell.begin = next;
-        cell.count = counts[c];
-        cell.firstBlock = blocks;
-        next += counts[c];
-        if (cell.count == 0) continue;
-        tasks.push_back(static_cast<std::uint32_t>(c));
-        blocks += (cell.count + kBlockParticles - 1) / kBlockParticles;
-    }
+    const std::vector<std::uint32_t> tasks = layOutCells(grid.cells_, counts, blocks);
     grid.nonEmpty_ = tasks.size();
     grid.blocks_.resize(blocks);
     // Quantizing, the offsets go straight into the set (so options.finished can read them) while
     // its float positions are still there; the set holds one or the other again at the end.
-    QuantizedPositions& q = set.quantized;
     if (options.quantize) {
-        q.offsets.resize(n);
-        q.boxes.resize(blocks);
-        q.firstOfBox.resize(blocks);
+        set.quantized.offsets.resize(n);
+        set.quantized.boxes.resize(blocks);
+        set.quantized.firstOfBox.resize(blocks);
     }
-    std::vector<QuantizeReport> reports(threads);
-    std::vector<CellScratch> scratch(threads);  // a thread's, for one cell at a time
-    std::vector<Box3> centreBoxes(cellCount);  // of the centres as they end (moved, when quantized)
-
-    // Each cell: Morton order, then its block boxes (and lattices) and its box. On every thread,
-    // cells taken in order; the caller's thread also reports the finished prefix.
-    auto finishCell = [&](std::uint32_t c, unsigned t) {
-        QuantizeReport& report = reports[t];
-        GridCell& cell = grid.cells_[c];
-        const std::size_t i = cell.begin, j = cell.begin + cell.count;
-        mortonSort(columns, bin, i, j, scratch[t]);
-        glm::vec3 cl(std::numeric_limits<float>::max()), ch(std::numeric_limits<float>::lowest());
-        float maxRadius = 0;
-        for (std::size_t b = i, k = cell.firstBlock; b < j; b += kBlockParticles, ++k) {
-            const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
-            glm::vec3 bl, bh;
-            if (options.quantize) {
-                q.boxes[k] = quantizeRun(set, b, e, q.offsets.data(), report, bl, bh);
-                q.firstOfBox[k] = static_cast<std::uint32_t>(b);
-            } else {
-                bl = bh = set.positions[b];
-                for (std::size_t p = b; p < e; ++p) {
-                    bl = glm::min(bl, set.positions[p]);
-                    bh = glm::max(bh, set.positions[p]);
-                }
-            }
-            float br = 0;
-            for (std::size_t p = b; p < e; ++p) br = std::max(br, set.radiusOf(p));
-            grid.blocks_[k] = paddedBlock(bl, bh, br);
-            cl = glm::min(cl, bl);
-            ch = glm::max(ch, bh);
-            maxRadius = std::max(maxRadius, br);
-        }
-        cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
-        centreBoxes[c] = Box3{glm::dvec3(cl), glm::dvec3(ch)};
-    };
-    std::atomic<std::size_t> nextTask{0};
-    std::vector<std::uint8_t> done(tasks.size(), 0);
-    std::mutex mutex;
-    std::condition_variable progressed;
-    std::size_t frontier = 0;  // tasks done before the first one that is not
-    // Float pages wholly before the frontier's first particle: no longer read when quantizing.
-    const char* const floats = reinterpret_cast<const char*>(set.positions.data());
-    std::uintptr_t released = 0;
-    auto work = [&](unsigned t) {
-        for (std::size_t k; (k = nextTask.fetch_add(1)) < tasks.size();) {
-            finishCell(tasks[k], t);
-            std::lock_guard<std::mutex> lock(mutex);
-            done[k] = 1;
-            while (frontier < tasks.size() && done[frontier]) ++frontier;
-            if (options.quantize) {
-                const std::size_t upTo = frontier < tasks.size() ? grid.cells_[tasks[frontier]].begin : n;
-                releasePages(floats, released, upTo * sizeof(glm::vec3));
-            }
-            progressed.notify_all();
-        }
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work, t);
-    std::size_t reported = 0;  // tasks handed to options.finished
-    auto report = [&](bool wait) {
-        std::size_t upTo;
-        {
-            std::unique_lock<std::mutex> lock(mutex);
-            if (wait) progressed.wait(lock, [&] { return frontier > reported; });
-            upTo = frontier;
-        }
-        if (upTo > reported && options.finished) {
-            const GridCell& last = grid.cells_[tasks[upTo - 1]];
-            options.finished(grid.cells_[tasks[reported]].begin, last.begin + last.count);
-        }
-        reported = upTo;
-    };
-    // The caller's thread: a cell, then whatever became final; at the end, wait for the rest.
-    for (std::size_t k; (k = nextTask.load()) < tasks.size();) {
-        if (nextTask.compare_exchange_strong(k, k + 1)) {
-            finishCell(tasks[k], 0);
-            std::lock_guard<std::mutex> lock(mutex);
-            done[k] = 1;
-            while (frontier < tasks.size() && done[frontier]) ++frontier;
-            if (options.quantize) {
-                const std::size_t upTo = frontier < tasks.size() ? grid.cells_[tasks[frontier]].begin : n;
-                releasePages(floats, released, upTo * sizeof(glm::vec3));
-            }
-        }
-        report(false);
-    }
-    while (reported < tasks.size()) report(true);
-    for (std::thread& th : pool) th.join();
-    for (const Box3& b : centreBoxes) grid.centreBounds_.extend(b);
+    CellFinisher finisher{set, columns, bin, options.quantize, grid.cells_, grid.blocks_, std::vector<Box3>(cellCount), std::vector<QuantizeReport>(threads),
+                          std::vector<CellScratch>(threads)};
+    finishInOrder(finisher, tasks, threads, options);
+    for (const Box3& b : finisher.centreBoxes) grid.centreBounds_.extend(b);
 
     if (options.quantize) {
         QuantizeReport merged;
-        for (const QuantizeReport& r : reports) {
+        for (const QuantizeReport& r : finisher.reports) {
             merged.largestError = std::max(merged.largestError, r.largestError);
             merged.largestErrorInRadii = std::max(merged.largestErrorInRadii, r.largestErrorInRadii);
         }

@@ -13,6 +13,18 @@ glyphcast_warnings(glyphcast_encode)
 add_library(glyphcast_service STATIC
   service/RenderService.h
   service/RenderService.cpp
+  service/RenderServiceStills.cpp
+  service/RenderState.h
+  service/SessionSettings.h
+  service/SessionSettings.cpp
+  service/SceneCache.h
+  service/SceneCache.cpp
+  service/RendererPool.h
+  service/RendererPool.cpp
+  service/FrameMessage.h
+  service/FrameMessage.cpp
+  service/ServiceStats.h
+  service/ServiceStats.cpp
   service/Jobs.h
   service/Jobs.cpp
   service/ApiRequests.h

@@ -5,6 +5,9 @@
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Quantize.h"
 #include "server/encode/ImageFile.h"
+#include "server/service/SceneCache.h"
+#include "server/service/SessionSettings.h"
+#include "server/service/ServiceStats.h"
 
 #include <chrono>
 #include <condition_variable>
@@ -27,11 +30,6 @@ class Scene;
 
 namespace glyphcast::server {
 
-struct DatasetSpec {
-    std::string name;  // what clients call it
-    std::string spec;  // a file or synthetic:... (see glyphcast-render --help)
-};
-
 struct ServiceConfig {
     std::vector<DatasetSpec> datasets;
     int eglDevice = -1;
@@ -42,19 +40,6 @@ struct ServiceConfig {
     GridSpec grid;
     PositionStorage positions = PositionStorage::Float;
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
-};
-
-// What a session wants shown, resolved and validated (names checked against the data).
-struct SessionSettings {
-    std::size_t dataset = 0;
-    std::uint64_t timestep = 0;
-    std::string culling = "both";
-    std::string cellTest = "hzb";
-    std::string colourBy;
-    int interactiveQuality = 80;
-    double interactiveScale = 1.0;
-    protocol::StillFormat stillFormat = protocol::StillFormat::Png;
-    int stillQuality = 95;
 };
 
 // One image rendered off the interactive path: an HTTP still or a frame of a job.
@@ -142,26 +127,25 @@ public:
     std::string rendererName() const;
     const ServiceConfig& config() const { return config_; }
 
-    struct Stats {
-        std::size_t sessions = 0;
-        std::uint64_t frames = 0, stills = 0, dropped = 0;
-        double fps = 0;  // frames per second over the last 5 s, all sessions
-        double renderP50 = 0, renderP95 = 0, renderP99 = 0;
-        double encodeP50 = 0, encodeP95 = 0, encodeP99 = 0;
-        std::uint64_t bytesSent = 0;
-        std::uint64_t hostBytes = 0;  // resident set
-        std::uint64_t gpuBytes = 0;   // scenes, the shared frame buffers, every view's history
-    };
+    using Stats = StatsSnapshot;
     Stats stats() const;
 
 private:
     struct Session;
-    struct RenderState;  // render thread only: GL context, sources, scenes, renderers, encoder
+    struct RenderState;  // render thread only: GL context, scene cache, renderer pool, encoder
+    struct FrameJob;     // one session's frame: what it renders, from a snapshot of the session
     void run(std::promise<void>* ready);
+    void startUp(RenderState& state);
+    void serve(RenderState& state);
+    void answerUnservedStills();
+    // The first due session after the one served last, wrapping around (under mutex_).
+    std::optional<std::uint64_t> nextSession(Clock::time_point now, Clock::time_point* wakeAt) const;
     bool due(const Session& s, Clock::time_point now, Clock::time_point* wakeAt) const;
     void renderOne(RenderState& state, std::uint64_t id);
+    void sendFrame(RenderState& state, Session& s, const FrameJob& job);
+    void finishFrame(Session& s, const FrameJob& job, bool sent);
     void renderQueuedStill(RenderState& state);
-    Scene& sceneFor(RenderState& state, std::size_t dataset, std::uint64_t timestep, const std::string& colourBy);
+    StillResult renderStillNow(RenderState& state, const StillRequest& r);
     struct QueuedStill {
         StillRequest request;
         std::function<void(StillResult)> done;
@@ -180,9 +164,7 @@ private:
     std::uint64_t nextSession_ = 1, lastServed_ = 0, nextFrame_ = 1;
     std::vector<protocol::DatasetInfo> datasetInfo_;
     std::string renderer_;
-    // Statistics (under mutex_).
-    std::deque<std::pair<Clock::time_point, double>> renderTimes_, encodeTimes_;
-    std::uint64_t frames_ = 0, stills_ = 0, dropped_ = 0, bytesSent_ = 0, gpuBytes_ = 0;
+    ServiceStats stats_;  // under mutex_
     std::thread thread_;
 };
 

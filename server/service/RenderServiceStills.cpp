@@ -1,0 +1,100 @@
+// RenderService's still queue: HTTP stills and job frames, rendered when no session is due
+// (RenderService::serve decides when), one at a time, on the render thread.
+
+#include "renderer/gl/GlError.h"
+#include "renderer/gl/Scene.h"
+#include "server/service/RenderService.h"
+#include "server/service/RenderState.h"
+
+#include <algorithm>
+
+namespace glyphcast::server {
+
+using detail::frameSettings;
+
+void RenderService::renderStill(StillRequest request, std::function<void(StillResult)> done) {
+    if (auto invalid = validateCamera(request.camera)) throw BadStillRequest(*invalid);
+    if (request.width < 1 || request.height < 1 || request.width > config_.limits.maxWidth || request.height > config_.limits.maxHeight)
+        throw BadStillRequest("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) +
+                              " pixels");
+    if (!parseCullingMode(request.culling)) throw BadStillRequest("culling must be none, cell, vertex or both");
+    if (!parseCellTestMethod(request.cellTest)) throw BadStillRequest("cell test must be hzb or queries");
+    if (request.quality < 1 || request.quality > 100) throw BadStillRequest("quality must be 1..100");
+    {
+        std::lock_guard lock(mutex_);
+        if (request.dataset >= datasetInfo_.size()) throw BadStillRequest("no such data set");
+        const protocol::DatasetInfo& info = datasetInfo_[request.dataset];
+        if (request.timestep >= info.timesteps)
+            throw BadStillRequest("timestep " + std::to_string(request.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
+        if (!request.colourBy.empty() && std::find(info.colourBy.begin(), info.colourBy.end(), request.colourBy) == info.colourBy.end())
+            throw BadStillRequest("\"" + info.name + "\" has no column \"" + request.colourBy + "\" to colour by");
+        if (stopping_) throw StillQueueFull("the server is shutting down");
+        if (stillQueue_.size() >= kMaxQueuedStills) throw StillQueueFull("the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)");
+        stillQueue_.push_back({std::move(request), std::move(done)});
+    }
+    wake_.notify_all();
+}
+
+void RenderService::releaseRenderer(std::uint64_t rendererKey) {
+    {
+        std::lock_guard lock(mutex_);
+        releasedRenderers_.push_back(rendererKey);
+    }
+    wake_.notify_all();
+}
+
+std::size_t RenderService::queuedStills() const {
+    std::lock_guard lock(mutex_);
+    return stillQueue_.size();
+}
+
+void RenderService::renderQueuedStill(RenderState& state) {
+    std::unique_lock lock(mutex_);
+    if (stillQueue_.empty()) return;
+    QueuedStill job = std::move(stillQueue_.front());
+    stillQueue_.pop_front();
+    lock.unlock();
+    job.done(renderStillNow(state, job.request));
+}
+
+StillResult RenderService::renderStillNow(RenderState& state, const StillRequest& r) {
+    StillResult result;
+    result.format = r.format;
+    result.width = r.width;
+    result.height = r.height;
+    try {
+        Scene& scene = state.scenes->get(r.dataset, r.timestep, r.colourBy);
+        FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
+        const auto t0 = Clock::now();
+        renderer.render(scene, r.camera, r.width, r.height, frameSettings(r.culling, r.cellTest, r.colourBy), state.renderers.stillHistory(r.rendererKey));
+        const Image image = renderer.read(r.format == ImageFormat::Exr);
+        result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+        const auto t1 = Clock::now();
+        if (r.format == ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
+        else if (r.format == ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
+        else result.bytes = encodeImage(image, r.format);
+        result.encodeMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
+    } catch (const std::exception& e) {
+        result.bytes.clear();
+        result.error = std::string("rendering failed: ") + e.what();
+        log("still: " + result.error);
+    }
+    return result;
+}
+
+// Stills still queued at the end are answered, not dropped silently.
+void RenderService::answerUnservedStills() {
+    std::deque<QueuedStill> unserved;
+    {
+        std::lock_guard lock(mutex_);
+        unserved.swap(stillQueue_);
+    }
+    for (QueuedStill& q : unserved) {
+        StillResult r;
+        r.format = q.request.format;
+        r.error = "the server is shutting down";
+        q.done(std::move(r));
+    }
+}
+
+} // namespace glyphcast::server

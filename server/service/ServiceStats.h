@@ -1,0 +1,44 @@
+#pragma once
+
+// What GET /api/stats reports: frames, stills and superseded frames counted, render and encode
+// times of the last kTimesKept frames (percentiles) and the frame rate over the last 5 s, bytes
+// sent. Not locked: the owner (RenderService) holds its own mutex around every call.
+
+#include <chrono>
+#include <cstdint>
+#include <deque>
+#include <utility>
+#include <vector>
+
+namespace glyphcast::server {
+
+struct StatsSnapshot {
+    std::size_t sessions = 0;
+    std::uint64_t frames = 0, stills = 0, dropped = 0;
+    double fps = 0;  // frames per second over the last 5 s, all sessions
+    double renderP50 = 0, renderP95 = 0, renderP99 = 0;
+    double encodeP50 = 0, encodeP95 = 0, encodeP99 = 0;
+    std::uint64_t bytesSent = 0;
+    std::uint64_t hostBytes = 0;  // resident set
+    std::uint64_t gpuBytes = 0;   // scenes, the shared frame buffers, every view's history
+};
+
+class ServiceStats {
+public:
+    using Clock = std::chrono::steady_clock;
+    static constexpr std::size_t kTimesKept = 2000;
+
+    void frameSent(Clock::time_point now, double renderMs, double encodeMs, bool still, std::uint64_t bytes, std::uint64_t gpuBytes);
+    void superseded() { ++dropped_; }  // a frame for a state that changed before it went out
+    // `sessions` as given; host bytes read now.
+    StatsSnapshot snapshot(Clock::time_point now, std::size_t sessions) const;
+
+private:
+    std::deque<std::pair<Clock::time_point, double>> renderTimes_, encodeTimes_;
+    std::uint64_t frames_ = 0, stills_ = 0, dropped_ = 0, bytesSent_ = 0, gpuBytes_ = 0;
+};
+
+// The p-quantile (0..1) of `v`, nearest rank; 0 for none.
+double percentile(std::vector<double> v, double p);
+
+} // namespace glyphcast::server

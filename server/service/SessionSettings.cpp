@@ -1,0 +1,41 @@
+#include "server/service/SessionSettings.h"
+
+#include <algorithm>
+
+namespace glyphcast::server {
+
+std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& st,
+                                                             const std::vector<protocol::DatasetInfo>& datasets) {
+    using protocol::Error;
+    using protocol::ErrorCode;
+    SessionSettings next = current;
+    if (st.dataset) {
+        const auto d = std::find_if(datasets.begin(), datasets.end(), [&](const auto& info) { return info.name == *st.dataset; });
+        if (d == datasets.end()) return Error{ErrorCode::UnknownDataset, "no data set named \"" + *st.dataset + "\""};
+        next.dataset = static_cast<std::size_t>(d - datasets.begin());
+        if (next.dataset != current.dataset) {
+            next.timestep = 0;
+            next.colourBy.clear();
+        }
+    }
+    const protocol::DatasetInfo& info = datasets.at(next.dataset);
+    if (st.timestep) {
+        if (*st.timestep >= info.timesteps)
+            return Error{ErrorCode::BadMessage, "timestep " + std::to_string(*st.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps)};
+        next.timestep = *st.timestep;
+    }
+    if (st.colourBy) {
+        if (!st.colourBy->empty() && std::find(info.colourBy.begin(), info.colourBy.end(), *st.colourBy) == info.colourBy.end())
+            return Error{ErrorCode::BadMessage, "\"" + info.name + "\" has no column \"" + *st.colourBy + "\" to colour by"};
+        next.colourBy = *st.colourBy;
+    }
+    if (st.culling) next.culling = *st.culling;
+    if (st.cellTest) next.cellTest = *st.cellTest;
+    if (st.interactiveQuality) next.interactiveQuality = *st.interactiveQuality;
+    if (st.interactiveScale) next.interactiveScale = *st.interactiveScale;
+    if (st.stillFormat) next.stillFormat = *st.stillFormat;
+    if (st.stillQuality) next.stillQuality = *st.stillQuality;
+    return next;
+}
+
+} // namespace glyphcast::server

@@ -1,0 +1,34 @@
+#pragma once
+
+// What a session wants shown, and how a settings message changes it (checked against the data
+// sets the server holds). GL-free.
+
+#include "protocol/Messages.h"
+
+#include <cstdint>
+#include <string>
+#include <variant>
+#include <vector>
+
+namespace glyphcast::server {
+
+// What a session wants shown, resolved and validated (names checked against the data).
+struct SessionSettings {
+    std::size_t dataset = 0;
+    std::uint64_t timestep = 0;
+    std::string culling = "both";
+    std::string cellTest = "hzb";
+    std::string colourBy;
+    int interactiveQuality = 80;
+    double interactiveScale = 1.0;
+    protocol::StillFormat stillFormat = protocol::StillFormat::Png;
+    int stillQuality = 95;
+};
+
+// `current` changed by the fields `message` holds: a new data set starts at its timestep 0
+// with type colours; an unknown data set, a timestep past the set's last or a column it does
+// not have is refused with its Error, and nothing changes.
+std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& message,
+                                                             const std::vector<protocol::DatasetInfo>& datasets);
+
+} // namespace glyphcast::server

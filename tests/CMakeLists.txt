@@ -67,6 +67,10 @@ elseif(GLYPHCAST_FUZZ)
   message(WARNING "GLYPHCAST_FUZZ needs clang; the fuzz targets are not built")
 endif()
 
+# The render service's GL-free parts (settings, statistics, frame messages), on their own.
+glyphcast_test(service_tests service/ServicePartsTest.cpp)
+target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode)
+
 # The server in-process, driven by Beast clients (one more Beast translation unit).
 glyphcast_test(server_tests server/ServerTest.cpp)
 target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)

@@ -1,0 +1,128 @@
+// The render service's GL-free parts on their own: settings messages, statistics, and frame
+// messages on the wire.
+
+#include "protocol/FrameHeader.h"
+#include "server/encode/FrameEncoder.h"
+#include "server/service/FrameMessage.h"
+#include "server/service/ServiceStats.h"
+#include "server/service/SessionSettings.h"
+
+#include <gtest/gtest.h>
+
+#include <span>
+
+namespace {
+
+using namespace glyphcast;
+using namespace glyphcast::server;
+
+std::vector<protocol::DatasetInfo> twoDatasets() {
+    protocol::DatasetInfo a, b;
+    a.name = "crack";
+    a.timesteps = 1;
+    b.name = "run";
+    b.timesteps = 10;
+    b.colourBy = {"c_pe", "vx"};
+    return {a, b};
+}
+
+TEST(SessionSettings, ADataSetChangeStartsAtItsFirstTimestepWithTypeColours) {
+    SessionSettings current;
+    protocol::Settings m;
+    m.dataset = "run";
+    m.timestep = 7;
+    m.colourBy = "vx";
+    auto next = applySettings(current, m, twoDatasets());
+    ASSERT_TRUE(std::holds_alternative<SessionSettings>(next));
+    SessionSettings s = std::get<SessionSettings>(next);
+    EXPECT_EQ(s.dataset, 1u);
+    EXPECT_EQ(s.timestep, 7u);
+    EXPECT_EQ(s.colourBy, "vx");
+    protocol::Settings back;
+    back.dataset = "crack";
+    s = std::get<SessionSettings>(applySettings(s, back, twoDatasets()));
+    EXPECT_EQ(s.dataset, 0u);
+    EXPECT_EQ(s.timestep, 0u) << "timesteps belong to a data set";
+    EXPECT_EQ(s.colourBy, "") << "columns belong to a data set";
+    protocol::Settings quality;
+    quality.interactiveQuality = 40;
+    quality.culling = "none";
+    s = std::get<SessionSettings>(applySettings(s, quality, twoDatasets()));
+    EXPECT_EQ(s.interactiveQuality, 40);
+    EXPECT_EQ(s.culling, "none");
+    EXPECT_EQ(s.dataset, 0u) << "fields not in the message stay";
+}
+
+TEST(SessionSettings, WhatTheDataDoesNotHoldIsRefusedWithItsReason) {
+    struct Case {
+        protocol::Settings m;
+        protocol::ErrorCode code;
+        const char* message;
+    };
+    protocol::Settings unknown, late, column;
+    unknown.dataset = "nowhere";
+    late.dataset = "run";
+    late.timestep = 10;
+    column.colourBy = "c_pe";  // the first data set has no columns
+    for (const Case& c : {Case{unknown, protocol::ErrorCode::UnknownDataset, "no data set named \"nowhere\""},
+                          Case{late, protocol::ErrorCode::BadMessage, "timestep 10 of \"run\", which has 10"},
+                          Case{column, protocol::ErrorCode::BadMessage, "\"crack\" has no column \"c_pe\" to colour by"}}) {
+        auto next = applySettings(SessionSettings{}, c.m, twoDatasets());
+        ASSERT_TRUE(std::holds_alternative<protocol::Error>(next)) << c.message;
+        EXPECT_EQ(std::get<protocol::Error>(next).code, c.code) << c.message;
+        EXPECT_EQ(std::get<protocol::Error>(next).message, c.message);
+    }
+}
+
+TEST(ServiceStats, CountsFramesAndTakesPercentilesOfTheRecentOnes) {
+    ServiceStats stats;
+    const auto t0 = ServiceStats::Clock::now();
+    for (int i = 1; i <= 100; ++i) stats.frameSent(t0 + std::chrono::milliseconds(10 * i), i, i / 10.0, i % 10 == 0, 1000, 5);
+    stats.superseded();
+    const StatsSnapshot s = stats.snapshot(t0 + std::chrono::seconds(6), 3);
+    EXPECT_EQ(s.sessions, 3u);
+    EXPECT_EQ(s.frames, 100u);
+    EXPECT_EQ(s.stills, 10u);
+    EXPECT_EQ(s.dropped, 1u);
+    EXPECT_EQ(s.bytesSent, 100000u);
+    EXPECT_EQ(s.gpuBytes, 5u);
+    EXPECT_DOUBLE_EQ(s.renderP50, 51.0);
+    EXPECT_DOUBLE_EQ(s.renderP99, 99.0);
+    EXPECT_NEAR(s.encodeP95, 9.5, 1e-9);
+    // Frames at 0.01..1.0 s, seen at 6 s: those of the last 5 s are the ones after 1 s.
+    EXPECT_DOUBLE_EQ(s.fps, 0.0);
+    EXPECT_DOUBLE_EQ(stats.snapshot(t0 + std::chrono::milliseconds(5500), 0).fps, 50.0 / 5.0);
+    EXPECT_EQ(percentile({}, 0.5), 0.0);
+}
+
+TEST(FrameMessage, IsTheHeaderThenTheEncodedImageForItsKind) {
+    Image image;
+    image.width = 32;
+    image.height = 16;
+    image.rgba.assign(32 * 16 * 4, 200);
+    for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;  // frames are opaque
+    FrameEncoder encoder;
+    FrameEncoding encoding;
+    encoding.stillFormat = protocol::StillFormat::Png;
+    const EncodedImage moving = encodeFrame(encoder, image, protocol::FrameKind::Interactive, encoding);
+    const EncodedImage still = encodeFrame(encoder, image, protocol::FrameKind::Still, encoding);
+    EXPECT_EQ(moving.codec, protocol::Codec::Jpeg);
+    EXPECT_EQ(still.codec, protocol::Codec::Png);
+    EXPECT_EQ(decodeImage(still.bytes).rgba, image.rgba) << "stills are lossless";
+    protocol::FrameHeader header;
+    header.frameId = 42;
+    header.cameraSeq = 7;
+    header.width = 32;
+    header.height = 16;
+    header.kind = protocol::FrameKind::Still;
+    const auto message = frameMessage(header, still);
+    ASSERT_EQ(message->size(), protocol::FrameHeader::kBytes + still.bytes.size());
+    std::string error;
+    const auto decoded = protocol::decodeFrameHeader(std::span(reinterpret_cast<const std::uint8_t*>(message->data()), message->size()), &error);
+    ASSERT_TRUE(decoded) << error;
+    EXPECT_EQ(decoded->frameId, 42u);
+    EXPECT_EQ(decoded->codec, protocol::Codec::Png);
+    EXPECT_EQ(decoded->payloadBytes, still.bytes.size());
+}
+
+} // namespace

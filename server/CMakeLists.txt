@@ -51,12 +51,26 @@ target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_refer
 glyphcast_warnings(glyphcast-bench)
 
 # server/net: Boost.Beast HTTP + WebSocket. Beast is compiled once (BeastSrc.cpp) and used in
-# as few translation units as possible: each costs ~30 s of compile time (platform.md).
+# three translation units only (HttpServer, HttpSession, WsSession: each costs ~30 s and 1.6 GB
+# to compile); the routes, static files, access checks and request text are Beast-free.
 find_package(Threads REQUIRED)
 add_library(glyphcast_net STATIC
   net/BeastSrc.cpp
   net/HttpServer.h
   net/HttpServer.cpp
+  net/ServerImpl.h
+  net/HttpSession.cpp
+  net/WsSession.cpp
+  net/HttpText.h
+  net/HttpText.cpp
+  net/Access.h
+  net/Access.cpp
+  net/Reply.h
+  net/Reply.cpp
+  net/ApiRoutes.h
+  net/ApiRoutes.cpp
+  net/StaticFiles.h
+  net/StaticFiles.cpp
 )
 target_include_directories(glyphcast_net PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_definitions(glyphcast_net PUBLIC BOOST_BEAST_SEPARATE_COMPILATION BOOST_ASIO_SEPARATE_COMPILATION BOOST_ASIO_NO_DEPRECATED)

@@ -23,7 +23,8 @@ struct NetConfig {
     std::function<void(const std::string&)> log;
 };
 
-// HTTP and WebSocket on one port (Boost.Beast; everything Beast lives in HttpServer.cpp):
+// HTTP and WebSocket on one port (Boost.Beast, in HttpServer.cpp, HttpSession.cpp and
+// WsSession.cpp only; this header includes none of it):
 // the web_client files, /api/datasets, /api/stats, /healthz, POST /api/render (one still),
 // /api/jobs (movie jobs, with a JobManager), and /ws, the frame stream of docs/PROTOCOL.md. Security: a token (query parameter exchanged for a cookie, Authorization
 // header, or the hello message), a Host check against DNS rebinding when bound to loopback,

@@ -1,0 +1,107 @@
+#include "server/net/ApiRoutes.h"
+
+#include "server/service/ApiRequests.h"
+
+#include <boost/json.hpp>
+
+#include <fstream>
+#include <sstream>
+
+namespace glyphcast::server {
+
+namespace json = boost::json;
+
+namespace {
+
+Reply refusal(const JobRefusal& r) { return Reply::error(r.status, r.code, r.message); }
+
+// /api/jobs: the list, or a new job.
+Reply jobsRoot(JobManager& jobs, const RenderService& service, Method method, const std::string& body) {
+    if (method == Method::Get || method == Method::Head) return Reply::json(toJson(jobs.list()));
+    if (method != Method::Post) return Reply::error(405, "method_not_allowed", "GET or POST here");
+    auto parsed = parseJobRequest(body, service.datasets(), service.config().limits, jobs.config().maxFrames);
+    if (auto* r = std::get_if<JobRefusal>(&parsed)) return refusal(*r);
+    auto submitted = jobs.submit(std::move(std::get<JobRequest>(parsed)));
+    if (auto* r = std::get_if<JobRefusal>(&submitted)) {
+        Reply res = refusal(*r);
+        if (r->status == 503) res.headers.push_back({"Retry-After", "10"});
+        return res;
+    }
+    const std::string& id = std::get<std::string>(submitted);
+    Reply res = Reply::json(toJson(*jobs.status(id)));
+    res.status = 202;
+    res.headers.push_back({"Location", "/api/jobs/" + id});
+    return res;
+}
+
+// /api/jobs/ID/frames/K: the frame's file.
+Reply jobFrame(JobManager& jobs, const std::string& id, const std::string& k) {
+    if (k.empty() || k.size() > 9 || k.find_first_not_of("0123456789") != std::string::npos)
+        return Reply::error(400, "bad_request", "frame numbers count from 0");
+    const std::size_t index = std::stoul(k);
+    const auto st = jobs.status(id);
+    if (!st) return Reply::error(404, "not_found", "no job " + id);
+    if (index >= st->frames) return Reply::error(404, "not_found", "job " + id + " has " + std::to_string(st->frames) + " frames, numbered from 0");
+    const auto file = jobs.frame(id, index);
+    if (!file)
+        return Reply::error(404, "not_found", "frame " + k + " of job " + id + " is not rendered (" + std::to_string(st->framesDone) + " of " +
+                                                  std::to_string(st->frames) + " are)");
+    std::ifstream in(*file, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    if (!in) return Reply::error(404, "not_found", "frame " + k + " is gone (the job was deleted)");
+    Reply res;
+    res.contentType = imageContentType(st->format);
+    res.cacheControl = "no-store";
+    res.body = bytes.str();
+    res.fileBody = true;
+    return res;
+}
+
+} // namespace
+
+Reply datasetsReply(const RenderService& service) { return Reply::json(protocol::toJson(service.datasets())); }
+
+Reply statsReply(const RenderService& service, std::chrono::steady_clock::time_point started) {
+    const RenderService::Stats s = service.stats();
+    return Reply::json(json::serialize(json::object{
+        {"sessions", s.sessions},
+        {"fps", s.fps},
+        {"frames", s.frames},
+        {"stills", s.stills},
+        {"dropped", s.dropped},
+        {"render_ms", json::object{{"p50", s.renderP50}, {"p95", s.renderP95}, {"p99", s.renderP99}}},
+        {"encode_ms", json::object{{"p50", s.encodeP50}, {"p95", s.encodeP95}, {"p99", s.encodeP99}}},
+        {"bytes_sent", s.bytesSent},
+        {"memory", json::object{{"host_bytes", s.hostBytes}, {"gpu_bytes", s.gpuBytes}}},
+        {"renderer", service.rendererName()},
+        {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}}));
+}
+
+Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, std::string_view path, const std::string& body) {
+    if (!jobs) return Reply::error(404, "not_found", "this server runs no jobs (see --jobs-dir)");
+    if (path == "/api/jobs" || path == "/api/jobs/") return jobsRoot(*jobs, service, method, body);
+    // /api/jobs/ID[/frames/K]
+    std::string_view rest = path.substr(std::string_view("/api/jobs/").size());
+    const std::string id(rest.substr(0, rest.find('/')));
+    rest = rest.substr(id.size());
+    const bool get = method == Method::Get || method == Method::Head;
+    if (rest.empty()) {
+        if (method == Method::Delete) {
+            switch (jobs->remove(id)) {
+            case JobManager::Removal::Unknown: return Reply::error(404, "not_found", "no job " + id);
+            case JobManager::Removal::Cancelled: return Reply::json(toJson(*jobs->status(id)));
+            case JobManager::Removal::Deleted: return Reply::json(R"({"deleted":true})");
+            }
+        }
+        if (!get) return Reply::error(405, "method_not_allowed", "GET or DELETE here");
+        const auto st = jobs->status(id);
+        if (!st) return Reply::error(404, "not_found", "no job " + id);
+        return Reply::json(toJson(*st));
+    }
+    constexpr std::string_view framesPrefix = "/frames/";
+    if (!rest.starts_with(framesPrefix) || !get) return Reply::error(404, "not_found", "no such API");
+    return jobFrame(*jobs, id, std::string(rest.substr(framesPrefix.size())));
+}
+
+} // namespace glyphcast::server

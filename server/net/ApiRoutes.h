@@ -1,0 +1,22 @@
+#pragma once
+
+// The HTTP API's answers that need no streaming and no waiting: /api/datasets, /api/stats and
+// /api/jobs[/ID[/frames/K]] (docs/PROTOCOL.md). No Beast: the network layer authenticates the
+// request first and sends the Reply.
+
+#include "server/net/Reply.h"
+#include "server/service/Jobs.h"
+#include "server/service/RenderService.h"
+
+#include <chrono>
+#include <string_view>
+
+namespace glyphcast::server {
+
+Reply datasetsReply(const RenderService& service);
+// `started`: when the server started (its uptime).
+Reply statsReply(const RenderService& service, std::chrono::steady_clock::time_point started);
+// `jobs` may be null (a server without --jobs-dir: 404). `path` starts with /api/jobs.
+Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, std::string_view path, const std::string& body);
+
+} // namespace glyphcast::server

@@ -1,0 +1,278 @@
+// One HTTP connection: the web client's files, the API (docs/PROTOCOL.md), and the upgrade to
+// the frame stream. The routes' answers come from ApiRoutes and StaticFiles; this file sends
+// them, renders stills asynchronously and streams job archives.
+
+#include "server/net/ServerImpl.h"
+
+#include "server/net/ApiRoutes.h"
+#include "server/net/HttpText.h"
+#include "server/net/StaticFiles.h"
+#include "server/service/ApiRequests.h"
+#include "server/service/Tar.h"
+
+#include <boost/asio/dispatch.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
+#include <boost/json.hpp>
+
+#include <ctime>
+#include <vector>
+
+namespace glyphcast::server {
+namespace {
+
+namespace websocket = beast::websocket;
+using namespace std::chrono_literals;
+
+constexpr auto kHttpTimeout = 30s;
+
+class HttpSession : public std::enable_shared_from_this<HttpSession> {
+public:
+    HttpSession(tcp::socket socket, HttpServer::Impl& server) : stream_(std::move(socket)), server_(server) {}
+
+    void run() { net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this())); }
+
+private:
+    using Request = http::request<http::string_body>;
+    using Response = http::response<http::string_body>;
+
+    void read() {
+        parser_.emplace();
+        parser_->header_limit(16 * 1024);
+        parser_->body_limit(server_.config.maxBodyBytes);
+        stream_.expires_after(kHttpTimeout);
+        http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
+    }
+
+    void onRead(beast::error_code ec, std::size_t) {
+        if (ec == http::error::end_of_stream) return shutdown();
+        if (ec == http::error::body_limit || ec == http::error::header_limit) {
+            Response res{http::status::payload_too_large, 11};
+            res.set(http::field::content_type, "application/json");
+            res.body() = errorJson("too_large", ec == http::error::body_limit ? "request body over the limit" : "request header over 16 KiB");
+            res.keep_alive(false);
+            res.prepare_payload();
+            return send(std::move(res));
+        }
+        if (ec) return;
+        Request req = parser_->release();
+        if (!server_.access.hostAllowed(req[http::field::host])) return send(error(req, http::status::forbidden, "forbidden", "Host not allowed"));
+        if (websocket::is_upgrade(req)) return upgrade(std::move(req));
+        dispatch(std::move(req));
+    }
+
+    // The API that does not answer at once (a render) or answers in pieces (an archive);
+    // everything else is handle()'s.
+    void dispatch(Request req) {
+        const std::string path(targetPath(req.target()));
+        const bool api = path.starts_with("/api/");
+        if (api && !server_.tokenValid(server_.presentedToken(req))) return send(error(req, http::status::unauthorized, "unauthorized", "a valid token is required"));
+        if (api && req.method() != http::verb::get && req.method() != http::verb::head &&
+            !server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
+            return send(error(req, http::status::forbidden, "forbidden", "Origin not allowed (see --allow-origin)"));
+        if (path == "/api/render") {
+            if (req.method() != http::verb::post) return send(error(req, http::status::method_not_allowed, "method_not_allowed", "POST a JSON body here"));
+            return renderStill(std::move(req));
+        }
+        if (auto id = archiveJob(path); id && req.method() == http::verb::get) return sendArchive(std::move(req), *id);
+        if (path.starts_with("/api/jobs")) return send(toResponse(req, jobsReply(server_.jobs, server_.service, methodOf(req), path, req.body())));
+        send(handle(req));
+    }
+
+    static std::optional<std::string> archiveJob(std::string_view path) {
+        constexpr std::string_view prefix = "/api/jobs/", suffix = "/archive";
+        if (!path.starts_with(prefix) || !path.ends_with(suffix) || path.size() <= prefix.size() + suffix.size()) return std::nullopt;
+        return std::string(path.substr(prefix.size(), path.size() - prefix.size() - suffix.size()));
+    }
+
+    static http::status refusalStatus(int status) { return static_cast<http::status>(status); }
+
+    void renderStill(Request req) {
+        auto parsed = parseRenderRequest(req.body(), server_.service.datasets(), server_.service.config().limits);
+        if (auto* r = std::get_if<JobRefusal>(&parsed)) return send(error(req, refusalStatus(r->status), r->code, r->message));
+        const unsigned version = req.version();
+        const bool keepAlive = req.keep_alive();
+        auto self = shared_from_this();
+        try {
+            server_.service.renderStill(std::get<StillRequest>(parsed), [self, version, keepAlive](StillResult result) {
+                net::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
+                    Response res{result.error.empty() ? http::status::ok : http::status::internal_server_error, version};
+                    res.set(http::field::server, "glyphcast");
+                    res.set(http::field::cache_control, "no-store");
+                    res.keep_alive(keepAlive);
+                    if (result.error.empty()) {
+                        res.set(http::field::content_type, imageContentType(result.format));
+                        res.set("X-Render-Ms", std::to_string(result.renderMs));
+                        res.set("X-Encode-Ms", std::to_string(result.encodeMs));
+                        res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
+                    } else {
+                        res.set(http::field::content_type, "application/json");
+                        res.body() = errorJson("internal", result.error);
+                    }
+                    res.prepare_payload();
+                    self->send(std::move(res));
+                });
+            });
+        } catch (const BadStillRequest& e) {
+            send(error(req, http::status::bad_request, "bad_request", e.what()));
+        } catch (const StillQueueFull& e) {
+            Response res = error(req, http::status::service_unavailable, "queue_full", e.what());
+            res.set(http::field::retry_after, "1");
+            send(std::move(res));
+        }
+    }
+
+    // The frames of a finished job as one tar, read from disk 64 KiB at a time.
+    void sendArchive(Request req, const std::string& id) {
+        if (!server_.jobs) return send(error(req, http::status::not_found, "not_found", "this server runs no jobs (see --jobs-dir)"));
+        const auto st = server_.jobs->status(id);
+        if (!st) return send(error(req, http::status::not_found, "not_found", "no job " + id));
+        if (st->state == JobState::Queued || st->state == JobState::Running)
+            return send(error(req, http::status::conflict, "not_finished",
+                              "job " + id + " is " + std::string(jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
+                                  std::to_string(st->frames) + " frames); its archive is ready when it ends"));
+        const auto files = server_.jobs->frameFiles(id);
+        std::vector<TarStream::Entry> entries;
+        for (const auto& f : *files) entries.push_back({f.name, f.path, f.size});
+        auto stream = std::make_shared<Archive>(std::move(entries), static_cast<std::int64_t>(std::time(nullptr)));
+        stream->response = http::response<http::buffer_body>{http::status::ok, req.version()};
+        auto& res = stream->response;
+        res.set(http::field::server, "glyphcast");
+        res.set(http::field::content_type, "application/x-tar");
+        res.set(http::field::content_disposition, "attachment; filename=\"" + id + ".tar\"");
+        res.set(http::field::cache_control, "no-store");
+        res.keep_alive(req.keep_alive());
+        res.content_length(stream->tar.size());
+        res.body().data = nullptr;
+        res.body().more = true;
+        stream->serializer.emplace(res);
+        stream_.expires_after(kHttpTimeout);
+        http::async_write_header(stream_, *stream->serializer, [self = shared_from_this(), stream](beast::error_code ec, std::size_t) {
+            if (ec) return;
+            self->writeArchive(stream);
+        });
+    }
+
+    struct Archive {
+        Archive(std::vector<TarStream::Entry> entries, std::int64_t mtime) : tar(std::move(entries), mtime) {}
+        TarStream tar;
+        http::response<http::buffer_body> response;
+        std::optional<http::response_serializer<http::buffer_body>> serializer;
+        std::vector<char> chunk = std::vector<char>(64 * 1024);
+    };
+
+    void writeArchive(const std::shared_ptr<Archive>& a) {
+        std::size_t n = 0;
+        try {
+            n = a->tar.read(a->chunk.data(), a->chunk.size());
+        } catch (const std::exception& e) {
+            server_.log(std::string("archive: ") + e.what());
+            beast::error_code ignored;
+            stream_.socket().close(ignored);  // the length is promised: cut the connection
+            return;
+        }
+        a->response.body().data = n ? a->chunk.data() : nullptr;
+        a->response.body().size = n;
+        a->response.body().more = !a->tar.done();
+        stream_.expires_after(kHttpTimeout);
+        http::async_write(stream_, *a->serializer, [self = shared_from_this(), a](beast::error_code ec, std::size_t) {
+            if (ec == http::error::need_buffer) ec = {};
+            if (ec) return;
+            if (!a->serializer->is_done()) return self->writeArchive(a);
+            if (!a->response.keep_alive()) return self->shutdown();
+            self->read();
+        });
+    }
+
+    Response error(const Request& req, http::status status, std::string_view code, std::string_view message) const {
+        return toResponse(req, Reply::error(static_cast<int>(status), code, message));
+    }
+
+    static Method methodOf(const Request& req) {
+        switch (req.method()) {
+        case http::verb::get: return Method::Get;
+        case http::verb::head: return Method::Head;
+        case http::verb::post: return Method::Post;
+        case http::verb::delete_: return Method::Delete;
+        default: return Method::Other;
+        }
+    }
+
+    // A route's Reply as the response to `req`.
+    static Response toResponse(const Request& req, Reply reply) {
+        Response res{static_cast<http::status>(reply.status), req.version()};
+        res.set(http::field::server, "glyphcast");
+        res.set(http::field::content_type, reply.contentType);
+        if (!reply.cacheControl.empty()) res.set(http::field::cache_control, reply.cacheControl);
+        for (const auto& [name, value] : reply.headers) res.set(name, value);
+        res.keep_alive(req.keep_alive());
+        const bool head = req.method() == http::verb::head && reply.fileBody;
+        const std::size_t length = reply.body.size();
+        if (!head) res.body() = std::move(reply.body);
+        res.prepare_payload();
+        if (head) res.content_length(static_cast<std::uint64_t>(length));
+        return res;
+    }
+
+    Response handle(const Request& req) {
+        const std::string_view path = targetPath(req.target());
+        if (req.method() != http::verb::get && req.method() != http::verb::head)
+            return error(req, http::status::method_not_allowed, "method_not_allowed", "only GET and HEAD here (POST: /api/render, /api/jobs)");
+        if (path == "/healthz") return toResponse(req, Reply::json(R"({"ok":true})"));
+        if (path.starts_with("/api/")) {
+            if (!server_.tokenValid(server_.presentedToken(req))) return error(req, http::status::unauthorized, "unauthorized", "a valid token is required");
+            if (path == "/api/datasets") return toResponse(req, datasetsReply(server_.service));
+            if (path == "/api/stats") return toResponse(req, statsReply(server_.service, server_.started));
+            return error(req, http::status::not_found, "not_found", "no such API");
+        }
+        // ?token=... on a page: exchanged for a cookie, then the same URL without it (as
+        // Jupyter does), so the token leaves the address bar and the history.
+        if (auto token = queryParam(req.target(), "token")) {
+            if (!server_.tokenValid(token)) return error(req, http::status::unauthorized, "unauthorized", "wrong token");
+            Response res{http::status::found, req.version()};
+            res.set(http::field::location, std::string(path));
+            if (server_.config.token)
+                res.set(http::field::set_cookie, server_.access.cookieName() + "=" + *token + "; HttpOnly; SameSite=Strict; Path=/");
+            res.keep_alive(req.keep_alive());
+            res.prepare_payload();
+            return res;
+        }
+        return toResponse(req, staticFile(server_.webRoot, path));
+    }
+
+    void upgrade(Request req) {
+        if (targetPath(req.target()) != "/ws") return send(error(req, http::status::not_found, "not_found", "the WebSocket is at /ws"));
+        if (!server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
+            return send(error(req, http::status::forbidden, "forbidden", "Origin not allowed (see --allow-origin)"));
+        const std::optional<std::string> presented = server_.presentedToken(req);
+        if (presented && !server_.tokenValid(presented)) return send(error(req, http::status::unauthorized, "unauthorized", "wrong token"));
+        const bool authenticated = server_.tokenValid(presented);  // else the hello must carry it
+        startWebSocket(stream_.release_socket(), server_, authenticated, std::move(req));
+    }
+
+    void send(Response res) {
+        const bool keepAlive = res.keep_alive();
+        auto message = std::make_shared<Response>(std::move(res));
+        http::async_write(stream_, *message, [self = shared_from_this(), message, keepAlive](beast::error_code ec, std::size_t) {
+            if (ec) return;
+            if (!keepAlive) return self->shutdown();
+            self->read();
+        });
+    }
+
+    void shutdown() {
+        beast::error_code ec;
+        stream_.socket().shutdown(tcp::socket::shutdown_send, ec);
+    }
+
+    beast::tcp_stream stream_;
+    HttpServer::Impl& server_;
+    beast::flat_buffer buffer_;
+    std::optional<http::request_parser<http::string_body>> parser_;
+};
+
+} // namespace
+
+void startHttpSession(tcp::socket socket, HttpServer::Impl& server) { std::make_shared<HttpSession>(std::move(socket), server)->run(); }
+
+} // namespace glyphcast::server

@@ -1,0 +1,31 @@
+#pragma once
+
+// Pieces of HTTP requests and answers that need no Beast: the target's path and query, cookies,
+// host names, content types, the JSON error body. Network layer only.
+
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <string_view>
+
+namespace glyphcast::server {
+
+// %XX escapes; '+' is a space only in query strings.
+std::string percentDecode(std::string_view s, bool plusIsSpace = false);
+// The path of a request target (without the query).
+std::string_view targetPath(std::string_view target);
+// A query parameter of a request target, decoded; "" when present without a value.
+std::optional<std::string> queryParam(std::string_view target, std::string_view name);
+// A cookie of a Cookie header.
+std::optional<std::string> cookie(std::string_view header, std::string_view name);
+// Equal tokens, in time that depends only on the length.
+bool sameToken(std::string_view a, std::string_view b);
+// The host name of a Host header or an origin URL, lower case, without port or brackets.
+std::string hostName(std::string_view hostPort);
+bool isLoopbackName(const std::string& host);
+// The Content-Type of a web client file, by its extension.
+std::string contentType(const std::filesystem::path& p);
+// {"error":{"code":..., "message":...}}, as every refusal of the HTTP API is worded.
+std::string errorJson(std::string_view code, std::string_view message);
+
+} // namespace glyphcast::server

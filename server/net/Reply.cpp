@@ -1,0 +1,21 @@
+#include "server/net/Reply.h"
+
+#include "server/net/HttpText.h"
+
+namespace glyphcast::server {
+
+Reply Reply::json(std::string body) {
+    Reply r;
+    r.cacheControl = "no-store";
+    r.body = std::move(body);
+    return r;
+}
+
+Reply Reply::error(int status, std::string_view code, std::string_view message) {
+    Reply r;
+    r.status = status;
+    r.body = errorJson(code, message);
+    return r;
+}
+
+} // namespace glyphcast::server

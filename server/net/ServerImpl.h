@@ -1,0 +1,80 @@
+#pragma once
+
+// HttpServer's insides, shared by its three Beast translation units: HttpServer.cpp (listening,
+// starting and stopping), HttpSession.cpp (HTTP requests and the API) and WsSession.cpp (the
+// frame stream). Everything Beast is here and in those three; no other file includes this.
+
+#include "server/net/Access.h"
+#include "server/net/HttpServer.h"
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/signal_set.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+
+namespace glyphcast::server {
+
+namespace beast = boost::beast;
+namespace http = beast::http;
+namespace net = boost::asio;
+using tcp = net::ip::tcp;
+
+class WsSession;
+
+struct HttpServer::Impl {
+    // Declaration order matters: sessions still in the io_context when it is destroyed
+    // unregister themselves, so the registry must outlive `ioc`, and the acceptor must not.
+    NetConfig config;
+    RenderService& service;
+    JobManager* jobs = nullptr;  // optional: the /api/jobs endpoints answer 404 without it
+    std::mutex mutex;
+    std::map<WsSession*, std::weak_ptr<WsSession>> sockets;
+    std::atomic<bool> stopping{false};
+    Access access;
+    std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
+    std::filesystem::path webRoot;  // canonical
+    net::io_context ioc;
+    tcp::acceptor acceptor;
+    std::optional<net::signal_set> signals;
+
+    Impl(NetConfig c, RenderService& s, JobManager* j)
+        : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
+
+    void log(const std::string& line) const {
+        if (config.log) config.log(line);
+    }
+    // The token a request carries, and whether it is the server's (Access).
+    template <class Request>
+    std::optional<std::string> presentedToken(const Request& req) const {
+        return access.presentedToken(req[http::field::authorization], req.target(), req[http::field::cookie]);
+    }
+    bool tokenValid(const std::optional<std::string>& presented) const { return access.tokenValid(presented); }
+
+    void registerSocket(WsSession* raw, std::weak_ptr<WsSession> weak) {
+        std::lock_guard lock(mutex);
+        sockets[raw] = std::move(weak);
+    }
+    void unregisterSocket(WsSession* raw) {
+        std::lock_guard lock(mutex);
+        sockets.erase(raw);
+    }
+    std::size_t closeAll();  // returns how many sockets were asked to close
+    void accept();
+};
+
+// Starts serving an accepted connection's HTTP requests (HttpSession.cpp).
+void startHttpSession(tcp::socket socket, HttpServer::Impl& server);
+// Takes over an upgraded connection as the frame stream (WsSession.cpp); `authenticated`: the
+// request carried the token, else the hello must.
+void startWebSocket(tcp::socket socket, HttpServer::Impl& server, bool authenticated, http::request<http::string_body> request);
+// Closes a frame stream with "going away" (any thread).
+void closeGoingAway(const std::shared_ptr<WsSession>& session);
+
+} // namespace glyphcast::server

@@ -71,6 +71,10 @@ endif()
 glyphcast_test(service_tests service/ServicePartsTest.cpp)
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode)
 
+# The network layer's Beast-free parts (request text, access checks, static files).
+glyphcast_test(net_tests server/NetPartsTest.cpp)
+target_link_libraries(net_tests PRIVATE glyphcast_net)
+
 # The server in-process, driven by Beast clients (one more Beast translation unit).
 glyphcast_test(server_tests server/ServerTest.cpp)
 target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)

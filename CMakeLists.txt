@@ -20,7 +20,7 @@ endif()
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(GlyphcastWarnings)
 
-# Debian 12: OpenImageIO's CMake config is broken (platform.md); pkg-config works for it,
+# Debian 12: OpenImageIO's CMake config is broken; pkg-config works for it,
 # libepoxy and TurboJPEG.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(EPOXY REQUIRED IMPORTED_TARGET epoxy)

@@ -11,5 +11,5 @@ bash "$root/deploy/install-deps.sh"
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON
 cmake -S "$root" -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DGLYPHCAST_WERROR=$werror "$@"
-# Two jobs: one Beast-heavy translation unit needs ~1.6 GB of compiler memory (platform.md).
+# Two jobs: one Beast-heavy translation unit needs ~1.6 GB of compiler memory.
 cmake --build "$build" --parallel "${GLYPHCAST_JOBS:-$(nproc)}"

@@ -18,7 +18,7 @@ FrameEncoder::~FrameEncoder() {
 
 std::vector<std::uint8_t> FrameEncoder::jpeg(const Image& image, int quality, bool fullChroma) {
     const int subsampling = fullChroma ? TJSAMP_444 : TJSAMP_420;
-    // Compress into a buffer of the worst-case size we own (platform.md: letting TurboJPEG
+    // Compress into a buffer of the worst-case size we own (letting TurboJPEG
     // reuse a buffer with a zero size corrupts the heap).
     std::vector<std::uint8_t> out(tjBufSize(image.width, image.height, subsampling));
     unsigned char* buffer = out.data();

@@ -24,7 +24,7 @@ public:
 
 struct ImageWriteOptions {
     int jpegQuality = 92;
-    int pngCompression = 6;  // zlib level; OIIO ignores "Compression" for PNG (platform.md)
+    int pngCompression = 6;  // zlib level; OIIO 2.4 ignores "Compression" for PNG
 };
 
 // Writes `image` through OpenImageIO: PNG and JPEG as 8-bit RGB; EXR as float RGBA plus a Z

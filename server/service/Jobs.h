@@ -92,6 +92,11 @@ public:
 private:
     struct Job;
     void work();
+    std::shared_ptr<Job> nextJob();
+    std::string renderJob(Job& job);
+    std::optional<StillResult> renderFrame(const Job& job, std::size_t k, std::string& failure);
+    bool storeFrame(Job& job, std::size_t k, const StillResult& image, std::chrono::steady_clock::time_point started, std::string& failure);
+    void endJob(Job& job, const std::string& failure);
     void save(const Job& job) const;  // job.json (under mutex_)
     JobStatus statusOf(const Job& job) const;
     bool makeRoom(std::uint64_t bytes, const std::string& keep);  // evicts finished jobs; under mutex_

@@ -83,6 +83,6 @@ target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJEC
 glyphcast_warnings(glyphcast-server)
 
 # The load-test tool: Beast WebSocket clients (its own translation unit, like the server's).
-add_executable(glyphcast-loadtest tools/LoadTestMain.cpp)
+add_executable(glyphcast-loadtest tools/LoadTestMain.cpp tools/LoadClient.h tools/LoadClient.cpp)
 target_link_libraries(glyphcast-loadtest PRIVATE glyphcast_net glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-loadtest)

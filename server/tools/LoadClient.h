@@ -1,0 +1,59 @@
+#pragma once
+
+// glyphcast-loadtest's clients: N page-like WebSocket viewers against a live server for one
+// phase, and what they measured. No Beast here (LoadClient.cpp holds it).
+
+#include "protocol/CameraPath.h"
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace glyphcast::tools {
+
+struct LoadTestOptions {
+    std::string host = "127.0.0.1", port = "8080", target = "/ws", token;
+    int clients = 4;
+    double duration = 10.0, warmup = 1.0;
+    std::string path = "orbit";
+    std::optional<CameraPath> pathFile;
+    int width = 1024, height = 1024;
+    double rate = 60.0;
+    int quality = 0;
+    std::string dataset;
+    bool ramp = false;
+    double floor = 10.0;
+    int maxClients = 256;
+    std::string jsonFile;
+    std::string url;  // as given
+};
+
+
+// The p-quantile (0..1) of `v`, interpolated between ranks; 0 for none.
+double percentile(std::vector<double> v, double p);
+
+struct ClientResult {
+    std::uint64_t frames = 0, bytes = 0, superseded = 0, errors = 0;
+    std::vector<double> latencyMs, overheadMs;
+    std::vector<double> glyphsDrawn, cellsVisiblePercent;  // of each frame, as its stats message says
+    std::string firstError;
+    double seconds = 0;  // measured span
+};
+
+
+struct Phase {
+    int clients = 0;
+    std::vector<ClientResult> results;
+    double fpsPerClientMedian = 0, fpsTotal = 0;
+    double latencyP50 = 0, latencyP95 = 0, latencyP99 = 0, overheadP50 = 0;
+    double glyphsP50 = 0, glyphsP95 = 0, cellsP50 = 0, cellsP95 = 0;  // the server's, a frame
+    double megabytesPerSecond = 0;
+    std::uint64_t frames = 0, superseded = 0, errors = 0, starved = 0;
+};
+
+
+// `clients` viewers for options.warmup then options.duration seconds, together.
+Phase runPhase(const LoadTestOptions& options, int clients);
+
+} // namespace glyphcast::tools

@@ -27,6 +27,8 @@ add_library(glyphcast_service STATIC
   service/ServiceStats.cpp
   service/Jobs.h
   service/Jobs.cpp
+  service/JobInternals.h
+  service/JobWorker.cpp
   service/ApiRequests.h
   service/ApiRequests.cpp
   service/Tar.h

@@ -1,4 +1,5 @@
 #include "server/service/Jobs.h"
+#include "server/service/JobInternals.h"
 
 #include <boost/json.hpp>
 
@@ -35,12 +36,6 @@ std::optional<JobState> parseJobState(std::string_view s) {
 }
 
 bool finished(JobState s) { return s == JobState::Done || s == JobState::Failed || s == JobState::Cancelled; }
-
-std::string frameName(std::size_t k, ImageFormat format) {
-    char name[32];
-    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(imageExtension(format)).c_str());
-    return name;
-}
 
 json::object statusObject(const JobStatus& s) {
     json::object o{{"id", s.id},
@@ -81,14 +76,6 @@ std::string toJson(const std::vector<JobStatus>& jobs) {
     return json::serialize(json::object{{"jobs", std::move(a)}});
 }
 
-struct JobManager::Job {
-    JobStatus status;
-    JobRequest request;
-    fs::path dir;
-    std::uint64_t order = 0;  // submission order, for eviction
-    std::uint64_t rendererKey = 0;
-    bool cancel = false;
-};
 
 JobManager::JobManager(RenderService& service, JobConfig config) : service_(service), config_(std::move(config)) {
     std::error_code ec;
@@ -298,114 +285,6 @@ bool JobManager::makeRoom(std::uint64_t bytes, const std::string& keep) {
         jobs_.erase(oldest->status.id);
     }
     return true;
-}
-
-void JobManager::work() {
-    while (const std::shared_ptr<Job> job = nextJob()) {
-        const std::string failure = renderJob(*job);
-        service_.releaseRenderer(job->rendererKey);
-        endJob(*job, failure);
-    }
-}
-
-// The oldest queued job, now running; nullptr once stopping.
-std::shared_ptr<JobManager::Job> JobManager::nextJob() {
-    std::unique_lock lock(mutex_);
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
-    if (stopping_) return nullptr;
-    std::shared_ptr<Job> job = jobs_.at(queue_.front());
-    queue_.erase(queue_.begin());
-    job->status.state = JobState::Running;
-    save(*job);
-    return job;
-}
-
-// Every frame of the job, in order, until one fails, the job is cancelled or the server stops;
-// returns the failure ("" for none).
-std::string JobManager::renderJob(Job& job) {
-    std::string failure;
-    const auto started = Clock::now();
-    for (std::size_t k = 0; k < job.request.frames.size() && failure.empty(); ++k) {
-        {
-            std::lock_guard lock(mutex_);
-            if (job.cancel) break;
-            if (stopping_) return "the server stopped before the job finished";
-        }
-        const std::optional<StillResult> image = renderFrame(job, k, failure);
-        if (!image) break;
-        if (!image->error.empty()) return "frame " + std::to_string(k) + ": " + image->error;
-        if (!storeFrame(job, k, *image, started, failure)) break;
-    }
-    return failure;
-}
-
-// Frame k through the render service's still queue (waiting while HTTP stills fill it).
-std::optional<StillResult> JobManager::renderFrame(const Job& job, std::size_t k, std::string& failure) {
-    StillRequest r = job.request.still;
-    r.camera = job.request.frames[k].camera;
-    r.timestep = job.request.frames[k].timestep;
-    r.rendererKey = job.rendererKey;
-    std::promise<StillResult> promise;
-    std::future<StillResult> result = promise.get_future();
-    for (;;) {
-        try {
-            service_.renderStill(r, [&promise](StillResult res) { promise.set_value(std::move(res)); });
-            return result.get();
-        } catch (const StillQueueFull&) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(20));  // HTTP stills fill it; ours is one at a time
-            std::lock_guard lock(mutex_);
-            if (stopping_) {
-                failure = "the server stopped before the job finished";
-                return std::nullopt;
-            }
-        } catch (const std::exception& e) {
-            failure = std::string("frame ") + std::to_string(k) + ": " + e.what();
-            return std::nullopt;
-        }
-    }
-}
-
-// Frame k's file written (through a temporary, renamed) and counted; false to stop the job
-// (cancelled while the frame rendered, or `failure` set).
-bool JobManager::storeFrame(Job& job, std::size_t k, const StillResult& image, std::chrono::steady_clock::time_point started, std::string& failure) {
-    const fs::path file = job.dir / frameName(k, job.status.format);
-    std::lock_guard lock(mutex_);
-    if (job.cancel) return false;  // cancelled (and perhaps deleted) while this frame rendered
-    if (!makeRoom(image.bytes.size(), job.status.id)) {
-        failure = "the job folder is full (limit " + std::to_string(config_.maxBytes >> 20) + " MiB)";
-        return false;
-    }
-    const fs::path tmp = file.string() + ".tmp";
-    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
-    out.write(reinterpret_cast<const char*>(image.bytes.data()), static_cast<std::streamsize>(image.bytes.size()));
-    out.close();
-    std::error_code ec;
-    if (!out || (fs::rename(tmp, file, ec), ec)) {
-        failure = "cannot write " + file.string();
-        return false;
-    }
-    bytesUsed_ += image.bytes.size();
-    job.status.bytes += image.bytes.size();
-    job.status.framesDone = k + 1;
-    job.status.elapsedSeconds = std::chrono::duration<double>(Clock::now() - started).count();
-    save(job);
-    return true;
-}
-
-void JobManager::endJob(Job& job, const std::string& failure) {
-    std::lock_guard lock(mutex_);
-    if (!failure.empty()) {
-        job.status.state = JobState::Failed;
-        job.status.error = failure;
-        if (config_.log) config_.log("job " + job.status.id + " failed: " + failure);
-    } else if (job.cancel) {
-        job.status.state = JobState::Cancelled;
-    } else {
-        job.status.state = JobState::Done;
-    }
-    job.request.frames.clear();
-    job.request.frames.shrink_to_fit();
-    if (jobs_.count(job.status.id)) save(job);
 }
 
 } // namespace glyphcast::server

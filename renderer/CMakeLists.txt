@@ -62,14 +62,22 @@ add_custom_command(
   COMMENT "Embedding shaders"
   VERBATIM)
 
-# renderer: GL-free view math, and the GL renderer itself (EGL context, passes).
-add_library(glyphcast_renderer STATIC
+# renderer: GL-free view math (frustum classes of cell boxes, view parameters, the shading
+# model, images), usable and tested without a context.
+add_library(glyphcast_view STATIC
   CellCulling.h
   CellCulling.cpp
   Image.h
   ShadingModel.h
   ViewParams.h
   ViewParams.cpp
+)
+target_include_directories(glyphcast_view PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(glyphcast_view PUBLIC glyphcast_data glyphcast_protocol glm::glm)
+glyphcast_warnings(glyphcast_view)
+
+# renderer/gl: the GL renderer itself (EGL context, passes).
+add_library(glyphcast_renderer STATIC
   gl/CellTests.h
   gl/CellTests.cpp
   gl/DeferredShading.h
@@ -108,7 +116,7 @@ add_library(glyphcast_renderer STATIC
   gl/ViewUniforms.cpp
   ${embedded}
 )
-target_link_libraries(glyphcast_renderer PUBLIC glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)
+target_link_libraries(glyphcast_renderer PUBLIC glyphcast_view glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)
 glyphcast_warnings(glyphcast_renderer)
 
 # renderer/reference: a double-precision CPU ray caster with the same camera and shading, the
@@ -120,5 +128,5 @@ add_library(glyphcast_reference STATIC
   ImageMetrics.h
   ImageMetrics.cpp
 )
-target_link_libraries(glyphcast_reference PUBLIC glyphcast_data glyphcast_protocol glm::glm)
+target_link_libraries(glyphcast_reference PUBLIC glyphcast_view glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_reference)

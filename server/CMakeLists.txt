@@ -6,7 +6,7 @@ add_library(glyphcast_encode STATIC
   encode/ImageFile.cpp
 )
 target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(glyphcast_encode PUBLIC glyphcast_renderer PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
+target_link_libraries(glyphcast_encode PUBLIC glyphcast_view PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
 glyphcast_warnings(glyphcast_encode)
 
 # server/service: the render thread that serves every session, and movie jobs (GL, no networking).

@@ -30,7 +30,7 @@ glyphcast_test(data_tests
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )
-target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_renderer)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_view)
 
 # GL: need an EGL context (llvmpipe is enough).
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)

@@ -11,6 +11,8 @@ add_library(glyphcast_protocol STATIC
   FrameHeader.cpp
   Messages.h
   Messages.cpp
+  RenderOptions.h
+  RenderOptions.cpp
 )
 target_include_directories(glyphcast_protocol PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_protocol PUBLIC glm::glm PRIVATE Boost::json)

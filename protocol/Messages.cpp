@@ -1,5 +1,7 @@
 #include "protocol/Messages.h"
 
+#include <algorithm>
+
 #include "protocol/CameraJson.h"
 
 #include <boost/json.hpp>
@@ -139,10 +141,10 @@ ParseResult parseSettings(const json::object& o) {
             s.timestep = n;
         } else if (key == "culling") {
             if (auto e = readChoice(value, "culling", {"none", "cell", "vertex", "both"}, text)) return bad(*e);
-            s.culling = text;
+            s.culling = parseCullingMode(text);
         } else if (key == "cellTest") {
             if (auto e = readChoice(value, "cellTest", {"hzb", "queries"}, text)) return bad(*e);
-            s.cellTest = text;
+            s.cellTest = parseCellTestMethod(text);
         } else if (key == "colourBy" || key == "colorBy") {
             if (auto e = readString(value, "colourBy", 64, text)) return bad(*e);
             s.colourBy = text;
@@ -266,7 +268,7 @@ std::string toJson(const FrameStats& s) {
                                         {"particles", s.particles},
                                         {"glyphsDrawn", s.glyphsDrawn},
                                         {"cellsVisiblePercent", s.cellsVisiblePercent},
-                                        {"culling", s.culling}});
+                                        {"culling", cullingModeName(s.culling)}});
 }
 
 std::string toJson(const Error& e) {
@@ -281,6 +283,16 @@ std::string toJson(const std::vector<DatasetInfo>& datasets) {
     json::array a;
     for (const DatasetInfo& d : datasets) a.emplace_back(datasetObject(d));
     return json::serialize(json::object{{"datasets", std::move(a)}});
+}
+
+std::optional<std::string> timestepError(const DatasetInfo& info, std::uint64_t timestep) {
+    if (timestep < info.timesteps) return std::nullopt;
+    return "timestep " + std::to_string(timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps);
+}
+
+std::optional<std::string> colourByError(const DatasetInfo& info, const std::string& column) {
+    if (column.empty() || std::find(info.colourBy.begin(), info.colourBy.end(), column) != info.colourBy.end()) return std::nullopt;
+    return "\"" + info.name + "\" has no column \"" + column + "\" to colour by";
 }
 
 } // namespace glyphcast::protocol

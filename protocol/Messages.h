@@ -1,5 +1,7 @@
 #pragma once
 
+#include "protocol/RenderOptions.h"
+
 #include "protocol/Camera.h"
 
 #include <cstdint>
@@ -65,8 +67,8 @@ enum class StillFormat { Png, Jpeg };
 struct Settings {
     std::optional<std::string> dataset;
     std::optional<std::uint64_t> timestep;
-    std::optional<std::string> culling;   // none | cell | vertex | both
-    std::optional<std::string> cellTest;  // hzb | queries
+    std::optional<CullingMode> culling;
+    std::optional<CellTestMethod> cellTest;
     std::optional<std::string> colourBy;  // "" = type colours
     std::optional<int> interactiveQuality;       // JPEG 1..100
     std::optional<double> interactiveScale;      // resolution scale while moving, 0.1..1
@@ -98,6 +100,11 @@ struct DatasetInfo {
     std::vector<std::string> colourBy;  // scalar columns available
 };
 
+// Why a data set cannot show `timestep` / colour by `column` ("" asks for type colours), or
+// nullopt when it can: the one wording of these checks for messages, the API and jobs.
+std::optional<std::string> timestepError(const DatasetInfo& info, std::uint64_t timestep);
+std::optional<std::string> colourByError(const DatasetInfo& info, const std::string& column);
+
 struct Welcome {
     std::uint64_t session = 0;
     std::vector<DatasetInfo> datasets;
@@ -113,7 +120,7 @@ struct FrameStats {
     std::uint64_t bytes = 0;
     std::uint64_t particles = 0, glyphsDrawn = 0;
     double cellsVisiblePercent = 0;
-    std::string culling;
+    CullingMode culling = CullingMode::Both;
 };
 
 std::string toJson(const Welcome& welcome);

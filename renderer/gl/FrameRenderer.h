@@ -1,6 +1,7 @@
 #pragma once
 
 #include "protocol/Camera.h"
+#include "protocol/RenderOptions.h"
 #include "renderer/CellCulling.h"
 #include "renderer/Image.h"
 #include "renderer/gl/CellTests.h"
@@ -22,19 +23,19 @@
 
 namespace glyphcast {
 
-enum class CullingMode { None, Cell, Vertex, Both };
-enum class CellTestMethod { Hzb, OcclusionQueries };
+// Culling modes and cell tests are the protocol's (protocol/RenderOptions.h).
+using protocol::CellTestMethod;
+using protocol::CullingMode;
+using protocol::cellTestMethodName;
+using protocol::cullingModeName;
+using protocol::parseCellTestMethod;
+using protocol::parseCullingMode;
 // How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a pass
 // is expected to draw at least kComputeSplatsFrom of them (the glyph pass: the culling pass's
 // count; the pre-pass: the view's last frame), and rasterises them elsewhere; the image is the same.
 enum class SplatMode { Auto, Raster, Compute, Points };
 inline constexpr std::size_t kComputeSplatsFrom = 16384;
 inline constexpr std::size_t kMinBatchGlyphs = std::size_t{1} << 20;
-
-std::optional<CullingMode> parseCullingMode(std::string_view name);
-std::string_view cullingModeName(CullingMode mode);
-std::optional<CellTestMethod> parseCellTestMethod(std::string_view name);
-std::string_view cellTestMethodName(CellTestMethod method);
 
 // What the hole fill (HoleFill) fills the pre-pass's gaps with after a camera move: last frame's
 // runners-up (its near misses and the glyphs it drew that own no pixel), the blocks of its

@@ -51,12 +51,14 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
             r.quality = static_cast<int>(n);
         } else if (key == "culling") {
             const json::string* s = value.if_string();
-            if (!s || (*s != "none" && *s != "cell" && *s != "vertex" && *s != "both")) return bad("\"culling\" must be none, cell, vertex or both");
-            r.culling = std::string(*s);
+            const auto mode = s ? protocol::parseCullingMode(*s) : std::nullopt;
+            if (!mode) return bad("\"culling\" must be none, cell, vertex or both");
+            r.culling = *mode;
         } else if (key == "cellTest") {
             const json::string* s = value.if_string();
-            if (!s || (*s != "hzb" && *s != "queries")) return bad("\"cellTest\" must be hzb or queries");
-            r.cellTest = std::string(*s);
+            const auto method = s ? protocol::parseCellTestMethod(*s) : std::nullopt;
+            if (!method) return bad("\"cellTest\" must be hzb or queries");
+            r.cellTest = *method;
         } else if (key == "colourBy" || key == "colorBy") {
             const json::string* s = value.if_string();
             if (!s || s->size() > 64) return bad("\"colourBy\" must be a string of at most 64 characters");
@@ -65,11 +67,7 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
             return bad("unknown field \"" + std::string(key) + "\"");
         }
     }
-    if (!r.colourBy.empty()) {
-        const auto& columns = datasets[r.dataset].colourBy;
-        if (std::find(columns.begin(), columns.end(), r.colourBy) == columns.end())
-            return bad("\"" + datasets[r.dataset].name + "\" has no column \"" + r.colourBy + "\" to colour by");
-    }
+    if (auto e = protocol::colourByError(datasets[r.dataset], r.colourBy)) return bad(*e);
     return std::nullopt;
 }
 

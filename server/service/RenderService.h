@@ -47,8 +47,8 @@ struct StillRequest {
     std::size_t dataset = 0;
     std::uint64_t timestep = 0;
     std::string colourBy;
-    std::string culling = "both";
-    std::string cellTest = "hzb";
+    protocol::CullingMode culling = protocol::CullingMode::Both;
+    protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     Camera camera;
     int width = 1024, height = 1024;
     ImageFormat format = ImageFormat::Png;

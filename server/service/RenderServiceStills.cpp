@@ -17,17 +17,13 @@ void RenderService::renderStill(StillRequest request, std::function<void(StillRe
     if (request.width < 1 || request.height < 1 || request.width > config_.limits.maxWidth || request.height > config_.limits.maxHeight)
         throw BadStillRequest("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) +
                               " pixels");
-    if (!parseCullingMode(request.culling)) throw BadStillRequest("culling must be none, cell, vertex or both");
-    if (!parseCellTestMethod(request.cellTest)) throw BadStillRequest("cell test must be hzb or queries");
     if (request.quality < 1 || request.quality > 100) throw BadStillRequest("quality must be 1..100");
     {
         std::lock_guard lock(mutex_);
         if (request.dataset >= datasetInfo_.size()) throw BadStillRequest("no such data set");
         const protocol::DatasetInfo& info = datasetInfo_[request.dataset];
-        if (request.timestep >= info.timesteps)
-            throw BadStillRequest("timestep " + std::to_string(request.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
-        if (!request.colourBy.empty() && std::find(info.colourBy.begin(), info.colourBy.end(), request.colourBy) == info.colourBy.end())
-            throw BadStillRequest("\"" + info.name + "\" has no column \"" + request.colourBy + "\" to colour by");
+        if (auto e = protocol::timestepError(info, request.timestep)) throw BadStillRequest(*e);
+        if (auto e = protocol::colourByError(info, request.colourBy)) throw BadStillRequest(*e);
         if (stopping_) throw StillQueueFull("the server is shutting down");
         if (stillQueue_.size() >= kMaxQueuedStills) throw StillQueueFull("the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)");
         stillQueue_.push_back({std::move(request), std::move(done)});

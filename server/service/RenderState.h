@@ -26,10 +26,10 @@ struct RenderService::RenderState {
 namespace detail {
 
 // The renderer's settings of a session's or a still's culling and colouring.
-inline FrameSettings frameSettings(const std::string& culling, const std::string& cellTest, const std::string& colourBy) {
+inline FrameSettings frameSettings(CullingMode culling, CellTestMethod cellTest, const std::string& colourBy) {
     FrameSettings fs;
-    fs.culling = parseCullingMode(culling).value_or(CullingMode::Both);
-    fs.cellTest = parseCellTestMethod(cellTest).value_or(CellTestMethod::Hzb);
+    fs.culling = culling;
+    fs.cellTest = cellTest;
     fs.colourByScalar = !colourBy.empty();
     return fs;
 }

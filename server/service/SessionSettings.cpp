@@ -20,13 +20,11 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     }
     const protocol::DatasetInfo& info = datasets.at(next.dataset);
     if (st.timestep) {
-        if (*st.timestep >= info.timesteps)
-            return Error{ErrorCode::BadMessage, "timestep " + std::to_string(*st.timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps)};
+        if (auto e = protocol::timestepError(info, *st.timestep)) return Error{ErrorCode::BadMessage, *e};
         next.timestep = *st.timestep;
     }
     if (st.colourBy) {
-        if (!st.colourBy->empty() && std::find(info.colourBy.begin(), info.colourBy.end(), *st.colourBy) == info.colourBy.end())
-            return Error{ErrorCode::BadMessage, "\"" + info.name + "\" has no column \"" + *st.colourBy + "\" to colour by"};
+        if (auto e = protocol::colourByError(info, *st.colourBy)) return Error{ErrorCode::BadMessage, *e};
         next.colourBy = *st.colourBy;
     }
     if (st.culling) next.culling = *st.culling;

@@ -16,8 +16,8 @@ namespace glyphcast::server {
 struct SessionSettings {
     std::size_t dataset = 0;
     std::uint64_t timestep = 0;
-    std::string culling = "both";
-    std::string cellTest = "hzb";
+    protocol::CullingMode culling = protocol::CullingMode::Both;
+    protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     std::string colourBy;
     int interactiveQuality = 80;
     double interactiveScale = 1.0;

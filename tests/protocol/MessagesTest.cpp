@@ -44,7 +44,7 @@ TEST(Messages, EachKindParses) {
         R"("interactiveQuality":70,"interactiveScale":0.5,"stillFormat":"jpeg","stillQuality":95})");
     EXPECT_EQ(*s.dataset, "crack");
     EXPECT_EQ(*s.timestep, 3u);
-    EXPECT_EQ(*s.culling, "vertex");
+    EXPECT_EQ(*s.culling, protocol::CullingMode::Vertex);
     EXPECT_EQ(*s.stillFormat, StillFormat::Jpeg);
     EXPECT_EQ(*s.interactiveScale, 0.5);
     const Settings partial = parsed<Settings>(R"({"type":"settings","culling":"none"})");
@@ -168,6 +168,24 @@ TEST(FrameHeaderTest, RoundTripsAndRejectsDamage) {
     damaged[32] = 9;
     EXPECT_FALSE(decodeFrameHeader(damaged, &error));
     EXPECT_FALSE(decodeFrameHeader(std::span<const std::uint8_t>(message.data(), 10), &error));
+}
+
+// One wording for what a data set cannot show, and one spelling of each render option.
+TEST(RenderOptions, NamesRoundTripAndDataChecksSayWhy) {
+    for (CullingMode m : {CullingMode::None, CullingMode::Cell, CullingMode::Vertex, CullingMode::Both})
+        EXPECT_EQ(parseCullingMode(cullingModeName(m)), m);
+    for (CellTestMethod m : {CellTestMethod::Hzb, CellTestMethod::OcclusionQueries}) EXPECT_EQ(parseCellTestMethod(cellTestMethodName(m)), m);
+    EXPECT_FALSE(parseCullingMode("Both")) << "spellings are exact";
+    EXPECT_FALSE(parseCellTestMethod("occlusion"));
+    DatasetInfo info;
+    info.name = "run";
+    info.timesteps = 3;
+    info.colourBy = {"c_pe"};
+    EXPECT_FALSE(timestepError(info, 2));
+    EXPECT_EQ(timestepError(info, 3), "timestep 3 of \"run\", which has 3");
+    EXPECT_FALSE(colourByError(info, ""));
+    EXPECT_FALSE(colourByError(info, "c_pe"));
+    EXPECT_EQ(colourByError(info, "vx"), "\"run\" has no column \"vx\" to colour by");
 }
 
 } // namespace

@@ -46,10 +46,10 @@ TEST(SessionSettings, ADataSetChangeStartsAtItsFirstTimestepWithTypeColours) {
     EXPECT_EQ(s.colourBy, "") << "columns belong to a data set";
     protocol::Settings quality;
     quality.interactiveQuality = 40;
-    quality.culling = "none";
+    quality.culling = protocol::CullingMode::None;
     s = std::get<SessionSettings>(applySettings(s, quality, twoDatasets()));
     EXPECT_EQ(s.interactiveQuality, 40);
-    EXPECT_EQ(s.culling, "none");
+    EXPECT_EQ(s.culling, protocol::CullingMode::None);
     EXPECT_EQ(s.dataset, 0u) << "fields not in the message stay";
 }
 

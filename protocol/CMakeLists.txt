@@ -13,6 +13,8 @@ add_library(glyphcast_protocol STATIC
   Messages.cpp
   RenderOptions.h
   RenderOptions.cpp
+  JsonValues.h
+  JsonValues.cpp
 )
 target_include_directories(glyphcast_protocol PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_protocol PUBLIC glm::glm PRIVATE Boost::json)

@@ -1,4 +1,5 @@
 #include "protocol/CameraJson.h"
+#include "protocol/JsonValues.h"
 
 #include <boost/json.hpp>
 
@@ -9,22 +10,11 @@ namespace {
 
 namespace json = boost::json;
 
-// Reads a 3-vector of numbers; false with `error` set when it is anything else.
-bool readVec3(const json::value& v, const char* name, glm::dvec3& out, std::string& error) {
-    const json::array* a = v.if_array();
-    if (!a || a->size() != 3) {
-        error = std::string("camera field \"") + name + "\" must be an array of 3 numbers";
-        return false;
-    }
-    for (std::size_t i = 0; i < 3; ++i) {
-        const json::value& e = (*a)[i];
-        if (!e.is_number()) {
-            error = std::string("camera field \"") + name + "\" must be an array of 3 numbers";
-            return false;
-        }
-        out[static_cast<int>(i)] = e.to_number<double>();
-    }
-    return true;
+// A camera field that must be a 3-vector of numbers.
+bool readCameraField(const json::value& v, const char* name, glm::dvec3& out, std::string& error) {
+    if (protocol::readVec3(v, out)) return true;
+    error = std::string("camera field \"") + name + "\" must be an array of 3 numbers";
+    return false;
 }
 
 } // namespace
@@ -43,13 +33,13 @@ CameraParseResult parseCameraJson(std::string_view text) {
     std::string error;
     for (const auto& [key, value] : *obj) {
         if (key == "eye") {
-            if (!readVec3(value, "eye", camera.eye, error)) return CameraParseError{error};
+            if (!readCameraField(value, "eye", camera.eye, error)) return CameraParseError{error};
             haveEye = true;
         } else if (key == "target") {
-            if (!readVec3(value, "target", camera.target, error)) return CameraParseError{error};
+            if (!readCameraField(value, "target", camera.target, error)) return CameraParseError{error};
             haveTarget = true;
         } else if (key == "up") {
-            if (!readVec3(value, "up", camera.up, error)) return CameraParseError{error};
+            if (!readCameraField(value, "up", camera.up, error)) return CameraParseError{error};
         } else if (key == "fov") {
             if (!value.is_number()) return CameraParseError{"camera field \"fov\" must be a number"};
             camera.fovYDegrees = value.to_number<double>();

@@ -1,4 +1,5 @@
 #include "protocol/CameraPath.h"
+#include "protocol/JsonValues.h"
 
 #include <boost/json.hpp>
 
@@ -30,20 +31,17 @@ Error readNumber(const json::value& v, std::string_view where, std::string_view 
     return std::nullopt;
 }
 
-Error readVec3(const json::value& v, std::string_view where, std::string_view name, glm::dvec3& out) {
+Error readPathVec3(const json::value& v, std::string_view where, std::string_view name, glm::dvec3& out) {
     const json::array* a = v.if_array();
     if (!a || a->size() != 3) return quoted(where, name) + " must be an array of 3 numbers";
-    for (std::size_t i = 0; i < 3; ++i) {
-        const json::value& e = (*a)[i];
-        if (!e.is_number() || !std::isfinite(e.to_number<double>())) return quoted(where, name) + " must be an array of 3 finite numbers";
-        out[static_cast<int>(i)] = e.to_number<double>();
-    }
+    if (!protocol::readVec3(v, out) || !std::isfinite(out.x) || !std::isfinite(out.y) || !std::isfinite(out.z))
+        return quoted(where, name) + " must be an array of 3 finite numbers";
     return std::nullopt;
 }
 
 Error readOptionalVec3(const json::value& v, std::string_view where, std::string_view name, std::optional<glm::dvec3>& out) {
     glm::dvec3 value{0.0};
-    if (auto e = readVec3(v, where, name, value)) return e;
+    if (auto e = readPathVec3(v, where, name, value)) return e;
     out = value;
     return std::nullopt;
 }
@@ -67,12 +65,12 @@ Error parseKeyframes(const json::value& v, std::vector<PathKeyframe>& out) {
                 e = readNumber(value, where, "time", 0.0, kMaxDuration, key.time);
                 haveTime = true;
             } else if (name == "eye") {
-                e = readVec3(value, where, "eye", key.camera.eye);
+                e = readPathVec3(value, where, "eye", key.camera.eye);
                 haveEye = true;
             } else if (name == "target") {
-                e = readVec3(value, where, "target", key.camera.target);
+                e = readPathVec3(value, where, "target", key.camera.target);
                 haveTarget = true;
-            } else if (name == "up") e = readVec3(value, where, "up", key.camera.up);
+            } else if (name == "up") e = readPathVec3(value, where, "up", key.camera.up);
             else if (name == "fov") e = readNumber(value, where, "fov", 1e-3, 179.0, key.camera.fovYDegrees);
             else if (name == "timestep") {
                 double t = 0;
@@ -98,7 +96,7 @@ Error parseOrbit(const json::value& v, OrbitPath& p) {
         Error e;
         if (name == "target") e = readOptionalVec3(value, "orbit", "target", p.target);
         else if (name == "eye") e = readOptionalVec3(value, "orbit", "eye", p.eye);
-        else if (name == "axis") e = readVec3(value, "orbit", "axis", p.axis);
+        else if (name == "axis") e = readPathVec3(value, "orbit", "axis", p.axis);
         else if (name == "degrees") e = readNumber(value, "orbit", "degrees", -36000.0, 36000.0, p.degrees);
         else if (name == "duration") e = readNumber(value, "orbit", "duration", 0.0, kMaxDuration, p.duration);
         else if (name == "fov") e = readNumber(value, "orbit", "fov", 1e-3, 179.0, p.fov);
@@ -116,13 +114,13 @@ Error parseFly(const json::value& v, FlyPath& p) {
     for (const auto& [name, value] : *o) {
         Error e;
         if (name == "from") {
-            e = readVec3(value, "fly", "from", p.from);
+            e = readPathVec3(value, "fly", "from", p.from);
             haveFrom = true;
         } else if (name == "to") {
-            e = readVec3(value, "fly", "to", p.to);
+            e = readPathVec3(value, "fly", "to", p.to);
             haveTo = true;
         } else if (name == "target") e = readOptionalVec3(value, "fly", "target", p.target);
-        else if (name == "up") e = readVec3(value, "fly", "up", p.up);
+        else if (name == "up") e = readPathVec3(value, "fly", "up", p.up);
         else if (name == "duration") e = readNumber(value, "fly", "duration", 0.0, kMaxDuration, p.duration);
         else if (name == "fov") e = readNumber(value, "fly", "fov", 1e-3, 179.0, p.fov);
         else e = "fly has an unknown field \"" + std::string(name) + "\"";
@@ -140,7 +138,7 @@ Error parseZoom(const json::value& v, ZoomPath& p) {
         Error e;
         if (name == "target") e = readOptionalVec3(value, "zoom", "target", p.target);
         else if (name == "eye") e = readOptionalVec3(value, "zoom", "eye", p.eye);
-        else if (name == "up") e = readVec3(value, "zoom", "up", p.up);
+        else if (name == "up") e = readPathVec3(value, "zoom", "up", p.up);
         else if (name == "factor") e = readNumber(value, "zoom", "factor", 1e-6, 1e6, p.factor);
         else if (name == "duration") e = readNumber(value, "zoom", "duration", 0.0, kMaxDuration, p.duration);
         else if (name == "fov") e = readNumber(value, "zoom", "fov", 1e-3, 179.0, p.fov);

@@ -259,7 +259,7 @@ std::string toJson(const Welcome& w) {
                                         {"renderer", w.renderer}});
 }
 
-std::string toJson(const FrameStats& s) {
+std::string toJson(const StatsMessage& s) {
     return json::serialize(json::object{{"type", "stats"},
                                         {"frame", s.frame},
                                         {"renderMs", s.renderMs},

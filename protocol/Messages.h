@@ -114,7 +114,9 @@ struct Welcome {
     std::string renderer;         // GL renderer string
 };
 
-struct FrameStats {
+// The "stats" text message that follows each frame (docs/PROTOCOL.md): what the page shows.
+// Not the renderer's FrameStats (its counters, of which this carries a few).
+struct StatsMessage {
     std::uint64_t frame = 0;
     double renderMs = 0, encodeMs = 0;
     std::uint64_t bytes = 0;
@@ -124,7 +126,7 @@ struct FrameStats {
 };
 
 std::string toJson(const Welcome& welcome);
-std::string toJson(const FrameStats& stats);
+std::string toJson(const StatsMessage& stats);
 std::string toJson(const Error& error);
 std::string pongJson(double time);
 std::string toJson(const DatasetInfo& dataset);

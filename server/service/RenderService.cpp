@@ -310,7 +310,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     header.encodeMs = static_cast<float>(encoded.encodeMs);
     std::shared_ptr<std::string> message = frameMessage(header, encoded);
 
-    protocol::FrameStats wire;  // the page's stats message
+    protocol::StatsMessage wire;
     wire.frame = job.frameId;
     wire.renderMs = renderMs;
     wire.encodeMs = encoded.encodeMs;

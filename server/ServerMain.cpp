@@ -153,16 +153,8 @@ int main(int argc, char** argv) {
     if (cl.has("jobs-max-mb")) jobs.maxBytes = static_cast<std::uint64_t>(cl.integer("jobs-max-mb", 1, 1 << 24, 0)) << 20;
     jobs.maxActive = static_cast<std::size_t>(cl.integer("jobs-max", 1, 1024, static_cast<long>(jobs.maxActive)));
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
-    if (auto g = cl.get("grid")) {
-        const auto grid = parseGridSpec(*g);
-        if (!grid) cl.fail("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-        service.grid = *grid;
-    }
-    if (auto p = cl.get("positions")) {
-        const auto positions = parsePositionStorage(*p);
-        if (!positions) cl.fail("--positions must be float or 16bit");
-        service.positions = *positions;
-    }
+    service.grid = cl.choice("grid", parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    service.positions = cl.choice("positions", parsePositionStorage, service.positions, "--positions must be float or 16bit");
     net.token = readToken(cl, cl.get("token", "auto"));
     const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());
     service.log = logLine;

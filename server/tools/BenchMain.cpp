@@ -210,21 +210,9 @@ Table8Args readTable8Args(const std::vector<std::string>& args) {
     a.views = cl.get("views", a.views);
     a.jsonPath = cl.get("json", "");
     a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
-    if (auto v = cl.get("hole-fill")) {
-        const auto m = parseHoleFillMode(*v);
-        if (!m) cl.fail("--hole-fill must be runners-up, owner-blocks or off");
-        a.base.holeFill = *m;
-    }
-    if (auto v = cl.get("grid")) {
-        const auto g = parseGridSpec(*v);
-        if (!g) cl.fail("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-        a.grid = *g;
-    }
-    if (auto v = cl.get("cell-test")) {
-        const auto m = parseCellTestMethod(*v);
-        if (!m) cl.fail("--cell-test must be hzb or queries");
-        a.base.cellTest = *m;
-    }
+    a.base.holeFill = cl.choice("hole-fill", parseHoleFillMode, a.base.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
+    a.grid = cl.choice("grid", parseGridSpec, a.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    a.base.cellTest = cl.choice("cell-test", parseCellTestMethod, a.base.cellTest, "--cell-test must be hzb or queries");
     return a;
 }
 

@@ -50,6 +50,16 @@ public:
     // The last value as a number in [lo, hi], else fails "--NAME needs a number in [LO, HI]".
     double number(const std::string& name, double lo, double hi, double fallback) const;
 
+    // The last value through `parse` (text to an optional T), `fallback` when absent; fails
+    // with `message` when `parse` refuses it.
+    template <class T, class Parse>
+    T choice(const std::string& name, Parse parse, T fallback, const std::string& message) const {
+        const std::optional<std::string> v = get(name);
+        if (!v) return fallback;
+        const auto parsed = parse(*v);
+        if (!parsed) fail(message);
+        return *parsed;
+    }
     // The last value as WxH, each side 1..maxSide, else fails "--NAME needs WxH ...".
     void size(const std::string& name, int maxSide, int& width, int& height) const;
 

@@ -213,10 +213,7 @@ MemoryArgs readMemoryArgs(const std::vector<std::string>& args) {
     a.only = cl.get("data", "");
     a.runs = static_cast<int>(std::clamp(cl.integer("runs", -1000000, 1000000, a.runs), 1l, 100l));
     a.threads = static_cast<unsigned>(std::max(1l, cl.integer("threads", -1000000, 1000000, a.threads)));
-    if (auto v = cl.get("positions")) {
-        a.storage = parsePositionStorage(*v);
-        if (!a.storage) cl.fail("--positions must be float or 16bit");
-    }
+    if (cl.has("positions")) a.storage = cl.choice("positions", parsePositionStorage, PositionStorage::Float, "--positions must be float or 16bit");
     if (a.storage && a.only.empty()) cl.fail("--positions needs --data");
     return a;
 }

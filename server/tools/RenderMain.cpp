@@ -139,21 +139,9 @@ struct RenderArgs {
 // The options that only change how a frame is rendered (never its picture).
 FrameSettings readFrameSettings(const CommandLine& cl) {
     FrameSettings s;
-    if (auto v = cl.get("culling")) {
-        const auto m = parseCullingMode(*v);
-        if (!m) usageError("--culling must be none, cell, vertex or both");
-        s.culling = *m;
-    }
-    if (auto v = cl.get("cell-test")) {
-        const auto m = parseCellTestMethod(*v);
-        if (!m) usageError("--cell-test must be hzb or queries");
-        s.cellTest = *m;
-    }
-    if (auto v = cl.get("hole-fill")) {
-        const auto m = parseHoleFillMode(*v);
-        if (!m) usageError("--hole-fill must be runners-up, owner-blocks or off");
-        s.holeFill = *m;
-    }
+    s.culling = cl.choice("culling", parseCullingMode, s.culling, "--culling must be none, cell, vertex or both");
+    s.cellTest = cl.choice("cell-test", parseCellTestMethod, s.cellTest, "--cell-test must be hzb or queries");
+    s.holeFill = cl.choice("hole-fill", parseHoleFillMode, s.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
     if (auto v = cl.get("splats")) {
         if (*v == "auto") s.splats = SplatMode::Auto;
         else if (*v == "raster") s.splats = SplatMode::Raster;
@@ -188,16 +176,8 @@ RenderArgs readArgs(const CommandLine& cl) {
     a.quality = static_cast<int>(numberArg(cl, "quality", a.quality));
     a.device = static_cast<int>(numberArg(cl, "egl-device", a.device));
     a.frameSettings = readFrameSettings(cl);
-    if (auto v = cl.get("grid")) {
-        const auto g = parseGridSpec(*v);
-        if (!g) usageError("--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-        a.gridSpec = *g;
-    }
-    if (auto v = cl.get("positions")) {
-        const auto p = parsePositionStorage(*v);
-        if (!p) usageError("--positions must be float or 16bit");
-        a.positions = *p;
-    }
+    a.gridSpec = cl.choice("grid", parseGridSpec, a.gridSpec, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    a.positions = cl.choice("positions", parsePositionStorage, a.positions, "--positions must be float or 16bit");
     a.frames = static_cast<int>(numberArg(cl, "frames", 1));
     if (a.frames < 1 || a.frames > 1000) usageError("--frames must be 1..1000");
     a.pathArg = cl.get("path", "");

@@ -37,6 +37,24 @@ TEST(CommandLine, TakesBothValueFormsKeepsTheLastAndEveryRepeat) {
     EXPECT_EQ(cl.get("rate", "none"), "none");
 }
 
+TEST(CommandLine, ChoicesGoThroughTheirParserOrFailWithTheirMessage) {
+    GTEST_FLAG_SET(death_test_style, "threadsafe");
+    auto parseMode = [](const std::string& v) -> std::optional<int> {
+        if (v == "on") return 1;
+        if (v == "off") return 0;
+        return std::nullopt;
+    };
+    CommandLine cl = exampleTool();
+    cl.add()("mode", CommandLine::value("on|off"), "a choice");
+    cl.parse({"--mode", "off"});
+    EXPECT_EQ(cl.choice("mode", parseMode, 7, "--mode must be on or off"), 0);
+    EXPECT_EQ(cl.choice("rate", parseMode, 7, "unused"), 7) << "absent: the fallback";
+    CommandLine bad = exampleTool();
+    bad.add()("mode", CommandLine::value("on|off"), "a choice");
+    bad.parse({"--mode", "maybe"});
+    EXPECT_EXIT(bad.choice("mode", parseMode, 7, "--mode must be on or off"), testing::ExitedWithCode(2), literal("example: --mode must be on or off"));
+}
+
 TEST(CommandLine, HelpListsTheSynopsisEveryOptionAndTheNotes) {
     const std::string help = exampleTool().help();
     EXPECT_EQ(help.rfind("usage: example [options]\n\nDoes nothing, carefully.\n", 0), 0u) << help;

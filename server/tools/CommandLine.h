@@ -50,13 +50,13 @@ public:
     // The last value as a number in [lo, hi], else fails "--NAME needs a number in [LO, HI]".
     double number(const std::string& name, double lo, double hi, double fallback) const;
 
-    // The last value through `parse` (text to an optional T), `fallback` when absent; fails
-    // with `message` when `parse` refuses it.
+    // The last value through `parser` (text to an optional T), `fallback` when absent; fails
+    // with `message` when `parser` refuses it.
     template <class T, class Parse>
-    T choice(const std::string& name, Parse parse, T fallback, const std::string& message) const {
+    T choice(const std::string& name, Parse parser, T fallback, const std::string& message) const {
         const std::optional<std::string> v = get(name);
         if (!v) return fallback;
-        const auto parsed = parse(*v);
+        const auto parsed = parser(*v);
         if (!parsed) fail(message);
         return *parsed;
     }

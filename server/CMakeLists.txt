@@ -15,6 +15,8 @@ add_library(glyphcast_service STATIC
   service/RenderService.cpp
   service/RenderServiceStills.cpp
   service/RenderState.h
+  service/Scheduler.h
+  service/Scheduler.cpp
   service/SessionSettings.h
   service/SessionSettings.cpp
   service/SceneCache.h

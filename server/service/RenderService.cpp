@@ -25,20 +25,13 @@ constexpr auto kStillStarvation = std::chrono::milliseconds(1000);
 
 } // namespace
 
-struct RenderService::Session {
+struct RenderService::Session : FramePacing {
     FrameSink frames;
     TextSink text;
     SessionSettings settings;
     Camera camera;
     std::uint64_t seq = 0;
-    bool haveCamera = false;
     int width = 0, height = 0;
-    bool haveViewport = false;
-    // Every change bumps `version`; a frame answers the version it started from.
-    std::uint64_t version = 0, shownVersion = 0, stillVersion = 0;
-    Clock::time_point changedAt;
-    bool inFlight = false, rendering = false;
-    std::uint64_t inFlightFrame = 0;
 };
 
 // What one session's frame renders: a snapshot of the session taken when it started.
@@ -165,17 +158,6 @@ RenderService::Stats RenderService::stats() const {
     return stats_.snapshot(Clock::now(), sessions_.size());
 }
 
-bool RenderService::due(const Session& s, Clock::time_point now, Clock::time_point* wakeAt) const {
-    if (!s.haveCamera || !s.haveViewport || s.inFlight || s.rendering) return false;
-    if (s.version != s.shownVersion) return true;
-    if (s.stillVersion != s.version) {
-        const auto at = s.changedAt + config_.stillDelay;
-        if (now >= at) return true;
-        *wakeAt = std::min(*wakeAt, at);
-    }
-    return false;
-}
-
 void RenderService::run(std::promise<void>* ready) {
     RenderState state;
     try {
@@ -208,11 +190,7 @@ void RenderService::startUp(RenderState& state) {
 }
 
 std::optional<std::uint64_t> RenderService::nextSession(Clock::time_point now, Clock::time_point* wakeAt) const {
-    for (auto it = sessions_.upper_bound(lastServed_); it != sessions_.end(); ++it)
-        if (due(*it->second, now, wakeAt)) return it->first;
-    for (auto it = sessions_.begin(); it != sessions_.end() && it->first <= lastServed_; ++it)
-        if (due(*it->second, now, wakeAt)) return it->first;
-    return std::nullopt;
+    return nextDue(sessions_, lastServed_, now, config_.stillDelay, wakeAt);
 }
 
 // Until stop(): closed sessions' and finished jobs' histories freed, the next due session's
@@ -238,13 +216,9 @@ void RenderService::serve(RenderState& state) {
             renderOne(state, *next);
             continue;
         }
-        // Nothing interactive is due: one still, unless a viewer is moving. Between a viewer's
-        // frame and its next camera the thread is idle for a network round trip; a still started
-        // there would delay that next frame by a whole still, halving the viewer's frame rate. So
-        // while a viewer has moved within the still delay, stills wait, but never more than
-        // kStillStarvation since the last one, so a job keeps going (about 1 frame a second).
+        // Nothing interactive is due: one still, unless a viewer is moving (stillsHeldUntil).
         if (!stillQueue_.empty()) {
-            const auto heldUntil = std::min(lastInteractive_ + config_.stillDelay, lastStill_ + kStillStarvation);
+            const auto heldUntil = stillsHeldUntil(lastInteractive_, lastStill_, config_.stillDelay, kStillStarvation);
             if (now >= heldUntil) {
                 lastStill_ = now;
                 lock.unlock();

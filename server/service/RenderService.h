@@ -6,6 +6,7 @@
 #include "renderer/data/Quantize.h"
 #include "server/encode/ImageFile.h"
 #include "server/service/SceneCache.h"
+#include "server/service/Scheduler.h"
 #include "server/service/SessionSettings.h"
 #include "server/service/ServiceStats.h"
 
@@ -140,7 +141,6 @@ private:
     void answerUnservedStills();
     // The first due session after the one served last, wrapping around (under mutex_).
     std::optional<std::uint64_t> nextSession(Clock::time_point now, Clock::time_point* wakeAt) const;
-    bool due(const Session& s, Clock::time_point now, Clock::time_point* wakeAt) const;
     void renderOne(RenderState& state, std::uint64_t id);
     void sendFrame(RenderState& state, Session& s, const FrameJob& job);
     void finishFrame(Session& s, const FrameJob& job, bool sent);

@@ -1,9 +1,10 @@
-// The render service's GL-free parts on their own: settings messages, statistics, and frame
-// messages on the wire.
+// The render service's GL-free parts on their own: settings messages, scheduling, statistics,
+// and frame messages on the wire.
 
 #include "protocol/FrameHeader.h"
 #include "server/encode/FrameEncoder.h"
 #include "server/service/FrameMessage.h"
+#include "server/service/Scheduler.h"
 #include "server/service/ServiceStats.h"
 #include "server/service/SessionSettings.h"
 
@@ -72,6 +73,60 @@ TEST(SessionSettings, WhatTheDataDoesNotHoldIsRefusedWithItsReason) {
         EXPECT_EQ(std::get<protocol::Error>(next).code, c.code) << c.message;
         EXPECT_EQ(std::get<protocol::Error>(next).message, c.message);
     }
+}
+
+struct TestSession : FramePacing {};
+
+TEST(Scheduler, ASessionIsDueForAChangeOrAStillOnceItsCameraRests) {
+    using namespace std::chrono_literals;
+    const auto t0 = SchedulerClock::now();
+    auto never = SchedulerClock::time_point::max();
+    TestSession s;
+    s.haveCamera = s.haveViewport = true;
+    s.version = 1;
+    s.changedAt = t0;
+    EXPECT_TRUE(frameDue(s, t0, 300ms, &never)) << "a changed camera";
+    s.rendering = true;
+    EXPECT_FALSE(frameDue(s, t0, 300ms, &never)) << "one frame at a time";
+    s.rendering = false;
+    s.shownVersion = 1;
+    auto wake = SchedulerClock::time_point::max();
+    EXPECT_FALSE(frameDue(s, t0 + 100ms, 300ms, &wake));
+    EXPECT_EQ(wake, t0 + 300ms) << "the still is due when the camera has rested 300 ms";
+    EXPECT_TRUE(frameDue(s, t0 + 300ms, 300ms, &never));
+    s.inFlight = true;
+    EXPECT_FALSE(frameDue(s, t0 + 400ms, 300ms, &never)) << "not before the last frame is acknowledged";
+    s.inFlight = false;
+    s.stillVersion = 1;
+    wake = SchedulerClock::time_point::max();
+    EXPECT_FALSE(frameDue(s, t0 + 400ms, 300ms, &wake)) << "nothing changed: nothing to render";
+    EXPECT_EQ(wake, SchedulerClock::time_point::max());
+    TestSession blind;
+    blind.version = 1;
+    EXPECT_FALSE(frameDue(blind, t0, 300ms, &never)) << "no camera or viewport yet";
+}
+
+TEST(Scheduler, SessionsAreServedRoundRobinAndStillsWaitForAMovingViewer) {
+    using namespace std::chrono_literals;
+    const auto t0 = SchedulerClock::now();
+    std::map<std::uint64_t, std::shared_ptr<TestSession>> sessions;
+    for (std::uint64_t id : {1, 2, 3}) {
+        auto s = std::make_shared<TestSession>();
+        s->haveCamera = s->haveViewport = true;
+        s->version = 1;
+        sessions[id] = s;
+    }
+    auto wake = SchedulerClock::time_point::max();
+    EXPECT_EQ(nextDue(sessions, 0, t0, 300ms, &wake), 1u);
+    EXPECT_EQ(nextDue(sessions, 1, t0, 300ms, &wake), 2u);
+    EXPECT_EQ(nextDue(sessions, 3, t0, 300ms, &wake), 1u) << "wraps around";
+    sessions[1]->inFlight = true;
+    EXPECT_EQ(nextDue(sessions, 3, t0, 300ms, &wake), 2u) << "skips a session waiting for its ack";
+    for (auto& [id, s] : sessions) s->shownVersion = s->stillVersion = 1;
+    EXPECT_FALSE(nextDue(sessions, 0, t0, 300ms, &wake));
+    // A viewer moved 100 ms ago: stills wait until it has rested, or a second since the last.
+    EXPECT_EQ(stillsHeldUntil(t0 - 100ms, t0 - 200ms, 300ms, 1000ms), t0 + 200ms);
+    EXPECT_EQ(stillsHeldUntil(t0, t0 - 900ms, 300ms, 1000ms), t0 + 100ms) << "never starved more than a second";
 }
 
 TEST(ServiceStats, CountsFramesAndTakesPercentilesOfTheRecentOnes) {

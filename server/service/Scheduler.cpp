@@ -1,0 +1,23 @@
+#include "server/service/Scheduler.h"
+
+#include <algorithm>
+
+namespace glyphcast::server {
+
+bool frameDue(const FramePacing& s, SchedulerClock::time_point now, std::chrono::milliseconds stillDelay, SchedulerClock::time_point* wakeAt) {
+    if (!s.haveCamera || !s.haveViewport || s.inFlight || s.rendering) return false;
+    if (s.version != s.shownVersion) return true;
+    if (s.stillVersion != s.version) {
+        const auto at = s.changedAt + stillDelay;
+        if (now >= at) return true;
+        *wakeAt = std::min(*wakeAt, at);
+    }
+    return false;
+}
+
+SchedulerClock::time_point stillsHeldUntil(SchedulerClock::time_point lastInteractive, SchedulerClock::time_point lastStill,
+                                           std::chrono::milliseconds stillDelay, std::chrono::milliseconds starvation) {
+    return std::min(lastInteractive + stillDelay, lastStill + starvation);
+}
+
+} // namespace glyphcast::server

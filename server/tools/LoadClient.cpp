@@ -320,7 +320,7 @@ private:
 
 } // namespace
 
-double percentile(std::vector<double> v, double p) {
+double interpolatedPercentile(std::vector<double> v, double p) {
     if (v.empty()) return 0.0;
     std::sort(v.begin(), v.end());
     const double at = p * static_cast<double>(v.size() - 1);
@@ -375,16 +375,16 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
         p.errors += r.errors;
         p.results.push_back(std::move(r));
     }
-    p.fpsPerClientMedian = percentile(fps, 0.5);
+    p.fpsPerClientMedian = interpolatedPercentile(fps, 0.5);
     for (double f : fps) p.fpsTotal += f;
-    p.latencyP50 = percentile(latency, 0.5);
-    p.latencyP95 = percentile(latency, 0.95);
-    p.latencyP99 = percentile(latency, 0.99);
-    p.overheadP50 = percentile(overhead, 0.5);
-    p.glyphsP50 = percentile(glyphs, 0.5);
-    p.glyphsP95 = percentile(glyphs, 0.95);
-    p.cellsP50 = percentile(cells, 0.5);
-    p.cellsP95 = percentile(cells, 0.95);
+    p.latencyP50 = interpolatedPercentile(latency, 0.5);
+    p.latencyP95 = interpolatedPercentile(latency, 0.95);
+    p.latencyP99 = interpolatedPercentile(latency, 0.99);
+    p.overheadP50 = interpolatedPercentile(overhead, 0.5);
+    p.glyphsP50 = interpolatedPercentile(glyphs, 0.5);
+    p.glyphsP95 = interpolatedPercentile(glyphs, 0.95);
+    p.cellsP50 = interpolatedPercentile(cells, 0.5);
+    p.cellsP95 = interpolatedPercentile(cells, 0.95);
     p.megabytesPerSecond = bytes / options.duration / 1e6;
     return p;
 }

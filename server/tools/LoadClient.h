@@ -30,8 +30,9 @@ struct LoadTestOptions {
 };
 
 
-// The p-quantile (0..1) of `v`, interpolated between ranks; 0 for none.
-double percentile(std::vector<double> v, double p);
+// The p-quantile (0..1) of `v`, interpolated between ranks (the load report's; /api/stats takes
+// the nearest rank, ServiceStats.h); 0 for none.
+double interpolatedPercentile(std::vector<double> v, double p);
 
 struct ClientResult {
     std::uint64_t frames = 0, bytes = 0, superseded = 0, errors = 0;

@@ -24,7 +24,7 @@ namespace {
 namespace json = boost::json;
 using namespace glyphcast;
 using glyphcast::tools::CommandLine;
-using glyphcast::tools::percentile;
+using glyphcast::tools::interpolatedPercentile;
 using glyphcast::tools::ClientResult;
 using glyphcast::tools::Phase;
 using Options = glyphcast::tools::LoadTestOptions;
@@ -77,9 +77,9 @@ void printPhase(const Phase& p, bool perClient) {
         for (std::size_t i = 0; i < p.results.size(); ++i) {
             const ClientResult& r = p.results[i];
             std::printf("%6zu %6.2f   %8.1f %6.1f %6.1f      %8.1f               %6.2f  %10llu  %10.0f  %11.1f  %6llu%s%s\n", i,
-                        static_cast<double>(r.frames) / r.seconds, percentile(r.latencyMs, 0.5), percentile(r.latencyMs, 0.95), percentile(r.latencyMs, 0.99),
-                        percentile(r.overheadMs, 0.5), static_cast<double>(r.bytes) / r.seconds / 1e6, static_cast<unsigned long long>(r.superseded),
-                        percentile(r.glyphsDrawn, 0.5), percentile(r.cellsVisiblePercent, 0.5),
+                        static_cast<double>(r.frames) / r.seconds, interpolatedPercentile(r.latencyMs, 0.5), interpolatedPercentile(r.latencyMs, 0.95), interpolatedPercentile(r.latencyMs, 0.99),
+                        interpolatedPercentile(r.overheadMs, 0.5), static_cast<double>(r.bytes) / r.seconds / 1e6, static_cast<unsigned long long>(r.superseded),
+                        interpolatedPercentile(r.glyphsDrawn, 0.5), interpolatedPercentile(r.cellsVisiblePercent, 0.5),
                         static_cast<unsigned long long>(r.errors), r.firstError.empty() ? "" : "  ", r.firstError.c_str());
         }
     }
@@ -98,10 +98,10 @@ json::object phaseJson(const Phase& p) {
     for (const ClientResult& r : p.results)
         clients.push_back(json::object{{"fps", static_cast<double>(r.frames) / r.seconds},
                                        {"frames", r.frames},
-                                       {"latency_ms", json::object{{"p50", percentile(r.latencyMs, 0.5)}, {"p95", percentile(r.latencyMs, 0.95)}, {"p99", percentile(r.latencyMs, 0.99)}}},
-                                       {"overhead_ms_p50", percentile(r.overheadMs, 0.5)},
-                                       {"glyphs_drawn_p50", percentile(r.glyphsDrawn, 0.5)},
-                                       {"cells_visible_percent_p50", percentile(r.cellsVisiblePercent, 0.5)},
+                                       {"latency_ms", json::object{{"p50", interpolatedPercentile(r.latencyMs, 0.5)}, {"p95", interpolatedPercentile(r.latencyMs, 0.95)}, {"p99", interpolatedPercentile(r.latencyMs, 0.99)}}},
+                                       {"overhead_ms_p50", interpolatedPercentile(r.overheadMs, 0.5)},
+                                       {"glyphs_drawn_p50", interpolatedPercentile(r.glyphsDrawn, 0.5)},
+                                       {"cells_visible_percent_p50", interpolatedPercentile(r.cellsVisiblePercent, 0.5)},
                                        {"bytes_per_s", static_cast<double>(r.bytes) / r.seconds},
                                        {"superseded", r.superseded},
                                        {"errors", r.errors},

@@ -72,7 +72,7 @@ TEST(CommandLine, MalformedCommandLinesExitWithTheirReason) {
     };
     for (const Case& c : {Case{{"--bogus"}, "example: unknown option --bogus"}, Case{{"--dat", "x"}, "unknown option --dat"},
                           Case{{"--port"}, "example: --port needs a value"}, Case{{"stray"}, "unexpected argument stray"},
-                          Case{{"--ramp=yes"}, "example: "}}) {
+                          Case{{"--ramp=yes"}, "example: option '--ramp' does not take any arguments"}}) {
         EXPECT_EXIT(exampleTool().parse(c.args), testing::ExitedWithCode(2), literal(c.error)) << c.args.front();
         EXPECT_EXIT(exampleTool().parse(c.args), testing::ExitedWithCode(2), literal("(see example --help)"));
     }

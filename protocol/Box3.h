@@ -7,7 +7,7 @@
 #include <cmath>
 #include <limits>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 
 // Axis-aligned box in world units, in double precision so that bounds of data far from the
 // origin (1e7 and beyond) keep their extent. An empty box has lo > hi.
@@ -43,4 +43,4 @@ struct Box3 {
     }
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

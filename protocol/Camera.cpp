@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cmath>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 namespace {
 
 bool finite(const glm::dvec3& v) {
@@ -154,4 +154,4 @@ Camera dolly(const Camera& camera, double factor) {
     return result;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

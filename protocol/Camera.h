@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 
 // A pinhole camera in world space (right-handed: the view looks along -z of its own frame,
 // y up). Positions are double so a camera far from the origin keeps sub-radius precision;
@@ -70,4 +70,4 @@ Camera orbit(const Camera& camera, double yawRadians, double pitchRadians);
 // Moves the eye towards (factor < 1) or away from (factor > 1) the target.
 Camera dolly(const Camera& camera, double factor);
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

@@ -5,7 +5,7 @@
 
 #include <cstdio>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 namespace {
 
 namespace json = boost::json;
@@ -63,4 +63,4 @@ std::string cameraToJson(const Camera& c) {
     return buffer;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

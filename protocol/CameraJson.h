@@ -6,7 +6,7 @@
 #include <string_view>
 #include <variant>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 
 // A camera parsed from untrusted text, or the reason it was rejected.
 struct CameraParseError {
@@ -21,4 +21,4 @@ CameraParseResult parseCameraJson(std::string_view text);
 
 std::string cameraToJson(const Camera& camera);
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

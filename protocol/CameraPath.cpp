@@ -10,7 +10,7 @@
 #include <cmath>
 #include <cstdio>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 namespace {
 
 namespace json = boost::json;
@@ -407,4 +407,4 @@ std::variant<std::vector<CameraSample>, std::string> samplePath(const CameraPath
     return out;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

@@ -10,7 +10,7 @@
 #include <variant>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::protocol {
 
 // A scripted camera path (docs/PROTOCOL.md, "Camera paths"): keyframes interpolated smoothly,
 // or one of the generators (orbit, fly-through, zoom). Parsed from untrusted JSON; generators
@@ -87,4 +87,4 @@ std::variant<std::vector<CameraSample>, std::string> samplePath(const CameraPath
 // Frames for `fps` over the path's duration (at least 1).
 std::size_t pathFrameCount(const CameraPath& path, double fps);
 
-} // namespace glyphcast
+} // namespace glyphcast::protocol

@@ -62,15 +62,15 @@ add_custom_command(
   COMMENT "Embedding shaders"
   VERBATIM)
 
-# renderer: GL-free view math (frustum classes of cell boxes, view parameters, the shading
+# renderer/view: GL-free view math (frustum classes of cell boxes, view parameters, the shading
 # model, images), usable and tested without a context.
 add_library(glyphcast_view STATIC
-  CellCulling.h
-  CellCulling.cpp
-  Image.h
-  ShadingModel.h
-  ViewParams.h
-  ViewParams.cpp
+  view/CellCulling.h
+  view/CellCulling.cpp
+  view/Image.h
+  view/ShadingModel.h
+  view/ViewParams.h
+  view/ViewParams.cpp
 )
 target_include_directories(glyphcast_view PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_view PUBLIC glyphcast_data glyphcast_protocol glm::glm)
@@ -125,8 +125,8 @@ add_library(glyphcast_reference STATIC
   reference/CpuRaycaster.h
   reference/CpuRaycaster.cpp
   reference/RaySphere.h
-  ImageMetrics.h
-  ImageMetrics.cpp
+  reference/ImageMetrics.h
+  reference/ImageMetrics.cpp
 )
 target_link_libraries(glyphcast_reference PUBLIC glyphcast_view glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_reference)

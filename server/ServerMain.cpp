@@ -24,7 +24,6 @@
 namespace {
 
 using namespace glyphcast;
-using namespace glyphcast::server;
 using glyphcast::tools::CommandLine;
 
 constexpr const char* kSynopsis = R"(usage: glyphcast-server [--data [NAME=]SPEC ...] [options]
@@ -73,8 +72,8 @@ std::string randomToken() {
     return token;
 }
 
-DatasetSpec parseDataArg(const CommandLine& cl, const std::string& arg) {
-    DatasetSpec d;
+service::DatasetSpec parseDataArg(const CommandLine& cl, const std::string& arg) {
+    service::DatasetSpec d;
     const std::size_t eq = arg.find('=');
     const std::size_t special = arg.find_first_of(":?/.");
     if (eq != std::string::npos && eq > 0 && (special == std::string::npos || eq < special)) {
@@ -133,12 +132,12 @@ int main(int argc, char** argv) {
     glyphcast::tools::useHugePagesForMalloc(argv);
     CommandLine cl = commandLine();
     cl.parse(argc, argv);
-    ServiceConfig service;
-    NetConfig net;
-    JobConfig jobs;
+    service::ServiceConfig service;
+    net::NetConfig net;
+    service::JobConfig jobs;
     for (const std::string& arg : cl.all("data")) {
-        DatasetSpec d = parseDataArg(cl, arg);
-        for (const DatasetSpec& other : service.datasets)
+        service::DatasetSpec d = parseDataArg(cl, arg);
+        for (const service::DatasetSpec& other : service.datasets)
             if (other.name == d.name) cl.fail("two data sets are named \"" + d.name + "\"; use NAME=SPEC");
         service.datasets.push_back(std::move(d));
     }
@@ -153,8 +152,8 @@ int main(int argc, char** argv) {
     if (cl.has("jobs-max-mb")) jobs.maxBytes = static_cast<std::uint64_t>(cl.integer("jobs-max-mb", 1, 1 << 24, 0)) << 20;
     jobs.maxActive = static_cast<std::size_t>(cl.integer("jobs-max", 1, 1024, static_cast<long>(jobs.maxActive)));
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
-    service.grid = cl.choice("grid", parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-    service.positions = cl.choice("positions", parsePositionStorage, service.positions, "--positions must be float or 16bit");
+    service.grid = cl.choice("grid", data::parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    service.positions = cl.choice("positions", data::parsePositionStorage, service.positions, "--positions must be float or 16bit");
     net.token = readToken(cl, cl.get("token", "auto"));
     const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());
     service.log = logLine;
@@ -162,14 +161,14 @@ int main(int argc, char** argv) {
     jobs.log = logLine;
 
     try {
-        RenderService renderService(service);
-        std::optional<JobManager> jobManager;
+        service::RenderService renderService(service);
+        std::optional<service::JobManager> jobManager;
         if (jobsDir != "none") {
             jobs.directory = jobsDir;
             jobManager.emplace(renderService, jobs);
             logLine("jobs: frames in " + jobsDir);
         }
-        HttpServer server(net, renderService, jobManager ? &*jobManager : nullptr);
+        net::HttpServer server(net, renderService, jobManager ? &*jobManager : nullptr);
         const std::string host = net.bind == "0.0.0.0" ? "127.0.0.1" : net.bind;
         logLine("renderer: " + renderService.rendererName());
         std::printf("glyphcast-server: serving %zu data set%s on %s:%u\n", service.datasets.size(), service.datasets.size() == 1 ? "" : "s",

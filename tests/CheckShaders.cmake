@@ -1,5 +1,5 @@
 # Validates each shader stage file with glslangValidator after resolving #include "x" lines the
-# way ShaderProgram.cpp does, with the #defines of renderer/ShadingModel.h stubbed.
+# way ShaderProgram.cpp does, with the #defines of renderer/view/ShadingModel.h stubbed.
 file(MAKE_DIRECTORY ${WORK_DIR})
 file(GLOB stages ${SHADER_DIR}/*.vert ${SHADER_DIR}/*.frag ${SHADER_DIR}/*.comp)
 set(failed 0)

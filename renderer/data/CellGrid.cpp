@@ -16,7 +16,7 @@
 #include <sys/mman.h>
 #include <unistd.h>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 // Morton code bits per axis inside a cell: 64 steps per axis is finer than the particle
@@ -208,7 +208,7 @@ void mortonSort(const Columns& c, const Binning& bin, std::size_t first, std::si
 }
 
 // The box of n centres (float min and max, exact), a slice a thread.
-Box3 centreBoxOf(const glm::vec3* p, std::size_t n, unsigned threads) {
+protocol::Box3 centreBoxOf(const glm::vec3* p, std::size_t n, unsigned threads) {
     std::vector<glm::vec3> lo(threads, p[0]), hi(threads, p[0]);
     std::vector<std::thread> pool;
     for (unsigned t = 0; t < threads; ++t)
@@ -226,7 +226,7 @@ Box3 centreBoxOf(const glm::vec3* p, std::size_t n, unsigned threads) {
         lo[0] = glm::min(lo[0], lo[t]);
         hi[0] = glm::max(hi[0], hi[t]);
     }
-    return Box3{glm::dvec3(lo[0]), glm::dvec3(hi[0])};
+    return protocol::Box3{glm::dvec3(lo[0]), glm::dvec3(hi[0])};
 }
 
 // Sorts [first, last), whose cells are in [cellLo, cellHi), by cell. With more than one thread
@@ -301,7 +301,7 @@ void releasePages(const char* base, std::uintptr_t& released, std::size_t upTo) 
 
 } // namespace
 
-glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells) {
+glm::ivec3 gridShapedTo(const protocol::Box3& box, std::size_t cells) {
     glm::dvec3 size = box.size();
     const double longest = std::max({size.x, size.y, size.z, 1e-300});
     for (int a = 0; a < 3; ++a) size[a] = std::max(size[a], longest * 1e-3);  // flat data: one layer
@@ -375,7 +375,7 @@ struct CellFinisher {
     bool quantize;
     std::vector<GridCell>& cells;
     std::vector<BlockBox>& blocks;
-    std::vector<Box3> centreBoxes;         // of the centres as they end (moved, when quantized)
+    std::vector<protocol::Box3> centreBoxes;         // of the centres as they end (moved, when quantized)
     std::vector<QuantizeReport> reports;   // a thread's
     std::vector<CellScratch> scratch;      // a thread's, for one cell at a time
 
@@ -407,8 +407,8 @@ struct CellFinisher {
             ch = glm::max(ch, bh);
             maxRadius = std::max(maxRadius, br);
         }
-        cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
-        centreBoxes[c] = Box3{glm::dvec3(cl), glm::dvec3(ch)};
+        cell.bounds = protocol::Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
+        centreBoxes[c] = protocol::Box3{glm::dvec3(cl), glm::dvec3(ch)};
     }
 };
 
@@ -515,10 +515,10 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
         set.quantized.boxes.resize(blocks);
         set.quantized.firstOfBox.resize(blocks);
     }
-    CellFinisher finisher{set, columns, bin, options.quantize, grid.cells_, grid.blocks_, std::vector<Box3>(cellCount), std::vector<QuantizeReport>(threads),
+    CellFinisher finisher{set, columns, bin, options.quantize, grid.cells_, grid.blocks_, std::vector<protocol::Box3>(cellCount), std::vector<QuantizeReport>(threads),
                           std::vector<CellScratch>(threads)};
     finishInOrder(finisher, tasks, threads, options);
-    for (const Box3& b : finisher.centreBoxes) grid.centreBounds_.extend(b);
+    for (const protocol::Box3& b : finisher.centreBoxes) grid.centreBounds_.extend(b);
 
     if (options.quantize) {
         QuantizeReport merged;
@@ -543,7 +543,7 @@ void CellGrid::refit(const ParticleSet& set) {
     for (GridCell& cell : cells_) {
         cell.firstBlock = blocks_.size();
         if (cell.count == 0) {
-            cell.bounds = Box3{};
+            cell.bounds = protocol::Box3{};
             continue;
         }
         const std::size_t i = cell.begin, j = cell.begin + cell.count;
@@ -554,7 +554,7 @@ void CellGrid::refit(const ParticleSet& set) {
             ch = glm::max(ch, set.positions[k]);
             maxRadius = std::max(maxRadius, set.radiusOf(k));
         }
-        cell.bounds = Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
+        cell.bounds = protocol::Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
         for (std::size_t b = i; b < j; b += kBlockParticles) {
             const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
             glm::vec3 bl = set.positions[b], bh = set.positions[b];
@@ -570,4 +570,4 @@ void CellGrid::refit(const ParticleSet& set) {
     }
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -12,7 +12,7 @@
 #include <string_view>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // One cell of the culling grid: a contiguous range of the (reordered) particle arrays and the
 // tight box of those particles' spheres (centres inflated by their radii). An empty cell has
@@ -20,7 +20,7 @@ namespace glyphcast {
 struct GridCell {
     std::uint64_t begin = 0;
     std::uint64_t count = 0;
-    Box3 bounds;
+    protocol::Box3 bounds;
     std::uint64_t firstBlock = 0;  // its blocks: [firstBlock, firstBlock + ceil(count / kBlock))
 };
 
@@ -37,14 +37,14 @@ struct BlockBox {
 // a cell, in Morton order (spatially sorted glyphs rasterise 1.4-3x faster on llvmpipe).
 // A resolution of about `cells` cells in total whose cells are as close to cubes as the box
 // allows (a 15^3 grid on a 20 : 1 : 0.5 slab has cells 20 times longer in x than in z).
-glm::ivec3 gridShapedTo(const Box3& box, std::size_t cells = 15 * 15 * 15);
+glm::ivec3 gridShapedTo(const protocol::Box3& box, std::size_t cells = 15 * 15 * 15);
 
 // A grid resolution as users write it: "15", "60x20x10" (1..1024 a side) or "auto" (15^3
 // cells shaped to the data by gridShapedTo).
 struct GridSpec {
     bool shaped = false;
     glm::ivec3 resolution{15};
-    glm::ivec3 resolve(const Box3& centreBounds) const { return shaped ? gridShapedTo(centreBounds) : resolution; }
+    glm::ivec3 resolve(const protocol::Box3& centreBounds) const { return shaped ? gridShapedTo(centreBounds) : resolution; }
     std::string describe() const;
 };
 std::optional<GridSpec> parseGridSpec(std::string_view text);
@@ -79,17 +79,17 @@ public:
     const std::vector<GridCell>& cells() const { return cells_; }
     const std::vector<BlockBox>& blocks() const { return blocks_; }
     std::size_t nonEmptyCells() const { return nonEmpty_; }
-    const Box3& domain() const { return domain_; }
+    const protocol::Box3& domain() const { return domain_; }
     // The box of the centres as the build left them (quantized: as they moved), exactly what
     // ParticleSet::localCentreBounds() gives, without a pass over the set.
-    const Box3& centreBounds() const { return centreBounds_; }
+    const protocol::Box3& centreBounds() const { return centreBounds_; }
 
 private:
     glm::ivec3 resolution_{1};
-    Box3 domain_, centreBounds_;
+    protocol::Box3 domain_, centreBounds_;
     std::vector<GridCell> cells_;
     std::vector<BlockBox> blocks_;
     std::size_t nonEmpty_ = 0;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::data

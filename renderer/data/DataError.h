@@ -4,7 +4,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // Why a data source could not be opened or read. `where` names the file and the place in it
 // ("line 12" or "byte 4096") so the user can look; `reason` says what was wrong.
@@ -28,4 +28,4 @@ private:
     std::string source_, where_, reason_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <cctype>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 constexpr glm::u8vec4 rgb(unsigned c) {
@@ -79,4 +79,4 @@ ParticleType typeForElementName(std::string_view name, std::size_t index, float 
     return t;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

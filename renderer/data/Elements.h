@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 struct ElementInfo {
     std::string_view symbol;
@@ -27,4 +27,4 @@ std::optional<ElementInfo> elementFromAtomName(std::string_view atomName);
 struct ParticleType;
 ParticleType typeForElementName(std::string_view name, std::size_t index, float lengthScale);
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -10,7 +10,7 @@
 #include <limits>
 #include <map>
 
-namespace glyphcast::lammps {
+namespace glyphcast::data::lammps {
 namespace {
 
 using text::LineCursor;
@@ -286,4 +286,4 @@ private:
 
 std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<LammpsSource>(path); }
 
-} // namespace glyphcast::lammps
+} // namespace glyphcast::data::lammps

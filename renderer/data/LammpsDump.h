@@ -5,7 +5,7 @@
 #include <memory>
 #include <string>
 
-namespace glyphcast::lammps {
+namespace glyphcast::data::lammps {
 
 // LAMMPS text dumps ("dump atom" and "dump custom"): any column order; positions from x y z,
 // xu yu zu (unwrapped), xs ys zs or xsu ysu zsu (scaled, orthogonal or triclinic box); types
@@ -15,4 +15,4 @@ namespace glyphcast::lammps {
 // box: the touching radius of an fcc crystal of that density.
 std::unique_ptr<ParticleSource> open(const std::string& path);
 
-} // namespace glyphcast::lammps
+} // namespace glyphcast::data::lammps

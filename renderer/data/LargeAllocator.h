@@ -15,7 +15,7 @@
 
 #include <sys/mman.h>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 template <class T>
 struct LargeAllocator {
@@ -60,4 +60,4 @@ struct LargeAllocator {
 template <class T>
 using ParticleArray = std::vector<T, LargeAllocator<T>>;
 
-} // namespace glyphcast
+} // namespace glyphcast::data

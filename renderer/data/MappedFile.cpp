@@ -9,7 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 MappedFile::MappedFile(const std::string& path) : path_(path) {
     const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
@@ -62,4 +62,4 @@ void MappedFile::adviseSequential() const {
     if (data_) ::madvise(const_cast<char*>(data_), size_, MADV_SEQUENTIAL);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

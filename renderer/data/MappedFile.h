@@ -4,7 +4,7 @@
 #include <string>
 #include <string_view>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // A read-only memory map of a whole file. Move-only; the view stays valid while it lives.
 // Throws DataError when the file cannot be opened or mapped.
@@ -32,4 +32,4 @@ private:
     std::size_t size_ = 0;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -9,7 +9,7 @@
 #include <cstring>
 #include <limits>
 
-namespace glyphcast::mmpld {
+namespace glyphcast::data::mmpld {
 namespace {
 
 constexpr std::size_t kHeaderSize = 6 + 2 + 4 + 24 + 24;
@@ -348,13 +348,13 @@ void write(const std::string& path, const std::vector<Frame>& frames, const Writ
     header.insert(header.end(), {'M', 'M', 'P', 'L', 'D', 0});
     append(header, options.version);
     append(header, static_cast<std::uint32_t>(frames.size()));
-    Box3 box;
+    protocol::Box3 box;
     for (const Frame& f : frames)
         for (const List& l : f.lists) {
             box.extend(glm::dvec3(l.bounds[0], l.bounds[1], l.bounds[2]));
             box.extend(glm::dvec3(l.bounds[3], l.bounds[4], l.bounds[5]));
         }
-    if (box.empty()) box = Box3{glm::dvec3(0), glm::dvec3(0)};
+    if (box.empty()) box = protocol::Box3{glm::dvec3(0), glm::dvec3(0)};
     for (int twice = 0; twice < 2; ++twice) {
         append(header, glm::vec3(box.lo));
         append(header, glm::vec3(box.hi));
@@ -407,7 +407,7 @@ Frame frameFromParticles(const ParticleSet& set) {
             l.intensityMax = set.attribute->max;
         }
     }
-    std::vector<Box3> boxes(set.types.size());
+    std::vector<protocol::Box3> boxes(set.types.size());
     set.forEachPosition([&](std::size_t i, const glm::vec3& p) {
         List& l = frame.lists[set.typeOf(i)];
         ++l.count;
@@ -418,7 +418,7 @@ Frame frameFromParticles(const ParticleSet& set) {
         else if (!set.colours.empty()) append(l.data, set.colours[i]);
     });
     for (std::size_t t = 0; t < boxes.size(); ++t) {
-        const Box3 b = boxes[t].empty() ? Box3{glm::dvec3(0), glm::dvec3(0)} : boxes[t];
+        const protocol::Box3 b = boxes[t].empty() ? protocol::Box3{glm::dvec3(0), glm::dvec3(0)} : boxes[t];
         const float v[6] = {float(b.lo.x), float(b.lo.y), float(b.lo.z), float(b.hi.x), float(b.hi.y), float(b.hi.z)};
         std::copy(v, v + 6, frame.lists[t].bounds);
     }
@@ -427,4 +427,4 @@ Frame frameFromParticles(const ParticleSet& set) {
 
 std::unique_ptr<ParticleSource> open(const std::string& path) { return std::make_unique<MmpldSource>(path); }
 
-} // namespace glyphcast::mmpld
+} // namespace glyphcast::data::mmpld

@@ -20,7 +20,7 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast::mmpld {
+namespace glyphcast::data::mmpld {
 
 enum class VertexType : std::uint8_t { None = 0, FloatXyz = 1, FloatXyzr = 2, ShortXyz = 3, DoubleXyz = 4 };
 enum class ColourType : std::uint8_t {
@@ -66,4 +66,4 @@ Frame frameFromParticles(const ParticleSet& set);
 // Opens and indexes an MMPLD file. Throws DataError.
 std::unique_ptr<ParticleSource> open(const std::string& path);
 
-} // namespace glyphcast::mmpld
+} // namespace glyphcast::data::mmpld

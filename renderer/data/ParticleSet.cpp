@@ -7,7 +7,7 @@
 #include <cstdio>
 #include <cstdlib>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 ParticleAttribute ParticleAttribute::accumulating(std::string name, std::size_t reserve) {
     ParticleAttribute a;
@@ -40,17 +40,17 @@ float ParticleSet::maxRadius() const {
     return r;
 }
 
-Box3 ParticleSet::centreBounds() const {
-    const Box3 b = localCentreBounds();
-    return b.empty() ? b : Box3{b.lo + origin, b.hi + origin};
+protocol::Box3 ParticleSet::centreBounds() const {
+    const protocol::Box3 b = localCentreBounds();
+    return b.empty() ? b : protocol::Box3{b.lo + origin, b.hi + origin};
 }
 
-Box3 ParticleSet::sphereBounds() const {
-    const Box3 b = localSphereBounds();
-    return b.empty() ? b : Box3{b.lo + origin, b.hi + origin};
+protocol::Box3 ParticleSet::sphereBounds() const {
+    const protocol::Box3 b = localSphereBounds();
+    return b.empty() ? b : protocol::Box3{b.lo + origin, b.hi + origin};
 }
 
-Box3 ParticleSet::localCentreBounds() const {
+protocol::Box3 ParticleSet::localCentreBounds() const {
     // Float accumulation per axis is exact for min/max; widen once at the end.
     if (size() == 0) return {};
     glm::vec3 lo = positionOf(0), hi = lo;
@@ -58,13 +58,13 @@ Box3 ParticleSet::localCentreBounds() const {
         lo = glm::min(lo, p);
         hi = glm::max(hi, p);
     });
-    return Box3{glm::dvec3(lo), glm::dvec3(hi)};
+    return protocol::Box3{glm::dvec3(lo), glm::dvec3(hi)};
 }
 
-Box3 ParticleSet::localSphereBounds() const {
+protocol::Box3 ParticleSet::localSphereBounds() const {
     if (size() == 0) return {};
     if (radii.empty()) return localCentreBounds().inflated(maxRadius());
-    Box3 box;
+    protocol::Box3 box;
     forEachPosition([&](std::size_t i, const glm::vec3& position) {
         const glm::dvec3 p(position);
         box.extend(p - glm::dvec3(radii[i]));
@@ -172,4 +172,4 @@ glm::u8vec4 categoricalColour(std::size_t index) {
     return {static_cast<std::uint8_t>(c >> 16), static_cast<std::uint8_t>(c >> 8), static_cast<std::uint8_t>(c), 255};
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // What every particle of one type shares.
 struct ParticleType {
@@ -112,10 +112,10 @@ struct ParticleSet {
 
     // Bounds of the particle centres, and of the spheres (centres inflated by their radii), in
     // world coordinates; the local ones are relative to `origin` (what the renderer uses).
-    Box3 centreBounds() const;
-    Box3 sphereBounds() const;
-    Box3 localCentreBounds() const;
-    Box3 localSphereBounds() const;
+    protocol::Box3 centreBounds() const;
+    protocol::Box3 sphereBounds() const;
+    protocol::Box3 localCentreBounds() const;
+    protocol::Box3 localSphereBounds() const;
 
     // Bytes held on the host for the particles (not counting the per-type table).
     std::size_t hostBytes() const;
@@ -136,4 +136,4 @@ struct ParticleSet {
 // Colours and radii used when a format names elements or numbers its types.
 glm::u8vec4 categoricalColour(std::size_t index);
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -12,7 +12,7 @@
 #include <filesystem>
 #include <new>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 class SyntheticSource final : public ParticleSource {
@@ -188,4 +188,4 @@ DataResult<ParticleSet> loadFrame(ParticleSource& source, std::size_t frame, con
     }
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -13,7 +13,7 @@
 #include <variant>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // Called with (bytes done, bytes total) while a large source (over 100 MB) is read.
 using ProgressFn = std::function<void(std::uint64_t, std::uint64_t)>;
@@ -70,4 +70,4 @@ void applySpecParams(const DataSpec& spec, LoadOptions& options, std::size_t& fr
 // when nothing matches.
 std::string detectFormat(std::string_view head, std::string_view path);
 
-} // namespace glyphcast
+} // namespace glyphcast::data

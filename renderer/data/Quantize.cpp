@@ -6,7 +6,7 @@
 #include <cstdlib>
 #include <limits>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 constexpr double kLevels = 65535.0;
@@ -113,4 +113,4 @@ QuantizeReport quantizePositions(ParticleSet& set, CellGrid& grid) {
     return report;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

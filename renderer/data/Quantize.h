@@ -6,7 +6,7 @@
 #include <optional>
 #include <string_view>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // How a Scene keeps particle positions: float32 (12 B a particle), or 16-bit offsets on a
 // lattice per grid block (6 B, plus 28 B a block of up to 128 particles).
@@ -36,4 +36,4 @@ QuantBox quantizeRun(const ParticleSet& set, std::size_t first, std::size_t last
 // array is freed). `set` must be the one `grid` was built from, with float positions.
 QuantizeReport quantizePositions(ParticleSet& set, CellGrid& grid);
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -6,7 +6,7 @@
 #include <cmath>
 #include <functional>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -203,4 +203,4 @@ ParticleSet generateSynthetic(const SyntheticParams& params) {
     return set;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // Deterministic analogues of the excerpt's data sets (Table 7), in Angstrom, built from a
 // jittered fcc aluminium crystal (a = 4.05, atom radius 1.43 so neighbours touch):
@@ -32,4 +32,4 @@ inline constexpr float kAluminiumRadius = 1.43f;
 inline constexpr float kFccTouchingRadius = 0.353553f;  // 1 / (2 sqrt 2): neighbours touch
 inline constexpr double kFccJitter = 0.05;              // gaussian sigma, in lattice constants
 
-} // namespace glyphcast
+} // namespace glyphcast::data

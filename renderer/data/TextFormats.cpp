@@ -9,7 +9,7 @@
 #include <limits>
 #include <map>
 
-namespace glyphcast {
+namespace glyphcast::data {
 namespace {
 
 using text::LineCursor;
@@ -448,4 +448,4 @@ bool looksLike(std::string_view head) {
 }
 } // namespace pdb
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-namespace glyphcast {
+namespace glyphcast::data {
 
 // XYZ and extended XYZ (ASE/QUIP "Lattice=" and "Properties=" comment lines), many frames.
 // Types by species name with van der Waals radii; Angstrom.
@@ -28,4 +28,4 @@ std::unique_ptr<ParticleSource> open(const std::string& path);
 bool looksLike(std::string_view head);
 } // namespace pdb
 
-} // namespace glyphcast
+} // namespace glyphcast::data

@@ -15,7 +15,7 @@
 #include <system_error>
 #include <vector>
 
-namespace glyphcast::text {
+namespace glyphcast::data::text {
 
 inline bool isSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\v' || c == '\f'; }
 
@@ -143,4 +143,4 @@ private:
     std::uint64_t total_ = 0, step_ = 1, next_ = 0;
 };
 
-} // namespace glyphcast::text
+} // namespace glyphcast::data::text

@@ -1,22 +1,22 @@
 #include "renderer/gl/CellTests.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/ShaderProgram.h"
 
 #include <glm/vec4.hpp>
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 CellTests::CellTests()
-    : boxProgram_(gl::buildProgram({"cell_box.vert", "empty.frag"}, shading::glslDefines())),
-      testProgram_(gl::buildProgram({"cell_test.comp"}, shading::glslDefines())), boxView_(boxProgram_.id()), testView_(testProgram_.id()),
+    : boxProgram_(gl::buildProgram({"cell_box.vert", "empty.frag"}, view::shading::glslDefines())),
+      testProgram_(gl::buildProgram({"cell_test.comp"}, view::shading::glslDefines())), boxView_(boxProgram_.id()), testView_(testProgram_.id()),
       boxLo_(glGetUniformLocation(boxProgram_.id(), "uBoxLo")), boxHi_(glGetUniformLocation(boxProgram_.id(), "uBoxHi")),
       testCount_(glGetUniformLocation(testProgram_.id(), "uCount")),
       emptyVao_(gl::VertexArray::create()) {}
 
-void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const ViewParams& view) {
+void CellTests::issueQueries(const std::vector<RelativeBox>& boxes, const view::ViewParams& view) {
     while (queries_.size() < boxes.size()) queries_.push_back(gl::OcclusionQuery::create());
     alwaysVisible_.assign(boxes.size(), 0);
     boxView_.set(view, 0.0f);
@@ -70,7 +70,7 @@ std::vector<std::uint8_t> CellTests::queryResults() {
     return visible;
 }
 
-std::vector<std::uint8_t> CellTests::testHzb(const std::vector<RelativeBox>& boxes, const ViewParams& view, const DepthPyramid& hzb) {
+std::vector<std::uint8_t> CellTests::testHzb(const std::vector<RelativeBox>& boxes, const view::ViewParams& view, const DepthPyramid& hzb) {
     std::vector<std::uint8_t> result(boxes.size(), 1);
     if (boxes.empty()) return result;
     if (boxes.size() > boxCapacity_) {
@@ -99,4 +99,4 @@ std::vector<std::uint8_t> CellTests::testHzb(const std::vector<RelativeBox>& box
     return result;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

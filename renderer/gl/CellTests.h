@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/ViewUniforms.h"
@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Stage 2: which of the given cell boxes (relative to the eye, in front of the near plane) may
 // be visible. Two methods: hardware occlusion queries against the pre-pass depth (as in the
@@ -26,12 +26,12 @@ public:
 
     // Issues the queries against the bound framebuffer's depth (the pre-pass), writing no
     // colour. Results come from queryResults().
-    void issueQueries(const std::vector<RelativeBox>& boxes, const ViewParams& view);
+    void issueQueries(const std::vector<RelativeBox>& boxes, const view::ViewParams& view);
     // Reads the query results (waits for the GPU).
     std::vector<std::uint8_t> queryResults();
 
     // Tests against the HZB and returns the flags (waits for the GPU).
-    std::vector<std::uint8_t> testHzb(const std::vector<RelativeBox>& boxes, const ViewParams& view, const DepthPyramid& hzb);
+    std::vector<std::uint8_t> testHzb(const std::vector<RelativeBox>& boxes, const view::ViewParams& view, const DepthPyramid& hzb);
 
 private:
     gl::Program boxProgram_, testProgram_;
@@ -45,4 +45,4 @@ private:
     std::size_t boxCapacity_ = 0;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

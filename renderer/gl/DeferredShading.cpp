@@ -1,15 +1,15 @@
 #include "renderer/gl/DeferredShading.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/ShaderProgram.h"
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 DeferredShading::DeferredShading()
-    : program_(gl::buildProgram({"fullscreen.vert", "shade.frag"}, shading::glslDefines())), view_(program_.id()),
+    : program_(gl::buildProgram({"fullscreen.vert", "shade.frag"}, view::shading::glslDefines())), view_(program_.id()),
       background_(glGetUniformLocation(program_.id(), "uBackground")), vao_(gl::VertexArray::create()) {}
 
-void DeferredShading::run(GBuffer& target, const ViewParams& view, const glm::vec3& background) {
+void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const glm::vec3& background) {
     target.bindForShading();
     view_.set(view, 0.0f);
     glProgramUniform3f(program_.id(), background_, background.r, background.g, background.b);
@@ -23,4 +23,4 @@ void DeferredShading::run(GBuffer& target, const ViewParams& view, const glm::ve
     glBindVertexArray(0);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 int nextPowerOfTwo(int v) {
@@ -104,4 +104,4 @@ std::vector<float> DepthPyramid::readLevel(int level) const {
     return out;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

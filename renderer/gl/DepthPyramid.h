@@ -6,7 +6,7 @@
 
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Stage 3: the hierarchical depth buffer of the pre-pass depth, built with compute shaders, two
 // levels a pass (hzb_build.comp).
@@ -49,4 +49,4 @@ private:
     GLint fromDepth_, depthSize_, offset_, size_, second_, merge_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

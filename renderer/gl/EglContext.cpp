@@ -9,7 +9,7 @@
 #include <cstring>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 bool hasExtension(const char* list, const char* name) {
@@ -150,4 +150,4 @@ std::string EglContext::describeDevices() {
     return out;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

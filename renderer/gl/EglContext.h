@@ -2,7 +2,7 @@
 
 #include <string>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 struct EglOptions {
     int device = -1;     // index into the EGL devices; -1 picks a hardware device if any
@@ -37,4 +37,4 @@ private:
     bool software_ = false;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

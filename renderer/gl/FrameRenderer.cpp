@@ -6,7 +6,7 @@
 #include <chrono>
 #include <stdexcept>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 // The hole fill reads at most this many particles a pixel (owners' blocks beyond are left out:
@@ -53,7 +53,7 @@ FrameRenderer::FrameRenderer() : software_(gl::softwareRasterizer()) {
 
 std::vector<std::vector<ParticleRange>> FrameRenderer::splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs) {
     // Batches end on block boundaries (a range's blocks start at its begin): at least one block each.
-    const std::uint64_t limit = std::max<std::uint64_t>(batchGlyphs / kBlockParticles, 1) * kBlockParticles;
+    const std::uint64_t limit = std::max<std::uint64_t>(batchGlyphs / data::kBlockParticles, 1) * data::kBlockParticles;
     std::vector<std::vector<ParticleRange>> batches;
     std::uint64_t room = 0;
     for (const ParticleRange& r : ranges) {
@@ -63,12 +63,12 @@ std::vector<std::vector<ParticleRange>> FrameRenderer::splitIntoBatches(const st
                 room = limit;
             }
             const std::uint64_t n = std::min(r.count - done, room);
-            const std::uint64_t taken = n == r.count - done ? n : n / kBlockParticles * kBlockParticles;
+            const std::uint64_t taken = n == r.count - done ? n : n / data::kBlockParticles * data::kBlockParticles;
             if (taken == 0) {  // the rest of this batch is smaller than a block
                 room = 0;
                 continue;
             }
-            batches.back().push_back({r.begin + done, taken, r.firstBlock + done / kBlockParticles});
+            batches.back().push_back({r.begin + done, taken, r.firstBlock + done / data::kBlockParticles});
             done += taken;
             room -= taken;
         }
@@ -82,11 +82,11 @@ struct FrameRenderer::Frame {
     Scene& scene;
     ViewHistory& h;
     const FrameSettings& s;
-    Camera camera;  // in the scene's own frame
+    protocol::Camera camera;  // in the scene's own frame
     int width = 0, height = 0;
     std::size_t pixels = 0;
-    ClipRange clip;
-    Frustum frustum;
+    protocol::ClipRange clip;
+    view::Frustum frustum;
     bool cellCulling = false, vertexCulling = false, culling = false, colourByScalar = false;
     bool fresh = false, queries = false, hzb = false, fillRunnersUp = false;
     bool folded = false;      // h.occluders_ holds this frame's owners so far (else last frame's)
@@ -162,12 +162,12 @@ bool FrameRenderer::drawBatch(Frame& f, const std::vector<ParticleRange>& ranges
     return true;
 }
 
-FrameStats FrameRenderer::render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& s) {
+FrameStats FrameRenderer::render(Scene& scene, const protocol::Camera& camera, int width, int height, const FrameSettings& s) {
     return render(scene, camera, width, height, s, own_);
 }
 
 // The frame's stages in order (the class comment and docs/RENDERING.md).
-FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+FrameStats FrameRenderer::render(Scene& scene, const protocol::Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h) {
     Frame f(scene, h, s);
     begin(f, worldCamera, width, height);
     classifyCells(f);
@@ -185,9 +185,9 @@ FrameStats FrameRenderer::render(Scene& scene, const Camera& worldCamera, int wi
 
 // The camera in the scene's frame, the frame buffers, the view's history checked against the
 // scene and colouring, the view parameters and the modes.
-void FrameRenderer::begin(Frame& f, const Camera& worldCamera, int width, int height) {
+void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int width, int height) {
     // Nothing degenerate reaches the GPU: it would come back as a NaN image.
-    if (auto invalid = validateCamera(worldCamera)) throw std::invalid_argument(*invalid);
+    if (auto invalid = protocol::validateCamera(worldCamera)) throw std::invalid_argument(*invalid);
     // Everything below is in the scene's own frame (world minus its origin), in double until
     // the eye is subtracted: far from (0, 0, 0) positions keep their float precision.
     f.camera = worldCamera;
@@ -201,22 +201,22 @@ void FrameRenderer::begin(Frame& f, const Camera& worldCamera, int width, int he
     last_ = &h;
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
-    const CellGrid& grid = f.scene.grid();
+    const data::CellGrid& grid = f.scene.grid();
     f.colourByScalar = f.s.colourByScalar && f.scene.gpu().hasScalar();
     if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
     if (f.scene.id() != h.sceneId_) {
         h.sceneId_ = f.scene.id();
         h.valid_ = false;
-        h.order_ = CellOrder{};
+        h.order_ = view::CellOrder{};
         h.boxes_.clear();
-        for (const GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
+        for (const data::GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
-    f.clip = fitClipRange(f.camera, f.scene.bounds());
+    f.clip = protocol::fitClipRange(f.camera, f.scene.bounds());
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
-    view_ = makeViewParams(f.camera, f.clip, width, height);
-    f.cellCulling = f.s.culling == CullingMode::Cell || f.s.culling == CullingMode::Both;
-    f.vertexCulling = f.s.culling == CullingMode::Vertex || f.s.culling == CullingMode::Both;
-    f.culling = f.s.culling != CullingMode::None;
+    view_ = view::makeViewParams(f.camera, f.clip, width, height);
+    f.cellCulling = f.s.culling == protocol::CullingMode::Cell || f.s.culling == protocol::CullingMode::Both;
+    f.vertexCulling = f.s.culling == protocol::CullingMode::Vertex || f.s.culling == protocol::CullingMode::Both;
+    f.culling = f.s.culling != protocol::CullingMode::None;
     f.fillRunnersUp = f.culling && f.s.holeFill == HoleFillMode::RunnersUp;
     f.stats.cells = grid.cells().size();
     f.stats.cellsNonEmpty = grid.nonEmptyCells();
@@ -226,21 +226,21 @@ void FrameRenderer::begin(Frame& f, const Camera& worldCamera, int width, int he
 // Cells front to back; with cell culling, frustum-classified on the CPU: inside or crossing the
 // near plane drawn, in the frustum tested on the GPU (testCells), outside culled.
 void FrameRenderer::classifyCells(Frame& f) {
-    const CellGrid& grid = f.scene.grid();
+    const data::CellGrid& grid = f.scene.grid();
     f.h.order_.update(f.h.boxes_, f.camera.eye);
-    f.frustum = makeFrustum(f.camera, f.clip.nearPlane, static_cast<double>(f.width) / f.height);
+    f.frustum = view::makeFrustum(f.camera, f.clip.nearPlane, static_cast<double>(f.width) / f.height);
     f.draw.assign(grid.cells().size(), 0);
     for (std::uint32_t c : f.h.order_.order()) {
-        const GridCell& cell = grid.cells()[c];
+        const data::GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
         if (!f.cellCulling) {
             f.draw[c] = 1;
             continue;
         }
-        const BoxClass k = classifyBox(f.frustum, cell.bounds);
-        if (k == BoxClass::Outside) continue;
+        const view::BoxClass k = view::classifyBox(f.frustum, cell.bounds);
+        if (k == view::BoxClass::Outside) continue;
         ++f.stats.cellsInFrustum;
-        if (k == BoxClass::NearOrInside) {
+        if (k == view::BoxClass::NearOrInside) {
             f.draw[c] = 1;
         } else {
             f.tested.push_back(c);
@@ -265,12 +265,12 @@ void FrameRenderer::seedIfFresh(Frame& f) {
     // cells in view instead of the owners' blocks: any current glyphs are valid occluders.
     h.fill_.clear();
     if (f.culling && f.s.holeFill != HoleFillMode::Off) {
-        const CellGrid& grid = f.scene.grid();
+        const data::CellGrid& grid = f.scene.grid();
         const std::uint64_t budget = std::max<std::uint64_t>(65536, f.scene.particles().size() / 8);
         std::uint64_t taken = 0;
         for (std::uint32_t c : h.order_.order()) {
-            const GridCell& cell = grid.cells()[c];
-            if (cell.count == 0 || classifyBox(f.frustum, cell.bounds) == BoxClass::Outside) continue;
+            const data::GridCell& cell = grid.cells()[c];
+            if (cell.count == 0 || view::classifyBox(f.frustum, cell.bounds) == view::BoxClass::Outside) continue;
             h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
             taken += cell.count;
             if (taken >= budget) break;
@@ -297,11 +297,11 @@ void FrameRenderer::testCells(Frame& f) {
     const FrameSettings& s = f.s;
     ViewHistory& h = f.h;
     // Stage 2, first half: queries go out before the HZB is built, which hides their latency.
-    f.queries = f.cellCulling && s.cellTest == CellTestMethod::OcclusionQueries && !f.testBoxes.empty();
+    f.queries = f.cellCulling && s.cellTest == protocol::CellTestMethod::OcclusionQueries && !f.testBoxes.empty();
     if (f.queries) cellTests_.issueQueries(f.testBoxes, view_);
     stamp(f, Stage::Queries);
     // Stage 3: HZB.
-    f.hzb = f.vertexCulling || (f.cellCulling && s.cellTest == CellTestMethod::Hzb && !f.testBoxes.empty());
+    f.hzb = f.vertexCulling || (f.cellCulling && s.cellTest == protocol::CellTestMethod::Hzb && !f.testBoxes.empty());
     if (f.hzb) pyramid_.build(gbuffer_->depth(), f.width, f.height);
     stamp(f, Stage::Pyramid);
     // The pre-pass's gaps filled with the depths of the glyphs just behind the owners. With the
@@ -333,9 +333,9 @@ void FrameRenderer::testCells(Frame& f) {
 // The visible cells' particles, front to back (uploaded again without caching), and the
 // culling pass's settings for the frame.
 void FrameRenderer::collectCandidates(Frame& f) {
-    const CellGrid& grid = f.scene.grid();
+    const data::CellGrid& grid = f.scene.grid();
     for (std::uint32_t c : f.h.order_.order()) {
-        const GridCell& cell = grid.cells()[c];
+        const data::GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
         if (!f.draw[c]) {
             f.stats.culledByCell += cell.count;
@@ -495,7 +495,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     return stats;
 }
 
-Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
+view::Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
 
 std::size_t FrameRenderer::gpuBytes() const {
     std::size_t bytes = glyphs_.gpuBytes() + spare_.gpuBytes() + own_.gpuBytes() + pyramid_.gpuBytes() + draw_.gpuBytes();
@@ -503,4 +503,4 @@ std::size_t FrameRenderer::gpuBytes() const {
     return bytes;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -2,8 +2,8 @@
 
 #include "protocol/Camera.h"
 #include "protocol/RenderOptions.h"
-#include "renderer/CellCulling.h"
-#include "renderer/Image.h"
+#include "renderer/view/CellCulling.h"
+#include "renderer/view/Image.h"
 #include "renderer/gl/CellTests.h"
 #include "renderer/gl/DeferredShading.h"
 #include "renderer/gl/DepthPyramid.h"
@@ -21,15 +21,9 @@
 #include <string_view>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Culling modes and cell tests are the protocol's (protocol/RenderOptions.h).
-using protocol::CellTestMethod;
-using protocol::CullingMode;
-using protocol::cellTestMethodName;
-using protocol::cullingModeName;
-using protocol::parseCellTestMethod;
-using protocol::parseCullingMode;
 // How splats reach the G-buffer (GlyphDraw): Auto computes them on a CPU rasteriser when a pass
 // is expected to draw at least kComputeSplatsFrom of them (the glyph pass: the culling pass's
 // count; the pre-pass: the view's last frame), and rasterises them elsewhere; the image is the same.
@@ -45,8 +39,8 @@ std::optional<HoleFillMode> parseHoleFillMode(std::string_view name);
 std::string_view holeFillModeName(HoleFillMode mode);
 
 struct FrameSettings {
-    CullingMode culling = CullingMode::Both;
-    CellTestMethod cellTest = CellTestMethod::Hzb;
+    protocol::CullingMode culling = protocol::CullingMode::Both;
+    protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     bool caching = true;              // false: the visible cells' particles are uploaded every frame
     float splatThresholdPx = 1.0f;
     bool colourByScalar = true;       // when the scene holds a scalar attribute
@@ -118,10 +112,10 @@ private:
     std::vector<ParticleRange> fill_;  // a first frame's hole fill: the nearest cells
     GlyphList runnersUp_;              // the next frame's hole fill: near misses and glyphs drawn that own no pixel
     std::size_t runnersUpCount_ = 0;
-    ViewParams view_;                  // of the last frame: the same view again leaves no gaps to fill
+    view::ViewParams view_;                  // of the last frame: the same view again leaves no gaps to fill
     std::uint64_t sceneId_ = 0;
-    std::vector<Box3> boxes_;
-    CellOrder order_;
+    std::vector<protocol::Box3> boxes_;
+    view::CellOrder order_;
 };
 
 // The culled frame of Grottel et al. (docs/RENDERING.md), stage by stage:
@@ -135,11 +129,11 @@ class FrameRenderer {
 public:
     FrameRenderer();  // throws GlError
 
-    FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings);
+    FrameStats render(Scene& scene, const protocol::Camera& camera, int width, int height, const FrameSettings& settings);
     // The same for one of several views sharing this renderer's buffers: `history` is that
     // view's, read and updated. The image is the same either way. Both throw
     // std::invalid_argument for a camera validateCamera refuses, or an empty size.
-    FrameStats render(Scene& scene, const Camera& camera, int width, int height, const FrameSettings& settings, ViewHistory& history);
+    FrameStats render(Scene& scene, const protocol::Camera& camera, int width, int height, const FrameSettings& settings, ViewHistory& history);
 
     // The oracle: a frame of exactly the glyphs that owned a pixel in the last frame (its
     // occluder list), drawn and shaded without any culling work, with the last frame's camera.
@@ -147,11 +141,11 @@ public:
     FrameStats renderOwners(const FrameSettings& settings);
 
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
-    Image read(bool withDepth = false) const;
+    view::Image read(bool withDepth = false) const;
     std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }
     const GlyphList& glyphs() const { return glyphs_; }
     const GlyphList& occluders() const { return (last_ ? *last_ : own_).occluders_; }
-    const ViewParams& view() const { return view_; }
+    const view::ViewParams& view() const { return view_; }
     const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one
 
     // Forgets last frame's occluders (as after a data change): the next frame seeds its pre-pass
@@ -171,7 +165,7 @@ private:
     static std::vector<std::vector<ParticleRange>> splitIntoBatches(const std::vector<ParticleRange>& ranges, std::size_t batchGlyphs);
     // The stages of render(), in order, on one frame's state (FrameRenderer.cpp).
     struct Frame;
-    void begin(Frame& f, const Camera& worldCamera, int width, int height);
+    void begin(Frame& f, const protocol::Camera& worldCamera, int width, int height);
     void classifyCells(Frame& f);
     void seedIfFresh(Frame& f);
     void prepass(Frame& f);
@@ -209,8 +203,8 @@ private:
     std::size_t drawnCount_ = 0;
     ViewHistory own_;                   // render() without a history
     ViewHistory* last_ = nullptr;       // the history of the last frame (renderOwners)
-    ViewParams view_;
+    view::ViewParams view_;
     std::array<gl::TimestampQuery, static_cast<int>(Stage::Count) + 1> timestamps_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -5,7 +5,7 @@
 #include <cstring>
 #include <limits>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 gl::Texture2D makeTexture(GLenum format, int w, int h) {
@@ -74,8 +74,8 @@ void GBuffer::bindForShading() {
     glViewport(0, 0, width_, height_);
 }
 
-Image GBuffer::read(float nearPlane) const {
-    Image image;
+view::Image GBuffer::read(float nearPlane) const {
+    view::Image image;
     image.width = width_;
     image.height = height_;
     const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
@@ -101,4 +101,4 @@ std::vector<std::uint32_t> GBuffer::readIds() const {
     return flipRows(ids, width_, height_, 1);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

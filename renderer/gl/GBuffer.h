@@ -1,11 +1,11 @@
 #pragma once
 
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 #include "renderer/gl/GlObjects.h"
 
 #include <glm/vec4.hpp>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // The frame's render targets: the G-buffer written by the glyph passes (albedo RGBA8, n.v R32F,
 // particle id + 1 R32UI, reversed float depth) and the shaded RGBA8 colour. Render thread only.
@@ -26,7 +26,7 @@ public:
     GLuint depth() const { return depth_.id(); }
 
     // The shaded colour (rows top-down) and, with nearPlane > 0, the view distance per pixel.
-    Image read(float nearPlane = 0.0f) const;
+    view::Image read(float nearPlane = 0.0f) const;
     // The particle index + 1 per pixel (0 = background), rows top-down.
     std::vector<std::uint32_t> readIds() const;
 
@@ -36,4 +36,4 @@ private:
     gl::Framebuffer gbuffer_, shaded_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -3,7 +3,7 @@
 #include <stdexcept>
 #include <string>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // An expected failure of GL setup: no EGL display, no OpenGL 4.5, a shader that does not
 // compile. main() and the HTTP boundary turn it into a message.
@@ -12,4 +12,4 @@ public:
     using std::runtime_error::runtime_error;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

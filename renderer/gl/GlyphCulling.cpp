@@ -1,16 +1,16 @@
 #include "renderer/gl/GlyphCulling.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/Dispatch.h"
 #include "renderer/gl/ShaderProgram.h"
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 GlyphCulling::GlyphCulling()
     : program_("cull.comp"), testView_(glGetUniformLocation(program_.id(), "uTestView")), testHzb_(glGetUniformLocation(program_.id(), "uTestHzb")),
       nearMissRadii_(glGetUniformLocation(program_.id(), "uNearMissRadii")), nearMissCapacity_(glGetUniformLocation(program_.id(), "uNearMissCapacity")),
       capacity_(glGetUniformLocation(program_.id(), "uCapacity")),
-      recullProgram_(gl::buildProgram({"recull.comp"}, shading::glslDefines())), recullView_(recullProgram_.id()),
+      recullProgram_(gl::buildProgram({"recull.comp"}, view::shading::glslDefines())), recullView_(recullProgram_.id()),
       recullCount_(glGetUniformLocation(recullProgram_.id(), "uCount")), recullFirst_(glGetUniformLocation(recullProgram_.id(), "uFirst")),
       recullNearMissRadii_(glGetUniformLocation(recullProgram_.id(), "uNearMissRadii")),
       recullNearMissCapacity_(glGetUniformLocation(recullProgram_.id(), "uNearMissCapacity")) {}
@@ -23,7 +23,7 @@ void GlyphCulling::bindNearMisses(GLuint program, GLint radii, GLint capacity, G
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 14, list.glyphs());
 }
 
-void GlyphCulling::recull(const GlyphList& in, std::size_t count, const ViewParams& view, float splatThresholdPx, const DepthPyramid& hzb, GlyphList& out,
+void GlyphCulling::recull(const GlyphList& in, std::size_t count, const view::ViewParams& view, float splatThresholdPx, const DepthPyramid& hzb, GlyphList& out,
                           GlyphList* nearMisses, float nearMissRadii) {
     out.reset();
     if (count == 0) return;
@@ -41,7 +41,7 @@ void GlyphCulling::recull(const GlyphList& in, std::size_t count, const ViewPara
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }
 
-void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
+void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const view::ViewParams& view,
                        const Settings& settings, GlyphList& out) {
     glProgramUniform1i(program_.id(), testView_, settings.testView);
     glProgramUniform1i(program_.id(), testHzb_, settings.testHzb);
@@ -58,4 +58,4 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     walk_.run(program_, particles, blockBoxes, ranges, view, walk, out.command());
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlyphList.h"
 #include "renderer/gl/GpuParticles.h"
@@ -9,7 +9,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Stage 4.1's per-glyph half, as a compute pass (cull.comp over a ParticleWalk): resolves each
 // particle of the given ranges into a glyph (radius, colour), drops those behind the near plane
@@ -38,12 +38,12 @@ public:
 
     // Appends to `out`, as many as it holds: its count then says how many passed (more than its
     // capacity when it overflowed; the caller culls again in smaller batches).
-    void run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const ViewParams& view,
+    void run(const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges, const view::ViewParams& view,
              const Settings& settings, GlyphList& out);
     // The second round (recull.comp): the first `count` glyphs of `in` tested against `hzb`
     // again, the survivors written to `out` (emptied first; it must hold `count`), near misses
     // appended to `nearMisses` as in run().
-    void recull(const GlyphList& in, std::size_t count, const ViewParams& view, float splatThresholdPx, const DepthPyramid& hzb, GlyphList& out,
+    void recull(const GlyphList& in, std::size_t count, const view::ViewParams& view, float splatThresholdPx, const DepthPyramid& hzb, GlyphList& out,
                 GlyphList* nearMisses = nullptr, float nearMissRadii = 2.0f);
 
 private:
@@ -56,4 +56,4 @@ private:
     void bindNearMisses(GLuint program, GLint radii, GLint capacity, GlyphList* nearMisses, float nearMissRadii, const GlyphList& fallback);
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

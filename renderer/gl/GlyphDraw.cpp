@@ -1,16 +1,16 @@
 #include "renderer/gl/GlyphDraw.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/Device.h"
 #include "renderer/gl/ShaderProgram.h"
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 GlyphDraw::GlyphDraw()
-    : program_(gl::buildProgram({"glyph.vert", "glyph.frag"}, shading::glslDefines())),
-      splatProgram_(gl::buildProgram({"splats.comp"}, shading::glslDefines())),
+    : program_(gl::buildProgram({"glyph.vert", "glyph.frag"}, view::shading::glslDefines())),
+      splatProgram_(gl::buildProgram({"splats.comp"}, view::shading::glslDefines())),
       resolveProgram_(gl::buildProgram({"fullscreen.vert", "splat_resolve.frag"})), view_(program_.id()), splatView_(splatProgram_.id()),
       earlyTest_(glGetUniformLocation(program_.id(), "uEarlyTest")), skipSplats_(glGetUniformLocation(program_.id(), "uSkipSplats")),
       points_(glGetUniformLocation(program_.id(), "uPoints")),
@@ -29,7 +29,7 @@ GlyphDraw::GlyphDraw()
     glVertexArrayBindingDivisor(v, 0, 1);
 }
 
-std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, const DepthPyramid* early, SplatPath splats,
+std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const view::ViewParams& view, float splat, GLenum depthFunc, const DepthPyramid* early, SplatPath splats,
                                   std::size_t count, const GBuffer* gbuffer) {
     const bool computed = splats == SplatPath::Compute && gbuffer && count > 0;
     const bool points = splats == SplatPath::Points && count > 0;
@@ -59,7 +59,7 @@ std::size_t GlyphDraw::drawGlyphs(const GlyphList& list, const ViewParams& view,
     return computed ? computeSplats(list, view, splat, depthFunc, count, *gbuffer) : 0;
 }
 
-std::size_t GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& view, float splat, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer) {
+std::size_t GlyphDraw::computeSplats(const GlyphList& list, const view::ViewParams& view, float splat, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer) {
     const std::size_t pixels = static_cast<std::size_t>(gbuffer.width()) * static_cast<std::size_t>(gbuffer.height());
     if (pixels > splatPixels_) {
         splatPixels_ = pixels;
@@ -113,4 +113,4 @@ std::size_t GlyphDraw::computeSplats(const GlyphList& list, const ViewParams& vi
     return found[0];
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

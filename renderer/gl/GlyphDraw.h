@@ -1,13 +1,13 @@
 #pragma once
 
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GBuffer.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/GlyphList.h"
 #include "renderer/gl/ViewUniforms.h"
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Draws a GlyphList with one indirect instanced draw, ray cast into the G-buffer: last frame's
 // owners first (stage 1, the pre-pass, on a cleared buffer), then the frame's other glyphs
@@ -35,14 +35,14 @@ public:
     // SplatPath::Compute and ::Points need the list's glyph count (`count`, read back); Compute
     // also the G-buffer, and
     // returns the number of splats it computed (0 for SplatPath::Raster).
-    std::size_t drawGlyphs(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc,
+    std::size_t drawGlyphs(const GlyphList& list, const view::ViewParams& view, float splatThresholdPx, GLenum depthFunc,
                     const DepthPyramid* prepassDepth = nullptr, SplatPath splats = SplatPath::Raster, std::size_t count = 0,
                     const GBuffer* gbuffer = nullptr);
 
     std::size_t gpuBytes() const { return splatPixels_ * 8; }
 
 private:
-    std::size_t computeSplats(const GlyphList& list, const ViewParams& view, float splatThresholdPx, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer);
+    std::size_t computeSplats(const GlyphList& list, const view::ViewParams& view, float splatThresholdPx, GLenum depthFunc, std::size_t count, const GBuffer& gbuffer);
 
     gl::Program program_, splatProgram_, resolveProgram_;
     ViewUniforms view_, splatView_;
@@ -54,4 +54,4 @@ private:
     std::size_t groupLimit_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

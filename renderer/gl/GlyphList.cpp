@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 GlyphList::GlyphList() {
     const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -27,4 +27,4 @@ GlyphCommand GlyphList::readCommand() const {
     return c;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

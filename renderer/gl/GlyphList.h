@@ -5,7 +5,7 @@
 #include <cstddef>
 #include <cstdint>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // A compact list of resolved glyphs on the GPU: 6 words each (x, y, z, radius, RGBA8, particle
 // index), drawn as instances by glDrawArraysIndirect from `command` (whose instanceCount the
@@ -41,4 +41,4 @@ private:
     gl::Buffer glyphs_, command_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

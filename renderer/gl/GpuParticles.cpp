@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <array>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 // A buffer for `count` elements of `elementBytes`, or none. Shaders read the byte-sized arrays
@@ -15,23 +15,23 @@ gl::Buffer allocate(bool present, std::size_t count, std::size_t elementBytes) {
 
 // Particles [begin, begin + count) of `v` into `buffer`, which holds the chunk from `chunkFirst`.
 template <class T>
-void send(GLuint buffer, const ParticleArray<T>& v, std::size_t chunkFirst, std::size_t begin, std::size_t count) {
+void send(GLuint buffer, const data::ParticleArray<T>& v, std::size_t chunkFirst, std::size_t begin, std::size_t count) {
     if (buffer && count > 0)
         glNamedBufferSubData(buffer, static_cast<GLintptr>((begin - chunkFirst) * sizeof(T)), static_cast<GLsizeiptr>(count * sizeof(T)), v.data() + begin);
 }
 
 } // namespace
 
-GpuParticles::GpuParticles(const ParticleSet& set) : GpuParticles(set, set.isQuantized() ? PositionStorage::Quantized16 : PositionStorage::Float) {
+GpuParticles::GpuParticles(const data::ParticleSet& set) : GpuParticles(set, set.isQuantized() ? data::PositionStorage::Quantized16 : data::PositionStorage::Float) {
     update(set, 0, set.size());
     finish(set);
 }
 
-GpuParticles::GpuParticles(const ParticleSet& set, PositionStorage storage)
-    : count_(set.size()), quantized_(storage == PositionStorage::Quantized16 && set.size() > 0), hasTypes_(!set.typeIds.empty()),
+GpuParticles::GpuParticles(const data::ParticleSet& set, data::PositionStorage storage)
+    : count_(set.size()), quantized_(storage == data::PositionStorage::Quantized16 && set.size() > 0), hasTypes_(!set.typeIds.empty()),
       hasRadii_(!set.radii.empty()), hasColours_(!set.colours.empty()), hasScalar_(set.attribute && !set.attribute->values.empty()),
       chunks_((count_ + kChunkParticles - 1) / kChunkParticles) {
-    static_assert(sizeof(glm::u16vec3) == 6 && sizeof(QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
+    static_assert(sizeof(glm::u16vec3) == 6 && sizeof(data::QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
 }
 
 void GpuParticles::makeChunk(std::size_t k) {
@@ -45,7 +45,7 @@ void GpuParticles::makeChunk(std::size_t k) {
     c.scalar = allocate(hasScalar_, n, sizeof(float));
 }
 
-void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t count) {
+void GpuParticles::update(const data::ParticleSet& set, std::size_t begin, std::size_t count) {
     for (std::size_t at = begin, end = begin + count; at < end;) {
         const std::size_t k = at / kChunkParticles, first = k * kChunkParticles;
         const std::size_t n = std::min(end, first + kChunkParticles) - at;
@@ -61,17 +61,17 @@ void GpuParticles::update(const ParticleSet& set, std::size_t begin, std::size_t
     }
 }
 
-void GpuParticles::finish(const ParticleSet& set) {
+void GpuParticles::finish(const data::ParticleSet& set) {
     set.checkInvariants();
     for (std::size_t k = 0; k < chunks_.size(); ++k) makeChunk(k);  // a chunk nothing was sent to (none, normally)
     if (quantized_) {
-        lattices_ = gl::makeBuffer(set.quantized.boxes.data(), static_cast<GLsizeiptr>(set.quantized.boxes.size() * sizeof(QuantBox)));
-        latticeBytes_ = set.quantized.boxes.size() * sizeof(QuantBox);
+        lattices_ = gl::makeBuffer(set.quantized.boxes.data(), static_cast<GLsizeiptr>(set.quantized.boxes.size() * sizeof(data::QuantBox)));
+        latticeBytes_ = set.quantized.boxes.size() * sizeof(data::QuantBox);
     }
     if (set.attribute) scalarRange_ = {set.attribute->min, set.attribute->max};
     std::array<glm::vec4, 256> table{};
     for (std::size_t t = 0; t < set.types.size(); ++t) {
-        const ParticleType& type = set.types[t];
+        const data::ParticleType& type = set.types[t];
         table[t] = glm::vec4(glm::vec3(type.colour) / 255.0f, type.radius);
     }
     typeTable_ = gl::makeBuffer(table.data(), sizeof table);
@@ -82,4 +82,4 @@ std::size_t GpuParticles::gpuBytes() const {
     return count_ * perParticle + latticeBytes_;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

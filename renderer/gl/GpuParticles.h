@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions or
 // 16-bit ones with their lattices, a byte per type, optional radius, RGBA8 colour and scalar),
@@ -21,16 +21,16 @@ class GpuParticles {
 public:
     static constexpr std::uint64_t kChunkParticles = 8u << 20;
 
-    explicit GpuParticles(const ParticleSet& set);  // the whole set, uploaded now
+    explicit GpuParticles(const data::ParticleSet& set);  // the whole set, uploaded now
     // No buffers yet for the arrays `set` holds, positions as `storage` says: update() makes
     // and fills them (while CellGrid::build finishes cells), finish() adds the lattices and types.
-    GpuParticles(const ParticleSet& set, PositionStorage storage);
-    void finish(const ParticleSet& set);
+    GpuParticles(const data::ParticleSet& set, data::PositionStorage storage);
+    void finish(const data::ParticleSet& set);
 
     std::size_t count() const { return count_; }
 
     // Sends particles [begin, begin + count) from the host (and again in the "caching off" mode).
-    void update(const ParticleSet& set, std::size_t begin, std::size_t count);
+    void update(const data::ParticleSet& set, std::size_t begin, std::size_t count);
     std::size_t gpuBytes() const;
     bool hasTypes() const { return hasTypes_; }
     bool hasRadii() const { return hasRadii_; }
@@ -64,4 +64,4 @@ private:
     gl::Buffer typeTable_, lattices_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -1,13 +1,13 @@
 #include "renderer/gl/HoleFill.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/Device.h"
 #include "renderer/gl/Dispatch.h"
 #include "renderer/gl/ShaderProgram.h"
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 // Glyphs whose pixel rectangle is larger fill nothing: a loop over their pixels would hold up
@@ -17,9 +17,9 @@ constexpr GLint kMaxFillPixels = 32 * 32;
 } // namespace
 
 HoleFill::HoleFill()
-    : program_("fill.comp"), listProgram_(gl::buildProgram({"fill.comp"}, shading::glslDefines() + "#define FILL_FROM_LIST 1\n")), listView_(listProgram_.id()),
+    : program_("fill.comp"), listProgram_(gl::buildProgram({"fill.comp"}, view::shading::glslDefines() + "#define FILL_FROM_LIST 1\n")), listView_(listProgram_.id()),
       listMaxPixels_(glGetUniformLocation(listProgram_.id(), "uMaxFillPixels")), listCount_(glGetUniformLocation(listProgram_.id(), "uCount")),
-      blocksProgram_(gl::buildProgram({"owner_blocks.comp"}, shading::glslDefines())), blocksView_(blocksProgram_.id()),
+      blocksProgram_(gl::buildProgram({"owner_blocks.comp"}, view::shading::glslDefines())), blocksView_(blocksProgram_.id()),
       maxPixels_(glGetUniformLocation(program_.id(), "uMaxFillPixels")), blocksCount_(glGetUniformLocation(blocksProgram_.id(), "uCount")),
       blocksFirst_(glGetUniformLocation(blocksProgram_.id(), "uFirst")), blocksCells_(glGetUniformLocation(blocksProgram_.id(), "uCells")) {
     const GlyphCommand zero{};
@@ -32,7 +32,7 @@ void HoleFill::resetCounts() {
     glNamedBufferSubData(stats_.id(), 0, sizeof zero, &zero);
 }
 
-void HoleFill::run(const Scene& scene, const std::vector<ParticleRange>& ranges, const ViewParams& view, const Settings& settings, DepthPyramid& pyramid) {
+void HoleFill::run(const Scene& scene, const std::vector<ParticleRange>& ranges, const view::ViewParams& view, const Settings& settings, DepthPyramid& pyramid) {
     glProgramUniform1i(program_.id(), maxPixels_, kMaxFillPixels);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 14, pyramid.buffer());
     ParticleWalk::Settings walk;
@@ -45,7 +45,7 @@ void HoleFill::run(const Scene& scene, const std::vector<ParticleRange>& ranges,
     pyramid.refine();
 }
 
-void HoleFill::run(const GlyphList& list, std::size_t count, const ViewParams& view, float splatThresholdPx, DepthPyramid& pyramid) {
+void HoleFill::run(const GlyphList& list, std::size_t count, const view::ViewParams& view, float splatThresholdPx, DepthPyramid& pyramid) {
     if (count == 0) return;
     const GLuint p = listProgram_.id();
     listView_.set(view, splatThresholdPx);
@@ -68,10 +68,10 @@ HoleFill::Counts HoleFill::counts() const {
     return {c.rayCast, c.splatted};  // fill.comp's fillers and filledPixels, in the same slots
 }
 
-std::vector<ParticleRange> HoleFill::ownerBlocks(const Scene& scene, const GlyphList& owners, std::size_t count, const ViewParams& view,
+std::vector<ParticleRange> HoleFill::ownerBlocks(const Scene& scene, const GlyphList& owners, std::size_t count, const view::ViewParams& view,
                                                  float splatThresholdPx, std::uint64_t maxParticles) {
     std::vector<ParticleRange> ranges;
-    const CellGrid& grid = scene.grid();
+    const data::CellGrid& grid = scene.grid();
     if (count == 0 || grid.blocks().empty()) return ranges;
     const std::size_t words = (grid.blocks().size() + 31) / 32;
     if (words > blockWords_) {
@@ -95,9 +95,9 @@ std::vector<ParticleRange> HoleFill::ownerBlocks(const Scene& scene, const Glyph
     glGetNamedBufferSubData(blockBits_.id(), 0, static_cast<GLsizeiptr>(words * sizeof(std::uint32_t)), bits.data());
 
     std::uint64_t taken = 0;
-    for (const GridCell& cell : grid.cells()) {
+    for (const data::GridCell& cell : grid.cells()) {
         if (cell.count == 0) continue;
-        const std::uint64_t blocks = (cell.count + kBlockParticles - 1) / kBlockParticles;
+        const std::uint64_t blocks = (cell.count + data::kBlockParticles - 1) / data::kBlockParticles;
         bool extending = false;  // the last range is this cell's and ends where block k begins
         for (std::uint64_t k = 0; k < blocks; ++k) {
             const std::uint64_t b = cell.firstBlock + k;
@@ -105,8 +105,8 @@ std::vector<ParticleRange> HoleFill::ownerBlocks(const Scene& scene, const Glyph
                 extending = false;
                 continue;
             }
-            const std::uint64_t begin = cell.begin + k * kBlockParticles;
-            const std::uint64_t n = std::min(kBlockParticles, cell.begin + cell.count - begin);
+            const std::uint64_t begin = cell.begin + k * data::kBlockParticles;
+            const std::uint64_t n = std::min(data::kBlockParticles, cell.begin + cell.count - begin);
             if (extending) ranges.back().count += n;
             else ranges.push_back({begin, n, b});
             extending = true;
@@ -117,4 +117,4 @@ std::vector<ParticleRange> HoleFill::ownerBlocks(const Scene& scene, const Glyph
     return ranges;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

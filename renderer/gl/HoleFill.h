@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/GlyphList.h"
@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // The hole fill, between the HZB of the pre-pass and the cell and glyph tests (fill.comp over a
 // ParticleWalk): writes the exact depths of a set of particles into HZB level 0 where they are
@@ -40,16 +40,16 @@ public:
     };
 
     // Fills `pyramid` (built from the pre-pass depth) with the particles of `ranges`, then refines it.
-    void run(const Scene& scene, const std::vector<ParticleRange>& ranges, const ViewParams& view, const Settings& settings, DepthPyramid& pyramid);
+    void run(const Scene& scene, const std::vector<ParticleRange>& ranges, const view::ViewParams& view, const Settings& settings, DepthPyramid& pyramid);
     // The same with the first `count` glyphs of a list.
-    void run(const GlyphList& list, std::size_t count, const ViewParams& view, float splatThresholdPx, DepthPyramid& pyramid);
+    void run(const GlyphList& list, std::size_t count, const view::ViewParams& view, float splatThresholdPx, DepthPyramid& pyramid);
     // What the runs since resetCounts() did (reads back: waits for them).
     void resetCounts();
     Counts counts() const;
 
     // The blocks of the ray-cast glyphs of `owners` (their first `count`) under `view`, as ranges,
     // at most `maxParticles` of them: the next frame's set to fill with.
-    std::vector<ParticleRange> ownerBlocks(const Scene& scene, const GlyphList& owners, std::size_t count, const ViewParams& view,
+    std::vector<ParticleRange> ownerBlocks(const Scene& scene, const GlyphList& owners, std::size_t count, const view::ViewParams& view,
                                            float splatThresholdPx, std::uint64_t maxParticles);
 
 private:
@@ -66,4 +66,4 @@ private:
     std::size_t groupLimit_ = 64;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -6,7 +6,7 @@
 #include <algorithm>
 #include <utility>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 constexpr std::size_t kGroupSize = 128;
@@ -95,4 +95,4 @@ OccluderUpdate::Counts OccluderUpdate::run(OwnerBits& owners, const GBuffer& gbu
     return counts;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -8,7 +8,7 @@
 #include <cstdint>
 #include <initializer_list>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // Last frame's pixel owners, kept two ways: as a glyph list (the occluders, drawn first in the
 // next frame as its pre-pass, at their exact depth and into the full G-buffer, so they are
@@ -55,4 +55,4 @@ private:
     GLint count_, first_, capacity_, runnersUp_, runnersUpCapacity_, bitsCount_, bitsFirst_, bitsSet_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

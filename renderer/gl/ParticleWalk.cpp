@@ -1,6 +1,6 @@
 #include "renderer/gl/ParticleWalk.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/gl/Device.h"
 #include "renderer/gl/GlError.h"
 #include "renderer/gl/ShaderProgram.h"
@@ -10,7 +10,7 @@
 #include <algorithm>
 #include <string>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 namespace {
 
@@ -20,7 +20,7 @@ gl::Program buildWalkProgram(const char* file) {
         if (!epoxy_has_gl_extension(ext))
             throw GlError(std::string("the culling passes need the OpenGL extension ") + ext +
                           " (Mesa llvmpipe, NVIDIA, AMD and Intel drivers have it); this driver does not");
-    return gl::buildProgram({file}, shading::glslDefines());
+    return gl::buildProgram({file}, view::shading::glslDefines());
 }
 
 } // namespace
@@ -54,7 +54,7 @@ ParticleWalk::ParticleWalk()
 }
 
 void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges,
-                       const ViewParams& view, const Settings& settings, GLuint stats) {
+                       const view::ViewParams& view, const Settings& settings, GLuint stats) {
     const ParticleProgram& g = program;
     const GLuint p = g.id(), bp = blockProgram_.id();
     g.view().set(view, settings.splatThresholdPx);
@@ -93,8 +93,8 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
             const std::uint64_t storageStart = b / GpuParticles::kChunkParticles * GpuParticles::kChunkParticles;
             const std::uint64_t chunkStart = std::max(b / chunkSize * chunkSize, storageStart);
             const std::uint64_t chunkEnd = std::min(b / chunkSize * chunkSize + chunkSize, storageStart + GpuParticles::kChunkParticles);
-            const std::uint64_t block = r.firstBlock + (b - r.begin) / kBlockParticles;
-            const std::uint64_t blockEnd = r.begin + (block - r.firstBlock + 1) * kBlockParticles;
+            const std::uint64_t block = r.firstBlock + (b - r.begin) / data::kBlockParticles;
+            const std::uint64_t blockEnd = r.begin + (block - r.firstBlock + 1) * data::kBlockParticles;
             const std::uint64_t end = std::min({r.begin + r.count, blockEnd, chunkEnd});
             if (chunks.empty() || chunks.back().first != chunkStart) {
                 if (!chunks.empty()) chunks.back().itemEnd = items.size() / 4;
@@ -164,4 +164,4 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_COMMAND_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

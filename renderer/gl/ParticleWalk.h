@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
@@ -10,7 +10,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // A cell's particles to process: a run of consecutive particles and the cell's first block.
 struct ParticleRange {
@@ -45,7 +45,7 @@ private:
 class ParticleWalk {
 public:
     static constexpr std::uint64_t kChunkParticles = GpuParticles::kChunkParticles;
-    static constexpr std::uint64_t kMaxWorkItem = kBlockParticles;  // a work item: at most one block, one workgroup's lanes
+    static constexpr std::uint64_t kMaxWorkItem = data::kBlockParticles;  // a work item: at most one block, one workgroup's lanes
 
     struct Settings {
         const DepthPyramid* hzb = nullptr;  // bound for the program; with testBlocks, blocks are tested against it
@@ -61,7 +61,7 @@ public:
     // The caller binds what the program writes; `stats` (a GlyphCommand-shaped buffer, binding 7)
     // takes the block pass's counts. Ends with a barrier for everything that reads the results.
     void run(const ParticleProgram& program, const GpuParticles& particles, GLuint blockBoxes, const std::vector<ParticleRange>& ranges,
-             const ViewParams& view, const Settings& settings, GLuint stats);
+             const view::ViewParams& view, const Settings& settings, GLuint stats);
 
 private:
     gl::Program blockProgram_;  // cull_blocks.comp
@@ -73,4 +73,4 @@ private:
     GLint alignment_ = 256;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

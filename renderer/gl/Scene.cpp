@@ -6,13 +6,13 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 namespace {
 
 // Glyph lists, the id buffer and the owner bitset hold particle indices as 32 bits, and id 0
 // means "no glyph".
 // Non-finite particles out (a NaN would give the grid a nonsense cell), then the size limit.
-ParticleSet checkedSize(ParticleSet set) {
+data::ParticleSet checkedSize(data::ParticleSet set) {
     if (set.isQuantized()) throw GlError("a scene is made from float positions (it quantizes them itself)");
     set.dropNonFinite();
     if (set.positions.size() > 0xfffffffeull)
@@ -29,26 +29,26 @@ std::uint64_t nextSceneId() {
 
 // The grid sorts (and, for 16-bit, quantizes) set_ in place, and each run of finished cells is
 // uploaded while the other threads finish the next ones; then the lattices, bounds and boxes.
-Scene::Scene(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads)
-    : set_(checkedSize(std::move(set))), gpu_(set_, set_.size() > 0 ? positions : PositionStorage::Float), id_(nextSceneId()) {
-    GridBuildOptions options;
+Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionStorage positions, unsigned threads)
+    : set_(checkedSize(std::move(set))), gpu_(set_, set_.size() > 0 ? positions : data::PositionStorage::Float), id_(nextSceneId()) {
+    data::GridBuildOptions options;
     options.threads = threads;
-    options.quantize = positions == PositionStorage::Quantized16 && set_.size() > 0;
+    options.quantize = positions == data::PositionStorage::Quantized16 && set_.size() > 0;
     options.report = &quantization_;
     options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
-    grid_ = CellGrid::build(set_, gridResolution, options);
+    grid_ = data::CellGrid::build(set_, gridResolution, options);
     gpu_.finish(set_);
     // As set_.localSphereBounds(), without a pass over the set when radii are per type.
-    bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
-    blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(BlockBox)));
-    static_assert(sizeof(BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
+    bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? protocol::Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
+    blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(data::BlockBox)));
+    static_assert(sizeof(data::BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");
     // Cells are in index order and so in particle order (the grid sorted them so).
     std::vector<std::uint32_t> starts;
-    for (const GridCell& c : grid_.cells())
+    for (const data::GridCell& c : grid_.cells())
         if (c.count) starts.insert(starts.end(), {static_cast<std::uint32_t>(c.begin), static_cast<std::uint32_t>(c.firstBlock)});
     if (starts.empty()) starts = {0, 0};
     cellStartCount_ = static_cast<std::uint32_t>(starts.size() / 2);
     cellStarts_ = gl::makeBuffer(starts.data(), static_cast<GLsizeiptr>(starts.size() * sizeof(std::uint32_t)));
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -7,7 +7,7 @@
 
 #include <cstdint>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 // A particle set prepared for culled rendering: sorted into its grid (cell-contiguous, Morton
 // inside cells), its positions quantized on the grid's blocks if asked, and resident on the GPU.
@@ -16,15 +16,15 @@ class Scene {
 public:
     // `threads` builds the grid (0: the machine's hardware threads); the GPU copy is uploaded
     // from this thread as the grid's cells are finished.
-    Scene(ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, PositionStorage positions = PositionStorage::Float, unsigned threads = 0);
+    Scene(data::ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, data::PositionStorage positions = data::PositionStorage::Float, unsigned threads = 0);
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
 
-    const ParticleSet& particles() const { return set_; }
-    const CellGrid& grid() const { return grid_; }
+    const data::ParticleSet& particles() const { return set_; }
+    const data::CellGrid& grid() const { return grid_; }
     GpuParticles& gpu() { return gpu_; }
     const GpuParticles& gpu() const { return gpu_; }
-    const Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
+    const protocol::Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
     const glm::dvec3& origin() const { return set_.origin; }  // world = origin + local
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     // (first particle, first block) of each non-empty cell, in particle order: uvec2 each, for
@@ -32,26 +32,26 @@ public:
     GLuint cellStarts() const { return cellStarts_.id(); }
     std::uint32_t cellStartCount() const { return cellStartCount_; }
     // Resident GPU bytes: the particle arrays, the block boxes and the cell starts.
-    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(BlockBox) + cellStartCount_ * std::size_t{8}; }
+    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + cellStartCount_ * std::size_t{8}; }
     // Host bytes, all of them: the particle arrays (with the lattices when quantized), the block
     // boxes and the cells.
     std::size_t hostBytes() const {
-        return set_.hostBytes() + grid_.blocks().size() * sizeof(BlockBox) + grid_.cells().size() * sizeof(GridCell);
+        return set_.hostBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + grid_.cells().size() * sizeof(data::GridCell);
     }
-    PositionStorage positionStorage() const { return set_.isQuantized() ? PositionStorage::Quantized16 : PositionStorage::Float; }
+    data::PositionStorage positionStorage() const { return set_.isQuantized() ? data::PositionStorage::Quantized16 : data::PositionStorage::Float; }
     // How far quantizing moved the centres (zeros for float positions).
-    const QuantizeReport& quantization() const { return quantization_; }
+    const data::QuantizeReport& quantization() const { return quantization_; }
     std::uint64_t id() const { return id_; }        // unique per Scene object
 
 private:
-    ParticleSet set_;
+    data::ParticleSet set_;
     GpuParticles gpu_;
-    CellGrid grid_;
-    QuantizeReport quantization_;
-    Box3 bounds_;
+    data::CellGrid grid_;
+    data::QuantizeReport quantization_;
+    protocol::Box3 bounds_;
     gl::Buffer blockBoxes_, cellStarts_;
     std::uint32_t cellStartCount_ = 0;
     std::uint64_t id_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -2,7 +2,7 @@
 
 #include <glm/gtc/type_ptr.hpp>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 
 ViewUniforms::ViewUniforms(GLuint program)
     : program_(program), eyeHigh_(glGetUniformLocation(program, "uEyeHigh")), eyeLow_(glGetUniformLocation(program, "uEyeLow")),
@@ -10,7 +10,7 @@ ViewUniforms::ViewUniforms(GLuint program)
       viewport_(glGetUniformLocation(program, "uViewport")), near_(glGetUniformLocation(program, "uNear")),
       splat_(glGetUniformLocation(program, "uSplatThreshold")) {}
 
-void ViewUniforms::set(const ViewParams& v, float splat) const {
+void ViewUniforms::set(const view::ViewParams& v, float splat) const {
     glProgramUniform3fv(program_, eyeHigh_, 1, glm::value_ptr(v.eyeHigh));
     glProgramUniform3fv(program_, eyeLow_, 1, glm::value_ptr(v.eyeLow));
     glProgramUniformMatrix3fv(program_, rotation_, 1, GL_FALSE, glm::value_ptr(v.viewRotation));
@@ -20,4 +20,4 @@ void ViewUniforms::set(const ViewParams& v, float splat) const {
     glProgramUniform1f(program_, splat_, splat);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::gl

@@ -1,6 +1,6 @@
 #include "renderer/reference/CpuRaycaster.h"
 
-#include "renderer/ShadingModel.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/reference/RaySphere.h"
 
 #include <glm/trigonometric.hpp>
@@ -9,7 +9,7 @@
 #include <cmath>
 #include <limits>
 
-namespace glyphcast {
+namespace glyphcast::reference {
 namespace {
 
 // Tangent slopes (u / w) of the circle (u, w, r) seen from the origin; see sphere.vert.
@@ -40,7 +40,7 @@ struct Target {
     int width = 0, height = 0;
 
     Target(int w, int h, const glm::dvec3& background) : width(w), height(h) {
-        Image& img = out.image;
+        view::Image& img = out.image;
         img.width = w;
         img.height = h;
         const std::size_t pixels = static_cast<std::size_t>(w) * static_cast<std::size_t>(h);
@@ -76,8 +76,8 @@ struct View {
 };
 
 // Particle i's colour before shading: its type's or its own, or the colour map of its scalar.
-glm::dvec3 baseColour(const ParticleSet& set, std::size_t i) {
-    const ParticleType& type = set.types[set.typeOf(i)];
+glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i) {
+    const data::ParticleType& type = set.types[set.typeOf(i)];
     glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;
     if (set.attribute) {
         const double range = set.attribute->max - set.attribute->min;
@@ -103,7 +103,7 @@ void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::si
             const glm::dvec2 p = glm::floor((glm::dvec2(c.x, c.y) / w * v.projScale * 0.5 + 0.5) * v.viewport);
             if (p.x >= 0 && p.y >= 0 && p.x < t.width && p.y < t.height) {
                 glm::dvec3 colour;
-                for (int k = 0; k < 3; ++k) colour[k] = shading::shadeSplat(static_cast<float>(base[k]));
+                for (int k = 0; k < 3; ++k) colour[k] = view::shading::shadeSplat(static_cast<float>(base[k]));
                 t.write(static_cast<int>(p.x), static_cast<int>(p.y), w - r, id, colour);
             }
             return;
@@ -130,24 +130,24 @@ void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::si
             const glm::dvec3 normal = facing * (-c + tHit * dir) / r;
             const double nDotV = glm::dot(normal, -dir);
             glm::dvec3 colour;
-            for (int k = 0; k < 3; ++k) colour[k] = shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
+            for (int k = 0; k < 3; ++k) colour[k] = view::shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
             t.write(x, y, tHit * wPerT, id, colour);
         }
 }
 
 } // namespace
 
-ReferenceImage renderReference(const ParticleSet& set, const Camera& worldCamera, int width, int height, const ReferenceSettings& settings) {
-    Camera camera = worldCamera;  // in the set's own frame, as the GPU renderer works
+ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& worldCamera, int width, int height, const ReferenceSettings& settings) {
+    protocol::Camera camera = worldCamera;  // in the set's own frame, as the GPU renderer works
     camera.eye -= set.origin;
     camera.target -= set.origin;
     Target target(width, height, settings.background);
     View v;
-    v.rotation = viewRotation(camera);
+    v.rotation = protocol::viewRotation(camera);
     const double tanHalf = std::tan(glm::radians(camera.fovYDegrees) * 0.5);
     const double aspect = static_cast<double>(width) / height;
     v.projScale = glm::dvec2(1.0 / (aspect * tanHalf), 1.0 / tanHalf);
-    v.nearPlane = settings.nearPlane > 0 ? settings.nearPlane : fitClipRange(camera, set.localSphereBounds()).nearPlane;
+    v.nearPlane = settings.nearPlane > 0 ? settings.nearPlane : protocol::fitClipRange(camera, set.localSphereBounds()).nearPlane;
     v.viewport = glm::dvec2(width, height);
     v.splatThresholdPx = settings.splatThresholdPx;
     for (std::size_t i = 0; i < set.size(); ++i)
@@ -155,4 +155,4 @@ ReferenceImage renderReference(const ParticleSet& set, const Camera& worldCamera
     return std::move(target.out);
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::reference

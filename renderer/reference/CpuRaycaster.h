@@ -1,20 +1,20 @@
 #pragma once
 
 #include "protocol/Camera.h"
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 #include "renderer/data/ParticleSet.h"
 
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::reference {
 
 // A double-precision CPU ray caster with the GPU renderer's camera, splat rule and shading
-// model (renderer/ShadingModel.h), for small scenes (up to ~10^5 spheres). Each sphere is
+// model (renderer/view/ShadingModel.h), for small scenes (up to ~10^5 spheres). Each sphere is
 // tested against the pixels of its exact projected bounding box only. Tests compare the GL
 // images against it: coverage, depth order, silhouettes.
 struct ReferenceImage {
-    Image image;                    // colour, with viewDepth (world units, +inf = empty)
+    view::Image image;                    // colour, with viewDepth (world units, +inf = empty)
     std::vector<std::int64_t> ids;  // particle index per pixel, -1 where empty
 };
 
@@ -24,7 +24,7 @@ struct ReferenceSettings {
     double nearPlane = 0.0;  // 0: fitted to the set's bounds, as glyphcast-render does
 };
 
-ReferenceImage renderReference(const ParticleSet& set, const Camera& camera, int width, int height,
+ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& camera, int width, int height,
                                const ReferenceSettings& settings = {});
 
-} // namespace glyphcast
+} // namespace glyphcast::reference

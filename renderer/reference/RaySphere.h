@@ -11,7 +11,7 @@
 #include <cmath>
 #include <optional>
 
-namespace glyphcast {
+namespace glyphcast::reference {
 
 template <class T>
 struct RayHits {
@@ -34,4 +34,4 @@ std::optional<RayHits<T>> intersectSphere(const glm::vec<3, T>& f, const glm::ve
     return RayHits<T>{std::min(t0, t1), std::max(t0, t1)};
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::reference

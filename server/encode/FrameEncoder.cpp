@@ -6,7 +6,7 @@
 
 #include <algorithm>
 
-namespace glyphcast {
+namespace glyphcast::encode {
 
 FrameEncoder::FrameEncoder() : tj_(tjInitCompress()) {
     if (!tj_) throw ImageWriteError(std::string("TurboJPEG: ") + tjGetErrorStr2(nullptr));
@@ -16,7 +16,7 @@ FrameEncoder::~FrameEncoder() {
     if (tj_) tjDestroy(static_cast<tjhandle>(tj_));
 }
 
-std::vector<std::uint8_t> FrameEncoder::jpeg(const Image& image, int quality, bool fullChroma) {
+std::vector<std::uint8_t> FrameEncoder::jpeg(const view::Image& image, int quality, bool fullChroma) {
     const int subsampling = fullChroma ? TJSAMP_444 : TJSAMP_420;
     // Compress into a buffer of the worst-case size we own (letting TurboJPEG
     // reuse a buffer with a zero size corrupts the heap).
@@ -30,7 +30,7 @@ std::vector<std::uint8_t> FrameEncoder::jpeg(const Image& image, int quality, bo
     return out;
 }
 
-std::vector<std::uint8_t> FrameEncoder::png(const Image& image, int level) {
+std::vector<std::uint8_t> FrameEncoder::png(const view::Image& image, int level) {
     std::vector<unsigned char> bytes;
     OIIO::Filesystem::IOVecOutput proxy(bytes);
     auto out = OIIO::ImageOutput::create("frame.png");
@@ -45,4 +45,4 @@ std::vector<std::uint8_t> FrameEncoder::png(const Image& image, int level) {
     return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::encode

@@ -7,7 +7,7 @@
 #include <cctype>
 #include <limits>
 
-namespace glyphcast {
+namespace glyphcast::encode {
 
 std::optional<ImageFormat> imageFormatForPath(std::string_view path) {
     const std::size_t dot = path.find_last_of('.');
@@ -23,7 +23,7 @@ std::optional<ImageFormat> imageFormatForPath(std::string_view path) {
 namespace {
 
 // Writes through OIIO to `name` (its extension picks the format), or into `proxy` when given.
-void writeImage(const std::string& name, ImageFormat format, const Image& image, const ImageWriteOptions& options, OIIO::Filesystem::IOProxy* proxy) {
+void writeImage(const std::string& name, ImageFormat format, const view::Image& image, const ImageWriteOptions& options, OIIO::Filesystem::IOProxy* proxy) {
     auto out = OIIO::ImageOutput::create(name);
     if (!out) throw ImageWriteError(name + ": " + OIIO::geterror());
     if (proxy && !out->supports("ioproxy")) throw ImageWriteError(name + ": this OpenImageIO cannot write the format to memory");
@@ -63,13 +63,13 @@ void writeImage(const std::string& name, ImageFormat format, const Image& image,
 
 } // namespace
 
-void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options) {
+void writeImageFile(const std::string& path, const view::Image& image, const ImageWriteOptions& options) {
     const auto format = imageFormatForPath(path);
     if (!format) throw ImageWriteError(path + ": unknown image format (use .png, .jpg or .exr)");
     writeImage(path, *format, image, options, nullptr);
 }
 
-std::vector<std::uint8_t> encodeImage(const Image& image, ImageFormat format, const ImageWriteOptions& options) {
+std::vector<std::uint8_t> encodeImage(const view::Image& image, ImageFormat format, const ImageWriteOptions& options) {
     std::vector<unsigned char> bytes;
     OIIO::Filesystem::IOVecOutput proxy(bytes);
     const char* name = format == ImageFormat::Png ? "image.png" : format == ImageFormat::Jpeg ? "image.jpg" : "image.exr";
@@ -98,10 +98,10 @@ std::string_view imageExtension(ImageFormat format) {
 namespace {
 
 // The first subimage as RGBA8 (alpha 255 where the file has none); `what` names it in errors.
-Image readRgba(std::unique_ptr<OIIO::ImageInput> in, const std::string& what) {
+view::Image readRgba(std::unique_ptr<OIIO::ImageInput> in, const std::string& what) {
     if (!in) throw ImageWriteError(what + ": " + OIIO::geterror());
     const OIIO::ImageSpec& spec = in->spec();
-    Image image;
+    view::Image image;
     image.width = spec.width;
     image.height = spec.height;
     image.rgba.assign(static_cast<std::size_t>(spec.width) * static_cast<std::size_t>(spec.height) * 4, 255);
@@ -114,9 +114,9 @@ Image readRgba(std::unique_ptr<OIIO::ImageInput> in, const std::string& what) {
 
 } // namespace
 
-Image readImageFile(const std::string& path) { return readRgba(OIIO::ImageInput::open(path), path); }
+view::Image readImageFile(const std::string& path) { return readRgba(OIIO::ImageInput::open(path), path); }
 
-Image decodeImage(std::span<const std::uint8_t> bytes) {
+view::Image decodeImage(std::span<const std::uint8_t> bytes) {
     const bool png = bytes.size() >= 4 && bytes[0] == 0x89 && bytes[1] == 'P';
     const bool jpeg = bytes.size() >= 3 && bytes[0] == 0xff && bytes[1] == 0xd8;
     if (!png && !jpeg) throw ImageWriteError("not a PNG or JPEG image");
@@ -127,4 +127,4 @@ Image decodeImage(std::span<const std::uint8_t> bytes) {
     return readRgba(OIIO::ImageInput::open(png ? "frame.png" : "frame.jpg", &config), "decoding an in-memory image");
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::encode

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 
 #include <cstdint>
 #include <optional>
@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::encode {
 
 enum class ImageFormat { Png, Jpeg, Exr };
 
@@ -29,18 +29,18 @@ struct ImageWriteOptions {
 
 // Writes `image` through OpenImageIO: PNG and JPEG as 8-bit RGB; EXR as float RGBA plus a Z
 // channel holding the view distance when the image has depth. Throws ImageWriteError.
-void writeImageFile(const std::string& path, const Image& image, const ImageWriteOptions& options = {});
+void writeImageFile(const std::string& path, const view::Image& image, const ImageWriteOptions& options = {});
 
 // The same into memory: the bytes of the file writeImageFile would write. Throws ImageWriteError.
-std::vector<std::uint8_t> encodeImage(const Image& image, ImageFormat format, const ImageWriteOptions& options = {});
+std::vector<std::uint8_t> encodeImage(const view::Image& image, ImageFormat format, const ImageWriteOptions& options = {});
 
 std::string_view imageContentType(ImageFormat format);  // image/png, image/jpeg, image/x-exr
 std::string_view imageExtension(ImageFormat format);    // png, jpg, exr
 
 // Reads an image file back as RGBA8 (tests and tools). Throws ImageWriteError.
-Image readImageFile(const std::string& path);
+view::Image readImageFile(const std::string& path);
 
 // Decodes a PNG or JPEG held in memory to RGBA8 (tests and tools). Throws ImageWriteError.
-Image decodeImage(std::span<const std::uint8_t> bytes);
+view::Image decodeImage(std::span<const std::uint8_t> bytes);
 
-} // namespace glyphcast
+} // namespace glyphcast::encode

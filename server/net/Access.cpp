@@ -2,7 +2,7 @@
 
 #include "server/net/HttpText.h"
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 Access::Access(std::optional<std::string> token, std::vector<std::string> allowOrigins, std::string bind)
     : token_(std::move(token)), allowOrigins_(std::move(allowOrigins)), loopback_(isLoopbackName(hostName(bind))) {}
@@ -33,4 +33,4 @@ std::optional<std::string> Access::presentedToken(std::string_view authorization
 
 bool Access::tokenValid(const std::optional<std::string>& presented) const { return !token_ || (presented && sameToken(*presented, *token_)); }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

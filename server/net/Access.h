@@ -10,7 +10,7 @@
 #include <string_view>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 class Access {
 public:
@@ -41,4 +41,4 @@ private:
     std::string cookieName_;
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

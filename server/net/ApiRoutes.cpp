@@ -7,22 +7,22 @@
 #include <fstream>
 #include <sstream>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 namespace json = boost::json;
 
 namespace {
 
-Reply refusal(const JobRefusal& r) { return Reply::error(r.status, r.code, r.message); }
+Reply refusal(const service::JobRefusal& r) { return Reply::error(r.status, r.code, r.message); }
 
 // /api/jobs: the list, or a new job.
-Reply jobsRoot(JobManager& jobs, const RenderService& service, Method method, const std::string& body) {
+Reply jobsRoot(service::JobManager& jobs, const service::RenderService& service, Method method, const std::string& body) {
     if (method == Method::Get || method == Method::Head) return Reply::json(toJson(jobs.list()));
     if (method != Method::Post) return Reply::error(405, "method_not_allowed", "GET or POST here");
-    auto parsed = parseJobRequest(body, service.datasets(), service.config().limits, jobs.config().maxFrames);
-    if (auto* r = std::get_if<JobRefusal>(&parsed)) return refusal(*r);
-    auto submitted = jobs.submit(std::move(std::get<JobRequest>(parsed)));
-    if (auto* r = std::get_if<JobRefusal>(&submitted)) {
+    auto parsed = service::parseJobRequest(body, service.datasets(), service.config().limits, jobs.config().maxFrames);
+    if (auto* r = std::get_if<service::JobRefusal>(&parsed)) return refusal(*r);
+    auto submitted = jobs.submit(std::move(std::get<service::JobRequest>(parsed)));
+    if (auto* r = std::get_if<service::JobRefusal>(&submitted)) {
         Reply res = refusal(*r);
         if (r->status == 503) res.headers.push_back({"Retry-After", "10"});
         return res;
@@ -35,7 +35,7 @@ Reply jobsRoot(JobManager& jobs, const RenderService& service, Method method, co
 }
 
 // /api/jobs/ID/frames/K: the frame's file.
-Reply jobFrame(JobManager& jobs, const std::string& id, const std::string& k) {
+Reply jobFrame(service::JobManager& jobs, const std::string& id, const std::string& k) {
     if (k.empty() || k.size() > 9 || k.find_first_not_of("0123456789") != std::string::npos)
         return Reply::error(400, "bad_request", "frame numbers count from 0");
     const std::size_t index = std::stoul(k);
@@ -51,7 +51,7 @@ Reply jobFrame(JobManager& jobs, const std::string& id, const std::string& k) {
     bytes << in.rdbuf();
     if (!in) return Reply::error(404, "not_found", "frame " + k + " is gone (the job was deleted)");
     Reply res;
-    res.contentType = imageContentType(st->format);
+    res.contentType = encode::imageContentType(st->format);
     res.cacheControl = "no-store";
     res.body = bytes.str();
     res.fileBody = true;
@@ -60,10 +60,10 @@ Reply jobFrame(JobManager& jobs, const std::string& id, const std::string& k) {
 
 } // namespace
 
-Reply datasetsReply(const RenderService& service) { return Reply::json(protocol::toJson(service.datasets())); }
+Reply datasetsReply(const service::RenderService& service) { return Reply::json(protocol::toJson(service.datasets())); }
 
-Reply statsReply(const RenderService& service, std::chrono::steady_clock::time_point started) {
-    const RenderService::Stats s = service.stats();
+Reply statsReply(const service::RenderService& service, std::chrono::steady_clock::time_point started) {
+    const service::RenderService::Stats s = service.stats();
     return Reply::json(json::serialize(json::object{
         {"sessions", s.sessions},
         {"fps", s.fps},
@@ -78,7 +78,7 @@ Reply statsReply(const RenderService& service, std::chrono::steady_clock::time_p
         {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}}));
 }
 
-Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, std::string_view path, const std::string& body) {
+Reply jobsReply(service::JobManager* jobs, const service::RenderService& service, Method method, std::string_view path, const std::string& body) {
     if (!jobs) return Reply::error(404, "not_found", "this server runs no jobs (see --jobs-dir)");
     if (path == "/api/jobs" || path == "/api/jobs/") return jobsRoot(*jobs, service, method, body);
     // /api/jobs/ID[/frames/K]
@@ -89,9 +89,9 @@ Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, s
     if (rest.empty()) {
         if (method == Method::Delete) {
             switch (jobs->remove(id)) {
-            case JobManager::Removal::Unknown: return Reply::error(404, "not_found", "no job " + id);
-            case JobManager::Removal::Cancelled: return Reply::json(toJson(*jobs->status(id)));
-            case JobManager::Removal::Deleted: return Reply::json(R"({"deleted":true})");
+            case service::JobManager::Removal::Unknown: return Reply::error(404, "not_found", "no job " + id);
+            case service::JobManager::Removal::Cancelled: return Reply::json(toJson(*jobs->status(id)));
+            case service::JobManager::Removal::Deleted: return Reply::json(R"({"deleted":true})");
             }
         }
         if (!get) return Reply::error(405, "method_not_allowed", "GET or DELETE here");
@@ -104,4 +104,4 @@ Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, s
     return jobFrame(*jobs, id, std::string(rest.substr(framesPrefix.size())));
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -11,12 +11,12 @@
 #include <chrono>
 #include <string_view>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
-Reply datasetsReply(const RenderService& service);
+Reply datasetsReply(const service::RenderService& service);
 // `started`: when the server started (its uptime).
-Reply statsReply(const RenderService& service, std::chrono::steady_clock::time_point started);
+Reply statsReply(const service::RenderService& service, std::chrono::steady_clock::time_point started);
 // `jobs` may be null (a server without --jobs-dir: 404). `path` starts with /api/jobs.
-Reply jobsReply(JobManager* jobs, const RenderService& service, Method method, std::string_view path, const std::string& body);
+Reply jobsReply(service::JobManager* jobs, const service::RenderService& service, Method method, std::string_view path, const std::string& body);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

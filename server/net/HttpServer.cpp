@@ -9,12 +9,12 @@
 #include <thread>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 using namespace std::chrono_literals;
 
 void HttpServer::Impl::accept() {
-    acceptor.async_accept(net::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
+    acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
         if (ec) {
             if (acceptor.is_open() && !stopping) accept();
             return;
@@ -37,19 +37,19 @@ std::size_t HttpServer::Impl::closeAll() {
     return live.size();
 }
 
-HttpServer::HttpServer(NetConfig config, RenderService& service, JobManager* jobs) : impl_(std::make_unique<Impl>(std::move(config), service, jobs)) {
+HttpServer::HttpServer(NetConfig config, service::RenderService& service, service::JobManager* jobs) : impl_(std::make_unique<Impl>(std::move(config), service, jobs)) {
     Impl& m = *impl_;
     std::error_code fsError;
     m.webRoot = std::filesystem::canonical(m.config.webRoot, fsError);
     if (fsError) throw std::runtime_error("web client folder " + m.config.webRoot.string() + ": " + fsError.message());
     beast::error_code ec;
-    const auto address = net::ip::make_address(m.config.bind == "localhost" ? "127.0.0.1" : m.config.bind, ec);
+    const auto address = asio::ip::make_address(m.config.bind == "localhost" ? "127.0.0.1" : m.config.bind, ec);
     if (ec) throw std::runtime_error("--bind " + m.config.bind + ": not an IP address");
     const tcp::endpoint endpoint(address, m.config.port);
     m.acceptor.open(endpoint.protocol(), ec);
-    if (!ec) m.acceptor.set_option(net::socket_base::reuse_address(true), ec);
+    if (!ec) m.acceptor.set_option(asio::socket_base::reuse_address(true), ec);
     if (!ec) m.acceptor.bind(endpoint, ec);
-    if (!ec) m.acceptor.listen(net::socket_base::max_listen_connections, ec);
+    if (!ec) m.acceptor.listen(asio::socket_base::max_listen_connections, ec);
     if (ec) throw std::runtime_error("cannot listen on " + m.config.bind + ":" + std::to_string(m.config.port) + ": " + ec.message());
     m.access.setCookieName("glyphcast_token_" + std::to_string(m.acceptor.local_endpoint().port()));
     m.accept();
@@ -81,15 +81,15 @@ void HttpServer::run(bool handleSignals) {
 void HttpServer::stop() {
     Impl& m = *impl_;
     if (m.stopping.exchange(true)) return;
-    net::post(m.ioc, [&m] {
+    asio::post(m.ioc, [&m] {
         beast::error_code ec;
         m.acceptor.close(ec);
         if (m.signals) m.signals->cancel(ec);
         const std::size_t closing = m.closeAll();
         // Sockets that do not finish their close handshake in time are cut off.
-        auto timer = std::make_shared<net::steady_timer>(m.ioc, closing ? 2000ms : 50ms);
+        auto timer = std::make_shared<asio::steady_timer>(m.ioc, closing ? 2000ms : 50ms);
         timer->async_wait([&m, timer](beast::error_code) { m.ioc.stop(); });
     });
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

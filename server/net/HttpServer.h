@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 struct NetConfig {
     std::string bind = "127.0.0.1";
@@ -36,7 +36,7 @@ struct NetConfig {
 class HttpServer {
 public:
     // Binds and listens; throws std::runtime_error when it cannot.
-    HttpServer(NetConfig config, RenderService& service, JobManager* jobs = nullptr);
+    HttpServer(NetConfig config, service::RenderService& service, service::JobManager* jobs = nullptr);
     ~HttpServer();
     HttpServer(const HttpServer&) = delete;
     HttpServer& operator=(const HttpServer&) = delete;
@@ -57,4 +57,4 @@ private:
     std::unique_ptr<Impl> impl_;
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -18,7 +18,7 @@
 #include <ctime>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 namespace {
 
 namespace websocket = beast::websocket;
@@ -30,7 +30,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
     HttpSession(tcp::socket socket, HttpServer::Impl& server) : stream_(std::move(socket)), server_(server) {}
 
-    void run() { net::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this())); }
+    void run() { asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this())); }
 
 private:
     using Request = http::request<http::string_body>;
@@ -88,20 +88,20 @@ private:
     static http::status refusalStatus(int status) { return static_cast<http::status>(status); }
 
     void renderStill(Request req) {
-        auto parsed = parseRenderRequest(req.body(), server_.service.datasets(), server_.service.config().limits);
-        if (auto* r = std::get_if<JobRefusal>(&parsed)) return send(error(req, refusalStatus(r->status), r->code, r->message));
+        auto parsed = service::parseRenderRequest(req.body(), server_.service.datasets(), server_.service.config().limits);
+        if (auto* r = std::get_if<service::JobRefusal>(&parsed)) return send(error(req, refusalStatus(r->status), r->code, r->message));
         const unsigned version = req.version();
         const bool keepAlive = req.keep_alive();
         auto self = shared_from_this();
         try {
-            server_.service.renderStill(std::get<StillRequest>(parsed), [self, version, keepAlive](StillResult result) {
-                net::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
+            server_.service.renderStill(std::get<service::StillRequest>(parsed), [self, version, keepAlive](service::StillResult result) {
+                asio::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
                     Response res{result.error.empty() ? http::status::ok : http::status::internal_server_error, version};
                     res.set(http::field::server, "glyphcast");
                     res.set(http::field::cache_control, "no-store");
                     res.keep_alive(keepAlive);
                     if (result.error.empty()) {
-                        res.set(http::field::content_type, imageContentType(result.format));
+                        res.set(http::field::content_type, encode::imageContentType(result.format));
                         res.set("X-Render-Ms", std::to_string(result.renderMs));
                         res.set("X-Encode-Ms", std::to_string(result.encodeMs));
                         res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
@@ -113,9 +113,9 @@ private:
                     self->send(std::move(res));
                 });
             });
-        } catch (const BadStillRequest& e) {
+        } catch (const service::BadStillRequest& e) {
             send(error(req, http::status::bad_request, "bad_request", e.what()));
-        } catch (const StillQueueFull& e) {
+        } catch (const service::StillQueueFull& e) {
             Response res = error(req, http::status::service_unavailable, "queue_full", e.what());
             res.set(http::field::retry_after, "1");
             send(std::move(res));
@@ -127,12 +127,12 @@ private:
         if (!server_.jobs) return send(error(req, http::status::not_found, "not_found", "this server runs no jobs (see --jobs-dir)"));
         const auto st = server_.jobs->status(id);
         if (!st) return send(error(req, http::status::not_found, "not_found", "no job " + id));
-        if (st->state == JobState::Queued || st->state == JobState::Running)
+        if (st->state == service::JobState::Queued || st->state == service::JobState::Running)
             return send(error(req, http::status::conflict, "not_finished",
-                              "job " + id + " is " + std::string(jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
+                              "job " + id + " is " + std::string(service::jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
                                   std::to_string(st->frames) + " frames); its archive is ready when it ends"));
         const auto files = server_.jobs->frameFiles(id);
-        std::vector<TarStream::Entry> entries;
+        std::vector<service::TarStream::Entry> entries;
         for (const auto& f : *files) entries.push_back({f.name, f.path, f.size});
         auto stream = std::make_shared<Archive>(std::move(entries), static_cast<std::int64_t>(std::time(nullptr)));
         stream->response = http::response<http::buffer_body>{http::status::ok, req.version()};
@@ -154,8 +154,8 @@ private:
     }
 
     struct Archive {
-        Archive(std::vector<TarStream::Entry> entries, std::int64_t mtime) : tar(std::move(entries), mtime) {}
-        TarStream tar;
+        Archive(std::vector<service::TarStream::Entry> entries, std::int64_t mtime) : tar(std::move(entries), mtime) {}
+        service::TarStream tar;
         http::response<http::buffer_body> response;
         std::optional<http::response_serializer<http::buffer_body>> serializer;
         std::vector<char> chunk = std::vector<char>(64 * 1024);
@@ -275,4 +275,4 @@ private:
 
 void startHttpSession(tcp::socket socket, HttpServer::Impl& server) { std::make_shared<HttpSession>(std::move(socket), server)->run(); }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

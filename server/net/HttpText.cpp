@@ -4,7 +4,7 @@
 
 #include <cctype>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 namespace json = boost::json;
 
@@ -87,4 +87,4 @@ std::string errorJson(std::string_view code, std::string_view message) {
     return json::serialize(json::object{{"error", json::object{{"code", code}, {"message", message}}}});
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -8,7 +8,7 @@
 #include <string>
 #include <string_view>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 // %XX escapes; '+' is a space only in query strings.
 std::string percentDecode(std::string_view s, bool plusIsSpace = false);
@@ -28,4 +28,4 @@ std::string contentType(const std::filesystem::path& p);
 // {"error":{"code":..., "message":...}}, as every refusal of the HTTP API is worded.
 std::string errorJson(std::string_view code, std::string_view message);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -2,7 +2,7 @@
 
 #include "server/net/HttpText.h"
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 Reply Reply::json(std::string body) {
     Reply r;
@@ -18,4 +18,4 @@ Reply Reply::error(int status, std::string_view code, std::string_view message) 
     return r;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

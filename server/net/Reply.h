@@ -8,7 +8,7 @@
 #include <utility>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 enum class Method { Get, Head, Post, Delete, Other };
 
@@ -25,4 +25,4 @@ struct Reply {
     static Reply error(int status, std::string_view code, std::string_view message);
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -19,12 +19,12 @@
 #include <mutex>
 #include <optional>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
-namespace net = boost::asio;
-using tcp = net::ip::tcp;
+namespace asio = boost::asio;
+using tcp = asio::ip::tcp;
 
 class WsSession;
 
@@ -32,19 +32,19 @@ struct HttpServer::Impl {
     // Declaration order matters: sessions still in the io_context when it is destroyed
     // unregister themselves, so the registry must outlive `ioc`, and the acceptor must not.
     NetConfig config;
-    RenderService& service;
-    JobManager* jobs = nullptr;  // optional: the /api/jobs endpoints answer 404 without it
+    service::RenderService& service;
+    service::JobManager* jobs = nullptr;  // optional: the /api/jobs endpoints answer 404 without it
     std::mutex mutex;
     std::map<WsSession*, std::weak_ptr<WsSession>> sockets;
     std::atomic<bool> stopping{false};
     Access access;
     std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
     std::filesystem::path webRoot;  // canonical
-    net::io_context ioc;
+    asio::io_context ioc;
     tcp::acceptor acceptor;
-    std::optional<net::signal_set> signals;
+    std::optional<asio::signal_set> signals;
 
-    Impl(NetConfig c, RenderService& s, JobManager* j)
+    Impl(NetConfig c, service::RenderService& s, service::JobManager* j)
         : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
 
     void log(const std::string& line) const {
@@ -77,4 +77,4 @@ void startWebSocket(tcp::socket socket, HttpServer::Impl& server, bool authentic
 // Closes a frame stream with "going away" (any thread).
 void closeGoingAway(const std::shared_ptr<WsSession>& session);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -5,7 +5,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 Reply staticFile(const std::filesystem::path& webRoot, std::string_view rawPath) {
     std::string path = percentDecode(rawPath);
@@ -40,4 +40,4 @@ Reply staticFile(const std::filesystem::path& webRoot, std::string_view rawPath)
     return r;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -8,9 +8,9 @@
 #include <filesystem>
 #include <string_view>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 
 // `webRoot` canonical; `rawPath` the request target's path, still percent-encoded.
 Reply staticFile(const std::filesystem::path& webRoot, std::string_view rawPath);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -11,7 +11,7 @@
 
 #include <deque>
 
-namespace glyphcast::server {
+namespace glyphcast::net {
 namespace {
 
 namespace websocket = beast::websocket;
@@ -43,7 +43,7 @@ public:
 
     // Any thread.
     void closeGoingAway() {
-        net::post(ws_.get_executor(), [self = shared_from_this()] { self->close(websocket::close_code::going_away, "server shutting down"); });
+        asio::post(ws_.get_executor(), [self = shared_from_this()] { self->close(websocket::close_code::going_away, "server shutting down"); });
     }
 
 private:
@@ -68,12 +68,12 @@ private:
         auto executor = ws_.get_executor();
         std::weak_ptr<WsSession> weak = weak_from_this();
         auto frames = [weak, executor](std::shared_ptr<const std::string> m) {
-            net::post(executor, [weak, m = std::move(m)]() mutable {
+            asio::post(executor, [weak, m = std::move(m)]() mutable {
                 if (auto self = weak.lock()) self->queueFrame(std::move(m));
             });
         };
         auto text = [weak, executor](std::string m) {
-            net::post(executor, [weak, m = std::move(m)]() mutable {
+            asio::post(executor, [weak, m = std::move(m)]() mutable {
                 if (auto self = weak.lock()) self->queueText(std::move(m));
             });
         };
@@ -98,7 +98,7 @@ private:
         }
         const std::string text = beast::buffers_to_string(buffer_.data());
         buffer_.consume(buffer_.size());
-        protocol::ParseResult parsed = parseClientMessage(text, server_.service.config().limits);
+        protocol::ParseResult parsed = protocol::parseClientMessage(text, server_.service.config().limits);
         if (auto* error = std::get_if<protocol::Error>(&parsed)) {
             if (!authenticated_) return close(websocket::close_code::policy_error, "unauthorized");
             queueText(protocol::toJson(*error));
@@ -150,7 +150,7 @@ private:
         }
         writing_ = true;
         ws_.binary(binary);
-        ws_.async_write(net::buffer(*message), [self = shared_from_this(), message](beast::error_code ec, std::size_t) {
+        ws_.async_write(asio::buffer(*message), [self = shared_from_this(), message](beast::error_code ec, std::size_t) {
             self->writing_ = false;
             if (ec) {
                 self->closed_ = true;
@@ -179,7 +179,7 @@ private:
     websocket::stream<beast::tcp_stream> ws_;
     HttpServer::Impl& server_;
     bool authenticated_;
-    net::steady_timer helloTimer_;
+    asio::steady_timer helloTimer_;
     beast::flat_buffer buffer_;
     std::optional<std::uint64_t> session_;
     std::deque<std::string> texts_;
@@ -194,4 +194,4 @@ void startWebSocket(tcp::socket socket, HttpServer::Impl& server, bool authentic
 
 void closeGoingAway(const std::shared_ptr<WsSession>& session) { session->closeGoingAway(); }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::net

@@ -7,7 +7,7 @@
 
 #include <cmath>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 namespace {
 
 namespace json = boost::json;
@@ -41,9 +41,9 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
             (key == "width" ? r.width : r.height) = static_cast<int>(n);
         } else if (key == "format") {
             const json::string* s = value.if_string();
-            if (s && *s == "png") r.format = ImageFormat::Png;
-            else if (s && (*s == "jpg" || *s == "jpeg")) r.format = ImageFormat::Jpeg;
-            else if (s && *s == "exr") r.format = ImageFormat::Exr;
+            if (s && *s == "png") r.format = encode::ImageFormat::Png;
+            else if (s && (*s == "jpg" || *s == "jpeg")) r.format = encode::ImageFormat::Jpeg;
+            else if (s && *s == "exr") r.format = encode::ImageFormat::Exr;
             else return bad("\"format\" must be png, jpg or exr");
         } else if (key == "quality") {
             std::int64_t n = 0;
@@ -89,18 +89,18 @@ std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body,
     if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
     const json::object& o = std::get<json::object>(parsed);
     StillRequest r;
-    std::optional<Camera> camera;
-    std::optional<ViewName> view;
+    std::optional<protocol::Camera> camera;
+    std::optional<protocol::ViewName> view;
     std::optional<JobRefusal> fieldError;
     std::optional<std::uint64_t> timestep;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "camera") {
-            auto c = parseCameraJson(json::serialize(value));
-            if (auto* e = std::get_if<CameraParseError>(&c)) fieldError = bad("\"camera\": " + e->message);
-            else camera = std::get<Camera>(c);
+            auto c = protocol::parseCameraJson(json::serialize(value));
+            if (auto* e = std::get_if<protocol::CameraParseError>(&c)) fieldError = bad("\"camera\": " + e->message);
+            else camera = std::get<protocol::Camera>(c);
         } else if (key == "view") {
             const json::string* s = value.if_string();
-            view = s ? parseViewName(std::string_view(*s)) : std::nullopt;
+            view = s ? protocol::parseViewName(std::string_view(*s)) : std::nullopt;
             if (!view) fieldError = bad("\"view\" must be front, back, top, side or iso");
         } else if (key == "timestep") {
             std::int64_t n = 0;
@@ -118,7 +118,7 @@ std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body,
             return bad("timestep " + std::to_string(*timestep) + " of \"" + info.name + "\", which has " + std::to_string(info.timesteps));
         r.timestep = *timestep;
     }
-    r.camera = camera ? *camera : namedView(view.value_or(ViewName::Front), info.bounds, static_cast<double>(r.width) / r.height);
+    r.camera = camera ? *camera : protocol::namedView(view.value_or(protocol::ViewName::Front), info.bounds, static_cast<double>(r.width) / r.height);
     return r;
 }
 
@@ -128,15 +128,15 @@ std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, cons
     if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
     const json::object& o = std::get<json::object>(parsed);
     JobRequest job;
-    std::optional<CameraPath> path;
+    std::optional<protocol::CameraPath> path;
     std::optional<std::int64_t> frames;
     std::optional<double> fps;
     std::optional<JobRefusal> fieldError;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "path") {
-            auto p = parseCameraPath(json::serialize(value));
+            auto p = protocol::parseCameraPath(json::serialize(value));
             if (auto* e = std::get_if<std::string>(&p)) fieldError = bad("\"path\": " + *e);
-            else path = std::get<CameraPath>(p);
+            else path = std::get<protocol::CameraPath>(p);
         } else if (key == "frames") {
             std::int64_t n = 0;
             if (!readInt(value, 1, static_cast<std::int64_t>(maxFrames), n)) fieldError = bad("\"frames\" must be an integer in 1.." + std::to_string(maxFrames));
@@ -152,13 +152,13 @@ std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, cons
     if (fieldError) return *fieldError;
     if (!path) return bad("a job needs a \"path\"");
     if (frames && fps) return bad("give \"frames\" or \"fps\", not both");
-    const std::size_t count = frames ? static_cast<std::size_t>(*frames) : pathFrameCount(*path, fps.value_or(24.0));
+    const std::size_t count = frames ? static_cast<std::size_t>(*frames) : protocol::pathFrameCount(*path, fps.value_or(24.0));
     if (count > maxFrames) return bad("the path at that frame rate is " + std::to_string(count) + " frames; the limit is " + std::to_string(maxFrames));
     const protocol::DatasetInfo& info = datasets[job.still.dataset];
-    auto samples = samplePath(*path, count, info.bounds, static_cast<double>(job.still.width) / job.still.height);
+    auto samples = protocol::samplePath(*path, count, info.bounds, static_cast<double>(job.still.width) / job.still.height);
     if (auto* e = std::get_if<std::string>(&samples)) return bad("\"path\": " + *e);
-    job.frames = std::move(std::get<std::vector<CameraSample>>(samples));
+    job.frames = std::move(std::get<std::vector<protocol::CameraSample>>(samples));
     return job;  // JobManager::submit checks the timesteps against the data set
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -9,7 +9,7 @@
 #include <variant>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 // Bodies of the HTTP API (docs/PROTOCOL.md, "HTTP"), parsed from untrusted JSON against the
 // data sets the server holds. A refusal carries the HTTP status (400, 404) and the message.
@@ -25,4 +25,4 @@ std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, cons
                                                      const protocol::Limits& limits, std::size_t maxFrames);
 
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

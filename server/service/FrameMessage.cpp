@@ -4,9 +4,9 @@
 
 #include <chrono>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
-EncodedImage encodeFrame(FrameEncoder& encoder, const Image& image, protocol::FrameKind kind, const FrameEncoding& encoding) {
+EncodedImage encodeFrame(encode::FrameEncoder& encoder, const view::Image& image, protocol::FrameKind kind, const FrameEncoding& encoding) {
     const auto t0 = std::chrono::steady_clock::now();
     EncodedImage out;
     const bool still = kind == protocol::FrameKind::Still;
@@ -32,4 +32,4 @@ std::shared_ptr<std::string> frameMessage(protocol::FrameHeader header, const En
     return message;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -6,18 +6,18 @@
 
 #include "protocol/FrameHeader.h"
 #include "protocol/Messages.h"
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 
 #include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::encode {
 class FrameEncoder;
 }
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct FrameEncoding {
     protocol::StillFormat stillFormat = protocol::StillFormat::Png;
@@ -33,9 +33,9 @@ struct EncodedImage {
 
 // Interactive frames as JPEG 4:2:0 at the interactive quality; stills as PNG (zlib level 1) or
 // JPEG 4:4:4 at the still quality.
-EncodedImage encodeFrame(FrameEncoder& encoder, const Image& image, protocol::FrameKind kind, const FrameEncoding& encoding);
+EncodedImage encodeFrame(encode::FrameEncoder& encoder, const view::Image& image, protocol::FrameKind kind, const FrameEncoding& encoding);
 
 // The binary message: `header` (its codec and payload size taken from `image`) then the bytes.
 std::shared_ptr<std::string> frameMessage(protocol::FrameHeader header, const EncodedImage& image);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

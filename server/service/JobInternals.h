@@ -9,7 +9,7 @@
 #include <filesystem>
 #include <string>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct JobManager::Job {
     JobStatus status;
@@ -21,10 +21,10 @@ struct JobManager::Job {
 };
 
 // Frame k's file name in a job's folder: 00007.png.
-inline std::string frameName(std::size_t k, ImageFormat format) {
+inline std::string frameName(std::size_t k, encode::ImageFormat format) {
     char name[32];
-    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(imageExtension(format)).c_str());
+    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(encode::imageExtension(format)).c_str());
     return name;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -8,7 +8,7 @@
 #include <future>
 #include <thread>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
@@ -121,4 +121,4 @@ void JobManager::endJob(Job& job, const std::string& failure) {
     if (jobs_.count(job.status.id)) save(job);
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

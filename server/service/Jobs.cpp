@@ -15,7 +15,7 @@
 #include <random>
 #include <sstream>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 namespace {
 
 namespace json = boost::json;
@@ -46,7 +46,7 @@ json::object statusObject(const JobStatus& s) {
                    {"dataset", s.dataset},
                    {"width", s.width},
                    {"height", s.height},
-                   {"format", imageExtension(s.format)},
+                   {"format", encode::imageExtension(s.format)},
                    {"elapsed_s", s.elapsedSeconds},
                    {"bytes", s.bytes}};
     if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
@@ -111,7 +111,7 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
             st.width = json::value_to<int>(o->at("width"));
             st.height = json::value_to<int>(o->at("height"));
             const std::string format(o->at("format").as_string());
-            st.format = format == "jpg" ? ImageFormat::Jpeg : format == "exr" ? ImageFormat::Exr : ImageFormat::Png;
+            st.format = format == "jpg" ? encode::ImageFormat::Jpeg : format == "exr" ? encode::ImageFormat::Exr : encode::ImageFormat::Png;
             st.elapsedSeconds = o->at("elapsed_s").to_number<double>();
             if (const auto* e = o->if_contains("error"); e && e->is_string()) st.error = std::string(e->as_string());
             job->order = json::value_to<std::uint64_t>(o->at("order"));
@@ -181,7 +181,7 @@ std::variant<std::string, JobRefusal> JobManager::submit(JobRequest request) {
         return JobRefusal{400, "bad_request", "a job renders 1.." + std::to_string(config_.maxFrames) + " frames"};
     const std::vector<protocol::DatasetInfo> datasets = service_.datasets();
     if (request.still.dataset >= datasets.size()) return JobRefusal{404, "unknown_dataset", "no such data set"};
-    for (const CameraSample& s : request.frames)
+    for (const protocol::CameraSample& s : request.frames)
         if (s.timestep >= datasets[request.still.dataset].timesteps)
             return JobRefusal{400, "bad_request", "the path asks for timestep " + std::to_string(s.timestep) + " of \"" + datasets[request.still.dataset].name +
                                                       "\", which has " + std::to_string(datasets[request.still.dataset].timesteps)};
@@ -287,4 +287,4 @@ bool JobManager::makeRoom(std::uint64_t bytes, const std::string& keep) {
     return true;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -15,7 +15,7 @@
 #include <variant>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct JobConfig {
     std::filesystem::path directory;              // one folder per job: job.json and its frames
@@ -28,7 +28,7 @@ struct JobConfig {
 // What a job renders: every camera of a sampled path, into one folder.
 struct JobRequest {
     StillRequest still;                // dataset, size, format, quality, culling; camera and timestep per frame
-    std::vector<CameraSample> frames;  // from samplePath
+    std::vector<protocol::CameraSample> frames;  // from samplePath
 };
 
 enum class JobState { Queued, Running, Done, Failed, Cancelled };
@@ -40,7 +40,7 @@ struct JobStatus {
     std::size_t frames = 0, framesDone = 0;
     std::string dataset;
     int width = 0, height = 0;
-    ImageFormat format = ImageFormat::Png;
+    encode::ImageFormat format = encode::ImageFormat::Png;
     double elapsedSeconds = 0;   // rendering so far
     double secondsLeft = -1;     // estimated; -1 when unknown
     std::uint64_t bytes = 0;     // frames on disk
@@ -113,4 +113,4 @@ private:
     std::thread worker_;
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

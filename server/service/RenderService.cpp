@@ -16,7 +16,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 namespace {
 
 using protocol::FrameKind;
@@ -29,7 +29,7 @@ struct RenderService::Session : FramePacing {
     FrameSink frames;
     TextSink text;
     SessionSettings settings;
-    Camera camera;
+    protocol::Camera camera;
     std::uint64_t seq = 0;
     int width = 0, height = 0;
 };
@@ -38,7 +38,7 @@ struct RenderService::Session : FramePacing {
 struct RenderService::FrameJob {
     std::uint64_t session = 0, frameId = 0, seq = 0, version = 0;
     SessionSettings settings;
-    Camera camera;
+    protocol::Camera camera;
     FrameKind kind = FrameKind::Interactive;
     int fullWidth = 0, fullHeight = 0;
 };
@@ -176,8 +176,8 @@ void RenderService::run(std::promise<void>* ready) {
 
 // The GL context, the encoder, and every data set's first frame.
 void RenderService::startUp(RenderState& state) {
-    state.context = std::make_unique<EglContext>(EglOptions{config_.eglDevice, false});
-    state.encoder = std::make_unique<FrameEncoder>();
+    state.context = std::make_unique<gl::EglContext>(gl::EglOptions{config_.eglDevice, false});
+    state.encoder = std::make_unique<encode::FrameEncoder>();
     SceneCacheConfig cache;
     cache.capacity = config_.sceneCache;
     cache.grid = config_.grid;
@@ -263,15 +263,15 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
 // and sends it with its stats.
 void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& job) {
     const SessionSettings& settings = job.settings;
-    Scene& scene = state.scenes->get(settings.dataset, settings.timestep, settings.colourBy);
+    gl::Scene& scene = state.scenes->get(settings.dataset, settings.timestep, settings.colourBy);
     const double scale = job.kind == FrameKind::Interactive ? settings.interactiveScale : 1.0;
     const int width = std::max(1, static_cast<int>(std::lround(job.fullWidth * scale)));
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
-    FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-    const glyphcast::FrameStats stats = renderer.render(scene, job.camera, width, height, detail::frameSettings(settings.culling, settings.cellTest, settings.colourBy),
+    gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
+    const glyphcast::gl::FrameStats stats = renderer.render(scene, job.camera, width, height, detail::frameSettings(settings.culling, settings.cellTest, settings.colourBy),
                                                         state.renderers.sessionHistory(job.session));
-    const Image image = renderer.read();
+    const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     const EncodedImage encoded = encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, settings.interactiveQuality});
     protocol::FrameHeader header;
@@ -318,4 +318,4 @@ void RenderService::finishFrame(Session& s, const FrameJob& job, bool sent) {
     }
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -25,11 +25,11 @@
 #include <thread>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 class Scene;
 }
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct ServiceConfig {
     std::vector<DatasetSpec> datasets;
@@ -38,8 +38,8 @@ struct ServiceConfig {
     std::chrono::milliseconds stillDelay{300};  // camera still this long: one full-quality frame
     std::size_t maxSessions = 16;
     std::size_t sceneCache = 2;                 // data set frames held at once (dataset, timestep, colouring)
-    GridSpec grid;
-    PositionStorage positions = PositionStorage::Float;
+    data::GridSpec grid;
+    data::PositionStorage positions = data::PositionStorage::Float;
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
 };
 
@@ -50,9 +50,9 @@ struct StillRequest {
     std::string colourBy;
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
-    Camera camera;
+    protocol::Camera camera;
     int width = 1024, height = 1024;
-    ImageFormat format = ImageFormat::Png;
+    encode::ImageFormat format = encode::ImageFormat::Png;
     int quality = 95;  // JPEG
     // Frames with the same nonzero key share one renderer, so a job's frames carry their
     // occluders from one to the next; 0: the renderer shared by one-off stills.
@@ -61,7 +61,7 @@ struct StillRequest {
 
 struct StillResult {
     std::vector<std::uint8_t> bytes;  // the encoded file
-    ImageFormat format = ImageFormat::Png;
+    encode::ImageFormat format = encode::ImageFormat::Png;
     int width = 0, height = 0;
     double renderMs = 0, encodeMs = 0;
     std::string error;  // non-empty: rendering failed (bytes empty)
@@ -168,4 +168,4 @@ private:
     std::thread thread_;
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

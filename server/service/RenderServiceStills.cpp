@@ -8,12 +8,12 @@
 
 #include <algorithm>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 using detail::frameSettings;
 
 void RenderService::renderStill(StillRequest request, std::function<void(StillResult)> done) {
-    if (auto invalid = validateCamera(request.camera)) throw BadStillRequest(*invalid);
+    if (auto invalid = protocol::validateCamera(request.camera)) throw BadStillRequest(*invalid);
     if (request.width < 1 || request.height < 1 || request.width > config_.limits.maxWidth || request.height > config_.limits.maxHeight)
         throw BadStillRequest("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) +
                               " pixels");
@@ -59,16 +59,16 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
     result.width = r.width;
     result.height = r.height;
     try {
-        Scene& scene = state.scenes->get(r.dataset, r.timestep, r.colourBy);
-        FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
+        gl::Scene& scene = state.scenes->get(r.dataset, r.timestep, r.colourBy);
+        gl::FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
         const auto t0 = Clock::now();
         renderer.render(scene, r.camera, r.width, r.height, frameSettings(r.culling, r.cellTest, r.colourBy), state.renderers.stillHistory(r.rendererKey));
-        const Image image = renderer.read(r.format == ImageFormat::Exr);
+        const view::Image image = renderer.read(r.format == encode::ImageFormat::Exr);
         result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         const auto t1 = Clock::now();
-        if (r.format == ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
-        else if (r.format == ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
-        else result.bytes = encodeImage(image, r.format);
+        if (r.format == encode::ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
+        else if (r.format == encode::ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
+        else result.bytes = encode::encodeImage(image, r.format);
         result.encodeMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
     } catch (const std::exception& e) {
         result.bytes.clear();
@@ -93,4 +93,4 @@ void RenderService::answerUnservedStills() {
     }
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -13,21 +13,21 @@
 #include <memory>
 #include <string>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct RenderService::RenderState {
-    std::unique_ptr<EglContext> context;
+    std::unique_ptr<gl::EglContext> context;
     std::unique_ptr<SceneCache> scenes;
     RendererPool renderers;
-    std::unique_ptr<FrameEncoder> encoder;
+    std::unique_ptr<encode::FrameEncoder> encoder;
     std::uint64_t gpuBytes() const { return scenes->gpuBytes() + renderers.gpuBytes(); }
 };
 
 namespace detail {
 
 // The renderer's settings of a session's or a still's culling and colouring.
-inline FrameSettings frameSettings(CullingMode culling, CellTestMethod cellTest, const std::string& colourBy) {
-    FrameSettings fs;
+inline gl::FrameSettings frameSettings(protocol::CullingMode culling, protocol::CellTestMethod cellTest, const std::string& colourBy) {
+    gl::FrameSettings fs;
     fs.culling = culling;
     fs.cellTest = cellTest;
     fs.colourByScalar = !colourBy.empty();
@@ -36,4 +36,4 @@ inline FrameSettings frameSettings(CullingMode culling, CellTestMethod cellTest,
 
 } // namespace detail
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

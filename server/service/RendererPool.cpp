@@ -2,12 +2,12 @@
 
 #include <algorithm>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
-FrameRenderer& RendererPool::rendererFor(int width, int height) {
+gl::FrameRenderer& RendererPool::rendererFor(int width, int height) {
     auto it = std::find_if(renderers_.begin(), renderers_.end(), [&](const SizedRenderer& r) { return r.width == width && r.height == height; });
     if (it == renderers_.end()) {
-        if (renderers_.size() < kMaxRenderers) renderers_.push_front({width, height, std::make_unique<FrameRenderer>()});
+        if (renderers_.size() < kMaxRenderers) renderers_.push_front({width, height, std::make_unique<gl::FrameRenderer>()});
         else {
             renderers_.splice(renderers_.begin(), renderers_, std::prev(renderers_.end()));
             renderers_.front().width = width;
@@ -19,7 +19,7 @@ FrameRenderer& RendererPool::rendererFor(int width, int height) {
     return *renderers_.front().renderer;
 }
 
-void RendererPool::erase(std::map<std::uint64_t, ViewHistory>& map, std::uint64_t key) {
+void RendererPool::erase(std::map<std::uint64_t, gl::ViewHistory>& map, std::uint64_t key) {
     const auto it = map.find(key);
     if (it == map.end()) return;
     for (SizedRenderer& r : renderers_) r.renderer->forget(it->second);
@@ -40,4 +40,4 @@ void RendererPool::clear() {
     stills_.clear();
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -12,7 +12,7 @@
 #include <map>
 #include <memory>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 class RendererPool {
 public:
@@ -20,9 +20,9 @@ public:
 
     // The renderer for frames of this size; the least recently used one takes a new size when
     // there are kMaxRenderers already (its buffers are reallocated).
-    FrameRenderer& rendererFor(int width, int height);
-    ViewHistory& sessionHistory(std::uint64_t session) { return sessions_[session]; }
-    ViewHistory& stillHistory(std::uint64_t rendererKey) { return stills_[rendererKey]; }
+    gl::FrameRenderer& rendererFor(int width, int height);
+    gl::ViewHistory& sessionHistory(std::uint64_t session) { return sessions_[session]; }
+    gl::ViewHistory& stillHistory(std::uint64_t rendererKey) { return stills_[rendererKey]; }
     void forgetSession(std::uint64_t session) { erase(sessions_, session); }
     void forgetStills(std::uint64_t rendererKey) { erase(stills_, rendererKey); }
 
@@ -32,13 +32,13 @@ public:
 private:
     struct SizedRenderer {
         int width, height;
-        std::unique_ptr<FrameRenderer> renderer;
+        std::unique_ptr<gl::FrameRenderer> renderer;
     };
-    void erase(std::map<std::uint64_t, ViewHistory>& map, std::uint64_t key);
+    void erase(std::map<std::uint64_t, gl::ViewHistory>& map, std::uint64_t key);
 
     std::list<SizedRenderer> renderers_;
-    std::map<std::uint64_t, ViewHistory> sessions_;  // by session
-    std::map<std::uint64_t, ViewHistory> stills_;    // by StillRequest::rendererKey
+    std::map<std::uint64_t, gl::ViewHistory> sessions_;  // by session
+    std::map<std::uint64_t, gl::ViewHistory> stills_;    // by StillRequest::rendererKey
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -7,19 +7,19 @@
 #include <cstdio>
 #include <stdexcept>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 SceneCache::SceneCache(const std::vector<DatasetSpec>& datasets, SceneCacheConfig config) : datasets_(datasets), config_(std::move(config)) {
     for (std::size_t d = 0; d < datasets_.size(); ++d) {
         const DatasetSpec& spec = datasets_[d];
-        auto opened = openSource(spec.spec);
-        if (auto* e = std::get_if<DataError>(&opened)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
-        sources_.push_back(std::move(std::get<std::unique_ptr<ParticleSource>>(opened)));
-        LoadOptions ignored;
+        auto opened = data::openSource(spec.spec);
+        if (auto* e = std::get_if<data::DataError>(&opened)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
+        sources_.push_back(std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened)));
+        data::LoadOptions ignored;
         std::size_t frame = 0;
-        applySpecParams(parseDataSpec(spec.spec), ignored, frame);
+        data::applySpecParams(data::parseDataSpec(spec.spec), ignored, frame);
         const auto t0 = std::chrono::steady_clock::now();
-        ParticleSet set;
+        data::ParticleSet set;
         try {
             set = loadSet(d, frame, "", true);
         } catch (const std::runtime_error& e) {
@@ -33,7 +33,7 @@ SceneCache::SceneCache(const std::vector<DatasetSpec>& datasets, SceneCacheConfi
         info.timesteps = sources_.back()->frameCount();
         info.bounds = set.sphereBounds();
         info.colourBy = sources_.back()->attributeNames();
-        std::unique_ptr<Scene> scene = makeScene(std::move(set));
+        std::unique_ptr<gl::Scene> scene = makeScene(std::move(set));
         char line[256];
         std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s", spec.name.c_str(),
                       static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
@@ -46,11 +46,11 @@ SceneCache::SceneCache(const std::vector<DatasetSpec>& datasets, SceneCacheConfi
 
 SceneCache::~SceneCache() = default;
 
-ParticleSet SceneCache::loadSet(std::size_t dataset, std::size_t frame, const std::string& colourBy, bool logProgress) {
+data::ParticleSet SceneCache::loadSet(std::size_t dataset, std::size_t frame, const std::string& colourBy, bool logProgress) {
     const DatasetSpec& spec = datasets_[dataset];
-    LoadOptions options;
+    data::LoadOptions options;
     std::size_t ignoredFrame = 0;
-    applySpecParams(parseDataSpec(spec.spec), options, ignoredFrame);
+    data::applySpecParams(data::parseDataSpec(spec.spec), options, ignoredFrame);
     options.colourBy = colourBy;
     int lastPercent = -1;
     if (logProgress && config_.log)
@@ -59,21 +59,21 @@ ParticleSet SceneCache::loadSet(std::size_t dataset, std::size_t frame, const st
             if (percent / 10 != lastPercent / 10) config_.log("loading " + spec.name + ": " + std::to_string(percent) + "%");
             lastPercent = percent;
         };
-    auto loaded = loadFrame(*sources_[dataset], frame, options);
-    if (auto* e = std::get_if<DataError>(&loaded)) throw std::runtime_error(e->what());
-    return std::move(std::get<ParticleSet>(loaded));
+    auto loaded = data::loadFrame(*sources_[dataset], frame, options);
+    if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error(e->what());
+    return std::move(std::get<data::ParticleSet>(loaded));
 }
 
-std::unique_ptr<Scene> SceneCache::makeScene(ParticleSet set) const {
+std::unique_ptr<gl::Scene> SceneCache::makeScene(data::ParticleSet set) const {
     const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-    return std::make_unique<Scene>(std::move(set), grid, config_.positions);
+    return std::make_unique<gl::Scene>(std::move(set), grid, config_.positions);
 }
 
-Scene& SceneCache::get(std::size_t dataset, std::uint64_t timestep, const std::string& colourBy) {
+gl::Scene& SceneCache::get(std::size_t dataset, std::uint64_t timestep, const std::string& colourBy) {
     const Key key{dataset, timestep, colourBy};
     auto cached = std::find_if(scenes_.begin(), scenes_.end(), [&](const Cached& c) { return c.key == key; });
     if (cached == scenes_.end()) {
-        std::unique_ptr<Scene> scene = makeScene(loadSet(dataset, static_cast<std::size_t>(timestep), colourBy, false));
+        std::unique_ptr<gl::Scene> scene = makeScene(loadSet(dataset, static_cast<std::size_t>(timestep), colourBy, false));
         while (scenes_.size() >= std::max<std::size_t>(config_.capacity, 1)) scenes_.pop_back();
         scenes_.push_front({key, std::move(scene)});
     } else if (cached != scenes_.begin()) {
@@ -90,4 +90,4 @@ std::uint64_t SceneCache::gpuBytes() const {
 
 void SceneCache::clear() { scenes_.clear(); }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

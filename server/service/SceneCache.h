@@ -16,11 +16,11 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::gl {
 class Scene;
 }
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct DatasetSpec {
     std::string name;  // what clients call it
@@ -29,8 +29,8 @@ struct DatasetSpec {
 
 struct SceneCacheConfig {
     std::size_t capacity = 2;  // scenes held at once
-    GridSpec grid;
-    PositionStorage positions = PositionStorage::Float;
+    data::GridSpec grid;
+    data::PositionStorage positions = data::PositionStorage::Float;
     std::function<void(const std::string&)> log;  // load progress
 };
 
@@ -46,7 +46,7 @@ public:
 
     // The scene of (data set, timestep, colouring), loaded when missing. Throws
     // std::runtime_error when it does not load.
-    Scene& get(std::size_t dataset, std::uint64_t timestep, const std::string& colourBy);
+    gl::Scene& get(std::size_t dataset, std::uint64_t timestep, const std::string& colourBy);
 
     std::uint64_t gpuBytes() const;
     void clear();  // every scene (before the GL context goes)
@@ -60,17 +60,17 @@ private:
     };
     struct Cached {
         Key key;
-        std::unique_ptr<Scene> scene;
+        std::unique_ptr<gl::Scene> scene;
     };
     // The one way a timestep is loaded: with the spec's parameters and `colourBy`.
-    ParticleSet loadSet(std::size_t dataset, std::size_t frame, const std::string& colourBy, bool logProgress);
-    std::unique_ptr<Scene> makeScene(ParticleSet set) const;
+    data::ParticleSet loadSet(std::size_t dataset, std::size_t frame, const std::string& colourBy, bool logProgress);
+    std::unique_ptr<gl::Scene> makeScene(data::ParticleSet set) const;
 
     std::vector<DatasetSpec> datasets_;
     SceneCacheConfig config_;
-    std::vector<std::unique_ptr<ParticleSource>> sources_;
+    std::vector<std::unique_ptr<data::ParticleSource>> sources_;
     std::vector<protocol::DatasetInfo> infos_;
     std::list<Cached> scenes_;  // most recently used first
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 bool frameDue(const FramePacing& s, SchedulerClock::time_point now, std::chrono::milliseconds stillDelay, SchedulerClock::time_point* wakeAt) {
     if (!s.haveCamera || !s.haveViewport || s.inFlight || s.rendering) return false;
@@ -20,4 +20,4 @@ SchedulerClock::time_point stillsHeldUntil(SchedulerClock::time_point lastIntera
     return std::min(lastInteractive + stillDelay, lastStill + starvation);
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -12,7 +12,7 @@
 #include <memory>
 #include <optional>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 using SchedulerClock = std::chrono::steady_clock;
 
@@ -48,4 +48,4 @@ std::optional<std::uint64_t> nextDue(const std::map<std::uint64_t, std::shared_p
 SchedulerClock::time_point stillsHeldUntil(SchedulerClock::time_point lastInteractive, SchedulerClock::time_point lastStill,
                                            std::chrono::milliseconds stillDelay, std::chrono::milliseconds starvation);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

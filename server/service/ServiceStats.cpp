@@ -6,7 +6,7 @@
 
 #include <unistd.h>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 namespace {
 
@@ -63,4 +63,4 @@ StatsSnapshot ServiceStats::snapshot(Clock::time_point now, std::size_t sessions
     return st;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

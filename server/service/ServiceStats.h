@@ -10,7 +10,7 @@
 #include <utility>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 struct StatsSnapshot {
     std::size_t sessions = 0;
@@ -41,4 +41,4 @@ private:
 // The p-quantile (0..1) of `v`, nearest rank; 0 for none.
 double percentile(std::vector<double> v, double p);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& st,
                                                              const std::vector<protocol::DatasetInfo>& datasets) {
@@ -36,4 +36,4 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     return next;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

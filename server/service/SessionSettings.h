@@ -10,7 +10,7 @@
 #include <variant>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 // What a session wants shown, resolved and validated (names checked against the data).
 struct SessionSettings {
@@ -31,4 +31,4 @@ struct SessionSettings {
 std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& message,
                                                              const std::vector<protocol::DatasetInfo>& datasets);
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -4,7 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 namespace {
 
 constexpr std::uint64_t kBlock = 512;
@@ -107,4 +107,4 @@ std::size_t TarStream::read(char* out, std::size_t capacity) {
     return written;
 }
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-namespace glyphcast::server {
+namespace glyphcast::service {
 
 // A POSIX ustar archive of regular files, produced piece by piece so that a large one streams
 // from disk without being held in memory. The size is known up front (for Content-Length).
@@ -43,4 +43,4 @@ private:
     std::ifstream file_;
 };
 
-} // namespace glyphcast::server
+} // namespace glyphcast::service

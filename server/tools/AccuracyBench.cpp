@@ -4,7 +4,7 @@
 #include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
 
-#include "renderer/ImageMetrics.h"
+#include "renderer/reference/ImageMetrics.h"
 #include "renderer/data/ParticleSource.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-namespace glyphcast::bench {
+namespace glyphcast::tools {
 namespace {
 
 constexpr const char* kSynopsis = R"(usage: glyphcast-bench accuracy [options]
@@ -47,17 +47,17 @@ struct Row {
     std::string knob, setting;
     double renderMs = 0, encodeMs = 0;
     std::size_t bytes = 0;  // encoded frame, when encoded
-    ImageError error;
+    reference::ImageError error;
 };
 
 struct Rendered {
     double ms = 0;
-    Image image;
+    view::Image image;
 };
 
 // The same camera `frames` times after two warm-up frames (the culling modes then have last
 // frame's owners, as while a viewer holds still or moves slowly); render plus read back.
-Rendered timeRender(FrameRenderer& renderer, Scene& scene, const Camera& camera, int w, int h, const FrameSettings& s, int frames) {
+Rendered timeRender(gl::FrameRenderer& renderer, gl::Scene& scene, const protocol::Camera& camera, int w, int h, const gl::FrameSettings& s, int frames) {
     std::vector<double> times;
     Rendered r;
     for (int f = 0; f < frames + 2; ++f) {
@@ -143,7 +143,7 @@ void writePlot(const std::string& path, const std::vector<Row>& rows, const std:
 // What the accuracy command line says, checked.
 struct AccuracyArgs {
     std::string spec = "synthetic:crack?n=300000", jsonPath, plotPath, viewName = "iso";
-    ViewName view = ViewName::Iso;
+    protocol::ViewName view = protocol::ViewName::Iso;
     int width = 1024, height = 768, frames = 5, device = -1;
 };
 
@@ -163,7 +163,7 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
     cl.size("size", 8192, a.width, a.height);
     if (a.width < 8 || a.height < 8) cl.fail("--size needs WxH of at least 8x8");
     a.viewName = cl.get("view", a.viewName);
-    const auto view = parseViewName(a.viewName);
+    const auto view = protocol::parseViewName(a.viewName);
     if (!view) cl.fail("--view must be front, back, top, side or iso");
     a.view = *view;
     a.frames = static_cast<int>(std::clamp(cl.integer("frames", -1000000, 1000000, a.frames), 1l, 1000l));
@@ -176,20 +176,20 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
 // The rows measured so far, and what every measurement needs.
 struct Knobs {
     const AccuracyArgs& a;
-    const ParticleSet& set;
-    Scene& scene;
-    FrameRenderer& renderer;
-    Camera camera;
+    const data::ParticleSet& set;
+    gl::Scene& scene;
+    gl::FrameRenderer& renderer;
+    protocol::Camera camera;
     Rendered reference;
     std::vector<Row> rows;
 
-    Rendered render(FrameRenderer& r, Scene& s, const Camera& c, const FrameSettings& fs) { return timeRender(r, s, c, a.width, a.height, fs, a.frames); }
-    Rendered render(const FrameSettings& fs) { return render(renderer, scene, camera, fs); }
+    Rendered render(gl::FrameRenderer& r, gl::Scene& s, const protocol::Camera& c, const gl::FrameSettings& fs) { return timeRender(r, s, c, a.width, a.height, fs, a.frames); }
+    Rendered render(const gl::FrameSettings& fs) { return render(renderer, scene, camera, fs); }
     // `shown`: what the viewer sees when it is not the rendered image (decoded, scaled up);
     // `against`: another reference (the far view's).
-    void add(std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const Image* shown = nullptr,
-             const Image* against = nullptr) {
-        Row row{std::move(knob), std::move(setting), r.ms, encodeMs, bytes, compareToReference(shown ? *shown : r.image, against ? *against : reference.image)};
+    void add(std::string knob, std::string setting, const Rendered& r, double encodeMs = 0, std::size_t bytes = 0, const view::Image* shown = nullptr,
+             const view::Image* against = nullptr) {
+        Row row{std::move(knob), std::move(setting), r.ms, encodeMs, bytes, reference::compareToReference(shown ? *shown : r.image, against ? *against : reference.image)};
         std::fprintf(stderr, "  %-18s %-14s %8.1f ms %6.1f ms  PSNR %s\n", row.knob.c_str(), row.setting.c_str(), row.renderMs, row.encodeMs,
                      psnrText(row.error.psnr).c_str());
         rows.push_back(std::move(row));
@@ -197,26 +197,26 @@ struct Knobs {
 };
 
 // Culling, the cell test and the splat threshold (near and far).
-void measureRenderKnobs(Knobs& k, const FrameSettings& referenceSettings) {
-    const FrameSettings defaults;
-    for (CullingMode m : {CullingMode::None, CullingMode::Cell, CullingMode::Vertex, CullingMode::Both}) {
-        FrameSettings s = defaults;
+void measureRenderKnobs(Knobs& k, const gl::FrameSettings& referenceSettings) {
+    const gl::FrameSettings defaults;
+    for (protocol::CullingMode m : {protocol::CullingMode::None, protocol::CullingMode::Cell, protocol::CullingMode::Vertex, protocol::CullingMode::Both}) {
+        gl::FrameSettings s = defaults;
         s.culling = m;
-        k.add("culling", std::string(cullingModeName(m)), k.render(s));
+        k.add("culling", std::string(protocol::cullingModeName(m)), k.render(s));
     }
-    FrameSettings queries = defaults;
-    queries.cellTest = CellTestMethod::OcclusionQueries;
+    gl::FrameSettings queries = defaults;
+    queries.cellTest = protocol::CellTestMethod::OcclusionQueries;
     k.add("cell test", "queries", k.render(queries));
     for (float px : {0.0f, 0.5f, 1.0f, 2.0f, 4.0f}) {
-        FrameSettings s = defaults;
+        gl::FrameSettings s = defaults;
         s.splatThresholdPx = px;
         k.add("splat threshold", fmt("%g px", px), k.render(s));
     }
     // The same from eight times as far, where glyphs are a pixel or two: splats matter there.
-    const Camera far = dolly(k.camera, 8.0);
+    const protocol::Camera far = protocol::dolly(k.camera, 8.0);
     const Rendered farReference = k.render(k.renderer, k.scene, far, referenceSettings);
     for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
-        FrameSettings s = defaults;
+        gl::FrameSettings s = defaults;
         s.splatThresholdPx = px;
         k.add("splat threshold, far", fmt("%g px", px), k.render(k.renderer, k.scene, far, s), 0, 0, nullptr, &farReference.image);
     }
@@ -225,16 +225,16 @@ void measureRenderKnobs(Knobs& k, const FrameSettings& referenceSettings) {
 // Grids of other resolutions, the auto grid shaped to the data, and caching off.
 void measureGridsAndCaching(Knobs& k) {
     for (int g : {8, 30}) {
-        Scene gridScene(ParticleSet(k.set), {g, g, g});
-        FrameRenderer r;
-        k.add("grid", std::to_string(g) + "^3", k.render(r, gridScene, k.camera, FrameSettings{}));
+        gl::Scene gridScene(data::ParticleSet(k.set), {g, g, g});
+        gl::FrameRenderer r;
+        k.add("grid", std::to_string(g) + "^3", k.render(r, gridScene, k.camera, gl::FrameSettings{}));
     }
-    const glm::ivec3 shaped = GridSpec{true, {15, 15, 15}}.resolve(k.set.centreBounds());
-    Scene gridScene(ParticleSet(k.set), shaped);
-    FrameRenderer r;
+    const glm::ivec3 shaped = data::GridSpec{true, {15, 15, 15}}.resolve(k.set.centreBounds());
+    gl::Scene gridScene(data::ParticleSet(k.set), shaped);
+    gl::FrameRenderer r;
     k.add("grid", "auto " + std::to_string(shaped.x) + "x" + std::to_string(shaped.y) + "x" + std::to_string(shaped.z),
-          k.render(r, gridScene, k.camera, FrameSettings{}));
-    FrameSettings uncached;
+          k.render(r, gridScene, k.camera, gl::FrameSettings{}));
+    gl::FrameSettings uncached;
     uncached.caching = false;
     k.add("caching", "off", k.render(uncached));
 }
@@ -247,12 +247,12 @@ struct PositionsReport {
 PositionsReport measurePositions(Knobs& k) {
     PositionsReport p;
     p.floatBytes = k.scene.particles().bytesPerParticle();
-    Scene quantized(ParticleSet(k.set), {15, 15, 15}, PositionStorage::Quantized16);
+    gl::Scene quantized(data::ParticleSet(k.set), {15, 15, 15}, data::PositionStorage::Quantized16);
     p.quantizedBytes = quantized.particles().bytesPerParticle();
     p.largestMove = quantized.quantization().largestErrorInRadii;
-    FrameRenderer r;
-    k.add("positions", "16-bit", k.render(r, quantized, k.camera, FrameSettings{}));
-    FrameSettings s;
+    gl::FrameRenderer r;
+    k.add("positions", "16-bit", k.render(r, quantized, k.camera, gl::FrameSettings{}));
+    gl::FrameSettings s;
     s.caching = false;
     k.add("positions", "16-bit, caching off", k.render(r, quantized, k.camera, s));
     return p;
@@ -261,8 +261,8 @@ PositionsReport measurePositions(Knobs& k) {
 // Encoding the default frame (what a viewer decodes), and rendering it smaller, shown scaled
 // up (bilinear, as the page's canvas).
 void measureEncodingAndResolution(Knobs& k) {
-    FrameEncoder encoder;
-    const FrameSettings defaults;
+    encode::FrameEncoder encoder;
+    const gl::FrameSettings defaults;
     const Rendered frameDefault = k.render(defaults);
     auto timeEncode = [&](auto encode) {
         std::vector<double> times;
@@ -276,20 +276,20 @@ void measureEncodingAndResolution(Knobs& k) {
     };
     {
         auto [ms, bytes] = timeEncode([&] { return encoder.png(frameDefault.image, 1); });
-        const Image decoded = decodeImage(bytes);
+        const view::Image decoded = encode::decodeImage(bytes);
         k.add("encoding", "PNG level 1", frameDefault, ms, bytes.size(), &decoded);
     }
     for (bool full : {false, true})
         for (int q : {30, 50, 70, 80, 90, 95}) {
             auto [ms, bytes] = timeEncode([&] { return encoder.jpeg(frameDefault.image, q, full); });
-            const Image decoded = decodeImage(bytes);
+            const view::Image decoded = encode::decodeImage(bytes);
             k.add(full ? "JPEG 4:4:4" : "JPEG 4:2:0", "q" + std::to_string(q), frameDefault, ms, bytes.size(), &decoded);
         }
     for (double scale : {0.25, 0.5, 0.75}) {
         const int w = std::max(1, static_cast<int>(std::lround(k.a.width * scale))), h = std::max(1, static_cast<int>(std::lround(k.a.height * scale)));
-        FrameRenderer r;
+        gl::FrameRenderer r;
         const Rendered small = timeRender(r, k.scene, k.camera, w, h, defaults, k.a.frames);
-        const Image shown = resizeBilinear(small.image, k.a.width, k.a.height);
+        const view::Image shown = reference::resizeBilinear(small.image, k.a.width, k.a.height);
         k.add("resolution scale", fmt("%.2f", scale), small, 0, 0, &shown);
     }
 }
@@ -309,29 +309,29 @@ void printAccuracy(const Knobs& k, const PositionsReport& p, const std::string& 
                 p.floatBytes, p.quantizedBytes, p.largestMove);
 }
 
-ParticleSet loadSet(const std::string& spec) {
-    auto opened = openSource(spec);
-    if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-    auto& source = *std::get<std::unique_ptr<ParticleSource>>(opened);
-    LoadOptions options;
+data::ParticleSet loadSet(const std::string& spec) {
+    auto opened = data::openSource(spec);
+    if (auto* e = std::get_if<data::DataError>(&opened)) throw *e;
+    auto& source = *std::get<std::unique_ptr<data::ParticleSource>>(opened);
+    data::LoadOptions options;
     std::size_t frame = 0;
-    applySpecParams(parseDataSpec(spec), options, frame);
-    auto loaded = loadFrame(source, frame, options);
-    if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-    return std::move(std::get<ParticleSet>(loaded));
+    data::applySpecParams(data::parseDataSpec(spec), options, frame);
+    auto loaded = data::loadFrame(source, frame, options);
+    if (auto* e = std::get_if<data::DataError>(&loaded)) throw *e;
+    return std::move(std::get<data::ParticleSet>(loaded));
 }
 
 } // namespace
 
 int accuracy(const std::vector<std::string>& args) {
     const AccuracyArgs a = readAccuracyArgs(args);
-    const ParticleSet set = loadSet(a.spec);
-    const Camera camera = namedView(a.view, set.sphereBounds(), static_cast<double>(a.width) / a.height);
-    EglContext context(EglOptions{a.device, false});
-    FrameRenderer renderer;
-    Scene scene(ParticleSet(set), {15, 15, 15});
-    FrameSettings referenceSettings;
-    referenceSettings.culling = CullingMode::None;
+    const data::ParticleSet set = loadSet(a.spec);
+    const protocol::Camera camera = protocol::namedView(a.view, set.sphereBounds(), static_cast<double>(a.width) / a.height);
+    gl::EglContext context(gl::EglOptions{a.device, false});
+    gl::FrameRenderer renderer;
+    gl::Scene scene(data::ParticleSet(set), {15, 15, 15});
+    gl::FrameSettings referenceSettings;
+    referenceSettings.culling = protocol::CullingMode::None;
     referenceSettings.splatThresholdPx = 0.0f;
     Knobs k{a, set, scene, renderer, camera, timeRender(renderer, scene, camera, a.width, a.height, referenceSettings, a.frames), {}};
     k.add("reference", "all ray cast", k.reference);
@@ -355,4 +355,4 @@ int accuracy(const std::vector<std::string>& args) {
     return 0;
 }
 
-} // namespace glyphcast::bench
+} // namespace glyphcast::tools

@@ -72,13 +72,13 @@ struct Measurement {
     double fps = 0.0;
     double medianGlyphs = 0.0;  // glyphs drawn, median of the timed frames
     double medianCellsPercent = 0.0;
-    FrameStats last;
+    gl::FrameStats last;
 };
 
 struct Row {
     std::string set, view;
     std::uint64_t particles = 0;
-    Camera camera;
+    protocol::Camera camera;
     Measurement none, cell, vertex, both, uncached, oracle;
     Measurement orbit1, orbit5;  // "both" on 1- and 5-degree orbits from the row's camera
     Measurement held1, held5;    // each of those orbits' cameras held still (rendered twice, the second timed)
@@ -98,7 +98,7 @@ double distanceForGlyphSize(double r, int height, double fovY, double px) {
 }
 
 // Distance from the centre of the box to its surface along the view axis of `c`.
-double surfaceDistance(const Camera& c, const Box3& box) {
+double surfaceDistance(const protocol::Camera& c, const protocol::Box3& box) {
     const glm::dvec3 dir = glm::normalize(c.eye - c.target);
     const glm::dvec3 half = box.size() * 0.5;
     double surface = 1e300;
@@ -108,16 +108,16 @@ double surfaceDistance(const Camera& c, const Box3& box) {
 }
 
 // The camera of a named view moved along its axis so the eye is `distance` from the centre.
-Camera atDistance(Camera c, double distance) {
+protocol::Camera atDistance(protocol::Camera c, double distance) {
     const glm::dvec3 dir = glm::normalize(c.eye - c.target);
     c.eye = c.target + dir * distance;
     return c;
 }
 
-Measurement fromFrames(const std::vector<FrameStats>& frames) {
+Measurement fromFrames(const std::vector<gl::FrameStats>& frames) {
     Measurement m;
     std::vector<double> times, glyphs, cells;
-    for (const FrameStats& f : frames) {
+    for (const gl::FrameStats& f : frames) {
         times.push_back(f.wallMs);
         glyphs.push_back(static_cast<double>(f.glyphsDrawn()));
         cells.push_back(f.cellsVisiblePercent());
@@ -134,12 +134,12 @@ Measurement fromFrames(const std::vector<FrameStats>& frames) {
 // beside it, each of its cameras held still: an orbit sees more of some data than its first
 // camera does (a slab seen end-on shows its long faces once it turns), so the fair question,
 // whether culling holds while the camera moves, compares each frame with its own camera held.
-OrbitMeasurement measureOrbit(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, double degrees) {
-    FrameRenderer moving, held;
-    std::vector<FrameStats> timed, still;
+OrbitMeasurement measureOrbit(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, double degrees) {
+    gl::FrameRenderer moving, held;
+    std::vector<gl::FrameStats> timed, still;
     for (int f = 0; f < frames; ++f) {
-        const Camera c = orbit(cam, glm::radians(degrees * f), 0.0);
-        const FrameStats stats = moving.render(scene, c, size, size, s);
+        const protocol::Camera c = protocol::orbit(cam, glm::radians(degrees * f), 0.0);
+        const gl::FrameStats stats = moving.render(scene, c, size, size, s);
         if (f < kUncountedOrbitFrames) continue;
         timed.push_back(stats);
         held.render(scene, c, size, size, s);
@@ -148,11 +148,11 @@ OrbitMeasurement measureOrbit(Scene& scene, const Camera& cam, int size, const F
     return {fromFrames(timed), fromFrames(still)};
 }
 
-Measurement measure(Scene& scene, const Camera& cam, int size, const FrameSettings& s, int frames, bool oracle) {
-    FrameRenderer r;
-    std::vector<FrameStats> timed;
+Measurement measure(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, bool oracle) {
+    gl::FrameRenderer r;
+    std::vector<gl::FrameStats> timed;
     for (int f = 0; f < frames + 2; ++f) {
-        const FrameStats stats = r.render(scene, cam, size, size, s);
+        const gl::FrameStats stats = r.render(scene, cam, size, size, s);
         if (f >= 2) timed.push_back(stats);
     }
     Measurement m = fromFrames(timed);
@@ -179,8 +179,8 @@ struct Table8Args {
     double scale = 0.01;
     int size = 1024, frames = 5, device = -1, orbitFrames = 20;
     std::string jsonPath, sets = "D1,D2,D3,D4,D5", views = "S-Best,S-Worst,P-Best,P-Worst";
-    FrameSettings base;
-    GridSpec grid;
+    gl::FrameSettings base;
+    data::GridSpec grid;
 };
 
 Table8Args readTable8Args(const std::vector<std::string>& args) {
@@ -210,31 +210,31 @@ Table8Args readTable8Args(const std::vector<std::string>& args) {
     a.views = cl.get("views", a.views);
     a.jsonPath = cl.get("json", "");
     a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
-    a.base.holeFill = cl.choice("hole-fill", parseHoleFillMode, a.base.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
-    a.grid = cl.choice("grid", parseGridSpec, a.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-    a.base.cellTest = cl.choice("cell-test", parseCellTestMethod, a.base.cellTest, "--cell-test must be hzb or queries");
+    a.base.holeFill = cl.choice("hole-fill", gl::parseHoleFillMode, a.base.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
+    a.grid = cl.choice("grid", data::parseGridSpec, a.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    a.base.cellTest = cl.choice("cell-test", protocol::parseCellTestMethod, a.base.cellTest, "--cell-test must be hzb or queries");
     return a;
 }
 
 // The best and worst of the named views for `kind` (S: glyphs of ~8 px at the data's near
 // surface, closer than the fitted view only; P: ~0.5 px, farther only), by the share of cells
 // "both" leaves visible.
-std::pair<Camera, Camera> bestAndWorstViews(Scene& scene, char kind, const Table8Args& a) {
+std::pair<protocol::Camera, protocol::Camera> bestAndWorstViews(gl::Scene& scene, char kind, const Table8Args& a) {
     struct Candidate {
-        Camera camera;
+        protocol::Camera camera;
         double percent;
     };
     const float radius = scene.particles().types.front().radius;
     std::vector<Candidate> candidates;
-    for (ViewName v : {ViewName::Front, ViewName::Back, ViewName::Side, ViewName::Top, ViewName::Iso}) {
-        Camera c = namedView(v, scene.bounds(), 1.0);
+    for (protocol::ViewName v : {protocol::ViewName::Front, protocol::ViewName::Back, protocol::ViewName::Side, protocol::ViewName::Top, protocol::ViewName::Iso}) {
+        protocol::Camera c = protocol::namedView(v, scene.bounds(), 1.0);
         const double fitted = glm::length(c.eye - c.target);
         const double surface = surfaceDistance(c, scene.bounds());
         const double wanted = kind == 'S' ? std::min(fitted, surface + distanceForGlyphSize(radius, a.size, c.fovYDegrees, 8.0))
                                           : std::max(fitted, surface + distanceForGlyphSize(radius, a.size, c.fovYDegrees, 0.5));
         c = atDistance(c, wanted);
-        FrameRenderer probe;
-        FrameStats s;
+        gl::FrameRenderer probe;
+        gl::FrameStats s;
         for (int f = 0; f < 3; ++f) s = probe.render(scene, c, a.size, a.size, a.base);
         candidates.push_back({c, s.cellsVisiblePercent()});
     }
@@ -244,21 +244,21 @@ std::pair<Camera, Camera> bestAndWorstViews(Scene& scene, char kind, const Table
 }
 
 // Every column of one row: the culling modes, the oracle, and the orbits.
-Row measureRow(Scene& scene, const DataSetSpec& d, std::uint64_t count, const std::string& view, const Camera& camera, const Table8Args& a) {
+Row measureRow(gl::Scene& scene, const DataSetSpec& d, std::uint64_t count, const std::string& view, const protocol::Camera& camera, const Table8Args& a) {
     Row row;
     row.set = d.name;
     row.view = view;
     row.particles = count;
     row.camera = camera;
-    FrameSettings s = a.base;
-    s.culling = CullingMode::None;
+    gl::FrameSettings s = a.base;
+    s.culling = protocol::CullingMode::None;
     row.none = measure(scene, camera, a.size, s, a.frames, false);
     row.oracle = measure(scene, camera, a.size, s, a.frames, true);
-    s.culling = CullingMode::Cell;
+    s.culling = protocol::CullingMode::Cell;
     row.cell = measure(scene, camera, a.size, s, a.frames, false);
-    s.culling = CullingMode::Vertex;
+    s.culling = protocol::CullingMode::Vertex;
     row.vertex = measure(scene, camera, a.size, s, a.frames, false);
-    s.culling = CullingMode::Both;
+    s.culling = protocol::CullingMode::Both;
     row.both = measure(scene, camera, a.size, s, a.frames, false);
     s.caching = false;
     row.uncached = measure(scene, camera, a.size, s, a.frames, false);
@@ -306,11 +306,11 @@ void printTable8(const std::vector<Row>& rows, const Table8Args& a) {
 void writeTable8Json(const std::vector<Row>& rows, const Table8Args& a, const std::string& renderer) {
     std::ofstream out(a.jsonPath);
     out << "{\n  \"renderer\": \"" << renderer << "\",\n  \"size\": " << a.size << ",\n  \"scale\": " << a.scale << ",\n  \"frames\": " << a.frames
-        << ",\n  \"cell_test\": \"" << cellTestMethodName(a.base.cellTest) << "\",\n  \"hole_fill\": \"" << holeFillModeName(a.base.holeFill)
+        << ",\n  \"cell_test\": \"" << protocol::cellTestMethodName(a.base.cellTest) << "\",\n  \"hole_fill\": \"" << gl::holeFillModeName(a.base.holeFill)
         << "\",\n  \"orbit_frames\": " << a.orbitFrames << ",\n  \"orbit_frames_not_counted\": " << kUncountedOrbitFrames << ",\n  \"rows\": [\n";
     for (std::size_t i = 0; i < rows.size(); ++i) {
         const Row& r = rows[i];
-        out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << cameraToJson(r.camera)
+        out << "    {\"set\": \"" << r.set << "\", \"view\": \"" << r.view << "\", \"particles\": " << r.particles << ", \"camera\": " << protocol::cameraToJson(r.camera)
             << ",\n";
         writeMeasurement(out, "none", r.none, false);
         writeMeasurement(out, "cell", r.cell, false);
@@ -332,18 +332,18 @@ void writeTable8Json(const std::vector<Row>& rows, const Table8Args& a, const st
 
 int table8(const std::vector<std::string>& args) {
     const Table8Args a = readTable8Args(args);
-    EglContext context(EglOptions{a.device, false});
+    gl::EglContext context(gl::EglOptions{a.device, false});
     std::printf("glyphcast-bench table8: %s (%s), %dx%d, scale %g, %d timed frames, cell test %s, grid %s\n", context.renderer().c_str(),
-                context.platform().c_str(), a.size, a.size, a.scale, a.frames, std::string(cellTestMethodName(a.base.cellTest)).c_str(),
+                context.platform().c_str(), a.size, a.size, a.scale, a.frames, std::string(protocol::cellTestMethodName(a.base.cellTest)).c_str(),
                 a.grid.describe().c_str());
     std::vector<Row> rows;
     for (const DataSetSpec& d : kDataSets) {
         if (a.sets.find(d.name) == std::string::npos) continue;
         const auto count = static_cast<std::uint64_t>(std::max(1.0, std::round(d.count * a.scale)));
         const auto t0 = std::chrono::steady_clock::now();
-        ParticleSet set = generateSynthetic({d.kind, count, 1, d.aspect});
+        data::ParticleSet set = data::generateSynthetic({d.kind, count, 1, d.aspect});
         const glm::ivec3 resolution = a.grid.resolve(set.centreBounds());
-        Scene scene(std::move(set), resolution);
+        gl::Scene scene(std::move(set), resolution);
         std::fprintf(stderr, "%s: %llu particles (%s), grid %dx%dx%d, prepared in %.1f s\n", d.name, static_cast<unsigned long long>(count), d.kind,
                      resolution.x, resolution.y, resolution.z, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
         for (const char kind : {'S', 'P'}) {
@@ -370,12 +370,12 @@ int main(int argc, char** argv) {
     }
     try {
         if (args[0] == "table8") return table8({args.begin() + 1, args.end()});
-        if (args[0] == "accuracy") return bench::accuracy({args.begin() + 1, args.end()});
-        if (args[0] == "memory") return bench::memory({args.begin() + 1, args.end()});
-    } catch (const GlError& e) {
+        if (args[0] == "accuracy") return tools::accuracy({args.begin() + 1, args.end()});
+        if (args[0] == "memory") return tools::memory({args.begin() + 1, args.end()});
+    } catch (const gl::GlError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;
-    } catch (const DataError& e) {
+    } catch (const data::DataError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;
     }

@@ -11,20 +11,20 @@
 
 namespace glyphcast::tools {
 
-inline void writeFrameStatsJson(std::ostream& out, const FrameStats& s) {
+inline void writeFrameStatsJson(std::ostream& out, const gl::FrameStats& s) {
     out << "{\"frame_ms\": " << s.wallMs << ", \"cells_visible\": " << s.cellsVisible << ", \"cells_visible_percent\": " << s.cellsVisiblePercent()
         << ", \"cells_non_empty\": " << s.cellsNonEmpty << ", \"glyphs_drawn\": " << s.glyphsDrawn() << ", \"owners_drawn_first\": " << s.ownersDrawn
         << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted << ", \"culled_by_cell\": " << s.culledByCell
         << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"culled_in_whole_blocks\": " << s.culledByBlock << ", \"culled_by_view\": " << s.culledByView
         << ", \"occluders\": " << s.occluders << ", \"fill_particles\": " << s.fillParticles << ", \"fillers\": " << s.fillers
         << ", \"filled_pixels\": " << s.filledPixels << ", \"second_round\": " << s.secondRound << ", \"batches\": " << s.batches << ", \"gpu_ms\": {";
-    for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
-        out << (i ? ", " : "") << "\"" << stageName(static_cast<Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
+    for (int i = 0; i < static_cast<int>(gl::Stage::Count); ++i)
+        out << (i ? ", " : "") << "\"" << gl::stageName(static_cast<gl::Stage>(i)) << "\": " << s.gpuMs[static_cast<std::size_t>(i)];
     out << "}}";
 }
 
 // "cells 1328 (39.3%), owners 41210, drew 55289 (...)": what a path's frame did, on one line.
-inline std::string frameStatsLine(const FrameStats& s) {
+inline std::string frameStatsLine(const gl::FrameStats& s) {
     char line[320];
     std::snprintf(line, sizeof line, "cells %zu (%.1f%%), owners first %llu, drew %llu (%llu ray cast, %llu splatted), culled %llu by cell, %llu by HZB, %.1f ms",
                   s.cellsVisible, s.cellsVisiblePercent(), static_cast<unsigned long long>(s.ownersDrawn), static_cast<unsigned long long>(s.glyphsDrawn()),

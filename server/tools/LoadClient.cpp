@@ -39,9 +39,9 @@ namespace {
 
 namespace beast = boost::beast;
 namespace websocket = beast::websocket;
-namespace net = boost::asio;
+namespace asio = boost::asio;
 namespace json = boost::json;
-using tcp = net::ip::tcp;
+using tcp = asio::ip::tcp;
 using Clock = std::chrono::steady_clock;
 using namespace glyphcast;
 
@@ -50,9 +50,9 @@ using Options = LoadTestOptions;
 // One client: connect, welcome, viewport, cameras, acks. All on one io_context thread.
 class LoadClient : public std::enable_shared_from_this<LoadClient> {
 public:
-    LoadClient(net::io_context& ioc, const Options& options, int index, Clock::time_point measureFrom, Clock::time_point end,
+    LoadClient(asio::io_context& ioc, const Options& options, int index, Clock::time_point measureFrom, Clock::time_point end,
                std::function<void()> finished)
-        : finished_(std::move(finished)), options_(options), index_(index), ws_(net::make_strand(ioc)), timer_(ws_.get_executor()), resolver_(ws_.get_executor()),
+        : finished_(std::move(finished)), options_(options), index_(index), ws_(asio::make_strand(ioc)), timer_(ws_.get_executor()), resolver_(ws_.get_executor()),
           measureFrom_(measureFrom), end_(end), random_(static_cast<unsigned>(index) * 7919u + 1u) {}
 
     void start() {
@@ -189,21 +189,21 @@ private:
         if (options_.rate <= 0 && !closing_) sendCamera();
     }
 
-    Camera cameraAt(double t) {
+    protocol::Camera cameraAt(double t) {
         const glm::dvec3 centre = bounds_.empty() ? glm::dvec3(0.0) : bounds_.centre();
         const double radius = std::max(glm::length(bounds_.hi - bounds_.lo) * 0.5, 1e-6);
         const double distance = radius * 1.05 / std::sin(glm::radians(15.0));
-        Camera c;
+        protocol::Camera c;
         c.target = centre;
         if (options_.pathFile) {  // sampled once, 1024 cameras over the path, looped in time
             const double span = options_.pathFile->duration() - options_.pathFile->startTime();
             if (pathSamples_.empty()) {
-                auto all = samplePath(*options_.pathFile, span > 0 ? 1024 : 1, bounds_, static_cast<double>(options_.width) / options_.height);
+                auto all = protocol::samplePath(*options_.pathFile, span > 0 ? 1024 : 1, bounds_, static_cast<double>(options_.width) / options_.height);
                 if (auto* e = std::get_if<std::string>(&all)) {
                     fail("--path: " + *e);
                     return c;
                 }
-                pathSamples_ = std::get<std::vector<CameraSample>>(all);
+                pathSamples_ = std::get<std::vector<protocol::CameraSample>>(all);
             }
             const double u = span > 0 ? std::fmod(t, span) / span : 0.0;
             return pathSamples_[std::min(pathSamples_.size() - 1, static_cast<std::size_t>(u * static_cast<double>(pathSamples_.size() - 1)))].camera;
@@ -222,7 +222,7 @@ private:
 
     void sendCamera() {
         const auto now = Clock::now();
-        const Camera c = cameraAt(std::chrono::duration<double>(now - started_).count());
+        const protocol::Camera c = cameraAt(std::chrono::duration<double>(now - started_).count());
         ++seq_;
         char text[512];
         std::snprintf(text, sizeof text, R"({"type":"camera","seq":%llu,"eye":[%.17g,%.17g,%.17g],"target":[%.17g,%.17g,%.17g],"up":[%.17g,%.17g,%.17g],"fov":%.17g})",
@@ -271,7 +271,7 @@ private:
     void write() {
         writing_ = true;
         ws_.text(true);
-        ws_.async_write(net::buffer(outbox_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
+        ws_.async_write(asio::buffer(outbox_.front()), [self = shared_from_this()](beast::error_code ec, std::size_t) {
             self->outbox_.pop_front();
             self->writing_ = false;
             if (ec) return self->fail("write: " + ec.message());
@@ -301,8 +301,8 @@ private:
     const Options& options_;
     int index_;
     websocket::stream<beast::tcp_stream> ws_;
-    net::steady_timer timer_;
-    std::optional<net::steady_timer> endTimer_;
+    asio::steady_timer timer_;
+    std::optional<asio::steady_timer> endTimer_;
     tcp::resolver resolver_;
     beast::flat_buffer buffer_;
     websocket::response_type handshakeResponse_;
@@ -311,10 +311,10 @@ private:
     Clock::time_point measureFrom_, end_, started_, next_{};
     std::deque<std::pair<std::uint64_t, Clock::time_point>> sent_;
     std::uint64_t seq_ = 0;
-    Box3 bounds_;
+    protocol::Box3 bounds_;
     double yaw_ = 0, pitch_ = 0.3;
     std::mt19937 random_;
-    std::vector<CameraSample> pathSamples_;
+    std::vector<protocol::CameraSample> pathSamples_;
     ClientResult result_;
 };
 
@@ -330,18 +330,18 @@ double interpolatedPercentile(std::vector<double> v, double p) {
 }
 
 Phase runPhase(const LoadTestOptions& options, int clients) {
-    net::io_context ioc;
+    asio::io_context ioc;
     const auto start = Clock::now();
     const auto measureFrom = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.warmup));
     const auto end = measureFrom + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(options.duration));
     // A phase ends when every client has closed or failed (early, when all fail), or at the
     // deadline for clients that hang.
     std::atomic<int> running{clients};
-    net::steady_timer deadline(ioc, end + std::chrono::seconds(5));
+    asio::steady_timer deadline(ioc, end + std::chrono::seconds(5));
     std::vector<std::shared_ptr<LoadClient>> all;
     for (int i = 0; i < clients; ++i) {
         all.push_back(std::make_shared<LoadClient>(ioc, options, i, measureFrom, end, [&] {
-            if (--running == 0) net::post(ioc, [&] { ioc.stop(); });  // Beast's own timers may linger
+            if (--running == 0) asio::post(ioc, [&] { ioc.stop(); });  // Beast's own timers may linger
         }));
         all.back()->start();
     }

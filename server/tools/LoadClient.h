@@ -17,7 +17,7 @@ struct LoadTestOptions {
     int clients = 4;
     double duration = 10.0, warmup = 1.0;
     std::string path = "orbit";
-    std::optional<CameraPath> pathFile;
+    std::optional<protocol::CameraPath> pathFile;
     int width = 1024, height = 1024;
     double rate = 60.0;
     int quality = 0;

@@ -173,9 +173,9 @@ Options readOptions(const CommandLine& cl) {
         if (!in) cl.fail("--path must be orbit, random or a readable path file, got " + o.path);
         std::stringstream text;
         text << in.rdbuf();
-        auto parsed = parseCameraPath(text.str());
+        auto parsed = protocol::parseCameraPath(text.str());
         if (auto* e = std::get_if<std::string>(&parsed)) cl.fail("--path " + o.path + ": " + *e);
-        o.pathFile = std::get<CameraPath>(parsed);
+        o.pathFile = std::get<protocol::CameraPath>(parsed);
     }
     return o;
 }

@@ -27,7 +27,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
-namespace glyphcast::bench {
+namespace glyphcast::tools {
 namespace {
 
 constexpr const char* kSynopsis = R"(usage: glyphcast-bench memory [--particles N] [--data SPEC [--positions float|16bit [--threads N] [--runs K]]] [--egl-device N]
@@ -47,7 +47,7 @@ set against the scene's host bytes plus its GPU copy (host memory on llvmpipe).)
 struct Case {
     std::string what;  // the file and option, in words
     std::string spec;  // what glyphcast-render --data takes
-    LoadOptions options;
+    data::LoadOptions options;
 };
 
 std::string lammps(std::size_t n, bool radius) {
@@ -108,9 +108,9 @@ std::string pdb(std::size_t n) {
 void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour) {
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(0.0f, 100.0f);
-    mmpld::List list;
-    list.vertexType = withRadiusAndColour ? mmpld::VertexType::FloatXyzr : mmpld::VertexType::FloatXyz;
-    list.colourType = withRadiusAndColour ? mmpld::ColourType::Rgba8 : mmpld::ColourType::None;
+    data::mmpld::List list;
+    list.vertexType = withRadiusAndColour ? data::mmpld::VertexType::FloatXyzr : data::mmpld::VertexType::FloatXyz;
+    list.colourType = withRadiusAndColour ? data::mmpld::ColourType::Rgba8 : data::mmpld::ColourType::None;
     list.globalRadius = 0.5f;
     list.count = n;
     list.bounds[3] = list.bounds[4] = list.bounds[5] = 100.0f;
@@ -124,9 +124,9 @@ void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour
             std::memcpy(p + 16, c, 4);
         }
     }
-    mmpld::Frame frame;
+    data::mmpld::Frame frame;
     frame.lists.push_back(std::move(list));
-    mmpld::write(path, {frame});
+    data::mmpld::write(path, {frame});
 }
 
 } // namespace
@@ -139,44 +139,44 @@ double peakRssBytes() {
 }
 
 // --data SPEC --positions P: the build on 1 thread and on `threads`, then a frame; peak memory.
-int buildAndPeak(const std::string& spec, PositionStorage storage, unsigned threads, int runs) {
+int buildAndPeak(const std::string& spec, data::PositionStorage storage, unsigned threads, int runs) {
     auto load = [&] {
-        auto opened = openSource(spec);
-        if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, LoadOptions{});
-        if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-        return std::move(std::get<ParticleSet>(loaded));
+        auto opened = data::openSource(spec);
+        if (auto* e = std::get_if<data::DataError>(&opened)) throw *e;
+        auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, data::LoadOptions{});
+        if (auto* e = std::get_if<data::DataError>(&loaded)) throw *e;
+        return std::move(std::get<data::ParticleSet>(loaded));
     };
     using Clock = std::chrono::steady_clock;
     // The renderer first, its shaders compiled by a frame of a small set (llvmpipe compiles a
     // program's variants at its first draws): the compiler's memory is then not added to the set's.
-    FrameRenderer renderer;
+    gl::FrameRenderer renderer;
     {
-        Scene warmUp(generateSynthetic({"crack", 20000, 1, 2.0}));
-        const Camera c = namedView(ViewName::Iso, warmUp.bounds(), 1.0);
-        for (int f = 0; f < 2; ++f) renderer.render(warmUp, c, 1024, 1024, FrameSettings{});
+        gl::Scene warmUp(data::generateSynthetic({"crack", 20000, 1, 2.0}));
+        const protocol::Camera c = protocol::namedView(protocol::ViewName::Iso, warmUp.bounds(), 1.0);
+        for (int f = 0; f < 2; ++f) renderer.render(warmUp, c, 1024, 1024, gl::FrameSettings{});
         std::fprintf(stderr, "peak RSS after a warm-up frame: %.0f MB\n", peakRssBytes() / 1e6);
     }
     // Alternately on 1 thread and on `threads`, `runs` times each: the machine drifts.
     std::vector<double> seconds[2];
-    std::unique_ptr<Scene> scene;
+    std::unique_ptr<gl::Scene> scene;
     const unsigned counts[2] = {1, threads};
     for (int run = 0; run < 2 * runs; ++run) {
         scene.reset();
-        ParticleSet set = load();
-        const glm::ivec3 grid = GridSpec{}.resolve(set.centreBounds());
+        data::ParticleSet set = load();
+        const glm::ivec3 grid = data::GridSpec{}.resolve(set.centreBounds());
         const auto t0 = Clock::now();
-        scene = std::make_unique<Scene>(std::move(set), grid, storage, counts[run % 2]);
+        scene = std::make_unique<gl::Scene>(std::move(set), grid, storage, counts[run % 2]);
         glFinish();
         seconds[run % 2].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
         std::fprintf(stderr, "built on %u thread%s in %.2f s\n", counts[run % 2], counts[run % 2] == 1 ? "" : "s", seconds[run % 2].back());
     }
     const double one = tools::median(seconds[0]), many = tools::median(seconds[1]);
     std::printf("build     grid and upload of %zu particles (%s), medians of %d: 1 thread %.2f s, %u threads %.2f s: %.2fx\n", scene->particles().size(),
-                std::string(positionStorageName(storage)).c_str(), runs, one, threads, many, many > 0 ? one / many : 0.0);
+                std::string(data::positionStorageName(storage)).c_str(), runs, one, threads, many, many > 0 ? one / many : 0.0);
     std::fprintf(stderr, "peak RSS after the builds: %.0f MB\n", peakRssBytes() / 1e6);
-    const Camera camera = namedView(ViewName::Iso, scene->bounds(), 1.0);
-    const FrameStats stats = renderer.render(*scene, camera, 1024, 1024, FrameSettings{});
+    const protocol::Camera camera = protocol::namedView(protocol::ViewName::Iso, scene->bounds(), 1.0);
+    const gl::FrameStats stats = renderer.render(*scene, camera, 1024, 1024, gl::FrameSettings{});
     const double host = static_cast<double>(scene->hostBytes()), gpu = static_cast<double>(scene->gpuBytes()), peak = peakRssBytes();
     std::printf("frame     iso, 1024 x 1024: %.0f ms, %llu glyphs drawn; frame buffers and glyph lists %.1f MB\n", stats.wallMs,
                 static_cast<unsigned long long>(stats.glyphsDrawn()), static_cast<double>(renderer.gpuBytes()) / 1e6);
@@ -193,7 +193,7 @@ struct MemoryArgs {
     int device = -1;
     unsigned threads = std::max(1u, std::thread::hardware_concurrency());
     int runs = 1;
-    std::optional<PositionStorage> storage;
+    std::optional<data::PositionStorage> storage;
     std::string only;  // --data
 };
 
@@ -213,7 +213,7 @@ MemoryArgs readMemoryArgs(const std::vector<std::string>& args) {
     a.only = cl.get("data", "");
     a.runs = static_cast<int>(std::clamp(cl.integer("runs", -1000000, 1000000, a.runs), 1l, 100l));
     a.threads = static_cast<unsigned>(std::max(1l, cl.integer("threads", -1000000, 1000000, a.threads)));
-    if (cl.has("positions")) a.storage = cl.choice("positions", parsePositionStorage, PositionStorage::Float, "--positions must be float or 16bit");
+    if (cl.has("positions")) a.storage = cl.choice("positions", data::parsePositionStorage, data::PositionStorage::Float, "--positions must be float or 16bit");
     if (a.storage && a.only.empty()) cl.fail("--positions needs --data");
     return a;
 }
@@ -232,7 +232,7 @@ std::vector<Case> memoryCases(const std::filesystem::path& dir, std::size_t n) {
     writeMmpld(mmRC, n, true);
     const std::string count = std::to_string(n);
     auto with = [](auto f) {
-        LoadOptions o;
+        data::LoadOptions o;
         f(o);
         return o;
     };
@@ -241,16 +241,16 @@ std::vector<Case> memoryCases(const std::filesystem::path& dir, std::size_t n) {
         {"synthetic ablation (2 types)", "synthetic:ablation?n=" + count, {}},
         {"synthetic random (4 types)", "synthetic:random?n=" + count, {}},
         {"LAMMPS id type x y z c_pe (2 types)", lmp, {}},
-        {"  the same, colour by c_pe", lmp, with([](LoadOptions& o) { o.colourBy = "c_pe"; })},
+        {"  the same, colour by c_pe", lmp, with([](data::LoadOptions& o) { o.colourBy = "c_pe"; })},
         {"LAMMPS with a radius column", lmpR, {}},
-        {"  the same, radius=0.5 (per-particle radii dropped)", lmpR, with([](LoadOptions& o) { o.radius = 0.5f; })},
-        {"  the same, per-particle radii not kept", lmpR, with([](LoadOptions& o) { o.perParticleRadius = false; })},
+        {"  the same, radius=0.5 (per-particle radii dropped)", lmpR, with([](data::LoadOptions& o) { o.radius = 0.5f; })},
+        {"  the same, per-particle radii not kept", lmpR, with([](data::LoadOptions& o) { o.perParticleRadius = false; })},
         {"XYZ, 3 species", xyzFile, {}},
         {"GRO, water (2 atom names)", groFile, {}},
         {"PDB, 4 elements", pdbFile, {}},
         {"MMPLD FLOAT_XYZ, one list", mm, {}},
         {"MMPLD FLOAT_XYZR + RGBA8", mmRC, {}},
-        {"  the same, per-particle colours not kept", mmRC, with([](LoadOptions& o) { o.perParticleColour = false; })},
+        {"  the same, per-particle colours not kept", mmRC, with([](data::LoadOptions& o) { o.perParticleColour = false; })},
     };
 }
 
@@ -261,11 +261,11 @@ void printMemoryHeader() {
 // One row: the set of `c` as a float and as a quantized scene; `breakdown`: also every host
 // array of the quantized scene, the grid included.
 void measureMemory(const Case& c, bool breakdown) {
-    auto opened = openSource(c.spec);
-    if (auto* e = std::get_if<DataError>(&opened)) throw *e;
-    auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(opened), 0, c.options);
-    if (auto* e = std::get_if<DataError>(&loaded)) throw *e;
-    ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+    auto opened = data::openSource(c.spec);
+    if (auto* e = std::get_if<data::DataError>(&opened)) throw *e;
+    auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, c.options);
+    if (auto* e = std::get_if<data::DataError>(&loaded)) throw *e;
+    data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
     const double particles = static_cast<double>(std::max<std::size_t>(set.size(), 1));
     std::string kept = "position";
     if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
@@ -276,19 +276,19 @@ void measureMemory(const Case& c, bool breakdown) {
     const std::size_t count = set.size();
     for (int q = 0; q < 2; ++q) {
         // The float scene first, from a copy; then the set itself, quantized (one copy at a time).
-        Scene scene(q == 0 ? ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? PositionStorage::Float : PositionStorage::Quantized16);
+        gl::Scene scene(q == 0 ? data::ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? data::PositionStorage::Float : data::PositionStorage::Quantized16);
         host[q] = scene.particles().bytesPerParticle();
         gpu[q] = static_cast<double>(scene.gpuBytes()) / particles;
         if (q == 1) moved = scene.quantization().largestErrorInRadii;
         if (q == 1 && breakdown) {
-            const ParticleSet& s = scene.particles();
+            const data::ParticleSet& s = scene.particles();
             const auto per = [&](double bytes) { return bytes / particles; };
             std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, "
                         "block boxes %.2f, cells %.3f: %.2f in all\n",
                         per(double(s.quantized.offsets.size() * sizeof(glm::u16vec3))),
-                        per(double(s.quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
+                        per(double(s.quantized.boxes.size() * (sizeof(data::QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
                         per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0),
-                        per(double(scene.grid().blocks().size() * sizeof(BlockBox))), per(double(scene.grid().cells().size() * sizeof(GridCell))),
+                        per(double(scene.grid().blocks().size() * sizeof(data::BlockBox))), per(double(scene.grid().cells().size() * sizeof(data::GridCell))),
                         per(double(scene.hostBytes())));
         }
     }
@@ -300,7 +300,7 @@ void measureMemory(const Case& c, bool breakdown) {
 
 int memory(const std::vector<std::string>& args) {
     const MemoryArgs a = readMemoryArgs(args);
-    EglContext context(EglOptions{a.device, false});
+    gl::EglContext context(gl::EglOptions{a.device, false});
     if (a.storage) {
         std::printf("glyphcast-bench memory: %s, %s\n", a.only.c_str(), context.renderer().c_str());
         return buildAndPeak(a.only, *a.storage, a.threads, a.runs);
@@ -324,4 +324,4 @@ int memory(const std::vector<std::string>& args) {
     return 0;
 }
 
-} // namespace glyphcast::bench
+} // namespace glyphcast::tools

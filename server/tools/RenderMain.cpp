@@ -6,8 +6,8 @@
 #include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
-#include "renderer/ShadingModel.h"
-#include "renderer/ViewParams.h"
+#include "renderer/view/ShadingModel.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/data/ParticleSource.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/GlError.h"
@@ -124,12 +124,12 @@ struct RenderArgs {
     std::string dataSpec, outPath, cameraArg, viewArg = "front", colourBy;
     int width = 1024, height = 1024, quality = 92, device = -1;
     std::size_t frame = 0;
-    double fov = 30.0, splat = shading::kDefaultSplatThresholdPx;
+    double fov = 30.0, splat = view::shading::kDefaultSplatThresholdPx;
     std::optional<float> radius;
     glm::vec4 background{0.08f, 0.09f, 0.11f, 1.0f};
-    FrameSettings frameSettings;
-    GridSpec gridSpec;
-    PositionStorage positions = PositionStorage::Float;
+    gl::FrameSettings frameSettings;
+    data::GridSpec gridSpec;
+    data::PositionStorage positions = data::PositionStorage::Float;
     int frames = 1;
     std::string pathArg, statsJson;
     double pathFps = 24.0;
@@ -137,16 +137,16 @@ struct RenderArgs {
 };
 
 // The options that only change how a frame is rendered (never its picture).
-FrameSettings readFrameSettings(const CommandLine& cl) {
-    FrameSettings s;
-    s.culling = cl.choice("culling", parseCullingMode, s.culling, "--culling must be none, cell, vertex or both");
-    s.cellTest = cl.choice("cell-test", parseCellTestMethod, s.cellTest, "--cell-test must be hzb or queries");
-    s.holeFill = cl.choice("hole-fill", parseHoleFillMode, s.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
+gl::FrameSettings readFrameSettings(const CommandLine& cl) {
+    gl::FrameSettings s;
+    s.culling = cl.choice("culling", protocol::parseCullingMode, s.culling, "--culling must be none, cell, vertex or both");
+    s.cellTest = cl.choice("cell-test", protocol::parseCellTestMethod, s.cellTest, "--cell-test must be hzb or queries");
+    s.holeFill = cl.choice("hole-fill", gl::parseHoleFillMode, s.holeFill, "--hole-fill must be runners-up, owner-blocks or off");
     if (auto v = cl.get("splats")) {
-        if (*v == "auto") s.splats = SplatMode::Auto;
-        else if (*v == "raster") s.splats = SplatMode::Raster;
-        else if (*v == "compute") s.splats = SplatMode::Compute;
-        else if (*v == "points") s.splats = SplatMode::Points;
+        if (*v == "auto") s.splats = gl::SplatMode::Auto;
+        else if (*v == "raster") s.splats = gl::SplatMode::Raster;
+        else if (*v == "compute") s.splats = gl::SplatMode::Compute;
+        else if (*v == "points") s.splats = gl::SplatMode::Points;
         else usageError("--splats must be auto, raster, compute or points");
     }
     s.secondRound = !cl.has("one-round");
@@ -176,8 +176,8 @@ RenderArgs readArgs(const CommandLine& cl) {
     a.quality = static_cast<int>(numberArg(cl, "quality", a.quality));
     a.device = static_cast<int>(numberArg(cl, "egl-device", a.device));
     a.frameSettings = readFrameSettings(cl);
-    a.gridSpec = cl.choice("grid", parseGridSpec, a.gridSpec, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
-    a.positions = cl.choice("positions", parsePositionStorage, a.positions, "--positions must be float or 16bit");
+    a.gridSpec = cl.choice("grid", data::parseGridSpec, a.gridSpec, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
+    a.positions = cl.choice("positions", data::parsePositionStorage, a.positions, "--positions must be float or 16bit");
     a.frames = static_cast<int>(numberArg(cl, "frames", 1));
     if (a.frames < 1 || a.frames > 1000) usageError("--frames must be 1..1000");
     a.pathArg = cl.get("path", "");
@@ -185,13 +185,13 @@ RenderArgs readArgs(const CommandLine& cl) {
     a.pathFps = numberArg(cl, "fps", a.pathFps);
     if (!(a.pathFps > 0 && a.pathFps <= 1000)) usageError("--fps must be in (0, 1000]");
     const double k = numberArg(cl, "path-frames", 0);
-    if (cl.has("path-frames") && !(k >= 1 && k <= static_cast<double>(kMaxPathFrames))) usageError("--path-frames must be 1.." + std::to_string(kMaxPathFrames));
+    if (cl.has("path-frames") && !(k >= 1 && k <= static_cast<double>(protocol::kMaxPathFrames))) usageError("--path-frames must be 1.." + std::to_string(protocol::kMaxPathFrames));
     a.pathFrames = static_cast<std::size_t>(k);
     if (auto v = cl.get("background"); v && std::sscanf(v->c_str(), "%f,%f,%f", &a.background.r, &a.background.g, &a.background.b) != 3)
         usageError("--background needs R,G,B");
     if (a.dataSpec.empty()) usageError("--data is required");
     if (a.outPath.empty()) usageError("--out is required");
-    if (!imageFormatForPath(a.outPath)) usageError("--out must end in .png, .jpg or .exr");
+    if (!encode::imageFormatForPath(a.outPath)) usageError("--out must end in .png, .jpg or .exr");
     if (!a.pathArg.empty() && !tools::framePattern(a.outPath, 0)) usageError("with --path, --out needs one frame number pattern such as %05d (frames/%05d.png)");
     if (!a.pathArg.empty() && !a.cameraArg.empty()) usageError("give --path or --camera, not both");
     if (!a.statsJson.empty() && a.pathArg.empty()) usageError("--stats-json needs --path");
@@ -200,51 +200,51 @@ RenderArgs readArgs(const CommandLine& cl) {
 }
 
 // The camera of a still: --camera, else the named --view of the data's bounds.
-Camera chooseCamera(const RenderArgs& a, const Box3& bounds) {
+protocol::Camera chooseCamera(const RenderArgs& a, const protocol::Box3& bounds) {
     if (!a.cameraArg.empty()) {
         const std::string text = a.cameraArg[0] == '@' ? readTextFile(a.cameraArg.substr(1)) : a.cameraArg;
-        auto parsed = parseCameraJson(text);
-        if (auto* err = std::get_if<CameraParseError>(&parsed)) usageError("--camera: " + err->message);
-        return std::get<Camera>(parsed);
+        auto parsed = protocol::parseCameraJson(text);
+        if (auto* err = std::get_if<protocol::CameraParseError>(&parsed)) usageError("--camera: " + err->message);
+        return std::get<protocol::Camera>(parsed);
     }
-    const auto view = parseViewName(a.viewArg);
+    const auto view = protocol::parseViewName(a.viewArg);
     if (!view) usageError("--view must be front, back, top, side or iso");
     if (!(a.fov > 0 && a.fov < 180)) usageError("--fov must be inside (0, 180)");
-    return namedView(*view, bounds, static_cast<double>(a.width) / a.height, a.fov);
+    return protocol::namedView(*view, bounds, static_cast<double>(a.width) / a.height, a.fov);
 }
 
 // The set of --data at --frame (a message printed when it does not load or is empty).
 struct Loaded {
-    std::unique_ptr<ParticleSource> source;
-    LoadOptions options;
-    ParticleSet set;
+    std::unique_ptr<data::ParticleSource> source;
+    data::LoadOptions options;
+    data::ParticleSet set;
     std::size_t frame = 0;  // --frame, or the data spec's frame=
     double ms = 0;
 };
 
 std::optional<Loaded> load(const RenderArgs& a) {
     const auto t0 = Clock::now();
-    auto opened = openSource(a.dataSpec);
-    if (auto* err = std::get_if<DataError>(&opened)) {
+    auto opened = data::openSource(a.dataSpec);
+    if (auto* err = std::get_if<data::DataError>(&opened)) {
         std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
         return std::nullopt;
     }
     Loaded l;
-    l.source = std::move(std::get<std::unique_ptr<ParticleSource>>(opened));
+    l.source = std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened));
     l.options.colourBy = a.colourBy;
     l.options.radius = a.radius;
     l.frame = a.frame;
-    applySpecParams(parseDataSpec(a.dataSpec), l.options, l.frame);
+    data::applySpecParams(data::parseDataSpec(a.dataSpec), l.options, l.frame);
     l.options.progress = [](std::uint64_t done, std::uint64_t total) {
         std::fprintf(stderr, "\rloading %3.0f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total));
         if (done == total) std::fputc('\n', stderr);
     };
-    auto loaded = loadFrame(*l.source, l.frame, l.options);
-    if (auto* err = std::get_if<DataError>(&loaded)) {
+    auto loaded = data::loadFrame(*l.source, l.frame, l.options);
+    if (auto* err = std::get_if<data::DataError>(&loaded)) {
         std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
         return std::nullopt;
     }
-    l.set = std::move(std::get<ParticleSet>(loaded));
+    l.set = std::move(std::get<data::ParticleSet>(loaded));
     l.ms = msSince(t0);
     if (l.set.size() == 0) {
         std::fprintf(stderr, "glyphcast-render: %s frame %zu holds no particles\n", l.source->name().c_str(), l.frame);
@@ -266,19 +266,19 @@ struct SetFacts {
     glm::ivec3 grid{0};
 };
 
-void printStill(const RenderArgs& a, const ParticleSource& source, const SetFacts& set, const Scene& scene, const FrameRenderer& renderer,
-                const EglContext& context, const Camera& camera, const FrameStats& stats, const StillTimes& t) {
+void printStill(const RenderArgs& a, const data::ParticleSource& source, const SetFacts& set, const gl::Scene& scene, const gl::FrameRenderer& renderer,
+                const gl::EglContext& context, const protocol::Camera& camera, const gl::FrameStats& stats, const StillTimes& t) {
     std::printf("data      %s (%s, frame %zu of %zu)\n", source.name().c_str(), source.format().c_str(), a.frame, source.frameCount());
     std::printf("particles %zu in %zu type%s; %.2f B/particle on the host (and the grid, %.2f MB), %.2f on the GPU", set.count, set.typeCount,
                 set.typeCount == 1 ? "" : "s", set.hostBytes, set.gridMb, static_cast<double>(scene.gpuBytes()) / static_cast<double>(set.count));
     std::printf(" (with the block boxes); frame buffers and glyph lists %.1f MB", static_cast<double>(renderer.gpuBytes()) / 1e6);
-    if (scene.positionStorage() == PositionStorage::Quantized16)
+    if (scene.positionStorage() == data::PositionStorage::Quantized16)
         std::printf("; 16-bit positions, largest move %.2g radii", scene.quantization().largestErrorInRadii);
     if (set.skipped) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(set.skipped));
-    std::printf("\ncamera    %s\n", cameraToJson(camera).c_str());
+    std::printf("\ncamera    %s\n", protocol::cameraToJson(camera).c_str());
     std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());
     std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
-                std::string(cullingModeName(a.frameSettings.culling)).c_str(), std::string(cellTestMethodName(a.frameSettings.cellTest)).c_str(),
+                std::string(protocol::cullingModeName(a.frameSettings.culling)).c_str(), std::string(protocol::cellTestMethodName(a.frameSettings.cellTest)).c_str(),
                 set.grid.x, set.grid.y, set.grid.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), a.frames, a.frames);
     std::printf("drew      %llu glyphs at %dx%d: %llu last frame's owners first, then %llu ray cast and %llu splatted; culled %llu by cell, %llu by HZB (%llu in whole blocks), %llu outside the view\n",
                 static_cast<unsigned long long>(stats.glyphsDrawn()), a.width, a.height, static_cast<unsigned long long>(stats.ownersDrawn),
@@ -288,11 +288,11 @@ void printStill(const RenderArgs& a, const ParticleSource& source, const SetFact
     if (stats.fillParticles)
         std::printf("filled    %llu pixels with %llu of %llu glyphs (hole fill %s)%s\n", static_cast<unsigned long long>(stats.filledPixels),
                     static_cast<unsigned long long>(stats.fillers), static_cast<unsigned long long>(stats.fillParticles),
-                    std::string(holeFillModeName(a.frameSettings.holeFill)).c_str(),
+                    std::string(gl::holeFillModeName(a.frameSettings.holeFill)).c_str(),
                     stats.secondRound ? (", second round over " + std::to_string(stats.secondRound) + " glyphs").c_str() : "");
     std::printf("gpu       ");
-    for (int i = 0; i < static_cast<int>(Stage::Count); ++i)
-        std::printf("%s%s %.1f", i ? ", " : "", std::string(stageName(static_cast<Stage>(i))).c_str(), stats.gpuMs[static_cast<std::size_t>(i)]);
+    for (int i = 0; i < static_cast<int>(gl::Stage::Count); ++i)
+        std::printf("%s%s %.1f", i ? ", " : "", std::string(gl::stageName(static_cast<gl::Stage>(i))).c_str(), stats.gpuMs[static_cast<std::size_t>(i)]);
     std::printf(" ms; total %.1f ms\n", stats.gpuTotalMs);
     std::printf("time      load %.1f ms, context %.1f ms, grid and upload %.1f ms, frame %.1f ms, readback %.1f ms, write %.1f ms\n", t.loadMs,
                 t.contextMs, t.uploadMs, stats.wallMs, t.readMs, t.writeMs);
@@ -301,27 +301,27 @@ void printStill(const RenderArgs& a, const ParticleSource& source, const SetFact
 }
 
 // --frames K of one camera; the last one written to --out and reported.
-void renderStill(const RenderArgs& a, const ParticleSource& source, const SetFacts& set, Scene& scene, FrameRenderer& renderer, const EglContext& context,
-                 const Camera& camera, const ImageWriteOptions& writeOptions, StillTimes& t) {
-    FrameStats stats;
+void renderStill(const RenderArgs& a, const data::ParticleSource& source, const SetFacts& set, gl::Scene& scene, gl::FrameRenderer& renderer, const gl::EglContext& context,
+                 const protocol::Camera& camera, const encode::ImageWriteOptions& writeOptions, StillTimes& t) {
+    gl::FrameStats stats;
     for (int f = 0; f < a.frames; ++f) {
         stats = renderer.render(scene, camera, a.width, a.height, a.frameSettings);
         if (f > 0) t.laterFrames.push_back(stats.wallMs);
     }
     auto t0 = Clock::now();
-    const Image image = renderer.read(imageFormatForPath(a.outPath) == ImageFormat::Exr);
+    const view::Image image = renderer.read(encode::imageFormatForPath(a.outPath) == encode::ImageFormat::Exr);
     t.readMs = msSince(t0);
     t0 = Clock::now();
-    writeImageFile(a.outPath, image, writeOptions);
+    encode::writeImageFile(a.outPath, image, writeOptions);
     t.writeMs = msSince(t0);
     printStill(a, source, set, scene, renderer, context, camera, stats, t);
 }
 
 // The camera path of --path, read and parsed (a usage error when it is not one).
-CameraPath readPath(const std::string& file) {
-    auto parsed = parseCameraPath(readTextFile(file));
+protocol::CameraPath readPath(const std::string& file) {
+    auto parsed = protocol::parseCameraPath(readTextFile(file));
     if (auto* e = std::get_if<std::string>(&parsed)) usageError("--path " + file + ": " + *e);
-    return std::get<CameraPath>(parsed);
+    return std::get<protocol::CameraPath>(parsed);
 }
 
 } // namespace
@@ -331,20 +331,20 @@ int main(int argc, char** argv) {
     CommandLine& cl = commandLine();
     cl.parse(argc, argv);
     if (cl.has("list-devices")) {
-        std::fputs(EglContext::describeDevices().c_str(), stdout);
+        std::fputs(gl::EglContext::describeDevices().c_str(), stdout);
         return 0;
     }
     RenderArgs a = readArgs(cl);
     std::optional<Loaded> loaded = load(a);
     if (!loaded) return 1;
     a.frame = loaded->frame;
-    const Box3 bounds = loaded->set.sphereBounds();
-    const Camera camera = chooseCamera(a, bounds);
+    const protocol::Box3 bounds = loaded->set.sphereBounds();
+    const protocol::Camera camera = chooseCamera(a, bounds);
     try {
         StillTimes t;
         t.loadMs = loaded->ms;
         auto t0 = Clock::now();
-        EglContext context(EglOptions{a.device, false});
+        gl::EglContext context(gl::EglOptions{a.device, false});
         t.contextMs = msSince(t0);
         t0 = Clock::now();
         SetFacts facts;
@@ -352,25 +352,25 @@ int main(int argc, char** argv) {
         facts.skipped = loaded->set.skippedNonFinite;
         facts.typeCount = loaded->set.types.size();
         facts.grid = a.gridSpec.resolve(loaded->set.centreBounds());
-        Scene scene(std::move(loaded->set), facts.grid, a.positions);
+        gl::Scene scene(std::move(loaded->set), facts.grid, a.positions);
         facts.hostBytes = scene.particles().bytesPerParticle();
         facts.gridMb = static_cast<double>(scene.hostBytes() - scene.particles().hostBytes()) / 1e6;
-        FrameRenderer renderer;
+        gl::FrameRenderer renderer;
         glFinish();
         t.uploadMs = msSince(t0);
         a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
         a.frameSettings.background = glm::vec3(a.background);
-        ImageWriteOptions writeOptions;
+        encode::ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = a.quality;
         if (!a.pathArg.empty()) {
             tools::PathRender job{a.pathArg, a.pathFrames, a.pathFps, a.width, a.height, a.frameSettings, a.outPath, writeOptions, a.statsJson, a.gridSpec, a.positions};
             return tools::renderPath(job, readPath(a.pathArg), *loaded->source, loaded->options, a.frame, scene, renderer, bounds);
         }
         renderStill(a, *loaded->source, facts, scene, renderer, context, camera, writeOptions, t);
-    } catch (const GlError& e) {
+    } catch (const gl::GlError& e) {
         std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
         return 1;
-    } catch (const ImageWriteError& e) {
+    } catch (const encode::ImageWriteError& e) {
         std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
         return 1;
     }

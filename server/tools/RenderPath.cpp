@@ -21,25 +21,25 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 // The scene of each timestep the path asks for: the loaded one, or one other at a time.
 class TimestepScenes {
 public:
-    TimestepScenes(ParticleSource& source, const LoadOptions& options, std::size_t loadedStep, Scene& loaded, const PathRender& job)
+    TimestepScenes(data::ParticleSource& source, const data::LoadOptions& options, std::size_t loadedStep, gl::Scene& loaded, const PathRender& job)
         : source_(source), options_(options), loadedStep_(loadedStep), loaded_(loaded), job_(job) {
         options_.progress = nullptr;
     }
 
     // nullptr (and a message printed) when the timestep does not load.
-    Scene* get(std::uint64_t step) {
+    gl::Scene* get(std::uint64_t step) {
         if (step == loadedStep_) return &loaded_;
         if (other_ && otherStep_ == step) return other_.get();
         const auto t0 = Clock::now();
-        auto loaded = loadFrame(source_, static_cast<std::size_t>(step), options_);
-        if (auto* err = std::get_if<DataError>(&loaded)) {
+        auto loaded = data::loadFrame(source_, static_cast<std::size_t>(step), options_);
+        if (auto* err = std::get_if<data::DataError>(&loaded)) {
             std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
             return nullptr;
         }
-        ParticleSet set = std::move(std::get<ParticleSet>(loaded));
+        data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
         const glm::ivec3 grid = job_.grid.resolve(set.centreBounds());
         other_.reset();
-        other_ = std::make_unique<Scene>(std::move(set), grid, job_.positions);
+        other_ = std::make_unique<gl::Scene>(std::move(set), grid, job_.positions);
         otherStep_ = step;
         loadMs_ += msSince(t0);
         return other_.get();
@@ -47,27 +47,27 @@ public:
     double loadMs() const { return loadMs_; }
 
 private:
-    ParticleSource& source_;
-    LoadOptions options_;
+    data::ParticleSource& source_;
+    data::LoadOptions options_;
     std::size_t loadedStep_;
-    Scene& loaded_;
+    gl::Scene& loaded_;
     const PathRender& job_;
-    std::unique_ptr<Scene> other_;
+    std::unique_ptr<gl::Scene> other_;
     std::uint64_t otherStep_ = 0;
     double loadMs_ = 0;
 };
 
 // The path's cameras, or nullopt (a message printed) when it cannot be sampled or asks for a
 // timestep the source does not have.
-std::optional<std::vector<CameraSample>> sampleCameras(const PathRender& job, const CameraPath& path, const ParticleSource& source, const Box3& bounds) {
-    const std::size_t n = job.frames ? job.frames : pathFrameCount(path, job.fps);
-    auto sampled = samplePath(path, n, bounds, static_cast<double>(job.width) / job.height);
+std::optional<std::vector<protocol::CameraSample>> sampleCameras(const PathRender& job, const protocol::CameraPath& path, const data::ParticleSource& source, const protocol::Box3& bounds) {
+    const std::size_t n = job.frames ? job.frames : protocol::pathFrameCount(path, job.fps);
+    auto sampled = protocol::samplePath(path, n, bounds, static_cast<double>(job.width) / job.height);
     if (auto* e = std::get_if<std::string>(&sampled)) {
         std::fprintf(stderr, "glyphcast-render: --path %s: %s\n", job.pathFile.c_str(), e->c_str());
         return std::nullopt;
     }
-    auto& samples = std::get<std::vector<CameraSample>>(sampled);
-    for (const CameraSample& c : samples)
+    auto& samples = std::get<std::vector<protocol::CameraSample>>(sampled);
+    for (const protocol::CameraSample& c : samples)
         if (c.timestep >= source.frameCount()) {
             std::fprintf(stderr, "glyphcast-render: --path %s asks for timestep %llu; %s has %zu\n", job.pathFile.c_str(),
                          static_cast<unsigned long long>(c.timestep), source.name().c_str(), source.frameCount());
@@ -76,7 +76,7 @@ std::optional<std::vector<CameraSample>> sampleCameras(const PathRender& job, co
     return std::move(samples);
 }
 
-bool writeStatsJson(const std::string& file, const std::vector<FrameStats>& frames) {
+bool writeStatsJson(const std::string& file, const std::vector<gl::FrameStats>& frames) {
     std::ofstream out(file);
     out << "[\n";
     for (std::size_t k = 0; k < frames.size(); ++k) {
@@ -89,7 +89,7 @@ bool writeStatsJson(const std::string& file, const std::vector<FrameStats>& fram
 }
 
 // The medians of frames 2 on (the first has no owners from a frame before).
-void printFrameMedians(const std::vector<FrameStats>& frames) {
+void printFrameMedians(const std::vector<gl::FrameStats>& frames) {
     std::vector<double> frameMs, drawn;
     for (std::size_t k = std::min<std::size_t>(1, frames.size() - 1); k < frames.size(); ++k) {
         frameMs.push_back(frames[k].wallMs);
@@ -130,33 +130,33 @@ std::optional<std::string> framePattern(const std::string& pattern, std::size_t 
     return out;
 }
 
-int renderPath(const PathRender& job, const CameraPath& path, ParticleSource& source, const LoadOptions& options, std::size_t loadedStep, Scene& scene,
-               FrameRenderer& renderer, const Box3& bounds) {
+int renderPath(const PathRender& job, const protocol::CameraPath& path, data::ParticleSource& source, const data::LoadOptions& options, std::size_t loadedStep, gl::Scene& scene,
+               gl::FrameRenderer& renderer, const protocol::Box3& bounds) {
     const auto samples = sampleCameras(job, path, source, bounds);
     if (!samples) return 1;
-    const bool exr = imageFormatForPath(job.outPattern) == ImageFormat::Exr;
+    const bool exr = encode::imageFormatForPath(job.outPattern) == encode::ImageFormat::Exr;
     // Movie frames: zlib level 1, as the server's stills and jobs (about twice as fast as 6 for
     // ~10% more bytes).
-    ImageWriteOptions frameOptions = job.writeOptions;
+    encode::ImageWriteOptions frameOptions = job.writeOptions;
     frameOptions.pngCompression = 1;
     TimestepScenes scenes(source, options, loadedStep, scene, job);
     std::vector<double> renderMs, writeMs;
-    std::vector<FrameStats> frameStats;
+    std::vector<gl::FrameStats> frameStats;
     const auto start = Clock::now();
     for (std::size_t k = 0; k < samples->size(); ++k) {
-        const CameraSample& c = (*samples)[k];
-        Scene* current = scenes.get(c.timestep);
+        const protocol::CameraSample& c = (*samples)[k];
+        gl::Scene* current = scenes.get(c.timestep);
         if (!current) return 1;
         auto t0 = Clock::now();
         frameStats.push_back(renderer.render(*current, c.camera, job.width, job.height, job.settings));
-        const Image image = renderer.read(exr);
+        const view::Image image = renderer.read(exr);
         renderMs.push_back(msSince(t0));
         std::printf("frame %-4zu %s\n", k, frameStatsLine(frameStats.back()).c_str());
         t0 = Clock::now();
         const std::string file = *framePattern(job.outPattern, k);
         const std::filesystem::path parent = std::filesystem::path(file).parent_path();
         if (!parent.empty()) std::filesystem::create_directories(parent);
-        writeImageFile(file, image, frameOptions);
+        encode::writeImageFile(file, image, frameOptions);
         writeMs.push_back(msSince(t0));
     }
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();

@@ -41,10 +41,10 @@ struct Cleanup {
 const std::string& lammpsFile(std::size_t n) {
     static std::string path;
     if (!path.empty()) return path;
-    const ParticleSet s = generateSynthetic({"crack", n, 1, 2.0});
+    const data::ParticleSet s = data::generateSynthetic({"crack", n, 1, 2.0});
     path = (workDir() / "crack.lammpstrj").string();
     std::FILE* f = std::fopen(path.c_str(), "w");
-    const Box3 b = s.centreBounds();
+    const protocol::Box3 b = s.centreBounds();
     std::fprintf(f, "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS pp pp pp\n%g %g\n%g %g\n%g %g\nITEM: ATOMS id type x y z c_pe\n", s.size(),
                  b.lo.x, b.hi.x, b.lo.y, b.hi.y, b.lo.z, b.hi.z);
     for (std::size_t i = 0; i < s.size(); ++i)
@@ -56,7 +56,7 @@ const std::string& lammpsFile(std::size_t n) {
 const std::string& xyzFile(std::size_t n) {
     static std::string path;
     if (!path.empty()) return path;
-    const ParticleSet s = generateSynthetic({"crack", n, 1, 2.0});
+    const data::ParticleSet s = data::generateSynthetic({"crack", n, 1, 2.0});
     path = (workDir() / "crack.xyz").string();
     std::FILE* f = std::fopen(path.c_str(), "w");
     std::fprintf(f, "%zu\ncrack\n", s.size());
@@ -69,17 +69,17 @@ const std::string& mmpldFile(std::size_t n) {
     static std::string path;
     if (!path.empty()) return path;
     path = (workDir() / "crack.mmpld").string();
-    mmpld::write(path, {mmpld::frameFromParticles(generateSynthetic({"crack", n, 1, 2.0}))});
+    data::mmpld::write(path, {data::mmpld::frameFromParticles(data::generateSynthetic({"crack", n, 1, 2.0}))});
     return path;
 }
 
-void loadFile(benchmark::State& state, const std::string& path, const LoadOptions& options = {}) {
+void loadFile(benchmark::State& state, const std::string& path, const data::LoadOptions& options = {}) {
     const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
     std::size_t particles = 0;
     for (auto _ : state) {
-        auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
-        auto set = loadFrame(*src, 0, options);
-        particles = std::get<ParticleSet>(set).size();
+        auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
+        auto set = data::loadFrame(*src, 0, options);
+        particles = std::get<data::ParticleSet>(set).size();
         benchmark::DoNotOptimize(particles);
     }
     state.SetBytesProcessed(state.iterations() * bytes);
@@ -88,7 +88,7 @@ void loadFile(benchmark::State& state, const std::string& path, const LoadOption
 
 void BM_LammpsText(benchmark::State& state) { loadFile(state, lammpsFile(2'000'000)); }
 void BM_LammpsTextWithAttribute(benchmark::State& state) {
-    LoadOptions o;
+    data::LoadOptions o;
     o.colourBy = "c_pe";
     loadFile(state, lammpsFile(2'000'000), o);
 }
@@ -98,19 +98,19 @@ void BM_Mmpld(benchmark::State& state) { loadFile(state, mmpldFile(10'000'000));
 void BM_Synthetic(benchmark::State& state, const char* kind) {
     const auto n = static_cast<std::uint64_t>(state.range(0));
     for (auto _ : state) {
-        ParticleSet s = generateSynthetic({kind, n, 1, 2.0});
+        data::ParticleSet s = data::generateSynthetic({kind, n, 1, 2.0});
         benchmark::DoNotOptimize(s.positions.data());
     }
     state.SetItemsProcessed(state.iterations() * static_cast<std::int64_t>(n));
 }
 
 void BM_GridBuild(benchmark::State& state) {
-    const ParticleSet source = generateSynthetic({"crack", static_cast<std::uint64_t>(state.range(0)), 1, 2.0});
+    const data::ParticleSet source = data::generateSynthetic({"crack", static_cast<std::uint64_t>(state.range(0)), 1, 2.0});
     for (auto _ : state) {
         state.PauseTiming();
-        ParticleSet s = source;
+        data::ParticleSet s = source;
         state.ResumeTiming();
-        CellGrid g = CellGrid::build(s, {15, 15, 15});
+        data::CellGrid g = data::CellGrid::build(s, {15, 15, 15});
         benchmark::DoNotOptimize(g.cells().data());
     }
     state.SetItemsProcessed(state.iterations() * state.range(0));

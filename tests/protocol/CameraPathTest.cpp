@@ -10,23 +10,23 @@
 namespace glyphcast {
 namespace {
 
-CameraPath parse(const std::string& text) {
-    auto parsed = parseCameraPath(text);
+protocol::CameraPath parse(const std::string& text) {
+    auto parsed = protocol::parseCameraPath(text);
     if (auto* e = std::get_if<std::string>(&parsed)) ADD_FAILURE() << *e << " for " << text;
-    return std::get<CameraPath>(parsed);
+    return std::get<protocol::CameraPath>(parsed);
 }
 
-std::vector<CameraSample> sample(const CameraPath& path, std::size_t frames, const Box3& bounds = {glm::dvec3(-1.0), glm::dvec3(1.0)}) {
-    auto s = samplePath(path, frames, bounds, 1.0);
+std::vector<protocol::CameraSample> sample(const protocol::CameraPath& path, std::size_t frames, const protocol::Box3& bounds = {glm::dvec3(-1.0), glm::dvec3(1.0)}) {
+    auto s = protocol::samplePath(path, frames, bounds, 1.0);
     if (auto* e = std::get_if<std::string>(&s)) {
         ADD_FAILURE() << *e;
         return {};
     }
-    return std::get<std::vector<CameraSample>>(s);
+    return std::get<std::vector<protocol::CameraSample>>(s);
 }
 
 std::string parseError(const std::string& text) {
-    auto parsed = parseCameraPath(text);
+    auto parsed = protocol::parseCameraPath(text);
     const auto* e = std::get_if<std::string>(&parsed);
     return e ? *e : std::string("(accepted)");
 }
@@ -42,15 +42,15 @@ const char* kFourKeys = R"({"keyframes":[
   {"time":4,"eye":[-10,0,0],"target":[0,0,0],"up":[0,1,0.2]}]})";
 
 TEST(CameraPath, KeyframesAreHitExactly) {
-    const CameraPath path = parse(kFourKeys);
+    const protocol::CameraPath path = parse(kFourKeys);
     EXPECT_DOUBLE_EQ(path.duration(), 4.0);
     // 41 frames over 4 s: every 0.1 s, so frames 0, 10, 30, 40 fall on the keys.
     const auto frames = sample(path, 41);
     ASSERT_EQ(frames.size(), 41u);
-    const auto& keys = std::get<std::vector<PathKeyframe>>(path.shape);
+    const auto& keys = std::get<std::vector<protocol::PathKeyframe>>(path.shape);
     const std::size_t at[] = {0, 10, 30, 40};
     for (std::size_t k = 0; k < 4; ++k) {
-        const Camera& c = frames[at[k]].camera;
+        const protocol::Camera& c = frames[at[k]].camera;
         EXPECT_NEAR(glm::length(c.eye - keys[k].camera.eye), 0.0, 1e-9) << "key " << k;
         EXPECT_NEAR(glm::length(c.target - keys[k].camera.target), 0.0, 1e-9) << "key " << k;
         EXPECT_NEAR(c.fovYDegrees, keys[k].camera.fovYDegrees, 1e-9);
@@ -60,7 +60,7 @@ TEST(CameraPath, KeyframesAreHitExactly) {
 }
 
 TEST(CameraPath, CatmullRomIsContinuousInPositionAndVelocity) {
-    const CameraPath path = parse(kFourKeys);
+    const protocol::CameraPath path = parse(kFourKeys);
     const std::size_t n = 4001;  // 1 ms apart
     const auto frames = sample(path, n);
     ASSERT_EQ(frames.size(), n);
@@ -78,7 +78,7 @@ TEST(CameraPath, CatmullRomIsContinuousInPositionAndVelocity) {
 }
 
 TEST(CameraPath, LinearInterpolationIsStraight) {
-    const CameraPath path = parse(R"({"interpolation":"linear","keyframes":[
+    const protocol::CameraPath path = parse(R"({"interpolation":"linear","keyframes":[
       {"time":0,"eye":[0,0,10],"target":[0,0,0]},{"time":2,"eye":[4,0,10],"target":[0,0,0]},{"time":3,"eye":[4,6,10],"target":[0,0,0]}]})");
     const auto frames = sample(path, 7);  // every 0.5 s
     EXPECT_NEAR(frames[1].camera.eye.x, 1.0, 1e-12);
@@ -91,7 +91,7 @@ TEST(CameraPath, UpVectorDoesNotFlipOverThePole) {
     // pitching over would have it: +y, then -z at the top, then -y. World +y, which a naive
     // look-at would use throughout, is parallel to the view at the top and flips the image
     // there; the interpolated up must turn smoothly instead.
-    const CameraPath path = parse(R"({"keyframes":[
+    const protocol::CameraPath path = parse(R"({"keyframes":[
       {"time":0,"eye":[0,0,10],"target":[0,0,0],"up":[0,1,0]},
       {"time":1,"eye":[0,10,0.0001],"target":[0,0,0],"up":[0,0,-1]},
       {"time":2,"eye":[0,0,-10],"target":[0,0,0],"up":[0,-1,0]}]})");
@@ -99,7 +99,7 @@ TEST(CameraPath, UpVectorDoesNotFlipOverThePole) {
     ASSERT_EQ(frames.size(), 401u);
     double worst = 0.0;
     for (std::size_t k = 1; k < frames.size(); ++k) {
-        const CameraFrame a = cameraFrame(frames[k - 1].camera), b = cameraFrame(frames[k].camera);
+        const protocol::CameraFrame a = protocol::cameraFrame(frames[k - 1].camera), b = protocol::cameraFrame(frames[k].camera);
         worst = std::max(worst, angleDegrees(a.up, b.up));
         EXPECT_LT(std::abs(glm::dot(frames[k].camera.up, b.forward)), 1e-9);  // orthogonal to the view
     }
@@ -108,7 +108,7 @@ TEST(CameraPath, UpVectorDoesNotFlipOverThePole) {
 
 TEST(CameraPath, OppositeKeyedUpsRollInsteadOfVanishing) {
     // Keyed ups of +y and -y blend through zero half way; the carried-over up bridges the gap.
-    const CameraPath path = parse(R"({"keyframes":[
+    const protocol::CameraPath path = parse(R"({"keyframes":[
       {"time":0,"eye":[0,0,10],"target":[0,0,0],"up":[0,1,0]},
       {"time":1,"eye":[0,0,10],"target":[0,0,0.001],"up":[0,-1,0]}]})");
     const auto frames = sample(path, 101);
@@ -124,24 +124,24 @@ TEST(CameraPath, OppositeKeyedUpsRollInsteadOfVanishing) {
 TEST(CameraPath, UpIsCarriedWhereTheViewTurnsParallelToIt) {
     // A keyed up of +y throughout, and a fly-through that looks straight down for a moment:
     // the carried-over up bridges it instead of failing or spinning.
-    const CameraPath path = parse(R"({"keyframes":[
+    const protocol::CameraPath path = parse(R"({"keyframes":[
       {"time":0,"eye":[-5,10,1],"target":[-5,0,0]},
       {"time":1,"eye":[5,10,1],"target":[5,0,0]}],"interpolation":"linear"})");
     const auto frames = sample(path, 101);
     ASSERT_EQ(frames.size(), 101u);
     for (std::size_t k = 1; k < frames.size(); ++k)
-        EXPECT_LT(angleDegrees(cameraFrame(frames[k - 1].camera).right, cameraFrame(frames[k].camera).right), 5.0) << k;
+        EXPECT_LT(angleDegrees(protocol::cameraFrame(frames[k - 1].camera).right, protocol::cameraFrame(frames[k].camera).right), 5.0) << k;
 }
 
 TEST(CameraPath, OrbitKeepsItsDistanceAndLoops) {
-    const Box3 box{glm::dvec3(0.0), glm::dvec3(10.0, 4.0, 2.0)};
-    const CameraPath path = parse(R"({"orbit":{"duration":1}})");
+    const protocol::Box3 box{glm::dvec3(0.0), glm::dvec3(10.0, 4.0, 2.0)};
+    const protocol::CameraPath path = parse(R"({"orbit":{"duration":1}})");
     EXPECT_TRUE(path.closed());
-    EXPECT_EQ(pathFrameCount(path, 24.0), 24u);  // a loop: frame 24 would repeat frame 0
+    EXPECT_EQ(protocol::pathFrameCount(path, 24.0), 24u);  // a loop: frame 24 would repeat frame 0
     const auto frames = sample(path, 24, box);
     ASSERT_EQ(frames.size(), 24u);
     const double d0 = glm::length(frames[0].camera.eye - box.centre());
-    for (const CameraSample& s : frames) {
+    for (const protocol::CameraSample& s : frames) {
         EXPECT_NEAR(glm::length(s.camera.eye - box.centre()), d0, 1e-9 * d0);
         EXPECT_NEAR(s.camera.eye.y, box.centre().y, 1e-9);  // about +y through the centre
         EXPECT_EQ(s.camera.target, box.centre());
@@ -150,14 +150,14 @@ TEST(CameraPath, OrbitKeepsItsDistanceAndLoops) {
     EXPECT_NEAR(angleDegrees(frames[0].camera.eye - box.centre(), glm::dvec3(0, 0, 1)), 0.0, 1e-9);
     EXPECT_NEAR(angleDegrees(frames[1].camera.eye - box.centre(), frames[0].camera.eye - box.centre()), 15.0, 1e-9);
     // The default distance frames the whole box: every corner inside the view cone.
-    const Camera& c = frames[0].camera;
+    const protocol::Camera& c = frames[0].camera;
     for (int i = 0; i < 8; ++i) EXPECT_LT(angleDegrees(box.corner(i) - c.eye, c.target - c.eye), 15.0);
 }
 
 TEST(CameraPath, FlyAndZoomGenerators) {
-    const CameraPath fly = parse(R"({"fly":{"from":[0,0,10],"to":[0,0,-10],"duration":2},"timesteps":[0,10]})");
+    const protocol::CameraPath fly = parse(R"({"fly":{"from":[0,0,10],"to":[0,0,-10],"duration":2},"timesteps":[0,10]})");
     EXPECT_FALSE(fly.closed());
-    EXPECT_EQ(pathFrameCount(fly, 5.0), 11u);
+    EXPECT_EQ(protocol::pathFrameCount(fly, 5.0), 11u);
     const auto f = sample(fly, 11);
     EXPECT_NEAR(f[5].camera.eye.z, 0.0, 1e-12);
     EXPECT_NEAR(f[5].camera.target.z, -20.0, 1e-12);  // looking ahead along the line
@@ -165,7 +165,7 @@ TEST(CameraPath, FlyAndZoomGenerators) {
     EXPECT_EQ(f[5].timestep, 5u);
     EXPECT_EQ(f[10].timestep, 10u);
 
-    const CameraPath zoom = parse(R"({"zoom":{"eye":[0,0,16],"target":[0,0,0],"factor":0.25,"duration":1}})");
+    const protocol::CameraPath zoom = parse(R"({"zoom":{"eye":[0,0,16],"target":[0,0,0],"factor":0.25,"duration":1}})");
     const auto z = sample(zoom, 3);
     EXPECT_NEAR(z[0].camera.eye.z, 16.0, 1e-12);
     EXPECT_NEAR(z[1].camera.eye.z, 8.0, 1e-12);  // geometric: half way in time, half the distance
@@ -173,7 +173,7 @@ TEST(CameraPath, FlyAndZoomGenerators) {
 }
 
 TEST(CameraPath, KeyedTimestepsAreInterpolatedAndHeld) {
-    const CameraPath path = parse(R"({"keyframes":[
+    const protocol::CameraPath path = parse(R"({"keyframes":[
       {"time":0,"eye":[0,0,10],"target":[0,0,0]},
       {"time":1,"eye":[0,0,9],"target":[0,0,0],"timestep":2},
       {"time":3,"eye":[0,0,8],"target":[0,0,0],"timestep":6}]})");
@@ -206,11 +206,11 @@ TEST(CameraPath, BadPathsAreRejectedWithTheirReason) {
 
 TEST(CameraPath, APathThroughItsTargetFailsAtThatFrame) {
     // The eye flies through the fixed target: the frame where they meet is named.
-    const CameraPath path = parse(R"({"fly":{"from":[0,0,10],"to":[0,0,-10],"target":[0,0,0],"duration":2}})");
-    auto s = samplePath(path, 3, Box3{}, 1.0);
+    const protocol::CameraPath path = parse(R"({"fly":{"from":[0,0,10],"to":[0,0,-10],"target":[0,0,0],"duration":2}})");
+    auto s = protocol::samplePath(path, 3, protocol::Box3{}, 1.0);
     ASSERT_TRUE(std::holds_alternative<std::string>(s));
     EXPECT_EQ(std::get<std::string>(s), "the path's eye meets its target at t = 1 s (frame 1)");
-    EXPECT_TRUE(std::holds_alternative<std::string>(samplePath(path, 0, Box3{}, 1.0)));
+    EXPECT_TRUE(std::holds_alternative<std::string>(protocol::samplePath(path, 0, protocol::Box3{}, 1.0)));
 }
 
 } // namespace

@@ -1,4 +1,4 @@
-#include "renderer/CellCulling.h"
+#include "renderer/view/CellCulling.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Quantize.h"
 #include "renderer/data/Synthetic.h"
@@ -13,15 +13,15 @@ namespace glyphcast {
 namespace {
 
 TEST(CellGrid, EveryParticleIsInItsCellsRangeAndBox) {
-    ParticleSet s = generateSynthetic({"random", 20000, 4, 2.0});
+    data::ParticleSet s = data::generateSynthetic({"random", 20000, 4, 2.0});
     std::multiset<std::tuple<float, float, float, int>> before;
     for (std::size_t i = 0; i < s.size(); ++i) before.emplace(s.positions[i].x, s.positions[i].y, s.positions[i].z, int(s.typeOf(i)));
-    const CellGrid g = CellGrid::build(s, {7, 5, 3});
+    const data::CellGrid g = data::CellGrid::build(s, {7, 5, 3});
     ASSERT_EQ(g.cells().size(), 105u);
     std::uint64_t total = 0, next = 0;
     const glm::dvec3 cellSize = g.domain().size() / glm::dvec3(7, 5, 3);
     for (std::size_t c = 0; c < g.cells().size(); ++c) {
-        const GridCell& cell = g.cells()[c];
+        const data::GridCell& cell = g.cells()[c];
         EXPECT_EQ(cell.begin, next) << "cells are contiguous and in index order";
         next += cell.count;
         total += cell.count;
@@ -42,12 +42,12 @@ TEST(CellGrid, EveryParticleIsInItsCellsRangeAndBox) {
 }
 
 TEST(CellGrid, CellBoxesAreTightAndEmptyCellsAreEmpty) {
-    ParticleSet s;
+    data::ParticleSet s;
     s.positions = {{0, 0, 0}, {10, 10, 10}, {1, 2, 3}};
     s.radii = {0.5f, 2.0f, 0.25f};
-    const CellGrid g = CellGrid::build(s, {2, 2, 2});
+    const data::CellGrid g = data::CellGrid::build(s, {2, 2, 2});
     EXPECT_EQ(g.nonEmptyCells(), 2u);
-    const GridCell& first = g.cells()[0];
+    const data::GridCell& first = g.cells()[0];
     ASSERT_EQ(first.count, 2u);
     EXPECT_EQ(first.bounds.lo, glm::dvec3(-0.5));
     EXPECT_EQ(first.bounds.hi, glm::dvec3(1.5, 2.5, 3.5));  // tight box, inflated by the cell's largest radius
@@ -57,11 +57,11 @@ TEST(CellGrid, CellBoxesAreTightAndEmptyCellsAreEmpty) {
 }
 
 TEST(CellGrid, MortonOrderInsideACell) {
-    ParticleSet s;
+    data::ParticleSet s;
     std::mt19937 rng(1);
     std::uniform_real_distribution<float> u(0, 1);
     for (int i = 0; i < 4096; ++i) s.positions.emplace_back(u(rng), u(rng), u(rng));
-    CellGrid::build(s, {1, 1, 1});
+    data::CellGrid::build(s, {1, 1, 1});
     // Consecutive particles are close: mean step far below the random-order mean (~0.66).
     double step = 0;
     for (std::size_t i = 1; i < s.size(); ++i) step += glm::length(glm::dvec3(s.positions[i] - s.positions[i - 1]));
@@ -72,14 +72,14 @@ TEST(CellGrid, MortonOrderInsideACell) {
 // then Morton code, then position decide it), and the cells' runs are reported in order,
 // each once, covering the set.
 TEST(CellGrid, EveryThreadCountGivesTheSameOrder) {
-    const ParticleSet original = generateSynthetic({"ablation", 150000, 3, 2.0});  // two types: the type ids move too
-    ParticleSet one = original;
-    GridBuildOptions single;
+    const data::ParticleSet original = data::generateSynthetic({"ablation", 150000, 3, 2.0});  // two types: the type ids move too
+    data::ParticleSet one = original;
+    data::GridBuildOptions single;
     single.threads = 1;
-    const CellGrid g1 = CellGrid::build(one, {9, 7, 5}, single);
+    const data::CellGrid g1 = data::CellGrid::build(one, {9, 7, 5}, single);
     for (unsigned threads : {2u, 3u, 8u}) {
-        ParticleSet s = original;
-        GridBuildOptions options;
+        data::ParticleSet s = original;
+        data::GridBuildOptions options;
         options.threads = threads;
         std::uint64_t next = 0;
         options.finished = [&](std::uint64_t begin, std::uint64_t end) {
@@ -87,7 +87,7 @@ TEST(CellGrid, EveryThreadCountGivesTheSameOrder) {
             EXPECT_GT(end, begin);
             next = end;
         };
-        const CellGrid g = CellGrid::build(s, {9, 7, 5}, options);
+        const data::CellGrid g = data::CellGrid::build(s, {9, 7, 5}, options);
         EXPECT_EQ(next, s.size()) << threads << " threads";
         EXPECT_TRUE(s.positions == one.positions) << threads << " threads";
         EXPECT_TRUE(s.typeIds == one.typeIds) << threads << " threads";
@@ -101,17 +101,17 @@ TEST(CellGrid, EveryThreadCountGivesTheSameOrder) {
 
 // Quantizing while the grid is built (a Scene's way) gives what quantizing after it gives.
 TEST(CellGrid, QuantizingWhileBuildingEqualsQuantizingAfter) {
-    const ParticleSet original = generateSynthetic({"crack", 120000, 5, 2.0});
-    ParticleSet after = original;
-    CellGrid ga = CellGrid::build(after, {15, 15, 15});
-    const QuantizeReport ra = quantizePositions(after, ga);
-    ParticleSet during = original;
-    QuantizeReport rd;
-    GridBuildOptions options;
+    const data::ParticleSet original = data::generateSynthetic({"crack", 120000, 5, 2.0});
+    data::ParticleSet after = original;
+    data::CellGrid ga = data::CellGrid::build(after, {15, 15, 15});
+    const data::QuantizeReport ra = data::quantizePositions(after, ga);
+    data::ParticleSet during = original;
+    data::QuantizeReport rd;
+    data::GridBuildOptions options;
     options.quantize = true;
     options.report = &rd;
     options.threads = 2;
-    const CellGrid gd = CellGrid::build(during, {15, 15, 15}, options);
+    const data::CellGrid gd = data::CellGrid::build(during, {15, 15, 15}, options);
     ASSERT_TRUE(during.isQuantized());
     EXPECT_TRUE(during.positions.empty());
     EXPECT_TRUE(during.quantized.offsets == after.quantized.offsets);
@@ -128,59 +128,59 @@ TEST(CellGrid, QuantizingWhileBuildingEqualsQuantizingAfter) {
 }
 
 TEST(CellGrid, FlatAndSinglePointData) {
-    ParticleSet flat;
+    data::ParticleSet flat;
     for (int i = 0; i < 100; ++i) flat.positions.emplace_back(static_cast<float>(i), 0.0f, 5.0f);
-    const CellGrid g = CellGrid::build(flat, {10, 10, 10});
+    const data::CellGrid g = data::CellGrid::build(flat, {10, 10, 10});
     std::uint64_t total = 0;
-    for (const GridCell& c : g.cells()) total += c.count;
+    for (const data::GridCell& c : g.cells()) total += c.count;
     EXPECT_EQ(total, 100u);
-    ParticleSet one;
+    data::ParticleSet one;
     one.positions = {{3, 3, 3}};
-    EXPECT_EQ(CellGrid::build(one).nonEmptyCells(), 1u);
+    EXPECT_EQ(data::CellGrid::build(one).nonEmptyCells(), 1u);
 }
 
 TEST(CellGrid, ShapedToTheData) {
-    EXPECT_EQ(gridShapedTo({glm::dvec3(0), glm::dvec3(10)}), glm::ivec3(15));
-    const glm::ivec3 slab = gridShapedTo({glm::dvec3(0), glm::dvec3(200, 10, 5)});
+    EXPECT_EQ(data::gridShapedTo({glm::dvec3(0), glm::dvec3(10)}), glm::ivec3(15));
+    const glm::ivec3 slab = data::gridShapedTo({glm::dvec3(0), glm::dvec3(200, 10, 5)});
     EXPECT_EQ(slab, glm::ivec3(139, 7, 3)) << "cells near cubes (edge 1.44), about 15^3 of them";
     EXPECT_NEAR(double(slab.x) * slab.y * slab.z, 3375.0, 700.0);
-    const glm::ivec3 flat = gridShapedTo({glm::dvec3(0), glm::dvec3(100, 100, 0)});
+    const glm::ivec3 flat = data::gridShapedTo({glm::dvec3(0), glm::dvec3(100, 100, 0)});
     EXPECT_EQ(flat.z, 1);
 }
 
 TEST(CellGrid, GridSpecs) {
-    EXPECT_EQ(parseGridSpec("15")->resolution, glm::ivec3(15));
-    EXPECT_EQ(parseGridSpec("60x20x10")->resolution, glm::ivec3(60, 20, 10));
-    EXPECT_TRUE(parseGridSpec("auto")->shaped);
-    EXPECT_EQ(parseGridSpec("auto")->resolve({glm::dvec3(0), glm::dvec3(200, 10, 5)}), glm::ivec3(139, 7, 3));
-    EXPECT_EQ(parseGridSpec("60x20x10")->describe(), "60x20x10");
-    for (const char* bad : {"0", "2000", "4x4", "4x4x0", "15cells", "", "auto2", "-3"}) EXPECT_FALSE(parseGridSpec(bad)) << bad;
+    EXPECT_EQ(data::parseGridSpec("15")->resolution, glm::ivec3(15));
+    EXPECT_EQ(data::parseGridSpec("60x20x10")->resolution, glm::ivec3(60, 20, 10));
+    EXPECT_TRUE(data::parseGridSpec("auto")->shaped);
+    EXPECT_EQ(data::parseGridSpec("auto")->resolve({glm::dvec3(0), glm::dvec3(200, 10, 5)}), glm::ivec3(139, 7, 3));
+    EXPECT_EQ(data::parseGridSpec("60x20x10")->describe(), "60x20x10");
+    for (const char* bad : {"0", "2000", "4x4", "4x4x0", "15cells", "", "auto2", "-3"}) EXPECT_FALSE(data::parseGridSpec(bad)) << bad;
 }
 
 TEST(CellCulling, FrustumClassifiesBoxes) {
-    Camera cam;
+    protocol::Camera cam;
     cam.eye = {0, 0, 10};
     cam.target = {0, 0, 0};
-    const Frustum f = makeFrustum(cam, 1.0, 1.0);
-    EXPECT_EQ(classifyBox(f, {{-1, -1, -1}, {1, 1, 1}}), BoxClass::Testable);
-    EXPECT_EQ(classifyBox(f, {{50, -1, -1}, {52, 1, 1}}), BoxClass::Outside);     // far to the right
-    EXPECT_EQ(classifyBox(f, {{-1, -1, 20}, {1, 1, 30}}), BoxClass::Outside);     // behind the eye
-    EXPECT_EQ(classifyBox(f, {{-1, -1, 5}, {1, 1, 11}}), BoxClass::NearOrInside);   // holds the eye
-    EXPECT_EQ(classifyBox(f, {{-1, -1, 9.5}, {1, 1, 11}}), BoxClass::Outside);      // holds it, all before the near plane
-    EXPECT_EQ(classifyBox(f, {{-1, -1, 8.5}, {1, 1, 9.5}}), BoxClass::NearOrInside); // crosses the near plane
-    EXPECT_EQ(classifyBox(f, {{-1, -1, 9.2}, {1, 1, 9.5}}), BoxClass::Outside);   // between eye and near plane
-    EXPECT_EQ(classifyBox(f, {}), BoxClass::Outside);
+    const view::Frustum f = view::makeFrustum(cam, 1.0, 1.0);
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, -1}, {1, 1, 1}}), view::BoxClass::Testable);
+    EXPECT_EQ(view::classifyBox(f, {{50, -1, -1}, {52, 1, 1}}), view::BoxClass::Outside);     // far to the right
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, 20}, {1, 1, 30}}), view::BoxClass::Outside);     // behind the eye
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, 5}, {1, 1, 11}}), view::BoxClass::NearOrInside);   // holds the eye
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, 9.5}, {1, 1, 11}}), view::BoxClass::Outside);      // holds it, all before the near plane
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, 8.5}, {1, 1, 9.5}}), view::BoxClass::NearOrInside); // crosses the near plane
+    EXPECT_EQ(view::classifyBox(f, {{-1, -1, 9.2}, {1, 1, 9.5}}), view::BoxClass::Outside);   // between eye and near plane
+    EXPECT_EQ(view::classifyBox(f, {}), view::BoxClass::Outside);
     // A box just touching the frustum's edge at depth 10: tan(15 deg) * 10 = 2.68.
-    EXPECT_EQ(classifyBox(f, {{2.6, -0.1, -0.1}, {3.0, 0.1, 0.1}}), BoxClass::Testable);
-    EXPECT_EQ(classifyBox(f, {{2.8, -0.1, -0.1}, {3.0, 0.1, 0.1}}), BoxClass::Outside);
+    EXPECT_EQ(view::classifyBox(f, {{2.6, -0.1, -0.1}, {3.0, 0.1, 0.1}}), view::BoxClass::Testable);
+    EXPECT_EQ(view::classifyBox(f, {{2.8, -0.1, -0.1}, {3.0, 0.1, 0.1}}), view::BoxClass::Outside);
 }
 
 TEST(CellCulling, OrderIsFrontToBackAndStable) {
-    std::vector<Box3> boxes;
+    std::vector<protocol::Box3> boxes;
     for (int i = 0; i < 10; ++i) boxes.push_back({glm::dvec3(i * 2, 0, 0), glm::dvec3(i * 2 + 1, 1, 1)});
     boxes.push_back({glm::dvec3(4, 0, 0), glm::dvec3(5, 1, 1)});  // the same distance as box 2
     boxes.emplace_back();                                           // empty: last
-    CellOrder order;
+    view::CellOrder order;
     order.update(boxes, {-5, 0.5, 0.5});
     EXPECT_EQ(order.order().front(), 0u);
     EXPECT_EQ(order.order()[2], 2u);
@@ -191,7 +191,7 @@ TEST(CellCulling, OrderIsFrontToBackAndStable) {
     EXPECT_EQ(order.order().back(), 11u);
     const auto& o = order.order();
     for (std::size_t i = 1; i + 1 < o.size(); ++i)
-        EXPECT_LE(distanceToBox({30, 0.5, 0.5}, boxes[o[i - 1]]), distanceToBox({30, 0.5, 0.5}, boxes[o[i]]));
+        EXPECT_LE(view::distanceToBox({30, 0.5, 0.5}, boxes[o[i - 1]]), view::distanceToBox({30, 0.5, 0.5}, boxes[o[i]]));
 }
 
 } // namespace

@@ -26,7 +26,7 @@ struct FrameDiff {
 
 // A pixel may differ only where two glyphs meet at the same depth (the draw order decides
 // which one shows there, and the order depends on what was culled).
-FrameDiff compareFrames(const Image& expected, const Image& actual) {
+FrameDiff compareFrames(const view::Image& expected, const view::Image& actual) {
     FrameDiff d;
     for (std::size_t i = 0; i < expected.viewDepth.size(); ++i) {
         const bool same = std::equal(expected.rgba.begin() + 4 * i, expected.rgba.begin() + 4 * i + 3, actual.rgba.begin() + 4 * i);
@@ -45,28 +45,28 @@ FrameDiff compareFrames(const Image& expected, const Image& actual) {
 
 class CullingGL : public ::testing::Test {
 protected:
-    static void SetUpTestSuite() { context = std::make_unique<EglContext>(); }
+    static void SetUpTestSuite() { context = std::make_unique<gl::EglContext>(); }
     static void TearDownTestSuite() { context.reset(); }
 
     // Renders the path with "none" and with `settings`, each renderer keeping its state across
     // the path, and checks every frame. Returns the glyphs culled over the path.
-    static std::uint64_t checkPath(Scene& scene, const std::vector<Camera>& path, const FrameSettings& settings, const std::string& name,
+    static std::uint64_t checkPath(gl::Scene& scene, const std::vector<protocol::Camera>& path, const gl::FrameSettings& settings, const std::string& name,
                                    double nearPlane = 0.0) {
-        FrameRenderer reference, culled;
-        FrameSettings none;
-        none.culling = CullingMode::None;
+        gl::FrameRenderer reference, culled;
+        gl::FrameSettings none;
+        none.culling = protocol::CullingMode::None;
         none.nearPlane = nearPlane;
-        FrameSettings s = settings;
+        gl::FrameSettings s = settings;
         s.nearPlane = nearPlane;
         std::uint64_t culledGlyphs = 0;
         for (std::size_t f = 0; f < path.size(); ++f) {
             reference.render(scene, path[f], kWidth, kHeight, none);
-            const FrameStats stats = culled.render(scene, path[f], kWidth, kHeight, s);
+            const gl::FrameStats stats = culled.render(scene, path[f], kWidth, kHeight, s);
             culledGlyphs += stats.culledByCell + stats.culledByHzb;
-            const Image expected = reference.read(true), actual = culled.read(true);
+            const view::Image expected = reference.read(true), actual = culled.read(true);
             const FrameDiff d = compareFrames(expected, actual);
-            const std::string frame = name + "-" + std::string(cullingModeName(s.culling)) +
-                                      (s.cellTest == CellTestMethod::OcclusionQueries ? "-queries" : "") + (s.caching ? "" : "-uncached") + "-" +
+            const std::string frame = name + "-" + std::string(protocol::cullingModeName(s.culling)) +
+                                      (s.cellTest == protocol::CellTestMethod::OcclusionQueries ? "-queries" : "") + (s.caching ? "" : "-uncached") + "-" +
                                       std::to_string(f);
             EXPECT_EQ(d.errors, 0u) << frame << ": pixels that culling changed (largest relative depth gap " << d.worstGap << ")";
             EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << frame << ": equal-depth ties";
@@ -75,53 +75,53 @@ protected:
         return culledGlyphs;
     }
 
-    static std::vector<FrameSettings> allModes() {
-        std::vector<FrameSettings> modes;
-        for (CullingMode m : {CullingMode::Cell, CullingMode::Vertex, CullingMode::Both}) {
-            FrameSettings s;
+    static std::vector<gl::FrameSettings> allModes() {
+        std::vector<gl::FrameSettings> modes;
+        for (protocol::CullingMode m : {protocol::CullingMode::Cell, protocol::CullingMode::Vertex, protocol::CullingMode::Both}) {
+            gl::FrameSettings s;
             s.culling = m;
             modes.push_back(s);
         }
-        FrameSettings queries;
-        queries.cellTest = CellTestMethod::OcclusionQueries;
+        gl::FrameSettings queries;
+        queries.cellTest = protocol::CellTestMethod::OcclusionQueries;
         modes.push_back(queries);
-        FrameSettings uncached;
+        gl::FrameSettings uncached;
         uncached.caching = false;
         modes.push_back(uncached);
         return modes;
     }
 
-    static inline std::unique_ptr<EglContext> context;
+    static inline std::unique_ptr<gl::EglContext> context;
 };
 
-std::vector<Camera> orbitPath(const Box3& box, ViewName start, int frames, double stepDegrees) {
-    std::vector<Camera> path;
-    Camera c = namedView(start, box, double(kWidth) / kHeight);
+std::vector<protocol::Camera> orbitPath(const protocol::Box3& box, protocol::ViewName start, int frames, double stepDegrees) {
+    std::vector<protocol::Camera> path;
+    protocol::Camera c = protocol::namedView(start, box, double(kWidth) / kHeight);
     for (int f = 0; f < frames; ++f) {
         path.push_back(c);
-        c = orbit(c, glm::radians(stepDegrees), glm::radians(stepDegrees * 0.3));
+        c = protocol::orbit(c, glm::radians(stepDegrees), glm::radians(stepDegrees * 0.3));
     }
     return path;
 }
 
 TEST_F(CullingGL, DenseCrystalFromOutsideAlongAPathWithJumps) {
-    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
-    std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 4, 7.0);
-    for (ViewName jump : {ViewName::Back, ViewName::Top, ViewName::Iso}) path.push_back(namedView(jump, scene.bounds(), double(kWidth) / kHeight));
-    for (const FrameSettings& s : allModes()) {
+    gl::Scene scene(data::generateSynthetic({"crack", 60000, 2, 2.0}));
+    std::vector<protocol::Camera> path = orbitPath(scene.bounds(), protocol::ViewName::Front, 4, 7.0);
+    for (protocol::ViewName jump : {protocol::ViewName::Back, protocol::ViewName::Top, protocol::ViewName::Iso}) path.push_back(protocol::namedView(jump, scene.bounds(), double(kWidth) / kHeight));
+    for (const gl::FrameSettings& s : allModes()) {
         const std::uint64_t culled = checkPath(scene, path, s, "crystal");
         // Of 7 x 60000 glyph-frames (the first frame has no occluders, three are jumps with
         // stale ones) per-glyph culling removes over a fifth. Whole cells of this thin slab
         // hide less: a box is only culled more than about two radii behind the occluders.
-        const std::uint64_t expected = s.culling == CullingMode::Cell ? 5000u : 90000u;
-        EXPECT_GT(culled, expected) << cullingModeName(s.culling);
+        const std::uint64_t expected = s.culling == protocol::CullingMode::Cell ? 5000u : 90000u;
+        EXPECT_GT(culled, expected) << protocol::cullingModeName(s.culling);
     }
 }
 
 // A camera turning about its up axis through its target, as glyphcast-bench table8's orbits.
-std::vector<Camera> turningPath(const Camera& start, int frames, double stepDegrees) {
-    std::vector<Camera> path;
-    for (int f = 0; f < frames; ++f) path.push_back(orbit(start, glm::radians(stepDegrees * f), 0.0));
+std::vector<protocol::Camera> turningPath(const protocol::Camera& start, int frames, double stepDegrees) {
+    std::vector<protocol::Camera> path;
+    for (int f = 0; f < frames; ++f) path.push_back(protocol::orbit(start, glm::radians(stepDegrees * f), 0.0));
     return path;
 }
 
@@ -132,42 +132,42 @@ std::vector<Camera> turningPath(const Camera& start, int frames, double stepDegr
 // still one, where the paper's culling lets glyphs through the gaps (which shows the data has
 // gaps at all).
 TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
-    Scene scene(generateSynthetic({"fcc", 30000, 1, 1.0}));
-    const Camera start = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
-    FrameRenderer still;
-    FrameStats held;
-    for (int f = 0; f < 3; ++f) held = still.render(scene, start, kWidth, kHeight, FrameSettings{});
+    gl::Scene scene(data::generateSynthetic({"fcc", 30000, 1, 1.0}));
+    const protocol::Camera start = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    gl::FrameRenderer still;
+    gl::FrameStats held;
+    for (int f = 0; f < 3; ++f) held = still.render(scene, start, kWidth, kHeight, gl::FrameSettings{});
     for (const double step : {1.0, 5.0}) {
-        const std::vector<Camera> path = turningPath(start, 6, step);
+        const std::vector<protocol::Camera> path = turningPath(start, 6, step);
         const std::string name = "fcc-" + std::to_string(static_cast<int>(step)) + "deg";
         // Every mode with the default fill; the other fills (and one round only) with "both".
-        for (const FrameSettings& s : allModes()) checkPath(scene, path, s, name);
-        for (const HoleFillMode fill : {HoleFillMode::RunnersUp, HoleFillMode::OwnerBlocks, HoleFillMode::Off}) {
+        for (const gl::FrameSettings& s : allModes()) checkPath(scene, path, s, name);
+        for (const gl::HoleFillMode fill : {gl::HoleFillMode::RunnersUp, gl::HoleFillMode::OwnerBlocks, gl::HoleFillMode::Off}) {
             for (const bool second : {true, false}) {
-                if (fill == HoleFillMode::RunnersUp && second) continue;  // the default, above
-                if (fill == HoleFillMode::Off && !second) continue;       // the second round needs a fill
-                FrameSettings s;
+                if (fill == gl::HoleFillMode::RunnersUp && second) continue;  // the default, above
+                if (fill == gl::HoleFillMode::Off && !second) continue;       // the second round needs a fill
+                gl::FrameSettings s;
                 s.holeFill = fill;
                 s.secondRound = second;
-                checkPath(scene, path, s, name + "-" + std::string(holeFillModeName(fill)) + (second ? "" : "-one-round"));
+                checkPath(scene, path, s, name + "-" + std::string(gl::holeFillModeName(fill)) + (second ? "" : "-one-round"));
             }
         }
-        FrameSettings texelsOnly;  // no pixel test after the culling pass
+        gl::FrameSettings texelsOnly;  // no pixel test after the culling pass
         texelsOnly.exactTest = false;
         checkPath(scene, path, texelsOnly, name + "-texels-only");
-        for (const HoleFillMode fill : {HoleFillMode::RunnersUp, HoleFillMode::Off}) {
-            FrameRenderer moving;
-            FrameSettings s;
+        for (const gl::HoleFillMode fill : {gl::HoleFillMode::RunnersUp, gl::HoleFillMode::Off}) {
+            gl::FrameRenderer moving;
+            gl::FrameSettings s;
             s.holeFill = fill;
-            s.exactTest = fill != HoleFillMode::Off;  // off: the paper's culling, tested by texels only
+            s.exactTest = fill != gl::HoleFillMode::Off;  // off: the paper's culling, tested by texels only
             std::uint64_t most = 0;
             for (std::size_t f = 0; f < path.size(); ++f) {
-                const FrameStats m = moving.render(scene, path[f], kWidth, kHeight, s);
+                const gl::FrameStats m = moving.render(scene, path[f], kWidth, kHeight, s);
                 if (f >= 2) most = std::max(most, m.glyphsDrawn());
             }
-            SCOPED_TRACE(testing::Message() << step << " degrees a frame, fill " << holeFillModeName(fill) << ": at most " << most << " glyphs a frame, "
+            SCOPED_TRACE(testing::Message() << step << " degrees a frame, fill " << gl::holeFillModeName(fill) << ": at most " << most << " glyphs a frame, "
                                             << held.glyphsDrawn() << " with the camera held still");
-            if (fill == HoleFillMode::RunnersUp) EXPECT_LE(most, held.glyphsDrawn() * 3 / 2);
+            if (fill == gl::HoleFillMode::RunnersUp) EXPECT_LE(most, held.glyphsDrawn() * 3 / 2);
             else EXPECT_GT(most, held.glyphsDrawn() * 2);
         }
     }
@@ -176,13 +176,13 @@ TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
 // Quantized positions: the culling pass decodes them, caching off re-sends the 16-bit offsets,
 // and the refitted boxes keep culling conservative.
 TEST_F(CullingGL, QuantizedPositionsCullExactlyToo) {
-    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}), {15, 15, 15}, PositionStorage::Quantized16);
+    gl::Scene scene(data::generateSynthetic({"crack", 60000, 2, 2.0}), {15, 15, 15}, data::PositionStorage::Quantized16);
     ASSERT_TRUE(scene.particles().isQuantized());
-    std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 3, 7.0);
-    path.push_back(namedView(ViewName::Back, scene.bounds(), double(kWidth) / kHeight));
-    for (const FrameSettings& s : allModes()) {
+    std::vector<protocol::Camera> path = orbitPath(scene.bounds(), protocol::ViewName::Front, 3, 7.0);
+    path.push_back(protocol::namedView(protocol::ViewName::Back, scene.bounds(), double(kWidth) / kHeight));
+    for (const gl::FrameSettings& s : allModes()) {
         const std::uint64_t culled = checkPath(scene, path, s, "quantized");
-        EXPECT_GT(culled, s.culling == CullingMode::Cell ? 2000u : 40000u) << cullingModeName(s.culling);
+        EXPECT_GT(culled, s.culling == protocol::CullingMode::Cell ? 2000u : 40000u) << protocol::cullingModeName(s.culling);
     }
 }
 
@@ -190,18 +190,18 @@ TEST_F(CullingGL, QuantizedPositionsCullExactlyToo) {
 // and glyph pass. Chunks of 7,000 particles (not a multiple of a block, so blocks straddle
 // chunk ends) run that path here: every mode stays exact, and so does 16-bit storage.
 TEST_F(CullingGL, ManyBindingChunksCullExactlyToo) {
-    for (PositionStorage storage : {PositionStorage::Float, PositionStorage::Quantized16}) {
-        Scene scene(generateSynthetic({"crack", 30000, 5, 2.0}), {15, 15, 15}, storage);
-        std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Iso, 2, 9.0);
-        path.push_back(namedView(ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
-        for (FrameSettings s : allModes()) {
+    for (data::PositionStorage storage : {data::PositionStorage::Float, data::PositionStorage::Quantized16}) {
+        gl::Scene scene(data::generateSynthetic({"crack", 30000, 5, 2.0}), {15, 15, 15}, storage);
+        std::vector<protocol::Camera> path = orbitPath(scene.bounds(), protocol::ViewName::Iso, 2, 9.0);
+        path.push_back(protocol::namedView(protocol::ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
+        for (gl::FrameSettings s : allModes()) {
             s.cullChunkParticles = 7000;
-            checkPath(scene, path, s, storage == PositionStorage::Float ? "chunks" : "chunks-16bit");
+            checkPath(scene, path, s, storage == data::PositionStorage::Float ? "chunks" : "chunks-16bit");
         }
         // The chunked "none" frame is the default one.
-        FrameRenderer a, b;
-        FrameSettings none, chunked;
-        none.culling = chunked.culling = CullingMode::None;
+        gl::FrameRenderer a, b;
+        gl::FrameSettings none, chunked;
+        none.culling = chunked.culling = protocol::CullingMode::None;
         chunked.cullChunkParticles = 7000;
         a.render(scene, path[0], kWidth, kHeight, none);
         b.render(scene, path[0], kWidth, kHeight, chunked);
@@ -216,20 +216,20 @@ TEST_F(CullingGL, ManyBindingChunksCullExactlyToo) {
 // on 30,000 particles: every mode stays exact, "none" batched equals "none", and the owner list
 // never holds more than a glyph a pixel.
 TEST_F(CullingGL, ManyBatchesDrawExactlyToo) {
-    Scene scene(generateSynthetic({"fcc", 30000, 3, 1.0}));
-    const Camera start = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
-    std::vector<Camera> path = turningPath(start, 3, 4.0);
-    path.push_back(namedView(ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
-    for (FrameSettings s : allModes()) {
+    gl::Scene scene(data::generateSynthetic({"fcc", 30000, 3, 1.0}));
+    const protocol::Camera start = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    std::vector<protocol::Camera> path = turningPath(start, 3, 4.0);
+    path.push_back(protocol::namedView(protocol::ViewName::Top, scene.bounds(), double(kWidth) / kHeight));
+    for (gl::FrameSettings s : allModes()) {
         s.batchGlyphs = 3000;
         checkPath(scene, path, s, "batches");
     }
-    FrameRenderer a, b;
-    FrameSettings none, batched;
-    none.culling = batched.culling = CullingMode::None;
+    gl::FrameRenderer a, b;
+    gl::FrameSettings none, batched;
+    none.culling = batched.culling = protocol::CullingMode::None;
     batched.batchGlyphs = 3000;
     a.render(scene, path[0], kWidth, kHeight, none);
-    const FrameStats stats = b.render(scene, path[0], kWidth, kHeight, batched);
+    const gl::FrameStats stats = b.render(scene, path[0], kWidth, kHeight, batched);
     EXPECT_GE(stats.batches, 10u);  // batches end on block boundaries: 2,944 particles or fewer each
     const FrameDiff d = compareFrames(a.read(true), b.read(true));
     EXPECT_EQ(d.errors, 0u);
@@ -239,55 +239,55 @@ TEST_F(CullingGL, ManyBatchesDrawExactlyToo) {
 }
 
 TEST_F(CullingGL, SparsePlumeAndEmptyCells) {
-    Scene scene(generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
+    gl::Scene scene(data::generateSynthetic({"ablation", 40000, 3, 2.0}), {24, 24, 24});
     std::size_t empty = 0;
-    for (const GridCell& c : scene.grid().cells()) empty += c.count == 0;
+    for (const data::GridCell& c : scene.grid().cells()) empty += c.count == 0;
     EXPECT_GT(empty, 1000u);
-    const std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Iso, 4, 20.0);
-    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "plume");
+    const std::vector<protocol::Camera> path = orbitPath(scene.bounds(), protocol::ViewName::Iso, 4, 20.0);
+    for (const gl::FrameSettings& s : allModes()) checkPath(scene, path, s, "plume");
 }
 
 TEST_F(CullingGL, CameraAtTheEdgeAndInsideTheData) {
-    Scene scene(generateSynthetic({"random", 40000, 5, 2.0}), {10, 10, 10});
-    const Box3 b = scene.bounds();
+    gl::Scene scene(data::generateSynthetic({"random", 40000, 5, 2.0}), {10, 10, 10});
+    const protocol::Box3 b = scene.bounds();
     const glm::dvec3 c = b.centre(), size = b.size();
-    std::vector<Camera> path;
-    Camera edge;
+    std::vector<protocol::Camera> path;
+    protocol::Camera edge;
     edge.eye = glm::dvec3(c.x, c.y, b.hi.z);  // on the box face: cells cross the near plane
     edge.target = c;
     path.push_back(edge);
-    Camera inside;
+    protocol::Camera inside;
     inside.eye = c + glm::dvec3(0.1, 0.05, 0.2) * size;
     inside.target = c + glm::dvec3(-0.3, 0.0, 0.0) * size;
     inside.fovYDegrees = 70;
     path.push_back(inside);
-    path.push_back(orbit(inside, 0.6, 0.2));
+    path.push_back(protocol::orbit(inside, 0.6, 0.2));
     path.push_back(edge);
-    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "inside", 0.05);
+    for (const gl::FrameSettings& s : allModes()) checkPath(scene, path, s, "inside", 0.05);
 }
 
 TEST_F(CullingGL, OneHugeParticleSpanningManyCells) {
-    ParticleSet set = generateSynthetic({"crack", 40000, 7, 2.0});
-    const Box3 b = set.centreBounds();
+    data::ParticleSet set = data::generateSynthetic({"crack", 40000, 7, 2.0});
+    const protocol::Box3 b = set.centreBounds();
     set.radii.assign(set.size(), 1.43f);
     set.positions.push_back(glm::vec3(b.centre() + glm::dvec3(0, 0, b.size().z * 0.6)));
     set.radii.push_back(static_cast<float>(b.size().y * 0.3));
-    Scene scene(std::move(set));
-    const std::vector<Camera> path = orbitPath(scene.bounds(), ViewName::Front, 4, 15.0);
-    for (const FrameSettings& s : allModes()) checkPath(scene, path, s, "huge");
+    gl::Scene scene(std::move(set));
+    const std::vector<protocol::Camera> path = orbitPath(scene.bounds(), protocol::ViewName::Front, 4, 15.0);
+    for (const gl::FrameSettings& s : allModes()) checkPath(scene, path, s, "huge");
 }
 
 TEST_F(CullingGL, FarViewOfSplats) {
-    Scene scene(generateSynthetic({"crack", 60000, 9, 2.0}));
-    Camera far = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
-    far = dolly(far, 4.0);  // the glyphs become sub-pixel splats
-    const std::vector<Camera> path = {far, orbit(far, 0.1, 0.05), orbit(far, 0.2, 0.1)};
-    FrameRenderer probe;
-    FrameSettings none;
-    none.culling = CullingMode::None;
-    const FrameStats s = probe.render(scene, far, kWidth, kHeight, none);
+    gl::Scene scene(data::generateSynthetic({"crack", 60000, 9, 2.0}));
+    protocol::Camera far = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    far = protocol::dolly(far, 4.0);  // the glyphs become sub-pixel splats
+    const std::vector<protocol::Camera> path = {far, protocol::orbit(far, 0.1, 0.05), protocol::orbit(far, 0.2, 0.1)};
+    gl::FrameRenderer probe;
+    gl::FrameSettings none;
+    none.culling = protocol::CullingMode::None;
+    const gl::FrameStats s = probe.render(scene, far, kWidth, kHeight, none);
     EXPECT_GT(s.splatted, s.rayCast) << "the view is meant to be mostly splats";
-    for (const FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
+    for (const gl::FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
 }
 
 // Computed splats (SplatMode::Compute: splats.comp and a resolve), and splats drawn as GL_POINTS,
@@ -296,28 +296,28 @@ TEST_F(CullingGL, FarViewOfSplats) {
 // glyph pass, with culling and without, on a far view of splats and a near one mixing them
 // with ray-cast glyphs (threshold 3 px).
 TEST_F(CullingGL, ComputedSplatsEqualRasterisedOnes) {
-    Scene scene(generateSynthetic({"random", 60000, 11, 2.0}));
-    const Camera near = namedView(ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
-    const Camera far = dolly(near, 4.0);
+    gl::Scene scene(data::generateSynthetic({"random", 60000, 11, 2.0}));
+    const protocol::Camera near = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
+    const protocol::Camera far = protocol::dolly(near, 4.0);
     for (const float threshold : {1.0f, 3.0f}) {
-        const Camera start = threshold > 1.0f ? near : far;
-        const std::vector<Camera> path = {start, orbit(start, 0.1, 0.05), orbit(start, 0.25, 0.1)};
-        for (const auto& [mode, other] : {std::pair{CullingMode::None, SplatMode::Compute}, std::pair{CullingMode::Both, SplatMode::Compute},
-                                          std::pair{CullingMode::Both, SplatMode::Points}}) {
-            FrameRenderer raster, computed;
-            FrameSettings a, b;
+        const protocol::Camera start = threshold > 1.0f ? near : far;
+        const std::vector<protocol::Camera> path = {start, protocol::orbit(start, 0.1, 0.05), protocol::orbit(start, 0.25, 0.1)};
+        for (const auto& [mode, other] : {std::pair{protocol::CullingMode::None, gl::SplatMode::Compute}, std::pair{protocol::CullingMode::Both, gl::SplatMode::Compute},
+                                          std::pair{protocol::CullingMode::Both, gl::SplatMode::Points}}) {
+            gl::FrameRenderer raster, computed;
+            gl::FrameSettings a, b;
             a.culling = b.culling = mode;
             a.splatThresholdPx = b.splatThresholdPx = threshold;
-            a.splats = SplatMode::Raster;
+            a.splats = gl::SplatMode::Raster;
             b.splats = other;
             for (std::size_t f = 0; f < path.size(); ++f) {
-                const FrameStats sa = raster.render(scene, path[f], kWidth, kHeight, a);
-                const FrameStats sb = computed.render(scene, path[f], kWidth, kHeight, b);
-                const std::string frame = std::string(cullingModeName(mode)) + (other == SplatMode::Points ? " points " : " computed ") +
+                const gl::FrameStats sa = raster.render(scene, path[f], kWidth, kHeight, a);
+                const gl::FrameStats sb = computed.render(scene, path[f], kWidth, kHeight, b);
+                const std::string frame = std::string(protocol::cullingModeName(mode)) + (other == gl::SplatMode::Points ? " points " : " computed ") +
                                           std::to_string(threshold) + " px, frame " + std::to_string(f);
                 EXPECT_GT(sa.splatted + sa.ownersDrawn, 500u) << frame << ": the view is meant to hold splats";
                 EXPECT_EQ(sa.glyphsDrawn(), sb.glyphsDrawn()) << frame;
-                const Image ia = raster.read(true), ib = computed.read(true);
+                const view::Image ia = raster.read(true), ib = computed.read(true);
                 const FrameDiff d = compareFrames(ia, ib);
                 EXPECT_EQ(d.errors, 0u) << frame << " (largest relative depth gap " << d.worstGap << ")";
                 EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << frame;
@@ -333,12 +333,12 @@ TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
     for (const glm::ivec2 frame : {glm::ivec2(200, 120), glm::ivec2(1, 1), glm::ivec2(5, 3), glm::ivec2(64, 2), glm::ivec2(3, 17)}) {
         const int w = frame.x, h = frame.y;
         SCOPED_TRACE(testing::Message() << w << " x " << h);
-        GBuffer gbuffer(w, h);
+        gl::GBuffer gbuffer(w, h);
         std::vector<float> depth(static_cast<std::size_t>(w * h));
         std::mt19937 rng(3);
         for (float& d : depth) d = rng() % 5 == 0 ? 0.0f : static_cast<float>(rng() % 1000) / 1000.0f;
         glTextureSubImage2D(gbuffer.depth(), 0, 0, 0, w, h, GL_DEPTH_COMPONENT, GL_FLOAT, depth.data());
-        DepthPyramid pyramid;
+        gl::DepthPyramid pyramid;
         pyramid.build(gbuffer.depth(), w, h);
         glm::ivec2 size(1);
         while (size.x < w) size.x *= 2;
@@ -369,18 +369,18 @@ TEST_F(CullingGL, DepthPyramidKeepsTheFarthestOfEachBlock) {
 // Last frame's owners are drawn with the colours they were resolved with: switching the
 // colouring must not leave them in the old one.
 TEST_F(CullingGL, ChangingTheColouringRecolours) {
-    ParticleSet set = generateSynthetic({"crack", 30000, 4, 2.0});
-    ParticleAttribute scalar = ParticleAttribute::accumulating("x", set.positions.size());
+    data::ParticleSet set = data::generateSynthetic({"crack", 30000, 4, 2.0});
+    data::ParticleAttribute scalar = data::ParticleAttribute::accumulating("x", set.positions.size());
     for (const glm::vec3& p : set.positions) scalar.append(p.x);
     scalar.finishRange();
     set.attribute = std::move(scalar);
-    Scene scene(std::move(set));
-    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
-    FrameRenderer culled, reference;
-    FrameSettings byScalar, plain, none;
+    gl::Scene scene(std::move(set));
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    gl::FrameRenderer culled, reference;
+    gl::FrameSettings byScalar, plain, none;
     plain.colourByScalar = false;
     none.colourByScalar = false;
-    none.culling = CullingMode::None;
+    none.culling = protocol::CullingMode::None;
     culled.render(scene, cam, kWidth, kHeight, byScalar);
     culled.render(scene, cam, kWidth, kHeight, byScalar);
     culled.render(scene, cam, kWidth, kHeight, plain);
@@ -392,21 +392,21 @@ TEST_F(CullingGL, ChangingTheColouringRecolours) {
 // With cells of thousands of particles a crystal face hides whole blocks behind it, and those
 // are counted apart (glyphcast-render prints them).
 TEST_F(CullingGL, HiddenBlocksAreCounted) {
-    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}), {4, 4, 4});
-    FrameRenderer r;
-    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
-    r.render(scene, cam, kWidth, kHeight, FrameSettings{});
-    const FrameStats s = r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    gl::Scene scene(data::generateSynthetic({"crack", 60000, 2, 2.0}), {4, 4, 4});
+    gl::FrameRenderer r;
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    r.render(scene, cam, kWidth, kHeight, gl::FrameSettings{});
+    const gl::FrameStats s = r.render(scene, cam, kWidth, kHeight, gl::FrameSettings{});
     EXPECT_GT(s.culledByBlock, 1000u);
     EXPECT_LE(s.culledByBlock, s.culledByHzb);
 }
 
 TEST_F(CullingGL, StatisticsAddUp) {
-    Scene scene(generateSynthetic({"crack", 60000, 2, 2.0}));
-    FrameRenderer r;
-    const Camera cam = namedView(ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
-    r.render(scene, cam, kWidth, kHeight, FrameSettings{});
-    const FrameStats s = r.render(scene, cam, kWidth, kHeight, FrameSettings{});
+    gl::Scene scene(data::generateSynthetic({"crack", 60000, 2, 2.0}));
+    gl::FrameRenderer r;
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Front, scene.bounds(), double(kWidth) / kHeight);
+    r.render(scene, cam, kWidth, kHeight, gl::FrameSettings{});
+    const gl::FrameStats s = r.render(scene, cam, kWidth, kHeight, gl::FrameSettings{});
     EXPECT_EQ(s.particles, 60000u);
     EXPECT_EQ(s.candidates + s.culledByCell, s.particles);
     // Last frame's owners are drawn first and skipped where the culling pass meets them.

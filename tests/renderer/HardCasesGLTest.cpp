@@ -2,7 +2,7 @@
 // reference: huge coordinates, radii over eight orders of magnitude, near/far ratios of 1e7,
 // grazing rays, degenerate cameras, NaN particles.
 
-#include "renderer/ImageMetrics.h"
+#include "renderer/reference/ImageMetrics.h"
 #include "renderer/data/ParticleSource.h"
 #include "renderer/data/Synthetic.h"
 #include "renderer/gl/EglContext.h"
@@ -29,36 +29,36 @@ const glm::vec3 kBackground(0.08f, 0.09f, 0.11f);
 
 class HardCasesGL : public test::GlSuite {
 protected:
-    static Image render(const ParticleSet& set, const Camera& camera, int w, int h, CullingMode culling = CullingMode::None, double nearPlane = 0) {
-        Scene scene{ParticleSet(set)};
-        FrameSettings s;
+    static view::Image render(const data::ParticleSet& set, const protocol::Camera& camera, int w, int h, protocol::CullingMode culling = protocol::CullingMode::None, double nearPlane = 0) {
+        gl::Scene scene{data::ParticleSet(set)};
+        gl::FrameSettings s;
         s.culling = culling;
         s.nearPlane = nearPlane;
         s.background = kBackground;
         renderer->render(scene, camera, w, h, s);
-        if (culling != CullingMode::None) renderer->render(scene, camera, w, h, s);  // with last frame's owners
+        if (culling != protocol::CullingMode::None) renderer->render(scene, camera, w, h, s);  // with last frame's owners
         return renderer->read(true);
     }
 
-    static Image reference(const ParticleSet& set, const Camera& camera, int w, int h, double nearPlane = 0) {
-        ReferenceSettings s;
+    static view::Image reference(const data::ParticleSet& set, const protocol::Camera& camera, int w, int h, double nearPlane = 0) {
+        reference::ReferenceSettings s;
         s.background = glm::dvec3(kBackground);
-        s.nearPlane = nearPlane > 0 ? nearPlane : fitClipRange(camera, set.sphereBounds()).nearPlane;
-        return renderReference(set, camera, w, h, s).image;
+        s.nearPlane = nearPlane > 0 ? nearPlane : protocol::fitClipRange(camera, set.sphereBounds()).nearPlane;
+        return reference::renderReference(set, camera, w, h, s).image;
     }
 };
 
-bool allFinite(const Image& img) {
+bool allFinite(const view::Image& img) {
     for (float d : img.viewDepth)
         if (std::isnan(d)) return false;
     return true;
 }
 
 // A cluster of 300 spheres of radius 0.7 in a 10-unit box, seen from 30 units away.
-ParticleSet cluster() {
+data::ParticleSet cluster() {
     std::mt19937 rng(11);
     std::uniform_real_distribution<float> u(-5.0f, 5.0f);
-    ParticleSet s;
+    data::ParticleSet s;
     for (int i = 0; i < 300; ++i) s.positions.emplace_back(u(rng), u(rng), u(rng));
     s.types = {{"a", 0.7f, {180, 170, 90, 255}}};
     return s;
@@ -69,26 +69,26 @@ ParticleSet cluster() {
 // themselves are rounded to D * 2^-24 at an offset D. The image holds while that rounding stays
 // well below a pixel; this test finds where it stops. (Sets with an origin: the next test.)
 TEST_F(HardCasesGL, OffsetsFromTheOriginHoldUntilFloatRoundingReachesAPixel) {
-    const ParticleSet base = cluster();
-    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const data::ParticleSet base = cluster();
+    const protocol::Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
     const int w = 200, h = 200;
-    const Image atOrigin = render(base, cam, w, h);
+    const view::Image atOrigin = render(base, cam, w, h);
     std::printf("offset      pixels off by > 4/255   float rounding of a position\n");
     double lastHeld = 0;
     for (double offset : {1e3, 1e4, 1e5, 1e6, 1e7}) {
-        ParticleSet moved = base;
+        data::ParticleSet moved = base;
         for (glm::vec3& p : moved.positions) p = glm::vec3(glm::dvec3(p) + glm::dvec3(offset));
-        Camera c = cam;
+        protocol::Camera c = cam;
         c.eye += glm::dvec3(offset);
         c.target += glm::dvec3(offset);
-        const Image img = render(moved, c, w, h);
+        const view::Image img = render(moved, c, w, h);
         ASSERT_TRUE(allFinite(img)) << "NaN depth at offset " << offset;
         const test::ImageDiff d = test::compareImages(img, atOrigin, 4, w * h, "");
         const double share = static_cast<double>(d.differing) / (w * h);
         std::printf("%8.0e    %6.2f%%                 %.2g units (radius 0.7)\n", offset, 100.0 * share, offset * std::ldexp(1.0, -24));
         if (share <= 0.005) lastHeld = offset;
         // At any offset the picture is still the cluster: covered where it was.
-        const std::uint64_t covered = test::coveredPixels(img, reference(ParticleSet{}, c, w, h));
+        const std::uint64_t covered = test::coveredPixels(img, reference(data::ParticleSet{}, c, w, h));
         EXPECT_GT(covered, static_cast<std::uint64_t>(w * h / 20)) << "offset " << offset;
     }
     std::printf("the image holds (<= 0.5%% of pixels off) up to an offset of %.0e\n", lastHeld);
@@ -98,20 +98,20 @@ TEST_F(HardCasesGL, OffsetsFromTheOriginHoldUntilFloatRoundingReachesAPixel) {
 // The same scene with its offset held in the set's double origin (as the LAMMPS loader does
 // for a box far from (0, 0, 0)): the image is the one at the origin up to 1e7 and beyond.
 TEST_F(HardCasesGL, OffsetsHeldInTheSetsOriginKeepTheImageAt1e7) {
-    const ParticleSet base = cluster();
-    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const data::ParticleSet base = cluster();
+    const protocol::Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
     const int w = 200, h = 200;
-    const Image atOrigin = render(base, cam, w, h);
+    const view::Image atOrigin = render(base, cam, w, h);
     for (double offset : {1e5, 1e7, 1e9}) {
-        ParticleSet moved = base;
+        data::ParticleSet moved = base;
         moved.origin = glm::dvec3(offset, -offset, offset);
-        Camera c = cam;
+        protocol::Camera c = cam;
         c.eye += moved.origin;
         c.target += moved.origin;
-        for (CullingMode m : {CullingMode::None, CullingMode::Both}) {
-            const Image img = render(moved, c, w, h, m);
+        for (protocol::CullingMode m : {protocol::CullingMode::None, protocol::CullingMode::Both}) {
+            const view::Image img = render(moved, c, w, h, m);
             const test::ImageDiff d = test::compareImages(img, atOrigin, 1, 0, "");
-            EXPECT_EQ(d.differing, 0u) << "offset " << offset << ", culling " << cullingModeName(m);
+            EXPECT_EQ(d.differing, 0u) << "offset " << offset << ", culling " << protocol::cullingModeName(m);
         }
         EXPECT_EQ(moved.sphereBounds().centre(), base.sphereBounds().centre() + moved.origin);  // world bounds
     }
@@ -128,27 +128,27 @@ TEST_F(HardCasesGL, ALammpsBoxFarFromTheOriginLoadsRelativeToItsCentre) {
             text += line;
         }
         text += "ITEM: ATOMS id type x y z\n";
-        const ParticleSet c = cluster();
+        const data::ParticleSet c = cluster();
         for (std::size_t i = 0; i < c.size(); ++i) {
             std::snprintf(line, sizeof line, "%zu 1 %.6f %.6f %.6f\n", i + 1, shift + c.positions[i].x, shift + c.positions[i].y, shift + c.positions[i].z);
             text += line;
         }
         const std::string path = (test::outputDir() / ("far-box-" + std::to_string(static_cast<long long>(shift)) + ".lammpstrj")).string();
         std::ofstream(path) << text;
-        auto source = openSource(path);
-        EXPECT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(source));
-        LoadOptions options;
+        auto source = data::openSource(path);
+        EXPECT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(source));
+        data::LoadOptions options;
         options.radius = 0.7f;
-        auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(source), 0, options);
-        EXPECT_TRUE(std::holds_alternative<ParticleSet>(loaded));
-        return std::get<ParticleSet>(std::move(loaded));
+        auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(source), 0, options);
+        EXPECT_TRUE(std::holds_alternative<data::ParticleSet>(loaded));
+        return std::get<data::ParticleSet>(std::move(loaded));
     };
-    const ParticleSet near = dump(0.0), far = dump(1e7);
+    const data::ParticleSet near = dump(0.0), far = dump(1e7);
     EXPECT_EQ(near.origin, glm::dvec3(0.0));
     EXPECT_EQ(far.origin, glm::dvec3(1e7));
     EXPECT_NEAR(far.positions[0].x, near.positions[0].x, 1e-5);  // relative, at full float precision
-    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
-    Camera farCam = cam;
+    const protocol::Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    protocol::Camera farCam = cam;
     farCam.eye += glm::dvec3(1e7);
     farCam.target += glm::dvec3(1e7);
     const test::ImageDiff d = test::compareImages(render(far, farCam, 200, 200), render(near, cam, 200, 200), 4, 40, "far-lammps-box");
@@ -156,7 +156,7 @@ TEST_F(HardCasesGL, ALammpsBoxFarFromTheOriginLoadsRelativeToItsCentre) {
 }
 
 TEST_F(HardCasesGL, AnXyzFileFarFromTheOriginLoadsRelativeToItsFirstAtom) {
-    const ParticleSet c = cluster();
+    const data::ParticleSet c = cluster();
     std::string text = std::to_string(c.size()) + "\nfar away\n";
     char line[128];
     for (std::size_t i = 0; i < c.size(); ++i) {
@@ -165,11 +165,11 @@ TEST_F(HardCasesGL, AnXyzFileFarFromTheOriginLoadsRelativeToItsFirstAtom) {
     }
     const std::string path = (test::outputDir() / "far.xyz").string();
     std::ofstream(path) << text;
-    auto source = openSource(path);
-    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(source));
-    auto loaded = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(source), 0, LoadOptions{});
-    ASSERT_TRUE(std::holds_alternative<ParticleSet>(loaded));
-    const ParticleSet& far = std::get<ParticleSet>(loaded);
+    auto source = data::openSource(path);
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(source));
+    auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(source), 0, data::LoadOptions{});
+    ASSERT_TRUE(std::holds_alternative<data::ParticleSet>(loaded));
+    const data::ParticleSet& far = std::get<data::ParticleSet>(loaded);
     EXPECT_EQ(far.origin, glm::dvec3(std::round(5e6 + c.positions[0].x), std::round(c.positions[0].y), std::round(-5e6 + c.positions[0].z)));
     for (std::size_t i = 0; i < c.size(); ++i) {
         const glm::dvec3 world = far.origin + glm::dvec3(far.positions[i]);
@@ -183,25 +183,25 @@ TEST_F(HardCasesGL, RadiiOverEightOrdersOfMagnitudeMatchTheReference) {
     // sub-pixel splats to spheres spanning much of the view.
     std::mt19937 rng(5);
     std::uniform_real_distribution<float> u(-50.0f, 50.0f), e(-4.0f, 0.0f);
-    ParticleSet s;
+    data::ParticleSet s;
     for (int i = 0; i < 300; ++i) {
         s.positions.emplace_back(u(rng), u(rng), u(rng));
         s.radii.push_back(std::pow(10.0f, e(rng)) * 100.0f * (i % 50 == 0 ? 0.3f : 0.05f));
         s.colours.emplace_back(static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), 255);
     }
     const int w = 256, h = 256;
-    const Camera cam = namedView(ViewName::Iso, s.sphereBounds(), 1.0);
-    for (CullingMode m : {CullingMode::None, CullingMode::Both}) {
-        const Image img = render(s, cam, w, h, m);
-        const test::ImageDiff d = test::compareImages(img, reference(s, cam, w, h), 3, w * h / 200, std::string("radii-") + std::string(cullingModeName(m)));
-        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << cullingModeName(m) << ": largest " << d.largest;
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, s.sphereBounds(), 1.0);
+    for (protocol::CullingMode m : {protocol::CullingMode::None, protocol::CullingMode::Both}) {
+        const view::Image img = render(s, cam, w, h, m);
+        const test::ImageDiff d = test::compareImages(img, reference(s, cam, w, h), 3, w * h / 200, std::string("radii-") + std::string(protocol::cullingModeName(m)));
+        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << protocol::cullingModeName(m) << ": largest " << d.largest;
     }
     // And a sphere 1e4 times the scene's size around the camera: the inside of it, everywhere.
-    ParticleSet huge = s;
+    data::ParticleSet huge = s;
     huge.positions.emplace_back(0.0f, 0.0f, 0.0f);
     huge.radii.push_back(1e6f);
     huge.colours.emplace_back(40, 200, 90, 255);
-    const Image inside = render(huge, cam, w, h, CullingMode::Both, 0.01);
+    const view::Image inside = render(huge, cam, w, h, protocol::CullingMode::Both, 0.01);
     ASSERT_TRUE(allFinite(inside));
     for (std::size_t i = 0; i < inside.viewDepth.size(); ++i) ASSERT_TRUE(std::isfinite(inside.viewDepth[i])) << "pixel " << i << " sees nothing";
 }
@@ -210,15 +210,15 @@ TEST_F(HardCasesGL, DepthOrderHoldsAtANearFarRatioOf1e7) {
     // A small sphere 1 unit from the eye sets the near plane; 1e7 units away a red sphere hides
     // a blue one of the same size only 10 units (one part in a million) behind it. With the
     // reversed float depth the blue one must not show through anywhere.
-    ParticleSet s;
+    data::ParticleSet s;
     s.positions = {{0.0f, -0.2f, -1.0f}, {0.0f, 0.0f, -1e7f}, {0.0f, 0.0f, -10000010.0f}};
     s.radii = {0.01f, 4e5f, 4e5f};
     s.colours = {{200, 200, 200, 255}, {220, 60, 40, 255}, {40, 80, 220, 255}};
-    const Camera cam = lookAt({0, 0, 0}, {0, 0, -1});
+    const protocol::Camera cam = lookAt({0, 0, 0}, {0, 0, -1});
     const int w = 128, h = 128;
-    const ClipRange clip = fitClipRange(cam, s.sphereBounds());
+    const protocol::ClipRange clip = protocol::fitClipRange(cam, s.sphereBounds());
     EXPECT_LT(clip.nearPlane / clip.farPlane, 1e-6);
-    const Image img = render(s, cam, w, h);
+    const view::Image img = render(s, cam, w, h);
     std::uint64_t red = 0, blue = 0;
     for (std::size_t i = 0; i < img.rgba.size(); i += 4) {
         const bool covered = img.rgba[i] > 30 || img.rgba[i + 2] > 30;
@@ -235,16 +235,16 @@ TEST_F(HardCasesGL, GrazingRaysLeaveNoHolesOrSpeckles) {
     // A row of touching spheres seen almost edge-on, and a large sphere whose silhouette crosses
     // many pixels at a grazing angle: every pixel the reference covers is covered, and colour
     // differences stay on silhouettes (no isolated wrong pixels inside a sphere).
-    ParticleSet s;
+    data::ParticleSet s;
     for (int i = 0; i < 40; ++i) s.positions.emplace_back(static_cast<float>(i) * 2.0f, 0.0f, 0.0f);
     s.positions.emplace_back(40.0f, 30.0f, -20.0f);
     s.radii.assign(40, 1.0f);
     s.radii.push_back(25.0f);
     s.colours.assign(41, {190, 150, 100, 255});
-    const Camera cam = lookAt({-30, 6, 4}, {80, 0, 0}, 40.0);
+    const protocol::Camera cam = lookAt({-30, 6, 4}, {80, 0, 0}, 40.0);
     const int w = 320, h = 240;
-    const Image img = render(s, cam, w, h, CullingMode::Both);
-    const Image ref = reference(s, cam, w, h);
+    const view::Image img = render(s, cam, w, h, protocol::CullingMode::Both);
+    const view::Image ref = reference(s, cam, w, h);
     std::uint64_t holes = 0, speckles = 0;
     for (int y = 1; y + 1 < h; ++y)
         for (int x = 1; x + 1 < w; ++x) {
@@ -273,17 +273,17 @@ TEST_F(HardCasesGL, GrazingRaysLeaveNoHolesOrSpeckles) {
 }
 
 TEST_F(HardCasesGL, DegenerateCamerasAreRefusedNotRenderedAsNaN) {
-    const ParticleSet s = cluster();
-    Scene scene{ParticleSet(s)};
+    const data::ParticleSet s = cluster();
+    gl::Scene scene{data::ParticleSet(s)};
     auto bad = [](glm::dvec3 eye, glm::dvec3 target, glm::dvec3 up, double fov) {
-        Camera c;
+        protocol::Camera c;
         c.eye = eye;
         c.target = target;
         c.up = up;
         c.fovYDegrees = fov;
         return c;
     };
-    const Camera cameras[] = {
+    const protocol::Camera cameras[] = {
         bad({0, 0, 30}, {0, 0, 0}, {0, 0, 1}, 30),   // up parallel to the view
         bad({0, 0, 30}, {0, 0, 0}, {0, 0, 0}, 30),   // zero up
         bad({0, 0, 30}, {0, 0, 30}, {0, 1, 0}, 30),  // eye == target
@@ -291,32 +291,32 @@ TEST_F(HardCasesGL, DegenerateCamerasAreRefusedNotRenderedAsNaN) {
         bad({0, 0, 30}, {0, 0, 0}, {0, 1, 0}, 180),  // fov 180
         bad({0, 0, std::numeric_limits<double>::quiet_NaN()}, {0, 0, 0}, {0, 1, 0}, 30),
     };
-    for (const Camera& c : cameras) {
-        ASSERT_TRUE(validateCamera(c)) << "accepted " << c.eye.z << " " << c.fovYDegrees;
-        EXPECT_THROW(renderer->render(scene, c, 64, 64, FrameSettings{}), std::invalid_argument) << *validateCamera(c);
+    for (const protocol::Camera& c : cameras) {
+        ASSERT_TRUE(protocol::validateCamera(c)) << "accepted " << c.eye.z << " " << c.fovYDegrees;
+        EXPECT_THROW(renderer->render(scene, c, 64, 64, gl::FrameSettings{}), std::invalid_argument) << *protocol::validateCamera(c);
     }
     // The renderer still works afterwards.
-    const Image img = render(s, lookAt({3, 4, 30}, {0, 0, 0}), 64, 64);
+    const view::Image img = render(s, lookAt({3, 4, 30}, {0, 0, 0}), 64, 64);
     EXPECT_TRUE(allFinite(img));
 }
 
 TEST_F(HardCasesGL, NonFiniteParticlesAreSkippedAndCounted) {
     // Loaders drop them (tests/renderer/*Test.cpp); a set built in code is cleaned by the scene.
-    ParticleSet s = cluster();
-    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
-    const Image clean = render(s, cam, 128, 128);
+    data::ParticleSet s = cluster();
+    const protocol::Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const view::Image clean = render(s, cam, 128, 128);
     const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
     s.positions.insert(s.positions.begin() + 10, {nan, 0.0f, 0.0f});
     s.positions.push_back({0.0f, inf, 0.0f});
     s.positions.push_back({1.0f, 2.0f, -inf});
-    Scene scene{ParticleSet(s)};
+    gl::Scene scene{data::ParticleSet(s)};
     EXPECT_EQ(scene.particles().size(), 300u);
     EXPECT_EQ(scene.particles().skippedNonFinite, 3u);
-    FrameSettings settings;
-    settings.culling = CullingMode::None;
+    gl::FrameSettings settings;
+    settings.culling = protocol::CullingMode::None;
     settings.background = kBackground;
     renderer->render(scene, cam, 128, 128, settings);
-    const Image img = renderer->read(true);
+    const view::Image img = renderer->read(true);
     EXPECT_TRUE(allFinite(img));
     EXPECT_TRUE(img.rgba == clean.rgba);
 }
@@ -325,19 +325,19 @@ TEST_F(HardCasesGL, NonFiniteParticlesAreSkippedAndCounted) {
 // settings the picture is the float one but for silhouette pixels a few levels off.
 TEST_F(HardCasesGL, QuantizedPositionsDecodeExactlyAndLookTheSame) {
     for (const char* kind : {"crack", "random"}) {
-        const ParticleSet set = generateSynthetic({kind, 60000, 3, 2.0});
-        Scene floats{ParticleSet(set)};
-        Scene quantized{ParticleSet(set), {15, 15, 15}, PositionStorage::Quantized16};
-        const Camera cam = namedView(ViewName::Iso, floats.bounds(), 4.0 / 3.0);
-        FrameSettings defaults;
+        const data::ParticleSet set = data::generateSynthetic({kind, 60000, 3, 2.0});
+        gl::Scene floats{data::ParticleSet(set)};
+        gl::Scene quantized{data::ParticleSet(set), {15, 15, 15}, data::PositionStorage::Quantized16};
+        const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, floats.bounds(), 4.0 / 3.0);
+        gl::FrameSettings defaults;
         defaults.background = kBackground;
         renderer->render(floats, cam, 512, 384, defaults);
         renderer->render(floats, cam, 512, 384, defaults);
-        const Image f = renderer->read(true);
+        const view::Image f = renderer->read(true);
         renderer->render(quantized, cam, 512, 384, defaults);
         renderer->render(quantized, cam, 512, 384, defaults);
-        const Image q = renderer->read(true);
-        const ImageError e = compareToReference(q, f);
+        const view::Image q = renderer->read(true);
+        const reference::ImageError e = reference::compareToReference(q, f);
         std::printf("[ quantized %s ] largest move %.3g radii, PSNR %.1f dB, %.3f%% of pixels differ, %.3f%% by more than 3/255, largest %d\n", kind,
                     quantized.quantization().largestErrorInRadii, e.psnr, 100 * e.differingShare, 100 * e.visibleShare, e.largest);
         EXPECT_LT(quantized.quantization().largestErrorInRadii, 1e-3) << kind;
@@ -346,18 +346,18 @@ TEST_F(HardCasesGL, QuantizedPositionsDecodeExactlyAndLookTheSame) {
 
         // The same decoded floats as a float scene: bit-identical frames (the lattice is exact
         // in float on both sides), so what the CPU reference sees is what the GPU draws.
-        ParticleSet decoded = quantized.particles();
+        data::ParticleSet decoded = quantized.particles();
         decoded.positions.resize(decoded.size());
         decoded.forEachPosition([&](std::size_t i, const glm::vec3& p) { decoded.positions[i] = p; });
         decoded.quantized = {};
-        Scene same{std::move(decoded)};
-        FrameSettings none;
-        none.culling = CullingMode::None;
+        gl::Scene same{std::move(decoded)};
+        gl::FrameSettings none;
+        none.culling = protocol::CullingMode::None;
         none.background = kBackground;
         renderer->render(quantized, cam, 256, 192, none);
-        const Image a = renderer->read(true);
+        const view::Image a = renderer->read(true);
         renderer->render(same, cam, 256, 192, none);
-        const Image b = renderer->read(true);
+        const view::Image b = renderer->read(true);
         EXPECT_TRUE(a.viewDepth == b.viewDepth) << kind;
         EXPECT_TRUE(a.rgba == b.rgba) << kind;
     }

@@ -18,7 +18,7 @@ const std::string kBox = "ITEM: BOX BOUNDS pp pp pp\n0 10\n0 20\n0 30\n";
 TEST(Lammps, AnyColumnOrderAndTypes) {
     test::TempDir dir;
     const std::string path = dir.write("a.dump", header(0, 3, kBox, "z id y type x") + "3 1 2 1 1\n6 2 5 2 4\n9 3 8 2 7\n");
-    const ParticleSet s = loadSet(path);
+    const data::ParticleSet s = loadSet(path);
     ASSERT_EQ(s.size(), 3u);
     EXPECT_EQ(s.positions[1], glm::vec3(4, 5, 6));
     ASSERT_EQ(s.types.size(), 2u);
@@ -53,10 +53,10 @@ TEST(Lammps, TimestepsAreIndexedAndLoadOnDemand) {
         for (int a = 0; a <= t; ++a) text += std::to_string(a + 1) + " 1 " + std::to_string(t) + " 0 " + std::to_string(a) + "\n";
     }
     const std::string path = dir.write("multi.lammpstrj", text);
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->format(), "lammps");
     ASSERT_EQ(src->frameCount(), 4u);
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 2, {}));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 2, {}));
     ASSERT_EQ(s.size(), 3u);
     EXPECT_EQ(s.positions[2], glm::vec3(2, 0, 2));
 }
@@ -64,13 +64,13 @@ TEST(Lammps, TimestepsAreIndexedAndLoadOnDemand) {
 TEST(Lammps, ExtraColumnsAsAttributesAndRadiusColumns) {
     test::TempDir dir;
     const std::string path = dir.write("c.dump", header(0, 3, kBox, "id type x y z c_pe radius") + "1 1 0 0 0 -3.5 0.5\n2 1 1 0 0 -1.5 0.7\n3 2 2 0 0 -2.0 0.9\n");
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->attributeNames(), (std::vector<std::string>{"id", "c_pe"}));
-    LoadOptions o;
+    data::LoadOptions o;
     o.colourBy = "c_pe";
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 0, o));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 0, o));
     ASSERT_TRUE(s.attribute);
-    EXPECT_EQ(s.attribute->values, (ParticleArray<float>{-3.5f, -1.5f, -2.0f}));
+    EXPECT_EQ(s.attribute->values, (data::ParticleArray<float>{-3.5f, -1.5f, -2.0f}));
     EXPECT_FLOAT_EQ(s.attribute->min, -3.5f);
     EXPECT_FLOAT_EQ(s.attribute->max, -1.5f);
     ASSERT_EQ(s.radii.size(), 3u);
@@ -78,17 +78,17 @@ TEST(Lammps, ExtraColumnsAsAttributesAndRadiusColumns) {
     EXPECT_FLOAT_EQ(s.types[0].radius, 0.6f);
     EXPECT_DOUBLE_EQ(s.bytesPerParticle(), 12.0 + 1.0 + 4.0 + 4.0);
     // Not asked for: neither attribute nor radii are held.
-    LoadOptions lean;
+    data::LoadOptions lean;
     lean.perParticleRadius = false;
-    const ParticleSet l = std::get<ParticleSet>(loadFrame(*src, 0, lean));
+    const data::ParticleSet l = std::get<data::ParticleSet>(data::loadFrame(*src, 0, lean));
     EXPECT_FALSE(l.attribute);
     EXPECT_TRUE(l.radii.empty());
     EXPECT_DOUBLE_EQ(l.bytesPerParticle(), 13.0);
     EXPECT_FLOAT_EQ(l.types[0].radius, 0.6f);  // the mean of its radii, though they are not held
     o.colourBy = "c_ke";
-    auto bad = loadFrame(*src, 0, o);
-    ASSERT_TRUE(std::holds_alternative<DataError>(bad));
-    EXPECT_NE(std::string(std::get<DataError>(bad).what()).find("cannot colour by \"c_ke\""), std::string::npos);
+    auto bad = data::loadFrame(*src, 0, o);
+    ASSERT_TRUE(std::holds_alternative<data::DataError>(bad));
+    EXPECT_NE(std::string(std::get<data::DataError>(bad).what()).find("cannot colour by \"c_ke\""), std::string::npos);
     const std::string d = dir.write("d.dump", header(0, 1, kBox, "id type x y z diameter") + "1 1 0 0 0 3\n");
     EXPECT_FLOAT_EQ(loadSet(d).radii[0], 1.5f);
 }
@@ -96,7 +96,7 @@ TEST(Lammps, ExtraColumnsAsAttributesAndRadiusColumns) {
 TEST(Lammps, ElementColumnNamesTypes) {
     test::TempDir dir;
     const std::string path = dir.write("e.dump", header(0, 3, kBox, "id element x y z") + "1 Cu 0 0 0\n2 O 1 0 0\n3 Cu 2 0 0\n");
-    const ParticleSet s = loadSet(path);
+    const data::ParticleSet s = loadSet(path);
     ASSERT_EQ(s.types.size(), 2u);
     EXPECT_EQ(s.types[0].name, "Cu");
     EXPECT_FLOAT_EQ(s.types[0].radius, 1.40f);
@@ -107,7 +107,7 @@ TEST(Lammps, ElementColumnNamesTypes) {
 TEST(Lammps, NonFiniteAtomsAreSkippedAndCounted) {
     test::TempDir dir;
     const std::string path = dir.write("n.dump", header(0, 4, kBox, "id type x y z") + "1 1 0 0 0\n2 1 nan 0 0\n3 1 0 inf 0\n4 1 1 1 1e999\n");
-    const ParticleSet s = loadSet(path);
+    const data::ParticleSet s = loadSet(path);
     EXPECT_EQ(s.size(), 1u);
     EXPECT_EQ(s.skippedNonFinite, 3u);
 }
@@ -151,7 +151,7 @@ TEST(Lammps, LargeInputsReportProgressUpToTheTotal) {
     std::string text = header(0, 200000, kBox, "id type x y z");
     for (int i = 0; i < 200000; ++i) text += "1 1 0.5 0.5 0.5\n";
     const std::string path = dir.write("big.dump", text);
-    LoadOptions o;
+    data::LoadOptions o;
     std::vector<std::pair<std::uint64_t, std::uint64_t>> calls;
     o.progress = [&](std::uint64_t done, std::uint64_t total) { calls.emplace_back(done, total); };
     o.progressThresholdBytes = 1;

@@ -12,7 +12,7 @@
 namespace glyphcast {
 namespace {
 
-using namespace mmpld;
+using namespace data::mmpld;
 
 template <class T>
 void put(std::vector<std::uint8_t>& out, const T& v) {
@@ -55,18 +55,18 @@ List makeList(VertexType vt, ColourType ct, std::uint32_t n) {
     return l;
 }
 
-ParticleSet load(const std::string& path, std::size_t frame = 0, const LoadOptions& options = {}) {
-    auto src = openSource(path);
-    if (auto* e = std::get_if<DataError>(&src)) throw *e;
-    auto set = loadFrame(*std::get<std::unique_ptr<ParticleSource>>(src), frame, options);
-    if (auto* e = std::get_if<DataError>(&set)) throw *e;
-    return std::get<ParticleSet>(std::move(set));
+data::ParticleSet load(const std::string& path, std::size_t frame = 0, const data::LoadOptions& options = {}) {
+    auto src = data::openSource(path);
+    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
+    auto set = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(src), frame, options);
+    if (auto* e = std::get_if<data::DataError>(&set)) throw *e;
+    return std::get<data::ParticleSet>(std::move(set));
 }
 
 std::string loadError(const std::string& path, std::size_t frame = 0) {
     try {
         load(path, frame);
-    } catch (const DataError& e) {
+    } catch (const data::DataError& e) {
         return e.what();
     }
     return "no error";
@@ -78,14 +78,14 @@ TEST(Mmpld, EveryVertexAndColourTypeInEveryVersionRoundTrips) {
     const ColourType cts[] = {ColourType::None, ColourType::Rgb8, ColourType::Rgba8, ColourType::FloatI,
                               ColourType::FloatRgb, ColourType::FloatRgba, ColourType::UShortRgba, ColourType::DoubleI};
     for (std::uint16_t version : {100, 101, 102, 103})
-        for (VertexType vt : vts)
-            for (ColourType ct : cts) {
+        for (data::mmpld::VertexType vt : vts)
+            for (data::mmpld::ColourType ct : cts) {
                 const std::string path = dir.file("t.mmpld");
                 write(path, {Frame{1.5f, {makeList(vt, ct, 50)}}}, WriteOptions{version, true, true});
-                LoadOptions opts;
+                data::LoadOptions opts;
                 const bool intensity = ct == ColourType::FloatI || ct == ColourType::DoubleI;
                 if (intensity) opts.colourBy = "intensity";
-                const ParticleSet s = load(path, 0, opts);
+                const data::ParticleSet s = load(path, 0, opts);
                 SCOPED_TRACE(testing::Message() << "version " << version << " vertex " << int(vt) << " colour " << int(ct));
                 ASSERT_EQ(s.size(), 50u);
                 EXPECT_EQ(s.positions[7], glm::vec3(7, 14, 21));
@@ -115,37 +115,37 @@ TEST(Mmpld, EveryVertexAndColourTypeInEveryVersionRoundTrips) {
 TEST(Mmpld, ManyListsBecomeTypesAndManyFramesLoadOnDemand) {
     test::TempDir dir;
     const std::string path = dir.file("multi.mmpld");
-    std::vector<Frame> frames;
+    std::vector<data::mmpld::Frame> frames;
     for (int f = 0; f < 5; ++f) {
-        Frame fr;
+        data::mmpld::Frame fr;
         fr.timestamp = static_cast<float>(f);
         fr.lists.push_back(makeList(VertexType::FloatXyz, ColourType::None, 10 + static_cast<std::uint32_t>(f)));
-        List second = makeList(VertexType::FloatXyz, ColourType::None, 3);
+        data::mmpld::List second = makeList(VertexType::FloatXyz, ColourType::None, 3);
         second.globalRadius = 2.0f;
         second.globalColour = {200, 100, 50, 255};
         fr.lists.push_back(second);
         frames.push_back(fr);
     }
     write(path, frames);
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->format(), "mmpld");
     ASSERT_EQ(src->frameCount(), 5u);
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 3, {}));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 3, {}));
     EXPECT_EQ(s.size(), 13u + 3u);
     ASSERT_EQ(s.types.size(), 2u);
     EXPECT_FLOAT_EQ(s.types[1].radius, 2.0f);
     EXPECT_EQ(s.typeIds.size(), 16u);
     EXPECT_EQ(s.typeOf(15), 1u);
     EXPECT_DOUBLE_EQ(s.bytesPerParticle(), 13.0);
-    auto missing = loadFrame(*src, 5, {});
-    ASSERT_TRUE(std::holds_alternative<DataError>(missing));
-    EXPECT_NE(std::string(std::get<DataError>(missing).what()).find("frame 5 does not exist"), std::string::npos);
+    auto missing = data::loadFrame(*src, 5, {});
+    ASSERT_TRUE(std::holds_alternative<data::DataError>(missing));
+    EXPECT_NE(std::string(std::get<data::DataError>(missing).what()).find("frame 5 does not exist"), std::string::npos);
 }
 
 TEST(Mmpld, Version13WithoutTimestampsIsDetectedFromTheSeekTable) {
     test::TempDir dir;
     const std::string path = dir.file("old.mmpld");
-    write(path, {Frame{0, {makeList(VertexType::FloatXyz, ColourType::Rgba8, 20)}}, Frame{0, {makeList(VertexType::FloatXyz, ColourType::Rgba8, 30)}}},
+    write(path, {data::mmpld::Frame{0, {makeList(data::mmpld::VertexType::FloatXyz, data::mmpld::ColourType::Rgba8, 20)}}, data::mmpld::Frame{0, {makeList(VertexType::FloatXyz, ColourType::Rgba8, 30)}}},
           WriteOptions{103, false, true});
     EXPECT_EQ(load(path, 1).size(), 30u);
     EXPECT_EQ(load(path, 1).positions[29], glm::vec3(29, 58, 87));
@@ -154,7 +154,7 @@ TEST(Mmpld, Version13WithoutTimestampsIsDetectedFromTheSeekTable) {
 TEST(Mmpld, SeekTableWithoutEndOffset) {
     test::TempDir dir;
     const std::string path = dir.file("short-table.mmpld");
-    write(path, {Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 4)}}, Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 6)}}},
+    write(path, {data::mmpld::Frame{0, {makeList(data::mmpld::VertexType::FloatXyz, data::mmpld::ColourType::None, 4)}}, data::mmpld::Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 6)}}},
           WriteOptions{102, true, false});
     EXPECT_EQ(load(path, 0).size(), 4u);
     EXPECT_EQ(load(path, 1).size(), 6u);
@@ -163,7 +163,7 @@ TEST(Mmpld, SeekTableWithoutEndOffset) {
 TEST(Mmpld, Version11ClusterInfoIsSkipped) {
     test::TempDir dir;
     const std::string path = dir.file("clusters.mmpld");
-    write(path, {Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 5)}}}, WriteOptions{101, false, true});
+    write(path, {data::mmpld::Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 5)}}}, WriteOptions{101, false, true});
     // Append a cluster info block (uint32 count, uint64 bytes, bytes) and fix the end offset.
     std::vector<std::uint8_t> bytes;
     {
@@ -181,24 +181,24 @@ TEST(Mmpld, Version11ClusterInfoIsSkipped) {
 
 TEST(Mmpld, NonFiniteParticlesAreSkippedAndCounted) {
     test::TempDir dir;
-    List l = makeList(VertexType::FloatXyz, ColourType::None, 10);
+    data::mmpld::List l = makeList(VertexType::FloatXyz, ColourType::None, 10);
     const float nan = std::numeric_limits<float>::quiet_NaN(), inf = std::numeric_limits<float>::infinity();
     std::memcpy(l.data.data() + 12 * 2, &nan, 4);
     std::memcpy(l.data.data() + 12 * 5 + 8, &inf, 4);
-    write(dir.file("nan.mmpld"), {Frame{0, {l}}});
-    const ParticleSet s = load(dir.file("nan.mmpld"));
+    write(dir.file("nan.mmpld"), {data::mmpld::Frame{0, {l}}});
+    const data::ParticleSet s = load(dir.file("nan.mmpld"));
     EXPECT_EQ(s.size(), 8u);
     EXPECT_EQ(s.skippedNonFinite, 2u);
 }
 
 TEST(Mmpld, FromParticlesRoundTrip) {
     test::TempDir dir;
-    ParticleSet s;
+    data::ParticleSet s;
     s.positions = {{1, 2, 3}, {4, 5, 6}, {7, 8, 9}};
     s.types = {{"a", 0.5f, {1, 2, 3, 255}}, {"b", 1.5f, {4, 5, 6, 255}}};
     s.typeIds = {0, 1, 0};
-    write(dir.file("p.mmpld"), {frameFromParticles(s)});
-    const ParticleSet r = load(dir.file("p.mmpld"));
+    write(dir.file("p.mmpld"), {data::mmpld::frameFromParticles(s)});
+    const data::ParticleSet r = load(dir.file("p.mmpld"));
     ASSERT_EQ(r.size(), 3u);
     ASSERT_EQ(r.types.size(), 2u);
     EXPECT_FLOAT_EQ(r.types[1].radius, 1.5f);
@@ -211,7 +211,7 @@ TEST(Mmpld, FromParticlesRoundTrip) {
 class MmpldBadFile : public ::testing::Test {
 protected:
     std::vector<std::uint8_t> valid() {
-        write(dir.file("good.mmpld"), {Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 10)}}});
+        write(dir.file("good.mmpld"), {data::mmpld::Frame{0, {makeList(VertexType::FloatXyz, ColourType::None, 10)}}});
         std::ifstream in(dir.file("good.mmpld"), std::ios::binary);
         return {std::istreambuf_iterator<char>(in), {}};
     }

@@ -1,7 +1,7 @@
 // GL tests: need an EGL context (Mesa llvmpipe is enough), no GPU.
 
-#include "renderer/ShadingModel.h"
-#include "renderer/ViewParams.h"
+#include "renderer/view/ShadingModel.h"
+#include "renderer/view/ViewParams.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/ShaderProgram.h"
@@ -29,10 +29,10 @@ class SphereGL : public test::GlSuite {
 protected:
     // Renders `set` on the GPU with the near plane glyphcast-render would use, without culling
     // (the culling modes are compared against this in CullingGLTest).
-    static Image render(const ParticleSet& set, const Camera& camera, int w, int h, float splat = 1.0f, double nearPlane = 0.0) {
-        Scene scene(set);
-        FrameSettings settings;
-        settings.culling = CullingMode::None;
+    static view::Image render(const data::ParticleSet& set, const protocol::Camera& camera, int w, int h, float splat = 1.0f, double nearPlane = 0.0) {
+        gl::Scene scene(set);
+        gl::FrameSettings settings;
+        settings.culling = protocol::CullingMode::None;
         settings.splatThresholdPx = splat;
         settings.nearPlane = nearPlane;
         settings.background = glm::vec3(kBackground);
@@ -40,19 +40,19 @@ protected:
         return renderer->read(true);
     }
 
-    static ReferenceImage reference(const ParticleSet& set, const Camera& camera, int w, int h, double splat = 1.0, double nearPlane = 0.0) {
-        ReferenceSettings s;
+    static reference::ReferenceImage reference(const data::ParticleSet& set, const protocol::Camera& camera, int w, int h, double splat = 1.0, double nearPlane = 0.0) {
+        reference::ReferenceSettings s;
         s.splatThresholdPx = splat;
         s.background = glm::dvec3(kBackground);
-        s.nearPlane = nearPlane > 0 ? nearPlane : static_cast<float>(fitClipRange(camera, set.sphereBounds()).nearPlane);
-        return renderReference(set, camera, w, h, s);
+        s.nearPlane = nearPlane > 0 ? nearPlane : static_cast<float>(protocol::fitClipRange(camera, set.sphereBounds()).nearPlane);
+        return reference::renderReference(set, camera, w, h, s);
     }
 };
 
-ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200, 120, 60, 255}) {
-    ParticleSet s;
+data::ParticleSet oneSphere(glm::vec3 centre, float radius, glm::u8vec4 colour = {200, 120, 60, 255}) {
+    data::ParticleSet s;
     s.positions = {centre};
-    s.types = {ParticleType{"s", radius, colour}};
+    s.types = {data::ParticleType{"s", radius, colour}};
     return s;
 }
 
@@ -69,11 +69,11 @@ TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
         {"fill.comp"}, {"owner_blocks.comp"}, {"recull.comp"}};
     std::size_t stages = 0;
     for (const auto& files : programs) {
-        EXPECT_NO_THROW(gl::buildProgram(files, shading::glslDefines())) << files.front();
+        EXPECT_NO_THROW(gl::buildProgram(files, view::shading::glslDefines())) << files.front();
         stages += files.size();
     }
     // fill.comp is also built from a glyph list (HoleFill).
-    EXPECT_NO_THROW(gl::buildProgram({"fill.comp"}, shading::glslDefines() + "#define FILL_FROM_LIST 1\n")) << "fill.comp from a list";
+    EXPECT_NO_THROW(gl::buildProgram({"fill.comp"}, view::shading::glslDefines() + "#define FILL_FROM_LIST 1\n")) << "fill.comp from a list";
     std::size_t shaderFiles = 0;
     for (const std::string& name : gl::embeddedShaderNames()) shaderFiles += name.ends_with(".glsl") ? 0 : 1;
     EXPECT_EQ(shaderFiles, 18u) << "a new shader file should join the list above";
@@ -87,10 +87,10 @@ TEST_F(SphereGL, OneSphereSilhouetteAndDepthMatchTheAnalyticOnes) {
     const int w = 256, h = 192;
     for (const glm::vec3 centre : {glm::vec3(0, 0, 0), glm::vec3(1.4f, 0.9f, -0.5f), glm::vec3(-1.8f, -0.2f, 0.3f)}) {
         SCOPED_TRACE(testing::Message() << "centre " << centre.x << "," << centre.y << "," << centre.z);
-        const ParticleSet set = oneSphere(centre, 0.8f);
-        const Camera cam = lookAt({0.2, 0.1, 6.0}, {0, 0, 0}, 40.0);
-        const Image img = render(set, cam, w, h);
-        const glm::dmat3 rot = viewRotation(cam);
+        const data::ParticleSet set = oneSphere(centre, 0.8f);
+        const protocol::Camera cam = lookAt({0.2, 0.1, 6.0}, {0, 0, 0}, 40.0);
+        const view::Image img = render(set, cam, w, h);
+        const glm::dmat3 rot = protocol::viewRotation(cam);
         const glm::dvec3 c = rot * (glm::dvec3(centre) - cam.eye);
         const double tanHalf = std::tan(glm::radians(cam.fovYDegrees) / 2);
         std::vector<int> analytic(static_cast<std::size_t>(w * h));
@@ -100,7 +100,7 @@ TEST_F(SphereGL, OneSphereSilhouetteAndDepthMatchTheAnalyticOnes) {
                 const double nx = ((x + 0.5) / w * 2 - 1) * tanHalf * w / h;
                 const double ny = ((h - 1 - y + 0.5) / h * 2 - 1) * tanHalf;
                 const glm::dvec3 d = glm::normalize(glm::dvec3(nx, ny, -1));
-                const auto hit = intersectSphere(-c, d, 0.8);
+                const auto hit = reference::intersectSphere(-c, d, 0.8);
                 const std::size_t i = static_cast<std::size_t>(y * w + x);
                 analytic[i] = hit ? 1 : 0;
                 exactDepth[i] = hit ? hit->tNear * -d.z : 0.0;
@@ -133,14 +133,14 @@ TEST_F(SphereGL, OneSphereSilhouetteAndDepthMatchTheAnalyticOnes) {
 }
 
 TEST_F(SphereGL, OverlappingSpheresOccludeInDepthOrder) {
-    ParticleSet s;
+    data::ParticleSet s;
     s.positions = {{0, 0, 0}, {0.9f, 0, -1.2f}, {-0.6f, 0.2f, 0.4f}};
     s.types = {{"red", 1.0f, {220, 30, 30, 255}}, {"blue", 1.0f, {30, 30, 220, 255}}, {"green", 0.5f, {30, 220, 30, 255}}};
     s.typeIds = {0, 1, 2};
-    const Camera cam = lookAt({0, 0, 8}, {0, 0, 0});
+    const protocol::Camera cam = lookAt({0, 0, 8}, {0, 0, 0});
     const int w = 200, h = 200;
-    const Image img = render(s, cam, w, h);
-    const ReferenceImage ref = reference(s, cam, w, h);
+    const view::Image img = render(s, cam, w, h);
+    const reference::ReferenceImage ref = reference(s, cam, w, h);
     // Where the reference sees sphere k, the GPU pixel has sphere k's hue.
     std::uint64_t checked = 0, wrong = 0;
     for (std::size_t i = 0; i < ref.ids.size(); ++i) {
@@ -162,31 +162,31 @@ TEST_F(SphereGL, OverlappingSpheresOccludeInDepthOrder) {
 TEST_F(SphereGL, SmallSceneMatchesTheCpuReference) {
     std::mt19937 rng(7);
     std::uniform_real_distribution<float> u(-10.0f, 10.0f), r(0.05f, 1.2f);
-    ParticleSet s;
+    data::ParticleSet s;
     for (int i = 0; i < 400; ++i) {
         s.positions.emplace_back(u(rng), u(rng), u(rng));
         s.radii.push_back(i % 10 == 0 ? 0.02f : r(rng));  // every tenth one is a splat
         s.colours.emplace_back(static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), static_cast<std::uint8_t>(rng()), 255);
     }
     const int w = 320, h = 240;
-    for (ViewName v : {ViewName::Front, ViewName::Iso}) {
-        const Camera cam = namedView(v, s.sphereBounds(), double(w) / h);
-        const Image img = render(s, cam, w, h);
-        const ReferenceImage ref = reference(s, cam, w, h);
-        const test::ImageDiff d = test::compareImages(img, ref.image, 3, w * h / 200, std::string("scene-") + std::string(viewNameString(v)));
-        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << viewNameString(v) << ": largest difference " << d.largest;
-        EXPECT_GT(test::coveredPixels(img, reference(ParticleSet{}, cam, w, h).image), static_cast<std::uint64_t>(w * h / 10));
+    for (protocol::ViewName v : {protocol::ViewName::Front, protocol::ViewName::Iso}) {
+        const protocol::Camera cam = protocol::namedView(v, s.sphereBounds(), double(w) / h);
+        const view::Image img = render(s, cam, w, h);
+        const reference::ReferenceImage ref = reference(s, cam, w, h);
+        const test::ImageDiff d = test::compareImages(img, ref.image, 3, w * h / 200, std::string("scene-") + std::string(protocol::viewNameString(v)));
+        EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << protocol::viewNameString(v) << ": largest difference " << d.largest;
+        EXPECT_GT(test::coveredPixels(img, reference(data::ParticleSet{}, cam, w, h).image), static_cast<std::uint64_t>(w * h / 10));
     }
 }
 
 TEST_F(SphereGL, SubPixelGlyphsBecomeOneFlatSplatEach) {
-    ParticleSet s;
+    data::ParticleSet s;
     for (int i = 0; i < 50; ++i) s.positions.emplace_back(static_cast<float>(i % 10) * 10.0f, static_cast<float>(i / 10) * 10.0f, 0.0f);
     s.types = {{"dust", 0.01f, {100, 150, 200, 255}}};
-    const Camera cam = lookAt({45, 20, 300}, {45, 20, 0});
-    const Image img = render(s, cam, 256, 256);
-    const ReferenceImage ref = reference(s, cam, 256, 256);
-    EXPECT_EQ(test::coveredPixels(img, reference(ParticleSet{}, cam, 256, 256).image), 50u);
+    const protocol::Camera cam = lookAt({45, 20, 300}, {45, 20, 0});
+    const view::Image img = render(s, cam, 256, 256);
+    const reference::ReferenceImage ref = reference(s, cam, 256, 256);
+    EXPECT_EQ(test::coveredPixels(img, reference(data::ParticleSet{}, cam, 256, 256).image), 50u);
     const test::ImageDiff d = test::compareImages(img, ref.image, 1, 0, "splats");
     EXPECT_EQ(d.differing, 0u);
 }
@@ -194,18 +194,18 @@ TEST_F(SphereGL, SubPixelGlyphsBecomeOneFlatSplatEach) {
 TEST_F(SphereGL, SceneFarFromTheOriginLooksTheSame) {
     std::mt19937 rng(3);
     std::uniform_real_distribution<float> u(-5.0f, 5.0f);
-    ParticleSet base;
+    data::ParticleSet base;
     for (int i = 0; i < 200; ++i) base.positions.emplace_back(u(rng), u(rng), u(rng));
     base.types = {{"a", 0.7f, {180, 180, 90, 255}}};
-    const Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
-    const Image atOrigin = render(base, cam, 200, 200);
+    const protocol::Camera cam = lookAt({3, 4, 30}, {0, 0, 0});
+    const view::Image atOrigin = render(base, cam, 200, 200);
     for (double offset : {1e3, 1e4}) {
-        ParticleSet moved = base;
+        data::ParticleSet moved = base;
         for (glm::vec3& p : moved.positions) p += glm::vec3(static_cast<float>(offset));
-        Camera c = cam;
+        protocol::Camera c = cam;
         c.eye += glm::dvec3(offset);
         c.target += glm::dvec3(offset);
-        const Image img = render(moved, c, 200, 200);
+        const view::Image img = render(moved, c, 200, 200);
         // Moving to 1e4 rounds positions to 1e-3 (float32): a few silhouette pixels may change.
         const test::ImageDiff d = test::compareImages(img, atOrigin, 4, 200, "offset-" + std::to_string(static_cast<int>(offset)));
         EXPECT_LE(d.differing, 200u) << "offset " << offset;
@@ -213,14 +213,14 @@ TEST_F(SphereGL, SceneFarFromTheOriginLooksTheSame) {
 }
 
 TEST_F(SphereGL, CameraInsideASphereSeesItsInsideAndNoNaN) {
-    const ParticleSet s = oneSphere({0, 0, 0}, 5.0f);
-    const Camera cam = lookAt({0.5, 0.2, 1.0}, {0, 0, -1});
-    const Image img = render(s, cam, 64, 64, 1.0f, 0.01);
+    const data::ParticleSet s = oneSphere({0, 0, 0}, 5.0f);
+    const protocol::Camera cam = lookAt({0.5, 0.2, 1.0}, {0, 0, -1});
+    const view::Image img = render(s, cam, 64, 64, 1.0f, 0.01);
     for (std::size_t i = 0; i < img.viewDepth.size(); ++i) {
         ASSERT_TRUE(std::isfinite(img.viewDepth[i])) << "pixel " << i << " is not covered";
         ASSERT_GT(img.viewDepth[i], 0.0f);
     }
-    const ReferenceImage ref = reference(s, cam, 64, 64, 1.0, 0.01);
+    const reference::ReferenceImage ref = reference(s, cam, 64, 64, 1.0, 0.01);
     EXPECT_LE(test::compareImages(img, ref.image, 3, 8, "inside").differing, 8u);
 }
 

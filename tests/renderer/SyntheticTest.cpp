@@ -9,7 +9,7 @@ namespace {
 TEST(Synthetic, ExactCountsForEveryKind) {
     for (const char* kind : {"crack", "ablation", "random"})
         for (std::uint64_t n : {1ull, 7ull, 1000ull, 54321ull}) {
-            const ParticleSet s = generateSynthetic({kind, n, 3, 2.0});
+            const data::ParticleSet s = data::generateSynthetic({kind, n, 3, 2.0});
             EXPECT_EQ(s.size(), n) << kind;
             EXPECT_EQ(s.skippedNonFinite, 0u);
         }
@@ -17,9 +17,9 @@ TEST(Synthetic, ExactCountsForEveryKind) {
 
 TEST(Synthetic, DeterministicPerSeed) {
     for (const char* kind : {"crack", "ablation", "random"}) {
-        const ParticleSet a = generateSynthetic({kind, 20000, 11, 2.0});
-        const ParticleSet b = generateSynthetic({kind, 20000, 11, 2.0});
-        const ParticleSet c = generateSynthetic({kind, 20000, 12, 2.0});
+        const data::ParticleSet a = data::generateSynthetic({kind, 20000, 11, 2.0});
+        const data::ParticleSet b = data::generateSynthetic({kind, 20000, 11, 2.0});
+        const data::ParticleSet c = data::generateSynthetic({kind, 20000, 12, 2.0});
         EXPECT_EQ(a.positions, b.positions) << kind;
         EXPECT_EQ(a.typeIds, b.typeIds) << kind;
         EXPECT_NE(a.positions, c.positions) << kind;
@@ -27,7 +27,7 @@ TEST(Synthetic, DeterministicPerSeed) {
 }
 
 TEST(Synthetic, OneTypeCrackStoresTwelveBytesPerParticle) {
-    const ParticleSet s = generateSynthetic({"crack", 1'000'000, 1, 2.0});
+    const data::ParticleSet s = data::generateSynthetic({"crack", 1'000'000, 1, 2.0});
     EXPECT_EQ(s.types.size(), 1u);
     EXPECT_TRUE(s.typeIds.empty());
     EXPECT_TRUE(s.radii.empty());
@@ -36,17 +36,17 @@ TEST(Synthetic, OneTypeCrackStoresTwelveBytesPerParticle) {
 }
 
 TEST(Synthetic, MultiTypeSetsStoreOneByteOfType) {
-    const ParticleSet a = generateSynthetic({"ablation", 100'000, 1, 2.0});
+    const data::ParticleSet a = data::generateSynthetic({"ablation", 100'000, 1, 2.0});
     EXPECT_EQ(a.types.size(), 2u);
     EXPECT_DOUBLE_EQ(a.bytesPerParticle(), 13.0);
-    const ParticleSet r = generateSynthetic({"random", 100'000, 1, 2.0});
+    const data::ParticleSet r = data::generateSynthetic({"random", 100'000, 1, 2.0});
     EXPECT_EQ(r.types.size(), 4u);
     EXPECT_DOUBLE_EQ(r.bytesPerParticle(), 13.0);
 }
 
 TEST(Synthetic, CrackHasAGapAndTheCrystalIsDense) {
-    const ParticleSet s = generateSynthetic({"crack", 200'000, 1, 2.0});
-    const Box3 b = s.centreBounds();
+    const data::ParticleSet s = data::generateSynthetic({"crack", 200'000, 1, 2.0});
+    const protocol::Box3 b = s.centreBounds();
     const double cx = b.centre().x, top = b.hi.y, h = b.size().y;
     // Near the top face at mid-width (inside the crack mouth) there are no atoms.
     std::size_t inMouth = 0, nearMouth = 0;
@@ -59,16 +59,16 @@ TEST(Synthetic, CrackHasAGapAndTheCrystalIsDense) {
     // fcc density 4 / a^3, within the jitter and the crack's share.
     const double volume = b.size().x * b.size().y * b.size().z;
     const double density = static_cast<double>(s.size()) / volume;
-    EXPECT_NEAR(density, 4.0 / std::pow(kAluminiumLattice, 3), 0.15 * 4.0 / std::pow(kAluminiumLattice, 3));
+    EXPECT_NEAR(density, 4.0 / std::pow(data::kAluminiumLattice, 3), 0.15 * 4.0 / std::pow(data::kAluminiumLattice, 3));
 }
 
 TEST(Synthetic, SpecParametersAndErrors) {
-    auto ok = openSource("synthetic:random?n=1e3&seed=5");
-    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<ParticleSource>>(ok)) << std::get<DataError>(ok).what();
-    auto& src = *std::get<std::unique_ptr<ParticleSource>>(ok);
-    auto set = loadFrame(src, 0, {});
-    ASSERT_TRUE(std::holds_alternative<ParticleSet>(set));
-    EXPECT_EQ(std::get<ParticleSet>(set).size(), 1000u);
+    auto ok = data::openSource("synthetic:random?n=1e3&seed=5");
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(ok)) << std::get<data::DataError>(ok).what();
+    auto& src = *std::get<std::unique_ptr<data::ParticleSource>>(ok);
+    auto set = data::loadFrame(src, 0, {});
+    ASSERT_TRUE(std::holds_alternative<data::ParticleSet>(set));
+    EXPECT_EQ(std::get<data::ParticleSet>(set).size(), 1000u);
 
     struct Case {
         const char* spec;
@@ -77,14 +77,14 @@ TEST(Synthetic, SpecParametersAndErrors) {
     for (const Case& c : {Case{"synthetic:donut", "unknown synthetic data set"}, Case{"synthetic:crack?n=0", "n must be at least 1"},
                           Case{"synthetic:crack?n=abc", "n=abc is not a whole number"}, Case{"synthetic:crack?n=1.5", "is not a whole number"},
                           Case{"synthetic:crack?size=3", "unknown parameter \"size\""}, Case{"synthetic:crack?aspect=0", "aspect must be"}}) {
-        auto r = openSource(c.spec);
-        ASSERT_TRUE(std::holds_alternative<DataError>(r)) << c.spec;
-        EXPECT_NE(std::string(std::get<DataError>(r).what()).find(c.error), std::string::npos) << std::get<DataError>(r).what();
+        auto r = data::openSource(c.spec);
+        ASSERT_TRUE(std::holds_alternative<data::DataError>(r)) << c.spec;
+        EXPECT_NE(std::string(std::get<data::DataError>(r).what()).find(c.error), std::string::npos) << std::get<data::DataError>(r).what();
     }
 }
 
 TEST(ParticleSet, CompactTypesDropsUnusedAndSingleTypeIds) {
-    ParticleSet s;
+    data::ParticleSet s;
     s.positions = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
     s.types = {{"a", 1, {}}, {"b", 2, {}}, {"c", 3, {}}};
     s.typeIds = {2, 0, 2};
@@ -92,7 +92,7 @@ TEST(ParticleSet, CompactTypesDropsUnusedAndSingleTypeIds) {
     ASSERT_EQ(s.types.size(), 2u);
     EXPECT_EQ(s.types[0].name, "a");
     EXPECT_EQ(s.types[1].name, "c");
-    EXPECT_EQ(s.typeIds, (ParticleArray<std::uint8_t>{1, 0, 1}));
+    EXPECT_EQ(s.typeIds, (data::ParticleArray<std::uint8_t>{1, 0, 1}));
     s.typeIds = {1, 1, 1};
     s.compactTypes();
     EXPECT_TRUE(s.typeIds.empty());

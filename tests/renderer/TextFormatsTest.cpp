@@ -13,10 +13,10 @@ using test::loadSet;
 TEST(Xyz, PlainFramesAndElements) {
     test::TempDir dir;
     const std::string path = dir.write("w.xyz", "3\nwater\nO 0 0 0\nH 0.96 0 0\nH -0.24 0.93 0\n3\nstep 2\nO 1 0 0\nH 1.96 0 0\nH 0.76 0.93 0\n");
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->format(), "xyz");
     ASSERT_EQ(src->frameCount(), 2u);
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 1, {}));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 1, {}));
     ASSERT_EQ(s.size(), 3u);
     EXPECT_EQ(s.positions[0], glm::vec3(1, 0, 0));
     ASSERT_EQ(s.types.size(), 2u);
@@ -30,13 +30,13 @@ TEST(Xyz, ExtendedPropertiesAndLattice) {
     const std::string path = dir.write("e.extxyz",
                                        "2\nLattice=\"5 0 0 0 5 0 0 0 5\" Properties=species:S:1:pos:R:3:radius:R:1:energy:R:1 pbc=\"T T T\"\n"
                                        "Cu 0 0 0 1.3 -1.0\nAu 2.5 2.5 0 1.6 -2.0\n");
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->attributeNames(), (std::vector<std::string>{"energy"}));
-    LoadOptions o;
+    data::LoadOptions o;
     o.colourBy = "energy";
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 0, o));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 0, o));
     EXPECT_EQ(s.positions[1], glm::vec3(2.5f, 2.5f, 0));
-    EXPECT_EQ(s.radii, (ParticleArray<float>{1.3f, 1.6f}));
+    EXPECT_EQ(s.radii, (data::ParticleArray<float>{1.3f, 1.6f}));
     ASSERT_TRUE(s.attribute);
     EXPECT_FLOAT_EQ(s.attribute->min, -2.0f);
     EXPECT_EQ(s.types[1].name, "Au");
@@ -80,10 +80,10 @@ std::string groFrame(const char* title, float dx, bool precise) {
 TEST(Gro, FixedColumnsPrecisionAndFrames) {
     test::TempDir dir;
     const std::string path = dir.write("w.gro", groFrame("Water t= 0.0", 0, false) + groFrame("Water t= 1.0", 0.5f, false));
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->format(), "gro");
     ASSERT_EQ(src->frameCount(), 2u);
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 1, {}));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 1, {}));
     ASSERT_EQ(s.size(), 3u);
     EXPECT_NEAR(s.positions[0].x, 0.626f, 1e-6);
     ASSERT_EQ(s.types.size(), 3u);
@@ -91,7 +91,7 @@ TEST(Gro, FixedColumnsPrecisionAndFrames) {
     EXPECT_EQ(s.types[1].name, "H");
     EXPECT_EQ(s.types[2].name, "Na");
     EXPECT_NEAR(s.types[0].radius, 0.152f, 1e-6);  // nm
-    const ParticleSet p = loadSet(dir.write("p.gro", groFrame("precise", 0, true)));
+    const data::ParticleSet p = loadSet(dir.write("p.gro", groFrame("precise", 0, true)));
     EXPECT_NEAR(p.positions[2].z, 1.613f, 1e-6);
 }
 
@@ -119,12 +119,12 @@ TEST(Pdb, AtomsHetatmsModelsAndElements) {
         "HETATM    3 FE   HEM A   2       1.000   2.000   3.000  0.50 40.00          FE\n"
         "ATOM      4 1HB  ALA A   1      12.000   7.000  -4.000  1.00  0.00\n";
     const std::string path = dir.write("p.pdb", "HEADER    TEST\nCRYST1    1.000\nMODEL        1\n" + atoms + "ENDMDL\nMODEL        2\n" + atoms + "ENDMDL\nEND\n");
-    auto src = std::get<std::unique_ptr<ParticleSource>>(openSource(path));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
     EXPECT_EQ(src->format(), "pdb");
     ASSERT_EQ(src->frameCount(), 2u);
-    LoadOptions o;
+    data::LoadOptions o;
     o.colourBy = "bfactor";
-    const ParticleSet s = std::get<ParticleSet>(loadFrame(*src, 1, o));
+    const data::ParticleSet s = std::get<data::ParticleSet>(data::loadFrame(*src, 1, o));
     ASSERT_EQ(s.size(), 4u);
     EXPECT_EQ(s.positions[2], glm::vec3(1, 2, 3));
     std::vector<std::string> names;
@@ -147,11 +147,11 @@ TEST(Pdb, BadFiles) {
 TEST(Detect, ContentBeatsExtensionAndUnknownIsAnError) {
     test::TempDir dir;
     const std::string lammps = dir.write("looks.xyz", "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ATOMS id x y z\n1 0.5 0.5 0.5\n");
-    EXPECT_EQ(std::get<std::unique_ptr<ParticleSource>>(openSource(lammps))->format(), "lammps");
+    EXPECT_EQ(std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(lammps))->format(), "lammps");
     const std::string xyz = dir.write("looks.pdb", "1\ncomment\nC 0 0 0\n");
-    EXPECT_EQ(std::get<std::unique_ptr<ParticleSource>>(openSource(xyz))->format(), "xyz");
+    EXPECT_EQ(std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(xyz))->format(), "xyz");
     const std::string gro = dir.write("noext", groFrame("Water", 0, false));
-    EXPECT_EQ(std::get<std::unique_ptr<ParticleSource>>(openSource(gro))->format(), "gro");
+    EXPECT_EQ(std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(gro))->format(), "gro");
     EXPECT_NE(loadError(dir.write("junk.bin", "\x01\x02 hello")).find("unrecognised format"), std::string::npos);
     EXPECT_NE(loadError(dir.file("missing.xyz")).find("no such file or data set"), std::string::npos);
     EXPECT_NE(loadError(xyz + "?format=tiff").find("unknown format \"tiff\""), std::string::npos);
@@ -159,7 +159,7 @@ TEST(Detect, ContentBeatsExtensionAndUnknownIsAnError) {
 }
 
 TEST(Detect, DataSpecParsing) {
-    const DataSpec s = parseDataSpec("synthetic:crack?n=5&seed=2&flag");
+    const data::DataSpec s = data::parseDataSpec("synthetic:crack?n=5&seed=2&flag");
     EXPECT_EQ(s.location, "synthetic:crack");
     EXPECT_EQ(s.params.at("n"), "5");
     EXPECT_EQ(s.params.at("seed"), "2");

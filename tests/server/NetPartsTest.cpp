@@ -12,32 +12,32 @@
 
 namespace {
 
-using namespace glyphcast::server;
+using namespace glyphcast;
 
 TEST(HttpText, TargetsQueriesAndCookies) {
-    EXPECT_EQ(targetPath("/api/stats?token=x"), "/api/stats");
-    EXPECT_EQ(queryParam("/?a=1&token=a%20b+c", "token"), "a b c");
-    EXPECT_EQ(queryParam("/?flag&x=1", "flag"), "");
-    EXPECT_FALSE(queryParam("/?tokens=1", "token"));
-    EXPECT_EQ(cookie("a=1; glyphcast_token_8080=abc; b=2", "glyphcast_token_8080"), "abc");
-    EXPECT_FALSE(cookie("a=1", "b"));
-    EXPECT_EQ(percentDecode("%2e%2E/x+y"), "../x+y") << "'+' is a space only in queries";
-    EXPECT_EQ(hostName("HTTP://[::1]:8080"), "::1");
-    EXPECT_EQ(hostName("LocalHost:80"), "localhost");
-    EXPECT_TRUE(sameToken("abc", "abc"));
-    EXPECT_FALSE(sameToken("abc", "abd"));
-    EXPECT_FALSE(sameToken("abc", "abcd"));
-    EXPECT_EQ(errorJson("not_found", "no \"x\""), R"({"error":{"code":"not_found","message":"no \"x\""}})");
+    EXPECT_EQ(net::targetPath("/api/stats?token=x"), "/api/stats");
+    EXPECT_EQ(net::queryParam("/?a=1&token=a%20b+c", "token"), "a b c");
+    EXPECT_EQ(net::queryParam("/?flag&x=1", "flag"), "");
+    EXPECT_FALSE(net::queryParam("/?tokens=1", "token"));
+    EXPECT_EQ(net::cookie("a=1; glyphcast_token_8080=abc; b=2", "glyphcast_token_8080"), "abc");
+    EXPECT_FALSE(net::cookie("a=1", "b"));
+    EXPECT_EQ(net::percentDecode("%2e%2E/x+y"), "../x+y") << "'+' is a space only in queries";
+    EXPECT_EQ(net::hostName("HTTP://[::1]:8080"), "::1");
+    EXPECT_EQ(net::hostName("LocalHost:80"), "localhost");
+    EXPECT_TRUE(net::sameToken("abc", "abc"));
+    EXPECT_FALSE(net::sameToken("abc", "abd"));
+    EXPECT_FALSE(net::sameToken("abc", "abcd"));
+    EXPECT_EQ(net::errorJson("not_found", "no \"x\""), R"({"error":{"code":"not_found","message":"no \"x\""}})");
 }
 
 TEST(Access, LoopbackServesLoopbackNamesAndAllowedOriginsOnly) {
-    Access loopback("secret-token-1234", {"https://viz.example.org"}, "127.0.0.1");
+    net::Access loopback("secret-token-1234", {"https://viz.example.org"}, "127.0.0.1");
     loopback.setCookieName("glyphcast_token_1");
     EXPECT_TRUE(loopback.hostAllowed("localhost:8080"));
     EXPECT_TRUE(loopback.hostAllowed("127.0.0.1:8080"));
     EXPECT_TRUE(loopback.hostAllowed("viz.example.org"));
     EXPECT_FALSE(loopback.hostAllowed("evil.example:8080")) << "DNS rebinding";
-    EXPECT_TRUE(Access(std::nullopt, {}, "0.0.0.0").hostAllowed("evil.example")) << "on a network interface the token guards it";
+    EXPECT_TRUE(net::Access(std::nullopt, {}, "0.0.0.0").hostAllowed("evil.example")) << "on a network interface the token guards it";
     EXPECT_TRUE(loopback.originAllowed("", "localhost:8080"));
     EXPECT_TRUE(loopback.originAllowed("http://localhost:8080", "localhost:8080"));
     EXPECT_TRUE(loopback.originAllowed("https://viz.example.org", "localhost:8080"));
@@ -49,7 +49,7 @@ TEST(Access, LoopbackServesLoopbackNamesAndAllowedOriginsOnly) {
     EXPECT_TRUE(loopback.tokenValid(std::string("secret-token-1234")));
     EXPECT_FALSE(loopback.tokenValid(std::string("secret-token-1235")));
     EXPECT_FALSE(loopback.tokenValid(std::nullopt));
-    EXPECT_TRUE(Access(std::nullopt, {}, "127.0.0.1").tokenValid(std::nullopt)) << "--token none";
+    EXPECT_TRUE(net::Access(std::nullopt, {}, "127.0.0.1").tokenValid(std::nullopt)) << "--token none";
 }
 
 TEST(StaticFiles, ServesTheRootsFilesAndNothingBeyond) {
@@ -60,15 +60,15 @@ TEST(StaticFiles, ServesTheRootsFilesAndNothingBeyond) {
     std::ofstream(root / "web" / ".secret") << "no";
     std::ofstream(root / "outside.txt") << "no";
     const std::filesystem::path web = root / "web";
-    const Reply index = staticFile(web, "/");
+    const net::Reply index = net::staticFile(web, "/");
     EXPECT_EQ(index.status, 200);
     EXPECT_EQ(index.body, "<p>hi</p>");
     EXPECT_EQ(index.contentType, "text/html; charset=utf-8");
     EXPECT_TRUE(index.fileBody);
-    for (const char* bad : {"/../outside.txt", "/%2e%2e/outside.txt", "/.secret", "/missing.js"}) EXPECT_EQ(staticFile(web, bad).status, 404) << bad;
-    EXPECT_EQ(staticFile(web, "/a\\b").status, 400);
+    for (const char* bad : {"/../outside.txt", "/%2e%2e/outside.txt", "/.secret", "/missing.js"}) EXPECT_EQ(net::staticFile(web, bad).status, 404) << bad;
+    EXPECT_EQ(net::staticFile(web, "/a\\b").status, 400);
     std::filesystem::create_symlink(root / "outside.txt", web / "link.txt");
-    EXPECT_EQ(staticFile(web, "/link.txt").status, 404) << "a symlink out of the root";
+    EXPECT_EQ(net::staticFile(web, "/link.txt").status, 404) << "a symlink out of the root";
 }
 
 } // namespace

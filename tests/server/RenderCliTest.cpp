@@ -37,7 +37,7 @@ CliRun runTool(const std::string& exe, const std::string& args) {
 CliRun runRender(const std::string& args) { return runTool(GLYPHCAST_RENDER_EXE, args); }
 
 // The fraction of pixels that are not the default background (0.08, 0.09, 0.11).
-double coverage(const Image& img) {
+double coverage(const view::Image& img) {
     std::uint64_t n = 0;
     for (std::size_t i = 0; i < img.rgba.size() / 4; ++i)
         n += (std::abs(img.rgba[4 * i] - 20) + std::abs(img.rgba[4 * i + 1] - 23) + std::abs(img.rgba[4 * i + 2] - 28)) > 6;
@@ -76,7 +76,7 @@ TEST(RenderCli, EveryLoaderRendersAPicture) {
     std::vector<std::pair<std::string, std::string>> inputs;  // (spec, expected format)
     for (const char* f : {"lammps", "xyz", "gro", "pdb"}) inputs.emplace_back(dir.write(std::string("lattice.") + f, lattice(f)), f);
     const std::string mmpld = dir.file("lattice.mmpld");
-    mmpld::write(mmpld, {mmpld::frameFromParticles(generateSynthetic({"random", 300, 1, 2.0}))});
+    data::mmpld::write(mmpld, {data::mmpld::frameFromParticles(data::generateSynthetic({"random", 300, 1, 2.0}))});
     inputs.emplace_back(mmpld, "mmpld");
     inputs.emplace_back("'synthetic:crack?n=20000'", "synthetic");
     for (const auto& [spec, format] : inputs) {
@@ -85,7 +85,7 @@ TEST(RenderCli, EveryLoaderRendersAPicture) {
         ASSERT_EQ(r.status, 0) << r.output;
         EXPECT_NE(r.output.find("(" + format + ","), std::string::npos) << r.output;
         EXPECT_NE(r.output.find("wrote     " + out), std::string::npos) << r.output;
-        const Image img = readImageFile(out);
+        const view::Image img = encode::readImageFile(out);
         EXPECT_EQ(img.width, 160);
         EXPECT_EQ(img.height, 120);
         EXPECT_GT(coverage(img), 0.05) << format;
@@ -97,10 +97,10 @@ TEST(RenderCli, JpegExrAndCameraJson) {
     const std::string cam = R"('{"eye":[0,0,400],"target":[0,0,0],"fov":40}')";
     CliRun r = runRender("--data 'synthetic:random?n=5000' --camera " + cam + " --size 64x48 --out " + dir.file("a.jpg"));
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_EQ(readImageFile(dir.file("a.jpg")).width, 64);
+    EXPECT_EQ(encode::readImageFile(dir.file("a.jpg")).width, 64);
     r = runRender("--data 'synthetic:random?n=5000' --view top --size 64x48 --out " + dir.file("a.exr"));
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_EQ(readImageFile(dir.file("a.exr")).height, 48);
+    EXPECT_EQ(encode::readImageFile(dir.file("a.exr")).height, 48);
 }
 
 // The culling flags change the speed and the statistics, never the picture (PNG is lossless).
@@ -109,14 +109,14 @@ TEST(RenderCli, CullingModesGiveTheSamePicture) {
     const std::string data = "--data 'synthetic:crack?n=30000' --view iso --size 200x150 --frames 2";
     const CliRun none = runRender(data + " --culling none --out " + dir.file("none.png"));
     ASSERT_EQ(none.status, 0) << none.output;
-    const Image reference = readImageFile(dir.file("none.png"));
+    const view::Image reference = encode::readImageFile(dir.file("none.png"));
     for (const std::string mode : {"--culling cell", "--culling vertex", "--culling both --cell-test queries", "--culling both --grid 8x4x2"}) {
         const std::string out = dir.file("culled.png");
         const CliRun r = runRender(data + " " + mode + " --out " + out);
         ASSERT_EQ(r.status, 0) << r.output;
         EXPECT_NE(r.output.find("culled "), std::string::npos) << r.output;
         // Equal-depth ties may flip a handful of pixels (CullingGLTest checks their depths).
-        EXPECT_LE(test::compareImages(readImageFile(out), reference, 0, 20, "cli-" + std::to_string(mode.size())).differing, 20u) << mode;
+        EXPECT_LE(test::compareImages(encode::readImageFile(out), reference, 0, 20, "cli-" + std::to_string(mode.size())).differing, 20u) << mode;
     }
 }
 
@@ -136,7 +136,7 @@ TEST(RenderCli, QuantizedPositionsSaveMemoryAndKeepThePicture) {
         return at == std::string::npos ? 0.0 : std::strtod(out.c_str() + out.rfind(' ', at - 1), nullptr);
     };
     EXPECT_LT(hostBytes(q.output), hostBytes(f.output) - 4.0) << f.output << q.output;
-    EXPECT_LE(test::compareImages(readImageFile(dir.file("16bit.png")), readImageFile(dir.file("float.png")), 3, 15, "cli-16bit").differing, 15u);
+    EXPECT_LE(test::compareImages(encode::readImageFile(dir.file("16bit.png")), encode::readImageFile(dir.file("float.png")), 3, 15, "cli-16bit").differing, 15u);
 }
 
 TEST(RenderCli, BadArgumentsAndDataGetClearErrors) {

@@ -27,15 +27,15 @@
 #include <unistd.h>
 #include <thread>
 
-namespace glyphcast::server {
+namespace glyphcast {
 namespace {
 
 namespace beast = boost::beast;
 namespace http = beast::http;
 namespace websocket = beast::websocket;
-namespace net = boost::asio;
+namespace asio = boost::asio;
 namespace json = boost::json;
-using tcp = net::ip::tcp;
+using tcp = asio::ip::tcp;
 using namespace std::chrono_literals;
 
 const std::string kToken = "test-token-0123456789abcdef";
@@ -54,7 +54,7 @@ public:
                               http::status* refusal = nullptr) {
         beast::error_code ec;
         tcp::resolver resolver(ioc_);
-        net::connect(ws_.next_layer(), resolver.resolve("127.0.0.1", std::to_string(port)), ec);
+        asio::connect(ws_.next_layer(), resolver.resolve("127.0.0.1", std::to_string(port)), ec);
         if (ec) return ec;
         ws_.next_layer().set_option(tcp::no_delay(true));
         ws_.set_option(websocket::stream_base::decorator([origin](websocket::request_type& req) {
@@ -69,7 +69,7 @@ public:
 
     void send(const std::string& text) {
         ws_.text(true);
-        ws_.write(net::buffer(text));
+        ws_.write(asio::buffer(text));
     }
 
     // The next message, or nullopt on timeout or close (closeCode then says why).
@@ -123,11 +123,11 @@ public:
     websocket::close_code closeCode = websocket::close_code::none;
 
 private:
-    net::io_context ioc_;
+    asio::io_context ioc_;
     websocket::stream<tcp::socket> ws_{ioc_};
 };
 
-std::string cameraJson(const Camera& c, std::uint64_t seq) {
+std::string cameraJson(const protocol::Camera& c, std::uint64_t seq) {
     char buffer[512];
     std::snprintf(buffer, sizeof buffer, R"({"type":"camera","seq":%llu,"eye":[%.17g,%.17g,%.17g],"target":[%.17g,%.17g,%.17g],"up":[%.17g,%.17g,%.17g],"fov":%.17g})",
                   static_cast<unsigned long long>(seq), c.eye.x, c.eye.y, c.eye.z, c.target.x, c.target.y, c.target.z, c.up.x, c.up.y, c.up.z,
@@ -142,15 +142,15 @@ protocol::FrameHeader headerOf(const Message& m) {
     return h.value_or(protocol::FrameHeader{});
 }
 
-Image imageOf(const Message& m) {
-    return decodeImage(std::span(reinterpret_cast<const std::uint8_t*>(m.data.data()) + protocol::FrameHeader::kBytes,
+view::Image imageOf(const Message& m) {
+    return encode::decodeImage(std::span(reinterpret_cast<const std::uint8_t*>(m.data.data()) + protocol::FrameHeader::kBytes,
                                  m.data.size() - protocol::FrameHeader::kBytes));
 }
 
 // An HTTP GET; returns the status and fills `body`.
 http::status get(unsigned short port, const std::string& target, std::string* body = nullptr, const std::string& host = "",
                  const std::string& authorization = "") {
-    net::io_context ioc;
+    asio::io_context ioc;
     beast::tcp_stream stream(ioc);
     tcp::resolver resolver(ioc);
     stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
@@ -174,7 +174,7 @@ struct HttpReply {
 
 // Any HTTP request with the token as a bearer (unless `token` is false).
 HttpReply request(unsigned short port, http::verb verb, const std::string& target, const std::string& body = "", bool token = true) {
-    net::io_context ioc;
+    asio::io_context ioc;
     beast::tcp_stream stream(ioc);
     tcp::resolver resolver(ioc);
     stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
@@ -202,29 +202,29 @@ std::string errorMessage(const HttpReply& r) {
     return std::string(v.at("error").at("message").as_string());
 }
 
-Image decodeBody(const std::string& body) { return decodeImage(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size())); }
+view::Image decodeBody(const std::string& body) { return encode::decodeImage(std::span(reinterpret_cast<const std::uint8_t*>(body.data()), body.size())); }
 
 class Server : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
-        ServiceConfig sc;
+        service::ServiceConfig sc;
         sc.datasets = {{"crack", kData}, {"other", "synthetic:random?n=5000"}};
         sc.stillDelay = 150ms;
         sc.maxSessions = 8;
-        service = new RenderService(sc);
-        NetConfig nc;
+        service = new service::RenderService(sc);
+        net::NetConfig nc;
         nc.port = 0;
         nc.token = kToken;
         nc.webRoot = GLYPHCAST_WEB_ROOT;
         // One folder per process: ctest runs each test in its own, in parallel.
         jobsDir = test::outputDir() / ("server-jobs-" + std::to_string(::getpid()));
         std::filesystem::remove_all(jobsDir);
-        JobConfig jc;
+        service::JobConfig jc;
         jc.directory = jobsDir;
         jc.maxActive = 2;
         jc.maxFrames = 500;
-        jobs = new JobManager(*service, jc);
-        http = new HttpServer(nc, *service, jobs);
+        jobs = new service::JobManager(*service, jc);
+        http = new net::HttpServer(nc, *service, jobs);
         port = http->port();
         thread = std::thread([] { http->run(); });
     }
@@ -239,7 +239,7 @@ protected:
     }
 
     // An authenticated client that has its welcome, a viewport and the given camera.
-    static std::unique_ptr<Client> viewer(const Camera& camera, int w = 160, int h = 120, const std::string& settings = "") {
+    static std::unique_ptr<Client> viewer(const protocol::Camera& camera, int w = 160, int h = 120, const std::string& settings = "") {
         auto c = std::make_unique<Client>();
         EXPECT_FALSE(c->connect(port, "/ws?token=" + kToken));
         c->until("welcome");
@@ -249,14 +249,14 @@ protected:
         return c;
     }
 
-    static Camera front() {
-        const Box3 b{{0, 0, 0}, {240, 120, 60}};
-        return namedView(ViewName::Front, b, 4.0 / 3.0);
+    static protocol::Camera front() {
+        const protocol::Box3 b{{0, 0, 0}, {240, 120, 60}};
+        return protocol::namedView(protocol::ViewName::Front, b, 4.0 / 3.0);
     }
 
-    static inline RenderService* service = nullptr;
-    static inline HttpServer* http = nullptr;
-    static inline JobManager* jobs = nullptr;
+    static inline service::RenderService* service = nullptr;
+    static inline net::HttpServer* http = nullptr;
+    static inline service::JobManager* jobs = nullptr;
     static inline std::filesystem::path jobsDir;
     static inline std::thread thread;
     static inline unsigned short port = 0;
@@ -308,7 +308,7 @@ TEST_F(Server, AForeignOriginIsRefused) {
 }
 
 TEST_F(Server, ACameraGetsAJpegOfTheAskedSizeThenALosslessStillEqualToGlyphcastRender) {
-    const Camera cam = front();
+    const protocol::Camera cam = front();
     auto c = viewer(cam, 320, 240, R"({"type":"settings","culling":"none","interactiveQuality":80,"stillFormat":"png"})");
     auto first = c->until("frame");
     ASSERT_TRUE(first);
@@ -320,7 +320,7 @@ TEST_F(Server, ACameraGetsAJpegOfTheAskedSizeThenALosslessStillEqualToGlyphcastR
         EXPECT_EQ(h.width, 320u);
         EXPECT_EQ(h.height, 240u);
         EXPECT_EQ(h.cameraSeq, 1u);
-        const Image jpeg = imageOf(*first);
+        const view::Image jpeg = imageOf(*first);
         EXPECT_EQ(jpeg.width, 320);
         EXPECT_EQ(jpeg.height, 240);
         c->sendAck(*first);
@@ -329,24 +329,24 @@ TEST_F(Server, ACameraGetsAJpegOfTheAskedSizeThenALosslessStillEqualToGlyphcastR
         h = headerOf(*first);
     }
     EXPECT_EQ(h.kind, protocol::FrameKind::Still);
-    const Image still = imageOf(*first);
+    const view::Image still = imageOf(*first);
     // Nothing changed since: nothing more is rendered (the still's stats message aside).
     c->sendAck(*first);
     for (auto m = c->read(1500ms); m; m = c->read(1500ms)) EXPECT_FALSE(m->binary) << "a frame although nothing changed";
 
     // The same camera through glyphcast-render.
     const std::string out = (test::outputDir() / "server-still-reference.png").string();
-    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + cameraToJson(cam) +
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) +
                                 "' --size 320x240 --culling none --out " + out + " > /dev/null";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
-    const Image reference = readImageFile(out);
+    const view::Image reference = encode::readImageFile(out);
     ASSERT_EQ(still.width, reference.width);
     EXPECT_TRUE(still.rgba == reference.rgba) << "the still differs from glyphcast-render's image";
 }
 
 TEST_F(Server, TwoClientsGetTheirOwnViews) {
-    const Camera a = front();
-    Camera b = orbit(a, 3.14159, 0.0);
+    const protocol::Camera a = front();
+    protocol::Camera b = protocol::orbit(a, 3.14159, 0.0);
     auto ca = viewer(a), cb = viewer(b);
     const auto fa = ca->until("frame"), fb = cb->until("frame");
     ASSERT_TRUE(fa && fb);
@@ -357,14 +357,14 @@ TEST_F(Server, AClientThatNeverReadsCostsOneFrameAndDoesNotSlowAnother) {
     const std::uint64_t before = service->stats().frames;
     auto stalled = viewer(front(), 640, 480);  // never reads again, never acks
     auto active = viewer(front());
-    Camera cam = front();
+    protocol::Camera cam = front();
     int frames = 0;
     for (std::uint64_t seq = 2; seq < 12; ++seq) {
         auto f = active->until("frame");
         ASSERT_TRUE(f);
         active->sendAck(*f);
         ++frames;
-        cam = orbit(cam, 0.1, 0.0);
+        cam = protocol::orbit(cam, 0.1, 0.0);
         active->send(cameraJson(cam, seq));
     }
     EXPECT_EQ(frames, 10);
@@ -386,7 +386,7 @@ TEST_F(Server, BadInputGetsItsErrorWhileAnotherClientKeepsReceiving) {
         {R"({"type":"settings","dataset":"nowhere"})", "unknown_dataset"},
         {R"({"type":"settings","timestep":5})", "bad_message"},
     };
-    Camera cam = front();
+    protocol::Camera cam = front();
     std::uint64_t seq = 2;
     for (const auto& [text, code] : cases) {
         bad->send(text);
@@ -397,7 +397,7 @@ TEST_F(Server, BadInputGetsItsErrorWhileAnotherClientKeepsReceiving) {
         auto f = watcher->until("frame");
         ASSERT_TRUE(f);
         watcher->sendAck(*f);
-        cam = orbit(cam, 0.2, 0.0);
+        cam = protocol::orbit(cam, 0.2, 0.0);
         watcher->send(cameraJson(cam, seq++));
     }
     // Over 64 KiB: Beast closes that socket ("message too big"); the other is unaffected.
@@ -471,22 +471,22 @@ json::object waitForJob(unsigned short port, const std::string& id, std::chrono:
     return st;
 }
 
-std::string renderReference(const Camera& cam, int w, int h, const std::string& name, const std::string& extra = "") {
+std::string renderReference(const protocol::Camera& cam, int w, int h, const std::string& name, const std::string& extra = "") {
     const std::string out = (test::outputDir() / name).string();
-    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + cameraToJson(cam) + "' --size " +
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) + "' --size " +
                                 std::to_string(w) + "x" + std::to_string(h) + extra + " --out " + out + " > /dev/null";
     EXPECT_EQ(std::system(command.c_str()), 0) << command;
     return out;
 }
 
 TEST_F(Server, PostRenderAnswersTheImageEqualToGlyphcastRender) {
-    const Camera cam = front();
+    const protocol::Camera cam = front();
     const HttpReply r = request(port, http::verb::post, "/api/render",
-                                R"({"dataset":"crack","width":200,"height":150,"format":"png","camera":)" + cameraToJson(cam) + "}");
+                                R"({"dataset":"crack","width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
     ASSERT_EQ(r.status, http::status::ok) << r.body;
     EXPECT_EQ(r.contentType, "image/png");
-    const Image image = decodeBody(r.body);
-    const Image reference = readImageFile(renderReference(cam, 200, 150, "http-render-reference.png"));
+    const view::Image image = decodeBody(r.body);
+    const view::Image reference = encode::readImageFile(renderReference(cam, 200, 150, "http-render-reference.png"));
     ASSERT_EQ(image.width, 200);
     ASSERT_EQ(image.height, 150);
     EXPECT_TRUE(image.rgba == reference.rgba) << "POST /api/render differs from glyphcast-render";
@@ -549,10 +549,10 @@ TEST_F(Server, BadRenderAndJobRequestsAreAnsweredWithTheirError) {
 
 TEST_F(Server, AJobRendersItsPathToFramesEqualToGlyphcastRenderAndAnArchive) {
     // A linear two-key path sampled at three frames: frame 0 is the first key's camera exactly.
-    const Camera a = front();
-    const Camera b = orbit(a, 0.4, 0.1);
-    auto key = [](double t, const Camera& c) {
-        const std::string j = cameraToJson(c);
+    const protocol::Camera a = front();
+    const protocol::Camera b = protocol::orbit(a, 0.4, 0.1);
+    auto key = [](double t, const protocol::Camera& c) {
+        const std::string j = protocol::cameraToJson(c);
         return R"({"time":)" + std::to_string(t) + "," + j.substr(1, j.size() - 2) + "}";
     };
     const std::string body = R"({"dataset":"crack","width":120,"height":90,"format":"png","frames":3,"path":{"interpolation":"linear","keyframes":[)" +
@@ -572,11 +572,11 @@ TEST_F(Server, AJobRendersItsPathToFramesEqualToGlyphcastRenderAndAnArchive) {
     const HttpReply f0 = request(port, http::verb::get, "/api/jobs/" + id + "/frames/0");
     ASSERT_EQ(f0.status, http::status::ok);
     EXPECT_EQ(f0.contentType, "image/png");
-    EXPECT_TRUE(decodeBody(f0.body).rgba == readImageFile(renderReference(a, 120, 90, "job-frame0-reference.png")).rgba)
+    EXPECT_TRUE(decodeBody(f0.body).rgba == encode::readImageFile(renderReference(a, 120, 90, "job-frame0-reference.png")).rgba)
         << "job frame 0 differs from glyphcast-render";
     const HttpReply f2 = request(port, http::verb::get, "/api/jobs/" + id + "/frames/2");
     ASSERT_EQ(f2.status, http::status::ok);
-    EXPECT_TRUE(decodeBody(f2.body).rgba == readImageFile(renderReference(b, 120, 90, "job-frame2-reference.png")).rgba)
+    EXPECT_TRUE(decodeBody(f2.body).rgba == encode::readImageFile(renderReference(b, 120, 90, "job-frame2-reference.png")).rgba)
         << "job frame 2 differs from glyphcast-render";
     EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id + "/frames/3").status, http::status::not_found);
     EXPECT_EQ(request(port, http::verb::get, "/api/jobs/" + id + "/frames/x").status, http::status::bad_request);
@@ -615,9 +615,9 @@ TEST_F(Server, AJobAndGlyphcastRenderPathRenderTheSameFrames) {
         ASSERT_EQ(f.status, http::status::ok);
         char name[16];
         std::snprintf(name, sizeof name, "f%03d.png", k);
-        EXPECT_TRUE(decodeBody(f.body).rgba == readImageFile((dir / name).string()).rgba) << "frame " << k;
+        EXPECT_TRUE(decodeBody(f.body).rgba == encode::readImageFile((dir / name).string()).rgba) << "frame " << k;
     }
-    EXPECT_NE(readImageFile((dir / "f000.png").string()).rgba, readImageFile((dir / "f003.png").string()).rgba) << "the camera did not move";
+    EXPECT_NE(encode::readImageFile((dir / "f000.png").string()).rgba, encode::readImageFile((dir / "f003.png").string()).rgba) << "the camera did not move";
     request(port, http::verb::delete_, "/api/jobs/" + id);
 }
 
@@ -690,23 +690,23 @@ TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
 TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
     const std::filesystem::path dir = test::outputDir() / "restart-jobs";
     std::filesystem::remove_all(dir);
-    JobConfig jc;
+    service::JobConfig jc;
     jc.directory = dir;
     std::string id;
     {
-        JobManager first(*service, jc);
-        JobRequest job;
+        service::JobManager first(*service, jc);
+        service::JobRequest job;
         job.still.width = 32;
         job.still.height = 24;
-        CameraSample s;
+        protocol::CameraSample s;
         s.camera = front();
         job.frames = {s, s};
         auto submitted = first.submit(job);
         ASSERT_TRUE(std::holds_alternative<std::string>(submitted));
         id = std::get<std::string>(submitted);
-        for (int i = 0; i < 400 && first.status(id)->state != JobState::Done; ++i) std::this_thread::sleep_for(25ms);
-        ASSERT_EQ(first.status(id)->state, JobState::Done);
-        EXPECT_THROW(JobManager(*service, jc), std::runtime_error);  // one server per folder
+        for (int i = 0; i < 400 && first.status(id)->state != service::JobState::Done; ++i) std::this_thread::sleep_for(25ms);
+        ASSERT_EQ(first.status(id)->state, service::JobState::Done);
+        EXPECT_THROW(service::JobManager(*service, jc), std::runtime_error);  // one server per folder
     }
     // A job the server was rendering when it died: its manifest still says running.
     const std::filesystem::path crashed = dir / "00000000deadbeef";
@@ -714,15 +714,15 @@ TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
     std::ofstream(crashed / "job.json") << R"({"id":"00000000deadbeef","state":"running","frames":10,"frames_done":4,"dataset":"crack",)"
                                         << R"("width":32,"height":24,"format":"png","elapsed_s":1.5,"order":99})";
     std::ofstream(crashed / "00000.png") << "x";
-    JobManager second(*service, jc);
+    service::JobManager second(*service, jc);
     const auto failed = second.status("00000000deadbeef");
     ASSERT_TRUE(failed);
-    EXPECT_EQ(failed->state, JobState::Failed);
+    EXPECT_EQ(failed->state, service::JobState::Failed);
     EXPECT_EQ(failed->framesDone, 1u);  // only what is on disk counts
     EXPECT_EQ(failed->error, "the server stopped before the job finished (1 of 10 frames)");
     const auto kept = second.status(id);
     ASSERT_TRUE(kept);
-    EXPECT_EQ(kept->state, JobState::Done);
+    EXPECT_EQ(kept->state, service::JobState::Done);
     EXPECT_EQ(kept->framesDone, 2u);
     EXPECT_TRUE(second.frame(id, 1));
 }
@@ -730,22 +730,22 @@ TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
 TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
     const std::filesystem::path dir = test::outputDir() / ("limited-jobs-" + std::to_string(::getpid()));
     std::filesystem::remove_all(dir);
-    JobConfig jc;
+    service::JobConfig jc;
     jc.directory = dir;
-    std::optional<JobManager> holder;
+    std::optional<service::JobManager> holder;
     holder.emplace(*service, jc);
     auto runJob = [&](std::size_t frames, int size) {
-        JobManager& manager = *holder;
-        JobRequest job;
+        service::JobManager& manager = *holder;
+        service::JobRequest job;
         job.still.width = size;
         job.still.height = size;
-        CameraSample s;
+        protocol::CameraSample s;
         s.camera = front();
         job.frames.assign(frames, s);
         auto submitted = manager.submit(job);
         EXPECT_TRUE(std::holds_alternative<std::string>(submitted));
         const std::string id = std::get<std::string>(submitted);
-        for (int i = 0; i < 1200 && !(manager.status(id)->state == JobState::Done || manager.status(id)->state == JobState::Failed); ++i)
+        for (int i = 0; i < 1200 && !(manager.status(id)->state == service::JobState::Done || manager.status(id)->state == service::JobState::Failed); ++i)
             std::this_thread::sleep_for(25ms);
         return id;
     };
@@ -754,20 +754,20 @@ TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
     const std::uint64_t perJob = holder->status(first)->bytes;
     ASSERT_GT(perJob, 0u);
     holder.reset();  // the same folder again, now with a limit
-    JobConfig limited = jc;
+    service::JobConfig limited = jc;
     limited.maxBytes = perJob * 5 / 2;
     holder.emplace(*service, limited);
-    JobManager& manager = *holder;
+    service::JobManager& manager = *holder;
     const std::string second = runJob(2, 64);
-    ASSERT_EQ(manager.status(second)->state, JobState::Done);
+    ASSERT_EQ(manager.status(second)->state, service::JobState::Done);
     const std::string third = runJob(2, 64);  // over the limit: the oldest finished job goes
-    ASSERT_EQ(manager.status(third)->state, JobState::Done);
+    ASSERT_EQ(manager.status(third)->state, service::JobState::Done);
     EXPECT_FALSE(manager.status(first)) << "the oldest job should have been deleted";
     EXPECT_FALSE(std::filesystem::exists(dir / first));
     EXPECT_TRUE(manager.status(second));
     // A job larger than the whole folder fails, naming the limit.
     const std::string huge = runJob(2, 512);
-    ASSERT_EQ(manager.status(huge)->state, JobState::Failed);
+    ASSERT_EQ(manager.status(huge)->state, service::JobState::Failed);
     EXPECT_NE(manager.status(huge)->error.find("the job folder is full"), std::string::npos) << manager.status(huge)->error;
 }
 
@@ -775,40 +775,40 @@ TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
 // every WebSocket with "going away" (as SIGINT/SIGTERM do in glyphcast-server).
 // --positions 16bit: the server's scenes are quantized as glyphcast-render's are.
 TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
-    ServiceConfig sc;
+    service::ServiceConfig sc;
     sc.datasets = {{"crack", kData}};
-    sc.positions = PositionStorage::Quantized16;
-    RenderService service(sc);
-    NetConfig nc;
+    sc.positions = data::PositionStorage::Quantized16;
+    service::RenderService service(sc);
+    net::NetConfig nc;
     nc.port = 0;
     nc.token.reset();
     nc.webRoot = GLYPHCAST_WEB_ROOT;
-    HttpServer server(nc, service);
+    net::HttpServer server(nc, service);
     std::thread thread([&] { server.run(); });
-    const Box3 b{{0, 0, 0}, {240, 120, 60}};
-    const Camera cam = namedView(ViewName::Iso, b, 4.0 / 3.0);
+    const protocol::Box3 b{{0, 0, 0}, {240, 120, 60}};
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b, 4.0 / 3.0);
     const HttpReply r = request(server.port(), http::verb::post, "/api/render",
-                                R"({"width":200,"height":150,"format":"png","camera":)" + cameraToJson(cam) + "}");
+                                R"({"width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
     server.stop();
     thread.join();
     service.stop();
     ASSERT_EQ(r.status, http::status::ok) << r.body;
-    const Image image = decodeBody(r.body);
-    EXPECT_TRUE(image.rgba == readImageFile(renderReference(cam, 200, 150, "http-16bit-reference.png", " --positions 16bit")).rgba);
-    EXPECT_FALSE(image.rgba == readImageFile(renderReference(cam, 200, 150, "http-float-reference.png")).rgba)
+    const view::Image image = decodeBody(r.body);
+    EXPECT_TRUE(image.rgba == encode::readImageFile(renderReference(cam, 200, 150, "http-16bit-reference.png", " --positions 16bit")).rgba);
+    EXPECT_FALSE(image.rgba == encode::readImageFile(renderReference(cam, 200, 150, "http-float-reference.png")).rgba)
         << "quantizing moves some silhouette pixels: an image equal to the float one means the option was not applied";
 }
 
 TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {
-    ServiceConfig sc;
+    service::ServiceConfig sc;
     sc.datasets = {{"small", "synthetic:random?n=1000"}};
     sc.maxSessions = 1;
-    RenderService service(sc);
-    NetConfig nc;
+    service::RenderService service(sc);
+    net::NetConfig nc;
     nc.port = 0;
     nc.token.reset();  // --token none
     nc.webRoot = GLYPHCAST_WEB_ROOT;
-    HttpServer server(nc, service);
+    net::HttpServer server(nc, service);
     std::thread thread([&] { server.run(); });
     Client c;
     ASSERT_FALSE(c.connect(server.port(), "/ws"));
@@ -828,4 +828,4 @@ TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {
 }
 
 } // namespace
-} // namespace glyphcast::server
+} // namespace glyphcast

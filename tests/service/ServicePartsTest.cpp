@@ -15,7 +15,7 @@
 namespace {
 
 using namespace glyphcast;
-using namespace glyphcast::server;
+using namespace glyphcast::service;
 
 std::vector<protocol::DatasetInfo> twoDatasets() {
     protocol::DatasetInfo a, b;
@@ -28,27 +28,27 @@ std::vector<protocol::DatasetInfo> twoDatasets() {
 }
 
 TEST(SessionSettings, ADataSetChangeStartsAtItsFirstTimestepWithTypeColours) {
-    SessionSettings current;
+    service::SessionSettings current;
     protocol::Settings m;
     m.dataset = "run";
     m.timestep = 7;
     m.colourBy = "vx";
-    auto next = applySettings(current, m, twoDatasets());
-    ASSERT_TRUE(std::holds_alternative<SessionSettings>(next));
-    SessionSettings s = std::get<SessionSettings>(next);
+    auto next = service::applySettings(current, m, twoDatasets());
+    ASSERT_TRUE(std::holds_alternative<service::SessionSettings>(next));
+    service::SessionSettings s = std::get<service::SessionSettings>(next);
     EXPECT_EQ(s.dataset, 1u);
     EXPECT_EQ(s.timestep, 7u);
     EXPECT_EQ(s.colourBy, "vx");
     protocol::Settings back;
     back.dataset = "crack";
-    s = std::get<SessionSettings>(applySettings(s, back, twoDatasets()));
+    s = std::get<service::SessionSettings>(service::applySettings(s, back, twoDatasets()));
     EXPECT_EQ(s.dataset, 0u);
     EXPECT_EQ(s.timestep, 0u) << "timesteps belong to a data set";
     EXPECT_EQ(s.colourBy, "") << "columns belong to a data set";
     protocol::Settings quality;
     quality.interactiveQuality = 40;
     quality.culling = protocol::CullingMode::None;
-    s = std::get<SessionSettings>(applySettings(s, quality, twoDatasets()));
+    s = std::get<service::SessionSettings>(service::applySettings(s, quality, twoDatasets()));
     EXPECT_EQ(s.interactiveQuality, 40);
     EXPECT_EQ(s.culling, protocol::CullingMode::None);
     EXPECT_EQ(s.dataset, 0u) << "fields not in the message stay";
@@ -68,47 +68,47 @@ TEST(SessionSettings, WhatTheDataDoesNotHoldIsRefusedWithItsReason) {
     for (const Case& c : {Case{unknown, protocol::ErrorCode::UnknownDataset, "no data set named \"nowhere\""},
                           Case{late, protocol::ErrorCode::BadMessage, "timestep 10 of \"run\", which has 10"},
                           Case{column, protocol::ErrorCode::BadMessage, "\"crack\" has no column \"c_pe\" to colour by"}}) {
-        auto next = applySettings(SessionSettings{}, c.m, twoDatasets());
+        auto next = service::applySettings(service::SessionSettings{}, c.m, twoDatasets());
         ASSERT_TRUE(std::holds_alternative<protocol::Error>(next)) << c.message;
         EXPECT_EQ(std::get<protocol::Error>(next).code, c.code) << c.message;
         EXPECT_EQ(std::get<protocol::Error>(next).message, c.message);
     }
 }
 
-struct TestSession : FramePacing {};
+struct TestSession : service::FramePacing {};
 
 TEST(Scheduler, ASessionIsDueForAChangeOrAStillOnceItsCameraRests) {
     using namespace std::chrono_literals;
-    const auto t0 = SchedulerClock::now();
-    auto never = SchedulerClock::time_point::max();
+    const auto t0 = service::SchedulerClock::now();
+    auto never = service::SchedulerClock::time_point::max();
     TestSession s;
     s.haveCamera = s.haveViewport = true;
     s.version = 1;
     s.changedAt = t0;
-    EXPECT_TRUE(frameDue(s, t0, 300ms, &never)) << "a changed camera";
+    EXPECT_TRUE(service::frameDue(s, t0, 300ms, &never)) << "a changed camera";
     s.rendering = true;
-    EXPECT_FALSE(frameDue(s, t0, 300ms, &never)) << "one frame at a time";
+    EXPECT_FALSE(service::frameDue(s, t0, 300ms, &never)) << "one frame at a time";
     s.rendering = false;
     s.shownVersion = 1;
-    auto wake = SchedulerClock::time_point::max();
-    EXPECT_FALSE(frameDue(s, t0 + 100ms, 300ms, &wake));
+    auto wake = service::SchedulerClock::time_point::max();
+    EXPECT_FALSE(service::frameDue(s, t0 + 100ms, 300ms, &wake));
     EXPECT_EQ(wake, t0 + 300ms) << "the still is due when the camera has rested 300 ms";
-    EXPECT_TRUE(frameDue(s, t0 + 300ms, 300ms, &never));
+    EXPECT_TRUE(service::frameDue(s, t0 + 300ms, 300ms, &never));
     s.inFlight = true;
-    EXPECT_FALSE(frameDue(s, t0 + 400ms, 300ms, &never)) << "not before the last frame is acknowledged";
+    EXPECT_FALSE(service::frameDue(s, t0 + 400ms, 300ms, &never)) << "not before the last frame is acknowledged";
     s.inFlight = false;
     s.stillVersion = 1;
-    wake = SchedulerClock::time_point::max();
-    EXPECT_FALSE(frameDue(s, t0 + 400ms, 300ms, &wake)) << "nothing changed: nothing to render";
-    EXPECT_EQ(wake, SchedulerClock::time_point::max());
+    wake = service::SchedulerClock::time_point::max();
+    EXPECT_FALSE(service::frameDue(s, t0 + 400ms, 300ms, &wake)) << "nothing changed: nothing to render";
+    EXPECT_EQ(wake, service::SchedulerClock::time_point::max());
     TestSession blind;
     blind.version = 1;
-    EXPECT_FALSE(frameDue(blind, t0, 300ms, &never)) << "no camera or viewport yet";
+    EXPECT_FALSE(service::frameDue(blind, t0, 300ms, &never)) << "no camera or viewport yet";
 }
 
 TEST(Scheduler, SessionsAreServedRoundRobinAndStillsWaitForAMovingViewer) {
     using namespace std::chrono_literals;
-    const auto t0 = SchedulerClock::now();
+    const auto t0 = service::SchedulerClock::now();
     std::map<std::uint64_t, std::shared_ptr<TestSession>> sessions;
     for (std::uint64_t id : {1, 2, 3}) {
         auto s = std::make_shared<TestSession>();
@@ -116,25 +116,25 @@ TEST(Scheduler, SessionsAreServedRoundRobinAndStillsWaitForAMovingViewer) {
         s->version = 1;
         sessions[id] = s;
     }
-    auto wake = SchedulerClock::time_point::max();
-    EXPECT_EQ(nextDue(sessions, 0, t0, 300ms, &wake), 1u);
-    EXPECT_EQ(nextDue(sessions, 1, t0, 300ms, &wake), 2u);
-    EXPECT_EQ(nextDue(sessions, 3, t0, 300ms, &wake), 1u) << "wraps around";
+    auto wake = service::SchedulerClock::time_point::max();
+    EXPECT_EQ(service::nextDue(sessions, 0, t0, 300ms, &wake), 1u);
+    EXPECT_EQ(service::nextDue(sessions, 1, t0, 300ms, &wake), 2u);
+    EXPECT_EQ(service::nextDue(sessions, 3, t0, 300ms, &wake), 1u) << "wraps around";
     sessions[1]->inFlight = true;
-    EXPECT_EQ(nextDue(sessions, 3, t0, 300ms, &wake), 2u) << "skips a session waiting for its ack";
+    EXPECT_EQ(service::nextDue(sessions, 3, t0, 300ms, &wake), 2u) << "skips a session waiting for its ack";
     for (auto& [id, s] : sessions) s->shownVersion = s->stillVersion = 1;
-    EXPECT_FALSE(nextDue(sessions, 0, t0, 300ms, &wake));
+    EXPECT_FALSE(service::nextDue(sessions, 0, t0, 300ms, &wake));
     // A viewer moved 100 ms ago: stills wait until it has rested, or a second since the last.
-    EXPECT_EQ(stillsHeldUntil(t0 - 100ms, t0 - 200ms, 300ms, 1000ms), t0 + 200ms);
-    EXPECT_EQ(stillsHeldUntil(t0, t0 - 900ms, 300ms, 1000ms), t0 + 100ms) << "never starved more than a second";
+    EXPECT_EQ(service::stillsHeldUntil(t0 - 100ms, t0 - 200ms, 300ms, 1000ms), t0 + 200ms);
+    EXPECT_EQ(service::stillsHeldUntil(t0, t0 - 900ms, 300ms, 1000ms), t0 + 100ms) << "never starved more than a second";
 }
 
 TEST(ServiceStats, CountsFramesAndTakesPercentilesOfTheRecentOnes) {
-    ServiceStats stats;
-    const auto t0 = ServiceStats::Clock::now();
+    service::ServiceStats stats;
+    const auto t0 = service::ServiceStats::Clock::now();
     for (int i = 1; i <= 100; ++i) stats.frameSent(t0 + std::chrono::milliseconds(10 * i), i, i / 10.0, i % 10 == 0, 1000, 5);
     stats.superseded();
-    const StatsSnapshot s = stats.snapshot(t0 + std::chrono::seconds(6), 3);
+    const service::StatsSnapshot s = stats.snapshot(t0 + std::chrono::seconds(6), 3);
     EXPECT_EQ(s.sessions, 3u);
     EXPECT_EQ(s.frames, 100u);
     EXPECT_EQ(s.stills, 10u);
@@ -147,30 +147,30 @@ TEST(ServiceStats, CountsFramesAndTakesPercentilesOfTheRecentOnes) {
     // Frames at 0.01..1.0 s, seen at 6 s: those of the last 5 s are the ones after 1 s.
     EXPECT_DOUBLE_EQ(s.fps, 0.0);
     EXPECT_DOUBLE_EQ(stats.snapshot(t0 + std::chrono::milliseconds(5500), 0).fps, 50.0 / 5.0);
-    EXPECT_EQ(percentile({}, 0.5), 0.0);
+    EXPECT_EQ(service::percentile({}, 0.5), 0.0);
 }
 
 TEST(FrameMessage, IsTheHeaderThenTheEncodedImageForItsKind) {
-    Image image;
+    view::Image image;
     image.width = 32;
     image.height = 16;
     image.rgba.assign(32 * 16 * 4, 200);
     for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;  // frames are opaque
-    FrameEncoder encoder;
-    FrameEncoding encoding;
+    encode::FrameEncoder encoder;
+    service::FrameEncoding encoding;
     encoding.stillFormat = protocol::StillFormat::Png;
-    const EncodedImage moving = encodeFrame(encoder, image, protocol::FrameKind::Interactive, encoding);
-    const EncodedImage still = encodeFrame(encoder, image, protocol::FrameKind::Still, encoding);
+    const service::EncodedImage moving = service::encodeFrame(encoder, image, protocol::FrameKind::Interactive, encoding);
+    const service::EncodedImage still = service::encodeFrame(encoder, image, protocol::FrameKind::Still, encoding);
     EXPECT_EQ(moving.codec, protocol::Codec::Jpeg);
     EXPECT_EQ(still.codec, protocol::Codec::Png);
-    EXPECT_EQ(decodeImage(still.bytes).rgba, image.rgba) << "stills are lossless";
+    EXPECT_EQ(encode::decodeImage(still.bytes).rgba, image.rgba) << "stills are lossless";
     protocol::FrameHeader header;
     header.frameId = 42;
     header.cameraSeq = 7;
     header.width = 32;
     header.height = 16;
     header.kind = protocol::FrameKind::Still;
-    const auto message = frameMessage(header, still);
+    const auto message = service::frameMessage(header, still);
     ASSERT_EQ(message->size(), protocol::FrameHeader::kBytes + still.bytes.size());
     std::string error;
     const auto decoded = protocol::decodeFrameHeader(std::span(reinterpret_cast<const std::uint8_t*>(message->data()), message->size()), &error);

@@ -11,8 +11,8 @@
 namespace glyphcast::test {
 
 // A camera at `eye` looking at `target`, up +y.
-inline Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
-    Camera c;
+inline protocol::Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
+    protocol::Camera c;
     c.eye = eye;
     c.target = target;
     c.fovYDegrees = fov;
@@ -24,16 +24,16 @@ inline Camera lookAt(glm::dvec3 eye, glm::dvec3 target, double fov = 30.0) {
 class GlSuite : public ::testing::Test {
 protected:
     static void SetUpTestSuite() {
-        context = std::make_unique<EglContext>();
-        renderer = std::make_unique<FrameRenderer>();
+        context = std::make_unique<gl::EglContext>();
+        renderer = std::make_unique<gl::FrameRenderer>();
     }
     static void TearDownTestSuite() {
         renderer.reset();
         context.reset();
     }
 
-    static inline std::unique_ptr<EglContext> context;
-    static inline std::unique_ptr<FrameRenderer> renderer;
+    static inline std::unique_ptr<gl::EglContext> context;
+    static inline std::unique_ptr<gl::FrameRenderer> renderer;
 };
 
 } // namespace glyphcast::test

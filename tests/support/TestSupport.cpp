@@ -39,7 +39,7 @@ std::filesystem::path outputDir() {
     return dir;
 }
 
-ImageDiff compareImages(const Image& actual, const Image& expected, int tolerance, std::uint64_t budget, const std::string& name) {
+ImageDiff compareImages(const view::Image& actual, const view::Image& expected, int tolerance, std::uint64_t budget, const std::string& name) {
     ImageDiff d;
     d.width = actual.width;
     d.height = actual.height;
@@ -47,7 +47,7 @@ ImageDiff compareImages(const Image& actual, const Image& expected, int toleranc
         d.differing = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(actual.width) * static_cast<std::uint64_t>(actual.height));
         return d;
     }
-    Image diff = actual;
+    view::Image diff = actual;
     for (std::size_t i = 0; i < actual.rgba.size() / 4; ++i) {
         int worst = 0;
         for (int c = 0; c < 3; ++c)
@@ -62,15 +62,15 @@ ImageDiff compareImages(const Image& actual, const Image& expected, int toleranc
     }
     if (!name.empty() && d.differing > budget) {
         const std::filesystem::path dir = outputDir();
-        writeImageFile((dir / (name + "-actual.png")).string(), actual);
-        writeImageFile((dir / (name + "-expected.png")).string(), expected);
-        writeImageFile((dir / (name + "-diff.png")).string(), diff);
+        encode::writeImageFile((dir / (name + "-actual.png")).string(), actual);
+        encode::writeImageFile((dir / (name + "-expected.png")).string(), expected);
+        encode::writeImageFile((dir / (name + "-diff.png")).string(), diff);
         std::fprintf(stderr, "wrote %s-{actual,expected,diff}.png to %s\n", name.c_str(), dir.string().c_str());
     }
     return d;
 }
 
-std::uint64_t coveredPixels(const Image& image, const Image& background, int tolerance) {
+std::uint64_t coveredPixels(const view::Image& image, const view::Image& background, int tolerance) {
     std::uint64_t n = 0;
     for (std::size_t i = 0; i < image.rgba.size() / 4; ++i) {
         int worst = 0;

@@ -1,6 +1,6 @@
 #pragma once
 
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 
 #include <cstdint>
 #include <filesystem>
@@ -35,9 +35,9 @@ struct ImageDiff {
 
 // Compares RGB per pixel. With a non-empty `name`, and when more than `budget` pixels
 // differ, writes NAME-actual.png, NAME-expected.png and NAME-diff.png to outputDir().
-ImageDiff compareImages(const Image& actual, const Image& expected, int tolerance, std::uint64_t budget, const std::string& name);
+ImageDiff compareImages(const view::Image& actual, const view::Image& expected, int tolerance, std::uint64_t budget, const std::string& name);
 
 // Number of pixels that differ from the background colour by more than `tolerance`.
-std::uint64_t coveredPixels(const Image& image, const Image& background, int tolerance = 2);
+std::uint64_t coveredPixels(const view::Image& image, const view::Image& background, int tolerance = 2);
 
 } // namespace glyphcast::test

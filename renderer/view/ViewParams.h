@@ -6,7 +6,7 @@
 #include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
-namespace glyphcast {
+namespace glyphcast::view {
 
 // Everything the glyph shaders need to know about the view, in the precision they use it.
 // Pure math, no GL: tests and the CPU reference use it too.
@@ -22,6 +22,6 @@ struct ViewParams {
 };
 
 // Precondition: validateCamera(camera) is nullopt, width and height > 0.
-ViewParams makeViewParams(const Camera& camera, const ClipRange& clip, int width, int height);
+ViewParams makeViewParams(const protocol::Camera& camera, const protocol::ClipRange& clip, int width, int height);
 
-} // namespace glyphcast
+} // namespace glyphcast::view

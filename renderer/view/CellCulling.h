@@ -12,7 +12,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::view {
 
 // The view frustum in world space: inward plane normals through the eye (left, right,
 // bottom, top) and the near plane. No far plane: depth is reversed and infinite.
@@ -23,7 +23,7 @@ struct Frustum {
     std::array<glm::dvec3, 4> sides{};  // dot(side, p - eye) >= 0 inside
 };
 
-Frustum makeFrustum(const Camera& camera, double nearPlane, double aspect);
+Frustum makeFrustum(const protocol::Camera& camera, double nearPlane, double aspect);
 
 enum class BoxClass : std::uint8_t {
     Outside,      // entirely outside the frustum: culled
@@ -31,17 +31,17 @@ enum class BoxClass : std::uint8_t {
     Testable,     // in front of the near plane, (partly) inside the frustum: test for occlusion
 };
 
-BoxClass classifyBox(const Frustum& frustum, const Box3& box);
+BoxClass classifyBox(const Frustum& frustum, const protocol::Box3& box);
 
 // Distance from the eye to the nearest point of the box (0 inside it).
-double distanceToBox(const glm::dvec3& eye, const Box3& box);
+double distanceToBox(const glm::dvec3& eye, const protocol::Box3& box);
 
 // A front-to-back order of cells. update() re-sorts the previous order with a stable sort, so
 // an order that is nearly right (the usual case between frames) stays cheap and ties keep
 // their order.
 class CellOrder {
 public:
-    void update(const std::vector<Box3>& boxes, const glm::dvec3& eye);
+    void update(const std::vector<protocol::Box3>& boxes, const glm::dvec3& eye);
     const std::vector<std::uint32_t>& order() const { return order_; }
 
 private:
@@ -49,4 +49,4 @@ private:
     std::vector<double> key_;
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::view

@@ -1,16 +1,16 @@
-#include "renderer/ViewParams.h"
+#include "renderer/view/ViewParams.h"
 
 #include <glm/trigonometric.hpp>
 
 #include <cmath>
 
-namespace glyphcast {
+namespace glyphcast::view {
 
-ViewParams makeViewParams(const Camera& camera, const ClipRange& clip, int width, int height) {
+ViewParams makeViewParams(const protocol::Camera& camera, const protocol::ClipRange& clip, int width, int height) {
     ViewParams v;
     v.eyeHigh = glm::vec3(camera.eye);
     v.eyeLow = glm::vec3(camera.eye - glm::dvec3(v.eyeHigh));
-    v.viewRotation = glm::mat3(viewRotation(camera));
+    v.viewRotation = glm::mat3(protocol::viewRotation(camera));
     const double tanHalf = std::tan(glm::radians(camera.fovYDegrees) * 0.5);
     const double aspect = static_cast<double>(width) / static_cast<double>(height);
     v.projScale = glm::vec2(static_cast<float>(1.0 / (aspect * tanHalf)), static_cast<float>(1.0 / tanHalf));
@@ -19,4 +19,4 @@ ViewParams makeViewParams(const Camera& camera, const ClipRange& clip, int width
     return v;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::view

@@ -6,7 +6,7 @@
 
 #include <string>
 
-namespace glyphcast::shading {
+namespace glyphcast::view::shading {
 
 inline constexpr float kAmbient = 0.25f;
 inline constexpr float kDiffuse = 0.75f;
@@ -36,4 +36,4 @@ inline std::string glslDefines() {
            "\n#define K_SPECULAR " + std::to_string(kSpecular) + "\n#define K_SHININESS " + std::to_string(kShininess) + "\n";
 }
 
-} // namespace glyphcast::shading
+} // namespace glyphcast::view::shading

@@ -3,7 +3,7 @@
 #include <cstdint>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::view {
 
 // An RGBA8 image, rows top to bottom, optionally with the view distance of each pixel
 // (world units along the view direction; +inf where nothing was drawn).
@@ -18,4 +18,4 @@ struct Image {
     float depth(int x, int y) const { return viewDepth[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)]; }
 };
 
-} // namespace glyphcast
+} // namespace glyphcast::view

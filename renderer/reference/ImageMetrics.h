@@ -1,10 +1,10 @@
 #pragma once
 
-#include "renderer/Image.h"
+#include "renderer/view/Image.h"
 
 #include <cstdint>
 
-namespace glyphcast {
+namespace glyphcast::reference {
 
 // How far an image is from a reference of the same size (RGB; alpha ignored).
 struct ImageError {
@@ -16,10 +16,10 @@ struct ImageError {
 };
 
 // Throws std::invalid_argument when the sizes differ.
-ImageError compareToReference(const Image& image, const Image& reference);
+ImageError compareToReference(const view::Image& image, const view::Image& reference);
 
 // Bilinear resampling to width x height (pixel centres aligned), as a browser scales a canvas
 // image drawn at a lower resolution.
-Image resizeBilinear(const Image& image, int width, int height);
+view::Image resizeBilinear(const view::Image& image, int width, int height);
 
-} // namespace glyphcast
+} // namespace glyphcast::reference

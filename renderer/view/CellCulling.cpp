@@ -1,4 +1,4 @@
-#include "renderer/CellCulling.h"
+#include "renderer/view/CellCulling.h"
 
 #include <glm/geometric.hpp>
 #include <glm/trigonometric.hpp>
@@ -7,10 +7,10 @@
 #include <cmath>
 #include <numeric>
 
-namespace glyphcast {
+namespace glyphcast::view {
 
-Frustum makeFrustum(const Camera& camera, double nearPlane, double aspect) {
-    const CameraFrame f = cameraFrame(camera);
+Frustum makeFrustum(const protocol::Camera& camera, double nearPlane, double aspect) {
+    const protocol::CameraFrame f = protocol::cameraFrame(camera);
     const double tanY = std::tan(glm::radians(camera.fovYDegrees) * 0.5);
     const double tanX = tanY * aspect;
     Frustum fr;
@@ -22,7 +22,7 @@ Frustum makeFrustum(const Camera& camera, double nearPlane, double aspect) {
     return fr;
 }
 
-BoxClass classifyBox(const Frustum& fr, const Box3& box) {
+BoxClass classifyBox(const Frustum& fr, const protocol::Box3& box) {
     if (box.empty()) return BoxClass::Outside;
     // For each plane, the corner farthest along its normal decides "all outside".
     for (const glm::dvec3& n : fr.sides) {
@@ -37,12 +37,12 @@ BoxClass classifyBox(const Frustum& fr, const Box3& box) {
     return BoxClass::Testable;
 }
 
-double distanceToBox(const glm::dvec3& eye, const Box3& box) {
+double distanceToBox(const glm::dvec3& eye, const protocol::Box3& box) {
     const glm::dvec3 d = glm::max(glm::max(box.lo - eye, eye - box.hi), glm::dvec3(0.0));
     return glm::length(d);
 }
 
-void CellOrder::update(const std::vector<Box3>& boxes, const glm::dvec3& eye) {
+void CellOrder::update(const std::vector<protocol::Box3>& boxes, const glm::dvec3& eye) {
     if (order_.size() != boxes.size()) {
         order_.resize(boxes.size());
         std::iota(order_.begin(), order_.end(), 0u);
@@ -52,4 +52,4 @@ void CellOrder::update(const std::vector<Box3>& boxes, const glm::dvec3& eye) {
     std::stable_sort(order_.begin(), order_.end(), [&](std::uint32_t a, std::uint32_t b) { return key_[a] < key_[b]; });
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::view

@@ -1,4 +1,4 @@
-#include "renderer/ImageMetrics.h"
+#include "renderer/reference/ImageMetrics.h"
 
 #include <algorithm>
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <stdexcept>
 #include <vector>
 
-namespace glyphcast {
+namespace glyphcast::reference {
 
-ImageError compareToReference(const Image& image, const Image& reference) {
+ImageError compareToReference(const view::Image& image, const view::Image& reference) {
     if (image.width != reference.width || image.height != reference.height)
         throw std::invalid_argument("compareToReference: sizes differ");
     const std::size_t pixels = static_cast<std::size_t>(image.width) * static_cast<std::size_t>(image.height);
@@ -27,7 +27,7 @@ ImageError compareToReference(const Image& image, const Image& reference) {
         differing += worst > 0;
         visible += worst > 3;
         e.largest = std::max(e.largest, worst);
-        auto luma = [&](const Image& im) {
+        auto luma = [&](const view::Image& im) {
             return 0.299 * im.rgba[4 * i] + 0.587 * im.rgba[4 * i + 1] + 0.114 * im.rgba[4 * i + 2];
         };
         lumaA[i] = luma(image);
@@ -72,8 +72,8 @@ ImageError compareToReference(const Image& image, const Image& reference) {
     return e;
 }
 
-Image resizeBilinear(const Image& image, int width, int height) {
-    Image out;
+view::Image resizeBilinear(const view::Image& image, int width, int height) {
+    view::Image out;
     out.width = width;
     out.height = height;
     out.rgba.resize(static_cast<std::size_t>(width) * static_cast<std::size_t>(height) * 4);
@@ -96,4 +96,4 @@ Image resizeBilinear(const Image& image, int width, int height) {
     return out;
 }
 
-} // namespace glyphcast
+} // namespace glyphcast::reference

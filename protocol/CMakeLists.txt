@@ -7,6 +7,8 @@ add_library(glyphcast_protocol STATIC
   CameraJson.cpp
   CameraPath.h
   CameraPath.cpp
+  Errors.h
+  Errors.cpp
   FrameHeader.h
   FrameHeader.cpp
   Messages.h

@@ -157,7 +157,7 @@ ParseResult parseSettings(const json::object& o) {
             s.interactiveScale = x;
         } else if (key == "stillFormat") {
             if (auto e = readChoice(value, "stillFormat", {"png", "jpeg"}, text)) return bad(*e);
-            s.stillFormat = text == "png" ? StillFormat::Png : StillFormat::Jpeg;
+            s.stillFormat = parseImageFormat(text);
         } else if (key == "stillQuality") {
             if (auto e = readUint(value, "stillQuality", 100, n)) return bad(*e);
             if (n < 1) return bad("\"stillQuality\" must be 1..100");
@@ -204,20 +204,6 @@ json::object datasetObject(const DatasetInfo& d) {
 }
 
 } // namespace
-
-std::string_view errorCodeName(ErrorCode code) {
-    switch (code) {
-    case ErrorCode::BadJson: return "bad_json";
-    case ErrorCode::BadMessage: return "bad_message";
-    case ErrorCode::UnknownType: return "unknown_type";
-    case ErrorCode::TooLarge: return "too_large";
-    case ErrorCode::Unauthorized: return "unauthorized";
-    case ErrorCode::UnknownDataset: return "unknown_dataset";
-    case ErrorCode::Unavailable: return "unavailable";
-    case ErrorCode::Internal: return "internal";
-    }
-    return "internal";
-}
 
 ParseResult parseClientMessage(std::string_view text, const Limits& limits) {
     if (text.size() > kMaxClientMessageBytes)

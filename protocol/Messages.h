@@ -1,5 +1,6 @@
 #pragma once
 
+#include "protocol/Errors.h"
 #include "protocol/RenderOptions.h"
 
 #include "protocol/Camera.h"
@@ -26,24 +27,6 @@ struct Limits {
     int maxHeight = 4096;
 };
 
-// Error codes sent to clients (and the reason strings a human reads).
-enum class ErrorCode {
-    BadJson,         // not JSON, or not an object
-    BadMessage,      // a field is missing, of the wrong type, out of range, or unknown
-    UnknownType,     // "type" names no message
-    TooLarge,        // over kMaxClientMessageBytes
-    Unauthorized,    // no token, or the wrong one
-    UnknownDataset,  // settings name a data set the server does not hold
-    Unavailable,     // the server cannot do it now (loading, shutting down, too many sessions)
-    Internal,        // a failure on the server's side (rendering, encoding)
-};
-std::string_view errorCodeName(ErrorCode code);
-
-struct Error {
-    ErrorCode code = ErrorCode::BadMessage;
-    std::string message;
-};
-
 struct Hello {
     std::string token;                // may be empty when the socket is authenticated already
     std::vector<std::string> codecs;  // what the client decodes: "jpeg", "png"
@@ -61,8 +44,6 @@ struct Viewport {
     double devicePixelRatio = 1.0;
 };
 
-enum class StillFormat { Png, Jpeg };
-
 // A partial update: only the fields present change.
 struct Settings {
     std::optional<std::string> dataset;
@@ -72,7 +53,7 @@ struct Settings {
     std::optional<std::string> colourBy;  // "" = type colours
     std::optional<int> interactiveQuality;       // JPEG 1..100
     std::optional<double> interactiveScale;      // resolution scale while moving, 0.1..1
-    std::optional<StillFormat> stillFormat;
+    std::optional<ImageFormat> stillFormat;
     std::optional<int> stillQuality;             // JPEG 1..100, for stillFormat jpeg
 };
 

@@ -28,4 +28,29 @@ std::optional<CellTestMethod> parseCellTestMethod(std::string_view name) {
 
 std::string_view cellTestMethodName(CellTestMethod method) { return method == CellTestMethod::Hzb ? "hzb" : "queries"; }
 
+std::optional<ImageFormat> parseImageFormat(std::string_view name) {
+    if (name == "png") return ImageFormat::Png;
+    if (name == "jpg" || name == "jpeg") return ImageFormat::Jpeg;
+    if (name == "exr") return ImageFormat::Exr;
+    return std::nullopt;
+}
+
+std::string_view imageExtension(ImageFormat format) {
+    switch (format) {
+    case ImageFormat::Png: return "png";
+    case ImageFormat::Jpeg: return "jpg";
+    case ImageFormat::Exr: return "exr";
+    }
+    return "png";
+}
+
+std::string_view imageContentType(ImageFormat format) {
+    switch (format) {
+    case ImageFormat::Png: return "image/png";
+    case ImageFormat::Jpeg: return "image/jpeg";
+    case ImageFormat::Exr: return "image/x-exr";
+    }
+    return "application/octet-stream";
+}
+
 } // namespace glyphcast::protocol

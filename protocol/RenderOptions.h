@@ -21,4 +21,13 @@ std::string_view cullingModeName(CullingMode mode);
 std::optional<CellTestMethod> parseCellTestMethod(std::string_view name);  // hzb | queries
 std::string_view cellTestMethodName(CellTestMethod method);
 
+// A picture's file format: stills (the socket's and the HTTP API's), movie frames, the tools'
+// output files. Not the wire's Codec (FrameHeader.h), which numbers how one streamed frame's
+// bytes are coded and gets video codecs next; a still's bytes are a PNG or JPEG file either way.
+enum class ImageFormat { Png, Jpeg, Exr };
+
+std::optional<ImageFormat> parseImageFormat(std::string_view name);  // png | jpg | jpeg | exr
+std::string_view imageExtension(ImageFormat format);                 // png, jpg, exr
+std::string_view imageContentType(ImageFormat format);               // image/png, image/jpeg, image/x-exr
+
 } // namespace glyphcast::protocol

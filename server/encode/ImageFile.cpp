@@ -9,21 +9,18 @@
 
 namespace glyphcast::encode {
 
-std::optional<ImageFormat> imageFormatForPath(std::string_view path) {
+std::optional<protocol::ImageFormat> imageFormatForPath(std::string_view path) {
     const std::size_t dot = path.find_last_of('.');
     if (dot == std::string_view::npos) return std::nullopt;
     std::string ext(path.substr(dot + 1));
     for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-    if (ext == "png") return ImageFormat::Png;
-    if (ext == "jpg" || ext == "jpeg") return ImageFormat::Jpeg;
-    if (ext == "exr") return ImageFormat::Exr;
-    return std::nullopt;
+    return protocol::parseImageFormat(ext);
 }
 
 namespace {
 
 // Writes through OIIO to `name` (its extension picks the format), or into `proxy` when given.
-void writeImage(const std::string& name, ImageFormat format, const view::Image& image, const ImageWriteOptions& options, OIIO::Filesystem::IOProxy* proxy) {
+void writeImage(const std::string& name, protocol::ImageFormat format, const view::Image& image, const ImageWriteOptions& options, OIIO::Filesystem::IOProxy* proxy) {
     auto out = OIIO::ImageOutput::create(name);
     if (!out) throw ImageWriteError(name + ": " + OIIO::geterror());
     if (proxy && !out->supports("ioproxy")) throw ImageWriteError(name + ": this OpenImageIO cannot write the format to memory");
@@ -33,7 +30,7 @@ void writeImage(const std::string& name, ImageFormat format, const view::Image& 
         spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &pointer);
     };
     bool ok = false;
-    if (format == ImageFormat::Exr) {
+    if (format == protocol::ImageFormat::Exr) {
         const bool withDepth = !image.viewDepth.empty();
         const int channels = withDepth ? 5 : 4;
         OIIO::ImageSpec spec(image.width, image.height, channels, OIIO::TypeDesc::FLOAT);
@@ -51,7 +48,7 @@ void writeImage(const std::string& name, ImageFormat format, const view::Image& 
         ok = out->open(name, spec) && out->write_image(OIIO::TypeDesc::FLOAT, pixels.data());
     } else {
         OIIO::ImageSpec spec(image.width, image.height, 3, OIIO::TypeDesc::UINT8);
-        if (format == ImageFormat::Jpeg) spec.attribute("Compression", "jpeg:" + std::to_string(std::clamp(options.jpegQuality, 1, 100)));
+        if (format == protocol::ImageFormat::Jpeg) spec.attribute("Compression", "jpeg:" + std::to_string(std::clamp(options.jpegQuality, 1, 100)));
         else spec.attribute("png:compressionLevel", std::clamp(options.pngCompression, 0, 9));
         attachProxy(spec);
         // Three channels read out of RGBA pixels: a 4-byte x stride skips alpha.
@@ -69,30 +66,12 @@ void writeImageFile(const std::string& path, const view::Image& image, const Ima
     writeImage(path, *format, image, options, nullptr);
 }
 
-std::vector<std::uint8_t> encodeImage(const view::Image& image, ImageFormat format, const ImageWriteOptions& options) {
+std::vector<std::uint8_t> encodeImage(const view::Image& image, protocol::ImageFormat format, const ImageWriteOptions& options) {
     std::vector<unsigned char> bytes;
     OIIO::Filesystem::IOVecOutput proxy(bytes);
-    const char* name = format == ImageFormat::Png ? "image.png" : format == ImageFormat::Jpeg ? "image.jpg" : "image.exr";
+    const char* name = format == protocol::ImageFormat::Png ? "image.png" : format == protocol::ImageFormat::Jpeg ? "image.jpg" : "image.exr";
     writeImage(name, format, image, options, &proxy);
     return std::vector<std::uint8_t>(bytes.begin(), bytes.end());
-}
-
-std::string_view imageContentType(ImageFormat format) {
-    switch (format) {
-    case ImageFormat::Png: return "image/png";
-    case ImageFormat::Jpeg: return "image/jpeg";
-    case ImageFormat::Exr: return "image/x-exr";
-    }
-    return "application/octet-stream";
-}
-
-std::string_view imageExtension(ImageFormat format) {
-    switch (format) {
-    case ImageFormat::Png: return "png";
-    case ImageFormat::Jpeg: return "jpg";
-    case ImageFormat::Exr: return "exr";
-    }
-    return "bin";
 }
 
 namespace {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "protocol/RenderOptions.h"
 #include "renderer/view/Image.h"
 
 #include <cstdint>
@@ -12,10 +13,8 @@
 
 namespace glyphcast::encode {
 
-enum class ImageFormat { Png, Jpeg, Exr };
-
 // By extension: .png, .jpg/.jpeg, .exr (case-insensitive); nullopt for anything else.
-std::optional<ImageFormat> imageFormatForPath(std::string_view path);
+std::optional<protocol::ImageFormat> imageFormatForPath(std::string_view path);
 
 class ImageWriteError : public std::runtime_error {
 public:
@@ -32,10 +31,7 @@ struct ImageWriteOptions {
 void writeImageFile(const std::string& path, const view::Image& image, const ImageWriteOptions& options = {});
 
 // The same into memory: the bytes of the file writeImageFile would write. Throws ImageWriteError.
-std::vector<std::uint8_t> encodeImage(const view::Image& image, ImageFormat format, const ImageWriteOptions& options = {});
-
-std::string_view imageContentType(ImageFormat format);  // image/png, image/jpeg, image/x-exr
-std::string_view imageExtension(ImageFormat format);    // png, jpg, exr
+std::vector<std::uint8_t> encodeImage(const view::Image& image, protocol::ImageFormat format, const ImageWriteOptions& options = {});
 
 // Reads an image file back as RGBA8 (tests and tools). Throws ImageWriteError.
 view::Image readImageFile(const std::string& path);

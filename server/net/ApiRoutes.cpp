@@ -13,18 +13,16 @@ namespace json = boost::json;
 
 namespace {
 
-Reply refusal(const service::JobRefusal& r) { return Reply::error(r.status, r.code, r.message); }
-
 // /api/jobs: the list, or a new job.
 Reply jobsRoot(service::JobManager& jobs, const service::RenderService& service, Method method, const std::string& body) {
     if (method == Method::Get || method == Method::Head) return Reply::json(toJson(jobs.list()));
-    if (method != Method::Post) return Reply::error(405, "method_not_allowed", "GET or POST here");
+    if (method != Method::Post) return Reply::error(protocol::ErrorCode::MethodNotAllowed, "GET or POST here");
     auto parsed = service::parseJobRequest(body, service.datasets(), service.config().limits, jobs.config().maxFrames);
-    if (auto* r = std::get_if<service::JobRefusal>(&parsed)) return refusal(*r);
+    if (auto* e = std::get_if<protocol::Error>(&parsed)) return Reply::error(*e);
     auto submitted = jobs.submit(std::move(std::get<service::JobRequest>(parsed)));
-    if (auto* r = std::get_if<service::JobRefusal>(&submitted)) {
-        Reply res = refusal(*r);
-        if (r->status == 503) res.headers.push_back({"Retry-After", "10"});
+    if (auto* e = std::get_if<protocol::Error>(&submitted)) {
+        Reply res = Reply::error(*e);
+        if (res.status == 503) res.headers.push_back({"Retry-After", "10"});
         return res;
     }
     const std::string& id = std::get<std::string>(submitted);
@@ -37,21 +35,21 @@ Reply jobsRoot(service::JobManager& jobs, const service::RenderService& service,
 // /api/jobs/ID/frames/K: the frame's file.
 Reply jobFrame(service::JobManager& jobs, const std::string& id, const std::string& k) {
     if (k.empty() || k.size() > 9 || k.find_first_not_of("0123456789") != std::string::npos)
-        return Reply::error(400, "bad_request", "frame numbers count from 0");
+        return Reply::error(protocol::ErrorCode::BadRequest, "frame numbers count from 0");
     const std::size_t index = std::stoul(k);
     const auto st = jobs.status(id);
-    if (!st) return Reply::error(404, "not_found", "no job " + id);
-    if (index >= st->frames) return Reply::error(404, "not_found", "job " + id + " has " + std::to_string(st->frames) + " frames, numbered from 0");
+    if (!st) return Reply::error(protocol::ErrorCode::NotFound, "no job " + id);
+    if (index >= st->frames) return Reply::error(protocol::ErrorCode::NotFound, "job " + id + " has " + std::to_string(st->frames) + " frames, numbered from 0");
     const auto file = jobs.frame(id, index);
     if (!file)
-        return Reply::error(404, "not_found", "frame " + k + " of job " + id + " is not rendered (" + std::to_string(st->framesDone) + " of " +
+        return Reply::error(protocol::ErrorCode::NotFound, "frame " + k + " of job " + id + " is not rendered (" + std::to_string(st->framesDone) + " of " +
                                                   std::to_string(st->frames) + " are)");
     std::ifstream in(*file, std::ios::binary);
     std::ostringstream bytes;
     bytes << in.rdbuf();
-    if (!in) return Reply::error(404, "not_found", "frame " + k + " is gone (the job was deleted)");
+    if (!in) return Reply::error(protocol::ErrorCode::NotFound, "frame " + k + " is gone (the job was deleted)");
     Reply res;
-    res.contentType = encode::imageContentType(st->format);
+    res.contentType = protocol::imageContentType(st->format);
     res.cacheControl = "no-store";
     res.body = bytes.str();
     res.fileBody = true;
@@ -79,7 +77,7 @@ Reply statsReply(const service::RenderService& service, std::chrono::steady_cloc
 }
 
 Reply jobsReply(service::JobManager* jobs, const service::RenderService& service, Method method, std::string_view path, const std::string& body) {
-    if (!jobs) return Reply::error(404, "not_found", "this server runs no jobs (see --jobs-dir)");
+    if (!jobs) return Reply::error(protocol::ErrorCode::NotFound, "this server runs no jobs (see --jobs-dir)");
     if (path == "/api/jobs" || path == "/api/jobs/") return jobsRoot(*jobs, service, method, body);
     // /api/jobs/ID[/frames/K]
     std::string_view rest = path.substr(std::string_view("/api/jobs/").size());
@@ -89,18 +87,18 @@ Reply jobsReply(service::JobManager* jobs, const service::RenderService& service
     if (rest.empty()) {
         if (method == Method::Delete) {
             switch (jobs->remove(id)) {
-            case service::JobManager::Removal::Unknown: return Reply::error(404, "not_found", "no job " + id);
+            case service::JobManager::Removal::Unknown: return Reply::error(protocol::ErrorCode::NotFound, "no job " + id);
             case service::JobManager::Removal::Cancelled: return Reply::json(toJson(*jobs->status(id)));
             case service::JobManager::Removal::Deleted: return Reply::json(R"({"deleted":true})");
             }
         }
-        if (!get) return Reply::error(405, "method_not_allowed", "GET or DELETE here");
+        if (!get) return Reply::error(protocol::ErrorCode::MethodNotAllowed, "GET or DELETE here");
         const auto st = jobs->status(id);
-        if (!st) return Reply::error(404, "not_found", "no job " + id);
+        if (!st) return Reply::error(protocol::ErrorCode::NotFound, "no job " + id);
         return Reply::json(toJson(*st));
     }
     constexpr std::string_view framesPrefix = "/frames/";
-    if (!rest.starts_with(framesPrefix) || !get) return Reply::error(404, "not_found", "no such API");
+    if (!rest.starts_with(framesPrefix) || !get) return Reply::error(protocol::ErrorCode::NotFound, "no such API");
     return jobFrame(*jobs, id, std::string(rest.substr(framesPrefix.size())));
 }
 

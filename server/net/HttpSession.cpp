@@ -49,14 +49,14 @@ private:
         if (ec == http::error::body_limit || ec == http::error::header_limit) {
             Response res{http::status::payload_too_large, 11};
             res.set(http::field::content_type, "application/json");
-            res.body() = errorJson("too_large", ec == http::error::body_limit ? "request body over the limit" : "request header over 16 KiB");
+            res.body() = errorJson(protocol::ErrorCode::TooLarge, ec == http::error::body_limit ? "request body over the limit" : "request header over 16 KiB");
             res.keep_alive(false);
             res.prepare_payload();
             return send(std::move(res));
         }
         if (ec) return;
         Request req = parser_->release();
-        if (!server_.access.hostAllowed(req[http::field::host])) return send(error(req, http::status::forbidden, "forbidden", "Host not allowed"));
+        if (!server_.access.hostAllowed(req[http::field::host])) return send(error(req, protocol::ErrorCode::Forbidden, "Host not allowed"));
         if (websocket::is_upgrade(req)) return upgrade(std::move(req));
         dispatch(std::move(req));
     }
@@ -66,12 +66,12 @@ private:
     void dispatch(Request req) {
         const std::string path(targetPath(req.target()));
         const bool api = path.starts_with("/api/");
-        if (api && !server_.tokenValid(server_.presentedToken(req))) return send(error(req, http::status::unauthorized, "unauthorized", "a valid token is required"));
+        if (api && !server_.tokenValid(server_.presentedToken(req))) return send(error(req, protocol::ErrorCode::Unauthorized, "a valid token is required"));
         if (api && req.method() != http::verb::get && req.method() != http::verb::head &&
             !server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
-            return send(error(req, http::status::forbidden, "forbidden", "Origin not allowed (see --allow-origin)"));
+            return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
         if (path == "/api/render") {
-            if (req.method() != http::verb::post) return send(error(req, http::status::method_not_allowed, "method_not_allowed", "POST a JSON body here"));
+            if (req.method() != http::verb::post) return send(error(req, protocol::ErrorCode::MethodNotAllowed, "POST a JSON body here"));
             return renderStill(std::move(req));
         }
         if (auto id = archiveJob(path); id && req.method() == http::verb::get) return sendArchive(std::move(req), *id);
@@ -85,51 +85,44 @@ private:
         return std::string(path.substr(prefix.size(), path.size() - prefix.size() - suffix.size()));
     }
 
-    static http::status refusalStatus(int status) { return static_cast<http::status>(status); }
-
     void renderStill(Request req) {
         auto parsed = service::parseRenderRequest(req.body(), server_.service.datasets(), server_.service.config().limits);
-        if (auto* r = std::get_if<service::JobRefusal>(&parsed)) return send(error(req, refusalStatus(r->status), r->code, r->message));
+        if (auto* e = std::get_if<protocol::Error>(&parsed)) return send(error(req, e->code, e->message));
         const unsigned version = req.version();
         const bool keepAlive = req.keep_alive();
         auto self = shared_from_this();
-        try {
-            server_.service.renderStill(std::get<service::StillRequest>(parsed), [self, version, keepAlive](service::StillResult result) {
+        const auto refused = server_.service.renderStill(std::get<service::StillRequest>(parsed), [self, version, keepAlive](service::StillResult result) {
                 asio::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
                     Response res{result.error.empty() ? http::status::ok : http::status::internal_server_error, version};
                     res.set(http::field::server, "glyphcast");
                     res.set(http::field::cache_control, "no-store");
                     res.keep_alive(keepAlive);
                     if (result.error.empty()) {
-                        res.set(http::field::content_type, encode::imageContentType(result.format));
+                        res.set(http::field::content_type, protocol::imageContentType(result.format));
                         res.set("X-Render-Ms", std::to_string(result.renderMs));
                         res.set("X-Encode-Ms", std::to_string(result.encodeMs));
                         res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
                     } else {
                         res.set(http::field::content_type, "application/json");
-                        res.body() = errorJson("internal", result.error);
+                        res.body() = errorJson(protocol::ErrorCode::Internal, result.error);
                     }
                     res.prepare_payload();
                     self->send(std::move(res));
                 });
             });
-        } catch (const service::BadStillRequest& e) {
-            send(error(req, http::status::bad_request, "bad_request", e.what()));
-        } catch (const service::StillQueueFull& e) {
-            Response res = error(req, http::status::service_unavailable, "queue_full", e.what());
-            res.set(http::field::retry_after, "1");
-            send(std::move(res));
-        }
+        if (!refused) return;
+        Response res = error(req, refused->code, refused->message);
+        if (refused->code == protocol::ErrorCode::QueueFull) res.set(http::field::retry_after, "1");
+        send(std::move(res));
     }
 
     // The frames of a finished job as one tar, read from disk 64 KiB at a time.
     void sendArchive(Request req, const std::string& id) {
-        if (!server_.jobs) return send(error(req, http::status::not_found, "not_found", "this server runs no jobs (see --jobs-dir)"));
+        if (!server_.jobs) return send(error(req, protocol::ErrorCode::NotFound, "this server runs no jobs (see --jobs-dir)"));
         const auto st = server_.jobs->status(id);
-        if (!st) return send(error(req, http::status::not_found, "not_found", "no job " + id));
+        if (!st) return send(error(req, protocol::ErrorCode::NotFound, "no job " + id));
         if (st->state == service::JobState::Queued || st->state == service::JobState::Running)
-            return send(error(req, http::status::conflict, "not_finished",
-                              "job " + id + " is " + std::string(service::jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
+            return send(error(req, protocol::ErrorCode::NotFinished, "job " + id + " is " + std::string(service::jobStateName(st->state)) + " (" + std::to_string(st->framesDone) + " of " +
                                   std::to_string(st->frames) + " frames); its archive is ready when it ends"));
         const auto files = server_.jobs->frameFiles(id);
         std::vector<service::TarStream::Entry> entries;
@@ -184,8 +177,8 @@ private:
         });
     }
 
-    Response error(const Request& req, http::status status, std::string_view code, std::string_view message) const {
-        return toResponse(req, Reply::error(static_cast<int>(status), code, message));
+    Response error(const Request& req, protocol::ErrorCode code, std::string_view message) const {
+        return toResponse(req, Reply::error(code, message));
     }
 
     static Method methodOf(const Request& req) {
@@ -217,18 +210,18 @@ private:
     Response handle(const Request& req) {
         const std::string_view path = targetPath(req.target());
         if (req.method() != http::verb::get && req.method() != http::verb::head)
-            return error(req, http::status::method_not_allowed, "method_not_allowed", "only GET and HEAD here (POST: /api/render, /api/jobs)");
+            return error(req, protocol::ErrorCode::MethodNotAllowed, "only GET and HEAD here (POST: /api/render, /api/jobs)");
         if (path == "/healthz") return toResponse(req, Reply::json(R"({"ok":true})"));
         if (path.starts_with("/api/")) {
-            if (!server_.tokenValid(server_.presentedToken(req))) return error(req, http::status::unauthorized, "unauthorized", "a valid token is required");
+            if (!server_.tokenValid(server_.presentedToken(req))) return error(req, protocol::ErrorCode::Unauthorized, "a valid token is required");
             if (path == "/api/datasets") return toResponse(req, datasetsReply(server_.service));
             if (path == "/api/stats") return toResponse(req, statsReply(server_.service, server_.started));
-            return error(req, http::status::not_found, "not_found", "no such API");
+            return error(req, protocol::ErrorCode::NotFound, "no such API");
         }
         // ?token=... on a page: exchanged for a cookie, then the same URL without it (as
         // Jupyter does), so the token leaves the address bar and the history.
         if (auto token = queryParam(req.target(), "token")) {
-            if (!server_.tokenValid(token)) return error(req, http::status::unauthorized, "unauthorized", "wrong token");
+            if (!server_.tokenValid(token)) return error(req, protocol::ErrorCode::Unauthorized, "wrong token");
             Response res{http::status::found, req.version()};
             res.set(http::field::location, std::string(path));
             if (server_.config.token)
@@ -241,11 +234,11 @@ private:
     }
 
     void upgrade(Request req) {
-        if (targetPath(req.target()) != "/ws") return send(error(req, http::status::not_found, "not_found", "the WebSocket is at /ws"));
+        if (targetPath(req.target()) != "/ws") return send(error(req, protocol::ErrorCode::NotFound, "the WebSocket is at /ws"));
         if (!server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
-            return send(error(req, http::status::forbidden, "forbidden", "Origin not allowed (see --allow-origin)"));
+            return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
         const std::optional<std::string> presented = server_.presentedToken(req);
-        if (presented && !server_.tokenValid(presented)) return send(error(req, http::status::unauthorized, "unauthorized", "wrong token"));
+        if (presented && !server_.tokenValid(presented)) return send(error(req, protocol::ErrorCode::Unauthorized, "wrong token"));
         const bool authenticated = server_.tokenValid(presented);  // else the hello must carry it
         startWebSocket(stream_.release_socket(), server_, authenticated, std::move(req));
     }

@@ -83,8 +83,8 @@ std::string contentType(const std::filesystem::path& p) {
     return "application/octet-stream";
 }
 
-std::string errorJson(std::string_view code, std::string_view message) {
-    return json::serialize(json::object{{"error", json::object{{"code", code}, {"message", message}}}});
+std::string errorJson(protocol::ErrorCode code, std::string_view message) {
+    return json::serialize(json::object{{"error", json::object{{"code", protocol::errorCodeName(code)}, {"message", message}}}});
 }
 
 } // namespace glyphcast::net

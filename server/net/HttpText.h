@@ -3,6 +3,8 @@
 // Pieces of HTTP requests and answers that need no Beast: the target's path and query, cookies,
 // host names, content types, the JSON error body. Network layer only.
 
+#include "protocol/Errors.h"
+
 #include <filesystem>
 #include <optional>
 #include <string>
@@ -26,6 +28,6 @@ bool isLoopbackName(const std::string& host);
 // The Content-Type of a web client file, by its extension.
 std::string contentType(const std::filesystem::path& p);
 // {"error":{"code":..., "message":...}}, as every refusal of the HTTP API is worded.
-std::string errorJson(std::string_view code, std::string_view message);
+std::string errorJson(protocol::ErrorCode code, std::string_view message);
 
 } // namespace glyphcast::net

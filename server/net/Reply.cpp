@@ -11,9 +11,9 @@ Reply Reply::json(std::string body) {
     return r;
 }
 
-Reply Reply::error(int status, std::string_view code, std::string_view message) {
+Reply Reply::error(protocol::ErrorCode code, std::string_view message) {
     Reply r;
-    r.status = status;
+    r.status = protocol::httpStatus(code);
     r.body = errorJson(code, message);
     return r;
 }

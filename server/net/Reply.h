@@ -3,6 +3,8 @@
 // An HTTP answer without Beast: what the routes (ApiRoutes, StaticFiles) decide, and the
 // network layer (HttpServer.cpp) sends.
 
+#include "protocol/Errors.h"
+
 #include <string>
 #include <string_view>
 #include <utility>
@@ -22,7 +24,8 @@ struct Reply {
     bool fileBody = false;
 
     static Reply json(std::string body);  // 200, no-store
-    static Reply error(int status, std::string_view code, std::string_view message);
+    static Reply error(protocol::ErrorCode code, std::string_view message);  // its status, its JSON body
+    static Reply error(const protocol::Error& e) { return error(e.code, e.message); }
 };
 
 } // namespace glyphcast::net

@@ -12,7 +12,7 @@ namespace {
 
 namespace json = boost::json;
 
-JobRefusal bad(std::string message) { return JobRefusal{400, "bad_request", std::move(message)}; }
+protocol::Error bad(std::string message) { return protocol::Error{protocol::ErrorCode::BadRequest, std::move(message)}; }
 
 bool readInt(const json::value& v, std::int64_t lo, std::int64_t hi, std::int64_t& out) {
     if (v.is_int64()) out = v.get_int64();
@@ -24,7 +24,7 @@ bool readInt(const json::value& v, std::int64_t lo, std::int64_t hi, std::int64_
 
 // The fields a still and a job share; `extra` handles the rest (returns false for unknown).
 template <class Extra>
-std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<protocol::DatasetInfo>& datasets, const protocol::Limits& limits,
+std::optional<protocol::Error> parseCommon(const json::object& o, const std::vector<protocol::DatasetInfo>& datasets, const protocol::Limits& limits,
                                       StillRequest& r, Extra&& extra) {
     for (const auto& [key, value] : o) {
         if (key == "dataset") {
@@ -32,7 +32,7 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
             if (!s) return bad("\"dataset\" must be a string");
             std::size_t i = 0;
             while (i < datasets.size() && datasets[i].name != std::string_view(*s)) ++i;
-            if (i == datasets.size()) return JobRefusal{404, "unknown_dataset", "no data set named \"" + std::string(*s) + "\""};
+            if (i == datasets.size()) return protocol::Error{protocol::ErrorCode::UnknownDataset, "no data set named \"" + std::string(*s) + "\""};
             r.dataset = i;
         } else if (key == "width" || key == "height") {
             const int max = key == "width" ? limits.maxWidth : limits.maxHeight;
@@ -41,10 +41,9 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
             (key == "width" ? r.width : r.height) = static_cast<int>(n);
         } else if (key == "format") {
             const json::string* s = value.if_string();
-            if (s && *s == "png") r.format = encode::ImageFormat::Png;
-            else if (s && (*s == "jpg" || *s == "jpeg")) r.format = encode::ImageFormat::Jpeg;
-            else if (s && *s == "exr") r.format = encode::ImageFormat::Exr;
-            else return bad("\"format\" must be png, jpg or exr");
+            const auto format = s ? protocol::parseImageFormat(*s) : std::nullopt;
+            if (!format) return bad("\"format\" must be png, jpg or exr");
+            r.format = *format;
         } else if (key == "quality") {
             std::int64_t n = 0;
             if (!readInt(value, 1, 100, n)) return bad("\"quality\" must be an integer in 1..100");
@@ -71,7 +70,7 @@ std::optional<JobRefusal> parseCommon(const json::object& o, const std::vector<p
     return std::nullopt;
 }
 
-std::variant<json::object, JobRefusal> parseBody(std::string_view body) {
+std::variant<json::object, protocol::Error> parseBody(std::string_view body) {
     boost::system::error_code ec;
     json::parse_options options;
     options.max_depth = 16;
@@ -83,15 +82,15 @@ std::variant<json::object, JobRefusal> parseBody(std::string_view body) {
 
 } // namespace
 
-std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+std::variant<StillRequest, protocol::Error> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                           const protocol::Limits& limits) {
     auto parsed = parseBody(body);
-    if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
+    if (auto* refusal = std::get_if<protocol::Error>(&parsed)) return *refusal;
     const json::object& o = std::get<json::object>(parsed);
     StillRequest r;
     std::optional<protocol::Camera> camera;
     std::optional<protocol::ViewName> view;
-    std::optional<JobRefusal> fieldError;
+    std::optional<protocol::Error> fieldError;
     std::optional<std::uint64_t> timestep;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "camera") {
@@ -122,16 +121,16 @@ std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body,
     return r;
 }
 
-std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+std::variant<JobRequest, protocol::Error> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                      const protocol::Limits& limits, std::size_t maxFrames) {
     auto parsed = parseBody(body);
-    if (auto* refusal = std::get_if<JobRefusal>(&parsed)) return *refusal;
+    if (auto* refusal = std::get_if<protocol::Error>(&parsed)) return *refusal;
     const json::object& o = std::get<json::object>(parsed);
     JobRequest job;
     std::optional<protocol::CameraPath> path;
     std::optional<std::int64_t> frames;
     std::optional<double> fps;
-    std::optional<JobRefusal> fieldError;
+    std::optional<protocol::Error> fieldError;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "path") {
             auto p = protocol::parseCameraPath(json::serialize(value));

@@ -16,12 +16,12 @@ namespace glyphcast::service {
 
 // POST /api/render: {"dataset", "camera" | "view", "width", "height", "format", "quality",
 // "culling", "cellTest", "timestep", "colourBy"}; all optional.
-std::variant<StillRequest, JobRefusal> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+std::variant<StillRequest, protocol::Error> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                           const protocol::Limits& limits);
 
 // POST /api/jobs: the same fields less camera/view/timestep, plus "path" (required) and
 // "frames" or "fps" (default 24 fps over the path's duration).
-std::variant<JobRequest, JobRefusal> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
+std::variant<JobRequest, protocol::Error> parseJobRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                      const protocol::Limits& limits, std::size_t maxFrames);
 
 

@@ -10,7 +10,7 @@ EncodedImage encodeFrame(encode::FrameEncoder& encoder, const view::Image& image
     const auto t0 = std::chrono::steady_clock::now();
     EncodedImage out;
     const bool still = kind == protocol::FrameKind::Still;
-    if (still && encoding.stillFormat == protocol::StillFormat::Png) {
+    if (still && encoding.stillFormat == protocol::ImageFormat::Png) {
         out.bytes = encoder.png(image, 1);
         out.codec = protocol::Codec::Png;
     } else {

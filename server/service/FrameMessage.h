@@ -20,7 +20,7 @@ class FrameEncoder;
 namespace glyphcast::service {
 
 struct FrameEncoding {
-    protocol::StillFormat stillFormat = protocol::StillFormat::Png;
+    protocol::ImageFormat stillFormat = protocol::ImageFormat::Png;
     int stillQuality = 95;        // JPEG stills
     int interactiveQuality = 80;  // JPEG while interacting
 };

@@ -21,9 +21,9 @@ struct JobManager::Job {
 };
 
 // Frame k's file name in a job's folder: 00007.png.
-inline std::string frameName(std::size_t k, encode::ImageFormat format) {
+inline std::string frameName(std::size_t k, protocol::ImageFormat format) {
     char name[32];
-    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(encode::imageExtension(format)).c_str());
+    std::snprintf(name, sizeof name, "%05zu.%s", k, std::string(protocol::imageExtension(format)).c_str());
     return name;
 }
 

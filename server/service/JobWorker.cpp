@@ -61,18 +61,16 @@ std::optional<StillResult> JobManager::renderFrame(const Job& job, std::size_t k
     std::promise<StillResult> promise;
     std::future<StillResult> result = promise.get_future();
     for (;;) {
-        try {
-            service_.renderStill(r, [&promise](StillResult res) { promise.set_value(std::move(res)); });
-            return result.get();
-        } catch (const StillQueueFull&) {
-            std::this_thread::sleep_for(std::chrono::milliseconds(20));  // HTTP stills fill it; ours is one at a time
-            std::lock_guard lock(mutex_);
-            if (stopping_) {
-                failure = "the server stopped before the job finished";
-                return std::nullopt;
-            }
-        } catch (const std::exception& e) {
-            failure = std::string("frame ") + std::to_string(k) + ": " + e.what();
+        const auto refused = service_.renderStill(r, [&promise](StillResult res) { promise.set_value(std::move(res)); });
+        if (!refused) return result.get();
+        if (refused->code != protocol::ErrorCode::QueueFull) {
+            failure = std::string("frame ") + std::to_string(k) + ": " + refused->message;
+            return std::nullopt;
+        }
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));  // HTTP stills fill it; ours is one at a time
+        std::lock_guard lock(mutex_);
+        if (stopping_) {
+            failure = "the server stopped before the job finished";
             return std::nullopt;
         }
     }

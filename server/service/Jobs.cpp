@@ -46,7 +46,7 @@ json::object statusObject(const JobStatus& s) {
                    {"dataset", s.dataset},
                    {"width", s.width},
                    {"height", s.height},
-                   {"format", encode::imageExtension(s.format)},
+                   {"format", protocol::imageExtension(s.format)},
                    {"elapsed_s", s.elapsedSeconds},
                    {"bytes", s.bytes}};
     if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
@@ -110,8 +110,7 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
             st.dataset = std::string(o->at("dataset").as_string());
             st.width = json::value_to<int>(o->at("width"));
             st.height = json::value_to<int>(o->at("height"));
-            const std::string format(o->at("format").as_string());
-            st.format = format == "jpg" ? encode::ImageFormat::Jpeg : format == "exr" ? encode::ImageFormat::Exr : encode::ImageFormat::Png;
+            st.format = protocol::parseImageFormat(o->at("format").as_string()).value_or(protocol::ImageFormat::Png);
             st.elapsedSeconds = o->at("elapsed_s").to_number<double>();
             if (const auto* e = o->if_contains("error"); e && e->is_string()) st.error = std::string(e->as_string());
             job->order = json::value_to<std::uint64_t>(o->at("order"));
@@ -176,14 +175,14 @@ JobStatus JobManager::statusOf(const Job& job) const {
     return st;
 }
 
-std::variant<std::string, JobRefusal> JobManager::submit(JobRequest request) {
+std::variant<std::string, protocol::Error> JobManager::submit(JobRequest request) {
     if (request.frames.empty() || request.frames.size() > config_.maxFrames)
-        return JobRefusal{400, "bad_request", "a job renders 1.." + std::to_string(config_.maxFrames) + " frames"};
+        return protocol::Error{protocol::ErrorCode::BadRequest, "a job renders 1.." + std::to_string(config_.maxFrames) + " frames"};
     const std::vector<protocol::DatasetInfo> datasets = service_.datasets();
-    if (request.still.dataset >= datasets.size()) return JobRefusal{404, "unknown_dataset", "no such data set"};
+    if (request.still.dataset >= datasets.size()) return protocol::Error{protocol::ErrorCode::UnknownDataset, "no such data set"};
     for (const protocol::CameraSample& s : request.frames)
         if (s.timestep >= datasets[request.still.dataset].timesteps)
-            return JobRefusal{400, "bad_request", "the path asks for timestep " + std::to_string(s.timestep) + " of \"" + datasets[request.still.dataset].name +
+            return protocol::Error{protocol::ErrorCode::BadRequest, "the path asks for timestep " + std::to_string(s.timestep) + " of \"" + datasets[request.still.dataset].name +
                                                       "\", which has " + std::to_string(datasets[request.still.dataset].timesteps)};
     auto job = std::make_shared<Job>();
     job->status.frames = request.frames.size();
@@ -193,17 +192,17 @@ std::variant<std::string, JobRefusal> JobManager::submit(JobRequest request) {
     job->status.format = request.still.format;
     job->request = std::move(request);
     std::lock_guard lock(mutex_);
-    if (stopping_) return JobRefusal{503, "unavailable", "the server is shutting down"};
+    if (stopping_) return protocol::Error{protocol::ErrorCode::Unavailable, "the server is shutting down"};
     std::size_t active = 0;
     for (const auto& [id, j] : jobs_) active += !finished(j->status.state);
     if (active >= config_.maxActive)
-        return JobRefusal{503, "queue_full", "the job queue is full (" + std::to_string(config_.maxActive) + " jobs queued or running); try again later"};
+        return protocol::Error{protocol::ErrorCode::QueueFull, "the job queue is full (" + std::to_string(config_.maxActive) + " jobs queued or running); try again later"};
     do job->status.id = newJobId();
     while (jobs_.count(job->status.id));
     job->dir = config_.directory / job->status.id;
     std::error_code ec;
     fs::create_directory(job->dir, ec);
-    if (ec) return JobRefusal{500, "internal", "cannot create the job's folder: " + ec.message()};
+    if (ec) return protocol::Error{protocol::ErrorCode::Internal, "cannot create the job's folder: " + ec.message()};
     job->order = nextKey_++;
     job->rendererKey = job->order;
     save(*job);

@@ -40,7 +40,7 @@ struct JobStatus {
     std::size_t frames = 0, framesDone = 0;
     std::string dataset;
     int width = 0, height = 0;
-    encode::ImageFormat format = encode::ImageFormat::Png;
+    protocol::ImageFormat format = protocol::ImageFormat::Png;
     double elapsedSeconds = 0;   // rendering so far
     double secondsLeft = -1;     // estimated; -1 when unknown
     std::uint64_t bytes = 0;     // frames on disk
@@ -50,13 +50,6 @@ struct JobStatus {
 // As GET /api/jobs/ID answers it (docs/PROTOCOL.md); job.json holds the same and "order".
 std::string toJson(const JobStatus& status);
 std::string toJson(const std::vector<JobStatus>& jobs);  // {"jobs":[...]}
-
-// Why a job was not taken, as an HTTP status and a message.
-struct JobRefusal {
-    int status = 400;
-    std::string code;
-    std::string message;
-};
 
 // Movie jobs: a bounded queue served by one worker thread that sends the frames one at a time
 // through RenderService::renderStill, so interactive sessions (served first) never wait for
@@ -70,7 +63,7 @@ public:
     JobManager(const JobManager&) = delete;
     JobManager& operator=(const JobManager&) = delete;
 
-    std::variant<std::string, JobRefusal> submit(JobRequest request);  // the job id, or why not
+    std::variant<std::string, protocol::Error> submit(JobRequest request);  // the job id, or why not
     std::optional<JobStatus> status(const std::string& id) const;
     std::vector<JobStatus> list() const;  // newest first
     // Frame k of a job, once written.

@@ -52,7 +52,7 @@ struct StillRequest {
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;
     int width = 1024, height = 1024;
-    encode::ImageFormat format = encode::ImageFormat::Png;
+    protocol::ImageFormat format = protocol::ImageFormat::Png;
     int quality = 95;  // JPEG
     // Frames with the same nonzero key share one renderer, so a job's frames carry their
     // occluders from one to the next; 0: the renderer shared by one-off stills.
@@ -61,22 +61,12 @@ struct StillRequest {
 
 struct StillResult {
     std::vector<std::uint8_t> bytes;  // the encoded file
-    encode::ImageFormat format = encode::ImageFormat::Png;
+    protocol::ImageFormat format = protocol::ImageFormat::Png;
     int width = 0, height = 0;
     double renderMs = 0, encodeMs = 0;
     std::string error;  // non-empty: rendering failed (bytes empty)
 };
 
-// Thrown by renderStill for a request that names what the server does not hold.
-class BadStillRequest : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
-// Thrown by renderStill when its queue is full.
-class StillQueueFull : public std::runtime_error {
-public:
-    using std::runtime_error::runtime_error;
-};
 
 // Rendering for every connected session, on one thread that owns the GL context and the data.
 // Sessions post what they want (camera, viewport, settings) from any thread; the render thread
@@ -115,10 +105,10 @@ public:
     // failure. Interactive sessions come first: a still renders only when no session is due,
     // and while a viewer is moving (an interactive frame within the still delay) at most one
     // still a second.
-    // Throws BadStillRequest (unknown data set, timestep or column, bad size, bad camera) or
-    // StillQueueFull (kMaxQueuedStills waiting), and then never calls `done`.
+    // Refuses, and then never calls `done`: BadRequest (unknown data set, timestep or column,
+    // bad size, bad camera) or QueueFull (kMaxQueuedStills waiting, or shutting down).
     static constexpr std::size_t kMaxQueuedStills = 64;
-    void renderStill(StillRequest request, std::function<void(StillResult)> done);
+    [[nodiscard]] std::optional<protocol::Error> renderStill(StillRequest request, std::function<void(StillResult)> done);
     // Frees the renderer of a key (a finished job). Any thread.
     void releaseRenderer(std::uint64_t rendererKey);
     std::size_t queuedStills() const;

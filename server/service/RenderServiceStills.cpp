@@ -12,23 +12,26 @@ namespace glyphcast::service {
 
 using detail::frameSettings;
 
-void RenderService::renderStill(StillRequest request, std::function<void(StillResult)> done) {
-    if (auto invalid = protocol::validateCamera(request.camera)) throw BadStillRequest(*invalid);
+std::optional<protocol::Error> RenderService::renderStill(StillRequest request, std::function<void(StillResult)> done) {
+    using protocol::ErrorCode;
+    auto bad = [](std::string message) { return protocol::Error{ErrorCode::BadRequest, std::move(message)}; };
+    if (auto invalid = protocol::validateCamera(request.camera)) return bad(*invalid);
     if (request.width < 1 || request.height < 1 || request.width > config_.limits.maxWidth || request.height > config_.limits.maxHeight)
-        throw BadStillRequest("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) +
-                              " pixels");
-    if (request.quality < 1 || request.quality > 100) throw BadStillRequest("quality must be 1..100");
+        return bad("the size must be 1.." + std::to_string(config_.limits.maxWidth) + " x 1.." + std::to_string(config_.limits.maxHeight) + " pixels");
+    if (request.quality < 1 || request.quality > 100) return bad("quality must be 1..100");
     {
         std::lock_guard lock(mutex_);
-        if (request.dataset >= datasetInfo_.size()) throw BadStillRequest("no such data set");
+        if (request.dataset >= datasetInfo_.size()) return bad("no such data set");
         const protocol::DatasetInfo& info = datasetInfo_[request.dataset];
-        if (auto e = protocol::timestepError(info, request.timestep)) throw BadStillRequest(*e);
-        if (auto e = protocol::colourByError(info, request.colourBy)) throw BadStillRequest(*e);
-        if (stopping_) throw StillQueueFull("the server is shutting down");
-        if (stillQueue_.size() >= kMaxQueuedStills) throw StillQueueFull("the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)");
+        if (auto e = protocol::timestepError(info, request.timestep)) return bad(*e);
+        if (auto e = protocol::colourByError(info, request.colourBy)) return bad(*e);
+        if (stopping_) return protocol::Error{ErrorCode::QueueFull, "the server is shutting down"};
+        if (stillQueue_.size() >= kMaxQueuedStills)
+            return protocol::Error{ErrorCode::QueueFull, "the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)"};
         stillQueue_.push_back({std::move(request), std::move(done)});
     }
     wake_.notify_all();
+    return std::nullopt;
 }
 
 void RenderService::releaseRenderer(std::uint64_t rendererKey) {
@@ -63,11 +66,11 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
         gl::FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
         const auto t0 = Clock::now();
         renderer.render(scene, r.camera, r.width, r.height, frameSettings(r.culling, r.cellTest, r.colourBy), state.renderers.stillHistory(r.rendererKey));
-        const view::Image image = renderer.read(r.format == encode::ImageFormat::Exr);
+        const view::Image image = renderer.read(r.format == protocol::ImageFormat::Exr);
         result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         const auto t1 = Clock::now();
-        if (r.format == encode::ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
-        else if (r.format == encode::ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
+        if (r.format == protocol::ImageFormat::Jpeg) result.bytes = state.encoder->jpeg(image, r.quality, true);
+        else if (r.format == protocol::ImageFormat::Png) result.bytes = state.encoder->png(image, 1);
         else result.bytes = encode::encodeImage(image, r.format);
         result.encodeMs = std::chrono::duration<double, std::milli>(Clock::now() - t1).count();
     } catch (const std::exception& e) {

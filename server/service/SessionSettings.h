@@ -21,7 +21,7 @@ struct SessionSettings {
     std::string colourBy;
     int interactiveQuality = 80;
     double interactiveScale = 1.0;
-    protocol::StillFormat stillFormat = protocol::StillFormat::Png;
+    protocol::ImageFormat stillFormat = protocol::ImageFormat::Png;
     int stillQuality = 95;
 };
 

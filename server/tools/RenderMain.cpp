@@ -309,7 +309,7 @@ void renderStill(const RenderArgs& a, const data::ParticleSource& source, const 
         if (f > 0) t.laterFrames.push_back(stats.wallMs);
     }
     auto t0 = Clock::now();
-    const view::Image image = renderer.read(encode::imageFormatForPath(a.outPath) == encode::ImageFormat::Exr);
+    const view::Image image = renderer.read(encode::imageFormatForPath(a.outPath) == protocol::ImageFormat::Exr);
     t.readMs = msSince(t0);
     t0 = Clock::now();
     encode::writeImageFile(a.outPath, image, writeOptions);

@@ -134,7 +134,7 @@ int renderPath(const PathRender& job, const protocol::CameraPath& path, data::Pa
                gl::FrameRenderer& renderer, const protocol::Box3& bounds) {
     const auto samples = sampleCameras(job, path, source, bounds);
     if (!samples) return 1;
-    const bool exr = encode::imageFormatForPath(job.outPattern) == encode::ImageFormat::Exr;
+    const bool exr = encode::imageFormatForPath(job.outPattern) == protocol::ImageFormat::Exr;
     // Movie frames: zlib level 1, as the server's stills and jobs (about twice as fast as 6 for
     // ~10% more bytes).
     encode::ImageWriteOptions frameOptions = job.writeOptions;

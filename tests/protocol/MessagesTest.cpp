@@ -6,6 +6,8 @@
 
 #include <gtest/gtest.h>
 
+#include <set>
+
 #include <string>
 
 namespace glyphcast::protocol {
@@ -13,60 +15,60 @@ namespace {
 
 template <class T>
 T parsed(const std::string& text) {
-    protocol::ParseResult r = protocol::parseClientMessage(text);
-    if (auto* e = std::get_if<protocol::Error>(&r)) ADD_FAILURE() << text << ": " << e->message;
-    else if (!std::holds_alternative<T>(std::get<protocol::ClientMessage>(r))) ADD_FAILURE() << text << ": another message kind";
-    else return std::get<T>(std::get<protocol::ClientMessage>(r));
+    ParseResult r = parseClientMessage(text);
+    if (auto* e = std::get_if<Error>(&r)) ADD_FAILURE() << text << ": " << e->message;
+    else if (!std::holds_alternative<T>(std::get<ClientMessage>(r))) ADD_FAILURE() << text << ": another message kind";
+    else return std::get<T>(std::get<ClientMessage>(r));
     return T{};
 }
 
 // The error a message gets; fails the test when it parses.
-protocol::Error rejected(const std::string& text, const protocol::Limits& limits = {}) {
-    protocol::ParseResult r = protocol::parseClientMessage(text, limits);
-    if (auto* e = std::get_if<protocol::Error>(&r)) return *e;
+Error rejected(const std::string& text, const Limits& limits = {}) {
+    ParseResult r = parseClientMessage(text, limits);
+    if (auto* e = std::get_if<Error>(&r)) return *e;
     ADD_FAILURE() << text << " was accepted";
     return {};
 }
 
 TEST(Messages, EachKindParses) {
-    const protocol::Hello h = parsed<protocol::Hello>(R"({"type":"hello","token":"abc","codecs":["jpeg","png"],"client":"test"})");
+    const Hello h = parsed<Hello>(R"({"type":"hello","token":"abc","codecs":["jpeg","png"],"client":"test"})");
     EXPECT_EQ(h.token, "abc");
     EXPECT_EQ(h.codecs.size(), 2u);
-    const protocol::CameraUpdate c = parsed<protocol::CameraUpdate>(R"({"type":"camera","seq":7,"eye":[0,0,5],"target":[0,0,0],"up":[0,1,0],"fov":40})");
+    const CameraUpdate c = parsed<CameraUpdate>(R"({"type":"camera","seq":7,"eye":[0,0,5],"target":[0,0,0],"up":[0,1,0],"fov":40})");
     EXPECT_EQ(c.seq, 7u);
     EXPECT_EQ(c.camera.eye.z, 5.0);
     EXPECT_EQ(c.camera.fovYDegrees, 40.0);
-    const protocol::Viewport v = parsed<protocol::Viewport>(R"({"type":"viewport","width":800,"height":600,"dpr":2})");
+    const Viewport v = parsed<Viewport>(R"({"type":"viewport","width":800,"height":600,"dpr":2})");
     EXPECT_EQ(v.width, 800);
     EXPECT_EQ(v.devicePixelRatio, 2.0);
-    const protocol::Settings s = parsed<protocol::Settings>(
+    const Settings s = parsed<Settings>(
         R"({"type":"settings","dataset":"crack","timestep":3,"culling":"vertex","cellTest":"queries","colourBy":"c_pe",)"
         R"("interactiveQuality":70,"interactiveScale":0.5,"stillFormat":"jpeg","stillQuality":95})");
     EXPECT_EQ(*s.dataset, "crack");
     EXPECT_EQ(*s.timestep, 3u);
-    EXPECT_EQ(*s.culling, protocol::CullingMode::Vertex);
-    EXPECT_EQ(*s.stillFormat, protocol::StillFormat::Jpeg);
+    EXPECT_EQ(*s.culling, CullingMode::Vertex);
+    EXPECT_EQ(*s.stillFormat, ImageFormat::Jpeg);
     EXPECT_EQ(*s.interactiveScale, 0.5);
-    const protocol::Settings partial = parsed<protocol::Settings>(R"({"type":"settings","culling":"none"})");
+    const Settings partial = parsed<Settings>(R"({"type":"settings","culling":"none"})");
     EXPECT_FALSE(partial.dataset);
-    EXPECT_EQ(parsed<protocol::Ack>(R"({"type":"ack","frame":12})").frame, 12u);
-    EXPECT_EQ(parsed<protocol::Ping>(R"({"type":"ping","t":1234.5})").time, 1234.5);
+    EXPECT_EQ(parsed<Ack>(R"({"type":"ack","frame":12})").frame, 12u);
+    EXPECT_EQ(parsed<Ping>(R"({"type":"ping","t":1234.5})").time, 1234.5);
 }
 
 TEST(Messages, MalformedTextIsBadJson) {
-    EXPECT_EQ(rejected("{\"type\":").code, protocol::ErrorCode::BadJson);
-    EXPECT_EQ(rejected("[1,2,3]").code, protocol::ErrorCode::BadJson);
-    EXPECT_EQ(rejected("").code, protocol::ErrorCode::BadJson);
-    EXPECT_EQ(rejected(std::string(20, '[') + std::string(20, ']')).code, protocol::ErrorCode::BadJson);  // too deep
+    EXPECT_EQ(rejected("{\"type\":").code, ErrorCode::BadJson);
+    EXPECT_EQ(rejected("[1,2,3]").code, ErrorCode::BadJson);
+    EXPECT_EQ(rejected("").code, ErrorCode::BadJson);
+    EXPECT_EQ(rejected(std::string(20, '[') + std::string(20, ']')).code, ErrorCode::BadJson);  // too deep
 }
 
 TEST(Messages, UnknownTypesAndFieldsAreNamed) {
-    const protocol::Error t = rejected(R"({"type":"launch"})");
-    EXPECT_EQ(t.code, protocol::ErrorCode::UnknownType);
+    const Error t = rejected(R"({"type":"launch"})");
+    EXPECT_EQ(t.code, ErrorCode::UnknownType);
     EXPECT_NE(t.message.find("launch"), std::string::npos);
-    EXPECT_EQ(rejected(R"({"seq":1})").code, protocol::ErrorCode::BadMessage);
-    const protocol::Error f = rejected(R"({"type":"viewport","width":10,"height":10,"colour":1})");
-    EXPECT_EQ(f.code, protocol::ErrorCode::BadMessage);
+    EXPECT_EQ(rejected(R"({"seq":1})").code, ErrorCode::BadMessage);
+    const Error f = rejected(R"({"type":"viewport","width":10,"height":10,"colour":1})");
+    EXPECT_EQ(f.code, ErrorCode::BadMessage);
     EXPECT_NE(f.message.find("colour"), std::string::npos);
     EXPECT_NE(rejected(R"({"type":"camera","seq":1,"eye":[0,0,5],"target":[0,0,0],"zoom":2})").message.find("zoom"), std::string::npos);
 }
@@ -85,14 +87,14 @@ TEST(Messages, BadCamerasAreRejected) {
         R"({"type":"camera","seq":-1,"eye":[0,0,5],"target":[0,0,0]})",
     };
     for (const char* c : cases) {
-        const protocol::Error e = rejected(c);
-        EXPECT_EQ(e.code, protocol::ErrorCode::BadMessage) << c;
+        const Error e = rejected(c);
+        EXPECT_EQ(e.code, ErrorCode::BadMessage) << c;
         EXPECT_FALSE(e.message.empty()) << c;
     }
 }
 
 TEST(Messages, SizesAndRangesAreBounded) {
-    protocol::Limits limits;
+    Limits limits;
     limits.maxWidth = 2048;
     limits.maxHeight = 1024;
     EXPECT_NE(rejected(R"({"type":"viewport","width":4096,"height":100})", limits).message.find("width"), std::string::npos);
@@ -110,18 +112,18 @@ TEST(Messages, SizesAndRangesAreBounded) {
     rejected(R"({"type":"settings","dataset":")" + std::string(200, 'x') + R"("})");
     rejected(R"({"type":"hello","token":")" + std::string(300, 't') + R"("})");
     rejected(R"({"type":"ack"})");
-    const std::string huge = R"({"type":"ping","pad":")" + std::string(protocol::kMaxClientMessageBytes, ' ') + R"("})";
-    EXPECT_EQ(rejected(huge).code, protocol::ErrorCode::TooLarge);
+    const std::string huge = R"({"type":"ping","pad":")" + std::string(kMaxClientMessageBytes, ' ') + R"("})";
+    EXPECT_EQ(rejected(huge).code, ErrorCode::TooLarge);
 }
 
 TEST(Messages, ServerMessagesAreJson) {
-    protocol::Error e{protocol::ErrorCode::UnknownDataset, "no data set \"x\""};
+    Error e{ErrorCode::UnknownDataset, "no data set \"x\""};
     EXPECT_EQ(toJson(e), R"({"type":"error","code":"unknown_dataset","message":"no data set \"x\""})");
-    protocol::DatasetInfo d;
+    DatasetInfo d;
     d.name = "crack";
     d.particles = 10;
-    d.bounds = protocol::Box3{{0, 0, 0}, {1, 2, 3}};
-    protocol::Welcome w;
+    d.bounds = Box3{{0, 0, 0}, {1, 2, 3}};
+    Welcome w;
     w.session = 3;
     w.datasets = {d};
     w.dataset = "crack";
@@ -132,60 +134,79 @@ TEST(Messages, ServerMessagesAreJson) {
 }
 
 TEST(FrameHeaderTest, RoundTripsAndRejectsDamage) {
-    protocol::FrameHeader h;
+    FrameHeader h;
     h.frameId = 0x0102030405060708ull;
     h.cameraSeq = 99;
     h.width = 640;
     h.height = 480;
-    h.codec = protocol::Codec::Png;
-    h.kind = protocol::FrameKind::Still;
+    h.codec = Codec::Png;
+    h.kind = FrameKind::Still;
     h.renderMs = 12.5f;
     h.encodeMs = 3.25f;
     h.payloadBytes = 5;
-    const auto bytes = protocol::encodeFrameHeader(h);
+    const auto bytes = encodeFrameHeader(h);
     std::vector<std::uint8_t> message(bytes.begin(), bytes.end());
     message.insert(message.end(), {1, 2, 3, 4, 5});
     EXPECT_EQ(message[0], 'G');
     EXPECT_EQ(message[3], '1');
     std::string error;
-    const auto back = protocol::decodeFrameHeader(message, &error);
+    const auto back = decodeFrameHeader(message, &error);
     ASSERT_TRUE(back) << error;
     EXPECT_EQ(back->frameId, h.frameId);
     EXPECT_EQ(back->cameraSeq, 99u);
     EXPECT_EQ(back->width, 640u);
-    EXPECT_EQ(back->codec, protocol::Codec::Png);
-    EXPECT_EQ(back->kind, protocol::FrameKind::Still);
+    EXPECT_EQ(back->codec, Codec::Png);
+    EXPECT_EQ(back->kind, FrameKind::Still);
     EXPECT_EQ(back->renderMs, 12.5f);
 
     auto damaged = message;
     damaged[0] = 'X';
-    EXPECT_FALSE(protocol::decodeFrameHeader(damaged, &error));
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error));
     EXPECT_NE(error.find("magic"), std::string::npos);
     damaged = message;
     damaged.pop_back();
-    EXPECT_FALSE(protocol::decodeFrameHeader(damaged, &error));
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error));
     damaged = message;
     damaged[32] = 9;
-    EXPECT_FALSE(protocol::decodeFrameHeader(damaged, &error));
-    EXPECT_FALSE(protocol::decodeFrameHeader(std::span<const std::uint8_t>(message.data(), 10), &error));
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error));
+    EXPECT_FALSE(decodeFrameHeader(std::span<const std::uint8_t>(message.data(), 10), &error));
 }
 
 // One wording for what a data set cannot show, and one spelling of each render option.
 TEST(RenderOptions, NamesRoundTripAndDataChecksSayWhy) {
-    for (protocol::CullingMode m : {protocol::CullingMode::None, protocol::CullingMode::Cell, protocol::CullingMode::Vertex, protocol::CullingMode::Both})
-        EXPECT_EQ(protocol::parseCullingMode(protocol::cullingModeName(m)), m);
-    for (protocol::CellTestMethod m : {protocol::CellTestMethod::Hzb, protocol::CellTestMethod::OcclusionQueries}) EXPECT_EQ(protocol::parseCellTestMethod(protocol::cellTestMethodName(m)), m);
-    EXPECT_FALSE(protocol::parseCullingMode("Both")) << "spellings are exact";
-    EXPECT_FALSE(protocol::parseCellTestMethod("occlusion"));
-    protocol::DatasetInfo info;
+    for (CullingMode m : {CullingMode::None, CullingMode::Cell, CullingMode::Vertex, CullingMode::Both})
+        EXPECT_EQ(parseCullingMode(cullingModeName(m)), m);
+    for (CellTestMethod m : {CellTestMethod::Hzb, CellTestMethod::OcclusionQueries}) EXPECT_EQ(parseCellTestMethod(cellTestMethodName(m)), m);
+    EXPECT_FALSE(parseCullingMode("Both")) << "spellings are exact";
+    EXPECT_FALSE(parseCellTestMethod("occlusion"));
+    for (ImageFormat f : {ImageFormat::Png, ImageFormat::Jpeg, ImageFormat::Exr}) EXPECT_EQ(parseImageFormat(imageExtension(f)), f);
+    EXPECT_EQ(parseImageFormat("jpeg"), ImageFormat::Jpeg);
+    EXPECT_FALSE(parseImageFormat("tiff"));
+    EXPECT_EQ(imageContentType(ImageFormat::Exr), "image/x-exr");
+    DatasetInfo info;
     info.name = "run";
     info.timesteps = 3;
     info.colourBy = {"c_pe"};
-    EXPECT_FALSE(protocol::timestepError(info, 2));
-    EXPECT_EQ(protocol::timestepError(info, 3), "timestep 3 of \"run\", which has 3");
-    EXPECT_FALSE(protocol::colourByError(info, ""));
-    EXPECT_FALSE(protocol::colourByError(info, "c_pe"));
-    EXPECT_EQ(protocol::colourByError(info, "vx"), "\"run\" has no column \"vx\" to colour by");
+    EXPECT_FALSE(timestepError(info, 2));
+    EXPECT_EQ(timestepError(info, 3), "timestep 3 of \"run\", which has 3");
+    EXPECT_FALSE(colourByError(info, ""));
+    EXPECT_FALSE(colourByError(info, "c_pe"));
+    EXPECT_EQ(colourByError(info, "vx"), "\"run\" has no column \"vx\" to colour by");
+}
+
+TEST(Errors, EveryCodeHasItsOwnSpellingAndTheStatusTheApiSends) {
+    std::set<std::string_view> names;
+    for (int c = 0; c <= static_cast<int>(ErrorCode::QueueFull); ++c) {
+        const auto code = static_cast<ErrorCode>(c);
+        EXPECT_TRUE(names.insert(errorCodeName(code)).second) << errorCodeName(code);
+        EXPECT_GE(httpStatus(code), 400);
+    }
+    EXPECT_EQ(errorCodeName(ErrorCode::BadRequest), "bad_request");
+    EXPECT_EQ(errorCodeName(ErrorCode::BadMessage), "bad_message") << "the socket's spelling stays its own";
+    EXPECT_EQ(httpStatus(ErrorCode::UnknownDataset), 404);
+    EXPECT_EQ(httpStatus(ErrorCode::QueueFull), 503);
+    EXPECT_EQ(httpStatus(ErrorCode::NotFinished), 409);
+    EXPECT_EQ(httpStatus(ErrorCode::TooLarge), 413);
 }
 
 } // namespace

@@ -27,7 +27,7 @@ TEST(HttpText, TargetsQueriesAndCookies) {
     EXPECT_TRUE(net::sameToken("abc", "abc"));
     EXPECT_FALSE(net::sameToken("abc", "abd"));
     EXPECT_FALSE(net::sameToken("abc", "abcd"));
-    EXPECT_EQ(net::errorJson("not_found", "no \"x\""), R"({"error":{"code":"not_found","message":"no \"x\""}})");
+    EXPECT_EQ(net::errorJson(protocol::ErrorCode::NotFound, "no \"x\""), R"({"error":{"code":"not_found","message":"no \"x\""}})");
 }
 
 TEST(Access, LoopbackServesLoopbackNamesAndAllowedOriginsOnly) {

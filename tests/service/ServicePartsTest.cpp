@@ -158,7 +158,7 @@ TEST(FrameMessage, IsTheHeaderThenTheEncodedImageForItsKind) {
     for (std::size_t i = 3; i < image.rgba.size(); i += 4) image.rgba[i] = 255;  // frames are opaque
     encode::FrameEncoder encoder;
     service::FrameEncoding encoding;
-    encoding.stillFormat = protocol::StillFormat::Png;
+    encoding.stillFormat = protocol::ImageFormat::Png;
     const service::EncodedImage moving = service::encodeFrame(encoder, image, protocol::FrameKind::Interactive, encoding);
     const service::EncodedImage still = service::encodeFrame(encoder, image, protocol::FrameKind::Still, encoding);
     EXPECT_EQ(moving.codec, protocol::Codec::Jpeg);

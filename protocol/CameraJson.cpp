@@ -3,6 +3,7 @@
 
 #include <boost/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 
 namespace glyphcast::protocol {
@@ -27,11 +28,15 @@ CameraParseResult parseCameraJson(std::string_view text) {
     if (ec) return CameraParseError{"camera is not valid JSON: " + ec.message()};
     const json::object* obj = root.if_object();
     if (!obj) return CameraParseError{"camera must be a JSON object"};
+    return readCamera(*obj);
+}
 
+CameraParseResult readCamera(const json::object& fields, std::initializer_list<std::string_view> others) {
     Camera camera;
     bool haveEye = false, haveTarget = false;
     std::string error;
-    for (const auto& [key, value] : *obj) {
+    for (const auto& [key, value] : fields) {
+        if (std::find(others.begin(), others.end(), std::string_view(key)) != others.end()) continue;
         if (key == "eye") {
             if (!readCameraField(value, "eye", camera.eye, error)) return CameraParseError{error};
             haveEye = true;

@@ -2,9 +2,14 @@
 
 #include "protocol/Camera.h"
 
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <variant>
+
+namespace boost::json {
+class object;
+}
 
 namespace glyphcast::protocol {
 
@@ -18,6 +23,10 @@ using CameraParseResult = std::variant<Camera, CameraParseError>;
 // +y and "fov" to 30; unknown fields, wrong types and invalid cameras (validateCamera) are
 // errors. Never throws.
 CameraParseResult parseCameraJson(std::string_view text);
+// The same from an object already parsed (a camera message, an API request's "camera"), so a
+// camera is read once where it comes in; `others` names the enclosing message's own fields,
+// which are skipped.
+CameraParseResult readCamera(const boost::json::object& fields, std::initializer_list<std::string_view> others = {});
 
 std::string cameraToJson(const Camera& camera);
 

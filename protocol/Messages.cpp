@@ -84,19 +84,18 @@ ParseResult parseHello(const json::object& o) {
 
 ParseResult parseCamera(const json::object& o) {
     CameraUpdate c;
-    json::object fields;
     bool haveSeq = false;
     for (const auto& [key, value] : o) {
         if (key == "type") continue;
         if (key == "seq") {
             if (auto e = readUint(value, "seq", UINT64_MAX, c.seq)) return bad(*e);
             haveSeq = true;
-        } else if (key == "eye" || key == "target" || key == "up" || key == "fov") {
-            fields[key] = value;
-        } else return bad(unknownField("camera", key));
+        } else if (key != "eye" && key != "target" && key != "up" && key != "fov") {
+            return bad(unknownField("camera", key));
+        }
     }
     if (!haveSeq) return bad("a camera message needs \"seq\"");
-    CameraParseResult parsed = parseCameraJson(json::serialize(fields));
+    CameraParseResult parsed = readCamera(o, {"type", "seq"});
     if (auto* e = std::get_if<CameraParseError>(&parsed)) return bad(e->message);
     c.camera = std::get<Camera>(parsed);
     return ClientMessage{c};

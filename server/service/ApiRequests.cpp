@@ -94,7 +94,8 @@ std::variant<StillRequest, protocol::Error> parseRenderRequest(std::string_view 
     std::optional<std::uint64_t> timestep;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "camera") {
-            auto c = protocol::parseCameraJson(json::serialize(value));
+            const json::object* fields = value.if_object();
+            auto c = fields ? protocol::readCamera(*fields) : protocol::CameraParseResult{protocol::CameraParseError{"camera must be a JSON object"}};
             if (auto* e = std::get_if<protocol::CameraParseError>(&c)) fieldError = bad("\"camera\": " + e->message);
             else camera = std::get<protocol::Camera>(c);
         } else if (key == "view") {

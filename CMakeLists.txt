@@ -29,6 +29,7 @@ pkg_check_modules(TURBOJPEG REQUIRED IMPORTED_TARGET libturbojpeg)
 find_package(glm CONFIG REQUIRED)
 find_package(Boost 1.81 REQUIRED CONFIG COMPONENTS json program_options)
 find_package(Threads REQUIRED)
+find_package(LibArchive 3 REQUIRED)  # movie archives (server/service/Tar)
 
 add_subdirectory(protocol)
 add_subdirectory(renderer)

@@ -14,13 +14,13 @@ namespace glyphcast::protocol {
 namespace {
 
 namespace json = boost::json;
-using Error = std::optional<std::string>;
+using FieldError = std::optional<std::string>;  // what is wrong with a field, or nothing
 
 std::string quoted(std::string_view where, std::string_view name) {
     return where.empty() ? "\"" + std::string(name) + "\"" : std::string(where) + " \"" + std::string(name) + "\"";
 }
 
-Error readNumber(const json::value& v, std::string_view where, std::string_view name, double lo, double hi, double& out) {
+FieldError readNumber(const json::value& v, std::string_view where, std::string_view name, double lo, double hi, double& out) {
     if (!v.is_number()) return quoted(where, name) + " must be a number";
     out = v.to_number<double>();
     if (!std::isfinite(out) || out < lo || out > hi) {
@@ -31,7 +31,7 @@ Error readNumber(const json::value& v, std::string_view where, std::string_view 
     return std::nullopt;
 }
 
-Error readPathVec3(const json::value& v, std::string_view where, std::string_view name, glm::dvec3& out) {
+FieldError readPathVec3(const json::value& v, std::string_view where, std::string_view name, glm::dvec3& out) {
     const json::array* a = v.if_array();
     if (!a || a->size() != 3) return quoted(where, name) + " must be an array of 3 numbers";
     if (!protocol::readVec3(v, out) || !std::isfinite(out.x) || !std::isfinite(out.y) || !std::isfinite(out.z))
@@ -39,7 +39,7 @@ Error readPathVec3(const json::value& v, std::string_view where, std::string_vie
     return std::nullopt;
 }
 
-Error readOptionalVec3(const json::value& v, std::string_view where, std::string_view name, std::optional<glm::dvec3>& out) {
+FieldError readOptionalVec3(const json::value& v, std::string_view where, std::string_view name, std::optional<glm::dvec3>& out) {
     glm::dvec3 value{0.0};
     if (auto e = readPathVec3(v, where, name, value)) return e;
     out = value;
@@ -49,7 +49,7 @@ Error readOptionalVec3(const json::value& v, std::string_view where, std::string
 constexpr double kMaxDuration = 86400.0;
 constexpr double kMaxTimestep = 9007199254740992.0;
 
-Error parseKeyframes(const json::value& v, std::vector<PathKeyframe>& out) {
+FieldError parseKeyframes(const json::value& v, std::vector<PathKeyframe>& out) {
     const json::array* a = v.if_array();
     if (!a || a->empty()) return std::string("\"keyframes\" must be a non-empty array");
     if (a->size() > kMaxPathKeyframes) return "\"keyframes\" holds more than " + std::to_string(kMaxPathKeyframes) + " keyframes";
@@ -60,7 +60,7 @@ Error parseKeyframes(const json::value& v, std::vector<PathKeyframe>& out) {
         PathKeyframe key;
         bool haveTime = false, haveEye = false, haveTarget = false;
         for (const auto& [name, value] : *o) {
-            Error e;
+            FieldError e;
             if (name == "time") {
                 e = readNumber(value, where, "time", 0.0, kMaxDuration, key.time);
                 haveTime = true;
@@ -89,11 +89,11 @@ Error parseKeyframes(const json::value& v, std::vector<PathKeyframe>& out) {
     return std::nullopt;
 }
 
-Error parseOrbit(const json::value& v, OrbitPath& p) {
+FieldError parseOrbit(const json::value& v, OrbitPath& p) {
     const json::object* o = v.if_object();
     if (!o) return std::string("\"orbit\" must be an object");
     for (const auto& [name, value] : *o) {
-        Error e;
+        FieldError e;
         if (name == "target") e = readOptionalVec3(value, "orbit", "target", p.target);
         else if (name == "eye") e = readOptionalVec3(value, "orbit", "eye", p.eye);
         else if (name == "axis") e = readPathVec3(value, "orbit", "axis", p.axis);
@@ -107,12 +107,12 @@ Error parseOrbit(const json::value& v, OrbitPath& p) {
     return std::nullopt;
 }
 
-Error parseFly(const json::value& v, FlyPath& p) {
+FieldError parseFly(const json::value& v, FlyPath& p) {
     const json::object* o = v.if_object();
     if (!o) return std::string("\"fly\" must be an object");
     bool haveFrom = false, haveTo = false;
     for (const auto& [name, value] : *o) {
-        Error e;
+        FieldError e;
         if (name == "from") {
             e = readPathVec3(value, "fly", "from", p.from);
             haveFrom = true;
@@ -131,11 +131,11 @@ Error parseFly(const json::value& v, FlyPath& p) {
     return std::nullopt;
 }
 
-Error parseZoom(const json::value& v, ZoomPath& p) {
+FieldError parseZoom(const json::value& v, ZoomPath& p) {
     const json::object* o = v.if_object();
     if (!o) return std::string("\"zoom\" must be an object");
     for (const auto& [name, value] : *o) {
-        Error e;
+        FieldError e;
         if (name == "target") e = readOptionalVec3(value, "zoom", "target", p.target);
         else if (name == "eye") e = readOptionalVec3(value, "zoom", "eye", p.eye);
         else if (name == "up") e = readPathVec3(value, "zoom", "up", p.up);
@@ -291,12 +291,16 @@ std::variant<CameraPath, std::string> parseCameraPath(std::string_view text) {
     options.max_depth = 8;
     const json::value root = json::parse(json::string_view(text.data(), text.size()), ec, {}, options);
     if (ec) return "path is not valid JSON: " + ec.message();
+    return readCameraPath(root);
+}
+
+std::variant<CameraPath, std::string> readCameraPath(const json::value& root) {
     const json::object* o = root.if_object();
     if (!o) return std::string("path must be a JSON object");
     CameraPath path;
     int shapes = 0;
     for (const auto& [name, value] : *o) {
-        Error e;
+        FieldError e;
         if (name == "keyframes") {
             std::vector<PathKeyframe> keys;
             e = parseKeyframes(value, keys);

@@ -10,6 +10,10 @@
 #include <variant>
 #include <vector>
 
+namespace boost::json {
+class value;
+}
+
 namespace glyphcast::protocol {
 
 // A scripted camera path (docs/PROTOCOL.md, "Camera paths"): keyframes interpolated smoothly,
@@ -74,6 +78,8 @@ inline constexpr std::size_t kMaxPathFrames = 100000;
 
 // Parses a path; the error names the field. Never throws.
 std::variant<CameraPath, std::string> parseCameraPath(std::string_view json);
+// The same from a value already parsed (an API request's "path").
+std::variant<CameraPath, std::string> readCameraPath(const boost::json::value& path);
 
 // `frames` cameras evenly spaced in time: t_k = duration * k / (frames - 1), both ends included,
 // or duration * k / frames for a closed path. `bounds` (spheres' box) and `aspect` place the

@@ -37,7 +37,7 @@ add_library(glyphcast_service STATIC
   service/Tar.cpp
 )
 target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json)
+target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json LibArchive::LibArchive)
 glyphcast_warnings(glyphcast_service)
 
 # Every tool's command line (tools/CommandLine.h).

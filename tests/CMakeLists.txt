@@ -68,8 +68,12 @@ elseif(GLYPHCAST_FUZZ)
 endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
-glyphcast_test(service_tests service/ServicePartsTest.cpp)
-target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode)
+glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp)
+target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
+
+# The service's GL parts without the network: the scene cache and movie jobs (llvmpipe).
+glyphcast_test(service_gl_tests service/ServiceGLTest.cpp)
+target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode)
 
 # The network layer's Beast-free parts (request text, access checks, static files).
 glyphcast_test(net_tests server/NetPartsTest.cpp)

@@ -134,7 +134,7 @@ std::variant<JobRequest, protocol::Error> parseJobRequest(std::string_view body,
     std::optional<protocol::Error> fieldError;
     auto extra = [&](std::string_view key, const json::value& value) {
         if (key == "path") {
-            auto p = protocol::parseCameraPath(json::serialize(value));
+            auto p = protocol::readCameraPath(value);
             if (auto* e = std::get_if<std::string>(&p)) fieldError = bad("\"path\": " + *e);
             else path = std::get<protocol::CameraPath>(p);
         } else if (key == "frames") {

@@ -15,9 +15,10 @@ SceneCache::SceneCache(const std::vector<DatasetSpec>& datasets, SceneCacheConfi
         auto opened = data::openSource(spec.spec);
         if (auto* e = std::get_if<data::DataError>(&opened)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
         sources_.push_back(std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened)));
-        data::LoadOptions ignored;
+        data::LoadOptions options;
         std::size_t frame = 0;
-        data::applySpecParams(data::parseDataSpec(spec.spec), ignored, frame);
+        data::applySpecParams(data::parseDataSpec(spec.spec), options, frame);
+        options_.push_back(std::move(options));
         const auto t0 = std::chrono::steady_clock::now();
         data::ParticleSet set;
         try {
@@ -48,9 +49,7 @@ SceneCache::~SceneCache() = default;
 
 data::ParticleSet SceneCache::loadSet(std::size_t dataset, std::size_t frame, const std::string& colourBy, bool logProgress) {
     const DatasetSpec& spec = datasets_[dataset];
-    data::LoadOptions options;
-    std::size_t ignoredFrame = 0;
-    data::applySpecParams(data::parseDataSpec(spec.spec), options, ignoredFrame);
+    data::LoadOptions options = options_[dataset];
     options.colourBy = colourBy;
     int lastPercent = -1;
     if (logProgress && config_.log)

@@ -69,6 +69,7 @@ private:
     std::vector<DatasetSpec> datasets_;
     SceneCacheConfig config_;
     std::vector<std::unique_ptr<data::ParticleSource>> sources_;
+    std::vector<data::LoadOptions> options_;  // from each spec's parameters, parsed once
     std::vector<protocol::DatasetInfo> infos_;
     std::list<Cached> scenes_;  // most recently used first
 };

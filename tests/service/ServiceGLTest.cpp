@@ -1,0 +1,200 @@
+// The render service's GL parts on their own, on llvmpipe: the scene cache (loading once,
+// eviction, refusals) and movie jobs (frames on disk, limits, a restart), without the network.
+
+#include "protocol/CameraPath.h"
+#include "renderer/gl/EglContext.h"
+#include "renderer/gl/Scene.h"
+#include "server/encode/ImageFile.h"
+#include "server/service/Jobs.h"
+#include "server/service/RenderService.h"
+#include "server/service/SceneCache.h"
+
+#include "tests/support/TestSupport.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <chrono>
+#include <thread>
+
+namespace glyphcast {
+namespace {
+
+using namespace std::chrono_literals;
+
+// Three timesteps of four atoms, each step moved +1 in x, with a per-atom column.
+std::string threeSteps() {
+    std::string text;
+    for (int step = 0; step < 3; ++step) {
+        text += "ITEM: TIMESTEP\n" + std::to_string(step * 100) + "\nITEM: NUMBER OF ATOMS\n4\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n";
+        text += "ITEM: ATOMS id type x y z c_pe\n";
+        for (int a = 0; a < 4; ++a)
+            text += std::to_string(a + 1) + " 1 " + std::to_string(1 + a + step) + " 2 3 " + std::to_string(-3.0 - a) + "\n";
+    }
+    return text;
+}
+
+class SceneCacheGL : public ::testing::Test {
+protected:
+    static void SetUpTestSuite() { context = std::make_unique<gl::EglContext>(); }
+    static void TearDownTestSuite() { context.reset(); }
+    static inline std::unique_ptr<gl::EglContext> context;
+};
+
+TEST_F(SceneCacheGL, LoadsEachSceneOnceAndReloadsOnlyWhatItEvicted) {
+    test::TempDir dir;
+    const std::string run = dir.write("run.dump", threeSteps());
+    service::SceneCacheConfig config;
+    config.capacity = 2;
+    service::SceneCache cache({{"run", run}, {"crack", "synthetic:crack?n=2000"}}, config);
+    ASSERT_EQ(cache.infos().size(), 2u);
+    EXPECT_EQ(cache.infos()[0].timesteps, 3u);
+    EXPECT_EQ(cache.infos()[0].particles, 4u);
+    EXPECT_NE(std::find(cache.infos()[0].colourBy.begin(), cache.infos()[0].colourBy.end(), "c_pe"), cache.infos()[0].colourBy.end());
+    EXPECT_EQ(cache.infos()[1].particles, 2000u);
+
+    const std::uint64_t crack = cache.get(1, 0, "").id();
+    const std::uint64_t run0 = cache.get(0, 0, "").id();
+    EXPECT_EQ(cache.get(0, 0, "").id(), run0) << "held: not loaded again";
+    EXPECT_EQ(cache.get(1, 0, "").id(), crack) << "both first frames are held";
+    EXPECT_GT(cache.gpuBytes(), 0u);
+
+    gl::Scene& run2 = cache.get(0, 2, "");  // evicts the least recently used: run's frame 0
+    EXPECT_NE(run2.id(), run0);
+    double minX = 1e9;
+    run2.particles().forEachPosition([&](std::size_t, glm::vec3 p) { minX = std::min(minX, run2.origin().x + p.x); });
+    EXPECT_NEAR(minX, 3.0, 1e-5) << "timestep 2 moved +2 in x";
+    const std::uint64_t run2id = run2.id();
+    EXPECT_EQ(cache.get(1, 0, "").id(), crack) << "crack was used last, so it stayed";
+    EXPECT_NE(cache.get(0, 0, "").id(), run0) << "run's frame 0 was evicted: loaded again";
+    EXPECT_NE(cache.get(0, 2, "").id(), run2id) << "and that evicted frame 2";
+
+    const gl::Scene& coloured = cache.get(0, 0, "c_pe");
+    EXPECT_TRUE(coloured.particles().attribute.has_value()) << "a colouring is a scene of its own";
+    EXPECT_FALSE(cache.get(0, 0, "").particles().attribute.has_value());
+}
+
+TEST_F(SceneCacheGL, RefusesWhatItCannotLoadAndNamesTheDataSet) {
+    test::TempDir dir;
+    try {
+        service::SceneCache({{"gone", dir.file("missing.dump")}}, {});
+        ADD_FAILURE() << "a missing file loaded";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("data set \"gone\""), std::string::npos) << e.what();
+    }
+    // A file cut short in its second timestep is refused when it opens (the frames are indexed
+    // then), naming the data set and the line.
+    std::string text = threeSteps();
+    text.resize(text.find("ITEM: TIMESTEP\n100") + 60);
+    try {
+        service::SceneCache({{"cut", dir.write("cut.dump", text)}}, {});
+        ADD_FAILURE() << "a truncated file loaded";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("data set \"cut\""), std::string::npos) << e.what();
+        EXPECT_NE(std::string(e.what()).find("line "), std::string::npos) << e.what();
+    }
+    // What a loaded data set does not hold is refused, and what it holds still serves.
+    service::SceneCache cache({{"run", dir.write("run.dump", threeSteps())}}, {});
+    const std::uint64_t first = cache.get(0, 0, "").id();
+    EXPECT_THROW(cache.get(0, 3, ""), std::runtime_error);
+    EXPECT_THROW(cache.get(0, 0, "vx"), std::runtime_error);
+    EXPECT_EQ(cache.get(0, 0, "").id(), first);
+}
+
+// A render service and its jobs over one folder; a second JobManager on the folder is a restart.
+class JobsGL : public ::testing::Test {
+protected:
+    void SetUp() override {
+        service::ServiceConfig sc;
+        sc.datasets = {{"crack", "synthetic:crack?n=3000"}};
+        sc.stillDelay = 50ms;
+        renderService = std::make_unique<service::RenderService>(sc);
+    }
+    void TearDown() override { renderService->stop(); }
+
+    service::JobConfig config(std::size_t maxFrames = 100) const {
+        service::JobConfig jc;
+        jc.directory = dir.path() / "jobs";
+        jc.maxFrames = maxFrames;
+        return jc;
+    }
+    service::JobRequest orbit(std::size_t frames) const {
+        service::JobRequest r;
+        r.still.width = 48;
+        r.still.height = 32;
+        protocol::CameraPath path;
+        path.shape = protocol::OrbitPath{};
+        auto samples = protocol::samplePath(path, frames, renderService->datasets()[0].bounds, 1.5);
+        r.frames = std::get<std::vector<protocol::CameraSample>>(samples);
+        return r;
+    }
+    static service::JobStatus waitUntilEnded(const service::JobManager& jobs, const std::string& id) {
+        for (int i = 0; i < 1200; ++i) {
+            const auto st = jobs.status(id);
+            if (st && st->state != service::JobState::Queued && st->state != service::JobState::Running) return *st;
+            std::this_thread::sleep_for(50ms);
+        }
+        ADD_FAILURE() << "job " << id << " did not end in 60 s";
+        return {};
+    }
+
+    test::TempDir dir;
+    std::unique_ptr<service::RenderService> renderService;
+};
+
+TEST_F(JobsGL, FramesAreWrittenInOrderAndARestartStillServesThem) {
+    std::string id;
+    {
+        service::JobManager jobs(*renderService, config());
+        auto submitted = jobs.submit(orbit(3));
+        ASSERT_TRUE(std::holds_alternative<std::string>(submitted)) << std::get<protocol::Error>(submitted).message;
+        id = std::get<std::string>(submitted);
+        const service::JobStatus st = waitUntilEnded(jobs, id);
+        EXPECT_EQ(st.state, service::JobState::Done) << st.error;
+        EXPECT_EQ(st.framesDone, 3u);
+        const auto files = jobs.frameFiles(id);
+        ASSERT_TRUE(files && files->size() == 3u);
+        EXPECT_EQ((*files)[0].name, id + "/00000.png");
+        const view::Image last = encode::readImageFile((*files)[2].path.string());
+        EXPECT_EQ(last.width, 48);
+        EXPECT_EQ(last.height, 32);
+    }
+    service::JobManager restarted(*renderService, config());
+    const auto st = restarted.status(id);
+    ASSERT_TRUE(st);
+    EXPECT_EQ(st->state, service::JobState::Done);
+    EXPECT_TRUE(restarted.frame(id, 2));
+    EXPECT_FALSE(restarted.frame(id, 3));
+    EXPECT_EQ(restarted.remove(id), service::JobManager::Removal::Deleted);
+    EXPECT_FALSE(restarted.status(id));
+}
+
+TEST_F(JobsGL, RefusalsCarryTheirCodesAndAStoppedJobReadsBackAsFailed) {
+    std::string id;
+    {
+        service::JobManager jobs(*renderService, config(50));
+        auto tooLong = jobs.submit(orbit(51));
+        ASSERT_TRUE(std::holds_alternative<protocol::Error>(tooLong));
+        EXPECT_EQ(std::get<protocol::Error>(tooLong).code, protocol::ErrorCode::BadRequest);
+        service::JobRequest elsewhere = orbit(2);
+        elsewhere.still.dataset = 5;
+        auto unknown = jobs.submit(elsewhere);
+        ASSERT_TRUE(std::holds_alternative<protocol::Error>(unknown));
+        EXPECT_EQ(std::get<protocol::Error>(unknown).code, protocol::ErrorCode::UnknownDataset);
+        EXPECT_EQ(jobs.remove("0123456789abcdef"), service::JobManager::Removal::Unknown);
+
+        auto submitted = jobs.submit(orbit(50));
+        ASSERT_TRUE(std::holds_alternative<std::string>(submitted));
+        id = std::get<std::string>(submitted);
+    }  // the server stops with the job queued or running
+    service::JobManager restarted(*renderService, config(50));
+    const auto st = restarted.status(id);
+    ASSERT_TRUE(st);
+    EXPECT_TRUE(st->state == service::JobState::Failed || st->state == service::JobState::Done) << service::jobStateName(st->state);
+    if (st->state == service::JobState::Failed) {
+        EXPECT_FALSE(st->error.empty());
+    }
+}
+
+} // namespace
+} // namespace glyphcast

@@ -86,8 +86,11 @@ double CommandLine::number(const std::string& name, double lo, double hi, double
     if (!v) return fallback;
     char* end = nullptr;
     const double n = std::strtod(v->c_str(), &end);
-    if (v->empty() || *end || !(n >= lo && n <= hi))
-        fail("--" + name + " needs a number in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+    if (v->empty() || *end || !(n >= lo && n <= hi)) {
+        char range[64];
+        std::snprintf(range, sizeof range, "[%g, %g]", lo, hi);
+        fail("--" + name + " needs a number in " + range);
+    }
     return n;
 }
 

@@ -17,6 +17,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <filesystem>
 #include <memory>
@@ -101,16 +102,6 @@ CommandLine& commandLine() {
 
 double msSince(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
 
-double parseNumberArg(const std::string& flag, const std::string& value) {
-    try {
-        std::size_t used = 0;
-        const double v = std::stod(value, &used);
-        if (used == value.size() && std::isfinite(v)) return v;
-    } catch (const std::exception&) {
-    }
-    usageError(flag + " needs a number, got \"" + value + "\"");
-}
-
 std::string readTextFile(const std::string& path) {
     std::ifstream in(path);
     if (!in) usageError("cannot read " + path);
@@ -155,12 +146,6 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
     return s;
 }
 
-// A number option, or `fallback` when absent.
-double numberArg(const CommandLine& cl, const std::string& name, double fallback) {
-    const auto v = cl.get(name);
-    return v ? parseNumberArg("--" + name, *v) : fallback;
-}
-
 RenderArgs readArgs(const CommandLine& cl) {
     RenderArgs a;
     a.dataSpec = cl.get("data", "");
@@ -168,25 +153,21 @@ RenderArgs readArgs(const CommandLine& cl) {
     cl.size("size", 16384, a.width, a.height);
     a.viewArg = cl.get("view", a.viewArg);
     a.cameraArg = cl.get("camera", "");
-    a.fov = numberArg(cl, "fov", a.fov);
-    a.frame = static_cast<std::size_t>(std::max(0.0, numberArg(cl, "frame", 0.0)));
+    a.fov = cl.number("fov", 1e-3, 179.0, a.fov);
+    a.frame = static_cast<std::size_t>(cl.integer("frame", 0, std::numeric_limits<int>::max(), 0));
     a.colourBy = cl.get("colour-by").value_or(cl.get("color-by", ""));
-    if (cl.has("radius")) a.radius = static_cast<float>(numberArg(cl, "radius", 0.0));
-    a.splat = numberArg(cl, "splat-threshold", a.splat);
-    a.quality = static_cast<int>(numberArg(cl, "quality", a.quality));
-    a.device = static_cast<int>(numberArg(cl, "egl-device", a.device));
+    if (cl.has("radius")) a.radius = static_cast<float>(cl.number("radius", 1e-6, 1e6, 1.0));
+    a.splat = cl.number("splat-threshold", 0.0, 1e6, a.splat);
+    a.quality = static_cast<int>(cl.integer("quality", 1, 100, a.quality));
+    a.device = static_cast<int>(cl.integer("egl-device", -1, 1024, a.device));
     a.frameSettings = readFrameSettings(cl);
     a.gridSpec = cl.choice("grid", data::parseGridSpec, a.gridSpec, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
     a.positions = cl.choice("positions", data::parsePositionStorage, a.positions, "--positions must be float or 16bit");
-    a.frames = static_cast<int>(numberArg(cl, "frames", 1));
-    if (a.frames < 1 || a.frames > 1000) usageError("--frames must be 1..1000");
+    a.frames = static_cast<int>(cl.integer("frames", 1, 1000, 1));
     a.pathArg = cl.get("path", "");
     a.statsJson = cl.get("stats-json", "");
-    a.pathFps = numberArg(cl, "fps", a.pathFps);
-    if (!(a.pathFps > 0 && a.pathFps <= 1000)) usageError("--fps must be in (0, 1000]");
-    const double k = numberArg(cl, "path-frames", 0);
-    if (cl.has("path-frames") && !(k >= 1 && k <= static_cast<double>(protocol::kMaxPathFrames))) usageError("--path-frames must be 1.." + std::to_string(protocol::kMaxPathFrames));
-    a.pathFrames = static_cast<std::size_t>(k);
+    a.pathFps = cl.number("fps", 1e-3, 1000.0, a.pathFps);
+    a.pathFrames = static_cast<std::size_t>(cl.integer("path-frames", 1, static_cast<long>(protocol::kMaxPathFrames), 0));
     if (auto v = cl.get("background"); v && std::sscanf(v->c_str(), "%f,%f,%f", &a.background.r, &a.background.g, &a.background.b) != 3)
         usageError("--background needs R,G,B");
     if (a.dataSpec.empty()) usageError("--data is required");
@@ -195,7 +176,6 @@ RenderArgs readArgs(const CommandLine& cl) {
     if (!a.pathArg.empty() && !tools::framePattern(a.outPath, 0)) usageError("with --path, --out needs one frame number pattern such as %05d (frames/%05d.png)");
     if (!a.pathArg.empty() && !a.cameraArg.empty()) usageError("give --path or --camera, not both");
     if (!a.statsJson.empty() && a.pathArg.empty()) usageError("--stats-json needs --path");
-    if (a.radius && !(*a.radius > 0)) usageError("--radius must be positive");
     return a;
 }
 
@@ -209,7 +189,6 @@ protocol::Camera chooseCamera(const RenderArgs& a, const protocol::Box3& bounds)
     }
     const auto view = protocol::parseViewName(a.viewArg);
     if (!view) usageError("--view must be front, back, top, side or iso");
-    if (!(a.fov > 0 && a.fov < 180)) usageError("--fov must be inside (0, 180)");
     return protocol::namedView(*view, bounds, static_cast<double>(a.width) / a.height, a.fov);
 }
 

@@ -96,7 +96,7 @@ TEST(CommandLine, NumbersOutsideTheirRangeAreRefusedByName) {
         b.parse({"--size", bad});
         EXPECT_EXIT(b.size("size", 8192, w, h), testing::ExitedWithCode(2), literal("--size needs WxH with 1..8192 pixels each")) << bad;
     }
-    EXPECT_EXIT(cl.number("rate", 0, 1000, 60), testing::ExitedWithCode(2), literal("--rate needs a number in [0.000000, 1000.000000]"));
+    EXPECT_EXIT(cl.number("rate", 0, 1000, 60), testing::ExitedWithCode(2), literal("--rate needs a number in [0, 1000]"));
 }
 
 } // namespace

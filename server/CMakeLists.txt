@@ -81,7 +81,7 @@ target_compile_definitions(glyphcast_net PUBLIC BOOST_BEAST_SEPARATE_COMPILATION
 target_link_libraries(glyphcast_net PUBLIC glyphcast_service Boost::headers Boost::json Threads::Threads)
 glyphcast_warnings(glyphcast_net)
 
-add_executable(glyphcast-server ServerMain.cpp)
+add_executable(glyphcast-server ServerMain.cpp tools/ServerBanner.h)
 target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service glyphcast_cli)
 target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
 glyphcast_warnings(glyphcast-server)

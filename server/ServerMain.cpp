@@ -3,6 +3,7 @@
 
 #include "server/tools/CommandLine.h"
 #include "server/tools/HugePages.h"
+#include "server/tools/ServerBanner.h"
 #include "renderer/data/CellGrid.h"
 #include "server/net/HttpServer.h"
 #include "server/service/RenderService.h"
@@ -154,7 +155,8 @@ int main(int argc, char** argv) {
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
     service.grid = cl.choice("grid", data::parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
     service.positions = cl.choice("positions", data::parsePositionStorage, service.positions, "--positions must be float or 16bit");
-    net.token = readToken(cl, cl.get("token", "auto"));
+    const std::string tokenArg = cl.get("token", "auto");
+    net.token = readToken(cl, tokenArg);
     const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());
     service.log = logLine;
     net.log = logLine;
@@ -173,8 +175,7 @@ int main(int argc, char** argv) {
         logLine("renderer: " + renderService.rendererName());
         std::printf("glyphcast-server: serving %zu data set%s on %s:%u\n", service.datasets.size(), service.datasets.size() == 1 ? "" : "s",
                     net.bind.c_str(), server.port());
-        std::printf("open this URL (it holds the access token; keep it private):\n  http://%s:%u/%s\n", host.c_str(), server.port(),
-                    net.token ? ("?token=" + *net.token).c_str() : "");
+        std::fputs(tools::openBanner(host, server.port(), tokenArg, net.token).c_str(), stdout);
         std::fflush(stdout);
         server.run(true);
         renderService.stop();

@@ -75,6 +75,10 @@ target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode L
 glyphcast_test(service_gl_tests service/ServiceGLTest.cpp)
 target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode)
 
+# The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).
+add_test(NAME deploy.SlurmKeepsTheTokenPrivate
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/slurm_token_test.sh ${PROJECT_SOURCE_DIR}/deploy/slurm/glyphcast.sbatch)
+
 # The network layer's Beast-free parts (request text, access checks, static files).
 glyphcast_test(net_tests server/NetPartsTest.cpp)
 target_link_libraries(net_tests PRIVATE glyphcast_net)

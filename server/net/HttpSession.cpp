@@ -66,7 +66,7 @@ private:
     void dispatch(Request req) {
         const std::string path(targetPath(req.target()));
         const bool api = path.starts_with("/api/");
-        if (api && !server_.tokenValid(server_.presentedToken(req))) return send(error(req, protocol::ErrorCode::Unauthorized, "a valid token is required"));
+        if (api && server_.credential(req) != Access::Credential::Valid) return send(error(req, protocol::ErrorCode::Unauthorized, "a valid token is required"));
         if (api && req.method() != http::verb::get && req.method() != http::verb::head &&
             !server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
             return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
@@ -213,7 +213,7 @@ private:
             return error(req, protocol::ErrorCode::MethodNotAllowed, "only GET and HEAD here (POST: /api/render, /api/jobs)");
         if (path == "/healthz") return toResponse(req, Reply::json(R"({"ok":true})"));
         if (path.starts_with("/api/")) {
-            if (!server_.tokenValid(server_.presentedToken(req))) return error(req, protocol::ErrorCode::Unauthorized, "a valid token is required");
+            if (server_.credential(req) != Access::Credential::Valid) return error(req, protocol::ErrorCode::Unauthorized, "a valid token is required");
             if (path == "/api/datasets") return toResponse(req, datasetsReply(server_.service));
             if (path == "/api/stats") return toResponse(req, statsReply(server_.service, server_.started));
             return error(req, protocol::ErrorCode::NotFound, "no such API");
@@ -223,9 +223,8 @@ private:
         if (auto token = queryParam(req.target(), "token")) {
             if (!server_.tokenValid(token)) return error(req, protocol::ErrorCode::Unauthorized, "wrong token");
             Response res{http::status::found, req.version()};
-            res.set(http::field::location, std::string(path));
-            if (server_.config.token)
-                res.set(http::field::set_cookie, server_.access.cookieName() + "=" + *token + "; HttpOnly; SameSite=Strict; Path=/");
+            res.set(http::field::location, localRedirect(path));
+            if (server_.config.token) res.set(http::field::set_cookie, server_.access.openSession());
             res.keep_alive(req.keep_alive());
             res.prepare_payload();
             return res;
@@ -237,9 +236,9 @@ private:
         if (targetPath(req.target()) != "/ws") return send(error(req, protocol::ErrorCode::NotFound, "the WebSocket is at /ws"));
         if (!server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
             return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
-        const std::optional<std::string> presented = server_.presentedToken(req);
-        if (presented && !server_.tokenValid(presented)) return send(error(req, protocol::ErrorCode::Unauthorized, "wrong token"));
-        const bool authenticated = server_.tokenValid(presented);  // else the hello must carry it
+        const Access::Credential credential = server_.credential(req);
+        if (credential == Access::Credential::Wrong) return send(error(req, protocol::ErrorCode::Unauthorized, "wrong token"));
+        const bool authenticated = credential == Access::Credential::Valid;  // else the hello must carry it
         startWebSocket(stream_.release_socket(), server_, authenticated, std::move(req));
     }
 

@@ -1,5 +1,8 @@
 #include "server/net/HttpText.h"
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+
 #include <boost/json.hpp>
 
 #include <cctype>
@@ -69,7 +72,19 @@ std::string hostName(std::string_view hostPort) {
     return host;
 }
 
-bool isLoopbackName(const std::string& host) { return host == "localhost" || host == "::1" || host.rfind("127.", 0) == 0; }
+bool isLoopbackName(const std::string& host) {
+    if (host == "localhost") return true;
+    in_addr v4{};
+    if (inet_pton(AF_INET, host.c_str(), &v4) == 1) return (ntohl(v4.s_addr) >> 24) == 127;  // 127.0.0.0/8, dotted quads only
+    in6_addr v6{};
+    return inet_pton(AF_INET6, host.c_str(), &v6) == 1 && IN6_IS_ADDR_LOOPBACK(&v6);
+}
+
+std::string localRedirect(std::string_view path) {
+    // "//evil.example/" and "/\\evil.example/" are other sites to a browser: one slash only.
+    const std::size_t start = path.find_first_not_of("/\\");
+    return "/" + std::string(start == std::string_view::npos ? std::string_view() : path.substr(start));
+}
 
 std::string contentType(const std::filesystem::path& p) {
     const std::string ext = p.extension().string();

@@ -24,7 +24,12 @@ std::optional<std::string> cookie(std::string_view header, std::string_view name
 bool sameToken(std::string_view a, std::string_view b);
 // The host name of a Host header or an origin URL, lower case, without port or brackets.
 std::string hostName(std::string_view hostPort);
+// Only literal loopback addresses (127.0.0.0/8 as a dotted quad, ::1) and "localhost": a name
+// that merely starts with "127." is somebody's DNS.
 bool isLoopbackName(const std::string& host);
+// Where to send a browser back to `path` on this server: the path with one leading slash, so
+// that "//evil.example/" cannot become a redirect to another site.
+std::string localRedirect(std::string_view path);
 // The Content-Type of a web client file, by its extension.
 std::string contentType(const std::filesystem::path& p);
 // {"error":{"code":..., "message":...}}, as every refusal of the HTTP API is worded.

@@ -52,8 +52,8 @@ struct HttpServer::Impl {
     }
     // The token a request carries, and whether it is the server's (Access).
     template <class Request>
-    std::optional<std::string> presentedToken(const Request& req) const {
-        return access.presentedToken(req[http::field::authorization], req.target(), req[http::field::cookie]);
+    Access::Credential credential(const Request& req) const {
+        return access.check(req[http::field::authorization], req.target(), req[http::field::cookie]);
     }
     bool tokenValid(const std::optional<std::string>& presented) const { return access.tokenValid(presented); }
 

@@ -1,6 +1,7 @@
 // tools::CommandLine, the parser every tool uses: the forms it takes and the errors it gives.
 
 #include "server/tools/CommandLine.h"
+#include "server/tools/ServerBanner.h"
 
 #include <gtest/gtest.h>
 
@@ -97,6 +98,16 @@ TEST(CommandLine, NumbersOutsideTheirRangeAreRefusedByName) {
         EXPECT_EXIT(b.size("size", 8192, w, h), testing::ExitedWithCode(2), literal("--size needs WxH with 1..8192 pixels each")) << bad;
     }
     EXPECT_EXIT(cl.number("rate", 0, 1000, 60), testing::ExitedWithCode(2), literal("--rate needs a number in [0, 1000]"));
+}
+
+// The server's banner (journald and Slurm keep it): a token from a file is never printed.
+TEST(ServerBanner, PrintsOnlyATokenTheServerMade) {
+    const std::string made = glyphcast::tools::openBanner("127.0.0.1", 8080, "auto", std::string("a1b2c3d4e5f60718293a4b5c"));
+    EXPECT_NE(made.find("http://127.0.0.1:8080/?token=a1b2c3d4e5f60718293a4b5c"), std::string::npos) << made;
+    const std::string fromFile = glyphcast::tools::openBanner("127.0.0.1", 8080, "@/home/u/.glyphcast/token", std::string("secret-from-the-file"));
+    EXPECT_EQ(fromFile.find("secret-from-the-file"), std::string::npos) << fromFile;
+    EXPECT_NE(fromFile.find("/home/u/.glyphcast/token"), std::string::npos) << fromFile;
+    EXPECT_NE(glyphcast::tools::openBanner("::1", 9000, "none", std::nullopt).find("http://[::1]:9000/"), std::string::npos);
 }
 
 } // namespace

@@ -30,26 +30,60 @@ TEST(HttpText, TargetsQueriesAndCookies) {
     EXPECT_EQ(net::errorJson(protocol::ErrorCode::NotFound, "no \"x\""), R"({"error":{"code":"not_found","message":"no \"x\""}})");
 }
 
-TEST(Access, LoopbackServesLoopbackNamesAndAllowedOriginsOnly) {
+TEST(Access, LoopbackServesLiteralLoopbackHostsAndAllowedOriginsOnly) {
     net::Access loopback("secret-token-1234", {"https://viz.example.org"}, "127.0.0.1");
-    loopback.setCookieName("glyphcast_token_1");
     EXPECT_TRUE(loopback.hostAllowed("localhost:8080"));
     EXPECT_TRUE(loopback.hostAllowed("127.0.0.1:8080"));
+    EXPECT_TRUE(loopback.hostAllowed("127.3.4.5"));
+    EXPECT_TRUE(loopback.hostAllowed("[::1]:8080"));
     EXPECT_TRUE(loopback.hostAllowed("viz.example.org"));
     EXPECT_FALSE(loopback.hostAllowed("evil.example:8080")) << "DNS rebinding";
+    EXPECT_FALSE(loopback.hostAllowed("127.evil.example:8080")) << "a name that starts with 127. is somebody's DNS";
+    EXPECT_FALSE(loopback.hostAllowed("127.0.0.1.evil.example"));
+    EXPECT_FALSE(loopback.hostAllowed("localhost.evil.example"));
+    EXPECT_FALSE(loopback.hostAllowed(""));
+    for (const char* bind : {"::1", "[::1]", "localhost", "127.0.0.2"})
+        EXPECT_FALSE(net::Access(std::nullopt, {}, bind).hostAllowed("evil.example")) << "bound to " << bind << " the Host check is on";
     EXPECT_TRUE(net::Access(std::nullopt, {}, "0.0.0.0").hostAllowed("evil.example")) << "on a network interface the token guards it";
     EXPECT_TRUE(loopback.originAllowed("", "localhost:8080"));
     EXPECT_TRUE(loopback.originAllowed("http://localhost:8080", "localhost:8080"));
     EXPECT_TRUE(loopback.originAllowed("https://viz.example.org", "localhost:8080"));
     EXPECT_FALSE(loopback.originAllowed("http://evil.example", "localhost:8080"));
-    EXPECT_EQ(loopback.presentedToken("Bearer t1", "/?token=t2", "glyphcast_token_1=t3"), "t1");
-    EXPECT_EQ(loopback.presentedToken("", "/?token=t2", "glyphcast_token_1=t3"), "t2");
-    EXPECT_EQ(loopback.presentedToken("", "/", "glyphcast_token_1=t3"), "t3");
-    EXPECT_FALSE(loopback.presentedToken("Basic x", "/", "other=t3"));
-    EXPECT_TRUE(loopback.tokenValid(std::string("secret-token-1234")));
-    EXPECT_FALSE(loopback.tokenValid(std::string("secret-token-1235")));
-    EXPECT_FALSE(loopback.tokenValid(std::nullopt));
-    EXPECT_TRUE(net::Access(std::nullopt, {}, "127.0.0.1").tokenValid(std::nullopt)) << "--token none";
+}
+
+TEST(Access, TheTokenOrASessionCookieThatIsNotTheTokenAndLapses) {
+    using Credential = net::Access::Credential;
+    net::Access access("secret-token-1234", {}, "127.0.0.1");
+    access.setCookieName("glyphcast_8080");
+    const auto t0 = net::Access::Clock::now();
+    EXPECT_EQ(access.check("Bearer secret-token-1234", "/", ""), Credential::Valid);
+    EXPECT_EQ(access.check("Bearer secret-token-1235", "/", ""), Credential::Wrong);
+    EXPECT_EQ(access.check("", "/?token=secret-token-1234", ""), Credential::Valid);
+    EXPECT_EQ(access.check("", "/?token=nope", ""), Credential::Wrong);
+    EXPECT_EQ(access.check("", "/", ""), Credential::Absent);
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=secret-token-1234"), Credential::Wrong) << "the raw token is no cookie";
+
+    const std::string setCookie = access.openSession(t0);
+    ASSERT_TRUE(setCookie.starts_with("glyphcast_8080="));
+    EXPECT_NE(setCookie.find("HttpOnly; SameSite=Strict; Path=/; Max-Age=43200"), std::string::npos) << setCookie;
+    const std::string value = setCookie.substr(15, setCookie.find(';') - 15);
+    EXPECT_EQ(value.size(), 64u);
+    EXPECT_EQ(value.find("secret-token-1234"), std::string::npos);
+    EXPECT_NE(access.openSession(t0), setCookie) << "each page gets its own";
+    EXPECT_EQ(access.check("", "/", "a=b; glyphcast_8080=" + value, t0 + std::chrono::hours(11)), Credential::Valid);
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + value, t0 + std::chrono::hours(13)), Credential::Wrong) << "sessions lapse";
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + std::string(64, '0'), t0), Credential::Wrong);
+    EXPECT_TRUE(access.tokenValid(std::string("secret-token-1234")));
+    EXPECT_FALSE(access.tokenValid(std::nullopt));
+    EXPECT_EQ(net::Access(std::nullopt, {}, "127.0.0.1").check("", "/", ""), Credential::Valid) << "--token none";
+}
+
+TEST(HttpText, RedirectsStayOnThisSite) {
+    EXPECT_EQ(net::localRedirect("/"), "/");
+    EXPECT_EQ(net::localRedirect("/index.html"), "/index.html");
+    EXPECT_EQ(net::localRedirect("//evil.example/"), "/evil.example/");
+    EXPECT_EQ(net::localRedirect("/\\evil.example/"), "/evil.example/");
+    EXPECT_EQ(net::localRedirect("///"), "/");
 }
 
 TEST(StaticFiles, ServesTheRootsFilesAndNothingBeyond) {

@@ -429,6 +429,46 @@ TEST_F(Server, HttpApiAndStaticFilesAreGuarded) {
     EXPECT_EQ(get(port, "/?token=wrong"), http::status::unauthorized);
 }
 
+// A GET with its Host and Cookie headers; the status and the headers that matter here.
+struct Headers {
+    http::status status{};
+    std::string location, setCookie;
+};
+Headers getHeaders(unsigned short port, const std::string& target, const std::string& host, const std::string& cookie = "") {
+    asio::io_context ioc;
+    beast::tcp_stream stream(ioc);
+    tcp::resolver resolver(ioc);
+    stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+    http::request<http::empty_body> req{http::verb::get, target, 11};
+    req.set(http::field::host, host);
+    if (!cookie.empty()) req.set(http::field::cookie, cookie);
+    http::write(stream, req);
+    beast::flat_buffer buffer;
+    http::response<http::string_body> res;
+    http::read(stream, buffer, res);
+    return {res.result(), std::string(res[http::field::location]), std::string(res[http::field::set_cookie])};
+}
+
+TEST_F(Server, NoRebindingNoOpenRedirectAndACookieThatIsNotTheToken) {
+    const std::string self = "127.0.0.1:" + std::to_string(port);
+    EXPECT_EQ(getHeaders(port, "/", "127.evil.example:" + std::to_string(port)).status, http::status::forbidden) << "DNS rebinding";
+    EXPECT_EQ(getHeaders(port, "/", "localhost:" + std::to_string(port)).status, http::status::ok);
+
+    const Headers redirect = getHeaders(port, "//evil.example/?token=" + kToken, self);
+    EXPECT_EQ(redirect.status, http::status::found);
+    EXPECT_EQ(redirect.location, "/evil.example/") << "never to another site";
+
+    const Headers page = getHeaders(port, "/?token=" + kToken, self);
+    ASSERT_EQ(page.status, http::status::found);
+    EXPECT_EQ(page.location, "/");
+    EXPECT_EQ(page.setCookie.find(kToken), std::string::npos) << "the cookie is not the token: " << page.setCookie;
+    EXPECT_NE(page.setCookie.find("Max-Age="), std::string::npos) << page.setCookie;
+    const std::string nameValue = page.setCookie.substr(0, page.setCookie.find(';'));
+    const std::string name = nameValue.substr(0, nameValue.find('='));
+    EXPECT_EQ(getHeaders(port, "/api/datasets", self, nameValue).status, http::status::ok) << "the session cookie serves the page's API calls";
+    EXPECT_EQ(getHeaders(port, "/api/datasets", self, name + "=" + kToken).status, http::status::unauthorized) << "the raw token is no cookie";
+}
+
 // ---- the HTTP render API and movie jobs ----
 
 // Files of a ustar archive: name -> contents. Fails the test on a malformed archive.

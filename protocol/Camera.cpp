@@ -25,6 +25,10 @@ std::optional<std::string> validateCamera(const Camera& camera) {
     if (!finite(camera.eye)) return "camera eye is not finite";
     if (!finite(camera.target)) return "camera target is not finite";
     if (!finite(camera.up)) return "camera up is not finite";
+    auto inRange = [](const glm::dvec3& v) { return std::abs(v.x) <= kMaxCameraCoordinate && std::abs(v.y) <= kMaxCameraCoordinate && std::abs(v.z) <= kMaxCameraCoordinate; };
+    if (!inRange(camera.eye)) return "camera eye is out of range (coordinates up to 1e30)";
+    if (!inRange(camera.target)) return "camera target is out of range (coordinates up to 1e30)";
+    if (!inRange(camera.up)) return "camera up is out of range (coordinates up to 1e30)";
     if (!std::isfinite(camera.fovYDegrees) || camera.fovYDegrees <= 0.0 || camera.fovYDegrees >= 180.0)
         return "camera fov must be inside (0, 180) degrees";
     const glm::dvec3 view = camera.target - camera.eye;
@@ -34,6 +38,7 @@ std::optional<std::string> validateCamera(const Camera& camera) {
     if (!(viewLength > scale * 1e-12)) return "camera eye and target coincide";
     const double upLength = glm::length(camera.up);
     if (!(upLength > 0.0)) return "camera up vector has zero length";
+    if (!(upLength >= kMinCameraUpLength)) return "camera up vector is too short (length under 1e-30)";
     const double sine = glm::length(glm::cross(view / viewLength, camera.up / upLength));
     if (!(sine > 1e-9)) return "camera up vector is parallel to the view direction";
     return std::nullopt;

@@ -34,8 +34,17 @@ struct CameraFrame {
     glm::dvec3 forward;
 };
 
-// nullopt when the camera can be rendered; otherwise why not (NaN or Inf, eye == target,
-// zero or parallel up vector, fov outside (0, 180)).
+// Coordinates a camera may hold: the renderer takes them to float (relative to the data), and a
+// double past float's range converts with undefined behaviour; 1e30 leaves room for the data's
+// own offset and for squaring lengths.
+inline constexpr double kMaxCameraCoordinate = 1e30;
+// The shortest up vector taken: below it (float's normal range and far beyond any real one)
+// its direction is noise.
+inline constexpr double kMinCameraUpLength = 1e-30;
+
+// nullopt when the camera can be rendered; otherwise why not (NaN or Inf, a coordinate past
+// kMaxCameraCoordinate, eye == target, an up vector shorter than kMinCameraUpLength or parallel
+// to the view, fov outside (0, 180)).
 std::optional<std::string> validateCamera(const Camera& camera);
 
 // Precondition: validateCamera(camera) is nullopt.

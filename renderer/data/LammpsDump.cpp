@@ -144,11 +144,12 @@ public:
                 if (!text::parseReal(tok[static_cast<std::size_t>(col)], radius)) cur.fail("cannot parse the radius");
                 if (m.radius < 0) radius *= 0.5f;
             }
-            const glm::vec3 pf(p - set.origin);
-            if (!std::isfinite(pf.x) || !std::isfinite(pf.y) || !std::isfinite(pf.z) || !std::isfinite(radius) || radius < 0) {
+            const glm::dvec3 local = p - set.origin;
+            if (!fitsFloat(local) || !std::isfinite(radius) || radius < 0) {
                 ++set.skippedNonFinite;
                 continue;
             }
+            const glm::vec3 pf(local);
             if (m.element >= 0) {
                 const std::string_view e = tok[static_cast<std::size_t>(m.element)];
                 auto it = elementIndex.find(e);

@@ -229,7 +229,11 @@ private:
                     pos = glm::vec3(v);
                     break;
                 }
-                case VertexType::DoubleXyz: pos = glm::vec3(readAt<glm::dvec3>(p)); break;
+                case VertexType::DoubleXyz: {
+                    const glm::dvec3 d = readAt<glm::dvec3>(p);
+                    pos = fitsFloat(d) ? glm::vec3(d) : glm::vec3(std::numeric_limits<float>::quiet_NaN());  // skipped below
+                    break;
+                }
                 case VertexType::None: break;
                 }
                 if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z) || !std::isfinite(radius) || radius < 0) {

@@ -8,6 +8,7 @@
 #include <glm/vec4.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -78,6 +79,13 @@ struct QuantizedPositions {
 // Invariants (checkInvariants): types is non-empty and has at most 256 entries; positions or
 // quantized is empty; typeIds, radii, colours and attribute->values are each empty or exactly
 // size() long; every type id indexes `types`; quantized has a box per run, the first at 0.
+// A position a loader may keep: finite and within float's range once it is a float (a double
+// past FLT_MAX converts with undefined behaviour). Others are skipped and counted, as NaN is.
+inline bool fitsFloat(const glm::dvec3& p) {
+    constexpr double kMax = 3.4028234663852886e38;  // FLT_MAX
+    return std::abs(p.x) <= kMax && std::abs(p.y) <= kMax && std::abs(p.z) <= kMax;  // false for NaN too
+}
+
 struct ParticleSet {
     // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
     // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the

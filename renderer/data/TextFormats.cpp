@@ -53,8 +53,6 @@ struct CountedFrame {
     std::uint64_t atoms;
 };
 
-bool finite3(const glm::vec3& p) { return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z); }
-
 void requireNoColourBy(const LoadOptions& options, const std::string& source, const std::vector<std::string>& known) {
     if (options.colourBy.empty()) return;
     if (std::find(known.begin(), known.end(), options.colourBy) != known.end()) return;
@@ -207,11 +205,11 @@ public:
                 if (!text::parseReal(tok[static_cast<std::size_t>(pos + k)], pd[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(pos + k)]) + "\" as a coordinate");
             float r = 0;
             if (radius >= 0 && !text::parseReal(tok[static_cast<std::size_t>(radius)], r)) cur.fail("cannot parse the radius");
-            const glm::vec3 p(pd);
-            if (!finite3(p) || !std::isfinite(r)) {
+            if (!fitsFloat(pd) || !std::isfinite(r)) {
                 ++set.skippedNonFinite;
                 continue;
             }
+            const glm::vec3 p(pd);
             // Far from (0, 0, 0) (beyond 1e3), the first atom's rounded position becomes the set's
             // origin and positions are kept relative to it, at full float precision.
             if (set.positions.empty() && std::max({std::abs(pd.x), std::abs(pd.y), std::abs(pd.z)}) > 1e3)
@@ -297,15 +295,16 @@ public:
                 width = d2 - d1;
             }
             if (line.size() < 20 + 3 * width) cur.fail("atom line is " + std::to_string(line.size()) + " characters, needs " + std::to_string(20 + 3 * width));
-            glm::vec3 p;
+            glm::dvec3 pd;
             for (int k = 0; k < 3; ++k) {
                 const std::string_view field = text::trim(line.substr(20 + static_cast<std::size_t>(k) * width, width));
-                if (!text::parseReal(field, p[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
+                if (!text::parseReal(field, pd[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
             }
-            if (!finite3(p)) {
+            if (!fitsFloat(pd)) {
                 ++set.skippedNonFinite;
                 continue;
             }
+            const glm::vec3 p(pd);
             const std::string_view atomName = text::trim(line.substr(10, 5));
             const auto element = elementFromAtomName(atomName);
             set.positions.push_back(p);
@@ -370,15 +369,16 @@ public:
             const std::string_view line = cur.next();
             if (line.substr(0, 4) != "ATOM" && line.substr(0, 6) != "HETATM") continue;
             if (line.size() < 54) cur.fail("ATOM record is " + std::to_string(line.size()) + " characters; coordinates need columns 31-54");
-            glm::vec3 p;
+            glm::dvec3 pd;
             for (int k = 0; k < 3; ++k) {
                 const std::string_view field = text::trim(line.substr(30 + 8 * static_cast<std::size_t>(k), 8));
-                if (!text::parseReal(field, p[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
+                if (!text::parseReal(field, pd[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
             }
-            if (!finite3(p)) {
+            if (!fitsFloat(pd)) {
                 ++set.skippedNonFinite;
                 continue;
             }
+            const glm::vec3 p(pd);
             std::string_view symbol = line.size() >= 78 ? text::trim(line.substr(76, 2)) : std::string_view{};
             std::optional<ElementInfo> element = symbol.empty() ? std::nullopt : findElement(symbol);
             if (!element) element = elementFromAtomName(text::trim(line.substr(12, 4)));

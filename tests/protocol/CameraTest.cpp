@@ -37,6 +37,22 @@ TEST(Camera, RejectsNonFiniteAndDegenerate) {
     c = protocol::Camera{};
     c.target = c.eye;
     EXPECT_EQ(protocol::validateCamera(c).value_or(""), "camera eye and target coincide");
+    // Past float's range (or its normal range, for up) a value would reach a float conversion.
+    for (double far : {1e150, 1e39, -1e31}) {
+        c = protocol::Camera{};
+        c.eye = {far, 0, 1};
+        EXPECT_EQ(protocol::validateCamera(c).value_or(""), "camera eye is out of range (coordinates up to 1e30)") << far;
+        c = protocol::Camera{};
+        c.target = {0, far, 0};
+        EXPECT_EQ(protocol::validateCamera(c).value_or(""), "camera target is out of range (coordinates up to 1e30)") << far;
+    }
+    c = protocol::Camera{};
+    c.up = {0, 1e-160, 0};
+    EXPECT_EQ(protocol::validateCamera(c).value_or(""), "camera up vector is too short (length under 1e-30)");
+    c = protocol::Camera{};
+    c.eye = {1e29, 0, 1e29};
+    c.up = {0, 1e-20, 0};
+    EXPECT_EQ(protocol::validateCamera(c), std::nullopt) << "large but in range";
     for (double fov : {0.0, 180.0, -5.0, 200.0, kNaN}) {
         c = protocol::Camera{};
         c.fovYDegrees = fov;

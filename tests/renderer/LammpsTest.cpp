@@ -106,10 +106,10 @@ TEST(Lammps, ElementColumnNamesTypes) {
 
 TEST(Lammps, NonFiniteAtomsAreSkippedAndCounted) {
     test::TempDir dir;
-    const std::string path = dir.write("n.dump", header(0, 4, kBox, "id type x y z") + "1 1 0 0 0\n2 1 nan 0 0\n3 1 0 inf 0\n4 1 1 1 1e999\n");
+    const std::string path = dir.write("n.dump", header(0, 6, kBox, "id type x y z") + "1 1 0 0 0\n2 1 nan 0 0\n3 1 0 inf 0\n4 1 1 1 1e999\n5 1 1e39 0 0\n6 1 0 -1e150 0\n");
     const data::ParticleSet s = loadSet(path);
     EXPECT_EQ(s.size(), 1u);
-    EXPECT_EQ(s.skippedNonFinite, 3u);
+    EXPECT_EQ(s.skippedNonFinite, 5u) << "past float's range counts as non-finite, without a float conversion of it";
 }
 
 TEST(Lammps, BadFilesNameTheLineAndTheReason) {

@@ -58,9 +58,9 @@ TEST(Xyz, BadFiles) {
         const std::string msg = loadError(dir.write("bad.xyz", c.text));
         EXPECT_NE(msg.find(c.error), std::string::npos) << "got: " << msg;
     }
-    const std::string nan = dir.write("nan.xyz", "3\nc\nH 0 0 0\nH nan 0 0\nH 1 inf 0\n");
+    const std::string nan = dir.write("nan.xyz", "4\nc\nH 0 0 0\nH nan 0 0\nH 1 inf 0\nH 1e39 0 0\n");
     EXPECT_EQ(loadSet(nan).size(), 1u);
-    EXPECT_EQ(loadSet(nan).skippedNonFinite, 2u);
+    EXPECT_EQ(loadSet(nan).skippedNonFinite, 3u) << "1e39 is past float's range: skipped like inf";
 }
 
 // A small water box in GROMACS's default %8.3f format and in a high-precision %12.7f one.

@@ -20,8 +20,12 @@ void HttpServer::Impl::accept() {
             return;
         }
         beast::error_code ignored;
-        socket.set_option(tcp::no_delay(true), ignored);  // Nagle off: 40 ms -> 1.4 ms per frame (measured on loopback)
-        startHttpSession(std::move(socket), *this);
+        if (unauthenticated.load() >= config.maxUnauthenticated) {
+            socket.close(ignored);  // full of strangers: they time out within unauthenticatedTimeout
+        } else {
+            socket.set_option(tcp::no_delay(true), ignored);  // Nagle off: 40 ms -> 1.4 ms per frame (measured on loopback)
+            startHttpSession(std::move(socket), *this);
+        }
         accept();
     });
 }

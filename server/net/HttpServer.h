@@ -3,6 +3,7 @@
 #include "server/service/Jobs.h"
 #include "server/service/RenderService.h"
 
+#include <chrono>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -19,7 +20,12 @@ struct NetConfig {
     std::vector<std::string> allowOrigins;  // extra browser origins allowed to open the WebSocket
     std::filesystem::path webRoot;       // the web_client folder
     int ioThreads = 1;
-    std::size_t maxBodyBytes = 1 << 20;  // HTTP request bodies
+    std::size_t maxBodyBytes = 1 << 20;  // HTTP request bodies (read only once the headers pass)
+    // Connections that have not shown the token yet (or its session cookie): at most this many
+    // at once (more are closed as they arrive), each with this long to send its headers.
+    // Per-address limits would not help: tunnelled viewers all come from 127.0.0.1.
+    std::size_t maxUnauthenticated = 64;
+    std::chrono::milliseconds unauthenticatedTimeout{5000};
     std::function<void(const std::string&)> log;
 };
 

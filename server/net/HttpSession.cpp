@@ -28,7 +28,10 @@ constexpr auto kHttpTimeout = 30s;
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
-    HttpSession(tcp::socket socket, HttpServer::Impl& server) : stream_(std::move(socket)), server_(server) {}
+    HttpSession(tcp::socket socket, HttpServer::Impl& server) : stream_(std::move(socket)), server_(server) { ++server_.unauthenticated; }
+    ~HttpSession() {
+        if (!authenticated_) --server_.unauthenticated;
+    }
 
     void run() { asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::read, shared_from_this())); }
 
@@ -36,12 +39,41 @@ private:
     using Request = http::request<http::string_body>;
     using Response = http::response<http::string_body>;
 
+    // The headers first: a request that may not go on is answered (and the connection closed)
+    // before its body is read, so a stranger's body never reaches memory.
     void read() {
         parser_.emplace();
         parser_->header_limit(16 * 1024);
         parser_->body_limit(server_.config.maxBodyBytes);
+        if (authenticated_) stream_.expires_after(kHttpTimeout);
+        else stream_.expires_after(server_.config.unauthenticatedTimeout);
+        http::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onHeader, shared_from_this()));
+    }
+
+    void onHeader(beast::error_code ec, std::size_t) {
+        if (ec) return onRead(ec, 0);
+        const auto& req = parser_->get();
+        const std::string_view path = targetPath(req.target());
+        const Access::Credential credential = server_.credential(req);
+        if (credential == Access::Credential::Valid) markAuthenticated();
+        auto refuse = [&](protocol::ErrorCode code, std::string_view message) {
+            Response res = error(req, code, message);
+            res.keep_alive(false);  // the body, if any, is never read
+            send(std::move(res));
+        };
+        if (!server_.access.hostAllowed(req[http::field::host])) return refuse(protocol::ErrorCode::Forbidden, "Host not allowed");
+        if (path.starts_with("/api/") && credential != Access::Credential::Valid) return refuse(protocol::ErrorCode::Unauthorized, "a valid token is required");
+        if (!path.starts_with("/api/") && req.method() != http::verb::get && req.method() != http::verb::head)
+            return refuse(protocol::ErrorCode::MethodNotAllowed, "only GET and HEAD here (POST: /api/render, /api/jobs)");
+        if (parser_->is_done()) return onRead({}, 0);
         stream_.expires_after(kHttpTimeout);
         http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
+    }
+
+    void markAuthenticated() {
+        if (authenticated_) return;
+        authenticated_ = true;
+        --server_.unauthenticated;
     }
 
     void onRead(beast::error_code ec, std::size_t) {
@@ -261,6 +293,7 @@ private:
     HttpServer::Impl& server_;
     beast::flat_buffer buffer_;
     std::optional<http::request_parser<http::string_body>> parser_;
+    bool authenticated_ = false;  // a request showed the token: counted out of NetConfig::maxUnauthenticated
 };
 
 } // namespace

@@ -37,6 +37,7 @@ struct HttpServer::Impl {
     std::mutex mutex;
     std::map<WsSession*, std::weak_ptr<WsSession>> sockets;
     std::atomic<bool> stopping{false};
+    std::atomic<std::size_t> unauthenticated{0};  // HTTP connections that have not authenticated (NetConfig)
     Access access;
     std::chrono::steady_clock::time_point started = std::chrono::steady_clock::now();
     std::filesystem::path webRoot;  // canonical

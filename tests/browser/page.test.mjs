@@ -26,10 +26,12 @@ const url = await new Promise((resolve, reject) => {
   const timer = setTimeout(() => reject(new Error('glyphcast-server printed no URL in 60 s')), 60000);
   server.stdout.on('data', (d) => {
     out += d;
-    const m = out.match(/(http:\/\/\S+\?token=\S+)/);
+    // With --token @FILE the server names the file, never the token (it is in the log).
+    const m = out.match(/open (http:\/\/\S+\/)\?token=TOKEN, TOKEN being the contents of (\S+)/);
     if (m) {
       clearTimeout(timer);
-      resolve(m[1]);
+      if (out.includes(token)) reject(new Error('glyphcast-server printed the token from its file'));
+      resolve(`${m[1]}?token=${token}`);
     }
   });
   server.on('exit', (code) => reject(new Error(`glyphcast-server exited with ${code}`)));

@@ -867,5 +867,82 @@ TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {
     service.stop();
 }
 
+// Writes raw request text and reads what comes back until the server closes or `wait` passes.
+std::string talk(unsigned short port, const std::string& text, std::chrono::milliseconds wait = 3000ms) {
+    asio::io_context ioc;
+    beast::tcp_stream stream(ioc);
+    tcp::resolver resolver(ioc);
+    stream.connect(resolver.resolve("127.0.0.1", std::to_string(port)));
+    asio::write(stream, asio::buffer(text));
+    stream.expires_after(wait);
+    std::string got;
+    char buffer[4096];
+    beast::error_code ec;
+    for (;;) {
+        const std::size_t n = stream.read_some(asio::buffer(buffer), ec);
+        got.append(buffer, n);
+        if (ec) break;
+    }
+    return got;
+}
+
+TEST_F(Server, AStrangersBodyIsNeverReadTheHeadersAreRefusedFirst) {
+    const std::string host = "Host: 127.0.0.1:" + std::to_string(port) + "\r\n";
+    // Headers that promise a megabyte, and no body: the refusal comes at once, and the
+    // connection closes (the body is not waited for, as the 30 s deadline would).
+    const std::string noToken = talk(port, "POST /api/render HTTP/1.1\r\n" + host + "Content-Type: application/json\r\nContent-Length: 1000000\r\n\r\n");
+    EXPECT_TRUE(noToken.starts_with("HTTP/1.1 401")) << noToken.substr(0, 200);
+    EXPECT_NE(noToken.find("Connection: close"), std::string::npos) << noToken.substr(0, 300);
+    const std::string post = talk(port, "POST /index.html HTTP/1.1\r\n" + host + "Content-Length: 1000000\r\n\r\n");
+    EXPECT_TRUE(post.starts_with("HTTP/1.1 405")) << post.substr(0, 200);
+    const std::string rebound = talk(port, "POST /api/render HTTP/1.1\r\nHost: evil.example\r\nAuthorization: Bearer " + kToken + "\r\nContent-Length: 1000000\r\n\r\n");
+    EXPECT_TRUE(rebound.starts_with("HTTP/1.1 403")) << rebound.substr(0, 200);
+    // With the token the body is read and judged.
+    const std::string bad = talk(port, "POST /api/render HTTP/1.1\r\n" + host + "Authorization: Bearer " + kToken + "\r\nContent-Length: 7\r\nConnection: close\r\n\r\n{\"x\":1}");
+    EXPECT_TRUE(bad.starts_with("HTTP/1.1 400")) << bad.substr(0, 200);
+    EXPECT_NE(bad.find("unknown field"), std::string::npos) << bad.substr(0, 400);
+}
+
+TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
+    service::ServiceConfig sc;
+    sc.datasets = {{"small", "synthetic:random?n=1000"}};
+    service::RenderService service(sc);
+    net::NetConfig nc;
+    nc.port = 0;
+    nc.token = kToken;
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    nc.maxUnauthenticated = 3;
+    nc.unauthenticatedTimeout = 1500ms;
+    net::HttpServer server(nc, service);
+    std::thread thread([&] { server.run(); });
+    asio::io_context ioc;
+    std::vector<std::unique_ptr<tcp::socket>> idle;
+    for (int i = 0; i < 3; ++i) {  // connections that say nothing
+        idle.push_back(std::make_unique<tcp::socket>(ioc));
+        idle.back()->connect({asio::ip::make_address("127.0.0.1"), server.port()});
+    }
+    // Until they go, a fourth stranger is closed on arrival (its request is never answered).
+    bool refused = false;
+    for (int attempt = 0; attempt < 20 && !refused; ++attempt) {
+        refused = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n", 1000ms).empty();
+        if (!refused) std::this_thread::sleep_for(50ms);  // the idle ones may not be accepted yet
+    }
+    EXPECT_TRUE(refused) << "a fourth unauthenticated connection was served";
+    // A stranger that says nothing is cut off after unauthenticatedTimeout, which frees a place.
+    char byte = 0;
+    beast::error_code ec;
+    idle[0]->read_some(asio::buffer(&byte, 1), ec);
+    EXPECT_TRUE(ec == asio::error::eof || ec == asio::error::connection_reset) << ec.message();
+    std::string served;
+    for (int attempt = 0; attempt < 40 && served.empty(); ++attempt) {
+        served = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 1000ms);
+        if (served.empty()) std::this_thread::sleep_for(50ms);
+    }
+    EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
+    server.stop();
+    thread.join();
+    service.stop();
+}
+
 } // namespace
 } // namespace glyphcast

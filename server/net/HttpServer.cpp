@@ -15,10 +15,8 @@ using namespace std::chrono_literals;
 
 void HttpServer::Impl::accept() {
     acceptor.async_accept(asio::make_strand(ioc), [this](beast::error_code ec, tcp::socket socket) {
-        if (ec) {
-            if (acceptor.is_open() && !stopping) accept();
-            return;
-        }
+        if (ec) return acceptLater(ec);
+        acceptFailures = 0;
         beast::error_code ignored;
         if (unauthenticated.load() >= config.maxUnauthenticated) {
             socket.close(ignored);  // full of strangers: they time out within unauthenticatedTimeout
@@ -27,6 +25,18 @@ void HttpServer::Impl::accept() {
             startHttpSession(std::move(socket), *this);
         }
         accept();
+    });
+}
+
+void HttpServer::Impl::acceptLater(const beast::error_code& ec) {
+    if (!acceptor.is_open() || stopping || ec == asio::error::operation_aborted) return;
+    // Out of file descriptors (EMFILE) the connection stays in the backlog and the next accept
+    // fails at once: trying again at once would spin a core. Wait, longer each time.
+    if (acceptErrors++ == 0 || acceptFailures == 4) log("accept failed: " + ec.message() + " (waiting before the next)");
+    acceptRetry.expires_after(std::chrono::milliseconds(50) * (1 << std::min(acceptFailures, 4)));
+    ++acceptFailures;
+    acceptRetry.async_wait([this](beast::error_code waited) {
+        if (!waited && acceptor.is_open() && !stopping) accept();
     });
 }
 
@@ -66,6 +76,8 @@ HttpServer::~HttpServer() {
 
 unsigned short HttpServer::port() const { return impl_->acceptor.local_endpoint().port(); }
 
+std::uint64_t HttpServer::acceptErrors() const { return impl_->acceptErrors.load(); }
+
 void HttpServer::run(bool handleSignals) {
     Impl& m = *impl_;
     if (handleSignals) {
@@ -88,6 +100,7 @@ void HttpServer::stop() {
     asio::post(m.ioc, [&m] {
         beast::error_code ec;
         m.acceptor.close(ec);
+        m.acceptRetry.cancel();
         if (m.signals) m.signals->cancel(ec);
         const std::size_t closing = m.closeAll();
         // Sockets that do not finish their close handshake in time are cut off.

@@ -4,6 +4,7 @@
 #include "server/service/RenderService.h"
 
 #include <chrono>
+#include <cstdint>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -56,6 +57,10 @@ public:
 
     // Graceful: stops accepting, closes every WebSocket with "going away". Any thread.
     void stop();
+
+    // Accepts that failed (out of file descriptors, say); after each the acceptor waits, 50 ms
+    // doubling to 800 ms, instead of trying again at once.
+    std::uint64_t acceptErrors() const;
 
     struct Impl;  // opaque: the connections in HttpServer.cpp share it
 

@@ -8,6 +8,7 @@
 #include "server/net/HttpServer.h"
 
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/steady_timer.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -44,6 +45,9 @@ struct HttpServer::Impl {
     asio::io_context ioc;
     tcp::acceptor acceptor;
     std::optional<asio::signal_set> signals;
+    asio::steady_timer acceptRetry{ioc};
+    std::atomic<std::uint64_t> acceptErrors{0};
+    int acceptFailures = 0;  // in a row; the retry waits 50 ms << it, at most 800 ms
 
     Impl(NetConfig c, service::RenderService& s, service::JobManager* j)
         : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
@@ -68,6 +72,7 @@ struct HttpServer::Impl {
     }
     std::size_t closeAll();  // returns how many sockets were asked to close
     void accept();
+    void acceptLater(const beast::error_code& ec);  // after a failed accept
 };
 
 // Starts serving an accepted connection's HTTP requests (HttpSession.cpp).

@@ -17,6 +17,8 @@
 #include <boost/json.hpp>
 #include <gtest/gtest.h>
 
+#include <sys/resource.h>
+
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -938,6 +940,43 @@ TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
         served = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 1000ms);
         if (served.empty()) std::this_thread::sleep_for(50ms);
     }
+    EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
+    server.stop();
+    thread.join();
+    service.stop();
+}
+
+TEST(ServerLimits, OutOfFileDescriptorsTheAcceptorWaitsInsteadOfSpinning) {
+    service::ServiceConfig sc;
+    sc.datasets = {{"small", "synthetic:random?n=1000"}};
+    service::RenderService service(sc);
+    net::NetConfig nc;
+    nc.port = 0;
+    nc.token.reset();
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    net::HttpServer server(nc, service);
+    std::thread thread([&] { server.run(); });
+    asio::io_context ioc;
+    std::vector<std::unique_ptr<tcp::socket>> clients;
+    for (int i = 0; i < 4; ++i) {
+        clients.push_back(std::make_unique<tcp::socket>(ioc));
+        clients.back()->open(tcp::v4());  // their descriptors exist before the limit drops
+    }
+    rlimit saved{};
+    ASSERT_EQ(getrlimit(RLIMIT_NOFILE, &saved), 0);
+    int open = 0;
+    for (const auto& entry : std::filesystem::directory_iterator("/proc/self/fd")) open += entry.is_symlink() ? 1 : 0;
+    rlimit low = saved;
+    low.rlim_cur = static_cast<rlim_t>(open);  // no descriptor left for the server's accept
+    ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &low), 0);
+    for (auto& c : clients) c->connect({asio::ip::make_address("127.0.0.1"), server.port()});  // in the backlog
+    std::this_thread::sleep_for(1000ms);
+    const std::uint64_t failed = server.acceptErrors();
+    ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &saved), 0);
+    EXPECT_GE(failed, 1u) << "the accept did fail";
+    EXPECT_LE(failed, 10u) << "a second of failed accepts is a handful of tries, not a spin";
+    // Descriptors back: the waiting connections are taken and served.
+    const std::string served = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 5000ms);
     EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
     server.stop();
     thread.join();

@@ -21,10 +21,17 @@ void JobManager::work() {
     }
 }
 
-// The oldest queued job, now running; nullptr once stopping.
+// The oldest queued job, now running; nullptr once stopping. Deletes discarded folders while
+// it waits.
 std::shared_ptr<JobManager::Job> JobManager::nextJob() {
     std::unique_lock lock(mutex_);
-    wake_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+    for (;;) {
+        wake_.wait(lock, [&] { return stopping_ || !queue_.empty() || !trash_.empty(); });
+        if (stopping_ || trash_.empty()) break;
+        lock.unlock();
+        emptyTrash();
+        lock.lock();
+    }
     if (stopping_) return nullptr;
     std::shared_ptr<Job> job = jobs_.at(queue_.front());
     queue_.erase(queue_.begin());
@@ -117,6 +124,7 @@ void JobManager::endJob(Job& job, const std::string& failure) {
     job.request.frames.clear();
     job.request.frames.shrink_to_fit();
     if (jobs_.count(job.status.id)) save(job);
+    trimEnded();
 }
 
 } // namespace glyphcast::service

@@ -91,7 +91,7 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
     std::vector<std::shared_ptr<Job>> found;
     for (const fs::directory_entry& entry : fs::directory_iterator(config_.directory, ec)) {
         const fs::path manifest = entry.path() / "job.json";
-        if (!entry.is_directory() || !fs::exists(manifest)) continue;
+        if (!entry.is_directory() || entry.path().filename().string().starts_with(".trash-") || !fs::exists(manifest)) continue;
         std::ifstream in(manifest);
         std::stringstream text;
         text << in.rdbuf();
@@ -141,6 +141,10 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
         jobs_[job->status.id] = job;
     }
     if (config_.log && !found.empty()) config_.log("jobs: " + std::to_string(found.size()) + " from an earlier run in " + config_.directory.string());
+    // Trash an earlier run did not get to delete.
+    for (const fs::directory_entry& entry : fs::directory_iterator(config_.directory, ec))
+        if (entry.is_directory() && entry.path().filename().string().starts_with(".trash-")) trash_.push_back(entry.path());
+    trimEnded();
     worker_ = std::thread([this] { work(); });
 }
 
@@ -151,6 +155,7 @@ JobManager::~JobManager() {
     }
     wake_.notify_all();
     if (worker_.joinable()) worker_.join();
+    emptyTrash();
     ::close(lockFd_);
 }
 
@@ -262,12 +267,10 @@ JobManager::Removal JobManager::remove(const std::string& id) {
         job.status.state = JobState::Cancelled;
         queue_.erase(std::remove(queue_.begin(), queue_.end(), id), queue_.end());
         save(job);
+        trimEnded();
         return Removal::Cancelled;
     }
-    std::error_code ec;
-    fs::remove_all(job.dir, ec);
-    bytesUsed_ -= std::min(bytesUsed_, job.status.bytes);
-    jobs_.erase(it);
+    discard(id);
     return Removal::Deleted;
 }
 
@@ -278,12 +281,46 @@ bool JobManager::makeRoom(std::uint64_t bytes, const std::string& keep) {
             if (id != keep && finished(job->status.state) && job->status.bytes > 0 && (!oldest || job->order < oldest->order)) oldest = job;
         if (!oldest) return false;
         if (config_.log) config_.log("jobs: deleting job " + oldest->status.id + " to make room");
-        std::error_code ec;
-        fs::remove_all(oldest->dir, ec);
-        bytesUsed_ -= std::min(bytesUsed_, oldest->status.bytes);
-        jobs_.erase(oldest->status.id);
+        discard(oldest->status.id);
     }
     return true;
+}
+
+void JobManager::trimEnded() {
+    std::vector<std::pair<std::uint64_t, std::string>> ended;
+    for (const auto& [id, job] : jobs_)
+        if (finished(job->status.state)) ended.emplace_back(job->order, id);
+    if (ended.size() <= config_.maxEnded) return;
+    std::sort(ended.begin(), ended.end());
+    for (std::size_t k = 0; k + config_.maxEnded < ended.size(); ++k) discard(ended[k].second);
+}
+
+void JobManager::discard(const std::string& id) {
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end()) return;
+    const Job& job = *it->second;
+    // A rename is one quick call: the folder leaves the listing now, and the worker deletes it
+    // (remove_all of thousands of frames has no place on a network thread or under the lock).
+    const fs::path trash = config_.directory / (".trash-" + id);
+    std::error_code ec;
+    fs::rename(job.dir, trash, ec);
+    trash_.push_back(ec ? job.dir : trash);
+    bytesUsed_ -= std::min(bytesUsed_, job.status.bytes);
+    jobs_.erase(it);
+    wake_.notify_all();
+}
+
+void JobManager::emptyTrash() {
+    std::vector<fs::path> folders;
+    {
+        std::lock_guard lock(mutex_);
+        folders.swap(trash_);
+    }
+    for (const fs::path& f : folders) {
+        std::error_code ec;
+        fs::remove_all(f, ec);
+        if (ec && config_.log) config_.log("jobs: cannot delete " + f.string() + ": " + ec.message());
+    }
 }
 
 } // namespace glyphcast::service

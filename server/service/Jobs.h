@@ -22,6 +22,7 @@ struct JobConfig {
     std::uint64_t maxBytes = 2ull << 30;          // frames on disk, all jobs; the oldest finished go first
     std::size_t maxActive = 8;                    // queued and running; more are refused (503)
     std::size_t maxFrames = 10000;                // per job
+    std::size_t maxEnded = 100;                   // ended jobs kept (done, failed, cancelled, empty or not); the oldest go first
     std::function<void(const std::string&)> log;
 };
 
@@ -93,6 +94,9 @@ private:
     void save(const Job& job) const;  // job.json (under mutex_)
     JobStatus statusOf(const Job& job) const;
     bool makeRoom(std::uint64_t bytes, const std::string& keep);  // evicts finished jobs; under mutex_
+    void trimEnded();                            // keeps config_.maxEnded ended jobs; under mutex_
+    void discard(const std::string& id);         // forgets a job, its folder to the trash; under mutex_
+    void emptyTrash();                           // deletes discarded folders (the worker, no lock held)
 
     RenderService& service_;
     JobConfig config_;
@@ -101,6 +105,7 @@ private:
     bool stopping_ = false;
     std::map<std::string, std::shared_ptr<Job>> jobs_;
     std::vector<std::string> queue_;  // ids, oldest first
+    std::vector<std::filesystem::path> trash_;  // discarded job folders, renamed, to delete off the lock
     std::uint64_t bytesUsed_ = 0, nextKey_ = 1;
     int lockFd_ = -1;
     std::thread worker_;

@@ -196,5 +196,37 @@ TEST_F(JobsGL, RefusalsCarryTheirCodesAndAStoppedJobReadsBackAsFailed) {
     }
 }
 
+TEST_F(JobsGL, EndedJobsOfEveryKindAreABoundedHistoryOnDiskToo) {
+    service::JobConfig jc = config(50);
+    jc.maxEnded = 3;
+    jc.maxActive = 20;
+    service::JobManager jobs(*renderService, jc);
+    std::vector<std::string> ids;
+    for (int k = 0; k < 8; ++k) {  // submitted and cancelled at once: empty, cancelled jobs
+        auto submitted = jobs.submit(orbit(40));
+        ASSERT_TRUE(std::holds_alternative<std::string>(submitted));
+        ids.push_back(std::get<std::string>(submitted));
+        EXPECT_NE(jobs.remove(ids.back()), service::JobManager::Removal::Unknown);
+    }
+    auto anyActive = [&] {
+        for (const service::JobStatus& st : jobs.list())
+            if (st.state == service::JobState::Queued || st.state == service::JobState::Running) return true;
+        return false;
+    };
+    for (int i = 0; i < 1200 && anyActive(); ++i) std::this_thread::sleep_for(50ms);  // the first may be mid-frame
+    ASSERT_FALSE(anyActive());
+    EXPECT_LE(jobs.list().size(), 3u) << "cancelled and empty jobs are evicted like finished ones";
+    EXPECT_FALSE(jobs.status(ids.front())) << "the oldest went first";
+    EXPECT_TRUE(jobs.status(ids.back()));
+    // Their folders go too (the worker deletes them off the lock).
+    std::size_t folders = 8;
+    for (int i = 0; i < 100 && folders > 3; ++i) {
+        folders = 0;
+        for (const auto& e : std::filesystem::directory_iterator(jc.directory)) folders += e.is_directory() ? 1 : 0;
+        if (folders > 3) std::this_thread::sleep_for(50ms);
+    }
+    EXPECT_LE(folders, 3u);
+}
+
 } // namespace
 } // namespace glyphcast

@@ -17,6 +17,21 @@ namespace {
 Reply jobsRoot(service::JobManager& jobs, const service::RenderService& service, Method method, const std::string& body) {
     if (method == Method::Get || method == Method::Head) return Reply::json(toJson(jobs.list()));
     if (method != Method::Post) return Reply::error(protocol::ErrorCode::MethodNotAllowed, "GET or POST here");
+    if (auto refused = jobRefusedEarly(jobs)) return *refused;
+    return submitJob(jobs, service, body);
+}
+
+} // namespace
+
+std::optional<Reply> jobRefusedEarly(const service::JobManager& jobs) {
+    const auto e = jobs.refusesAll();
+    if (!e) return std::nullopt;
+    Reply res = Reply::error(*e);
+    res.headers.push_back({"Retry-After", "10"});
+    return res;
+}
+
+Reply submitJob(service::JobManager& jobs, const service::RenderService& service, const std::string& body) {
     auto parsed = service::parseJobRequest(body, service.datasets(), service.config().limits, jobs.config().maxFrames);
     if (auto* e = std::get_if<protocol::Error>(&parsed)) return Reply::error(*e);
     auto submitted = jobs.submit(std::move(std::get<service::JobRequest>(parsed)));
@@ -31,6 +46,8 @@ Reply jobsRoot(service::JobManager& jobs, const service::RenderService& service,
     res.headers.push_back({"Location", "/api/jobs/" + id});
     return res;
 }
+
+namespace {
 
 // /api/jobs/ID/frames/K: the frame's file.
 Reply jobFrame(service::JobManager& jobs, const std::string& id, const std::string& k) {

@@ -9,6 +9,7 @@
 #include "server/service/RenderService.h"
 
 #include <chrono>
+#include <optional>
 #include <string_view>
 
 namespace glyphcast::net {
@@ -18,5 +19,10 @@ Reply datasetsReply(const service::RenderService& service);
 Reply statsReply(const service::RenderService& service, std::chrono::steady_clock::time_point started);
 // `jobs` may be null (a server without --jobs-dir: 404). `path` starts with /api/jobs.
 Reply jobsReply(service::JobManager* jobs, const service::RenderService& service, Method method, std::string_view path, const std::string& body);
+// POST /api/jobs in its two steps: the refusal that needs no parsing (a full queue: 503 with
+// Retry-After), and the parse, path sampling and submission, which can take a while for a
+// long path (the network layer runs it off its threads).
+std::optional<Reply> jobRefusedEarly(const service::JobManager& jobs);
+Reply submitJob(service::JobManager& jobs, const service::RenderService& service, const std::string& body);
 
 } // namespace glyphcast::net

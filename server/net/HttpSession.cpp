@@ -107,6 +107,7 @@ private:
             return renderStill(std::move(req));
         }
         if (auto id = archiveJob(path); id && req.method() == http::verb::get) return sendArchive(std::move(req), *id);
+        if ((path == "/api/jobs" || path == "/api/jobs/") && req.method() == http::verb::post && server_.jobs) return submitJob(std::move(req));
         if (path.starts_with("/api/jobs")) return send(toResponse(req, jobsReply(server_.jobs, server_.service, methodOf(req), path, req.body())));
         send(handle(req));
     }
@@ -146,6 +147,16 @@ private:
         Response res = error(req, refused->code, refused->message);
         if (refused->code == protocol::ErrorCode::QueueFull) res.set(http::field::retry_after, "1");
         send(std::move(res));
+    }
+
+    // A full queue refuses at once; otherwise the request is parsed and its path sampled on the
+    // API worker (a 10,000-keyframe path takes a while), and the answer comes back here.
+    void submitJob(Request req) {
+        if (auto refused = jobRefusedEarly(*server_.jobs)) return send(toResponse(req, std::move(*refused)));
+        asio::post(server_.apiWork, [self = shared_from_this(), req = std::move(req)]() mutable {
+            Reply reply = net::submitJob(*self->server_.jobs, self->server_.service, req.body());
+            asio::post(self->stream_.get_executor(), [self, req = std::move(req), reply = std::move(reply)]() mutable { self->send(toResponse(req, std::move(reply))); });
+        });
     }
 
     // The frames of a finished job as one tar, read from disk 64 KiB at a time.

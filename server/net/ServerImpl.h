@@ -9,6 +9,7 @@
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/thread_pool.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
@@ -48,6 +49,9 @@ struct HttpServer::Impl {
     asio::steady_timer acceptRetry{ioc};
     std::atomic<std::uint64_t> acceptErrors{0};
     int acceptFailures = 0;  // in a row; the retry waits 50 ms << it, at most 800 ms
+    // API work that may take long (a job's path parsed and sampled) runs here, not on the
+    // network threads; last, so it is joined before the rest goes.
+    asio::thread_pool apiWork{1};
 
     Impl(NetConfig c, service::RenderService& s, service::JobManager* j)
         : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}

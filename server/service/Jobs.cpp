@@ -197,11 +197,7 @@ std::variant<std::string, protocol::Error> JobManager::submit(JobRequest request
     job->status.format = request.still.format;
     job->request = std::move(request);
     std::lock_guard lock(mutex_);
-    if (stopping_) return protocol::Error{protocol::ErrorCode::Unavailable, "the server is shutting down"};
-    std::size_t active = 0;
-    for (const auto& [id, j] : jobs_) active += !finished(j->status.state);
-    if (active >= config_.maxActive)
-        return protocol::Error{protocol::ErrorCode::QueueFull, "the job queue is full (" + std::to_string(config_.maxActive) + " jobs queued or running); try again later"};
+    if (auto refusal = refusesAllLocked()) return *refusal;
     do job->status.id = newJobId();
     while (jobs_.count(job->status.id));
     job->dir = config_.directory / job->status.id;
@@ -215,6 +211,20 @@ std::variant<std::string, protocol::Error> JobManager::submit(JobRequest request
     queue_.push_back(job->status.id);
     wake_.notify_all();
     return job->status.id;
+}
+
+std::optional<protocol::Error> JobManager::refusesAll() const {
+    std::lock_guard lock(mutex_);
+    return refusesAllLocked();
+}
+
+std::optional<protocol::Error> JobManager::refusesAllLocked() const {
+    if (stopping_) return protocol::Error{protocol::ErrorCode::Unavailable, "the server is shutting down"};
+    std::size_t active = 0;
+    for (const auto& [id, j] : jobs_) active += !finished(j->status.state);
+    if (active >= config_.maxActive)
+        return protocol::Error{protocol::ErrorCode::QueueFull, "the job queue is full (" + std::to_string(config_.maxActive) + " jobs queued or running); try again later"};
+    return std::nullopt;
 }
 
 std::optional<JobStatus> JobManager::status(const std::string& id) const {

@@ -65,6 +65,9 @@ public:
     JobManager& operator=(const JobManager&) = delete;
 
     std::variant<std::string, protocol::Error> submit(JobRequest request);  // the job id, or why not
+    // Why a job would be refused whatever it asks (the queue is full, the server stops), before
+    // anybody parses or samples its request.
+    std::optional<protocol::Error> refusesAll() const;
     std::optional<JobStatus> status(const std::string& id) const;
     std::vector<JobStatus> list() const;  // newest first
     // Frame k of a job, once written.
@@ -95,6 +98,7 @@ private:
     JobStatus statusOf(const Job& job) const;
     bool makeRoom(std::uint64_t bytes, const std::string& keep);  // evicts finished jobs; under mutex_
     void trimEnded();                            // keeps config_.maxEnded ended jobs; under mutex_
+    std::optional<protocol::Error> refusesAllLocked() const;  // under mutex_
     void discard(const std::string& id);         // forgets a job, its folder to the trash; under mutex_
     void emptyTrash();                           // deletes discarded folders (the worker, no lock held)
 

@@ -672,6 +672,9 @@ TEST_F(Server, AJobCanBeCancelledAndAFullQueueIsRefused) {
     const HttpReply third = request(port, http::verb::post, "/api/jobs", longJob);  // two at most (the fixture's limit)
     EXPECT_EQ(third.status, http::status::service_unavailable);
     EXPECT_NE(errorMessage(third).find("queue is full"), std::string::npos) << third.body;
+    // Refused before its body is parsed (a 10,000-keyframe path is not sampled to be refused).
+    const HttpReply unread = request(port, http::verb::post, "/api/jobs", "this is not JSON");
+    EXPECT_EQ(unread.status, http::status::service_unavailable) << unread.body;
 
     // A viewer is served while the jobs run: interactive frames come first.
     auto viewerClient = viewer(front());
@@ -978,6 +981,49 @@ TEST(ServerLimits, OutOfFileDescriptorsTheAcceptorWaitsInsteadOfSpinning) {
     // Descriptors back: the waiting connections are taken and served.
     const std::string served = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 5000ms);
     EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
+    server.stop();
+    thread.join();
+    service.stop();
+}
+
+TEST(ServerLimits, ALongPathIsParsedAndSampledOffTheNetworkThread) {
+    service::ServiceConfig sc;
+    sc.datasets = {{"small", "synthetic:random?n=1000"}};
+    service::RenderService service(sc);
+    test::TempDir dir;
+    service::JobConfig jc;
+    jc.directory = dir.path() / "jobs";
+    jc.maxFrames = 100000;
+    service::JobManager jobs(service, jc);
+    net::NetConfig nc;
+    nc.port = 0;
+    nc.token.reset();
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    nc.maxBodyBytes = 4 << 20;
+    net::HttpServer server(nc, service, &jobs);
+    std::thread thread([&] { server.run(); });  // one network thread
+    std::string keys;
+    for (int k = 0; k < 10000; ++k)
+        keys += (k ? "," : "") + std::string(R"({"time":)") + std::to_string(k) + R"(,"eye":[)" + std::to_string(100 + k % 7) + R"(,50,300],"target":[1,2,3]})";
+    const std::string body = R"({"width":16,"height":16,"frames":100000,"path":{"keyframes":[)" + keys + "]}}";
+    asio::io_context ioc;
+    tcp::socket slow(ioc);
+    slow.connect({asio::ip::make_address("127.0.0.1"), server.port()});
+    asio::write(slow, asio::buffer("POST /api/jobs HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: " + std::to_string(body.size()) +
+                                   "\r\nConnection: close\r\n\r\n" + body));
+    std::this_thread::sleep_for(100ms);  // the body is in; its parse and 100,000 samples of 10,000 keyframes (seconds) have begun
+    // Meanwhile the network thread answers others: /healthz comes back before the job's answer.
+    const std::string health = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 10000ms);
+    EXPECT_TRUE(health.starts_with("HTTP/1.1 200")) << health;
+    EXPECT_EQ(slow.available(), 0u) << "the job's answer came first: its path was sampled on the network thread";
+    beast::flat_buffer buffer;
+    http::response<http::string_body> res;
+    beast::error_code ec;
+    const auto t0 = std::chrono::steady_clock::now();
+    http::read(slow, buffer, res, ec);
+    EXPECT_EQ(res.result(), http::status::accepted) << res.body().substr(0, 300);
+    std::printf("the job's answer came %.0f ms after /healthz's\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+    if (res.result() == http::status::accepted) jobs.remove(std::string(json::parse(res.body()).at("id").as_string()));
     server.stop();
     thread.join();
     service.stop();

@@ -89,6 +89,7 @@ public:
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= blocks_.size())
             throw DataError(name(), "", "timestep index " + std::to_string(frame) + " does not exist (the file has " + std::to_string(blocks_.size()) + ")");
+        file_.requireUnchanged();
         const Block& b = blocks_[frame];
         const ColumnMap m = mapColumns(b.columns);
         LineCursor cur(file_.view(), name(), b.dataOffset, b.dataLine);

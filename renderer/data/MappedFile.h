@@ -25,11 +25,18 @@ public:
     // Tells the kernel the map will be read front to back (for large text files).
     void adviseSequential() const;
 
+    // Throws DataError when the file was truncated or written since it was mapped: reading a
+    // map past a file's new end is SIGBUS, so every frame load asks first (a change while a
+    // frame loads is not caught).
+    void requireUnchanged() const;
+
 private:
     void release();
     std::string path_;
     const char* data_ = nullptr;
     std::size_t size_ = 0;
+    int fd_ = -1;               // kept open to watch the mapped file itself
+    long long mtimeNs_ = 0;     // its modification time when mapped
 };
 
 } // namespace glyphcast::data

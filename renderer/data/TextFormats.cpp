@@ -173,6 +173,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        file_.requireUnchanged();
         requireNoColourBy(options, name(), attributeNames());
         const CountedFrame& f = frames_[frame];
         LineCursor cur(file_.view(), name(), f.offset, f.line);
@@ -274,6 +275,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        file_.requireUnchanged();
         requireNoColourBy(options, name(), {});
         const auto& f = frames_[frame];
         LineCursor cur(file_.view(), name(), f.offset, f.line);
@@ -358,6 +360,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "model " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
+        file_.requireUnchanged();
         requireNoColourBy(options, name(), attributeNames());
         const auto& f = frames_[frame];
         LineCursor cur(file_.view().substr(0, f.end), name(), f.offset, f.line);

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 namespace glyphcast {
 namespace {
 
@@ -163,6 +165,23 @@ TEST(Lammps, LargeInputsReportProgressUpToTheTotal) {
     o.progressThresholdBytes = 1ull << 40;  // below the threshold: silent
     loadSet(path, 0, o);
     EXPECT_TRUE(calls.empty());
+}
+
+TEST(Lammps, AFileThatShrinksOrChangesAfterOpeningIsAnErrorNotACrash) {
+    test::TempDir dir;
+    std::string text;
+    for (int step = 0; step < 3; ++step) text += header(step, 2, kBox, "id type x y z") + "1 1 1 1 1\n2 1 2 2 2\n";
+    const std::string path = dir.write("grow.dump", text);
+    auto opened = data::openSource(path);
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(opened));
+    auto& source = *std::get<std::unique_ptr<data::ParticleSource>>(opened);
+    ASSERT_TRUE(std::holds_alternative<data::ParticleSet>(data::loadFrame(source, 2, {})));
+    std::filesystem::resize_file(path, text.size() / 3);  // another process truncates it (reading the map past the end: SIGBUS)
+    auto cut = data::loadFrame(source, 2, {});
+    ASSERT_TRUE(std::holds_alternative<data::DataError>(cut));
+    EXPECT_NE(std::string(std::get<data::DataError>(cut).what()).find("the file changed since it was opened"), std::string::npos)
+        << std::get<data::DataError>(cut).what();
+    EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(source, 0, {}))) << "every frame: the map no longer matches the file";
 }
 
 } // namespace

@@ -99,6 +99,17 @@ TEST_F(SceneCacheGL, RefusesWhatItCannotLoadAndNamesTheDataSet) {
     EXPECT_THROW(cache.get(0, 3, ""), std::runtime_error);
     EXPECT_THROW(cache.get(0, 0, "vx"), std::runtime_error);
     EXPECT_EQ(cache.get(0, 0, "").id(), first);
+
+    // The file cut short while the server runs: the next timestep load is refused (it would be
+    // SIGBUS), and what is held still serves.
+    std::filesystem::resize_file(dir.file("run.dump"), threeSteps().size() / 2);
+    try {
+        cache.get(0, 2, "");
+        ADD_FAILURE() << "a truncated timestep loaded";
+    } catch (const std::runtime_error& e) {
+        EXPECT_NE(std::string(e.what()).find("changed since it was opened"), std::string::npos) << e.what();
+    }
+    EXPECT_EQ(cache.get(0, 0, "").id(), first);
 }
 
 // A render service and its jobs over one folder; a second JobManager on the folder is a restart.

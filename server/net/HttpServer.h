@@ -26,6 +26,7 @@ struct NetConfig {
     // at once (more are closed as they arrive), each with this long to send its headers.
     // Per-address limits would not help: tunnelled viewers all come from 127.0.0.1.
     std::size_t maxUnauthenticated = 64;
+    std::chrono::milliseconds requestTimeout{30000};  // to read a request, and (plus 1 ms a KiB) to write its answer
     std::chrono::milliseconds unauthenticatedTimeout{5000};
     std::function<void(const std::string&)> log;
 };

@@ -24,7 +24,6 @@ namespace {
 namespace websocket = beast::websocket;
 using namespace std::chrono_literals;
 
-constexpr auto kHttpTimeout = 30s;
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:
@@ -45,7 +44,7 @@ private:
         parser_.emplace();
         parser_->header_limit(16 * 1024);
         parser_->body_limit(server_.config.maxBodyBytes);
-        if (authenticated_) stream_.expires_after(kHttpTimeout);
+        if (authenticated_) stream_.expires_after(server_.config.requestTimeout);
         else stream_.expires_after(server_.config.unauthenticatedTimeout);
         http::async_read_header(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onHeader, shared_from_this()));
     }
@@ -66,7 +65,7 @@ private:
         if (!path.starts_with("/api/") && req.method() != http::verb::get && req.method() != http::verb::head)
             return refuse(protocol::ErrorCode::MethodNotAllowed, "only GET and HEAD here (POST: /api/render, /api/jobs)");
         if (parser_->is_done()) return onRead({}, 0);
-        stream_.expires_after(kHttpTimeout);
+        stream_.expires_after(server_.config.requestTimeout);
         http::async_read(stream_, buffer_, *parser_, beast::bind_front_handler(&HttpSession::onRead, shared_from_this()));
     }
 
@@ -125,28 +124,38 @@ private:
         const bool keepAlive = req.keep_alive();
         auto self = shared_from_this();
         const auto refused = server_.service.renderStill(std::get<service::StillRequest>(parsed), [self, version, keepAlive](service::StillResult result) {
-                asio::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
-                    Response res{result.error.empty() ? http::status::ok : http::status::internal_server_error, version};
-                    res.set(http::field::server, "glyphcast");
-                    res.set(http::field::cache_control, "no-store");
-                    res.keep_alive(keepAlive);
-                    if (result.error.empty()) {
-                        res.set(http::field::content_type, protocol::imageContentType(result.format));
-                        res.set("X-Render-Ms", std::to_string(result.renderMs));
-                        res.set("X-Encode-Ms", std::to_string(result.encodeMs));
-                        res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
-                    } else {
-                        res.set(http::field::content_type, "application/json");
-                        res.body() = errorJson(protocol::ErrorCode::Internal, result.error);
-                    }
-                    res.prepare_payload();
-                    self->send(std::move(res));
-                });
+            asio::post(self->stream_.get_executor(), [self, version, keepAlive, result = std::move(result)]() mutable {
+                self->send(stillResponse(std::move(result), version, keepAlive));
             });
+        });
         if (!refused) return;
         Response res = error(req, refused->code, refused->message);
         if (refused->code == protocol::ErrorCode::QueueFull) res.set(http::field::retry_after, "1");
         send(std::move(res));
+    }
+
+    static Response stillResponse(service::StillResult result, unsigned version, bool keepAlive) {
+        Response res{http::status::ok, version};
+        res.set(http::field::server, "glyphcast");
+        res.set(http::field::cache_control, "no-store");
+        res.keep_alive(keepAlive);
+        if (result.refusal) {  // waited too long in the queue: said before rendering, not late
+            res.result(static_cast<http::status>(protocol::httpStatus(result.refusal->code)));
+            res.set(http::field::content_type, "application/json");
+            res.set(http::field::retry_after, "5");
+            res.body() = errorJson(result.refusal->code, result.refusal->message);
+        } else if (result.error.empty()) {
+            res.set(http::field::content_type, protocol::imageContentType(result.format));
+            res.set("X-Render-Ms", std::to_string(result.renderMs));
+            res.set("X-Encode-Ms", std::to_string(result.encodeMs));
+            res.body().assign(reinterpret_cast<const char*>(result.bytes.data()), result.bytes.size());
+        } else {
+            res.result(http::status::internal_server_error);
+            res.set(http::field::content_type, "application/json");
+            res.body() = errorJson(protocol::ErrorCode::Internal, result.error);
+        }
+        res.prepare_payload();
+        return res;
     }
 
     // A full queue refuses at once; otherwise the request is parsed and its path sampled on the
@@ -182,7 +191,7 @@ private:
         res.body().data = nullptr;
         res.body().more = true;
         stream->serializer.emplace(res);
-        stream_.expires_after(kHttpTimeout);
+        stream_.expires_after(server_.config.requestTimeout);
         http::async_write_header(stream_, *stream->serializer, [self = shared_from_this(), stream](beast::error_code ec, std::size_t) {
             if (ec) return;
             self->writeArchive(stream);
@@ -210,7 +219,7 @@ private:
         a->response.body().data = n ? a->chunk.data() : nullptr;
         a->response.body().size = n;
         a->response.body().more = !a->tar.done();
-        stream_.expires_after(kHttpTimeout);
+        stream_.expires_after(server_.config.requestTimeout);
         http::async_write(stream_, *a->serializer, [self = shared_from_this(), a](beast::error_code ec, std::size_t) {
             if (ec == http::error::need_buffer) ec = {};
             if (ec) return;
@@ -285,8 +294,11 @@ private:
         startWebSocket(stream_.release_socket(), server_, authenticated, std::move(req));
     }
 
+    // A response gets its own deadline for being written (the request's may have run out while
+    // a still waited its turn): the request timeout, and a second more a megabyte for a slow link.
     void send(Response res) {
         const bool keepAlive = res.keep_alive();
+        stream_.expires_after(server_.config.requestTimeout + std::chrono::milliseconds(res.body().size() >> 10));
         auto message = std::make_shared<Response>(std::move(res));
         http::async_write(stream_, *message, [self = shared_from_this(), message, keepAlive](beast::error_code ec, std::size_t) {
             if (ec) return;

@@ -36,6 +36,9 @@ struct ServiceConfig {
     int eglDevice = -1;
     protocol::Limits limits;
     std::chrono::milliseconds stillDelay{300};  // camera still this long: one full-quality frame
+    // An HTTP still that waited this long in the queue is answered 503 (Retry-After) instead of
+    // rendered late; job frames wait as long as it takes.
+    std::chrono::milliseconds stillQueueWait{60000};
     std::size_t maxSessions = 16;
     std::size_t sceneCache = 2;                 // data set frames held at once (dataset, timestep, colouring)
     data::GridSpec grid;
@@ -65,6 +68,7 @@ struct StillResult {
     int width = 0, height = 0;
     double renderMs = 0, encodeMs = 0;
     std::string error;  // non-empty: rendering failed (bytes empty)
+    std::optional<protocol::Error> refusal;  // not rendered: it waited past stillQueueWait
 };
 
 
@@ -139,6 +143,7 @@ private:
     struct QueuedStill {
         StillRequest request;
         std::function<void(StillResult)> done;
+        Clock::time_point queued;
     };
     std::deque<QueuedStill> stillQueue_;
     Clock::time_point lastInteractive_{}, lastStill_{};  // when the last interactive frame / still was rendered

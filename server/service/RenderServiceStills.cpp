@@ -28,7 +28,7 @@ std::optional<protocol::Error> RenderService::renderStill(StillRequest request, 
         if (stopping_) return protocol::Error{ErrorCode::QueueFull, "the server is shutting down"};
         if (stillQueue_.size() >= kMaxQueuedStills)
             return protocol::Error{ErrorCode::QueueFull, "the render queue is full (" + std::to_string(kMaxQueuedStills) + " stills)"};
-        stillQueue_.push_back({std::move(request), std::move(done)});
+        stillQueue_.push_back({std::move(request), std::move(done), Clock::now()});
     }
     wake_.notify_all();
     return std::nullopt;
@@ -53,6 +53,14 @@ void RenderService::renderQueuedStill(RenderState& state) {
     QueuedStill job = std::move(stillQueue_.front());
     stillQueue_.pop_front();
     lock.unlock();
+    const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - job.queued);
+    if (job.request.rendererKey == 0 && waited > config_.stillQueueWait) {
+        StillResult refused;
+        refused.format = job.request.format;
+        refused.refusal = protocol::Error{protocol::ErrorCode::QueueFull, "the still waited " + std::to_string(waited.count()) +
+                                                                              " ms for the renderer; the server is busy, try again"};
+        return job.done(std::move(refused));
+    }
     job.done(renderStillNow(state, job.request));
 }
 

@@ -1029,5 +1029,67 @@ TEST(ServerLimits, ALongPathIsParsedAndSampledOffTheNetworkThread) {
     service.stop();
 }
 
+// Stills that wait their turn arrive whole or are refused up front: none is cut mid-body by
+// the deadline of the request it answers (issue 14's 24 parallel 4096 x 4096 EXR stills, here
+// at a smaller scale with a shorter deadline).
+TEST(ServerLimits, StillsThatWaitArriveWholeOrAreRefusedBeforeTheyStart) {
+    for (const auto queueWait : {60000ms, 300ms}) {
+        service::ServiceConfig sc;
+        sc.datasets = {{"crack", "synthetic:crack?n=100000"}};
+        sc.stillQueueWait = queueWait;
+        service::RenderService service(sc);
+        net::NetConfig nc;
+        nc.port = 0;
+        nc.token.reset();
+        nc.webRoot = GLYPHCAST_WEB_ROOT;
+        nc.requestTimeout = 400ms;  // shorter than the queue's wait for the last ones
+        nc.ioThreads = 2;
+        net::HttpServer server(nc, service);
+        std::thread thread([&] { server.run(); });
+        constexpr int kStills = 6;
+        std::vector<std::thread> clients;
+        std::vector<http::response<http::string_body>> answers(kStills);
+        std::vector<std::string> failures(kStills);
+        for (int k = 0; k < kStills; ++k)
+            clients.emplace_back([&, k] {
+                asio::io_context ioc;
+                beast::tcp_stream stream(ioc);
+                stream.connect(tcp::endpoint(asio::ip::make_address("127.0.0.1"), server.port()));
+                http::request<http::string_body> req{http::verb::post, "/api/render", 11};
+                req.set(http::field::host, "127.0.0.1");
+                req.set(http::field::content_type, "application/json");
+                req.body() = R"({"width":1280,"height":1280,"format":"exr","view":"iso"})";  // 33 MB each: more than a loopback socket holds
+                req.prepare_payload();
+                http::write(stream, req);
+                std::this_thread::sleep_for(700ms);  // a slow link: the answer's write outlasts the request's deadline
+                beast::flat_buffer buffer;
+                http::response_parser<http::string_body> parser;
+                parser.body_limit(64 << 20);
+                beast::error_code ec;
+                http::read(stream, buffer, parser, ec);  // a body cut short is partial_message or end_of_stream
+                if (ec) failures[k] = ec.message();
+                else answers[k] = parser.release();
+            });
+        for (auto& c : clients) c.join();
+        int whole = 0, refused = 0;
+        for (int k = 0; k < kStills; ++k) {
+            ASSERT_TRUE(failures[k].empty()) << "still " << k << " was cut short: " << failures[k] << " (queue wait " << queueWait.count() << " ms)";
+            if (answers[k].result() == http::status::ok) {
+                ++whole;
+                EXPECT_EQ(answers[k].body().size(), std::stoul(std::string(answers[k][http::field::content_length])));
+            } else {
+                ++refused;
+                EXPECT_EQ(answers[k].result(), http::status::service_unavailable) << answers[k].body();
+                EXPECT_FALSE(answers[k][http::field::retry_after].empty());
+            }
+        }
+        if (queueWait == 60000ms) EXPECT_EQ(whole, kStills) << "each waited its turn and came whole";
+        else EXPECT_GT(refused, 0) << "with a 300 ms wait some are refused before they start";
+        server.stop();
+        thread.join();
+        service.stop();
+    }
+}
+
 } // namespace
 } // namespace glyphcast

@@ -908,18 +908,45 @@ TEST_F(Server, AStrangersBodyIsNeverReadTheHeadersAreRefusedFirst) {
     EXPECT_NE(bad.find("unknown field"), std::string::npos) << bad.substr(0, 400);
 }
 
+// A server of its own, for a test that changes its limits: a render service on a small data
+// set, an HttpServer on a free port without a token (unless `configure` says otherwise), jobs
+// when given their config, served on a thread until the object goes.
+struct OwnServer {
+    explicit OwnServer(const std::function<void(service::ServiceConfig&, net::NetConfig&)>& configure = {},
+                       std::optional<service::JobConfig> jobConfig = std::nullopt) {
+        service::ServiceConfig sc;
+        sc.datasets = {{"small", "synthetic:random?n=1000"}};
+        net::NetConfig nc;
+        nc.port = 0;
+        nc.token.reset();
+        nc.webRoot = GLYPHCAST_WEB_ROOT;
+        if (configure) configure(sc, nc);
+        service = std::make_unique<service::RenderService>(sc);
+        if (jobConfig) jobs = std::make_unique<service::JobManager>(*service, *jobConfig);
+        http = std::make_unique<net::HttpServer>(nc, *service, jobs.get());
+        thread = std::thread([this] { http->run(); });
+    }
+    ~OwnServer() {
+        http->stop();
+        thread.join();
+        http.reset();
+        jobs.reset();
+        service->stop();
+    }
+    unsigned short port() const { return http->port(); }
+
+    std::unique_ptr<service::RenderService> service;
+    std::unique_ptr<service::JobManager> jobs;
+    std::unique_ptr<net::HttpServer> http;
+    std::thread thread;
+};
+
 TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
-    service::ServiceConfig sc;
-    sc.datasets = {{"small", "synthetic:random?n=1000"}};
-    service::RenderService service(sc);
-    net::NetConfig nc;
-    nc.port = 0;
-    nc.token = kToken;
-    nc.webRoot = GLYPHCAST_WEB_ROOT;
-    nc.maxUnauthenticated = 3;
-    nc.unauthenticatedTimeout = 1500ms;
-    net::HttpServer server(nc, service);
-    std::thread thread([&] { server.run(); });
+    OwnServer server([](service::ServiceConfig&, net::NetConfig& nc) {
+        nc.token = kToken;
+        nc.maxUnauthenticated = 3;
+        nc.unauthenticatedTimeout = 1500ms;
+    });
     asio::io_context ioc;
     std::vector<std::unique_ptr<tcp::socket>> idle;
     for (int i = 0; i < 3; ++i) {  // connections that say nothing
@@ -944,21 +971,10 @@ TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
         if (served.empty()) std::this_thread::sleep_for(50ms);
     }
     EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
-    server.stop();
-    thread.join();
-    service.stop();
 }
 
 TEST(ServerLimits, OutOfFileDescriptorsTheAcceptorWaitsInsteadOfSpinning) {
-    service::ServiceConfig sc;
-    sc.datasets = {{"small", "synthetic:random?n=1000"}};
-    service::RenderService service(sc);
-    net::NetConfig nc;
-    nc.port = 0;
-    nc.token.reset();
-    nc.webRoot = GLYPHCAST_WEB_ROOT;
-    net::HttpServer server(nc, service);
-    std::thread thread([&] { server.run(); });
+    OwnServer server;
     asio::io_context ioc;
     std::vector<std::unique_ptr<tcp::socket>> clients;
     for (int i = 0; i < 4; ++i) {
@@ -974,34 +990,21 @@ TEST(ServerLimits, OutOfFileDescriptorsTheAcceptorWaitsInsteadOfSpinning) {
     ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &low), 0);
     for (auto& c : clients) c->connect({asio::ip::make_address("127.0.0.1"), server.port()});  // in the backlog
     std::this_thread::sleep_for(1000ms);
-    const std::uint64_t failed = server.acceptErrors();
+    const std::uint64_t failed = server.http->acceptErrors();
     ASSERT_EQ(setrlimit(RLIMIT_NOFILE, &saved), 0);
     EXPECT_GE(failed, 1u) << "the accept did fail";
     EXPECT_LE(failed, 10u) << "a second of failed accepts is a handful of tries, not a spin";
     // Descriptors back: the waiting connections are taken and served.
     const std::string served = talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 5000ms);
     EXPECT_TRUE(served.starts_with("HTTP/1.1 200")) << served;
-    server.stop();
-    thread.join();
-    service.stop();
 }
 
 TEST(ServerLimits, ALongPathIsParsedAndSampledOffTheNetworkThread) {
-    service::ServiceConfig sc;
-    sc.datasets = {{"small", "synthetic:random?n=1000"}};
-    service::RenderService service(sc);
     test::TempDir dir;
     service::JobConfig jc;
     jc.directory = dir.path() / "jobs";
     jc.maxFrames = 100000;
-    service::JobManager jobs(service, jc);
-    net::NetConfig nc;
-    nc.port = 0;
-    nc.token.reset();
-    nc.webRoot = GLYPHCAST_WEB_ROOT;
-    nc.maxBodyBytes = 4 << 20;
-    net::HttpServer server(nc, service, &jobs);
-    std::thread thread([&] { server.run(); });  // one network thread
+    OwnServer server([](service::ServiceConfig&, net::NetConfig& nc) { nc.maxBodyBytes = 4 << 20; }, jc);  // one network thread
     std::string keys;
     for (int k = 0; k < 10000; ++k)
         keys += (k ? "," : "") + std::string(R"({"time":)") + std::to_string(k) + R"(,"eye":[)" + std::to_string(100 + k % 7) + R"(,50,300],"target":[1,2,3]})";
@@ -1023,10 +1026,7 @@ TEST(ServerLimits, ALongPathIsParsedAndSampledOffTheNetworkThread) {
     http::read(slow, buffer, res, ec);
     EXPECT_EQ(res.result(), http::status::accepted) << res.body().substr(0, 300);
     std::printf("the job's answer came %.0f ms after /healthz's\n", std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    if (res.result() == http::status::accepted) jobs.remove(std::string(json::parse(res.body()).at("id").as_string()));
-    server.stop();
-    thread.join();
-    service.stop();
+    if (res.result() == http::status::accepted) server.jobs->remove(std::string(json::parse(res.body()).at("id").as_string()));
 }
 
 // Stills that wait their turn arrive whole or are refused up front: none is cut mid-body by
@@ -1034,18 +1034,12 @@ TEST(ServerLimits, ALongPathIsParsedAndSampledOffTheNetworkThread) {
 // at a smaller scale with a shorter deadline).
 TEST(ServerLimits, StillsThatWaitArriveWholeOrAreRefusedBeforeTheyStart) {
     for (const auto queueWait : {60000ms, 300ms}) {
-        service::ServiceConfig sc;
-        sc.datasets = {{"crack", "synthetic:crack?n=100000"}};
-        sc.stillQueueWait = queueWait;
-        service::RenderService service(sc);
-        net::NetConfig nc;
-        nc.port = 0;
-        nc.token.reset();
-        nc.webRoot = GLYPHCAST_WEB_ROOT;
-        nc.requestTimeout = 400ms;  // shorter than the queue's wait for the last ones
-        nc.ioThreads = 2;
-        net::HttpServer server(nc, service);
-        std::thread thread([&] { server.run(); });
+        OwnServer server([&](service::ServiceConfig& sc, net::NetConfig& nc) {
+            sc.datasets = {{"crack", "synthetic:crack?n=100000"}};
+            sc.stillQueueWait = queueWait;
+            nc.requestTimeout = 400ms;  // shorter than the queue's wait for the last ones
+            nc.ioThreads = 2;
+        });
         constexpr int kStills = 6;
         std::vector<std::thread> clients;
         std::vector<http::response<http::string_body>> answers(kStills);
@@ -1085,9 +1079,6 @@ TEST(ServerLimits, StillsThatWaitArriveWholeOrAreRefusedBeforeTheyStart) {
         }
         if (queueWait == 60000ms) EXPECT_EQ(whole, kStills) << "each waited its turn and came whole";
         else EXPECT_GT(refused, 0) << "with a 300 ms wait some are refused before they start";
-        server.stop();
-        thread.join();
-        service.stop();
     }
 }
 

@@ -79,6 +79,10 @@ target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encod
 add_test(NAME deploy.SlurmKeepsTheTokenPrivate
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/slurm_token_test.sh ${PROJECT_SOURCE_DIR}/deploy/slurm/glyphcast.sbatch)
 
+# The systemd unit's jobs folder is writable under its ProtectSystem=strict.
+add_test(NAME deploy.SystemdJobsFolderIsWritable
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/systemd_unit_test.sh ${PROJECT_SOURCE_DIR}/deploy/systemd/glyphcast.service)
+
 # The network layer's Beast-free parts (request text, access checks, static files).
 glyphcast_test(net_tests server/NetPartsTest.cpp)
 target_link_libraries(net_tests PRIVATE glyphcast_net)

@@ -40,6 +40,22 @@ void HttpServer::Impl::acceptLater(const beast::error_code& ec) {
     });
 }
 
+void HttpServer::Impl::serve() {
+    // A handler that throws would end run() on its thread, and the server would unwind while
+    // the render thread still posts frames to its sockets: the connection that threw is
+    // dropped, the server logs it and goes on serving everyone else.
+    for (;;) {
+        try {
+            ioc.run();
+            return;
+        } catch (const std::exception& e) {
+            log(std::string("network handler failed: ") + e.what());
+        } catch (...) {
+            log("network handler failed");
+        }
+    }
+}
+
 std::size_t HttpServer::Impl::closeAll() {
     std::vector<std::shared_ptr<WsSession>> live;
     {
@@ -89,15 +105,17 @@ void HttpServer::run(bool handleSignals) {
         });
     }
     std::vector<std::thread> extra;
-    for (int i = 1; i < m.config.ioThreads; ++i) extra.emplace_back([&m] { m.ioc.run(); });
-    m.ioc.run();
+    for (int i = 1; i < m.config.ioThreads; ++i) extra.emplace_back([&m] { m.serve(); });
+    m.serve();
     for (auto& t : extra) t.join();
 }
 
 void HttpServer::stop() {
     Impl& m = *impl_;
     if (m.stopping.exchange(true)) return;
-    asio::post(m.ioc, [&m] {
+    // On the acceptor's strand: with --io-threads > 1 an accept may be completing on another
+    // thread, and an acceptor is not safe to use from two at once.
+    asio::post(m.acceptor.get_executor(), [&m] {
         beast::error_code ec;
         m.acceptor.close(ec);
         m.acceptRetry.cancel();

@@ -9,6 +9,7 @@
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/asio/strand.hpp>
 #include <boost/asio/thread_pool.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/beast/core.hpp>
@@ -46,7 +47,7 @@ struct HttpServer::Impl {
     asio::io_context ioc;
     tcp::acceptor acceptor;
     std::optional<asio::signal_set> signals;
-    asio::steady_timer acceptRetry{ioc};
+    asio::steady_timer acceptRetry{acceptor.get_executor()};  // on the acceptor's strand
     std::atomic<std::uint64_t> acceptErrors{0};
     int acceptFailures = 0;  // in a row; the retry waits 50 ms << it, at most 800 ms
     // API work that may take long (a job's path parsed and sampled) runs here, not on the
@@ -54,7 +55,7 @@ struct HttpServer::Impl {
     asio::thread_pool apiWork{1};
 
     Impl(NetConfig c, service::RenderService& s, service::JobManager* j)
-        : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(ioc) {}
+        : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(asio::make_strand(ioc)) {}
 
     void log(const std::string& line) const {
         if (config.log) config.log(line);
@@ -76,6 +77,7 @@ struct HttpServer::Impl {
     }
     std::size_t closeAll();  // returns how many sockets were asked to close
     void accept();
+    void serve();  // runs the io_context on this thread until it stops, through handler exceptions
     void acceptLater(const beast::error_code& ec);  // after a failed accept
 };
 

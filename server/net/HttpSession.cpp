@@ -22,8 +22,6 @@ namespace glyphcast::net {
 namespace {
 
 namespace websocket = beast::websocket;
-using namespace std::chrono_literals;
-
 
 class HttpSession : public std::enable_shared_from_this<HttpSession> {
 public:

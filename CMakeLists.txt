@@ -11,6 +11,13 @@ endif()
 
 option(GLYPHCAST_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GLYPHCAST_TESTS "Build the tests" ON)
+option(GLYPHCAST_FUZZ "Build the libFuzzer targets, with everything under ASan and UBSan (needs clang)" OFF)
+if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+  # The project's own libraries the fuzz targets call are instrumented too, not only the
+  # harnesses (the fuzz executables add -fsanitize=fuzzer for libFuzzer's main).
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 find_program(CCACHE_PROGRAM ccache)
 if(CCACHE_PROGRAM)

@@ -56,13 +56,22 @@ add_executable(glyphcast-bench-data benchmarks/DataBench.cpp)
 target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark)
 glyphcast_warnings(glyphcast-bench-data)
 
-# libFuzzer target for the protocol parser (clang only; see the file for how to run it).
-option(GLYPHCAST_FUZZ "Build the libFuzzer targets (needs clang)" OFF)
+# libFuzzer targets for every parser of outside input (clang only; GLYPHCAST_FUZZ also builds the
+# libraries they call under ASan and UBSan). Seeds in fuzz/corpus/<target>; tests/fuzz/run.sh
+# runs each for a while. Build: CC=clang CXX=clang++ cmake -B build-fuzz -G Ninja -DGLYPHCAST_FUZZ=ON
 if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  add_executable(fuzz-client-message fuzz/ClientMessageFuzz.cpp)
-  target_compile_options(fuzz-client-message PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_options(fuzz-client-message PRIVATE -fsanitize=fuzzer,address,undefined)
-  target_link_libraries(fuzz-client-message PRIVATE glyphcast_protocol)
+  function(glyphcast_fuzz name source)
+    add_executable(${name} ${source})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_libraries(${name} PRIVATE ${ARGN})
+  endfunction()
+  glyphcast_fuzz(fuzz-client-message fuzz/ClientMessageFuzz.cpp glyphcast_protocol)
+  glyphcast_fuzz(fuzz-camera-path fuzz/CameraPathFuzz.cpp glyphcast_protocol)
+  glyphcast_fuzz(fuzz-loaders fuzz/LoaderFuzz.cpp glyphcast_data)
+  glyphcast_fuzz(fuzz-api-requests fuzz/ApiRequestFuzz.cpp glyphcast_service)
+  glyphcast_fuzz(fuzz-http-text fuzz/HttpTextFuzz.cpp glyphcast_net)
+  glyphcast_fuzz(fuzz-tar fuzz/TarFuzz.cpp glyphcast_service)
 elseif(GLYPHCAST_FUZZ)
   message(WARNING "GLYPHCAST_FUZZ needs clang; the fuzz targets are not built")
 endif()

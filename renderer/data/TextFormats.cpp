@@ -163,12 +163,19 @@ public:
     std::size_t frameCount() const override { return frames_.size(); }
 
     std::vector<std::string> attributeNames() const override {
-        LineCursor cur(file_.view(), name(), frames_[0].offset, frames_[0].line);
-        cur.next();
-        std::vector<std::string> names;
-        for (const XyzColumn& c : columns(cur.next(), cur))
-            if (c.count == 1 && (c.kind == 'R' || c.kind == 'I') && c.name != "radius") names.push_back(c.name);
-        return names;
+        // An accessor, so it does not throw: a malformed (or since changed) header offers no
+        // columns, and loading the frame says what is wrong with it. Found by fuzz-loaders.
+        try {
+            file_.requireUnchanged();
+            LineCursor cur(file_.view(), name(), frames_[0].offset, frames_[0].line);
+            cur.next();
+            std::vector<std::string> names;
+            for (const XyzColumn& c : columns(cur.next(), cur))
+                if (c.count == 1 && (c.kind == 'R' || c.kind == 'I') && c.name != "radius") names.push_back(c.name);
+            return names;
+        } catch (const DataError&) {
+            return {};
+        }
     }
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {

@@ -54,7 +54,9 @@ Access::Credential Access::check(std::string_view authorization, std::string_vie
     else presented = queryParam(target, "token");
     if (presented) return tokenValid(presented) ? Credential::Valid : Credential::Wrong;
     if (!token_) return Credential::Valid;
-    if (auto c = cookie(cookieHeader, cookieName_)) return sessionValid(*c, now) ? Credential::Valid : Credential::Wrong;
+    // A cookie that is no live session (lapsed, or from before a restart) is no credential: the
+    // socket's hello may still carry the token.
+    if (auto c = cookie(cookieHeader, cookieName_); c && sessionValid(*c, now)) return Credential::Valid;
     return Credential::Absent;
 }
 

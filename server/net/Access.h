@@ -38,7 +38,8 @@ public:
     bool originAllowed(std::string_view origin, std::string_view host) const;
 
     // What a request presents: the token in the Authorization header ("Bearer T") or the query
-    // (?token=T), else a session cookie. Valid too when the server needs no token.
+    // (?token=T), else a live session cookie. Valid too when the server needs no token; Wrong
+    // only for a wrong token (a cookie that is no live session counts as none).
     enum class Credential { Absent, Valid, Wrong };
     Credential check(std::string_view authorization, std::string_view target, std::string_view cookieHeader, Clock::time_point now = Clock::now()) const;
     bool tokenValid(const std::optional<std::string>& presented) const;  // the token itself (a hello's)

@@ -61,7 +61,7 @@ TEST(Access, TheTokenOrASessionCookieThatIsNotTheTokenAndLapses) {
     EXPECT_EQ(access.check("", "/?token=secret-token-1234", ""), Credential::Valid);
     EXPECT_EQ(access.check("", "/?token=nope", ""), Credential::Wrong);
     EXPECT_EQ(access.check("", "/", ""), Credential::Absent);
-    EXPECT_EQ(access.check("", "/", "glyphcast_8080=secret-token-1234"), Credential::Wrong) << "the raw token is no cookie";
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=secret-token-1234"), Credential::Absent) << "the raw token is no cookie";
 
     const std::string setCookie = access.openSession(t0);
     ASSERT_TRUE(setCookie.starts_with("glyphcast_8080="));
@@ -71,8 +71,8 @@ TEST(Access, TheTokenOrASessionCookieThatIsNotTheTokenAndLapses) {
     EXPECT_EQ(value.find("secret-token-1234"), std::string::npos);
     EXPECT_NE(access.openSession(t0), setCookie) << "each page gets its own";
     EXPECT_EQ(access.check("", "/", "a=b; glyphcast_8080=" + value, t0 + std::chrono::hours(11)), Credential::Valid);
-    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + value, t0 + std::chrono::hours(13)), Credential::Wrong) << "sessions lapse";
-    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + std::string(64, '0'), t0), Credential::Wrong);
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + value, t0 + std::chrono::hours(13)), Credential::Absent) << "sessions lapse";
+    EXPECT_EQ(access.check("", "/", "glyphcast_8080=" + std::string(64, '0'), t0), Credential::Absent);
     EXPECT_TRUE(access.tokenValid(std::string("secret-token-1234")));
     EXPECT_FALSE(access.tokenValid(std::nullopt));
     EXPECT_EQ(net::Access(std::nullopt, {}, "127.0.0.1").check("", "/", ""), Credential::Valid) << "--token none";

@@ -51,7 +51,7 @@ private:
         if (ec) return onRead(ec, 0);
         const auto& req = parser_->get();
         const std::string_view path = targetPath(req.target());
-        const Access::Credential credential = server_.credential(req);
+        const Access::Credential credential = credential_ = server_.credential(req);
         if (credential == Access::Credential::Valid) markAuthenticated();
         auto refuse = [&](protocol::ErrorCode code, std::string_view message) {
             Response res = error(req, code, message);
@@ -84,8 +84,7 @@ private:
             return send(std::move(res));
         }
         if (ec) return;
-        Request req = parser_->release();
-        if (!server_.access.hostAllowed(req[http::field::host])) return send(error(req, protocol::ErrorCode::Forbidden, "Host not allowed"));
+        Request req = parser_->release();  // its Host and, for /api/, its credential passed onHeader
         if (websocket::is_upgrade(req)) return upgrade(std::move(req));
         dispatch(std::move(req));
     }
@@ -95,7 +94,6 @@ private:
     void dispatch(Request req) {
         const std::string path(targetPath(req.target()));
         const bool api = path.starts_with("/api/");
-        if (api && server_.credential(req) != Access::Credential::Valid) return send(error(req, protocol::ErrorCode::Unauthorized, "a valid token is required"));
         if (api && req.method() != http::verb::get && req.method() != http::verb::head &&
             !server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
             return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
@@ -263,7 +261,6 @@ private:
             return error(req, protocol::ErrorCode::MethodNotAllowed, "only GET and HEAD here (POST: /api/render, /api/jobs)");
         if (path == "/healthz") return toResponse(req, Reply::json(R"({"ok":true})"));
         if (path.starts_with("/api/")) {
-            if (server_.credential(req) != Access::Credential::Valid) return error(req, protocol::ErrorCode::Unauthorized, "a valid token is required");
             if (path == "/api/datasets") return toResponse(req, datasetsReply(server_.service));
             if (path == "/api/stats") return toResponse(req, statsReply(server_.service, server_.started));
             return error(req, protocol::ErrorCode::NotFound, "no such API");
@@ -286,9 +283,8 @@ private:
         if (targetPath(req.target()) != "/ws") return send(error(req, protocol::ErrorCode::NotFound, "the WebSocket is at /ws"));
         if (!server_.access.originAllowed(req[http::field::origin], req[http::field::host]))
             return send(error(req, protocol::ErrorCode::Forbidden, "Origin not allowed (see --allow-origin)"));
-        const Access::Credential credential = server_.credential(req);
-        if (credential == Access::Credential::Wrong) return send(error(req, protocol::ErrorCode::Unauthorized, "wrong token"));
-        const bool authenticated = credential == Access::Credential::Valid;  // else the hello must carry it
+        if (credential_ == Access::Credential::Wrong) return send(error(req, protocol::ErrorCode::Unauthorized, "wrong token"));
+        const bool authenticated = credential_ == Access::Credential::Valid;  // else the hello must carry it
         startWebSocket(stream_.release_socket(), server_, authenticated, std::move(req));
     }
 
@@ -315,6 +311,7 @@ private:
     beast::flat_buffer buffer_;
     std::optional<http::request_parser<http::string_body>> parser_;
     bool authenticated_ = false;  // a request showed the token: counted out of NetConfig::maxUnauthenticated
+    Access::Credential credential_ = Access::Credential::Absent;  // the current request's, judged once in onHeader
 };
 
 } // namespace

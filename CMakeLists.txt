@@ -11,11 +11,15 @@ endif()
 
 option(GLYPHCAST_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(GLYPHCAST_TESTS "Build the tests" ON)
-option(GLYPHCAST_FUZZ "Build the libFuzzer targets, with everything under ASan and UBSan (needs clang)" OFF)
-if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
-  # The project's own libraries the fuzz targets call are instrumented too, not only the
-  # harnesses (the fuzz executables add -fsanitize=fuzzer for libFuzzer's main).
-  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+option(GLYPHCAST_SANITIZE "Build everything under ASan and UBSan; with clang also the libFuzzer targets (tests/sanitize.sh)" OFF)
+if(GLYPHCAST_SANITIZE)
+  # The project's own libraries are instrumented, not only the tests and the fuzz harnesses;
+  # with clang they also carry libFuzzer's coverage hooks (the fuzz executables add
+  # -fsanitize=fuzzer for libFuzzer's main). One build serves the sanitizer tests and the fuzzers.
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  if(CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    add_compile_options(-fsanitize=fuzzer-no-link)
+  endif()
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -1,7 +1,17 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages that glyphcast's build, tests and tools need.
 # Idempotent: safe to run again; run as root (or with sudo) on a fresh Debian 12 machine.
+#   install-deps.sh                    what the build, the tests and the tools need
+#   install-deps.sh --profile sanitize also clang with its sanitizer and libFuzzer runtimes and
+#                                      llvm-symbolizer (tests/sanitize.sh)
 set -euo pipefail
+
+profile=base
+case "${1:-}" in
+  "") ;;
+  --profile) profile="${2:?--profile needs a name: sanitize}" ;;
+  *) echo "usage: install-deps.sh [--profile sanitize]" >&2; exit 2 ;;
+esac
 
 packages=(
   # toolchain
@@ -25,13 +35,21 @@ packages=(
 # bundles npm, and Debian's npm package would conflict with it).
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
+case "$profile" in
+  base) ;;
+  # ASan, UBSan and libFuzzer come with clang's runtime package; llvm brings llvm-symbolizer for
+  # the reports' stack traces.
+  sanitize) packages+=(clang libclang-rt-14-dev llvm) ;;
+  *) echo "install-deps: unknown profile $profile (known: sanitize)" >&2; exit 2 ;;
+esac
+
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
 done
 
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages present"
+  echo "install-deps: all ${#packages[@]} packages present ($profile)"
   exit 0
 fi
 

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Quick start: installs what is needed, builds, and runs the whole test suite on Mesa
-# llvmpipe through EGL (no GPU needed). .ci/run calls exactly this.
+# llvmpipe through EGL (no GPU needed), then the sanitizer pass: the suite again under ASan and
+# UBSan, and every fuzz target for a while (tests/sanitize.sh; GLYPHCAST_SANITIZE=0 skips it).
+# .ci/run calls exactly this.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${GLYPHCAST_BUILD_DIR:-$root/build}"
@@ -12,5 +14,6 @@ cmake "$build" > /dev/null
 
 # Keep Mesa's compiled-shader cache with the build: warm after the first test.
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
-cd "$build"
-ctest --output-on-failure --parallel "$(nproc)" --timeout 600
+(cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600)
+
+[ "${GLYPHCAST_SANITIZE:-1}" = 0 ] || bash "$root/tests/sanitize.sh"

@@ -56,10 +56,10 @@ add_executable(glyphcast-bench-data benchmarks/DataBench.cpp)
 target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark)
 glyphcast_warnings(glyphcast-bench-data)
 
-# libFuzzer targets for every parser of outside input (clang only; GLYPHCAST_FUZZ also builds the
-# libraries they call under ASan and UBSan). Seeds in fuzz/corpus/<target>; tests/fuzz/run.sh
-# runs each for a while. Build: CC=clang CXX=clang++ cmake -B build-fuzz -G Ninja -DGLYPHCAST_FUZZ=ON
-if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+# libFuzzer targets for every parser of outside input, in the sanitizer build with clang (the
+# libraries they call are instrumented too). Seeds in fuzz/corpus/<target>; tests/fuzz/run.sh
+# runs each for a while; tests/sanitize.sh builds, tests and fuzzes.
+if(GLYPHCAST_SANITIZE AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   function(glyphcast_fuzz name source)
     add_executable(${name} ${source})
     target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
@@ -72,8 +72,8 @@ if(GLYPHCAST_FUZZ AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")
   glyphcast_fuzz(fuzz-api-requests fuzz/ApiRequestFuzz.cpp glyphcast_service)
   glyphcast_fuzz(fuzz-http-text fuzz/HttpTextFuzz.cpp glyphcast_net)
   glyphcast_fuzz(fuzz-tar fuzz/TarFuzz.cpp glyphcast_service)
-elseif(GLYPHCAST_FUZZ)
-  message(WARNING "GLYPHCAST_FUZZ needs clang; the fuzz targets are not built")
+elseif(GLYPHCAST_SANITIZE)
+  message(WARNING "the libFuzzer targets need clang; this sanitizer build has none")
 endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
@@ -101,7 +101,8 @@ glyphcast_test(server_tests server/ServerTest.cpp)
 target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)
 target_compile_definitions(server_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
                                                 GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
-                                                GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
+                                                GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client"
+                                                $<$<BOOL:${GLYPHCAST_SANITIZE}>:GLYPHCAST_SANITIZE>)  # one test cannot run under UBSan
 add_dependencies(server_tests glyphcast-render glyphcast-loadtest)
 
 # The page in headless Chromium (playwright-core from npm, Debian's chromium), when both are

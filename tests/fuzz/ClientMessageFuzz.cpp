@@ -1,7 +1,7 @@
 // libFuzzer target for the client-message parser and the frame-header decoder: neither may
 // crash, hang or throw on any input. Build with clang:
-//   CC=clang CXX=clang++ cmake -B build-fuzz -G Ninja -DGLYPHCAST_FUZZ=ON && cmake --build build-fuzz --target fuzz-client-message
-//   build-fuzz/tests/fuzz-client-message -max_len=70000 -runs=1000000
+//   CC=clang CXX=clang++ cmake -B build-sanitize -G Ninja -DGLYPHCAST_SANITIZE=ON && cmake --build build-sanitize --target fuzz-client-message
+//   build-sanitize/tests/fuzz-client-message -max_len=70000 -runs=1000000
 #include "protocol/FrameHeader.h"
 #include "protocol/Messages.h"
 

@@ -6,7 +6,7 @@ set -euo pipefail
 build="$(cd "$1" && pwd)"
 seconds="${2:-20}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
-export LSAN_OPTIONS="suppressions=$here/lsan.supp${LSAN_OPTIONS:+:$LSAN_OPTIONS}"
+export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$here/../sanitizers/lsan.supp}"
 for target in client-message camera-path loaders api-requests http-text tar; do
   work="$(mktemp -d "${TMPDIR:-/tmp}/glyphcast-fuzz-$target.XXXXXX")"
   cp "$here/corpus/$target"/* "$work"/

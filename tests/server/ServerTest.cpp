@@ -974,6 +974,12 @@ TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
 }
 
 TEST(ServerLimits, OutOfFileDescriptorsTheAcceptorWaitsInsteadOfSpinning) {
+#ifdef GLYPHCAST_SANITIZE
+    // UBSan's vptr check probes memory through a pipe: in a process out of descriptors every
+    // check fails as "invalid vptr", and the report cannot be symbolized to be suppressed. The
+    // normal build runs this test.
+    GTEST_SKIP() << "needs file descriptors that UBSan's checks would take";
+#endif
     OwnServer server;
     asio::io_context ioc;
     std::vector<std::unique_ptr<tcp::socket>> clients;

@@ -1,0 +1,37 @@
+#!/usr/bin/env bash
+# The sanitizer pass (deploy/test.sh runs it after the normal suite, so CI does too): one clang
+# build with every library, tool and test under AddressSanitizer and UndefinedBehaviorSanitizer
+# serves both halves,
+#   1. the whole ctest suite but the browser test (the page is JS; the server it drives is the
+#      one the server tests run), with leak checking on, and
+#   2. every libFuzzer target for GLYPHCAST_FUZZ_SECONDS (default 20) over its seeds.
+# Usage: tests/sanitize.sh [BUILD_DIR] (default build-sanitize/). A report of either sanitizer
+# fails the run (UBSan does not recover: -fno-sanitize-recover).
+set -euo pipefail
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+build="${1:-$root/build-sanitize}"
+seconds="${GLYPHCAST_FUZZ_SECONDS:-20}"
+
+bash "$root/deploy/install-deps.sh" --profile sanitize
+werror=OFF
+[ -n "${CI:-}" ] && werror=ON
+# -O1 and line tables only: half the compile time of -O2 -g, stack traces with file and line;
+# assertions stay on.
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_SANITIZE=ON -DGLYPHCAST_WERROR=$werror \
+  -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" > /dev/null
+start=$(date +%s)
+cmake --build "$build" --parallel "${GLYPHCAST_JOBS:-$(nproc)}"
+built=$(date +%s)
+# Uninstrumented on purpose (see the file).
+c++ -shared -fPIC -O2 -o "$build/libkeep-loaded.so" "$root/tests/sanitizers/keep_loaded.cpp"
+
+export LD_PRELOAD="$build/libkeep-loaded.so"
+export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_order=1"
+export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp"
+export UBSAN_OPTIONS="print_stacktrace=1"
+export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
+(cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex '^browser\.')
+tested=$(date +%s)
+unset LD_PRELOAD
+bash "$root/tests/fuzz/run.sh" "$build" "$seconds"
+echo "sanitize: build $((built - start)) s, tests under ASan+UBSan $((tested - built)) s, fuzzing $(( $(date +%s) - tested )) s"

@@ -87,6 +87,11 @@ target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJEC
 glyphcast_warnings(glyphcast-server)
 
 # The load-test tool: Beast WebSocket clients (its own translation unit, like the server's).
-add_executable(glyphcast-loadtest tools/LoadTestMain.cpp tools/LoadClient.h tools/LoadClient.cpp)
+add_executable(glyphcast-loadtest tools/LoadTestMain.cpp tools/LoadClient.h tools/LoadClient.cpp tools/WsUrl.h)
 target_link_libraries(glyphcast-loadtest PRIVATE glyphcast_net glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-loadtest)
+
+# The fault soak: clients that view, switch, misbehave and vanish (SoakClient: its Beast clients).
+add_executable(glyphcast-soak tools/SoakMain.cpp tools/Soak.h tools/SoakClient.cpp tools/WsUrl.h)
+target_link_libraries(glyphcast-soak PRIVATE glyphcast_net glyphcast_protocol glyphcast_cli)
+glyphcast_warnings(glyphcast-soak)

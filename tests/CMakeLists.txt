@@ -101,9 +101,10 @@ glyphcast_test(server_tests server/ServerTest.cpp)
 target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)
 target_compile_definitions(server_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
                                                 GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
+                                                GLYPHCAST_SOAK_EXE="$<TARGET_FILE:glyphcast-soak>"
                                                 GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client"
                                                 $<$<BOOL:${GLYPHCAST_SANITIZE}>:GLYPHCAST_SANITIZE>)  # one test cannot run under UBSan
-add_dependencies(server_tests glyphcast-render glyphcast-loadtest)
+add_dependencies(server_tests glyphcast-render glyphcast-loadtest glyphcast-soak)
 
 # The page in headless Chromium (playwright-core from npm, Debian's chromium), when both are
 # installed: deploy/test.sh installs them.

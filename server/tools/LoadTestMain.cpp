@@ -4,6 +4,7 @@
 #include "protocol/CameraPath.h"
 #include "server/tools/CommandLine.h"
 #include "server/tools/LoadClient.h"
+#include "server/tools/WsUrl.h"
 
 #include <boost/json.hpp>
 
@@ -66,11 +67,6 @@ CommandLine commandLine() {
 }
 
 
-
-
-
-
-
 void printPhase(const Phase& p, bool perClient) {
     if (perClient) {
         std::printf("client   fps   latency p50    p95    p99 ms   over render+encode p50   MB/s  superseded  glyphs p50  cells %% p50  errors\n");
@@ -121,41 +117,19 @@ json::object phaseJson(const Phase& p) {
                         {"per_client", std::move(clients)}};
 }
 
-// ws://host:port/path?query, also http:// (the URL glyphcast-server prints).
-void parseUrl(const CommandLine& cl, const std::string& url, Options& o) {
-    std::string rest;
-    for (const char* scheme : {"ws://", "http://"})
-        if (url.rfind(scheme, 0) == 0) rest = url.substr(std::string(scheme).size());
-    if (rest.empty()) cl.fail("--url must start with ws:// (wss:// is not supported: use the SSH tunnel)");
-    const std::size_t slash = rest.find_first_of("/?");
-    const std::string hostPort = rest.substr(0, slash);
-    std::string pathQuery = slash == std::string::npos ? "" : rest.substr(slash);
-    const std::size_t colon = hostPort.rfind(':');
-    if (colon == std::string::npos) {
-        o.host = hostPort;
-        o.port = "80";
-    } else {
-        o.host = hostPort.substr(0, colon);
-        o.port = hostPort.substr(colon + 1);
-    }
-    if (o.host.empty()) cl.fail("--url has no host");
-    const std::size_t q = pathQuery.find('?');
-    std::string path = pathQuery.substr(0, q);
-    if (q != std::string::npos) {
-        const std::string query = pathQuery.substr(q + 1);
-        const std::size_t t = query.find("token=");
-        if (t != std::string::npos && (t == 0 || query[t - 1] == '&')) o.token = query.substr(t + 6, query.find('&', t) - t - 6);
-    }
-    o.target = path.empty() || path == "/" ? "/ws" : path;
-}
-
 // The options, checked; a camera path file read and parsed.
 Options readOptions(const CommandLine& cl) {
     Options o;
     const std::optional<std::string> url = cl.get("url");
     if (!url) cl.fail("--url is required");
     o.url = *url;
-    parseUrl(cl, o.url, o);
+    std::string error;
+    const std::optional<tools::WsUrl> parts = tools::parseWsUrl(o.url, error);
+    if (!parts) cl.fail(error);
+    o.host = parts->host;
+    o.port = parts->port;
+    o.target = parts->target;
+    o.token = parts->token;
     if (auto token = cl.get("token"); token && !token->empty()) o.token = *token;  // over the URL's
     o.clients = static_cast<int>(cl.number("clients", 1, 4096, o.clients));
     o.duration = cl.number("duration", 0.5, 86400, o.duration);

@@ -732,6 +732,35 @@ TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
     EXPECT_NE(refused.str().find("401"), std::string::npos) << refused.str();
 }
 
+// The fault soak in little: a few clients, short lives of every role, against this server (the
+// test's own process, so its memory and descriptors are the server's). Every bad message is
+// answered with its error, no good one is, nobody is hung up on or stalled, and the descriptors
+// are back to where they started once the clients have gone.
+TEST_F(Server, ASoakOfEveryKindOfClientEndsWithNothingUnexpectedAndNoDescriptorLeft) {
+    const std::string out = (test::outputDir() / ("soak-" + std::to_string(::getpid()) + ".json")).string();
+    const std::string command = std::string(GLYPHCAST_SOAK_EXE) + " --url ws://127.0.0.1:" + std::to_string(port) + " --token " + kToken +
+                                " --pid " + std::to_string(::getpid()) + " --clients 6 --duration 8 --life 0.5-2 --size 96x72 --sample 1" +
+                                " --drain 10 --max-growth 1000 --seed 3 --json " + out + " > /dev/null";
+    ASSERT_EQ(std::system(command.c_str()), 0) << command;
+    std::ifstream in(out);
+    std::stringstream text;
+    text << in.rdbuf();
+    const json::object r = json::parse(text.str()).as_object();
+    EXPECT_FALSE(r.at("crashed").as_bool());
+    EXPECT_TRUE(r.at("unexpected").as_object().empty()) << json::serialize(r.at("unexpected"));
+    EXPECT_GT(r.at("frames").as_int64(), 0);
+    EXPECT_LE(r.at("fds").at("after").as_int64(), r.at("fds").at("before").as_int64());
+    std::int64_t lives = 0;
+    for (const auto& [role, n] : r.at("lives").as_object()) lives += n.as_int64();
+    EXPECT_GT(lives, 6);  // clients came back after leaving
+    // Seed 3 gives this run bad-message lives; each bad message got its error (or, past the
+    // size limit, its close).
+    ASSERT_GT(r.at("lives").at("bad messages").as_int64(), 0);
+    std::int64_t answered = 0;
+    for (const auto& [kind, n] : r.at("expected").as_object()) answered += n.as_int64();
+    EXPECT_GT(answered, 0) << json::serialize(r.at("expected"));
+}
+
 TEST_F(Server, ARestartReportsUnfinishedJobsAsFailedAndKeepsFinishedOnes) {
     const std::filesystem::path dir = test::outputDir() / "restart-jobs";
     std::filesystem::remove_all(dir);

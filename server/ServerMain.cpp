@@ -13,6 +13,7 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
+#include <malloc.h>
 #include <iostream>
 #include <mutex>
 #include <random>
@@ -131,6 +132,12 @@ std::string defaultJobsDir() {
 
 int main(int argc, char** argv) {
     glyphcast::tools::useHugePagesForMalloc(argv);
+    // Every allocation of 1 MiB or more its own mapping, given back when freed. glibc's default
+    // threshold rises to the size of each large block freed, so after the first viewer leaves its
+    // view history's buffers (llvmpipe's "GPU" memory, megabytes each) come from the heap, and
+    // viewers that come and go leave the heap fragmented: 64 of them for 30 s left the server at
+    // 744 MB after they had gone, 284 MB with this (docs/BENCHMARKS.md, "Soak").
+    mallopt(M_MMAP_THRESHOLD, 1 << 20);
     CommandLine cl = commandLine();
     cl.parse(argc, argv);
     service::ServiceConfig service;

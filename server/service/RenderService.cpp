@@ -206,6 +206,9 @@ void RenderService::serve(RenderState& state) {
             lock.unlock();
             for (std::uint64_t id : closed) state.renderers.forgetSession(id);  // GL objects: this thread
             for (std::uint64_t key : released) state.renderers.forgetStills(key);
+            const std::uint64_t gpuBytes = state.gpuBytes();
+            lock.lock();
+            stats_.gpuBytesNow(gpuBytes);  // /api/stats shows the memory given back, not the last frame's
             continue;
         }
         const auto now = Clock::now();

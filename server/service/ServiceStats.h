@@ -30,6 +30,7 @@ public:
 
     void frameSent(Clock::time_point now, double renderMs, double encodeMs, bool still, std::uint64_t bytes, std::uint64_t gpuBytes);
     void superseded() { ++dropped_; }  // a frame for a state that changed before it went out
+    void gpuBytesNow(std::uint64_t gpuBytes) { gpuBytes_ = gpuBytes; }  // after histories were freed
     // `sessions` as given; host bytes read now.
     StatsSnapshot snapshot(Clock::time_point now, std::size_t sessions) const;
 

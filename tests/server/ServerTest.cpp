@@ -355,6 +355,29 @@ TEST_F(Server, TwoClientsGetTheirOwnViews) {
     EXPECT_NE(imageOf(*fa).rgba, imageOf(*fb).rgba);
 }
 
+// A viewer that leaves gives its view history back, and /api/stats says so at once, not only
+// at the next frame someone else gets.
+TEST_F(Server, AViewerThatLeavesGivesItsMemoryBackInTheStatistics) {
+    auto gpuBytes = [] {
+        std::string body;
+        EXPECT_EQ(get(port, "/api/stats", &body, "", "Bearer " + kToken), http::status::ok);
+        return json::parse(body).at("memory").at("gpu_bytes").to_number<std::uint64_t>();
+    };
+    std::uint64_t withViewer = 0;
+    {
+        auto c = viewer(front(), 320, 240);
+        ASSERT_TRUE(c->until("frame"));
+        withViewer = gpuBytes();
+    }
+    std::uint64_t now = withViewer;
+    for (int i = 0; i < 100 && now >= withViewer; ++i) {
+        std::this_thread::sleep_for(50ms);
+        now = gpuBytes();
+    }
+    // Its next frame's hole fill alone is a list of one 24-byte glyph a pixel.
+    EXPECT_LE(now + 320ull * 240 * 24, withViewer) << "with the viewer " << withViewer << " B, after it left " << now << " B";
+}
+
 TEST_F(Server, AClientThatNeverReadsCostsOneFrameAndDoesNotSlowAnother) {
     const std::uint64_t before = service->stats().frames;
     auto stalled = viewer(front(), 640, 480);  // never reads again, never acks

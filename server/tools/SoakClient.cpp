@@ -131,7 +131,18 @@ public:
           ws_(asio::make_strand(ioc)), cameraTimer_(ws_.get_executor()), lifeTimer_(ws_.get_executor()),
           actionTimer_(ws_.get_executor()), pauseTimer_(ws_.get_executor()) {}
 
+    // Any thread: everything a life does happens on its strand.
     void start() {
+        asio::post(ws_.get_executor(), [self = shared_from_this()] { self->begin(); });
+    }
+
+    // The soak is over (any thread).
+    void leaveSoon() {
+        asio::post(ws_.get_executor(), [self = shared_from_this()] { self->leave(); });
+    }
+
+private:
+    void begin() {
         ++tally_.lives[static_cast<int>(role_)];
         ++tally_.connections;
         beast::get_lowest_layer(ws_).expires_after(std::chrono::seconds(10));
@@ -146,12 +157,6 @@ public:
         });
     }
 
-    // The soak is over (any thread).
-    void leaveSoon() {
-        asio::post(ws_.get_executor(), [self = shared_from_this()] { self->leave(); });
-    }
-
-private:
     static Clock::duration seconds(double s) { return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s)); }
     bool reads() const { return role_ != SoakRole::NeverReader; }
     bool moving() const { return role_ != SoakRole::Ghost; }

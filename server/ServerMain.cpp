@@ -136,7 +136,7 @@ int main(int argc, char** argv) {
     // threshold rises to the size of each large block freed, so after the first viewer leaves its
     // view history's buffers (llvmpipe's "GPU" memory, megabytes each) come from the heap, and
     // viewers that come and go leave the heap fragmented: 64 of them for 30 s left the server at
-    // 744 MB after they had gone, 284 MB with this (docs/BENCHMARKS.md, "Soak").
+    // 744 MB after they had gone, 285 MB with this (docs/BENCHMARKS.md, "The fault soak").
     mallopt(M_MMAP_THRESHOLD, 1 << 20);
     CommandLine cl = commandLine();
     cl.parse(argc, argv);

@@ -15,8 +15,8 @@ seconds="${GLYPHCAST_FUZZ_SECONDS:-20}"
 bash "$root/deploy/install-deps.sh" --profile sanitize
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON
-# -O1 and line tables only: half the compile time of -O2 -g, stack traces with file and line;
-# assertions stay on.
+# -O1 and line tables only (less compile time and memory than -O2 -g; the reports' stack traces
+# keep file and line); assertions stay on.
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_SANITIZE=ON -DGLYPHCAST_WERROR=$werror \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" > /dev/null
 start=$(date +%s)

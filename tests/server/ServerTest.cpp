@@ -19,6 +19,7 @@
 
 #include <sys/resource.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -992,6 +993,34 @@ struct OwnServer {
     std::unique_ptr<net::HttpServer> http;
     std::thread thread;
 };
+
+// Several network threads share one acceptor (on its own strand) and the sessions: many clients
+// at once each get their answer and their welcome. tests/tsan.sh runs this under ThreadSanitizer.
+TEST(ServerLimits, ManyNetworkThreadsServeEveryClientOfABurst) {
+    OwnServer server([](service::ServiceConfig& sc, net::NetConfig& nc) {
+        sc.maxSessions = 64;
+        nc.ioThreads = 4;
+    });
+    constexpr int kClients = 32;
+    std::vector<std::thread> clients;
+    std::atomic<int> answered{0}, welcomed{0};
+    for (int k = 0; k < kClients; ++k)
+        clients.emplace_back([&, k] {
+            if (k % 2) {
+                if (talk(server.port(), "GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\nConnection: close\r\n\r\n", 10000ms).find("200 OK") !=
+                    std::string::npos)
+                    ++answered;
+                return;
+            }
+            Client c;
+            if (c.connect(server.port(), "/ws")) return;
+            c.send(R"({"type":"hello","client":"burst"})");
+            if (auto m = c.read(10s); m && !m->binary && m->text().as_object().at("type").as_string() == "welcome") ++welcomed;
+        });
+    for (auto& c : clients) c.join();
+    EXPECT_EQ(answered.load(), kClients / 2);
+    EXPECT_EQ(welcomed.load(), kClients / 2);
+}
 
 TEST(ServerLimits, StrangersAreBoundedInNumberAndTime) {
     OwnServer server([](service::ServiceConfig&, net::NetConfig& nc) {

@@ -5,7 +5,6 @@
 // (SoakClient.cpp holds it); the command line, process sampling and report are SoakMain.cpp's.
 
 #include <atomic>
-#include <chrono>
 #include <cstdint>
 #include <functional>
 #include <map>

@@ -236,10 +236,7 @@ private:
     // while the rest of the message is still arriving, a reset.
     void closedForTheBigMessage() {
         tally_.expected("closed: a message past the size limit");
-        leaving_ = true;
-        cameraTimer_.cancel();
-        actionTimer_.cancel();
-        lifeTimer_.cancel();
+        stopActing();
         drop();
     }
 
@@ -293,7 +290,6 @@ private:
     // A client that never reads learns nothing from the server: it views the origin from afar.
     void welcomeBlind() {
         DataSet origin;
-        origin.name = "";
         origin.lo = {-50, -50, -50};
         origin.hi = {50, 50, 50};
         datasets_.push_back(origin);
@@ -370,14 +366,19 @@ private:
         });
     }
 
-    // The end of this life: as the role leaves.
-    void leave() {
-        if (leaving_) return;
+    // No more cameras, actions, pauses or life deadline; what is still in flight sees leaving_.
+    void stopActing() {
         leaving_ = true;
         cameraTimer_.cancel();
         actionTimer_.cancel();
         pauseTimer_.cancel();
         lifeTimer_.cancel();
+    }
+
+    // The end of this life: as the role leaves.
+    void leave() {
+        if (leaving_) return;
+        stopActing();
         if (!open_) return drop();  // still connecting: the handshake's handler ends it
         if (role_ == SoakRole::NeverReader || role_ == SoakRole::Ghost || role_ == SoakRole::Dropper) return drop();
         if (!writing_) closeNow();
@@ -413,11 +414,7 @@ private:
 
     void failed(const std::string& kind, const std::string& detail) {
         if (!leaving_) tally_.unexpected(kind, detail + " (" + soakRoleName(role_) + ")");
-        leaving_ = true;
-        cameraTimer_.cancel();
-        actionTimer_.cancel();
-        pauseTimer_.cancel();
-        lifeTimer_.cancel();
+        stopActing();
         drop();
     }
 

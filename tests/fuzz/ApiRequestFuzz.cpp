@@ -1,6 +1,7 @@
 // libFuzzer target for the HTTP API's bodies (POST /api/render, POST /api/jobs): any body is
 // a request or a protocol::Error with its reason, never a crash or a throw.
 #include "server/service/ApiRequests.h"
+#include "tests/support/ApiDatasets.h"
 
 #include <cstddef>
 #include <cstdint>
@@ -8,17 +9,7 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace glyphcast;
-    static const std::vector<protocol::DatasetInfo> datasets = [] {
-        protocol::DatasetInfo a;
-        a.name = "crack";
-        a.timesteps = 1;
-        a.bounds = {{0, 0, 0}, {10, 10, 10}};
-        protocol::DatasetInfo b = a;
-        b.name = "run";
-        b.timesteps = 5;
-        b.colourBy = {"c_pe"};
-        return std::vector<protocol::DatasetInfo>{a, b};
-    }();
+    static const std::vector<protocol::DatasetInfo> datasets = test::apiDatasets();
     const std::string_view body(reinterpret_cast<const char*>(data), size);
     (void)service::parseRenderRequest(body, datasets, protocol::Limits{});
     (void)service::parseJobRequest(body, datasets, protocol::Limits{}, 200);

@@ -2,6 +2,7 @@
 // its code and reason (the server tests see the same through HTTP).
 
 #include "server/service/ApiRequests.h"
+#include "tests/support/ApiDatasets.h"
 
 #include <gtest/gtest.h>
 
@@ -9,18 +10,6 @@ namespace glyphcast {
 namespace {
 
 using protocol::ErrorCode;
-
-std::vector<protocol::DatasetInfo> datasets() {
-    protocol::DatasetInfo a;
-    a.name = "crack";
-    a.timesteps = 1;
-    a.bounds = {{0, 0, 0}, {10, 10, 10}};
-    protocol::DatasetInfo b = a;
-    b.name = "run";
-    b.timesteps = 4;
-    b.colourBy = {"c_pe"};
-    return {a, b};
-}
 
 protocol::Error refusal(const std::variant<service::StillRequest, protocol::Error>& r) {
     EXPECT_TRUE(std::holds_alternative<protocol::Error>(r));
@@ -30,7 +19,7 @@ protocol::Error refusal(const std::variant<service::StillRequest, protocol::Erro
 TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     const protocol::Limits limits;
     auto r = service::parseRenderRequest(R"({"dataset":"run","timestep":3,"width":320,"height":200,"format":"jpeg","quality":70,
-        "culling":"cell","cellTest":"queries","colourBy":"c_pe","camera":{"eye":[1,2,30],"target":[1,2,3],"fov":40}})", datasets(), limits);
+        "culling":"cell","cellTest":"queries","colourBy":"c_pe","camera":{"eye":[1,2,30],"target":[1,2,3],"fov":40}})", test::apiDatasets(), limits);
     ASSERT_TRUE(std::holds_alternative<service::StillRequest>(r)) << std::get<protocol::Error>(r).message;
     const auto& s = std::get<service::StillRequest>(r);
     EXPECT_EQ(s.dataset, 1u);
@@ -45,7 +34,7 @@ TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     EXPECT_EQ(s.camera.eye, glm::dvec3(1, 2, 30));
     EXPECT_EQ(s.camera.fovYDegrees, 40.0);
 
-    auto d = service::parseRenderRequest("{}", datasets(), limits);
+    auto d = service::parseRenderRequest("{}", test::apiDatasets(), limits);
     ASSERT_TRUE(std::holds_alternative<service::StillRequest>(d));
     EXPECT_EQ(std::get<service::StillRequest>(d).format, protocol::ImageFormat::Png) << "defaults: the first data set, front view, PNG";
     EXPECT_EQ(std::get<service::StillRequest>(d).dataset, 0u);
@@ -71,16 +60,16 @@ TEST(ApiRequests, RefusalsCarryTheirCodeAndSayWhy) {
         {R"({"shading":"toon"})", ErrorCode::BadRequest, "unknown field \"shading\""},
     };
     for (const Case& c : cases) {
-        const protocol::Error e = refusal(service::parseRenderRequest(c.body, datasets(), limits));
+        const protocol::Error e = refusal(service::parseRenderRequest(c.body, test::apiDatasets(), limits));
         EXPECT_EQ(e.code, c.code) << c.body;
         EXPECT_NE(e.message.find(c.says), std::string::npos) << c.body << " -> " << e.message;
     }
-    EXPECT_EQ(protocol::httpStatus(refusal(service::parseRenderRequest(R"({"dataset":"nope"})", datasets(), limits)).code), 404);
+    EXPECT_EQ(protocol::httpStatus(refusal(service::parseRenderRequest(R"({"dataset":"nope"})", test::apiDatasets(), limits)).code), 404);
 }
 
 TEST(ApiRequests, AJobSamplesItsPathIntoFrames) {
     const protocol::Limits limits;
-    auto j = service::parseJobRequest(R"({"dataset":"crack","width":64,"height":48,"frames":5,"path":{"orbit":{"degrees":90,"duration":2}}})", datasets(),
+    auto j = service::parseJobRequest(R"({"dataset":"crack","width":64,"height":48,"frames":5,"path":{"orbit":{"degrees":90,"duration":2}}})", test::apiDatasets(),
                                       limits, 100);
     ASSERT_TRUE(std::holds_alternative<service::JobRequest>(j)) << std::get<protocol::Error>(j).message;
     const auto& job = std::get<service::JobRequest>(j);
@@ -88,13 +77,13 @@ TEST(ApiRequests, AJobSamplesItsPathIntoFrames) {
     EXPECT_EQ(job.still.width, 64);
     EXPECT_NE(job.frames.front().camera.eye, job.frames.back().camera.eye) << "the orbit moves";
 
-    auto none = service::parseJobRequest(R"({"frames":5})", datasets(), limits, 100);
+    auto none = service::parseJobRequest(R"({"frames":5})", test::apiDatasets(), limits, 100);
     ASSERT_TRUE(std::holds_alternative<protocol::Error>(none));
     EXPECT_EQ(std::get<protocol::Error>(none).message, "a job needs a \"path\"");
-    auto many = service::parseJobRequest(R"({"frames":500,"path":{"orbit":{}}})", datasets(), limits, 100);
+    auto many = service::parseJobRequest(R"({"frames":500,"path":{"orbit":{}}})", test::apiDatasets(), limits, 100);
     ASSERT_TRUE(std::holds_alternative<protocol::Error>(many));
     EXPECT_NE(std::get<protocol::Error>(many).message.find("1..100"), std::string::npos);
-    auto badPath = service::parseJobRequest(R"({"frames":5,"path":{"orbit":{},"fly":{}}})", datasets(), limits, 100);
+    auto badPath = service::parseJobRequest(R"({"frames":5,"path":{"orbit":{},"fly":{}}})", test::apiDatasets(), limits, 100);
     ASSERT_TRUE(std::holds_alternative<protocol::Error>(badPath));
     EXPECT_NE(std::get<protocol::Error>(badPath).message.find("\"path\": "), std::string::npos);
 }

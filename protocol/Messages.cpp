@@ -161,6 +161,12 @@ ParseResult parseSettings(const json::object& o) {
             if (auto e = readUint(value, "stillQuality", 100, n)) return bad(*e);
             if (n < 1) return bad("\"stillQuality\" must be 1..100");
             s.stillQuality = static_cast<int>(n);
+        } else if (key == "playing" || key == "loop") {
+            if (!value.is_bool()) return bad("\"" + std::string(key) + "\" must be true or false");
+            (key == "playing" ? s.playing : s.loop) = value.get_bool();
+        } else if (key == "playDirection") {
+            if (!value.is_int64() || (value.get_int64() != 1 && value.get_int64() != -1)) return bad("\"playDirection\" must be 1 or -1");
+            s.playDirection = static_cast<int>(value.get_int64());
         } else return bad(unknownField("settings", key));
     }
     return ClientMessage{std::move(s)};
@@ -198,8 +204,21 @@ json::object boxJson(const Box3& b) {
 json::object datasetObject(const DatasetInfo& d) {
     json::array columns;
     for (const std::string& c : d.colourBy) columns.emplace_back(c);
-    return json::object{{"name", d.name},           {"source", d.source}, {"particles", d.particles},
-                        {"timesteps", d.timesteps}, {"bounds", boxJson(d.bounds)}, {"colourBy", std::move(columns)}};
+    json::object o{{"name", d.name},           {"source", d.source}, {"particles", d.particles},
+                   {"timesteps", d.timesteps}, {"bounds", boxJson(d.bounds)}, {"colourBy", std::move(columns)}};
+    if (!d.steps.empty()) {
+        json::array steps;
+        for (std::uint64_t s : d.steps) steps.emplace_back(s);
+        o["steps"] = std::move(steps);
+    }
+    if (!d.times.empty()) {
+        json::array times;
+        for (double t : d.times) times.emplace_back(t);
+        o["times"] = std::move(times);
+    }
+    if (d.following) o["following"] = true;
+    if (!d.error.empty()) o["error"] = d.error;
+    return o;
 }
 
 } // namespace
@@ -253,7 +272,15 @@ std::string toJson(const StatsMessage& s) {
                                         {"particles", s.particles},
                                         {"glyphsDrawn", s.glyphsDrawn},
                                         {"cellsVisiblePercent", s.cellsVisiblePercent},
-                                        {"culling", cullingModeName(s.culling)}});
+                                        {"culling", cullingModeName(s.culling)},
+                                        {"dataset", s.dataset},
+                                        {"timestep", s.timestep}});
+}
+
+std::string toJson(const TimestepState& t) {
+    json::object o{{"type", "timestep"}, {"dataset", t.dataset}, {"timestep", t.timestep}, {"state", t.failed ? "failed" : "loading"}};
+    if (t.failed) o["message"] = t.message;
+    return json::serialize(o);
 }
 
 std::string toJson(const Error& e) {
@@ -268,6 +295,12 @@ std::string toJson(const std::vector<DatasetInfo>& datasets) {
     json::array a;
     for (const DatasetInfo& d : datasets) a.emplace_back(datasetObject(d));
     return json::serialize(json::object{{"datasets", std::move(a)}});
+}
+
+std::string datasetsUpdateJson(const std::vector<DatasetInfo>& datasets) {
+    json::array a;
+    for (const DatasetInfo& d : datasets) a.emplace_back(datasetObject(d));
+    return json::serialize(json::object{{"type", "datasets"}, {"datasets", std::move(a)}});
 }
 
 std::optional<std::string> timestepError(const DatasetInfo& info, std::uint64_t timestep) {

@@ -55,6 +55,11 @@ struct Settings {
     std::optional<double> interactiveScale;      // resolution scale while moving, 0.1..1
     std::optional<ImageFormat> stillFormat;
     std::optional<int> stillQuality;             // JPEG 1..100, for stillFormat jpeg
+    // Playback, so the server loads ahead of the page: whether it plays, which way (+1 or -1)
+    // and whether it wraps around at the end. The page still sends each timestep it shows.
+    std::optional<bool> playing;
+    std::optional<int> playDirection;
+    std::optional<bool> loop;
 };
 
 struct Ack {
@@ -77,7 +82,13 @@ struct DatasetInfo {
     std::string source;          // the spec it was loaded from
     std::uint64_t particles = 0;
     std::uint64_t timesteps = 1;
-    Box3 bounds;                 // of the spheres (radius included)
+    // The simulation's step number and time of each timestep, where the files give them for
+    // every one (else empty).
+    std::vector<std::uint64_t> steps;
+    std::vector<double> times;
+    bool following = false;      // its files may grow: new timesteps appear
+    std::string error;           // non-empty: its files lost what was read (what it shows still serves)
+    Box3 bounds;                 // of the first timestep's spheres (radius included)
     std::vector<std::string> colourBy;  // scalar columns available
 };
 
@@ -104,13 +115,29 @@ struct StatsMessage {
     std::uint64_t particles = 0, glyphsDrawn = 0;
     double cellsVisiblePercent = 0;
     CullingMode culling = CullingMode::Both;
+    std::string dataset;         // what the frame shows: the data set and its timestep, which
+    std::uint64_t timestep = 0;  // lag the settings asked for while that timestep loads
+};
+
+// Where the timestep a session asked for stands when it cannot be shown yet:
+// {"type":"timestep","dataset":...,"timestep":N,"state":"loading"|"failed","message":...}.
+// Once it is shown, the frame's stats say so.
+struct TimestepState {
+    std::string dataset;
+    std::uint64_t timestep = 0;
+    bool failed = false;
+    std::string message;  // failed: why
 };
 
 std::string toJson(const Welcome& welcome);
 std::string toJson(const StatsMessage& stats);
 std::string toJson(const Error& error);
 std::string pongJson(double time);
+std::string toJson(const TimestepState& state);
 std::string toJson(const DatasetInfo& dataset);
 std::string toJson(const std::vector<DatasetInfo>& datasets);  // {"datasets":[...]}
+// {"type":"datasets","datasets":[...]}: sent to every session when a data set gained
+// timesteps or broke.
+std::string datasetsUpdateJson(const std::vector<DatasetInfo>& datasets);
 
 } // namespace glyphcast::protocol

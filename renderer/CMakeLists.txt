@@ -6,6 +6,8 @@ add_library(glyphcast_data STATIC
   data/DataError.h
   data/Elements.h
   data/Elements.cpp
+  data/FileSeries.h
+  data/FileSeries.cpp
   data/LammpsDump.h
   data/LammpsDump.cpp
   data/MappedFile.h
@@ -14,6 +16,8 @@ add_library(glyphcast_data STATIC
   data/Mmpld.cpp
   data/ParticleSet.h
   data/ParticleSet.cpp
+  data/PreparedFrame.h
+  data/PreparedFrame.cpp
   data/ParticleSource.h
   data/ParticleSource.cpp
   data/Quantize.h

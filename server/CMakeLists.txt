@@ -19,8 +19,8 @@ add_library(glyphcast_service STATIC
   service/Scheduler.cpp
   service/SessionSettings.h
   service/SessionSettings.cpp
-  service/SceneCache.h
-  service/SceneCache.cpp
+  service/TimestepCache.h
+  service/TimestepCache.cpp
   service/RendererPool.h
   service/RendererPool.cpp
   service/FrameMessage.h

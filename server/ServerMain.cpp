@@ -36,8 +36,9 @@ Serves particle data sets as ray-cast spheres to browsers over WebSocket, and an
 CommandLine commandLine() {
     CommandLine cl("glyphcast-server", kSynopsis);
     cl.add()("data", CommandLine::value("[NAME=]SPEC"),
-             "a data set (repeatable): a file or synthetic:... as glyphcast-render takes it; NAME defaults to the synthetic kind or the "
-             "file name. Without --data: the built-in 1M-atom crack (synthetic:crack?n=1000000)")
+             "a data set (repeatable): a file, a file a timestep ('dump.*.lammpstrj', quoted) or synthetic:... as glyphcast-render takes "
+             "it; NAME defaults to the synthetic kind or the file name. Without --data: the built-in 1M-atom crack "
+             "(synthetic:crack?n=1000000)")
         ("bind", CommandLine::value("ADDRESS"), "listen address (default 127.0.0.1; 0.0.0.0 exposes it to the network)")
         ("port", CommandLine::value("N"), "TCP port (default 8080; 0 picks a free one)")
         ("token", CommandLine::value("auto|none|@FILE"),
@@ -57,6 +58,11 @@ CommandLine commandLine() {
          "/api/jobs. One server per folder.")
         ("jobs-max-mb", CommandLine::value("N"), "frames on disk, all jobs (default 2048); the oldest finished jobs go")
         ("jobs-max", CommandLine::value("N"), "jobs queued or running at once (default 8); more are answered 503")
+        ("cache-mb", CommandLine::value("N"),
+         "memory for timesteps held at once, host and GPU (default: a quarter of the machine's memory, and at least the first timesteps "
+         "plus three)")
+        ("loaders", CommandLine::value("N"), "threads loading timesteps beside rendering (default 2; each parses and grids on every core)")
+        ("poll-ms", CommandLine::value("MS"), "how often growing trajectories are looked at for new timesteps (default 1000; 0: never)")
         ("io-threads", CommandLine::value("N"), "network threads (default 1)")
         ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)");
     return cl;
@@ -157,6 +163,9 @@ int main(int argc, char** argv) {
     service.maxSessions = static_cast<std::size_t>(cl.integer("max-sessions", 1, 1024, static_cast<long>(service.maxSessions)));
     service.stillDelay = std::chrono::milliseconds(cl.integer("still-delay", 0, 60000, static_cast<long>(service.stillDelay.count())));
     net.ioThreads = static_cast<int>(cl.integer("io-threads", 1, 64, net.ioThreads));
+    if (cl.has("cache-mb")) service.cacheBytes = static_cast<std::uint64_t>(cl.integer("cache-mb", 1, 1 << 30, 0)) << 20;
+    service.loaders = static_cast<unsigned>(cl.integer("loaders", 1, 64, static_cast<long>(service.loaders)));
+    service.poll = std::chrono::milliseconds(cl.integer("poll-ms", 0, 3600000, static_cast<long>(service.poll.count())));
     if (cl.has("jobs-max-mb")) jobs.maxBytes = static_cast<std::uint64_t>(cl.integer("jobs-max-mb", 1, 1 << 24, 0)) << 20;
     jobs.maxActive = static_cast<std::size_t>(cl.integer("jobs-max", 1, 1024, static_cast<long>(jobs.maxActive)));
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));

@@ -80,8 +80,8 @@ endif()
 glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp)
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
 
-# The service's GL parts without the network: the scene cache and movie jobs (llvmpipe).
-glyphcast_test(service_gl_tests service/ServiceGLTest.cpp)
+# The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
+glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp)
 target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode)
 
 # The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <optional>
 
 namespace glyphcast::data::lammps {
 namespace {
@@ -23,6 +24,7 @@ struct BoxBounds {
 
 struct Block {
     std::uint64_t timestep = 0;
+    std::optional<double> time;  // ITEM: TIME, where the dump has it
     std::uint64_t atoms = 0;
     BoxBounds box;
     std::vector<std::string> columns;
@@ -89,7 +91,8 @@ public:
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= blocks_.size())
             throw DataError(name(), "", "timestep index " + std::to_string(frame) + " does not exist (the file has " + std::to_string(blocks_.size()) + ")");
-        file_.requireUnchanged();
+        if (broken_) throw *broken_;
+        file_.requireIntact();
         const Block& b = blocks_[frame];
         const ColumnMap m = mapColumns(b.columns);
         LineCursor cur(file_.view(), name(), b.dataOffset, b.dataLine);
@@ -202,12 +205,88 @@ public:
         return set;
     }
 
+    FrameLabel frameLabel(std::size_t frame) const override {
+        FrameLabel label;
+        if (frame >= blocks_.size()) return label;
+        label.step = blocks_[frame].timestep;
+        label.time = blocks_[frame].time;
+        return label;
+    }
+
+    bool followable() const override { return true; }
+
+    std::size_t refresh() override {
+        if (broken_) throw *broken_;
+        try {
+            if (!file_.grow()) return 0;
+            // What was indexed must still be there: a run restarted into the same file rewrites it.
+            if (file_.hash(fingerprintAt(), indexedEnd_ - fingerprintAt()) != fingerprint_)
+                throw DataError(name(), "", "the file was rewritten since it was read (its first " + std::to_string(indexedEnd_) +
+                                                " bytes changed); open the data set again");
+        } catch (const DataError& e) {
+            broken_ = e;
+            throw;
+        }
+        const std::size_t before = blocks_.size();
+        indexFrom(indexedEnd_, indexedLine_);
+        return blocks_.size() - before;
+    }
+
 private:
+    static constexpr std::size_t kFingerprintBytes = 4096;
+    std::size_t fingerprintAt() const { return indexedEnd_ > kFingerprintBytes ? indexedEnd_ - kFingerprintBytes : 0; }
+
+    // Every complete timestep from the start of the file; one still being written (or cut
+    // short) at the end is left for refresh(), unless it is the only one: then its error.
     void index() {
-        LineCursor cur(file_.view(), name());
+        indexFrom(0, 1);
+        if (blocks_.empty()) {
+            if (pending_) throw *pending_;
+            throw DataError(name(), "", "no ITEM: ATOMS section: not a LAMMPS dump");
+        }
+        const Block& first = blocks_.front();
+        const glm::dvec3 len = first.box.hi - first.box.lo;
+        const double volume = len.x * len.y * len.z;
+        defaultRadius_ = first.atoms > 0 && volume > 0
+                             ? static_cast<float>(0.56 * std::cbrt(volume / static_cast<double>(first.atoms)))
+                             : 0.5f;
+    }
+
+    // Indexes the timesteps that start at `offset` (line `line`), over whole lines only (a line
+    // without its newline may still be being written); a file indexed before read to its
+    // end. The end of the last complete timestep is kept for the next call.
+    void indexFrom(std::size_t offset, std::uint64_t line) {
+        const std::string_view whole = file_.view();
+        std::size_t end = whole.rfind('\n');
+        end = end == std::string_view::npos || end < offset ? offset : end + 1;
+        // A file that does not end with a newline (written by hand, finished) is read whole
+        // when nothing else makes a timestep of it.
+        if (blocks_.empty() && end < whole.size()) {
+            LineCursor probe(whole.substr(0, end), name(), offset, line);
+            pending_.reset();
+            if (!readBlock(probe)) end = whole.size();
+        }
+        LineCursor cur(whole.substr(0, end), name(), offset, line);
+        pending_.reset();
+        while (std::optional<Block> b = readBlock(cur)) {
+            blocks_.push_back(std::move(*b));
+            indexedEnd_ = cur.offset();
+            indexedLine_ = cur.lineNumber() + 1;
+        }
+        fingerprint_ = file_.hash(fingerprintAt(), indexedEnd_ - fingerprintAt());
+    }
+
+    // The next timestep's headers, its atom lines skipped; nullopt at the end of the text or
+    // when it ends inside the timestep (then pending_ says where). Throws on what no more bytes
+    // would make right.
+    std::optional<Block> readBlock(LineCursor& cur) {
         std::vector<std::string_view> tok;
         Block b;
         bool haveTimestep = false, haveAtoms = false, haveBox = false;
+        auto ended = [&](const std::string& what) {
+            pending_ = DataError(name(), DataError::line(cur.lineNumber() + 1), "file ends where " + what + " was expected");
+            return std::nullopt;
+        };
         while (!cur.atEnd()) {
             const std::string_view raw = cur.next();
             const std::string_view line = text::trim(raw);
@@ -215,17 +294,25 @@ private:
             if (line.substr(0, 5) != "ITEM:") cur.fail("expected an \"ITEM:\" line, found \"" + std::string(line.substr(0, 40)) + "\"");
             const std::string_view item = text::trim(line.substr(5));
             if (item == "TIMESTEP") {
-                if (!text::parseNumber(text::trim(cur.expect("the timestep")), b.timestep)) cur.fail("timestep is not an integer");
+                if (cur.atEnd()) return ended("the timestep");
+                if (!text::parseNumber(text::trim(cur.next()), b.timestep)) cur.fail("timestep is not an integer");
                 haveTimestep = true;
+            } else if (item == "TIME") {
+                if (cur.atEnd()) return ended("the time");
+                double t = 0;
+                if (!text::parseNumber(text::trim(cur.next()), t) || !std::isfinite(t)) cur.fail("time is not a finite number");
+                b.time = t;
             } else if (item == "NUMBER OF ATOMS") {
-                if (!text::parseNumber(text::trim(cur.expect("the number of atoms")), b.atoms)) cur.fail("number of atoms is not a non-negative integer");
+                if (cur.atEnd()) return ended("the number of atoms");
+                if (!text::parseNumber(text::trim(cur.next()), b.atoms)) cur.fail("number of atoms is not a non-negative integer");
                 haveAtoms = true;
             } else if (item.substr(0, 10) == "BOX BOUNDS") {
                 b.box = BoxBounds{};
                 b.box.triclinic = item.find("xy") != std::string_view::npos;
                 double bound[3][3] = {};
                 for (int k = 0; k < 3; ++k) {
-                    const std::size_t n = text::split(cur.expect("a box bounds line"), tok);
+                    if (cur.atEnd()) return ended("a box bounds line");
+                    const std::size_t n = text::split(cur.next(), tok);
                     if (n != (b.box.triclinic ? 3u : 2u)) cur.fail(b.box.triclinic ? "a triclinic box line needs 3 numbers" : "a box line needs 2 numbers");
                     for (std::size_t c = 0; c < n; ++c)
                         if (!text::parseNumber(tok[c], bound[k][c]) || !std::isfinite(bound[k][c])) cur.fail("box bounds are not finite numbers");
@@ -252,36 +339,41 @@ private:
                 for (std::string_view t : tok) b.columns.emplace_back(t);
                 if (b.columns.empty()) cur.fail("ITEM: ATOMS names no columns");
                 // Each atom line needs at least two bytes a column ("1 1 0 0 0\n", the last
-                // newline optional): a count the
-                // rest of the file cannot hold is a lie, caught before anything is allocated.
+                // newline optional): a count the rest of the file cannot hold is not there yet
+                // (or a lie), caught before anything is allocated.
                 const std::uint64_t remaining = file_.size() - cur.offset();
-                if (b.atoms > (remaining + 1) / (2 * b.columns.size()))
-                    cur.fail("NUMBER OF ATOMS is " + std::to_string(b.atoms) + " but the rest of the file (" + std::to_string(remaining) +
-                             " bytes) cannot hold that many lines of " + std::to_string(b.columns.size()) + " columns");
+                if (b.atoms > (remaining + 1) / (2 * b.columns.size())) {
+                    pending_ = DataError(name(), DataError::line(cur.lineNumber()),
+                                         "NUMBER OF ATOMS is " + std::to_string(b.atoms) + " but the rest of the file (" + std::to_string(remaining) +
+                                             " bytes) cannot hold that many lines of " + std::to_string(b.columns.size()) + " columns");
+                    return std::nullopt;
+                }
                 b.dataOffset = cur.offset();
                 b.dataLine = cur.lineNumber() + 1;
-                if (!cur.skip(b.atoms))
-                    throw DataError(name(), DataError::line(cur.lineNumber()), "file ends inside the atoms of timestep " + std::to_string(b.timestep) +
-                                                                         " (expected " + std::to_string(b.atoms) + " atom lines)");
-                blocks_.push_back(b);
-                haveTimestep = haveAtoms = haveBox = false;
+                if (!cur.skip(b.atoms)) {
+                    pending_ = DataError(name(), DataError::line(cur.lineNumber()), "file ends inside the atoms of timestep " + std::to_string(b.timestep) +
+                                                                                         " (expected " + std::to_string(b.atoms) + " atom lines)");
+                    return std::nullopt;
+                }
+                return b;
             } else {
-                // ITEM: UNITS, ITEM: TIME and others carry one value line we do not need.
-                cur.expect("the value of ITEM: " + std::string(item));
+                // ITEM: UNITS and others carry one value line we do not need.
+                if (cur.atEnd()) return ended("the value of ITEM: " + std::string(item));
+                cur.next();
             }
         }
-        if (blocks_.empty()) throw DataError(name(), "", "no ITEM: ATOMS section: not a LAMMPS dump");
-        const Block& first = blocks_.front();
-        const glm::dvec3 len = first.box.hi - first.box.lo;
-        const double volume = len.x * len.y * len.z;
-        defaultRadius_ = first.atoms > 0 && volume > 0
-                             ? static_cast<float>(0.56 * std::cbrt(volume / static_cast<double>(first.atoms)))
-                             : 0.5f;
+        if (haveTimestep || haveAtoms || haveBox) return ended("ITEM: ATOMS");
+        return std::nullopt;
     }
 
     MappedFile file_;
     std::vector<Block> blocks_;
     float defaultRadius_ = 0.5f;
+    std::size_t indexedEnd_ = 0;        // the end of the last complete timestep
+    std::uint64_t indexedLine_ = 1;     // the line after it
+    std::uint64_t fingerprint_ = 0;     // hash of the (up to) kFingerprintBytes before indexedEnd_
+    std::optional<DataError> pending_;  // why the text after indexedEnd_ is no timestep yet
+    std::optional<DataError> broken_;   // the file lost what was indexed: every load fails
 };
 
 } // namespace

@@ -2,6 +2,7 @@
 
 #include "renderer/data/DataError.h"
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fcntl.h>
@@ -30,11 +31,9 @@ MappedFile::MappedFile(const std::string& path) : path_(path) {
         data_ = static_cast<const char*>(p);
     }
     fd_ = fd;
-    mtimeNs_ = static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
 }
 
-MappedFile::MappedFile(MappedFile&& other) noexcept
-    : path_(std::move(other.path_)), data_(other.data_), size_(other.size_), fd_(other.fd_), mtimeNs_(other.mtimeNs_) {
+MappedFile::MappedFile(MappedFile&& other) noexcept : path_(std::move(other.path_)), data_(other.data_), size_(other.size_), fd_(other.fd_) {
     other.data_ = nullptr;
     other.size_ = 0;
     other.fd_ = -1;
@@ -47,7 +46,6 @@ MappedFile& MappedFile::operator=(MappedFile&& other) noexcept {
         data_ = other.data_;
         size_ = other.size_;
         fd_ = other.fd_;
-        mtimeNs_ = other.mtimeNs_;
         other.data_ = nullptr;
         other.size_ = 0;
         other.fd_ = -1;
@@ -55,14 +53,37 @@ MappedFile& MappedFile::operator=(MappedFile&& other) noexcept {
     return *this;
 }
 
-void MappedFile::requireUnchanged() const {
-    if (fd_ < 0) return;
+std::size_t MappedFile::currentSize() const {
     struct stat st {};
     if (::fstat(fd_, &st) != 0) throw DataError(path_, "", std::string("cannot check the file: ") + std::strerror(errno));
-    const long long mtime = static_cast<long long>(st.st_mtim.tv_sec) * 1000000000LL + st.st_mtim.tv_nsec;
-    if (static_cast<std::size_t>(st.st_size) != size_ || mtime != mtimeNs_)
-        throw DataError(path_, "", "the file changed since it was opened (" + std::to_string(size_) + " bytes then, " + std::to_string(st.st_size) +
+    return static_cast<std::size_t>(st.st_size);
+}
+
+void MappedFile::requireIntact() const {
+    if (fd_ < 0) return;
+    const std::size_t now = currentSize();
+    if (now < size_)
+        throw DataError(path_, "", "the file was cut or rewritten since it was read (" + std::to_string(size_) + " bytes then, " + std::to_string(now) +
                                        " now); open the data set again");
+}
+
+bool MappedFile::grow() {
+    if (fd_ < 0) return false;
+    requireIntact();
+    const std::size_t now = currentSize();
+    if (now == size_) return false;
+    void* p = data_ ? ::mremap(const_cast<char*>(data_), size_, now, MREMAP_MAYMOVE) : ::mmap(nullptr, now, PROT_READ, MAP_PRIVATE, fd_, 0);
+    if (p == MAP_FAILED) throw DataError(path_, "", std::string("cannot map what was appended: ") + std::strerror(errno));
+    data_ = static_cast<const char*>(p);
+    size_ = now;
+    return true;
+}
+
+std::uint64_t MappedFile::hash(std::size_t offset, std::size_t length) const {
+    std::uint64_t h = 14695981039346656037ull;  // FNV-1a
+    const std::size_t begin = std::min(offset, size_), end = std::min(size_, begin + length);
+    for (std::size_t i = begin; i < end; ++i) h = (h ^ static_cast<unsigned char>(data_[i])) * 1099511628211ull;
+    return h;
 }
 
 MappedFile::~MappedFile() { release(); }

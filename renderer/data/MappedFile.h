@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstddef>
+#include <cstdint>
 #include <string>
 #include <string_view>
 
@@ -25,18 +26,27 @@ public:
     // Tells the kernel the map will be read front to back (for large text files).
     void adviseSequential() const;
 
-    // Throws DataError when the file was truncated or written since it was mapped: reading a
-    // map past a file's new end is SIGBUS, so every frame load asks first (a change while a
-    // frame loads is not caught).
-    void requireUnchanged() const;
+    // Throws DataError when the file is now shorter than its map: reading a map past a file's
+    // new end is SIGBUS, so every frame load asks first (a cut while a frame loads is not
+    // caught). A file that grew is intact: what was mapped is still there.
+    void requireIntact() const;
+
+    // Maps what was appended since the file was mapped (or last grown): true when it grew.
+    // Throws DataError when it is shorter than its map. Views taken before are invalid after a
+    // grow; the caller makes sure nobody reads the map meanwhile.
+    bool grow();
+
+    // A hash of bytes [offset, offset + length) of the map (clamped to it), to recognise a file
+    // rewritten in place when it grows again.
+    std::uint64_t hash(std::size_t offset, std::size_t length) const;
 
 private:
     void release();
     std::string path_;
     const char* data_ = nullptr;
     std::size_t size_ = 0;
-    int fd_ = -1;               // kept open to watch the mapped file itself
-    long long mtimeNs_ = 0;     // its modification time when mapped
+    int fd_ = -1;  // kept open to watch the mapped file itself
+    std::size_t currentSize() const;
 };
 
 } // namespace glyphcast::data

@@ -155,7 +155,7 @@ public:
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frameCount())
             throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frameCount()) + ")");
-        file_.requireUnchanged();
+        file_.requireIntact();
         const std::size_t begin = offsets_[frame], end = offsets_[frame + 1];
         std::vector<ListLayout> lists;
         const std::vector<Variant> variants = version_ >= 102

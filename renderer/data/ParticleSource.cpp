@@ -1,5 +1,6 @@
 #include "renderer/data/ParticleSource.h"
 
+#include "renderer/data/FileSeries.h"
 #include "renderer/data/LammpsDump.h"
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/Synthetic.h"
@@ -52,6 +53,28 @@ std::uint64_t parseCount(const std::string& source, const std::string& key, cons
     return static_cast<std::uint64_t>(v);
 }
 
+// One file, by the format named (or recognised by content when "").
+std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string format) {
+    if (format.empty()) {
+        char head[4096] = {};
+        std::size_t got = 0;
+        if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+            got = std::fread(head, 1, sizeof head, f);
+            std::fclose(f);
+        } else {
+            throw DataError(path, "", "cannot open for reading");
+        }
+        format = detectFormat(std::string_view(head, got), path);
+        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB); name one with ?format=");
+    }
+    if (format == "mmpld") return mmpld::open(path);
+    if (format == "lammps") return lammps::open(path);
+    if (format == "xyz") return xyz::open(path);
+    if (format == "gro") return gro::open(path);
+    if (format == "pdb") return pdb::open(path);
+    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb)");
+}
+
 std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
     const DataSpec spec = parseDataSpec(specText);
     for (const auto& [key, value] : spec.params) {
@@ -83,29 +106,14 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
         return std::make_unique<SyntheticSource>(std::string(specText), p);
     }
 
-    const std::string& path = spec.location;
-    std::error_code ec;
-    if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random, synthetic:fcc)");
     std::string format;
     if (auto it = spec.params.find("format"); it != spec.params.end()) format = it->second;
-    else {
-        char head[4096] = {};
-        std::size_t got = 0;
-        if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
-            got = std::fread(head, 1, sizeof head, f);
-            std::fclose(f);
-        } else {
-            throw DataError(path, "", "cannot open for reading");
-        }
-        format = detectFormat(std::string_view(head, got), path);
-        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB); name one with ?format=");
-    }
-    if (format == "mmpld") return mmpld::open(path);
-    if (format == "lammps") return lammps::open(path);
-    if (format == "xyz") return xyz::open(path);
-    if (format == "gro") return gro::open(path);
-    if (format == "pdb") return pdb::open(path);
-    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb)");
+    const std::string& path = spec.location;
+    std::error_code ec;
+    if (!std::filesystem::exists(path, ec) && series::isPattern(path))
+        return series::open(path, [format](const std::string& file) { return openFile(file, format); });
+    if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random, synthetic:fcc)");
+    return openFile(path, format);
 }
 
 } // namespace

@@ -29,9 +29,19 @@ struct LoadOptions {
     std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
 };
 
+// What a file says of one frame: the simulation's step number and its time, where it gives them.
+struct FrameLabel {
+    std::optional<std::uint64_t> step;
+    std::optional<double> time;
+};
+
 // A data set of one or more frames (timesteps). Implementations index their input once when
 // opened, so any frame loads on demand. loadFrame throws DataError on bad input; use the
 // non-throwing loadFrame() below at trust boundaries.
+//
+// Threads: loadFrame may run on several threads at once (different frames or the same);
+// refresh() and everything else must not run beside it (TimestepCache holds a shared lock for
+// loads and an exclusive one for refresh).
 class ParticleSource {
 public:
     virtual ~ParticleSource() = default;
@@ -41,6 +51,15 @@ public:
     // Scalar per-particle columns that LoadOptions::colourBy may name.
     virtual std::vector<std::string> attributeNames() const { return {}; }
     virtual ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) = 0;
+    virtual FrameLabel frameLabel(std::size_t /*frame*/) const { return {}; }
+
+    // Looks again at the input for frames appended since it was indexed (a simulation still
+    // writing its dump): returns how many were added. A last frame still being written is not
+    // counted until it is complete. Throws DataError when the input lost frames already indexed
+    // (it shrank, or was rewritten); frameCount() is then unchanged and loads fail.
+    virtual std::size_t refresh() { return 0; }
+    // Whether the input can grow (refresh() can ever add frames).
+    virtual bool followable() const { return false; }
 };
 
 // "path/to/file?frame=2&radius=0.5" or "synthetic:crack?n=1000000&seed=7". Parameters after

@@ -166,7 +166,7 @@ public:
         // An accessor, so it does not throw: a malformed (or since changed) header offers no
         // columns, and loading the frame says what is wrong with it. Found by fuzz-loaders.
         try {
-            file_.requireUnchanged();
+            file_.requireIntact();
             LineCursor cur(file_.view(), name(), frames_[0].offset, frames_[0].line);
             cur.next();
             std::vector<std::string> names;
@@ -180,7 +180,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
-        file_.requireUnchanged();
+        file_.requireIntact();
         requireNoColourBy(options, name(), attributeNames());
         const CountedFrame& f = frames_[frame];
         LineCursor cur(file_.view(), name(), f.offset, f.line);
@@ -282,7 +282,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "frame " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
-        file_.requireUnchanged();
+        file_.requireIntact();
         requireNoColourBy(options, name(), {});
         const auto& f = frames_[frame];
         LineCursor cur(file_.view(), name(), f.offset, f.line);
@@ -367,7 +367,7 @@ public:
 
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame >= frames_.size()) throw DataError(name(), "", "model " + std::to_string(frame) + " does not exist (the file has " + std::to_string(frames_.size()) + ")");
-        file_.requireUnchanged();
+        file_.requireIntact();
         requireNoColourBy(options, name(), attributeNames());
         const auto& f = frames_[frame];
         LineCursor cur(file_.view().substr(0, f.end), name(), f.offset, f.line);

@@ -3,20 +3,19 @@
 #include "renderer/gl/GlError.h"
 
 #include <atomic>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
 namespace glyphcast::gl {
 namespace {
 
-// Glyph lists, the id buffer and the owner bitset hold particle indices as 32 bits, and id 0
-// means "no glyph".
-// Non-finite particles out (a NaN would give the grid a nonsense cell), then the size limit.
 data::ParticleSet checkedSize(data::ParticleSet set) {
-    if (set.isQuantized()) throw GlError("a scene is made from float positions (it quantizes them itself)");
-    set.dropNonFinite();
-    if (set.positions.size() > 0xfffffffeull)
-        throw GlError("a scene holds at most 4294967294 particles, this one has " + std::to_string(set.positions.size()));
+    try {
+        data::checkSceneSize(set);
+    } catch (const std::logic_error& e) {
+        throw GlError(e.what());
+    }
     return set;
 }
 
@@ -38,6 +37,15 @@ Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionSto
     options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
     grid_ = data::CellGrid::build(set_, gridResolution, options);
     gpu_.finish(set_);
+    finishUpload();
+}
+
+Scene::Scene(data::PreparedFrame frame)
+    : set_(std::move(frame.set)), gpu_(set_), grid_(std::move(frame.grid)), quantization_(frame.quantization), id_(nextSceneId()) {
+    finishUpload();
+}
+
+void Scene::finishUpload() {
     // As set_.localSphereBounds(), without a pass over the set when radii are per type.
     bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? protocol::Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
     blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(data::BlockBox)));

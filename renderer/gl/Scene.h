@@ -2,6 +2,7 @@
 
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/ParticleSet.h"
+#include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Quantize.h"
 #include "renderer/gl/GpuParticles.h"
 
@@ -17,6 +18,8 @@ public:
     // `threads` builds the grid (0: the machine's hardware threads); the GPU copy is uploaded
     // from this thread as the grid's cells are finished.
     Scene(data::ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, data::PositionStorage positions = data::PositionStorage::Float, unsigned threads = 0);
+    // A frame prepared off the render thread (data::prepareFrame): only the upload is left.
+    explicit Scene(data::PreparedFrame frame);
     Scene(const Scene&) = delete;
     Scene& operator=(const Scene&) = delete;
 
@@ -44,6 +47,7 @@ public:
     std::uint64_t id() const { return id_; }        // unique per Scene object
 
 private:
+    void finishUpload();  // bounds, block boxes and cell starts, after the particles
     data::ParticleSet set_;
     GpuParticles gpu_;
     data::CellGrid grid_;

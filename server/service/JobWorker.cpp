@@ -3,6 +3,7 @@
 
 #include "server/service/JobInternals.h"
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <future>
@@ -65,6 +66,11 @@ std::optional<StillResult> JobManager::renderFrame(const Job& job, std::size_t k
     r.camera = job.request.frames[k].camera;
     r.timestep = job.request.frames[k].timestep;
     r.rendererKey = job.rendererKey;
+    // The job's next timesteps, loaded while this frame waits and renders.
+    for (std::size_t j = k + 1; j < job.request.frames.size() && r.upcoming.size() < kPrefetchAhead; ++j) {
+        const std::uint64_t t = job.request.frames[j].timestep;
+        if (t != r.timestep && std::find(r.upcoming.begin(), r.upcoming.end(), t) == r.upcoming.end()) r.upcoming.push_back(t);
+    }
     std::promise<StillResult> promise;
     std::future<StillResult> result = promise.get_future();
     for (;;) {

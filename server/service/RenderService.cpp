@@ -171,6 +171,7 @@ void RenderService::run(std::promise<void>* ready) {
     answerUnservedStills();
     // GL objects before the context: renderers and histories, then scenes.
     state.renderers.clear();
+    state.shown.clear();
     state.scenes->clear();
 }
 
@@ -178,14 +179,25 @@ void RenderService::run(std::promise<void>* ready) {
 void RenderService::startUp(RenderState& state) {
     state.context = std::make_unique<gl::EglContext>(gl::EglOptions{config_.eglDevice, false});
     state.encoder = std::make_unique<encode::FrameEncoder>();
-    SceneCacheConfig cache;
-    cache.capacity = config_.sceneCache;
+    TimestepCacheConfig cache;
+    cache.budgetBytes = config_.cacheBytes;
+    cache.loaders = config_.loaders;
+    cache.poll = config_.poll;
     cache.grid = config_.grid;
     cache.positions = config_.positions;
     cache.log = [this](const std::string& line) { log(line); };
-    state.scenes = std::make_unique<SceneCache>(config_.datasets, std::move(cache));
+    cache.beforeLoad = config_.beforeLoad;
+    cache.changed = [this] {
+        {
+            std::lock_guard lock(mutex_);
+            dataChanged_ = true;
+        }
+        wake_.notify_all();
+    };
+    state.scenes = std::make_unique<TimestepCache>(config_.datasets, std::move(cache));
     std::lock_guard lock(mutex_);
     datasetInfo_ = state.scenes->infos();
+    infosVersion_ = state.scenes->infosVersion();
     renderer_ = state.context->renderer();
 }
 
@@ -196,6 +208,7 @@ std::optional<std::uint64_t> RenderService::nextSession(Clock::time_point now, C
 // Until stop(): closed sessions' and finished jobs' histories freed, the next due session's
 // frame, else a queued still, else a wait for the next change or deadline.
 void RenderService::serve(RenderState& state) {
+    std::vector<FrameKey> now, next;
     for (;;) {
         std::unique_lock lock(mutex_);
         if (stopping_) return;
@@ -204,35 +217,108 @@ void RenderService::serve(RenderState& state) {
             closed_.clear();
             releasedRenderers_.clear();
             lock.unlock();
-            for (std::uint64_t id : closed) state.renderers.forgetSession(id);  // GL objects: this thread
+            for (std::uint64_t id : closed) {
+                state.renderers.forgetSession(id);  // GL objects: this thread
+                state.shown.erase(id);
+            }
             for (std::uint64_t key : released) state.renderers.forgetStills(key);
             const std::uint64_t gpuBytes = state.gpuBytes();
             lock.lock();
             stats_.gpuBytesNow(gpuBytes);  // /api/stats shows the memory given back, not the last frame's
             continue;
         }
-        const auto now = Clock::now();
-        auto wakeAt = Clock::time_point::max();
-        if (const std::optional<std::uint64_t> next = nextSession(now, &wakeAt)) {
-            lastServed_ = *next;
+        if (dataChanged_) {
             lock.unlock();
-            renderOne(state, *next);
+            takeDataChanges(state);
             continue;
         }
-        // Nothing interactive is due: one still, unless a viewer is moving (stillsHeldUntil).
-        if (!stillQueue_.empty()) {
+        // The cache loads what is shown now, then what playing viewers and jobs show next.
+        collectWants(now, next);
+        lock.unlock();
+        state.scenes->want(now, next);
+        lock.lock();
+        if (stopping_) return;
+        const auto t = Clock::now();
+        auto wakeAt = Clock::time_point::max();
+        if (const std::optional<std::uint64_t> due = nextSession(t, &wakeAt)) {
+            lastServed_ = *due;
+            lock.unlock();
+            renderOne(state, *due);
+            continue;
+        }
+        // Nothing interactive is due: one still whose timestep is ready, unless a viewer is
+        // moving (stillsHeldUntil). The others wait for their loads, which wake this thread.
+        const bool stillReady = std::any_of(stillQueue_.begin(), stillQueue_.end(), [&](const QueuedStill& q) {
+            return state.scenes->settled({q.request.dataset, q.request.timestep, q.request.colourBy});
+        });
+        if (stillReady) {
             const auto heldUntil = stillsHeldUntil(lastInteractive_, lastStill_, config_.stillDelay, kStillStarvation);
-            if (now >= heldUntil) {
-                lastStill_ = now;
+            if (t >= heldUntil) {
+                lastStill_ = t;
                 lock.unlock();
                 renderQueuedStill(state);
                 continue;
             }
             wakeAt = std::min(wakeAt, heldUntil);
         }
-        if (wakeAt == Clock::time_point::max()) wake_.wait(lock);
-        else wake_.wait_until(lock, wakeAt);
+        if (!dataChanged_ && closed_.empty() && releasedRenderers_.empty()) {
+            if (wakeAt == Clock::time_point::max()) wake_.wait(lock);
+            else wake_.wait_until(lock, wakeAt);
+        }
     }
+}
+
+void RenderService::collectWants(std::vector<FrameKey>& now, std::vector<FrameKey>& next) const {
+    now.clear();
+    next.clear();
+    std::vector<std::pair<FrameKey, int>> playing;  // (shown now, direction) of sessions that play
+    std::vector<bool> loops;
+    for (const auto& [id, session] : sessions_) {
+        const Session& s = *session;
+        const FrameKey key{s.settings.dataset, s.settings.timestep, s.settings.colourBy};
+        now.push_back(key);
+        if (s.settings.playing) {
+            playing.emplace_back(key, s.settings.playDirection);
+            loops.push_back(s.settings.loop);
+        }
+    }
+    for (const QueuedStill& q : stillQueue_) now.push_back({q.request.dataset, q.request.timestep, q.request.colourBy});
+    // Nearest first: every player's next timestep, then the one after, ...
+    for (std::size_t k = 1; k <= kPrefetchAhead; ++k) {
+        for (std::size_t i = 0; i < playing.size(); ++i) {
+            const auto& [key, direction] = playing[i];
+            const std::int64_t count = static_cast<std::int64_t>(datasetInfo_[key.dataset].timesteps);
+            std::int64_t t = static_cast<std::int64_t>(key.timestep) + direction * static_cast<std::int64_t>(k);
+            if (t < 0 || t >= count) {
+                if (!loops[i] || count <= 1) continue;
+                t = ((t % count) + count) % count;
+            }
+            next.push_back({key.dataset, static_cast<std::uint64_t>(t), key.colourBy});
+        }
+        for (const QueuedStill& q : stillQueue_)
+            if (k <= q.request.upcoming.size()) next.push_back({q.request.dataset, q.request.upcoming[k - 1], q.request.colourBy});
+    }
+}
+
+void RenderService::takeDataChanges(RenderState& state) {
+    const std::uint64_t version = state.scenes->infosVersion();
+    std::vector<protocol::DatasetInfo> infos;
+    std::vector<TextSink> sinks;
+    {
+        std::lock_guard lock(mutex_);
+        dataChanged_ = false;
+        for (auto& [id, s] : sessions_)
+            if (s->awaitingLoad) s->loadLanded = true;
+        if (version != infosVersion_) {
+            infosVersion_ = version;
+            datasetInfo_ = state.scenes->infos();
+            infos = datasetInfo_;
+            for (auto& [id, s] : sessions_) sinks.push_back(s->text);
+        }
+    }
+    if (sinks.empty()) return;
+    const std::string update = protocol::datasetsUpdateJson(infos);
+    for (const TextSink& text : sinks) text(update);
 }
 
 void RenderService::renderOne(RenderState& state, std::uint64_t id) {
@@ -247,7 +333,8 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
     job.camera = s.camera;
     job.seq = s.seq;
     job.version = s.version;
-    job.kind = s.version != s.shownVersion ? FrameKind::Interactive : FrameKind::Still;
+    // A timestep that landed while the session waited is news: an interactive frame, the still later.
+    job.kind = s.version != s.shownVersion || s.awaitingLoad ? FrameKind::Interactive : FrameKind::Still;
     job.fullWidth = s.width;
     job.fullHeight = s.height;
     job.frameId = nextFrame_++;
@@ -263,16 +350,63 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
 }
 
 // Renders the job's frame (interactive ones at the session's scale), encodes it for its kind,
-// and sends it with its stats.
+// and sends it with its stats. A timestep still loading: the scene shown last, when the job
+// has something new for it (a camera, a size, settings), else nothing until the load lands.
 void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& job) {
     const SessionSettings& settings = job.settings;
-    gl::Scene& scene = state.scenes->get(settings.dataset, settings.timestep, settings.colourBy);
+    const FrameKey key{settings.dataset, settings.timestep, settings.colourBy};
+    RenderState::Shown& shown = state.shown[job.session];
+    TimestepCache::Lookup wanted = state.scenes->acquire(key);
+    std::shared_ptr<gl::Scene> scene = wanted.scene;
+    FrameKey shows = key;
+    if (wanted.state != TimestepCache::State::Ready) {
+        const bool failed = wanted.state == TimestepCache::State::Failed;
+        if (shown.reported != key || shown.reportedFailed != failed) {
+            shown.reported = key;
+            shown.reportedFailed = failed;
+            protocol::TimestepState t;
+            t.dataset = datasetName(settings.dataset);
+            t.timestep = settings.timestep;
+            t.failed = failed;
+            t.message = wanted.error;
+            s.text(protocol::toJson(t));
+        }
+        // Whether the picture would change with the scene it has: playback settings do not.
+        auto picture = [](SessionSettings v) {
+            v.timestep = 0;
+            v.playing = false;
+            v.playDirection = 1;
+            v.loop = true;
+            return v;
+        };
+        const SessionSettings asked = picture(settings), before = picture(shown.settings);
+        const bool news = shown.scene && job.kind == FrameKind::Interactive &&
+                          (job.seq != shown.seq || job.fullWidth != shown.width || job.fullHeight != shown.height || asked != before);
+        const bool loading = wanted.state == TimestepCache::State::Loading;
+        if (!news) {
+            skipFrame(s, job, loading);
+            return;
+        }
+        scene = shown.scene;
+        shows = shown.key;
+        markAwaiting(s, loading);
+    } else {
+        shown.reported.reset();
+        shown.scene = scene;
+        shown.key = key;
+        markAwaiting(s, false);
+    }
+    shown.seq = job.seq;
+    shown.width = job.fullWidth;
+    shown.height = job.fullHeight;
+    shown.settings = settings;
+
     const double scale = job.kind == FrameKind::Interactive ? settings.interactiveScale : 1.0;
     const int width = std::max(1, static_cast<int>(std::lround(job.fullWidth * scale)));
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
     gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-    const glyphcast::gl::FrameStats stats = renderer.render(scene, job.camera, width, height, detail::frameSettings(settings.culling, settings.cellTest, settings.colourBy),
+    const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, detail::frameSettings(settings.culling, settings.cellTest, shows.colourBy),
                                                         state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -296,6 +430,8 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     wire.glyphsDrawn = stats.glyphsDrawn();
     wire.cellsVisiblePercent = stats.cellsVisiblePercent();
     wire.culling = settings.culling;
+    wire.dataset = datasetName(shows.dataset);
+    wire.timestep = shows.timestep;
     {
         std::lock_guard lock(mutex_);
         stats_.frameSent(Clock::now(), renderMs, encoded.encodeMs, job.kind == FrameKind::Still, message->size(), state.gpuBytes());
@@ -303,6 +439,28 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     finishFrame(s, job, true);
     s.frames(std::move(message));
     s.text(protocol::toJson(wire));
+}
+
+std::string RenderService::datasetName(std::size_t dataset) const {
+    std::lock_guard lock(mutex_);
+    return datasetInfo_.at(dataset).name;
+}
+
+// The session waits for its timestep (or, `loading` false, no longer does).
+void RenderService::markAwaiting(Session& s, bool loading) {
+    std::lock_guard lock(mutex_);
+    if (s.awaitingLoad && !loading) s.changedAt = Clock::now();  // the landed timestep's still comes a still delay later
+    s.awaitingLoad = loading;
+    s.loadLanded = false;
+}
+
+// Nothing to send for the job: its timestep is not ready and the last frame showed the rest.
+void RenderService::skipFrame(Session& s, const FrameJob& job, bool loading) {
+    markAwaiting(s, loading);
+    std::lock_guard lock(mutex_);
+    s.rendering = false;
+    if (job.kind == FrameKind::Interactive) s.shownVersion = job.version;
+    else s.stillVersion = job.version;
 }
 
 void RenderService::finishFrame(Session& s, const FrameJob& job, bool sent) {

@@ -5,7 +5,7 @@
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Quantize.h"
 #include "server/encode/ImageFile.h"
-#include "server/service/SceneCache.h"
+#include "server/service/TimestepCache.h"
 #include "server/service/Scheduler.h"
 #include "server/service/SessionSettings.h"
 #include "server/service/ServiceStats.h"
@@ -40,10 +40,13 @@ struct ServiceConfig {
     // rendered late; job frames wait as long as it takes.
     std::chrono::milliseconds stillQueueWait{60000};
     std::size_t maxSessions = 16;
-    std::size_t sceneCache = 2;                 // data set frames held at once (dataset, timestep, colouring)
+    std::uint64_t cacheBytes = 0;  // the timestep cache's budget (TimestepCache); 0: its default
+    unsigned loaders = 2;          // loader threads
+    std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
+    std::function<void(const FrameKey&)> beforeLoad;  // TimestepCacheConfig's (tests)
 };
 
 // One image rendered off the interactive path: an HTTP still or a frame of a job.
@@ -57,6 +60,8 @@ struct StillRequest {
     int width = 1024, height = 1024;
     protocol::ImageFormat format = protocol::ImageFormat::Png;
     int quality = 95;  // JPEG
+    // Timesteps the next stills of this renderer key will show (a job's), loaded ahead.
+    std::vector<std::uint64_t> upcoming;
     // Frames with the same nonzero key share one renderer, so a job's frames carry their
     // occluders from one to the next; 0: the renderer shared by one-off stills.
     std::uint64_t rendererKey = 0;
@@ -72,12 +77,18 @@ struct StillResult {
 };
 
 
+// How far ahead of a playing viewer timesteps are loaded (the budget permitting).
+inline constexpr std::size_t kPrefetchAhead = 4;
+
 // Rendering for every connected session, on one thread that owns the GL context and the data.
 // Sessions post what they want (camera, viewport, settings) from any thread; the render thread
 // serves them round-robin, latest camera wins, at most one frame in flight per session until
 // the client acknowledges it, and nothing is rendered when nothing changed. While the camera
 // moves a session gets JPEG at its interactive quality and resolution scale; once it has been
 // still for stillDelay, one full-resolution still (PNG or high-quality JPEG).
+// Timesteps load on the cache's loader threads: a session whose timestep is not ready keeps
+// seeing the last one it was shown (told {"type":"timestep","state":"loading"}), and no other
+// session waits for it.
 // Frames and text go out through the session's sinks, called on the render thread: they must
 // not block (the network layer posts them to its own executor).
 class RenderService {
@@ -138,7 +149,14 @@ private:
     void renderOne(RenderState& state, std::uint64_t id);
     void sendFrame(RenderState& state, Session& s, const FrameJob& job);
     void finishFrame(Session& s, const FrameJob& job, bool sent);
+    void skipFrame(Session& s, const FrameJob& job, bool loading);
+    void markAwaiting(Session& s, bool loading);
+    std::string datasetName(std::size_t dataset) const;
     void renderQueuedStill(RenderState& state);
+    // What sessions and stills show now and next, for the cache (under mutex_).
+    void collectWants(std::vector<FrameKey>& now, std::vector<FrameKey>& next) const;
+    // Loads landed or data sets changed: waiting sessions due, new data set lists sent.
+    void takeDataChanges(RenderState& state);
     StillResult renderStillNow(RenderState& state, const StillRequest& r);
     struct QueuedStill {
         StillRequest request;
@@ -148,6 +166,8 @@ private:
     std::deque<QueuedStill> stillQueue_;
     Clock::time_point lastInteractive_{}, lastStill_{};  // when the last interactive frame / still was rendered
     std::vector<std::uint64_t> releasedRenderers_;
+    bool dataChanged_ = false;  // the cache's callback: a load landed or a data set changed
+    std::uint64_t infosVersion_ = 0;
     void log(const std::string& line) const;
 
     ServiceConfig config_;

@@ -7,6 +7,7 @@
 #include "server/service/RenderState.h"
 
 #include <algorithm>
+#include <stdexcept>
 
 namespace glyphcast::service {
 
@@ -47,11 +48,15 @@ std::size_t RenderService::queuedStills() const {
     return stillQueue_.size();
 }
 
+// The first queued still whose timestep is ready (or failed to load); the others wait for theirs.
 void RenderService::renderQueuedStill(RenderState& state) {
     std::unique_lock lock(mutex_);
-    if (stillQueue_.empty()) return;
-    QueuedStill job = std::move(stillQueue_.front());
-    stillQueue_.pop_front();
+    const auto ready = std::find_if(stillQueue_.begin(), stillQueue_.end(), [&](const QueuedStill& q) {
+        return state.scenes->settled({q.request.dataset, q.request.timestep, q.request.colourBy});
+    });
+    if (ready == stillQueue_.end()) return;
+    QueuedStill job = std::move(*ready);
+    stillQueue_.erase(ready);
     lock.unlock();
     const auto waited = std::chrono::duration_cast<std::chrono::milliseconds>(Clock::now() - job.queued);
     if (job.request.rendererKey == 0 && waited > config_.stillQueueWait) {
@@ -70,7 +75,10 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
     result.width = r.width;
     result.height = r.height;
     try {
-        gl::Scene& scene = state.scenes->get(r.dataset, r.timestep, r.colourBy);
+        const TimestepCache::Lookup found = state.scenes->acquire({r.dataset, r.timestep, r.colourBy});
+        if (found.state != TimestepCache::State::Ready)
+            throw std::runtime_error(found.state == TimestepCache::State::Failed ? found.error : "timestep " + std::to_string(r.timestep) + " is not loaded");
+        gl::Scene& scene = *found.scene;
         gl::FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
         const auto t0 = Clock::now();
         renderer.render(scene, r.camera, r.width, r.height, frameSettings(r.culling, r.cellTest, r.colourBy), state.renderers.stillHistory(r.rendererKey));

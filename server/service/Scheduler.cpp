@@ -7,6 +7,7 @@ namespace glyphcast::service {
 bool frameDue(const FramePacing& s, SchedulerClock::time_point now, std::chrono::milliseconds stillDelay, SchedulerClock::time_point* wakeAt) {
     if (!s.haveCamera || !s.haveViewport || s.inFlight || s.rendering) return false;
     if (s.version != s.shownVersion) return true;
+    if (s.awaitingLoad) return s.loadLanded;
     if (s.stillVersion != s.version) {
         const auto at = s.changedAt + stillDelay;
         if (now >= at) return true;

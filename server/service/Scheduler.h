@@ -2,7 +2,8 @@
 
 // Which frame the render thread makes next (RenderService::serve): a session is due when its
 // camera or settings changed since its last frame, or when it has been still for the still
-// delay without a still frame; never while its last frame is unacknowledged or rendering.
+// delay without a still frame, or when a load landed while it waited for its timestep; never
+// while its last frame is unacknowledged or rendering.
 // Sessions are served round-robin; stills and job frames wait while a viewer is moving. Pure
 // functions of the state below: no locks, no GL (the service holds its mutex around them).
 
@@ -24,6 +25,9 @@ struct FramePacing {
     SchedulerClock::time_point changedAt;
     bool inFlight = false, rendering = false;  // sent and not acknowledged; being rendered
     std::uint64_t inFlightFrame = 0;
+    // The timestep asked for is loading (the last frame showed an older one, or none went out):
+    // due again once a load lands, and no still until then.
+    bool awaitingLoad = false, loadLanded = false;
 };
 
 // Due now; else, when it will be (a still), lowers `wakeAt` to that time.

@@ -33,6 +33,9 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.interactiveScale) next.interactiveScale = *st.interactiveScale;
     if (st.stillFormat) next.stillFormat = *st.stillFormat;
     if (st.stillQuality) next.stillQuality = *st.stillQuality;
+    if (st.playing) next.playing = *st.playing;
+    if (st.playDirection) next.playDirection = *st.playDirection;
+    if (st.loop) next.loop = *st.loop;
     return next;
 }
 

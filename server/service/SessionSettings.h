@@ -23,6 +23,10 @@ struct SessionSettings {
     double interactiveScale = 1.0;
     protocol::ImageFormat stillFormat = protocol::ImageFormat::Png;
     int stillQuality = 95;
+    bool playing = false;  // playback: the server loads ahead in playDirection
+    int playDirection = 1;
+    bool loop = true;
+    bool operator==(const SessionSettings&) const = default;
 };
 
 // `current` changed by the fields `message` holds: a new data set starts at its timestep 0

@@ -49,6 +49,10 @@ TEST(Messages, EachKindParses) {
     EXPECT_EQ(*s.culling, CullingMode::Vertex);
     EXPECT_EQ(*s.stillFormat, ImageFormat::Jpeg);
     EXPECT_EQ(*s.interactiveScale, 0.5);
+    const Settings play = parsed<Settings>(R"({"type":"settings","timestep":4,"playing":true,"playDirection":-1,"loop":false})");
+    EXPECT_TRUE(*play.playing);
+    EXPECT_EQ(*play.playDirection, -1);
+    EXPECT_FALSE(*play.loop);
     const Settings partial = parsed<Settings>(R"({"type":"settings","culling":"none"})");
     EXPECT_FALSE(partial.dataset);
     EXPECT_EQ(parsed<Ack>(R"({"type":"ack","frame":12})").frame, 12u);
@@ -109,6 +113,9 @@ TEST(Messages, SizesAndRangesAreBounded) {
     rejected(R"({"type":"settings","interactiveScale":2})");
     rejected(R"({"type":"settings","stillFormat":"gif"})");
     rejected(R"({"type":"settings","dataset":""})");
+    EXPECT_NE(rejected(R"({"type":"settings","playDirection":2})").message.find("1 or -1"), std::string::npos);
+    EXPECT_NE(rejected(R"({"type":"settings","playing":1})").message.find("true or false"), std::string::npos);
+    rejected(R"({"type":"settings","loop":"yes"})");
     rejected(R"({"type":"settings","dataset":")" + std::string(200, 'x') + R"("})");
     rejected(R"({"type":"hello","token":")" + std::string(300, 't') + R"("})");
     rejected(R"({"type":"ack"})");
@@ -131,6 +138,18 @@ TEST(Messages, ServerMessagesAreJson) {
     const std::string text = toJson(w);
     EXPECT_NE(text.find(R"("type":"welcome")"), std::string::npos);
     EXPECT_NE(text.find(R"("hi":[1E0,2E0,3E0])"), std::string::npos) << text;
+    EXPECT_EQ(text.find(R"("steps":)"), std::string::npos) << "no steps, no key";
+    d.timesteps = 2;
+    d.steps = {0, 500};
+    d.following = true;
+    d.error = "cut";
+    const std::string update = datasetsUpdateJson({d});
+    EXPECT_NE(update.find(R"("type":"datasets")"), std::string::npos) << update;
+    EXPECT_NE(update.find(R"("steps":[0,500])"), std::string::npos) << update;
+    EXPECT_NE(update.find(R"("following":true)"), std::string::npos) << update;
+    EXPECT_NE(update.find(R"("error":"cut")"), std::string::npos) << update;
+    TimestepState t{"crack", 7, true, "lost"};
+    EXPECT_EQ(toJson(t), R"({"type":"timestep","dataset":"crack","timestep":7,"state":"failed","message":"lost"})");
 }
 
 TEST(FrameHeaderTest, RoundTripsAndRejectsDamage) {

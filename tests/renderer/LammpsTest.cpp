@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <fstream>
+
 #include <filesystem>
 
 namespace glyphcast {
@@ -131,7 +133,7 @@ TEST(Lammps, BadFilesNameTheLineAndTheReason) {
         {"ITEM: TIMESTEP\nabc\n", "line 2: timestep is not an integer"},
         {"ITEM: TIMESTEP\n1\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 nan\n0 1\n", "line 7: box bounds are not finite"},
         {"ITEM: TIMESTEP\n1\nITEM: NUMBER OF ATOMS\n1\nITEM: ATOMS id x y z\n1 0 0 0\n", "ITEM: ATOMS before ITEM: BOX BOUNDS"},
-        {"ITEM: TIMESTEP\n0\n", "no ITEM: ATOMS section"},
+        {"ITEM: TIMESTEP\n0\n", "line 3: file ends where ITEM: ATOMS was expected"},
         {"ITEM: TIMESTEP\n0\nhello\n", "line 3: expected an \"ITEM:\" line"},
     };
     for (const Case& c : cases) {
@@ -179,9 +181,50 @@ TEST(Lammps, AFileThatShrinksOrChangesAfterOpeningIsAnErrorNotACrash) {
     std::filesystem::resize_file(path, text.size() / 3);  // another process truncates it (reading the map past the end: SIGBUS)
     auto cut = data::loadFrame(source, 2, {});
     ASSERT_TRUE(std::holds_alternative<data::DataError>(cut));
-    EXPECT_NE(std::string(std::get<data::DataError>(cut).what()).find("the file changed since it was opened"), std::string::npos)
+    EXPECT_NE(std::string(std::get<data::DataError>(cut).what()).find("the file was cut or rewritten"), std::string::npos)
         << std::get<data::DataError>(cut).what();
     EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(source, 0, {}))) << "every frame: the map no longer matches the file";
+}
+
+TEST(Lammps, ADumpStillBeingWrittenGainsEachTimestepOnceItIsComplete) {
+    test::TempDir dir;
+    auto step = [](int t) { return "ITEM: TIMESTEP\n" + std::to_string(t) + "\nITEM: TIME\n" + std::to_string(t * 0.005) + "\n" + header(t, 2, kBox, "id type x y z").substr(header(t, 2, kBox, "id type x y z").find("ITEM: NUMBER")) + "1 1 1 1 1\n2 1 2 2 2\n"; };
+    const std::string last = step(20);
+    // Opened while its second timestep is half written: one timestep, the other waits.
+    const std::string path = dir.write("live.dump", step(0) + step(10).substr(0, 40));
+    auto opened = data::openSource(path);
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(opened)) << std::get<data::DataError>(opened).what();
+    auto& source = *std::get<std::unique_ptr<data::ParticleSource>>(opened);
+    EXPECT_TRUE(source.followable());
+    EXPECT_EQ(source.frameCount(), 1u);
+    EXPECT_EQ(source.frameLabel(0).step, 0u);
+    EXPECT_EQ(source.refresh(), 0u) << "nothing appended";
+    {
+        std::ofstream out(path, std::ios::app);
+        out << step(10).substr(40) << last.substr(0, last.size() - 2);  // the third's last line without its end
+    }
+    EXPECT_EQ(source.refresh(), 1u);
+    EXPECT_EQ(source.frameCount(), 2u);
+    EXPECT_EQ(source.frameLabel(1).step, 10u);
+    ASSERT_TRUE(source.frameLabel(1).time.has_value()) << "ITEM: TIME is the time label";
+    EXPECT_NEAR(*source.frameLabel(1).time, 0.05, 1e-9);
+    ASSERT_TRUE(std::holds_alternative<data::ParticleSet>(data::loadFrame(source, 1, {})));
+    {
+        std::ofstream out(path, std::ios::app);
+        out << last.substr(last.size() - 2);
+    }
+    EXPECT_EQ(source.refresh(), 1u);
+    const auto third = data::loadFrame(source, 2, {});
+    ASSERT_TRUE(std::holds_alternative<data::ParticleSet>(third));
+    EXPECT_FLOAT_EQ(std::get<data::ParticleSet>(third).positions[1].x, 2.0f) << "the last number whole, not the half seen before";
+    // Rewritten in place and longer than before: refused from then on, every timestep.
+    {
+        std::ofstream out(path, std::ios::trunc);
+        for (int t = 100; t < 110; ++t) out << step(t);
+    }
+    EXPECT_THROW(source.refresh(), data::DataError);
+    EXPECT_EQ(source.frameCount(), 3u);
+    EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(source, 0, {})));
 }
 
 } // namespace

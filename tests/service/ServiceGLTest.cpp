@@ -1,5 +1,5 @@
-// The render service's GL parts on their own, on llvmpipe: the scene cache (loading once,
-// eviction, refusals) and movie jobs (frames on disk, limits, a restart), without the network.
+// The render service's GL parts on their own, on llvmpipe: movie jobs (frames on disk, limits,
+// a restart), without the network. The timestep cache has its own (TimestepCacheTest.cpp).
 
 #include "protocol/CameraPath.h"
 #include "renderer/gl/EglContext.h"
@@ -7,7 +7,6 @@
 #include "server/encode/ImageFile.h"
 #include "server/service/Jobs.h"
 #include "server/service/RenderService.h"
-#include "server/service/SceneCache.h"
 
 #include "tests/support/TestSupport.h"
 
@@ -21,96 +20,6 @@ namespace glyphcast {
 namespace {
 
 using namespace std::chrono_literals;
-
-// Three timesteps of four atoms, each step moved +1 in x, with a per-atom column.
-std::string threeSteps() {
-    std::string text;
-    for (int step = 0; step < 3; ++step) {
-        text += "ITEM: TIMESTEP\n" + std::to_string(step * 100) + "\nITEM: NUMBER OF ATOMS\n4\nITEM: BOX BOUNDS pp pp pp\n0 10\n0 10\n0 10\n";
-        text += "ITEM: ATOMS id type x y z c_pe\n";
-        for (int a = 0; a < 4; ++a)
-            text += std::to_string(a + 1) + " 1 " + std::to_string(1 + a + step) + " 2 3 " + std::to_string(-3.0 - a) + "\n";
-    }
-    return text;
-}
-
-class SceneCacheGL : public ::testing::Test {
-protected:
-    static void SetUpTestSuite() { context = std::make_unique<gl::EglContext>(); }
-    static void TearDownTestSuite() { context.reset(); }
-    static inline std::unique_ptr<gl::EglContext> context;
-};
-
-TEST_F(SceneCacheGL, LoadsEachSceneOnceAndReloadsOnlyWhatItEvicted) {
-    test::TempDir dir;
-    const std::string run = dir.write("run.dump", threeSteps());
-    service::SceneCacheConfig config;
-    config.capacity = 2;
-    service::SceneCache cache({{"run", run}, {"crack", "synthetic:crack?n=2000"}}, config);
-    ASSERT_EQ(cache.infos().size(), 2u);
-    EXPECT_EQ(cache.infos()[0].timesteps, 3u);
-    EXPECT_EQ(cache.infos()[0].particles, 4u);
-    EXPECT_NE(std::find(cache.infos()[0].colourBy.begin(), cache.infos()[0].colourBy.end(), "c_pe"), cache.infos()[0].colourBy.end());
-    EXPECT_EQ(cache.infos()[1].particles, 2000u);
-
-    const std::uint64_t crack = cache.get(1, 0, "").id();
-    const std::uint64_t run0 = cache.get(0, 0, "").id();
-    EXPECT_EQ(cache.get(0, 0, "").id(), run0) << "held: not loaded again";
-    EXPECT_EQ(cache.get(1, 0, "").id(), crack) << "both first frames are held";
-    EXPECT_GT(cache.gpuBytes(), 0u);
-
-    gl::Scene& run2 = cache.get(0, 2, "");  // evicts the least recently used: run's frame 0
-    EXPECT_NE(run2.id(), run0);
-    double minX = 1e9;
-    run2.particles().forEachPosition([&](std::size_t, glm::vec3 p) { minX = std::min(minX, run2.origin().x + p.x); });
-    EXPECT_NEAR(minX, 3.0, 1e-5) << "timestep 2 moved +2 in x";
-    const std::uint64_t run2id = run2.id();
-    EXPECT_EQ(cache.get(1, 0, "").id(), crack) << "crack was used last, so it stayed";
-    EXPECT_NE(cache.get(0, 0, "").id(), run0) << "run's frame 0 was evicted: loaded again";
-    EXPECT_NE(cache.get(0, 2, "").id(), run2id) << "and that evicted frame 2";
-
-    const gl::Scene& coloured = cache.get(0, 0, "c_pe");
-    EXPECT_TRUE(coloured.particles().attribute.has_value()) << "a colouring is a scene of its own";
-    EXPECT_FALSE(cache.get(0, 0, "").particles().attribute.has_value());
-}
-
-TEST_F(SceneCacheGL, RefusesWhatItCannotLoadAndNamesTheDataSet) {
-    test::TempDir dir;
-    try {
-        service::SceneCache({{"gone", dir.file("missing.dump")}}, {});
-        ADD_FAILURE() << "a missing file loaded";
-    } catch (const std::runtime_error& e) {
-        EXPECT_NE(std::string(e.what()).find("data set \"gone\""), std::string::npos) << e.what();
-    }
-    // A file cut short in its second timestep is refused when it opens (the frames are indexed
-    // then), naming the data set and the line.
-    std::string text = threeSteps();
-    text.resize(text.find("ITEM: TIMESTEP\n100") + 60);
-    try {
-        service::SceneCache({{"cut", dir.write("cut.dump", text)}}, {});
-        ADD_FAILURE() << "a truncated file loaded";
-    } catch (const std::runtime_error& e) {
-        EXPECT_NE(std::string(e.what()).find("data set \"cut\""), std::string::npos) << e.what();
-        EXPECT_NE(std::string(e.what()).find("line "), std::string::npos) << e.what();
-    }
-    // What a loaded data set does not hold is refused, and what it holds still serves.
-    service::SceneCache cache({{"run", dir.write("run.dump", threeSteps())}}, {});
-    const std::uint64_t first = cache.get(0, 0, "").id();
-    EXPECT_THROW(cache.get(0, 3, ""), std::runtime_error);
-    EXPECT_THROW(cache.get(0, 0, "vx"), std::runtime_error);
-    EXPECT_EQ(cache.get(0, 0, "").id(), first);
-
-    // The file cut short while the server runs: the next timestep load is refused (it would be
-    // SIGBUS), and what is held still serves.
-    std::filesystem::resize_file(dir.file("run.dump"), threeSteps().size() / 2);
-    try {
-        cache.get(0, 2, "");
-        ADD_FAILURE() << "a truncated timestep loaded";
-    } catch (const std::runtime_error& e) {
-        EXPECT_NE(std::string(e.what()).find("changed since it was opened"), std::string::npos) << e.what();
-    }
-    EXPECT_EQ(cache.get(0, 0, "").id(), first);
-}
 
 // A render service and its jobs over one folder; a second JobManager on the folder is a restart.
 class JobsGL : public ::testing::Test {

@@ -1,0 +1,468 @@
+#include "server/service/TimestepCache.h"
+
+#include "renderer/data/PreparedFrame.h"
+#include "renderer/gl/Scene.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <shared_mutex>
+#include <stdexcept>
+#include <unistd.h>
+
+namespace glyphcast::service {
+
+struct TimestepCache::Dataset {
+    DatasetSpec spec;
+    std::unique_ptr<data::ParticleSource> source;
+    std::shared_mutex sourceLock;  // loads shared, refresh exclusive (ParticleSource's threads)
+    data::LoadOptions options;     // from the spec's parameters
+    // Under mutex_:
+    protocol::DatasetInfo info;
+    std::uint64_t frameBytes = 0;  // the largest timestep's bytes: what a load is expected to take
+};
+
+enum class EntryState { Queued, Loading, Prepared, Uploaded, Failed };
+
+struct TimestepCache::Entry {
+    EntryState state = EntryState::Queued;
+    std::unique_ptr<data::PreparedFrame> prepared;  // Prepared (null while it uploads)
+    std::shared_ptr<gl::Scene> scene;               // Uploaded
+    std::uint64_t bytes = 0;                        // held, or expected while it loads
+    std::uint64_t lastUse = 0;
+    std::size_t rank = 0;  // its place in what the render thread wants: lower loads first
+    std::string error;     // Failed
+    Clock::time_point failedAt;
+    bool pinned() const { return scene && scene.use_count() > 1; }
+};
+
+std::uint64_t machineMemoryBytes() {
+    const long pages = ::sysconf(_SC_PHYS_PAGES), pageSize = ::sysconf(_SC_PAGESIZE);
+    return pages > 0 && pageSize > 0 ? static_cast<std::uint64_t>(pages) * static_cast<std::uint64_t>(pageSize) : (8ull << 30);
+}
+
+std::uint64_t defaultBudget(std::uint64_t machineBytes, const std::vector<std::uint64_t>& firstFrameBytes) {
+    std::uint64_t sum = 0, largest = 0;
+    for (std::uint64_t b : firstFrameBytes) {
+        sum += b;
+        largest = std::max(largest, b);
+    }
+    return std::max(machineBytes / 4, sum + 3 * largest);
+}
+
+namespace {
+
+// The step numbers and times of frames [from, frameCount()) appended to info's; a data set
+// whose frames do not all have them has none.
+void fillLabels(protocol::DatasetInfo& info, const data::ParticleSource& source, std::size_t from) {
+    const std::size_t n = source.frameCount();
+    for (std::size_t f = from; f < n; ++f) {
+        const data::FrameLabel label = source.frameLabel(f);
+        if (label.step && info.steps.size() == f) info.steps.push_back(*label.step);
+        if (label.time && info.times.size() == f) info.times.push_back(*label.time);
+    }
+    if (info.steps.size() != n) info.steps.clear();
+    if (info.times.size() != n) info.times.clear();
+    info.timesteps = n;
+}
+
+} // namespace
+
+TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepCacheConfig config) : config_(std::move(config)) {
+    std::vector<std::uint64_t> firstBytes;
+    for (std::size_t d = 0; d < datasets.size(); ++d) {
+        const DatasetSpec& spec = datasets[d];
+        auto dataset = std::make_unique<Dataset>();
+        dataset->spec = spec;
+        auto opened = data::openSource(spec.spec);
+        if (auto* e = std::get_if<data::DataError>(&opened)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
+        dataset->source = std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened));
+        std::size_t frame = 0;
+        data::applySpecParams(data::parseDataSpec(spec.spec), dataset->options, frame);
+        const auto t0 = Clock::now();
+        data::LoadOptions options = dataset->options;
+        int lastPercent = -1;
+        if (config_.log)
+            options.progress = [&](std::uint64_t done, std::uint64_t total) {
+                const int percent = static_cast<int>(100.0 * static_cast<double>(done) / static_cast<double>(std::max<std::uint64_t>(total, 1)));
+                if (percent / 10 != lastPercent / 10) config_.log("loading " + spec.name + ": " + std::to_string(percent) + "%");
+                lastPercent = percent;
+            };
+        auto loaded = data::loadFrame(*dataset->source, frame, options);
+        if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
+        data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
+        if (set.size() == 0) throw std::runtime_error("data set \"" + spec.name + "\" holds no particles");
+        protocol::DatasetInfo& info = dataset->info;
+        info.name = spec.name;
+        info.source = spec.spec;
+        info.particles = set.size();
+        info.bounds = set.sphereBounds();
+        info.colourBy = dataset->source->attributeNames();
+        info.following = config_.poll.count() > 0 && dataset->source->followable();
+        fillLabels(info, *dataset->source, 0);
+        // The first timestep grids while it uploads (Scene's own constructor), on this thread.
+        const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
+        auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads);
+        char line[256];
+        std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s%s", spec.name.c_str(),
+                      static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
+                      std::chrono::duration<double>(Clock::now() - t0).count(), info.following ? " (following the file as it grows)" : "");
+        log(line);
+        Entry entry;
+        entry.state = EntryState::Uploaded;
+        entry.bytes = scene->hostBytes() + scene->gpuBytes();
+        entry.scene = std::move(scene);
+        entry.lastUse = ++useClock_;
+        dataset->frameBytes = entry.bytes;
+        firstBytes.push_back(entry.bytes);
+        entries_.emplace(FrameKey{d, frame, dataset->options.colourBy}, std::move(entry));
+        datasets_.push_back(std::move(dataset));
+    }
+    budget_ = config_.budgetBytes ? config_.budgetBytes : defaultBudget(machineMemoryBytes(), firstBytes);
+    stats_.budgetBytes = budget_;
+    for (unsigned i = 0; i < std::max(1u, config_.loaders); ++i) loaders_.emplace_back([this] { loaderLoop(); });
+    const bool anyFollowed = std::any_of(datasets_.begin(), datasets_.end(), [](const auto& d) { return d->info.following; });
+    if (anyFollowed) poller_ = std::thread([this] { pollLoop(); });
+}
+
+TimestepCache::~TimestepCache() {
+    {
+        std::lock_guard lock(mutex_);
+        stopping_ = true;
+    }
+    work_.notify_all();
+    pollWake_.notify_all();
+    for (std::thread& t : loaders_) t.join();
+    if (poller_.joinable()) poller_.join();
+}
+
+void TimestepCache::log(const std::string& line) const {
+    if (config_.log) config_.log(line);
+}
+
+std::vector<protocol::DatasetInfo> TimestepCache::infos() const {
+    std::lock_guard lock(mutex_);
+    std::vector<protocol::DatasetInfo> out;
+    for (const auto& d : datasets_) out.push_back(d->info);
+    return out;
+}
+
+std::uint64_t TimestepCache::infosVersion() const {
+    std::lock_guard lock(mutex_);
+    return infosVersion_;
+}
+
+TimestepCache::Stats TimestepCache::stats() const {
+    std::lock_guard lock(mutex_);
+    Stats s = stats_;
+    s.bytes = bytesHeld();
+    s.entries = entries_.size();
+    for (const auto& [key, e] : entries_) {
+        s.queued += e.state == EntryState::Queued;
+        s.loading += e.state == EntryState::Loading;
+    }
+    return s;
+}
+
+std::uint64_t TimestepCache::bytesHeld() const {
+    std::uint64_t bytes = 0;
+    for (const auto& [key, e] : entries_) bytes += e.bytes;
+    return bytes;
+}
+
+bool TimestepCache::holds(const FrameKey& key) const {
+    if (key.dataset >= datasets_.size()) return false;
+    const protocol::DatasetInfo& info = datasets_[key.dataset]->info;
+    return key.timestep < info.timesteps && !protocol::colourByError(info, key.colourBy);
+}
+
+// ---- loads ----
+
+void TimestepCache::loaderLoop() {
+    for (;;) {
+        std::unique_lock lock(mutex_);
+        std::map<FrameKey, Entry>::iterator next;
+        work_.wait(lock, [&] {
+            if (stopping_) return true;
+            next = entries_.end();
+            for (auto it = entries_.begin(); it != entries_.end(); ++it)
+                if (it->second.state == EntryState::Queued && (next == entries_.end() || it->second.rank < next->second.rank)) next = it;
+            return next != entries_.end();
+        });
+        if (stopping_) return;
+        const FrameKey key = next->first;
+        next->second.state = EntryState::Loading;
+        Dataset& d = *datasets_[key.dataset];
+        data::LoadOptions options = d.options;
+        options.colourBy = key.colourBy;
+        lock.unlock();
+
+        if (config_.beforeLoad) config_.beforeLoad(key);
+        const auto t0 = Clock::now();
+        std::unique_ptr<data::PreparedFrame> prepared;
+        std::string error;
+        try {
+            data::ParticleSet set;
+            {
+                std::shared_lock source(d.sourceLock);
+                auto loaded = data::loadFrame(*d.source, static_cast<std::size_t>(key.timestep), options);
+                if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error(e->what());
+                set = std::move(std::get<data::ParticleSet>(loaded));
+            }
+            const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
+            prepared = std::make_unique<data::PreparedFrame>(data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads));
+        } catch (const std::bad_alloc&) {
+            error = "out of memory loading timestep " + std::to_string(key.timestep);
+        } catch (const std::exception& e) {
+            error = e.what();
+        }
+        const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+
+        lock.lock();
+        Entry& e = entries_.at(key);  // Loading entries are never erased
+        if (prepared) {
+            e.state = EntryState::Prepared;
+            e.bytes = prepared->hostBytes();
+            e.prepared = std::move(prepared);
+            d.frameBytes = std::max(d.frameBytes, e.bytes);
+            ++stats_.loads;
+            stats_.lastLoadMs = ms;
+            stats_.totalLoadMs += ms;
+        } else {
+            e.state = EntryState::Failed;
+            e.error = error;
+            e.failedAt = Clock::now();
+            e.bytes = 0;
+            ++stats_.failedLoads;
+        }
+        lock.unlock();
+        if (!error.empty()) log("data set \"" + d.spec.name + "\" timestep " + std::to_string(key.timestep) + ": " + error);
+        if (config_.changed) config_.changed();
+    }
+}
+
+bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<void>>& victims) {
+    std::uint64_t held = bytesHeld();
+    while (held + extra > budget_) {
+        auto victim = entries_.end();
+        for (auto it = entries_.begin(); it != entries_.end(); ++it) {
+            const Entry& e = it->second;
+            const bool done = e.state == EntryState::Uploaded || e.state == EntryState::Failed || (e.state == EntryState::Prepared && e.prepared);
+            if (!done || e.pinned() || wanted_.count(it->first)) continue;
+            if (victim == entries_.end() || e.lastUse < victim->second.lastUse) victim = it;
+        }
+        if (victim == entries_.end()) return false;
+        held -= victim->second.bytes;
+        // Freed outside the lock (munmap of a large set takes a while), on this (render) thread.
+        if (victim->second.scene) victims.push_back(std::move(victim->second.scene));
+        if (victim->second.prepared) victims.push_back(std::shared_ptr<data::PreparedFrame>(std::move(victim->second.prepared)));
+        entries_.erase(victim);
+        ++stats_.evictions;
+    }
+    return true;
+}
+
+bool TimestepCache::ensure(const FrameKey& key, std::size_t rank, bool force, std::vector<std::shared_ptr<void>>& victims) {
+    if (!holds(key)) return true;  // acquire() says why; nothing to load
+    if (auto it = entries_.find(key); it != entries_.end()) {
+        it->second.rank = rank;
+        if (force) it->second.lastUse = ++useClock_;
+        return true;
+    }
+    const std::uint64_t expected = datasets_[key.dataset]->frameBytes;
+    if (!makeRoom(expected, victims) && !force) return false;
+    Entry e;
+    e.bytes = expected;
+    e.rank = rank;
+    e.lastUse = ++useClock_;
+    entries_.emplace(key, std::move(e));
+    work_.notify_one();
+    return true;
+}
+
+void TimestepCache::want(const std::vector<FrameKey>& now, const std::vector<FrameKey>& next) {
+    std::vector<std::shared_ptr<void>> victims;
+    {
+        std::lock_guard lock(mutex_);
+        wanted_.clear();
+        wanted_.insert(now.begin(), now.end());
+        wanted_.insert(next.begin(), next.end());
+        // Queued loads nobody wants any more are dropped (a viewer stopped playing).
+        for (auto it = entries_.begin(); it != entries_.end();) {
+            if (it->second.state == EntryState::Queued && !wanted_.count(it->first)) it = entries_.erase(it);
+            else ++it;
+        }
+        std::size_t rank = 1;  // 0: what acquire() asked for
+        for (const FrameKey& k : now) ensure(k, rank++, true, victims);
+        for (const FrameKey& k : next)
+            if (!ensure(k, rank++, false, victims)) break;
+    }
+    victims.clear();
+}
+
+TimestepCache::Lookup TimestepCache::acquire(const FrameKey& key) {
+    Lookup out;
+    std::unique_ptr<data::PreparedFrame> prepared;
+    {
+        std::lock_guard lock(mutex_);
+        if (!holds(key)) {
+            out.state = State::Failed;
+            if (key.dataset >= datasets_.size()) out.error = "no such data set";
+            else if (auto e = protocol::timestepError(datasets_[key.dataset]->info, key.timestep)) out.error = *e;
+            else out.error = protocol::colourByError(datasets_[key.dataset]->info, key.colourBy).value_or("cannot be shown");
+            return out;
+        }
+        auto it = entries_.find(key);
+        if (it == entries_.end()) {
+            std::vector<std::shared_ptr<void>> victims;  // none: forced loads evict nothing they could not
+            ensure(key, 0, true, victims);
+            entries_.at(key).rank = 0;
+            ++stats_.misses;
+            return out;
+        }
+        Entry& e = it->second;
+        e.lastUse = ++useClock_;
+        switch (e.state) {
+        case EntryState::Queued:
+        case EntryState::Loading:
+            e.rank = 0;
+            ++stats_.misses;
+            return out;
+        case EntryState::Failed:
+            if (Clock::now() - e.failedAt < kRetryAfter) {
+                out.state = State::Failed;
+                out.error = e.error;
+                return out;
+            }
+            e.state = EntryState::Queued;
+            e.rank = 0;
+            e.bytes = datasets_[key.dataset]->frameBytes;
+            work_.notify_one();
+            return out;
+        case EntryState::Uploaded:
+            ++stats_.hits;
+            out.state = State::Ready;
+            out.scene = e.scene;
+            return out;
+        case EntryState::Prepared:
+            ++stats_.hits;
+            prepared = std::move(e.prepared);
+            break;
+        }
+    }
+    // The upload, outside the lock (the loaders go on meanwhile).
+    std::shared_ptr<gl::Scene> scene;
+    std::string error;
+    try {
+        scene = std::make_shared<gl::Scene>(std::move(*prepared));
+    } catch (const std::exception& ex) {
+        error = std::string("upload failed: ") + ex.what();
+    }
+    std::lock_guard lock(mutex_);
+    Entry& e = entries_.at(key);  // a Prepared entry without its frame is never evicted
+    if (scene) {
+        e.state = EntryState::Uploaded;
+        e.bytes = scene->hostBytes() + scene->gpuBytes();
+        e.scene = scene;
+        datasets_[key.dataset]->frameBytes = std::max(datasets_[key.dataset]->frameBytes, e.bytes);
+        out.state = State::Ready;
+        out.scene = std::move(scene);
+    } else {
+        e.state = EntryState::Failed;
+        e.error = error;
+        e.failedAt = Clock::now();
+        e.bytes = 0;
+        out.state = State::Failed;
+        out.error = error;
+    }
+    return out;
+}
+
+bool TimestepCache::settled(const FrameKey& key) const {
+    std::lock_guard lock(mutex_);
+    if (!holds(key)) return true;
+    const auto it = entries_.find(key);
+    if (it == entries_.end()) return false;
+    const EntryState s = it->second.state;
+    return s == EntryState::Prepared || s == EntryState::Uploaded || (s == EntryState::Failed && Clock::now() - it->second.failedAt < kRetryAfter);
+}
+
+std::uint64_t TimestepCache::gpuBytes() const {
+    std::lock_guard lock(mutex_);
+    std::uint64_t bytes = 0;
+    for (const auto& [key, e] : entries_)
+        if (e.scene) bytes += e.scene->gpuBytes();
+    return bytes;
+}
+
+void TimestepCache::clear() {
+    std::map<FrameKey, Entry> gone;
+    {
+        std::lock_guard lock(mutex_);
+        // Loads under way finish into entries that must stay; everything else goes.
+        for (auto it = entries_.begin(); it != entries_.end();) {
+            if (it->second.state == EntryState::Loading) {
+                ++it;
+                continue;
+            }
+            auto node = entries_.extract(it++);
+            gone.insert(std::move(node));
+        }
+    }
+}
+
+// ---- growing files ----
+
+void TimestepCache::pollLoop() {
+    std::unique_lock lock(mutex_);
+    while (!stopping_) {
+        pollWake_.wait_for(lock, config_.poll, [&] { return stopping_; });
+        if (stopping_) return;
+        lock.unlock();
+        pollNow();
+        lock.lock();
+    }
+}
+
+void TimestepCache::pollNow() {
+    for (std::size_t i = 0; i < datasets_.size(); ++i)
+        if (datasets_[i]->source->followable()) poll(*datasets_[i]);
+}
+
+void TimestepCache::poll(Dataset& d) {
+    std::size_t added = 0;
+    std::string error;
+    protocol::DatasetInfo grown;
+    {
+        std::unique_lock source(d.sourceLock);  // waits for loads of this data set under way
+        try {
+            added = d.source->refresh();
+        } catch (const std::exception& e) {
+            error = e.what();
+        }
+        if (added) {
+            std::lock_guard lock(mutex_);
+            grown = d.info;
+        }
+        if (added) fillLabels(grown, *d.source, static_cast<std::size_t>(grown.timesteps));
+    }
+    bool changed = false;
+    {
+        std::lock_guard lock(mutex_);
+        if (added) {
+            d.info.timesteps = grown.timesteps;
+            d.info.steps = std::move(grown.steps);
+            d.info.times = std::move(grown.times);
+            changed = true;
+        }
+        if (error != d.info.error) {
+            d.info.error = error;
+            changed = true;
+        }
+        if (changed) ++infosVersion_;
+    }
+    if (added) log("data set \"" + d.spec.name + "\": " + std::to_string(added) + " new timestep" + (added == 1 ? "" : "s") + ", " + std::to_string(grown.timesteps) + " in all");
+    if (!error.empty() && changed) log("data set \"" + d.spec.name + "\": " + error);
+    if (changed && config_.changed) config_.changed();
+}
+
+} // namespace glyphcast::service

@@ -2,6 +2,7 @@
 import { viewOf, orbit, pan, dolly } from './camera.js';
 import { Connection } from './connection.js';
 import { Overlay } from './overlay.js';
+import { Timeline } from './timeline.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -19,6 +20,17 @@ let cameraDirty = false;
 let seq = 0;
 const sentAt = new Map(); // camera seq -> performance.now() when sent
 let viewportDirty = true;
+
+let playback = { timestep: 0, playing: false, playDirection: 1, loop: true };
+const timeline = new Timeline({
+  root: $('timeline'), slider: $('tl-slider'), label: $('tl-label'), play: $('tl-play'), back: $('tl-back'), forward: $('tl-forward'),
+  first: $('tl-first'), last: $('tl-last'), loop: $('tl-loop'), speed: $('tl-speed'), follow: $('tl-follow'), state: $('tl-state'),
+  error: $('tl-error'),
+}, (p) => {
+  playback = p;
+  connection.send({ type: 'settings', ...p });
+});
+state.timeline = () => timeline.snapshot();
 
 function setStatus(text, isError = false) {
   status.textContent = text;
@@ -57,14 +69,20 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       const select = $('dataset');
       select.replaceChildren(...m.datasets.map((d) => new Option(`${d.name} (${d.particles.toLocaleString()})`, d.name)));
       select.value = m.dataset;
-      $('timestep').max = Math.max(0, (dataset()?.timesteps || 1) - 1);
+      timeline.setDataset(dataset(), true);
       if (!camera) resetView();
       sendSettings();
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
     } else if (m.type === 'stats') {
       overlay.stats(m);
+      if (m.dataset === $('dataset').value) timeline.frameShown(m.timestep);
       state.serverStats.push({ cellsVisiblePercent: m.cellsVisiblePercent, glyphsDrawn: m.glyphsDrawn });
       if (state.serverStats.length > 200) state.serverStats.shift();
+    }
+    else if (m.type === 'timestep') timeline.serverState(m);
+    else if (m.type === 'datasets' && welcome) {
+      welcome.datasets = m.datasets;
+      timeline.setDataset(dataset(), true); // grown (follow latest jumps to the newest) or broken
     }
     else if (m.type === 'error') {
       state.errors.push(m);
@@ -95,7 +113,7 @@ function sendSettings() {
   connection.send({
     type: 'settings',
     dataset: $('dataset').value || undefined,
-    timestep: Number($('timestep').value) || 0,
+    ...playback,
     culling: $('culling').value,
     interactiveQuality: quality,
     interactiveScale: scale,
@@ -105,7 +123,8 @@ function sendSettings() {
 
 $('controls').addEventListener('change', (event) => {
   if (event.target.id === 'dataset') {
-    $('timestep').value = 0;
+    timeline.setDataset(dataset());
+    playback = { ...playback, timestep: 0, playing: false };
     sendSettings();
     resetView();
   } else sendSettings();
@@ -158,6 +177,11 @@ canvas.addEventListener('wheel', (e) => {
 }, { passive: false });
 canvas.addEventListener('keydown', (e) => {
   if (e.key === 'r') resetView();
+  else if (e.key === ' ') {
+    e.preventDefault();
+    timeline.setPlaying(!timeline.playing);
+  } else if (e.key === 'ArrowRight' || e.key === '.') timeline.step(1);
+  else if (e.key === 'ArrowLeft' || e.key === ',') timeline.step(-1);
 });
 
 // ---- HiDPI canvas and the send loop: one camera message per animation frame at most ----

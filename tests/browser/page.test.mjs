@@ -1,65 +1,17 @@
 // The page in headless Chromium against a live glyphcast-server: opens the URL with the
 // token, waits for frames, drags the view, and checks that new frames arrive and the canvas
 // changes. Saves a screenshot. Usage: node page.test.mjs SERVER_EXE OUTPUT_DIR
-import { chromium } from 'playwright-core';
-import { spawn } from 'node:child_process';
-import { mkdtempSync, mkdirSync, writeFileSync, rmSync } from 'node:fs';
-import { tmpdir } from 'node:os';
 import { join } from 'node:path';
+import { fail, start, canvasHash as hashOf } from './harness.mjs';
 
 const [serverExe, outputDir = '.'] = process.argv.slice(2);
 if (!serverExe) throw new Error('usage: node page.test.mjs SERVER_EXE [OUTPUT_DIR]');
-mkdirSync(outputDir, { recursive: true });
-const work = mkdtempSync(join(tmpdir(), 'glyphcast-browser-'));
-const token = 'browser-test-token-0123456789';
-writeFileSync(join(work, 'token'), token + '\n');
-
-function fail(message) {
-  console.error(`FAIL: ${message}`);
-  process.exitCode = 1;
-}
-
-const server = spawn(serverExe, ['--data', 'crack=synthetic:crack?n=30000', '--port', '0', '--token', `@${join(work, 'token')}`, '--still-delay', '200'],
-  { stdio: ['ignore', 'pipe', 'inherit'] });
-const url = await new Promise((resolve, reject) => {
-  let out = '';
-  const timer = setTimeout(() => reject(new Error('glyphcast-server printed no URL in 60 s')), 60000);
-  server.stdout.on('data', (d) => {
-    out += d;
-    // With --token @FILE the server names the file, never the token (it is in the log).
-    const m = out.match(/open (http:\/\/\S+\/)\?token=TOKEN, TOKEN being the contents of (\S+)/);
-    if (m) {
-      clearTimeout(timer);
-      if (out.includes(token)) reject(new Error('glyphcast-server printed the token from its file'));
-      resolve(`${m[1]}?token=${token}`);
-    }
-  });
-  server.on('exit', (code) => reject(new Error(`glyphcast-server exited with ${code}`)));
-});
-
-const browser = await chromium.launchPersistentContext(join(work, 'profile'), {
-  executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
-  headless: true,
-  bypassCSP: true, // the page's strict CSP would refuse the test's own evaluate() calls
-  viewport: { width: 640, height: 480 },
-  args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
-});
+const { url, page, close } = await start(serverExe, outputDir, ['--data', 'crack=synthetic:crack?n=30000', '--still-delay', '200']);
 try {
-  const page = browser.pages()[0] || (await browser.newPage());
-  page.on('pageerror', (e) => fail(`page error: ${e.message}`));
   await page.goto(url);
   if (page.url().includes('token=')) fail(`the token stayed in the address bar: ${page.url()}`);
   await page.waitForFunction(() => window.glyphcast && window.glyphcast.stillsReceived > 0, null, { timeout: 60000 });
-  const canvasHash = () => page.evaluate(() => {
-    const c = document.getElementById('view');
-    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    let h = 0, lit = 0;
-    for (let i = 0; i < d.length; i += 4) {
-      h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
-      if (d[i] + d[i + 1] + d[i + 2] > 120) lit += 1;
-    }
-    return { h, lit };
-  });
+  const canvasHash = () => hashOf(page);
   const before = await canvasHash();
   if (before.lit < 1000) fail(`the first frame shows almost nothing (${before.lit} lit pixels)`);
   const framesBefore = await page.evaluate(() => window.glyphcast.framesReceived);
@@ -95,7 +47,5 @@ try {
 } catch (e) {
   fail(e.stack || String(e));
 } finally {
-  await browser.close();
-  server.kill('SIGTERM');
-  rmSync(work, { recursive: true, force: true });
+  await close();
 }

@@ -1,0 +1,67 @@
+// What the browser tests share: a glyphcast-server started with a token file on a free port,
+// and headless Chromium pointed at it.
+import { chromium } from 'playwright-core';
+import { spawn } from 'node:child_process';
+import { mkdtempSync, mkdirSync, writeFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { join } from 'node:path';
+
+export function fail(message) {
+  console.error(`FAIL: ${message}`);
+  process.exitCode = 1;
+}
+
+// Starts the server with `args` (besides port and token) and a browser; returns
+// { url, browser, page, work, close }. `work` is a scratch folder removed by close().
+export async function start(serverExe, outputDir, args) {
+  mkdirSync(outputDir, { recursive: true });
+  const work = mkdtempSync(join(tmpdir(), 'glyphcast-browser-'));
+  const token = 'browser-test-token-0123456789';
+  writeFileSync(join(work, 'token'), token + '\n');
+  const argv = typeof args === 'function' ? args(work) : args;
+  const server = spawn(serverExe, [...argv, '--port', '0', '--token', `@${join(work, 'token')}`], { stdio: ['ignore', 'pipe', 'inherit'] });
+  const url = await new Promise((resolve, reject) => {
+    let out = '';
+    const timer = setTimeout(() => reject(new Error('glyphcast-server printed no URL in 60 s')), 60000);
+    server.stdout.on('data', (d) => {
+      out += d;
+      // With --token @FILE the server names the file, never the token (it is in the log).
+      const m = out.match(/open (http:\/\/\S+\/)\?token=TOKEN, TOKEN being the contents of (\S+)/);
+      if (m) {
+        clearTimeout(timer);
+        if (out.includes(token)) reject(new Error('glyphcast-server printed the token from its file'));
+        resolve(`${m[1]}?token=${token}`);
+      }
+    });
+    server.on('exit', (code) => reject(new Error(`glyphcast-server exited with ${code}`)));
+  });
+  const browser = await chromium.launchPersistentContext(join(work, 'profile'), {
+    executablePath: process.env.CHROMIUM || '/usr/bin/chromium',
+    headless: true,
+    bypassCSP: true, // the page's strict CSP would refuse the test's own evaluate() calls
+    viewport: { width: 640, height: 480 },
+    args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run', '--disable-background-networking', '--disable-component-update', '--disable-sync'],
+  });
+  const page = browser.pages()[0] || (await browser.newPage());
+  page.on('pageerror', (e) => fail(`page error: ${e.message}`));
+  const close = async () => {
+    await browser.close();
+    server.kill('SIGTERM');
+    rmSync(work, { recursive: true, force: true });
+  };
+  return { url, browser, page, work, close };
+}
+
+// A hash of the canvas's pixels and how many are lit (not background).
+export function canvasHash(page) {
+  return page.evaluate(() => {
+    const c = document.getElementById('view');
+    const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let h = 0, lit = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      h = (h * 31 + d[i] + 7 * d[i + 1] + 13 * d[i + 2]) >>> 0;
+      if (d[i] + d[i + 1] + d[i + 2] > 120) lit += 1;
+    }
+    return { h, lit };
+  });
+}

@@ -14,6 +14,8 @@ add_library(glyphcast_data STATIC
   data/MappedFile.cpp
   data/Mmpld.h
   data/Mmpld.cpp
+  data/ParallelText.h
+  data/ParallelText.cpp
   data/ParticleSet.h
   data/ParticleSet.cpp
   data/PreparedFrame.h

@@ -2,11 +2,14 @@
 
 #include "renderer/data/Elements.h"
 #include "renderer/data/MappedFile.h"
+#include "renderer/data/ParallelText.h"
 #include "renderer/data/TextScan.h"
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 #include <optional>
@@ -28,7 +31,7 @@ struct Block {
     std::uint64_t atoms = 0;
     BoxBounds box;
     std::vector<std::string> columns;
-    std::size_t dataOffset = 0;
+    std::size_t dataOffset = 0, dataEnd = 0;  // the atom lines' bytes
     std::uint64_t dataLine = 0;  // line number of the first atom line
 };
 
@@ -72,6 +75,104 @@ ColumnMap mapColumns(const std::vector<std::string>& cols) {
     return m;
 }
 
+// What one run of a timestep's atom lines gave (ParticleSource::loadFrame's parallel parse).
+struct RunResult {
+    std::size_t kept = 0;  // particles written from the run's first index on
+    std::uint64_t skipped = 0;
+    std::uint32_t maxType = 0;
+    std::array<double, 256> radiusSum{};
+    std::array<std::uint64_t, 256> radiusCount{};
+    std::vector<std::string> elements;  // the run's element names, by its own type ids
+    float attributeMin = std::numeric_limits<float>::max(), attributeMax = std::numeric_limits<float>::lowest();
+};
+
+// Parses runs of one timestep's atom lines into a set sized for all of them.
+struct Parser {
+    const std::string& source;
+    const Block& b;
+    const ColumnMap& m;
+    glm::dvec3 origin;
+    int attributeColumn;
+    bool keepRadius;
+    const std::string& colourBy;
+
+    void parse(std::string_view text, const text::LineRange& run, ParticleSet& set, RunResult& out, std::atomic<std::uint64_t>& bytesDone,
+               text::ProgressTicker* ticker) const {
+        LineCursor cur(text, source, run.offset, run.firstLine);
+        std::map<std::string, std::uint8_t, std::less<>> elementIndex;
+        std::vector<std::string_view> tok;
+        const std::size_t needed = b.columns.size();
+        const glm::dvec3 len = b.box.hi - b.box.lo;
+        std::size_t at = run.firstIndex;
+        std::size_t lastReport = run.offset;
+        for (std::uint64_t a = 0; a < run.lines; ++a) {
+            const std::string_view line = cur.expect("an atom line");
+            if (text::split(line, tok) != needed)
+                cur.fail("expected " + std::to_string(needed) + " columns, found " + std::to_string(tok.size()));
+            double v[3];
+            for (int k = 0; k < 3; ++k) {
+                const int col = k == 0 ? m.x : k == 1 ? m.y : m.z;
+                if (!text::parseReal(tok[static_cast<std::size_t>(col)], v[k]))
+                    cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(col)]) + "\" as a number in column " + b.columns[static_cast<std::size_t>(col)]);
+            }
+            glm::dvec3 p(v[0], v[1], v[2]);
+            if (m.kind == PositionKind::Scaled || m.kind == PositionKind::ScaledUnwrapped)
+                p = glm::dvec3(b.box.lo.x + p.x * len.x + p.y * b.box.xy + p.z * b.box.xz,
+                               b.box.lo.y + p.y * len.y + p.z * b.box.yz, b.box.lo.z + p.z * len.z);
+            float radius = 0;
+            if (m.radius >= 0 || m.diameter >= 0) {
+                const int col = m.radius >= 0 ? m.radius : m.diameter;
+                if (!text::parseReal(tok[static_cast<std::size_t>(col)], radius)) cur.fail("cannot parse the radius");
+                if (m.radius < 0) radius *= 0.5f;
+            }
+            const glm::dvec3 local = p - origin;
+            if (!fitsFloat(local) || !std::isfinite(radius) || radius < 0) {
+                ++out.skipped;
+                continue;
+            }
+            std::size_t typeIndex = 0;
+            if (m.element >= 0) {
+                const std::string_view e = tok[static_cast<std::size_t>(m.element)];
+                auto it = elementIndex.find(e);
+                if (it == elementIndex.end()) {
+                    if (out.elements.size() == 256) cur.fail("more than 256 distinct elements");
+                    it = elementIndex.emplace(std::string(e), static_cast<std::uint8_t>(out.elements.size())).first;
+                    out.elements.emplace_back(e);
+                }
+                typeIndex = it->second;
+                set.typeIds[at] = it->second;
+            } else if (m.type >= 0) {
+                std::uint32_t t = 0;
+                if (!text::parseNumber(tok[static_cast<std::size_t>(m.type)], t) || t < 1 || t > 256)
+                    cur.fail("type \"" + std::string(tok[static_cast<std::size_t>(m.type)]) + "\" is not an integer from 1 to 256");
+                out.maxType = std::max(out.maxType, t);
+                typeIndex = t - 1;
+                set.typeIds[at] = static_cast<std::uint8_t>(t - 1);
+            }
+            set.positions[at] = glm::vec3(local);
+            out.radiusSum[typeIndex] += radius;
+            ++out.radiusCount[typeIndex];
+            if (keepRadius) set.radii[at] = radius;
+            if (attributeColumn >= 0) {
+                float s = 0;
+                if (!text::parseReal(tok[static_cast<std::size_t>(attributeColumn)], s)) cur.fail("cannot parse \"" + colourBy + "\"");
+                set.attribute->values[at] = s;
+                if (std::isfinite(s)) {
+                    out.attributeMin = std::min(out.attributeMin, s);
+                    out.attributeMax = std::max(out.attributeMax, s);
+                }
+            }
+            ++at;
+            if ((a & 0xffff) == 0xffff) {
+                bytesDone += cur.offset() - lastReport;
+                lastReport = cur.offset();
+                if (ticker) ticker->update(bytesDone.load());
+            }
+        }
+        out.kept = at - run.firstIndex;
+    }
+};
+
 class LammpsSource final : public ParticleSource {
 public:
     explicit LammpsSource(const std::string& path) : file_(path) {
@@ -112,78 +213,78 @@ public:
         const glm::dvec3 boxCentre = (b.box.lo + b.box.hi) * 0.5;
         if (std::max({std::abs(boxCentre.x), std::abs(boxCentre.y), std::abs(boxCentre.z)}) > 1e3)
             set.origin = glm::dvec3(std::round(boxCentre.x), std::round(boxCentre.y), std::round(boxCentre.z));
-        set.positions.reserve(b.atoms);
-        if (m.type >= 0 || m.element >= 0) set.typeIds.reserve(b.atoms);
-        if (keepRadius) set.radii.reserve(b.atoms);
-        if (attributeColumn >= 0) set.attribute = ParticleAttribute::accumulating(options.colourBy, b.atoms);
+        const bool typed = m.type >= 0 || m.element >= 0;
+        set.positions.resize(b.atoms);
+        if (typed) set.typeIds.resize(b.atoms);
+        if (keepRadius) set.radii.resize(b.atoms);
+        if (attributeColumn >= 0) {
+            set.attribute = ParticleAttribute::accumulating(options.colourBy);
+            set.attribute->values.resize(b.atoms);
+        }
+
+        // Every core parses a run of the lines into its slice of the arrays; the slices are
+        // then closed up over the particles skipped, and the runs' element names merged.
+        const std::vector<text::LineRange> runs =
+            text::splitLines(file_.view(), b.dataOffset, b.dataEnd, b.dataLine, b.atoms, text::parseThreads(options.threads, b.dataEnd - b.dataOffset));
+        std::vector<RunResult> results(runs.size());
+        std::atomic<std::uint64_t> bytesDone{0};
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
+        const Parser parser{name(), b, m, set.origin, attributeColumn, keepRadius, options.colourBy};
+        text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) {
+            parser.parse(file_.view(), runs[r], set, results[r], bytesDone, r == 0 ? &ticker : nullptr);
+        });
+        ticker.finish();
+
+        // Elements: the runs' names in order of first appearance, as one pass would number them.
         std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string> elementNames;
+        std::uint64_t kept = 0;
         std::uint32_t maxType = 0;
-        // Per-type radius sums: a type's radius is the mean of its atoms' radii, used when the
-        // scene does not hold per-particle radii.
         std::array<double, 256> radiusSum{};
         std::array<std::uint64_t, 256> radiusCount{};
-        std::vector<std::string_view> tok;
-        const std::size_t needed = b.columns.size();
-        const glm::dvec3 len = b.box.hi - b.box.lo;
-        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
-
-        for (std::uint64_t a = 0; a < b.atoms; ++a) {
-            const std::string_view line = cur.expect("an atom line");
-            if (text::split(line, tok) != needed)
-                cur.fail("expected " + std::to_string(needed) + " columns, found " + std::to_string(tok.size()));
-            double v[3];
-            for (int k = 0; k < 3; ++k) {
-                const int col = k == 0 ? m.x : k == 1 ? m.y : m.z;
-                if (!text::parseReal(tok[static_cast<std::size_t>(col)], v[k]))
-                    cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(col)]) + "\" as a number in column " + b.columns[static_cast<std::size_t>(col)]);
-            }
-            glm::dvec3 p(v[0], v[1], v[2]);
-            if (m.kind == PositionKind::Scaled || m.kind == PositionKind::ScaledUnwrapped)
-                p = glm::dvec3(b.box.lo.x + p.x * len.x + p.y * b.box.xy + p.z * b.box.xz,
-                               b.box.lo.y + p.y * len.y + p.z * b.box.yz, b.box.lo.z + p.z * len.z);
-            float radius = 0;
-            if (m.radius >= 0 || m.diameter >= 0) {
-                const int col = m.radius >= 0 ? m.radius : m.diameter;
-                if (!text::parseReal(tok[static_cast<std::size_t>(col)], radius)) cur.fail("cannot parse the radius");
-                if (m.radius < 0) radius *= 0.5f;
-            }
-            const glm::dvec3 local = p - set.origin;
-            if (!fitsFloat(local) || !std::isfinite(radius) || radius < 0) {
-                ++set.skippedNonFinite;
-                continue;
-            }
-            const glm::vec3 pf(local);
-            if (m.element >= 0) {
-                const std::string_view e = tok[static_cast<std::size_t>(m.element)];
-                auto it = elementIndex.find(e);
+        for (std::size_t r = 0; r < runs.size(); ++r) {
+            RunResult& res = results[r];
+            std::array<std::uint8_t, 256> remap{};
+            bool identity = true;
+            for (std::size_t i = 0; i < res.elements.size(); ++i) {
+                auto it = elementIndex.find(res.elements[i]);
                 if (it == elementIndex.end()) {
-                    if (elementNames.size() == 256) cur.fail("more than 256 distinct elements");
-                    it = elementIndex.emplace(std::string(e), static_cast<std::uint8_t>(elementNames.size())).first;
-                    elementNames.emplace_back(e);
+                    if (elementNames.size() == 256) throw DataError(name(), "", "more than 256 distinct elements");
+                    it = elementIndex.emplace(res.elements[i], static_cast<std::uint8_t>(elementNames.size())).first;
+                    elementNames.push_back(res.elements[i]);
                 }
-                set.typeIds.push_back(it->second);
-            } else if (m.type >= 0) {
-                std::uint32_t t = 0;
-                if (!text::parseNumber(tok[static_cast<std::size_t>(m.type)], t) || t < 1 || t > 256)
-                    cur.fail("type \"" + std::string(tok[static_cast<std::size_t>(m.type)]) + "\" is not an integer from 1 to 256");
-                maxType = std::max(maxType, t);
-                set.typeIds.push_back(static_cast<std::uint8_t>(t - 1));
+                remap[i] = it->second;
+                identity = identity && it->second == i;
             }
-            set.positions.push_back(pf);
-            const std::size_t typeIndex = set.typeIds.empty() ? 0 : set.typeIds.back();
-            radiusSum[typeIndex] += radius;
-            ++radiusCount[typeIndex];
-            if (keepRadius) set.radii.push_back(radius);
-            if (attributeColumn >= 0) {
-                float s = 0;
-                if (!text::parseReal(tok[static_cast<std::size_t>(attributeColumn)], s)) cur.fail("cannot parse \"" + options.colourBy + "\"");
-                set.attribute->append(s);
+            const std::size_t from = runs[r].firstIndex;
+            if (m.element >= 0 && !identity)
+                for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
+            if (from != kept) {  // close up over the particles skipped before this run
+                std::memmove(&set.positions[kept], &set.positions[from], res.kept * sizeof(glm::vec3));
+                if (typed) std::memmove(&set.typeIds[kept], &set.typeIds[from], res.kept);
+                if (keepRadius) std::memmove(&set.radii[kept], &set.radii[from], res.kept * sizeof(float));
+                if (attributeColumn >= 0) std::memmove(&set.attribute->values[kept], &set.attribute->values[from], res.kept * sizeof(float));
             }
-            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+            kept += res.kept;
+            set.skippedNonFinite += res.skipped;
+            maxType = std::max(maxType, res.maxType);
+            for (std::size_t t = 0; t < 256; ++t) {
+                const std::size_t global = m.element >= 0 && t < res.elements.size() ? remap[t] : t;
+                radiusSum[global] += res.radiusSum[t];
+                radiusCount[global] += res.radiusCount[t];
+            }
+            if (set.attribute) {
+                set.attribute->min = std::min(set.attribute->min, res.attributeMin);
+                set.attribute->max = std::max(set.attribute->max, res.attributeMax);
+            }
         }
-        ticker.finish();
-        if (set.attribute) set.attribute->finishRange();
+        set.positions.resize(kept);
+        if (typed) set.typeIds.resize(kept);
+        if (keepRadius) set.radii.resize(kept);
+        if (set.attribute) {
+            set.attribute->values.resize(kept);
+            set.attribute->finishRange();
+        }
 
         const float defaultRadius = defaultRadius_;
         set.types.clear();
@@ -355,6 +456,7 @@ private:
                                                                                          " (expected " + std::to_string(b.atoms) + " atom lines)");
                     return std::nullopt;
                 }
+                b.dataEnd = cur.offset();
                 return b;
             } else {
                 // ITEM: UNITS and others carry one value line we do not need.

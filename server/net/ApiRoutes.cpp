@@ -89,6 +89,9 @@ Reply statsReply(const service::RenderService& service, std::chrono::steady_cloc
         {"encode_ms", json::object{{"p50", s.encodeP50}, {"p95", s.encodeP95}, {"p99", s.encodeP99}}},
         {"bytes_sent", s.bytesSent},
         {"memory", json::object{{"host_bytes", s.hostBytes}, {"gpu_bytes", s.gpuBytes}}},
+        {"cache", json::object{{"budget_bytes", s.cacheBudgetBytes}, {"bytes", s.cacheBytes}, {"timesteps", s.cacheEntries}, {"loading", s.cacheLoading},
+                               {"loads", s.cacheLoads}, {"failed_loads", s.cacheFailedLoads}, {"evictions", s.cacheEvictions}, {"hits", s.cacheHits},
+                               {"misses", s.cacheMisses}, {"load_ms_mean", s.cacheLoadMsMean}}},
         {"renderer", service.rendererName()},
         {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}}));
 }

@@ -155,7 +155,21 @@ std::string RenderService::rendererName() const {
 
 RenderService::Stats RenderService::stats() const {
     std::lock_guard lock(mutex_);
-    return stats_.snapshot(Clock::now(), sessions_.size());
+    Stats s = stats_.snapshot(Clock::now(), sessions_.size());
+    if (cache_) {
+        const TimestepCache::Stats c = cache_->stats();
+        s.cacheBudgetBytes = c.budgetBytes;
+        s.cacheBytes = c.bytes;
+        s.cacheEntries = c.entries;
+        s.cacheLoading = c.queued + c.loading;
+        s.cacheLoads = c.loads;
+        s.cacheFailedLoads = c.failedLoads;
+        s.cacheEvictions = c.evictions;
+        s.cacheHits = c.hits;
+        s.cacheMisses = c.misses;
+        s.cacheLoadMsMean = c.loads ? c.totalLoadMs / static_cast<double>(c.loads) : 0.0;
+    }
+    return s;
 }
 
 void RenderService::run(std::promise<void>* ready) {
@@ -169,6 +183,10 @@ void RenderService::run(std::promise<void>* ready) {
     ready->set_value();
     serve(state);
     answerUnservedStills();
+    {
+        std::lock_guard lock(mutex_);
+        cache_ = nullptr;
+    }
     // GL objects before the context: renderers and histories, then scenes.
     state.renderers.clear();
     state.shown.clear();
@@ -198,6 +216,7 @@ void RenderService::startUp(RenderState& state) {
     std::lock_guard lock(mutex_);
     datasetInfo_ = state.scenes->infos();
     infosVersion_ = state.scenes->infosVersion();
+    cache_ = state.scenes.get();
     renderer_ = state.context->renderer();
 }
 

@@ -180,6 +180,7 @@ private:
     std::vector<protocol::DatasetInfo> datasetInfo_;
     std::string renderer_;
     ServiceStats stats_;  // under mutex_
+    const TimestepCache* cache_ = nullptr;  // under mutex_: the render thread's, while it runs
     std::thread thread_;
 };
 

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <shared_mutex>
 #include <stdexcept>
+#include <sys/resource.h>
 #include <unistd.h>
 
 namespace glyphcast::service {
@@ -178,6 +179,9 @@ bool TimestepCache::holds(const FrameKey& key) const {
 // ---- loads ----
 
 void TimestepCache::loaderLoop() {
+    // Below the render thread: where they share cores (llvmpipe renders on the CPU) frames come
+    // first and loads take what is left; the threads a load starts (parsing, the grid) inherit it.
+    if (config_.loaderNice) ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), config_.loaderNice);
     for (;;) {
         std::unique_lock lock(mutex_);
         std::map<FrameKey, Entry>::iterator next;
@@ -221,9 +225,10 @@ void TimestepCache::loaderLoop() {
         Entry& e = entries_.at(key);  // Loading entries are never erased
         if (prepared) {
             e.state = EntryState::Prepared;
-            e.bytes = prepared->hostBytes();
+            // Counted as it will be once uploaded (the largest timestep's bytes, GPU included), so
+            // a budget of k timesteps holds k of them whether uploaded or not.
+            e.bytes = std::max<std::uint64_t>(prepared->hostBytes(), d.frameBytes);
             e.prepared = std::move(prepared);
-            d.frameBytes = std::max(d.frameBytes, e.bytes);
             ++stats_.loads;
             stats_.lastLoadMs = ms;
             stats_.totalLoadMs += ms;

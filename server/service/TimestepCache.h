@@ -57,6 +57,7 @@ struct TimestepCacheConfig {
     std::uint64_t budgetBytes = 0;  // 0: defaultBudget() of the machine and the first timesteps
     unsigned loaders = 2;           // loader threads (each load parses and grids on every core)
     unsigned buildThreads = 0;      // grid build threads a load uses (0: the machine's)
+    int loaderNice = 10;            // the loader threads' nice value (0: as the render thread)
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
     std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never

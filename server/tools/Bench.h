@@ -9,5 +9,7 @@ namespace glyphcast::tools {
 int accuracy(const std::vector<std::string>& args);
 // glyphcast-bench memory (MemoryBench.cpp): bytes per particle for every loader and option.
 int memory(const std::vector<std::string>& args);
+// glyphcast-bench trajectory (TrajectoryWriter.cpp): writes a synthetic trajectory to play.
+int trajectory(const std::vector<std::string>& args);
 
 } // namespace glyphcast::tools

@@ -36,6 +36,7 @@ using namespace glyphcast;
 constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]     (the culling paper's Table 8; table8 --help)
        glyphcast-bench accuracy [options]   (speed knobs against image error; accuracy --help)
        glyphcast-bench memory [options]     (bytes per particle for every loader and option; memory --help)
+       glyphcast-bench trajectory [options] (writes a synthetic trajectory to play; trajectory --help)
 )";
 
 constexpr const char* kTable8Synopsis = R"(usage: glyphcast-bench table8 [options]
@@ -372,6 +373,7 @@ int main(int argc, char** argv) {
         if (args[0] == "table8") return table8({args.begin() + 1, args.end()});
         if (args[0] == "accuracy") return tools::accuracy({args.begin() + 1, args.end()});
         if (args[0] == "memory") return tools::memory({args.begin() + 1, args.end()});
+        if (args[0] == "trajectory") return tools::trajectory({args.begin() + 1, args.end()});
     } catch (const gl::GlError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;

@@ -53,7 +53,9 @@ public:
     LoadClient(asio::io_context& ioc, const Options& options, int index, Clock::time_point measureFrom, Clock::time_point end,
                std::function<void()> finished)
         : finished_(std::move(finished)), options_(options), index_(index), ws_(asio::make_strand(ioc)), timer_(ws_.get_executor()), resolver_(ws_.get_executor()),
-          measureFrom_(measureFrom), end_(end), random_(static_cast<unsigned>(index) * 7919u + 1u) {}
+          measureFrom_(measureFrom), end_(end), random_(static_cast<unsigned>(index) * 7919u + 1u), player_(index < options.players) {
+        result_.player = player_;
+    }
 
     void start() {
         resolver_.async_resolve(options_.host, options_.port, [self = shared_from_this()](beast::error_code ec, tcp::resolver::results_type r) {
@@ -130,12 +132,38 @@ private:
     // The server's statistics of a frame it sent (docs/PROTOCOL.md, "stats").
     void onStats(const json::object& o) {
         const auto now = Clock::now();
+        if (player_) onPlayerStats(o, now);
         if (now < measureFrom_ || now >= end_) return;
         const json::value* glyphs = o.if_contains("glyphsDrawn");
         const json::value* cells = o.if_contains("cellsVisiblePercent");
         if (!glyphs || !cells || !glyphs->is_number() || !cells->is_number()) return fail("a stats message without glyphsDrawn and cellsVisiblePercent");
         result_.glyphsDrawn.push_back(glyphs->to_number<double>());
         result_.cellsVisiblePercent.push_back(cells->to_number<double>());
+    }
+
+    // A player: the frame of the timestep it asked for came; the next one, when its time is up.
+    void onPlayerStats(const json::object& o, Clock::time_point now) {
+        const json::value* t = o.if_contains("timestep");
+        if (!t || !t->is_number()) return fail("a stats message without timestep");
+        if (static_cast<std::uint64_t>(t->to_number<double>()) != wanted_ || stepping_) return;
+        if (now >= measureFrom_ && now < end_) {
+            ++result_.timestepsShown;
+            if (asked_ != Clock::time_point{}) result_.stepMs.push_back(std::chrono::duration<double, std::milli>(now - asked_).count());
+        }
+        stepping_ = true;
+        const auto due = options_.playRate > 0 ? lastStep_ + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(1.0 / options_.playRate)) : now;
+        timer_.expires_at(std::max(due, now));
+        timer_.async_wait([self = shared_from_this()](beast::error_code ec) {
+            if (!ec) self->askNext();
+        });
+    }
+
+    void askNext() {
+        if (closing_) return;
+        stepping_ = false;
+        wanted_ = timesteps_ > 0 ? (wanted_ + 1) % timesteps_ : 0;
+        asked_ = lastStep_ = Clock::now();
+        send(R"({"type":"settings","timestep":)" + std::to_string(wanted_) + R"(,"playing":true,"playDirection":1,"loop":true})");
     }
 
     void onWelcome(const json::object& o) {
@@ -151,6 +179,7 @@ private:
                 bounds_.hi[i] = hi[static_cast<std::size_t>(i)].to_number<double>();
             }
             found = true;
+            timesteps_ = static_cast<std::uint64_t>(d.at("timesteps").to_number<double>());
         }
         if (!found) return fail("the server holds no data set \"" + shown + "\"");
         send(R"({"type":"viewport","width":)" + std::to_string(options_.width) + R"(,"height":)" + std::to_string(options_.height) + "}");
@@ -159,7 +188,11 @@ private:
         if (options_.quality) settings += R"(,"interactiveQuality":)" + std::to_string(options_.quality);
         if (!settings.empty()) send(R"({"type":"settings")" + settings + "}");
         started_ = Clock::now();
-        if (options_.rate > 0) tick();
+        if (player_) {  // the camera held at its starting place; the timesteps change
+            sendCamera();
+            wanted_ = timesteps_;  // askNext() wraps to 0
+            askNext();
+        } else if (options_.rate > 0) tick();
         else sendCamera();
         scheduleEnd();
     }
@@ -181,12 +214,14 @@ private:
         if (now >= measureFrom_ && now < end_) {
             ++result_.frames;
             result_.bytes += buffer_.size();
+            if (lastFrame_ >= measureFrom_) result_.intervalMs.push_back(std::chrono::duration<double, std::milli>(now - lastFrame_).count());
             if (latency >= 0) {
                 result_.latencyMs.push_back(latency);
                 result_.overheadMs.push_back(latency - h->renderMs - h->encodeMs);
             }
         }
-        if (options_.rate <= 0 && !closing_) sendCamera();
+        lastFrame_ = now;
+        if (options_.rate <= 0 && !closing_ && !player_) sendCamera();
     }
 
     protocol::Camera cameraAt(double t) {
@@ -222,7 +257,7 @@ private:
 
     void sendCamera() {
         const auto now = Clock::now();
-        const protocol::Camera c = cameraAt(std::chrono::duration<double>(now - started_).count());
+        const protocol::Camera c = cameraAt(player_ ? 0.0 : std::chrono::duration<double>(now - started_).count());
         ++seq_;
         char text[512];
         std::snprintf(text, sizeof text, R"({"type":"camera","seq":%llu,"eye":[%.17g,%.17g,%.17g],"target":[%.17g,%.17g,%.17g],"up":[%.17g,%.17g,%.17g],"fov":%.17g})",
@@ -316,6 +351,11 @@ private:
     std::mt19937 random_;
     std::vector<protocol::CameraSample> pathSamples_;
     ClientResult result_;
+    Clock::time_point lastFrame_{};
+    // A player's:
+    bool player_ = false, stepping_ = false;
+    std::uint64_t timesteps_ = 1, wanted_ = 0;
+    Clock::time_point asked_{}, lastStep_{};
 };
 
 } // namespace
@@ -386,6 +426,24 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
     p.cellsP50 = interpolatedPercentile(cells, 0.5);
     p.cellsP95 = interpolatedPercentile(cells, 0.95);
     p.megabytesPerSecond = bytes / options.duration / 1e6;
+    std::vector<double> intervals, viewerLatency, playerRates, steps;
+    for (const ClientResult& r : p.results) {
+        if (r.player) {
+            ++p.players;
+            playerRates.push_back(static_cast<double>(r.timestepsShown) / r.seconds);
+            steps.insert(steps.end(), r.stepMs.begin(), r.stepMs.end());
+        } else {
+            ++p.viewers;
+            intervals.insert(intervals.end(), r.intervalMs.begin(), r.intervalMs.end());
+            viewerLatency.insert(viewerLatency.end(), r.latencyMs.begin(), r.latencyMs.end());
+        }
+    }
+    p.viewerIntervalP50 = interpolatedPercentile(intervals, 0.5);
+    p.viewerIntervalP95 = interpolatedPercentile(intervals, 0.95);
+    p.viewerLatencyP95 = interpolatedPercentile(viewerLatency, 0.95);
+    p.playerTimestepsPerSecond = interpolatedPercentile(playerRates, 0.5);
+    p.playerStepP50 = interpolatedPercentile(steps, 0.5);
+    p.playerStepP95 = interpolatedPercentile(steps, 0.95);
     return p;
 }
 

@@ -27,6 +27,11 @@ struct LoadTestOptions {
     int maxClients = 256;
     std::string jsonFile;
     std::string url;  // as given
+    // The first `players` clients play the data set's trajectory with their camera held still,
+    // asking for the next timestep once the frame of the current one came, at most playRate
+    // timesteps a second (0: as fast as frames come), looping; the others move their camera.
+    int players = 0;
+    double playRate = 0;
 };
 
 
@@ -35,7 +40,12 @@ struct LoadTestOptions {
 double interpolatedPercentile(std::vector<double> v, double p);
 
 struct ClientResult {
+    bool player = false;
     std::uint64_t frames = 0, bytes = 0, superseded = 0, errors = 0;
+    std::vector<double> intervalMs;  // between one frame and the next
+    // A player's: timesteps shown, and the time from asking for each to its frame.
+    std::uint64_t timestepsShown = 0;
+    std::vector<double> stepMs;
     std::vector<double> latencyMs, overheadMs;
     std::vector<double> glyphsDrawn, cellsVisiblePercent;  // of each frame, as its stats message says
     std::string firstError;
@@ -51,6 +61,11 @@ struct Phase {
     double glyphsP50 = 0, glyphsP95 = 0, cellsP50 = 0, cellsP95 = 0;  // the server's, a frame
     double megabytesPerSecond = 0;
     std::uint64_t frames = 0, superseded = 0, errors = 0, starved = 0;
+    // By role: the viewers' (moving cameras) frame intervals and latencies, the players'
+    // timesteps a second (median of the players) and time from asking to shown.
+    int viewers = 0, players = 0;
+    double viewerIntervalP50 = 0, viewerIntervalP95 = 0, viewerLatencyP95 = 0;
+    double playerTimestepsPerSecond = 0, playerStepP50 = 0, playerStepP95 = 0;
 };
 
 

@@ -62,6 +62,10 @@ CommandLine commandLine() {
          "that held it")
         ("floor", CommandLine::value("FPS"), "for --ramp (default 10)")
         ("max-clients", CommandLine::value("N"), "for --ramp (default 256)")
+        ("play", CommandLine::value("N"),
+         "the first N clients play the data set's timesteps, camera held still, each next timestep asked for once the frame of the last "
+         "came (looping); the others move their camera. Reports the players' timesteps a second and the viewers' frame intervals apart")
+        ("play-rate", CommandLine::value("HZ"), "timesteps a second a player asks for at most (default 0: as fast as frames come)")
         ("json", CommandLine::value("FILE"), "also write the results as JSON");
     return cl;
 }
@@ -86,13 +90,22 @@ void printPhase(const Phase& p, bool perClient) {
                 static_cast<unsigned long long>(p.errors),
                 p.starved ? ("; " + std::to_string(p.starved) + " clients got no frame in the window (lengthen --duration)").c_str() : "");
     std::printf("server a frame: glyphs drawn p50 %.0f, p95 %.0f; cells visible p50 %.1f%%, p95 %.1f%%\n", p.glyphsP50, p.glyphsP95, p.cellsP50, p.cellsP95);
+    if (p.players)
+        std::printf("players %d: %.2f timesteps/s (median), asked to shown p50 %.1f, p95 %.1f ms; viewers %d: frame interval p50 %.1f, p95 %.1f ms, "
+                    "latency p95 %.1f ms\n",
+                    p.players, p.playerTimestepsPerSecond, p.playerStepP50, p.playerStepP95, p.viewers, p.viewerIntervalP50, p.viewerIntervalP95,
+                    p.viewerLatencyP95);
+    else
+        std::printf("viewers %d: frame interval p50 %.1f, p95 %.1f ms\n", p.viewers, p.viewerIntervalP50, p.viewerIntervalP95);
     std::fflush(stdout);
 }
 
 json::object phaseJson(const Phase& p) {
     json::array clients;
     for (const ClientResult& r : p.results)
-        clients.push_back(json::object{{"fps", static_cast<double>(r.frames) / r.seconds},
+        clients.push_back(json::object{{"role", r.player ? "player" : "viewer"},
+                                       {"timesteps_per_s", static_cast<double>(r.timestepsShown) / r.seconds},
+                                       {"fps", static_cast<double>(r.frames) / r.seconds},
                                        {"frames", r.frames},
                                        {"latency_ms", json::object{{"p50", interpolatedPercentile(r.latencyMs, 0.5)}, {"p95", interpolatedPercentile(r.latencyMs, 0.95)}, {"p99", interpolatedPercentile(r.latencyMs, 0.99)}}},
                                        {"overhead_ms_p50", interpolatedPercentile(r.overheadMs, 0.5)},
@@ -114,6 +127,10 @@ json::object phaseJson(const Phase& p) {
                         {"superseded", p.superseded},
                         {"errors", p.errors},
                         {"clients_without_frames", p.starved},
+                        {"viewers", json::object{{"clients", p.viewers}, {"frame_interval_ms", json::object{{"p50", p.viewerIntervalP50}, {"p95", p.viewerIntervalP95}}},
+                                                 {"latency_ms_p95", p.viewerLatencyP95}}},
+                        {"players", json::object{{"clients", p.players}, {"timesteps_per_s", p.playerTimestepsPerSecond},
+                                                 {"asked_to_shown_ms", json::object{{"p50", p.playerStepP50}, {"p95", p.playerStepP95}}}}},
                         {"per_client", std::move(clients)}};
 }
 
@@ -142,6 +159,9 @@ Options readOptions(const CommandLine& cl) {
     o.floor = cl.number("floor", 0.01, 1000, o.floor);
     o.maxClients = static_cast<int>(cl.number("max-clients", 1, 4096, o.maxClients));
     o.jsonFile = cl.get("json", o.jsonFile);
+    o.players = static_cast<int>(cl.number("play", 0, 4096, 0));
+    o.playRate = cl.number("play-rate", 0, 1000, 0);
+    if (o.players > o.clients) cl.fail("--play cannot exceed --clients");
     if (o.path != "orbit" && o.path != "random") {
         std::ifstream in(o.path);
         if (!in) cl.fail("--path must be orbit, random or a readable path file, got " + o.path);

@@ -6,6 +6,7 @@
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/ParticleSource.h"
+#include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Synthetic.h"
 
 #include <benchmark/benchmark.h>
@@ -13,6 +14,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <random>
 #include <string>
 
@@ -39,10 +41,11 @@ struct Cleanup {
 
 // A LAMMPS "dump custom" of `n` atoms as LAMMPS writes them (%g-style, 6 significant digits).
 const std::string& lammpsFile(std::size_t n) {
-    static std::string path;
+    static std::map<std::size_t, std::string> paths;
+    std::string& path = paths[n];
     if (!path.empty()) return path;
     const data::ParticleSet s = data::generateSynthetic({"crack", n, 1, 2.0});
-    path = (workDir() / "crack.lammpstrj").string();
+    path = (workDir() / ("crack-" + std::to_string(n) + ".lammpstrj")).string();
     std::FILE* f = std::fopen(path.c_str(), "w");
     const protocol::Box3 b = s.centreBounds();
     std::fprintf(f, "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n%zu\nITEM: BOX BOUNDS pp pp pp\n%g %g\n%g %g\n%g %g\nITEM: ATOMS id type x y z c_pe\n", s.size(),
@@ -66,9 +69,10 @@ const std::string& xyzFile(std::size_t n) {
 }
 
 const std::string& mmpldFile(std::size_t n) {
-    static std::string path;
+    static std::map<std::size_t, std::string> paths;
+    std::string& path = paths[n];
     if (!path.empty()) return path;
-    path = (workDir() / "crack.mmpld").string();
+    path = (workDir() / ("crack-" + std::to_string(n) + ".mmpld")).string();
     data::mmpld::write(path, {data::mmpld::frameFromParticles(data::generateSynthetic({"crack", n, 1, 2.0}))});
     return path;
 }
@@ -115,6 +119,26 @@ void BM_GridBuild(benchmark::State& state) {
     }
     state.SetItemsProcessed(state.iterations() * state.range(0));
 }
+
+// A timestep made ready for the render thread as a loader thread makes it (TimestepCache):
+// read, parsed and gridded (data::prepareFrame), on range(0) threads. Timesteps a second are
+// 1000 / the time.
+void BM_TimestepReady(benchmark::State& state, const std::string& (*file)(std::size_t)) {
+    const std::string& path = file(1'000'000);
+    const auto threads = static_cast<unsigned>(state.range(0));
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
+    data::LoadOptions options;
+    options.threads = threads;
+    for (auto _ : state) {
+        data::ParticleSet set = std::get<data::ParticleSet>(data::loadFrame(*src, 0, options));
+        const glm::ivec3 grid = data::GridSpec{}.resolve(set.centreBounds());
+        data::PreparedFrame frame = data::prepareFrame(std::move(set), grid, data::PositionStorage::Float, threads);
+        benchmark::DoNotOptimize(frame.grid.cells().data());
+    }
+    state.counters["timesteps/s"] = benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK_CAPTURE(BM_TimestepReady, lammps_1M, lammpsFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_TimestepReady, mmpld_1M, mmpldFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK(BM_GridBuild)->Arg(4'456'963)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);

@@ -227,5 +227,48 @@ TEST(Lammps, ADumpStillBeingWrittenGainsEachTimestepOnceItIsComplete) {
     EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(source, 0, {})));
 }
 
+TEST(Lammps, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
+    // 200k atoms (~8 MB: several runs), elements first seen in different runs, non-finite atoms
+    // skipped in several runs, a colour column.
+    test::TempDir dir;
+    const int n = 200000;
+    std::string text = header(0, n, kBox, "id element x y z c_pe");
+    const char* elements[] = {"Cu", "Zr", "Al", "O"};
+    for (int i = 0; i < n; ++i) {
+        const char* e = i < n / 2 ? elements[i % 2] : elements[i % 4];  // Al and O first seen half way
+        const std::string x = i % 49999 == 7 ? "nan" : std::to_string(0.001 * (i % 9973));
+        text += std::to_string(i + 1) + " " + e + " " + x + " " + std::to_string(0.002 * (i % 7919)) + " 1.5 " + std::to_string(-0.5 * i) + "\n";
+    }
+    const std::string path = dir.write("big.dump", text);
+    data::LoadOptions one, many;
+    one.threads = 1;
+    many.threads = 4;
+    one.colourBy = many.colourBy = "c_pe";
+    const data::ParticleSet a = loadSet(path, 0, one), b = loadSet(path, 0, many);
+    ASSERT_EQ(a.size(), static_cast<std::size_t>(n - 4)) << "the 4 nan atoms are skipped";
+    ASSERT_EQ(b.size(), a.size());
+    EXPECT_EQ(b.skippedNonFinite, 4u);
+    ASSERT_EQ(a.types.size(), 4u);
+    ASSERT_EQ(b.types.size(), 4u);
+    for (std::size_t t = 0; t < 4; ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
+    EXPECT_EQ(a.types[2].name, "Al") << "numbered in order of first appearance";
+    bool same = true;
+    for (std::size_t i = 0; i < a.size() && same; ++i)
+        same = a.positions[i] == b.positions[i] && a.typeIds[i] == b.typeIds[i] && a.attribute->values[i] == b.attribute->values[i];
+    EXPECT_TRUE(same) << "every particle as one pass reads it";
+    EXPECT_EQ(a.attribute->min, b.attribute->min);
+    EXPECT_EQ(a.attribute->max, b.attribute->max);
+    // A bad line in a later run is reported by its own line number.
+    std::string bad = text;
+    const std::size_t line = 150000;
+    std::size_t at = 0;
+    for (std::size_t k = 0; k < line + 8; ++k) at = bad.find('\n', at) + 1;  // the start of file line `line` + 9
+    bad.replace(at, bad.find(' ', at) - at + 1, "");  // drop its id column
+    const std::string badPath = dir.write("bad.dump", bad);
+    EXPECT_NE(loadError(badPath, 0, many).find("line " + std::to_string(line + 9) + ": expected 6 columns, found 5"), std::string::npos)
+        << loadError(badPath, 0, many);
+    EXPECT_EQ(loadError(badPath, 0, many), loadError(badPath, 0, one));
+}
+
 } // namespace
 } // namespace glyphcast

@@ -1,0 +1,34 @@
+#pragma once
+
+// Text loaders parse on every core: a block of lines (a LAMMPS timestep's atoms) is cut into
+// runs of whole lines of about equal bytes, each parsed on its own thread into its own slice of
+// the output arrays.
+
+#include <cstdint>
+#include <functional>
+#include <string_view>
+#include <vector>
+
+namespace glyphcast::data::text {
+
+// Lines [firstIndex, firstIndex + lines) of a block, bytes [offset, end), the first numbered
+// firstLine in the file.
+struct LineRange {
+    std::size_t offset = 0, end = 0;
+    std::uint64_t firstIndex = 0, firstLine = 1, lines = 0;
+};
+
+// The `lines` lines at bytes [offset, end) of `text` (the last may lack its newline), the first
+// numbered `firstLine`, cut into at most `parts` runs on line boundaries; newlines are counted
+// on `parts` threads. Runs cover every line, in order.
+std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std::size_t end, std::uint64_t firstLine, std::uint64_t lines, unsigned parts);
+
+// How many threads parse `bytes` of text: `asked` (0: the machine's hardware threads, at most
+// 16), fewer for small inputs (one per 2 MB) so a small file starts no threads.
+unsigned parseThreads(unsigned asked, std::uint64_t bytes);
+
+// Runs f(0) .. f(parts - 1), part 0 on the calling thread and each other on its own; when
+// parts throw, the lowest part's exception is rethrown once all have ended.
+void runParts(unsigned parts, const std::function<void(unsigned)>& f);
+
+} // namespace glyphcast::data::text

@@ -41,10 +41,12 @@ struct Columns {
     float* radius = nullptr;
     glm::u8vec4* colour = nullptr;
     float* scalar = nullptr;
+    std::uint32_t* key = nullptr;
 
     explicit Columns(ParticleSet& s)
         : pos(s.positions.data()), type(s.typeIds.empty() ? nullptr : s.typeIds.data()), radius(s.radii.empty() ? nullptr : s.radii.data()),
-          colour(s.colours.empty() ? nullptr : s.colours.data()), scalar(s.attribute && !s.attribute->values.empty() ? s.attribute->values.data() : nullptr) {}
+          colour(s.colours.empty() ? nullptr : s.colours.data()), scalar(s.attribute && !s.attribute->values.empty() ? s.attribute->values.data() : nullptr),
+          key(s.keys.empty() ? nullptr : s.keys.data()) {}
 
     void swap(std::size_t i, std::size_t j) const {
         std::swap(pos[i], pos[j]);
@@ -52,6 +54,7 @@ struct Columns {
         if (radius) std::swap(radius[i], radius[j]);
         if (colour) std::swap(colour[i], colour[j]);
         if (scalar) std::swap(scalar[i], scalar[j]);
+        if (key) std::swap(key[i], key[j]);
     }
     void rotate(std::size_t first, std::size_t middle, std::size_t last) const {
         std::rotate(pos + first, pos + middle, pos + last);
@@ -59,6 +62,7 @@ struct Columns {
         if (radius) std::rotate(radius + first, radius + middle, radius + last);
         if (colour) std::rotate(colour + first, colour + middle, colour + last);
         if (scalar) std::rotate(scalar + first, scalar + middle, scalar + last);
+        if (key) std::rotate(key + first, key + middle, key + last);
     }
 };
 
@@ -205,6 +209,7 @@ void mortonSort(const Columns& c, const Binning& bin, std::size_t first, std::si
     permuteColumn(c.radius, first, sc.index, sc.bytes);
     permuteColumn(c.colour, first, sc.index, sc.bytes);
     permuteColumn(c.scalar, first, sc.index, sc.bytes);
+    permuteColumn(c.key, first, sc.index, sc.bytes);
 }
 
 // The box of n centres (float min and max, exact), a slice a thread.

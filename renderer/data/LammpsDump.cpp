@@ -40,7 +40,7 @@ enum class PositionKind { Wrapped, Unwrapped, Scaled, ScaledUnwrapped };
 struct ColumnMap {
     int x = -1, y = -1, z = -1;
     PositionKind kind = PositionKind::Wrapped;
-    int type = -1, element = -1, radius = -1, diameter = -1;
+    int id = -1, type = -1, element = -1, radius = -1, diameter = -1;
     std::vector<std::pair<std::string, int>> scalars;  // other numeric columns
 };
 
@@ -63,6 +63,7 @@ ColumnMap mapColumns(const std::vector<std::string>& cols) {
             break;
         }
     }
+    m.id = find("id");
     m.type = find("type");
     m.element = find("element");
     m.radius = find("radius");
@@ -84,6 +85,7 @@ struct RunResult {
     std::array<std::uint64_t, 256> radiusCount{};
     std::vector<std::string> elements;  // the run's element names, by its own type ids
     float attributeMin = std::numeric_limits<float>::max(), attributeMax = std::numeric_limits<float>::lowest();
+    bool keysLost = false;  // an id past 32 bits: no keys for this timestep
 };
 
 // Parses runs of one timestep's atom lines into a set sized for all of them.
@@ -95,6 +97,7 @@ struct Parser {
     int attributeColumn;
     bool keepRadius;
     const std::string& colourBy;
+    bool keepKeys;
 
     void parse(std::string_view text, const text::LineRange& run, ParticleSet& set, RunResult& out, std::atomic<std::uint64_t>& bytesDone,
                text::ProgressTicker* ticker) const {
@@ -150,6 +153,11 @@ struct Parser {
                 set.typeIds[at] = static_cast<std::uint8_t>(t - 1);
             }
             set.positions[at] = glm::vec3(local);
+            if (keepKeys) {
+                std::uint64_t id = run.firstIndex + a;  // without ids: the place in the file
+                if (m.id >= 0 && (!text::parseNumber(tok[static_cast<std::size_t>(m.id)], id) || id > 0xfffffffeull)) out.keysLost = true;
+                set.keys[at] = static_cast<std::uint32_t>(id);
+            }
             out.radiusSum[typeIndex] += radius;
             ++out.radiusCount[typeIndex];
             if (keepRadius) set.radii[at] = radius;
@@ -217,6 +225,7 @@ public:
         set.positions.resize(b.atoms);
         if (typed) set.typeIds.resize(b.atoms);
         if (keepRadius) set.radii.resize(b.atoms);
+        if (options.keepKeys) set.keys.resize(b.atoms);
         if (attributeColumn >= 0) {
             set.attribute = ParticleAttribute::accumulating(options.colourBy);
             set.attribute->values.resize(b.atoms);
@@ -229,7 +238,7 @@ public:
         std::vector<RunResult> results(runs.size());
         std::atomic<std::uint64_t> bytesDone{0};
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
-        const Parser parser{name(), b, m, set.origin, attributeColumn, keepRadius, options.colourBy};
+        const Parser parser{name(), b, m, set.origin, attributeColumn, keepRadius, options.colourBy, options.keepKeys};
         text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) {
             parser.parse(file_.view(), runs[r], set, results[r], bytesDone, r == 0 ? &ticker : nullptr);
         });
@@ -239,6 +248,7 @@ public:
         std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string> elementNames;
         std::uint64_t kept = 0;
+        bool keysLost = false;
         std::uint32_t maxType = 0;
         std::array<double, 256> radiusSum{};
         std::array<std::uint64_t, 256> radiusCount{};
@@ -263,9 +273,11 @@ public:
                 std::memmove(&set.positions[kept], &set.positions[from], res.kept * sizeof(glm::vec3));
                 if (typed) std::memmove(&set.typeIds[kept], &set.typeIds[from], res.kept);
                 if (keepRadius) std::memmove(&set.radii[kept], &set.radii[from], res.kept * sizeof(float));
+                if (options.keepKeys) std::memmove(&set.keys[kept], &set.keys[from], res.kept * sizeof(std::uint32_t));
                 if (attributeColumn >= 0) std::memmove(&set.attribute->values[kept], &set.attribute->values[from], res.kept * sizeof(float));
             }
             kept += res.kept;
+            keysLost = keysLost || res.keysLost;
             set.skippedNonFinite += res.skipped;
             maxType = std::max(maxType, res.maxType);
             for (std::size_t t = 0; t < 256; ++t) {
@@ -281,6 +293,7 @@ public:
         set.positions.resize(kept);
         if (typed) set.typeIds.resize(kept);
         if (keepRadius) set.radii.resize(kept);
+        if (options.keepKeys) set.keys.resize(keysLost ? 0 : kept);
         if (set.attribute) {
             set.attribute->values.resize(kept);
             set.attribute->finishRange();

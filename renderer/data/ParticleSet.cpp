@@ -75,7 +75,7 @@ protocol::Box3 ParticleSet::localSphereBounds() const {
 
 std::size_t ParticleSet::hostBytes() const {
     std::size_t bytes = positions.size() * sizeof(glm::vec3) + typeIds.size() * sizeof(std::uint8_t) +
-                        radii.size() * sizeof(float) + colours.size() * sizeof(glm::u8vec4);
+                        radii.size() * sizeof(float) + colours.size() * sizeof(glm::u8vec4) + keys.size() * sizeof(std::uint32_t);
     bytes += quantized.offsets.size() * sizeof(glm::u16vec3) + quantized.boxes.size() * (sizeof(QuantBox) + sizeof(std::uint32_t));
     if (attribute) bytes += attribute->values.size() * sizeof(float);
     return bytes;
@@ -106,6 +106,7 @@ void ParticleSet::dropNonFinite() {
             if (!typeIds.empty()) typeIds[kept] = typeIds[i];
             if (!radii.empty()) radii[kept] = radii[i];
             if (!colours.empty()) colours[kept] = colours[i];
+            if (!keys.empty()) keys[kept] = keys[i];
             if (attribute) attribute->values[kept] = attribute->values[i];
         }
         ++kept;
@@ -116,6 +117,7 @@ void ParticleSet::dropNonFinite() {
     if (!typeIds.empty()) typeIds.resize(kept);
     if (!radii.empty()) radii.resize(kept);
     if (!colours.empty()) colours.resize(kept);
+    if (!keys.empty()) keys.resize(kept);
     if (attribute) attribute->values.resize(kept);
 }
 
@@ -158,6 +160,7 @@ void ParticleSet::checkInvariants() const {
     if (!typeIds.empty() && typeIds.size() != n) fail("typeIds size");
     if (!radii.empty() && radii.size() != n) fail("radii size");
     if (!colours.empty() && colours.size() != n) fail("colours size");
+    if (!keys.empty() && keys.size() != n) fail("keys size");
     if (attribute && attribute->values.size() != n) fail("attribute size");
     for (std::uint8_t t : typeIds)
         if (t >= types.size()) fail("type id out of range");

@@ -77,7 +77,7 @@ struct QuantizedPositions {
 // options ask for them.
 //
 // Invariants (checkInvariants): types is non-empty and has at most 256 entries; positions or
-// quantized is empty; typeIds, radii, colours and attribute->values are each empty or exactly
+// quantized is empty; typeIds, radii, colours, keys and attribute->values are each empty or exactly
 // size() long; every type id indexes `types`; quantized has a box per run, the first at 0.
 // A position a loader may keep: finite and within float's range once it is a float (a double
 // past FLT_MAX converts with undefined behaviour). Others are skipped and counted, as NaN is.
@@ -99,6 +99,10 @@ struct ParticleSet {
     ParticleArray<float> radii;
     ParticleArray<glm::u8vec4> colours;
     std::optional<ParticleAttribute> attribute;
+    // The particle's key across a trajectory's timesteps (LAMMPS id, else its place in the
+    // file), kept only when the load asks (LoadOptions::keepKeys): a Scene maps last timestep's
+    // pixel owners to this one's through them (gl::Scene::keys()).
+    ParticleArray<std::uint32_t> keys;
 
     // Particles the loader dropped because a coordinate was NaN or Inf.
     std::uint64_t skippedNonFinite = 0;

@@ -26,6 +26,7 @@ struct LoadOptions {
     bool perParticleColour = true;   // keep per-particle colours when the source has them
     std::optional<float> radius;     // replaces every type's radius (and drops per-particle radii)
     unsigned threads = 0;            // text parsing threads (0: the machine's; small inputs use fewer)
+    bool keepKeys = false;           // fill ParticleSet::keys (ids where the file has them)
     ProgressFn progress;
     std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
 };

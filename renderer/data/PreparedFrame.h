@@ -6,7 +6,23 @@
 
 #include <glm/vec3.hpp>
 
+#include <memory>
+
 namespace glyphcast::data {
+
+// A scene's particle keys (ParticleSet::keys) both ways, for carrying a view's pixel owners
+// from one timestep's scene to the next: keyOf[i] is the key of the particle at (sorted)
+// index i, slotOf[k] the index of the particle with key k (kNoSlot: none).
+struct SceneKeys {
+    static constexpr std::uint32_t kNoSlot = 0xffffffffu;
+    ParticleArray<std::uint32_t> keyOf, slotOf;
+    std::uint32_t slot(std::uint32_t key) const { return key < slotOf.size() ? slotOf[key] : kNoSlot; }
+    std::size_t bytes() const { return (keyOf.size() + slotOf.size()) * sizeof(std::uint32_t); }
+};
+
+// The keys of `set` (sorted into its grid: after CellGrid::build), moved out of it; null when
+// it has none or they are too sparse for an index (a key past 4 x the count + 1024).
+std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set);
 
 // A timestep made ready for a Scene (gl::Scene) away from the render thread: non-finite
 // particles dropped, sorted into its grid, its positions quantized if asked. What is left for
@@ -15,9 +31,12 @@ struct PreparedFrame {
     ParticleSet set;
     CellGrid grid;
     QuantizeReport quantization;
-    // Host bytes: the particle arrays, the block boxes and the cells (what gl::Scene::hostBytes
-    // counts once it holds them).
-    std::size_t hostBytes() const { return set.hostBytes() + grid.blocks().size() * sizeof(BlockBox) + grid.cells().size() * sizeof(GridCell); }
+    std::shared_ptr<const SceneKeys> keys;
+    // Host bytes: the particle arrays, the block boxes, the cells and the keys (what
+    // gl::Scene::hostBytes counts once it holds them).
+    std::size_t hostBytes() const {
+        return set.hostBytes() + grid.blocks().size() * sizeof(BlockBox) + grid.cells().size() * sizeof(GridCell) + (keys ? keys->bytes() : 0);
+    }
 };
 
 // The most particles a scene holds: glyph lists, the id buffer and the owner bitset hold

@@ -89,6 +89,9 @@ struct FrameRenderer::Frame {
     view::Frustum frustum;
     bool cellCulling = false, vertexCulling = false, culling = false, colourByScalar = false;
     bool fresh = false, queries = false, hzb = false, fillRunnersUp = false;
+    std::vector<std::uint32_t> carriedSlots;        // another timestep's owners, found in this scene
+    std::vector<ParticleRange> carriedBlocks;       // the blocks holding them
+    bool carriedFill = false;                        // their pre-pass leaves gaps where atoms moved
     bool folded = false;      // h.occluders_ holds this frame's owners so far (else last frame's)
     bool overflowed = false;  // an owner fold ran out of room
     FrameStats stats;
@@ -205,6 +208,11 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.colourByScalar = f.s.colourByScalar && f.scene.gpu().hasScalar();
     if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
     if (f.scene.id() != h.sceneId_) {
+        // Another timestep of the same trajectory: what owned pixels there seeds the culling here.
+        const bool carry = h.valid_ && h.keys_ && f.scene.keys() && f.colourByScalar == h.colourByScalar_ && f.s.culling != protocol::CullingMode::None &&
+                           f.s.holeFill != HoleFillMode::Off;
+        if (carry) findCarried(f);
+        h.keys_ = f.scene.keys();
         h.sceneId_ = f.scene.id();
         h.valid_ = false;
         h.order_ = view::CellOrder{};
@@ -214,6 +222,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.clip = protocol::fitClipRange(f.camera, f.scene.bounds());
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
     view_ = view::makeViewParams(f.camera, f.clip, width, height);
+    if (!f.carriedSlots.empty()) adoptCarried(f);
     f.cellCulling = f.s.culling == protocol::CullingMode::Cell || f.s.culling == protocol::CullingMode::Both;
     f.vertexCulling = f.s.culling == protocol::CullingMode::Vertex || f.s.culling == protocol::CullingMode::Both;
     f.culling = f.s.culling != protocol::CullingMode::None;
@@ -280,6 +289,74 @@ void FrameRenderer::seedIfFresh(Frame& f) {
     h.colourByScalar_ = f.colourByScalar;
 }
 
+// Last frame's owners, of another timestep's scene, found in this one by their keys: their new
+// indices (f.carriedSlots) and the blocks that hold them (f.carriedBlocks).
+void FrameRenderer::findCarried(Frame& f) {
+    ViewHistory& h = f.h;
+    const data::SceneKeys& before = *h.keys_;
+    const data::SceneKeys& now = *f.scene.keys();
+    const std::vector<std::uint32_t> indices = h.occluders_.readIndices(h.occluderCount_);
+    // The cells holding particles, in particle order, to find a particle's block.
+    std::vector<const data::GridCell*> cells;
+    for (const data::GridCell& c : f.scene.grid().cells())
+        if (c.count) cells.push_back(&c);
+    std::vector<std::pair<std::uint64_t, std::uint32_t>> found;  // (block, slot)
+    found.reserve(indices.size());
+    for (std::uint32_t i : indices) {
+        if (i >= before.keyOf.size()) continue;
+        const std::uint32_t slot = now.slot(before.keyOf[i]);
+        if (slot == data::SceneKeys::kNoSlot) continue;  // gone in this timestep
+        const auto cell = std::upper_bound(cells.begin(), cells.end(), slot, [](std::uint64_t s, const data::GridCell* c) { return s < c->begin; });
+        if (cell == cells.begin()) continue;
+        const data::GridCell& c = **(cell - 1);
+        found.emplace_back(c.firstBlock + (slot - c.begin) / data::kBlockParticles, slot);
+    }
+    std::sort(found.begin(), found.end());
+    found.erase(std::unique(found.begin(), found.end()), found.end());
+    f.carriedSlots.clear();
+    f.carriedBlocks.clear();
+    for (const auto& [block, slot] : found) {
+        f.carriedSlots.push_back(slot);
+        if (!f.carriedBlocks.empty() && f.carriedBlocks.back().firstBlock == block) continue;
+        const auto cell = std::upper_bound(cells.begin(), cells.end(), block, [](std::uint64_t b, const data::GridCell* c) { return b < c->firstBlock; });
+        const data::GridCell& c = **(cell - 1);
+        const std::uint64_t first = c.begin + (block - c.firstBlock) * data::kBlockParticles;
+        f.carriedBlocks.push_back({first, std::min<std::uint64_t>(data::kBlockParticles, c.begin + c.count - first), block});
+    }
+}
+
+// The carried owners become this view's owners in the new scene: the bitset marks them, and
+// the culling pass, walking only their blocks and keeping only them, resolves them into the
+// occluder list (their new positions, radii and colours), which the pre-pass draws.
+void FrameRenderer::adoptCarried(Frame& f) {
+    ViewHistory& h = f.h;
+    const std::uint64_t n = f.scene.particles().size();
+    std::vector<std::uint32_t> bits(std::max<std::uint64_t>((n + 31) / 32, 1), 0u);
+    for (std::uint32_t slot : f.carriedSlots) bits[slot >> 5] |= 1u << (slot & 31u);
+    h.bits_.bits = gl::makeBuffer(bits.data(), static_cast<GLsizeiptr>(bits.size() * sizeof(std::uint32_t)));  // as OccluderUpdate::reset sizes it
+    h.bits_.particles = n;
+    h.occluders_.reserve(f.carriedSlots.size());
+    h.occluders_.reset();
+    GlyphCulling::Settings cs;
+    cs.testView = false;  // every one, in view or not: the list and the bitset stay equal
+    cs.colourByScalar = f.colourByScalar;
+    cs.splatThresholdPx = f.s.splatThresholdPx;
+    cs.ownerBits = h.bits_.bits.id();
+    cs.ownersOnly = true;
+    if (f.s.cullChunkParticles) cs.chunkParticles = f.s.cullChunkParticles;
+    culling_.run(f.scene.gpu(), f.scene.blockBoxes(), f.carriedBlocks, view_, cs, h.occluders_);
+    h.occluderCount_ = std::min<std::size_t>(h.occluders_.readCommand().instanceCount, h.occluders_.capacity());
+    h.runnersUpCount_ = 0;
+    // Where atoms moved, the owners at their new places leave gaps: the fill takes their blocks
+    // (the glyphs beside and behind them), as HoleFillMode::OwnerBlocks does after a camera move.
+    h.fill_.clear();
+    h.fill_ = f.carriedBlocks;
+    f.carriedFill = true;
+    h.valid_ = true;
+    h.colourByScalar_ = f.colourByScalar;
+    f.stats.carriedOwners = h.occluderCount_;
+}
+
 // Stage 1: last frame's owners, straight into the G-buffer.
 void FrameRenderer::prepass(Frame& f) {
     if (f.culling) {
@@ -307,7 +384,7 @@ void FrameRenderer::testCells(Frame& f) {
     // The pre-pass's gaps filled with the depths of the glyphs just behind the owners. With the
     // last frame's view the owners cover every pixel they covered: there are none.
     if (f.culling) holeFill_.resetCounts();
-    const bool moved = f.fresh || !(view_ == h.view_);
+    const bool moved = f.fresh || f.carriedFill || !(view_ == h.view_);
     h.view_ = view_;
     if (f.hzb && moved && !h.fill_.empty()) {
         HoleFill::Settings fs;

@@ -85,6 +85,9 @@ struct FrameStats {
     // frame the nearest cells), of those the glyphs that filled pixels, and the pixels filled.
     std::uint64_t fillParticles = 0, fillers = 0, filledPixels = 0;
     std::uint64_t secondRound = 0;  // glyphs the second culling round tested again (0: none ran)
+    // A new scene of the same trajectory (another timestep): last frame's owners found in it by
+    // their keys, drawn as this frame's pre-pass (0: a cold start).
+    std::uint64_t carriedOwners = 0;
     std::size_t batches = 0;        // of at most FrameSettings::batchGlyphs candidates each
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
@@ -114,6 +117,7 @@ private:
     std::size_t runnersUpCount_ = 0;
     view::ViewParams view_;                  // of the last frame: the same view again leaves no gaps to fill
     std::uint64_t sceneId_ = 0;
+    std::shared_ptr<const data::SceneKeys> keys_;  // the keys of the scene the owners belong to
     std::vector<protocol::Box3> boxes_;
     view::CellOrder order_;
 };
@@ -168,6 +172,10 @@ private:
     void begin(Frame& f, const protocol::Camera& worldCamera, int width, int height);
     void classifyCells(Frame& f);
     void seedIfFresh(Frame& f);
+    // Last frame's owners of another timestep's scene found in f.scene by their keys, then made
+    // this frame's pre-pass (FrameRenderer.cpp).
+    void findCarried(Frame& f);
+    void adoptCarried(Frame& f);
     void prepass(Frame& f);
     void testCells(Frame& f);
     void collectCandidates(Frame& f);

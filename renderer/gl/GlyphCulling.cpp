@@ -8,6 +8,7 @@ namespace glyphcast::gl {
 
 GlyphCulling::GlyphCulling()
     : program_("cull.comp"), testView_(glGetUniformLocation(program_.id(), "uTestView")), testHzb_(glGetUniformLocation(program_.id(), "uTestHzb")),
+      ownersOnly_(glGetUniformLocation(program_.id(), "uOwnersOnly")),
       nearMissRadii_(glGetUniformLocation(program_.id(), "uNearMissRadii")), nearMissCapacity_(glGetUniformLocation(program_.id(), "uNearMissCapacity")),
       capacity_(glGetUniformLocation(program_.id(), "uCapacity")),
       recullProgram_(gl::buildProgram({"recull.comp"}, view::shading::glslDefines())), recullView_(recullProgram_.id()),
@@ -45,6 +46,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
                        const Settings& settings, GlyphList& out) {
     glProgramUniform1i(program_.id(), testView_, settings.testView);
     glProgramUniform1i(program_.id(), testHzb_, settings.testHzb);
+    glProgramUniform1i(program_.id(), ownersOnly_, settings.ownersOnly && settings.ownerBits != 0);
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 8, out.glyphs());
     glProgramUniform1ui(program_.id(), capacity_, static_cast<GLuint>(out.capacity()));
     bindNearMisses(program_.id(), nearMissRadii_, nearMissCapacity_, settings.testHzb ? settings.nearMisses : nullptr, settings.nearMissRadii, out);

@@ -27,6 +27,7 @@ public:
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0
+        bool ownersOnly = false;            // with ownerBits: only the particles it marks (else those it does not)
         // With testHzb: culled glyphs that would pass nearer by this many radii are appended
         // here, as many as it holds (cull.comp, "near misses").
         GlyphList* nearMisses = nullptr;
@@ -49,7 +50,7 @@ public:
 private:
     ParticleProgram program_;  // cull.comp
     ParticleWalk walk_;
-    GLint testView_, testHzb_, nearMissRadii_, nearMissCapacity_, capacity_;
+    GLint testView_, testHzb_, ownersOnly_, nearMissRadii_, nearMissCapacity_, capacity_;
     gl::Program recullProgram_;  // recull.comp
     ViewUniforms recullView_;
     GLint recullCount_, recullFirst_, recullNearMissRadii_, recullNearMissCapacity_;

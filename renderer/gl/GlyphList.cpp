@@ -27,4 +27,12 @@ GlyphCommand GlyphList::readCommand() const {
     return c;
 }
 
+std::vector<std::uint32_t> GlyphList::readIndices(std::size_t count) const {
+    count = std::min(count, capacity_);
+    std::vector<std::uint32_t> words(count * kGlyphWords), indices(count);
+    if (count) glGetNamedBufferSubData(glyphs_.id(), 0, static_cast<GLsizeiptr>(words.size() * 4), words.data());
+    for (std::size_t i = 0; i < count; ++i) indices[i] = words[i * kGlyphWords + 5];
+    return indices;
+}
+
 } // namespace glyphcast::gl

@@ -4,6 +4,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <vector>
 
 namespace glyphcast::gl {
 
@@ -30,6 +31,8 @@ public:
     void reset();
     // Reads the command back (waits for the GPU).
     GlyphCommand readCommand() const;
+    // The particle indices of the first `count` glyphs (reads back: waits for the GPU).
+    std::vector<std::uint32_t> readIndices(std::size_t count) const;
 
     std::size_t capacity() const { return capacity_; }
     std::size_t gpuBytes() const { return capacity_ * kGlyphBytes; }

@@ -37,11 +37,13 @@ Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionSto
     options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
     grid_ = data::CellGrid::build(set_, gridResolution, options);
     gpu_.finish(set_);
+    keys_ = data::takeSceneKeys(set_);
     finishUpload();
 }
 
 Scene::Scene(data::PreparedFrame frame)
-    : set_(std::move(frame.set)), gpu_(set_), grid_(std::move(frame.grid)), quantization_(frame.quantization), id_(nextSceneId()) {
+    : set_(std::move(frame.set)), gpu_(set_), grid_(std::move(frame.grid)), quantization_(frame.quantization), keys_(std::move(frame.keys)),
+      id_(nextSceneId()) {
     finishUpload();
 }
 

@@ -39,8 +39,12 @@ public:
     // Host bytes, all of them: the particle arrays (with the lattices when quantized), the block
     // boxes and the cells.
     std::size_t hostBytes() const {
-        return set_.hostBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + grid_.cells().size() * sizeof(data::GridCell);
+        return set_.hostBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + grid_.cells().size() * sizeof(data::GridCell) +
+               (keys_ ? keys_->bytes() : 0);
     }
+    // Its particles' keys across the trajectory's timesteps (null: none kept): a view's owners
+    // of the last timestep seed this one's culling through them (FrameRenderer).
+    const std::shared_ptr<const data::SceneKeys>& keys() const { return keys_; }
     data::PositionStorage positionStorage() const { return set_.isQuantized() ? data::PositionStorage::Quantized16 : data::PositionStorage::Float; }
     // How far quantizing moved the centres (zeros for float positions).
     const data::QuantizeReport& quantization() const { return quantization_; }
@@ -52,6 +56,7 @@ private:
     GpuParticles gpu_;
     data::CellGrid grid_;
     data::QuantizeReport quantization_;
+    std::shared_ptr<const data::SceneKeys> keys_;
     protocol::Box3 bounds_;
     gl::Buffer blockBoxes_, cellStarts_;
     std::uint32_t cellStartCount_ = 0;

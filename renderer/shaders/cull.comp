@@ -4,7 +4,8 @@
 // behind the HZB (uTestHzb), and appends the rest to a compact glyph list: 6 words each (x, y,
 // z, radius, RGBA8, particle index), counted in the instanceCount of the indirect draw command
 // that draws them. With uSkipOwners, particles marked in the owner bitset (last frame's pixel
-// owners, drawn already this frame) are skipped. particle_walk.glsl says how items are walked.
+// owners, drawn already this frame) are skipped (with uOwnersOnly, the others). particle_walk.glsl
+// says how items are walked.
 //
 // Compaction is per subgroup with ARB_shader_ballot: a lane's slot is the number of kept lanes
 // below it, and one lane a subgroup takes the subgroup's room with one global atomic. No shared
@@ -36,6 +37,9 @@ layout(std430, binding = 14) writeonly buffer NearMisses { uint nearMisses[]; };
 
 uniform bool uTestView;
 uniform bool uTestHzb;
+// Only the particles marked in the owner bitset (the others skipped): a list of given particles
+// resolved into glyphs (FrameRenderer, owners carried from another timestep's scene).
+uniform bool uOwnersOnly;
 uniform float uNearMissRadii;  // 0: none recorded
 uniform uint uNearMissCapacity;
 uniform uint uCapacity;  // glyphs the list holds: beyond, they are counted but not written (the caller re-runs in batches)
@@ -50,7 +54,7 @@ void main() {
         bool inRange = lane < item.y;
         uint i = item.x + lane;
         uint pid = uParticleBase + i;
-        bool owner = inRange && isOwner(pid);
+        bool owner = inRange && (isOwner(pid) != uOwnersOnly);
         bool keep = false, viewCulled = false, hzbCulled = false, nearMiss = false;
         vec4 pr = vec4(0.0);
         uint packedColour = 0u;

@@ -66,6 +66,15 @@ void fillLabels(protocol::DatasetInfo& info, const data::ParticleSource& source,
     info.timesteps = n;
 }
 
+// A trajectory's timesteps carry their particles' keys (ids, else their places in the file) so
+// a view's owners seed the next timestep's culling; a loader that keeps none gets the places,
+// where no particle was skipped (else a place would not name the same particle).
+void keepKeys(data::ParticleSet& set) {
+    if (!set.keys.empty() || set.skippedNonFinite > 0) return;
+    set.keys.resize(set.size());
+    for (std::size_t i = 0; i < set.keys.size(); ++i) set.keys[i] = static_cast<std::uint32_t>(i);
+}
+
 } // namespace
 
 TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepCacheConfig config) : config_(std::move(config)) {
@@ -79,6 +88,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         dataset->source = std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened));
         std::size_t frame = 0;
         data::applySpecParams(data::parseDataSpec(spec.spec), dataset->options, frame);
+        dataset->options.keepKeys = dataset->source->frameCount() > 1 || dataset->source->followable();
         const auto t0 = Clock::now();
         data::LoadOptions options = dataset->options;
         int lastPercent = -1;
@@ -92,6 +102,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
         data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
         if (set.size() == 0) throw std::runtime_error("data set \"" + spec.name + "\" holds no particles");
+        if (options.keepKeys) keepKeys(set);
         protocol::DatasetInfo& info = dataset->info;
         info.name = spec.name;
         info.source = spec.spec;
@@ -212,6 +223,7 @@ void TimestepCache::loaderLoop() {
                 if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error(e->what());
                 set = std::move(std::get<data::ParticleSet>(loaded));
             }
+            if (options.keepKeys) keepKeys(set);
             const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
             prepared = std::make_unique<data::PreparedFrame>(data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads));
         } catch (const std::bad_alloc&) {

@@ -11,6 +11,7 @@
 
 #include <cmath>
 #include <memory>
+#include <numeric>
 #include <random>
 
 namespace glyphcast {
@@ -419,6 +420,68 @@ TEST_F(CullingGL, StatisticsAddUp) {
     EXPECT_GT(s.occluders, 0u);
     EXPECT_LT(s.occluders, s.glyphsDrawn());
     EXPECT_GT(s.gpuTotalMs, 0.0);
+}
+
+// Timesteps of one trajectory: a touching-sphere crystal whose atoms all move a little each
+// timestep, written in a shuffled order each time (as LAMMPS writes them from its processors),
+// keyed by id. Each timestep's scene takes the last one's pixel owners, by key, as its pre-pass:
+// every frame equals the unculled image, and draws about as few glyphs as the still camera does
+// once its owners are known, instead of starting cold.
+TEST_F(CullingGL, OwnersCarriedAcrossTimestepsByKeyStayExactAndKeepTheCullingWarm) {
+    const data::ParticleSet base = data::generateSynthetic({"fcc", 30000, 1, 1.0});
+    for (const data::PositionStorage storage : {data::PositionStorage::Float, data::PositionStorage::Quantized16}) {
+    SCOPED_TRACE(std::string(data::positionStorageName(storage)) + " positions");
+    auto timestep = [&](int t) {
+        data::ParticleSet s = base;
+        s.keys.resize(s.size());
+        std::mt19937 shuffle(static_cast<unsigned>(t) + 1);
+        std::vector<std::uint32_t> order(s.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<std::uint32_t>(i);
+        std::shuffle(order.begin(), order.end(), shuffle);
+        for (std::size_t i = 0; i < s.size(); ++i) {
+            const std::uint32_t k = order[i];
+            const float wobble = 0.08f * std::sin(0.37f * static_cast<float>(k) + 1.3f * static_cast<float>(t));
+            s.positions[i] = base.positions[k] + glm::vec3(wobble, -wobble, 0.5f * wobble) + glm::vec3(0.05f * static_cast<float>(t), 0.0f, 0.0f);
+            s.keys[i] = k + 7;  // ids need not start at 0
+        }
+        return std::make_unique<gl::Scene>(std::move(s), glm::ivec3(15), storage);
+    };
+    std::vector<std::unique_ptr<gl::Scene>> steps;
+    for (int t = 0; t < 4; ++t) steps.push_back(timestep(t));
+    ASSERT_NE(steps[0]->keys(), nullptr);
+    const protocol::Camera camera = protocol::namedView(protocol::ViewName::Iso, steps[0]->bounds(), double(kWidth) / kHeight);
+    gl::FrameRenderer reference, warm, cold;
+    gl::FrameSettings none;
+    none.culling = protocol::CullingMode::None;
+    gl::FrameStats first = warm.render(*steps[0], camera, kWidth, kHeight, {});
+    EXPECT_EQ(first.carriedOwners, 0u) << "a first frame has nothing to carry";
+    for (int round = 0; round < 2; ++round)
+        for (std::size_t t = 1; t < steps.size(); ++t) {
+            SCOPED_TRACE(testing::Message() << "timestep " << t << ", round " << round);
+            const gl::FrameStats stats = warm.render(*steps[t], camera, kWidth, kHeight, {});
+            EXPECT_GT(stats.carriedOwners, first.occluders * 9 / 10) << "last timestep's owners, found by key";
+            EXPECT_EQ(stats.ownersDrawn, stats.carriedOwners) << "drawn as the pre-pass";
+            reference.render(*steps[t], camera, kWidth, kHeight, none);
+            const FrameDiff d = compareFrames(reference.read(true), warm.read(true));
+            EXPECT_EQ(d.errors, 0u) << "pixels the carried owners changed (largest relative depth gap " << d.worstGap << ")";
+            EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
+            if (d.errors > 0) test::compareImages(warm.read(true), reference.read(true), 0, 0, "carried-" + std::to_string(t));
+            gl::FrameRenderer fresh;
+            const gl::FrameStats coldStats = fresh.render(*steps[t], camera, kWidth, kHeight, {});
+            EXPECT_EQ(coldStats.carriedOwners, 0u);
+            EXPECT_LT(stats.rayCast + stats.splatted, coldStats.rayCast + coldStats.splatted) << "beyond the carried pre-pass, fewer glyphs are left than a cold start draws";
+        }
+    }
+    // Without keys nothing is carried: a cold start, as before.
+    data::ParticleSet keyed = base;
+    keyed.keys.resize(keyed.size());
+    std::iota(keyed.keys.begin(), keyed.keys.end(), 0u);
+    gl::Scene withKeys(std::move(keyed)), unkeyed{data::ParticleSet(base)};
+    const protocol::Camera camera = protocol::namedView(protocol::ViewName::Iso, withKeys.bounds(), double(kWidth) / kHeight);
+    gl::FrameRenderer renderer;
+    renderer.render(withKeys, camera, kWidth, kHeight, {});
+    EXPECT_EQ(unkeyed.keys(), nullptr);
+    EXPECT_EQ(renderer.render(unkeyed, camera, kWidth, kHeight, {}).carriedOwners, 0u);
 }
 
 } // namespace

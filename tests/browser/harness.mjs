@@ -19,7 +19,9 @@ export async function start(serverExe, outputDir, args) {
   const token = 'browser-test-token-0123456789';
   writeFileSync(join(work, 'token'), token + '\n');
   const argv = typeof args === 'function' ? args(work) : args;
-  const server = spawn(serverExe, [...argv, '--port', '0', '--token', `@${join(work, 'token')}`], { stdio: ['ignore', 'pipe', 'inherit'] });
+  // Its own jobs folder: the browser tests run side by side, and one folder takes one server.
+  const server = spawn(serverExe, [...argv, '--port', '0', '--token', `@${join(work, 'token')}`, '--jobs-dir', join(work, 'jobs')],
+    { stdio: ['ignore', 'pipe', 'inherit'] });
   const url = await new Promise((resolve, reject) => {
     let out = '';
     const timer = setTimeout(() => reject(new Error('glyphcast-server printed no URL in 60 s')), 60000);

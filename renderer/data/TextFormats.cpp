@@ -2,10 +2,13 @@
 
 #include "renderer/data/Elements.h"
 #include "renderer/data/MappedFile.h"
+#include "renderer/data/ParallelText.h"
 #include "renderer/data/TextScan.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <map>
 
@@ -51,6 +54,7 @@ struct CountedFrame {
     std::size_t offset;
     std::uint64_t line;
     std::uint64_t atoms;
+    std::size_t end = 0;  // XYZ: the end of its atom lines
 };
 
 void requireNoColourBy(const LoadOptions& options, const std::string& source, const std::vector<std::string>& known) {
@@ -153,7 +157,7 @@ public:
                 cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
             cur.expect("the comment line");
             if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
-            frames_.push_back({offset, firstLine, n});
+            frames_.push_back({offset, firstLine, n, cur.offset()});
         }
         if (frames_.empty()) throw DataError(path, "", "no frames: not an XYZ file");
     }
@@ -198,46 +202,137 @@ public:
         if (pos < 0) cur.fail("Properties has no pos:R:3 column");
         const bool keepRadius = radius >= 0 && options.perParticleRadius && !options.radius;
 
+        const Columns c{species, pos, radius, attribute, tokens, keepRadius, options.colourBy};
         ParticleSet set;
-        set.positions.reserve(f.atoms);
-        if (species >= 0) set.typeIds.reserve(f.atoms);
-        if (attribute >= 0) set.attribute = ParticleAttribute::accumulating(options.colourBy, f.atoms);
-        ElementTyper typer(1.0f, cur);
-        std::vector<std::string_view> tok;
-        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
-        for (std::uint64_t a = 0; a < f.atoms; ++a) {
-            const std::size_t n = text::split(cur.next(), tok);
-            if (n < tokens) cur.fail("expected " + std::to_string(tokens) + " columns, found " + std::to_string(n));
-            glm::dvec3 pd;
-            for (int k = 0; k < 3; ++k)
-                if (!text::parseReal(tok[static_cast<std::size_t>(pos + k)], pd[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(pos + k)]) + "\" as a coordinate");
-            float r = 0;
-            if (radius >= 0 && !text::parseReal(tok[static_cast<std::size_t>(radius)], r)) cur.fail("cannot parse the radius");
-            if (!fitsFloat(pd) || !std::isfinite(r)) {
-                ++set.skippedNonFinite;
-                continue;
-            }
-            const glm::vec3 p(pd);
-            // Far from (0, 0, 0) (beyond 1e3), the first atom's rounded position becomes the set's
-            // origin and positions are kept relative to it, at full float precision.
-            if (set.positions.empty() && std::max({std::abs(pd.x), std::abs(pd.y), std::abs(pd.z)}) > 1e3)
-                set.origin = glm::dvec3(std::round(pd.x), std::round(pd.y), std::round(pd.z));
-            set.positions.push_back(glm::vec3(pd - set.origin));
-            if (species >= 0) set.typeIds.push_back(typer.typeOf(tok[static_cast<std::size_t>(species)]));
-            if (keepRadius) set.radii.push_back(r);
-            if (attribute >= 0) {
-                float v = 0;
-                if (!text::parseReal(tok[static_cast<std::size_t>(attribute)], v)) cur.fail("cannot parse \"" + options.colourBy + "\"");
-                set.attribute->append(v);
-            }
-            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+        // Far from (0, 0, 0) (beyond 1e3), the first kept atom's rounded position becomes the
+        // set's origin and positions are kept relative to it, at full float precision.
+        set.origin = originOf(cur, f.atoms, c);
+        set.positions.resize(f.atoms);
+        if (species >= 0) set.typeIds.resize(f.atoms);
+        if (keepRadius) set.radii.resize(f.atoms);
+        if (attribute >= 0) {
+            set.attribute = ParticleAttribute::accumulating(options.colourBy);
+            set.attribute->values.resize(f.atoms);
         }
+        // Runs of whole lines on every core, each into its slice; then closed up and the runs'
+        // species merged in order of first appearance (the set one pass would read).
+        const std::vector<text::LineRange> runs =
+            text::splitLines(file_.view(), cur.offset(), f.end, cur.lineNumber() + 1, f.atoms, text::parseThreads(options.threads, f.end - cur.offset()));
+        std::vector<Run> results(runs.size());
+        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
+        text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) { parseRun(runs[r], c, set, results[r], r == 0 ? &ticker : nullptr, runs.size()); });
         ticker.finish();
+        ElementTyper typer(1.0f, cur);
+        std::size_t kept = 0;
+        for (std::size_t r = 0; r < runs.size(); ++r) {
+            const Run& res = results[r];
+            std::array<std::uint8_t, 256> remap{};
+            for (std::size_t i = 0; i < res.species.size(); ++i) remap[i] = typer.typeOf(res.species[i]);
+            const std::size_t from = runs[r].firstIndex;
+            if (species >= 0)
+                for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
+            if (from != kept) {
+                std::memmove(&set.positions[kept], &set.positions[from], res.kept * sizeof(glm::vec3));
+                if (species >= 0) std::memmove(&set.typeIds[kept], &set.typeIds[from], res.kept);
+                if (keepRadius) std::memmove(&set.radii[kept], &set.radii[from], res.kept * sizeof(float));
+                if (attribute >= 0) std::memmove(&set.attribute->values[kept], &set.attribute->values[from], res.kept * sizeof(float));
+            }
+            kept += res.kept;
+            set.skippedNonFinite += res.skipped;
+            if (set.attribute) {
+                set.attribute->min = std::min(set.attribute->min, res.attributeMin);
+                set.attribute->max = std::max(set.attribute->max, res.attributeMax);
+            }
+        }
+        set.positions.resize(kept);
+        if (species >= 0) set.typeIds.resize(kept);
+        if (keepRadius) set.radii.resize(kept);
+        if (set.attribute) set.attribute->values.resize(kept);
         finishSet(set, typer.takeTypes(), options);
         return set;
     }
 
 private:
+    // Where a frame's columns are (token indices, -1: absent).
+    struct Columns {
+        int species, pos, radius, attribute;
+        std::size_t tokens;
+        bool keepRadius;
+        const std::string& colourBy;
+    };
+    // What one run of a frame's atom lines gave.
+    struct Run {
+        std::size_t kept = 0;
+        std::uint64_t skipped = 0;
+        std::vector<std::string> species;  // by the run's own type ids
+        float attributeMin = std::numeric_limits<float>::max(), attributeMax = std::numeric_limits<float>::lowest();
+    };
+
+    // The first atom kept (finite, within float's range) decides the origin: its rounded
+    // position beyond 1e3 from (0, 0, 0), else none. A line that does not parse ends the search
+    // (its run reports it).
+    static glm::dvec3 originOf(const LineCursor& from, std::uint64_t atoms, const Columns& c) {
+        LineCursor cur = from;
+        std::vector<std::string_view> tok;
+        for (std::uint64_t a = 0; a < atoms; ++a) {
+            if (text::split(cur.next(), tok) < c.tokens) break;
+            glm::dvec3 pd;
+            bool ok = true;
+            for (int k = 0; k < 3; ++k) ok = ok && text::parseReal(tok[static_cast<std::size_t>(c.pos + k)], pd[k]);
+            float r = 0;
+            if (c.radius >= 0) ok = ok && text::parseReal(tok[static_cast<std::size_t>(c.radius)], r);
+            if (!ok) break;
+            if (!fitsFloat(pd) || !std::isfinite(r)) continue;
+            if (std::max({std::abs(pd.x), std::abs(pd.y), std::abs(pd.z)}) > 1e3) return glm::dvec3(std::round(pd.x), std::round(pd.y), std::round(pd.z));
+            break;
+        }
+        return glm::dvec3(0.0);
+    }
+
+    void parseRun(const text::LineRange& run, const Columns& c, ParticleSet& set, Run& out, text::ProgressTicker* ticker, std::size_t parts) const {
+        LineCursor cur(file_.view(), name(), run.offset, run.firstLine);
+        std::map<std::string, std::uint8_t, std::less<>> index;
+        std::vector<std::string_view> tok;
+        std::size_t at = run.firstIndex;
+        for (std::uint64_t a = 0; a < run.lines; ++a) {
+            const std::size_t n = text::split(cur.next(), tok);
+            if (n < c.tokens) cur.fail("expected " + std::to_string(c.tokens) + " columns, found " + std::to_string(n));
+            glm::dvec3 pd;
+            for (int k = 0; k < 3; ++k)
+                if (!text::parseReal(tok[static_cast<std::size_t>(c.pos + k)], pd[k])) cur.fail("cannot parse \"" + std::string(tok[static_cast<std::size_t>(c.pos + k)]) + "\" as a coordinate");
+            float r = 0;
+            if (c.radius >= 0 && !text::parseReal(tok[static_cast<std::size_t>(c.radius)], r)) cur.fail("cannot parse the radius");
+            if (!fitsFloat(pd) || !std::isfinite(r)) {
+                ++out.skipped;
+                continue;
+            }
+            set.positions[at] = glm::vec3(pd - set.origin);
+            if (c.species >= 0) {
+                const std::string_view e = tok[static_cast<std::size_t>(c.species)];
+                auto it = index.find(e);
+                if (it == index.end()) {
+                    if (out.species.size() == 256) cur.fail("more than 256 distinct element names");
+                    it = index.emplace(std::string(e), static_cast<std::uint8_t>(out.species.size())).first;
+                    out.species.emplace_back(e);
+                }
+                set.typeIds[at] = it->second;
+            }
+            if (c.keepRadius) set.radii[at] = r;
+            if (c.attribute >= 0) {
+                float v = 0;
+                if (!text::parseReal(tok[static_cast<std::size_t>(c.attribute)], v)) cur.fail("cannot parse \"" + c.colourBy + "\"");
+                set.attribute->values[at] = v;
+                if (std::isfinite(v)) {
+                    out.attributeMin = std::min(out.attributeMin, v);
+                    out.attributeMax = std::max(out.attributeMax, v);
+                }
+            }
+            ++at;
+            // The first run's progress stands for all of them (they run side by side).
+            if (ticker && (a & 0xffff) == 0xffff) ticker->update(run.offset + (cur.offset() - run.offset) * parts);
+        }
+        out.kept = at - run.firstIndex;
+    }
 
     static std::vector<XyzColumn> columns(std::string_view comment, const LineCursor& cur) {
         const auto kv = parseKeyValues(comment);

@@ -2,9 +2,10 @@
 """Playback against a glyphcast-server it starts, all in one run (issue 15's must-show):
 
   tests/benchmarks/playback.py [--build build] [--atoms 1000000] [--timesteps 20] [--size 512x512]
-                               [--duration 20] [--runs 3] [--work DIR]
+                               [--duration 20] [--runs 3] [--work DIR] [--format lammps|mmpld]
 
-A synthetic 1M-atom, 20-timestep LAMMPS trajectory (glyphcast-bench trajectory) is served twice:
+A synthetic 1M-atom, 20-timestep trajectory (glyphcast-bench trajectory; LAMMPS text, or MMPLD with
+--format mmpld) is served twice:
 with --cache-mb set so that 5 of its timesteps fit ("tight": prefetching, not the cache, is
 measured) and with all of them in memory ("roomy", after one pass to load them: the rendering
 bound). glyphcast-loadtest at --rate 0 measures, for each server:
@@ -77,13 +78,16 @@ def main():
     ap.add_argument("--duration", type=float, default=20)
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--work", default=tempfile.gettempdir())
+    ap.add_argument("--format", default="lammps", choices=["lammps", "mmpld"])
     a = ap.parse_args()
     bench = os.path.join(a.build, "server/glyphcast-bench")
     server_exe = os.path.join(a.build, "server/glyphcast-server")
     load = os.path.join(a.build, "server/glyphcast-loadtest")
-    data = os.path.join(a.work, f"glyphcast-playback-{a.atoms}x{a.timesteps}.lammpstrj")
+    suffix = "lammpstrj" if a.format == "lammps" else "mmpld"
+    data = os.path.join(a.work, f"glyphcast-playback-{a.atoms}x{a.timesteps}.{suffix}")
     if not os.path.exists(data):
-        subprocess.run([bench, "trajectory", "--out", data, "--particles", str(a.atoms), "--timesteps", str(a.timesteps)], check=True)
+        subprocess.run([bench, "trajectory", "--out", data, "--particles", str(a.atoms), "--timesteps", str(a.timesteps), "--format", a.format],
+                       check=True)
 
     # One timestep's bytes in the cache (host and GPU), from a server holding only the first.
     probe = Server(server_exe, data, [])
@@ -122,7 +126,7 @@ def main():
     beside50 = {k: med(k, lambda r: r["both"]["viewers"]["frame_interval_ms"]["p50"]) for k in results}
     both_play = {k: med(k, lambda r: r["both"]["players"]["timesteps_per_s"]) for k in results}
     print()
-    print(f"| {a.atoms} atoms, {a.timesteps} timesteps, {a.size} | cache of 5 timesteps | all in memory | ratio |")
+    print(f"| {a.atoms} atoms, {a.timesteps} timesteps ({a.format}), {a.size} | cache of 5 timesteps | all in memory | ratio |")
     print("|---|---|---|---|")
     print(f"| player alone: timesteps/s (medians of {a.runs}) | {play['tight']:.2f} | {play['roomy']:.2f} | {play['tight'] / play['roomy']:.2f} |")
     print(f"| player alone: asked to shown p50, ms | {step['tight']:.1f} | {step['roomy']:.1f} | {step['tight'] / step['roomy']:.2f} |")

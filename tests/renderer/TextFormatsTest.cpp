@@ -77,6 +77,39 @@ std::string groFrame(const char* title, float dx, bool precise) {
     return s + "   1.86206   1.86206   1.86206\n";
 }
 
+TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
+    // 200k atoms (~7 MB: several runs) far from (0, 0, 0), species first seen half way, a NaN
+    // first atom (the origin is the first kept one's) and NaNs in later runs, a colour column.
+    test::TempDir dir;
+    const int n = 200000;
+    std::string text = std::to_string(n) + "\nProperties=species:S:1:pos:R:3:charge:R:1\n";
+    const char* species[] = {"Cu", "Zr", "Al", "O"};
+    for (int i = 0; i < n; ++i) {
+        const char* e = i < n / 2 ? species[i % 2] : species[i % 4];
+        const std::string x = i % 49999 == 0 ? "nan" : std::to_string(5000.0 + 0.001 * (i % 9973));
+        text += std::string(e) + " " + x + " " + std::to_string(0.002 * (i % 7919)) + " 1.5 " + std::to_string(-0.25 * i) + "\n";
+    }
+    const std::string path = dir.write("big.xyz", text);
+    data::LoadOptions one, many;
+    one.threads = 1;
+    many.threads = 4;
+    one.colourBy = many.colourBy = "charge";
+    const data::ParticleSet a = loadSet(path, 0, one), b = loadSet(path, 0, many);
+    ASSERT_EQ(a.size(), static_cast<std::size_t>(n - 5)) << "the 5 nan atoms are skipped";
+    ASSERT_EQ(b.size(), a.size());
+    EXPECT_EQ(b.skippedNonFinite, 5u);
+    EXPECT_EQ(a.origin, b.origin);
+    EXPECT_EQ(b.origin.x, 5000.0) << "the first kept atom's rounded position";
+    ASSERT_EQ(b.types.size(), 4u);
+    for (std::size_t t = 0; t < 4; ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
+    bool same = true;
+    for (std::size_t i = 0; i < a.size() && same; ++i)
+        same = a.positions[i] == b.positions[i] && a.typeIds[i] == b.typeIds[i] && a.attribute->values[i] == b.attribute->values[i];
+    EXPECT_TRUE(same) << "every atom as one pass reads it";
+    EXPECT_EQ(a.attribute->min, b.attribute->min);
+    EXPECT_EQ(a.attribute->max, b.attribute->max);
+}
+
 TEST(Gro, FixedColumnsPrecisionAndFrames) {
     test::TempDir dir;
     const std::string path = dir.write("w.gro", groFrame("Water t= 0.0", 0, false) + groFrame("Water t= 1.0", 0.5f, false));

@@ -66,21 +66,23 @@ private:
     std::vector<std::uint64_t> started_;
 };
 
-// One session's messages: frames (counted) and text (parsed), acknowledged as they come.
+// One session's messages: frames (counted) and text (parsed), acknowledged as they come. The
+// sinks hold the inbox, not the viewer: the render thread may still call them for a frame under
+// way after the session closed.
 class Viewer {
 public:
-    Viewer(service::RenderService& service) : service_(service) {
+    Viewer(service::RenderService& service) : service_(service), inbox_(std::make_shared<Inbox>()) {
         id_ = *service.openSession(
-            [this](std::shared_ptr<const std::string>) {
-                std::lock_guard lock(mutex_);
-                ++frames_;
+            [inbox = inbox_](std::shared_ptr<const std::string>) {
+                std::lock_guard lock(inbox->mutex);
+                ++inbox->frames;
             },
-            [this](std::string text) {
+            [inbox = inbox_](std::string text) {
                 {
-                    std::lock_guard lock(mutex_);
-                    texts_.push_back(json::parse(text).as_object());
+                    std::lock_guard lock(inbox->mutex);
+                    inbox->texts.push_back(json::parse(text).as_object());
                 }
-                cv_.notify_all();
+                inbox->cv.notify_all();
             });
     }
     ~Viewer() { service_.closeSession(id_); }
@@ -103,12 +105,13 @@ public:
     }
     // The next text message of `type` (others before it are dropped; stats are acknowledged).
     std::optional<json::object> next(const std::string& type, std::chrono::milliseconds timeout = 10s) {
-        std::unique_lock lock(mutex_);
+        Inbox& in = *inbox_;
+        std::unique_lock lock(in.mutex);
         const auto until = std::chrono::steady_clock::now() + timeout;
         for (;;) {
-            while (!texts_.empty()) {
-                json::object o = std::move(texts_.front());
-                texts_.pop_front();
+            while (!in.texts.empty()) {
+                json::object o = std::move(in.texts.front());
+                in.texts.pop_front();
                 if (o.at("type").as_string() == "stats") {
                     lock.unlock();
                     service_.apply(id_, protocol::Ack{static_cast<std::uint64_t>(o.at("frame").to_number<double>())});
@@ -116,21 +119,20 @@ public:
                 }
                 if (o.at("type").as_string() == type) return o;
             }
-            if (cv_.wait_until(lock, until) == std::cv_status::timeout && texts_.empty()) return std::nullopt;
+            if (in.cv.wait_until(lock, until) == std::cv_status::timeout && in.texts.empty()) return std::nullopt;
         }
-    }
-    std::size_t frames() const {
-        std::lock_guard lock(mutex_);
-        return frames_;
     }
 
 private:
+    struct Inbox {
+        std::mutex mutex;
+        std::condition_variable cv;
+        std::deque<json::object> texts;
+        std::size_t frames = 0;
+    };
     service::RenderService& service_;
+    std::shared_ptr<Inbox> inbox_;
     std::uint64_t id_ = 0, seq_ = 0;
-    mutable std::mutex mutex_;
-    std::condition_variable cv_;
-    std::deque<json::object> texts_;
-    std::size_t frames_ = 0;
 };
 
 protocol::Settings timestepSettings(std::uint64_t t) {

@@ -96,7 +96,11 @@ void BM_LammpsTextWithAttribute(benchmark::State& state) {
     o.colourBy = "c_pe";
     loadFile(state, lammpsFile(2'000'000), o);
 }
-void BM_XyzText(benchmark::State& state) { loadFile(state, xyzFile(2'000'000)); }
+void BM_XyzText(benchmark::State& state) {
+    data::LoadOptions o;
+    o.threads = static_cast<unsigned>(state.range(0));  // parsing threads
+    loadFile(state, xyzFile(2'000'000), o);
+}
 void BM_Mmpld(benchmark::State& state) { loadFile(state, mmpldFile(10'000'000)); }
 
 void BM_Synthetic(benchmark::State& state, const char* kind) {
@@ -143,7 +147,7 @@ BENCHMARK_CAPTURE(BM_TimestepReady, mmpld_1M, mmpldFile)->Arg(1)->Arg(2)->Unit(b
 BENCHMARK(BM_GridBuild)->Arg(4'456'963)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsTextWithAttribute)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_XyzText)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_XyzText)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_Mmpld)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Synthetic, crack, "crack")->Arg(10'000'000)->Arg(100'000'000)->Unit(benchmark::kMillisecond);
 BENCHMARK_CAPTURE(BM_Synthetic, ablation, "ablation")->Arg(10'000'000)->Unit(benchmark::kMillisecond);

@@ -240,24 +240,14 @@ TEST(Lammps, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
         text += std::to_string(i + 1) + " " + e + " " + x + " " + std::to_string(0.002 * (i % 7919)) + " 1.5 " + std::to_string(-0.5 * i) + "\n";
     }
     const std::string path = dir.write("big.dump", text);
+    const data::ParticleSet a = test::expectParallelEqualsOnePass(path, "c_pe");
+    EXPECT_EQ(a.size(), static_cast<std::size_t>(n - 4)) << "the 4 nan atoms are skipped";
+    EXPECT_EQ(a.skippedNonFinite, 4u);
+    ASSERT_EQ(a.types.size(), 4u);
+    EXPECT_EQ(a.types[2].name, "Al") << "numbered in order of first appearance";
     data::LoadOptions one, many;
     one.threads = 1;
     many.threads = 4;
-    one.colourBy = many.colourBy = "c_pe";
-    const data::ParticleSet a = loadSet(path, 0, one), b = loadSet(path, 0, many);
-    ASSERT_EQ(a.size(), static_cast<std::size_t>(n - 4)) << "the 4 nan atoms are skipped";
-    ASSERT_EQ(b.size(), a.size());
-    EXPECT_EQ(b.skippedNonFinite, 4u);
-    ASSERT_EQ(a.types.size(), 4u);
-    ASSERT_EQ(b.types.size(), 4u);
-    for (std::size_t t = 0; t < 4; ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
-    EXPECT_EQ(a.types[2].name, "Al") << "numbered in order of first appearance";
-    bool same = true;
-    for (std::size_t i = 0; i < a.size() && same; ++i)
-        same = a.positions[i] == b.positions[i] && a.typeIds[i] == b.typeIds[i] && a.attribute->values[i] == b.attribute->values[i];
-    EXPECT_TRUE(same) << "every particle as one pass reads it";
-    EXPECT_EQ(a.attribute->min, b.attribute->min);
-    EXPECT_EQ(a.attribute->max, b.attribute->max);
     // A bad line in a later run is reported by its own line number.
     std::string bad = text;
     const std::size_t line = 150000;

@@ -90,24 +90,10 @@ TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
         text += std::string(e) + " " + x + " " + std::to_string(0.002 * (i % 7919)) + " 1.5 " + std::to_string(-0.25 * i) + "\n";
     }
     const std::string path = dir.write("big.xyz", text);
-    data::LoadOptions one, many;
-    one.threads = 1;
-    many.threads = 4;
-    one.colourBy = many.colourBy = "charge";
-    const data::ParticleSet a = loadSet(path, 0, one), b = loadSet(path, 0, many);
-    ASSERT_EQ(a.size(), static_cast<std::size_t>(n - 5)) << "the 5 nan atoms are skipped";
-    ASSERT_EQ(b.size(), a.size());
-    EXPECT_EQ(b.skippedNonFinite, 5u);
-    EXPECT_EQ(a.origin, b.origin);
-    EXPECT_EQ(b.origin.x, 5000.0) << "the first kept atom's rounded position";
-    ASSERT_EQ(b.types.size(), 4u);
-    for (std::size_t t = 0; t < 4; ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
-    bool same = true;
-    for (std::size_t i = 0; i < a.size() && same; ++i)
-        same = a.positions[i] == b.positions[i] && a.typeIds[i] == b.typeIds[i] && a.attribute->values[i] == b.attribute->values[i];
-    EXPECT_TRUE(same) << "every atom as one pass reads it";
-    EXPECT_EQ(a.attribute->min, b.attribute->min);
-    EXPECT_EQ(a.attribute->max, b.attribute->max);
+    const data::ParticleSet a = test::expectParallelEqualsOnePass(path, "charge");
+    EXPECT_EQ(a.size(), static_cast<std::size_t>(n - 5)) << "the 5 nan atoms are skipped";
+    EXPECT_EQ(a.origin.x, 5000.0) << "the first kept atom's rounded position";
+    EXPECT_EQ(a.types.size(), 4u);
 }
 
 TEST(Gro, FixedColumnsPrecisionAndFrames) {

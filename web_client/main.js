@@ -22,6 +22,7 @@ const sentAt = new Map(); // camera seq -> performance.now() when sent
 let viewportDirty = true;
 
 let playback = { timestep: 0, playing: false, playDirection: 1, loop: true };
+let frameDrawn = Promise.resolve(); // settles once the last frame received is on the canvas
 const timeline = new Timeline({
   root: $('timeline'), slider: $('tl-slider'), label: $('tl-label'), play: $('tl-play'), back: $('tl-back'), forward: $('tl-forward'),
   first: $('tl-first'), last: $('tl-last'), loop: $('tl-loop'), speed: $('tl-speed'), follow: $('tl-follow'), state: $('tl-state'),
@@ -75,7 +76,9 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
     } else if (m.type === 'stats') {
       overlay.stats(m);
-      if (m.dataset === $('dataset').value) timeline.frameShown(m.timestep);
+      // A frame's stats come right after it, while it may still be decoding: the timeline says
+      // which step is shown once the picture is.
+      if (m.dataset === $('dataset').value) frameDrawn.then(() => timeline.frameShown(m.timestep));
       state.serverStats.push({ cellsVisiblePercent: m.cellsVisiblePercent, glyphsDrawn: m.glyphsDrawn });
       if (state.serverStats.length > 200) state.serverStats.shift();
     }
@@ -91,12 +94,15 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
   },
   onFrame: async ({ header, payload }) => {
     const received = performance.now();
+    let drawn;
+    frameDrawn = new Promise((resolve) => (drawn = resolve));
     try {
       const bitmap = await createImageBitmap(new Blob([payload], { type: header.codec === 'png' ? 'image/png' : 'image/jpeg' }));
       context.imageSmoothingEnabled = true;
       context.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
       bitmap.close();
     } finally {
+      drawn();
       connection.send({ type: 'ack', frame: header.frameId }); // the server sends the next frame only after this
     }
     const sent = sentAt.get(header.seq);

@@ -60,8 +60,8 @@ export class Timeline {
     this.el.error.textContent = d.error ? `data set: ${d.error}` : '';
     if (!keepPosition) {
       this.wanted = this.shown = 0;
-      this.playing = false;
       this.failed = null;
+      this.showPlaying(false);
     }
     if (grew && this.follow) this.go(this.count - 1);
     this.drawLabels();
@@ -121,11 +121,15 @@ export class Timeline {
 
   setPlaying(playing) {
     if (playing && this.count <= 1) return;
-    this.playing = playing;
+    this.showPlaying(playing);
     this.lastAdvance = 0;
+    this.send();
+  }
+
+  showPlaying(playing) {
+    this.playing = playing;
     this.el.play.textContent = playing ? '❚❚' : '▶';
     this.el.play.setAttribute('aria-label', playing ? 'pause' : 'play');
-    this.send();
   }
 
   // Playing: the next timestep once the wanted one is on screen and its time is up.

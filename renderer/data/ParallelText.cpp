@@ -14,6 +14,7 @@ unsigned parseThreads(unsigned asked, std::uint64_t bytes) {
 }
 
 void runParts(unsigned parts, const std::function<void(unsigned)>& f) {
+    if (parts == 0) return;  // nothing to run (a frame of no atoms has no runs)
     std::vector<std::exception_ptr> errors(parts);
     std::vector<std::thread> threads;
     for (unsigned p = 1; p < parts; ++p)

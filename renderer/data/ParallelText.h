@@ -27,8 +27,8 @@ std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std
 // 16), fewer for small inputs (one per 2 MB) so a small file starts no threads.
 unsigned parseThreads(unsigned asked, std::uint64_t bytes);
 
-// Runs f(0) .. f(parts - 1), part 0 on the calling thread and each other on its own; when
-// parts throw, the lowest part's exception is rethrown once all have ended.
+// Runs f(0) .. f(parts - 1) (none for 0), part 0 on the calling thread and each other on its
+// own; when parts throw, the lowest part's exception is rethrown once all have ended.
 void runParts(unsigned parts, const std::function<void(unsigned)>& f);
 
 } // namespace glyphcast::data::text

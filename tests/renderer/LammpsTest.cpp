@@ -227,6 +227,13 @@ TEST(Lammps, ADumpStillBeingWrittenGainsEachTimestepOnceItIsComplete) {
     EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(source, 0, {})));
 }
 
+TEST(Lammps, ATimestepOfNoAtomsIsAnEmptySet) {
+    test::TempDir dir;
+    const std::string path = dir.write("none.dump", header(0, 0, kBox, "id type x y z") + header(10, 1, kBox, "id type x y z") + "1 1 1 2 3\n");
+    EXPECT_EQ(loadSet(path, 0).size(), 0u);
+    EXPECT_EQ(loadSet(path, 1).size(), 1u);
+}
+
 TEST(Lammps, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     // 200k atoms (~8 MB: several runs), elements first seen in different runs, non-finite atoms
     // skipped in several runs, a colour column.

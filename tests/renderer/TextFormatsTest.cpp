@@ -96,6 +96,14 @@ TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     EXPECT_EQ(a.types.size(), 4u);
 }
 
+TEST(Xyz, AFrameOfNoAtomsIsAnEmptySet) {
+    // Found by fuzz-loaders: the parallel parse had no run to give the calling thread.
+    test::TempDir dir;
+    const std::string path = dir.write("none.xyz", "0\nempty\n2\nnext\nH 0 0 0\nH 1 0 0\n");
+    EXPECT_EQ(loadSet(path, 0).size(), 0u);
+    EXPECT_EQ(loadSet(path, 1).size(), 2u);
+}
+
 TEST(Gro, FixedColumnsPrecisionAndFrames) {
     test::TempDir dir;
     const std::string path = dir.write("w.gro", groFrame("Water t= 0.0", 0, false) + groFrame("Water t= 1.0", 0.5f, false));

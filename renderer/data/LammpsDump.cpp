@@ -9,7 +9,6 @@
 #include <array>
 #include <atomic>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <map>
 #include <optional>
@@ -269,13 +268,7 @@ public:
             const std::size_t from = runs[r].firstIndex;
             if (m.element >= 0 && !identity)
                 for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
-            if (from != kept) {  // close up over the particles skipped before this run
-                std::memmove(&set.positions[kept], &set.positions[from], res.kept * sizeof(glm::vec3));
-                if (typed) std::memmove(&set.typeIds[kept], &set.typeIds[from], res.kept);
-                if (keepRadius) std::memmove(&set.radii[kept], &set.radii[from], res.kept * sizeof(float));
-                if (options.keepKeys) std::memmove(&set.keys[kept], &set.keys[from], res.kept * sizeof(std::uint32_t));
-                if (attributeColumn >= 0) std::memmove(&set.attribute->values[kept], &set.attribute->values[from], res.kept * sizeof(float));
-            }
+            set.moveParticles(from, kept, res.kept);  // close up over the particles skipped before this run
             kept += res.kept;
             keysLost = keysLost || res.keysLost;
             set.skippedNonFinite += res.skipped;
@@ -290,14 +283,9 @@ public:
                 set.attribute->max = std::max(set.attribute->max, res.attributeMax);
             }
         }
-        set.positions.resize(kept);
-        if (typed) set.typeIds.resize(kept);
-        if (keepRadius) set.radii.resize(kept);
-        if (options.keepKeys) set.keys.resize(keysLost ? 0 : kept);
-        if (set.attribute) {
-            set.attribute->values.resize(kept);
-            set.attribute->finishRange();
-        }
+        set.truncateParticles(kept);
+        if (keysLost) set.keys = {};
+        if (set.attribute) set.attribute->finishRange();
 
         const float defaultRadius = defaultRadius_;
         set.types.clear();

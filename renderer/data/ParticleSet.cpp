@@ -1,6 +1,7 @@
 #include "renderer/data/ParticleSet.h"
 
 #include <algorithm>
+#include <cstring>
 #include <array>
 #include <cmath>
 #include <limits>
@@ -119,6 +120,35 @@ void ParticleSet::dropNonFinite() {
     if (!colours.empty()) colours.resize(kept);
     if (!keys.empty()) keys.resize(kept);
     if (attribute) attribute->values.resize(kept);
+}
+
+namespace {
+template <class T>
+void moveDown(ParticleArray<T>& v, std::size_t from, std::size_t to, std::size_t count) {
+    if (!v.empty() && from != to && count) std::memmove(v.data() + to, v.data() + from, count * sizeof(T));
+}
+template <class T>
+void cut(ParticleArray<T>& v, std::size_t n) {
+    if (!v.empty()) v.resize(n);
+}
+} // namespace
+
+void ParticleSet::moveParticles(std::size_t from, std::size_t to, std::size_t count) {
+    moveDown(positions, from, to, count);
+    moveDown(typeIds, from, to, count);
+    moveDown(radii, from, to, count);
+    moveDown(colours, from, to, count);
+    moveDown(keys, from, to, count);
+    if (attribute) moveDown(attribute->values, from, to, count);
+}
+
+void ParticleSet::truncateParticles(std::size_t n) {
+    cut(positions, n);
+    cut(typeIds, n);
+    cut(radii, n);
+    cut(colours, n);
+    cut(keys, n);
+    if (attribute) cut(attribute->values, n);
 }
 
 void ParticleSet::compactTypes() {

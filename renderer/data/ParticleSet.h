@@ -133,6 +133,12 @@ struct ParticleSet {
     std::size_t hostBytes() const;
     double bytesPerParticle() const;
 
+    // Per-particle arrays (float positions, typeIds, radii, colours, keys, the attribute), those
+    // the set holds: particles [from, from + count) moved down to `to` (to <= from), and every
+    // array cut to `n`. What parallel loaders do after their runs (ParallelText.h).
+    void moveParticles(std::size_t from, std::size_t to, std::size_t count);
+    void truncateParticles(std::size_t n);
+
     // Drops typeIds when only one type is in use and re-indexes types to those in use.
     void compactTypes();
     // Removes particles whose position or own radius is NaN or Inf (or whose radius is

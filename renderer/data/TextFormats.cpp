@@ -8,7 +8,6 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <map>
 
@@ -231,12 +230,7 @@ public:
             const std::size_t from = runs[r].firstIndex;
             if (species >= 0)
                 for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
-            if (from != kept) {
-                std::memmove(&set.positions[kept], &set.positions[from], res.kept * sizeof(glm::vec3));
-                if (species >= 0) std::memmove(&set.typeIds[kept], &set.typeIds[from], res.kept);
-                if (keepRadius) std::memmove(&set.radii[kept], &set.radii[from], res.kept * sizeof(float));
-                if (attribute >= 0) std::memmove(&set.attribute->values[kept], &set.attribute->values[from], res.kept * sizeof(float));
-            }
+            set.moveParticles(from, kept, res.kept);
             kept += res.kept;
             set.skippedNonFinite += res.skipped;
             if (set.attribute) {
@@ -244,10 +238,7 @@ public:
                 set.attribute->max = std::max(set.attribute->max, res.attributeMax);
             }
         }
-        set.positions.resize(kept);
-        if (species >= 0) set.typeIds.resize(kept);
-        if (keepRadius) set.radii.resize(kept);
-        if (set.attribute) set.attribute->values.resize(kept);
+        set.truncateParticles(kept);
         finishSet(set, typer.takeTypes(), options);
         return set;
     }

@@ -49,6 +49,8 @@ find_package(glm CONFIG REQUIRED)
 find_package(Boost 1.81 REQUIRED CONFIG COMPONENTS json program_options)
 find_package(Threads REQUIRED)
 find_package(LibArchive 3 REQUIRED)  # movie archives (server/service/Tar)
+find_package(ZLIB REQUIRED)          # gzip-compressed dumps (renderer/data/Compressed)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
 
 add_subdirectory(protocol)
 add_subdirectory(renderer)

@@ -3,6 +3,8 @@
 add_library(glyphcast_data STATIC
   data/CellGrid.h
   data/CellGrid.cpp
+  data/Compressed.h
+  data/Compressed.cpp
   data/DataError.h
   data/Elements.h
   data/Elements.cpp
@@ -30,7 +32,7 @@ add_library(glyphcast_data STATIC
   data/TextFormats.cpp
   data/TextScan.h
 )
-target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm)
+target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm PRIVATE ZLIB::ZLIB PkgConfig::ZSTD)
 glyphcast_warnings(glyphcast_data)
 
 # Shaders are embedded into the binary at build time; editing one rebuilds.

@@ -21,6 +21,7 @@ target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
 
 glyphcast_test(data_tests
   renderer/CellGridTest.cpp
+  renderer/CompressedTest.cpp
   renderer/LammpsTest.cpp
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
@@ -30,7 +31,13 @@ glyphcast_test(data_tests
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )
-target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_view)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_view ZLIB::ZLIB PkgConfig::ZSTD)
+# Debian's lammps (deploy/install-deps.sh --profile formats) writes the real compressed dumps
+# the loaders are checked against; without it those tests are not built.
+find_program(GLYPHCAST_LAMMPS lmp)
+if(GLYPHCAST_LAMMPS)
+  target_compile_definitions(data_tests PRIVATE GLYPHCAST_LAMMPS_EXE="${GLYPHCAST_LAMMPS}")
+endif()
 
 # GL: need an EGL context (llvmpipe is enough).
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)

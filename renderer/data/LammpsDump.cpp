@@ -1,5 +1,6 @@
 #include "renderer/data/LammpsDump.h"
 
+#include "renderer/data/Compressed.h"
 #include "renderer/data/Elements.h"
 #include "renderer/data/MappedFile.h"
 #include "renderer/data/ParallelText.h"
@@ -98,9 +99,9 @@ struct Parser {
     const std::string& colourBy;
     bool keepKeys;
 
-    void parse(std::string_view text, const text::LineRange& run, ParticleSet& set, RunResult& out, std::atomic<std::uint64_t>& bytesDone,
+    void parse(std::string_view body, const text::LineRange& run, ParticleSet& set, RunResult& out, std::atomic<std::uint64_t>& bytesDone,
                text::ProgressTicker* ticker) const {
-        LineCursor cur(text, source, run.offset, run.firstLine);
+        LineCursor cur(body, source, run.offset, run.firstLine);
         std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string_view> tok;
         const std::size_t needed = b.columns.size();
@@ -184,6 +185,7 @@ class LammpsSource final : public ParticleSource {
 public:
     explicit LammpsSource(const std::string& path) : file_(path) {
         file_.adviseSequential();
+        if (const Compression c = compressionOf(file_.view().substr(0, 4)); c != Compression::None) z_ = std::make_unique<CompressedText>(file_, c);
         index();
     }
 
@@ -203,7 +205,17 @@ public:
         file_.requireIntact();
         const Block& b = blocks_[frame];
         const ColumnMap m = mapColumns(b.columns);
-        LineCursor cur(file_.view(), name(), b.dataOffset, b.dataLine);
+        // The atom lines: in the map, or decompressed (on every core where checkpoints allow).
+        std::string inflated;
+        std::string_view body = file_.view();
+        std::size_t textFrom = b.dataOffset, textTo = b.dataEnd;
+        if (z_) {
+            z_->read(b.dataOffset, b.dataEnd, inflated, text::parseThreads(options.threads, b.dataEnd - b.dataOffset));
+            body = inflated;
+            textFrom = 0;
+            textTo = inflated.size();
+        }
+        LineCursor cur(body, name(), textFrom, b.dataLine);
         if (m.x < 0) cur.fail("ITEM: ATOMS has no position columns (x y z, xu yu zu, xs ys zs or xsu ysu zsu)", b.dataLine - 1);
         int attributeColumn = -1;
         if (!options.colourBy.empty()) {
@@ -233,13 +245,13 @@ public:
         // Every core parses a run of the lines into its slice of the arrays; the slices are
         // then closed up over the particles skipped, and the runs' element names merged.
         const std::vector<text::LineRange> runs =
-            text::splitLines(file_.view(), b.dataOffset, b.dataEnd, b.dataLine, b.atoms, text::parseThreads(options.threads, b.dataEnd - b.dataOffset));
+            text::splitLines(body, textFrom, textTo, b.dataLine, b.atoms, text::parseThreads(options.threads, textTo - textFrom));
         std::vector<RunResult> results(runs.size());
         std::atomic<std::uint64_t> bytesDone{0};
-        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
+        text::ProgressTicker ticker(options.progress, z_ ? body.size() : file_.size(), options.progressThresholdBytes);
         const Parser parser{name(), b, m, set.origin, attributeColumn, keepRadius, options.colourBy, options.keepKeys};
         text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) {
-            parser.parse(file_.view(), runs[r], set, results[r], bytesDone, r == 0 ? &ticker : nullptr);
+            parser.parse(body, runs[r], set, results[r], bytesDone, r == 0 ? &ticker : nullptr);
         });
         ticker.finish();
 
@@ -315,10 +327,13 @@ public:
         return label;
     }
 
-    bool followable() const override { return true; }
+    // A compressed dump is read as it was when opened (its last deflate block or zstd block
+    // may be incomplete while it is written, and there is no way in there to come back to).
+    bool followable() const override { return !z_; }
 
     std::size_t refresh() override {
         if (broken_) throw *broken_;
+        if (z_) return 0;
         try {
             if (!file_.grow()) return 0;
             // What was indexed must still be there: a run restarted into the same file rewrites it.
@@ -341,7 +356,13 @@ private:
     // Every complete timestep from the start of the file; one still being written (or cut
     // short) at the end is left for refresh(), unless it is the only one: then its error.
     void index() {
-        indexFrom(0, 1);
+        if (z_) {
+            text::StreamCursor cur = z_->scan();
+            pending_.reset();
+            while (std::optional<Block> b = readBlock(cur, std::numeric_limits<std::uint64_t>::max())) blocks_.push_back(std::move(*b));
+        } else {
+            indexFrom(0, 1);
+        }
         if (blocks_.empty()) {
             if (pending_) throw *pending_;
             throw DataError(name(), "", "no ITEM: ATOMS section: not a LAMMPS dump");
@@ -366,11 +387,11 @@ private:
         if (blocks_.empty() && end < whole.size()) {
             LineCursor probe(whole.substr(0, end), name(), offset, line);
             pending_.reset();
-            if (!readBlock(probe)) end = whole.size();
+            if (!readBlock(probe, whole.size())) end = whole.size();
         }
         LineCursor cur(whole.substr(0, end), name(), offset, line);
         pending_.reset();
-        while (std::optional<Block> b = readBlock(cur)) {
+        while (std::optional<Block> b = readBlock(cur, whole.size())) {
             blocks_.push_back(std::move(*b));
             indexedEnd_ = cur.offset();
             indexedLine_ = cur.lineNumber() + 1;
@@ -380,8 +401,10 @@ private:
 
     // The next timestep's headers, its atom lines skipped; nullopt at the end of the text or
     // when it ends inside the timestep (then pending_ says where). Throws on what no more bytes
-    // would make right.
-    std::optional<Block> readBlock(LineCursor& cur) {
+    // would make right. `textSize` bounds the atom count a timestep can claim (a compressed
+    // text's size is not known before its end: the line count is checked as it is read).
+    template <class Cursor>
+    std::optional<Block> readBlock(Cursor& cur, std::uint64_t textSize) {
         std::vector<std::string_view> tok;
         Block b;
         bool haveTimestep = false, haveAtoms = false, haveBox = false;
@@ -443,8 +466,8 @@ private:
                 // Each atom line needs at least two bytes a column ("1 1 0 0 0\n", the last
                 // newline optional): a count the rest of the file cannot hold is not there yet
                 // (or a lie), caught before anything is allocated.
-                const std::uint64_t remaining = file_.size() - cur.offset();
-                if (b.atoms > (remaining + 1) / (2 * b.columns.size())) {
+                const std::uint64_t remaining = textSize - cur.offset();
+                if (b.atoms > (remaining / 2 + remaining % 2) / b.columns.size()) {  // (remaining + 1) / 2 without overflow
                     pending_ = DataError(name(), DataError::line(cur.lineNumber()),
                                          "NUMBER OF ATOMS is " + std::to_string(b.atoms) + " but the rest of the file (" + std::to_string(remaining) +
                                              " bytes) cannot hold that many lines of " + std::to_string(b.columns.size()) + " columns");
@@ -470,6 +493,7 @@ private:
     }
 
     MappedFile file_;
+    std::unique_ptr<CompressedText> z_;  // a gzip or zstd dump: file_ holds the compressed bytes
     std::vector<Block> blocks_;
     float defaultRadius_ = 0.5f;
     std::size_t indexedEnd_ = 0;        // the end of the last complete timestep

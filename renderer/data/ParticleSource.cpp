@@ -1,5 +1,6 @@
 #include "renderer/data/ParticleSource.h"
 
+#include "renderer/data/Compressed.h"
 #include "renderer/data/FileSeries.h"
 #include "renderer/data/LammpsDump.h"
 #include "renderer/data/Mmpld.h"
@@ -64,8 +65,21 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
         } else {
             throw DataError(path, "", "cannot open for reading");
         }
-        format = detectFormat(std::string_view(head, got), path);
-        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB); name one with ?format=");
+        std::string_view content(head, got);
+        std::string inflated;
+        if (const Compression c = compressionOf(content); c != Compression::None) {
+            // A compressed text names its format by what it decompresses to (a zstd block, up
+            // to 128 KiB, gives nothing until it is whole).
+            std::string packed(256u << 10, '\0');
+            if (std::FILE* f = std::fopen(path.c_str(), "rb")) {
+                packed.resize(std::fread(packed.data(), 1, packed.size(), f));
+                std::fclose(f);
+            }
+            inflated = decompressHead(packed, c, sizeof head);
+            content = inflated;
+        }
+        format = detectFormat(content, path);
+        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB, plain, gzip or zstd); name one with ?format=");
     }
     if (format == "mmpld") return mmpld::open(path);
     if (format == "lammps") return lammps::open(path);
@@ -150,7 +164,10 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     if (pdb::looksLike(head)) return "pdb";
     if (xyz::looksLike(head)) return "xyz";
     if (gro::looksLike(head)) return "gro";
-    const std::string ext = extensionOf(path);
+    std::string_view named = path;  // "dump.lammpstrj.gz" is named by its ".lammpstrj"
+    for (std::string_view suffix : {".gz", ".zst", ".zstd"})
+        if (named.size() > suffix.size() && named.substr(named.size() - suffix.size()) == suffix) named.remove_suffix(suffix.size());
+    const std::string ext = extensionOf(named);
     if (ext == "mmpld") return "mmpld";
     if (ext == "lammpstrj" || ext == "dump" || ext == "lammps") return "lammps";
     if (ext == "xyz" || ext == "extxyz") return "xyz";

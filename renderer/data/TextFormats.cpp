@@ -1,5 +1,6 @@
 #include "renderer/data/TextFormats.h"
 
+#include "renderer/data/Compressed.h"
 #include "renderer/data/Elements.h"
 #include "renderer/data/MappedFile.h"
 #include "renderer/data/ParallelText.h"
@@ -140,7 +141,22 @@ std::vector<XyzColumn> parseProperties(std::string_view spec) {
 class XyzSource final : public ParticleSource {
 public:
     explicit XyzSource(const std::string& path) : file_(path) {
-        LineCursor cur(file_.view(), path);
+        if (const Compression c = compressionOf(file_.view().substr(0, 4)); c != Compression::None) {
+            z_ = std::make_unique<CompressedText>(file_, c);
+            text::StreamCursor cur = z_->scan();
+            index(cur, std::numeric_limits<std::uint64_t>::max());
+        } else {
+            LineCursor cur(file_.view(), path);
+            index(cur, file_.size());
+        }
+        if (frames_.empty()) throw DataError(path, "", "no frames: not an XYZ file");
+    }
+
+    // Every frame's place; `textSize` bounds the atom count a frame can claim (unknown for a
+    // compressed text: its lines are counted as they are read).
+    template <class Cursor>
+    void index(Cursor& cur, std::uint64_t textSize) {
+        const std::string& path = file_.path();
         while (!cur.atEnd()) {
             const std::size_t offset = cur.offset();
             const std::uint64_t firstLine = cur.lineNumber() + 1;
@@ -151,14 +167,14 @@ public:
             }
             std::uint64_t n = 0;
             if (!text::parseNumber(countLine, n)) cur.fail("expected the atom count of a frame, found \"" + std::string(countLine.substr(0, 40)) + "\"");
-            const std::uint64_t remaining = file_.size() - cur.offset();
-            if (n > (remaining + 1) / 8)  // "H 0 0 0\n" is the shortest atom line
+            const std::uint64_t remaining = textSize - cur.offset();
+            if (n > remaining / 8 + (remaining % 8 + 1) / 8)  // (remaining + 1) / 8 without overflow: "H 0 0 0\n" is the shortest atom line
                 cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
-            cur.expect("the comment line");
+            const std::string_view comment = cur.expect("the comment line");
+            if (frames_.empty()) firstComment_ = std::string(comment);
             if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
-            frames_.push_back({offset, firstLine, n, cur.offset()});
+            frames_.push_back({static_cast<std::size_t>(offset), firstLine, n, static_cast<std::size_t>(cur.offset())});
         }
-        if (frames_.empty()) throw DataError(path, "", "no frames: not an XYZ file");
     }
 
     std::string name() const override { return file_.path(); }
@@ -169,11 +185,9 @@ public:
         // An accessor, so it does not throw: a malformed (or since changed) header offers no
         // columns, and loading the frame says what is wrong with it. Found by fuzz-loaders.
         try {
-            file_.requireIntact();
-            LineCursor cur(file_.view(), name(), frames_[0].offset, frames_[0].line);
-            cur.next();
+            const LineCursor cur(firstComment_, name(), 0, frames_[0].line + 1);
             std::vector<std::string> names;
-            for (const XyzColumn& c : columns(cur.next(), cur))
+            for (const XyzColumn& c : columns(firstComment_, cur))
                 if (c.count == 1 && (c.kind == 'R' || c.kind == 'I') && c.name != "radius") names.push_back(c.name);
             return names;
         } catch (const DataError&) {
@@ -186,7 +200,16 @@ public:
         file_.requireIntact();
         requireNoColourBy(options, name(), attributeNames());
         const CountedFrame& f = frames_[frame];
-        LineCursor cur(file_.view(), name(), f.offset, f.line);
+        // The frame's text: the map with offsets into it, or decompressed with offsets from its start.
+        std::string inflated;
+        std::string_view body = file_.view();
+        std::size_t base = 0;
+        if (z_) {
+            z_->read(f.offset, f.end, inflated, text::parseThreads(options.threads, f.end - f.offset));
+            body = inflated;
+            base = f.offset;
+        }
+        LineCursor cur(body, name(), f.offset - base, f.line);
         cur.next();
         const std::vector<XyzColumn> cols = columns(cur.next(), cur);
         int species = -1, pos = -1, radius = -1, attribute = -1;
@@ -216,10 +239,10 @@ public:
         // Runs of whole lines on every core, each into its slice; then closed up and the runs'
         // species merged in order of first appearance (the set one pass would read).
         const std::vector<text::LineRange> runs =
-            text::splitLines(file_.view(), cur.offset(), f.end, cur.lineNumber() + 1, f.atoms, text::parseThreads(options.threads, f.end - cur.offset()));
+            text::splitLines(body, cur.offset(), f.end - base, cur.lineNumber() + 1, f.atoms, text::parseThreads(options.threads, f.end - base - cur.offset()));
         std::vector<Run> results(runs.size());
-        text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
-        text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) { parseRun(runs[r], c, set, results[r], r == 0 ? &ticker : nullptr, runs.size()); });
+        text::ProgressTicker ticker(options.progress, z_ ? body.size() : file_.size(), options.progressThresholdBytes);
+        text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) { parseRun(body, runs[r], c, set, results[r], r == 0 ? &ticker : nullptr, runs.size()); });
         ticker.finish();
         ElementTyper typer(1.0f, cur);
         std::size_t kept = 0;
@@ -280,8 +303,9 @@ private:
         return glm::dvec3(0.0);
     }
 
-    void parseRun(const text::LineRange& run, const Columns& c, ParticleSet& set, Run& out, text::ProgressTicker* ticker, std::size_t parts) const {
-        LineCursor cur(file_.view(), name(), run.offset, run.firstLine);
+    void parseRun(std::string_view body, const text::LineRange& run, const Columns& c, ParticleSet& set, Run& out, text::ProgressTicker* ticker,
+                  std::size_t parts) const {
+        LineCursor cur(body, name(), run.offset, run.firstLine);
         std::map<std::string, std::uint8_t, std::less<>> index;
         std::vector<std::string_view> tok;
         std::size_t at = run.firstIndex;
@@ -336,7 +360,9 @@ private:
     }
 
     MappedFile file_;
+    std::unique_ptr<CompressedText> z_;  // a gzip or zstd file: file_ holds the compressed bytes
     std::vector<CountedFrame> frames_;
+    std::string firstComment_;  // the first frame's comment line (its Properties)
 };
 
 // ---------------------------------------------------------------------------------------- GRO

@@ -120,6 +120,96 @@ private:
     std::string source_;
 };
 
+// LineCursor's calls over a text that arrives in pieces (a compressed file decompressed as it
+// is read), for one pass front to back: it holds only the piece in hand, so an index of a text
+// larger than memory takes a buffer of about 1 MiB. A view next() returns lasts until the next
+// call. `fill` writes up to `capacity` bytes and returns how many, 0 at the end of the text; it
+// throws DataError on corrupt input.
+class StreamCursor {
+public:
+    using Fill = std::function<std::size_t(char* out, std::size_t capacity)>;
+    static constexpr std::size_t kMaxLine = 1u << 20;
+
+    StreamCursor(Fill fill, std::string source) : fill_(std::move(fill)), source_(std::move(source)) { buffer_.resize(kMaxLine); }
+
+    bool atEnd() { return pos_ == length_ && !more(); }
+    std::uint64_t offset() const { return base_ + pos_; }
+    std::uint64_t lineNumber() const { return line_; }
+    const std::string& source() const { return source_; }
+
+    std::string_view next() {
+        std::size_t scanned = pos_;
+        for (;;) {
+            if (const void* nl = std::memchr(buffer_.data() + scanned, '\n', length_ - scanned)) {
+                const std::size_t at = static_cast<std::size_t>(static_cast<const char*>(nl) - buffer_.data());
+                return take(at - pos_, 1);
+            }
+            scanned = length_ - pos_;  // relative: more() moves the line to the front
+            if (!more()) return take(length_ - pos_, 0);  // the last line, without a newline
+            scanned += pos_;
+        }
+    }
+
+    std::string_view expect(std::string_view what) {
+        if (atEnd()) fail("file ends where " + std::string(what) + " was expected", line_ + 1);
+        return next();
+    }
+
+    bool skip(std::uint64_t count) {
+        for (std::uint64_t i = 0; i < count;) {
+            if (atEnd()) return false;
+            const char* begin = buffer_.data() + pos_;
+            const void* nl = std::memchr(begin, '\n', length_ - pos_);
+            if (!nl) {
+                pos_ = length_;  // a line that goes on in the next piece
+                if (!more()) {
+                    ++line_;
+                    return i + 1 == count;
+                }
+                continue;
+            }
+            pos_ = static_cast<std::size_t>(static_cast<const char*>(nl) - buffer_.data()) + 1;
+            ++line_;
+            ++i;
+        }
+        return true;
+    }
+
+    [[noreturn]] void fail(const std::string& reason) const { fail(reason, line_); }
+    [[noreturn]] void fail(const std::string& reason, std::uint64_t line) const { throw DataError(source_, DataError::line(line), reason); }
+
+private:
+    std::string_view take(std::size_t length, std::size_t terminator) {
+        const char* begin = buffer_.data() + pos_;
+        pos_ += length + terminator;
+        ++line_;
+        if (length > 0 && begin[length - 1] == '\r') --length;
+        return {begin, length};
+    }
+    // Moves the unread bytes to the front and reads more behind them; false at the end.
+    bool more() {
+        if (ended_) return false;
+        if (pos_ > 0) {
+            std::memmove(buffer_.data(), buffer_.data() + pos_, length_ - pos_);
+            base_ += pos_;
+            length_ -= pos_;
+            pos_ = 0;
+        }
+        if (length_ == buffer_.size()) fail("a line longer than " + std::to_string(kMaxLine >> 20) + " MiB", line_ + 1);
+        const std::size_t got = fill_(buffer_.data() + length_, buffer_.size() - length_);
+        length_ += got;
+        ended_ = got == 0;
+        return got > 0;
+    }
+
+    Fill fill_;
+    std::string buffer_;
+    std::size_t pos_ = 0, length_ = 0;
+    std::uint64_t base_ = 0, line_ = 0;
+    bool ended_ = false;
+    std::string source_;
+};
+
 // Reports progress every ~1% of a large input.
 class ProgressTicker {
 public:

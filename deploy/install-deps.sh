@@ -4,13 +4,17 @@
 #   install-deps.sh                    what the build, the tests and the tools need
 #   install-deps.sh --profile sanitize also clang with its sanitizer and libFuzzer runtimes and
 #                                      llvm-symbolizer (tests/sanitize.sh)
+#   install-deps.sh --profile formats  also libhdf5 and libnetcdf (H5MD and AMBER NetCDF
+#                                      trajectories, found by CMake when present), and what the
+#                                      loader tests write real files with: Debian's lammps,
+#                                      python3-h5py, python3-netcdf4 (deploy/test.sh)
 set -euo pipefail
 
 profile=base
 case "${1:-}" in
   "") ;;
-  --profile) profile="${2:?--profile needs a name: sanitize}" ;;
-  *) echo "usage: install-deps.sh [--profile sanitize]" >&2; exit 2 ;;
+  --profile) profile="${2:?--profile needs a name: sanitize or formats}" ;;
+  *) echo "usage: install-deps.sh [--profile sanitize|formats]" >&2; exit 2 ;;
 esac
 
 packages=(
@@ -40,7 +44,10 @@ case "$profile" in
   # ASan, UBSan and libFuzzer come with clang's runtime package; llvm brings llvm-symbolizer for
   # the reports' stack traces.
   sanitize) packages+=(clang libclang-rt-14-dev llvm) ;;
-  *) echo "install-deps: unknown profile $profile (known: sanitize)" >&2; exit 2 ;;
+  # libhdf5 and libnetcdf are heavy (~60 MB with their dependencies): the server reads H5MD and
+  # NetCDF only where they are installed. python3-h5py/-netcdf4 and lammps write the test files.
+  formats) packages+=(libhdf5-dev libnetcdf-dev python3-h5py python3-netcdf4 lammps) ;;
+  *) echo "install-deps: unknown profile $profile (known: sanitize, formats)" >&2; exit 2 ;;
 esac
 
 missing=()

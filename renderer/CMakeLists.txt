@@ -6,6 +6,8 @@ add_library(glyphcast_data STATIC
   data/Compressed.h
   data/Compressed.cpp
   data/DataError.h
+  data/Dcd.h
+  data/Dcd.cpp
   data/Elements.h
   data/Elements.cpp
   data/FileSeries.h
@@ -33,6 +35,11 @@ add_library(glyphcast_data STATIC
   data/TextScan.h
 )
 target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm PRIVATE ZLIB::ZLIB PkgConfig::ZSTD)
+if(GLYPHCAST_HAVE_H5MD)
+  target_sources(glyphcast_data PRIVATE data/H5md.h data/H5md.cpp)
+  target_link_libraries(glyphcast_data PRIVATE PkgConfig::HDF5)
+  target_compile_definitions(glyphcast_data PRIVATE GLYPHCAST_HAVE_H5MD)
+endif()
 glyphcast_warnings(glyphcast_data)
 
 # Shaders are embedded into the binary at build time; editing one rebuilds.

@@ -22,6 +22,7 @@ target_link_libraries(protocol_tests PRIVATE glyphcast_protocol)
 glyphcast_test(data_tests
   renderer/CellGridTest.cpp
   renderer/CompressedTest.cpp
+  renderer/DcdTest.cpp
   renderer/LammpsTest.cpp
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
@@ -37,6 +38,26 @@ target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyp
 find_program(GLYPHCAST_LAMMPS lmp)
 if(GLYPHCAST_LAMMPS)
   target_compile_definitions(data_tests PRIVATE GLYPHCAST_LAMMPS_EXE="${GLYPHCAST_LAMMPS}")
+endif()
+# H5MD and NetCDF test files are written by Debian's python3-h5py and python3-netcdf4 (the same
+# profile); Debian's own python, not one earlier on PATH that lacks them.
+set(GLYPHCAST_SYSTEM_PYTHON /usr/bin/python3)
+function(glyphcast_python_has module result)
+  set(${result} OFF PARENT_SCOPE)
+  if(EXISTS ${GLYPHCAST_SYSTEM_PYTHON})
+    execute_process(COMMAND ${GLYPHCAST_SYSTEM_PYTHON} -c "import ${module}" RESULT_VARIABLE missing OUTPUT_QUIET ERROR_QUIET)
+    if(missing EQUAL 0)
+      set(${result} ON PARENT_SCOPE)
+    endif()
+  endif()
+endfunction()
+target_compile_definitions(data_tests PRIVATE GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}"
+                                              GLYPHCAST_TRAJECTORY_WRITER="${CMAKE_CURRENT_SOURCE_DIR}/renderer/write_trajectories.py")
+glyphcast_python_has(h5py have_h5py)
+if(GLYPHCAST_HAVE_H5MD AND have_h5py)
+  target_sources(data_tests PRIVATE renderer/H5mdTest.cpp)
+else()
+  message(STATUS "glyphcast: H5MD loader tests need libhdf5 and python3-h5py (deploy/install-deps.sh --profile formats)")
 endif()
 
 # GL: need an EGL context (llvmpipe is enough).

@@ -1,7 +1,11 @@
 #include "renderer/data/ParticleSource.h"
 
 #include "renderer/data/Compressed.h"
+#include "renderer/data/Dcd.h"
 #include "renderer/data/FileSeries.h"
+#ifdef GLYPHCAST_HAVE_H5MD
+#include "renderer/data/H5md.h"
+#endif
 #include "renderer/data/LammpsDump.h"
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/Synthetic.h"
@@ -46,6 +50,19 @@ std::string extensionOf(std::string_view path) {
     return ext;
 }
 
+// HDF5's signature, at 0 or after a user block of 512, 1024 or 2048 bytes (H5MD and netCDF-4).
+bool isHdf5(std::string_view head) {
+    static constexpr std::string_view kSignature("\x89HDF\r\n\x1a\n", 8);
+    for (std::size_t at : {0u, 512u, 1024u, 2048u})
+        if (head.size() >= at + 8 && head.substr(at, 8) == kSignature) return true;
+    return false;
+}
+
+[[noreturn, maybe_unused]] void notBuiltWith(const std::string& path, const char* format, const char* library) {
+    throw DataError(path, "", std::string("this build reads no ") + format + ": it was built without " + library +
+                                  " (install it, e.g. deploy/install-deps.sh --profile formats, and build again)");
+}
+
 std::uint64_t parseCount(const std::string& source, const std::string& key, const std::string& value) {
     // Accepts 1000000, 1e6 and 4.5e6.
     double v = 0;
@@ -54,8 +71,8 @@ std::uint64_t parseCount(const std::string& source, const std::string& key, cons
     return static_cast<std::uint64_t>(v);
 }
 
-// One file, by the format named (or recognised by content when "").
-std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string format) {
+// One file, by the format named (or recognised by content when ""); `topology` types a DCD.
+std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string format, const std::string& topology, const std::string& group) {
     if (format.empty()) {
         char head[4096] = {};
         std::size_t got = 0;
@@ -79,22 +96,31 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
             content = inflated;
         }
         format = detectFormat(content, path);
-        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO or PDB, plain, gzip or zstd); name one with ?format=");
+        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO, PDB, DCD or H5MD; plain, gzip or zstd); name one with ?format=");
     }
     if (format == "mmpld") return mmpld::open(path);
     if (format == "lammps") return lammps::open(path);
     if (format == "xyz") return xyz::open(path);
     if (format == "gro") return gro::open(path);
     if (format == "pdb") return pdb::open(path);
-    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb)");
+    if (format == "dcd") return dcd::open(path, topology);
+    if (format == "h5md") {
+#ifdef GLYPHCAST_HAVE_H5MD
+        return h5md::open(path, group);
+#else
+        (void)group;
+        notBuiltWith(path, "H5MD", "libhdf5");
+#endif
+    }
+    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb, dcd, h5md)");
 }
 
 std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
     const DataSpec spec = parseDataSpec(specText);
     for (const auto& [key, value] : spec.params) {
-        static constexpr std::string_view known[] = {"n", "seed", "aspect", "format", "frame", "radius", "colour", "color"};
+        static constexpr std::string_view known[] = {"n", "seed", "aspect", "format", "frame", "radius", "colour", "color", "topology", "group"};
         if (std::find(std::begin(known), std::end(known), key) == std::end(known))
-            throw DataError(spec.location, "", "unknown parameter \"" + key + "\" (known: n, seed, aspect, format, frame, radius, colour)");
+            throw DataError(spec.location, "", "unknown parameter \"" + key + "\" (known: n, seed, aspect, format, frame, radius, colour, topology, group)");
     }
     if (auto it = spec.params.find("radius"); it != spec.params.end()) {
         float r = 0;
@@ -120,14 +146,19 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
         return std::make_unique<SyntheticSource>(std::string(specText), p);
     }
 
-    std::string format;
+    std::string format, topology, group;
+    if (auto it = spec.params.find("group"); it != spec.params.end()) group = it->second;
     if (auto it = spec.params.find("format"); it != spec.params.end()) format = it->second;
+    if (auto it = spec.params.find("topology"); it != spec.params.end()) topology = it->second;
     const std::string& path = spec.location;
     std::error_code ec;
     if (!std::filesystem::exists(path, ec) && series::isPattern(path))
-        return series::open(path, [format](const std::string& file) { return openFile(file, format); });
+        return series::open(path, [format, topology, group](const std::string& file) { return openFile(file, format, topology, group); });
     if (!std::filesystem::exists(path, ec)) throw DataError(path, "", "no such file or data set (synthetic sets are synthetic:crack, synthetic:ablation, synthetic:random, synthetic:fcc)");
-    return openFile(path, format);
+    std::unique_ptr<ParticleSource> source = openFile(path, format, topology, group);
+    if (!topology.empty() && source->format() != "dcd")
+        throw DataError(path, "", "topology= types a DCD trajectory; a " + source->format() + " file names its own types");
+    return source;
 }
 
 } // namespace
@@ -161,6 +192,8 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     if (head.size() >= 6 && head.substr(0, 6) == std::string_view("MMPLD\0", 6)) return "mmpld";
     const std::string_view trimmed = text::trim(head.substr(0, std::min<std::size_t>(head.size(), 64)));
     if (trimmed.substr(0, 5) == "ITEM:") return "lammps";
+    if (dcd::looksLike(head)) return "dcd";
+    if (isHdf5(head)) return "h5md";
     if (pdb::looksLike(head)) return "pdb";
     if (xyz::looksLike(head)) return "xyz";
     if (gro::looksLike(head)) return "gro";
@@ -173,6 +206,8 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     if (ext == "xyz" || ext == "extxyz") return "xyz";
     if (ext == "gro") return "gro";
     if (ext == "pdb" || ext == "ent") return "pdb";
+    if (ext == "dcd") return "dcd";
+    if (ext == "h5md" || ext == "h5") return "h5md";
     return {};
 }
 

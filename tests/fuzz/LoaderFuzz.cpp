@@ -1,5 +1,5 @@
 // libFuzzer target for every data loader: the first byte picks the format (MMPLD, LAMMPS dump,
-// XYZ, GRO, PDB), the rest is the file. Opening and loading every frame (with and without a
+// XYZ, GRO, PDB, DCD; the text ones plain, gzip or zstd, found by content), the rest is the file. Opening and loading every frame (with and without a
 // colouring) may refuse the file with a DataError, never crash, hang or read past it. A data
 // spec's text (its ?params) is parsed too. The file goes to tmpfs, as the loaders map files.
 #include "renderer/data/ParticleSource.h"
@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
+#include <iterator>
 #include <string>
 #include <unistd.h>
 
@@ -22,7 +23,7 @@ std::string scratchFile() {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace glyphcast::data;
     if (size < 1) return 0;
-    static const char* const kFormats[] = {"mmpld", "lammps", "xyz", "gro", "pdb"};
+    static const char* const kFormats[] = {"mmpld", "lammps", "xyz", "gro", "pdb", "dcd"};
     const std::string_view body(reinterpret_cast<const char*>(data) + 1, size - 1);
     if (data[0] >= 250) {  // a data spec's text: parsed and applied, never opened (it may ask for 10^9 atoms)
         LoadOptions options;
@@ -38,7 +39,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
         std::fwrite(body.data(), 1, body.size(), f);
         std::fclose(f);
     }
-    auto opened = openSource(path + "?format=" + kFormats[data[0] % 5]);
+    auto opened = openSource(path + "?format=" + kFormats[data[0] % std::size(kFormats)]);
     if (auto* source = std::get_if<std::unique_ptr<ParticleSource>>(&opened)) {
         const std::size_t frames = std::min<std::size_t>((*source)->frameCount(), 4);
         for (std::size_t k = 0; k < frames; ++k) {

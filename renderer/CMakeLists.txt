@@ -40,6 +40,11 @@ if(GLYPHCAST_HAVE_H5MD)
   target_link_libraries(glyphcast_data PRIVATE PkgConfig::HDF5)
   target_compile_definitions(glyphcast_data PRIVATE GLYPHCAST_HAVE_H5MD)
 endif()
+if(GLYPHCAST_HAVE_NETCDF)
+  target_sources(glyphcast_data PRIVATE data/AmberNetcdf.h data/AmberNetcdf.cpp)
+  target_link_libraries(glyphcast_data PRIVATE PkgConfig::NETCDF)
+  target_compile_definitions(glyphcast_data PRIVATE GLYPHCAST_HAVE_NETCDF)
+endif()
 glyphcast_warnings(glyphcast_data)
 
 # Shaders are embedded into the binary at build time; editing one rebuilds.

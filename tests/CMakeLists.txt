@@ -59,6 +59,12 @@ if(GLYPHCAST_HAVE_H5MD AND have_h5py)
 else()
   message(STATUS "glyphcast: H5MD loader tests need libhdf5 and python3-h5py (deploy/install-deps.sh --profile formats)")
 endif()
+glyphcast_python_has(netCDF4 have_netcdf4)
+if(GLYPHCAST_HAVE_NETCDF AND have_netcdf4)
+  target_sources(data_tests PRIVATE renderer/AmberNetcdfTest.cpp)
+else()
+  message(STATUS "glyphcast: NetCDF loader tests need libnetcdf and python3-netcdf4 (deploy/install-deps.sh --profile formats)")
+endif()
 
 # GL: need an EGL context (llvmpipe is enough).
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)
@@ -81,7 +87,7 @@ endif()
 # Benchmarks: built with the tests, never run by ctest (speed targets are measured, not asserted).
 find_package(benchmark REQUIRED)
 add_executable(glyphcast-bench-data benchmarks/DataBench.cpp)
-target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark)
+target_link_libraries(glyphcast-bench-data PRIVATE glyphcast_data benchmark::benchmark ZLIB::ZLIB PkgConfig::ZSTD)
 glyphcast_warnings(glyphcast-bench-data)
 
 # libFuzzer targets for every parser of outside input, in the sanitizer build with clang (the

@@ -158,7 +158,7 @@ public:
         std::error_code ec;
         fileBytes_ = std::filesystem::file_size(path, ec);
         file_ = Id(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-        if (!file_) fail("cannot open as HDF5 (damaged, or not HDF5)");
+        if (!file_) fail("cannot open as HDF5 (damaged, cut short, or not HDF5)");
         if (!isGroup(file_.get(), "h5md")) fail("no /h5md group: an HDF5 file, but not H5MD");
         group_ = group.empty() ? findGroup() : group;
         if (group_.empty()) fail("no group under /particles has a position element");
@@ -392,10 +392,11 @@ private:
 
 std::unique_ptr<ParticleSource> open(const std::string& path, const std::string& group) { return std::make_unique<H5mdSource>(path, group); }
 
-bool hasH5mdGroup(const std::string& path) {
+Hdf5Kind probe(const std::string& path) {
     quiet();
     const Id f(H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose);
-    return f && isGroup(f.get(), "h5md");
+    if (!f) return Hdf5Kind::Unreadable;
+    return isGroup(f.get(), "h5md") ? Hdf5Kind::H5md : Hdf5Kind::Other;
 }
 
 } // namespace glyphcast::data::h5md

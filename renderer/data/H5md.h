@@ -19,7 +19,8 @@ namespace glyphcast::data::h5md {
 // written in SWMR mode.
 std::unique_ptr<ParticleSource> open(const std::string& path, const std::string& group);
 
-// Whether the HDF5 file at `path` has an /h5md group (netCDF-4 files are HDF5 too).
-bool hasH5mdGroup(const std::string& path);
+// What the HDF5 file at `path` is: H5MD has an /h5md group (netCDF-4 files are HDF5 too).
+enum class Hdf5Kind { Unreadable, H5md, Other };
+Hdf5Kind probe(const std::string& path);
 
 } // namespace glyphcast::data::h5md

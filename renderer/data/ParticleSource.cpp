@@ -6,6 +6,9 @@
 #ifdef GLYPHCAST_HAVE_H5MD
 #include "renderer/data/H5md.h"
 #endif
+#ifdef GLYPHCAST_HAVE_NETCDF
+#include "renderer/data/AmberNetcdf.h"
+#endif
 #include "renderer/data/LammpsDump.h"
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/Synthetic.h"
@@ -58,6 +61,9 @@ bool isHdf5(std::string_view head) {
     return false;
 }
 
+// The classic netCDF formats' signature: "CDF" and version 1, 2 or 5.
+bool isClassicNetcdf(std::string_view head) { return head.size() >= 4 && head.substr(0, 3) == "CDF" && (head[3] == 1 || head[3] == 2 || head[3] == 5); }
+
 [[noreturn, maybe_unused]] void notBuiltWith(const std::string& path, const char* format, const char* library) {
     throw DataError(path, "", std::string("this build reads no ") + format + ": it was built without " + library +
                                   " (install it, e.g. deploy/install-deps.sh --profile formats, and build again)");
@@ -96,7 +102,7 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
             content = inflated;
         }
         format = detectFormat(content, path);
-        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO, PDB, DCD or H5MD; plain, gzip or zstd); name one with ?format=");
+        if (format.empty()) throw DataError(path, "", "unrecognised format (not MMPLD, LAMMPS dump, XYZ, GRO, PDB, DCD, H5MD or AMBER NetCDF; plain, gzip or zstd); name one with ?format=");
     }
     if (format == "mmpld") return mmpld::open(path);
     if (format == "lammps") return lammps::open(path);
@@ -104,6 +110,23 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
     if (format == "gro") return gro::open(path);
     if (format == "pdb") return pdb::open(path);
     if (format == "dcd") return dcd::open(path, topology);
+    if (format == "hdf5") {
+        // H5MD, or a netCDF-4 file (HDF5 inside): the /h5md group tells them apart.
+#ifdef GLYPHCAST_HAVE_H5MD
+        switch (h5md::probe(path)) {
+        case h5md::Hdf5Kind::Unreadable: throw DataError(path, "", "cannot open as HDF5 (damaged, cut short, or not HDF5)");
+        case h5md::Hdf5Kind::H5md: return h5md::open(path, group);
+        case h5md::Hdf5Kind::Other:
+            try {
+                return openFile(path, "netcdf", topology, group);
+            } catch (const DataError& e) {
+                throw DataError(path, "", std::string("an HDF5 file, but neither H5MD (no /h5md group) nor AMBER NetCDF: ") + e.what());
+            }
+        }
+#else
+        notBuiltWith(path, "H5MD or netCDF-4", "libhdf5");
+#endif
+    }
     if (format == "h5md") {
 #ifdef GLYPHCAST_HAVE_H5MD
         return h5md::open(path, group);
@@ -112,7 +135,14 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
         notBuiltWith(path, "H5MD", "libhdf5");
 #endif
     }
-    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb, dcd, h5md)");
+    if (format == "netcdf") {
+#ifdef GLYPHCAST_HAVE_NETCDF
+        return netcdf::open(path);
+#else
+        notBuiltWith(path, "NetCDF", "libnetcdf");
+#endif
+    }
+    throw DataError(path, "", "unknown format \"" + format + "\" (known: mmpld, lammps, xyz, gro, pdb, dcd, h5md, netcdf)");
 }
 
 std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
@@ -193,7 +223,8 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     const std::string_view trimmed = text::trim(head.substr(0, std::min<std::size_t>(head.size(), 64)));
     if (trimmed.substr(0, 5) == "ITEM:") return "lammps";
     if (dcd::looksLike(head)) return "dcd";
-    if (isHdf5(head)) return "h5md";
+    if (isHdf5(head)) return "hdf5";
+    if (isClassicNetcdf(head)) return "netcdf";
     if (pdb::looksLike(head)) return "pdb";
     if (xyz::looksLike(head)) return "xyz";
     if (gro::looksLike(head)) return "gro";
@@ -208,6 +239,7 @@ std::string detectFormat(std::string_view head, std::string_view path) {
     if (ext == "pdb" || ext == "ent") return "pdb";
     if (ext == "dcd") return "dcd";
     if (ext == "h5md" || ext == "h5") return "h5md";
+    if (ext == "nc" || ext == "ncdf" || ext == "netcdf") return "netcdf";
     return {};
 }
 

@@ -10,8 +10,11 @@
 #include "renderer/data/Synthetic.h"
 
 #include <benchmark/benchmark.h>
+#include <zlib.h>
+#include <zstd.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -77,6 +80,73 @@ const std::string& mmpldFile(std::size_t n) {
     return path;
 }
 
+std::string slurp(const std::string& path) {
+    std::ifstream in(path, std::ios::binary);
+    return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+// The 1M-atom dump twice over (two timesteps), gzip level 6 (LAMMPS's custom/gz default) or
+// zstd level 3 (its custom/zstd default): the second timestep is what a load reads.
+const std::string& compressedFile(const char* codec) {
+    static std::map<std::string, std::string> paths;
+    std::string& path = paths[codec];
+    if (!path.empty()) return path;
+    const std::string one = slurp(lammpsFile(1'000'000)), text = one + one;
+    std::string packed;
+    if (std::strcmp(codec, "gz") == 0) {
+        z_stream z{};
+        deflateInit2(&z, 6, Z_DEFLATED, 31, 8, Z_DEFAULT_STRATEGY);
+        packed.resize(deflateBound(&z, static_cast<uLong>(text.size())));
+        z.next_in = reinterpret_cast<Bytef*>(const_cast<char*>(text.data()));
+        z.avail_in = static_cast<uInt>(text.size());
+        z.next_out = reinterpret_cast<Bytef*>(packed.data());
+        z.avail_out = static_cast<uInt>(packed.size());
+        deflate(&z, Z_FINISH);
+        packed.resize(z.total_out);
+        deflateEnd(&z);
+    } else {
+        packed.resize(ZSTD_compressBound(text.size()));
+        packed.resize(ZSTD_compress(packed.data(), packed.size(), text.data(), text.size(), 3));
+    }
+    path = (workDir() / (std::string("crack-2x1M.lammpstrj.") + codec)).string();
+    std::ofstream(path, std::ios::binary) << packed;
+    return path;
+}
+const std::string& gzipFile(std::size_t) { return compressedFile("gz"); }
+const std::string& zstdFile(std::size_t) { return compressedFile("zst"); }
+
+// A DCD (CHARMM layout, little-endian, with a unit cell) of `n` atoms, one frame.
+const std::string& dcdFile(std::size_t n) {
+    static std::map<std::size_t, std::string> paths;
+    std::string& path = paths[n];
+    if (!path.empty()) return path;
+    const data::ParticleSet s = data::generateSynthetic({"crack", n, 1, 2.0});
+    path = (workDir() / ("crack-" + std::to_string(n) + ".dcd")).string();
+    std::ofstream out(path, std::ios::binary);
+    auto record = [&](const void* p, std::uint32_t bytes) {
+        out.write(reinterpret_cast<const char*>(&bytes), 4);
+        out.write(static_cast<const char*>(p), bytes);
+        out.write(reinterpret_cast<const char*>(&bytes), 4);
+    };
+    char head[84] = "CORD";
+    const std::int32_t icntrl[20] = {1, 0, 1, 1, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 24};
+    std::memcpy(head + 4, icntrl, sizeof icntrl);
+    record(head, 84);
+    char title[84] = {1, 0, 0, 0};
+    record(title, 84);
+    const auto atoms = static_cast<std::uint32_t>(s.size());
+    record(&atoms, 4);
+    const protocol::Box3 b = s.centreBounds();
+    const double cell[6] = {b.hi.x - b.lo.x, 90, b.hi.y - b.lo.y, 90, 90, b.hi.z - b.lo.z};
+    record(cell, 48);
+    std::vector<float> axis(s.size());
+    for (int k = 0; k < 3; ++k) {
+        for (std::size_t i = 0; i < s.size(); ++i) axis[i] = s.positions[i][k];
+        record(axis.data(), atoms * 4);
+    }
+    return path;
+}
+
 void loadFile(benchmark::State& state, const std::string& path, const data::LoadOptions& options = {}) {
     const auto bytes = static_cast<std::int64_t>(fs::file_size(path));
     std::size_t particles = 0;
@@ -127,14 +197,16 @@ void BM_GridBuild(benchmark::State& state) {
 // A timestep made ready for the render thread as a loader thread makes it (TimestepCache):
 // read, parsed and gridded (data::prepareFrame), on range(0) threads. Timesteps a second are
 // 1000 / the time.
+// Of a file of several timesteps (the compressed ones), the last is loaded.
 void BM_TimestepReady(benchmark::State& state, const std::string& (*file)(std::size_t)) {
     const std::string& path = file(1'000'000);
     const auto threads = static_cast<unsigned>(state.range(0));
     auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource(path));
+    const std::size_t last = src->frameCount() - 1;
     data::LoadOptions options;
     options.threads = threads;
     for (auto _ : state) {
-        data::ParticleSet set = std::get<data::ParticleSet>(data::loadFrame(*src, 0, options));
+        data::ParticleSet set = std::get<data::ParticleSet>(data::loadFrame(*src, last, options));
         const glm::ivec3 grid = data::GridSpec{}.resolve(set.centreBounds());
         data::PreparedFrame frame = data::prepareFrame(std::move(set), grid, data::PositionStorage::Float, threads);
         benchmark::DoNotOptimize(frame.grid.cells().data());
@@ -143,6 +215,9 @@ void BM_TimestepReady(benchmark::State& state, const std::string& (*file)(std::s
 }
 BENCHMARK_CAPTURE(BM_TimestepReady, lammps_1M, lammpsFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK_CAPTURE(BM_TimestepReady, mmpld_1M, mmpldFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_TimestepReady, dcd_1M, dcdFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_TimestepReady, lammps_gz_1M, gzipFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK_CAPTURE(BM_TimestepReady, lammps_zst_1M, zstdFile)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 BENCHMARK(BM_GridBuild)->Arg(4'456'963)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LammpsText)->Unit(benchmark::kMillisecond);

@@ -1,5 +1,7 @@
 // libFuzzer target for every data loader: the first byte picks the format (MMPLD, LAMMPS dump,
-// XYZ, GRO, PDB, DCD; the text ones plain, gzip or zstd, found by content), the rest is the file. Opening and loading every frame (with and without a
+// XYZ, GRO, PDB, DCD, H5MD, AMBER NetCDF; the text ones plain, gzip or zstd, found by content),
+// the rest is the file. H5MD and NetCDF run our reading of what libhdf5 and libnetcdf decode,
+// and those libraries' own parsers on the mutated bytes. Opening and loading every frame (with and without a
 // colouring) may refuse the file with a DataError, never crash, hang or read past it. A data
 // spec's text (its ?params) is parsed too. The file goes to tmpfs, as the loaders map files.
 #include "renderer/data/ParticleSource.h"
@@ -23,7 +25,7 @@ std::string scratchFile() {
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
     using namespace glyphcast::data;
     if (size < 1) return 0;
-    static const char* const kFormats[] = {"mmpld", "lammps", "xyz", "gro", "pdb", "dcd"};
+    static const char* const kFormats[] = {"mmpld", "lammps", "xyz", "gro", "pdb", "dcd", "h5md", "netcdf"};
     const std::string_view body(reinterpret_cast<const char*>(data) + 1, size - 1);
     if (data[0] >= 250) {  // a data spec's text: parsed and applied, never opened (it may ask for 10^9 atoms)
         LoadOptions options;

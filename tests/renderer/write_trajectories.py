@@ -4,7 +4,8 @@ same run (positions printed with 6 significant digits, as `dump custom` does by 
 
   write_trajectories.py h5md OUT     traj.h5md, fixed.h5md, bad files (+ traj.lammpstrj)
   write_trajectories.py netcdf OUT   traj.nc (AMBER convention, classic 64-bit offset), traj4.nc
-                                     (netCDF-4), scaled.nc (+ traj.lammpstrj)
+                                     (netCDF-4), scaled.nc, grow.nc, bad files (+ traj.lammpstrj)
+  write_trajectories.py netcdf-append OUT   grow.nc gains a frame
 
 Debian's lammps has no h5md or netcdf dump style, so these follow the formats' specifications
 with Debian's python3-h5py and python3-netcdf4: H5MD 1.1 (nongnu.org/h5md) and the AMBER
@@ -163,8 +164,37 @@ def netcdf(out):
     write(os.path.join(out, "traj.nc"), "NETCDF3_64BIT_OFFSET")
     write(os.path.join(out, "traj4.nc"), "NETCDF4")
     write(os.path.join(out, "scaled.nc"), "NETCDF3_64BIT_OFFSET", scaled=True)
+    # Not AMBER, and coordinates of the wrong shape.
+    with netCDF4.Dataset(os.path.join(out, "other.nc"), "w", format="NETCDF3_CLASSIC") as d:
+        d.Conventions = "CF-1.8"
+        d.createDimension("x", 3)
+        d.createVariable("x", "f4", ("x",))
+    with netCDF4.Dataset(os.path.join(out, "flat.nc"), "w", format="NETCDF3_CLASSIC") as d:
+        d.Conventions = "AMBER"
+        d.createDimension("frame", None)
+        d.createDimension("atom", 10)
+        d.createDimension("spatial", 3)
+        d.createVariable("coordinates", "f4", ("atom", "spatial"))
+    # A run still writing: two frames now, netcdf-append adds the next.
+    with netCDF4.Dataset(os.path.join(out, "grow.nc"), "w", format="NETCDF3_64BIT_OFFSET") as d:
+        d.Conventions = "AMBER"
+        d.ConventionVersion = "1.0"
+        d.createDimension("frame", None)
+        d.createDimension("spatial", 3)
+        d.createDimension("atom", ATOMS)
+        c = d.createVariable("coordinates", "f4", ("frame", "atom", "spatial"))
+        for k in range(2):
+            c[k] = frames[k]["pos"]
+
+
+def netcdf_append(out):
+    import netCDF4
+    frames = run()
+    with netCDF4.Dataset(os.path.join(out, "grow.nc"), "a") as d:
+        c = d.variables["coordinates"]
+        c[c.shape[0]] = frames[c.shape[0]]["pos"]
 
 
 if __name__ == "__main__":
     kind, out = sys.argv[1], sys.argv[2]
-    {"h5md": h5md, "netcdf": netcdf}[kind](out)
+    {"h5md": h5md, "netcdf": netcdf, "netcdf-append": netcdf_append}[kind](out)

@@ -382,8 +382,9 @@ public:
             if (n > (remaining + 1) / 45)  // fixed columns: at least 44 characters and a newline
                 cur.fail("frame claims " + std::to_string(n) + " atoms but the rest of the file (" + std::to_string(remaining) + " bytes) cannot hold them");
             if (!cur.skip(n)) throw DataError(path, DataError::line(cur.lineNumber()), "file ends inside a frame of " + std::to_string(n) + " atoms");
+            const std::size_t atomsEnd = cur.offset();
             cur.expect("the box line");
-            frames_.push_back({offset, line, n});
+            frames_.push_back({offset, line, n, atomsEnd});
         }
         if (frames_.empty()) throw DataError(path, "", "no frames: not a .gro file");
     }
@@ -401,20 +402,58 @@ public:
         cur.next();
         cur.next();
         ParticleSet set;
-        set.positions.reserve(f.atoms);
-        set.typeIds.reserve(f.atoms);
         ElementTyper typer(0.1f, cur);  // nm
+        // Field width = distance between the decimal points of x and y (8 for %8.3f), from the
+        // first atom line; every line is checked against it.
         std::size_t width = 0;
+        if (f.atoms > 0) {
+            LineCursor first = cur;
+            const std::string_view line = first.next();
+            const std::size_t d1 = line.find('.', 20);
+            const std::size_t d2 = d1 == std::string_view::npos ? d1 : line.find('.', d1 + 1);
+            if (d2 == std::string_view::npos || d2 - d1 < 4 || d2 - d1 > 20) first.fail("cannot find the coordinate columns (expected fixed-width fields from column 21)");
+            width = d2 - d1;
+        }
+        set.positions.resize(f.atoms);
+        set.typeIds.resize(f.atoms);
+        // Runs of whole lines on every core, each into its slice, then closed up and the runs'
+        // names merged in order of first appearance (the set one pass reads).
+        const std::vector<text::LineRange> runs =
+            text::splitLines(file_.view(), cur.offset(), f.end, cur.lineNumber() + 1, f.atoms, text::parseThreads(options.threads, f.end - cur.offset()));
+        std::vector<Run> results(runs.size());
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
-        for (std::uint64_t a = 0; a < f.atoms; ++a) {
+        text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) { parseRun(runs[r], width, set, results[r], r == 0 ? &ticker : nullptr, runs.size()); });
+        ticker.finish();
+        std::size_t kept = 0;
+        for (std::size_t r = 0; r < runs.size(); ++r) {
+            const Run& res = results[r];
+            std::array<std::uint8_t, 256> remap{};
+            for (std::size_t i = 0; i < res.names.size(); ++i) remap[i] = typer.typeOf(res.names[i]);
+            const std::size_t from = runs[r].firstIndex;
+            for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
+            set.moveParticles(from, kept, res.kept);
+            kept += res.kept;
+            set.skippedNonFinite += res.skipped;
+        }
+        set.truncateParticles(kept);
+        finishSet(set, typer.takeTypes(), options);
+        return set;
+    }
+
+private:
+    // What one run of a frame's atom lines gave: element (or atom) names by run-local type id.
+    struct Run {
+        std::size_t kept = 0;
+        std::uint64_t skipped = 0;
+        std::vector<std::string> names;
+    };
+
+    void parseRun(const text::LineRange& run, std::size_t width, ParticleSet& set, Run& out, text::ProgressTicker* ticker, std::size_t parts) const {
+        LineCursor cur(file_.view(), name(), run.offset, run.firstLine);
+        std::map<std::string, std::uint8_t, std::less<>> index;
+        std::size_t at = run.firstIndex;
+        for (std::uint64_t a = 0; a < run.lines; ++a) {
             const std::string_view line = cur.next();
-            if (width == 0) {
-                // Field width = distance between the decimal points of x and y (8 for %8.3f).
-                const std::size_t d1 = line.find('.', 20);
-                const std::size_t d2 = d1 == std::string_view::npos ? d1 : line.find('.', d1 + 1);
-                if (d2 == std::string_view::npos || d2 - d1 < 4 || d2 - d1 > 20) cur.fail("cannot find the coordinate columns (expected fixed-width fields from column 21)");
-                width = d2 - d1;
-            }
             if (line.size() < 20 + 3 * width) cur.fail("atom line is " + std::to_string(line.size()) + " characters, needs " + std::to_string(20 + 3 * width));
             glm::dvec3 pd;
             for (int k = 0; k < 3; ++k) {
@@ -422,22 +461,26 @@ public:
                 if (!text::parseReal(field, pd[k])) cur.fail("cannot parse \"" + std::string(field) + "\" as a coordinate");
             }
             if (!fitsFloat(pd)) {
-                ++set.skippedNonFinite;
+                ++out.skipped;
                 continue;
             }
-            const glm::vec3 p(pd);
             const std::string_view atomName = text::trim(line.substr(10, 5));
             const auto element = elementFromAtomName(atomName);
-            set.positions.push_back(p);
-            set.typeIds.push_back(typer.typeOf(element ? element->symbol : atomName));
-            if ((a & 0xffff) == 0) ticker.update(cur.offset());
+            const std::string_view typeName = element ? element->symbol : atomName;
+            auto it = index.find(typeName);
+            if (it == index.end()) {
+                if (out.names.size() == 256) cur.fail("more than 256 distinct element names");
+                it = index.emplace(std::string(typeName), static_cast<std::uint8_t>(out.names.size())).first;
+                out.names.emplace_back(typeName);
+            }
+            set.positions[at] = glm::vec3(pd);
+            set.typeIds[at] = it->second;
+            ++at;
+            if (ticker && (a & 0xffff) == 0xffff) ticker->update(run.offset + (cur.offset() - run.offset) * parts);
         }
-        ticker.finish();
-        finishSet(set, typer.takeTypes(), options);
-        return set;
+        out.kept = at - run.firstIndex;
     }
 
-private:
     MappedFile file_;
     std::vector<CountedFrame> frames_;
 };

@@ -29,7 +29,7 @@ inline std::string loadError(const std::string& spec, std::size_t frame = 0, con
     return "no error";
 }
 
-// Loads `path` (colouring by `colourBy`) on one parsing thread and on four, and checks the sets
+// Loads `path` (colouring by `colourBy`, "" for none) on one parsing thread and on four, and checks the sets
 // equal particle by particle: positions, types and their names, origin, the colour column and its
 // range. Returns the one-thread set.
 inline data::ParticleSet expectParallelEqualsOnePass(const std::string& path, const std::string& colourBy) {
@@ -44,9 +44,9 @@ inline data::ParticleSet expectParallelEqualsOnePass(const std::string& path, co
     EXPECT_EQ(b.origin, a.origin);
     EXPECT_EQ(b.types.size(), a.types.size());
     for (std::size_t t = 0; t < std::min(a.types.size(), b.types.size()); ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
-    bool same = a.size() == b.size() && a.attribute && b.attribute;
+    bool same = a.size() == b.size() && a.attribute.has_value() == b.attribute.has_value() && a.attribute.has_value() == !colourBy.empty();
     for (std::size_t i = 0; i < a.size() && same; ++i)
-        same = a.positions[i] == b.positions[i] && a.typeOf(i) == b.typeOf(i) && a.attribute->values[i] == b.attribute->values[i];
+        same = a.positions[i] == b.positions[i] && a.typeOf(i) == b.typeOf(i) && (!a.attribute || a.attribute->values[i] == b.attribute->values[i]);
     EXPECT_TRUE(same) << "every particle as one pass reads it";
     if (a.attribute && b.attribute) {
         EXPECT_EQ(a.attribute->min, b.attribute->min);

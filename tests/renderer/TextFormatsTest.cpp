@@ -77,6 +77,31 @@ std::string groFrame(const char* title, float dx, bool precise) {
     return s + "   1.86206   1.86206   1.86206\n";
 }
 
+TEST(Gro, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
+    // 200k atoms (~9 MB: several runs), an element first seen half way, NaN coordinates in
+    // several runs, then a second frame.
+    test::TempDir dir;
+    const int n = 200000;
+    std::string text = "big box\n" + std::to_string(n) + "\n";
+    const char* names[] = {"OW", "HW1", "NA", "CL"};
+    char line[128];
+    for (int i = 0; i < n; ++i) {
+        const char* atom = i < n / 2 ? names[i % 2] : names[i % 4];
+        std::snprintf(line, sizeof line, "%5d%-5s%5s%5d%8.3f%8.3f%8.3f\n", i % 99999 + 1, "SOL", atom, i % 99999 + 1, 0.001 * (i % 9973), 0.002 * (i % 7919), 1.5);
+        text += line;
+        if (i % 49999 == 7) text.replace(text.size() - 9, 8, "     nan");
+    }
+    text += "   9.97300  15.83800   3.00000\n";
+    text += groFrame("second", 0.5f, false);
+    const std::string path = dir.write("big.gro", text);
+    const data::ParticleSet a = test::expectParallelEqualsOnePass(path, "");
+    EXPECT_EQ(a.size(), static_cast<std::size_t>(n - 4));
+    EXPECT_EQ(a.skippedNonFinite, 4u);
+    ASSERT_EQ(a.types.size(), 4u);
+    EXPECT_EQ(a.types[2].name, "Na") << "types numbered in order of first appearance, as one pass would";
+    EXPECT_NEAR(test::loadSet(path, 1).positions[0].x, 0.626f, 1e-4) << "the next frame after the parallel one";
+}
+
 TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     // 200k atoms (~7 MB: several runs) far from (0, 0, 0), species first seen half way, a NaN
     // first atom (the origin is the first kept one's) and NaNs in later runs, a colour column.

@@ -209,8 +209,8 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
     if (f.scene.id() != h.sceneId_) {
         // Another timestep of the same trajectory: what owned pixels there seeds the culling here.
-        const bool carry = h.valid_ && h.keys_ && f.scene.keys() && f.colourByScalar == h.colourByScalar_ && f.s.culling != protocol::CullingMode::None &&
-                           f.s.holeFill != HoleFillMode::Off;
+        const bool carry = f.s.carryOwners && h.valid_ && h.keys_ && f.scene.keys() && f.colourByScalar == h.colourByScalar_ &&
+                           f.s.culling != protocol::CullingMode::None && f.s.holeFill != HoleFillMode::Off;
         if (carry) findCarried(f);
         h.keys_ = f.scene.keys();
         h.sceneId_ = f.scene.id();

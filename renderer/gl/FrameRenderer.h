@@ -64,6 +64,9 @@ struct FrameSettings {
     // What the culling pass let through is tested again pixel by pixel (small glyphs) before it
     // is drawn, and the second round runs there; off: the culling pass's test only.
     bool exactTest = true;
+    // A new timestep of a keyed trajectory starts from last timestep's pixel owners (found by
+    // key); off: from first-frame seeding, as a new data set does (benchmarks compare the two).
+    bool carryOwners = true;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };

@@ -1,5 +1,8 @@
 #pragma once
 
+#include "protocol/Box3.h"
+#include "renderer/data/ParticleSet.h"
+
 #include <string>
 #include <vector>
 
@@ -11,5 +14,10 @@ int accuracy(const std::vector<std::string>& args);
 int memory(const std::vector<std::string>& args);
 // glyphcast-bench trajectory (TrajectoryWriter.cpp): writes a synthetic trajectory to play.
 int trajectory(const std::vector<std::string>& args);
+// Atom i of `s` at timestep t of that synthetic trajectory (`box`: s's centre bounds, inflated).
+glm::vec3 trajectoryPosition(const data::ParticleSet& s, const protocol::Box3& box, std::size_t i, int t);
+// glyphcast-bench timesteps (TimestepBench.cpp): a playing trajectory's frames with the
+// culling carried across timesteps and started cold, in one run.
+int timesteps(const std::vector<std::string>& args);
 
 } // namespace glyphcast::tools

@@ -22,8 +22,10 @@ about its place, the two halves drawn apart by 0.02 of the slab's height a times
 text (dump custom: id type x y z c_pe, %g as LAMMPS prints; one file, or one file a timestep
 when PATH holds a '*') or MMPLD (one file, one frame a timestep).)";
 
+} // namespace
+
 // Atom i's place at timestep t.
-glm::vec3 moved(const data::ParticleSet& s, const protocol::Box3& box, std::size_t i, int t) {
+glm::vec3 trajectoryPosition(const data::ParticleSet& s, const protocol::Box3& box, std::size_t i, int t) {
     const glm::vec3 p = s.positions[i];
     const double height = box.hi.y - box.lo.y, mid = 0.5 * (box.lo.y + box.hi.y);
     const double phase = static_cast<double>(i % 9973) * 0.6180339887;
@@ -31,8 +33,6 @@ glm::vec3 moved(const data::ParticleSet& s, const protocol::Box3& box, std::size
     const double apart = (p.y > mid ? 1.0 : -1.0) * 0.01 * height * t;
     return {p.x + static_cast<float>(jitter), p.y + static_cast<float>(apart + jitter), p.z + static_cast<float>(0.5 * jitter)};
 }
-
-} // namespace
 
 int trajectory(const std::vector<std::string>& args) {
     CommandLine cl("glyphcast-bench trajectory", kSynopsis);
@@ -56,7 +56,7 @@ int trajectory(const std::vector<std::string>& args) {
         std::vector<data::mmpld::Frame> frames;
         data::ParticleSet step = s;
         for (int t = 0; t < timesteps; ++t) {
-            for (std::size_t i = 0; i < s.size(); ++i) step.positions[i] = moved(s, box, i, t);
+            for (std::size_t i = 0; i < s.size(); ++i) step.positions[i] = trajectoryPosition(s, box, i, t);
             frames.push_back(data::mmpld::frameFromParticles(step));
         }
         data::mmpld::write(out, frames);
@@ -77,7 +77,7 @@ int trajectory(const std::vector<std::string>& args) {
                      s.size(), box.lo.x, box.hi.x, box.lo.y - 0.02 * timesteps * (box.hi.y - box.lo.y), box.hi.y + 0.02 * timesteps * (box.hi.y - box.lo.y),
                      box.lo.z, box.hi.z);
         for (std::size_t i = 0; i < s.size(); ++i) {
-            const glm::vec3 p = moved(s, box, i, t);
+            const glm::vec3 p = trajectoryPosition(s, box, i, t);
             std::fprintf(f, "%zu %u %g %g %g %g\n", i + 1, s.typeOf(i) + 1, p.x, p.y, p.z, -3.36 + 0.001 * static_cast<double>((i + 37 * t) % 1000));
         }
         if (star != std::string::npos) std::fclose(f);

@@ -7,7 +7,7 @@ build="$(cd "$1" && pwd)"
 seconds="${2:-20}"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 export LSAN_OPTIONS="${LSAN_OPTIONS:-suppressions=$here/../sanitizers/lsan.supp}"
-for target in client-message camera-path loaders api-requests http-text tar; do
+for target in client-message camera-path loaders follow api-requests http-text tar; do
   work="$(mktemp -d "${TMPDIR:-/tmp}/glyphcast-fuzz-$target.XXXXXX")"
   cp "$here/corpus/$target"/* "$work"/
   if ! (cd "$work" && "$build/tests/fuzz-$target" -max_total_time="$seconds" -max_len=65536 -timeout=10 -rss_limit_mb=2048 \

@@ -11,6 +11,8 @@ add_library(glyphcast_data STATIC
   data/Elements.h
   data/Elements.cpp
   data/FileSeries.h
+  data/FrameAssembly.h
+  data/FrameAssembly.cpp
   data/FileSeries.cpp
   data/LammpsDump.h
   data/LammpsDump.cpp

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # ThreadSanitizer over the tests where threads meet: the server in-process (network threads,
 # the render thread, the API worker, movie jobs), the render service's parts (the timestep
-# cache's loader and poll threads among them), the parallel LAMMPS parser and the network
+# cache's loader and poll threads among them), the parallel text parsers, gzip's parallel
+# inflate, the H5MD and NetCDF libraries under concurrent loads, and the network
 # layer's. Not part of CI (deploy/test.sh): a third build does not fit its time budget
 # (docs/DEPLOY.md, "What CI runs"). Usage: tests/tsan.sh [BUILD_DIR] (default build-tsan/).
 #
@@ -22,4 +23,4 @@ export LD_PRELOAD="$build/libkeep-loaded.so"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
 cd "$build"
-ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|Lammps)\.'
+ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|Lammps|Xyz|Gro|Compressed|Dcd|H5md|AmberNetcdf)\.'

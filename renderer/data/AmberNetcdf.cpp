@@ -1,5 +1,7 @@
 #include "renderer/data/AmberNetcdf.h"
 
+#include "renderer/data/FrameAssembly.h"
+
 #include <netcdf.h>
 
 #include <algorithm>
@@ -226,62 +228,22 @@ public:
                 check(readPerAtom(*colour, frame, values.data()), "cannot read " + options.colourBy + " of frame " + std::to_string(frame));
             }
         }
-        for (long long t : types)
+        for (long long& t : types) {
             if (t < 1 || t > 256) fail("type " + std::to_string(t) + " is not an integer from 1 to 256");
-
-        ParticleSet set;
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::dvec3 p = glm::dvec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) * scale_;
-            if (!fitsFloat(p)) continue;
-            if (std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > 1e3) set.origin = glm::round(p);
-            break;
+            --t;
         }
-        set.positions.resize(n);
-        if (!types.empty()) set.typeIds.resize(n);
-        bool keys = options.keepKeys;
-        if (keys) set.keys.resize(n);
-        if (colour) {
-            set.attribute = ParticleAttribute::accumulating(options.colourBy);
-            set.attribute->values.resize(n);
-        }
-        std::size_t kept = 0;
-        long long maxType = 1;
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::dvec3 p = glm::dvec3(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]) * scale_;
-            if (!fitsFloat(p)) {
-                ++set.skippedNonFinite;
-                continue;
-            }
-            set.positions[kept] = glm::vec3(p - set.origin);
-            if (!types.empty()) {
-                set.typeIds[kept] = static_cast<std::uint8_t>(types[i] - 1);
-                maxType = std::max(maxType, types[i]);
-            }
-            if (keys) {
-                const long long id = ids.empty() ? static_cast<long long>(i) : ids[i];
-                if (id < 0 || id > 0xfffffffell) keys = false;
-                else set.keys[kept] = static_cast<std::uint32_t>(id);
-            }
-            if (colour) {
-                set.attribute->values[kept] = values[i];
-                if (std::isfinite(values[i])) {
-                    set.attribute->min = std::min(set.attribute->min, values[i]);
-                    set.attribute->max = std::max(set.attribute->max, values[i]);
-                }
-            }
-            ++kept;
-        }
-        set.truncateParticles(kept);
-        if (!keys) set.keys = {};
-        if (set.attribute) set.attribute->finishRange();
-        set.types.clear();
-        for (long long t = 0; t < maxType; ++t)
-            set.types.push_back(ParticleType{"type " + std::to_string(t + 1), defaultRadius_, categoricalColour(static_cast<std::size_t>(t))});
-        if (options.radius)
-            for (ParticleType& t : set.types) t.radius = *options.radius;
-        set.compactTypes();
-        set.checkInvariants();
-        return set;
+        AtomColumns c;
+        c.atoms = n;
+        c.xyz = xyz.data();
+        c.scale = scale_;
+        c.types = types.empty() ? nullptr : types.data();
+        c.ids = ids.empty() ? nullptr : ids.data();
+        c.keepKeys = options.keepKeys;
+        c.values = colour ? values.data() : nullptr;
+        c.valueName = options.colourBy;
+        AssembledFrame frameSet = assembleFrame(c);
+        finishTypedFrame(frameSet.set, frameSet.typeCount, true, "type", defaultRadius_, options.radius);
+        return std::move(frameSet.set);
     }
 
 private:

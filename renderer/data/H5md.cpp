@@ -1,5 +1,7 @@
 #include "renderer/data/H5md.h"
 
+#include "renderer/data/FrameAssembly.h"
+
 #include <hdf5.h>
 
 #include <algorithm>
@@ -215,14 +217,14 @@ public:
         }
         std::vector<double> xyz(n * 3);
         if (!readPerParticle(position_, frame, 3, H5T_NATIVE_DOUBLE, xyz.data())) fail("cannot read position of frame " + std::to_string(frame));
-        std::vector<std::int64_t> species, ids;
+        std::vector<long long> species, ids;
         if (species_) {
             species.resize(n);
-            if (!readPerParticle(*species_, frame, 1, H5T_NATIVE_INT64, species.data())) fail("cannot read species of frame " + std::to_string(frame));
+            if (!readPerParticle(*species_, frame, 1, H5T_NATIVE_LLONG, species.data())) fail("cannot read species of frame " + std::to_string(frame));
         }
         if (id_ && options.keepKeys) {
             ids.resize(n);
-            if (!readPerParticle(*id_, frame, 1, H5T_NATIVE_INT64, ids.data())) fail("cannot read id of frame " + std::to_string(frame));
+            if (!readPerParticle(*id_, frame, 1, H5T_NATIVE_LLONG, ids.data())) fail("cannot read id of frame " + std::to_string(frame));
         }
         std::vector<float> values;
         if (colour) {
@@ -232,67 +234,26 @@ public:
 
         // Species: LAMMPS-style 1..256 are types 1..256; 0..255 are species 0..255.
         bool oneBased = true;
-        for (std::int64_t s : species) {
+        for (long long s : species) {
             if (s < 0 || s > 256) fail("species " + std::to_string(s) + " is outside 0..256");
             oneBased = oneBased && s >= 1;
         }
-        for (std::int64_t s : species)
+        for (long long s : species)
             if (!oneBased && s > 255) fail("species run from 0 to 256: more than 256 types");
 
-        ParticleSet set;
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::dvec3 p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
-            if (!fitsFloat(p)) continue;
-            if (std::max({std::abs(p.x), std::abs(p.y), std::abs(p.z)}) > 1e3) set.origin = glm::round(p);
-            break;
-        }
-        set.positions.resize(n);
-        if (!species.empty()) set.typeIds.resize(n);
-        bool keys = options.keepKeys;
-        if (keys) set.keys.resize(n);
-        if (colour) {
-            set.attribute = ParticleAttribute::accumulating(options.colourBy);
-            set.attribute->values.resize(n);
-        }
-        std::size_t kept = 0;
-        std::uint32_t maxType = 0;
-        for (std::size_t i = 0; i < n; ++i) {
-            const glm::dvec3 p(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
-            if (!fitsFloat(p)) {
-                ++set.skippedNonFinite;
-                continue;
-            }
-            set.positions[kept] = glm::vec3(p - set.origin);
-            if (!species.empty()) {
-                const auto t = static_cast<std::uint32_t>(oneBased ? species[i] - 1 : species[i]);
-                set.typeIds[kept] = static_cast<std::uint8_t>(t);
-                maxType = std::max(maxType, t);
-            }
-            if (keys) {
-                const std::int64_t id = ids.empty() ? static_cast<std::int64_t>(i) : ids[i];
-                if (id < 0 || id > 0xfffffffell) keys = false;
-                else set.keys[kept] = static_cast<std::uint32_t>(id);
-            }
-            if (colour) {
-                set.attribute->values[kept] = values[i];
-                if (std::isfinite(values[i])) {
-                    set.attribute->min = std::min(set.attribute->min, values[i]);
-                    set.attribute->max = std::max(set.attribute->max, values[i]);
-                }
-            }
-            ++kept;
-        }
-        set.truncateParticles(kept);
-        if (!keys) set.keys = {};
-        if (set.attribute) set.attribute->finishRange();
-        set.types.clear();
-        for (std::uint32_t t = 0; t <= maxType; ++t)
-            set.types.push_back(ParticleType{(oneBased ? "type " + std::to_string(t + 1) : "species " + std::to_string(t)), defaultRadius_, categoricalColour(t)});
-        if (options.radius)
-            for (ParticleType& t : set.types) t.radius = *options.radius;
-        set.compactTypes();
-        set.checkInvariants();
-        return set;
+        if (oneBased)
+            for (long long& t : species) --t;
+        AtomColumns c;
+        c.atoms = n;
+        c.xyz = xyz.data();
+        c.types = species.empty() ? nullptr : species.data();
+        c.ids = ids.empty() ? nullptr : ids.data();
+        c.keepKeys = options.keepKeys;
+        c.values = colour ? values.data() : nullptr;
+        c.valueName = options.colourBy;
+        AssembledFrame frameSet = assembleFrame(c);
+        finishTypedFrame(frameSet.set, frameSet.typeCount, oneBased, oneBased ? "type" : "species", defaultRadius_, options.radius);
+        return std::move(frameSet.set);
     }
 
 private:

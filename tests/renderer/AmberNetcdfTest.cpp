@@ -17,67 +17,24 @@ namespace {
 
 using test::loadError;
 
-class AmberNetcdf : public ::testing::Test {
+// The files write_trajectories.py writes for netcdf, once for the suite.
+class AmberNetcdf : public test::WrittenTrajectories {
 protected:
-    static void SetUpTestSuite() {
-        dir_ = new test::TempDir;
-        const std::string cmd = std::string(GLYPHCAST_PYTHON " " GLYPHCAST_TRAJECTORY_WRITER " netcdf ") + dir_->path().string();
-        ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    }
-    static void TearDownTestSuite() {
-        delete dir_;
-        dir_ = nullptr;
-    }
-    static std::string file(const std::string& name) { return dir_->file(name); }
-    static test::TempDir* dir_;
+    static void SetUpTestSuite() { write("netcdf"); }
+    static void TearDownTestSuite() { clear(); }
 };
-test::TempDir* AmberNetcdf::dir_ = nullptr;
 
-std::unique_ptr<data::ParticleSource> open(const std::string& spec) {
-    auto src = data::openSource(spec);
-    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
-    return std::move(std::get<std::unique_ptr<data::ParticleSource>>(src));
-}
+using test::expectSameRun;
+using test::openOrThrow;
 
-data::ParticleSet load(data::ParticleSource& s, std::size_t frame, const std::string& colourBy) {
-    data::LoadOptions o;
-    o.keepKeys = true;
-    o.colourBy = colourBy;
-    auto set = data::loadFrame(s, frame, o);
-    if (auto* e = std::get_if<data::DataError>(&set)) throw *e;
-    return std::get<data::ParticleSet>(std::move(set));
-}
-
-// Each particle of `a` against the particle of `text` with its key (LAMMPS id): positions and
-// colour within 6 significant digits, the same type name.
-void expectSameRun(const data::ParticleSet& a, const data::ParticleSet& text, std::uint32_t keyOffset = 0) {
-    ASSERT_EQ(a.size(), text.size());
-    ASSERT_EQ(a.keys.size(), a.size());
-    std::map<std::uint32_t, std::size_t> byId;
-    for (std::size_t i = 0; i < text.size(); ++i) byId[text.keys[i]] = i;
-    double worst = 0, worstColour = 0;
-    std::size_t typeMismatches = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        auto it = byId.find(a.keys[i] + keyOffset);
-        ASSERT_NE(it, byId.end()) << "key " << a.keys[i];
-        const std::size_t j = it->second;
-        worst = std::max(worst, static_cast<double>(glm::length(a.positions[i] - text.positions[j]) / std::max(1.0f, glm::length(text.positions[j]))));
-        if (a.attribute && text.attribute)
-            worstColour = std::max(worstColour, std::abs(static_cast<double>(a.attribute->values[i] - text.attribute->values[j])) /
-                                                    std::max(1e-3, std::abs(static_cast<double>(text.attribute->values[j]))));
-        typeMismatches += a.types[a.typeOf(i)].name != text.types[text.typeOf(j)].name;
-    }
-    EXPECT_LT(worst, 1e-5);
-    EXPECT_LT(worstColour, 1e-5);
-    EXPECT_EQ(typeMismatches, 0u);
-}
+data::ParticleSet load(data::ParticleSource& s, std::size_t frame, const std::string& colourBy) { return test::loadKeyed(s, frame, colourBy); }
 
 TEST_F(AmberNetcdf, EveryVariantIsTheTextDumpOfTheSameRun) {
-    auto text = open(file("traj.lammpstrj"));
+    auto text = openOrThrow(file("traj.lammpstrj"));
     for (const char* name : {"traj.nc", "traj4.nc", "scaled.nc"}) {
         SCOPED_TRACE(name);
         std::filesystem::copy_file(file(name), file(std::string(name) + ".bin"));  // recognised by content
-        auto nc = open(file(std::string(name) + ".bin"));
+        auto nc = openOrThrow(file(std::string(name) + ".bin"));
         EXPECT_EQ(nc->format(), "netcdf");
         ASSERT_EQ(nc->frameCount(), 4u);
         EXPECT_EQ(nc->followable(), std::string(name) != "traj4.nc") << "classic files are followed, netCDF-4 is not";
@@ -95,9 +52,9 @@ TEST_F(AmberNetcdf, EveryVariantIsTheTextDumpOfTheSameRun) {
 }
 
 TEST_F(AmberNetcdf, AClassicFileStillBeingWrittenGainsItsFrames) {
-    auto nc = open(file("grow.nc"));
+    auto nc = openOrThrow(file("grow.nc"));
     ASSERT_EQ(nc->frameCount(), 2u);
-    const std::string cmd = std::string(GLYPHCAST_PYTHON " " GLYPHCAST_TRAJECTORY_WRITER " netcdf-append ") + dir_->path().string();
+    const std::string cmd = std::string(GLYPHCAST_PYTHON " " GLYPHCAST_TRAJECTORY_WRITER " netcdf-append ") + dir().path().string();
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
     EXPECT_EQ(nc->refresh(), 1u);
     const data::ParticleSet s = load(*nc, 2, "");
@@ -126,6 +83,11 @@ TEST_F(AmberNetcdf, BadFilesSayWhatIsWrong) {
     const std::string cut = loadError(file("cut.nc"), 3);
     EXPECT_TRUE(cut.find("cannot open as NetCDF") != std::string::npos || cut.find("cannot read") != std::string::npos ||
                 cut.find("does not exist") != std::string::npos) << cut;
+}
+
+TEST_F(AmberNetcdf, LoaderThreadsLoadTimestepsSideBySide) {
+    auto src = openOrThrow(file("traj.nc"));
+    test::expectConcurrentLoadsAgree(*src, 4, "q");
 }
 
 } // namespace

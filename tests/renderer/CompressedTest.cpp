@@ -80,20 +80,8 @@ void expectSameSet(const data::ParticleSet& a, const data::ParticleSet& b) {
     EXPECT_EQ(differing, 0u);
 }
 
-std::unique_ptr<data::ParticleSource> open(const std::string& spec) {
-    auto src = data::openSource(spec);
-    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
-    return std::move(std::get<std::unique_ptr<data::ParticleSource>>(src));
-}
-
 data::ParticleSet load(data::ParticleSource& s, std::size_t frame, unsigned threads = 0, const std::string& colourBy = "c_pe") {
-    data::LoadOptions o;
-    o.threads = threads;
-    o.keepKeys = true;
-    o.colourBy = colourBy;
-    auto set = data::loadFrame(s, frame, o);
-    if (auto* e = std::get_if<data::DataError>(&set)) throw *e;
-    return std::get<data::ParticleSet>(std::move(set));
+    return test::loadKeyed(s, frame, colourBy, threads);
 }
 
 // Reads every line through the scan, as a loader's index does; returns the text it saw.
@@ -142,7 +130,7 @@ TEST(Compressed, GzipMembersOneAfterAnotherAreOneText) {
     std::string across;
     z.read(first.size() - 100, first.size() + 100, across);
     EXPECT_EQ(across, (first + second).substr(first.size() - 100, 200));
-    auto src = open(path);
+    auto src = test::openOrThrow(path);
     EXPECT_EQ(src->frameCount(), 3u);
 }
 
@@ -169,7 +157,7 @@ TEST(Compressed, DumpsAreRecognisedByContentAndLoadAsTheirPlainText) {
     const std::string plain = dir.write("run.lammpstrj", text);
     // No telling extension: what they decompress to names them.
     const std::string gz = dir.write("run.data", gzip(text)), zs = dir.write("run.bin", zstd(text));
-    auto p = open(plain), g = open(gz), s = open(zs);
+    auto p = test::openOrThrow(plain), g = test::openOrThrow(gz), s = test::openOrThrow(zs);
     EXPECT_EQ(g->format(), "lammps");
     EXPECT_EQ(s->format(), "lammps");
     ASSERT_EQ(g->frameCount(), 3u);
@@ -185,7 +173,7 @@ TEST(Compressed, DumpsAreRecognisedByContentAndLoadAsTheirPlainText) {
     // XYZ too.
     const std::string xyz = "3\nProperties=species:S:1:pos:R:3\nC 1 2 3\nO 4 5 6\nC 7 8 9\n2\n\nH 0 0 0\nH 1 1 1\n";
     const std::string xz = dir.write("m.xyz.gz", gzip(xyz));
-    auto x = open(xz);
+    auto x = test::openOrThrow(xz);
     EXPECT_EQ(x->format(), "xyz");
     ASSERT_EQ(x->frameCount(), 2u);
     EXPECT_EQ(loadSet(xz, 0).positions[2], glm::vec3(7, 8, 9));
@@ -198,12 +186,12 @@ TEST(Compressed, ACutFileOffersItsCompleteTimestepsAndACorruptOneSaysWhere) {
     test::TempDir dir;
     // Cut at 80%: a dump still being written (or copied). The complete timesteps load.
     const std::string cut = dir.write("cut.lammpstrj.gz", packed.substr(0, packed.size() * 8 / 10));
-    auto c = open(cut);
+    auto c = test::openOrThrow(cut);
     EXPECT_EQ(c->frameCount(), 3u);
-    auto plain = open(dir.write("p.lammpstrj", text));
+    auto plain = test::openOrThrow(dir.write("p.lammpstrj", text));
     expectSameSet(load(*c, 2), load(*plain, 2));
     const std::string zcut = dir.write("cut.lammpstrj.zst", zstd(text).substr(0, zstd(text).size() * 8 / 10));
-    EXPECT_EQ(open(zcut)->frameCount(), 3u);
+    EXPECT_EQ(test::openOrThrow(zcut)->frameCount(), 3u);
     // Garbage in the middle of the stream: an error, never a crash. Deflate has no check but
     // the CRC at the member's end, so the text it makes may be what fails first.
     for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{{"bad.lammpstrj.gz", packed}, {"bad.lammpstrj.zst", zstd(text)}}) {
@@ -236,10 +224,10 @@ TEST(Compressed, RealLammpsOutputMatchesItsPlainDump) {
     const std::string cmd = "cd " + dir.path().string() + " && OMPI_MCA_plm=isolated OMPI_MCA_btl_vader_single_copy_mechanism=none " GLYPHCAST_LAMMPS_EXE
                             " -log none -screen none -in in.lj";
     ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    auto plain = open(dir.file("plain.lammpstrj"));
+    auto plain = test::openOrThrow(dir.file("plain.lammpstrj"));
     ASSERT_EQ(plain->frameCount(), 6u);
     for (const char* name : {"run.lammpstrj.gz", "run.lammpstrj.zst"}) {
-        auto z = open(dir.file(name));
+        auto z = test::openOrThrow(dir.file(name));
         ASSERT_EQ(z->frameCount(), 6u) << name;
         for (std::size_t f = 0; f < 6; ++f) {
             data::LoadOptions o;
@@ -251,7 +239,7 @@ TEST(Compressed, RealLammpsOutputMatchesItsPlainDump) {
             EXPECT_EQ(z->frameLabel(f).step, f * 20);
         }
     }
-    auto xyzPlain = open(dir.file("plain.xyz")), xyzGz = open(dir.file("run.xyz.gz"));
+    auto xyzPlain = test::openOrThrow(dir.file("plain.xyz")), xyzGz = test::openOrThrow(dir.file("run.xyz.gz"));
     ASSERT_EQ(xyzGz->frameCount(), 6u);
     expectSameSet(load(*xyzGz, 5, 1, ""), load(*xyzPlain, 5, 1, ""));
 }

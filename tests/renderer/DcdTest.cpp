@@ -116,19 +116,13 @@ std::string dcdOf(const std::vector<std::vector<glm::vec3>>& t, DcdOptions o = {
     return s;
 }
 
-std::unique_ptr<data::ParticleSource> open(const std::string& spec) {
-    auto src = data::openSource(spec);
-    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
-    return std::move(std::get<std::unique_ptr<data::ParticleSource>>(src));
-}
-
 TEST(Dcd, EveryLayoutReadsThePositionsTheTextDumpPrints) {
     const auto t = trajectory(3, 500);
     test::TempDir dir;
-    auto text = open(dir.write("same.lammpstrj", asLammps(t)));
+    auto text = test::openOrThrow(dir.write("same.lammpstrj", asLammps(t)));
     for (DcdOptions o : {DcdOptions{}, DcdOptions{true, false, true}, DcdOptions{false, true, false}, DcdOptions{true, true, false}}) {
         const std::string path = dir.write("t.bin", dcdOf(t, o));  // no extension: recognised by content
-        auto dcd = open(path);
+        auto dcd = test::openOrThrow(path);
         EXPECT_EQ(dcd->format(), "dcd");
         ASSERT_EQ(dcd->frameCount(), 3u);
         for (std::size_t f = 0; f < 3; ++f) {
@@ -185,7 +179,7 @@ TEST(Dcd, AFileStillBeingWrittenGainsItsCompleteFrames) {
     const std::string path = dir.file("run.dcd");
     const std::string head = w.header(200, 0) + w.frame(t[0]);  // NAMD fills in the count late
     { std::ofstream(path, std::ios::binary) << head; }
-    auto src = open(path);
+    auto src = test::openOrThrow(path);
     EXPECT_TRUE(src->followable());
     EXPECT_EQ(src->frameCount(), 1u);
     const std::string second = w.frame(t[1]);

@@ -16,65 +16,22 @@ namespace {
 
 using test::loadError;
 
-class H5md : public ::testing::Test {
+// The files write_trajectories.py writes for h5md, once for the suite.
+class H5md : public test::WrittenTrajectories {
 protected:
-    static void SetUpTestSuite() {
-        dir_ = new test::TempDir;
-        const std::string cmd = std::string(GLYPHCAST_PYTHON " " GLYPHCAST_TRAJECTORY_WRITER " h5md ") + dir_->path().string();
-        ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
-    }
-    static void TearDownTestSuite() {
-        delete dir_;
-        dir_ = nullptr;
-    }
-    static std::string file(const std::string& name) { return dir_->file(name); }
-    static test::TempDir* dir_;
+    static void SetUpTestSuite() { write("h5md"); }
+    static void TearDownTestSuite() { clear(); }
 };
-test::TempDir* H5md::dir_ = nullptr;
 
-std::unique_ptr<data::ParticleSource> open(const std::string& spec) {
-    auto src = data::openSource(spec);
-    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
-    return std::move(std::get<std::unique_ptr<data::ParticleSource>>(src));
-}
+using test::expectSameRun;
+using test::openOrThrow;
 
-data::ParticleSet load(data::ParticleSource& s, std::size_t frame, const std::string& colourBy) {
-    data::LoadOptions o;
-    o.keepKeys = true;
-    o.colourBy = colourBy;
-    auto set = data::loadFrame(s, frame, o);
-    if (auto* e = std::get_if<data::DataError>(&set)) throw *e;
-    return std::get<data::ParticleSet>(std::move(set));
-}
-
-// Each particle of `a` against the particle of `text` with its key (LAMMPS id): positions and
-// colour within 6 significant digits, the same type name.
-void expectSameRun(const data::ParticleSet& a, const data::ParticleSet& text, std::uint32_t keyOffset = 0) {
-    ASSERT_EQ(a.size(), text.size());
-    ASSERT_EQ(a.keys.size(), a.size());
-    std::map<std::uint32_t, std::size_t> byId;
-    for (std::size_t i = 0; i < text.size(); ++i) byId[text.keys[i]] = i;
-    double worst = 0, worstColour = 0;
-    std::size_t typeMismatches = 0;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        auto it = byId.find(a.keys[i] + keyOffset);
-        ASSERT_NE(it, byId.end()) << "key " << a.keys[i];
-        const std::size_t j = it->second;
-        worst = std::max(worst, static_cast<double>(glm::length(a.positions[i] - text.positions[j]) / std::max(1.0f, glm::length(text.positions[j]))));
-        if (a.attribute && text.attribute)
-            worstColour = std::max(worstColour, std::abs(static_cast<double>(a.attribute->values[i] - text.attribute->values[j])) /
-                                                    std::max(1e-3, std::abs(static_cast<double>(text.attribute->values[j]))));
-        typeMismatches += a.types[a.typeOf(i)].name != text.types[text.typeOf(j)].name;
-    }
-    EXPECT_LT(worst, 1e-5);
-    EXPECT_LT(worstColour, 1e-5);
-    EXPECT_EQ(typeMismatches, 0u);
-}
+data::ParticleSet load(data::ParticleSource& s, std::size_t frame, const std::string& colourBy) { return test::loadKeyed(s, frame, colourBy); }
 
 TEST_F(H5md, PositionsTypesIdsAndColoursAreTheTextDumpsOfTheSameRun) {
     std::filesystem::copy_file(file("traj.h5md"), file("traj.data"));  // recognised by content
-    auto h = open(file("traj.data"));
-    auto text = open(file("traj.lammpstrj"));
+    auto h = openOrThrow(file("traj.data"));
+    auto text = openOrThrow(file("traj.lammpstrj"));
     EXPECT_EQ(h->format(), "h5md");
     ASSERT_EQ(h->frameCount(), 4u);
     const std::vector<std::string> names = h->attributeNames();
@@ -92,8 +49,8 @@ TEST_F(H5md, PositionsTypesIdsAndColoursAreTheTextDumpsOfTheSameRun) {
 }
 
 TEST_F(H5md, FixedIntervalLabelsZeroBasedSpeciesAndNoIds) {
-    auto h = open(file("fixed.h5md"));
-    auto text = open(file("traj.lammpstrj"));
+    auto h = openOrThrow(file("fixed.h5md"));
+    auto text = openOrThrow(file("traj.lammpstrj"));
     ASSERT_EQ(h->frameCount(), 4u);
     EXPECT_EQ(h->frameLabel(2).step, 1100u);
     EXPECT_NEAR(*h->frameLabel(2).time, 5.5, 1e-12);
@@ -125,6 +82,11 @@ TEST_F(H5md, BadFilesSayWhatIsWrong) {
     std::filesystem::resize_file(file("cut.h5md"), size / 2);
     const std::string cut = loadError(file("cut.h5md"));
     EXPECT_TRUE(cut.find("cannot open as HDF5") != std::string::npos || cut.find("cannot read") != std::string::npos) << cut;
+}
+
+TEST_F(H5md, LoaderThreadsLoadTimestepsSideBySide) {
+    auto src = openOrThrow(file("traj.h5md"));
+    test::expectConcurrentLoadsAgree(*src, 4, "charge");
 }
 
 } // namespace

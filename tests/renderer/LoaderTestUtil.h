@@ -1,10 +1,20 @@
 #pragma once
 
 #include "renderer/data/ParticleSource.h"
+#include "tests/support/TestSupport.h"
 
 #include <gtest/gtest.h>
 
+#include <glm/geometric.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <cstdlib>
+#include <map>
+#include <memory>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace glyphcast::test {
 
@@ -53,6 +63,89 @@ inline data::ParticleSet expectParallelEqualsOnePass(const std::string& path, co
         EXPECT_EQ(a.attribute->max, b.attribute->max);
     }
     return a;
+}
+
+#ifdef GLYPHCAST_TRAJECTORY_WRITER
+// A fixture whose suite shares the files tests/renderer/write_trajectories.py writes (with
+// Debian's python3-h5py or python3-netcdf4) for one kind: write(kind) in SetUpTestSuite.
+class WrittenTrajectories : public ::testing::Test {
+protected:
+    static void write(const char* kind) {
+        dir_ = std::make_unique<TempDir>();
+        const std::string cmd = std::string(GLYPHCAST_PYTHON " " GLYPHCAST_TRAJECTORY_WRITER " ") + kind + " " + dir_->path().string();
+        ASSERT_EQ(std::system(cmd.c_str()), 0) << cmd;
+    }
+    static void clear() { dir_.reset(); }
+    static const TempDir& dir() { return *dir_; }
+    static std::string file(const std::string& name) { return dir_->file(name); }
+
+private:
+    static inline std::unique_ptr<TempDir> dir_;
+};
+#endif
+
+// Opens `spec`, throwing the DataError on failure.
+inline std::unique_ptr<data::ParticleSource> openOrThrow(const std::string& spec) {
+    auto src = data::openSource(spec);
+    if (auto* e = std::get_if<data::DataError>(&src)) throw *e;
+    return std::move(std::get<std::unique_ptr<data::ParticleSource>>(src));
+}
+
+// Frame `frame` with keys and (where named) a colour column, throwing the DataError on failure.
+inline data::ParticleSet loadKeyed(data::ParticleSource& s, std::size_t frame, const std::string& colourBy = "", unsigned threads = 0) {
+    data::LoadOptions o;
+    o.keepKeys = true;
+    o.colourBy = colourBy;
+    o.threads = threads;
+    auto set = data::loadFrame(s, frame, o);
+    if (auto* e = std::get_if<data::DataError>(&set)) throw *e;
+    return std::get<data::ParticleSet>(std::move(set));
+}
+
+// Each particle of `a` against the particle of `text` with its key (a LAMMPS dump's id):
+// positions and colours within 6 significant digits (what `dump custom` prints), the same type
+// names.
+inline void expectSameRun(const data::ParticleSet& a, const data::ParticleSet& text) {
+    ASSERT_EQ(a.size(), text.size());
+    ASSERT_EQ(a.keys.size(), a.size());
+    std::map<std::uint32_t, std::size_t> byId;
+    for (std::size_t i = 0; i < text.size(); ++i) byId[text.keys[i]] = i;
+    double worst = 0, worstColour = 0;
+    std::size_t typeMismatches = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        auto it = byId.find(a.keys[i]);
+        ASSERT_NE(it, byId.end()) << "key " << a.keys[i];
+        const std::size_t j = it->second;
+        worst = std::max(worst, static_cast<double>(glm::length(a.positions[i] - text.positions[j]) / std::max(1.0f, glm::length(text.positions[j]))));
+        if (a.attribute && text.attribute)
+            worstColour = std::max(worstColour, std::abs(static_cast<double>(a.attribute->values[i] - text.attribute->values[j])) /
+                                                    std::max(1e-3, std::abs(static_cast<double>(text.attribute->values[j]))));
+        typeMismatches += a.types[a.typeOf(i)].name != text.types[text.typeOf(j)].name;
+    }
+    EXPECT_LT(worst, 1e-5);
+    EXPECT_LT(worstColour, 1e-5);
+    EXPECT_EQ(typeMismatches, 0u);
+}
+
+// Two threads loading frames [0, frames) of one source at once, as TimestepCache's loader
+// threads do, each frame 5 times: every load is the one-thread load.
+inline void expectConcurrentLoadsAgree(data::ParticleSource& src, std::size_t frames, const std::string& colourBy) {
+    std::vector<data::ParticleSet> one;
+    for (std::size_t f = 0; f < frames; ++f) one.push_back(loadKeyed(src, f, colourBy));
+    std::atomic<int> differing{0};
+    auto work = [&](std::size_t first) {
+        for (int round = 0; round < 5; ++round)
+            for (std::size_t k = 0; k < frames; ++k) {
+                const std::size_t f = (first + k) % frames;
+                const data::ParticleSet s = loadKeyed(src, f, colourBy);
+                differing += s.positions != one[f].positions || s.keys != one[f].keys ||
+                             (s.attribute && one[f].attribute && s.attribute->values != one[f].attribute->values);
+            }
+    };
+    std::thread a(work, 0), b(work, frames / 2);
+    a.join();
+    b.join();
+    EXPECT_EQ(differing.load(), 0);
 }
 
 } // namespace glyphcast::test

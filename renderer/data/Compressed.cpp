@@ -71,6 +71,8 @@ public:
             produced += n;
             if (r == Z_STREAM_END) {
                 nextMember();
+            } else if (r == Z_BUF_ERROR && n == 0 && z_.s.avail_in > 0) {
+                corrupt(file_, "gzip", consumedBytes(), "inflate made no progress");  // never loop on it
             } else if (r == Z_OK || r == Z_BUF_ERROR) {
                 if ((z_.s.data_type & 128) && !(z_.s.data_type & 64) && out_ - lastPoint_ >= CompressedText::kSpan) addPoint();
             } else {

@@ -123,6 +123,8 @@ std::unique_ptr<ParticleSource> openFile(const std::string& path, std::string fo
                 throw DataError(path, "", std::string("an HDF5 file, but neither H5MD (no /h5md group) nor AMBER NetCDF: ") + e.what());
             }
         }
+#elif defined(GLYPHCAST_HAVE_NETCDF)
+        format = "netcdf";  // libnetcdf reads netCDF-4; H5MD is not built
 #else
         notBuiltWith(path, "H5MD or netCDF-4", "libhdf5");
 #endif
@@ -188,6 +190,7 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
     std::unique_ptr<ParticleSource> source = openFile(path, format, topology, group);
     if (!topology.empty() && source->format() != "dcd")
         throw DataError(path, "", "topology= types a DCD trajectory; a " + source->format() + " file names its own types");
+    if (!group.empty() && source->format() != "h5md") throw DataError(path, "", "group= names an H5MD particle group; this is a " + source->format() + " file");
     return source;
 }
 

@@ -170,6 +170,7 @@ TEST(Dcd, ATopologyBesideItGivesTheTypes) {
         << loadError(traj + "?topology=two.pdb");
     EXPECT_NE(loadError(traj + "?topology=missing.pdb").find("topology: "), std::string::npos);
     EXPECT_NE(loadError(dir.file("sys.pdb") + "?topology=sys.pdb").find("topology= types a DCD"), std::string::npos);
+    EXPECT_NE(loadError(traj + "?group=all").find("group= names an H5MD particle group; this is a dcd file"), std::string::npos);
 }
 
 TEST(Dcd, AFileStillBeingWrittenGainsItsCompleteFrames) {

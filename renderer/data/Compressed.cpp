@@ -57,7 +57,7 @@ public:
             const std::size_t consumed = consumedBytes();
             if (z_.s.avail_in == 0) {
                 if (consumed == file_.size()) {
-                    ended_ = true;  // cut short (still being written): what came out is the text
+                    ended_ = true;  // cut short (still being written): complete_ stays false
                     break;
                 }
                 z_.s.avail_in = clampInput(file_.size() - consumed);
@@ -118,6 +118,7 @@ private:
         const std::size_t at = consumedBytes();
         if (!isGzipMagic(file_.data() + at, file_.size() - at)) {
             ended_ = true;
+            complete_ = true;
             return;
         }
         inflateReset(&z_.s);
@@ -131,6 +132,10 @@ private:
     std::array<unsigned char, kWindow> ring_{};
     std::uint64_t out_ = 0, lastPoint_ = 0;
     bool ended_ = false;
+    bool complete_ = false;  // the last member ended with its trailer
+
+public:
+    bool complete() const { return complete_; }
 };
 
 struct ZstdStream {
@@ -163,6 +168,7 @@ public:
                 ended_ = true;
                 break;
             }
+            frameDone_ = r == 0;
         }
         out_ += o.pos;
         return o.pos;
@@ -174,6 +180,10 @@ private:
     ZstdStream z_;
     std::uint64_t out_ = 0;
     bool ended_ = false;
+    bool frameDone_ = true;  // the last call finished a frame: ending here is ending cleanly
+
+public:
+    bool complete() const { return frameDone_; }
 };
 
 } // namespace
@@ -230,10 +240,10 @@ text::StreamCursor CompressedText::scan() {
     points_.clear();
     if (compression_ == Compression::Gzip) {
         auto s = std::make_shared<GzipScan>(file_, points_);
-        return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path());
+        return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); });
     }
     auto s = std::make_shared<ZstdScan>(file_, points_);
-    return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path());
+    return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); });
 }
 
 const CompressedText::Point& CompressedText::pointBefore(std::uint64_t offset) const {

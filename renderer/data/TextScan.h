@@ -124,30 +124,33 @@ private:
 // is read), for one pass front to back: it holds only the piece in hand, so an index of a text
 // larger than memory takes a buffer of about 1 MiB. A view next() returns lasts until the next
 // call. `fill` writes up to `capacity` bytes and returns how many, 0 at the end of the text; it
-// throws DataError on corrupt input.
+// throws DataError on corrupt input. `complete` says, once fill has returned 0, whether the
+// text ended where its writer ended it: when it did not (a compressed file cut short, or still
+// being written), an unterminated last line is no line (its number may be cut in half), as the
+// plain-text loaders index only whole lines.
 class StreamCursor {
 public:
     using Fill = std::function<std::size_t(char* out, std::size_t capacity)>;
+    using Complete = std::function<bool()>;
     static constexpr std::size_t kMaxLine = 1u << 20;
 
-    StreamCursor(Fill fill, std::string source) : fill_(std::move(fill)), source_(std::move(source)) { buffer_.resize(kMaxLine); }
+    StreamCursor(Fill fill, std::string source, Complete complete = [] { return true; })
+        : fill_(std::move(fill)), complete_(std::move(complete)), source_(std::move(source)) {
+        buffer_.resize(kMaxLine);
+    }
 
-    bool atEnd() { return pos_ == length_ && !more(); }
+    // No line left: none with a newline, nor (at the end of a complete text) one without.
+    bool atEnd() {
+        lineInHand();
+        return pos_ == length_;
+    }
     std::uint64_t offset() const { return base_ + pos_; }
     std::uint64_t lineNumber() const { return line_; }
     const std::string& source() const { return source_; }
 
     std::string_view next() {
-        std::size_t scanned = pos_;
-        for (;;) {
-            if (const void* nl = std::memchr(buffer_.data() + scanned, '\n', length_ - scanned)) {
-                const std::size_t at = static_cast<std::size_t>(static_cast<const char*>(nl) - buffer_.data());
-                return take(at - pos_, 1);
-            }
-            scanned = length_ - pos_;  // relative: more() moves the line to the front
-            if (!more()) return take(length_ - pos_, 0);  // the last line, without a newline
-            scanned += pos_;
-        }
+        if (const char* nl = lineInHand()) return take(static_cast<std::size_t>(nl - (buffer_.data() + pos_)), 1);
+        return take(length_ - pos_, 0);  // the last line of a complete text, without a newline (or none)
     }
 
     std::string_view expect(std::string_view what) {
@@ -156,21 +159,9 @@ public:
     }
 
     bool skip(std::uint64_t count) {
-        for (std::uint64_t i = 0; i < count;) {
+        for (std::uint64_t i = 0; i < count; ++i) {
             if (atEnd()) return false;
-            const char* begin = buffer_.data() + pos_;
-            const void* nl = std::memchr(begin, '\n', length_ - pos_);
-            if (!nl) {
-                pos_ = length_;  // a line that goes on in the next piece
-                if (!more()) {
-                    ++line_;
-                    return i + 1 == count;
-                }
-                continue;
-            }
-            pos_ = static_cast<std::size_t>(static_cast<const char*>(nl) - buffer_.data()) + 1;
-            ++line_;
-            ++i;
+            next();
         }
         return true;
     }
@@ -179,6 +170,19 @@ public:
     [[noreturn]] void fail(const std::string& reason, std::uint64_t line) const { throw DataError(source_, DataError::line(line), reason); }
 
 private:
+    // The newline ending the line at pos_, reading more until there is one or the text ends;
+    // null at the end (an unterminated rest of an incomplete text is then dropped).
+    const char* lineInHand() {
+        std::size_t scanned = 0;  // bytes after pos_ known to hold no newline
+        for (;;) {
+            if (const void* nl = std::memchr(buffer_.data() + pos_ + scanned, '\n', length_ - pos_ - scanned)) return static_cast<const char*>(nl);
+            scanned = length_ - pos_;
+            if (!more()) {
+                if (!complete_()) length_ = pos_;
+                return nullptr;
+            }
+        }
+    }
     std::string_view take(std::size_t length, std::size_t terminator) {
         const char* begin = buffer_.data() + pos_;
         pos_ += length + terminator;
@@ -203,6 +207,7 @@ private:
     }
 
     Fill fill_;
+    Complete complete_;
     std::string buffer_;
     std::size_t pos_ = 0, length_ = 0;
     std::uint64_t base_ = 0, line_ = 0;

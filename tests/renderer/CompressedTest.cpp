@@ -192,6 +192,18 @@ TEST(Compressed, ACutFileOffersItsCompleteTimestepsAndACorruptOneSaysWhere) {
     expectSameSet(load(*c, 2), load(*plain, 2));
     const std::string zcut = dir.write("cut.lammpstrj.zst", zstd(text).substr(0, zstd(text).size() * 8 / 10));
     EXPECT_EQ(test::openOrThrow(zcut)->frameCount(), 3u);
+    // Cut inside the last timestep's last line: its number may be cut in half, so that timestep
+    // is not offered (a plain dump indexes whole lines only; so does a compressed one).
+    const std::string lastLineCut = text.substr(0, text.size() - 3);
+    for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{{"l.lammpstrj.gz", gzip(lastLineCut)}, {"l.lammpstrj.zst", zstd(lastLineCut)}}) {
+        // Compressed whole, then its stream cut: drop the trailer (gzip) or last bytes (zstd) so
+        // the decompressor sees a stream that ends without ending.
+        const std::string truncated = bytes.substr(0, bytes.size() - (name.back() == 'z' ? 8 : 4));
+        auto src = test::openOrThrow(dir.write(name, truncated));
+        EXPECT_EQ(src->frameCount(), 3u) << name;
+    }
+    // A complete file whose last line has no newline is read whole, as plain text is.
+    EXPECT_EQ(test::openOrThrow(dir.write("whole.lammpstrj.gz", gzip(text.substr(0, text.size() - 1))))->frameCount(), 4u);
     // Garbage in the middle of the stream: an error, never a crash. Deflate has no check but
     // the CRC at the member's end, so the text it makes may be what fails first.
     for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{{"bad.lammpstrj.gz", packed}, {"bad.lammpstrj.zst", zstd(text)}}) {

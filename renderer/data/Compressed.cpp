@@ -42,13 +42,29 @@ struct Inflater {
 };
 
 // The gzip scan: inflates block by block, keeping the last 32 KiB of text in a ring to copy
-// into each checkpoint.
+// into each checkpoint. It starts at the file's start, or (following a growing file) at a
+// checkpoint, handing out the text from `from` on.
 class GzipScan {
 public:
     GzipScan(const MappedFile& file, std::vector<CompressedText::Point>& points) : file_(file), points_(points), z_(47) {
         z_.s.next_in = reinterpret_cast<const Bytef*>(file.data());
         z_.s.avail_in = clampInput(file.size());
         points_.push_back({0, 0, 0, {}});
+    }
+
+    GzipScan(const MappedFile& file, std::vector<CompressedText::Point>& points, const CompressedText::Point& start, std::uint64_t from)
+        : file_(file), points_(points), z_(start.window.empty() ? 47 : -15), raw_(!start.window.empty()) {
+        std::size_t at = static_cast<std::size_t>(start.in);
+        if (raw_) {
+            if (start.bits) inflatePrime(&z_.s, start.bits, static_cast<unsigned char>(file.data()[at - 1]) >> (8 - start.bits));
+            inflateSetDictionary(&z_.s, start.window.data(), static_cast<uInt>(start.window.size()));
+            const std::size_t have = start.window.size();
+            for (std::size_t i = 0; i < have; ++i) ring_[static_cast<std::size_t>((start.out - have + i) % kWindow)] = start.window[i];
+        }
+        z_.s.next_in = reinterpret_cast<const Bytef*>(file.data() + at);
+        z_.s.avail_in = clampInput(file.size() - at);
+        out_ = lastPoint_ = start.out;
+        skip_ = from - start.out;
     }
 
     std::size_t fill(char* out, std::size_t capacity) {
@@ -66,8 +82,14 @@ public:
             z_.s.avail_out = clampInput(capacity - produced);
             const uInt before = z_.s.avail_out;
             const int r = inflate(&z_.s, Z_BLOCK);
-            const std::size_t n = before - z_.s.avail_out;
+            std::size_t n = before - z_.s.avail_out;
             remember(out + produced, n);
+            if (skip_ > 0) {  // text before `from`, handed out by an earlier scan
+                const std::size_t drop = static_cast<std::size_t>(std::min<std::uint64_t>(n, skip_));
+                std::memmove(out + produced, out + produced + drop, n - drop);
+                n -= drop;
+                skip_ -= drop;
+            }
             produced += n;
             if (r == Z_STREAM_END) {
                 nextMember();
@@ -115,6 +137,16 @@ private:
     // A gzip file may be several members one after the other (`cat a.gz b.gz`, a run appended
     // to); anything else after a member (padding) ends the text.
     void nextMember() {
+        if (raw_) {  // begun at a checkpoint: zlib stops before the member's CRC and length
+            if (z_.s.avail_in < 8) {
+                ended_ = true;  // not written yet
+                return;
+            }
+            z_.s.next_in += 8;
+            z_.s.avail_in -= 8;
+            raw_ = false;
+            inflateReset2(&z_.s, 47);
+        }
         const std::size_t at = consumedBytes();
         if (!isGzipMagic(file_.data() + at, file_.size() - at)) {
             ended_ = true;
@@ -130,7 +162,9 @@ private:
     std::vector<CompressedText::Point>& points_;
     Inflater z_;
     std::array<unsigned char, kWindow> ring_{};
+    bool raw_ = false;  // inflating a member's body from a checkpoint (no header, no trailer check)
     std::uint64_t out_ = 0, lastPoint_ = 0;
+    std::uint64_t skip_ = 0;
     bool ended_ = false;
     bool complete_ = false;  // the last member ended with its trailer
 
@@ -235,6 +269,22 @@ std::string decompressHead(std::string_view head, Compression c, std::size_t wan
 
 CompressedText::CompressedText(const MappedFile& file, Compression compression) : file_(file), compression_(compression) {}
 CompressedText::~CompressedText() = default;
+
+text::StreamCursor CompressedText::resume(std::uint64_t offset, std::uint64_t line) {
+    // From the last checkpoint at or before `offset`; those after it are found again.
+    auto it = std::upper_bound(points_.begin(), points_.end(), offset, [](std::uint64_t o, const Point& p) { return o < p.out; });
+    points_.erase(it, points_.end());
+    const Point start = points_.back();
+    auto s = std::make_shared<GzipScan>(file_, points_, start, offset);
+    return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); }, offset, line);
+}
+
+std::uint64_t CompressedText::resumeFingerprint(std::uint64_t offset) const {
+    const Point& p = pointBefore(offset);
+    const std::size_t in = static_cast<std::size_t>(p.in);
+    const std::size_t back = std::min<std::size_t>(in, 4096);
+    return file_.hash(in - back, back) ^ (file_.hash(0, std::min<std::size_t>(in, 4096)) * 0x9e3779b97f4a7c15ull);
+}
 
 text::StreamCursor CompressedText::scan() {
     points_.clear();

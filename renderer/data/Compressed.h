@@ -51,6 +51,13 @@ public:
     // being written) ends where its complete data ends; corrupt data throws DataError.
     text::StreamCursor scan();
 
+    // gzip, following a file that grew: a scan of the text from `offset` (a line start the scan
+    // reached; the cursor numbers the line there `line`) over what the file holds now, from the
+    // checkpoint before it. resumeFingerprint(offset) hashes the compressed bytes that
+    // checkpoint stands on (its last 4 KiB, and the file's first), to tell a rewritten file.
+    text::StreamCursor resume(std::uint64_t offset, std::uint64_t line);
+    std::uint64_t resumeFingerprint(std::uint64_t offset) const;
+
     // Bytes [begin, end) of the text into `out`, from the nearest way in, decompressed on up to
     // `threads` threads where checkpoints split the range. Thread-safe; throws DataError.
     void read(std::uint64_t begin, std::uint64_t end, std::string& out, unsigned threads = 1) const;

@@ -327,13 +327,13 @@ public:
         return label;
     }
 
-    // A compressed dump is read as it was when opened (its last deflate block or zstd block
-    // may be incomplete while it is written, and there is no way in there to come back to).
-    bool followable() const override { return !z_; }
+    // A gzip dump is followed from the inflate checkpoint before its last complete timestep; a
+    // zstd one is read as it was when opened (its one frame has no way in but its start).
+    bool followable() const override { return !z_ || z_->compression() == Compression::Gzip; }
 
     std::size_t refresh() override {
         if (broken_) throw *broken_;
-        if (z_) return 0;
+        if (z_) return refreshCompressed();
         try {
             if (!file_.grow()) return 0;
             // What was indexed must still be there: a run restarted into the same file rewrites it.
@@ -351,6 +351,33 @@ public:
 
 private:
     static constexpr std::size_t kFingerprintBytes = 4096;
+
+    // Complete timesteps from a decompressing scan; the last one's end is kept to resume from.
+    void indexStream(text::StreamCursor& cur) {
+        pending_.reset();
+        while (std::optional<Block> b = readBlock(cur, std::numeric_limits<std::uint64_t>::max())) {
+            blocks_.push_back(std::move(*b));
+            indexedEnd_ = cur.offset();
+            indexedLine_ = cur.lineNumber() + 1;
+        }
+        if (z_->compression() == Compression::Gzip) fingerprint_ = z_->resumeFingerprint(indexedEnd_);
+    }
+
+    std::size_t refreshCompressed() {
+        if (z_->compression() != Compression::Gzip) return 0;
+        try {
+            if (!file_.grow()) return 0;
+            if (z_->resumeFingerprint(indexedEnd_) != fingerprint_)
+                throw DataError(name(), "", "the file was rewritten since it was read (the compressed bytes before its last timestep changed); open the data set again");
+        } catch (const DataError& e) {
+            broken_ = e;
+            throw;
+        }
+        const std::size_t before = blocks_.size();
+        text::StreamCursor cur = z_->resume(indexedEnd_, indexedLine_);
+        indexStream(cur);
+        return blocks_.size() - before;
+    }
     std::size_t fingerprintAt() const { return indexedEnd_ > kFingerprintBytes ? indexedEnd_ - kFingerprintBytes : 0; }
 
     // Every complete timestep from the start of the file; one still being written (or cut
@@ -358,8 +385,7 @@ private:
     void index() {
         if (z_) {
             text::StreamCursor cur = z_->scan();
-            pending_.reset();
-            while (std::optional<Block> b = readBlock(cur, std::numeric_limits<std::uint64_t>::max())) blocks_.push_back(std::move(*b));
+            indexStream(cur);
         } else {
             indexFrom(0, 1);
         }

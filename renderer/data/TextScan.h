@@ -134,8 +134,9 @@ public:
     using Complete = std::function<bool()>;
     static constexpr std::size_t kMaxLine = 1u << 20;
 
-    StreamCursor(Fill fill, std::string source, Complete complete = [] { return true; })
-        : fill_(std::move(fill)), complete_(std::move(complete)), source_(std::move(source)) {
+    // The text's first byte is byte `offset` of the whole, on line `firstLine`.
+    StreamCursor(Fill fill, std::string source, Complete complete = [] { return true; }, std::uint64_t offset = 0, std::uint64_t firstLine = 1)
+        : fill_(std::move(fill)), complete_(std::move(complete)), base_(offset), line_(firstLine - 1), source_(std::move(source)) {
         buffer_.resize(kMaxLine);
     }
 
@@ -208,9 +209,9 @@ private:
 
     Fill fill_;
     Complete complete_;
+    std::uint64_t base_ = 0, line_ = 0;
     std::string buffer_;
     std::size_t pos_ = 0, length_ = 0;
-    std::uint64_t base_ = 0, line_ = 0;
     bool ended_ = false;
     std::string source_;
 };

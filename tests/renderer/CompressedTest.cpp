@@ -162,7 +162,8 @@ TEST(Compressed, DumpsAreRecognisedByContentAndLoadAsTheirPlainText) {
     EXPECT_EQ(s->format(), "lammps");
     ASSERT_EQ(g->frameCount(), 3u);
     ASSERT_EQ(s->frameCount(), 3u);
-    EXPECT_FALSE(g->followable());
+    EXPECT_TRUE(g->followable()) << "gzip is followed from its checkpoints";
+    EXPECT_FALSE(s->followable()) << "zstd's one frame has no way in but its start";
     for (std::size_t f : {2u, 0u, 1u}) {
         const data::ParticleSet ref = load(*p, f);
         expectSameSet(load(*g, f, 1), ref);
@@ -219,6 +220,44 @@ TEST(Compressed, ACutFileOffersItsCompleteTimestepsAndACorruptOneSaysWhere) {
         << loadError(dir.file("header.lammpstrj.gz"));
     // Only a gzip header: no timestep.
     EXPECT_NE(loadError(dir.write("empty.gz", packed.substr(0, 10)) + "?format=lammps").find("not a LAMMPS dump"), std::string::npos);
+}
+
+TEST(Compressed, AGzipDumpStillBeingWrittenGainsItsTimestepsAsTheyLand) {
+    // As LAMMPS's dump custom/gz writes (zlib's gzwrite, gzflush after each timestep): no
+    // trailer until the run ends. Timesteps of ~2.7 MB of text, so resuming after the second
+    // starts from an inflate checkpoint inside the text (every 4 MiB), not from the start.
+    const std::string text = dump(5, 60000);
+    std::vector<std::size_t> starts;
+    for (std::size_t at = text.find("ITEM: TIMESTEP"); at != std::string::npos; at = text.find("ITEM: TIMESTEP", at + 1)) starts.push_back(at);
+    starts.push_back(text.size());
+    test::TempDir dir;
+    auto plain = test::openOrThrow(dir.write("plain.lammpstrj", text));
+    const std::string path = dir.file("run.lammpstrj.gz");
+    gzFile out = gzopen(path.c_str(), "wb");
+    ASSERT_NE(out, nullptr);
+    auto append = [&](std::size_t from, std::size_t to) {
+        gzwrite(out, text.data() + from, static_cast<unsigned>(to - from));
+        gzflush(out, Z_SYNC_FLUSH);
+    };
+    append(starts[0], starts[2]);
+    auto src = test::openOrThrow(path);
+    ASSERT_TRUE(src->followable());
+    EXPECT_EQ(src->frameCount(), 2u);
+    const std::size_t half = (starts[2] + starts[3]) / 2 + 7;  // inside a line
+    append(starts[2], half);
+    EXPECT_EQ(src->refresh(), 0u) << "half a timestep waits";
+    append(half, starts[4]);
+    EXPECT_EQ(src->refresh(), 2u);
+    for (std::size_t f : {3u, 2u, 0u}) expectSameSet(load(*src, f), load(*plain, f));
+    append(starts[4], starts[5]);
+    gzclose(out);  // the run ends: the trailer
+    EXPECT_EQ(src->refresh(), 1u);
+    expectSameSet(load(*src, 4), load(*plain, 4));
+    EXPECT_EQ(src->frameLabel(4).step, 200u);
+    // A run restarted into the same file rewrites it: an error for the data set, which keeps it.
+    { std::ofstream(path, std::ios::binary) << gzip(dump(6, 60000, 9)); }
+    EXPECT_THROW(src->refresh(), data::DataError);
+    EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(*src, 0, {})));
 }
 
 #ifdef GLYPHCAST_LAMMPS_EXE

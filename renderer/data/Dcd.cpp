@@ -192,7 +192,7 @@ public:
     std::size_t refresh() override {
         if (broken_) throw *broken_;
         const std::size_t indexedEnd = layout_.firstFrame + frames_ * layout_.frameBytes;
-        const std::size_t at = indexedEnd > kFingerprintBytes ? indexedEnd - kFingerprintBytes : 0;
+        const std::size_t at = fingerprintFrom(indexedEnd);
         try {
             if (!file_.grow()) return 0;
             if (file_.hash(at, indexedEnd - at) != fingerprint_)
@@ -221,8 +221,14 @@ private:
     void count() {
         frames_ = file_.size() > layout_.firstFrame ? (file_.size() - layout_.firstFrame) / layout_.frameBytes : 0;
         const std::size_t indexedEnd = layout_.firstFrame + frames_ * layout_.frameBytes;
-        const std::size_t at = indexedEnd > kFingerprintBytes ? indexedEnd - kFingerprintBytes : 0;
+        const std::size_t at = fingerprintFrom(indexedEnd);
         fingerprint_ = file_.hash(at, indexedEnd - at);
+    }
+
+    // The last 4 KiB of frames read, never the header: NAMD and LAMMPS rewrite its frame count
+    // as they write.
+    std::size_t fingerprintFrom(std::size_t indexedEnd) const {
+        return std::max(layout_.firstFrame, indexedEnd > kFingerprintBytes ? indexedEnd - kFingerprintBytes : 0);
     }
 
     void loadTopology(const std::string& spec) {

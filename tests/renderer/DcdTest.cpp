@@ -187,9 +187,27 @@ TEST(Dcd, AFileStillBeingWrittenGainsItsCompleteFrames) {
     { std::ofstream(path, std::ios::binary | std::ios::app) << second << w.frame(t[2]).substr(0, 700); }
     EXPECT_EQ(src->refresh(), 1u) << "the half-written third frame waits";
     EXPECT_EQ(std::get<data::ParticleSet>(data::loadFrame(*src, 1, {})).positions[7], t[1][7]);
-    { std::ofstream(path, std::ios::binary | std::ios::app) << w.frame(t[2]).substr(700); }
+    {
+        std::ofstream(path, std::ios::binary | std::ios::app) << w.frame(t[2]).substr(700);
+        // The writer updates the header's frame count as it goes (NAMD does): not a rewrite.
+        std::fstream f(path, std::ios::binary | std::ios::in | std::ios::out);
+        const std::string updated = w.header(200, 3);
+        f.write(updated.data(), static_cast<std::streamsize>(updated.size()));
+    }
     EXPECT_EQ(src->refresh(), 1u);
     EXPECT_EQ(std::get<data::ParticleSet>(data::loadFrame(*src, 2, {})).positions[199], t[2][199]);
+    // A small one: the header lies inside the last 4 KiB read, and its count changes.
+    const auto few = trajectory(2, 10);
+    const std::string small = dir.file("small.dcd");
+    { std::ofstream(small, std::ios::binary) << w.header(10, 1) << w.frame(few[0]); }
+    auto s = test::openOrThrow(small);
+    {
+        std::ofstream(small, std::ios::binary | std::ios::app) << w.frame(few[1]);
+        std::fstream f(small, std::ios::binary | std::ios::in | std::ios::out);
+        const std::string updated = w.header(10, 2);
+        f.write(updated.data(), static_cast<std::streamsize>(updated.size()));
+    }
+    EXPECT_EQ(s->refresh(), 1u) << "a header updated by its writer is no rewrite";
     // Cut below what was read: an error for the data set, kept.
     std::filesystem::resize_file(path, head.size() + 100);
     EXPECT_THROW(src->refresh(), data::DataError);

@@ -183,49 +183,67 @@ struct ZstdStream {
     ZstdStream& operator=(const ZstdStream&) = delete;
 };
 
-class ZstdScan {
-public:
-    ZstdScan(const MappedFile& file, std::vector<CompressedText::Point>& points) : file_(file), points_(points) {
-        z_.in = {file.data(), file.size(), 0};
-        points_.push_back({0, 0, 0, {}});
-    }
-
-    std::size_t fill(char* out, std::size_t capacity) {
-        if (ended_) return 0;
-        ZSTD_outBuffer o{out, capacity, 0};
-        while (o.pos == 0) {
-            const std::size_t before = z_.in.pos;
-            const std::size_t r = ZSTD_decompressStream(z_.d, &o, &z_.in);
-            if (ZSTD_isError(r)) corrupt(file_, "zstd", z_.in.pos, ZSTD_getErrorName(r));
-            if (r == 0 && z_.in.pos < z_.in.size) points_.push_back({z_.in.pos, out_ + o.pos, 0, {}});  // the next frame's start
-            if (o.pos == 0 && z_.in.pos == before) {  // no input left, nothing buffered: the end (or cut short)
-                ended_ = true;
-                break;
-            }
-            frameDone_ = r == 0;
-        }
-        out_ += o.pos;
-        return o.pos;
-    }
-
-private:
-    const MappedFile& file_;
-    std::vector<CompressedText::Point>& points_;
-    ZstdStream z_;
-    std::uint64_t out_ = 0;
-    bool ended_ = false;
-    bool frameDone_ = true;  // the last call finished a frame: ending here is ending cleanly
-
-public:
-    bool complete() const { return frameDone_; }
-};
-
 } // namespace
 
 struct CompressedText::Reader {
     ZstdStream z;
     std::uint64_t out = 0;  // the text byte the next output is
 };
+
+namespace {
+
+// The zstd scan, from the file's start or (following a growing file) from a reader paused at
+// or before `from`, handing out the text from `from` on.
+class ZstdScan {
+public:
+    ZstdScan(const MappedFile& file, std::vector<CompressedText::Point>& points) : file_(file), points_(points), r_(std::make_unique<CompressedText::Reader>()) {
+        r_->z.in = {file.data(), file.size(), 0};
+        points_.push_back({0, 0, 0, {}});
+    }
+    ZstdScan(const MappedFile& file, std::vector<CompressedText::Point>& points, std::unique_ptr<CompressedText::Reader> reader, std::uint64_t from)
+        : file_(file), points_(points), r_(std::move(reader)) {
+        r_->z.in.src = file.data();  // the map may have moved since it paused
+        r_->z.in.size = file.size();
+        skip_ = from - r_->out;
+    }
+
+    std::size_t fill(char* out, std::size_t capacity) {
+        if (ended_) return 0;
+        ZSTD_outBuffer o{out, capacity, 0};
+        while (o.pos == 0) {
+            ZSTD_inBuffer& in = r_->z.in;
+            const std::size_t before = in.pos;
+            const std::size_t r = ZSTD_decompressStream(r_->z.d, &o, &in);
+            if (ZSTD_isError(r)) corrupt(file_, "zstd", in.pos, ZSTD_getErrorName(r));
+            if (r == 0 && in.pos < in.size) points_.push_back({in.pos, r_->out + o.pos, 0, {}});  // the next frame's start
+            if (o.pos == 0 && in.pos == before) {  // no input left, nothing buffered: the end (or cut short)
+                ended_ = true;
+                break;
+            }
+            frameDone_ = r == 0;
+            r_->out += o.pos;
+            if (skip_ > 0) {  // text before `from`, handed out by an earlier scan
+                const std::size_t drop = static_cast<std::size_t>(std::min<std::uint64_t>(o.pos, skip_));
+                std::memmove(out, out + drop, o.pos - drop);
+                o.pos -= drop;
+                skip_ -= drop;
+            }
+        }
+        return o.pos;
+    }
+
+    bool complete() const { return frameDone_; }
+
+private:
+    const MappedFile& file_;
+    std::vector<CompressedText::Point>& points_;
+    std::unique_ptr<CompressedText::Reader> r_;
+    std::uint64_t skip_ = 0;
+    bool ended_ = false;
+    bool frameDone_ = true;  // the last call finished a frame: ending here is ending cleanly
+};
+
+} // namespace
 
 Compression compressionOf(std::string_view head) {
     if (isGzipMagic(head.data(), head.size())) return Compression::Gzip;
@@ -271,23 +289,31 @@ CompressedText::CompressedText(const MappedFile& file, Compression compression) 
 CompressedText::~CompressedText() = default;
 
 text::StreamCursor CompressedText::resume(std::uint64_t offset, std::uint64_t line) {
-    // From the last checkpoint at or before `offset`; those after it are found again.
+    // From the last way in at or before `offset` (gzip: a checkpoint; zstd: a reader paused
+    // there by a load, else the frame's start); the ways in after it are found again.
     auto it = std::upper_bound(points_.begin(), points_.end(), offset, [](std::uint64_t o, const Point& p) { return o < p.out; });
     points_.erase(it, points_.end());
+    scannedBytes_ = file_.size();
+    if (compression_ == Compression::Zstd) {
+        auto s = std::make_shared<ZstdScan>(file_, points_, takeReader(offset), offset);
+        return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); }, offset, line);
+    }
     const Point start = points_.back();
     auto s = std::make_shared<GzipScan>(file_, points_, start, offset);
     return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); }, offset, line);
 }
 
 std::uint64_t CompressedText::resumeFingerprint(std::uint64_t offset) const {
-    const Point& p = pointBefore(offset);
-    const std::size_t in = static_cast<std::size_t>(p.in);
+    // gzip: the bytes the checkpoint to resume from stands on; zstd (no checkpoints): the last
+    // bytes the scan read. With the file's first bytes either way.
+    const std::size_t in = compression_ == Compression::Gzip ? static_cast<std::size_t>(pointBefore(offset).in) : static_cast<std::size_t>(scannedBytes_);
     const std::size_t back = std::min<std::size_t>(in, 4096);
     return file_.hash(in - back, back) ^ (file_.hash(0, std::min<std::size_t>(in, 4096)) * 0x9e3779b97f4a7c15ull);
 }
 
 text::StreamCursor CompressedText::scan() {
     points_.clear();
+    scannedBytes_ = file_.size();
     if (compression_ == Compression::Gzip) {
         auto s = std::make_shared<GzipScan>(file_, points_);
         return text::StreamCursor([s](char* out, std::size_t n) { return s->fill(out, n); }, file_.path(), [s] { return s->complete(); });
@@ -370,15 +396,15 @@ void CompressedText::readGzip(const Point& from, std::uint64_t begin, std::uint6
     }
 }
 
-void CompressedText::readZstd(std::uint64_t begin, std::uint64_t end, char* out) const {
-    const Point& frame = pointBefore(begin);
+std::unique_ptr<CompressedText::Reader> CompressedText::takeReader(std::uint64_t offset) const {
+    const Point& frame = pointBefore(offset);
     std::unique_ptr<Reader> reader;
     {
-        // The paused reader nearest before `begin` in the same frame, if any.
+        // The paused reader nearest before `offset` in the same frame, if any.
         std::lock_guard lock(readersMutex_);
         auto best = readers_.end();
         for (auto it = readers_.begin(); it != readers_.end(); ++it)
-            if ((*it)->out <= begin && (*it)->out >= frame.out && (best == readers_.end() || (*it)->out > (*best)->out)) best = it;
+            if ((*it)->out <= offset && (*it)->out >= frame.out && (best == readers_.end() || (*it)->out > (*best)->out)) best = it;
         if (best != readers_.end()) {
             reader = std::move(*best);
             readers_.erase(best);
@@ -386,9 +412,16 @@ void CompressedText::readZstd(std::uint64_t begin, std::uint64_t end, char* out)
     }
     if (!reader) {
         reader = std::make_unique<Reader>();
-        reader->z.in = {file_.data(), file_.size(), static_cast<std::size_t>(frame.in)};
+        reader->z.in.pos = static_cast<std::size_t>(frame.in);
         reader->out = frame.out;
     }
+    reader->z.in.src = file_.data();  // the map may have moved (grown) since it paused
+    reader->z.in.size = file_.size();
+    return reader;
+}
+
+void CompressedText::readZstd(std::uint64_t begin, std::uint64_t end, char* out) const {
+    std::unique_ptr<Reader> reader = takeReader(begin);
     std::vector<char> discard(std::min<std::uint64_t>(begin - reader->out, 1u << 20));
     while (reader->out < end) {
         const bool skipping = reader->out < begin;

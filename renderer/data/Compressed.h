@@ -11,7 +11,8 @@
 //    start of the file; a timestep spanning several checkpoints inflates on several threads.
 //  - zstd: frame starts (LAMMPS writes the whole dump as one frame, so usually just the first).
 //    Within a frame there is no way in but from its start; readers paused where a read ended
-//    are kept, so playing forward continues where the last timestep ended instead.
+//    are kept, so playing forward (and following a growing dump) continues where the last
+//    timestep ended instead.
 
 #include "renderer/data/MappedFile.h"
 #include "renderer/data/TextScan.h"
@@ -51,10 +52,13 @@ public:
     // being written) ends where its complete data ends; corrupt data throws DataError.
     text::StreamCursor scan();
 
-    // gzip, following a file that grew: a scan of the text from `offset` (a line start the scan
+    // Following a file that grew: a scan of the text from `offset` (a line start the scan
     // reached; the cursor numbers the line there `line`) over what the file holds now, from the
-    // checkpoint before it. resumeFingerprint(offset) hashes the compressed bytes that
-    // checkpoint stands on (its last 4 KiB, and the file's first), to tell a rewritten file.
+    // gzip checkpoint before it, or for zstd a reader paused at or before it by a load (a viewer
+    // following the latest timestep leaves one at its end), else the frame's start.
+    // resumeFingerprint(offset) hashes the compressed bytes that way in stands on (gzip: the
+    // checkpoint's last 4 KiB; zstd: the last 4 KiB the scan read; and the file's first), to
+    // tell a rewritten file. Not beside loads (the caller's exclusive lock).
     text::StreamCursor resume(std::uint64_t offset, std::uint64_t line);
     std::uint64_t resumeFingerprint(std::uint64_t offset) const;
 
@@ -76,10 +80,12 @@ private:
     void readGzip(const Point& from, std::uint64_t begin, std::uint64_t end, char* out) const;
     void readZstd(std::uint64_t begin, std::uint64_t end, char* out) const;
     const Point& pointBefore(std::uint64_t offset) const;
+    std::unique_ptr<Reader> takeReader(std::uint64_t offset) const;  // zstd: nearest paused before offset, or new
 
     const MappedFile& file_;
     Compression compression_;
     std::vector<Point> points_;  // by `out`, filled by the scan
+    std::uint64_t scannedBytes_ = 0;  // the compressed file's size when last scanned
     mutable std::mutex readersMutex_;
     mutable std::vector<std::unique_ptr<Reader>> readers_;
 };

@@ -327,9 +327,10 @@ public:
         return label;
     }
 
-    // A gzip dump is followed from the inflate checkpoint before its last complete timestep; a
-    // zstd one is read as it was when opened (its one frame has no way in but its start).
-    bool followable() const override { return !z_ || z_->compression() == Compression::Gzip; }
+    // A gzip dump is followed from the inflate checkpoint before its last complete timestep, a
+    // zstd one from a reader a load paused there (else from its start: its one frame has no
+    // other way in).
+    bool followable() const override { return true; }
 
     std::size_t refresh() override {
         if (broken_) throw *broken_;
@@ -360,11 +361,10 @@ private:
             indexedEnd_ = cur.offset();
             indexedLine_ = cur.lineNumber() + 1;
         }
-        if (z_->compression() == Compression::Gzip) fingerprint_ = z_->resumeFingerprint(indexedEnd_);
+        fingerprint_ = z_->resumeFingerprint(indexedEnd_);
     }
 
     std::size_t refreshCompressed() {
-        if (z_->compression() != Compression::Gzip) return 0;
         try {
             if (!file_.grow()) return 0;
             if (z_->resumeFingerprint(indexedEnd_) != fingerprint_)

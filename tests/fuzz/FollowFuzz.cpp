@@ -1,5 +1,5 @@
 // libFuzzer target for following a file while it is written (ParticleSource::refresh): the
-// input is a format byte (LAMMPS dump, DCD, a LAMMPS file series, a gzipped LAMMPS dump) and then a script of writes,
+// input is a format byte (LAMMPS dump, DCD, a LAMMPS file series, a gzip or zstd LAMMPS dump) and then a script of writes,
 // each an operation byte, a 2-byte little-endian length and that many bytes: append them, cut the file
 // to a fraction of its size and append them, or rewrite it with them. After each write the
 // source is refreshed and its newest frame and first frame loaded. Any DataError is fine; a
@@ -37,8 +37,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     static const std::string dir = scratchDir();
     std::error_code ec;
     for (const auto& e : std::filesystem::directory_iterator(dir, ec)) std::filesystem::remove(e.path(), ec);
-    const int kind = data[0] % 4;  // 0: LAMMPS dump, 1: DCD, 2: series of LAMMPS dumps, 3: gzipped LAMMPS dump
-    const std::string file = dir + (kind == 1 ? "/run.dcd" : kind == 3 ? "/dump.lammpstrj.gz" : "/dump.lammpstrj");
+    const int kind = data[0] % 5;  // 0: LAMMPS dump, 1: DCD, 2: series of LAMMPS dumps, 3: gzip, 4: zstd LAMMPS dump
+    const std::string file = dir + (kind == 1 ? "/run.dcd" : kind == 3 ? "/dump.lammpstrj.gz" : kind == 4 ? "/dump.lammpstrj.zst" : "/dump.lammpstrj");
     std::size_t at = 1;
     auto piece = [&](std::string_view& out, std::uint8_t& op) {
         if (size - at < 3) return false;

@@ -163,7 +163,7 @@ TEST(Compressed, DumpsAreRecognisedByContentAndLoadAsTheirPlainText) {
     ASSERT_EQ(g->frameCount(), 3u);
     ASSERT_EQ(s->frameCount(), 3u);
     EXPECT_TRUE(g->followable()) << "gzip is followed from its checkpoints";
-    EXPECT_FALSE(s->followable()) << "zstd's one frame has no way in but its start";
+    EXPECT_TRUE(s->followable()) << "zstd is followed from a paused reader or its frame's start";
     for (std::size_t f : {2u, 0u, 1u}) {
         const data::ParticleSet ref = load(*p, f);
         expectSameSet(load(*g, f, 1), ref);
@@ -222,42 +222,91 @@ TEST(Compressed, ACutFileOffersItsCompleteTimestepsAndACorruptOneSaysWhere) {
     EXPECT_NE(loadError(dir.write("empty.gz", packed.substr(0, 10)) + "?format=lammps").find("not a LAMMPS dump"), std::string::npos);
 }
 
-TEST(Compressed, AGzipDumpStillBeingWrittenGainsItsTimestepsAsTheyLand) {
-    // As LAMMPS's dump custom/gz writes (zlib's gzwrite, gzflush after each timestep): no
-    // trailer until the run ends. Timesteps of ~2.7 MB of text, so resuming after the second
-    // starts from an inflate checkpoint inside the text (every 4 MiB), not from the start.
+// A compressed dump written as LAMMPS writes it: its stream flushed after each piece, finished
+// only when the run ends (gzip: zlib's gzwrite + gzflush; zstd: ZSTD_compressStream2 with
+// ZSTD_e_flush, then ZSTD_e_end).
+class StreamWriter {
+public:
+    StreamWriter(const std::string& path, bool zstdCodec) : zstd_(zstdCodec), path_(path) {
+        if (zstd_) {
+            cctx_ = ZSTD_createCCtx();
+            out_.open(path, std::ios::binary);
+        } else {
+            gz_ = gzopen(path.c_str(), "wb");
+        }
+    }
+    ~StreamWriter() { close(); }
+    void write(std::string_view text, bool last = false) {
+        if (!zstd_) {
+            gzwrite(gz_, text.data(), static_cast<unsigned>(text.size()));
+            gzflush(gz_, Z_SYNC_FLUSH);
+            return;
+        }
+        std::string buffer(ZSTD_CStreamOutSize(), '\0');
+        ZSTD_inBuffer in{text.data(), text.size(), 0};
+        for (;;) {
+            ZSTD_outBuffer o{buffer.data(), buffer.size(), 0};
+            const std::size_t left = ZSTD_compressStream2(cctx_, &o, &in, last ? ZSTD_e_end : ZSTD_e_flush);
+            out_.write(buffer.data(), static_cast<std::streamsize>(o.pos));
+            if (left == 0 && in.pos == in.size) break;
+        }
+        out_.flush();
+    }
+    void close() {
+        if (gz_) gzclose(gz_);
+        gz_ = nullptr;
+        if (cctx_) {
+            write("", true);
+            ZSTD_freeCCtx(cctx_);
+            cctx_ = nullptr;
+            out_.close();
+        }
+    }
+
+private:
+    bool zstd_;
+    std::string path_;
+    gzFile gz_ = nullptr;
+    ZSTD_CCtx* cctx_ = nullptr;
+    std::ofstream out_;
+};
+
+TEST(Compressed, ADumpStillBeingWrittenGainsItsTimestepsAsTheyLand) {
+    // Timesteps of ~2.7 MB of text, so resuming a gzip scan after the second starts from an
+    // inflate checkpoint inside the text (every 4 MiB), not from the start; a zstd one resumes
+    // from the reader a load of the newest timestep left at its end, or from the frame's start.
     const std::string text = dump(5, 60000);
     std::vector<std::size_t> starts;
     for (std::size_t at = text.find("ITEM: TIMESTEP"); at != std::string::npos; at = text.find("ITEM: TIMESTEP", at + 1)) starts.push_back(at);
     starts.push_back(text.size());
     test::TempDir dir;
     auto plain = test::openOrThrow(dir.write("plain.lammpstrj", text));
-    const std::string path = dir.file("run.lammpstrj.gz");
-    gzFile out = gzopen(path.c_str(), "wb");
-    ASSERT_NE(out, nullptr);
-    auto append = [&](std::size_t from, std::size_t to) {
-        gzwrite(out, text.data() + from, static_cast<unsigned>(to - from));
-        gzflush(out, Z_SYNC_FLUSH);
-    };
-    append(starts[0], starts[2]);
-    auto src = test::openOrThrow(path);
-    ASSERT_TRUE(src->followable());
-    EXPECT_EQ(src->frameCount(), 2u);
-    const std::size_t half = (starts[2] + starts[3]) / 2 + 7;  // inside a line
-    append(starts[2], half);
-    EXPECT_EQ(src->refresh(), 0u) << "half a timestep waits";
-    append(half, starts[4]);
-    EXPECT_EQ(src->refresh(), 2u);
-    for (std::size_t f : {3u, 2u, 0u}) expectSameSet(load(*src, f), load(*plain, f));
-    append(starts[4], starts[5]);
-    gzclose(out);  // the run ends: the trailer
-    EXPECT_EQ(src->refresh(), 1u);
-    expectSameSet(load(*src, 4), load(*plain, 4));
-    EXPECT_EQ(src->frameLabel(4).step, 200u);
-    // A run restarted into the same file rewrites it: an error for the data set, which keeps it.
-    { std::ofstream(path, std::ios::binary) << gzip(dump(6, 60000, 9)); }
-    EXPECT_THROW(src->refresh(), data::DataError);
-    EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(*src, 0, {})));
+    for (const bool zstdCodec : {false, true}) {
+        SCOPED_TRACE(zstdCodec ? "zstd" : "gzip");
+        const std::string path = dir.file(zstdCodec ? "run.lammpstrj.zst" : "run.lammpstrj.gz");
+        StreamWriter out(path, zstdCodec);
+        auto append = [&](std::size_t from, std::size_t to) { out.write(std::string_view(text).substr(from, to - from)); };
+        append(starts[0], starts[2]);
+        auto src = test::openOrThrow(path);
+        ASSERT_TRUE(src->followable());
+        EXPECT_EQ(src->frameCount(), 2u);
+        const std::size_t half = (starts[2] + starts[3]) / 2 + 7;  // inside a line
+        append(starts[2], half);
+        EXPECT_EQ(src->refresh(), 0u) << "half a timestep waits";
+        append(half, starts[4]);
+        EXPECT_EQ(src->refresh(), 2u);
+        for (std::size_t f : {3u, 2u, 0u}) expectSameSet(load(*src, f), load(*plain, f));
+        load(*src, 3);  // follow-latest shows the newest: its reader pauses at the end
+        append(starts[4], starts[5]);
+        out.close();  // the run ends: gzip's trailer, zstd's last block
+        EXPECT_EQ(src->refresh(), 1u);
+        expectSameSet(load(*src, 4), load(*plain, 4));
+        EXPECT_EQ(src->frameLabel(4).step, 200u);
+        // A run restarted into the same file rewrites it: an error for the data set, which keeps it.
+        { std::ofstream(path, std::ios::binary) << (zstdCodec ? zstd(dump(6, 60000, 9)) : gzip(dump(6, 60000, 9))); }
+        EXPECT_THROW(src->refresh(), data::DataError);
+        EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(*src, 0, {})));
+    }
 }
 
 #ifdef GLYPHCAST_LAMMPS_EXE

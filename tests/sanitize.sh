@@ -30,7 +30,21 @@ export ASAN_OPTIONS="detect_leaks=1:check_initialization_order=1:strict_init_ord
 export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp"
 export UBSAN_OPTIONS="print_stacktrace=1"
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
-(cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex '^browser\.')
+log="$build/sanitize-ctest.log"
+if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex '^browser\.' --output-log "$log"); then
+  # LeakSanitizer stops every thread to scan for leaks at exit; now and then its tracer itself
+  # crashes on a thread Mesa is tearing down ("Tracer caught signal 11 ... LeakSanitizer has
+  # encountered a fatal error", seen once in 2026-12 on a GL test that had passed). That is no
+  # report about our code: such tests run once more. Any sanitizer report, or a test failure of
+  # its own, still fails the run.
+  if grep -q "LeakSanitizer has encountered a fatal error" "$log" &&
+     ! grep -qE "ERROR: (AddressSanitizer|LeakSanitizer: detected)|runtime error:|\[  FAILED  \]" "$log"; then
+    echo "sanitize: LeakSanitizer's tracer crashed (not a report); running the failed tests again"
+    (cd "$build" && ctest --output-on-failure --timeout 600 --rerun-failed)
+  else
+    exit 1
+  fi
+fi
 tested=$(date +%s)
 unset LD_PRELOAD
 bash "$root/tests/fuzz/run.sh" "$build" "$seconds"

@@ -44,9 +44,9 @@ the frames of a camera path.)";
 CommandLine makeCommandLine() {
     CommandLine cl("glyphcast-render", kSynopsis);
     cl.add()("data", CommandLine::value("SPEC"),
-             "a file (MMPLD, LAMMPS dump, XYZ/extended XYZ, GRO, PDB; recognised by content) or synthetic:crack | synthetic:ablation | "
+             "a file (MMPLD, LAMMPS dump, XYZ/extended XYZ, GRO, PDB, DCD, H5MD, AMBER NetCDF; text plain, gzip or zstd; recognised by content) or synthetic:crack | synthetic:ablation | "
              "synthetic:random | synthetic:fcc, with parameters after '?': n=, seed=, aspect= (synthetic); frame=, radius=, colour=, "
-             "format= (files)")
+             "format=, topology= (a DCD's PDB or GRO), group= (an H5MD particle group) (files)")
         ("out", CommandLine::value("FILE"), ".png, .jpg or .exr (EXR adds a Z channel of view distances)")
         ("size", CommandLine::value("WxH"), "image size in pixels (default 1024x1024)")
         ("view", CommandLine::value("NAME"), "front | back | top | side | iso (default front)")

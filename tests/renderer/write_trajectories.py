@@ -153,7 +153,7 @@ def netcdf(out):
             vel = d.createVariable("velocities", "f4", ("frame", "atom", "spatial"))
             for k, fr in enumerate(frames):
                 t[k] = fr["time"]
-                c[k] = fr["pos"] if not scaled else fr["pos"]  # netCDF4 applies scale_factor on write
+                c[k] = fr["pos"]  # with scale_factor set, netCDF4 stores pos / scale_factor
                 cl[k] = [BOX, BOX, BOX]
                 ca[k] = [90.0, 90.0, 90.0]
                 ty[k] = fr["type"]

@@ -83,7 +83,7 @@ struct RunResult {
     std::uint32_t maxType = 0;
     std::array<double, 256> radiusSum{};
     std::array<std::uint64_t, 256> radiusCount{};
-    std::vector<std::string> elements;  // the run's element names, by its own type ids
+    text::NameIndex elements;  // the run's element names, by its own type ids
     float attributeMin = std::numeric_limits<float>::max(), attributeMax = std::numeric_limits<float>::lowest();
     bool keysLost = false;  // an id past 32 bits: no keys for this timestep
 };
@@ -102,7 +102,6 @@ struct Parser {
     void parse(std::string_view body, const text::LineRange& run, ParticleSet& set, RunResult& out, std::atomic<std::uint64_t>& bytesDone,
                text::ProgressTicker* ticker) const {
         LineCursor cur(body, source, run.offset, run.firstLine);
-        std::map<std::string, std::uint8_t, std::less<>> elementIndex;
         std::vector<std::string_view> tok;
         const std::size_t needed = b.columns.size();
         const glm::dvec3 len = b.box.hi - b.box.lo;
@@ -135,15 +134,10 @@ struct Parser {
             }
             std::size_t typeIndex = 0;
             if (m.element >= 0) {
-                const std::string_view e = tok[static_cast<std::size_t>(m.element)];
-                auto it = elementIndex.find(e);
-                if (it == elementIndex.end()) {
-                    if (out.elements.size() == 256) cur.fail("more than 256 distinct elements");
-                    it = elementIndex.emplace(std::string(e), static_cast<std::uint8_t>(out.elements.size())).first;
-                    out.elements.emplace_back(e);
-                }
-                typeIndex = it->second;
-                set.typeIds[at] = it->second;
+                std::uint8_t id = 0;
+                if (!out.elements.number(tok[static_cast<std::size_t>(m.element)], id)) cur.fail("more than 256 distinct elements");
+                typeIndex = id;
+                set.typeIds[at] = id;
             } else if (m.type >= 0) {
                 std::uint32_t t = 0;
                 if (!text::parseNumber(tok[static_cast<std::size_t>(m.type)], t) || t < 1 || t > 256)
@@ -256,8 +250,7 @@ public:
         ticker.finish();
 
         // Elements: the runs' names in order of first appearance, as one pass would number them.
-        std::map<std::string, std::uint8_t, std::less<>> elementIndex;
-        std::vector<std::string> elementNames;
+        text::NameIndex elements;
         std::uint64_t kept = 0;
         bool keysLost = false;
         std::uint32_t maxType = 0;
@@ -267,15 +260,10 @@ public:
             RunResult& res = results[r];
             std::array<std::uint8_t, 256> remap{};
             bool identity = true;
-            for (std::size_t i = 0; i < res.elements.size(); ++i) {
-                auto it = elementIndex.find(res.elements[i]);
-                if (it == elementIndex.end()) {
-                    if (elementNames.size() == 256) throw DataError(name(), "", "more than 256 distinct elements");
-                    it = elementIndex.emplace(res.elements[i], static_cast<std::uint8_t>(elementNames.size())).first;
-                    elementNames.push_back(res.elements[i]);
-                }
-                remap[i] = it->second;
-                identity = identity && it->second == i;
+            const std::vector<std::string>& runNames = res.elements.names();
+            for (std::size_t i = 0; i < runNames.size(); ++i) {
+                if (!elements.number(runNames[i], remap[i])) throw DataError(name(), "", "more than 256 distinct elements");
+                identity = identity && remap[i] == i;
             }
             const std::size_t from = runs[r].firstIndex;
             if (m.element >= 0 && !identity)
@@ -286,7 +274,7 @@ public:
             set.skippedNonFinite += res.skipped;
             maxType = std::max(maxType, res.maxType);
             for (std::size_t t = 0; t < 256; ++t) {
-                const std::size_t global = m.element >= 0 && t < res.elements.size() ? remap[t] : t;
+                const std::size_t global = m.element >= 0 && t < runNames.size() ? remap[t] : t;
                 radiusSum[global] += res.radiusSum[t];
                 radiusCount[global] += res.radiusCount[t];
             }
@@ -302,7 +290,7 @@ public:
         const float defaultRadius = defaultRadius_;
         set.types.clear();
         if (m.element >= 0) {
-            for (std::size_t i = 0; i < elementNames.size(); ++i) set.types.push_back(typeForElementName(elementNames[i], i, 1.0f));
+            for (std::size_t i = 0; i < elements.names().size(); ++i) set.types.push_back(typeForElementName(elements.names()[i], i, 1.0f));
         } else {
             const std::uint32_t count = std::max<std::uint32_t>(maxType, 1);
             for (std::uint32_t t = 0; t < count; ++t)

@@ -6,6 +6,8 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -30,5 +32,28 @@ unsigned parseThreads(unsigned asked, std::uint64_t bytes);
 // Runs f(0) .. f(parts - 1) (none for 0), part 0 on the calling thread and each other on its
 // own; when parts throw, the lowest part's exception is rethrown once all have ended.
 void runParts(unsigned parts, const std::function<void(unsigned)>& f);
+
+// Names numbered in order of first appearance, at most 256 (a type id is a byte): the element or
+// species names one run of lines meets (its run-local type ids), and the runs' names merged.
+class NameIndex {
+public:
+    // The name's number, a new one for a name not seen before; false when 256 are taken.
+    bool number(std::string_view name, std::uint8_t& id) {
+        if (auto it = index_.find(name); it != index_.end()) {
+            id = it->second;
+            return true;
+        }
+        if (names_.size() == 256) return false;
+        id = static_cast<std::uint8_t>(names_.size());
+        index_.emplace(std::string(name), id);
+        names_.emplace_back(name);
+        return true;
+    }
+    const std::vector<std::string>& names() const { return names_; }
+
+private:
+    std::map<std::string, std::uint8_t, std::less<>> index_;
+    std::vector<std::string> names_;
+};
 
 } // namespace glyphcast::data::text

@@ -249,7 +249,7 @@ public:
         for (std::size_t r = 0; r < runs.size(); ++r) {
             const Run& res = results[r];
             std::array<std::uint8_t, 256> remap{};
-            for (std::size_t i = 0; i < res.species.size(); ++i) remap[i] = typer.typeOf(res.species[i]);
+            for (std::size_t i = 0; i < res.species.names().size(); ++i) remap[i] = typer.typeOf(res.species.names()[i]);
             const std::size_t from = runs[r].firstIndex;
             if (species >= 0)
                 for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
@@ -278,7 +278,7 @@ private:
     struct Run {
         std::size_t kept = 0;
         std::uint64_t skipped = 0;
-        std::vector<std::string> species;  // by the run's own type ids
+        text::NameIndex species;  // by the run's own type ids
         float attributeMin = std::numeric_limits<float>::max(), attributeMax = std::numeric_limits<float>::lowest();
     };
 
@@ -306,7 +306,6 @@ private:
     void parseRun(std::string_view body, const text::LineRange& run, const Columns& c, ParticleSet& set, Run& out, text::ProgressTicker* ticker,
                   std::size_t parts) const {
         LineCursor cur(body, name(), run.offset, run.firstLine);
-        std::map<std::string, std::uint8_t, std::less<>> index;
         std::vector<std::string_view> tok;
         std::size_t at = run.firstIndex;
         for (std::uint64_t a = 0; a < run.lines; ++a) {
@@ -322,16 +321,8 @@ private:
                 continue;
             }
             set.positions[at] = glm::vec3(pd - set.origin);
-            if (c.species >= 0) {
-                const std::string_view e = tok[static_cast<std::size_t>(c.species)];
-                auto it = index.find(e);
-                if (it == index.end()) {
-                    if (out.species.size() == 256) cur.fail("more than 256 distinct element names");
-                    it = index.emplace(std::string(e), static_cast<std::uint8_t>(out.species.size())).first;
-                    out.species.emplace_back(e);
-                }
-                set.typeIds[at] = it->second;
-            }
+            if (c.species >= 0 && !out.species.number(tok[static_cast<std::size_t>(c.species)], set.typeIds[at]))
+                cur.fail("more than 256 distinct element names");
             if (c.keepRadius) set.radii[at] = r;
             if (c.attribute >= 0) {
                 float v = 0;
@@ -428,7 +419,7 @@ public:
         for (std::size_t r = 0; r < runs.size(); ++r) {
             const Run& res = results[r];
             std::array<std::uint8_t, 256> remap{};
-            for (std::size_t i = 0; i < res.names.size(); ++i) remap[i] = typer.typeOf(res.names[i]);
+            for (std::size_t i = 0; i < res.names.names().size(); ++i) remap[i] = typer.typeOf(res.names.names()[i]);
             const std::size_t from = runs[r].firstIndex;
             for (std::size_t i = from; i < from + res.kept; ++i) set.typeIds[i] = remap[set.typeIds[i]];
             set.moveParticles(from, kept, res.kept);
@@ -445,12 +436,11 @@ private:
     struct Run {
         std::size_t kept = 0;
         std::uint64_t skipped = 0;
-        std::vector<std::string> names;
+        text::NameIndex names;
     };
 
     void parseRun(const text::LineRange& run, std::size_t width, ParticleSet& set, Run& out, text::ProgressTicker* ticker, std::size_t parts) const {
         LineCursor cur(file_.view(), name(), run.offset, run.firstLine);
-        std::map<std::string, std::uint8_t, std::less<>> index;
         std::size_t at = run.firstIndex;
         for (std::uint64_t a = 0; a < run.lines; ++a) {
             const std::string_view line = cur.next();
@@ -466,15 +456,8 @@ private:
             }
             const std::string_view atomName = text::trim(line.substr(10, 5));
             const auto element = elementFromAtomName(atomName);
-            const std::string_view typeName = element ? element->symbol : atomName;
-            auto it = index.find(typeName);
-            if (it == index.end()) {
-                if (out.names.size() == 256) cur.fail("more than 256 distinct element names");
-                it = index.emplace(std::string(typeName), static_cast<std::uint8_t>(out.names.size())).first;
-                out.names.emplace_back(typeName);
-            }
+            if (!out.names.number(element ? element->symbol : atomName, set.typeIds[at])) cur.fail("more than 256 distinct element names");
             set.positions[at] = glm::vec3(pd);
-            set.typeIds[at] = it->second;
             ++at;
             if (ticker && (a & 0xffff) == 0xffff) ticker->update(run.offset + (cur.offset() - run.offset) * parts);
         }

@@ -77,6 +77,20 @@ std::string groFrame(const char* title, float dx, bool precise) {
     return s + "   1.86206   1.86206   1.86206\n";
 }
 
+TEST(TextFormats, AtMost256DistinctElementNames) {
+    // A type id is a byte: the 257th name is an error, in each format that names its types.
+    test::TempDir dir;
+    auto names = [](int n, const std::string& line) {
+        std::string s;
+        for (int i = 0; i < n; ++i) s += "X" + std::to_string(i) + line;
+        return s;
+    };
+    const std::string lammpsHead = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n257\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\nITEM: ATOMS element x y z\n";
+    EXPECT_NE(loadError(dir.write("many.lammpstrj", lammpsHead + names(257, " 0 0 0\n"))).find("more than 256 distinct elements"), std::string::npos);
+    EXPECT_NE(loadError(dir.write("many.xyz", "257\nc\n" + names(257, " 0 0 0\n"))).find("more than 256 distinct element names"), std::string::npos);
+    EXPECT_EQ(loadError(dir.write("enough.xyz", "256\nc\n" + names(256, " 0 0 0\n"))), "no error");
+}
+
 TEST(Gro, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     // 200k atoms (~9 MB: several runs), an element first seen half way, NaN coordinates in
     // several runs, then a second frame.

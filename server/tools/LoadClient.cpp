@@ -396,7 +396,7 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
 
     Phase p;
     p.clients = clients;
-    std::vector<double> fps, latency, overhead, glyphs, cells;
+    std::vector<double> fps, latency, overhead, glyphs, cells, intervals, viewerLatency, playerRates, steps;
     double bytes = 0;
     for (const auto& c : all) {
         ClientResult r = c->result();
@@ -413,6 +413,15 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
         p.frames += r.frames;
         p.superseded += r.superseded;
         p.errors += r.errors;
+        if (r.player) {
+            ++p.players;
+            playerRates.push_back(static_cast<double>(r.timestepsShown) / r.seconds);
+            steps.insert(steps.end(), r.stepMs.begin(), r.stepMs.end());
+        } else {
+            ++p.viewers;
+            intervals.insert(intervals.end(), r.intervalMs.begin(), r.intervalMs.end());
+            viewerLatency.insert(viewerLatency.end(), r.latencyMs.begin(), r.latencyMs.end());
+        }
         p.results.push_back(std::move(r));
     }
     p.fpsPerClientMedian = interpolatedPercentile(fps, 0.5);
@@ -426,18 +435,6 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
     p.cellsP50 = interpolatedPercentile(cells, 0.5);
     p.cellsP95 = interpolatedPercentile(cells, 0.95);
     p.megabytesPerSecond = bytes / options.duration / 1e6;
-    std::vector<double> intervals, viewerLatency, playerRates, steps;
-    for (const ClientResult& r : p.results) {
-        if (r.player) {
-            ++p.players;
-            playerRates.push_back(static_cast<double>(r.timestepsShown) / r.seconds);
-            steps.insert(steps.end(), r.stepMs.begin(), r.stepMs.end());
-        } else {
-            ++p.viewers;
-            intervals.insert(intervals.end(), r.intervalMs.begin(), r.intervalMs.end());
-            viewerLatency.insert(viewerLatency.end(), r.latencyMs.begin(), r.latencyMs.end());
-        }
-    }
     p.viewerIntervalP50 = interpolatedPercentile(intervals, 0.5);
     p.viewerIntervalP95 = interpolatedPercentile(intervals, 0.95);
     p.viewerLatencyP95 = interpolatedPercentile(viewerLatency, 0.95);

@@ -134,7 +134,7 @@ TEST(Compressed, GzipMembersOneAfterAnotherAreOneText) {
     EXPECT_EQ(src->frameCount(), 3u);
 }
 
-TEST(Compressed, ZstdFramesAreWaysInAndForwardReadsContinue) {
+TEST(Compressed, ZstdFramesAreWaysInAndReadsInAnyOrderAreTheText) {
     const std::string a = dump(1, 4000, 1), b = dump(1, 4000, 2);
     test::TempDir dir;
     const std::string path = dir.write("d.zst", zstd(a) + zstd(b));
@@ -197,8 +197,9 @@ TEST(Compressed, ACutFileOffersItsCompleteTimestepsAndACorruptOneSaysWhere) {
     // is not offered (a plain dump indexes whole lines only; so does a compressed one).
     const std::string lastLineCut = text.substr(0, text.size() - 3);
     for (const auto& [name, bytes] : std::vector<std::pair<std::string, std::string>>{{"l.lammpstrj.gz", gzip(lastLineCut)}, {"l.lammpstrj.zst", zstd(lastLineCut)}}) {
-        // Compressed whole, then its stream cut: drop the trailer (gzip) or last bytes (zstd) so
-        // the decompressor sees a stream that ends without ending.
+        // Compressed whole, then its stream cut: drop the trailer (gzip: every byte of text still
+        // comes out, the half line included, which is what this checks) or the last bytes (zstd:
+        // its last block then gives nothing, so that case holds however lines are counted).
         const std::string truncated = bytes.substr(0, bytes.size() - (name.back() == 'z' ? 8 : 4));
         auto src = test::openOrThrow(dir.write(name, truncated));
         EXPECT_EQ(src->frameCount(), 3u) << name;

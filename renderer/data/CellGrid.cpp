@@ -380,18 +380,21 @@ struct CellFinisher {
     bool quantize;
     std::vector<GridCell>& cells;
     std::vector<BlockBox>& blocks;
-    std::vector<protocol::Box3> centreBoxes;         // of the centres as they end (moved, when quantized)
-    std::vector<QuantizeReport> reports;   // a thread's
-    std::vector<CellScratch> scratch;      // a thread's, for one cell at a time
+    bool sort;  // false: the cells keep their order (GridBuildOptions::layout)
+    std::vector<protocol::Box3> centreBoxes;  // of the centres as they end (moved, when quantized)
+    std::vector<double> spreads;              // the cell's blocks' x + y + z extents, summed
+    std::vector<QuantizeReport> reports;      // a thread's
+    std::vector<CellScratch> scratch;         // a thread's, for one cell at a time
 
     void finish(std::uint32_t c, unsigned t) {
         QuantizeReport& report = reports[t];
         QuantizedPositions& q = set.quantized;
         GridCell& cell = cells[c];
         const std::size_t i = cell.begin, j = cell.begin + cell.count;
-        mortonSort(columns, bin, i, j, scratch[t]);
+        if (sort) mortonSort(columns, bin, i, j, scratch[t]);
         glm::vec3 cl(std::numeric_limits<float>::max()), ch(std::numeric_limits<float>::lowest());
         float maxRadius = 0;
+        double spread = 0;
         for (std::size_t b = i, k = cell.firstBlock; b < j; b += kBlockParticles, ++k) {
             const std::size_t e = std::min<std::size_t>(j, b + kBlockParticles);
             glm::vec3 bl, bh;
@@ -408,12 +411,14 @@ struct CellFinisher {
             float br = 0;
             for (std::size_t p = b; p < e; ++p) br = std::max(br, set.radiusOf(p));
             blocks[k] = paddedBlock(bl, bh, br);
+            spread += static_cast<double>(bh.x - bl.x) + static_cast<double>(bh.y - bl.y) + static_cast<double>(bh.z - bl.z);
             cl = glm::min(cl, bl);
             ch = glm::max(ch, bh);
             maxRadius = std::max(maxRadius, br);
         }
         cell.bounds = protocol::Box3{glm::dvec3(cl), glm::dvec3(ch)}.inflated(maxRadius);
         centreBoxes[c] = protocol::Box3{glm::dvec3(cl), glm::dvec3(ch)};
+        spreads[c] = spread;
     }
 };
 
@@ -483,32 +488,44 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
         std::abort();
     }
     CellGrid grid;
-    grid.resolution_ = glm::clamp(resolution, glm::ivec3(1), glm::ivec3(1024));
+    const GridLayout* const layout = options.layout;
+    grid.resolution_ = layout ? layout->resolution : glm::clamp(resolution, glm::ivec3(1), glm::ivec3(1024));
     const glm::ivec3 res = grid.resolution_;
     const std::size_t cellCount = static_cast<std::size_t>(res.x) * static_cast<std::size_t>(res.y) * static_cast<std::size_t>(res.z);
     grid.cells_.resize(cellCount);
     const std::size_t n = set.size();
     const unsigned threads = std::clamp(options.threads ? options.threads : std::thread::hardware_concurrency(), 1u, 16u);
+    if (layout && (layout->cells.size() != cellCount || (cellCount > 0 && layout->cells.back().begin + layout->cells.back().count != n))) {
+        std::fprintf(stderr, "glyphcast: CellGrid::build given a layout of another size\n");
+        std::abort();
+    }
     if (n == 0) return grid;
-    grid.domain_ = centreBoxOf(set.positions.data(), n, threads);  // the grid lives in the set's own frame
 
-    // Index arithmetic in float: positions are float, and a float cell coordinate is exact
-    // enough for binning (a particle on a boundary may fall either side; boxes stay tight).
-    glm::dvec3 extent = grid.domain_.size();
-    for (int a = 0; a < 3; ++a)
-        if (!(extent[a] > 0)) extent[a] = 1.0;
     Binning bin;
-    bin.res = res;
-    bin.toCell = glm::vec3(glm::dvec3(res) / extent);
-    bin.origin = glm::vec3(grid.domain_.lo);
-    // Morton steps of the same length on every axis (the longest cell side over 64): on cells
-    // of other shapes than cubes, a block of 128 particles is then near a cube in space, not a
-    // slab along the long axis, so its box hides behind less of the data.
-    const glm::dvec3 cellSize = extent / glm::dvec3(res);
-    bin.isotropic = glm::vec3(cellSize / std::max({cellSize.x, cellSize.y, cellSize.z}));
     const Columns columns(set);
-    const std::vector<std::size_t> counts = countByCell(set, bin, cellCount, threads);
-    sortByCell(columns, bin, 0, n, 0, static_cast<std::uint32_t>(cellCount), counts, threads);
+    std::vector<std::size_t> counts(cellCount);
+    if (layout) {
+        for (std::size_t c = 0; c < cellCount; ++c) counts[c] = layout->cells[c].count;
+        grid.sortedLooseness_ = layout->sortedLooseness;
+        grid.reuses_ = layout->reuses + 1;
+    } else {
+        grid.domain_ = centreBoxOf(set.positions.data(), n, threads);  // the grid lives in the set's own frame
+        // Index arithmetic in float: positions are float, and a float cell coordinate is exact
+        // enough for binning (a particle on a boundary may fall either side; boxes stay tight).
+        glm::dvec3 extent = grid.domain_.size();
+        for (int a = 0; a < 3; ++a)
+            if (!(extent[a] > 0)) extent[a] = 1.0;
+        bin.res = res;
+        bin.toCell = glm::vec3(glm::dvec3(res) / extent);
+        bin.origin = glm::vec3(grid.domain_.lo);
+        // Morton steps of the same length on every axis (the longest cell side over 64): on cells
+        // of other shapes than cubes, a block of 128 particles is then near a cube in space, not a
+        // slab along the long axis, so its box hides behind less of the data.
+        const glm::dvec3 cellSize = extent / glm::dvec3(res);
+        bin.isotropic = glm::vec3(cellSize / std::max({cellSize.x, cellSize.y, cellSize.z}));
+        counts = countByCell(set, bin, cellCount, threads);
+        sortByCell(columns, bin, 0, n, 0, static_cast<std::uint32_t>(cellCount), counts, threads);
+    }
     std::size_t blocks = 0;
     const std::vector<std::uint32_t> tasks = layOutCells(grid.cells_, counts, blocks);
     grid.nonEmpty_ = tasks.size();
@@ -520,10 +537,22 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
         set.quantized.boxes.resize(blocks);
         set.quantized.firstOfBox.resize(blocks);
     }
-    CellFinisher finisher{set, columns, bin, options.quantize, grid.cells_, grid.blocks_, std::vector<protocol::Box3>(cellCount), std::vector<QuantizeReport>(threads),
+    CellFinisher finisher{set,
+                          columns,
+                          bin,
+                          options.quantize,
+                          grid.cells_,
+                          grid.blocks_,
+                          layout == nullptr,
+                          std::vector<protocol::Box3>(cellCount),
+                          std::vector<double>(cellCount, 0.0),
+                          std::vector<QuantizeReport>(threads),
                           std::vector<CellScratch>(threads)};
     finishInOrder(finisher, tasks, threads, options);
     for (const protocol::Box3& b : finisher.centreBoxes) grid.centreBounds_.extend(b);
+    for (double s : finisher.spreads) grid.spread_ += s;  // in cell order: the same sum every run
+    if (layout) grid.domain_ = grid.centreBounds_;
+    else grid.sortedLooseness_ = grid.looseness();
 
     if (options.quantize) {
         QuantizeReport merged;
@@ -538,6 +567,16 @@ CellGrid CellGrid::build(ParticleSet& set, glm::ivec3 resolution, const GridBuil
     return grid;
 }
 
+GridLayout CellGrid::layout() const {
+    return GridLayout{resolution_, cells_, sortedLooseness_, reuses_};
+}
+
+double CellGrid::looseness() const {
+    if (centreBounds_.empty()) return 0;
+    const glm::dvec3 e = centreBounds_.size();
+    return e.x + e.y + e.z > 0 ? spread_ / (e.x + e.y + e.z) : 0;
+}
+
 void CellGrid::refit(const ParticleSet& set) {
     if (set.isQuantized()) {
         std::fprintf(stderr, "glyphcast: CellGrid::refit needs float positions\n");
@@ -545,6 +584,7 @@ void CellGrid::refit(const ParticleSet& set) {
     }
     blocks_.clear();
     nonEmpty_ = 0;
+    spread_ = 0;
     for (GridCell& cell : cells_) {
         cell.firstBlock = blocks_.size();
         if (cell.count == 0) {
@@ -570,6 +610,7 @@ void CellGrid::refit(const ParticleSet& set) {
                 br = std::max(br, set.radiusOf(k));
             }
             blocks_.push_back(paddedBlock(bl, bh, br));
+            spread_ += static_cast<double>(bh.x - bl.x) + static_cast<double>(bh.y - bl.y) + static_cast<double>(bh.z - bl.z);
         }
         ++nonEmpty_;
     }

@@ -51,6 +51,16 @@ std::optional<GridSpec> parseGridSpec(std::string_view text);
 
 struct QuantizeReport;
 
+// A grid's layout without its boxes: the cells' particle ranges. The next timestep of a
+// trajectory, its particles gathered into this order by key (atoms move little between
+// timesteps), is gridded by keeping it (GridBuildOptions::layout): boxes only, no sort.
+struct GridLayout {
+    glm::ivec3 resolution{1};
+    std::vector<GridCell> cells;  // ranges and first blocks; the boxes are not read
+    double sortedLooseness = 0;   // CellGrid::looseness() when the particles were last sorted
+    unsigned reuses = 0;          // timesteps gridded on this layout since that sort
+};
+
 // How CellGrid::build works: on how many threads, whether it quantizes positions as it goes,
 // and what it tells its caller while it runs.
 struct GridBuildOptions {
@@ -60,6 +70,11 @@ struct GridBuildOptions {
     // Called on the calling thread, in order, for runs [begin, end) of particles whose arrays
     // (and, quantizing, offsets) are final while the other threads go on: a Scene uploads them.
     std::function<void(std::uint64_t begin, std::uint64_t end)> finished;
+    // The set is already in this layout's order, as many particles: its ranges are kept and
+    // only the boxes (and lattices) are computed. The cells are then no longer a partition of
+    // space (a particle that moved stays in its old cell, whose box grows to hold it), which the
+    // culling does not need: it reads the boxes only.
+    const GridLayout* layout = nullptr;
 };
 
 class CellGrid {
@@ -83,6 +98,12 @@ public:
     // The box of the centres as the build left them (quantized: as they moved), exactly what
     // ParticleSet::localCentreBounds() gives, without a pass over the set.
     const protocol::Box3& centreBounds() const { return centreBounds_; }
+    // How loose the blocks are: the sum over blocks of their centre boxes' x + y + z extents,
+    // over the x + y + z extent of all the centres (so a set that expands as a whole, a crack
+    // opening, is not looser for it). A layout kept while the particles move grows looser than
+    // a fresh sort would be.
+    double looseness() const;
+    GridLayout layout() const;
 
 private:
     glm::ivec3 resolution_{1};
@@ -90,6 +111,8 @@ private:
     std::vector<GridCell> cells_;
     std::vector<BlockBox> blocks_;
     std::size_t nonEmpty_ = 0;
+    double spread_ = 0, sortedLooseness_ = 0;
+    unsigned reuses_ = 0;
 };
 
 } // namespace glyphcast::data

@@ -1,8 +1,11 @@
 #include "renderer/data/PreparedFrame.h"
 
 #include <algorithm>
+#include <atomic>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace glyphcast::data {
 
@@ -26,16 +29,89 @@ std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set) {
     return keys;
 }
 
-PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads) {
+namespace {
+
+// Runs f(begin, end) over [0, n) in `threads` slices, one a thread.
+template <class F>
+void inSlices(std::size_t n, unsigned threads, F f) {
+    std::vector<std::thread> pool;
+    for (unsigned t = 1; t < threads; ++t) pool.emplace_back([&, t] { f(n * t / threads, n * (t + 1) / threads); });
+    f(0, n / threads);
+    for (std::thread& th : pool) th.join();
+}
+
+// Where each of `keys`'s particles is in `set`: order[i] is the row of set holding keyOf[i].
+// Empty when set does not hold exactly those keys (a particle came or went, ids changed).
+std::vector<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& keys, unsigned threads) {
+    const std::size_t n = set.size();
+    if (set.keys.size() != n || keys.keyOf.size() != n) return {};
+    std::vector<std::uint32_t> rowOf(keys.slotOf.size(), SceneKeys::kNoSlot), order(n);
+    // Two rows of one key race to their slot (either wins): then some key of `keys` is in no
+    // row, as there are as many rows as keys, and the gather below finds it missing.
+    inSlices(n, threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+            if (const std::uint32_t k = set.keys[i]; k < rowOf.size()) std::atomic_ref<std::uint32_t>(rowOf[k]).store(static_cast<std::uint32_t>(i), std::memory_order_relaxed);
+    });
+    std::atomic<bool> complete{true};
+    inSlices(n, threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i)
+            if ((order[i] = rowOf[keys.keyOf[i]]) == SceneKeys::kNoSlot) {
+                complete.store(false, std::memory_order_relaxed);
+                return;
+            }
+    });
+    if (!complete) return {};
+    return order;
+}
+
+template <class T>
+void gather(ParticleArray<T>& column, const std::vector<std::uint32_t>& order, unsigned threads) {
+    if (column.empty()) return;
+    ParticleArray<T> out(column.size());
+    inSlices(order.size(), threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t i = begin; i < end; ++i) out[i] = column[order[i]];
+    });
+    column.swap(out);  // one column's copy at a time
+}
+
+} // namespace
+
+PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads, const FrameLayout* like) {
     checkSceneSize(set);
     PreparedFrame frame;
     frame.set = std::move(set);
     GridBuildOptions options;
-    options.threads = threads;
+    options.threads = std::clamp(threads ? threads : std::thread::hardware_concurrency(), 1u, 16u);
     options.quantize = positions == PositionStorage::Quantized16 && frame.set.size() > 0;
     options.report = &frame.quantization;
-    frame.grid = CellGrid::build(frame.set, gridResolution, options);
-    frame.keys = takeSceneKeys(frame.set);
+    ParticleSet& s = frame.set;
+    if (like && like->keys && like->grid.resolution == gridResolution && like->grid.reuses < kMaxLayoutReuses && s.size() > 0) {
+        const std::vector<std::uint32_t> order = rowsInOrder(s, *like->keys, options.threads);
+        if (!order.empty()) {
+            gather(s.positions, order, options.threads);
+            gather(s.typeIds, order, options.threads);
+            gather(s.radii, order, options.threads);
+            gather(s.colours, order, options.threads);
+            if (s.attribute) gather(s.attribute->values, order, options.threads);
+            s.keys = {};  // they are like->keys now
+            const bool quantize = options.quantize;
+            options.quantize = false;  // quantized only once the layout is known to be kept
+            options.layout = &like->grid;
+            frame.grid = CellGrid::build(s, gridResolution, options);
+            if (frame.grid.looseness() <= kMaxLayoutLoosening * like->grid.sortedLooseness) {
+                if (quantize) frame.quantization = quantizePositions(s, frame.grid);
+                frame.keys = like->keys;
+                frame.keptLayout = true;
+                return frame;
+            }
+            // Too loose: sorted afresh from this order, which holds like's keys.
+            s.keys.assign(like->keys->keyOf.begin(), like->keys->keyOf.end());
+            options.layout = nullptr;
+            options.quantize = quantize;
+        }
+    }
+    frame.grid = CellGrid::build(s, gridResolution, options);
+    frame.keys = takeSceneKeys(s);
     return frame;
 }
 

@@ -32,6 +32,7 @@ struct PreparedFrame {
     CellGrid grid;
     QuantizeReport quantization;
     std::shared_ptr<const SceneKeys> keys;
+    bool keptLayout = false;  // gridded on an earlier timestep's layout (FrameLayout)
     // Host bytes: the particle arrays, the block boxes, the cells and the keys (what
     // gl::Scene::hostBytes counts once it holds them).
     std::size_t hostBytes() const {
@@ -47,7 +48,24 @@ inline constexpr std::uint64_t kMaxSceneParticles = 0xfffffffeull;
 // std::length_error when it does not.
 void checkSceneSize(ParticleSet& set);
 
-// `threads` builds the grid (0: the machine's hardware threads).
-PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads = 0);
+// An earlier timestep of the same trajectory, whose order the next may keep: its keys and its
+// grid's layout. Atoms move little between timesteps, so gathering a timestep into the last
+// one's order by key and recomputing the boxes costs a fraction of a sort (docs/DATA.md).
+struct FrameLayout {
+    std::shared_ptr<const SceneKeys> keys;
+    GridLayout grid;
+};
+
+// How far a kept layout may loosen (CellGrid::looseness over that of the sort it came from)
+// and how many timesteps may keep it before the particles are sorted again.
+inline constexpr double kMaxLayoutLoosening = 1.15;
+inline constexpr unsigned kMaxLayoutReuses = 32;
+
+// `threads` builds the grid (0: the machine's hardware threads). With `like`, the set (keys
+// kept: LoadOptions::keepKeys) is gathered into its order when it holds the same keys and the
+// resolution is the same, and gridded on its layout; sorted as without it when the keys differ,
+// the layout is used up (kMaxLayoutReuses) or came out too loose (kMaxLayoutLoosening).
+// The picture is the same either way (glyph order only breaks equal-depth ties).
+PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads = 0, const FrameLayout* like = nullptr);
 
 } // namespace glyphcast::data

@@ -1,11 +1,14 @@
 #include "renderer/view/CellCulling.h"
 #include "renderer/data/CellGrid.h"
+#include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Quantize.h"
 #include "renderer/data/Synthetic.h"
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <map>
+#include <numeric>
 #include <random>
 #include <set>
 
@@ -155,6 +158,136 @@ TEST(CellGrid, GridSpecs) {
     EXPECT_EQ(data::parseGridSpec("auto")->resolve({glm::dvec3(0), glm::dvec3(200, 10, 5)}), glm::ivec3(139, 7, 3));
     EXPECT_EQ(data::parseGridSpec("60x20x10")->describe(), "60x20x10");
     for (const char* bad : {"0", "2000", "4x4", "4x4x0", "15cells", "", "auto2", "-3"}) EXPECT_FALSE(data::parseGridSpec(bad)) << bad;
+}
+
+// ---- a timestep gridded on the last one's layout (data::FrameLayout) ----
+
+// Timestep t of a small trajectory: every particle (key k + 3) wobbles about its place, the set
+// drifts in x, and the file lists the particles in another order each timestep (as LAMMPS
+// does without dump_modify sort). Per-particle radii, colours and a column ride along.
+data::ParticleSet trajectoryStep(const data::ParticleSet& base, int t, float wobble = 0.05f) {
+    data::ParticleSet s = base;
+    std::vector<std::uint32_t> order(base.size());
+    std::iota(order.begin(), order.end(), 0u);
+    std::shuffle(order.begin(), order.end(), std::mt19937(static_cast<unsigned>(t) + 11));
+    s.keys.resize(s.size());
+    s.radii.resize(s.size());
+    s.colours.resize(s.size());
+    s.attribute = data::ParticleAttribute{"pe", data::ParticleArray<float>(s.size()), 0.0f, 1.0f};
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const std::uint32_t k = order[i];
+        const float w = wobble * std::sin(0.37f * static_cast<float>(k) + 1.3f * static_cast<float>(t));
+        s.positions[i] = base.positions[k] + glm::vec3(w, -w, 0.5f * w) + glm::vec3(0.03f * static_cast<float>(t), 0.0f, 0.0f);
+        if (!s.typeIds.empty()) s.typeIds[i] = base.typeIds[k];
+        s.keys[i] = k + 3;
+        s.radii[i] = 0.4f + 0.001f * static_cast<float>(k % 100);
+        s.colours[i] = glm::u8vec4(k % 251, k % 241, k % 239, 255);
+        s.attribute->values[i] = static_cast<float>(k) * 0.5f + static_cast<float>(t);
+    }
+    return s;
+}
+
+// What a particle is, by key, whatever order a set holds it in.
+using ByKey = std::map<std::uint32_t, std::tuple<glm::vec3, int, float, glm::u8vec4, float>>;
+ByKey byKey(const data::ParticleSet& s, const std::vector<std::uint32_t>& keys) {
+    ByKey m;
+    for (std::size_t i = 0; i < s.size(); ++i)
+        m[keys[i]] = {s.positionOf(i), int(s.typeOf(i)), s.radiusOf(i), s.colours[i], s.attribute->values[i]};
+    return m;
+}
+
+// Every sphere inside its block's and its cell's box: what keeps culling conservative.
+void expectBoxesHoldTheSpheres(const data::ParticleSet& s, const data::CellGrid& g) {
+    std::uint64_t covered = 0;
+    for (const data::GridCell& cell : g.cells())
+        for (std::uint64_t i = cell.begin; i < cell.begin + cell.count; ++i, ++covered) {
+            const glm::vec3 p = s.positionOf(i);
+            const float r = s.radiusOf(i);
+            const data::BlockBox& b = g.blocks()[cell.firstBlock + (i - cell.begin) / data::kBlockParticles];
+            ASSERT_TRUE(glm::all(glm::lessThanEqual(b.lo, p - r)) && glm::all(glm::greaterThanEqual(b.hi, p + r))) << "particle " << i << " outside its block";
+            ASSERT_TRUE(cell.bounds.contains(glm::dvec3(p) + double(r)) && cell.bounds.contains(glm::dvec3(p) - double(r))) << "particle " << i << " outside its cell";
+        }
+    EXPECT_EQ(covered, s.size());
+}
+
+TEST(KeptLayout, ANextTimestepKeepsTheLastOnesOrderWithItsOwnParticlesAndTightBoxes) {
+    const data::ParticleSet base = data::generateSynthetic({"ablation", 40000, 3, 2.0});
+    for (const data::PositionStorage storage : {data::PositionStorage::Float, data::PositionStorage::Quantized16}) {
+        SCOPED_TRACE(data::positionStorageName(storage));
+        data::PreparedFrame last = data::prepareFrame(trajectoryStep(base, 0), glm::ivec3(12), storage, 2);
+        ASSERT_NE(last.keys, nullptr);
+        EXPECT_FALSE(last.keptLayout);
+        for (int t = 1; t <= 3; ++t) {
+            SCOPED_TRACE(testing::Message() << "timestep " << t);
+            const data::ParticleSet file = trajectoryStep(base, t);
+            const ByKey expected = byKey(file, std::vector<std::uint32_t>(file.keys.begin(), file.keys.end()));
+            const data::FrameLayout like{last.keys, last.grid.layout()};
+            data::PreparedFrame next = data::prepareFrame(data::ParticleSet(file), glm::ivec3(12), storage, 2, &like);
+            ASSERT_TRUE(next.keptLayout);
+            EXPECT_EQ(next.keys, last.keys) << "the same order: the last timestep's keys, shared";
+            EXPECT_EQ(next.grid.layout().reuses, static_cast<unsigned>(t));
+            for (std::size_t c = 0; c < next.grid.cells().size(); ++c) {
+                EXPECT_EQ(next.grid.cells()[c].begin, last.grid.cells()[c].begin);
+                EXPECT_EQ(next.grid.cells()[c].count, last.grid.cells()[c].count);
+            }
+            const std::vector<std::uint32_t> keys(next.keys->keyOf.begin(), next.keys->keyOf.end());
+            const ByKey got = byKey(next.set, keys);
+            ASSERT_EQ(got.size(), expected.size());
+            for (const auto& [k, e] : expected) {
+                const auto& g = got.at(k);
+                if (storage == data::PositionStorage::Float) EXPECT_EQ(std::get<0>(g), std::get<0>(e)) << "key " << k;
+                else EXPECT_LE(glm::length(std::get<0>(g) - std::get<0>(e)), next.quantization.largestError * 1.001f + 1e-7f) << "key " << k;
+                EXPECT_EQ(std::get<1>(g), std::get<1>(e));
+                EXPECT_EQ(std::get<2>(g), std::get<2>(e));
+                EXPECT_EQ(std::get<3>(g), std::get<3>(e));
+                EXPECT_EQ(std::get<4>(g), std::get<4>(e));
+            }
+            expectBoxesHoldTheSpheres(next.set, next.grid);
+            EXPECT_LE(next.grid.looseness(), data::kMaxLayoutLoosening * last.grid.layout().sortedLooseness);
+            last = std::move(next);
+        }
+    }
+}
+
+TEST(KeptLayout, ATimestepIsSortedAfreshWhenItsKeysDifferOrTheLayoutIsUsedUpOrTooLoose) {
+    const data::ParticleSet base = data::generateSynthetic({"random", 20000, 2, 2.0});
+    const data::PreparedFrame first = data::prepareFrame(trajectoryStep(base, 0), glm::ivec3(10), data::PositionStorage::Float, 2);
+    const data::FrameLayout like{first.keys, first.grid.layout()};
+    auto expectSorted = [&](data::ParticleSet set, const char* why, const data::FrameLayout& layout) {
+        SCOPED_TRACE(why);
+        const std::size_t n = set.size();
+        data::PreparedFrame fresh = data::prepareFrame(data::ParticleSet(set), glm::ivec3(10), data::PositionStorage::Float, 2);
+        data::PreparedFrame p = data::prepareFrame(std::move(set), glm::ivec3(10), data::PositionStorage::Float, 2, &layout);
+        EXPECT_FALSE(p.keptLayout);
+        ASSERT_EQ(p.set.size(), n);
+        EXPECT_EQ(p.grid.layout().reuses, 0u);
+        expectBoxesHoldTheSpheres(p.set, p.grid);
+        for (std::size_t c = 0; c < p.grid.cells().size(); ++c) EXPECT_EQ(p.grid.cells()[c].count, fresh.grid.cells()[c].count) << "sorted into its own grid";
+        if (p.keys) {
+            EXPECT_NE(p.keys, layout.keys);
+        }
+    };
+    data::ParticleSet fewer = trajectoryStep(base, 1);
+    fewer.truncateParticles(fewer.size() - 1);
+    expectSorted(std::move(fewer), "a particle went", like);
+    data::ParticleSet renamed = trajectoryStep(base, 1);
+    renamed.keys[17] = 5'000'000;  // one id not in the last timestep (and past its index)
+    expectSorted(std::move(renamed), "an id changed", like);
+    data::ParticleSet twice = trajectoryStep(base, 1);
+    twice.keys[5] = twice.keys[6];  // one id twice, another gone
+    expectSorted(std::move(twice), "an id given twice", like);
+    data::ParticleSet shuffled = trajectoryStep(base, 1);
+    std::shuffle(shuffled.positions.begin(), shuffled.positions.end(), std::mt19937(3));  // every particle far from its last place
+    expectSorted(std::move(shuffled), "the particles moved far", like);
+    data::FrameLayout usedUp = like;
+    usedUp.grid.reuses = data::kMaxLayoutReuses;
+    expectSorted(trajectoryStep(base, 1), "the layout used up", usedUp);
+    data::FrameLayout otherGrid = like;
+    otherGrid.grid = data::prepareFrame(trajectoryStep(base, 0), glm::ivec3(9), data::PositionStorage::Float, 2).grid.layout();
+    expectSorted(trajectoryStep(base, 1), "another resolution", otherGrid);
+    data::FrameLayout noKeys = like;
+    noKeys.keys = nullptr;
+    expectSorted(trajectoryStep(base, 1), "a layout without keys", noKeys);
 }
 
 TEST(CellCulling, FrustumClassifiesBoxes) {

@@ -2,6 +2,7 @@
 // camera paths (so last frame's occluders carry over, camera jumps included), on dense and
 // sparse data, from outside, at the edge of and inside the data.
 
+#include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Synthetic.h"
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
@@ -9,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <memory>
 #include <numeric>
@@ -482,6 +484,53 @@ TEST_F(CullingGL, OwnersCarriedAcrossTimestepsByKeyStayExactAndKeepTheCullingWar
     renderer.render(withKeys, camera, kWidth, kHeight, {});
     EXPECT_EQ(unkeyed.keys(), nullptr);
     EXPECT_EQ(renderer.render(unkeyed, camera, kWidth, kHeight, {}).carriedOwners, 0u);
+}
+
+// Timesteps gridded on the last one's layout (data::FrameLayout: gathered by key, boxes only):
+// culled exactly, owners carried, and the picture of a timestep sorted afresh.
+TEST_F(CullingGL, TimestepsOnAKeptLayoutDrawTheFreshlySortedPicture) {
+    const data::ParticleSet base = data::generateSynthetic({"crack", 40000, 1, 1.0});
+    auto timestep = [&](int t) {
+        data::ParticleSet s = base;
+        s.keys.resize(s.size());
+        std::vector<std::uint32_t> order(s.size());
+        std::iota(order.begin(), order.end(), 0u);
+        std::shuffle(order.begin(), order.end(), std::mt19937(static_cast<unsigned>(t) + 5));
+        for (std::size_t i = 0; i < s.size(); ++i) {
+            const std::uint32_t k = order[i];
+            const float wobble = 0.1f * std::sin(0.37f * static_cast<float>(k) + 1.3f * static_cast<float>(t));
+            s.positions[i] = base.positions[k] + glm::vec3(wobble, 0.5f * wobble, -wobble);
+            s.keys[i] = k;
+        }
+        return s;
+    };
+    data::PreparedFrame first = data::prepareFrame(timestep(0), glm::ivec3(15), data::PositionStorage::Float);
+    data::FrameLayout like{first.keys, first.grid.layout()};
+    auto shown = std::make_unique<gl::Scene>(std::move(first));
+    const protocol::Camera camera = protocol::namedView(protocol::ViewName::Iso, shown->bounds(), double(kWidth) / kHeight);
+    gl::FrameRenderer warm, reference, sorted;
+    gl::FrameSettings none;
+    none.culling = protocol::CullingMode::None;
+    warm.render(*shown, camera, kWidth, kHeight, {});
+    for (int t = 1; t <= 3; ++t) {
+        SCOPED_TRACE(testing::Message() << "timestep " << t);
+        data::PreparedFrame kept = data::prepareFrame(timestep(t), glm::ivec3(15), data::PositionStorage::Float, 0, &like);
+        ASSERT_TRUE(kept.keptLayout);
+        like = data::FrameLayout{kept.keys, kept.grid.layout()};
+        auto next = std::make_unique<gl::Scene>(std::move(kept));
+        const gl::FrameStats stats = warm.render(*next, camera, kWidth, kHeight, {});
+        EXPECT_GT(stats.carriedOwners, 0u) << "owners carried through the shared keys";
+        reference.render(*next, camera, kWidth, kHeight, none);
+        const FrameDiff d = compareFrames(reference.read(true), warm.read(true));
+        EXPECT_EQ(d.errors, 0u) << "pixels the culling changed on a kept layout (largest relative depth gap " << d.worstGap << ")";
+        EXPECT_LE(d.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
+        gl::Scene fresh(timestep(t));
+        sorted.render(fresh, camera, kWidth, kHeight, none);
+        const FrameDiff f = compareFrames(sorted.read(true), reference.read(true));
+        EXPECT_EQ(f.errors, 0u) << "a kept layout's picture against the freshly sorted one";
+        EXPECT_LE(f.ties, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
+        shown = std::move(next);
+    }
 }
 
 } // namespace

@@ -61,6 +61,9 @@ CommandLine commandLine() {
         ("cache-mb", CommandLine::value("N"),
          "memory for timesteps held at once, host and GPU (default: a quarter of the machine's memory, and at least the first timesteps "
          "plus three)")
+        ("timestep-grid", CommandLine::value("keep|sort"),
+         "keep (default): a trajectory's timestep is gathered into the order of one loaded beside it (same ids) and only its boxes "
+         "recomputed, sorted again when they loosen; sort: every timestep sorted into its grid afresh (docs/DATA.md)")
         ("loaders", CommandLine::value("N"), "threads loading timesteps beside rendering (default 2; each parses and grids on every core)")
         ("poll-ms", CommandLine::value("MS"), "how often growing trajectories are looked at for new timesteps (default 1000; 0: never)")
         ("io-threads", CommandLine::value("N"), "network threads (default 1)")
@@ -171,6 +174,9 @@ int main(int argc, char** argv) {
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
     service.grid = cl.choice("grid", data::parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
     service.positions = cl.choice("positions", data::parsePositionStorage, service.positions, "--positions must be float or 16bit");
+    const std::string timestepGrid = cl.get("timestep-grid", "keep");
+    if (timestepGrid != "keep" && timestepGrid != "sort") cl.fail("--timestep-grid must be keep or sort");
+    service.keepLayouts = timestepGrid == "keep";
     const std::string tokenArg = cl.get("token", "auto");
     net.token = readToken(cl, tokenArg);
     const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());

@@ -91,7 +91,7 @@ Reply statsReply(const service::RenderService& service, std::chrono::steady_cloc
         {"memory", json::object{{"host_bytes", s.hostBytes}, {"gpu_bytes", s.gpuBytes}}},
         {"cache", json::object{{"budget_bytes", s.cacheBudgetBytes}, {"bytes", s.cacheBytes}, {"timesteps", s.cacheEntries}, {"loading", s.cacheLoading},
                                {"loads", s.cacheLoads}, {"failed_loads", s.cacheFailedLoads}, {"evictions", s.cacheEvictions}, {"hits", s.cacheHits},
-                               {"misses", s.cacheMisses}, {"load_ms_mean", s.cacheLoadMsMean}}},
+                               {"misses", s.cacheMisses}, {"load_ms_mean", s.cacheLoadMsMean}, {"kept_layouts", s.cacheKeptLayouts}}},
         {"renderer", service.rendererName()},
         {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}}));
 }

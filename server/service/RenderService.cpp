@@ -165,6 +165,7 @@ RenderService::Stats RenderService::stats() const {
         s.cacheLoads = c.loads;
         s.cacheFailedLoads = c.failedLoads;
         s.cacheEvictions = c.evictions;
+        s.cacheKeptLayouts = c.keptLayouts;
         s.cacheHits = c.hits;
         s.cacheMisses = c.misses;
         s.cacheLoadMsMean = c.loads ? c.totalLoadMs / static_cast<double>(c.loads) : 0.0;
@@ -203,6 +204,7 @@ void RenderService::startUp(RenderState& state) {
     cache.poll = config_.poll;
     cache.grid = config_.grid;
     cache.positions = config_.positions;
+    cache.keepLayouts = config_.keepLayouts;
     cache.log = [this](const std::string& line) { log(line); };
     cache.beforeLoad = config_.beforeLoad;
     cache.changed = [this] {

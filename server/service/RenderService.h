@@ -45,6 +45,7 @@ struct ServiceConfig {
     std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
+    bool keepLayouts = true;  // TimestepCacheConfig's
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
     std::function<void(const FrameKey&)> beforeLoad;  // TimestepCacheConfig's (tests)
 };

@@ -23,6 +23,7 @@ struct StatsSnapshot {
     std::uint64_t gpuBytes = 0;   // scenes, the shared frame buffers, every view's history
     // The timestep cache (TimestepCache::Stats): its budget and what it holds, its loads.
     std::uint64_t cacheBudgetBytes = 0, cacheBytes = 0, cacheLoads = 0, cacheFailedLoads = 0, cacheEvictions = 0, cacheHits = 0, cacheMisses = 0;
+    std::uint64_t cacheKeptLayouts = 0;
     std::size_t cacheEntries = 0, cacheLoading = 0;
     double cacheLoadMsMean = 0;
 };

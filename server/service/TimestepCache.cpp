@@ -181,6 +181,27 @@ std::uint64_t TimestepCache::bytesHeld() const {
     return bytes;
 }
 
+std::optional<data::FrameLayout> TimestepCache::layoutNear(const FrameKey& key) const {
+    const Entry* best = nullptr;
+    std::uint64_t bestDistance = kLayoutReach + 1;
+    for (auto it = entries_.lower_bound(FrameKey{key.dataset, key.timestep > kLayoutReach ? key.timestep - kLayoutReach : 0, {}});
+         it != entries_.end() && it->first.dataset == key.dataset && it->first.timestep <= key.timestep + kLayoutReach; ++it) {
+        const Entry& e = it->second;
+        const bool held = (e.state == EntryState::Prepared && e.prepared) || (e.state == EntryState::Uploaded && e.scene);
+        const std::uint64_t distance = it->first.timestep > key.timestep ? it->first.timestep - key.timestep : key.timestep - it->first.timestep;
+        if (held && distance < bestDistance) {  // key's own entry is loading; another colouring of its timestep is the best
+            best = &e;
+            bestDistance = distance;
+        }
+    }
+    if (!best) return std::nullopt;
+    // Immutable once made (a Scene's grid and keys never change), so copied from any thread.
+    const data::CellGrid& grid = best->scene ? best->scene->grid() : best->prepared->grid;
+    const std::shared_ptr<const data::SceneKeys>& keys = best->scene ? best->scene->keys() : best->prepared->keys;
+    if (!keys) return std::nullopt;
+    return data::FrameLayout{keys, grid.layout()};
+}
+
 bool TimestepCache::holds(const FrameKey& key) const {
     if (key.dataset >= datasets_.size()) return false;
     const protocol::DatasetInfo& info = datasets_[key.dataset]->info;
@@ -209,6 +230,7 @@ void TimestepCache::loaderLoop() {
         Dataset& d = *datasets_[key.dataset];
         data::LoadOptions options = d.options;
         options.colourBy = key.colourBy;
+        const std::optional<data::FrameLayout> layout = config_.keepLayouts && options.keepKeys ? layoutNear(key) : std::nullopt;
         lock.unlock();
 
         if (config_.beforeLoad) config_.beforeLoad(key);
@@ -225,7 +247,8 @@ void TimestepCache::loaderLoop() {
             }
             if (options.keepKeys) keepKeys(set);
             const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-            prepared = std::make_unique<data::PreparedFrame>(data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads));
+            prepared = std::make_unique<data::PreparedFrame>(
+                data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads, layout ? &*layout : nullptr));
         } catch (const std::bad_alloc&) {
             error = "out of memory loading timestep " + std::to_string(key.timestep);
         } catch (const std::exception& e) {
@@ -237,6 +260,7 @@ void TimestepCache::loaderLoop() {
         Entry& e = entries_.at(key);  // Loading entries are never erased
         if (prepared) {
             e.state = EntryState::Prepared;
+            if (prepared->keptLayout) ++stats_.keptLayouts;
             // Counted as it will be once uploaded (the largest timestep's bytes, GPU included), so
             // a budget of k timesteps holds k of them whether uploaded or not.
             e.bytes = std::max<std::uint64_t>(prepared->hostBytes(), d.frameBytes);

@@ -16,6 +16,7 @@
 #include "protocol/Messages.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/ParticleSource.h"
+#include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Quantize.h"
 
 #include <chrono>
@@ -26,14 +27,12 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <string>
 #include <thread>
 #include <vector>
 
-namespace glyphcast::data {
-struct PreparedFrame;
-}
 namespace glyphcast::gl {
 class Scene;
 }
@@ -58,6 +57,10 @@ struct TimestepCacheConfig {
     unsigned loaders = 2;           // loader threads (each load parses and grids on every core)
     unsigned buildThreads = 0;      // grid build threads a load uses (0: the machine's)
     int loaderNice = 10;            // the loader threads' nice value (0: as the render thread)
+    // A trajectory's timestep gridded on the layout of one already held nearby (at most
+    // kLayoutReach timesteps away) when it holds the same keys (data::FrameLayout); false:
+    // every timestep sorted afresh.
+    bool keepLayouts = true;
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
     std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never
@@ -95,6 +98,7 @@ public:
         std::uint64_t budgetBytes = 0, bytes = 0;  // held (and reserved for loads under way)
         std::size_t entries = 0, queued = 0, loading = 0;
         std::uint64_t loads = 0, failedLoads = 0, evictions = 0;
+        std::uint64_t keptLayouts = 0;  // loads gridded on a nearby timestep's layout
         std::uint64_t hits = 0, misses = 0;  // acquire() found it ready / had to wait
         double lastLoadMs = 0, totalLoadMs = 0;
     };
@@ -108,6 +112,7 @@ public:
         std::string error;                 // Failed: why (a failed load is retried after kRetryAfter)
     };
     static constexpr std::chrono::seconds kRetryAfter{5};
+    static constexpr std::uint64_t kLayoutReach = 4;
     // The scene of `key`: Ready (a prepared timestep is uploaded now), Loading (queued first if
     // it was not), or Failed. A key the data set does not hold fails.
     Lookup acquire(const FrameKey& key);
@@ -132,6 +137,9 @@ private:
     // Under mutex_: evicts until `extra` more bytes fit the budget; false when they cannot.
     bool makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<void>>& victims);
     bool holds(const FrameKey& key) const;  // under mutex_: the data set has that timestep and column
+    // Under mutex_: the layout of the held timestep of key's data set nearest to it (within
+    // kLayoutReach; the same timestep in another colouring first), if any keeps keys.
+    std::optional<data::FrameLayout> layoutNear(const FrameKey& key) const;
     std::uint64_t bytesHeld() const;        // under mutex_
     void log(const std::string& line) const;
 

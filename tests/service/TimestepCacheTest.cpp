@@ -14,6 +14,7 @@
 #include <chrono>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <thread>
 
 namespace glyphcast {
@@ -174,6 +175,53 @@ TEST_F(TimestepCacheGL, PrefetchesInOrderWhileTheBudgetAllowsAndDropsWhatIsNoLon
     drain(cache);
     EXPECT_TRUE(cache.settled({0, 9, ""}));
     cache.clear();
+}
+
+// A trajectory played forward: each timestep after the first is gathered into the order of
+// the one held beside it and keeps its grid (boxes recomputed), and shows its own positions;
+// with keepLayouts off, every timestep is sorted afresh.
+TEST_F(TimestepCacheGL, PlayingForwardKeepsTheLastTimestepsLayoutAndShowsEachTimestepsOwnAtoms) {
+    constexpr int kAtoms = 3000, kSteps = 5;
+    auto where = [](int id, int step) { return glm::dvec3(id % 15, id / 15 % 15, id / 225) * 1.1 + glm::dvec3(0.01 * step * ((id % 7) - 3), 0.0, 0.002 * step); };
+    std::string text;
+    for (int step = 0; step < kSteps; ++step) {
+        text += "ITEM: TIMESTEP\n" + std::to_string(step) + "\nITEM: NUMBER OF ATOMS\n" + std::to_string(kAtoms) + "\nITEM: BOX BOUNDS pp pp pp\n0 20\n0 20\n0 20\n";
+        text += "ITEM: ATOMS id type x y z\n";
+        for (int row = 0; row < kAtoms; ++row) {
+            const int id = (row * 7 + step * 31) % kAtoms + 1;  // another order each timestep
+            const glm::dvec3 p = where(id, step);
+            char line[96];
+            std::snprintf(line, sizeof line, "%d %d %.4f %.4f %.4f\n", id, 1 + id % 2, p.x, p.y, p.z);
+            text += line;
+        }
+    }
+    const std::string run = dir.write("moving.dump", text);
+    for (const bool keep : {true, false}) {
+        SCOPED_TRACE(keep ? "layouts kept" : "sorted afresh");
+        service::TimestepCacheConfig config;
+        config.keepLayouts = keep;
+        config.loaders = 1;
+        TimestepCache cache({{"run", run}}, config);
+        for (std::uint64_t t = 1; t < kSteps; ++t) {
+            const TimestepCache::Lookup found = settle(cache, {0, t, ""});
+            ASSERT_EQ(found.state, TimestepCache::State::Ready) << found.error;
+            const gl::Scene& scene = *found.scene;
+            ASSERT_NE(scene.keys(), nullptr);
+            ASSERT_EQ(scene.particles().size(), std::size_t{kAtoms});
+            std::map<std::uint32_t, std::uint32_t> typeOfParity;  // ids of one parity share a type
+            scene.particles().forEachPosition([&](std::size_t i, glm::vec3 p) {
+                const std::uint32_t id = scene.keys()->keyOf[i];
+                const glm::dvec3 expected = where(static_cast<int>(id), static_cast<int>(t));
+                ASSERT_LT(glm::length(scene.origin() + glm::dvec3(p) - expected), 1e-3) << "atom " << id << " at timestep " << t;
+                const std::uint32_t type = typeOfParity.emplace(id % 2, scene.particles().typeOf(i)).first->second;
+                ASSERT_EQ(scene.particles().typeOf(i), type) << "atom " << id;
+            });
+            EXPECT_EQ(typeOfParity.size(), 2u);
+            EXPECT_NE(typeOfParity[0], typeOfParity[1]);
+        }
+        EXPECT_EQ(cache.stats().keptLayouts, keep ? std::uint64_t{kSteps - 1} : 0u);
+        cache.clear();
+    }
 }
 
 TEST_F(TimestepCacheGL, RefusesWhatItCannotOpenAndKeepsServingAFileCutWhileServed) {

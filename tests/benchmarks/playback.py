@@ -3,6 +3,7 @@
 
   tests/benchmarks/playback.py [--build build] [--atoms 1000000] [--timesteps 20] [--size 512x512]
                                [--duration 20] [--runs 3] [--work DIR] [--format lammps|mmpld]
+                               [--timestep-grid keep|sort|keep,sort]
 
 A synthetic 1M-atom, 20-timestep trajectory (glyphcast-bench trajectory; LAMMPS text, or MMPLD with
 --format mmpld) is served twice:
@@ -14,7 +15,9 @@ bound). glyphcast-loadtest at --rate 0 measures, for each server:
   both     a viewer orbiting while a player plays.
 Ratios: the player's timesteps/s tight over roomy (>= 0.8: bound by rendering, not loading), and
 the viewer's p95 frame interval beside a player, tight over roomy (<= 1.25: it never waits for a
-load), and over the viewer alone. Medians over --runs, alternating the servers.
+load), and over the viewer alone. Medians over --runs, alternating the servers. With
+--timestep-grid keep,sort both ways of gridding a timestep (glyphcast-server --timestep-grid) are
+measured in the same run, alternating too, and a table is printed for each.
 """
 
 import argparse
@@ -79,7 +82,11 @@ def main():
     ap.add_argument("--runs", type=int, default=3)
     ap.add_argument("--work", default=tempfile.gettempdir())
     ap.add_argument("--format", default="lammps", choices=["lammps", "mmpld"])
+    ap.add_argument("--timestep-grid", default="keep", help="keep, sort, or both: keep,sort")
     a = ap.parse_args()
+    grids = a.timestep_grid.split(",")
+    if not grids or any(g not in ("keep", "sort") for g in grids):
+        ap.error("--timestep-grid takes keep, sort or keep,sort")
     bench = os.path.join(a.build, "server/glyphcast-bench")
     server_exe = os.path.join(a.build, "server/glyphcast-server")
     load = os.path.join(a.build, "server/glyphcast-loadtest")
@@ -96,10 +103,10 @@ def main():
     tight_mb = max(1, (5 * step_bytes) // (1 << 20))
     print(f"a timestep: {step_bytes / 1e6:.1f} MB in the cache; tight --cache-mb {tight_mb} (5 timesteps)")
 
-    results = {"tight": [], "roomy": []}
+    results = {(g, k): [] for g in grids for k in ("tight", "roomy")}
     for run in range(a.runs):
-        for kind in ("tight", "roomy"):
-            s = Server(server_exe, data, ["--cache-mb", str(tight_mb)] if kind == "tight" else [])
+        for grid, kind in results:
+            s = Server(server_exe, data, ["--timestep-grid", grid] + (["--cache-mb", str(tight_mb)] if kind == "tight" else []))
             if kind == "roomy":  # every timestep in memory first
                 loadtest(load, s, a.size, max(10.0, 2.0 * a.timesteps / 3), 1, 1)
             r = {
@@ -109,12 +116,17 @@ def main():
                 "cache": s.stats()["cache"],
             }
             s.stop()
-            results[kind].append(r)
-            print(f"run {run + 1} {kind}: viewer p95 {r['viewer']['viewers']['frame_interval_ms']['p95']:.1f} ms; player "
+            results[(grid, kind)].append(r)
+            print(f"run {run + 1} {grid} {kind}: viewer p95 {r['viewer']['viewers']['frame_interval_ms']['p95']:.1f} ms; player "
                   f"{r['player']['players']['timesteps_per_s']:.2f} timesteps/s; beside a player the viewer's p95 "
                   f"{r['both']['viewers']['frame_interval_ms']['p95']:.1f} ms, the player {r['both']['players']['timesteps_per_s']:.2f}/s; "
-                  f"cache loads {r['cache']['loads']}, evictions {r['cache']['evictions']}", flush=True)
+                  f"cache loads {r['cache']['loads']} ({r['cache'].get('kept_layouts', 0)} on a kept layout), evictions {r['cache']['evictions']}", flush=True)
 
+    for grid in grids:
+        table(a, grid, {k: results[(grid, k)] for k in ("tight", "roomy")})
+
+
+def table(a, grid, results):
     def med(kind, f):
         return statistics.median(f(r) for r in results[kind])
 
@@ -126,7 +138,7 @@ def main():
     beside50 = {k: med(k, lambda r: r["both"]["viewers"]["frame_interval_ms"]["p50"]) for k in results}
     both_play = {k: med(k, lambda r: r["both"]["players"]["timesteps_per_s"]) for k in results}
     print()
-    print(f"| {a.atoms} atoms, {a.timesteps} timesteps ({a.format}), {a.size} | cache of 5 timesteps | all in memory | ratio |")
+    print(f"| {a.atoms} atoms, {a.timesteps} timesteps ({a.format}, --timestep-grid {grid}), {a.size} | cache of 5 timesteps | all in memory | ratio |")
     print("|---|---|---|---|")
     print(f"| player alone: timesteps/s (medians of {a.runs}) | {play['tight']:.2f} | {play['roomy']:.2f} | {play['tight'] / play['roomy']:.2f} |")
     print(f"| player alone: asked to shown p50, ms | {step['tight']:.1f} | {step['roomy']:.1f} | {step['tight'] / step['roomy']:.2f} |")

@@ -42,10 +42,11 @@ void inSlices(std::size_t n, unsigned threads, F f) {
 
 // Where each of `keys`'s particles is in `set`: order[i] is the row of set holding keyOf[i].
 // Empty when set does not hold exactly those keys (a particle came or went, ids changed).
-std::vector<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& keys, unsigned threads) {
+// (Per-particle arrays: on this platform's VMs a fresh 4 KiB page costs ~13 us to fault in.)
+ParticleArray<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& keys, unsigned threads) {
     const std::size_t n = set.size();
     if (set.keys.size() != n || keys.keyOf.size() != n) return {};
-    std::vector<std::uint32_t> rowOf(keys.slotOf.size(), SceneKeys::kNoSlot), order(n);
+    ParticleArray<std::uint32_t> rowOf(keys.slotOf.size(), SceneKeys::kNoSlot), order(n);
     // Two rows of one key race to their slot (either wins): then some key of `keys` is in no
     // row, as there are as many rows as keys, and the gather below finds it missing.
     inSlices(n, threads, [&](std::size_t begin, std::size_t end) {
@@ -65,7 +66,7 @@ std::vector<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& 
 }
 
 template <class T>
-void gather(ParticleArray<T>& column, const std::vector<std::uint32_t>& order, unsigned threads) {
+void gather(ParticleArray<T>& column, const ParticleArray<std::uint32_t>& order, unsigned threads) {
     if (column.empty()) return;
     ParticleArray<T> out(column.size());
     inSlices(order.size(), threads, [&](std::size_t begin, std::size_t end) {
@@ -86,7 +87,7 @@ PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionS
     options.report = &frame.quantization;
     ParticleSet& s = frame.set;
     if (like && like->keys && like->grid.resolution == gridResolution && like->grid.reuses < kMaxLayoutReuses && s.size() > 0) {
-        const std::vector<std::uint32_t> order = rowsInOrder(s, *like->keys, options.threads);
+        const ParticleArray<std::uint32_t> order = rowsInOrder(s, *like->keys, options.threads);
         if (!order.empty()) {
             gather(s.positions, order, options.threads);
             gather(s.typeIds, order, options.threads);

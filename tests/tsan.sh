@@ -2,9 +2,10 @@
 # ThreadSanitizer over the tests where threads meet: the server in-process (network threads,
 # the render thread, the API worker, movie jobs), the render service's parts (the timestep
 # cache's loader and poll threads among them), the parallel text parsers, gzip's parallel
-# inflate, the H5MD and NetCDF libraries under concurrent loads, and the network
-# layer's. Not part of CI (deploy/test.sh): a third build does not fit its time budget
-# (docs/DEPLOY.md, "What CI runs"). Usage: tests/tsan.sh [BUILD_DIR] (default build-tsan/).
+# inflate, the kept layouts' parallel gather, the H5MD and NetCDF libraries under concurrent
+# loads, and the network layer's. Not part of CI (deploy/test.sh): a third build does not fit
+# its time budget (docs/DEPLOY.md, "What CI runs"). Usage: tests/tsan.sh [BUILD_DIR] (default
+# build-tsan/).
 #
 # Mesa (llvmpipe) is not instrumented: its own threads and locks are invisible to TSan, and a
 # report with a frame in Mesa's libraries is suppressed (tests/sanitizers/tsan.supp says why).
@@ -23,4 +24,4 @@ export LD_PRELOAD="$build/libkeep-loaded.so"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
 cd "$build"
-ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|Lammps|Xyz|Gro|Compressed|Dcd|H5md|AmberNetcdf)\.'
+ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|KeptLayout|Lammps|Xyz|Gro|Compressed|Dcd|H5md|AmberNetcdf)\.'

@@ -442,6 +442,10 @@ TEST_F(Server, HttpApiAndStaticFilesAreGuarded) {
     const json::object stats = json::parse(body).as_object();
     EXPECT_TRUE(stats.contains("sessions"));
     EXPECT_TRUE(stats.at("render_ms").as_object().contains("p95"));
+    const json::object& cache = stats.at("cache").as_object();
+    for (const char* field : {"budget_bytes", "bytes", "timesteps", "loading", "loads", "failed_loads", "evictions", "hits", "misses", "load_ms_mean", "kept_layouts"})
+        EXPECT_TRUE(cache.contains(field)) << "cache." << field << ", as docs/PROTOCOL.md lists it";
+    EXPECT_EQ(cache.at("kept_layouts").to_number<std::uint64_t>(), 0u) << "one timestep: nothing to keep a layout from";
     EXPECT_EQ(get(port, "/api/datasets?token=" + kToken, &body), http::status::ok);
     EXPECT_NE(body.find("\"crack\""), std::string::npos);
     EXPECT_EQ(get(port, "/", &body), http::status::ok);

@@ -103,6 +103,9 @@ public:
     // opening, is not looser for it). A layout kept while the particles move grows looser than
     // a fresh sort would be.
     double looseness() const;
+    // Timesteps gridded on this layout since its particles were last sorted (0: sorted by this
+    // build; more: GridBuildOptions::layout kept an earlier timestep's).
+    unsigned reuses() const { return reuses_; }
     GridLayout layout() const;
 
 private:

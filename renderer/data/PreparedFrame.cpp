@@ -102,7 +102,6 @@ PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionS
             if (frame.grid.looseness() <= kMaxLayoutLoosening * like->grid.sortedLooseness) {
                 if (quantize) frame.quantization = quantizePositions(s, frame.grid);
                 frame.keys = like->keys;
-                frame.keptLayout = true;
                 return frame;
             }
             // Too loose: sorted afresh from this order, which holds like's keys.

@@ -32,7 +32,6 @@ struct PreparedFrame {
     CellGrid grid;
     QuantizeReport quantization;
     std::shared_ptr<const SceneKeys> keys;
-    bool keptLayout = false;  // gridded on an earlier timestep's layout (FrameLayout)
     // Host bytes: the particle arrays, the block boxes, the cells and the keys (what
     // gl::Scene::hostBytes counts once it holds them).
     std::size_t hostBytes() const {
@@ -63,7 +62,7 @@ inline constexpr unsigned kMaxLayoutReuses = 32;
 
 // `threads` builds the grid (0: the machine's hardware threads). With `like`, the set (keys
 // kept: LoadOptions::keepKeys) is gathered into its order when it holds the same keys and the
-// resolution is the same, and gridded on its layout; sorted as without it when the keys differ,
+// resolution is the same, and gridded on its layout (grid.reuses() > 0); sorted as without it when the keys differ,
 // the layout is used up (kMaxLayoutReuses) or came out too loose (kMaxLayoutLoosening).
 // The picture is the same either way (glyph order only breaks equal-depth ties).
 PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads = 0, const FrameLayout* like = nullptr);

@@ -260,7 +260,7 @@ void TimestepCache::loaderLoop() {
         Entry& e = entries_.at(key);  // Loading entries are never erased
         if (prepared) {
             e.state = EntryState::Prepared;
-            if (prepared->keptLayout) ++stats_.keptLayouts;
+            if (prepared->grid.reuses() > 0) ++stats_.keptLayouts;
             // Counted as it will be once uploaded (the largest timestep's bytes, GPU included), so
             // a budget of k timesteps holds k of them whether uploaded or not.
             e.bytes = std::max<std::uint64_t>(prepared->hostBytes(), d.frameBytes);

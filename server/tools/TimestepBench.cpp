@@ -84,7 +84,7 @@ int timesteps(const std::vector<std::string>& args) {
         data::PreparedFrame kept = data::prepareFrame(std::move(copy), grid, data::PositionStorage::Float, 0, layout ? &*layout : nullptr);
         const auto t2 = Clock::now();
         if (t > 0) {
-            if (!kept.keptLayout) std::printf("timestep %d: sorted afresh (the layout loosened too far)\n", t);
+            if (kept.grid.reuses() == 0) std::printf("timestep %d: sorted afresh (the layout loosened too far)\n", t);
             sortMs.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
             keepMs.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
         }

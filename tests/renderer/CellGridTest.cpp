@@ -216,16 +216,15 @@ TEST(KeptLayout, ANextTimestepKeepsTheLastOnesOrderWithItsOwnParticlesAndTightBo
         SCOPED_TRACE(data::positionStorageName(storage));
         data::PreparedFrame last = data::prepareFrame(trajectoryStep(base, 0), glm::ivec3(12), storage, 2);
         ASSERT_NE(last.keys, nullptr);
-        EXPECT_FALSE(last.keptLayout);
+        EXPECT_EQ(last.grid.reuses(), 0u);
         for (int t = 1; t <= 3; ++t) {
             SCOPED_TRACE(testing::Message() << "timestep " << t);
             const data::ParticleSet file = trajectoryStep(base, t);
             const ByKey expected = byKey(file, std::vector<std::uint32_t>(file.keys.begin(), file.keys.end()));
             const data::FrameLayout like{last.keys, last.grid.layout()};
             data::PreparedFrame next = data::prepareFrame(data::ParticleSet(file), glm::ivec3(12), storage, 2, &like);
-            ASSERT_TRUE(next.keptLayout);
+            ASSERT_EQ(next.grid.reuses(), static_cast<unsigned>(t)) << "gridded on the last timestep's layout";
             EXPECT_EQ(next.keys, last.keys) << "the same order: the last timestep's keys, shared";
-            EXPECT_EQ(next.grid.layout().reuses, static_cast<unsigned>(t));
             for (std::size_t c = 0; c < next.grid.cells().size(); ++c) {
                 EXPECT_EQ(next.grid.cells()[c].begin, last.grid.cells()[c].begin);
                 EXPECT_EQ(next.grid.cells()[c].count, last.grid.cells()[c].count);
@@ -258,9 +257,8 @@ TEST(KeptLayout, ATimestepIsSortedAfreshWhenItsKeysDifferOrTheLayoutIsUsedUpOrTo
         const std::size_t n = set.size();
         data::PreparedFrame fresh = data::prepareFrame(data::ParticleSet(set), glm::ivec3(10), data::PositionStorage::Float, 2);
         data::PreparedFrame p = data::prepareFrame(std::move(set), glm::ivec3(10), data::PositionStorage::Float, 2, &layout);
-        EXPECT_FALSE(p.keptLayout);
+        EXPECT_EQ(p.grid.reuses(), 0u) << "sorted afresh";
         ASSERT_EQ(p.set.size(), n);
-        EXPECT_EQ(p.grid.layout().reuses, 0u);
         expectBoxesHoldTheSpheres(p.set, p.grid);
         for (std::size_t c = 0; c < p.grid.cells().size(); ++c) EXPECT_EQ(p.grid.cells()[c].count, fresh.grid.cells()[c].count) << "sorted into its own grid";
         if (p.keys) {

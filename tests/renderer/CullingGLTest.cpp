@@ -515,7 +515,7 @@ TEST_F(CullingGL, TimestepsOnAKeptLayoutDrawTheFreshlySortedPicture) {
     for (int t = 1; t <= 3; ++t) {
         SCOPED_TRACE(testing::Message() << "timestep " << t);
         data::PreparedFrame kept = data::prepareFrame(timestep(t), glm::ivec3(15), data::PositionStorage::Float, 0, &like);
-        ASSERT_TRUE(kept.keptLayout);
+        ASSERT_GT(kept.grid.reuses(), 0u) << "gridded on the last timestep's layout";
         like = data::FrameLayout{kept.keys, kept.grid.layout()};
         auto next = std::make_unique<gl::Scene>(std::move(kept));
         const gl::FrameStats stats = warm.render(*next, camera, kWidth, kHeight, {});

@@ -53,6 +53,7 @@ AssembledFrame assembleFrame(const AtomColumns& c) {
     }
     set.truncateParticles(kept);
     if (!keys) set.keys = {};
+    set.keysAreIds = keys && c.ids;
     if (set.attribute) set.attribute->finishRange();
     return out;
 }

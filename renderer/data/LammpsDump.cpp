@@ -285,6 +285,7 @@ public:
         }
         set.truncateParticles(kept);
         if (keysLost) set.keys = {};
+        set.keysAreIds = !set.keys.empty() && m.id >= 0;
         if (set.attribute) set.attribute->finishRange();
 
         const float defaultRadius = defaultRadius_;

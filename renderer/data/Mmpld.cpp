@@ -204,7 +204,9 @@ private:
         if (keepRadius) set.radii.reserve(total);
         if (keepColour) set.colours.reserve(total);
         if (keepIntensity) set.attribute = ParticleAttribute::accumulating("intensity", total);
+        if (options.keepKeys) set.keys.reserve(total);
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
+        std::uint64_t placeBase = 0;
 
         for (std::size_t li = 0; li < lists.size(); ++li) {
             const ListLayout& l = lists[li];
@@ -237,11 +239,13 @@ private:
                 }
                 case VertexType::None: break;
                 }
+                const std::uint64_t place = placeBase + i;  // in the frame, over its lists, skipped ones counted
                 if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z) || !std::isfinite(radius) || radius < 0) {
                     ++set.skippedNonFinite;
                     continue;
                 }
                 set.positions.push_back(pos);
+                if (options.keepKeys) set.keys.push_back(static_cast<std::uint32_t>(place));
                 if (lists.size() > 1) set.typeIds.push_back(static_cast<std::uint8_t>(li));
                 radiusSum += radius;
                 if (keepRadius) set.radii.push_back(radius);
@@ -258,6 +262,7 @@ private:
             // Lists with per-particle radii get their mean as the type radius, used when the
             // scene drops per-particle radii.
             if (l.vertexType == VertexType::FloatXyzr && l.count > 0) type.radius = radiusSum / static_cast<float>(l.count);
+            placeBase += l.count;
             if (options.radius) type.radius = *options.radius;
             set.types.push_back(type);
         }

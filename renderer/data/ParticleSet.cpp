@@ -196,6 +196,13 @@ void ParticleSet::checkInvariants() const {
         if (t >= types.size()) fail("type id out of range");
 }
 
+void keepPlacesAsKeys(ParticleSet& set) {
+    if (!set.keys.empty()) return;
+    set.keysAreIds = false;
+    set.keys.resize(set.size());
+    for (std::size_t i = 0; i < set.keys.size(); ++i) set.keys[i] = static_cast<std::uint32_t>(i);
+}
+
 glm::u8vec4 categoricalColour(std::size_t index) {
     // Tableau 10: distinct under the headlight shading and for colour-blind viewers.
     static constexpr std::array<std::uint32_t, 10> palette = {0x4e79a7, 0xf28e2b, 0xe15759, 0x76b7b2,

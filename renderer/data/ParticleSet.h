@@ -101,8 +101,11 @@ struct ParticleSet {
     std::optional<ParticleAttribute> attribute;
     // The particle's key across a trajectory's timesteps (LAMMPS id, else its place in the
     // file), kept only when the load asks (LoadOptions::keepKeys): a Scene maps last timestep's
-    // pixel owners to this one's through them (gl::Scene::keys()).
+    // pixel owners to this one's through them (gl::Scene::keys()), and a pick names the particle
+    // by it. keysAreIds: they are the file's ids; else 0-based places in the file's timestep,
+    // counting the rows skipped as non-finite.
     ParticleArray<std::uint32_t> keys;
+    bool keysAreIds = false;
 
     // Particles the loader dropped because a coordinate was NaN or Inf.
     std::uint64_t skippedNonFinite = 0;
@@ -150,6 +153,11 @@ struct ParticleSet {
     // Aborts with a message when an invariant is broken: that is a loader bug, not bad input.
     void checkInvariants() const;
 };
+
+// Keys for a set the loader gave none (LoadOptions::keepKeys asked, but a set built in code, or
+// an id past 32 bits): the particles' places among those kept. What the server does to every
+// timestep, so a pick can name the particle and a trajectory carry its owners (gl::Scene::keys).
+void keepPlacesAsKeys(ParticleSet& set);
 
 // Colours and radii used when a format names elements or numbers its types.
 glm::u8vec4 categoricalColour(std::size_t index);

@@ -16,14 +16,21 @@ void checkSceneSize(ParticleSet& set) {
         throw std::length_error("a scene holds at most " + std::to_string(kMaxSceneParticles) + " particles, this one has " + std::to_string(set.positions.size()));
 }
 
-std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set) {
+std::uint32_t SceneKeys::find(std::uint32_t key) const {
+    if (indexed()) return slot(key);
+    const auto it = std::find(keyOf.begin(), keyOf.end(), key);
+    return it == keyOf.end() ? kNoSlot : static_cast<std::uint32_t>(it - keyOf.begin());
+}
+
+std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set, bool index) {
     if (set.keys.empty()) return nullptr;
     auto keys = std::make_shared<SceneKeys>();
     keys->keyOf = std::move(set.keys);
+    keys->ids = set.keysAreIds;
     set.keys = {};
     std::uint32_t largest = 0;
     for (std::uint32_t k : keys->keyOf) largest = std::max(largest, k);
-    if (largest > 4 * static_cast<std::uint64_t>(keys->keyOf.size()) + 1024) return nullptr;
+    if (!index || largest > 4 * static_cast<std::uint64_t>(keys->keyOf.size()) + 1024) return keys;
     keys->slotOf.assign(static_cast<std::size_t>(largest) + 1, SceneKeys::kNoSlot);
     for (std::size_t i = 0; i < keys->keyOf.size(); ++i) keys->slotOf[keys->keyOf[i]] = static_cast<std::uint32_t>(i);
     return keys;
@@ -77,7 +84,7 @@ void gather(ParticleArray<T>& column, const ParticleArray<std::uint32_t>& order,
 
 } // namespace
 
-PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads, const FrameLayout* like) {
+PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads, const FrameLayout* like, bool indexKeys) {
     checkSceneSize(set);
     PreparedFrame frame;
     frame.set = std::move(set);
@@ -86,7 +93,7 @@ PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionS
     options.quantize = positions == PositionStorage::Quantized16 && frame.set.size() > 0;
     options.report = &frame.quantization;
     ParticleSet& s = frame.set;
-    if (like && like->keys && like->grid.resolution == gridResolution && like->grid.reuses < kMaxLayoutReuses && s.size() > 0) {
+    if (like && like->keys && like->keys->indexed() && like->grid.resolution == gridResolution && like->grid.reuses < kMaxLayoutReuses && s.size() > 0) {
         const ParticleArray<std::uint32_t> order = rowsInOrder(s, *like->keys, options.threads);
         if (!order.empty()) {
             gather(s.positions, order, options.threads);
@@ -111,7 +118,7 @@ PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionS
         }
     }
     frame.grid = CellGrid::build(s, gridResolution, options);
-    frame.keys = takeSceneKeys(s);
+    frame.keys = takeSceneKeys(s, indexKeys);
     return frame;
 }
 

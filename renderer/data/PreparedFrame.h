@@ -10,19 +10,25 @@
 
 namespace glyphcast::data {
 
-// A scene's particle keys (ParticleSet::keys) both ways, for carrying a view's pixel owners
-// from one timestep's scene to the next: keyOf[i] is the key of the particle at (sorted)
-// index i, slotOf[k] the index of the particle with key k (kNoSlot: none).
+// A scene's particle keys (ParticleSet::keys) both ways: keyOf[i] is the key of the particle at
+// (sorted) index i, what a pick reports (the file's id, or its place in the file: `ids`);
+// slotOf[k] the index of the particle with key k (kNoSlot: none), for carrying a view's pixel
+// owners from one timestep's scene to the next. slotOf is empty when the keys are too sparse
+// for it (a key past 4 x the count + 1024): then nothing is carried, and find() searches.
 struct SceneKeys {
     static constexpr std::uint32_t kNoSlot = 0xffffffffu;
     ParticleArray<std::uint32_t> keyOf, slotOf;
+    bool ids = false;  // keyOf holds the file's ids; else places in the file's timestep
+    bool indexed() const { return !slotOf.empty(); }
     std::uint32_t slot(std::uint32_t key) const { return key < slotOf.size() ? slotOf[key] : kNoSlot; }
+    // The index of the particle with `key`, through slotOf or (sparse keys) a linear search.
+    std::uint32_t find(std::uint32_t key) const;
     std::size_t bytes() const { return (keyOf.size() + slotOf.size()) * sizeof(std::uint32_t); }
 };
 
-// The keys of `set` (sorted into its grid: after CellGrid::build), moved out of it; null when
-// it has none or they are too sparse for an index (a key past 4 x the count + 1024).
-std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set);
+// The keys of `set` (sorted into its grid: after CellGrid::build), moved out of it, indexed
+// (slotOf) when `index` asks and they are dense enough; null when it has none.
+std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set, bool index = true);
 
 // A timestep made ready for a Scene (gl::Scene) away from the render thread: non-finite
 // particles dropped, sorted into its grid, its positions quantized if asked. What is left for
@@ -65,6 +71,8 @@ inline constexpr unsigned kMaxLayoutReuses = 32;
 // resolution is the same, and gridded on its layout (grid.reuses() > 0); sorted as without it when the keys differ,
 // the layout is used up (kMaxLayoutReuses) or came out too loose (kMaxLayoutLoosening).
 // The picture is the same either way (glyph order only breaks equal-depth ties).
-PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads = 0, const FrameLayout* like = nullptr);
+// `indexKeys`: takeSceneKeys's `index` (a single timestep needs no index: 4 B a particle less).
+PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionStorage positions, unsigned threads = 0, const FrameLayout* like = nullptr,
+                           bool indexKeys = true);
 
 } // namespace glyphcast::data

@@ -224,7 +224,7 @@ public:
         if (pos < 0) cur.fail("Properties has no pos:R:3 column");
         const bool keepRadius = radius >= 0 && options.perParticleRadius && !options.radius;
 
-        const Columns c{species, pos, radius, attribute, tokens, keepRadius, options.colourBy};
+        const Columns c{species, pos, radius, attribute, tokens, keepRadius, options.colourBy, options.keepKeys};
         ParticleSet set;
         // Far from (0, 0, 0) (beyond 1e3), the first kept atom's rounded position becomes the
         // set's origin and positions are kept relative to it, at full float precision.
@@ -232,6 +232,7 @@ public:
         set.positions.resize(f.atoms);
         if (species >= 0) set.typeIds.resize(f.atoms);
         if (keepRadius) set.radii.resize(f.atoms);
+        if (options.keepKeys) set.keys.resize(f.atoms);
         if (attribute >= 0) {
             set.attribute = ParticleAttribute::accumulating(options.colourBy);
             set.attribute->values.resize(f.atoms);
@@ -273,6 +274,7 @@ private:
         std::size_t tokens;
         bool keepRadius;
         const std::string& colourBy;
+        bool keepKeys;  // the places in the frame, skipped atoms counted
     };
     // What one run of a frame's atom lines gave.
     struct Run {
@@ -321,6 +323,7 @@ private:
                 continue;
             }
             set.positions[at] = glm::vec3(pd - set.origin);
+            if (c.keepKeys) set.keys[at] = static_cast<std::uint32_t>(run.firstIndex + a);
             if (c.species >= 0 && !out.species.number(tok[static_cast<std::size_t>(c.species)], set.typeIds[at]))
                 cur.fail("more than 256 distinct element names");
             if (c.keepRadius) set.radii[at] = r;
@@ -407,6 +410,7 @@ public:
         }
         set.positions.resize(f.atoms);
         set.typeIds.resize(f.atoms);
+        if (options.keepKeys) set.keys.resize(f.atoms);  // places in the frame, skipped atoms counted
         // Runs of whole lines on every core, each into its slice, then closed up and the runs'
         // names merged in order of first appearance (the set one pass reads).
         const std::vector<text::LineRange> runs =
@@ -458,6 +462,7 @@ private:
             const auto element = elementFromAtomName(atomName);
             if (!out.names.number(element ? element->symbol : atomName, set.typeIds[at])) cur.fail("more than 256 distinct element names");
             set.positions[at] = glm::vec3(pd);
+            if (!set.keys.empty()) set.keys[at] = static_cast<std::uint32_t>(run.firstIndex + a);
             ++at;
             if (ticker && (a & 0xffff) == 0xffff) ticker->update(run.offset + (cur.offset() - run.offset) * parts);
         }
@@ -513,9 +518,11 @@ public:
         set.positions.reserve(std::min<std::size_t>((f.end - f.offset) / 54, 1u << 26));
         if (!options.colourBy.empty()) set.attribute = ParticleAttribute::accumulating(options.colourBy);
         ElementTyper typer(1.0f, cur);
+        std::uint32_t place = 0;  // of the atom records, skipped ones counted
         while (!cur.atEnd()) {
             const std::string_view line = cur.next();
             if (line.substr(0, 4) != "ATOM" && line.substr(0, 6) != "HETATM") continue;
+            const std::uint32_t atom = place++;
             if (line.size() < 54) cur.fail("ATOM record is " + std::to_string(line.size()) + " characters; coordinates need columns 31-54");
             glm::dvec3 pd;
             for (int k = 0; k < 3; ++k) {
@@ -531,6 +538,7 @@ public:
             std::optional<ElementInfo> element = symbol.empty() ? std::nullopt : findElement(symbol);
             if (!element) element = elementFromAtomName(text::trim(line.substr(12, 4)));
             set.positions.push_back(p);
+            if (options.keepKeys) set.keys.push_back(atom);
             set.typeIds.push_back(typer.typeOf(element ? element->symbol : (symbol.empty() ? std::string_view("X") : symbol)));
             if (set.attribute) {
                 const std::size_t col = options.colourBy == "occupancy" ? 54 : 60;

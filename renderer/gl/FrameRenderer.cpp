@@ -209,7 +209,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
     if (f.scene.id() != h.sceneId_) {
         // Another timestep of the same trajectory: what owned pixels there seeds the culling here.
-        const bool carry = f.s.carryOwners && h.valid_ && h.keys_ && f.scene.keys() && f.colourByScalar == h.colourByScalar_ &&
+        const bool carry = f.s.carryOwners && h.valid_ && h.keys_ && h.keys_->indexed() && f.scene.keys() && f.scene.keys()->indexed() && f.colourByScalar == h.colourByScalar_ &&
                            f.s.culling != protocol::CullingMode::None && f.s.holeFill != HoleFillMode::Off;
         if (carry) findCarried(f);
         h.keys_ = f.scene.keys();

@@ -28,7 +28,7 @@ std::uint64_t nextSceneId() {
 
 // The grid sorts (and, for 16-bit, quantizes) set_ in place, and each run of finished cells is
 // uploaded while the other threads finish the next ones; then the lattices, bounds and boxes.
-Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionStorage positions, unsigned threads)
+Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionStorage positions, unsigned threads, bool indexKeys)
     : set_(checkedSize(std::move(set))), gpu_(set_, set_.size() > 0 ? positions : data::PositionStorage::Float), id_(nextSceneId()) {
     data::GridBuildOptions options;
     options.threads = threads;
@@ -37,7 +37,7 @@ Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionSto
     options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
     grid_ = data::CellGrid::build(set_, gridResolution, options);
     gpu_.finish(set_);
-    keys_ = data::takeSceneKeys(set_);
+    keys_ = data::takeSceneKeys(set_, indexKeys);
     finishUpload();
 }
 

@@ -16,8 +16,9 @@ namespace glyphcast::gl {
 class Scene {
 public:
     // `threads` builds the grid (0: the machine's hardware threads); the GPU copy is uploaded
-    // from this thread as the grid's cells are finished.
-    Scene(data::ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, data::PositionStorage positions = data::PositionStorage::Float, unsigned threads = 0);
+    // from this thread as the grid's cells are finished. `indexKeys`: data::takeSceneKeys's.
+    Scene(data::ParticleSet set, glm::ivec3 gridResolution = {15, 15, 15}, data::PositionStorage positions = data::PositionStorage::Float, unsigned threads = 0,
+          bool indexKeys = true);
     // A frame prepared off the render thread (data::prepareFrame): only the upload is left.
     explicit Scene(data::PreparedFrame frame);
     Scene(const Scene&) = delete;
@@ -42,8 +43,9 @@ public:
         return set_.hostBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + grid_.cells().size() * sizeof(data::GridCell) +
                (keys_ ? keys_->bytes() : 0);
     }
-    // Its particles' keys across the trajectory's timesteps (null: none kept): a view's owners
-    // of the last timestep seed this one's culling through them (FrameRenderer).
+    // Its particles' keys (null: none kept): what a pick reports, and across a trajectory's
+    // timesteps (when indexed) a view's owners of the last timestep seed this one's culling
+    // through them (FrameRenderer).
     const std::shared_ptr<const data::SceneKeys>& keys() const { return keys_; }
     data::PositionStorage positionStorage() const { return set_.isQuantized() ? data::PositionStorage::Quantized16 : data::PositionStorage::Float; }
     // How far quantizing moved the centres (zeros for float positions).

@@ -17,6 +17,9 @@ struct TimestepCache::Dataset {
     std::unique_ptr<data::ParticleSource> source;
     std::shared_mutex sourceLock;  // loads shared, refresh exclusive (ParticleSource's threads)
     data::LoadOptions options;     // from the spec's parameters
+    // Its scenes index their keys (data::SceneKeys::slotOf, 4 B a particle) for carrying owners
+    // and layouts between timesteps: a trajectory's, or a file that may grow into one.
+    bool indexKeys = false;
     // Under mutex_:
     protocol::DatasetInfo info;
     std::uint64_t frameBytes = 0;  // the largest timestep's bytes: what a load is expected to take
@@ -66,14 +69,6 @@ void fillLabels(protocol::DatasetInfo& info, const data::ParticleSource& source,
     info.timesteps = n;
 }
 
-// A trajectory's timesteps carry their particles' keys (ids, else their places in the file) so
-// a view's owners seed the next timestep's culling; a loader that keeps none gets the places,
-// where no particle was skipped (else a place would not name the same particle).
-void keepKeys(data::ParticleSet& set) {
-    if (!set.keys.empty() || set.skippedNonFinite > 0) return;
-    set.keys.resize(set.size());
-    for (std::size_t i = 0; i < set.keys.size(); ++i) set.keys[i] = static_cast<std::uint32_t>(i);
-}
 
 } // namespace
 
@@ -88,7 +83,8 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         dataset->source = std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened));
         std::size_t frame = 0;
         data::applySpecParams(data::parseDataSpec(spec.spec), dataset->options, frame);
-        dataset->options.keepKeys = dataset->source->frameCount() > 1 || dataset->source->followable();
+        dataset->options.keepKeys = true;
+        dataset->indexKeys = dataset->source->frameCount() > 1 || dataset->source->followable();
         const auto t0 = Clock::now();
         data::LoadOptions options = dataset->options;
         int lastPercent = -1;
@@ -102,7 +98,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
         data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
         if (set.size() == 0) throw std::runtime_error("data set \"" + spec.name + "\" holds no particles");
-        if (options.keepKeys) keepKeys(set);
+        data::keepPlacesAsKeys(set);
         protocol::DatasetInfo& info = dataset->info;
         info.name = spec.name;
         info.source = spec.spec;
@@ -113,7 +109,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         fillLabels(info, *dataset->source, 0);
         // The first timestep grids while it uploads (Scene's own constructor), on this thread.
         const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-        auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads);
+        auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads, dataset->indexKeys);
         char line[256];
         std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s%s", spec.name.c_str(),
                       static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
@@ -198,7 +194,7 @@ std::optional<data::FrameLayout> TimestepCache::layoutNear(const FrameKey& key) 
     // Immutable once made (a Scene's grid and keys never change), so copied from any thread.
     const data::CellGrid& grid = best->scene ? best->scene->grid() : best->prepared->grid;
     const std::shared_ptr<const data::SceneKeys>& keys = best->scene ? best->scene->keys() : best->prepared->keys;
-    if (!keys) return std::nullopt;
+    if (!keys || !keys->indexed()) return std::nullopt;
     return data::FrameLayout{keys, grid.layout()};
 }
 
@@ -230,7 +226,7 @@ void TimestepCache::loaderLoop() {
         Dataset& d = *datasets_[key.dataset];
         data::LoadOptions options = d.options;
         options.colourBy = key.colourBy;
-        const std::optional<data::FrameLayout> layout = config_.keepLayouts && options.keepKeys ? layoutNear(key) : std::nullopt;
+        const std::optional<data::FrameLayout> layout = config_.keepLayouts && d.indexKeys ? layoutNear(key) : std::nullopt;
         lock.unlock();
 
         if (config_.beforeLoad) config_.beforeLoad(key);
@@ -245,10 +241,10 @@ void TimestepCache::loaderLoop() {
                 if (auto* e = std::get_if<data::DataError>(&loaded)) throw std::runtime_error(e->what());
                 set = std::move(std::get<data::ParticleSet>(loaded));
             }
-            if (options.keepKeys) keepKeys(set);
+            data::keepPlacesAsKeys(set);
             const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
             prepared = std::make_unique<data::PreparedFrame>(
-                data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads, layout ? &*layout : nullptr));
+                data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads, layout ? &*layout : nullptr, d.indexKeys));
         } catch (const std::bad_alloc&) {
             error = "out of memory loading timestep " + std::to_string(key.timestep);
         } catch (const std::exception& e) {

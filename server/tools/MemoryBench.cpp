@@ -143,9 +143,13 @@ int buildAndPeak(const std::string& spec, data::PositionStorage storage, unsigne
     auto load = [&] {
         auto opened = data::openSource(spec);
         if (auto* e = std::get_if<data::DataError>(&opened)) throw *e;
-        auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, data::LoadOptions{});
+        data::LoadOptions options;
+        options.keepKeys = true;  // as the server loads: ids (or places) for picking
+        auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, options);
         if (auto* e = std::get_if<data::DataError>(&loaded)) throw *e;
-        return std::move(std::get<data::ParticleSet>(loaded));
+        data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
+        data::keepPlacesAsKeys(set);
+        return set;
     };
     using Clock = std::chrono::steady_clock;
     // The renderer first, its shaders compiled by a frame of a small set (llvmpipe compiles a
@@ -166,7 +170,7 @@ int buildAndPeak(const std::string& spec, data::PositionStorage storage, unsigne
         data::ParticleSet set = load();
         const glm::ivec3 grid = data::GridSpec{}.resolve(set.centreBounds());
         const auto t0 = Clock::now();
-        scene = std::make_unique<gl::Scene>(std::move(set), grid, storage, counts[run % 2]);
+        scene = std::make_unique<gl::Scene>(std::move(set), grid, storage, counts[run % 2], false);
         glFinish();
         seconds[run % 2].push_back(std::chrono::duration<double>(Clock::now() - t0).count());
         std::fprintf(stderr, "built on %u thread%s in %.2f s\n", counts[run % 2], counts[run % 2] == 1 ? "" : "s", seconds[run % 2].back());
@@ -263,11 +267,14 @@ void printMemoryHeader() {
 void measureMemory(const Case& c, bool breakdown) {
     auto opened = data::openSource(c.spec);
     if (auto* e = std::get_if<data::DataError>(&opened)) throw *e;
-    auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, c.options);
+    data::LoadOptions options = c.options;
+    options.keepKeys = true;  // as the server loads: ids (or places) for picking
+    auto loaded = data::loadFrame(*std::get<std::unique_ptr<data::ParticleSource>>(opened), 0, options);
     if (auto* e = std::get_if<data::DataError>(&loaded)) throw *e;
     data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
+    data::keepPlacesAsKeys(set);
     const double particles = static_cast<double>(std::max<std::size_t>(set.size(), 1));
-    std::string kept = "position";
+    std::string kept = set.keysAreIds ? "id, position" : "place, position";
     if (!set.typeIds.empty()) kept += ", type (" + std::to_string(set.types.size()) + ")";
     if (!set.radii.empty()) kept += ", radius";
     if (!set.colours.empty()) kept += ", colour";
@@ -276,18 +283,21 @@ void measureMemory(const Case& c, bool breakdown) {
     const std::size_t count = set.size();
     for (int q = 0; q < 2; ++q) {
         // The float scene first, from a copy; then the set itself, quantized (one copy at a time).
-        gl::Scene scene(q == 0 ? data::ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? data::PositionStorage::Float : data::PositionStorage::Quantized16);
-        host[q] = scene.particles().bytesPerParticle();
+        // A single timestep, as the server holds one: its keys kept, not indexed.
+        gl::Scene scene(q == 0 ? data::ParticleSet(set) : std::move(set), {15, 15, 15}, q == 0 ? data::PositionStorage::Float : data::PositionStorage::Quantized16, 0,
+                        false);
+        const double keyBytes = scene.keys() ? static_cast<double>(scene.keys()->bytes()) : 0.0;
+        host[q] = (static_cast<double>(scene.particles().hostBytes()) + keyBytes) / particles;
         gpu[q] = static_cast<double>(scene.gpuBytes()) / particles;
         if (q == 1) moved = scene.quantization().largestErrorInRadii;
         if (q == 1 && breakdown) {
             const data::ParticleSet& s = scene.particles();
             const auto per = [&](double bytes) { return bytes / particles; };
-            std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, "
+            std::printf("host, 16-bit, B/particle: positions %.2f, lattices %.2f, types %.2f, radii %.2f, colours %.2f, scalar %.2f, ids %.2f, "
                         "block boxes %.2f, cells %.3f: %.2f in all\n",
                         per(double(s.quantized.offsets.size() * sizeof(glm::u16vec3))),
                         per(double(s.quantized.boxes.size() * (sizeof(data::QuantBox) + sizeof(std::uint32_t)))), per(double(s.typeIds.size())),
-                        per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0),
+                        per(double(s.radii.size() * 4)), per(double(s.colours.size() * 4)), per(s.attribute ? double(s.attribute->values.size() * 4) : 0.0), per(keyBytes),
                         per(double(scene.grid().blocks().size() * sizeof(data::BlockBox))), per(double(scene.grid().cells().size() * sizeof(data::GridCell))),
                         per(double(scene.hostBytes())));
         }

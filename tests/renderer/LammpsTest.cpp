@@ -116,6 +116,20 @@ TEST(Lammps, NonFiniteAtomsAreSkippedAndCounted) {
     EXPECT_EQ(s.skippedNonFinite, 5u) << "past float's range counts as non-finite, without a float conversion of it";
 }
 
+TEST(Lammps, KeysAreTheIdsElseThePlacesInTheTimestep) {
+    // What a pick reports: the id the file gives the atom, in any order; without an id column,
+    // its place, skipped atoms counted.
+    test::TempDir dir;
+    data::LoadOptions keyed;
+    keyed.keepKeys = true;
+    const data::ParticleSet ids = loadSet(dir.write("i.dump", header(0, 3, kBox, "id type x y z") + "30 1 0 0 0\n7 1 nan 0 0\n12 1 1 1 1\n"), 0, keyed);
+    EXPECT_EQ(ids.keys, (data::ParticleArray<std::uint32_t>{30, 12}));
+    EXPECT_TRUE(ids.keysAreIds);
+    const data::ParticleSet places = loadSet(dir.write("p.dump", header(0, 3, kBox, "type x y z") + "1 nan 0 0\n1 0 0 0\n1 1 1 1\n"), 0, keyed);
+    EXPECT_EQ(places.keys, (data::ParticleArray<std::uint32_t>{1, 2}));
+    EXPECT_FALSE(places.keysAreIds);
+}
+
 TEST(Lammps, BadFilesNameTheLineAndTheReason) {
     test::TempDir dir;
     struct Case {

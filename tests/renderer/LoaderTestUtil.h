@@ -47,6 +47,7 @@ inline data::ParticleSet expectParallelEqualsOnePass(const std::string& path, co
     one.threads = 1;
     many.threads = 4;
     one.colourBy = many.colourBy = colourBy;
+    one.keepKeys = many.keepKeys = true;
     data::ParticleSet a = loadSet(path, 0, one);
     const data::ParticleSet b = loadSet(path, 0, many);
     EXPECT_EQ(b.size(), a.size());
@@ -56,8 +57,10 @@ inline data::ParticleSet expectParallelEqualsOnePass(const std::string& path, co
     for (std::size_t t = 0; t < std::min(a.types.size(), b.types.size()); ++t) EXPECT_EQ(a.types[t].name, b.types[t].name);
     bool same = a.size() == b.size() && a.attribute.has_value() == b.attribute.has_value() && a.attribute.has_value() == !colourBy.empty();
     for (std::size_t i = 0; i < a.size() && same; ++i)
-        same = a.positions[i] == b.positions[i] && a.typeOf(i) == b.typeOf(i) && (!a.attribute || a.attribute->values[i] == b.attribute->values[i]);
+        same = a.positions[i] == b.positions[i] && a.typeOf(i) == b.typeOf(i) && (!a.attribute || a.attribute->values[i] == b.attribute->values[i]) &&
+               a.keys[i] == b.keys[i];
     EXPECT_TRUE(same) << "every particle as one pass reads it";
+    EXPECT_EQ(a.keys.size(), a.size()) << "ids, or places in the file";
     if (a.attribute && b.attribute) {
         EXPECT_EQ(a.attribute->min, b.attribute->min);
         EXPECT_EQ(a.attribute->max, b.attribute->max);

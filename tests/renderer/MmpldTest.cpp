@@ -189,6 +189,13 @@ TEST(Mmpld, NonFiniteParticlesAreSkippedAndCounted) {
     const data::ParticleSet s = load(dir.file("nan.mmpld"));
     EXPECT_EQ(s.size(), 8u);
     EXPECT_EQ(s.skippedNonFinite, 2u);
+    // Keys (what a pick reports): places in the frame over its lists, skipped particles counted.
+    write(dir.file("two.mmpld"), {data::mmpld::Frame{0, {l, makeList(VertexType::FloatXyz, ColourType::None, 3)}}});
+    data::LoadOptions keyed;
+    keyed.keepKeys = true;
+    const data::ParticleSet k = load(dir.file("two.mmpld"), 0, keyed);
+    EXPECT_EQ(k.keys, (data::ParticleArray<std::uint32_t>{0, 1, 3, 4, 6, 7, 8, 9, 10, 11, 12}));
+    EXPECT_FALSE(k.keysAreIds);
 }
 
 TEST(Mmpld, FromParticlesRoundTrip) {

@@ -135,6 +135,34 @@ TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     EXPECT_EQ(a.types.size(), 4u);
 }
 
+TEST(TextFormats, KeysArePlacesInTheFileCountingTheSkippedAtoms) {
+    // What a pick reports for a file without ids: the atom's place in its frame (0-based), the
+    // same whether atoms before it were skipped as non-finite or not.
+    test::TempDir dir;
+    data::LoadOptions keyed;
+    keyed.keepKeys = true;
+    const data::ParticleSet x = loadSet(dir.write("k.xyz", "5\nc\nH 0 0 0\nH nan 0 0\nO 1 0 0\nH 1 inf 0\nC 2 0 0\n"), 0, keyed);
+    EXPECT_EQ(x.keys, (data::ParticleArray<std::uint32_t>{0, 2, 4}));
+    EXPECT_FALSE(x.keysAreIds);
+    std::string gro = "t\n    3\n";
+    char line[96];
+    for (int i = 0; i < 3; ++i) {
+        std::snprintf(line, sizeof line, "%5d%-5s%5s%5d%8.3f%8.3f%8.3f\n", 1, "SOL", "OW", i + 1, 0.1 * i, 0.2, 0.3);
+        gro += line;
+        if (i == 0) gro.replace(gro.size() - 9, 8, "     nan");
+    }
+    const data::ParticleSet g = loadSet(dir.write("k.gro", gro + "   1.0   1.0   1.0\n"), 0, keyed);
+    EXPECT_EQ(g.keys, (data::ParticleArray<std::uint32_t>{1, 2}));
+    const std::string pdb = "REMARK x\n"
+                            "ATOM      1  O   HOH A   1         nan   2.000   3.000  1.00  0.00           O\n"
+                            "ATOM      2  H1  HOH A   1       4.000   5.000   6.000  1.00  0.00           H\n"
+                            "TER\n"
+                            "HETATM    3  H2  HOH A   1       7.000   8.000   9.000  1.00  0.00           H\n";
+    const data::ParticleSet p = loadSet(dir.write("k.pdb", pdb), 0, keyed);
+    EXPECT_EQ(p.keys, (data::ParticleArray<std::uint32_t>{1, 2}));
+    EXPECT_TRUE(loadSet(dir.write("k2.xyz", "1\nc\nH 0 0 0\n")).keys.empty()) << "kept only when asked";
+}
+
 TEST(Xyz, AFrameOfNoAtomsIsAnEmptySet) {
     // Found by fuzz-loaders: the parallel parse had no run to give the calling thread.
     test::TempDir dir;

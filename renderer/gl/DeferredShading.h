@@ -7,6 +7,9 @@
 
 #include <glm/vec3.hpp>
 
+#include <array>
+#include <cstdint>
+
 namespace glyphcast::gl {
 
 // Stage 4.2: one full-screen pass that shades the G-buffer (splats with the disc-mean shade).
@@ -14,12 +17,13 @@ namespace glyphcast::gl {
 class DeferredShading {
 public:
     DeferredShading();  // throws GlError
-    void run(GBuffer& target, const view::ViewParams& view, const glm::vec3& background);
+    // `highlight`: glyph ids (particle index + 1; 0: none) drawn tinted and outlined.
+    void run(GBuffer& target, const view::ViewParams& view, const glm::vec3& background, const std::array<std::uint32_t, 2>& highlight = {});
 
 private:
     gl::Program program_;
     ViewUniforms view_;
-    GLint background_;
+    GLint background_, highlight_;
     gl::VertexArray vao_;
 };
 

@@ -502,7 +502,7 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    shading_.run(*gbuffer_, view_, f.s.background);
+    shading_.run(*gbuffer_, view_, f.s.background, f.s.highlight);
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);
     // Owners beyond the list's room (never seen: the lists share no particle, so there is at
@@ -558,7 +558,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->lastSplats_), last_->occluderCount_,
                      gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
-    shading_.run(*gbuffer_, view_, s.background);
+    shading_.run(*gbuffer_, view_, s.background, s.highlight);
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
     stats.ownersDrawn = last_->occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;

@@ -67,6 +67,9 @@ struct FrameSettings {
     // A new timestep of a keyed trajectory starts from last timestep's pixel owners (found by
     // key); off: from first-frame seeding, as a new data set does (benchmarks compare the two).
     bool carryOwners = true;
+    // Picked particles shown tinted and outlined: their indices in the scene + 1 (0: none).
+    // Shading only: which glyphs are drawn, and where, is the same.
+    std::array<std::uint32_t, 2> highlight{};
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -150,6 +153,9 @@ public:
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
     view::Image read(bool withDepth = false) const;
     std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }
+    // The last frame's glyph id (particle index + 1; 0: background) at pixel (x, y), from the
+    // top left: what a pick reads.
+    std::uint32_t idAt(int x, int y) const { return gbuffer_ ? gbuffer_->idAt(x, y) : 0; }
     const GlyphList& glyphs() const { return glyphs_; }
     const GlyphList& occluders() const { return (last_ ? *last_ : own_).occluders_; }
     const view::ViewParams& view() const { return view_; }

@@ -101,4 +101,12 @@ std::vector<std::uint32_t> GBuffer::readIds() const {
     return flipRows(ids, width_, height_, 1);
 }
 
+std::uint32_t GBuffer::idAt(int x, int y) const {
+    if (x < 0 || y < 0 || x >= width_ || y >= height_) return 0;
+    std::uint32_t id = 0;
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureSubImage(ids_.id(), 0, x, height_ - 1 - y, 0, 1, 1, 1, GL_RED_INTEGER, GL_UNSIGNED_INT, sizeof id, &id);
+    return id;
+}
+
 } // namespace glyphcast::gl

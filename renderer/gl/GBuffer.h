@@ -29,6 +29,8 @@ public:
     view::Image read(float nearPlane = 0.0f) const;
     // The particle index + 1 per pixel (0 = background), rows top-down.
     std::vector<std::uint32_t> readIds() const;
+    // The same at one pixel (x right, y down from the top left): a pick reads one texel.
+    std::uint32_t idAt(int x, int y) const;
 
 private:
     int width_, height_;

@@ -5,16 +5,41 @@ layout(binding = 0) uniform sampler2D uAlbedo;
 layout(binding = 1) uniform sampler2D uNDotV;
 layout(binding = 2) uniform usampler2D uId;
 uniform vec3 uBackground;
+// Picked particles' glyph ids (index + 1; 0: none): tinted, and ringed by an outline two pixels
+// wide so that a sphere of a pixel or two still shows. Never set for stills or references.
+uniform uvec2 uHighlight;
 
 layout(location = 0) out vec4 outColour;
 
+const vec3 kHighlight = vec3(1.0, 0.78, 0.1);
+
+bool highlighted(uint id) { return id != 0u && (id == uHighlight.x || id == uHighlight.y); }
+
+// Whether a pixel within two of p (not p) shows a highlighted glyph.
+bool nearHighlight(ivec2 p) {
+    ivec2 size = textureSize(uId, 0);
+    for (int dy = -2; dy <= 2; ++dy)
+        for (int dx = -2; dx <= 2; ++dx) {
+            ivec2 q = p + ivec2(dx, dy);
+            if ((dx != 0 || dy != 0) && all(greaterThanEqual(q, ivec2(0))) && all(lessThan(q, size)) && highlighted(texelFetch(uId, q, 0).r)) return true;
+        }
+    return false;
+}
+
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    if (texelFetch(uId, p, 0).r == 0u) {
+    uint id = texelFetch(uId, p, 0).r;
+    bool anyHighlight = uHighlight != uvec2(0u);
+    if (anyHighlight && !highlighted(id) && nearHighlight(p)) {
+        outColour = vec4(kHighlight, 1.0);
+        return;
+    }
+    if (id == 0u) {
         outColour = vec4(uBackground, 1.0);
         return;
     }
     vec3 albedo = texelFetch(uAlbedo, p, 0).rgb;
+    if (anyHighlight && highlighted(id)) albedo = mix(albedo, kHighlight, 0.6);
     float nv = texelFetch(uNDotV, p, 0).r;
     outColour = vec4(nv < -0.5 ? shadeSplat(albedo) : shade(albedo, nv), 1.0);
 }

@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <memory>
 #include <random>
@@ -177,6 +178,77 @@ TEST_F(SphereGL, SmallSceneMatchesTheCpuReference) {
         EXPECT_LE(d.differing, static_cast<std::uint64_t>(w * h / 200)) << protocol::viewNameString(v) << ": largest difference " << d.largest;
         EXPECT_GT(test::coveredPixels(img, reference(data::ParticleSet{}, cam, w, h).image), static_cast<std::uint64_t>(w * h / 10));
     }
+}
+
+// A pick reads the glyph id at a pixel; the scene's keys turn it into the file's id. Over every
+// pixel inside a sphere of the reference (its 5 x 5 neighbourhood the same sphere, so no
+// silhouette is asked about), the culled frame's id names the reference's particle. Then the
+// highlight: only that sphere's pixels and a ring two pixels wide around it change.
+TEST_F(SphereGL, APickNamesTheParticleTheReferenceShowsAndTheHighlightRingsIt) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> u(-10.0f, 10.0f), r(0.8f, 2.0f);
+    data::ParticleSet s;
+    for (int i = 0; i < 300; ++i) {
+        s.positions.emplace_back(u(rng), u(rng), u(rng));
+        s.radii.push_back(r(rng));
+        s.keys.push_back(static_cast<std::uint32_t>(1000 + 7 * i));  // ids in the file's order, not the grid's
+    }
+    s.keysAreIds = true;
+    const int w = 240, h = 180;
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, s.sphereBounds(), double(w) / h);
+    const reference::ReferenceImage ref = reference(s, cam, w, h);
+    gl::Scene scene{data::ParticleSet(s)};
+    ASSERT_TRUE(scene.keys() && scene.keys()->ids);
+    gl::FrameSettings settings;
+    settings.background = glm::vec3(kBackground);
+    renderer->render(scene, cam, w, h, settings);
+    const view::Image plain = renderer->read();
+    auto refId = [&](int x, int y) { return ref.ids[static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x)]; };
+    std::size_t asked = 0, wrong = 0;
+    std::uint32_t picked = 0;
+    for (int y = 2; y < h - 2; ++y)
+        for (int x = 2; x < w - 2; ++x) {
+            const std::int64_t want = refId(x, y);
+            bool inside = want >= 0;
+            for (int dy = -2; dy <= 2 && inside; ++dy)
+                for (int dx = -2; dx <= 2 && inside; ++dx) inside = refId(x + dx, y + dy) == want;
+            if (!inside) continue;
+            ++asked;
+            const std::uint32_t id = renderer->idAt(x, y);
+            if (id == 0 || scene.keys()->keyOf[id - 1] != s.keys[static_cast<std::size_t>(want)]) ++wrong;
+            if (!picked && asked > 500) picked = id;
+        }
+    EXPECT_GT(asked, static_cast<std::size_t>(w * h / 20));
+    EXPECT_EQ(wrong, 0u) << "of " << asked << " pixels inside spheres";
+    EXPECT_EQ(renderer->idAt(-1, 0), 0u);
+    EXPECT_EQ(renderer->idAt(w, 0), 0u);
+
+    ASSERT_NE(picked, 0u);
+    settings.highlight = {picked, 0};
+    renderer->render(scene, cam, w, h, settings);
+    const view::Image lit = renderer->read();
+    const std::vector<std::uint32_t> ids = renderer->readIds();
+    std::size_t own = 0, ownChanged = 0, farChanged = 0;
+    for (int y = 0; y < h; ++y)
+        for (int x = 0; x < w; ++x) {
+            const std::size_t i = static_cast<std::size_t>(y) * w + static_cast<std::size_t>(x);
+            const bool changed = std::memcmp(&lit.rgba[4 * i], &plain.rgba[4 * i], 4) != 0;
+            if (ids[i] == picked) {
+                ++own;
+                ownChanged += changed;
+                continue;
+            }
+            bool near = false;
+            for (int dy = -2; dy <= 2; ++dy)
+                for (int dx = -2; dx <= 2; ++dx) {
+                    const int qx = x + dx, qy = y + dy;
+                    near = near || (qx >= 0 && qy >= 0 && qx < w && qy < h && ids[static_cast<std::size_t>(qy) * w + static_cast<std::size_t>(qx)] == picked);
+                }
+            farChanged += changed && !near;
+        }
+    EXPECT_GT(own, 0u);
+    EXPECT_EQ(ownChanged, own) << "the picked sphere is tinted";
+    EXPECT_EQ(farChanged, 0u) << "nothing beyond the ring changes";
 }
 
 TEST_F(SphereGL, SubPixelGlyphsBecomeOneFlatSplatEach) {

@@ -167,6 +167,15 @@ ParseResult parseSettings(const json::object& o) {
         } else if (key == "playDirection") {
             if (!value.is_int64() || (value.get_int64() != 1 && value.get_int64() != -1)) return bad("\"playDirection\" must be 1 or -1");
             s.playDirection = static_cast<int>(value.get_int64());
+        } else if (key == "highlight") {
+            const json::array* a = value.if_array();
+            if (!a || a->size() > kMaxHighlights) return bad("\"highlight\" must be an array of at most " + std::to_string(kMaxHighlights) + " particle ids");
+            std::vector<std::uint32_t> ids;
+            for (const json::value& id : *a) {
+                if (auto e = readUint(id, "highlight", 0xfffffffeull, n)) return bad(*e);
+                ids.push_back(static_cast<std::uint32_t>(n));
+            }
+            s.highlight = std::move(ids);
         } else return bad(unknownField("settings", key));
     }
     return ClientMessage{std::move(s)};
@@ -184,6 +193,25 @@ ParseResult parseAck(const json::object& o) {
     }
     if (!have) return bad("an ack message needs \"frame\"");
     return ClientMessage{a};
+}
+
+ParseResult parsePick(const json::object& o) {
+    Pick p;
+    bool haveX = false, haveY = false, haveSeq = false;
+    for (const auto& [key, value] : o) {
+        if (key == "type") continue;
+        if (key == "x" || key == "y") {
+            double& v = key == "x" ? p.x : p.y;
+            if (auto e = readNumber(value, key == "x" ? "x" : "y", 0.0, 1.0, v)) return bad(*e);
+            (key == "x" ? haveX : haveY) = true;
+        } else if (key == "seq") {
+            if (auto e = readUint(value, "seq", UINT64_MAX, p.seq)) return bad(*e);
+            haveSeq = true;
+        } else return bad(unknownField("pick", key));
+    }
+    if (!haveX || !haveY || !haveSeq) return bad("a pick message needs \"x\", \"y\" and \"seq\"");
+    // [0, 1]: a click on the image's last pixel row may round to 1; it is that row.
+    return ClientMessage{p};
 }
 
 ParseResult parsePing(const json::object& o) {
@@ -245,6 +273,7 @@ ParseResult parseClientMessage(std::string_view text, const Limits& limits) {
     if (t == "settings") return parseSettings(*o);
     if (t == "ack") return parseAck(*o);
     if (t == "ping") return parsePing(*o);
+    if (t == "pick") return parsePick(*o);
     std::string name(t.data(), std::min<std::size_t>(t.size(), 32));
     return Error{ErrorCode::UnknownType, "unknown message type \"" + name + "\""};
 }
@@ -261,6 +290,24 @@ std::string toJson(const Welcome& w) {
                                         {"maxWidth", w.limits.maxWidth},
                                         {"maxHeight", w.limits.maxHeight},
                                         {"renderer", w.renderer}});
+}
+
+std::string toJson(const PickResult& p) {
+    json::object o{{"type", "pick"}, {"seq", p.seq}, {"hit", p.hit}, {"dataset", p.dataset}, {"timestep", p.timestep}};
+    if (p.hit) {
+        o["id"] = p.id;
+        o["idKind"] = p.idIsFileId ? "id" : "index";
+        o["typeName"] = p.typeName;
+        o["position"] = json::array{p.position[0], p.position[1], p.position[2]};
+        o["radius"] = p.radius;
+        json::object values;
+        for (const auto& [name, v] : p.values) {
+            if (std::isfinite(v)) values[name] = v;
+            else values[name] = nullptr;
+        }
+        o["values"] = std::move(values);
+    }
+    return json::serialize(o);
 }
 
 std::string toJson(const StatsMessage& s) {

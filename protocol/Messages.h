@@ -5,6 +5,7 @@
 
 #include "protocol/Camera.h"
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -60,6 +61,18 @@ struct Settings {
     std::optional<bool> playing;
     std::optional<int> playDirection;
     std::optional<bool> loop;
+    // Particles shown highlighted, by the ids picks report (PickResult::id): at most
+    // kMaxHighlights; empty clears. They stay highlighted across timesteps where the ids do.
+    std::optional<std::vector<std::uint32_t>> highlight;
+};
+inline constexpr std::size_t kMaxHighlights = 2;
+
+// Which particle is under a point of the view: x and y are fractions of the image's width and
+// height, from its top left, each in [0, 1] (1 falls in the last pixel). Answered by a
+// PickResult with the same seq.
+struct Pick {
+    double x = 0, y = 0;
+    std::uint64_t seq = 0;
 };
 
 struct Ack {
@@ -70,7 +83,7 @@ struct Ping {
     double time = 0.0;  // echoed in the pong
 };
 
-using ClientMessage = std::variant<Hello, CameraUpdate, Viewport, Settings, Ack, Ping>;
+using ClientMessage = std::variant<Hello, CameraUpdate, Viewport, Settings, Ack, Ping, Pick>;
 using ParseResult = std::variant<ClientMessage, Error>;
 
 ParseResult parseClientMessage(std::string_view text, const Limits& limits = {});
@@ -129,7 +142,23 @@ struct TimestepState {
     std::string message;  // failed: why
 };
 
+// The answer to a Pick: the particle drawn at that pixel of the session's view (its camera and
+// full size, the timestep it shows), or hit false over the background.
+struct PickResult {
+    std::uint64_t seq = 0;
+    bool hit = false;
+    std::string dataset;
+    std::uint64_t timestep = 0;
+    std::uint32_t id = 0;       // the file's id (idIsFileId), else its 0-based place in the timestep
+    bool idIsFileId = false;
+    std::string typeName;       // its type or element
+    std::array<double, 3> position{};  // world coordinates of its centre
+    double radius = 0;
+    std::vector<std::pair<std::string, double>> values;  // the columns the scene holds for it (NaN: null)
+};
+
 std::string toJson(const Welcome& welcome);
+std::string toJson(const PickResult& pick);
 std::string toJson(const StatsMessage& stats);
 std::string toJson(const Error& error);
 std::string pongJson(double time);

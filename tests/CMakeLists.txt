@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 # Test helpers: temp dirs, image comparison with actual/expected/diff images on failure.
-add_library(glyphcast_test_support STATIC support/TestSupport.h support/TestSupport.cpp support/GlSuite.h)
+add_library(glyphcast_test_support STATIC support/TestSupport.h support/TestSupport.cpp support/GlSuite.h support/ServiceViewer.h)
 target_link_libraries(glyphcast_test_support PUBLIC glyphcast_encode GTest::gtest)
 glyphcast_warnings(glyphcast_test_support)
 
@@ -116,7 +116,7 @@ glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTes
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
-glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp)
+glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp service/PickTest.cpp)
 target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode)
 
 # The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).

@@ -32,6 +32,7 @@ struct RenderService::Session : FramePacing {
     protocol::Camera camera;
     std::uint64_t seq = 0;
     int width = 0, height = 0;
+    std::deque<protocol::Pick> picks;  // waiting for the render thread
 };
 
 // What one session's frame renders: a snapshot of the session taken when it started.
@@ -117,6 +118,10 @@ std::optional<protocol::Error> RenderService::apply(std::uint64_t id, const prot
         }
     } else if (const auto* a = std::get_if<protocol::Ack>(&message)) {
         if (s.inFlight && a->frame == s.inFlightFrame) s.inFlight = false;
+    } else if (const auto* p = std::get_if<protocol::Pick>(&message)) {
+        if (s.picks.size() >= kMaxQueuedPicks)
+            return Error{ErrorCode::Unavailable, "pick " + std::to_string(p->seq) + " refused: " + std::to_string(kMaxQueuedPicks) + " picks are waiting"};
+        s.picks.push_back(*p);
     } else if (const auto* st = std::get_if<protocol::Settings>(&message)) {
         auto next = applySettings(s.settings, *st, datasetInfo_);
         if (auto* e = std::get_if<Error>(&next)) return *e;
@@ -259,6 +264,12 @@ void RenderService::serve(RenderState& state) {
         state.scenes->want(now, next);
         lock.lock();
         if (stopping_) return;
+        // A pick first: it costs a frame, and the viewer is waiting on it.
+        if (const std::optional<std::uint64_t> picking = sessionWithPick()) {
+            lock.unlock();
+            servePick(state, *picking);
+            continue;
+        }
         const auto t = Clock::now();
         auto wakeAt = Clock::time_point::max();
         if (const std::optional<std::uint64_t> due = nextSession(t, &wakeAt)) {
@@ -427,8 +438,9 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
     gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-    const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, detail::frameSettings(settings.culling, settings.cellTest, shows.colourBy),
-                                                        state.renderers.sessionHistory(job.session));
+    gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shows.colourBy);
+    frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
+    const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     const EncodedImage encoded = encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, settings.interactiveQuality});
@@ -460,6 +472,87 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     finishFrame(s, job, true);
     s.frames(std::move(message));
     s.text(protocol::toJson(wire));
+}
+
+std::optional<std::uint64_t> RenderService::sessionWithPick() const {
+    for (const auto& [id, s] : sessions_)
+        if (!s->picks.empty() && !s->rendering) return id;
+    return std::nullopt;
+}
+
+// The pick's pixel of the session's view at its full size, rendered as its still would be
+// (the scene it was shown last, its camera now: the culling is exact, so the id buffer is
+// the reference's), then the particle under it looked up in the scene.
+void RenderService::servePick(RenderState& state, std::uint64_t id) {
+    std::unique_lock lock(mutex_);
+    const auto it = sessions_.find(id);
+    if (it == sessions_.end() || it->second->picks.empty()) return;
+    const std::shared_ptr<Session> session = it->second;
+    Session& s = *session;
+    const protocol::Pick pick = s.picks.front();
+    s.picks.pop_front();
+    const protocol::Camera camera = s.camera;
+    const int width = s.width, height = s.height;
+    const bool ready = s.haveCamera && s.haveViewport;
+    lock.unlock();
+    ShownFrame& shown = state.shown[id];
+    protocol::PickResult result;
+    result.seq = pick.seq;
+    if (!ready || !shown.scene) {
+        s.text(protocol::toJson(protocol::Error{protocol::ErrorCode::Unavailable, "pick " + std::to_string(pick.seq) + ": nothing shown yet"}));
+        return;
+    }
+    const gl::Scene& scene = *shown.scene;
+    result.dataset = datasetName(shown.key.dataset);
+    result.timestep = shown.key.timestep;
+    try {
+        gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
+        gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.key.colourBy);
+        renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
+        const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
+        const std::uint32_t glyph = renderer.idAt(px, py);
+        if (glyph > 0 && glyph <= scene.particles().size()) {
+            const std::size_t index = glyph - 1;
+            const data::ParticleSet& set = scene.particles();
+            const auto& keys = scene.keys();
+            result.hit = true;
+            result.id = keys ? keys->keyOf[index] : static_cast<std::uint32_t>(index);
+            result.idIsFileId = keys && keys->ids;
+            result.typeName = set.types[set.typeOf(index)].name;
+            const glm::dvec3 p = set.origin + glm::dvec3(set.positionOf(index));
+            result.position = {p.x, p.y, p.z};
+            result.radius = set.radiusOf(index);
+            if (set.attribute) result.values.emplace_back(set.attribute->name, set.attribute->values[index]);
+            if (shown.pickedScene != scene.id()) {
+                shown.pickedScene = scene.id();
+                shown.picked.clear();
+            }
+            if (shown.picked.size() < 64) shown.picked[result.id] = static_cast<std::uint32_t>(index);
+        }
+    } catch (const std::exception& e) {
+        log("session " + std::to_string(id) + ": pick failed: " + e.what());
+        s.text(protocol::toJson(protocol::Error{protocol::ErrorCode::Internal, std::string("pick failed: ") + e.what()}));
+        return;
+    }
+    s.text(protocol::toJson(result));
+}
+
+std::array<std::uint32_t, 2> detail::highlightGlyphs(ShownFrame& shown, const gl::Scene& scene, const std::vector<std::uint32_t>& ids) {
+    if (ids.empty()) return {};
+    if (shown.highlightScene == scene.id() && shown.highlightIds == ids) return shown.highlightGlyphs;
+    std::array<std::uint32_t, 2> glyphs{};
+    const auto& keys = scene.keys();
+    for (std::size_t k = 0; k < ids.size() && k < glyphs.size(); ++k) {
+        std::uint32_t index = data::SceneKeys::kNoSlot;
+        if (shown.pickedScene == scene.id())
+            if (const auto p = shown.picked.find(ids[k]); p != shown.picked.end()) index = p->second;
+        if (index == data::SceneKeys::kNoSlot) index = keys ? keys->find(ids[k]) : (ids[k] < scene.particles().size() ? ids[k] : data::SceneKeys::kNoSlot);
+        glyphs[k] = index == data::SceneKeys::kNoSlot ? 0 : index + 1;
+    }
+    shown.highlightScene = scene.id();
+    shown.highlightIds = ids;
+    shown.highlightGlyphs = glyphs;
+    return glyphs;
 }
 
 std::string RenderService::datasetName(std::size_t dataset) const {

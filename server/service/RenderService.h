@@ -114,7 +114,9 @@ public:
 
     // Handles one parsed client message of an authenticated session: an Error to send back when
     // it cannot be applied (unknown data set, ...), else nullopt. Hello and ping are the
-    // network layer's.
+    // network layer's. A pick is answered on the render thread, before the next frame, by a
+    // {"type":"pick"} text (at most kMaxQueuedPicks wait a session; more are refused).
+    static constexpr std::size_t kMaxQueuedPicks = 4;
     std::optional<protocol::Error> apply(std::uint64_t session, const protocol::ClientMessage& message);
 
     // Queues a still; `done` is called once, on the render thread, with the image or the
@@ -148,6 +150,9 @@ private:
     // The first due session after the one served last, wrapping around (under mutex_).
     std::optional<std::uint64_t> nextSession(Clock::time_point now, Clock::time_point* wakeAt) const;
     void renderOne(RenderState& state, std::uint64_t id);
+    // Answers the oldest pick of a session that has one (under mutex_: whether any does).
+    std::optional<std::uint64_t> sessionWithPick() const;
+    void servePick(RenderState& state, std::uint64_t id);
     void sendFrame(RenderState& state, Session& s, const FrameJob& job);
     void finishFrame(Session& s, const FrameJob& job, bool sent);
     void skipFrame(Session& s, const FrameJob& job, bool loading);

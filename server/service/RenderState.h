@@ -10,33 +10,49 @@
 #include "server/service/RendererPool.h"
 #include "server/service/TimestepCache.h"
 
+#include <array>
 #include <map>
 #include <memory>
 #include <string>
 
 namespace glyphcast::service {
 
+// What each session was shown last (it keeps seeing it while its next timestep loads), and
+// what that frame answered, to tell whether an older scene has anything new to show.
+struct ShownFrame {
+    std::shared_ptr<gl::Scene> scene;
+    FrameKey key;
+    std::uint64_t seq = 0;
+    int width = 0, height = 0;
+    SessionSettings settings;
+    std::optional<FrameKey> reported;  // the key last reported loading or failed, and which
+    bool reportedFailed = false;
+    // The highlighted ids resolved to indices of a scene (glyph ids: index + 1, 0 none), and
+    // the particles picked in it, whose ids a highlight finds without a search.
+    std::uint64_t highlightScene = 0;
+    std::vector<std::uint32_t> highlightIds;
+    std::array<std::uint32_t, 2> highlightGlyphs{};
+    std::uint64_t pickedScene = 0;
+    std::map<std::uint32_t, std::uint32_t> picked;  // id -> index in pickedScene
+};
+
 struct RenderService::RenderState {
     std::unique_ptr<gl::EglContext> context;
     std::unique_ptr<TimestepCache> scenes;
     RendererPool renderers;
     std::unique_ptr<encode::FrameEncoder> encoder;
-    // What each session was shown last (it keeps seeing it while its next timestep loads), and
-    // what that frame answered, to tell whether an older scene has anything new to show.
-    struct Shown {
-        std::shared_ptr<gl::Scene> scene;
-        FrameKey key;
-        std::uint64_t seq = 0;
-        int width = 0, height = 0;
-        SessionSettings settings;
-        std::optional<FrameKey> reported;  // the key last reported loading or failed, and which
-        bool reportedFailed = false;
-    };
+    // What each session was shown last (ShownFrame).
+    using Shown = ShownFrame;
     std::map<std::uint64_t, Shown> shown;
     std::uint64_t gpuBytes() const { return scenes->gpuBytes() + renderers.gpuBytes(); }
 };
 
 namespace detail {
+
+// The glyph ids (index + 1) of the highlighted particles in `scene`, looked up once per scene
+// and highlight: in the particles picked there, else through the scene's keys (an index, or a
+// linear search when the keys are too sparse for one: once per timestep shown).
+std::array<std::uint32_t, 2> highlightGlyphs(ShownFrame& shown, const gl::Scene& scene, const std::vector<std::uint32_t>& ids);
 
 // The renderer's settings of a session's or a still's culling and colouring.
 inline gl::FrameSettings frameSettings(protocol::CullingMode culling, protocol::CellTestMethod cellTest, const std::string& colourBy) {

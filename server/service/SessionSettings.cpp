@@ -16,6 +16,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
         if (next.dataset != current.dataset) {
             next.timestep = 0;
             next.colourBy.clear();
+            next.highlight.clear();
         }
     }
     const protocol::DatasetInfo& info = datasets.at(next.dataset);
@@ -36,6 +37,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.playing) next.playing = *st.playing;
     if (st.playDirection) next.playDirection = *st.playDirection;
     if (st.loop) next.loop = *st.loop;
+    if (st.highlight) next.highlight = *st.highlight;
     return next;
 }
 

@@ -26,11 +26,12 @@ struct SessionSettings {
     bool playing = false;  // playback: the server loads ahead in playDirection
     int playDirection = 1;
     bool loop = true;
+    std::vector<std::uint32_t> highlight;  // picked particles' ids, shown highlighted
     bool operator==(const SessionSettings&) const = default;
 };
 
 // `current` changed by the fields `message` holds: a new data set starts at its timestep 0
-// with type colours; an unknown data set, a timestep past the set's last or a column it does
+// with type colours and nothing highlighted; an unknown data set, a timestep past the set's last or a column it does
 // not have is refused with its Error, and nothing changes.
 std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& message,
                                                              const std::vector<protocol::DatasetInfo>& datasets);

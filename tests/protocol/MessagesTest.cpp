@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <set>
 
 #include <string>
@@ -57,6 +58,26 @@ TEST(Messages, EachKindParses) {
     EXPECT_FALSE(partial.dataset);
     EXPECT_EQ(parsed<Ack>(R"({"type":"ack","frame":12})").frame, 12u);
     EXPECT_EQ(parsed<Ping>(R"({"type":"ping","t":1234.5})").time, 1234.5);
+    const Pick pick = parsed<Pick>(R"({"type":"pick","x":0.25,"y":1,"seq":9})");
+    EXPECT_EQ(pick.x, 0.25);
+    EXPECT_EQ(pick.y, 1.0);
+    EXPECT_EQ(pick.seq, 9u);
+    EXPECT_EQ(*parsed<Settings>(R"({"type":"settings","highlight":[12,4000000000]})").highlight, (std::vector<std::uint32_t>{12, 4000000000u}));
+    EXPECT_TRUE(parsed<Settings>(R"({"type":"settings","highlight":[]})").highlight->empty()) << "clears";
+}
+
+TEST(Messages, BadPicksAndHighlightsAreRejected) {
+    EXPECT_NE(rejected(R"({"type":"pick","x":0.5,"y":0.5})").message.find("needs \"x\", \"y\" and \"seq\""), std::string::npos);
+    EXPECT_NE(rejected(R"({"type":"pick","x":1.5,"y":0.5,"seq":1})").message.find("\"x\" must be a finite number in [0, 1]"), std::string::npos);
+    EXPECT_NE(rejected(R"({"type":"pick","x":0.5,"y":-0.1,"seq":1})").message.find("\"y\""), std::string::npos);
+    rejected(R"({"type":"pick","x":"0.5","y":0.5,"seq":1})");
+    rejected(R"({"type":"pick","x":NaN,"y":0.5,"seq":1})");
+    EXPECT_NE(rejected(R"({"type":"pick","x":0.5,"y":0.5,"seq":1,"z":0})").message.find("unknown field \"z\" in a pick message"), std::string::npos);
+    EXPECT_NE(rejected(R"({"type":"settings","highlight":[1,2,3]})").message.find("at most 2 particle ids"), std::string::npos);
+    rejected(R"({"type":"settings","highlight":7})");
+    rejected(R"({"type":"settings","highlight":[-1]})");
+    rejected(R"({"type":"settings","highlight":[4294967295]})");
+    rejected(R"({"type":"settings","highlight":[1.5]})");
 }
 
 TEST(Messages, MalformedTextIsBadJson) {
@@ -148,6 +169,20 @@ TEST(Messages, ServerMessagesAreJson) {
     EXPECT_NE(update.find(R"("steps":[0,500])"), std::string::npos) << update;
     EXPECT_NE(update.find(R"("following":true)"), std::string::npos) << update;
     EXPECT_NE(update.find(R"("error":"cut")"), std::string::npos) << update;
+    PickResult miss;
+    miss.seq = 4;
+    miss.dataset = "crack";
+    EXPECT_EQ(toJson(miss), R"({"type":"pick","seq":4,"hit":false,"dataset":"crack","timestep":0})");
+    PickResult hit = miss;
+    hit.hit = true;
+    hit.id = 17;
+    hit.idIsFileId = true;
+    hit.typeName = "Cu";
+    hit.position = {1.5, -2, 1e7};
+    hit.radius = 1.25;
+    hit.values = {{"c_pe", -3.5}, {"vx", std::nan("")}};
+    EXPECT_EQ(toJson(hit), R"({"type":"pick","seq":4,"hit":true,"dataset":"crack","timestep":0,"id":17,"idKind":"id","typeName":"Cu",)"
+                           R"("position":[1.5E0,-2E0,1E7],"radius":1.25E0,"values":{"c_pe":-3.5E0,"vx":null}})");
     TimestepState t{"crack", 7, true, "lost"};
     EXPECT_EQ(toJson(t), R"({"type":"timestep","dataset":"crack","timestep":7,"state":"failed","message":"lost"})");
 }

@@ -6,6 +6,7 @@
 #include "protocol/Messages.h"
 #include "server/service/RenderService.h"
 
+#include "tests/support/ServiceViewer.h"
 #include "tests/support/TestSupport.h"
 
 #include <boost/json.hpp>
@@ -66,74 +67,7 @@ private:
     std::vector<std::uint64_t> started_;
 };
 
-// One session's messages: frames (counted) and text (parsed), acknowledged as they come. The
-// sinks hold the inbox, not the viewer: the render thread may still call them for a frame under
-// way after the session closed.
-class Viewer {
-public:
-    Viewer(service::RenderService& service) : service_(service), inbox_(std::make_shared<Inbox>()) {
-        id_ = *service.openSession(
-            [inbox = inbox_](std::shared_ptr<const std::string>) {
-                std::lock_guard lock(inbox->mutex);
-                ++inbox->frames;
-            },
-            [inbox = inbox_](std::string text) {
-                {
-                    std::lock_guard lock(inbox->mutex);
-                    inbox->texts.push_back(json::parse(text).as_object());
-                }
-                inbox->cv.notify_all();
-            });
-    }
-    ~Viewer() { service_.closeSession(id_); }
-
-    void look(double angle) {
-        protocol::CameraUpdate c;
-        c.seq = ++seq_;
-        c.camera.target = {20, 10, 20};
-        c.camera.eye = {20 + 60 * std::sin(angle), 10, 20 + 60 * std::cos(angle)};
-        c.camera.fovYDegrees = 40;
-        apply(c);
-    }
-    void apply(const protocol::ClientMessage& m) {
-        const auto refused = service_.apply(id_, m);
-        ASSERT_FALSE(refused) << refused->message;
-    }
-    void start() {
-        apply(protocol::Viewport{64, 64, 1.0});
-        look(0);
-    }
-    // The next text message of `type` (others before it are dropped; stats are acknowledged).
-    std::optional<json::object> next(const std::string& type, std::chrono::milliseconds timeout = 10s) {
-        Inbox& in = *inbox_;
-        std::unique_lock lock(in.mutex);
-        const auto until = std::chrono::steady_clock::now() + timeout;
-        for (;;) {
-            while (!in.texts.empty()) {
-                json::object o = std::move(in.texts.front());
-                in.texts.pop_front();
-                if (o.at("type").as_string() == "stats") {
-                    lock.unlock();
-                    service_.apply(id_, protocol::Ack{static_cast<std::uint64_t>(o.at("frame").to_number<double>())});
-                    lock.lock();
-                }
-                if (o.at("type").as_string() == type) return o;
-            }
-            if (in.cv.wait_until(lock, until) == std::cv_status::timeout && in.texts.empty()) return std::nullopt;
-        }
-    }
-
-private:
-    struct Inbox {
-        std::mutex mutex;
-        std::condition_variable cv;
-        std::deque<json::object> texts;
-        std::size_t frames = 0;
-    };
-    service::RenderService& service_;
-    std::shared_ptr<Inbox> inbox_;
-    std::uint64_t id_ = 0, seq_ = 0;
-};
+using test::Viewer;
 
 protocol::Settings timestepSettings(std::uint64_t t) {
     protocol::Settings s;

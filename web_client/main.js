@@ -3,6 +3,7 @@ import { viewOf, orbit, pan, dolly } from './camera.js';
 import { Connection } from './connection.js';
 import { Overlay } from './overlay.js';
 import { Timeline } from './timeline.js';
+import { Picker } from './picking.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -32,6 +33,8 @@ const timeline = new Timeline({
   connection.send({ type: 'settings', ...p });
 });
 state.timeline = () => timeline.snapshot();
+const picker = new Picker({ panel: $('pick'), list: $('pick-list'), distance: $('pick-distance'), clear: $('pick-clear') }, (m) => connection.send(m));
+state.picks = () => picker.snapshot();
 
 function setStatus(text, isError = false) {
   status.textContent = text;
@@ -71,6 +74,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       select.replaceChildren(...m.datasets.map((d) => new Option(`${d.name} (${d.particles.toLocaleString()})`, d.name)));
       select.value = m.dataset;
       timeline.setDataset(dataset(), true);
+      picker.setDataset(m.dataset);
       if (!camera) resetView();
       sendSettings();
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
@@ -83,6 +87,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       if (state.serverStats.length > 200) state.serverStats.shift();
     }
     else if (m.type === 'timestep') timeline.serverState(m);
+    else if (m.type === 'pick') picker.answer(m);
     else if (m.type === 'datasets' && welcome) {
       welcome.datasets = m.datasets;
       timeline.setDataset(dataset(), true); // grown (follow latest jumps to the newest) or broken
@@ -130,6 +135,7 @@ function sendSettings() {
 $('controls').addEventListener('change', (event) => {
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
+    picker.setDataset($('dataset').value); // the server clears its highlight with the data set
     playback = { ...playback, timestep: 0, playing: false };
     sendSettings();
     resetView();
@@ -146,6 +152,7 @@ canvas.addEventListener('pointerdown', (e) => {
   pointers.set(e.pointerId, { x: e.clientX, y: e.clientY, pan: e.button === 2 || e.shiftKey });
   canvas.classList.add('dragging');
   pinch = null;
+  if (pointers.size === 1 && !e.shiftKey) picker.press(e);
 });
 canvas.addEventListener('pointermove', (e) => {
   const p = pointers.get(e.pointerId);
@@ -169,6 +176,7 @@ canvas.addEventListener('pointermove', (e) => {
   cameraDirty = true;
 });
 const release = (e) => {
+  if (e.type === 'pointerup' && pointers.size === 1) picker.release(e, canvas);
   pointers.delete(e.pointerId);
   if (!pointers.size) canvas.classList.remove('dragging');
   pinch = null;
@@ -183,6 +191,7 @@ canvas.addEventListener('wheel', (e) => {
 }, { passive: false });
 canvas.addEventListener('keydown', (e) => {
   if (e.key === 'r') resetView();
+  else if (e.key === 'Escape') picker.clear();
   else if (e.key === ' ') {
     e.preventDefault();
     timeline.setPlaying(!timeline.playing);

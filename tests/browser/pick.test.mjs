@@ -1,0 +1,89 @@
+// Picking in the page, in headless Chromium against a live glyphcast-server on a generated
+// LAMMPS file whose ids are out of order: a click reports the id the file gives the atom there
+// (found by the position the pick reports), a second click the distance between the two as the
+// file has it, the picked atoms are highlighted (the canvas changes), and clear drops them.
+// Usage: node pick.test.mjs SERVER_EXE OUTPUT_DIR
+import { writeFileSync } from 'node:fs';
+import { join } from 'node:path';
+import { fail, start, canvasHash } from './harness.mjs';
+
+const [serverExe, outputDir = '.'] = process.argv.slice(2);
+if (!serverExe) throw new Error('usage: node pick.test.mjs SERVER_EXE [OUTPUT_DIR]');
+
+// A 12 x 12 x 2 slab of atoms, radius 0.5, 1.1 apart; ids a permutation (37 k mod 288, + 1).
+const atoms = [];
+for (let i = 0; i < 12; i++)
+  for (let j = 0; j < 12; j++)
+    for (let l = 0; l < 2; l++) atoms.push({ id: ((atoms.length * 37) % 288) + 1, type: 1 + l, x: 1.1 * i, y: 1.1 * j, z: 1.1 * l });
+const dump = `ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n${atoms.length}\nITEM: BOX BOUNDS pp pp pp\n0 13\n0 13\n0 2\n` +
+  `ITEM: ATOMS id type x y z radius c_pe\n${atoms.map((a) => `${a.id} ${a.type} ${a.x.toFixed(3)} ${a.y.toFixed(3)} ${a.z.toFixed(3)} 0.5 ${(-a.id / 100).toFixed(2)}`).join('\n')}\n`;
+
+// The file's atom nearest a reported position, and how far it is.
+function fileAtom(position) {
+  let best = null, bestD = Infinity;
+  for (const a of atoms) {
+    const d = Math.hypot(a.x - position[0], a.y - position[1], a.z - position[2]);
+    if (d < bestD) [best, bestD] = [a, d];
+  }
+  return { atom: best, d: bestD };
+}
+
+const { url, page, close } = await start(serverExe, outputDir, (work) => {
+  const file = join(work, 'slab.lammpstrj');
+  writeFileSync(file, dump);
+  return ['--data', `slab=${file}`, '--still-delay', '200'];
+});
+const picks = () => page.evaluate(() => window.glyphcast.picks());
+try {
+  await page.goto(url);
+  await page.waitForFunction(() => window.glyphcast && window.glyphcast.stillsReceived > 0, null, { timeout: 60000 });
+  const before = await canvasHash(page);
+  const box = await page.locator('#view').boundingBox();
+  const clickAt = async (fx, fy) => page.mouse.click(box.x + fx * box.width, box.y + fy * box.height);
+
+  await clickAt(0.5, 0.5);
+  await page.waitForFunction(() => window.glyphcast.picks().picks.length === 1, null, { timeout: 30000 });
+  let p = await picks();
+  const a = p.picks[0];
+  const fa = fileAtom(a.position);
+  if (fa.d > 1e-3) fail(`the pick's position ${a.position} is ${fa.d} from the nearest atom of the file`);
+  if (a.idKind !== 'id' || a.id !== fa.atom.id) fail(`picked id ${a.id} (${a.idKind}); the file's atom there has id ${fa.atom.id}`);
+  if (!(await page.isVisible('#pick'))) fail('the pick panel is not shown');
+  const panel = await page.locator('#pick [data-field="id"]').first().textContent();
+  if (!panel.includes(String(fa.atom.id))) fail(`the panel says "${panel}" (expected id ${fa.atom.id})`);
+
+  // The highlight: a frame with the picked atom tinted and ringed arrives.
+  await page.waitForFunction((h) => window.glyphcast.stillsReceived > h, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 30000 });
+  const lit = await canvasHash(page);
+  if (lit.h === before.h) fail('the highlight did not change the picture');
+
+  // A second atom: the distance between the two, as the file has it.
+  await clickAt(0.62, 0.45);
+  await page.waitForFunction(() => window.glyphcast.picks().picks.length === 2, null, { timeout: 30000 });
+  p = await picks();
+  const fb = fileAtom(p.picks[1].position);
+  if (p.picks[1].id !== fb.atom.id) fail(`second pick: id ${p.picks[1].id}, the file's atom there has ${fb.atom.id}`);
+  const want = Math.hypot(fa.atom.x - fb.atom.x, fa.atom.y - fb.atom.y, fa.atom.z - fb.atom.z);
+  if (fa.atom.id === fb.atom.id || Math.abs(p.distance - want) > 1e-3) fail(`distance ${p.distance} between ids ${fa.atom.id} and ${fb.atom.id}, the file's is ${want}`);
+  await page.waitForFunction((h) => window.glyphcast.stillsReceived > h, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 30000 });
+  await page.screenshot({ path: join(outputDir, 'browser-pick.png') });
+
+  // A drag is not a pick; a click on the background is a miss; clear drops the picks.
+  await page.mouse.move(box.x + 100, box.y + 100);
+  await page.mouse.down();
+  for (let i = 1; i <= 6; i++) await page.mouse.move(box.x + 100 + i * 10, box.y + 100);
+  await page.mouse.up();
+  await page.waitForTimeout(300);
+  if ((await picks()).picks.length !== 2 || (await picks()).picks[1].id !== fb.atom.id) fail('a drag changed the picks');
+  await page.click('#pick-clear');
+  if ((await picks()).picks.length !== 0) fail('clear left picks');
+  await clickAt(0.5, 0.985); // below the slab, clear of the panels
+  await page.waitForFunction(() => window.glyphcast.picks().lastHit === false, null, { timeout: 30000 });
+  const errors = await page.evaluate(() => window.glyphcast.errors);
+  if (errors.length) fail(`server errors: ${JSON.stringify(errors)}`);
+  console.log(`picked ids ${fa.atom.id} and ${fb.atom.id}, distance ${p.distance.toFixed(4)}, round trip ${p.lastMs?.toFixed(0)} ms; screenshot ${join(outputDir, 'browser-pick.png')}`);
+} catch (e) {
+  fail(e.stack || String(e));
+} finally {
+  await close();
+}

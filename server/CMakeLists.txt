@@ -50,8 +50,9 @@ add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/Re
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-render)
 
-add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp tools/Median.h)
-target_link_libraries(glyphcast-bench PRIVATE glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol glyphcast_cli)
+add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp
+               tools/InteractBench.cpp tools/Median.h)
+target_link_libraries(glyphcast-bench PRIVATE glyphcast_service glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-bench)
 
 # server/net: Boost.Beast HTTP + WebSocket. Beast is compiled once (BeastSrc.cpp) and used in

@@ -19,5 +19,8 @@ glm::vec3 trajectoryPosition(const data::ParticleSet& s, const protocol::Box3& b
 // glyphcast-bench timesteps (TimestepBench.cpp): a playing trajectory's frames with the
 // culling carried across timesteps and started cold, in one run.
 int timesteps(const std::vector<std::string>& args);
+// glyphcast-bench interact (InteractBench.cpp): a pick and a highlight against a frame, through
+// the render service.
+int interact(const std::vector<std::string>& args);
 
 } // namespace glyphcast::tools

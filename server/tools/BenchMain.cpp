@@ -38,6 +38,7 @@ constexpr const char* kUsage = R"(usage: glyphcast-bench table8 [options]     (t
        glyphcast-bench memory [options]     (bytes per particle for every loader and option; memory --help)
        glyphcast-bench trajectory [options] (writes a synthetic trajectory to play; trajectory --help)
        glyphcast-bench timesteps [options]  (culling carried across timesteps against cold; timesteps --help)
+       glyphcast-bench interact [options]   (a pick and a highlight against a frame, through the service; interact --help)
 )";
 
 constexpr const char* kTable8Synopsis = R"(usage: glyphcast-bench table8 [options]
@@ -376,6 +377,7 @@ int main(int argc, char** argv) {
         if (args[0] == "memory") return tools::memory({args.begin() + 1, args.end()});
         if (args[0] == "trajectory") return tools::trajectory({args.begin() + 1, args.end()});
         if (args[0] == "timesteps") return tools::timesteps({args.begin() + 1, args.end()});
+        if (args[0] == "interact") return tools::interact({args.begin() + 1, args.end()});
     } catch (const gl::GlError& e) {
         std::fprintf(stderr, "glyphcast-bench: %s\n", e.what());
         return 1;

@@ -1,0 +1,158 @@
+// glyphcast-bench interact: what a viewer's interactions cost beside a frame, in one run, through
+// the render service (in process, without the network: a pick's answer and a frame's header are
+// both a few hundred bytes on the wire, so the socket adds the same to each). One session at
+// --size, its camera nudged (a quarter degree of orbit) and its frame awaited; then a pick at
+// the middle of the view and its answer awaited; then the highlight of what it picked and that
+// frame awaited. Repeated --runs times; medians and the ratios to the frame are printed.
+
+#include "server/tools/Bench.h"
+#include "server/tools/CommandLine.h"
+#include "server/tools/Median.h"
+
+#include "protocol/Messages.h"
+#include "server/service/RenderService.h"
+
+#include <boost/json.hpp>
+#include <glm/trigonometric.hpp>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <deque>
+#include <mutex>
+#include <string>
+#include <vector>
+
+namespace glyphcast::tools {
+namespace {
+
+namespace json = boost::json;
+using Clock = std::chrono::steady_clock;
+
+constexpr const char* kSynopsis = R"(usage: glyphcast-bench interact [options]
+
+A viewer's interactions against its frames, through the render service in one process: a
+camera nudge (a quarter degree of orbit) to its frame, the same camera again to its frame (a
+view held still), a pick to its answer, the picked particle's highlight to its frame; --runs
+times each, interleaved; medians, and each over the two frames'.
+Frames are interactive JPEG at full resolution (the still delay is off), as the pick renders.)";
+
+// The session's text and frames, with the time each came.
+class Inbox {
+public:
+    void text(std::string message) {
+        {
+            std::lock_guard lock(mutex_);
+            texts_.emplace_back(json::parse(message).as_object());
+        }
+        cv_.notify_all();
+    }
+    // Waits for a message of `type`; others are dropped. Times out after `limit`.
+    json::object next(const std::string& type, std::chrono::seconds limit = std::chrono::seconds(600)) {
+        std::unique_lock lock(mutex_);
+        const auto until = Clock::now() + limit;
+        for (;;) {
+            while (!texts_.empty()) {
+                json::object o = std::move(texts_.front());
+                texts_.pop_front();
+                if (o.at("type").as_string() == "error") throw std::runtime_error("server error: " + std::string(o.at("message").as_string()));
+                if (o.at("type").as_string() == type) return o;
+            }
+            if (cv_.wait_until(lock, until) == std::cv_status::timeout) throw std::runtime_error("no " + type + " message in time");
+        }
+    }
+
+private:
+    std::mutex mutex_;
+    std::condition_variable cv_;
+    std::deque<json::object> texts_;
+};
+
+double msSince(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
+
+} // namespace
+
+int interact(const std::vector<std::string>& args) {
+    CommandLine cl("glyphcast-bench interact", kSynopsis);
+    cl.add()("data", CommandLine::value("SPEC"), "the data set (default synthetic:crack?n=1000000)")
+        ("size", CommandLine::value("WxH"), "the view (default 1024x768)")
+        ("runs", CommandLine::value("R"), "rounds of nudge, pick, highlight (default 5)")
+        ("positions", CommandLine::value("float|16bit"), "position storage (default float)")
+        ("egl-device", CommandLine::value("N"), "EGL device index");
+    cl.parse(args);
+    int width = 1024, height = 768;
+    if (cl.has("size")) cl.size("size", 8192, width, height);
+    const int runs = static_cast<int>(cl.integer("runs", 1, 1000, 5));
+    service::ServiceConfig config;
+    config.datasets = {{"data", cl.get("data", "synthetic:crack?n=1000000")}};
+    config.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, -1));
+    config.stillDelay = std::chrono::hours(1);
+    config.limits.maxWidth = config.limits.maxHeight = 8192;
+    config.positions = cl.choice("positions", data::parsePositionStorage, data::PositionStorage::Float, "--positions must be float or 16bit");
+    const auto loadStart = Clock::now();
+    service::RenderService service(config);
+    const protocol::DatasetInfo info = service.datasets()[0];
+    std::printf("glyphcast-bench interact: %s, %llu particles (loaded in %.1f s), %dx%d, %d runs\n", service.rendererName().c_str(),
+                static_cast<unsigned long long>(info.particles), msSince(loadStart) / 1000, width, height, runs);
+
+    auto inbox = std::make_shared<Inbox>();
+    const std::uint64_t session = *service.openSession([](std::shared_ptr<const std::string>) {}, [inbox](std::string t) { inbox->text(std::move(t)); });
+    auto apply = [&](const protocol::ClientMessage& m) {
+        if (auto e = service.apply(session, m)) throw std::runtime_error("refused: " + e->message);
+    };
+    auto ack = [&](const json::object& stats) { apply(protocol::Ack{static_cast<std::uint64_t>(stats.at("frame").to_number<double>())}); };
+    const protocol::Camera start = protocol::namedView(protocol::ViewName::Iso, info.bounds, static_cast<double>(width) / height);
+    std::uint64_t seq = 0;
+    auto show = [&](const protocol::Camera& c) { apply(protocol::CameraUpdate{c, ++seq}); };
+    apply(protocol::Viewport{width, height, 1.0});
+    show(start);
+    ack(inbox->next("stats"));  // the first frame: shaders compiled, the view's owners found
+
+    std::vector<double> frameMs, renderMs, stillMs, pickMs, highlightMs;
+    std::size_t hits = 0;
+    for (int r = 0; r < runs; ++r) {
+        auto t0 = Clock::now();
+        const protocol::Camera c = protocol::orbit(start, glm::radians(0.25 * (r + 1)), 0.0);
+        show(c);
+        const json::object frame = inbox->next("stats");
+        frameMs.push_back(msSince(t0));
+        renderMs.push_back(frame.at("renderMs").to_number<double>());
+        ack(frame);
+        t0 = Clock::now();
+        show(c);  // the same camera again: what a frame of a view held still costs
+        ack(inbox->next("stats"));
+        stillMs.push_back(msSince(t0));
+
+        t0 = Clock::now();
+        apply(protocol::Pick{0.5, 0.5, static_cast<std::uint64_t>(r + 1)});
+        const json::object pick = inbox->next("pick");
+        pickMs.push_back(msSince(t0));
+        if (!pick.at("hit").as_bool()) continue;
+        ++hits;
+        protocol::Settings highlight;
+        highlight.highlight = std::vector<std::uint32_t>{static_cast<std::uint32_t>(pick.at("id").to_number<double>())};
+        t0 = Clock::now();
+        apply(highlight);
+        const json::object lit = inbox->next("stats");
+        highlightMs.push_back(msSince(t0));
+        ack(lit);
+        protocol::Settings clear;
+        clear.highlight = std::vector<std::uint32_t>{};
+        apply(clear);
+        ack(inbox->next("stats"));
+    }
+    service.closeSession(session);
+    const double frame = median(frameMs), still = median(stillMs);
+    auto frames = [&](double ms) { return std::make_pair(frame > 0 ? ms / frame : 0.0, still > 0 ? ms / still : 0.0); };
+    std::printf("frame, camera moved (nudged to its frame): %.1f ms (render %.1f ms)\n", frame, median(renderMs));
+    std::printf("frame, camera held (the same camera again): %.1f ms\n", still);
+    const auto [pickMoving, pickStill] = frames(median(pickMs));
+    std::printf("pick (sent to answered): %.1f ms: %.2f moving frames, %.2f held frames; %zu of %d hit\n", median(pickMs), pickMoving, pickStill, hits, runs);
+    if (!highlightMs.empty()) {
+        const auto [litMoving, litStill] = frames(median(highlightMs));
+        std::printf("highlight (setting to its frame): %.1f ms: %.2f moving frames, %.2f held frames\n", median(highlightMs), litMoving, litStill);
+    }
+    return 0;
+}
+
+} // namespace glyphcast::tools

@@ -54,6 +54,7 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/ballot.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_box.vert
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cell_test.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/colour_maps.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull_blocks.comp
@@ -69,6 +70,7 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owner_blocks.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/owners.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/particle_walk.glsl
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/recolour.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/recull.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/shade.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splat_resolve.frag
@@ -89,6 +91,8 @@ add_custom_command(
 add_library(glyphcast_view STATIC
   view/CellCulling.h
   view/CellCulling.cpp
+  view/ColourMaps.h
+  view/ColourMaps.cpp
   view/Image.h
   view/ShadingModel.h
   view/ViewParams.h
@@ -128,6 +132,8 @@ add_library(glyphcast_renderer STATIC
   gl/HoleFill.cpp
   gl/OccluderUpdate.h
   gl/OccluderUpdate.cpp
+  gl/ScalarColumn.h
+  gl/ScalarColumn.cpp
   gl/ParticleWalk.h
   gl/ParticleWalk.cpp
   gl/Scene.h

@@ -67,7 +67,7 @@ foreach(loader IN ITEMS "H5MD;h5py;H5md;libhdf5" "NETCDF;netCDF4;AmberNetcdf;lib
 endforeach()
 
 # GL: need an EGL context (llvmpipe is enough).
-glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp)
+glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)

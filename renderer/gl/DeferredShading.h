@@ -1,10 +1,12 @@
 #pragma once
 
+#include "renderer/view/ColourMaps.h"
 #include "renderer/view/ViewParams.h"
 #include "renderer/gl/GBuffer.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/ViewUniforms.h"
 
+#include <glm/vec2.hpp>
 #include <glm/vec3.hpp>
 
 #include <array>
@@ -17,13 +19,20 @@ namespace glyphcast::gl {
 class DeferredShading {
 public:
     DeferredShading();  // throws GlError
-    // `highlight`: glyph ids (particle index + 1; 0: none) drawn tinted and outlined.
-    void run(GBuffer& target, const view::ViewParams& view, const glm::vec3& background, const std::array<std::uint32_t, 2>& highlight = {});
+    struct Settings {
+        glm::vec3 background{0.0f};
+        // The G-buffer's words are column values: shown through `map` over `range`.
+        bool column = false;
+        view::ColourMap map = view::ColourMap::Viridis;
+        glm::vec2 range{0.0f, 1.0f};
+        std::array<std::uint32_t, 2> highlight{};  // glyph ids (particle index + 1; 0: none) drawn tinted and outlined
+    };
+    void run(GBuffer& target, const view::ViewParams& view, const Settings& settings);
 
 private:
     gl::Program program_;
     ViewUniforms view_;
-    GLint background_, highlight_;
+    GLint background_, highlight_, column_, map_, range_;
     gl::VertexArray vao_;
 };
 

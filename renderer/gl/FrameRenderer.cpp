@@ -9,6 +9,18 @@
 namespace glyphcast::gl {
 namespace {
 
+DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column) {
+    DeferredShading::Settings d;
+    d.background = s.background;
+    d.highlight = s.highlight;
+    if (column) {
+        d.column = true;
+        d.map = s.colourMap;
+        d.range = FrameRenderer::colourRangeOf(*column, s);
+    }
+    return d;
+}
+
 // The hole fill reads at most this many particles a pixel (owners' blocks beyond are left out:
 // any subset of current glyphs fills correctly, only less).
 constexpr std::uint64_t kMaxFillParticlesPerPixel = 4;
@@ -87,7 +99,8 @@ struct FrameRenderer::Frame {
     std::size_t pixels = 0;
     protocol::ClipRange clip;
     view::Frustum frustum;
-    bool cellCulling = false, vertexCulling = false, culling = false, colourByScalar = false;
+    bool cellCulling = false, vertexCulling = false, culling = false;
+    const ScalarColumn* column = nullptr;  // what colours the glyphs (null: their colours)
     bool fresh = false, queries = false, hzb = false, fillRunnersUp = false;
     std::vector<std::uint32_t> carriedSlots;        // another timestep's owners, found in this scene
     std::vector<ParticleRange> carriedBlocks;       // the blocks holding them
@@ -205,11 +218,18 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     const data::CellGrid& grid = f.scene.grid();
-    f.colourByScalar = f.s.colourByScalar && f.scene.gpu().hasScalar();
-    if (f.colourByScalar != h.colourByScalar_) h.valid_ = false;  // owners carry their colours
+    f.column = columnOf(f.scene, f.s);
+    const std::uint64_t colouring = f.column ? f.column->id() : 0;
+    if (f.scene.id() == h.sceneId_ && h.valid_ && colouring != h.colouring_) {
+        // Another column (or none): last frame's owners and runners-up take its words in place.
+        culling_.recolour(f.scene.gpu(), f.column, h.occluders_, h.occluderCount_);
+        culling_.recolour(f.scene.gpu(), f.column, h.runnersUp_, h.runnersUpCount_);
+        h.colouring_ = colouring;
+    }
     if (f.scene.id() != h.sceneId_) {
-        // Another timestep of the same trajectory: what owned pixels there seeds the culling here.
-        const bool carry = f.s.carryOwners && h.valid_ && h.keys_ && h.keys_->indexed() && f.scene.keys() && f.scene.keys()->indexed() && f.colourByScalar == h.colourByScalar_ &&
+        // Another timestep of the same trajectory: what owned pixels there seeds the culling here
+        // (the culling pass resolves the carried owners again, in this frame's colouring).
+        const bool carry = f.s.carryOwners && h.valid_ && h.keys_ && h.keys_->indexed() && f.scene.keys() && f.scene.keys()->indexed() &&
                            f.s.culling != protocol::CullingMode::None && f.s.holeFill != HoleFillMode::Off;
         if (carry) findCarried(f);
         h.keys_ = f.scene.keys();
@@ -286,7 +306,7 @@ void FrameRenderer::seedIfFresh(Frame& f) {
         }
     }
     h.valid_ = true;
-    h.colourByScalar_ = f.colourByScalar;
+    h.colouring_ = f.column ? f.column->id() : 0;
 }
 
 // Last frame's owners, of another timestep's scene, found in this one by their keys: their new
@@ -339,7 +359,7 @@ void FrameRenderer::adoptCarried(Frame& f) {
     h.occluders_.reset();
     GlyphCulling::Settings cs;
     cs.testView = false;  // every one, in view or not: the list and the bitset stay equal
-    cs.colourByScalar = f.colourByScalar;
+    cs.column = f.column;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.ownerBits = h.bits_.bits.id();
     cs.ownersOnly = true;
@@ -353,7 +373,7 @@ void FrameRenderer::adoptCarried(Frame& f) {
     h.fill_ = f.carriedBlocks;
     f.carriedFill = true;
     h.valid_ = true;
-    h.colourByScalar_ = f.colourByScalar;
+    h.colouring_ = f.column ? f.column->id() : 0;
     f.stats.carriedOwners = h.occluderCount_;
 }
 
@@ -430,7 +450,7 @@ void FrameRenderer::collectCandidates(Frame& f) {
     if (f.s.cullChunkParticles) cs.chunkParticles = f.s.cullChunkParticles;
     cs.testView = f.culling;
     cs.testHzb = f.vertexCulling;
-    cs.colourByScalar = f.s.colourByScalar;
+    cs.column = f.column;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.hzb = f.hzb ? &pyramid_ : nullptr;
     cs.ownerBits = f.culling ? f.h.bits_.bits.id() : 0;
@@ -502,13 +522,14 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    shading_.run(*gbuffer_, view_, f.s.background, f.s.highlight);
+    shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column));
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);
     // Owners beyond the list's room (never seen: the lists share no particle, so there is at
     // most one a pixel) would be marked without being drawn next frame: start afresh instead.
     h.valid_ = !f.overflowed;
-    h.colourByScalar_ = f.colourByScalar;
+    h.colouring_ = f.column ? f.column->id() : 0;
+    lastColumn_ = f.column;
     // Or the next frame fills with the blocks of this frame's ray-cast owners.
     h.fill_.clear();
     if (f.culling && f.s.holeFill == HoleFillMode::OwnerBlocks)
@@ -548,6 +569,11 @@ void FrameRenderer::readTimings(Frame& f) {
     stats.wallMs = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - f.wallStart).count();
 }
 
+const ScalarColumn* FrameRenderer::columnOf(const Scene& scene, const FrameSettings& s) {
+    if (s.column && s.column->count() == scene.particles().size()) return s.column;
+    return s.colourByScalar ? scene.ownColumn() : nullptr;
+}
+
 FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     const auto wallStart = std::chrono::steady_clock::now();
     FrameStats stats;
@@ -558,7 +584,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->lastSplats_), last_->occluderCount_,
                      gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
-    shading_.run(*gbuffer_, view_, s.background, s.highlight);
+    shading_.run(*gbuffer_, view_, shadeSettings(s, last_->colouring_ ? lastColumn_ : nullptr));
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
     stats.ownersDrawn = last_->occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;

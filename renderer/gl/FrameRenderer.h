@@ -14,6 +14,7 @@
 #include "renderer/gl/HoleFill.h"
 #include "renderer/gl/OccluderUpdate.h"
 #include "renderer/gl/Scene.h"
+#include "renderer/view/ColourMaps.h"
 
 #include <array>
 #include <memory>
@@ -43,7 +44,15 @@ struct FrameSettings {
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     bool caching = true;              // false: the visible cells' particles are uploaded every frame
     float splatThresholdPx = 1.0f;
-    bool colourByScalar = true;       // when the scene holds a scalar attribute
+    // What colours the glyphs: `column` (a column of the scene's particles, in its order), else
+    // with colourByScalar the scene's own column (Scene::ownColumn) when it has one, else the
+    // particles' own or type colours. A column shows through `colourMap` over `colourRange`
+    // (nullopt: the column's own range). The map and range are applied in shading; a change of
+    // column recolours last frame's owners in place: the culling keeps them either way.
+    const ScalarColumn* column = nullptr;
+    bool colourByScalar = true;
+    view::ColourMap colourMap = view::ColourMap::Viridis;
+    std::optional<glm::vec2> colourRange;
     glm::vec3 background{0.08f, 0.09f, 0.11f};
     double nearPlane = 0.0;           // 0: fitted to the scene's bounds
     // Waits for each stage to finish before the next starts. llvmpipe runs the rasteriser
@@ -116,7 +125,7 @@ private:
     OwnerBits bits_;
     std::size_t occluderCount_ = 0;
     bool valid_ = false;
-    bool colourByScalar_ = false;  // the colouring the occluder list was resolved with
+    std::uint64_t colouring_ = 0;  // the column the glyph lists' words were resolved with (its id; 0: colours)
     std::size_t lastSplats_ = 0;   // splats the last frame drew (those of its pre-pass when computed)
     std::vector<ParticleRange> fill_;  // a first frame's hole fill: the nearest cells
     GlyphList runnersUp_;              // the next frame's hole fill: near misses and glyphs drawn that own no pixel
@@ -144,6 +153,11 @@ public:
     // view's, read and updated. The image is the same either way. Both throw
     // std::invalid_argument for a camera validateCamera refuses, or an empty size.
     FrameStats render(Scene& scene, const protocol::Camera& camera, int width, int height, const FrameSettings& settings, ViewHistory& history);
+
+    // The colouring a frame of `scene` with `settings` shows: the column (null: the particles'
+    // colours), and the range its map spans.
+    static const ScalarColumn* columnOf(const Scene& scene, const FrameSettings& settings);
+    static glm::vec2 colourRangeOf(const ScalarColumn& column, const FrameSettings& settings) { return settings.colourRange.value_or(column.range()); }
 
     // The oracle: a frame of exactly the glyphs that owned a pixel in the last frame (its
     // occluder list), drawn and shaded without any culling work, with the last frame's camera.
@@ -220,6 +234,7 @@ private:
     std::size_t drawnCount_ = 0;
     ViewHistory own_;                   // render() without a history
     ViewHistory* last_ = nullptr;       // the history of the last frame (renderOwners)
+    const ScalarColumn* lastColumn_ = nullptr;  // the column the last frame showed (renderOwners)
     view::ViewParams view_;
     std::array<gl::TimestampQuery, static_cast<int>(Stage::Count) + 1> timestamps_;
 };

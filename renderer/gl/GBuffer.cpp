@@ -37,14 +37,14 @@ GBuffer::GBuffer(int width, int height) : width_(width), height_(height) {
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &maxSize);
     if (width <= 0 || height <= 0 || width > maxSize || height > maxSize)
         throw GlError("render size " + std::to_string(width) + "x" + std::to_string(height) + " is outside 1.." + std::to_string(maxSize));
-    albedo_ = makeTexture(GL_RGBA8, width, height);
+    words_ = makeTexture(GL_R32UI, width, height);
     nDotV_ = makeTexture(GL_R32F, width, height);
     ids_ = makeTexture(GL_R32UI, width, height);
     depth_ = makeTexture(GL_DEPTH_COMPONENT32F, width, height);
     colour_ = makeTexture(GL_RGBA8, width, height);
 
     gbuffer_ = gl::Framebuffer::create();
-    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT0, albedo_.id(), 0);
+    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT0, words_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT1, nDotV_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT2, ids_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
@@ -63,7 +63,7 @@ void GBuffer::bindForGlyphs(bool clear) {
     if (!clear) return;
     const float zeros[4] = {0, 0, 0, 0};
     const GLuint none[4] = {0, 0, 0, 0};
-    glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 0, zeros);
+    glClearNamedFramebufferuiv(gbuffer_.id(), GL_COLOR, 0, none);
     glClearNamedFramebufferfv(gbuffer_.id(), GL_COLOR, 1, zeros);
     glClearNamedFramebufferuiv(gbuffer_.id(), GL_COLOR, 2, none);
     glClearNamedFramebufferfv(gbuffer_.id(), GL_DEPTH, 0, zeros);

@@ -7,8 +7,9 @@
 
 namespace glyphcast::gl {
 
-// The frame's render targets: the G-buffer written by the glyph passes (albedo RGBA8, n.v R32F,
-// particle id + 1 R32UI, reversed float depth) and the shaded RGBA8 colour. Render thread only.
+// The frame's render targets: the G-buffer written by the glyph passes (the glyph's word R32UI:
+// its RGBA8 colour or its column value's bits, n.v R32F, particle id + 1 R32UI, reversed float
+// depth) and the shaded RGBA8 colour. Render thread only.
 class GBuffer {
 public:
     GBuffer(int width, int height);  // throws GlError
@@ -20,7 +21,7 @@ public:
     void bindForGlyphs(bool clear);
     void bindForShading();
 
-    GLuint albedo() const { return albedo_.id(); }
+    GLuint words() const { return words_.id(); }
     GLuint nDotV() const { return nDotV_.id(); }
     GLuint ids() const { return ids_.id(); }
     GLuint depth() const { return depth_.id(); }
@@ -34,7 +35,7 @@ public:
 
 private:
     int width_, height_;
-    gl::Texture2D albedo_, nDotV_, ids_, depth_, colour_;
+    gl::Texture2D words_, nDotV_, ids_, depth_, colour_;
     gl::Framebuffer gbuffer_, shaded_;
 };
 

@@ -14,7 +14,44 @@ GlyphCulling::GlyphCulling()
       recullProgram_(gl::buildProgram({"recull.comp"}, view::shading::glslDefines())), recullView_(recullProgram_.id()),
       recullCount_(glGetUniformLocation(recullProgram_.id(), "uCount")), recullFirst_(glGetUniformLocation(recullProgram_.id(), "uFirst")),
       recullNearMissRadii_(glGetUniformLocation(recullProgram_.id(), "uNearMissRadii")),
-      recullNearMissCapacity_(glGetUniformLocation(recullProgram_.id(), "uNearMissCapacity")) {}
+      recullNearMissCapacity_(glGetUniformLocation(recullProgram_.id(), "uNearMissCapacity")), recolourProgram_(gl::buildProgram({"recolour.comp"})) {
+    const GLuint p = recolourProgram_.id();
+    recolourCount_ = glGetUniformLocation(p, "uCount");
+    recolourFirst_ = glGetUniformLocation(p, "uFirst");
+    recolourChunkBase_ = glGetUniformLocation(p, "uChunkBase");
+    recolourChunkCount_ = glGetUniformLocation(p, "uChunkCount");
+    recolourHasTypes_ = glGetUniformLocation(p, "uHasTypes");
+    recolourHasColours_ = glGetUniformLocation(p, "uHasColours");
+    recolourByScalar_ = glGetUniformLocation(p, "uColourByScalar");
+    const std::uint32_t zeros[4] = {0, 0, 0, 0};
+    dummy_ = gl::makeBuffer(zeros, sizeof zeros);
+}
+
+void GlyphCulling::recolour(const GpuParticles& particles, const ScalarColumn* column, GlyphList& list, std::size_t count) {
+    if (count == 0) return;
+    if (column && column->count() != particles.count()) column = nullptr;
+    const GLuint p = recolourProgram_.id();
+    glProgramUniform1ui(p, recolourCount_, static_cast<GLuint>(count));
+    glProgramUniform1i(p, recolourHasTypes_, particles.hasTypes());
+    glProgramUniform1i(p, recolourHasColours_, particles.hasColours());
+    glProgramUniform1i(p, recolourByScalar_, column != nullptr);
+    glUseProgram(p);
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, list.glyphs());
+    glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
+    for (std::size_t k = 0; k < particles.chunkCount(); ++k) {
+        const std::uint64_t base = k * GpuParticles::kChunkParticles;
+        glProgramUniform1ui(p, recolourChunkBase_, static_cast<GLuint>(base));
+        glProgramUniform1ui(p, recolourChunkCount_, static_cast<GLuint>(std::min<std::uint64_t>(GpuParticles::kChunkParticles, particles.count() - base)));
+        const GLuint types = particles.types(k), colours = particles.colours(k), scalars = column ? column->buffer(k) : 0;
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 2, types ? types : dummy_.id());
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 4, colours ? colours : dummy_.id());
+        glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, scalars ? scalars : dummy_.id());
+        gl::dispatchSliced(count, 128, [&](GLuint first) { glProgramUniform1ui(p, recolourFirst_, first); });
+        glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT);
+    }
+    glMemoryBarrier(GL_VERTEX_ATTRIB_ARRAY_BARRIER_BIT | GL_SHADER_STORAGE_BARRIER_BIT);
+}
 
 void GlyphCulling::bindNearMisses(GLuint program, GLint radii, GLint capacity, GlyphList* nearMisses, float nearMissRadii, const GlyphList& fallback) {
     glProgramUniform1f(program, radii, nearMisses ? nearMissRadii : 0.0f);
@@ -54,7 +91,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     walk.hzb = settings.hzb;
     walk.testBlocks = settings.testHzb;
     walk.ownerBits = settings.ownerBits;
-    walk.colourByScalar = settings.colourByScalar;
+    walk.column = settings.column;
     walk.splatThresholdPx = settings.splatThresholdPx;
     walk.chunkParticles = settings.chunkParticles;
     walk_.run(program_, particles, blockBoxes, ranges, view, walk, out.command());

@@ -23,7 +23,7 @@ public:
     struct Settings {
         bool testView = true;
         bool testHzb = false;
-        bool colourByScalar = false;
+        const ScalarColumn* column = nullptr;  // the glyphs' words: its values (else their colours)
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0
@@ -47,6 +47,10 @@ public:
     void recull(const GlyphList& in, std::size_t count, const view::ViewParams& view, float splatThresholdPx, const DepthPyramid& hzb, GlyphList& out,
                 GlyphList* nearMisses = nullptr, float nearMissRadii = 2.0f);
 
+    // The first `count` glyphs of `list` given the words of another colouring: `column`'s values
+    // (null: the particles' colours), as run() would write them now (recolour.comp).
+    void recolour(const GpuParticles& particles, const ScalarColumn* column, GlyphList& list, std::size_t count);
+
 private:
     ParticleProgram program_;  // cull.comp
     ParticleWalk walk_;
@@ -54,6 +58,9 @@ private:
     gl::Program recullProgram_;  // recull.comp
     ViewUniforms recullView_;
     GLint recullCount_, recullFirst_, recullNearMissRadii_, recullNearMissCapacity_;
+    gl::Program recolourProgram_;  // recolour.comp
+    GLint recolourCount_, recolourFirst_, recolourChunkBase_, recolourChunkCount_, recolourHasTypes_, recolourHasColours_, recolourByScalar_;
+    gl::Buffer dummy_;
     void bindNearMisses(GLuint program, GLint radii, GLint capacity, GlyphList* nearMisses, float nearMissRadii, const GlyphList& fallback);
 };
 

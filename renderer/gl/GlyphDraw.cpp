@@ -20,7 +20,7 @@ GlyphDraw::GlyphDraw()
       found_(gl::makeBuffer(nullptr, 5 * sizeof(std::uint32_t), GL_DYNAMIC_STORAGE_BIT)), groupLimit_(gl::loopingGroupLimit(gl::softwareRasterizer())) {
     const GLuint v = vao_.id();
     glVertexArrayAttribFormat(v, 0, 4, GL_FLOAT, GL_FALSE, 0);
-    glVertexArrayAttribFormat(v, 1, 4, GL_UNSIGNED_BYTE, GL_TRUE, 16);
+    glVertexArrayAttribIFormat(v, 1, 1, GL_UNSIGNED_INT, 16);  // the glyph's word, decoded in shading
     glVertexArrayAttribIFormat(v, 2, 1, GL_UNSIGNED_INT, 20);
     for (GLuint a = 0; a < 3; ++a) {
         glVertexArrayAttribBinding(v, a, 0);

@@ -29,7 +29,7 @@ GpuParticles::GpuParticles(const data::ParticleSet& set) : GpuParticles(set, set
 
 GpuParticles::GpuParticles(const data::ParticleSet& set, data::PositionStorage storage)
     : count_(set.size()), quantized_(storage == data::PositionStorage::Quantized16 && set.size() > 0), hasTypes_(!set.typeIds.empty()),
-      hasRadii_(!set.radii.empty()), hasColours_(!set.colours.empty()), hasScalar_(set.attribute && !set.attribute->values.empty()),
+      hasRadii_(!set.radii.empty()), hasColours_(!set.colours.empty()),
       chunks_((count_ + kChunkParticles - 1) / kChunkParticles) {
     static_assert(sizeof(glm::u16vec3) == 6 && sizeof(data::QuantBox) == 24, "the GPU reads 3 halfwords a particle, 6 floats a lattice");
 }
@@ -42,7 +42,6 @@ void GpuParticles::makeChunk(std::size_t k) {
     c.types = allocate(hasTypes_, n, 1);
     c.radii = allocate(hasRadii_, n, sizeof(float));
     c.colours = allocate(hasColours_, n, sizeof(glm::u8vec4));
-    c.scalar = allocate(hasScalar_, n, sizeof(float));
 }
 
 void GpuParticles::update(const data::ParticleSet& set, std::size_t begin, std::size_t count) {
@@ -56,7 +55,6 @@ void GpuParticles::update(const data::ParticleSet& set, std::size_t begin, std::
         send(c.types.id(), set.typeIds, first, at, n);
         send(c.radii.id(), set.radii, first, at, n);
         send(c.colours.id(), set.colours, first, at, n);
-        if (set.attribute) send(c.scalar.id(), set.attribute->values, first, at, n);
         at += n;
     }
 }
@@ -68,7 +66,6 @@ void GpuParticles::finish(const data::ParticleSet& set) {
         lattices_ = gl::makeBuffer(set.quantized.boxes.data(), static_cast<GLsizeiptr>(set.quantized.boxes.size() * sizeof(data::QuantBox)));
         latticeBytes_ = set.quantized.boxes.size() * sizeof(data::QuantBox);
     }
-    if (set.attribute) scalarRange_ = {set.attribute->min, set.attribute->max};
     std::array<glm::vec4, 256> table{};
     for (std::size_t t = 0; t < set.types.size(); ++t) {
         const data::ParticleType& type = set.types[t];
@@ -78,7 +75,7 @@ void GpuParticles::finish(const data::ParticleSet& set) {
 }
 
 std::size_t GpuParticles::gpuBytes() const {
-    const std::size_t perParticle = positionBytes() + (hasTypes_ ? 1 : 0) + (hasRadii_ ? 4 : 0) + (hasColours_ ? 4 : 0) + (hasScalar_ ? 4 : 0);
+    const std::size_t perParticle = positionBytes() + (hasTypes_ ? 1 : 0) + (hasRadii_ ? 4 : 0) + (hasColours_ ? 4 : 0);
     return count_ * perParticle + latticeBytes_;
 }
 

@@ -11,7 +11,8 @@
 namespace glyphcast::gl {
 
 // A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions or
-// 16-bit ones with their lattices, a byte per type, optional radius, RGBA8 colour and scalar),
+// 16-bit ones with their lattices, a byte per type, optional radius and RGBA8 colour; a scalar
+// column is a ScalarColumn of its own),
 // plus the per-type table as a uniform buffer. Each array is held in chunks of kChunkParticles,
 // a buffer each: a pass binds one chunk at a time (within the 128 MiB shader-storage binding
 // limit), and a chunk's buffers are made when its first particles are sent, so a set being
@@ -35,10 +36,8 @@ public:
     bool hasTypes() const { return hasTypes_; }
     bool hasRadii() const { return hasRadii_; }
     bool hasColours() const { return hasColours_; }
-    bool hasScalar() const { return hasScalar_; }
     bool quantized() const { return quantized_; }
     std::size_t positionBytes() const { return quantized() ? 6 : 12; }  // per particle
-    glm::vec2 scalarRange() const { return scalarRange_; }
 
     // The buffers of chunk k (particles [k kChunkParticles, (k + 1) kChunkParticles)); 0 for an
     // array the set does not hold.
@@ -47,19 +46,17 @@ public:
     GLuint types(std::size_t k) const { return chunks_[k].types.id(); }
     GLuint radii(std::size_t k) const { return chunks_[k].radii.id(); }
     GLuint colours(std::size_t k) const { return chunks_[k].colours.id(); }
-    GLuint scalar(std::size_t k) const { return chunks_[k].scalar.id(); }
     GLuint typeTable() const { return typeTable_.id(); }
     GLuint lattices() const { return lattices_.id(); }  // QuantBoxes, one per grid block; 0 for float
 
 private:
     struct Chunk {
-        gl::Buffer positions, types, radii, colours, scalar;
+        gl::Buffer positions, types, radii, colours;
     };
     void makeChunk(std::size_t k);
     std::size_t count_ = 0;
     std::size_t latticeBytes_ = 0;
-    bool quantized_ = false, hasTypes_ = false, hasRadii_ = false, hasColours_ = false, hasScalar_ = false;
-    glm::vec2 scalarRange_{0.0f, 1.0f};
+    bool quantized_ = false, hasTypes_ = false, hasRadii_ = false, hasColours_ = false;
     std::vector<Chunk> chunks_;
     gl::Buffer typeTable_, lattices_;
 };

@@ -36,7 +36,6 @@ ParticleProgram::ParticleProgram(const char* file) : program_(buildWalkProgram(f
     hasRadii_ = glGetUniformLocation(p, "uHasRadii");
     hasColours_ = glGetUniformLocation(p, "uHasColours");
     colourByScalar_ = glGetUniformLocation(p, "uColourByScalar");
-    scalarRange_ = glGetUniformLocation(p, "uScalarRange");
     particleBase_ = glGetUniformLocation(p, "uParticleBase");
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     quantized_ = glGetUniformLocation(p, "uQuantized");
@@ -63,8 +62,8 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     glProgramUniform1i(p, g.hasTypes_, particles.hasTypes());
     glProgramUniform1i(p, g.hasRadii_, particles.hasRadii());
     glProgramUniform1i(p, g.hasColours_, particles.hasColours());
-    glProgramUniform1i(p, g.colourByScalar_, settings.colourByScalar && particles.hasScalar());
-    glProgramUniform2fv(p, g.scalarRange_, 1, glm::value_ptr(particles.scalarRange()));
+    const ScalarColumn* column = settings.column && settings.column->count() == particles.count() ? settings.column : nullptr;
+    glProgramUniform1i(p, g.colourByScalar_, column != nullptr);
     glProgramUniform1i(p, g.skipOwners_, settings.ownerBits != 0);
     glProgramUniform1i(p, g.quantized_, particles.quantized());
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
@@ -140,7 +139,7 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
         glProgramUniform1ui(p, g.typeShift_, bindRange(2, particles.types(k), 1, first, last, 1));
         glProgramUniform1ui(p, g.radiusShift_, bindRange(3, particles.radii(k), 4, first, last, 4));
         glProgramUniform1ui(p, g.colourShift_, bindRange(4, particles.colours(k), 4, first, last, 4));
-        glProgramUniform1ui(p, g.scalarShift_, bindRange(5, particles.scalar(k), 4, first, last, 4));
+        glProgramUniform1ui(p, g.scalarShift_, bindRange(5, column ? column->buffer(k) : 0, 4, first, last, 4));
         glProgramUniform1ui(p, g.particleBase_, static_cast<GLuint>(c.first));
         // The chunk's items whose block may show (all of them without the HZB test) ...
         const std::uint32_t zero = 0;

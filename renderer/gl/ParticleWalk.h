@@ -5,6 +5,7 @@
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
 #include "renderer/gl/GpuParticles.h"
+#include "renderer/gl/ScalarColumn.h"
 #include "renderer/gl/ViewUniforms.h"
 
 #include <cstdint>
@@ -31,7 +32,7 @@ private:
     friend class ParticleWalk;
     gl::Program program_;
     ViewUniforms view_;
-    GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_, scalarRange_,
+    GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
         particleBase_, skipOwners_, quantized_, listedMax_;
 };
 
@@ -51,7 +52,8 @@ public:
         const DepthPyramid* hzb = nullptr;  // bound for the program; with testBlocks, blocks are tested against it
         bool testBlocks = false;
         GLuint ownerBits = 0;  // a bitset by particle index whose particles the program skips, or 0
-        bool colourByScalar = false;
+        // The column whose values the program writes as the glyphs' words (null: their colours).
+        const ScalarColumn* column = nullptr;
         float splatThresholdPx = 1.0f;
         std::uint64_t chunkParticles = kChunkParticles;  // smaller in tests, to run many chunks on small data
     };

@@ -59,6 +59,8 @@ void Scene::finishUpload() {
     if (starts.empty()) starts = {0, 0};
     cellStartCount_ = static_cast<std::uint32_t>(starts.size() / 2);
     cellStarts_ = gl::makeBuffer(starts.data(), static_cast<GLsizeiptr>(starts.size() * sizeof(std::uint32_t)));
+    if (set_.attribute && !set_.attribute->values.empty())
+        ownColumn_ = std::make_unique<ScalarColumn>(set_.attribute->name, set_.attribute->values, set_.attribute->min, set_.attribute->max, keys_);
 }
 
 } // namespace glyphcast::gl

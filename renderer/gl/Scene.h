@@ -5,6 +5,7 @@
 #include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Quantize.h"
 #include "renderer/gl/GpuParticles.h"
+#include "renderer/gl/ScalarColumn.h"
 
 #include <cstdint>
 
@@ -35,8 +36,18 @@ public:
     // finding a particle's block on the GPU.
     GLuint cellStarts() const { return cellStarts_.id(); }
     std::uint32_t cellStartCount() const { return cellStartCount_; }
-    // Resident GPU bytes: the particle arrays, the block boxes and the cell starts.
-    std::size_t gpuBytes() const { return gpu_.gpuBytes() + grid_.blocks().size() * sizeof(data::BlockBox) + cellStartCount_ * std::size_t{8}; }
+    // The set's own scalar column (ParticleSet::attribute) on the GPU, or null: what
+    // FrameSettings::colourByScalar colours by when no other column is given.
+    const ScalarColumn* ownColumn() const { return ownColumn_.get(); }
+    // Gives its own column away (its host values too): a cache holds columns apart from scenes.
+    std::unique_ptr<ScalarColumn> releaseOwnColumn() {
+        set_.attribute.reset();
+        return std::move(ownColumn_);
+    }
+    // Resident GPU bytes: the particle arrays, its own column, the block boxes and the cell starts.
+    std::size_t gpuBytes() const {
+        return gpu_.gpuBytes() + (ownColumn_ ? ownColumn_->gpuBytes() : 0) + grid_.blocks().size() * sizeof(data::BlockBox) + cellStartCount_ * std::size_t{8};
+    }
     // Host bytes, all of them: the particle arrays (with the lattices when quantized), the block
     // boxes and the cells.
     std::size_t hostBytes() const {
@@ -59,6 +70,7 @@ private:
     data::CellGrid grid_;
     data::QuantizeReport quantization_;
     std::shared_ptr<const data::SceneKeys> keys_;
+    std::unique_ptr<ScalarColumn> ownColumn_;
     protocol::Box3 bounds_;
     gl::Buffer blockBoxes_, cellStarts_;
     std::uint32_t cellStartCount_ = 0;

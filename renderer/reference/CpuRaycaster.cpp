@@ -22,16 +22,6 @@ void tangentSlopes(double u, double w, double r, double& lo, double& hi) {
 
 std::uint8_t toByte(double v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); }
 
-glm::dvec3 viridis(double t) {
-    const glm::dvec3 c0(0.2777273272234177, 0.005407344544966578, 0.3340998053353061);
-    const glm::dvec3 c1(0.1050930431085774, 1.404613529898575, 1.384590162594685);
-    const glm::dvec3 c2(-0.3308618287255563, 0.214847559468213, 0.09509516302823659);
-    const glm::dvec3 c3(-4.634230498983486, -5.799100973351585, -19.33244095627987);
-    const glm::dvec3 c4(6.228269936347081, 14.17993336680509, 56.69055260068105);
-    const glm::dvec3 c5(4.776384997670288, -13.74514537774601, -65.35303263337234);
-    const glm::dvec3 c6(-5.435455855934631, 4.645852612178535, 26.3124352495832);
-    return c0 + t * (c1 + t * (c2 + t * (c3 + t * (c4 + t * (c5 + t * c6)))));
-}
 
 // The image being drawn: colours, view distances and ids, nearest first.
 struct Target {
@@ -76,13 +66,12 @@ struct View {
 };
 
 // Particle i's colour before shading: its type's or its own, or the colour map of its scalar.
-glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i) {
+glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i, const ReferenceSettings& settings) {
     const data::ParticleType& type = set.types[set.typeOf(i)];
     glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;
     if (set.attribute) {
-        const double range = set.attribute->max - set.attribute->min;
-        const double v = set.attribute->values[i];
-        base = std::isnan(v) ? glm::dvec3(0.5) : viridis(range > 0 ? std::clamp((v - set.attribute->min) / range, 0.0, 1.0) : 0.5);
+        const glm::dvec2 range = settings.colourRange.value_or(glm::dvec2(set.attribute->min, set.attribute->max));
+        base = view::colourOf(settings.colourMap, set.attribute->values[i], range.x, range.y);
     }
     return base;
 }
@@ -151,7 +140,7 @@ ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Cam
     v.viewport = glm::dvec2(width, height);
     v.splatThresholdPx = settings.splatThresholdPx;
     for (std::size_t i = 0; i < set.size(); ++i)
-        drawSphere(target, v, v.rotation * (glm::dvec3(set.positionOf(i)) - camera.eye), set.radiusOf(i), i, baseColour(set, i));
+        drawSphere(target, v, v.rotation * (glm::dvec3(set.positionOf(i)) - camera.eye), set.radiusOf(i), i, baseColour(set, i, settings));
     return std::move(target.out);
 }
 

@@ -1,10 +1,12 @@
 #pragma once
 
 #include "protocol/Camera.h"
+#include "renderer/view/ColourMaps.h"
 #include "renderer/view/Image.h"
 #include "renderer/data/ParticleSet.h"
 
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace glyphcast::reference {
@@ -22,6 +24,10 @@ struct ReferenceSettings {
     double splatThresholdPx = 1.0;
     glm::dvec3 background{0.08, 0.09, 0.11};
     double nearPlane = 0.0;  // 0: fitted to the set's bounds, as glyphcast-render does
+    // A set with a scalar attribute is coloured by it through this map over this range
+    // (nullopt: the attribute's own), as FrameSettings colours a scene by its column.
+    view::ColourMap colourMap = view::ColourMap::Viridis;
+    std::optional<glm::dvec2> colourRange;
 };
 
 ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& camera, int width, int height,

@@ -81,7 +81,7 @@ void main() {
             pr = vec4(p, r);
             // Resolved for the glyphs kept only (and the near misses, which the fill reads, do
             // not need it): most candidates are culled.
-            if (keep || nearMiss) packedColour = packUnorm4x8(vec4(particleColour(i, type), 1.0));
+            if (keep || nearMiss) packedColour = particleWord(i, type);
         }
 
         uint64_t kept = ballotARB(keep);

@@ -1,4 +1,5 @@
-// Ray casts the glyph and writes the G-buffer: albedo, n.v along the pixel ray (all the
+// Ray casts the glyph and writes the G-buffer: its word (RGBA8 colour or column value, which
+// the shading pass decodes), n.v along the pixel ray (all the
 // headlight model needs; -1 marks a splat, shaded with the disc mean), the particle index + 1
 // (0 = background) and the exact depth. The pre-pass (last frame's owners) writes the same
 // targets: an occluder at its exact depth is conservative (the frame's depth at a pixel is
@@ -10,12 +11,12 @@ uniform bool uEarlyTest;  // HZB level 0 holds the pre-pass depth (see below)
 
 flat in vec3 vCentre;
 flat in float vRadius;
-flat in vec3 vColour;
+flat in uint vWord;
 flat in int vSplat;
 flat in uint vId;
 
 layout(depth_less) out float gl_FragDepth;
-layout(location = 0) out vec4 outAlbedo;
+layout(location = 0) out uint outWord;
 layout(location = 1) out float outNDotV;
 layout(location = 2) out uint outId;
 
@@ -25,7 +26,7 @@ void main() {
     // it before the ray cast changes nothing but the cost (llvmpipe cannot test early itself,
     // the shader writes gl_FragDepth).
     if (uEarlyTest && gl_FragCoord.z < hzbTexel(0, ivec2(gl_FragCoord.xy))) discard;
-    outAlbedo = vec4(vColour, 1.0);
+    outWord = vWord;
     outId = vId;
     if (vSplat != 0) {  // one pixel, at the sphere's nearest depth
         outNDotV = -1.0;

@@ -6,14 +6,14 @@
 #include "common.glsl"
 
 layout(location = 0) in vec4 inPositionRadius;
-layout(location = 1) in vec4 inColour;
+layout(location = 1) in uint inWord;  // RGBA8 colour, or a column value's bits
 layout(location = 2) in uint inParticle;
 uniform bool uSkipSplats;  // splats are computed (splats.comp) or drawn as points, not as quads
 uniform bool uPoints;      // drawing GL_POINTS: splats only, one pixel at the quad's pixel centre
 
 flat out vec3 vCentre;
 flat out float vRadius;
-flat out vec3 vColour;
+flat out uint vWord;
 flat out int vSplat;
 flat out uint vId;
 
@@ -23,7 +23,7 @@ void main() {
     Footprint f = glyphFootprint(c, r);
     vCentre = c;
     vRadius = r;
-    vColour = inColour.rgb;
+    vWord = inWord;
     vSplat = f.kind == kGlyphSplat ? 1 : 0;
     vId = inParticle + 1u;
     if (f.kind == kGlyphHidden || (uSkipSplats && f.kind == kGlyphSplat) || (uPoints && f.kind != kGlyphSplat)) {

@@ -31,7 +31,6 @@ uniform uint uRadiusShift;    // floats
 uniform uint uColourShift;    // words
 uniform uint uScalarShift;    // floats
 uniform bool uHasTypes, uHasRadii, uHasColours, uColourByScalar;
-uniform vec2 uScalarRange;
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
 uniform bool uQuantized;
@@ -58,14 +57,12 @@ uint particleType(uint i) {
 
 float particleRadius(uint i, uint type) { return uHasRadii ? radii[uRadiusShift + i] : typeColourRadius[type].w; }
 
-vec3 particleColour(uint i, uint type) {
-    vec3 colour = uHasColours ? unpackUnorm4x8(colours[uColourShift + i]).rgb : typeColourRadius[type].rgb;
-    if (uColourByScalar) {
-        float s = scalars[uScalarShift + i];
-        float range = uScalarRange.y - uScalarRange.x;
-        colour = isnan(s) ? vec3(0.5) : viridis(range > 0.0 ? clamp((s - uScalarRange.x) / range, 0.0, 1.0) : 0.5);
-    }
-    return colour;
+// The glyph's word: its RGBA8 colour (own or its type's), or with uColourByScalar the bits of
+// its column value, which the shading pass maps (the map and range are not needed here, so a
+// change of either leaves the glyph lists, last frame's owners among them, as they are).
+uint particleWord(uint i, uint type) {
+    if (uColourByScalar) return floatBitsToUint(scalars[uScalarShift + i]);
+    return uHasColours ? colours[uColourShift + i] : packUnorm4x8(vec4(typeColourRadius[type].rgb, 1.0));
 }
 
 bool isOwner(uint pid) { return uSkipOwners && (ownerBits[pid >> 5u] & (1u << (pid & 31u))) != 0u; }

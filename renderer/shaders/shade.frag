@@ -1,13 +1,18 @@
 // Deferred shading: one pass over the G-buffer.
 #include "common.glsl"
+#include "colour_maps.glsl"
 
-layout(binding = 0) uniform sampler2D uAlbedo;
+layout(binding = 0) uniform usampler2D uWord;  // the glyph's RGBA8 colour, or its column value's bits
 layout(binding = 1) uniform sampler2D uNDotV;
 layout(binding = 2) uniform usampler2D uId;
 uniform vec3 uBackground;
 // Picked particles' glyph ids (index + 1; 0: none): tinted, and ringed by an outline two pixels
 // wide so that a sphere of a pixel or two still shows. Never set for stills or references.
 uniform uvec2 uHighlight;
+// uColumn: the words are column values, shown through colourMap(uMap, value, uRange).
+uniform bool uColumn;
+uniform int uMap;
+uniform vec2 uRange;
 
 layout(location = 0) out vec4 outColour;
 
@@ -38,7 +43,8 @@ void main() {
         outColour = vec4(uBackground, 1.0);
         return;
     }
-    vec3 albedo = texelFetch(uAlbedo, p, 0).rgb;
+    uint word = texelFetch(uWord, p, 0).r;
+    vec3 albedo = uColumn ? colourMap(uMap, uintBitsToFloat(word), uRange) : unpackUnorm4x8(word).rgb;
     if (anyHighlight && highlighted(id)) albedo = mix(albedo, kHighlight, 0.6);
     float nv = texelFetch(uNDotV, p, 0).r;
     outColour = vec4(nv < -0.5 ? shadeSplat(albedo) : shade(albedo, nv), 1.0);

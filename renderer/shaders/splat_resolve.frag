@@ -1,5 +1,5 @@
 // Writes the splats splats.comp chose into the G-buffer (drawn full screen, depth test off):
-// the same albedo, n.v = -1 (a splat), id and depth as glyph.frag writes for a rasterised one.
+// the same word, n.v = -1 (a splat), id and depth as glyph.frag writes for a rasterised one.
 // Clears its pixel's entries, so the buffers are zero again for the next use.
 layout(std430, binding = 1) readonly buffer Glyphs { uint glyphs[]; };
 layout(std430, binding = 2) buffer SplatDepth { uint splatDepth[]; };
@@ -7,7 +7,7 @@ layout(std430, binding = 3) buffer SplatWinner { uint splatWinner[]; };
 uniform bool uGreater;
 uniform int uWidth;
 
-layout(location = 0) out vec4 outAlbedo;
+layout(location = 0) out uint outWord;
 layout(location = 1) out float outNDotV;
 layout(location = 2) out uint outId;
 
@@ -19,7 +19,7 @@ void main() {
     gl_FragDepth = uintBitsToFloat(splatDepth[pixel]);
     splatWinner[pixel] = 0u;
     splatDepth[pixel] = 0u;
-    outAlbedo = vec4(unpackUnorm4x8(glyphs[6u * i + 4u]).rgb, 1.0);
+    outWord = glyphs[6u * i + 4u];
     outNDotV = -1.0;
     outId = glyphs[6u * i + 5u] + 1u;
 }

@@ -232,10 +232,12 @@ TEST(BenchCli, Table8HasMovingCameraColumns) {
 TEST(BenchCli, MemoryTableReportsBytesPerParticleOfEveryLoader) {
     const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "memory --particles 3000");
     ASSERT_EQ(r.status, 0) << r.output;
-    EXPECT_NE(r.output.find("| synthetic crack (1 type) | 3000 | 12.00 / "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("| LAMMPS with a radius column | 3000 | 17.00 / "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("|   the same, radius=0.5 (per-particle radii dropped) | 3000 | 13.00 / "), std::string::npos) << r.output;
-    EXPECT_NE(r.output.find("| MMPLD FLOAT_XYZR + RGBA8 | 3000 | 20.00 / "), std::string::npos) << r.output;
+    // Positions, types and the rest as kept, and 4 B of keys (ids or places: what a pick reads).
+    EXPECT_NE(r.output.find("| synthetic crack (1 type) | 3000 | 16.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| LAMMPS with a radius column | 3000 | 21.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("|   the same, radius=0.5 (per-particle radii dropped) | 3000 | 17.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| MMPLD FLOAT_XYZR + RGBA8 | 3000 | 24.00 / "), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("| id, position, type (2), radius |"), std::string::npos) << "LAMMPS keeps the file's ids";
     for (const char* loader : {"XYZ", "GRO", "PDB"}) EXPECT_NE(r.output.find(std::string("| ") + loader), std::string::npos) << loader;
 }
 
@@ -243,12 +245,12 @@ TEST(BenchCli, MemoryTableReportsBytesPerParticleOfEveryLoader) {
 TEST(BenchCli, MemoryOfOneDataSetWithQuantizedPositions) {
     const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "memory --data 'synthetic:crack?n=300000'");
     ASSERT_EQ(r.status, 0) << r.output;
-    const std::string row = "| synthetic:crack?n=300000 | 300000 | 12.00 / ";
+    const std::string row = "| synthetic:crack?n=300000 | 300000 | 16.00 / ";
     const std::size_t at = r.output.find(row);
     ASSERT_NE(at, std::string::npos) << r.output;
     const double quantized = std::strtod(r.output.c_str() + at + row.size(), nullptr);
-    EXPECT_GT(quantized, 6.0);
-    EXPECT_LT(quantized, 7.0) << "6 B offsets and well under 1 B of lattices a particle";
+    EXPECT_GT(quantized, 10.0);
+    EXPECT_LT(quantized, 11.0) << "6 B offsets, 4 B keys and well under 1 B of lattices a particle";
     EXPECT_NE(r.output.find("host, 16-bit, B/particle: positions 6.00, lattices 0."), std::string::npos) << r.output;
 }
 

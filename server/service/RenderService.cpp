@@ -425,6 +425,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     } else {
         shown.reported.reset();
         shown.scene = scene;
+        shown.column = wanted.column;
         shown.key = key;
         markAwaiting(s, false);
     }
@@ -438,7 +439,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
     gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-    gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shows.colourBy);
+    gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shown.column.get());
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
@@ -507,7 +508,7 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
     result.timestep = shown.key.timestep;
     try {
         gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-        gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.key.colourBy);
+        gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.column.get());
         renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
         const std::uint32_t glyph = renderer.idAt(px, py);
@@ -522,7 +523,8 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
             const glm::dvec3 p = set.origin + glm::dvec3(set.positionOf(index));
             result.position = {p.x, p.y, p.z};
             result.radius = set.radiusOf(index);
-            if (set.attribute) result.values.emplace_back(set.attribute->name, set.attribute->values[index]);
+            for (const std::shared_ptr<gl::ScalarColumn>& c : state.scenes->columnsOf(shown.key.dataset, shown.key.timestep, scene))
+                result.values.emplace_back(c->name(), c->valueAt(index));
             if (shown.pickedScene != scene.id()) {
                 shown.pickedScene = scene.id();
                 shown.picked.clear();

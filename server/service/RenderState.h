@@ -21,6 +21,7 @@ namespace glyphcast::service {
 // what that frame answered, to tell whether an older scene has anything new to show.
 struct ShownFrame {
     std::shared_ptr<gl::Scene> scene;
+    std::shared_ptr<gl::ScalarColumn> column;  // what coloured it (null: type colours)
     FrameKey key;
     std::uint64_t seq = 0;
     int width = 0, height = 0;
@@ -54,12 +55,17 @@ namespace detail {
 // linear search when the keys are too sparse for one: once per timestep shown).
 std::array<std::uint32_t, 2> highlightGlyphs(ShownFrame& shown, const gl::Scene& scene, const std::vector<std::uint32_t>& ids);
 
-// The renderer's settings of a session's or a still's culling and colouring.
-inline gl::FrameSettings frameSettings(protocol::CullingMode culling, protocol::CellTestMethod cellTest, const std::string& colourBy) {
+// The renderer's settings of a session's or a still's culling and colouring: `column` (null:
+// type colours) through `map` over `range` (nullopt: the column's own, the timestep's range).
+inline gl::FrameSettings frameSettings(protocol::CullingMode culling, protocol::CellTestMethod cellTest, const gl::ScalarColumn* column,
+                                       view::ColourMap map = view::ColourMap::Viridis, std::optional<glm::vec2> range = std::nullopt) {
     gl::FrameSettings fs;
     fs.culling = culling;
     fs.cellTest = cellTest;
-    fs.colourByScalar = !colourBy.empty();
+    fs.column = column;
+    fs.colourByScalar = false;  // the cache's scenes hold no column of their own
+    fs.colourMap = map;
+    fs.colourRange = range;
     return fs;
 }
 

@@ -1,6 +1,7 @@
 #include "server/service/TimestepCache.h"
 
 #include "renderer/data/PreparedFrame.h"
+#include "renderer/gl/ScalarColumn.h"
 #include "renderer/gl/Scene.h"
 
 #include <algorithm>
@@ -27,16 +28,28 @@ struct TimestepCache::Dataset {
 
 enum class EntryState { Queued, Loading, Prepared, Uploaded, Failed };
 
+// A column read for a scene, in its order, before its upload.
+struct TimestepCache::PreparedColumn {
+    std::string name;
+    data::ParticleArray<float> values;
+    float lo = 0, hi = 0;
+    std::shared_ptr<const data::SceneKeys> order;  // the scene's keys: the order the values are in
+};
+
+// An entry is a scene (key.colourBy empty) or a column of one (key.colourBy its name).
 struct TimestepCache::Entry {
     EntryState state = EntryState::Queued;
     std::unique_ptr<data::PreparedFrame> prepared;  // Prepared (null while it uploads)
     std::shared_ptr<gl::Scene> scene;               // Uploaded
+    std::unique_ptr<PreparedColumn> preparedColumn;  // a column's, Prepared
+    std::shared_ptr<gl::ScalarColumn> column;        // a column's, Uploaded
     std::uint64_t bytes = 0;                        // held, or expected while it loads
     std::uint64_t lastUse = 0;
     std::size_t rank = 0;  // its place in what the render thread wants: lower loads first
     std::string error;     // Failed
     Clock::time_point failedAt;
-    bool pinned() const { return scene && scene.use_count() > 1; }
+    bool pinned() const { return (scene && scene.use_count() > 1) || (column && column.use_count() > 1); }
+    bool held() const { return (state == EntryState::Prepared && (prepared || preparedColumn)) || (state == EntryState::Uploaded && (scene || column)); }
 };
 
 std::uint64_t machineMemoryBytes() {
@@ -69,6 +82,45 @@ void fillLabels(protocol::DatasetInfo& info, const data::ParticleSource& source,
     info.timesteps = n;
 }
 
+
+FrameKey sceneOf(const FrameKey& key) { return FrameKey{key.dataset, key.timestep, {}}; }
+
+// The colour column of `loaded` in the order of a scene of the same timestep: values[i] is the
+// value of the particle with key order.keyOf[i]. Throws when one is missing (the file changed
+// since the scene was read).
+data::ParticleArray<float> inSceneOrder(const data::ParticleSet& loaded, const data::SceneKeys& order) {
+    const data::ParticleArray<std::uint32_t>& keys = loaded.keys;
+    const data::ParticleArray<float>& values = loaded.attribute->values;
+    if (keys.size() != values.size()) throw std::runtime_error("the column's timestep has no keys");
+    const std::size_t n = order.keyOf.size();
+    data::ParticleArray<float> out(n);
+    auto missing = [](std::uint32_t key) {
+        return std::runtime_error("particle " + std::to_string(key) + " of the timestep shown is not in the file any more (the file changed)");
+    };
+    std::uint32_t largest = 0;
+    for (std::uint32_t k : keys) largest = std::max(largest, k);
+    if (largest <= 4 * static_cast<std::uint64_t>(keys.size()) + 1024) {
+        data::ParticleArray<std::uint32_t> rowOf(static_cast<std::size_t>(largest) + 1, data::SceneKeys::kNoSlot);
+        for (std::size_t r = 0; r < keys.size(); ++r) rowOf[keys[r]] = static_cast<std::uint32_t>(r);
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint32_t k = order.keyOf[i];
+            const std::uint32_t row = k < rowOf.size() ? rowOf[k] : data::SceneKeys::kNoSlot;
+            if (row == data::SceneKeys::kNoSlot) throw missing(k);
+            out[i] = values[row];
+        }
+        return out;
+    }
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> byKey(keys.size());  // sparse ids: (key, row), sorted
+    for (std::size_t r = 0; r < keys.size(); ++r) byKey[r] = {keys[r], static_cast<std::uint32_t>(r)};
+    std::sort(byKey.begin(), byKey.end());
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint32_t k = order.keyOf[i];
+        const auto it = std::lower_bound(byKey.begin(), byKey.end(), std::make_pair(k, 0u));
+        if (it == byKey.end() || it->first != k) throw missing(k);
+        out[i] = values[it->second];
+    }
+    return out;
+}
 
 } // namespace
 
@@ -110,6 +162,15 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         // The first timestep grids while it uploads (Scene's own constructor), on this thread.
         const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
         auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads, dataset->indexKeys);
+        // The spec's colour= column, read with the positions, becomes the timestep's first column.
+        if (std::unique_ptr<gl::ScalarColumn> own = scene->releaseOwnColumn()) {
+            Entry column;
+            column.state = EntryState::Uploaded;
+            column.bytes = own->gpuBytes();
+            column.column = std::shared_ptr<gl::ScalarColumn>(std::move(own));
+            column.lastUse = ++useClock_;
+            entries_.emplace(FrameKey{d, frame, dataset->options.colourBy}, std::move(column));
+        }
         char line[256];
         std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s%s", spec.name.c_str(),
                       static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
@@ -122,7 +183,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         entry.lastUse = ++useClock_;
         dataset->frameBytes = entry.bytes;
         firstBytes.push_back(entry.bytes);
-        entries_.emplace(FrameKey{d, frame, dataset->options.colourBy}, std::move(entry));
+        entries_.emplace(FrameKey{d, frame, {}}, std::move(entry));
         datasets_.push_back(std::move(dataset));
     }
     budget_ = config_.budgetBytes ? config_.budgetBytes : defaultBudget(machineMemoryBytes(), firstBytes);
@@ -206,6 +267,15 @@ bool TimestepCache::holds(const FrameKey& key) const {
 
 // ---- loads ----
 
+std::shared_ptr<const data::SceneKeys> TimestepCache::heldKeys(const FrameKey& key) const {
+    const auto it = entries_.find(sceneOf(key));
+    if (it == entries_.end()) return nullptr;
+    const Entry& e = it->second;
+    if (e.state == EntryState::Prepared && e.prepared) return e.prepared->keys;
+    if (e.state == EntryState::Uploaded && e.scene) return e.scene->keys();
+    return nullptr;
+}
+
 void TimestepCache::loaderLoop() {
     // Below the render thread: where they share cores (llvmpipe renders on the CPU) frames come
     // first and loads take what is left; the threads a load starts (parsing, the grid) inherit it.
@@ -213,11 +283,15 @@ void TimestepCache::loaderLoop() {
     for (;;) {
         std::unique_lock lock(mutex_);
         std::map<FrameKey, Entry>::iterator next;
+        // A column waits for its scene (it is gathered into the scene's order by key).
+        auto ready = [&](const std::map<FrameKey, Entry>::iterator& it) {
+            return it->second.state == EntryState::Queued && (it->first.colourBy.empty() || heldKeys(it->first));
+        };
         work_.wait(lock, [&] {
             if (stopping_) return true;
             next = entries_.end();
             for (auto it = entries_.begin(); it != entries_.end(); ++it)
-                if (it->second.state == EntryState::Queued && (next == entries_.end() || it->second.rank < next->second.rank)) next = it;
+                if (ready(it) && (next == entries_.end() || it->second.rank < next->second.rank)) next = it;
             return next != entries_.end();
         });
         if (stopping_) return;
@@ -226,12 +300,25 @@ void TimestepCache::loaderLoop() {
         Dataset& d = *datasets_[key.dataset];
         data::LoadOptions options = d.options;
         options.colourBy = key.colourBy;
-        const std::optional<data::FrameLayout> layout = config_.keepLayouts && d.indexKeys ? layoutNear(key) : std::nullopt;
+        const bool column = !key.colourBy.empty();
+        std::shared_ptr<const data::SceneKeys> order = column ? heldKeys(key) : nullptr;
+        // A scene read while one of its columns is wanted reads that column too (one parse).
+        std::optional<FrameKey> alongside;
+        if (!column)
+            for (auto it = entries_.upper_bound(key); it != entries_.end() && it->first.dataset == key.dataset && it->first.timestep == key.timestep; ++it)
+                if (it->second.state == EntryState::Queued) {
+                    alongside = it->first;
+                    it->second.state = EntryState::Loading;
+                    options.colourBy = it->first.colourBy;
+                    break;
+                }
+        const std::optional<data::FrameLayout> layout = !column && config_.keepLayouts && d.indexKeys ? layoutNear(key) : std::nullopt;
         lock.unlock();
 
         if (config_.beforeLoad) config_.beforeLoad(key);
         const auto t0 = Clock::now();
         std::unique_ptr<data::PreparedFrame> prepared;
+        std::unique_ptr<PreparedColumn> preparedColumn;
         std::string error;
         try {
             data::ParticleSet set;
@@ -242,9 +329,30 @@ void TimestepCache::loaderLoop() {
                 set = std::move(std::get<data::ParticleSet>(loaded));
             }
             data::keepPlacesAsKeys(set);
-            const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-            prepared = std::make_unique<data::PreparedFrame>(
-                data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads, layout ? &*layout : nullptr, d.indexKeys));
+            if (column) {
+                if (!set.attribute) throw std::runtime_error("timestep " + std::to_string(key.timestep) + " has no column \"" + key.colourBy + "\"");
+                preparedColumn = std::make_unique<PreparedColumn>();
+                preparedColumn->values = inSceneOrder(set, *order);
+            } else {
+                const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
+                prepared = std::make_unique<data::PreparedFrame>(
+                    data::prepareFrame(std::move(set), grid, config_.positions, config_.buildThreads, layout ? &*layout : nullptr, d.indexKeys));
+                if (alongside && prepared->set.attribute) {  // sorted with the particles: already in the scene's order
+                    preparedColumn = std::make_unique<PreparedColumn>();
+                    preparedColumn->values = std::move(prepared->set.attribute->values);
+                    preparedColumn->lo = prepared->set.attribute->min;
+                    preparedColumn->hi = prepared->set.attribute->max;
+                    preparedColumn->order = prepared->keys;
+                }
+                if (prepared->set.attribute) prepared->set.attribute.reset();
+            }
+            if (column) {
+                const data::ParticleAttribute& a = *set.attribute;
+                preparedColumn->lo = a.min;
+                preparedColumn->hi = a.max;
+                preparedColumn->order = order;
+            }
+            if (preparedColumn) preparedColumn->name = column ? key.colourBy : alongside->colourBy;
         } catch (const std::bad_alloc&) {
             error = "out of memory loading timestep " + std::to_string(key.timestep);
         } catch (const std::exception& e) {
@@ -253,6 +361,18 @@ void TimestepCache::loaderLoop() {
         const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 
         lock.lock();
+        auto fail = [&](Entry& e) {
+            e.state = EntryState::Failed;
+            e.error = error;
+            e.failedAt = Clock::now();
+            e.bytes = 0;
+            ++stats_.failedLoads;
+        };
+        auto prepare = [&](Entry& e, std::unique_ptr<PreparedColumn> c) {
+            e.state = EntryState::Prepared;
+            e.bytes = c->values.size() * sizeof(float);
+            e.preparedColumn = std::move(c);
+        };
         Entry& e = entries_.at(key);  // Loading entries are never erased
         if (prepared) {
             e.state = EntryState::Prepared;
@@ -264,15 +384,20 @@ void TimestepCache::loaderLoop() {
             ++stats_.loads;
             stats_.lastLoadMs = ms;
             stats_.totalLoadMs += ms;
+        } else if (column && preparedColumn) {
+            prepare(e, std::move(preparedColumn));
+            ++stats_.loads;
         } else {
-            e.state = EntryState::Failed;
-            e.error = error;
-            e.failedAt = Clock::now();
-            e.bytes = 0;
-            ++stats_.failedLoads;
+            fail(e);
+        }
+        if (alongside) {
+            Entry& c = entries_.at(*alongside);
+            if (preparedColumn) prepare(c, std::move(preparedColumn));
+            else if (!error.empty()) fail(c);
+            else c.state = EntryState::Queued;  // the set had no such column: a load of its own says why
         }
         lock.unlock();
-        if (!error.empty()) log("data set \"" + d.spec.name + "\" timestep " + std::to_string(key.timestep) + ": " + error);
+        if (!error.empty()) log("data set \"" + d.spec.name + "\" timestep " + std::to_string(key.timestep) + (column ? " column " + key.colourBy : "") + ": " + error);
         if (config_.changed) config_.changed();
     }
 }
@@ -283,7 +408,7 @@ bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<vo
         auto victim = entries_.end();
         for (auto it = entries_.begin(); it != entries_.end(); ++it) {
             const Entry& e = it->second;
-            const bool done = e.state == EntryState::Uploaded || e.state == EntryState::Failed || (e.state == EntryState::Prepared && e.prepared);
+            const bool done = e.state == EntryState::Failed || e.held();
             if (!done || e.pinned() || wanted_.count(it->first)) continue;
             if (victim == entries_.end() || e.lastUse < victim->second.lastUse) victim = it;
         }
@@ -292,6 +417,8 @@ bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<vo
         // Freed outside the lock (munmap of a large set takes a while), on this (render) thread.
         if (victim->second.scene) victims.push_back(std::move(victim->second.scene));
         if (victim->second.prepared) victims.push_back(std::shared_ptr<data::PreparedFrame>(std::move(victim->second.prepared)));
+        if (victim->second.column) victims.push_back(std::move(victim->second.column));
+        if (victim->second.preparedColumn) victims.push_back(std::shared_ptr<PreparedColumn>(std::move(victim->second.preparedColumn)));
         entries_.erase(victim);
         ++stats_.evictions;
     }
@@ -305,7 +432,7 @@ bool TimestepCache::ensure(const FrameKey& key, std::size_t rank, bool force, st
         if (force) it->second.lastUse = ++useClock_;
         return true;
     }
-    const std::uint64_t expected = datasets_[key.dataset]->frameBytes;
+    const std::uint64_t expected = key.colourBy.empty() ? datasets_[key.dataset]->frameBytes : datasets_[key.dataset]->info.particles * sizeof(float);
     if (!makeRoom(expected, victims) && !force) return false;
     Entry e;
     e.bytes = expected;
@@ -316,7 +443,17 @@ bool TimestepCache::ensure(const FrameKey& key, std::size_t rank, bool force, st
     return true;
 }
 
-void TimestepCache::want(const std::vector<FrameKey>& now, const std::vector<FrameKey>& next) {
+void TimestepCache::want(const std::vector<FrameKey>& nowShown, const std::vector<FrameKey>& nextShown) {
+    // Each frame key is its timestep's scene, then (coloured) the column.
+    auto entriesOf = [](const std::vector<FrameKey>& keys) {
+        std::vector<FrameKey> out;
+        for (const FrameKey& k : keys) {
+            out.push_back(sceneOf(k));
+            if (!k.colourBy.empty()) out.push_back(k);
+        }
+        return out;
+    };
+    const std::vector<FrameKey> now = entriesOf(nowShown), next = entriesOf(nextShown);
     std::vector<std::shared_ptr<void>> victims;
     {
         std::lock_guard lock(mutex_);
@@ -337,17 +474,27 @@ void TimestepCache::want(const std::vector<FrameKey>& now, const std::vector<Fra
 }
 
 TimestepCache::Lookup TimestepCache::acquire(const FrameKey& key) {
-    Lookup out;
-    std::unique_ptr<data::PreparedFrame> prepared;
     {
         std::lock_guard lock(mutex_);
         if (!holds(key)) {
+            Lookup out;
             out.state = State::Failed;
             if (key.dataset >= datasets_.size()) out.error = "no such data set";
             else if (auto e = protocol::timestepError(datasets_[key.dataset]->info, key.timestep)) out.error = *e;
             else out.error = protocol::colourByError(datasets_[key.dataset]->info, key.colourBy).value_or("cannot be shown");
             return out;
         }
+    }
+    Lookup scene = acquireScene(sceneOf(key));
+    if (scene.state != State::Ready || key.colourBy.empty()) return scene;
+    return acquireColumn(key, scene.scene);
+}
+
+TimestepCache::Lookup TimestepCache::acquireScene(const FrameKey& key) {
+    Lookup out;
+    std::unique_ptr<data::PreparedFrame> prepared;
+    {
+        std::lock_guard lock(mutex_);
         auto it = entries_.find(key);
         if (it == entries_.end()) {
             std::vector<std::shared_ptr<void>> victims;  // none: forced loads evict nothing they could not
@@ -411,23 +558,127 @@ TimestepCache::Lookup TimestepCache::acquire(const FrameKey& key) {
         out.state = State::Failed;
         out.error = error;
     }
+    // Columns read for this timestep's scene before it was read again (an eviction between) are
+    // in another order: read them again.
+    if (out.scene)
+        for (auto it = entries_.upper_bound(key); it != entries_.end() && it->first.dataset == key.dataset && it->first.timestep == key.timestep; ++it) {
+            Entry& c = it->second;
+            const bool stale = (c.column && c.column->order() != out.scene->keys()) || (c.preparedColumn && c.preparedColumn->order != out.scene->keys());
+            if (c.held() && stale && !c.pinned()) {
+                c.column.reset();
+                c.preparedColumn.reset();
+                c.state = EntryState::Queued;
+                work_.notify_one();
+            }
+        }
+    return out;
+}
+
+TimestepCache::Lookup TimestepCache::acquireColumn(const FrameKey& key, const std::shared_ptr<gl::Scene>& scene) {
+    Lookup out;
+    out.scene = scene;  // what the caller may show while the column loads
+    std::unique_ptr<PreparedColumn> prepared;
+    {
+        std::lock_guard lock(mutex_);
+        auto it = entries_.find(key);
+        if (it == entries_.end()) {
+            std::vector<std::shared_ptr<void>> victims;
+            ensure(key, 0, true, victims);
+            entries_.at(key).rank = 0;
+            ++stats_.misses;
+            return out;
+        }
+        Entry& e = it->second;
+        e.lastUse = ++useClock_;
+        const bool stale = (e.column && e.column->order() != scene->keys()) || (e.preparedColumn && e.preparedColumn->order != scene->keys());
+        if (e.held() && stale) {  // gathered for an earlier read of the timestep
+            if (e.pinned()) return out;  // a viewer still shows it with that scene: read again once it lets go
+            e.column.reset();
+            e.preparedColumn.reset();
+            e.state = EntryState::Queued;
+        }
+        switch (e.state) {
+        case EntryState::Queued:
+        case EntryState::Loading:
+            e.rank = 0;
+            ++stats_.misses;
+            work_.notify_one();
+            return out;
+        case EntryState::Failed:
+            if (Clock::now() - e.failedAt < kRetryAfter) {
+                out.state = State::Failed;
+                out.error = e.error;
+                return out;
+            }
+            e.state = EntryState::Queued;
+            e.rank = 0;
+            work_.notify_one();
+            return out;
+        case EntryState::Uploaded:
+            ++stats_.hits;
+            out.state = State::Ready;
+            out.column = e.column;
+            return out;
+        case EntryState::Prepared:
+            ++stats_.hits;
+            prepared = std::move(e.preparedColumn);
+            break;
+        }
+    }
+    std::shared_ptr<gl::ScalarColumn> column;
+    std::string error;
+    try {
+        column = std::make_shared<gl::ScalarColumn>(prepared->name, prepared->values, prepared->lo, prepared->hi, prepared->order);
+    } catch (const std::exception& ex) {
+        error = std::string("upload failed: ") + ex.what();
+    }
+    std::lock_guard lock(mutex_);
+    Entry& e = entries_.at(key);
+    if (column) {
+        e.state = EntryState::Uploaded;
+        e.bytes = column->gpuBytes();
+        e.column = column;
+        out.state = State::Ready;
+        out.column = std::move(column);
+    } else {
+        e.state = EntryState::Failed;
+        e.error = error;
+        e.failedAt = Clock::now();
+        e.bytes = 0;
+        out.state = State::Failed;
+        out.error = error;
+    }
+    return out;
+}
+
+std::vector<std::shared_ptr<gl::ScalarColumn>> TimestepCache::columnsOf(std::size_t dataset, std::uint64_t timestep, const gl::Scene& scene) const {
+    std::lock_guard lock(mutex_);
+    std::vector<std::shared_ptr<gl::ScalarColumn>> out;
+    const FrameKey key{dataset, timestep, {}};
+    for (auto it = entries_.upper_bound(key); it != entries_.end() && it->first.dataset == dataset && it->first.timestep == timestep; ++it)
+        if (it->second.state == EntryState::Uploaded && it->second.column && it->second.column->order() == scene.keys()) out.push_back(it->second.column);
     return out;
 }
 
 bool TimestepCache::settled(const FrameKey& key) const {
     std::lock_guard lock(mutex_);
     if (!holds(key)) return true;
-    const auto it = entries_.find(key);
-    if (it == entries_.end()) return false;
-    const EntryState s = it->second.state;
-    return s == EntryState::Prepared || s == EntryState::Uploaded || (s == EntryState::Failed && Clock::now() - it->second.failedAt < kRetryAfter);
+    auto settledEntry = [&](const FrameKey& k) {
+        const auto it = entries_.find(k);
+        if (it == entries_.end()) return false;
+        const Entry& e = it->second;
+        return e.held() || (e.state == EntryState::Failed && Clock::now() - e.failedAt < kRetryAfter);
+    };
+    return settledEntry(sceneOf(key)) && (key.colourBy.empty() || settledEntry(key));
 }
 
 std::uint64_t TimestepCache::gpuBytes() const {
     std::lock_guard lock(mutex_);
     std::uint64_t bytes = 0;
-    for (const auto& [key, e] : entries_)
+    for (const auto& [key, e] : entries_) {
         if (e.scene) bytes += e.scene->gpuBytes();
+        if (e.column) bytes += e.column->gpuBytes();
+    }
     return bytes;
 }
 

@@ -35,6 +35,7 @@
 
 namespace glyphcast::gl {
 class Scene;
+class ScalarColumn;
 }
 
 namespace glyphcast::service {
@@ -44,7 +45,9 @@ struct DatasetSpec {
     std::string spec;  // a file, a file series (dump.*.lammpstrj) or synthetic:... (see glyphcast-render --help)
 };
 
-// One scene: a data set's timestep with a colouring ("" = by type).
+// What a frame shows: a data set's timestep with a colouring ("" = by type). The cache holds
+// the timestep's scene (its particles, gridded) once, and each column it is coloured by apart
+// (4 B a particle, in the scene's order), so a change of column loads only the column.
 struct FrameKey {
     std::size_t dataset = 0;
     std::uint64_t timestep = 0;
@@ -108,14 +111,19 @@ public:
     enum class State { Ready, Loading, Failed };
     struct Lookup {
         State state = State::Loading;
-        std::shared_ptr<gl::Scene> scene;  // Ready
+        std::shared_ptr<gl::Scene> scene;  // Ready (and while only the column loads)
+        std::shared_ptr<gl::ScalarColumn> column;  // Ready, with a colouring: the scene's column of that name
         std::string error;                 // Failed: why (a failed load is retried after kRetryAfter)
     };
     static constexpr std::chrono::seconds kRetryAfter{5};
     static constexpr std::uint64_t kLayoutReach = 4;
-    // The scene of `key`: Ready (a prepared timestep is uploaded now), Loading (queued first if
-    // it was not), or Failed. A key the data set does not hold fails.
+    // The scene of `key` and its column: Ready (what was prepared is uploaded now), Loading
+    // (queued first if it was not: the scene, then the column), or Failed. A key the data set
+    // does not hold fails.
     Lookup acquire(const FrameKey& key);
+    // The columns of `scene` (a timestep of data set `dataset`) held on the GPU now: what a pick
+    // reports of its particle.
+    std::vector<std::shared_ptr<gl::ScalarColumn>> columnsOf(std::size_t dataset, std::uint64_t timestep, const gl::Scene& scene) const;
     // Whether acquire() would give a scene now (prepared or uploaded) or an error.
     bool settled(const FrameKey& key) const;
     // What is shown now (loaded in this order, past the budget if need be) and what comes next
@@ -127,6 +135,7 @@ public:
 private:
     struct Dataset;
     struct Entry;
+    struct PreparedColumn;
     using Clock = std::chrono::steady_clock;
     void loaderLoop();
     void pollLoop();
@@ -137,6 +146,12 @@ private:
     // Under mutex_: evicts until `extra` more bytes fit the budget; false when they cannot.
     bool makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<void>>& victims);
     bool holds(const FrameKey& key) const;  // under mutex_: the data set has that timestep and column
+    // The render-thread halves of acquire(): the scene entry ({dataset, timestep, ""}) and a
+    // column entry of that scene.
+    Lookup acquireScene(const FrameKey& sceneKey);
+    Lookup acquireColumn(const FrameKey& key, const std::shared_ptr<gl::Scene>& scene);
+    // Under mutex_: the keys of the scene of `key`'s timestep, if it is held (prepared or uploaded).
+    std::shared_ptr<const data::SceneKeys> heldKeys(const FrameKey& key) const;
     // Under mutex_: the layout of the held timestep of key's data set nearest to it (within
     // kLayoutReach; the same timestep in another colouring first), if any keeps keys.
     std::optional<data::FrameLayout> layoutNear(const FrameKey& key) const;

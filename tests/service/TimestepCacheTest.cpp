@@ -3,6 +3,7 @@
 // one file or a file a timestep, and files cut while served.
 
 #include "renderer/gl/EglContext.h"
+#include "renderer/gl/ScalarColumn.h"
 #include "renderer/gl/Scene.h"
 #include "server/service/TimestepCache.h"
 
@@ -119,17 +120,42 @@ TEST_F(TimestepCacheGL, LoadsOffTheCallingThreadOnceAndEvictsOnlyWhatNobodyWants
     EXPECT_EQ(cache.acquire({1, 0, ""}).state, TimestepCache::State::Loading) << "crack was evicted: loaded again";
     drain(cache);
 
-    // A colouring is a scene of its own.
+    // A colouring is a column of the timestep's scene: the same scene, the column read apart and
+    // gathered into its order (atom id k has c_pe -2 - k).
+    const std::uint64_t loads = cache.stats().loads;
     const TimestepCache::Lookup coloured = settle(cache, {0, 0, "c_pe"});
     ASSERT_EQ(coloured.state, TimestepCache::State::Ready) << coloured.error;
-    EXPECT_TRUE(coloured.scene->particles().attribute.has_value());
-    EXPECT_FALSE(run0->particles().attribute.has_value());
+    EXPECT_EQ(coloured.scene, run0) << "the positions are not read again";
+    ASSERT_NE(coloured.column, nullptr);
+    EXPECT_EQ(cache.stats().loads, loads + 1) << "the column's load";
+    EXPECT_EQ(coloured.column->name(), "c_pe");
+    EXPECT_EQ(coloured.column->range(), glm::vec2(-6.0f, -3.0f));
+    ASSERT_EQ(coloured.column->count(), 4u);
+    for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(coloured.column->valueAt(i), -2.0f - static_cast<float>(run0->keys()->keyOf[i])) << i;
+    EXPECT_FALSE(run0->particles().attribute.has_value()) << "scenes hold no column";
+    EXPECT_EQ(cache.columnsOf(0, 0, *run0).size(), 1u) << "what a pick reports";
+    EXPECT_TRUE(cache.settled({0, 0, "c_pe"}));
+    EXPECT_FALSE(cache.settled({0, 1, "c_pe"})) << "timestep 1's column is not read";
 
     // What the data set does not hold fails at once, naming it.
     const TimestepCache::Lookup past = cache.acquire({0, 3, ""});
     EXPECT_EQ(past.state, TimestepCache::State::Failed);
     EXPECT_NE(past.error.find("timestep 3 of \"run\", which has 3"), std::string::npos) << past.error;
     EXPECT_EQ(cache.acquire({0, 0, "vx"}).state, TimestepCache::State::Failed);
+    cache.clear();
+}
+
+TEST_F(TimestepCacheGL, ATimestepWantedColouredReadsItsColumnInTheSameParse) {
+    TimestepCache cache({{"run", dir.write("run.dump", threeSteps())}}, {});
+    cache.want({{0, 2, "c_pe"}}, {});  // what a playing viewer's next timestep asks for
+    drain(cache);
+    EXPECT_EQ(cache.stats().loads, 1u) << "one read of the file gave the scene and its column";
+    const TimestepCache::Lookup found = cache.acquire({0, 2, "c_pe"});
+    ASSERT_EQ(found.state, TimestepCache::State::Ready) << found.error;
+    ASSERT_NE(found.column, nullptr);
+    EXPECT_EQ(found.column->order(), found.scene->keys()) << "sorted with the particles";
+    for (std::size_t i = 0; i < 4; ++i) EXPECT_EQ(found.column->valueAt(i), -2.0f - static_cast<float>(found.scene->keys()->keyOf[i]));
+    EXPECT_EQ(cache.acquire({0, 2, ""}).scene, found.scene);
     cache.clear();
 }
 

@@ -147,6 +147,20 @@ ParseResult parseSettings(const json::object& o) {
         } else if (key == "colourBy" || key == "colorBy") {
             if (auto e = readString(value, "colourBy", 64, text)) return bad(*e);
             s.colourBy = text;
+        } else if (key == "colourMap" || key == "colorMap") {
+            if (auto e = readChoice(value, "colourMap", {"viridis", "coolwarm", "categorical"}, text)) return bad(*e);
+            s.colourMap = parseColourMap(text);
+        } else if (key == "colourRange" || key == "colorRange") {
+            ColourRange range;
+            if (!value.is_null()) {
+                const json::array* a = value.if_array();
+                if (!a || a->size() != 2) return bad("\"colourRange\" must be null (the timestep's own) or [lo, hi]");
+                range.automatic = false;
+                if (auto e = readNumber((*a)[0], "colourRange", -3.4e38, 3.4e38, range.lo)) return bad(*e);
+                if (auto e = readNumber((*a)[1], "colourRange", -3.4e38, 3.4e38, range.hi)) return bad(*e);
+                if (range.lo > range.hi) return bad("\"colourRange\" needs lo <= hi");
+            }
+            s.colourRange = range;
         } else if (key == "interactiveQuality") {
             if (auto e = readUint(value, "interactiveQuality", 100, n)) return bad(*e);
             if (n < 1) return bad("\"interactiveQuality\" must be 1..100");
@@ -321,7 +335,11 @@ std::string toJson(const StatsMessage& s) {
                                         {"cellsVisiblePercent", s.cellsVisiblePercent},
                                         {"culling", cullingModeName(s.culling)},
                                         {"dataset", s.dataset},
-                                        {"timestep", s.timestep}});
+                                        {"timestep", s.timestep},
+                                        {"colour", s.column.empty() ? json::value(nullptr)
+                                                                    : json::value(json::object{{"column", s.column},
+                                                                                               {"map", colourMapName(s.colourMap)},
+                                                                                               {"range", json::array{s.colourLo, s.colourHi}}})}});
 }
 
 std::string toJson(const TimestepState& t) {

@@ -45,6 +45,13 @@ struct Viewport {
     double devicePixelRatio = 1.0;
 };
 
+// The span a column's colour map covers: the timestep's own (automatic), or a fixed one.
+struct ColourRange {
+    bool automatic = true;
+    double lo = 0, hi = 1;  // when not automatic: finite, lo <= hi
+    bool operator==(const ColourRange&) const = default;
+};
+
 // A partial update: only the fields present change.
 struct Settings {
     std::optional<std::string> dataset;
@@ -52,6 +59,8 @@ struct Settings {
     std::optional<CullingMode> culling;
     std::optional<CellTestMethod> cellTest;
     std::optional<std::string> colourBy;  // "" = type colours
+    std::optional<ColourMap> colourMap;
+    std::optional<ColourRange> colourRange;
     std::optional<int> interactiveQuality;       // JPEG 1..100
     std::optional<double> interactiveScale;      // resolution scale while moving, 0.1..1
     std::optional<ImageFormat> stillFormat;
@@ -130,6 +139,11 @@ struct StatsMessage {
     CullingMode culling = CullingMode::Both;
     std::string dataset;         // what the frame shows: the data set and its timestep, which
     std::uint64_t timestep = 0;  // lag the settings asked for while that timestep loads
+    // Its colouring, for the legend: the column (empty: type colours), the map and the range it
+    // spans (the timestep's own when automatic).
+    std::string column;
+    ColourMap colourMap = ColourMap::Viridis;
+    double colourLo = 0, colourHi = 0;
 };
 
 // Where the timestep a session asked for stands when it cannot be shown yet:

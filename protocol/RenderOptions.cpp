@@ -28,6 +28,22 @@ std::optional<CellTestMethod> parseCellTestMethod(std::string_view name) {
 
 std::string_view cellTestMethodName(CellTestMethod method) { return method == CellTestMethod::Hzb ? "hzb" : "queries"; }
 
+std::optional<ColourMap> parseColourMap(std::string_view name) {
+    if (name == "viridis") return ColourMap::Viridis;
+    if (name == "coolwarm") return ColourMap::Coolwarm;
+    if (name == "categorical") return ColourMap::Categorical;
+    return std::nullopt;
+}
+
+std::string_view colourMapName(ColourMap map) {
+    switch (map) {
+    case ColourMap::Viridis: return "viridis";
+    case ColourMap::Coolwarm: return "coolwarm";
+    case ColourMap::Categorical: return "categorical";
+    }
+    return "viridis";
+}
+
 std::optional<ImageFormat> parseImageFormat(std::string_view name) {
     if (name == "png") return ImageFormat::Png;
     if (name == "jpg" || name == "jpeg") return ImageFormat::Jpeg;

@@ -21,6 +21,12 @@ std::string_view cullingModeName(CullingMode mode);
 std::optional<CellTestMethod> parseCellTestMethod(std::string_view name);  // hzb | queries
 std::string_view cellTestMethodName(CellTestMethod method);
 
+// The colour map a scalar column is shown with (renderer/view/ColourMaps.h has the colours):
+// viridis (sequential), coolwarm (diverging), categorical (the value's integer part).
+enum class ColourMap { Viridis, Coolwarm, Categorical };
+std::optional<ColourMap> parseColourMap(std::string_view name);  // viridis | coolwarm | categorical
+std::string_view colourMapName(ColourMap map);
+
 // A picture's file format: stills (the socket's and the HTTP API's), movie frames, the tools'
 // output files. Not the wire's Codec (FrameHeader.h), which numbers how one streamed frame's
 // bytes are coded and gets video codecs next; a still's bytes are a PNG or JPEG file either way.

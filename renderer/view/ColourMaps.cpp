@@ -38,22 +38,6 @@ glm::dvec3 coolwarm(double t) {
 
 } // namespace
 
-std::optional<ColourMap> parseColourMap(std::string_view name) {
-    if (name == "viridis") return ColourMap::Viridis;
-    if (name == "coolwarm") return ColourMap::Coolwarm;
-    if (name == "categorical") return ColourMap::Categorical;
-    return std::nullopt;
-}
-
-std::string_view colourMapName(ColourMap map) {
-    switch (map) {
-    case ColourMap::Viridis: return "viridis";
-    case ColourMap::Coolwarm: return "coolwarm";
-    case ColourMap::Categorical: return "categorical";
-    }
-    return "viridis";
-}
-
 glm::dvec3 colourOf(ColourMap map, double value, double lo, double hi) {
     if (!std::isfinite(value)) return glm::dvec3(kGrey);
     if (map == ColourMap::Categorical) {

@@ -6,16 +6,16 @@
 // categorical (the value's integer part picks one of the Tableau 10 colours the types use).
 // NaN and Inf are grey in every map. GL-free.
 
+#include "protocol/RenderOptions.h"
+
 #include <glm/vec3.hpp>
 
-#include <optional>
-#include <string_view>
 
 namespace glyphcast::view {
 
-enum class ColourMap { Viridis, Coolwarm, Categorical };
-std::optional<ColourMap> parseColourMap(std::string_view name);  // "viridis", "coolwarm", "categorical"
-std::string_view colourMapName(ColourMap map);
+using protocol::ColourMap;
+using protocol::colourMapName;
+using protocol::parseColourMap;
 
 // The colour of `value` over [lo, hi] (sequential and diverging maps clamp to the ends; lo == hi
 // gives the middle), in [0, 1] per channel.

@@ -62,6 +62,26 @@ std::optional<protocol::Error> parseCommon(const json::object& o, const std::vec
             const json::string* s = value.if_string();
             if (!s || s->size() > 64) return bad("\"colourBy\" must be a string of at most 64 characters");
             r.colourBy = std::string(*s);
+        } else if (key == "colourMap" || key == "colorMap") {
+            const json::string* s = value.if_string();
+            const auto map = s ? protocol::parseColourMap(*s) : std::nullopt;
+            if (!map) return bad("\"colourMap\" must be viridis, coolwarm or categorical");
+            r.colourMap = *map;
+        } else if (key == "colourRange" || key == "colorRange") {
+            protocol::ColourRange range;
+            if (!value.is_null()) {
+                const json::array* a = value.if_array();
+                const bool numbers = a && a->size() == 2 && (*a)[0].is_number() && (*a)[1].is_number();
+                if (numbers) {
+                    range.automatic = false;
+                    range.lo = (*a)[0].to_number<double>();
+                    range.hi = (*a)[1].to_number<double>();
+                }
+                if (!numbers || !std::isfinite(range.lo) || !std::isfinite(range.hi) || std::abs(range.lo) > 3.4e38 || std::abs(range.hi) > 3.4e38 ||
+                    range.lo > range.hi)
+                    return bad("\"colourRange\" must be null (the timestep's own) or [lo, hi] of finite numbers, lo <= hi");
+            }
+            r.colourRange = range;
         } else if (!extra(key, value)) {
             return bad("unknown field \"" + std::string(key) + "\"");
         }

@@ -439,7 +439,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
     gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
-    gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shown.column.get());
+    gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shown.column.get(), settings.colourMap, settings.colourRange);
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
@@ -466,6 +466,13 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     wire.culling = settings.culling;
     wire.dataset = datasetName(shows.dataset);
     wire.timestep = shows.timestep;
+    if (const gl::ScalarColumn* column = frameSettings.column) {
+        const glm::vec2 range = gl::FrameRenderer::colourRangeOf(*column, frameSettings);
+        wire.column = column->name();
+        wire.colourMap = frameSettings.colourMap;
+        wire.colourLo = range.x;
+        wire.colourHi = range.y;
+    }
     {
         std::lock_guard lock(mutex_);
         stats_.frameSent(Clock::now(), renderMs, encoded.encodeMs, job.kind == FrameKind::Still, message->size(), state.gpuBytes());

@@ -55,6 +55,8 @@ struct StillRequest {
     std::size_t dataset = 0;
     std::uint64_t timestep = 0;
     std::string colourBy;
+    protocol::ColourMap colourMap = protocol::ColourMap::Viridis;
+    protocol::ColourRange colourRange;  // automatic: the timestep's own
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;

@@ -58,14 +58,14 @@ std::array<std::uint32_t, 2> highlightGlyphs(ShownFrame& shown, const gl::Scene&
 // The renderer's settings of a session's or a still's culling and colouring: `column` (null:
 // type colours) through `map` over `range` (nullopt: the column's own, the timestep's range).
 inline gl::FrameSettings frameSettings(protocol::CullingMode culling, protocol::CellTestMethod cellTest, const gl::ScalarColumn* column,
-                                       view::ColourMap map = view::ColourMap::Viridis, std::optional<glm::vec2> range = std::nullopt) {
+                                       protocol::ColourMap map = protocol::ColourMap::Viridis, const protocol::ColourRange& range = {}) {
     gl::FrameSettings fs;
     fs.culling = culling;
     fs.cellTest = cellTest;
     fs.column = column;
     fs.colourByScalar = false;  // the cache's scenes hold no column of their own
     fs.colourMap = map;
-    fs.colourRange = range;
+    if (!range.automatic) fs.colourRange = glm::vec2(static_cast<float>(range.lo), static_cast<float>(range.hi));
     return fs;
 }
 

@@ -16,6 +16,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
         if (next.dataset != current.dataset) {
             next.timestep = 0;
             next.colourBy.clear();
+            next.colourRange = {};
             next.highlight.clear();
         }
     }
@@ -26,8 +27,11 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     }
     if (st.colourBy) {
         if (auto e = protocol::colourByError(info, *st.colourBy)) return Error{ErrorCode::BadMessage, *e};
+        if (*st.colourBy != next.colourBy) next.colourRange = {};  // another column's numbers
         next.colourBy = *st.colourBy;
     }
+    if (st.colourMap) next.colourMap = *st.colourMap;
+    if (st.colourRange) next.colourRange = *st.colourRange;
     if (st.culling) next.culling = *st.culling;
     if (st.cellTest) next.cellTest = *st.cellTest;
     if (st.interactiveQuality) next.interactiveQuality = *st.interactiveQuality;

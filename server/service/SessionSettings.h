@@ -19,6 +19,8 @@ struct SessionSettings {
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     std::string colourBy;
+    protocol::ColourMap colourMap = protocol::ColourMap::Viridis;
+    protocol::ColourRange colourRange;  // automatic unless set; a change of column makes it so again
     int interactiveQuality = 80;
     double interactiveScale = 1.0;
     protocol::ImageFormat stillFormat = protocol::ImageFormat::Png;

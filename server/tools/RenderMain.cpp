@@ -16,6 +16,7 @@
 #include "server/encode/ImageFile.h"
 
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <limits>
 #include <cstdlib>
@@ -53,8 +54,10 @@ CommandLine makeCommandLine() {
         ("camera", CommandLine::value("JSON|@FILE"), R"({"eye":[x,y,z],"target":[x,y,z],"up":[x,y,z],"fov":deg} instead of --view)")
         ("fov", CommandLine::value("DEG"), "vertical field of view for --view (default 30)")
         ("frame", CommandLine::value("N"), "timestep / frame index (default 0)")
-        ("colour-by", CommandLine::value("NAME"), "colour by a scalar column with viridis (see the loader's columns)")
+        ("colour-by", CommandLine::value("NAME"), "colour by a scalar column (see the loader's columns), through --colour-map")
         ("color-by", CommandLine::value("NAME"), "the same as --colour-by")
+        ("colour-map", CommandLine::value("MAP"), "viridis (default) | coolwarm | categorical, for --colour-by")
+        ("colour-range", CommandLine::value("LO,HI"), "the values the map spans (default: the column's own range in the frame)")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
         ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (1)")
         ("background", CommandLine::value("R,G,B"), "background colour in 0..1 (default 0.08,0.09,0.11)")
@@ -139,6 +142,14 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
         else if (*v == "compute") s.splats = gl::SplatMode::Compute;
         else if (*v == "points") s.splats = gl::SplatMode::Points;
         else usageError("--splats must be auto, raster, compute or points");
+    }
+    s.colourMap = cl.choice("colour-map", protocol::parseColourMap, s.colourMap, "--colour-map must be viridis, coolwarm or categorical");
+    if (auto v = cl.get("colour-range")) {
+        float lo = 0, hi = 0;
+        char end = 0;
+        if (std::sscanf(v->c_str(), "%f,%f%c", &lo, &hi, &end) != 2 || !std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
+            usageError("--colour-range needs LO,HI: two finite numbers, LO <= HI");
+        s.colourRange = glm::vec2(lo, hi);
     }
     s.secondRound = !cl.has("one-round");
     s.exactTest = !cl.has("no-pixel-test");

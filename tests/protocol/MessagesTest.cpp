@@ -64,6 +64,15 @@ TEST(Messages, EachKindParses) {
     EXPECT_EQ(pick.seq, 9u);
     EXPECT_EQ(*parsed<Settings>(R"({"type":"settings","highlight":[12,4000000000]})").highlight, (std::vector<std::uint32_t>{12, 4000000000u}));
     EXPECT_TRUE(parsed<Settings>(R"({"type":"settings","highlight":[]})").highlight->empty()) << "clears";
+    const Settings colour = parsed<Settings>(R"({"type":"settings","colourBy":"c_pe","colourMap":"categorical","colourRange":[-2,5.5]})");
+    EXPECT_EQ(*colour.colourMap, ColourMap::Categorical);
+    EXPECT_EQ(*colour.colourRange, (ColourRange{false, -2, 5.5}));
+    EXPECT_TRUE(parsed<Settings>(R"({"type":"settings","colorRange":null})").colourRange->automatic) << "null: the timestep's own";
+    rejected(R"({"type":"settings","colourMap":"jet"})");
+    EXPECT_NE(rejected(R"({"type":"settings","colourRange":[3,1]})").message.find("lo <= hi"), std::string::npos);
+    rejected(R"({"type":"settings","colourRange":[1,2,3]})");
+    rejected(R"({"type":"settings","colourRange":[1e39,2]})");
+    rejected(R"({"type":"settings","colourRange":"auto"})");
 }
 
 TEST(Messages, BadPicksAndHighlightsAreRejected) {
@@ -183,6 +192,13 @@ TEST(Messages, ServerMessagesAreJson) {
     hit.values = {{"c_pe", -3.5}, {"vx", std::nan("")}};
     EXPECT_EQ(toJson(hit), R"({"type":"pick","seq":4,"hit":true,"dataset":"crack","timestep":0,"id":17,"idKind":"id","typeName":"Cu",)"
                            R"("position":[1.5E0,-2E0,1E7],"radius":1.25E0,"values":{"c_pe":-3.5E0,"vx":null}})");
+    StatsMessage stats;
+    stats.column = "c_pe";
+    stats.colourMap = ColourMap::Coolwarm;
+    stats.colourLo = -3;
+    stats.colourHi = 1.5;
+    EXPECT_NE(toJson(stats).find(R"("colour":{"column":"c_pe","map":"coolwarm","range":[-3E0,1.5E0]})"), std::string::npos) << toJson(stats);
+    EXPECT_NE(toJson(StatsMessage{}).find(R"("colour":null)"), std::string::npos) << "type colours";
     TimestepState t{"crack", 7, true, "lost"};
     EXPECT_EQ(toJson(t), R"({"type":"timestep","dataset":"crack","timestep":7,"state":"failed","message":"lost"})");
 }

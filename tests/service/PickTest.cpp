@@ -1,6 +1,8 @@
-// Picking through the render service, without the network, on llvmpipe: a click names the
-// particle the file names (its id, else its place), where it is and what the scene holds for
-// it; the background is a miss; a pick before anything is shown is refused with its reason.
+// Picking and colouring through the render service, without the network, on llvmpipe: a click
+// names the particle the file names (its id, else its place), where it is and what the scene
+// holds for it; the background is a miss; a pick before anything is shown is refused with its
+// reason. A column, a map and a range change what the frame's stats tell the legend, and only
+// the column is read.
 
 #include "protocol/Messages.h"
 #include "server/service/RenderService.h"
@@ -12,6 +14,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <functional>
 #include <string>
 
 namespace glyphcast {
@@ -112,6 +115,47 @@ TEST_F(PickGL, AClickNamesTheFilesParticleWhereItIsAndItsColumns) {
     EXPECT_EQ(moved->at("id").to_number<std::uint32_t>(), 300u);
     EXPECT_NEAR(moved->at("position").as_array()[1].to_number<double>(), 25, 1e-5);
     EXPECT_NEAR(moved->at("values").as_object().at("c_pe").to_number<double>(), -4.5, 1e-6) << "the colour column, for the atom picked";
+}
+
+// The next stats whose colouring `pred` accepts (frames for older settings may come first).
+json::object statsWhere(Viewer& v, const std::function<bool(const json::value&)>& pred) {
+    for (int i = 0; i < 50; ++i) {
+        const std::optional<json::object> st = v.next("stats");
+        if (!st) break;
+        if (pred(st->at("colour"))) return *st;
+    }
+    ADD_FAILURE() << "no frame with that colouring";
+    return {};
+}
+
+TEST_F(PickGL, AColumnAMapAndARangeReachTheLegendAndOnlyTheColumnIsRead) {
+    auto service = serve(dir.write("line.lammpstrj", atoms(0, true)));
+    Viewer v(*service);
+    v.apply(protocol::Viewport{200, 100, 1.0});
+    v.show(front());
+    statsWhere(v, [](const json::value& c) { return c.is_null(); });
+    const std::uint64_t loads = service->stats().cacheLoads;
+    protocol::Settings colour;
+    colour.colourBy = "c_pe";
+    v.apply(colour);
+    json::object st = statsWhere(v, [](const json::value& c) { return c.is_object(); });
+    const json::object& legend = st.at("colour").as_object();
+    EXPECT_EQ(legend.at("column").as_string(), "c_pe");
+    EXPECT_EQ(legend.at("map").as_string(), "viridis");
+    EXPECT_EQ(legend.at("range").as_array()[0].to_number<double>(), -6.0) << "the timestep's own range";
+    EXPECT_EQ(legend.at("range").as_array()[1].to_number<double>(), 0.0);
+    EXPECT_EQ(service->stats().cacheLoads, loads + 1) << "the column alone was read";
+    protocol::Settings map;
+    map.colourMap = protocol::ColourMap::Coolwarm;
+    map.colourRange = protocol::ColourRange{false, -3, -1};
+    v.apply(map);
+    st = statsWhere(v, [](const json::value& c) { return c.is_object() && c.at("map").as_string() == "coolwarm"; });
+    EXPECT_EQ(st.at("colour").at("range").as_array()[0].to_number<double>(), -3.0);
+    EXPECT_EQ(st.at("colour").at("range").as_array()[1].to_number<double>(), -1.0);
+    EXPECT_EQ(service->stats().cacheLoads, loads + 1) << "a map and a range are shading only";
+    colour.colourBy = "";
+    v.apply(colour);
+    statsWhere(v, [](const json::value& c) { return c.is_null(); });
 }
 
 TEST_F(PickGL, WithoutIdsAPickNamesThePlaceInTheFile) {

@@ -4,6 +4,7 @@ import { Connection } from './connection.js';
 import { Overlay } from './overlay.js';
 import { Timeline } from './timeline.js';
 import { Picker } from './picking.js';
+import { Colouring } from './colouring.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -35,6 +36,11 @@ const timeline = new Timeline({
 state.timeline = () => timeline.snapshot();
 const picker = new Picker({ panel: $('pick'), list: $('pick-list'), distance: $('pick-distance'), clear: $('pick-clear') }, (m) => connection.send(m));
 state.picks = () => picker.snapshot();
+const colouring = new Colouring({
+  column: $('colour-by'), map: $('colour-map'), auto: $('colour-auto'), lo: $('colour-lo'), hi: $('colour-hi'), rangeRow: $('colour-range'),
+  legend: $('legend'), legendName: $('legend-name'), legendBar: $('legend-bar'), legendLo: $('legend-lo'), legendMid: $('legend-mid'), legendHi: $('legend-hi'),
+}, (partial) => connection.send({ type: 'settings', ...partial }));
+state.colour = () => ({ ...colouring.settings(), shown: colouring.shown, legendVisible: !$('legend').hidden });
 
 function setStatus(text, isError = false) {
   status.textContent = text;
@@ -74,12 +80,14 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       select.replaceChildren(...m.datasets.map((d) => new Option(`${d.name} (${d.particles.toLocaleString()})`, d.name)));
       select.value = m.dataset;
       timeline.setDataset(dataset(), true);
+      colouring.setDataset(dataset());
       picker.setDataset(m.dataset);
       if (!camera) resetView();
       sendSettings();
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
     } else if (m.type === 'stats') {
       overlay.stats(m);
+      if (m.dataset === $('dataset').value) frameDrawn.then(() => colouring.frame(m.colour));
       // A frame's stats come right after it, while it may still be decoding: the timeline says
       // which step is shown once the picture is.
       if (m.dataset === $('dataset').value) frameDrawn.then(() => timeline.frameShown(m.timestep));
@@ -91,6 +99,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
     else if (m.type === 'datasets' && welcome) {
       welcome.datasets = m.datasets;
       timeline.setDataset(dataset(), true); // grown (follow latest jumps to the newest) or broken
+      colouring.setDataset(dataset());
     }
     else if (m.type === 'error') {
       state.errors.push(m);
@@ -126,6 +135,7 @@ function sendSettings() {
     dataset: $('dataset').value || undefined,
     ...playback,
     culling: $('culling').value,
+    ...colouring.settings(),
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,
@@ -133,8 +143,10 @@ function sendSettings() {
 }
 
 $('controls').addEventListener('change', (event) => {
+  if (event.target.closest('#colour')) return; // the colour controls send their own settings
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
+    colouring.setDataset(dataset()); // a new data set starts with type colours
     picker.setDataset($('dataset').value); // the server clears its highlight with the data set
     playback = { ...playback, timestep: 0, playing: false };
     sendSettings();

@@ -30,12 +30,27 @@ public:
     std::string name() const override { return spec_; }
     std::string format() const override { return "synthetic"; }
     std::size_t frameCount() const override { return 1; }
+    // Two columns made from the positions, to colour by: the height (z) and the distance from
+    // the set's centre.
+    std::vector<std::string> attributeNames() const override { return {"height", "radial"}; }
     ParticleSet loadFrame(std::size_t frame, const LoadOptions& options) override {
         if (frame != 0) throw DataError(spec_, "", "synthetic data sets have one frame");
-        if (!options.colourBy.empty()) throw DataError(spec_, "", "synthetic data sets have no attribute \"" + options.colourBy + "\"");
+        if (!options.colourBy.empty() && options.colourBy != "height" && options.colourBy != "radial")
+            throw DataError(spec_, "", "synthetic data sets have no attribute \"" + options.colourBy + "\" (they have height and radial)");
         ParticleSet set = generateSynthetic(params_);
         if (options.radius)
             for (ParticleType& t : set.types) t.radius = *options.radius;
+        if (!options.colourBy.empty()) {
+            const protocol::Box3 b = set.localCentreBounds();
+            const glm::dvec3 centre = (b.lo + b.hi) * 0.5;
+            const bool height = options.colourBy == "height";
+            set.attribute = ParticleAttribute::accumulating(options.colourBy, set.size());
+            set.forEachPosition([&](std::size_t, glm::vec3 p) {
+                set.attribute->append(height ? static_cast<float>(set.origin.z + p.z) : static_cast<float>(glm::length(glm::dvec3(p) - centre)));
+            });
+            set.attribute->finishRange();
+        }
+        if (options.keepKeys) keepPlacesAsKeys(set);
         return set;
     }
 

@@ -33,8 +33,9 @@ constexpr const char* kSynopsis = R"(usage: glyphcast-bench interact [options]
 
 A viewer's interactions against its frames, through the render service in one process: a
 camera nudge (a quarter degree of orbit) to its frame, the same camera again to its frame (a
-view held still), a pick to its answer, the picked particle's highlight to its frame; --runs
-times each, interleaved; medians, and each over the two frames'.
+view held still), a pick to its answer, the picked particle's highlight to its frame, a colour
+map change to its frame, a change between two columns held to its frame; --runs times each,
+interleaved; medians, and each over the two frames'.
 Frames are interactive JPEG at full resolution (the still delay is off), as the pick renders.)";
 
 // The session's text and frames, with the time each came.
@@ -108,7 +109,32 @@ int interact(const std::vector<std::string>& args) {
     show(start);
     ack(inbox->next("stats"));  // the first frame: shaders compiled, the view's owners found
 
-    std::vector<double> frameMs, renderMs, stillMs, pickMs, highlightMs;
+    // Coloured by a column from here on (the first read of each column, timed apart).
+    const bool coloured = info.colourBy.size() >= 1;
+    std::vector<std::string> columns(info.colourBy.begin(), info.colourBy.begin() + static_cast<long>(std::min<std::size_t>(2, info.colourBy.size())));
+    auto colourFrame = [&](const protocol::Settings& change, const std::string& column, const char* map) {
+        const auto t0 = Clock::now();
+        apply(change);
+        for (;;) {
+            const json::object st = inbox->next("stats");
+            ack(st);
+            const json::value& c = st.at("colour");
+            if (c.is_object() && c.at("column").as_string() == column && c.at("map").as_string() == map) return msSince(t0);
+        }
+    };
+    std::vector<double> firstReads;
+    for (const std::string& column : columns) {
+        protocol::Settings s;
+        s.colourBy = column;
+        firstReads.push_back(colourFrame(s, column, "viridis"));
+    }
+    if (!columns.empty()) {
+        protocol::Settings s;
+        s.colourBy = columns[0];
+        colourFrame(s, columns[0], "viridis");
+    }
+
+    std::vector<double> frameMs, renderMs, stillMs, pickMs, highlightMs, mapMs, columnMs;
     std::size_t hits = 0;
     for (int r = 0; r < runs; ++r) {
         auto t0 = Clock::now();
@@ -140,6 +166,19 @@ int interact(const std::vector<std::string>& args) {
         clear.highlight = std::vector<std::uint32_t>{};
         apply(clear);
         ack(inbox->next("stats"));
+        if (!coloured) continue;
+        // A map change and back, then (with two columns) another column and back.
+        protocol::Settings map;
+        map.colourMap = protocol::ColourMap::Coolwarm;
+        mapMs.push_back(colourFrame(map, columns[0], "coolwarm"));
+        map.colourMap = protocol::ColourMap::Viridis;
+        mapMs.push_back(colourFrame(map, columns[0], "viridis"));
+        if (columns.size() < 2) continue;
+        protocol::Settings column;
+        column.colourBy = columns[1];
+        columnMs.push_back(colourFrame(column, columns[1], "viridis"));
+        column.colourBy = columns[0];
+        columnMs.push_back(colourFrame(column, columns[0], "viridis"));
     }
     service.closeSession(session);
     const double frame = median(frameMs), still = median(stillMs);
@@ -151,6 +190,16 @@ int interact(const std::vector<std::string>& args) {
     if (!highlightMs.empty()) {
         const auto [litMoving, litStill] = frames(median(highlightMs));
         std::printf("highlight (setting to its frame): %.1f ms: %.2f moving frames, %.2f held frames\n", median(highlightMs), litMoving, litStill);
+    }
+    for (std::size_t k = 0; k < firstReads.size(); ++k)
+        std::printf("first colouring by %s (the column read, gathered, uploaded; to its frame): %.1f ms\n", columns[k].c_str(), firstReads[k]);
+    if (!mapMs.empty()) {
+        const auto [mapMoving, mapStill] = frames(median(mapMs));
+        std::printf("colour map change (setting to its frame): %.1f ms: %.2f moving frames, %.2f held frames\n", median(mapMs), mapMoving, mapStill);
+    }
+    if (!columnMs.empty()) {
+        const auto [colMoving, colStill] = frames(median(columnMs));
+        std::printf("column change, both held (setting to its frame): %.1f ms: %.2f moving frames, %.2f held frames\n", median(columnMs), colMoving, colStill);
     }
     return 0;
 }

@@ -15,6 +15,22 @@ TEST(Synthetic, ExactCountsForEveryKind) {
         }
 }
 
+TEST(Synthetic, TheColumnsAreTheHeightAndTheDistanceFromTheCentre) {
+    auto src = std::get<std::unique_ptr<data::ParticleSource>>(data::openSource("synthetic:ablation?n=5000"));
+    EXPECT_EQ(src->attributeNames(), (std::vector<std::string>{"height", "radial"}));
+    data::LoadOptions o;
+    o.colourBy = "height";
+    const data::ParticleSet h = std::get<data::ParticleSet>(data::loadFrame(*src, 0, o));
+    ASSERT_TRUE(h.attribute);
+    for (std::size_t i = 0; i < h.size(); i += 97) EXPECT_FLOAT_EQ(h.attribute->values[i], static_cast<float>(h.origin.z + h.positions[i].z));
+    EXPECT_FLOAT_EQ(h.attribute->min, static_cast<float>(h.centreBounds().lo.z));
+    o.colourBy = "radial";
+    const data::ParticleSet r = std::get<data::ParticleSet>(data::loadFrame(*src, 0, o));
+    EXPECT_GE(r.attribute->min, 0.0f);
+    o.colourBy = "vx";
+    EXPECT_TRUE(std::holds_alternative<data::DataError>(data::loadFrame(*src, 0, o)));
+}
+
 TEST(Synthetic, DeterministicPerSeed) {
     for (const char* kind : {"crack", "ablation", "random"}) {
         const data::ParticleSet a = data::generateSynthetic({kind, 20000, 11, 2.0});

@@ -135,6 +135,7 @@ function sendSettings() {
     dataset: $('dataset').value || undefined,
     ...playback,
     culling: $('culling').value,
+    cellTest: $('cell-test').value,
     ...colouring.settings(),
     interactiveQuality: quality,
     interactiveScale: scale,
@@ -142,6 +143,7 @@ function sendSettings() {
   });
 }
 
+$('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
   if (event.target.closest('#colour')) return; // the colour controls send their own settings
   if (event.target.id === 'dataset') {

@@ -40,6 +40,23 @@ try {
   if (median >= 60) fail(`cells visible while dragging: ${shown} (expected a median under 60%)`);
   if (Math.max(...cells) >= 95) fail(`cells visible while dragging: ${shown} (expected every frame under 95%)`);
   console.log(`cells visible while dragging: ${cells.map((c) => c.toFixed(1)).join(', ')}%`);
+  // The culling choices sit in the collapsed "advanced" section with the statistics, and any of
+  // them draws the same picture: the still without culling equals the culled one.
+  if (await page.isVisible('#culling')) fail('the culling choice is not tucked away in "advanced"');
+  await page.click('#advanced summary');
+  if (!(await page.isVisible('#culling')) || !(await page.isVisible('#cell-test'))) fail('"advanced" does not show the culling choices');
+  const pixels = () => page.evaluate(() => { const c = document.getElementById('view'); window.glyphcastBefore = c.getContext('2d').getImageData(0, 0, c.width, c.height).data; });
+  await pixels();
+  await page.selectOption('#culling', 'none');
+  await page.waitForFunction((n) => window.glyphcast.stillsReceived > n, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 60000 });
+  // Equal-depth ties may pick another sphere of the same colour at a few pixels; nothing else.
+  const differing = await page.evaluate(() => {
+    const c = document.getElementById('view'), now = c.getContext('2d').getImageData(0, 0, c.width, c.height).data, was = window.glyphcastBefore;
+    let n = 0;
+    for (let i = 0; i < now.length; i += 4) n += Math.max(Math.abs(now[i] - was[i]), Math.abs(now[i + 1] - was[i + 1]), Math.abs(now[i + 2] - was[i + 2])) > 2 ? 1 : 0;
+    return n;
+  });
+  if (differing > 300) fail(`the still without culling differs from the culled one at ${differing} pixels`);
   const state = await page.evaluate(() => ({ ...window.glyphcast, lastFrame: window.glyphcast.lastFrame }));
   if (state.errors.length) fail(`server errors: ${JSON.stringify(state.errors)}`);
   await page.screenshot({ path: join(outputDir, 'browser-page.png') });

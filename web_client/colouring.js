@@ -44,6 +44,16 @@ export class Colouring {
     this.sync();
   }
 
+  // A colouring named elsewhere (a link): the column if the data set has it, its map and range.
+  restore(v) {
+    const has = [...this.el.column.options].some((o) => o.value === v.colourBy);
+    this.el.column.value = has ? v.colourBy : '';
+    if (has) this.el.map.value = v.colourMap;
+    this.el.auto.checked = !(has && v.colourRange);
+    if (has && v.colourRange) [this.el.lo.value, this.el.hi.value] = v.colourRange.map(String);
+    this.sync();
+  }
+
   // What the server's settings message should carry for a fresh session (reconnect).
   settings() {
     const s = { colourBy: this.el.column.value, colourMap: this.el.map.value };

@@ -5,6 +5,8 @@ import { Overlay } from './overlay.js';
 import { Timeline } from './timeline.js';
 import { Picker } from './picking.js';
 import { Colouring } from './colouring.js';
+import { Saver } from './saving.js';
+import { encodeView, decodeView } from './share.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -42,6 +44,17 @@ const colouring = new Colouring({
 }, (partial) => connection.send({ type: 'settings', ...partial }));
 state.colour = () => ({ ...colouring.settings(), shown: colouring.shown, legendVisible: !$('legend').hidden });
 
+// The view state the page shows: what a saved picture renders, and a copied link reopens.
+function viewState() {
+  if (!camera || !welcome) return null;
+  const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
+  return { dataset: $('dataset').value, timestep: playback.timestep, camera, width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h),
+    ...colouring.settings() };
+}
+state.view = viewState;
+const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
+state.saved = () => saver.saved;
+
 function setStatus(text, isError = false) {
   status.textContent = text;
   status.classList.toggle('error', isError);
@@ -60,6 +73,7 @@ function resetView() {
 
 // ---- connection ----
 const hashToken = new URLSearchParams(location.hash.slice(1)).get('token') || '';
+let linked = decodeView(location.hash); // the view a copied link names, applied once the data sets are known
 const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`, {
   token: hashToken,
   onOpen: () => {
@@ -79,11 +93,19 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       const select = $('dataset');
       select.replaceChildren(...m.datasets.map((d) => new Option(`${d.name} (${d.particles.toLocaleString()})`, d.name)));
       select.value = m.dataset;
+      if (linked && m.datasets.some((d) => d.name === linked.dataset)) select.value = linked.dataset;
       timeline.setDataset(dataset(), true);
       colouring.setDataset(dataset());
-      picker.setDataset(m.dataset);
+      picker.setDataset(select.value);
+      if (linked && select.value === linked.dataset) {
+        if (linked.camera) [camera, cameraDirty] = [linked.camera, true];
+        if (linked.timestep !== undefined && linked.timestep < (dataset().timesteps || 1)) playback = { ...playback, timestep: linked.timestep };
+        if (linked.colourBy) colouring.restore(linked);
+        linked = null;
+      }
       if (!camera) resetView();
       sendSettings();
+      if (playback.timestep) timeline.go(playback.timestep);
       setStatus(`${m.dataset}: ${dataset()?.particles.toLocaleString()} particles on ${m.renderer}`);
     } else if (m.type === 'stats') {
       overlay.stats(m);
@@ -145,7 +167,7 @@ function sendSettings() {
 
 $('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
-  if (event.target.closest('#colour')) return; // the colour controls send their own settings
+  if (event.target.closest('#colour') || event.target.closest('#save')) return; // they send their own
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
     colouring.setDataset(dataset()); // a new data set starts with type colours
@@ -226,6 +248,19 @@ function resize() {
 }
 new ResizeObserver(resize).observe(canvas);
 resize();
+
+// The address follows the view (a copied link reopens it), a little after it settles.
+let lastShared = '';
+function shareView() {
+  const v = viewState();
+  if (!v) return;
+  const text = encodeView(v);
+  if (text !== lastShared) {
+    lastShared = text;
+    history.replaceState(null, '', `${location.pathname}${location.search}#${text}`);
+  }
+}
+setInterval(shareView, 500);
 
 function tick() {
   if (viewportDirty && welcome) {

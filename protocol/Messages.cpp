@@ -181,6 +181,15 @@ ParseResult parseSettings(const json::object& o) {
         } else if (key == "playDirection") {
             if (!value.is_int64() || (value.get_int64() != 1 && value.get_int64() != -1)) return bad("\"playDirection\" must be 1 or -1");
             s.playDirection = static_cast<int>(value.get_int64());
+        } else if (key == "hiddenTypes") {
+            const json::array* a = value.if_array();
+            if (!a || a->size() > kMaxTypes) return bad("\"hiddenTypes\" must be an array of at most " + std::to_string(kMaxTypes) + " type names");
+            std::vector<std::string> names;
+            for (const json::value& name : *a) {
+                if (auto e = readString(name, "hiddenTypes", 64, text)) return bad(*e);
+                names.push_back(text);
+            }
+            s.hiddenTypes = std::move(names);
         } else if (key == "highlight") {
             const json::array* a = value.if_array();
             if (!a || a->size() > kMaxHighlights) return bad("\"highlight\" must be an array of at most " + std::to_string(kMaxHighlights) + " particle ids");
@@ -258,6 +267,13 @@ json::object datasetObject(const DatasetInfo& d) {
         for (double t : d.times) times.emplace_back(t);
         o["times"] = std::move(times);
     }
+    json::array types;
+    for (const DatasetInfo::Type& t : d.types) {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "#%02x%02x%02x", t.colour[0], t.colour[1], t.colour[2]);
+        types.emplace_back(json::object{{"name", t.name}, {"colour", hex}});
+    }
+    o["types"] = std::move(types);
     if (d.following) o["following"] = true;
     if (!d.error.empty()) o["error"] = d.error;
     return o;

@@ -73,6 +73,8 @@ struct Settings {
     // Particles shown highlighted, by the ids picks report (PickResult::id): at most
     // kMaxHighlights; empty clears. They stay highlighted across timesteps where the ids do.
     std::optional<std::vector<std::uint32_t>> highlight;
+    // Types not drawn, by name (DatasetInfo::types); empty shows every type.
+    std::optional<std::vector<std::string>> hiddenTypes;
 };
 inline constexpr std::size_t kMaxHighlights = 2;
 
@@ -112,7 +114,14 @@ struct DatasetInfo {
     std::string error;           // non-empty: its files lost what was read (what it shows still serves)
     Box3 bounds;                 // of the first timestep's spheres (radius included)
     std::vector<std::string> colourBy;  // scalar columns available
+    // The first timestep's particle types: name and RGB colour (what "colour by type" shows).
+    struct Type {
+        std::string name;
+        std::array<std::uint8_t, 3> colour{};
+    };
+    std::vector<Type> types;
 };
+inline constexpr std::size_t kMaxTypes = 256;
 
 // Why a data set cannot show `timestep` / colour by `column` ("" asks for type colours), or
 // nullopt when it can: the one wording of these checks for messages, the API and jobs.

@@ -24,4 +24,4 @@ export LD_PRELOAD="$build/libkeep-loaded.so"
 export TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$root/tests/sanitizers/tsan.supp"
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
 cd "$build"
-ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|KeptLayout|Lammps|Xyz|Gro|Compressed|Dcd|H5md|AmberNetcdf)\.'
+ctest --output-on-failure --parallel "$(nproc)" --timeout 900 --tests-regex '^(Server|ServerLimits|ServerOptions|Access|ApiRequests|FrameMessage|HttpText|Scheduler|ServiceStats|SessionSettings|StaticFiles|TarStream|JobsGL|TimestepCacheGL|Playback|PickGL|KeptLayout|Lammps|Xyz|Gro|Compressed|Dcd|H5md|AmberNetcdf)\.'

@@ -7,6 +7,7 @@ import { Picker } from './picking.js';
 import { Colouring } from './colouring.js';
 import { Saver } from './saving.js';
 import { encodeView, decodeView } from './share.js';
+import { TypeList } from './types.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -43,13 +44,14 @@ const colouring = new Colouring({
   legend: $('legend'), legendName: $('legend-name'), legendBar: $('legend-bar'), legendLo: $('legend-lo'), legendMid: $('legend-mid'), legendHi: $('legend-hi'),
 }, (partial) => connection.send({ type: 'settings', ...partial }));
 state.colour = () => ({ ...colouring.settings(), shown: colouring.shown, legendVisible: !$('legend').hidden });
+const typeList = new TypeList({ root: $('types'), list: $('type-list') }, (partial) => connection.send({ type: 'settings', ...partial }));
 
 // The view state the page shows: what a saved picture renders, and a copied link reopens.
 function viewState() {
   if (!camera || !welcome) return null;
   const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
   return { dataset: $('dataset').value, timestep: playback.timestep, camera, width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h),
-    ...colouring.settings() };
+    ...colouring.settings(), ...typeList.settings() };
 }
 state.view = viewState;
 const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
@@ -96,11 +98,13 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       if (linked && m.datasets.some((d) => d.name === linked.dataset)) select.value = linked.dataset;
       timeline.setDataset(dataset(), true);
       colouring.setDataset(dataset());
+      typeList.setDataset(dataset(), true);
       picker.setDataset(select.value);
       if (linked && select.value === linked.dataset) {
         if (linked.camera) [camera, cameraDirty] = [linked.camera, true];
         if (linked.timestep !== undefined && linked.timestep < (dataset().timesteps || 1)) playback = { ...playback, timestep: linked.timestep };
         if (linked.colourBy) colouring.restore(linked);
+        if (linked.hiddenTypes) typeList.restore(linked.hiddenTypes);
         linked = null;
       }
       if (!camera) resetView();
@@ -122,6 +126,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       welcome.datasets = m.datasets;
       timeline.setDataset(dataset(), true); // grown (follow latest jumps to the newest) or broken
       colouring.setDataset(dataset());
+      typeList.setDataset(dataset(), true);
     }
     else if (m.type === 'error') {
       state.errors.push(m);
@@ -159,6 +164,7 @@ function sendSettings() {
     culling: $('culling').value,
     cellTest: $('cell-test').value,
     ...colouring.settings(),
+    ...typeList.settings(),
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,
@@ -167,10 +173,11 @@ function sendSettings() {
 
 $('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
-  if (event.target.closest('#colour') || event.target.closest('#save')) return; // they send their own
+  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types')) return; // they send their own
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
     colouring.setDataset(dataset()); // a new data set starts with type colours
+    typeList.setDataset(dataset()); // and every type shown
     picker.setDataset($('dataset').value); // the server clears its highlight with the data set
     playback = { ...playback, timestep: 0, playing: false };
     sendSettings();

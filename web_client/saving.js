@@ -21,7 +21,7 @@ export class Saver {
     const body = {
       dataset: v.dataset, timestep: v.timestep, camera: v.camera, format,
       width: Math.max(1, Math.round(v.width * scale)), height: Math.max(1, Math.round(v.height * scale)),
-      colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange,
+      colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes,
     };
     this.el.button.disabled = true;
     this.el.status.textContent = 'rendering…';

@@ -1,6 +1,6 @@
 // The view state in the page's address, so a copied link reopens the same picture: the data set,
-// timestep, camera (numbers written as JavaScript writes them: they read back exactly) and
-// colouring, as URL fragment parameters (the fragment never reaches the server; the access token,
+// timestep, camera (numbers written as JavaScript writes them: they read back exactly),
+// colouring and hidden types, as URL fragment parameters (the fragment never reaches the server; the access token,
 // when the page was opened with one there, is never written back).
 
 const num = (s) => (s === null || s === '' ? NaN : Number(s));
@@ -17,6 +17,7 @@ export function encodeView(v) {
   p.set('target', v.camera.target.join(','));
   p.set('up', v.camera.up.join(','));
   p.set('fov', String(v.camera.fov));
+  if (v.hiddenTypes?.length) p.set('hide', v.hiddenTypes.map(encodeURIComponent).join(','));
   if (v.colourBy) {
     p.set('colour', v.colourBy);
     p.set('map', v.colourMap);
@@ -34,6 +35,7 @@ export function decodeView(hash) {
   if (Number.isInteger(t) && t >= 0) v.timestep = t;
   const eye = vec(p.get('eye')), target = vec(p.get('target')), up = vec(p.get('up')) || [0, 1, 0], fov = num(p.get('fov'));
   if (eye && target) v.camera = { eye, target, up, fov: fov > 0 && fov < 180 ? fov : 30 };
+  if (p.get('hide')) v.hiddenTypes = p.get('hide').split(',').map(decodeURIComponent);
   if (p.get('colour')) {
     v.colourBy = p.get('colour');
     v.colourMap = p.get('map') || 'viridis';

@@ -218,6 +218,10 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     const data::CellGrid& grid = f.scene.grid();
+    if (f.s.hiddenTypes != h.hiddenTypes_) {  // owners of a type hidden now must go; a type shown again may own pixels
+        h.valid_ = false;
+        h.hiddenTypes_ = f.s.hiddenTypes;
+    }
     f.column = columnOf(f.scene, f.s);
     const std::uint64_t colouring = f.column ? f.column->id() : 0;
     if (f.scene.id() == h.sceneId_ && h.valid_ && colouring != h.colouring_) {
@@ -360,6 +364,7 @@ void FrameRenderer::adoptCarried(Frame& f) {
     GlyphCulling::Settings cs;
     cs.testView = false;  // every one, in view or not: the list and the bitset stay equal
     cs.column = f.column;
+    cs.hiddenTypes = f.s.hiddenTypes;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.ownerBits = h.bits_.bits.id();
     cs.ownersOnly = true;
@@ -409,6 +414,7 @@ void FrameRenderer::testCells(Frame& f) {
     if (f.hzb && moved && !h.fill_.empty()) {
         HoleFill::Settings fs;
         fs.ownerBits = h.bits_.bits.id();
+        fs.hiddenTypes = s.hiddenTypes;
         fs.splatThresholdPx = s.splatThresholdPx;
         if (s.cullChunkParticles) fs.chunkParticles = s.cullChunkParticles;
         holeFill_.run(f.scene, h.fill_, view_, fs, pyramid_);
@@ -451,6 +457,7 @@ void FrameRenderer::collectCandidates(Frame& f) {
     cs.testView = f.culling;
     cs.testHzb = f.vertexCulling;
     cs.column = f.column;
+    cs.hiddenTypes = f.s.hiddenTypes;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.hzb = f.hzb ? &pyramid_ : nullptr;
     cs.ownerBits = f.culling ? f.h.bits_.bits.id() : 0;

@@ -79,6 +79,9 @@ struct FrameSettings {
     // Picked particles shown tinted and outlined: their indices in the scene + 1 (0: none).
     // Shading only: which glyphs are drawn, and where, is the same.
     std::array<std::uint32_t, 2> highlight{};
+    // Types not drawn, a bit a type index (bit t of word t / 32): their particles are neither
+    // glyphs nor occluders, so what they hid shows. A change starts the view's culling afresh.
+    std::array<std::uint32_t, 8> hiddenTypes{};
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -126,6 +129,7 @@ private:
     std::size_t occluderCount_ = 0;
     bool valid_ = false;
     std::uint64_t colouring_ = 0;  // the column the glyph lists' words were resolved with (its id; 0: colours)
+    std::array<std::uint32_t, 8> hiddenTypes_{};  // the types its owners were found without
     std::size_t lastSplats_ = 0;   // splats the last frame drew (those of its pre-pass when computed)
     std::vector<ParticleRange> fill_;  // a first frame's hole fill: the nearest cells
     GlyphList runnersUp_;              // the next frame's hole fill: near misses and glyphs drawn that own no pixel

@@ -92,6 +92,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     walk.testBlocks = settings.testHzb;
     walk.ownerBits = settings.ownerBits;
     walk.column = settings.column;
+    walk.hiddenTypes = settings.hiddenTypes;
     walk.splatThresholdPx = settings.splatThresholdPx;
     walk.chunkParticles = settings.chunkParticles;
     walk_.run(program_, particles, blockBoxes, ranges, view, walk, out.command());

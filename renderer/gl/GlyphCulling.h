@@ -24,6 +24,7 @@ public:
         bool testView = true;
         bool testHzb = false;
         const ScalarColumn* column = nullptr;  // the glyphs' words: its values (else their colours)
+        std::array<std::uint32_t, 8> hiddenTypes{};  // types whose particles are skipped
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0

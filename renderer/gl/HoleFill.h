@@ -31,6 +31,7 @@ public:
 
     struct Settings {
         GLuint ownerBits = 0;  // particles drawn already (the pre-pass): skipped
+        std::array<std::uint32_t, 8> hiddenTypes{};  // types not drawn: no occluders either
         float splatThresholdPx = 1.0f;
         std::uint64_t chunkParticles = ParticleWalk::kChunkParticles;
     };

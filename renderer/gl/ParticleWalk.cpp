@@ -36,6 +36,7 @@ ParticleProgram::ParticleProgram(const char* file) : program_(buildWalkProgram(f
     hasRadii_ = glGetUniformLocation(p, "uHasRadii");
     hasColours_ = glGetUniformLocation(p, "uHasColours");
     colourByScalar_ = glGetUniformLocation(p, "uColourByScalar");
+    hiddenTypes_ = glGetUniformLocation(p, "uHiddenTypes");
     particleBase_ = glGetUniformLocation(p, "uParticleBase");
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     quantized_ = glGetUniformLocation(p, "uQuantized");
@@ -64,6 +65,7 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     glProgramUniform1i(p, g.hasColours_, particles.hasColours());
     const ScalarColumn* column = settings.column && settings.column->count() == particles.count() ? settings.column : nullptr;
     glProgramUniform1i(p, g.colourByScalar_, column != nullptr);
+    glProgramUniform4uiv(p, g.hiddenTypes_, 2, settings.hiddenTypes.data());
     glProgramUniform1i(p, g.skipOwners_, settings.ownerBits != 0);
     glProgramUniform1i(p, g.quantized_, particles.quantized());
     glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());

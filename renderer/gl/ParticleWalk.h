@@ -8,6 +8,7 @@
 #include "renderer/gl/ScalarColumn.h"
 #include "renderer/gl/ViewUniforms.h"
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -32,7 +33,7 @@ private:
     friend class ParticleWalk;
     gl::Program program_;
     ViewUniforms view_;
-    GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_,
+    GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_, hiddenTypes_,
         particleBase_, skipOwners_, quantized_, listedMax_;
 };
 
@@ -54,6 +55,7 @@ public:
         GLuint ownerBits = 0;  // a bitset by particle index whose particles the program skips, or 0
         // The column whose values the program writes as the glyphs' words (null: their colours).
         const ScalarColumn* column = nullptr;
+        std::array<std::uint32_t, 8> hiddenTypes{};  // a bit a type index: its particles are skipped
         float splatThresholdPx = 1.0f;
         std::uint64_t chunkParticles = kChunkParticles;  // smaller in tests, to run many chunks on small data
     };

@@ -139,8 +139,11 @@ ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Cam
     v.nearPlane = settings.nearPlane > 0 ? settings.nearPlane : protocol::fitClipRange(camera, set.localSphereBounds()).nearPlane;
     v.viewport = glm::dvec2(width, height);
     v.splatThresholdPx = settings.splatThresholdPx;
-    for (std::size_t i = 0; i < set.size(); ++i)
+    for (std::size_t i = 0; i < set.size(); ++i) {
+        const std::uint32_t type = set.typeOf(i);
+        if ((settings.hiddenTypes[type >> 5] >> (type & 31u)) & 1u) continue;
         drawSphere(target, v, v.rotation * (glm::dvec3(set.positionOf(i)) - camera.eye), set.radiusOf(i), i, baseColour(set, i, settings));
+    }
     return std::move(target.out);
 }
 

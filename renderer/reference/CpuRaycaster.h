@@ -5,6 +5,7 @@
 #include "renderer/view/Image.h"
 #include "renderer/data/ParticleSet.h"
 
+#include <array>
 #include <cstdint>
 #include <optional>
 #include <vector>
@@ -28,6 +29,7 @@ struct ReferenceSettings {
     // (nullopt: the attribute's own), as FrameSettings colours a scene by its column.
     view::ColourMap colourMap = view::ColourMap::Viridis;
     std::optional<glm::dvec2> colourRange;
+    std::array<std::uint32_t, 8> hiddenTypes{};  // as FrameSettings::hiddenTypes: not drawn
 };
 
 ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& camera, int width, int height,

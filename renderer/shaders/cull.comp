@@ -59,9 +59,9 @@ void main() {
         vec4 pr = vec4(0.0);
         uint packedColour = 0u;
         int kind = kGlyphHidden;
-        if (inRange && !owner) {
+        uint type = inRange ? particleType(i) : 0u;
+        if (inRange && !owner && !typeHidden(type)) {
             vec3 p = particlePosition(i, item.z);
-            uint type = particleType(i);
             float r = particleRadius(i, type);
             vec3 c = toView(p);
             Footprint f = glyphFootprint(c, r);

@@ -135,7 +135,7 @@ void main() {
         bool owner = inRange && isOwner(uParticleBase + i);
         bool hidden = false, outside = false;
         uint written = 0u;
-        if (inRange && !owner) written = fillSphere(toView(particlePosition(i, item.z)), particleRadius(i, particleType(i)), hidden, outside);
+        if (inRange && !owner && !typeHidden(particleType(i))) written = fillSphere(toView(particlePosition(i, item.z)), particleRadius(i, particleType(i)), hidden, outside);
 #endif
         writes += written;
         filledGlyphs += lanesIn(ballotARB(written > 0u));

@@ -34,7 +34,9 @@ uniform bool uHasTypes, uHasRadii, uHasColours, uColourByScalar;
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
 uniform bool uQuantized;
-uniform uint uListedMax;  // the chunk's work items: the list can hold no more (a guard, not a limit)
+uniform uint uListedMax;
+// Types not drawn (a bit a type index, 256 of them): neither glyphs nor occluders.
+uniform uvec4 uHiddenTypes[2];  // the chunk's work items: the list can hold no more (a guard, not a limit)
 
 uint halfword(uint h) { return (positionWords[h >> 1u] >> ((h & 1u) * 16u)) & 0xffffu; }
 
@@ -54,6 +56,8 @@ uint particleType(uint i) {
     uint b = uTypeShift + i;
     return (typeWords[b >> 2u] >> ((b & 3u) * 8u)) & 0xffu;
 }
+
+bool typeHidden(uint type) { return (uHiddenTypes[type >> 7u][(type >> 5u) & 3u] & (1u << (type & 31u))) != 0u; }
 
 float particleRadius(uint i, uint type) { return uHasRadii ? radii[uRadiusShift + i] : typeColourRadius[type].w; }
 

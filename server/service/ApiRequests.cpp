@@ -62,6 +62,14 @@ std::optional<protocol::Error> parseCommon(const json::object& o, const std::vec
             const json::string* s = value.if_string();
             if (!s || s->size() > 64) return bad("\"colourBy\" must be a string of at most 64 characters");
             r.colourBy = std::string(*s);
+        } else if (key == "hiddenTypes") {
+            const json::array* a = value.if_array();
+            if (!a || a->size() > protocol::kMaxTypes) return bad("\"hiddenTypes\" must be an array of at most 256 type names");
+            for (const json::value& name : *a) {
+                const json::string* s = name.if_string();
+                if (!s || s->size() > 64) return bad("\"hiddenTypes\" must hold type names of at most 64 characters");
+                r.hiddenTypes.emplace_back(*s);
+            }
         } else if (key == "colourMap" || key == "colorMap") {
             const json::string* s = value.if_string();
             const auto map = s ? protocol::parseColourMap(*s) : std::nullopt;

@@ -441,6 +441,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
     gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shown.column.get(), settings.colourMap, settings.colourRange);
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
+    frameSettings.hiddenTypes = detail::typeBits(*scene, settings.hiddenTypes);
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -516,6 +517,7 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
     try {
         gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
         gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.column.get());
+        fs.hiddenTypes = detail::typeBits(*shown.scene, shown.settings.hiddenTypes);  // what the viewer sees is what is picked
         renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
         const std::uint32_t glyph = renderer.idAt(px, py);

@@ -57,6 +57,7 @@ struct StillRequest {
     std::string colourBy;
     protocol::ColourMap colourMap = protocol::ColourMap::Viridis;
     protocol::ColourRange colourRange;  // automatic: the timestep's own
+    std::vector<std::string> hiddenTypes;  // type names not drawn
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;

@@ -81,7 +81,9 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
         gl::Scene& scene = *found.scene;
         gl::FrameRenderer& renderer = state.renderers.rendererFor(r.width, r.height);
         const auto t0 = Clock::now();
-        renderer.render(scene, r.camera, r.width, r.height, frameSettings(r.culling, r.cellTest, found.column.get(), r.colourMap, r.colourRange), state.renderers.stillHistory(r.rendererKey));
+        gl::FrameSettings fs = frameSettings(r.culling, r.cellTest, found.column.get(), r.colourMap, r.colourRange);
+        fs.hiddenTypes = detail::typeBits(scene, r.hiddenTypes);
+        renderer.render(scene, r.camera, r.width, r.height, fs, state.renderers.stillHistory(r.rendererKey));
         const view::Image image = renderer.read(r.format == protocol::ImageFormat::Exr);
         result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
         const auto t1 = Clock::now();

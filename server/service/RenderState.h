@@ -10,6 +10,7 @@
 #include "server/service/RendererPool.h"
 #include "server/service/TimestepCache.h"
 
+#include <algorithm>
 #include <array>
 #include <map>
 #include <memory>
@@ -54,6 +55,16 @@ namespace detail {
 // and highlight: in the particles picked there, else through the scene's keys (an index, or a
 // linear search when the keys are too sparse for one: once per timestep shown).
 std::array<std::uint32_t, 2> highlightGlyphs(ShownFrame& shown, const gl::Scene& scene, const std::vector<std::uint32_t>& ids);
+
+// The bits of `scene`'s types named in `names` (FrameSettings::hiddenTypes).
+inline std::array<std::uint32_t, 8> typeBits(const gl::Scene& scene, const std::vector<std::string>& names) {
+    std::array<std::uint32_t, 8> bits{};
+    if (names.empty()) return bits;
+    const std::vector<data::ParticleType>& types = scene.particles().types;
+    for (std::size_t t = 0; t < types.size() && t < 256; ++t)
+        if (std::find(names.begin(), names.end(), types[t].name) != names.end()) bits[t >> 5] |= 1u << (t & 31u);
+    return bits;
+}
 
 // The renderer's settings of a session's or a still's culling and colouring: `column` (null:
 // type colours) through `map` over `range` (nullopt: the column's own, the timestep's range).

@@ -18,6 +18,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
             next.colourBy.clear();
             next.colourRange = {};
             next.highlight.clear();
+            next.hiddenTypes.clear();
         }
     }
     const protocol::DatasetInfo& info = datasets.at(next.dataset);
@@ -42,6 +43,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.playDirection) next.playDirection = *st.playDirection;
     if (st.loop) next.loop = *st.loop;
     if (st.highlight) next.highlight = *st.highlight;
+    if (st.hiddenTypes) next.hiddenTypes = *st.hiddenTypes;  // names a timestep lacks hide nothing
     return next;
 }
 

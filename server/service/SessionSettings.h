@@ -29,6 +29,7 @@ struct SessionSettings {
     int playDirection = 1;
     bool loop = true;
     std::vector<std::uint32_t> highlight;  // picked particles' ids, shown highlighted
+    std::vector<std::string> hiddenTypes;  // type names not drawn
     bool operator==(const SessionSettings&) const = default;
 };
 

@@ -157,6 +157,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         info.particles = set.size();
         info.bounds = set.sphereBounds();
         info.colourBy = dataset->source->attributeNames();
+        for (const data::ParticleType& t : set.types) info.types.push_back({t.name, {t.colour.r, t.colour.g, t.colour.b}});
         info.following = config_.poll.count() > 0 && dataset->source->followable();
         fillLabels(info, *dataset->source, 0);
         // The first timestep grids while it uploads (Scene's own constructor), on this thread.

@@ -1,7 +1,8 @@
 // Picking in the page, in headless Chromium against a live glyphcast-server on a generated
 // LAMMPS file whose ids are out of order: a click reports the id the file gives the atom there
 // (found by the position the pick reports), a second click the distance between the two as the
-// file has it, the picked atoms are highlighted (the canvas changes), and clear drops them.
+// file has it, the picked atoms are highlighted (the canvas changes), and clear drops them. Then
+// the type list: hiding the top layer's type leaves none of its colour and shows the layer below.
 // Usage: node pick.test.mjs SERVER_EXE OUTPUT_DIR
 import { writeFileSync } from 'node:fs';
 import { join } from 'node:path';
@@ -79,9 +80,30 @@ try {
   if ((await picks()).picks.length !== 0) fail('clear left picks');
   await clickAt(0.5, 0.985); // below the slab, clear of the panels
   await page.waitForFunction(() => window.glyphcast.picks().lastHit === false, null, { timeout: 30000 });
+  // Hide type 2 (the upper layer, orange): none of its colour is left; type 1 (blue) shows more.
+  const colours = () => page.evaluate(() => {
+    const c = document.getElementById('view'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let orange = 0, blue = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i] > 150 && d[i + 1] > 70 && d[i + 1] < 170 && d[i + 2] < 90) orange += 1;
+      if (d[i + 2] > 110 && d[i] < 110) blue += 1;
+    }
+    return { orange, blue };
+  });
+  const both = await colours();
+  const typeNames = await page.locator('#type-list input').evaluateAll((bs) => bs.map((b) => b.dataset.type));
+  if (JSON.stringify(typeNames) !== JSON.stringify(['type 1', 'type 2'])) fail(`type list ${JSON.stringify(typeNames)}`);
+  await page.uncheck('#type-list input[data-type="type 2"]');
+  await page.waitForFunction((h) => window.glyphcast.stillsReceived > h, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 30000 });
+  const lower = await colours();
+  if (both.orange < 1000 || lower.orange > both.orange / 100 || lower.blue < both.blue * 1.5)
+    fail(`with type 2 hidden: ${JSON.stringify(lower)} against ${JSON.stringify(both)} (orange gone, blue more)`);
+  await page.waitForFunction(() => decodeURIComponent(new URLSearchParams(location.hash.slice(1)).get('hide') || '') === 'type 2', null, { timeout: 5000 })
+    .catch(() => fail(`the address does not name the hidden type: ${page.url()}`));
+  await page.check('#type-list input[data-type="type 2"]');
   const errors = await page.evaluate(() => window.glyphcast.errors);
   if (errors.length) fail(`server errors: ${JSON.stringify(errors)}`);
-  console.log(`picked ids ${fa.atom.id} and ${fb.atom.id}, distance ${p.distance.toFixed(4)}, round trip ${p.lastMs?.toFixed(0)} ms; screenshot ${join(outputDir, 'browser-pick.png')}`);
+  console.log(`type 2 hidden: ${JSON.stringify(lower)} against ${JSON.stringify(both)}; picked ids ${fa.atom.id} and ${fb.atom.id}, distance ${p.distance.toFixed(4)}, round trip ${p.lastMs?.toFixed(0)} ms; screenshot ${join(outputDir, 'browser-pick.png')}`);
 } catch (e) {
   fail(e.stack || String(e));
 } finally {

@@ -73,6 +73,10 @@ TEST(Messages, EachKindParses) {
     rejected(R"({"type":"settings","colourRange":[1,2,3]})");
     rejected(R"({"type":"settings","colourRange":[1e39,2]})");
     rejected(R"({"type":"settings","colourRange":"auto"})");
+    EXPECT_EQ(*parsed<Settings>(R"({"type":"settings","hiddenTypes":["O","type 2"]})").hiddenTypes, (std::vector<std::string>{"O", "type 2"}));
+    EXPECT_NE(rejected(R"({"type":"settings","hiddenTypes":"O"})").message.find("at most 256 type names"), std::string::npos);
+    rejected(R"({"type":"settings","hiddenTypes":[1]})");
+    rejected(R"({"type":"settings","hiddenTypes":[")" + std::string(65, 'x') + R"("]})");
 }
 
 TEST(Messages, BadPicksAndHighlightsAreRejected) {
@@ -169,6 +173,8 @@ TEST(Messages, ServerMessagesAreJson) {
     EXPECT_NE(text.find(R"("type":"welcome")"), std::string::npos);
     EXPECT_NE(text.find(R"("hi":[1E0,2E0,3E0])"), std::string::npos) << text;
     EXPECT_EQ(text.find(R"("steps":)"), std::string::npos) << "no steps, no key";
+    d.types = {{"Cu", {255, 128, 0}}};
+    EXPECT_NE(toJson(d).find(R"("types":[{"name":"Cu","colour":"#ff8000"}])"), std::string::npos) << toJson(d);
     d.timesteps = 2;
     d.steps = {0, 500};
     d.following = true;

@@ -139,6 +139,48 @@ TEST_F(ColourGL, AnotherColumnRecoloursTheOwnersAndKeepsThem) {
     EXPECT_FLOAT_EQ(b->valueAt(0), psi.values[scene.keys()->keyOf[0]]) << "a pick reads a column's value back";
 }
 
+// A hidden type is neither drawn nor an occluder: what it hid shows, as the reference without
+// it draws; the culling of the view starts afresh and stays exact; shown again, it is back.
+TEST_F(ColourGL, AHiddenTypeIsNeitherDrawnNorAnOccluder) {
+    data::ParticleSet s = spheres();
+    for (std::size_t i = 0; i < s.size(); ++i) s.positions[i].z = s.typeIds[i] == 0 ? 6.0f + 0.1f * s.positions[i].z : -6.0f + 0.1f * s.positions[i].z;
+    gl::Scene scene{data::ParticleSet(s)};
+    protocol::Camera cam;
+    cam.eye = {0, 0, 40};
+    cam.target = {0, 0, 0};
+    cam.fovYDegrees = 40;
+    gl::FrameRenderer warm;
+    gl::FrameSettings fs;
+    fs.background = kBackground;
+    warm.render(scene, cam, kWidth, kHeight, fs);
+    warm.render(scene, cam, kWidth, kHeight, fs);
+    auto check = [&](const char* what) {
+        SCOPED_TRACE(what);
+        reference::ReferenceSettings rs;
+        rs.background = glm::dvec3(kBackground);
+        rs.nearPlane = protocol::fitClipRange(cam, s.sphereBounds()).nearPlane;
+        rs.hiddenTypes = fs.hiddenTypes;
+        const view::Image want = reference::renderReference(s, cam, kWidth, kHeight, rs).image;
+        const test::ImageDiff d = test::compareImages(warm.read(), want, 3, kWidth * kHeight / 200, std::string("hidden-") + what);
+        EXPECT_LE(d.differing, static_cast<std::uint64_t>(kWidth * kHeight / 200)) << "largest difference " << d.largest;
+        return want;
+    };
+    const view::Image all = check("none hidden");
+    fs.hiddenTypes[0] = 1u;  // type 0, the near layer
+    const gl::FrameStats hidden = warm.render(scene, cam, kWidth, kHeight, fs);
+    const view::Image behind = check("type 0 hidden");
+    EXPECT_GT(test::compareImages(behind, all, 10, 0, "").differing, static_cast<std::uint64_t>(kWidth * kHeight / 50)) << "the far layer shows";
+    std::size_t shownHidden = 0;
+    for (std::uint32_t id : warm.readIds()) shownHidden += id != 0 && scene.particles().typeOf(id - 1) == 0;
+    EXPECT_EQ(shownHidden, 0u) << "pixels showing a hidden type's glyph";
+    EXPECT_GT(hidden.glyphsDrawn(), 0u);
+    warm.render(scene, cam, kWidth, kHeight, fs);
+    check("type 0 hidden, again");
+    fs.hiddenTypes[0] = 0u;
+    warm.render(scene, cam, kWidth, kHeight, fs);
+    check("shown again");
+}
+
 TEST(ColourMaps, NamesAndEndsAndNaN) {
     for (view::ColourMap m : {view::ColourMap::Viridis, view::ColourMap::Coolwarm, view::ColourMap::Categorical})
         EXPECT_EQ(view::parseColourMap(view::colourMapName(m)), m);

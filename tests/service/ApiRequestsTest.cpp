@@ -19,7 +19,7 @@ protocol::Error refusal(const std::variant<service::StillRequest, protocol::Erro
 TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     const protocol::Limits limits;
     auto r = service::parseRenderRequest(R"({"dataset":"run","timestep":3,"width":320,"height":200,"format":"jpeg","quality":70,
-        "culling":"cell","cellTest":"queries","colourBy":"c_pe","colourMap":"coolwarm","colourRange":[-4,-2.5],
+        "culling":"cell","cellTest":"queries","colourBy":"c_pe","colourMap":"coolwarm","colourRange":[-4,-2.5],"hiddenTypes":["type 2"],
         "camera":{"eye":[1,2,30],"target":[1,2,3],"fov":40}})", test::apiDatasets(), limits);
     ASSERT_TRUE(std::holds_alternative<service::StillRequest>(r)) << std::get<protocol::Error>(r).message;
     const auto& s = std::get<service::StillRequest>(r);
@@ -34,6 +34,7 @@ TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     EXPECT_EQ(s.colourBy, "c_pe");
     EXPECT_EQ(s.colourMap, protocol::ColourMap::Coolwarm);
     EXPECT_EQ(s.colourRange, (protocol::ColourRange{false, -4, -2.5}));
+    EXPECT_EQ(s.hiddenTypes, (std::vector<std::string>{"type 2"}));
     EXPECT_TRUE(std::get<service::StillRequest>(service::parseRenderRequest(R"({"colourRange":null})", test::apiDatasets(), limits)).colourRange.automatic);
     EXPECT_EQ(s.camera.eye, glm::dvec3(1, 2, 30));
     EXPECT_EQ(s.camera.fovYDegrees, 40.0);
@@ -62,6 +63,7 @@ TEST(ApiRequests, RefusalsCarryTheirCodeAndSayWhy) {
         {R"({"dataset":"run","timestep":4})", ErrorCode::BadRequest, "timestep 4 of \"run\", which has 4"},
         {R"({"colourBy":"vx"})", ErrorCode::BadRequest, "no column \"vx\""},
         {R"({"shading":"toon"})", ErrorCode::BadRequest, "unknown field \"shading\""},
+        {R"({"hiddenTypes":[3]})", ErrorCode::BadRequest, "type names of at most 64 characters"},
         {R"({"colourMap":"jet"})", ErrorCode::BadRequest, "\"colourMap\" must be viridis, coolwarm or categorical"},
         {R"({"colourRange":[2,1]})", ErrorCode::BadRequest, "lo <= hi"},
         {R"({"colourRange":[1]})", ErrorCode::BadRequest, "\"colourRange\" must be null"},

@@ -53,10 +53,14 @@ try {
   const panel = await page.locator('#pick [data-field="id"]').first().textContent();
   if (!panel.includes(String(fa.atom.id))) fail(`the panel says "${panel}" (expected id ${fa.atom.id})`);
 
-  // The highlight: a frame with the picked atom tinted and ringed arrives.
-  await page.waitForFunction((h) => window.glyphcast.stillsReceived > h, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 30000 });
-  const lit = await canvasHash(page);
-  if (lit.h === before.h) fail('the highlight did not change the picture');
+  // The highlight: a frame with the picked atom tinted and ringed arrives (a still of the state
+  // before may come first).
+  const until = async (test, what) => {
+    for (const end = Date.now() + 30000; Date.now() < end; await page.waitForTimeout(100)) if (await test()) return true;
+    fail(what);
+    return false;
+  };
+  await until(async () => (await canvasHash(page)).h !== before.h, 'the highlight did not change the picture');
 
   // A second atom: the distance between the two, as the file has it.
   await clickAt(0.62, 0.45);
@@ -94,7 +98,8 @@ try {
   const typeNames = await page.locator('#type-list input').evaluateAll((bs) => bs.map((b) => b.dataset.type));
   if (JSON.stringify(typeNames) !== JSON.stringify(['type 1', 'type 2'])) fail(`type list ${JSON.stringify(typeNames)}`);
   await page.uncheck('#type-list input[data-type="type 2"]');
-  await page.waitForFunction((h) => window.glyphcast.stillsReceived > h, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 30000 });
+  await until(async () => (await colours()).orange < both.orange / 100, 'hiding type 2 left its colour');
+  await page.waitForFunction(() => window.glyphcast.lastFrame.still, null, { timeout: 30000 });
   const lower = await colours();
   if (both.orange < 1000 || lower.orange > both.orange / 100 || lower.blue < both.blue * 1.5)
     fail(`with type 2 hidden: ${JSON.stringify(lower)} against ${JSON.stringify(both)} (orange gone, blue more)`);

@@ -58,6 +58,7 @@ CommandLine makeCommandLine() {
         ("color-by", CommandLine::value("NAME"), "the same as --colour-by")
         ("colour-map", CommandLine::value("MAP"), "viridis (default) | coolwarm | categorical, for --colour-by")
         ("colour-range", CommandLine::value("LO,HI"), "the values the map spans (default: the column's own range in the frame)")
+        ("hide-types", CommandLine::value("A,B,..."), "type names not drawn (neither glyphs nor occluders: what they cover shows)")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
         ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (1)")
         ("background", CommandLine::value("R,G,B"), "background colour in 0..1 (default 0.08,0.09,0.11)")
@@ -116,6 +117,7 @@ std::string readTextFile(const std::string& path) {
 // Everything the command line says, checked.
 struct RenderArgs {
     std::string dataSpec, outPath, cameraArg, viewArg = "front", colourBy;
+    std::vector<std::string> hiddenTypes;
     int width = 1024, height = 1024, quality = 92, device = -1;
     std::size_t frame = 0;
     double fov = 30.0, splat = view::shading::kDefaultSplatThresholdPx;
@@ -167,6 +169,12 @@ RenderArgs readArgs(const CommandLine& cl) {
     a.fov = cl.number("fov", 1e-3, 179.0, a.fov);
     a.frame = static_cast<std::size_t>(cl.integer("frame", 0, std::numeric_limits<int>::max(), 0));
     a.colourBy = cl.get("colour-by").value_or(cl.get("color-by", ""));
+    if (auto v = cl.get("hide-types"))
+        for (std::size_t at = 0; at <= v->size();) {
+            const std::size_t comma = std::min(v->find(',', at), v->size());
+            if (comma > at) a.hiddenTypes.push_back(v->substr(at, comma - at));
+            at = comma + 1;
+        }
     if (cl.has("radius")) a.radius = static_cast<float>(cl.number("radius", 1e-6, 1e6, 1.0));
     a.splat = cl.number("splat-threshold", 0.0, 1e6, a.splat);
     a.quality = static_cast<int>(cl.integer("quality", 1, 100, a.quality));
@@ -350,6 +358,13 @@ int main(int argc, char** argv) {
         t.uploadMs = msSince(t0);
         a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
         a.frameSettings.background = glm::vec3(a.background);
+        for (const std::string& name : a.hiddenTypes) {
+            const std::vector<data::ParticleType>& types = scene.particles().types;
+            std::size_t k = 0;
+            while (k < types.size() && types[k].name != name) ++k;
+            if (k == types.size()) usageError("--hide-types: the data has no type \"" + name + "\"");
+            a.frameSettings.hiddenTypes[k >> 5] |= 1u << (k & 31u);
+        }
         encode::ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = a.quality;
         if (!a.pathArg.empty()) {

@@ -120,6 +120,33 @@ TEST(RenderCli, CullingModesGiveTheSamePicture) {
     }
 }
 
+// The view state's colour and type options: a map and a range change the picture of a column,
+// a hidden type leaves none of its pixels, and names it lacks are errors.
+TEST(RenderCli, ColourMapsRangesAndHiddenTypes) {
+    test::TempDir dir;
+    const std::string data = "--data 'synthetic:ablation?n=20000' --view iso --size 160x120";
+    auto render = [&](const std::string& options, const std::string& name) {
+        const CliRun r = runRender(data + " " + options + " --out " + dir.file(name));
+        EXPECT_EQ(r.status, 0) << r.output;
+        return encode::readImageFile(dir.file(name));
+    };
+    const view::Image types = render("", "types.png");
+    const view::Image height = render("--colour-by height", "height.png");
+    const view::Image coolwarm = render("--colour-by height --colour-map coolwarm", "coolwarm.png");
+    const view::Image narrow = render("--colour-by height --colour-map coolwarm --colour-range 0,1", "narrow.png");
+    const auto differing = [](const view::Image& a, const view::Image& b) { return test::compareImages(a, b, 8, 0, "").differing; };
+    EXPECT_GT(differing(height, types), 1000u);
+    EXPECT_GT(differing(coolwarm, height), 1000u);
+    EXPECT_GT(differing(narrow, coolwarm), 1000u);
+    const view::Image hidden = render("--hide-types crystal", "hidden.png");
+    EXPECT_GT(differing(hidden, types), 1000u) << "the crystal gone, the plume alone";
+    const CliRun unknown = runRender(data + " --hide-types nope --out " + dir.file("x.png"));
+    EXPECT_NE(unknown.status, 0);
+    EXPECT_NE(unknown.output.find("--hide-types: the data has no type \"nope\""), std::string::npos) << unknown.output;
+    const CliRun badRange = runRender(data + " --colour-by height --colour-range 2,1 --out " + dir.file("x.png"));
+    EXPECT_NE(badRange.output.find("--colour-range needs LO,HI"), std::string::npos) << badRange.output;
+}
+
 // --positions 16bit: half the bytes a position, the move printed, the picture the float one but
 // for silhouette pixels (HardCasesGLTest bounds the difference).
 TEST(RenderCli, QuantizedPositionsSaveMemoryAndKeepThePicture) {

@@ -491,48 +491,56 @@ TimestepCache::Lookup TimestepCache::acquire(const FrameKey& key) {
     return acquireColumn(key, scene.scene);
 }
 
+TimestepCache::Entry* TimestepCache::lookUp(const FrameKey& key, Lookup& out) {
+    auto it = entries_.find(key);
+    if (it == entries_.end()) {
+        std::vector<std::shared_ptr<void>> victims;  // none: forced loads evict nothing they could not
+        ensure(key, 0, true, victims);
+        entries_.at(key).rank = 0;
+        ++stats_.misses;
+        return nullptr;
+    }
+    Entry& e = it->second;
+    e.lastUse = ++useClock_;
+    switch (e.state) {
+    case EntryState::Queued:
+    case EntryState::Loading:
+        e.rank = 0;
+        ++stats_.misses;
+        work_.notify_one();
+        return nullptr;
+    case EntryState::Failed:
+        if (Clock::now() - e.failedAt < kRetryAfter) {
+            out.state = State::Failed;
+            out.error = e.error;
+            return nullptr;
+        }
+        e.state = EntryState::Queued;
+        e.rank = 0;
+        e.bytes = key.colourBy.empty() ? datasets_[key.dataset]->frameBytes : datasets_[key.dataset]->info.particles * sizeof(float);
+        work_.notify_one();
+        return nullptr;
+    case EntryState::Uploaded:
+    case EntryState::Prepared:
+        ++stats_.hits;
+        return &e;
+    }
+    return nullptr;
+}
+
 TimestepCache::Lookup TimestepCache::acquireScene(const FrameKey& key) {
     Lookup out;
     std::unique_ptr<data::PreparedFrame> prepared;
     {
         std::lock_guard lock(mutex_);
-        auto it = entries_.find(key);
-        if (it == entries_.end()) {
-            std::vector<std::shared_ptr<void>> victims;  // none: forced loads evict nothing they could not
-            ensure(key, 0, true, victims);
-            entries_.at(key).rank = 0;
-            ++stats_.misses;
-            return out;
-        }
-        Entry& e = it->second;
-        e.lastUse = ++useClock_;
-        switch (e.state) {
-        case EntryState::Queued:
-        case EntryState::Loading:
-            e.rank = 0;
-            ++stats_.misses;
-            return out;
-        case EntryState::Failed:
-            if (Clock::now() - e.failedAt < kRetryAfter) {
-                out.state = State::Failed;
-                out.error = e.error;
-                return out;
-            }
-            e.state = EntryState::Queued;
-            e.rank = 0;
-            e.bytes = datasets_[key.dataset]->frameBytes;
-            work_.notify_one();
-            return out;
-        case EntryState::Uploaded:
-            ++stats_.hits;
+        Entry* e = lookUp(key, out);
+        if (!e) return out;
+        if (e->state == EntryState::Uploaded) {
             out.state = State::Ready;
-            out.scene = e.scene;
+            out.scene = e->scene;
             return out;
-        case EntryState::Prepared:
-            ++stats_.hits;
-            prepared = std::move(e.prepared);
-            break;
         }
+        prepared = std::move(e->prepared);
     }
     // The upload, outside the lock (the loaders go on meanwhile).
     std::shared_ptr<gl::Scene> scene;
@@ -581,50 +589,24 @@ TimestepCache::Lookup TimestepCache::acquireColumn(const FrameKey& key, const st
     std::unique_ptr<PreparedColumn> prepared;
     {
         std::lock_guard lock(mutex_);
-        auto it = entries_.find(key);
-        if (it == entries_.end()) {
-            std::vector<std::shared_ptr<void>> victims;
-            ensure(key, 0, true, victims);
-            entries_.at(key).rank = 0;
-            ++stats_.misses;
-            return out;
-        }
-        Entry& e = it->second;
-        e.lastUse = ++useClock_;
-        const bool stale = (e.column && e.column->order() != scene->keys()) || (e.preparedColumn && e.preparedColumn->order != scene->keys());
-        if (e.held() && stale) {  // gathered for an earlier read of the timestep
-            if (e.pinned()) return out;  // a viewer still shows it with that scene: read again once it lets go
-            e.column.reset();
-            e.preparedColumn.reset();
-            e.state = EntryState::Queued;
-        }
-        switch (e.state) {
-        case EntryState::Queued:
-        case EntryState::Loading:
-            e.rank = 0;
-            ++stats_.misses;
-            work_.notify_one();
-            return out;
-        case EntryState::Failed:
-            if (Clock::now() - e.failedAt < kRetryAfter) {
-                out.state = State::Failed;
-                out.error = e.error;
-                return out;
+        if (auto it = entries_.find(key); it != entries_.end()) {
+            Entry& e = it->second;
+            const bool stale = (e.column && e.column->order() != scene->keys()) || (e.preparedColumn && e.preparedColumn->order != scene->keys());
+            if (e.held() && stale) {  // gathered for an earlier read of the timestep
+                if (e.pinned()) return out;  // a viewer still shows it with that scene: read again once it lets go
+                e.column.reset();
+                e.preparedColumn.reset();
+                e.state = EntryState::Queued;
             }
-            e.state = EntryState::Queued;
-            e.rank = 0;
-            work_.notify_one();
-            return out;
-        case EntryState::Uploaded:
-            ++stats_.hits;
-            out.state = State::Ready;
-            out.column = e.column;
-            return out;
-        case EntryState::Prepared:
-            ++stats_.hits;
-            prepared = std::move(e.preparedColumn);
-            break;
         }
+        Entry* e = lookUp(key, out);
+        if (!e) return out;
+        if (e->state == EntryState::Uploaded) {
+            out.state = State::Ready;
+            out.column = e->column;
+            return out;
+        }
+        prepared = std::move(e->preparedColumn);
     }
     std::shared_ptr<gl::ScalarColumn> column;
     std::string error;

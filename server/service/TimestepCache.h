@@ -150,6 +150,10 @@ private:
     // column entry of that scene.
     Lookup acquireScene(const FrameKey& sceneKey);
     Lookup acquireColumn(const FrameKey& key, const std::shared_ptr<gl::Scene>& scene);
+    // Under mutex_, for both: the entry of `key` when it is held (prepared or uploaded), after
+    // counting the hit; else null, with `out` saying why (queued first if it was not there or
+    // its failure is old enough to try again; Loading, or Failed).
+    Entry* lookUp(const FrameKey& key, Lookup& out);
     // Under mutex_: the keys of the scene of `key`'s timestep, if it is held (prepared or uploaded).
     std::shared_ptr<const data::SceneKeys> heldKeys(const FrameKey& key) const;
     // Under mutex_: the layout of the held timestep of key's data set nearest to it (within

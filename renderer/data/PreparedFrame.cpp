@@ -47,13 +47,32 @@ void inSlices(std::size_t n, unsigned threads, F f) {
     for (std::thread& th : pool) th.join();
 }
 
-// Where each of `keys`'s particles is in `set`: order[i] is the row of set holding keyOf[i].
-// Empty when set does not hold exactly those keys (a particle came or went, ids changed).
-// (Per-particle arrays: on this platform's VMs a fresh 4 KiB page costs ~13 us to fault in.)
+} // namespace
+
 ParticleArray<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& keys, unsigned threads) {
     const std::size_t n = set.size();
     if (set.keys.size() != n || keys.keyOf.size() != n) return {};
-    ParticleArray<std::uint32_t> rowOf(keys.slotOf.size(), SceneKeys::kNoSlot), order(n);
+    threads = std::clamp(threads ? threads : std::thread::hardware_concurrency(), 1u, 16u);
+    std::size_t slots = keys.slotOf.size();
+    if (!keys.indexed()) {
+        std::uint32_t largest = 0;
+        for (std::uint32_t k : keys.keyOf) largest = std::max(largest, k);
+        if (largest > 4 * static_cast<std::uint64_t>(n) + 1024) {
+            // Too sparse for an index by key: the set's (key, row) pairs sorted, searched.
+            std::vector<std::pair<std::uint32_t, std::uint32_t>> byKey(n);
+            for (std::size_t r = 0; r < n; ++r) byKey[r] = {set.keys[r], static_cast<std::uint32_t>(r)};
+            std::sort(byKey.begin(), byKey.end());
+            ParticleArray<std::uint32_t> order(n);
+            for (std::size_t i = 0; i < n; ++i) {
+                const auto it = std::lower_bound(byKey.begin(), byKey.end(), std::make_pair(keys.keyOf[i], 0u));
+                if (it == byKey.end() || it->first != keys.keyOf[i]) return {};
+                order[i] = it->second;
+            }
+            return order;
+        }
+        slots = static_cast<std::size_t>(largest) + 1;
+    }
+    ParticleArray<std::uint32_t> rowOf(slots, SceneKeys::kNoSlot), order(n);
     // Two rows of one key race to their slot (either wins): then some key of `keys` is in no
     // row, as there are as many rows as keys, and the gather below finds it missing.
     inSlices(n, threads, [&](std::size_t begin, std::size_t end) {
@@ -71,6 +90,8 @@ ParticleArray<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys
     if (!complete) return {};
     return order;
 }
+
+namespace {
 
 template <class T>
 void gather(ParticleArray<T>& column, const ParticleArray<std::uint32_t>& order, unsigned threads) {

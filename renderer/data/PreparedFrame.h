@@ -30,6 +30,13 @@ struct SceneKeys {
 // (slotOf) when `index` asks and they are dense enough; null when it has none.
 std::shared_ptr<const SceneKeys> takeSceneKeys(ParticleSet& set, bool index = true);
 
+// Where each of `keys`'s particles is in `set` (loaded with its keys): order[i] is the row of
+// `set` holding keys.keyOf[i]. Empty when `set` does not hold exactly those keys (a particle came
+// or went, ids changed). By an index of the keys where they are dense, else by a sorted search.
+// `threads` as prepareFrame's. What gathers a timestep into a kept layout's order, and a column
+// read apart into its scene's.
+ParticleArray<std::uint32_t> rowsInOrder(const ParticleSet& set, const SceneKeys& keys, unsigned threads = 0);
+
 // A timestep made ready for a Scene (gl::Scene) away from the render thread: non-finite
 // particles dropped, sorted into its grid, its positions quantized if asked. What is left for
 // the render thread is the upload.

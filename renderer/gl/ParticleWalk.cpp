@@ -5,8 +5,6 @@
 #include "renderer/gl/GlError.h"
 #include "renderer/gl/ShaderProgram.h"
 
-#include <glm/gtc/type_ptr.hpp>
-
 #include <algorithm>
 #include <string>
 

@@ -86,39 +86,14 @@ void fillLabels(protocol::DatasetInfo& info, const data::ParticleSource& source,
 FrameKey sceneOf(const FrameKey& key) { return FrameKey{key.dataset, key.timestep, {}}; }
 
 // The colour column of `loaded` in the order of a scene of the same timestep: values[i] is the
-// value of the particle with key order.keyOf[i]. Throws when one is missing (the file changed
-// since the scene was read).
-data::ParticleArray<float> inSceneOrder(const data::ParticleSet& loaded, const data::SceneKeys& order) {
-    const data::ParticleArray<std::uint32_t>& keys = loaded.keys;
+// value of the particle with key order.keyOf[i]. Throws when the particles are not the scene's
+// (the file changed since the scene was read).
+data::ParticleArray<float> inSceneOrder(const data::ParticleSet& loaded, const data::SceneKeys& order, unsigned threads) {
+    const data::ParticleArray<std::uint32_t> rows = data::rowsInOrder(loaded, order, threads);
+    if (rows.empty()) throw std::runtime_error("the timestep's particles are not those of the timestep shown any more (the file changed)");
     const data::ParticleArray<float>& values = loaded.attribute->values;
-    if (keys.size() != values.size()) throw std::runtime_error("the column's timestep has no keys");
-    const std::size_t n = order.keyOf.size();
-    data::ParticleArray<float> out(n);
-    auto missing = [](std::uint32_t key) {
-        return std::runtime_error("particle " + std::to_string(key) + " of the timestep shown is not in the file any more (the file changed)");
-    };
-    std::uint32_t largest = 0;
-    for (std::uint32_t k : keys) largest = std::max(largest, k);
-    if (largest <= 4 * static_cast<std::uint64_t>(keys.size()) + 1024) {
-        data::ParticleArray<std::uint32_t> rowOf(static_cast<std::size_t>(largest) + 1, data::SceneKeys::kNoSlot);
-        for (std::size_t r = 0; r < keys.size(); ++r) rowOf[keys[r]] = static_cast<std::uint32_t>(r);
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::uint32_t k = order.keyOf[i];
-            const std::uint32_t row = k < rowOf.size() ? rowOf[k] : data::SceneKeys::kNoSlot;
-            if (row == data::SceneKeys::kNoSlot) throw missing(k);
-            out[i] = values[row];
-        }
-        return out;
-    }
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> byKey(keys.size());  // sparse ids: (key, row), sorted
-    for (std::size_t r = 0; r < keys.size(); ++r) byKey[r] = {keys[r], static_cast<std::uint32_t>(r)};
-    std::sort(byKey.begin(), byKey.end());
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::uint32_t k = order.keyOf[i];
-        const auto it = std::lower_bound(byKey.begin(), byKey.end(), std::make_pair(k, 0u));
-        if (it == byKey.end() || it->first != k) throw missing(k);
-        out[i] = values[it->second];
-    }
+    data::ParticleArray<float> out(rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) out[i] = values[rows[i]];
     return out;
 }
 
@@ -333,7 +308,7 @@ void TimestepCache::loaderLoop() {
             if (column) {
                 if (!set.attribute) throw std::runtime_error("timestep " + std::to_string(key.timestep) + " has no column \"" + key.colourBy + "\"");
                 preparedColumn = std::make_unique<PreparedColumn>();
-                preparedColumn->values = inSceneOrder(set, *order);
+                preparedColumn->values = inSceneOrder(set, *order, config_.buildThreads);
             } else {
                 const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
                 prepared = std::make_unique<data::PreparedFrame>(

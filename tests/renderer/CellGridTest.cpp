@@ -210,6 +210,32 @@ void expectBoxesHoldTheSpheres(const data::ParticleSet& s, const data::CellGrid&
     EXPECT_EQ(covered, s.size());
 }
 
+// Rows by key, as a kept layout's gather and a column read apart use them: dense keys through
+// an index (with or without the scene's own), sparse ids through a sorted search, and nothing
+// when the set's keys are not the scene's.
+TEST(KeptLayout, RowsInOrderFindEachKeysRowDenseOrSparse) {
+    for (const std::uint32_t scale : {1u, 100000u}) {  // ids 0..4, or up to 4e5 for 5 particles: too sparse for an index
+        SCOPED_TRACE(scale);
+        data::ParticleSet set, scene;
+        const std::uint32_t fileOrder[5] = {3, 0, 4, 1, 2};
+        for (std::uint32_t r = 0; r < 5; ++r) {
+            set.positions.emplace_back(static_cast<float>(r), 0.0f, 0.0f);
+            set.keys.push_back(fileOrder[r] * scale);
+            scene.positions.emplace_back(0.0f);
+            scene.keys.push_back(r * scale);
+        }
+        for (const bool index : {true, false}) {
+            data::ParticleSet copy = scene;
+            const auto keys = data::takeSceneKeys(copy, index);
+            ASSERT_TRUE(keys);
+            EXPECT_EQ(data::rowsInOrder(set, *keys, 2), (data::ParticleArray<std::uint32_t>{1, 3, 4, 0, 2}));
+            data::ParticleSet other = set;
+            other.keys[2] = 7u * scale + 1u;  // a particle the scene does not have
+            EXPECT_TRUE(data::rowsInOrder(other, *keys, 2).empty());
+        }
+    }
+}
+
 TEST(KeptLayout, ANextTimestepKeepsTheLastOnesOrderWithItsOwnParticlesAndTightBoxes) {
     const data::ParticleSet base = data::generateSynthetic({"ablation", 40000, 3, 2.0});
     for (const data::PositionStorage storage : {data::PositionStorage::Float, data::PositionStorage::Quantized16}) {

@@ -1,6 +1,8 @@
 # protocol: value types shared by server and clients. No GL, no networking.
 add_library(glyphcast_protocol STATIC
   Box3.h
+  Clip.h
+  Clip.cpp
   Camera.h
   Camera.cpp
   CameraJson.h

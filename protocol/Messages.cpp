@@ -190,6 +190,10 @@ ParseResult parseSettings(const json::object& o) {
                 names.push_back(text);
             }
             s.hiddenTypes = std::move(names);
+        } else if (key == "clip") {
+            ClipParseResult clip = readClip(value);
+            if (auto* e = std::get_if<std::string>(&clip)) return bad(*e);
+            s.clip = std::get<Clip>(clip);
         } else if (key == "highlight") {
             const json::array* a = value.if_array();
             if (!a || a->size() > kMaxHighlights) return bad("\"highlight\" must be an array of at most " + std::to_string(kMaxHighlights) + " particle ids");
@@ -349,6 +353,7 @@ std::string toJson(const StatsMessage& s) {
                                         {"particles", s.particles},
                                         {"glyphsDrawn", s.glyphsDrawn},
                                         {"cellsVisiblePercent", s.cellsVisiblePercent},
+                                        {"clipped", s.clipped},
                                         {"culling", cullingModeName(s.culling)},
                                         {"dataset", s.dataset},
                                         {"timestep", s.timestep},

@@ -4,6 +4,7 @@
 #include "protocol/RenderOptions.h"
 
 #include "protocol/Camera.h"
+#include "protocol/Clip.h"
 
 #include <array>
 #include <cstdint>
@@ -75,6 +76,8 @@ struct Settings {
     std::optional<std::vector<std::uint32_t>> highlight;
     // Types not drawn, by name (DatasetInfo::types); empty shows every type.
     std::optional<std::vector<std::string>> hiddenTypes;
+    // The view's clip (protocol/Clip.h): a slab and a free plane, whole or cut open; null none.
+    std::optional<Clip> clip;
 };
 inline constexpr std::size_t kMaxHighlights = 2;
 
@@ -145,6 +148,7 @@ struct StatsMessage {
     std::uint64_t bytes = 0;
     std::uint64_t particles = 0, glyphsDrawn = 0;
     double cellsVisiblePercent = 0;
+    std::uint64_t clipped = 0;  // particles the view's clip removed (most in whole cells, never read)
     CullingMode culling = CullingMode::Both;
     std::string dataset;         // what the frame shows: the data set and its timestep, which
     std::uint64_t timestep = 0;  // lag the settings asked for while that timestep loads

@@ -47,7 +47,7 @@ target_link_libraries(glyphcast_cli PUBLIC Boost::program_options)
 glyphcast_warnings(glyphcast_cli)
 
 add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/RenderPath.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
-target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli)
+target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli Boost::json)
 glyphcast_warnings(glyphcast-render)
 
 add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp

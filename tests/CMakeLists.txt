@@ -67,8 +67,9 @@ foreach(loader IN ITEMS "H5MD;h5py;H5md;libhdf5" "NETCDF;netCDF4;AmberNetcdf;lib
 endforeach()
 
 # GL: need an EGL context (llvmpipe is enough).
-glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp)
-target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference)
+glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp
+                      renderer/ClipGLTest.cpp)
+target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Boost::json)
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
 target_link_libraries(cli_tests PRIVATE glyphcast_data glyphcast_cli Boost::json)
@@ -158,6 +159,9 @@ if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR
   add_test(NAME browser.pick
            COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/pick.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
   set_tests_properties(browser.pick PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  add_test(NAME browser.clip
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/clip.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
+  set_tests_properties(browser.clip PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
 else()
   message(STATUS "browser test off: needs node, chromium and tests/browser/node_modules (npm ci in tests/browser)")
 endif()

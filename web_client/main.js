@@ -8,6 +8,7 @@ import { Colouring } from './colouring.js';
 import { Saver } from './saving.js';
 import { encodeView, decodeView } from './share.js';
 import { TypeList } from './types.js';
+import { Clipping } from './clipping.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -45,13 +46,18 @@ const colouring = new Colouring({
 }, (partial) => connection.send({ type: 'settings', ...partial }));
 state.colour = () => ({ ...colouring.settings(), shown: colouring.shown, legendVisible: !$('legend').hidden });
 const typeList = new TypeList({ root: $('types'), list: $('type-list') }, (partial) => connection.send({ type: 'settings', ...partial }));
+const clipping = new Clipping({
+  slab: $('clip-slab'), axis: $('clip-axis'), lo: $('clip-lo'), hi: $('clip-hi'), plane: $('clip-plane'), place: $('clip-place'), offset: $('clip-offset'),
+  mode: $('clip-mode'),
+}, (partial) => connection.send({ type: 'settings', ...partial }), () => camera);
+state.clip = () => clipping.clip();
 
 // The view state the page shows: what a saved picture renders, and a copied link reopens.
 function viewState() {
   if (!camera || !welcome) return null;
   const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
   return { dataset: $('dataset').value, timestep: playback.timestep, camera, width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h),
-    ...colouring.settings(), ...typeList.settings() };
+    ...colouring.settings(), ...typeList.settings(), ...clipping.settings() };
 }
 state.view = viewState;
 const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
@@ -99,12 +105,14 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       timeline.setDataset(dataset(), true);
       colouring.setDataset(dataset());
       typeList.setDataset(dataset(), true);
+      clipping.setDataset(dataset(), true);
       picker.setDataset(select.value);
       if (linked && select.value === linked.dataset) {
         if (linked.camera) [camera, cameraDirty] = [linked.camera, true];
         if (linked.timestep !== undefined && linked.timestep < (dataset().timesteps || 1)) playback = { ...playback, timestep: linked.timestep };
         if (linked.colourBy) colouring.restore(linked);
         if (linked.hiddenTypes) typeList.restore(linked.hiddenTypes);
+        if (linked.clip) clipping.restore(linked.clip);
         linked = null;
       }
       if (!camera) resetView();
@@ -127,6 +135,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       timeline.setDataset(dataset(), true); // grown (follow latest jumps to the newest) or broken
       colouring.setDataset(dataset());
       typeList.setDataset(dataset(), true);
+      clipping.setDataset(dataset(), true);
     }
     else if (m.type === 'error') {
       state.errors.push(m);
@@ -165,6 +174,7 @@ function sendSettings() {
     cellTest: $('cell-test').value,
     ...colouring.settings(),
     ...typeList.settings(),
+    ...clipping.settings(),
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,
@@ -173,11 +183,12 @@ function sendSettings() {
 
 $('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
-  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types')) return; // they send their own
+  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types') || event.target.closest('#clip')) return; // they send their own
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
     colouring.setDataset(dataset()); // a new data set starts with type colours
     typeList.setDataset(dataset()); // and every type shown
+    clipping.setDataset(dataset()); // and nothing clipped
     picker.setDataset($('dataset').value); // the server clears its highlight with the data set
     playback = { ...playback, timestep: 0, playing: false };
     sendSettings();

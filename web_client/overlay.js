@@ -39,7 +39,8 @@ export class Overlay {
       `${this.arrivals.length} fps   latency ${p50.toFixed(0)} ms\n` +
       `${((this.bytes || 0) / 1024).toFixed(0)} KB ${h.codec || ''} ${h.width || 0}x${h.height || 0}${h.still ? ' still' : ''}\n` +
       `render ${(h.renderMs || 0).toFixed(1)} ms, encode ${(h.encodeMs || 0).toFixed(1)} ms\n` +
-      `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}`;
+      `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}` +
+      (s.clipped ? `\nclipped ${s.clipped.toLocaleString()}` : '');
     const g = this.graph, w = this.graphEl.width, ht = this.graphEl.height;
     g.clearRect(0, 0, w, ht);
     g.strokeStyle = '#7ad';

@@ -1,5 +1,5 @@
 // Saving a picture of the current view: the view state the page shows (data set, timestep,
-// camera, colouring) rendered by the server at full quality through POST /api/render (the same
+// camera, colouring, hidden types, clip) rendered by the server at full quality through POST /api/render (the same
 // renderer as glyphcast-render, so the file equals what glyphcast-render gives for that state),
 // as PNG or as EXR with a Z channel of view distances, at the view's size or twice it.
 
@@ -22,6 +22,7 @@ export class Saver {
       dataset: v.dataset, timestep: v.timestep, camera: v.camera, format,
       width: Math.max(1, Math.round(v.width * scale)), height: Math.max(1, Math.round(v.height * scale)),
       colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes,
+      clip: v.clip,
     };
     this.el.button.disabled = true;
     this.el.status.textContent = 'rendering…';

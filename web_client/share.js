@@ -1,6 +1,6 @@
 // The view state in the page's address, so a copied link reopens the same picture: the data set,
 // timestep, camera (numbers written as JavaScript writes them: they read back exactly),
-// colouring and hidden types, as URL fragment parameters (the fragment never reaches the server; the access token,
+// colouring, hidden types and clip, as URL fragment parameters (the fragment never reaches the server; the access token,
 // when the page was opened with one there, is never written back).
 
 const num = (s) => (s === null || s === '' ? NaN : Number(s));
@@ -18,6 +18,9 @@ export function encodeView(v) {
   p.set('up', v.camera.up.join(','));
   p.set('fov', String(v.camera.fov));
   if (v.hiddenTypes?.length) p.set('hide', v.hiddenTypes.map(encodeURIComponent).join(','));
+  if (v.clip?.slab) p.set('slab', [v.clip.slab.axis, ...v.clip.slab.range].join(','));
+  if (v.clip?.plane) p.set('plane', [...v.clip.plane.normal, v.clip.plane.offset].join(','));
+  if (v.clip?.cap) p.set('cap', '1');
   if (v.colourBy) {
     p.set('colour', v.colourBy);
     p.set('map', v.colourMap);
@@ -36,6 +39,12 @@ export function decodeView(hash) {
   const eye = vec(p.get('eye')), target = vec(p.get('target')), up = vec(p.get('up')) || [0, 1, 0], fov = num(p.get('fov'));
   if (eye && target) v.camera = { eye, target, up, fov: fov > 0 && fov < 180 ? fov : 30 };
   if (p.get('hide')) v.hiddenTypes = p.get('hide').split(',').map(decodeURIComponent);
+  const slab = (p.get('slab') || '').split(','), ends = slab.slice(1).map(num);
+  const plane = (p.get('plane') || '').split(',').map(num);
+  const clip = { cap: p.get('cap') === '1' };
+  if (slab.length === 3 && ['x', 'y', 'z'].includes(slab[0]) && ends.every(Number.isFinite) && ends[0] <= ends[1]) clip.slab = { axis: slab[0], range: ends };
+  if (plane.length === 4 && plane.every(Number.isFinite) && Math.hypot(plane[0], plane[1], plane[2]) > 0) clip.plane = { normal: plane.slice(0, 3), offset: plane[3] };
+  if (clip.slab || clip.plane) v.clip = clip;
   if (p.get('colour')) {
     v.colourBy = p.get('colour');
     v.colourMap = p.get('map') || 'viridis';

@@ -32,6 +32,8 @@ constexpr float kNearMissRadii = 4.0f;
 constexpr std::size_t kSecondRoundFrom = 16384;
 // Candidates, in glyph lists, up to which a frame first tries one culling pass before batches.
 constexpr std::uint64_t kOptimisticCandidates = 16;
+// Frame::draw's marks of a cell.
+constexpr std::uint8_t kDraw = 1, kClipped = 2;
 
 } // namespace
 
@@ -98,6 +100,7 @@ struct FrameRenderer::Frame {
     int width = 0, height = 0;
     std::size_t pixels = 0;
     protocol::ClipRange clip;
+    protocol::ClipPlanes clipPlanes;  // FrameSettings::clip in the scene's frame
     view::Frustum frustum;
     bool cellCulling = false, vertexCulling = false, culling = false;
     const ScalarColumn* column = nullptr;  // what colours the glyphs (null: their colours)
@@ -108,7 +111,7 @@ struct FrameRenderer::Frame {
     bool folded = false;      // h.occluders_ holds this frame's owners so far (else last frame's)
     bool overflowed = false;  // an owner fold ran out of room
     FrameStats stats;
-    std::vector<std::uint8_t> draw;                 // by cell: its particles are candidates
+    std::vector<std::uint8_t> draw;                 // by cell: kDraw (its particles are candidates), kClipped or 0
     std::vector<std::uint32_t> tested;              // cells whose occlusion is tested on the GPU
     std::vector<CellTests::RelativeBox> testBoxes;  // their boxes, relative to the eye
     std::vector<ParticleRange> ranges;              // the candidates, cells front to back
@@ -173,6 +176,7 @@ bool FrameRenderer::drawBatch(Frame& f, const std::vector<ParticleRange>& ranges
     stats.culledByHzb += culled.culledHzb;
     stats.culledByBlock += culled.culledBlocks;
     stats.culledByView += culled.culledView;
+    stats.culledByClip += culled.culledClip;
     stats.skippedOwners += culled.skippedOwners;
     h.lastSplats_ += culled.splatted;
     return true;
@@ -246,6 +250,8 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.clip = protocol::fitClipRange(f.camera, f.scene.bounds());
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
     view_ = view::makeViewParams(f.camera, f.clip, width, height);
+    f.clipPlanes = protocol::shifted(protocol::clipPlanes(f.s.clip), f.scene.origin());
+    view::setClip(view_, f.clipPlanes, f.camera);
     if (!f.carriedSlots.empty()) adoptCarried(f);
     f.cellCulling = f.s.culling == protocol::CullingMode::Cell || f.s.culling == protocol::CullingMode::Both;
     f.vertexCulling = f.s.culling == protocol::CullingMode::Vertex || f.s.culling == protocol::CullingMode::Both;
@@ -266,21 +272,26 @@ void FrameRenderer::classifyCells(Frame& f) {
     for (std::uint32_t c : f.h.order_.order()) {
         const data::GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
+        if (protocol::outside(f.clipPlanes, cell.bounds)) {  // in every mode: the clip is no culling
+            f.draw[c] = kClipped;
+            ++f.stats.cellsClipped;
+            continue;
+        }
         if (!f.cellCulling) {
-            f.draw[c] = 1;
+            f.draw[c] = kDraw;
             continue;
         }
         const view::BoxClass k = view::classifyBox(f.frustum, cell.bounds);
         if (k == view::BoxClass::Outside) continue;
         ++f.stats.cellsInFrustum;
         if (k == view::BoxClass::NearOrInside) {
-            f.draw[c] = 1;
+            f.draw[c] = kDraw;
         } else {
             f.tested.push_back(c);
             f.testBoxes.push_back({glm::vec3(cell.bounds.lo - f.camera.eye), glm::vec3(cell.bounds.hi - f.camera.eye)});
         }
     }
-    if (!f.cellCulling) f.stats.cellsInFrustum = f.stats.cellsNonEmpty;
+    if (!f.cellCulling) f.stats.cellsInFrustum = f.stats.cellsNonEmpty - f.stats.cellsClipped;
     f.stats.cellsTested = f.tested.size();
 }
 
@@ -303,7 +314,7 @@ void FrameRenderer::seedIfFresh(Frame& f) {
         std::uint64_t taken = 0;
         for (std::uint32_t c : h.order_.order()) {
             const data::GridCell& cell = grid.cells()[c];
-            if (cell.count == 0 || view::classifyBox(f.frustum, cell.bounds) == view::BoxClass::Outside) continue;
+            if (cell.count == 0 || view::classifyBox(f.frustum, cell.bounds) == view::BoxClass::Outside || protocol::outside(f.clipPlanes, cell.bounds)) continue;
             h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
             taken += cell.count;
             if (taken >= budget) break;
@@ -428,7 +439,7 @@ void FrameRenderer::testCells(Frame& f) {
     if (f.cellCulling && !f.testBoxes.empty()) {
         const std::vector<std::uint8_t> visible = f.queries ? cellTests_.queryResults() : cellTests_.testHzb(f.testBoxes, view_, pyramid_);
         for (std::size_t i = 0; i < f.tested.size(); ++i)
-            if (visible[i]) f.draw[f.tested[i]] = 1;
+            if (visible[i]) f.draw[f.tested[i]] = kDraw;
     }
     stamp(f, Stage::CellTest);
 }
@@ -440,7 +451,11 @@ void FrameRenderer::collectCandidates(Frame& f) {
     for (std::uint32_t c : f.h.order_.order()) {
         const data::GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
-        if (!f.draw[c]) {
+        if (f.draw[c] == kClipped) {
+            f.stats.culledByClip += cell.count;
+            continue;
+        }
+        if (f.draw[c] != kDraw) {
             f.stats.culledByCell += cell.count;
             continue;
         }

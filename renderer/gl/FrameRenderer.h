@@ -1,6 +1,7 @@
 #pragma once
 
 #include "protocol/Camera.h"
+#include "protocol/Clip.h"
 #include "protocol/RenderOptions.h"
 #include "renderer/view/CellCulling.h"
 #include "renderer/view/Image.h"
@@ -82,6 +83,9 @@ struct FrameSettings {
     // Types not drawn, a bit a type index (bit t of word t / 32): their particles are neither
     // glyphs nor occluders, so what they hid shows. A change starts the view's culling afresh.
     std::array<std::uint32_t, 8> hiddenTypes{};
+    // The view's clip, in world coordinates: what lies outside is not drawn, and cells and blocks
+    // wholly outside are skipped before any test (docs/RENDERING.md "Clip").
+    protocol::Clip clip;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -95,6 +99,10 @@ struct FrameStats {
     std::uint64_t culledByView = 0; // glyphs behind the near plane or off screen
     std::uint64_t culledByHzb = 0;
     std::uint64_t culledByBlock = 0;  // of culledByHzb, in blocks whose box was hidden
+    // Particles the clip removed: of cells or blocks wholly outside it (never read), and glyphs
+    // one by one. cellsClipped: the non-empty cells wholly outside.
+    std::uint64_t culledByClip = 0;
+    std::size_t cellsClipped = 0;
     std::uint64_t ownersDrawn = 0;    // last frame's pixel owners, drawn first (the pre-pass)
     std::uint64_t skippedOwners = 0;  // candidates skipped by the culling pass as drawn already
     std::uint64_t rayCast = 0, splatted = 0;  // the frame's other glyphs

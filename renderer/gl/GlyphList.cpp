@@ -5,7 +5,7 @@
 namespace glyphcast::gl {
 
 GlyphList::GlyphList() {
-    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     command_ = gl::makeBuffer(&empty, sizeof empty, GL_DYNAMIC_STORAGE_BIT);
     reserve(1024);
 }
@@ -17,7 +17,7 @@ void GlyphList::reserve(std::size_t glyphs) {
 }
 
 void GlyphList::reset() {
-    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    const GlyphCommand empty{4, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     glNamedBufferSubData(command_.id(), 0, sizeof empty, &empty);
 }
 

@@ -15,7 +15,7 @@ namespace glyphcast::gl {
 // their whole block). Render thread only.
 struct GlyphCommand {
     std::uint32_t vertexCount, instanceCount, firstVertex, baseInstance;
-    std::uint32_t rayCast, splatted, culledHzb, culledView, skippedOwners, culledBlocks;
+    std::uint32_t rayCast, splatted, culledHzb, culledView, skippedOwners, culledBlocks, culledClip;
 };
 
 class GlyphList {

@@ -16,6 +16,7 @@ public:
 private:
     GLuint program_ = 0;
     GLint eyeHigh_ = -1, eyeLow_ = -1, rotation_ = -1, projScale_ = -1, viewport_ = -1, near_ = -1, splat_ = -1;
+    GLint clipCount_ = -1, clipCap_ = -1, clipScene_ = -1, clipView_ = -1;
 };
 
 } // namespace glyphcast::gl

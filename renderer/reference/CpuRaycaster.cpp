@@ -63,7 +63,43 @@ struct View {
     glm::dvec2 projScale, viewport;
     double nearPlane = 0;
     double splatThresholdPx = 0;
+    protocol::ClipPlanes scenePlanes;  // the clip in the set's frame
+    std::array<glm::vec4, protocol::kMaxClipPlanes> sceneFloat{};  // the same as the GPU has them
+    std::array<glm::dvec4, protocol::kMaxClipPlanes> viewPlanes{};  // in view space (eye at 0)
 };
+
+// The GPU's test by centre (common.glsl glyphClipped), in its float arithmetic, so a centre
+// lies on the same side of an axis plane in both (a free plane's may differ within rounding).
+bool clippedByCentre(const View& v, const glm::vec3& p, double r, bool splat) {
+    for (int k = 0; k < v.scenePlanes.count; ++k) {
+        const float reach = v.scenePlanes.cap && !splat ? static_cast<float>(r) : 0.0f;
+        const glm::vec4& plane = v.sceneFloat[k];
+        if (plane.x * p.x + plane.y * p.y + plane.z * p.z > plane.w + reach) return true;
+    }
+    return false;
+}
+
+// common.glsl clipRay in double: the ray's part inside every plane, and the planes at its ends.
+bool clipRay(const View& v, const glm::dvec3& dir, double& tIn, double& tOut, int& inPlane, int& outPlane) {
+    inPlane = outPlane = -1;
+    for (int k = 0; k < v.scenePlanes.count; ++k) {
+        const glm::dvec3 n(v.viewPlanes[k]);
+        const double den = glm::dot(n, dir);
+        if (den == 0.0) {
+            if (v.viewPlanes[k].w < 0.0) return false;
+            continue;
+        }
+        const double t = v.viewPlanes[k].w / den;
+        if (den < 0.0 && t > tIn) {
+            tIn = t;
+            inPlane = k;
+        } else if (den > 0.0 && t < tOut) {
+            tOut = t;
+            outPlane = k;
+        }
+    }
+    return tIn <= tOut;
+}
 
 // Particle i's colour before shading: its type's or its own, or the colour map of its scalar.
 glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i, const ReferenceSettings& settings) {
@@ -78,9 +114,10 @@ glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i, const Referen
 
 // One sphere (view-space centre c, radius r): a splat when narrower than the threshold, else
 // ray cast at the centre of every pixel of its projected box.
-void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::size_t id, const glm::dvec3& base) {
+void drawSphere(Target& t, const View& v, const glm::vec3& p, const glm::dvec3& c, double r, std::size_t id, const glm::dvec3& base) {
     const double w = -c.z;
     if (!(r > 0) || w + r <= v.nearPlane) return;
+    bool splat = false;
     glm::dvec2 lo(-1.0), hi(1.0);
     if (w - r > v.nearPlane) {
         tangentSlopes(c.x, w, r, lo.x, hi.x);
@@ -88,16 +125,19 @@ void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::si
         lo *= v.projScale;
         hi *= v.projScale;
         const glm::dvec2 extent = (hi - lo) * 0.5 * v.viewport;
-        if (std::max(extent.x, extent.y) < v.splatThresholdPx) {
-            const glm::dvec2 p = glm::floor((glm::dvec2(c.x, c.y) / w * v.projScale * 0.5 + 0.5) * v.viewport);
-            if (p.x >= 0 && p.y >= 0 && p.x < t.width && p.y < t.height) {
+        splat = std::max(extent.x, extent.y) < v.splatThresholdPx;
+        if (splat && clippedByCentre(v, p, r, true)) return;
+        if (splat) {
+            const glm::dvec2 at = glm::floor((glm::dvec2(c.x, c.y) / w * v.projScale * 0.5 + 0.5) * v.viewport);
+            if (at.x >= 0 && at.y >= 0 && at.x < t.width && at.y < t.height) {
                 glm::dvec3 colour;
                 for (int k = 0; k < 3; ++k) colour[k] = view::shading::shadeSplat(static_cast<float>(base[k]));
-                t.write(static_cast<int>(p.x), static_cast<int>(p.y), w - r, id, colour);
+                t.write(static_cast<int>(at.x), static_cast<int>(at.y), w - r, id, colour);
             }
             return;
         }
     }
+    if (clippedByCentre(v, p, r, false)) return;
     // Pixels whose centres fall inside the projected box.
     const int x0 = std::max(0, static_cast<int>(std::floor((lo.x * 0.5 + 0.5) * t.width - 0.5)));
     const int x1 = std::min(t.width - 1, static_cast<int>(std::ceil((hi.x * 0.5 + 0.5) * t.width - 0.5)));
@@ -109,14 +149,19 @@ void drawSphere(Target& t, const View& v, const glm::dvec3& c, double r, std::si
             const glm::dvec3 dir = glm::normalize(glm::dvec3(ndc / v.projScale, -1.0));
             const auto hits = intersectSphere(-c, dir, r);
             if (!hits) continue;
+            double tNear = hits->tNear, tFar = hits->tFar;
+            int inPlane = -1, outPlane = -1;
+            if (v.scenePlanes.cap && !clipRay(v, dir, tNear, tFar, inPlane, outPlane)) continue;
             const double wPerT = -dir.z;
-            double tHit = hits->tNear, facing = 1.0;
+            double tHit = tNear, facing = 1.0;
+            int plane = inPlane;
             if (tHit * wPerT < v.nearPlane) {
-                tHit = hits->tFar;
+                tHit = tFar;
                 facing = -1.0;
+                plane = outPlane;
                 if (tHit * wPerT < v.nearPlane) continue;
             }
-            const glm::dvec3 normal = facing * (-c + tHit * dir) / r;
+            const glm::dvec3 normal = facing * (plane >= 0 ? glm::dvec3(v.viewPlanes[plane]) : (-c + tHit * dir) / r);
             const double nDotV = glm::dot(normal, -dir);
             glm::dvec3 colour;
             for (int k = 0; k < 3; ++k) colour[k] = view::shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
@@ -139,10 +184,17 @@ ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Cam
     v.nearPlane = settings.nearPlane > 0 ? settings.nearPlane : protocol::fitClipRange(camera, set.localSphereBounds()).nearPlane;
     v.viewport = glm::dvec2(width, height);
     v.splatThresholdPx = settings.splatThresholdPx;
+    v.scenePlanes = protocol::shifted(protocol::clipPlanes(settings.clip), set.origin);
+    for (int k = 0; k < v.scenePlanes.count; ++k) {
+        const protocol::ClipPlane& plane = v.scenePlanes.planes[k];
+        v.sceneFloat[k] = glm::vec4(glm::vec3(plane.normal), static_cast<float>(plane.offset));
+        v.viewPlanes[k] = glm::dvec4(v.rotation * plane.normal, plane.offset - glm::dot(plane.normal, camera.eye));
+    }
     for (std::size_t i = 0; i < set.size(); ++i) {
         const std::uint32_t type = set.typeOf(i);
         if ((settings.hiddenTypes[type >> 5] >> (type & 31u)) & 1u) continue;
-        drawSphere(target, v, v.rotation * (glm::dvec3(set.positionOf(i)) - camera.eye), set.radiusOf(i), i, baseColour(set, i, settings));
+        const glm::vec3 p = set.positionOf(i);
+        drawSphere(target, v, p, v.rotation * (glm::dvec3(p) - camera.eye), set.radiusOf(i), i, baseColour(set, i, settings));
     }
     return std::move(target.out);
 }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "protocol/Camera.h"
+#include "protocol/Clip.h"
 #include "renderer/view/ColourMaps.h"
 #include "renderer/view/Image.h"
 #include "renderer/data/ParticleSet.h"
@@ -30,6 +31,7 @@ struct ReferenceSettings {
     view::ColourMap colourMap = view::ColourMap::Viridis;
     std::optional<glm::dvec2> colourRange;
     std::array<std::uint32_t, 8> hiddenTypes{};  // as FrameSettings::hiddenTypes: not drawn
+    protocol::Clip clip;  // as FrameSettings::clip (world coordinates)
 };
 
 ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& camera, int width, int height,

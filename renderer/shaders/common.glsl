@@ -10,6 +10,13 @@ uniform vec2 uProjScale;      // (1 / (aspect tan(fov/2)), 1 / tan(fov/2))
 uniform vec2 uViewport;       // pixels
 uniform float uNear;
 uniform float uSplatThreshold;  // glyphs whose projection is narrower (pixels) become splats
+// The clip (docs/RENDERING.md "Clip"): uClipCount half-spaces dot(n, x) <= d kept (xyz = n,
+// w = d), in the scene's frame and in view space. Without uClipCap a sphere goes whole when its
+// centre lies outside; with it a sphere is cut open where a plane crosses it, with a flat cap.
+uniform int uClipCount;
+uniform bool uClipCap;
+uniform vec4 uClipScene[3];
+uniform vec4 uClipView[3];
 
 float reversedDepth(float w) { return uNear / w; }
 
@@ -109,4 +116,39 @@ bool intersectSphere(vec3 centre, float r, vec3 dir, out float tNear, out float 
     tNear = min(t0, q);
     tFar = max(t0, q);
     return true;
+}
+
+// Whether the clip removes a glyph (scene-frame centre p, radius r, glyphFootprint's kind) from
+// every pass: its centre lies outside a plane, or, with caps, the whole sphere does (a splat
+// goes by its centre either way). Every pass that draws, fills or culls asks this one function.
+bool glyphClipped(vec3 p, float r, int kind) {
+    for (int k = 0; k < uClipCount; ++k) {
+        float reach = uClipCap && kind != kGlyphSplat ? r : 0.0;
+        if (dot(uClipScene[k].xyz, p) > uClipScene[k].w + reach) return true;
+    }
+    return false;
+}
+
+// With caps: narrows [tIn, tOut] along the ray t * dir (unit, view space) to its part inside
+// every plane; inPlane / outPlane name the plane that bounds it at each end (-1: the sphere).
+// False when nothing is left. renderer/reference/CpuRaycaster.cpp does the same in double.
+bool clipRay(vec3 dir, inout float tIn, inout float tOut, out int inPlane, out int outPlane) {
+    inPlane = -1;
+    outPlane = -1;
+    for (int k = 0; k < uClipCount; ++k) {
+        float den = dot(uClipView[k].xyz, dir);
+        if (den == 0.0) {
+            if (uClipView[k].w < 0.0) return false;  // parallel to the plane, outside it
+            continue;
+        }
+        float t = uClipView[k].w / den;
+        if (den < 0.0 && t > tIn) {
+            tIn = t;
+            inPlane = k;
+        } else if (den > 0.0 && t < tOut) {
+            tOut = t;
+            outPlane = k;
+        }
+    }
+    return tIn <= tOut;
 }

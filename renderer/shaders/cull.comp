@@ -1,7 +1,7 @@
 // Per-glyph stage: reads the particles of the work items cull_blocks.comp listed (each a run of
 // at most 128 particles of one block whose box may show), resolves radius and colour, drops
 // glyphs behind the near plane or off screen (uTestView) and glyphs whose nearest depth is
-// behind the HZB (uTestHzb), and appends the rest to a compact glyph list: 6 words each (x, y,
+// behind the HZB (uTestHzb), drops glyphs the clip removes (glyphClipped), and appends the rest to a compact glyph list: 6 words each (x, y,
 // z, radius, RGBA8, particle index), counted in the instanceCount of the indirect draw command
 // that draws them. With uSkipOwners, particles marked in the owner bitset (last frame's pixel
 // owners, drawn already this frame) are skipped (with uOwnersOnly, the others). particle_walk.glsl
@@ -27,6 +27,7 @@ layout(std430, binding = 7) buffer Command {
     uint culledView;
     uint skippedOwners;
     uint culledBlocks;  // of culledHzb, the particles of whole hidden blocks
+    uint culledClip;    // removed by the clip: particles of blocks wholly outside, and glyphs
 };
 layout(std430, binding = 8) writeonly buffer Glyphs { uint glyphs[]; };
 // Near misses: glyphs the HZB culled that would pass with their nearest point a little nearer
@@ -47,7 +48,7 @@ uniform uint uCapacity;  // glyphs the list holds: beyond, they are counted but 
 void main() {
     bool leader = subgroupLeader();
     uint lane = gl_LocalInvocationID.x;
-    uint rayCasts = 0u, splats = 0u, hzbs = 0u, views = 0u, owners = 0u;  // this subgroup's, summed by the leader
+    uint rayCasts = 0u, splats = 0u, hzbs = 0u, views = 0u, owners = 0u, clips = 0u;  // this subgroup's, summed by the leader
     uvec2 items = myItems();
     for (uint k = items.x; k < items.y; ++k) {
         uvec4 item = work[listed[k]];
@@ -55,7 +56,7 @@ void main() {
         uint i = item.x + lane;
         uint pid = uParticleBase + i;
         bool owner = inRange && (isOwner(pid) != uOwnersOnly);
-        bool keep = false, viewCulled = false, hzbCulled = false, nearMiss = false;
+        bool keep = false, viewCulled = false, hzbCulled = false, nearMiss = false, clipped = false;
         vec4 pr = vec4(0.0);
         uint packedColour = 0u;
         int kind = kGlyphHidden;
@@ -66,7 +67,9 @@ void main() {
             vec3 c = toView(p);
             Footprint f = glyphFootprint(c, r);
             kind = f.kind;
-            if (uTestView && f.kind == kGlyphHidden) {
+            if (glyphClipped(p, r, f.kind)) {
+                clipped = true;
+            } else if (uTestView && f.kind == kGlyphHidden) {
                 viewCulled = true;
             } else if (uTestHzb && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat)) {
                 float nearest = reversedDepth(-c.z - r);
@@ -77,7 +80,7 @@ void main() {
                 hzbCulled = nearest < farthest;
                 nearMiss = hzbCulled && uNearMissRadii > 0.0 && (f.kind == kGlyphRayCast || f.kind == kGlyphSplat) && reversedDepth(-c.z - r * (1.0 + uNearMissRadii)) >= farthest;
             }
-            keep = !viewCulled && !hzbCulled;
+            keep = !clipped && !viewCulled && !hzbCulled;
             pr = vec4(p, r);
             // Resolved for the glyphs kept only (and the near misses, which the fill reads, do
             // not need it): most candidates are culled.
@@ -118,6 +121,7 @@ void main() {
         hzbs += lanesIn(ballotARB(hzbCulled));
         views += lanesIn(ballotARB(viewCulled));
         owners += lanesIn(ballotARB(owner));
+        clips += lanesIn(ballotARB(clipped));
     }
     if (leader) {
         if (rayCasts > 0u) atomicAdd(rayCast, rayCasts);
@@ -125,5 +129,6 @@ void main() {
         if (hzbs > 0u) atomicAdd(culledHzb, hzbs);
         if (views > 0u) atomicAdd(culledView, views);
         if (owners > 0u) atomicAdd(skippedOwners, owners);
+        if (clips > 0u) atomicAdd(culledClip, clips);
     }
 }

@@ -1,6 +1,6 @@
 // The block half of the per-glyph stage: one invocation per work item (a run of at most 128
 // particles of one block) tests the block's box against the HZB and appends the items whose
-// block may show to a compact list, which the culling pass (cull.comp) then walks. A hidden
+// block may show (and that the clip keeps) to a compact list, which the culling pass (cull.comp) then walks. A hidden
 // block's particles count as culled by the HZB. Without uTestHzb every item is listed.
 //
 // A pass of its own because on llvmpipe a workgroup costs about 4.5 us before it does anything
@@ -26,6 +26,7 @@ layout(std430, binding = 7) buffer Command {
     uint culledView;
     uint skippedOwners;
     uint culledBlocks;  // of culledHzb, the particles of whole hidden blocks
+    uint culledClip;    // removed by the clip: particles of blocks wholly outside, and glyphs
 };
 layout(std430, binding = 10) readonly buffer Blocks { float blocks[]; };  // lo.xyz, hi.xyz
 layout(std430, binding = 13) buffer Listed { uint listedCount; uint listed[]; };  // indices into work[]
@@ -57,12 +58,28 @@ bool blockHidden(uint block) {
     return reversedDepth(wMin) < hzbFarthestFine(pixelRect(ndcLo, ndcHi), 8);
 }
 
+// Whether a block's box lies wholly outside a clip plane: none of its spheres is kept (its
+// centres lie inside the box, and with caps its spheres do too).
+bool blockClipped(uint block) {
+    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]);
+    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]);
+    for (int k = 0; k < uClipCount; ++k) {
+        vec3 n = uClipScene[k].xyz;
+        vec3 nearest = mix(hi, lo, greaterThanEqual(n, vec3(0.0)));
+        // A margin for the rounding of the dot product next to glyphClipped's own.
+        float margin = 1e-5 * (abs(uClipScene[k].w) + dot(abs(n), max(abs(lo), abs(hi))));
+        if (dot(n, nearest) > uClipScene[k].w + margin) return true;
+    }
+    return false;
+}
+
 void main() {
     uint k = gl_GlobalInvocationID.x;
     bool inRange = k < uItemCount;
     uvec4 item = inRange ? work[uItemBegin + k] : uvec4(0u);
-    bool hidden = inRange && uTestHzb && blockHidden(item.z);
-    bool listedHere = inRange && !hidden;
+    bool clipped = inRange && uClipCount > 0 && blockClipped(item.z);
+    bool hidden = inRange && !clipped && uTestHzb && blockHidden(item.z);
+    bool listedHere = inRange && !hidden && !clipped;
     uint64_t mask = ballotARB(listedHere);
     bool leader = subgroupLeader();
     uint count = lanesIn(mask);
@@ -74,4 +91,5 @@ void main() {
         atomicAdd(culledHzb, item.y);
         atomicAdd(culledBlocks, item.y);
     }
+    if (clipped) atomicAdd(culledClip, item.y);
 }

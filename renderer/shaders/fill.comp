@@ -36,6 +36,7 @@ layout(std430, binding = 7) buffer FillStats {
     uint culledView;
     uint skippedOwners;
     uint culledBlocks;
+    uint culledClip;     // blocks wholly outside the clip (cull_blocks.comp)
 };
 // HZB level 0 (the same buffer as hzb[] at binding 9), as bits: positive floats order as uints.
 layout(std430, binding = 14) buffer HzbLevel0 { uint level0[]; };
@@ -45,20 +46,23 @@ uniform int uMaxFillPixels;  // glyphs with larger footprints fill nothing (few,
 const float kShrink = 1.0 - 1.0 / 4096.0;
 const float kFartherDepth = 1.0 - 4e-6;
 
-// Fills with the sphere of view-space centre c and radius r; returns the pixels written.
+// Fills with the sphere of scene-frame centre p and radius r; returns the pixels written.
 // hidden: behind the HZB over its footprint (it cannot fill anything); outside: not on screen.
-uint fillSphere(vec3 c, float r, out bool hidden, out bool outside) {
+// What the clip removes fills nothing; a sphere it cuts open fills with its caps too.
+uint fillSphere(vec3 p, float r, out bool hidden, out bool outside) {
     hidden = false;
+    vec3 c = toView(p);
     Footprint f = glyphFootprint(c, r);
     outside = f.kind == kGlyphHidden;
     if (f.kind != kGlyphRayCast && f.kind != kGlyphSplat) return 0u;
+    if (glyphClipped(p, r, f.kind)) return 0u;
     float nearest = reversedDepth(-c.z - r);
     int stride = uHzbSize[0].x;
     if (f.kind == kGlyphSplat) {
         // One pixel at the sphere's nearest depth: the one whose centre its quarter-pixel quad
         // holds, found as splats.comp finds it (tested equal to the rasteriser's).
-        ivec2 p = ivec2(floor((f.lo * 0.5 + 0.5) * uViewport));
-        uint at = uint(p.y * stride + p.x);
+        ivec2 pixel = ivec2(floor((f.lo * 0.5 + 0.5) * uViewport));
+        uint at = uint(pixel.y * stride + pixel.x);
         float depth = nearest * kFartherDepth;
         hidden = !(depth > uintBitsToFloat(level0[at]));
         if (hidden) return 0u;
@@ -96,6 +100,10 @@ uint fillSphere(vec3 c, float r, out bool hidden, out bool outside) {
                     vec3 dir = pixelRay(centre);
                     float tNear, tFar;
                     if (!intersectSphere(c, shrunk, dir, tNear, tFar)) continue;
+                    // Cut open: where the glyph pass is sure to find the ray inside every
+                    // plane too (by a margin), at the entry it finds (a cap's or the sphere's).
+                    int inPlane, outPlane;
+                    if (uClipCap && uClipCount > 0 && !(clipRay(dir, tNear, tFar, inPlane, outPlane) && tNear < tFar * (1.0 - 1e-5))) continue;
                     float w = tNear * -dir.z;
                     if (!(w > uNear)) continue;
                     float depth = reversedDepth(w) * kFartherDepth;
@@ -122,7 +130,7 @@ void main() {
         uint written = 0u;
         if (i < uCount) {
             vec4 pr = uintBitsToFloat(uvec4(glyphs[6u * i], glyphs[6u * i + 1u], glyphs[6u * i + 2u], glyphs[6u * i + 3u]));
-            written = fillSphere(toView(pr.xyz), pr.w, hidden, outside);
+            written = fillSphere(pr.xyz, pr.w, hidden, outside);
         }
         bool owner = false;
 #else
@@ -135,7 +143,7 @@ void main() {
         bool owner = inRange && isOwner(uParticleBase + i);
         bool hidden = false, outside = false;
         uint written = 0u;
-        if (inRange && !owner && !typeHidden(particleType(i))) written = fillSphere(toView(particlePosition(i, item.z)), particleRadius(i, particleType(i)), hidden, outside);
+        if (inRange && !owner && !typeHidden(particleType(i))) written = fillSphere(particlePosition(i, item.z), particleRadius(i, particleType(i)), hidden, outside);
 #endif
         writes += written;
         filledGlyphs += lanesIn(ballotARB(written > 0u));

@@ -36,15 +36,21 @@ void main() {
     vec3 dir = pixelRay(gl_FragCoord.xy);
     float tNear, tFar;
     if (!intersectSphere(vCentre, vRadius, dir, tNear, tFar)) discard;
+    // Cut open by the clip: the ray's part inside the sphere and every plane, a plane's cap
+    // where a plane bounds it.
+    int inPlane = -1, outPlane = -1;
+    if (uClipCap && !clipRay(dir, tNear, tFar, inPlane, outPlane)) discard;
     float wPerT = -dir.z;
     float t = tNear;
     float facing = 1.0;
+    int plane = inPlane;
     if (tNear * wPerT < uNear) {         // near plane cuts the sphere, or the eye is inside it:
         t = tFar;                        // show the inside of the far half
         facing = -1.0;
+        plane = outPlane;
         if (tFar * wPerT < uNear) discard;
     }
     gl_FragDepth = min(reversedDepth(t * wPerT), gl_FragCoord.z);
-    vec3 normal = facing * (t * dir - vCentre) / vRadius;
+    vec3 normal = facing * (plane >= 0 ? uClipView[plane].xyz : (t * dir - vCentre) / vRadius);
     outNDotV = clamp(dot(normal, -dir), 0.0, 1.0);
 }

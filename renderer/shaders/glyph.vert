@@ -26,7 +26,7 @@ void main() {
     vWord = inWord;
     vSplat = f.kind == kGlyphSplat ? 1 : 0;
     vId = inParticle + 1u;
-    if (f.kind == kGlyphHidden || (uSkipSplats && f.kind == kGlyphSplat) || (uPoints && f.kind != kGlyphSplat)) {
+    if (f.kind == kGlyphHidden || glyphClipped(inPositionRadius.xyz, r, f.kind) || (uSkipSplats && f.kind == kGlyphSplat) || (uPoints && f.kind != kGlyphSplat)) {
         gl_Position = vec4(2.0, 2.0, 2.0, 1.0);
         return;
     }

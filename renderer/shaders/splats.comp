@@ -29,7 +29,7 @@ void main() {
         vec4 pr = uintBitsToFloat(uvec4(glyphs[6u * i], glyphs[6u * i + 1u], glyphs[6u * i + 2u], glyphs[6u * i + 3u]));
         vec3 c = toView(pr.xyz);
         Footprint f = glyphFootprint(c, pr.w);
-        if (f.kind != kGlyphSplat) continue;
+        if (f.kind != kGlyphSplat || glyphClipped(pr.xyz, pr.w, f.kind)) continue;
         // The quad spans the pixel's [0.25, 0.75]: its only covered centre is that pixel's.
         ivec2 p = ivec2(floor((f.lo * 0.5 + 0.5) * uViewport));
         uint pixel = uint(p.y) * uint(uViewport.x) + uint(p.x);

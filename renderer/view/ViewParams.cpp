@@ -19,4 +19,20 @@ ViewParams makeViewParams(const protocol::Camera& camera, const protocol::ClipRa
     return v;
 }
 
+void setClip(ViewParams& v, const protocol::ClipPlanes& planes, const protocol::Camera& camera) {
+    v.clipCount = planes.count;
+    v.clipCap = planes.cap;
+    const glm::dmat3 rotation = protocol::viewRotation(camera);
+    for (int k = 0; k < protocol::kMaxClipPlanes; ++k) {
+        if (k >= planes.count) {
+            v.clipScene[k] = v.clipView[k] = glm::vec4(0.0f);
+            continue;
+        }
+        const protocol::ClipPlane& p = planes.planes[k];
+        v.clipScene[k] = glm::vec4(glm::vec3(p.normal), static_cast<float>(p.offset));
+        // x = R^T v + eye: dot(n, x) <= d  <=>  dot(R n, v) <= d - dot(n, eye).
+        v.clipView[k] = glm::vec4(glm::vec3(rotation * p.normal), static_cast<float>(p.offset - glm::dot(p.normal, camera.eye)));
+    }
+}
+
 } // namespace glyphcast::view

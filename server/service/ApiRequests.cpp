@@ -2,6 +2,7 @@
 
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
+#include "protocol/Clip.h"
 
 #include <boost/json.hpp>
 
@@ -90,6 +91,10 @@ std::optional<protocol::Error> parseCommon(const json::object& o, const std::vec
                     return bad("\"colourRange\" must be null (the timestep's own) or [lo, hi] of finite numbers, lo <= hi");
             }
             r.colourRange = range;
+        } else if (key == "clip") {
+            protocol::ClipParseResult clip = protocol::readClip(value);
+            if (auto* e = std::get_if<std::string>(&clip)) return bad(*e);
+            r.clip = std::get<protocol::Clip>(clip);
         } else if (!extra(key, value)) {
             return bad("unknown field \"" + std::string(key) + "\"");
         }

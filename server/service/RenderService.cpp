@@ -442,6 +442,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     gl::FrameSettings frameSettings = detail::frameSettings(settings.culling, settings.cellTest, shown.column.get(), settings.colourMap, settings.colourRange);
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
     frameSettings.hiddenTypes = detail::typeBits(*scene, settings.hiddenTypes);
+    frameSettings.clip = settings.clip;
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -464,6 +465,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     wire.particles = stats.particles;
     wire.glyphsDrawn = stats.glyphsDrawn();
     wire.cellsVisiblePercent = stats.cellsVisiblePercent();
+    wire.clipped = stats.culledByClip;
     wire.culling = settings.culling;
     wire.dataset = datasetName(shows.dataset);
     wire.timestep = shows.timestep;
@@ -518,6 +520,7 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
         gl::FrameRenderer& renderer = state.renderers.rendererFor(width, height);
         gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.column.get());
         fs.hiddenTypes = detail::typeBits(*shown.scene, shown.settings.hiddenTypes);  // what the viewer sees is what is picked
+        fs.clip = shown.settings.clip;
         renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
         const std::uint32_t glyph = renderer.idAt(px, py);

@@ -58,6 +58,7 @@ struct StillRequest {
     protocol::ColourMap colourMap = protocol::ColourMap::Viridis;
     protocol::ColourRange colourRange;  // automatic: the timestep's own
     std::vector<std::string> hiddenTypes;  // type names not drawn
+    protocol::Clip clip;                   // world coordinates
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;

@@ -19,6 +19,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
             next.colourRange = {};
             next.highlight.clear();
             next.hiddenTypes.clear();
+            next.clip = {};  // another data set's coordinates
         }
     }
     const protocol::DatasetInfo& info = datasets.at(next.dataset);
@@ -44,6 +45,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.loop) next.loop = *st.loop;
     if (st.highlight) next.highlight = *st.highlight;
     if (st.hiddenTypes) next.hiddenTypes = *st.hiddenTypes;  // names a timestep lacks hide nothing
+    if (st.clip) next.clip = *st.clip;
     return next;
 }
 

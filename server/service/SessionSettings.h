@@ -30,6 +30,7 @@ struct SessionSettings {
     bool loop = true;
     std::vector<std::uint32_t> highlight;  // picked particles' ids, shown highlighted
     std::vector<std::string> hiddenTypes;  // type names not drawn
+    protocol::Clip clip;                   // world coordinates
     bool operator==(const SessionSettings&) const = default;
 };
 

@@ -16,6 +16,7 @@ inline void writeFrameStatsJson(std::ostream& out, const gl::FrameStats& s) {
         << ", \"cells_non_empty\": " << s.cellsNonEmpty << ", \"glyphs_drawn\": " << s.glyphsDrawn() << ", \"owners_drawn_first\": " << s.ownersDrawn
         << ", \"glyphs_ray_cast\": " << s.rayCast << ", \"glyphs_splatted\": " << s.splatted << ", \"culled_by_cell\": " << s.culledByCell
         << ", \"culled_by_hzb\": " << s.culledByHzb << ", \"culled_in_whole_blocks\": " << s.culledByBlock << ", \"culled_by_view\": " << s.culledByView
+        << ", \"culled_by_clip\": " << s.culledByClip << ", \"cells_clipped\": " << s.cellsClipped
         << ", \"occluders\": " << s.occluders << ", \"fill_particles\": " << s.fillParticles << ", \"fillers\": " << s.fillers
         << ", \"filled_pixels\": " << s.filledPixels << ", \"second_round\": " << s.secondRound << ", \"batches\": " << s.batches << ", \"gpu_ms\": {";
     for (int i = 0; i < static_cast<int>(gl::Stage::Count); ++i)

@@ -33,7 +33,7 @@ constexpr const char* kSynopsis = R"(usage: glyphcast-bench interact [options]
 
 A viewer's interactions against its frames, through the render service in one process: a
 camera nudge (a quarter degree of orbit) to its frame, the same camera again to its frame (a
-view held still), a pick to its answer, the picked particle's highlight to its frame, a colour
+view held still), a slab clip cut open to its frame and held, a pick to its answer, the picked particle's highlight to its frame, a colour
 map change to its frame, a change between two columns held to its frame; --runs times each,
 interleaved; medians, and each over the two frames'.
 Frames are interactive JPEG at full resolution (the still delay is off), as the pick renders.)";
@@ -134,8 +134,9 @@ int interact(const std::vector<std::string>& args) {
         colourFrame(s, columns[0], "viridis");
     }
 
-    std::vector<double> frameMs, renderMs, stillMs, pickMs, highlightMs, mapMs, columnMs;
+    std::vector<double> frameMs, renderMs, stillMs, pickMs, highlightMs, mapMs, columnMs, clipMs, clipStillMs;
     std::size_t hits = 0;
+    std::uint64_t clipped = 0;
     for (int r = 0; r < runs; ++r) {
         auto t0 = Clock::now();
         const protocol::Camera c = protocol::orbit(start, glm::radians(0.25 * (r + 1)), 0.0);
@@ -148,6 +149,39 @@ int interact(const std::vector<std::string>& args) {
         show(c);  // the same camera again: what a frame of a view held still costs
         ack(inbox->next("stats"));
         stillMs.push_back(msSince(t0));
+
+        // A slab a tenth of the set wide through its middle, cut open: its first frame, the
+        // same view held (the clip's cells are never read), and the clip cleared again.
+        protocol::Settings slab;
+        slab.clip = protocol::Clip{};
+        const double mid = 0.5 * (info.bounds.lo.x + info.bounds.hi.x), half = 0.05 * (info.bounds.hi.x - info.bounds.lo.x);
+        slab.clip->slab = protocol::ClipSlab{0, mid - half, mid + half};
+        slab.clip->cap = true;
+        t0 = Clock::now();
+        apply(slab);
+        for (;;) {
+            const json::object st = inbox->next("stats");
+            ack(st);
+            if (st.at("clipped").to_number<double>() > 0) {
+                clipped = static_cast<std::uint64_t>(st.at("clipped").to_number<double>());
+                break;
+            }
+        }
+        clipMs.push_back(msSince(t0));
+        t0 = Clock::now();
+        show(c);
+        ack(inbox->next("stats"));
+        clipStillMs.push_back(msSince(t0));
+        protocol::Settings whole;
+        whole.clip = protocol::Clip{};
+        apply(whole);
+        for (;;) {
+            const json::object st = inbox->next("stats");
+            ack(st);
+            if (st.at("clipped").to_number<double>() == 0) break;
+        }
+        show(c);  // a held frame of the whole set again, for the next round's pick
+        ack(inbox->next("stats"));
 
         t0 = Clock::now();
         apply(protocol::Pick{0.5, 0.5, static_cast<std::uint64_t>(r + 1)});
@@ -185,6 +219,9 @@ int interact(const std::vector<std::string>& args) {
     auto frames = [&](double ms) { return std::make_pair(frame > 0 ? ms / frame : 0.0, still > 0 ? ms / still : 0.0); };
     std::printf("frame, camera moved (nudged to its frame): %.1f ms (render %.1f ms)\n", frame, median(renderMs));
     std::printf("frame, camera held (the same camera again): %.1f ms\n", still);
+    std::printf("slab clip, cut open (a tenth of x through the middle; %llu particles clipped): first frame %.1f ms (%.2f held frames), held %.1f ms "
+                "(%.2f of the whole set's)\n",
+                static_cast<unsigned long long>(clipped), median(clipMs), median(clipMs) / still, median(clipStillMs), median(clipStillMs) / still);
     const auto [pickMoving, pickStill] = frames(median(pickMs));
     std::printf("pick (sent to answered): %.1f ms: %.2f moving frames, %.2f held frames; %zu of %d hit\n", median(pickMs), pickMoving, pickStill, hits, runs);
     if (!highlightMs.empty()) {

@@ -6,6 +6,7 @@
 #include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
 #include "protocol/CameraPath.h"
+#include "protocol/Clip.h"
 #include "renderer/view/ShadingModel.h"
 #include "renderer/view/ViewParams.h"
 #include "renderer/data/ParticleSource.h"
@@ -14,6 +15,8 @@
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/Scene.h"
 #include "server/encode/ImageFile.h"
+
+#include <boost/json.hpp>
 
 #include <chrono>
 #include <cmath>
@@ -59,6 +62,8 @@ CommandLine makeCommandLine() {
         ("colour-map", CommandLine::value("MAP"), "viridis (default) | coolwarm | categorical, for --colour-by")
         ("colour-range", CommandLine::value("LO,HI"), "the values the map spans (default: the column's own range in the frame)")
         ("hide-types", CommandLine::value("A,B,..."), "type names not drawn (neither glyphs nor occluders: what they cover shows)")
+        ("clip", CommandLine::value("JSON"),
+         "the view's clip, as the API takes it: '{\"slab\": {\"axis\": \"x\", \"range\": [LO, HI]}, \"plane\": {\"normal\": [X, Y, Z], \"offset\": D}, \"cap\": true}'")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
         ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (1)")
         ("background", CommandLine::value("R,G,B"), "background colour in 0..1 (default 0.08,0.09,0.11)")
@@ -152,6 +157,14 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
         if (std::sscanf(v->c_str(), "%f,%f%c", &lo, &hi, &end) != 2 || !std::isfinite(lo) || !std::isfinite(hi) || lo > hi)
             usageError("--colour-range needs LO,HI: two finite numbers, LO <= HI");
         s.colourRange = glm::vec2(lo, hi);
+    }
+    if (auto v = cl.get("clip")) {
+        boost::system::error_code ec;
+        const boost::json::value parsed = boost::json::parse(*v, ec);
+        if (ec) usageError("--clip is not valid JSON: " + ec.message());
+        protocol::ClipParseResult clip = protocol::readClip(parsed);
+        if (auto* e = std::get_if<std::string>(&clip)) usageError("--clip: " + *e);
+        s.clip = std::get<protocol::Clip>(clip);
     }
     s.secondRound = !cl.has("one-round");
     s.exactTest = !cl.has("no-pixel-test");

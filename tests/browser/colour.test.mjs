@@ -6,7 +6,7 @@
 import { execFileSync } from 'node:child_process';
 import { readFileSync, writeFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
-import { fail, start, canvasHash } from './harness.mjs';
+import { fail, start, canvasHash, pngDiff, pngUrl, canvasUrl } from './harness.mjs';
 
 const [serverExe, outputDir = '.'] = process.argv.slice(2);
 if (!serverExe) throw new Error('usage: node colour.test.mjs SERVER_EXE [OUTPUT_DIR]');
@@ -88,22 +88,7 @@ try {
   const reference = join(work, 'reference.png');
   execFileSync(join(dirname(serverExe), 'glyphcast-render'), ['--data', dataFile, '--camera', JSON.stringify(view.camera), '--size', `${view.width}x${view.height}`,
     '--colour-by', view.colourBy, '--colour-map', view.colourMap, '--colour-range', view.colourRange.join(','), '--out', reference], { stdio: 'ignore' });
-  const compared = await page.evaluate(async ([a, b]) => {
-    const pixels = async (b64) => {
-      const bitmap = await createImageBitmap(await (await fetch(`data:image/png;base64,${b64}`)).blob());
-      const c = new OffscreenCanvas(bitmap.width, bitmap.height), g = c.getContext('2d');
-      g.drawImage(bitmap, 0, 0);
-      return { w: bitmap.width, h: bitmap.height, d: g.getImageData(0, 0, bitmap.width, bitmap.height).data };
-    };
-    const x = await pixels(a), y = await pixels(b);
-    if (x.w !== y.w || x.h !== y.h) return { size: `${x.w}x${x.h} against ${y.w}x${y.h}` };
-    let differing = 0, lit = 0;
-    for (let i = 0; i < x.d.length; i += 4) {
-      differing += Math.max(Math.abs(x.d[i] - y.d[i]), Math.abs(x.d[i + 1] - y.d[i + 1]), Math.abs(x.d[i + 2] - y.d[i + 2])) > 2 ? 1 : 0;
-      lit += x.d[i] + x.d[i + 1] + x.d[i + 2] > 120 ? 1 : 0;
-    }
-    return { differing, lit, pixels: x.w * x.h };
-  }, [readFileSync(saved).toString('base64'), readFileSync(reference).toString('base64')]);
+  const compared = await pngDiff(page, pngUrl(readFileSync(saved)), pngUrl(readFileSync(reference)));
   if (compared.size) fail(`saved picture ${compared.size} (glyphcast-render's)`);
   else if (compared.lit < compared.pixels / 20 || compared.differing > compared.pixels / 1000)
     fail(`saved picture: ${compared.differing} of ${compared.pixels} pixels differ from glyphcast-render's (${compared.lit} lit)`);
@@ -111,23 +96,14 @@ try {
   await page.waitForFunction(() => location.hash.includes('colour=c_pe') && location.hash.includes('range='), null, { timeout: 10000 });
   const link = page.url();
   if (link.includes('token')) fail(`the shared address holds the token: ${link}`);
-  const shown = await page.evaluate(() => document.getElementById('view').toDataURL('image/png'));
+  const shown = await canvasUrl(page);
   const other = await browser.newPage();
   await other.goto(link);
   // The link's settings go out with the session's first settings: its first still shows them.
   await other.waitForFunction(() => window.glyphcast && window.glyphcast.stillsReceived > 0 && window.glyphcast.lastFrame.still &&
     window.glyphcast.colour().shown?.map === 'coolwarm', null, { timeout: 60000 });
-  const reopened = await other.evaluate(async (first) => {
-    const c = document.getElementById('view'), now = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-    const bitmap = await createImageBitmap(await (await fetch(first)).blob());
-    const o = new OffscreenCanvas(bitmap.width, bitmap.height), g = o.getContext('2d');
-    g.drawImage(bitmap, 0, 0);
-    const was = g.getImageData(0, 0, bitmap.width, bitmap.height).data;
-    if (was.length !== now.length) return -1;
-    let n = 0;
-    for (let i = 0; i < now.length; i += 4) n += Math.max(Math.abs(now[i] - was[i]), Math.abs(now[i + 1] - was[i + 1]), Math.abs(now[i + 2] - was[i + 2])) > 2 ? 1 : 0;
-    return n;
-  }, shown);
+  const again = await pngDiff(other, await canvasUrl(other), shown);
+  const reopened = again.size ? -1 : again.differing;
   if (reopened !== 0) fail(`the reopened link's still differs at ${reopened} pixels`);
   const errors = await page.evaluate(() => window.glyphcast.errors);
   if (errors.length) fail(`server errors: ${JSON.stringify(errors)}`);

@@ -67,3 +67,30 @@ export function canvasHash(page) {
     return { h, lit };
   });
 }
+
+// Pixels of two PNGs (data: URLs) that differ by more than 2 levels in a channel, of how many,
+// and how many of the first are lit; { size } when their sizes differ. Decoded by the page.
+export function pngDiff(page, a, b) {
+  return page.evaluate(async ([x0, y0]) => {
+    const pixels = async (url) => {
+      const bitmap = await createImageBitmap(await (await fetch(url)).blob());
+      const c = new OffscreenCanvas(bitmap.width, bitmap.height), g = c.getContext('2d');
+      g.drawImage(bitmap, 0, 0);
+      return { w: bitmap.width, h: bitmap.height, d: g.getImageData(0, 0, bitmap.width, bitmap.height).data };
+    };
+    const x = await pixels(x0), y = await pixels(y0);
+    if (x.w !== y.w || x.h !== y.h) return { size: `${x.w}x${x.h} against ${y.w}x${y.h}` };
+    let differing = 0, lit = 0;
+    for (let i = 0; i < x.d.length; i += 4) {
+      differing += Math.max(Math.abs(x.d[i] - y.d[i]), Math.abs(x.d[i + 1] - y.d[i + 1]), Math.abs(x.d[i + 2] - y.d[i + 2])) > 2 ? 1 : 0;
+      lit += x.d[i] + x.d[i + 1] + x.d[i + 2] > 120 ? 1 : 0;
+    }
+    return { differing, lit, pixels: x.w * x.h };
+  }, [a, b]);
+}
+
+// A PNG file as a data: URL.
+export const pngUrl = (bytes) => `data:image/png;base64,${Buffer.from(bytes).toString('base64')}`;
+
+// The page's canvas as a PNG data: URL.
+export const canvasUrl = (page) => page.evaluate(() => document.getElementById('view').toDataURL('image/png'));

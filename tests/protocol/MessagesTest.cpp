@@ -76,6 +76,11 @@ TEST(Messages, EachKindParses) {
     EXPECT_EQ(*parsed<Settings>(R"({"type":"settings","hiddenTypes":["O","type 2"]})").hiddenTypes, (std::vector<std::string>{"O", "type 2"}));
     EXPECT_NE(rejected(R"({"type":"settings","hiddenTypes":"O"})").message.find("at most 256 type names"), std::string::npos);
     rejected(R"({"type":"settings","hiddenTypes":[1]})");
+    const Settings clipped = parsed<Settings>(R"({"type":"settings","clip":{"plane":{"normal":[3,0,4],"offset":-2},"cap":false}})");
+    ASSERT_TRUE(clipped.clip && clipped.clip->plane);
+    EXPECT_EQ(clipped.clip->plane->normal, glm::dvec3(0.6, 0, 0.8));
+    EXPECT_FALSE(parsed<Settings>(R"({"type":"settings","clip":null})").clip->active()) << "null clears the clip";
+    EXPECT_NE(rejected(R"({"type":"settings","clip":{"slab":{"axis":"x","range":[1,0]}}})").message.find("lo <= hi"), std::string::npos);
     rejected(R"({"type":"settings","hiddenTypes":[")" + std::string(65, 'x') + R"("]})");
 }
 

@@ -59,6 +59,7 @@ protected:
         gl::FrameSettings none;
         none.culling = protocol::CullingMode::None;
         none.nearPlane = nearPlane;
+        none.clip = settings.clip;
         gl::FrameSettings s = settings;
         s.nearPlane = nearPlane;
         std::uint64_t culledGlyphs = 0;
@@ -173,6 +174,30 @@ TEST_F(CullingGL, TouchingSpheresOnOrbitsStayExact) {
             if (fill == gl::HoleFillMode::RunnersUp) EXPECT_LE(most, held.glyphsDrawn() * 3 / 2);
             else EXPECT_GT(most, held.glyphsDrawn() * 2);
         }
+    }
+}
+
+// Clipped into: a slab cut open and a free plane through the crystal, whose cut faces show the
+// layers under them through the gaps between the caps; culling stays exact on an orbit.
+TEST_F(CullingGL, AClippedCrystalOnAnOrbitStaysExact) {
+    gl::Scene scene(data::generateSynthetic({"fcc", 30000, 4, 1.0}));
+    const protocol::Box3 b = scene.bounds();
+    const glm::dvec3 centre = scene.origin() + 0.5 * (b.lo + b.hi);
+    const protocol::Camera start = protocol::namedView(protocol::ViewName::Iso, b, double(kWidth) / kHeight);
+    const std::vector<protocol::Camera> path = turningPath(start, 5, 3.0);
+    gl::FrameSettings slab;
+    slab.clip.slab = protocol::ClipSlab{0, centre.x - 3.3, centre.x + 2.1};
+    slab.clip.cap = true;
+    for (protocol::CullingMode m : {protocol::CullingMode::Cell, protocol::CullingMode::Both}) {
+        slab.culling = m;
+        checkPath(scene, path, slab, "fcc-slab");
+    }
+    gl::FrameSettings plane;  // through the centre, facing the camera: the near half goes
+    const glm::dvec3 n = glm::normalize(start.eye - start.target);
+    plane.clip.plane = protocol::ClipPlane{n, glm::dot(n, centre) + 0.37};
+    for (const bool cap : {false, true}) {
+        plane.clip.cap = cap;
+        checkPath(scene, path, plane, cap ? "fcc-plane-capped" : "fcc-plane-whole");
     }
 }
 

@@ -117,6 +117,31 @@ TEST_F(PickGL, AClickNamesTheFilesParticleWhereItIsAndItsColumns) {
     EXPECT_NEAR(moved->at("values").as_object().at("c_pe").to_number<double>(), -4.5, 1e-6) << "the colour column, for the atom picked";
 }
 
+// A session's clip: what it cuts away is neither drawn nor picked, and the stats count it.
+TEST_F(PickGL, AClipRemovesWhatItCutsFromTheFrameAndThePicks) {
+    auto service = serve(dir.write("line.lammpstrj", atoms(0, true)));
+    Viewer v(*service);
+    v.apply(protocol::Viewport{200, 100, 1.0});
+    protocol::Settings clip;
+    clip.clip = protocol::Clip{};
+    clip.clip->slab = protocol::ClipSlab{0, 0.0, 16.0};  // keeps the atoms at x = 4 and 12
+    v.apply(clip);
+    v.show(front());
+    for (;;) {
+        const std::optional<json::object> st = v.next("stats");
+        ASSERT_TRUE(st);
+        if (st->at("clipped").to_number<int>() == 3) break;
+    }
+    v.apply(pickAt(across(12), 0.5, 1));
+    const std::optional<json::object> kept = v.next("pick");
+    ASSERT_TRUE(kept && kept->at("hit").as_bool());
+    EXPECT_EQ(kept->at("id").to_number<std::uint32_t>(), kIds[1]);
+    v.apply(pickAt(across(28), 0.5, 2));
+    const std::optional<json::object> cut = v.next("pick");
+    ASSERT_TRUE(cut);
+    EXPECT_FALSE(cut->at("hit").as_bool()) << "the atom at x = 28 is clipped away";
+}
+
 // The next stats whose colouring `pred` accepts (frames for older settings may come first).
 json::object statsWhere(Viewer& v, const std::function<bool(const json::value&)>& pred) {
     for (int i = 0; i < 50; ++i) {

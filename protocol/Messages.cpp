@@ -190,6 +190,9 @@ ParseResult parseSettings(const json::object& o) {
                 names.push_back(text);
             }
             s.hiddenTypes = std::move(names);
+        } else if (key == "ambientOcclusion") {
+            if (auto e = readChoice(value, "ambientOcclusion", {"off", "stills", "always"}, text)) return bad(*e);
+            s.ambientOcclusion = parseAoMode(text);
         } else if (key == "clip") {
             ClipParseResult clip = readClip(value);
             if (auto* e = std::get_if<std::string>(&clip)) return bad(*e);

@@ -78,6 +78,7 @@ struct Settings {
     std::optional<std::vector<std::string>> hiddenTypes;
     // The view's clip (protocol/Clip.h): a slab and a free plane, whole or cut open; null none.
     std::optional<Clip> clip;
+    std::optional<AoMode> ambientOcclusion;  // off | stills | always
 };
 inline constexpr std::size_t kMaxHighlights = 2;
 

@@ -28,6 +28,15 @@ std::optional<CellTestMethod> parseCellTestMethod(std::string_view name) {
 
 std::string_view cellTestMethodName(CellTestMethod method) { return method == CellTestMethod::Hzb ? "hzb" : "queries"; }
 
+std::optional<AoMode> parseAoMode(std::string_view name) {
+    if (name == "off") return AoMode::Off;
+    if (name == "stills") return AoMode::Stills;
+    if (name == "always") return AoMode::Always;
+    return std::nullopt;
+}
+
+std::string_view aoModeName(AoMode mode) { return mode == AoMode::Off ? "off" : mode == AoMode::Stills ? "stills" : "always"; }
+
 std::optional<ColourMap> parseColourMap(std::string_view name) {
     if (name == "viridis") return ColourMap::Viridis;
     if (name == "coolwarm") return ColourMap::Coolwarm;

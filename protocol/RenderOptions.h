@@ -27,6 +27,12 @@ enum class ColourMap { Viridis, Coolwarm, Categorical };
 std::optional<ColourMap> parseColourMap(std::string_view name);  // viridis | coolwarm | categorical
 std::string_view colourMapName(ColourMap map);
 
+// When a session's frames get ambient occlusion (docs/RENDERING.md): never, its stills only (the
+// frame sent once the camera rests), or every frame.
+enum class AoMode { Off, Stills, Always };
+std::optional<AoMode> parseAoMode(std::string_view name);  // off | stills | always
+std::string_view aoModeName(AoMode mode);
+
 // A picture's file format: stills (the socket's and the HTTP API's), movie frames, the tools'
 // output files. Not the wire's Codec (FrameHeader.h), which numbers how one streamed frame's
 // bytes are coded and gets video codecs next; a still's bytes are a PNG or JPEG file either way.

@@ -57,7 +57,7 @@ function viewState() {
   if (!camera || !welcome) return null;
   const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
   return { dataset: $('dataset').value, timestep: playback.timestep, camera, width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h),
-    ...colouring.settings(), ...typeList.settings(), ...clipping.settings() };
+    ...colouring.settings(), ...typeList.settings(), ...clipping.settings(), ambientOcclusion: $('ao').value };
 }
 state.view = viewState;
 const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
@@ -113,6 +113,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
         if (linked.colourBy) colouring.restore(linked);
         if (linked.hiddenTypes) typeList.restore(linked.hiddenTypes);
         if (linked.clip) clipping.restore(linked.clip);
+        if (linked.ambientOcclusion) $('ao').value = linked.ambientOcclusion;
         linked = null;
       }
       if (!camera) resetView();
@@ -175,6 +176,7 @@ function sendSettings() {
     ...colouring.settings(),
     ...typeList.settings(),
     ...clipping.settings(),
+    ambientOcclusion: $('ao').value,
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,

@@ -1,5 +1,5 @@
 // Saving a picture of the current view: the view state the page shows (data set, timestep,
-// camera, colouring, hidden types, clip) rendered by the server at full quality through POST /api/render (the same
+// camera, colouring, hidden types, clip, ambient occlusion) rendered by the server at full quality through POST /api/render (the same
 // renderer as glyphcast-render, so the file equals what glyphcast-render gives for that state),
 // as PNG or as EXR with a Z channel of view distances, at the view's size or twice it.
 
@@ -23,6 +23,7 @@ export class Saver {
       width: Math.max(1, Math.round(v.width * scale)), height: Math.max(1, Math.round(v.height * scale)),
       colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes,
       clip: v.clip,
+      ambientOcclusion: v.ambientOcclusion !== 'off', // a saved picture is a still
     };
     this.el.button.disabled = true;
     this.el.status.textContent = 'rendering…';

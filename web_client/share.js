@@ -1,6 +1,6 @@
 // The view state in the page's address, so a copied link reopens the same picture: the data set,
 // timestep, camera (numbers written as JavaScript writes them: they read back exactly),
-// colouring, hidden types and clip, as URL fragment parameters (the fragment never reaches the server; the access token,
+// colouring, hidden types, clip and shading, as URL fragment parameters (the fragment never reaches the server; the access token,
 // when the page was opened with one there, is never written back).
 
 const num = (s) => (s === null || s === '' ? NaN : Number(s));
@@ -21,6 +21,7 @@ export function encodeView(v) {
   if (v.clip?.slab) p.set('slab', [v.clip.slab.axis, ...v.clip.slab.range].join(','));
   if (v.clip?.plane) p.set('plane', [...v.clip.plane.normal, v.clip.plane.offset].join(','));
   if (v.clip?.cap) p.set('cap', '1');
+  if (v.ambientOcclusion) p.set('ao', v.ambientOcclusion);
   if (v.colourBy) {
     p.set('colour', v.colourBy);
     p.set('map', v.colourMap);
@@ -45,6 +46,7 @@ export function decodeView(hash) {
   if (slab.length === 3 && ['x', 'y', 'z'].includes(slab[0]) && ends.every(Number.isFinite) && ends[0] <= ends[1]) clip.slab = { axis: slab[0], range: ends };
   if (plane.length === 4 && plane.every(Number.isFinite) && Math.hypot(plane[0], plane[1], plane[2]) > 0) clip.plane = { normal: plane.slice(0, 3), offset: plane[3] };
   if (clip.slab || clip.plane) v.clip = clip;
+  if (['off', 'stills', 'always'].includes(p.get('ao'))) v.ambientOcclusion = p.get('ao');
   if (p.get('colour')) {
     v.colourBy = p.get('colour');
     v.colourMap = p.get('map') || 'viridis';

@@ -41,6 +41,14 @@ float ParticleSet::maxRadius() const {
     return r;
 }
 
+float ParticleSet::typicalRadius() const {
+    const std::size_t n = std::min<std::size_t>(size(), 4096);
+    if (n == 0) return types.empty() ? 1.0f : types[0].radius;
+    double sum = 0;
+    for (std::size_t i = 0; i < n; ++i) sum += radiusOf(i);
+    return static_cast<float>(sum / static_cast<double>(n));
+}
+
 protocol::Box3 ParticleSet::centreBounds() const {
     const protocol::Box3 b = localCentreBounds();
     return b.empty() ? b : protocol::Box3{b.lo + origin, b.hi + origin};

@@ -124,6 +124,9 @@ struct ParticleSet {
     std::uint32_t typeOf(std::size_t i) const { return typeIds.empty() ? 0u : typeIds[i]; }
     float radiusOf(std::size_t i) const { return radii.empty() ? types[typeOf(i)].radius : radii[i]; }
     float maxRadius() const;
+    // A radius typical of the set (the mean of its first 4096 particles'): what the ambient
+    // occlusion's reach is measured in.
+    float typicalRadius() const;
 
     // Bounds of the particle centres, and of the spheres (centres inflated by their radii), in
     // world coordinates; the local ones are relative to `origin` (what the renderer uses).

@@ -9,9 +9,27 @@ DeferredShading::DeferredShading()
     : program_(gl::buildProgram({"fullscreen.vert", "shade.frag"}, view::shading::glslDefines())), view_(program_.id()),
       background_(glGetUniformLocation(program_.id(), "uBackground")), highlight_(glGetUniformLocation(program_.id(), "uHighlight")),
       column_(glGetUniformLocation(program_.id(), "uColumn")), map_(glGetUniformLocation(program_.id(), "uMap")),
-      range_(glGetUniformLocation(program_.id(), "uRange")), vao_(gl::VertexArray::create()) {}
+      range_(glGetUniformLocation(program_.id(), "uRange")), ao_(glGetUniformLocation(program_.id(), "uAo")),
+      aoRadius_(glGetUniformLocation(program_.id(), "uAoRadius")), vao_(gl::VertexArray::create()) {
+    aoProgram_ = gl::buildProgram({"fullscreen.vert", "ao.frag"}, view::shading::glslDefines());
+    aoView_ = ViewUniforms(aoProgram_.id());
+    aoReach_ = glGetUniformLocation(aoProgram_.id(), "uAoRadius");
+}
 
 void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const Settings& s) {
+    const bool ao = s.aoRadius > 0.0f;
+    glDisable(GL_DEPTH_TEST);
+    glBindVertexArray(vao_.id());
+    if (ao) {
+        target.bindForOcclusion();
+        aoView_.set(view, 0.0f);
+        glProgramUniform1f(aoProgram_.id(), aoReach_, s.aoRadius);
+        glUseProgram(aoProgram_.id());
+        glBindTextureUnit(0, target.depth());
+        glBindTextureUnit(1, target.normals());
+        glBindTextureUnit(2, target.ids());
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+    }
     target.bindForShading();
     view_.set(view, 0.0f);
     const GLuint p = program_.id();
@@ -20,12 +38,14 @@ void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const S
     glProgramUniform1i(p, column_, s.column);
     glProgramUniform1i(p, map_, static_cast<GLint>(s.map));
     glProgramUniform2f(p, range_, s.range.x, s.range.y);
+    glProgramUniform1i(p, ao_, ao ? 1 : 0);
+    glProgramUniform1f(p, aoRadius_, s.aoRadius);
     glUseProgram(program_.id());
     glBindTextureUnit(0, target.words());
     glBindTextureUnit(1, target.nDotV());
     glBindTextureUnit(2, target.ids());
-    glDisable(GL_DEPTH_TEST);
-    glBindVertexArray(vao_.id());
+    glBindTextureUnit(3, target.occlusion());
+    glBindTextureUnit(4, target.depth());
     glDrawArrays(GL_TRIANGLES, 0, 3);
     glBindVertexArray(0);
 }

@@ -14,8 +14,9 @@
 
 namespace glyphcast::gl {
 
-// Stage 4.2: one full-screen pass that shades the G-buffer (splats with the disc-mean shade).
-// Render thread only.
+// Stage 4.2: one full-screen pass that shades the G-buffer (splats with the disc-mean shade),
+// after, with ambient occlusion, one that finds each pixel's openness (ao.frag; the G-buffer's
+// normals must have been written). Render thread only.
 class DeferredShading {
 public:
     DeferredShading();  // throws GlError
@@ -26,13 +27,14 @@ public:
         view::ColourMap map = view::ColourMap::Viridis;
         glm::vec2 range{0.0f, 1.0f};
         std::array<std::uint32_t, 2> highlight{};  // glyph ids (particle index + 1; 0: none) drawn tinted and outlined
+        float aoRadius = 0.0f;  // > 0: ambient occlusion within this reach (world units)
     };
     void run(GBuffer& target, const view::ViewParams& view, const Settings& settings);
 
 private:
-    gl::Program program_;
-    ViewUniforms view_;
-    GLint background_, highlight_, column_, map_, range_;
+    gl::Program program_, aoProgram_;
+    ViewUniforms view_, aoView_;
+    GLint background_, highlight_, column_, map_, range_, ao_, aoRadius_, aoReach_;
     gl::VertexArray vao_;
 };
 

@@ -1,4 +1,5 @@
 #include "renderer/gl/FrameRenderer.h"
+#include "renderer/view/ShadingModel.h"
 
 #include "renderer/gl/Device.h"
 
@@ -9,9 +10,10 @@
 namespace glyphcast::gl {
 namespace {
 
-DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column) {
+DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column, float aoRadius) {
     DeferredShading::Settings d;
     d.background = s.background;
+    d.aoRadius = aoRadius;
     d.highlight = s.highlight;
     if (column) {
         d.column = true;
@@ -221,6 +223,8 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     last_ = &h;
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
+    gbuffer_->setNormals(f.s.ambientOcclusion);
+    lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * f.scene.particles().typicalRadius();
     const data::CellGrid& grid = f.scene.grid();
     if (f.s.hiddenTypes != h.hiddenTypes_) {  // owners of a type hidden now must go; a type shown again may own pixels
         h.valid_ = false;
@@ -544,7 +548,7 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column));
+    shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column, lastAoRadius_));
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);
     // Owners beyond the list's room (never seen: the lists share no particle, so there is at
@@ -606,7 +610,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->lastSplats_), last_->occluderCount_,
                      gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
-    shading_.run(*gbuffer_, view_, shadeSettings(s, last_->colouring_ ? lastColumn_ : nullptr));
+    shading_.run(*gbuffer_, view_, shadeSettings(s, last_->colouring_ ? lastColumn_ : nullptr, lastAoRadius_));
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
     stats.ownersDrawn = last_->occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;

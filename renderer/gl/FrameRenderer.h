@@ -86,6 +86,11 @@ struct FrameSettings {
     // The view's clip, in world coordinates: what lies outside is not drawn, and cells and blocks
     // wholly outside are skipped before any test (docs/RENDERING.md "Clip").
     protocol::Clip clip;
+    // Ambient occlusion in shading (docs/RENDERING.md "Ambient occlusion"): screen-space, from
+    // the G-buffer's depth and normals, within aoRadius world units (0: kAoReachRadii typical
+    // radii of the scene). Shading only: what is culled and drawn is the same.
+    bool ambientOcclusion = false;
+    float aoRadius = 0.0f;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -241,6 +246,7 @@ private:
     OccluderUpdate occluderUpdate_;
     HoleFill holeFill_;
     std::unique_ptr<GBuffer> gbuffer_;
+    float lastAoRadius_ = 0.0f;  // the last frame's reach (0: no occlusion), for renderOwners
     GlyphList glyphs_, spare_, reculled_;
     const GlyphList* drawn_ = nullptr;  // the last batch's drawn list (glyphs_ or reculled_) and count
     std::size_t drawnCount_ = 0;

@@ -42,11 +42,14 @@ GBuffer::GBuffer(int width, int height) : width_(width), height_(height) {
     ids_ = makeTexture(GL_R32UI, width, height);
     depth_ = makeTexture(GL_DEPTH_COMPONENT32F, width, height);
     colour_ = makeTexture(GL_RGBA8, width, height);
+    normals_ = makeTexture(GL_RGB10_A2, width, height);
+    occlusion_ = makeTexture(GL_R8, width, height);
 
     gbuffer_ = gl::Framebuffer::create();
     glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT0, words_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT1, nDotV_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT2, ids_.id(), 0);
+    glNamedFramebufferTexture(gbuffer_.id(), GL_COLOR_ATTACHMENT3, normals_.id(), 0);
     glNamedFramebufferTexture(gbuffer_.id(), GL_DEPTH_ATTACHMENT, depth_.id(), 0);
     const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2};
     glNamedFramebufferDrawBuffers(gbuffer_.id(), 3, buffers);
@@ -55,6 +58,23 @@ GBuffer::GBuffer(int width, int height) : width_(width), height_(height) {
     shaded_ = gl::Framebuffer::create();
     glNamedFramebufferTexture(shaded_.id(), GL_COLOR_ATTACHMENT0, colour_.id(), 0);
     requireComplete(shaded_.id(), "shading");
+
+    occluded_ = gl::Framebuffer::create();
+    glNamedFramebufferTexture(occluded_.id(), GL_COLOR_ATTACHMENT0, occlusion_.id(), 0);
+    requireComplete(occluded_.id(), "ambient occlusion");
+}
+
+void GBuffer::setNormals(bool on) {
+    if (on == normalsOn_) return;
+    normalsOn_ = on;
+    // Off, the glyph shaders' normal output goes nowhere: no cost for frames without occlusion.
+    const GLenum buffers[] = {GL_COLOR_ATTACHMENT0, GL_COLOR_ATTACHMENT1, GL_COLOR_ATTACHMENT2, GL_COLOR_ATTACHMENT3};
+    glNamedFramebufferDrawBuffers(gbuffer_.id(), on ? 4 : 3, buffers);
+}
+
+void GBuffer::bindForOcclusion() {
+    glBindFramebuffer(GL_FRAMEBUFFER, occluded_.id());
+    glViewport(0, 0, width_, height_);
 }
 
 void GBuffer::bindForGlyphs(bool clear) {

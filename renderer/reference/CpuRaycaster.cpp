@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <thread>
 
 namespace glyphcast::reference {
 namespace {
@@ -23,10 +24,20 @@ void tangentSlopes(double u, double w, double r, double& lo, double& hi) {
 std::uint8_t toByte(double v) { return static_cast<std::uint8_t>(std::lround(std::clamp(v, 0.0, 1.0) * 255.0)); }
 
 
-// The image being drawn: colours, view distances and ids, nearest first.
+// What a pixel shows before shading: its sphere's colour, n.v (a splat: the disc mean), and
+// where and which way it faces (view space), which the ambient occlusion samples from.
+struct Sample {
+    glm::dvec3 base{0.0};
+    double nDotV = 0;
+    bool splat = false;
+    glm::dvec3 point{0.0}, normal{0.0};
+};
+
+// The image being drawn: view distances, ids and samples, nearest first; shaded at the end.
 struct Target {
     ReferenceImage out;
     std::vector<double> depth;
+    std::vector<Sample> samples;
     int width = 0, height = 0;
 
     Target(int w, int h, const glm::dvec3& background) : width(w), height(h) {
@@ -38,6 +49,7 @@ struct Target {
         img.viewDepth.assign(pixels, std::numeric_limits<float>::infinity());
         out.ids.assign(pixels, -1);
         depth.assign(pixels, std::numeric_limits<double>::infinity());
+        samples.resize(pixels);
         for (std::size_t i = 0; i < pixels; ++i) {
             img.rgba[4 * i + 0] = toByte(background.r);
             img.rgba[4 * i + 1] = toByte(background.g);
@@ -46,14 +58,29 @@ struct Target {
         }
     }
 
-    void write(int x, int y, double w, std::size_t id, const glm::dvec3& colour) {
+    void write(int x, int y, double w, std::size_t id, const Sample& sample) {
         // Rows top-down, like RenderTarget::read(); GL's y runs bottom-up.
         const std::size_t idx = static_cast<std::size_t>(height - 1 - y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x);
         if (!(w < depth[idx])) return;
         depth[idx] = w;
         out.image.viewDepth[idx] = static_cast<float>(w);
         out.ids[idx] = static_cast<std::int64_t>(id);
-        for (int c = 0; c < 3; ++c) out.image.rgba[4 * idx + static_cast<std::size_t>(c)] = toByte(colour[c]);
+        samples[idx] = sample;
+    }
+
+    // Every pixel drawn, shaded; `open(sample)` its ambient occlusion (nullptr: none).
+    template <class Open>
+    void shadeAll(const Open& open) {
+        for (std::size_t idx = 0; idx < samples.size(); ++idx) {
+            if (out.ids[idx] < 0) continue;
+            const Sample& s = samples[idx];
+            const double o = open(s);
+            for (int c = 0; c < 3; ++c) {
+                const float base = static_cast<float>(s.base[c]);
+                const float v = s.splat ? view::shading::shadeSplatOpen(base, static_cast<float>(o)) : view::shading::shadeOpen(base, static_cast<float>(s.nDotV), static_cast<float>(o));
+                out.image.rgba[4 * idx + static_cast<std::size_t>(c)] = toByte(v);
+            }
+        }
     }
 };
 
@@ -130,9 +157,9 @@ void drawSphere(Target& t, const View& v, const glm::vec3& p, const glm::dvec3& 
         if (splat) {
             const glm::dvec2 at = glm::floor((glm::dvec2(c.x, c.y) / w * v.projScale * 0.5 + 0.5) * v.viewport);
             if (at.x >= 0 && at.y >= 0 && at.x < t.width && at.y < t.height) {
-                glm::dvec3 colour;
-                for (int k = 0; k < 3; ++k) colour[k] = view::shading::shadeSplat(static_cast<float>(base[k]));
-                t.write(static_cast<int>(at.x), static_cast<int>(at.y), w - r, id, colour);
+                const glm::dvec2 ndc = ((at + 0.5) / v.viewport) * 2.0 - 1.0;
+                const glm::dvec3 dir = glm::normalize(glm::dvec3(ndc / v.projScale, -1.0));
+                t.write(static_cast<int>(at.x), static_cast<int>(at.y), w - r, id, Sample{base, 0.0, true, dir * ((w - r) / -dir.z), -dir});
             }
             return;
         }
@@ -162,11 +189,102 @@ void drawSphere(Target& t, const View& v, const glm::vec3& p, const glm::dvec3& 
                 if (tHit * wPerT < v.nearPlane) continue;
             }
             const glm::dvec3 normal = facing * (plane >= 0 ? glm::dvec3(v.viewPlanes[plane]) : (-c + tHit * dir) / r);
-            const double nDotV = glm::dot(normal, -dir);
-            glm::dvec3 colour;
-            for (int k = 0; k < 3; ++k) colour[k] = view::shading::shade(static_cast<float>(base[k]), static_cast<float>(nDotV));
-            t.write(x, y, tHit * wPerT, id, colour);
+            const double nDotV = std::clamp(glm::dot(normal, -dir), 0.0, 1.0);
+            t.write(x, y, tHit * wPerT, id, Sample{base, nDotV, false, tHit * dir, normal});
         }
+}
+
+// The spheres drawn (view space), in a uniform grid, for the ambient occlusion's short rays.
+class Occluders {
+public:
+    Occluders(std::vector<glm::dvec4> spheres, double reach) : spheres_(std::move(spheres)) {
+        double rMax = 0;
+        for (const glm::dvec4& s : spheres_) {
+            lo_ = glm::min(lo_, glm::dvec3(s) - s.w);
+            hi_ = glm::max(hi_, glm::dvec3(s) + s.w);
+            rMax = std::max(rMax, s.w);
+        }
+        margin_ = reach + rMax;
+        cell_ = std::max(margin_, 1e-9);
+        for (int a = 0; a < 3; ++a) dims_[a] = spheres_.empty() ? 1 : std::clamp(static_cast<int>((hi_[a] - lo_[a]) / cell_) + 1, 1, 512);
+        cells_.resize(static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2]);
+        for (std::size_t i = 0; i < spheres_.size(); ++i) cells_[cellOf(cellCoords(glm::dvec3(spheres_[i])))].push_back(static_cast<std::uint32_t>(i));
+    }
+
+    // The spheres whose centres lie within margin (reach + the largest radius) of p, into `out`.
+    void near(const glm::dvec3& p, std::vector<std::uint32_t>& out) const {
+        out.clear();
+        if (spheres_.empty()) return;
+        const glm::ivec3 a = cellCoords(p - margin_), b = cellCoords(p + margin_);
+        for (int z = a.z; z <= b.z; ++z)
+            for (int y = a.y; y <= b.y; ++y)
+                for (int x = a.x; x <= b.x; ++x)
+                    for (std::uint32_t i : cells_[cellOf({x, y, z})])
+                        if (glm::distance(glm::dvec3(spheres_[i]), p) <= margin_) out.push_back(i);
+    }
+    const glm::dvec4& sphere(std::uint32_t i) const { return spheres_[i]; }
+
+private:
+    glm::ivec3 cellCoords(const glm::dvec3& p) const {
+        glm::ivec3 c;
+        for (int a = 0; a < 3; ++a) c[a] = std::clamp(static_cast<int>(std::floor((p[a] - lo_[a]) / cell_)), 0, dims_[a] - 1);
+        return c;
+    }
+    std::size_t cellOf(const glm::ivec3& c) const { return (static_cast<std::size_t>(c.z) * dims_[1] + c.y) * dims_[0] + c.x; }
+
+    std::vector<glm::dvec4> spheres_;  // centre, radius
+    glm::dvec3 lo_{std::numeric_limits<double>::infinity()}, hi_{-std::numeric_limits<double>::infinity()};
+    double margin_ = 0, cell_ = 1;
+    glm::ivec3 dims_{1};
+    std::vector<std::vector<std::uint32_t>> cells_;
+};
+
+// The ambient occlusion of one sample: the share of `rays` cosine-weighted directions over its
+// normal's hemisphere (a Hammersley set) that meet no drawn sphere (cut open as drawn) within
+// `reach`. What ao.frag estimates from the depth buffer alone.
+double openness(const Occluders& occluders, const View& v, const Sample& s, double reach, int rays, std::vector<std::uint32_t>& near) {
+    occluders.near(s.point, near);
+    const glm::dvec3 n = glm::normalize(s.normal);
+    const double sign = n.z >= 0 ? 1.0 : -1.0;
+    const double a = -1.0 / (sign + n.z), b = n.x * n.y * a;
+    const glm::dvec3 t(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), bt(b, sign + n.y * n.y * a, -n.y);
+    const double eps = 1e-6 * reach;
+    const glm::dvec3 origin = s.point + n * eps;
+    int open = 0;
+    for (int i = 0; i < rays; ++i) {
+        const double u = (i + 0.5) / rays;
+        std::uint32_t bits = static_cast<std::uint32_t>(i);
+        bits = (bits << 16u) | (bits >> 16u);
+        bits = ((bits & 0x55555555u) << 1u) | ((bits & 0xAAAAAAAAu) >> 1u);
+        bits = ((bits & 0x33333333u) << 2u) | ((bits & 0xCCCCCCCCu) >> 2u);
+        bits = ((bits & 0x0F0F0F0Fu) << 4u) | ((bits & 0xF0F0F0F0u) >> 4u);
+        bits = ((bits & 0x00FF00FFu) << 8u) | ((bits & 0xFF00FF00u) >> 8u);
+        const double phi = 2.0 * 3.14159265358979323846 * (bits * 2.3283064365386963e-10), r = std::sqrt(u);
+        const glm::dvec3 d = t * (r * std::cos(phi)) + bt * (r * std::sin(phi)) + n * std::sqrt(std::max(1.0 - u, 0.0));
+        bool blocked = false;
+        for (std::size_t k = 0; k < near.size() && !blocked; ++k) {
+            const glm::dvec4& sp = occluders.sphere(near[k]);
+            const auto hits = intersectSphere(origin - glm::dvec3(sp), d, sp.w);
+            if (!hits) continue;
+            double tIn = hits->tNear, tOut = hits->tFar;
+            if (v.scenePlanes.cap) {  // the part of the sphere the clip keeps
+                for (int p = 0; p < v.scenePlanes.count && tIn <= tOut; ++p) {
+                    const glm::dvec3 pn(v.viewPlanes[p]);
+                    const double den = glm::dot(pn, d), num = v.viewPlanes[p].w - glm::dot(pn, origin);
+                    if (den == 0.0) {
+                        if (num < 0.0) tOut = -1.0, tIn = 1.0;
+                    } else if (den < 0.0) {
+                        tIn = std::max(tIn, num / den);
+                    } else {
+                        tOut = std::min(tOut, num / den);
+                    }
+                }
+            }
+            blocked = tIn <= tOut && tOut > eps && tIn < reach;
+        }
+        open += blocked ? 0 : 1;
+    }
+    return static_cast<double>(open) / rays;
 }
 
 } // namespace
@@ -190,12 +308,34 @@ ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Cam
         v.sceneFloat[k] = glm::vec4(glm::vec3(plane.normal), static_cast<float>(plane.offset));
         v.viewPlanes[k] = glm::dvec4(v.rotation * plane.normal, plane.offset - glm::dot(plane.normal, camera.eye));
     }
+    std::vector<glm::dvec4> drawn;  // what the ambient occlusion's rays may meet
     for (std::size_t i = 0; i < set.size(); ++i) {
         const std::uint32_t type = set.typeOf(i);
         if ((settings.hiddenTypes[type >> 5] >> (type & 31u)) & 1u) continue;
         const glm::vec3 p = set.positionOf(i);
-        drawSphere(target, v, p, v.rotation * (glm::dvec3(p) - camera.eye), set.radiusOf(i), i, baseColour(set, i, settings));
+        const glm::dvec3 c = v.rotation * (glm::dvec3(p) - camera.eye);
+        drawSphere(target, v, p, c, set.radiusOf(i), i, baseColour(set, i, settings));
+        if (settings.ambientOcclusion && !clippedByCentre(v, p, set.radiusOf(i), false)) drawn.emplace_back(c, set.radiusOf(i));
     }
+    if (!settings.ambientOcclusion) {
+        target.shadeAll([](const Sample&) { return 1.0; });
+        return std::move(target.out);
+    }
+    const double reach = settings.aoRadius > 0 ? settings.aoRadius : view::shading::kAoReachRadii * set.typicalRadius();
+    const Occluders occluders(std::move(drawn), reach);
+    std::vector<double> open(target.samples.size(), 1.0);
+    // Rows split over threads: each pixel's rays are its own.
+    const unsigned threads = std::max(1u, std::min(16u, std::thread::hardware_concurrency()));
+    std::vector<std::thread> pool;
+    for (unsigned k = 0; k < threads; ++k)
+        pool.emplace_back([&, k] {
+            std::vector<std::uint32_t> near;
+            for (std::size_t idx = k; idx < open.size(); idx += threads)
+                if (target.out.ids[idx] >= 0) open[idx] = openness(occluders, v, target.samples[idx], reach, settings.aoRays, near);
+        });
+    for (std::thread& t : pool) t.join();
+    const Sample* first = target.samples.data();
+    target.shadeAll([&](const Sample& s) { return open[static_cast<std::size_t>(&s - first)]; });
     return std::move(target.out);
 }
 

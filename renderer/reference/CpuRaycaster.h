@@ -32,6 +32,11 @@ struct ReferenceSettings {
     std::optional<glm::dvec2> colourRange;
     std::array<std::uint32_t, 8> hiddenTypes{};  // as FrameSettings::hiddenTypes: not drawn
     protocol::Clip clip;  // as FrameSettings::clip (world coordinates)
+    // Ambient occlusion as FrameSettings has it, found by sampling: aoRays cosine-weighted rays
+    // from each pixel's point, against every sphere drawn (aoRadius 0: the same default reach).
+    bool ambientOcclusion = false;
+    double aoRadius = 0;
+    int aoRays = 128;
 };
 
 ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Camera& camera, int width, int height,

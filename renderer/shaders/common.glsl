@@ -27,11 +27,21 @@ vec3 shade(vec3 base, float nDotV) {
     return base * (K_AMBIENT + K_DIFFUSE * d) + vec3(K_SPECULAR * pow(d, K_SHININESS));
 }
 
+// shade() with ambient occlusion: `open` (1: nothing near blocks the sky) darkens the ambient
+// and diffuse terms, not the highlight.
+vec3 shadeOpen(vec3 base, float nDotV, float open) {
+    float d = max(nDotV, 0.0);
+    return base * (K_AMBIENT + K_DIFFUSE * d) * open + vec3(K_SPECULAR * pow(d, K_SHININESS));
+}
+
 // The mean of shade() over a sphere's projected disc (for a distant sphere n.v = cos(theta), and
 // the disc-area mean of cos^k is 2 / (k + 2)): the flat colour that best stands in for the
 // ray-cast sphere when it covers a single pixel.
 vec3 shadeSplat(vec3 base) {
     return base * (K_AMBIENT + K_DIFFUSE * (2.0 / 3.0)) + vec3(K_SPECULAR * 2.0 / (K_SHININESS + 2.0));
+}
+vec3 shadeSplatOpen(vec3 base, float open) {
+    return base * (K_AMBIENT + K_DIFFUSE * (2.0 / 3.0)) * open + vec3(K_SPECULAR * 2.0 / (K_SHININESS + 2.0));
 }
 
 // Slopes (u / w) of the two tangents from the eye to a circle of radius r centred at (u, w),

@@ -19,6 +19,7 @@ layout(depth_less) out float gl_FragDepth;
 layout(location = 0) out uint outWord;
 layout(location = 1) out float outNDotV;
 layout(location = 2) out uint outId;
+layout(location = 3) out vec4 outNormal;  // view space, as n * 0.5 + 0.5 (the ambient occlusion's; written when bound)
 
 void main() {
     // The quad lies at the sphere's nearest depth and the ray-cast depth is never nearer, so a
@@ -30,6 +31,7 @@ void main() {
     outId = vId;
     if (vSplat != 0) {  // one pixel, at the sphere's nearest depth
         outNDotV = -1.0;
+        outNormal = vec4(-pixelRay(gl_FragCoord.xy) * 0.5 + 0.5, 1.0);  // a splat faces the eye
         gl_FragDepth = gl_FragCoord.z;
         return;
     }
@@ -53,4 +55,5 @@ void main() {
     gl_FragDepth = min(reversedDepth(t * wPerT), gl_FragCoord.z);
     vec3 normal = facing * (plane >= 0 ? uClipView[plane].xyz : (t * dir - vCentre) / vRadius);
     outNDotV = clamp(dot(normal, -dir), 0.0, 1.0);
+    outNormal = vec4(normal * 0.5 + 0.5, 1.0);
 }

@@ -13,6 +13,12 @@ uniform uvec2 uHighlight;
 uniform bool uColumn;
 uniform int uMap;
 uniform vec2 uRange;
+// Ambient occlusion (ao.frag's, per pixel): the mean over the 4 x 4 tile around the pixel of the
+// pixels at about its depth, which averages the tile's 16 turns of the directions.
+uniform bool uAo;
+uniform float uAoRadius;
+layout(binding = 3) uniform sampler2D uOpen;
+layout(binding = 4) uniform sampler2D uDepth;
 
 layout(location = 0) out vec4 outColour;
 
@@ -31,6 +37,21 @@ bool nearHighlight(ivec2 p) {
     return false;
 }
 
+float openness(ivec2 p) {
+    ivec2 size = textureSize(uOpen, 0);
+    float w = uNear / texelFetch(uDepth, p, 0).r;
+    float sum = 0.0, n = 0.0;
+    for (int dy = -1; dy <= 2; ++dy)
+        for (int dx = -1; dx <= 2; ++dx) {
+            ivec2 q = clamp(p + ivec2(dx, dy), ivec2(0), size - 1);
+            float dq = texelFetch(uDepth, q, 0).r;
+            if (!(dq > 0.0) || abs(uNear / dq - w) > 0.5 * uAoRadius) continue;
+            sum += texelFetch(uOpen, q, 0).r;
+            n += 1.0;
+        }
+    return n > 0.0 ? sum / n : 1.0;
+}
+
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     uint id = texelFetch(uId, p, 0).r;
@@ -47,5 +68,10 @@ void main() {
     vec3 albedo = uColumn ? colourMap(uMap, uintBitsToFloat(word), uRange) : unpackUnorm4x8(word).rgb;
     if (anyHighlight && highlighted(id)) albedo = mix(albedo, kHighlight, 0.6);
     float nv = texelFetch(uNDotV, p, 0).r;
+    if (uAo) {
+        float open = openness(p);
+        outColour = vec4(nv < -0.5 ? shadeSplatOpen(albedo, open) : shadeOpen(albedo, nv, open), 1.0);
+        return;
+    }
     outColour = vec4(nv < -0.5 ? shadeSplat(albedo) : shade(albedo, nv), 1.0);
 }

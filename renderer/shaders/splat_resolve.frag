@@ -10,6 +10,7 @@ uniform int uWidth;
 layout(location = 0) out uint outWord;
 layout(location = 1) out float outNDotV;
 layout(location = 2) out uint outId;
+layout(location = 3) out vec4 outNormal;
 
 void main() {
     uint pixel = uint(gl_FragCoord.y) * uint(uWidth) + uint(gl_FragCoord.x);
@@ -21,5 +22,6 @@ void main() {
     splatDepth[pixel] = 0u;
     outWord = glyphs[6u * i + 4u];
     outNDotV = -1.0;
+    outNormal = vec4(0.5, 0.5, 1.0, 1.0);  // facing the eye (+z in view space), near enough for a pixel
     outId = glyphs[6u * i + 5u] + 1u;
 }

@@ -31,6 +31,22 @@ inline float shadeSplat(float base) {
     return base * (kAmbient + kDiffuse * (2.0f / 3.0f)) + kSpecular * 2.0f / (kShininess + 2.0f);
 }
 
+// The same with ambient occlusion (shadeOpen, shadeSplatOpen): `open` in [0, 1], the share of
+// the hemisphere nothing near blocks, darkens the ambient and diffuse terms, not the highlight.
+inline float shadeOpen(float base, float nDotV, float open) {
+    const float d = nDotV > 0.0f ? nDotV : 0.0f;
+    float spec = 1.0f;
+    for (int i = 0; i < static_cast<int>(kShininess); ++i) spec *= d;
+    return base * (kAmbient + kDiffuse * d) * open + kSpecular * spec;
+}
+inline float shadeSplatOpen(float base, float open) {
+    return base * (kAmbient + kDiffuse * (2.0f / 3.0f)) * open + kSpecular * 2.0f / (kShininess + 2.0f);
+}
+
+// The ambient occlusion's reach, in typical radii of the data (ParticleSet::typicalRadius)
+// unless a frame names one.
+inline constexpr float kAoReachRadii = 2.0f;
+
 inline std::string glslDefines() {
     return "#define K_AMBIENT " + std::to_string(kAmbient) + "\n#define K_DIFFUSE " + std::to_string(kDiffuse) +
            "\n#define K_SPECULAR " + std::to_string(kSpecular) + "\n#define K_SHININESS " + std::to_string(kShininess) + "\n";

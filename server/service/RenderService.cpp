@@ -443,6 +443,8 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
     frameSettings.hiddenTypes = detail::typeBits(*scene, settings.hiddenTypes);
     frameSettings.clip = settings.clip;
+    frameSettings.ambientOcclusion = settings.ambientOcclusion == protocol::AoMode::Always ||
+                                     (settings.ambientOcclusion == protocol::AoMode::Stills && job.kind == FrameKind::Still);
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();

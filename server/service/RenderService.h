@@ -59,6 +59,7 @@ struct StillRequest {
     protocol::ColourRange colourRange;  // automatic: the timestep's own
     std::vector<std::string> hiddenTypes;  // type names not drawn
     protocol::Clip clip;                   // world coordinates
+    bool ambientOcclusion = false;
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;

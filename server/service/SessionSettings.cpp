@@ -46,6 +46,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.highlight) next.highlight = *st.highlight;
     if (st.hiddenTypes) next.hiddenTypes = *st.hiddenTypes;  // names a timestep lacks hide nothing
     if (st.clip) next.clip = *st.clip;
+    if (st.ambientOcclusion) next.ambientOcclusion = *st.ambientOcclusion;
     return next;
 }
 

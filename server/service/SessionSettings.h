@@ -31,6 +31,7 @@ struct SessionSettings {
     std::vector<std::uint32_t> highlight;  // picked particles' ids, shown highlighted
     std::vector<std::string> hiddenTypes;  // type names not drawn
     protocol::Clip clip;                   // world coordinates
+    protocol::AoMode ambientOcclusion = protocol::AoMode::Off;
     bool operator==(const SessionSettings&) const = default;
 };
 

@@ -4,6 +4,7 @@
 #include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
 
+#include "renderer/reference/CpuRaycaster.h"
 #include "renderer/reference/ImageMetrics.h"
 #include "renderer/data/ParticleSource.h"
 #include "renderer/gl/EglContext.h"
@@ -294,6 +295,22 @@ void measureEncodingAndResolution(Knobs& k) {
     }
 }
 
+// Ambient occlusion against its yardstick: the CPU reference's, sampled with 128 rays a pixel
+// against every sphere (renderer/reference/CpuRaycaster.h); plain shading against it too, for
+// the error the occlusion is there to remove.
+void measureOcclusion(Knobs& k) {
+    reference::ReferenceSettings rs;
+    rs.splatThresholdPx = 0;
+    rs.ambientOcclusion = true;
+    const auto t0 = Clock::now();
+    const view::Image sampled = reference::renderReference(k.set, k.camera, k.a.width, k.a.height, rs).image;
+    std::fprintf(stderr, "  sampled occlusion (CPU reference, %d rays a pixel): %.1f s\n", rs.aoRays, msSince(t0) / 1000);
+    gl::FrameSettings plain, occluded;
+    occluded.ambientOcclusion = true;
+    k.add("ambient occlusion", "off (vs sampled)", k.render(plain), 0, 0, nullptr, &sampled);
+    k.add("ambient occlusion", "screen-space", k.render(occluded), 0, 0, nullptr, &sampled);
+}
+
 void printAccuracy(const Knobs& k, const PositionsReport& p, const std::string& renderer, const char* date) {
     const AccuracyArgs& a = k.a;
     std::printf("glyphcast-bench accuracy: %s, %zu particles, %dx%d, view %s, %s, %s; median of %d frames\n\n", a.spec.c_str(), k.set.size(), a.width,
@@ -339,6 +356,7 @@ int accuracy(const std::vector<std::string>& args) {
     measureGridsAndCaching(k);
     const PositionsReport positions = measurePositions(k);
     measureEncodingAndResolution(k);
+    measureOcclusion(k);
 
     char date[32];
     const std::time_t now = std::time(nullptr);

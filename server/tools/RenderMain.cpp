@@ -62,6 +62,8 @@ CommandLine makeCommandLine() {
         ("colour-map", CommandLine::value("MAP"), "viridis (default) | coolwarm | categorical, for --colour-by")
         ("colour-range", CommandLine::value("LO,HI"), "the values the map spans (default: the column's own range in the frame)")
         ("hide-types", CommandLine::value("A,B,..."), "type names not drawn (neither glyphs nor occluders: what they cover shows)")
+        ("ao", CommandLine::flag(), "ambient occlusion in shading (screen-space: crevices darken)")
+        ("ao-radius", CommandLine::value("R"), "the occlusion's reach in world units (default: 2 typical radii of the data)")
         ("clip", CommandLine::value("JSON"),
          "the view's clip, as the API takes it: '{\"slab\": {\"axis\": \"x\", \"range\": [LO, HI]}, \"plane\": {\"normal\": [X, Y, Z], \"offset\": D}, \"cap\": true}'")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
@@ -166,6 +168,8 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
         if (auto* e = std::get_if<std::string>(&clip)) usageError("--clip: " + *e);
         s.clip = std::get<protocol::Clip>(clip);
     }
+    s.ambientOcclusion = cl.has("ao") || cl.has("ao-radius");
+    if (cl.has("ao-radius")) s.aoRadius = static_cast<float>(cl.number("ao-radius", 1e-6, 1e9, 1.0));
     s.secondRound = !cl.has("one-round");
     s.exactTest = !cl.has("no-pixel-test");
     s.syncStages = cl.has("sync-stages");

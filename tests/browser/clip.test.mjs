@@ -53,7 +53,7 @@ try {
   if (view.clip.slab.axis !== 'x' || !(view.clip.slab.range[0] <= 0) || view.clip.cap) fail(`the page's clip ${JSON.stringify(view.clip)}`);
   const reference = join(work, 'reference.png');
   execFileSync(join(dirname(serverExe), 'glyphcast-render'), ['--data', dataFile, '--camera', JSON.stringify(view.camera), '--size', `${view.width}x${view.height}`,
-    '--clip', JSON.stringify(view.clip), '--out', reference], { stdio: 'ignore' });
+    '--clip', JSON.stringify(view.clip), ...(view.ambientOcclusion !== 'off' ? ['--ao'] : []), '--out', reference], { stdio: 'ignore' });
   const compared = await pngDiff(page, await canvasUrl(page), pngUrl(readFileSync(reference)));
   if (compared.size) fail(`the canvas is ${compared.size} (glyphcast-render's)`);
   else if (compared.differing > compared.pixels / 1000) fail(`with the slab, ${compared.differing} of ${compared.pixels} pixels differ from glyphcast-render's`);

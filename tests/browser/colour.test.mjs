@@ -87,7 +87,7 @@ try {
   if (!download.suggestedFilename().endsWith(`${view.width}x${view.height}.png`)) fail(`saved as ${download.suggestedFilename()}`);
   const reference = join(work, 'reference.png');
   execFileSync(join(dirname(serverExe), 'glyphcast-render'), ['--data', dataFile, '--camera', JSON.stringify(view.camera), '--size', `${view.width}x${view.height}`,
-    '--colour-by', view.colourBy, '--colour-map', view.colourMap, '--colour-range', view.colourRange.join(','), '--out', reference], { stdio: 'ignore' });
+    '--colour-by', view.colourBy, '--colour-map', view.colourMap, '--colour-range', view.colourRange.join(','), ...(view.ambientOcclusion !== 'off' ? ['--ao'] : []), '--out', reference], { stdio: 'ignore' });
   const compared = await pngDiff(page, pngUrl(readFileSync(saved)), pngUrl(readFileSync(reference)));
   if (compared.size) fail(`saved picture ${compared.size} (glyphcast-render's)`);
   else if (compared.lit < compared.pixels / 20 || compared.differing > compared.pixels / 1000)

@@ -81,6 +81,8 @@ TEST(Messages, EachKindParses) {
     EXPECT_EQ(clipped.clip->plane->normal, glm::dvec3(0.6, 0, 0.8));
     EXPECT_FALSE(parsed<Settings>(R"({"type":"settings","clip":null})").clip->active()) << "null clears the clip";
     EXPECT_NE(rejected(R"({"type":"settings","clip":{"slab":{"axis":"x","range":[1,0]}}})").message.find("lo <= hi"), std::string::npos);
+    EXPECT_EQ(parsed<Settings>(R"({"type":"settings","ambientOcclusion":"stills"})").ambientOcclusion, AoMode::Stills);
+    rejected(R"({"type":"settings","ambientOcclusion":true})");
     rejected(R"({"type":"settings","hiddenTypes":[")" + std::string(65, 'x') + R"("]})");
 }
 

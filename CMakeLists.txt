@@ -75,6 +75,20 @@ foreach(format IN ITEMS H5MD NETCDF)
   message(STATUS "glyphcast: ${format} trajectories ${GLYPHCAST_HAVE_${format}}")
 endforeach()
 
+# MP4 movies (H.264 through libx264) for movie jobs: AUTO where libavformat, libavcodec and
+# libswscale are found (deploy/install-deps.sh installs them; OpenImageIO pulls in their runtime).
+set(GLYPHCAST_MP4 AUTO CACHE STRING "Write MP4 movies through libavformat/libavcodec (AUTO, ON, OFF)")
+set(GLYPHCAST_HAVE_MP4 OFF)
+if(NOT GLYPHCAST_MP4 STREQUAL "OFF")
+  pkg_check_modules(LIBAV IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
+  if(LIBAV_FOUND)
+    set(GLYPHCAST_HAVE_MP4 ON)
+  elseif(GLYPHCAST_MP4 STREQUAL "ON")
+    message(FATAL_ERROR "GLYPHCAST_MP4=ON but libavformat/libavcodec/libswscale were not found (deploy/install-deps.sh)")
+  endif()
+endif()
+message(STATUS "glyphcast: MP4 movies ${GLYPHCAST_HAVE_MP4}")
+
 add_subdirectory(protocol)
 add_subdirectory(renderer)
 add_subdirectory(server)

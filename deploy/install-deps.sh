@@ -24,8 +24,9 @@ packages=(
   libegl-dev libgl-dev libopengl-dev libepoxy-dev libegl-mesa0 libgl1-mesa-dri
   # math, images, compression
   libglm-dev libopenimageio-dev libturbojpeg0-dev
-  # movie archives (tar); gzip and zstd dumps
-  libarchive-dev zlib1g-dev libzstd-dev
+  # movie archives (tar) and MP4 movies (H.264: OpenImageIO already pulls in their runtime);
+  # gzip and zstd dumps
+  libarchive-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev zlib1g-dev libzstd-dev
   # networking, JSON and command lines (Boost 1.81, not the 1.74 default)
   libboost1.81-dev libboost-json1.81-dev libboost-program-options1.81-dev
   # tests and benchmarks

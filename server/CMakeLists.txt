@@ -4,9 +4,15 @@ add_library(glyphcast_encode STATIC
   encode/FrameEncoder.cpp
   encode/ImageFile.h
   encode/ImageFile.cpp
+  encode/MovieWriter.h
+  encode/MovieWriter.cpp
 )
 target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_encode PUBLIC glyphcast_view PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
+if(GLYPHCAST_HAVE_MP4)
+  target_compile_definitions(glyphcast_encode PRIVATE GLYPHCAST_HAVE_MP4)
+  target_link_libraries(glyphcast_encode PRIVATE PkgConfig::LIBAV)
+endif()
 glyphcast_warnings(glyphcast_encode)
 
 # server/service: the render thread that serves every session, and movie jobs (GL, no networking).

@@ -113,7 +113,7 @@ elseif(GLYPHCAST_SANITIZE)
 endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
-glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp)
+glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp server/MovieWriterTest.cpp)
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
@@ -165,6 +165,11 @@ if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR
   add_test(NAME browser.shade
            COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/shade.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
   set_tests_properties(browser.shade PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  if(GLYPHCAST_HAVE_MP4)
+    add_test(NAME browser.movie
+             COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/movie.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
+    set_tests_properties(browser.movie PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  endif()
 else()
   message(STATUS "browser test off: needs node, chromium and tests/browser/node_modules (npm ci in tests/browser)")
 endif()

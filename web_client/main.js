@@ -9,6 +9,7 @@ import { Saver } from './saving.js';
 import { encodeView, decodeView } from './share.js';
 import { TypeList } from './types.js';
 import { Clipping } from './clipping.js';
+import { MoviePanel } from './movie.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -62,6 +63,11 @@ function viewState() {
 state.view = viewState;
 const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
 state.saved = () => saver.saved;
+const movie = new MoviePanel({
+  path: $('movie-path'), seconds: $('movie-seconds'), fps: $('movie-fps'), size: $('movie-size'), start: $('movie-start'), cancel: $('movie-cancel'),
+  progress: $('movie-progress'), status: $('movie-status'),
+}, viewState, () => dataset());
+state.movie = () => movie.snapshot();
 
 function setStatus(text, isError = false) {
   status.textContent = text;
@@ -185,7 +191,7 @@ function sendSettings() {
 
 $('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
-  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types') || event.target.closest('#clip')) return; // they send their own
+  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types') || event.target.closest('#clip') || event.target.closest('#movie')) return; // they send their own
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
     colouring.setDataset(dataset()); // a new data set starts with type colours

@@ -73,6 +73,25 @@ Reply jobFrame(service::JobManager& jobs, const std::string& id, const std::stri
     return res;
 }
 
+// /api/jobs/ID/movie.mp4: the job's MP4 once it is written whole.
+Reply jobMovie(service::JobManager& jobs, const std::string& id) {
+    const auto st = jobs.status(id);
+    if (!st) return Reply::error(protocol::ErrorCode::NotFound, "no job " + id);
+    if (!st->movie) return Reply::error(protocol::ErrorCode::NotFound, "job " + id + " makes no movie (ask for \"movie\": \"mp4\")");
+    const auto file = jobs.movie(id);
+    if (!file) return Reply::error(protocol::ErrorCode::NotFinished, "job " + id + " is " + std::string(service::jobStateName(st->state)) + "; its movie is ready when it is done");
+    std::ifstream in(*file, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    if (!in) return Reply::error(protocol::ErrorCode::NotFound, "the movie is gone (the job was deleted)");
+    Reply res;
+    res.contentType = "video/mp4";
+    res.cacheControl = "no-store";
+    res.body = bytes.str();
+    res.fileBody = true;
+    return res;
+}
+
 } // namespace
 
 Reply datasetsReply(const service::RenderService& service) { return Reply::json(protocol::toJson(service.datasets())); }
@@ -117,6 +136,7 @@ Reply jobsReply(service::JobManager* jobs, const service::RenderService& service
         if (!st) return Reply::error(protocol::ErrorCode::NotFound, "no job " + id);
         return Reply::json(toJson(*st));
     }
+    if (rest == "/movie.mp4" && get) return jobMovie(*jobs, id);
     constexpr std::string_view framesPrefix = "/frames/";
     if (!rest.starts_with(framesPrefix) || !get) return Reply::error(protocol::ErrorCode::NotFound, "no such API");
     return jobFrame(*jobs, id, std::string(rest.substr(framesPrefix.size())));

@@ -6,6 +6,7 @@
 
 #include <boost/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace glyphcast::service {
@@ -177,6 +178,10 @@ std::variant<JobRequest, protocol::Error> parseJobRequest(std::string_view body,
             std::int64_t n = 0;
             if (!readInt(value, 1, static_cast<std::int64_t>(maxFrames), n)) fieldError = bad("\"frames\" must be an integer in 1.." + std::to_string(maxFrames));
             else frames = n;
+        } else if (key == "movie") {
+            const json::string* s = value.if_string();
+            if (!value.is_null() && (!s || *s != "mp4")) fieldError = bad("\"movie\" must be \"mp4\" or null (the frames alone)");
+            else job.movie = s != nullptr;
         } else if (key == "fps") {
             if (!value.is_number() || !(value.to_number<double>() > 0.0) || !(value.to_number<double>() <= 1000.0))
                 fieldError = bad("\"fps\" must be a number in (0, 1000]");
@@ -189,6 +194,10 @@ std::variant<JobRequest, protocol::Error> parseJobRequest(std::string_view body,
     if (!path) return bad("a job needs a \"path\"");
     if (frames && fps) return bad("give \"frames\" or \"fps\", not both");
     const std::size_t count = frames ? static_cast<std::size_t>(*frames) : protocol::pathFrameCount(*path, fps.value_or(24.0));
+    // The movie plays the path in its own time: frames over the duration, else the rate given.
+    job.fps = fps ? *fps : frames && path->duration() > 0 && *frames > 1 ? static_cast<double>(*frames - 1) / path->duration() : 24.0;
+    job.fps = std::clamp(job.fps, 0.1, 1000.0);
+    if (job.movie && job.still.format == protocol::ImageFormat::Exr) return bad("a movie is made of PNG or JPEG frames, not EXR");
     if (count > maxFrames) return bad("the path at that frame rate is " + std::to_string(count) + " frames; the limit is " + std::to_string(maxFrames));
     const protocol::DatasetInfo& info = datasets[job.still.dataset];
     auto samples = protocol::samplePath(*path, count, info.bounds, static_cast<double>(job.still.width) / job.still.height);

@@ -56,7 +56,15 @@ std::string JobManager::renderJob(Job& job) {
         if (!image) break;
         if (!image->error.empty()) return "frame " + std::to_string(k) + ": " + image->error;
         if (!storeFrame(job, k, *image, started, failure)) break;
+        if (job.request.movie && (failure = addToMovie(job, *image), !failure.empty())) break;
     }
+    bool cancelled = false;
+    {
+        std::lock_guard lock(mutex_);
+        cancelled = job.cancel;
+    }
+    if (failure.empty() && !cancelled && job.request.movie) failure = finishMovie(job);
+    job.movie.reset();  // an unfinished movie's file goes with it
     return failure;
 }
 
@@ -114,6 +122,44 @@ bool JobManager::storeFrame(Job& job, std::size_t k, const StillResult& image, s
     job.status.elapsedSeconds = std::chrono::duration<double>(Clock::now() - started).count();
     save(job);
     return true;
+}
+
+// The frame decoded (the job's PNG or JPEG bytes) into the job's MP4, opened with its first frame.
+std::string JobManager::addToMovie(Job& job, const StillResult& image) {
+    try {
+        const view::Image frame = encode::decodeImage(image.bytes);
+        if (!job.movie) job.movie = std::make_unique<encode::MovieWriter>(job.dir / (std::string(kMovieName) + ".tmp"), frame.width, frame.height, job.request.fps);
+        job.movie->add(frame);
+        return "";
+    } catch (const std::exception& e) {
+        return std::string("the movie: ") + e.what();
+    }
+}
+
+// The MP4 flushed, renamed into place and counted.
+std::string JobManager::finishMovie(Job& job) {
+    if (!job.movie) return "the movie has no frames";
+    try {
+        job.movie->finish();
+    } catch (const std::exception& e) {
+        return std::string("the movie: ") + e.what();
+    }
+    std::error_code ec;
+    const fs::path tmp = job.dir / (std::string(kMovieName) + ".tmp"), file = job.dir / kMovieName;
+    fs::rename(tmp, file, ec);
+    if (ec) return "cannot write " + file.string() + ": " + ec.message();
+    const std::uint64_t size = fs::file_size(file, ec);
+    std::lock_guard lock(mutex_);
+    if (!makeRoom(size, job.status.id)) {
+        fs::remove(file, ec);
+        return "the job folder is full (limit " + std::to_string(config_.maxBytes >> 20) + " MiB)";
+    }
+    bytesUsed_ += size;
+    job.status.bytes += size;
+    job.status.movieBytes = size;
+    job.status.movieReady = true;
+    save(job);
+    return "";
 }
 
 void JobManager::endJob(Job& job, const std::string& failure) {

@@ -52,6 +52,8 @@ json::object statusObject(const JobStatus& s) {
     if (s.secondsLeft >= 0) o["seconds_left"] = s.secondsLeft;
     else o["seconds_left"] = nullptr;
     if (!s.error.empty()) o["error"] = s.error;
+    if (s.movie) o["movie"] = json::object{{"format", "mp4"}, {"fps", s.fps}, {"ready", s.movieReady}, {"bytes", s.movieBytes}};
+    else o["movie"] = nullptr;
     return o;
 }
 
@@ -113,6 +115,10 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
             st.format = protocol::parseImageFormat(o->at("format").as_string()).value_or(protocol::ImageFormat::Png);
             st.elapsedSeconds = o->at("elapsed_s").to_number<double>();
             if (const auto* e = o->if_contains("error"); e && e->is_string()) st.error = std::string(e->as_string());
+            if (const auto* m = o->if_contains("movie"); m && m->is_object()) {
+                st.movie = true;
+                st.fps = m->as_object().at("fps").to_number<double>();
+            }
             job->order = json::value_to<std::uint64_t>(o->at("order"));
         } catch (const std::exception& e) {
             if (config_.log) config_.log("job folder " + entry.path().string() + ": unreadable job.json (" + e.what() + "), ignored");
@@ -127,6 +133,11 @@ JobManager::JobManager(RenderService& service, JobConfig config) : service_(serv
             ++onDisk;
         }
         st.framesDone = onDisk;
+        if (st.movie && st.state == JobState::Done && fs::is_regular_file(job->dir / kMovieName)) {
+            st.movieReady = true;
+            st.movieBytes = fs::file_size(job->dir / kMovieName, ec);
+            st.bytes += st.movieBytes;
+        }
         if (!finished(st.state)) {
             st.state = JobState::Failed;
             st.error = "the server stopped before the job finished (" + std::to_string(onDisk) + " of " + std::to_string(st.frames) + " frames)";
@@ -195,6 +206,10 @@ std::variant<std::string, protocol::Error> JobManager::submit(JobRequest request
     job->status.width = request.still.width;
     job->status.height = request.still.height;
     job->status.format = request.still.format;
+    job->status.movie = request.movie;
+    job->status.fps = request.fps;
+    if (request.movie && !encode::movieWriterAvailable())
+        return protocol::Error{protocol::ErrorCode::BadRequest, "this server was built without MP4 movies (libavcodec with libx264); ask for the frames alone"};
     job->request = std::move(request);
     std::lock_guard lock(mutex_);
     if (auto refusal = refusesAllLocked()) return *refusal;
@@ -265,6 +280,13 @@ std::optional<std::vector<JobManager::FrameFile>> JobManager::frameFiles(const s
         files.push_back({job.status.id + "/" + name, job.dir / name, size});
     }
     return files;
+}
+
+std::optional<fs::path> JobManager::movie(const std::string& id) const {
+    std::lock_guard lock(mutex_);
+    const auto it = jobs_.find(id);
+    if (it == jobs_.end() || !it->second->status.movieReady) return std::nullopt;
+    return it->second->dir / kMovieName;
 }
 
 JobManager::Removal JobManager::remove(const std::string& id) {

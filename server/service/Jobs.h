@@ -30,6 +30,8 @@ struct JobConfig {
 struct JobRequest {
     StillRequest still;                // dataset, size, format, quality, culling; camera and timestep per frame
     std::vector<protocol::CameraSample> frames;  // from samplePath
+    bool movie = false;  // also an MP4 (H.264) of the frames, movie.mp4 in the job's folder
+    double fps = 24.0;   // the movie's frame rate
 };
 
 enum class JobState { Queued, Running, Done, Failed, Cancelled };
@@ -44,8 +46,12 @@ struct JobStatus {
     protocol::ImageFormat format = protocol::ImageFormat::Png;
     double elapsedSeconds = 0;   // rendering so far
     double secondsLeft = -1;     // estimated; -1 when unknown
-    std::uint64_t bytes = 0;     // frames on disk
+    std::uint64_t bytes = 0;     // frames on disk (and the movie)
     std::string error;           // Failed: why
+    bool movie = false;          // an MP4 was asked for
+    double fps = 24.0;
+    bool movieReady = false;     // movie.mp4 is written whole (the job is done)
+    std::uint64_t movieBytes = 0;
 };
 
 // As GET /api/jobs/ID answers it (docs/PROTOCOL.md); job.json holds the same and "order".
@@ -79,6 +85,8 @@ public:
         std::uint64_t size = 0;
     };
     std::optional<std::vector<FrameFile>> frameFiles(const std::string& id) const;
+    // The job's MP4, once written whole.
+    std::optional<std::filesystem::path> movie(const std::string& id) const;
     // DELETE: a queued or running job is cancelled (the frames so far are kept, and the job
     // stays listed); a finished one is deleted with its frames.
     enum class Removal { Unknown, Cancelled, Deleted };
@@ -93,6 +101,8 @@ private:
     std::string renderJob(Job& job);
     std::optional<StillResult> renderFrame(const Job& job, std::size_t k, std::string& failure);
     bool storeFrame(Job& job, std::size_t k, const StillResult& image, std::chrono::steady_clock::time_point started, std::string& failure);
+    std::string addToMovie(Job& job, const StillResult& image);  // "" or why the movie failed
+    std::string finishMovie(Job& job);
     void endJob(Job& job, const std::string& failure);
     void save(const Job& job) const;  // job.json (under mutex_)
     JobStatus statusOf(const Job& job) const;

@@ -91,6 +91,17 @@ TEST(ApiRequests, AJobSamplesItsPathIntoFrames) {
     EXPECT_EQ(job.frames.size(), 5u);
     EXPECT_EQ(job.still.width, 64);
     EXPECT_NE(job.frames.front().camera.eye, job.frames.back().camera.eye) << "the orbit moves";
+    EXPECT_FALSE(job.movie);
+    EXPECT_DOUBLE_EQ(job.fps, 2.0) << "5 frames over 2 s of path";
+    auto movie = service::parseJobRequest(R"({"fps":12,"movie":"mp4","path":{"orbit":{"duration":1}}})", test::apiDatasets(), limits, 100);
+    ASSERT_TRUE(std::holds_alternative<service::JobRequest>(movie));
+    EXPECT_TRUE(std::get<service::JobRequest>(movie).movie);
+    EXPECT_DOUBLE_EQ(std::get<service::JobRequest>(movie).fps, 12.0);
+    for (const char* bad : {R"({"movie":"avi","path":{"orbit":{}}})", R"({"movie":"mp4","format":"exr","path":{"orbit":{}}})"}) {
+        auto refused = service::parseJobRequest(bad, test::apiDatasets(), limits, 100);
+        ASSERT_TRUE(std::holds_alternative<protocol::Error>(refused)) << bad;
+        EXPECT_NE(std::get<protocol::Error>(refused).message.find("movie"), std::string::npos) << std::get<protocol::Error>(refused).message;
+    }
 
     auto none = service::parseJobRequest(R"({"frames":5})", test::apiDatasets(), limits, 100);
     ASSERT_TRUE(std::holds_alternative<protocol::Error>(none));

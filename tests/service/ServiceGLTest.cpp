@@ -5,6 +5,7 @@
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/Scene.h"
 #include "server/encode/ImageFile.h"
+#include "server/encode/MovieWriter.h"
 #include "server/service/Jobs.h"
 #include "server/service/RenderService.h"
 
@@ -87,6 +88,39 @@ TEST_F(JobsGL, FramesAreWrittenInOrderAndARestartStillServesThem) {
     EXPECT_FALSE(restarted.frame(id, 3));
     EXPECT_EQ(restarted.remove(id), service::JobManager::Removal::Deleted);
     EXPECT_FALSE(restarted.status(id));
+}
+
+// A movie job: its frames, and an MP4 of them that decodes to as many frames, served again
+// after a restart.
+TEST_F(JobsGL, AMovieJobWritesAnMp4OfItsFrames) {
+    if (!encode::movieWriterAvailable()) GTEST_SKIP() << "built without MP4";
+    std::string id;
+    {
+        service::JobManager jobs(*renderService, config());
+        service::JobRequest r = orbit(5);
+        r.movie = true;
+        r.fps = 10;
+        auto submitted = jobs.submit(r);
+        ASSERT_TRUE(std::holds_alternative<std::string>(submitted)) << std::get<protocol::Error>(submitted).message;
+        id = std::get<std::string>(submitted);
+        const service::JobStatus st = waitUntilEnded(jobs, id);
+        ASSERT_EQ(st.state, service::JobState::Done) << st.error;
+        EXPECT_TRUE(st.movie && st.movieReady);
+        EXPECT_GT(st.movieBytes, 0u);
+        const auto movie = jobs.movie(id);
+        ASSERT_TRUE(movie);
+        const encode::DecodedMovie back = encode::decodeMovie(*movie);
+        EXPECT_EQ(back.frames, 5u) << "the job's frame count";
+        EXPECT_EQ(back.width, 48);
+        EXPECT_EQ(back.height, 32);
+        EXPECT_NE(service::toJson(st).find(R"("movie":{"format":"mp4","fps":1E1,"ready":true)"), std::string::npos) << service::toJson(st);
+    }
+    service::JobManager restarted(*renderService, config());
+    EXPECT_TRUE(restarted.movie(id)) << "a restart serves the movie again";
+    service::JobRequest plain = orbit(2);
+    auto noMovie = restarted.submit(plain);
+    ASSERT_TRUE(std::holds_alternative<std::string>(noMovie));
+    EXPECT_FALSE(restarted.movie(std::get<std::string>(noMovie)));
 }
 
 TEST_F(JobsGL, RefusalsCarryTheirCodesAndAStoppedJobReadsBackAsFailed) {

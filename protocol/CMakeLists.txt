@@ -3,6 +3,8 @@ add_library(glyphcast_protocol STATIC
   Box3.h
   Clip.h
   Clip.cpp
+  TypeLook.h
+  TypeLook.cpp
   Camera.h
   Camera.cpp
   CameraJson.h

@@ -175,9 +175,9 @@ ParseResult parseSettings(const json::object& o) {
             if (auto e = readUint(value, "stillQuality", 100, n)) return bad(*e);
             if (n < 1) return bad("\"stillQuality\" must be 1..100");
             s.stillQuality = static_cast<int>(n);
-        } else if (key == "playing" || key == "loop") {
+        } else if (key == "playing" || key == "loop" || key == "outline") {
             if (!value.is_bool()) return bad("\"" + std::string(key) + "\" must be true or false");
-            (key == "playing" ? s.playing : s.loop) = value.get_bool();
+            (key == "playing" ? s.playing : key == "loop" ? s.loop : s.outline) = value.get_bool();
         } else if (key == "playDirection") {
             if (!value.is_int64() || (value.get_int64() != 1 && value.get_int64() != -1)) return bad("\"playDirection\" must be 1 or -1");
             s.playDirection = static_cast<int>(value.get_int64());
@@ -193,6 +193,10 @@ ParseResult parseSettings(const json::object& o) {
         } else if (key == "ambientOcclusion") {
             if (auto e = readChoice(value, "ambientOcclusion", {"off", "stills", "always"}, text)) return bad(*e);
             s.ambientOcclusion = parseAoMode(text);
+        } else if (key == "look") {
+            TypeLookParseResult look = readTypeLook(value);
+            if (auto* e = std::get_if<std::string>(&look)) return bad(*e);
+            s.look = std::get<TypeLook>(look);
         } else if (key == "clip") {
             ClipParseResult clip = readClip(value);
             if (auto* e = std::get_if<std::string>(&clip)) return bad(*e);

@@ -5,6 +5,7 @@
 
 #include "protocol/Camera.h"
 #include "protocol/Clip.h"
+#include "protocol/TypeLook.h"
 
 #include <array>
 #include <cstdint>
@@ -79,6 +80,9 @@ struct Settings {
     // The view's clip (protocol/Clip.h): a slab and a free plane, whole or cut open; null none.
     std::optional<Clip> clip;
     std::optional<AoMode> ambientOcclusion;  // off | stills | always
+    // How the types are drawn (protocol/TypeLook.h): radius scale, radii, per-type styles; null plain.
+    std::optional<TypeLook> look;
+    std::optional<bool> outline;  // the simulation cell's edges drawn
 };
 inline constexpr std::size_t kMaxHighlights = 2;
 

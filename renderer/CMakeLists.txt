@@ -75,6 +75,8 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/shade.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splat_resolve.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/ao.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/outline.vert
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/outline.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/splats.comp
 )
 set(GLYPHCAST_SHADERS ${GLYPHCAST_SHADERS} PARENT_SCOPE)

@@ -41,6 +41,8 @@ add_library(glyphcast_service STATIC
   service/ApiRequests.cpp
   service/Tar.h
   service/Tar.cpp
+  service/Bookmarks.h
+  service/Bookmarks.cpp
 )
 target_include_directories(glyphcast_service PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_service PUBLIC glyphcast_protocol glyphcast_renderer glyphcast_encode PRIVATE Boost::json LibArchive::LibArchive)

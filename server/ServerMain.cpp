@@ -10,6 +10,7 @@
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
@@ -53,6 +54,8 @@ CommandLine commandLine() {
         ("positions", CommandLine::value("float|16bit"),
          "how positions are held (default float); 16bit: 16-bit offsets on a lattice per block of 128 particles, 6 B instead of 12 "
          "(docs/ACCURACY.md)")
+        ("bookmarks", CommandLine::value("FILE|none"),
+         "where /api/bookmarks keeps the named views (default: bookmarks.json beside the jobs folder; none: in memory only)")
         ("jobs-dir", CommandLine::value("DIR|none"),
          "where movie jobs keep their frames (default $XDG_STATE_HOME/glyphcast/jobs, i.e. ~/.local/state/glyphcast/jobs); none: no "
          "/api/jobs. One server per folder.")
@@ -180,6 +183,8 @@ int main(int argc, char** argv) {
     const std::string tokenArg = cl.get("token", "auto");
     net.token = readToken(cl, tokenArg);
     const std::string jobsDir = cl.get("jobs-dir").value_or(defaultJobsDir());
+    const std::string bookmarks = cl.get("bookmarks").value_or(jobsDir == "none" ? "none" : (std::filesystem::path(jobsDir).parent_path() / "bookmarks.json").string());
+    if (bookmarks != "none") net.bookmarksFile = bookmarks;
     service.log = logLine;
     net.log = logLine;
     jobs.log = logLine;

@@ -68,7 +68,7 @@ endforeach()
 
 # GL: need an EGL context (llvmpipe is enough).
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp
-                      renderer/ClipGLTest.cpp renderer/AoGLTest.cpp)
+                      renderer/ClipGLTest.cpp renderer/AoGLTest.cpp renderer/LookGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Boost::json)
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
@@ -113,7 +113,8 @@ elseif(GLYPHCAST_SANITIZE)
 endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
-glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp server/MovieWriterTest.cpp)
+glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp server/MovieWriterTest.cpp
+               service/BookmarksTest.cpp)
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
@@ -165,6 +166,9 @@ if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR
   add_test(NAME browser.shade
            COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/shade.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
   set_tests_properties(browser.shade PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  add_test(NAME browser.bookmarks
+           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/bookmarks.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
+  set_tests_properties(browser.bookmarks PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
   if(GLYPHCAST_HAVE_MP4)
     add_test(NAME browser.movie
              COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/movie.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)

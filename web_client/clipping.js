@@ -111,7 +111,12 @@ export class Clipping {
 
   // A clip named elsewhere (a link): the controls set to show it.
   restore(c) {
-    if (!c) return;
+    if (!c) { // none: nothing clipped
+      this.el.slab.checked = false;
+      this.el.plane.checked = false;
+      this.exact = null;
+      return;
+    }
     this.el.mode.value = c.cap ? 'cap' : 'whole';
     this.el.slab.checked = !!c.slab;
     if (c.slab) {

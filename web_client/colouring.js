@@ -48,7 +48,7 @@ export class Colouring {
   restore(v) {
     const has = [...this.el.column.options].some((o) => o.value === v.colourBy);
     this.el.column.value = has ? v.colourBy : '';
-    if (has) this.el.map.value = v.colourMap;
+    if (has && v.colourMap) this.el.map.value = v.colourMap;
     this.el.auto.checked = !(has && v.colourRange);
     if (has && v.colourRange) [this.el.lo.value, this.el.hi.value] = v.colourRange.map(String);
     this.sync();

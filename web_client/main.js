@@ -10,6 +10,8 @@ import { encodeView, decodeView } from './share.js';
 import { TypeList } from './types.js';
 import { Clipping } from './clipping.js';
 import { MoviePanel } from './movie.js';
+import { Bookmarks } from './bookmarks.js';
+import { Triad } from './triad.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -46,27 +48,46 @@ const colouring = new Colouring({
   legend: $('legend'), legendName: $('legend-name'), legendBar: $('legend-bar'), legendLo: $('legend-lo'), legendMid: $('legend-mid'), legendHi: $('legend-hi'),
 }, (partial) => connection.send({ type: 'settings', ...partial }));
 state.colour = () => ({ ...colouring.settings(), shown: colouring.shown, legendVisible: !$('legend').hidden });
-const typeList = new TypeList({ root: $('types'), list: $('type-list') }, (partial) => connection.send({ type: 'settings', ...partial }));
+const typeList = new TypeList({ root: $('types'), list: $('type-list'), scale: $('radius-scale'), scaleText: $('radius-scale-text'), radii: $('radii') },
+  (partial) => connection.send({ type: 'settings', ...partial }));
 const clipping = new Clipping({
   slab: $('clip-slab'), axis: $('clip-axis'), lo: $('clip-lo'), hi: $('clip-hi'), plane: $('clip-plane'), place: $('clip-place'), offset: $('clip-offset'),
   mode: $('clip-mode'),
 }, (partial) => connection.send({ type: 'settings', ...partial }), () => camera);
 state.clip = () => clipping.clip();
 
+// A view state (a link's, a bookmark's) shown: with `whole`, what it leaves out is reset (a
+// bookmark replaces the view), else kept (a link names only what differs from the defaults).
+function applyView(v, whole) {
+  if (v.camera) [camera, cameraDirty] = [v.camera, true];
+  if (Number.isInteger(v.timestep) && v.timestep < (dataset()?.timesteps || 1)) playback = { ...playback, timestep: v.timestep };
+  if (v.colourBy || whole) colouring.restore({ colourBy: v.colourBy || '', colourMap: v.colourMap, colourRange: v.colourRange });
+  if (v.hiddenTypes || v.look || whole) typeList.restore(v.hiddenTypes || [], v.look || (whole ? { radiusScale: 1, radii: 'file', styles: [] } : null));
+  if (v.clip || whole) clipping.restore(v.clip || null);
+  if (v.ambientOcclusion) $('ao').value = v.ambientOcclusion;
+  if (v.outline !== undefined || whole) $('outline').checked = !!v.outline;
+}
+
 // The view state the page shows: what a saved picture renders, and a copied link reopens.
 function viewState() {
   if (!camera || !welcome) return null;
   const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
   return { dataset: $('dataset').value, timestep: playback.timestep, camera, width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h),
-    ...colouring.settings(), ...typeList.settings(), ...clipping.settings(), ambientOcclusion: $('ao').value };
+    ...colouring.settings(), ...typeList.settings(), ...clipping.settings(), ambientOcclusion: $('ao').value, outline: $('outline').checked };
 }
 state.view = viewState;
 const saver = new Saver({ button: $('save-still'), format: $('save-format'), scale: $('save-scale'), status: $('save-status') }, viewState);
 state.saved = () => saver.saved;
+const bookmarks = new Bookmarks({ root: $('bookmarks'), name: $('bm-name'), add: $('bm-add'), list: $('bm-list'), status: $('bm-status') }, viewState, (v) => {
+  applyView(v, true);
+  sendSettings();
+  if (playback.timestep !== undefined) timeline.go(playback.timestep);
+});
+state.bookmarks = () => bookmarks.snapshot();
 const movie = new MoviePanel({
   path: $('movie-path'), seconds: $('movie-seconds'), fps: $('movie-fps'), size: $('movie-size'), start: $('movie-start'), cancel: $('movie-cancel'),
   progress: $('movie-progress'), status: $('movie-status'),
-}, viewState, () => dataset());
+}, viewState, () => dataset(), () => bookmarks.snapshot());
 state.movie = () => movie.snapshot();
 
 function setStatus(text, isError = false) {
@@ -114,14 +135,10 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
       clipping.setDataset(dataset(), true);
       picker.setDataset(select.value);
       if (linked && select.value === linked.dataset) {
-        if (linked.camera) [camera, cameraDirty] = [linked.camera, true];
-        if (linked.timestep !== undefined && linked.timestep < (dataset().timesteps || 1)) playback = { ...playback, timestep: linked.timestep };
-        if (linked.colourBy) colouring.restore(linked);
-        if (linked.hiddenTypes) typeList.restore(linked.hiddenTypes);
-        if (linked.clip) clipping.restore(linked.clip);
-        if (linked.ambientOcclusion) $('ao').value = linked.ambientOcclusion;
+        applyView(linked, false);
         linked = null;
       }
+      bookmarks.setDataset(select.value);
       if (!camera) resetView();
       sendSettings();
       if (playback.timestep) timeline.go(playback.timestep);
@@ -183,6 +200,7 @@ function sendSettings() {
     ...typeList.settings(),
     ...clipping.settings(),
     ambientOcclusion: $('ao').value,
+    outline: $('outline').checked,
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,
@@ -191,13 +209,14 @@ function sendSettings() {
 
 $('advanced-controls').addEventListener('change', () => sendSettings());
 $('controls').addEventListener('change', (event) => {
-  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types') || event.target.closest('#clip') || event.target.closest('#movie')) return; // they send their own
+  if (event.target.closest('#colour') || event.target.closest('#save') || event.target.closest('#types') || event.target.closest('#clip') || event.target.closest('#movie') || event.target.closest('#bookmarks')) return; // they send their own
   if (event.target.id === 'dataset') {
     timeline.setDataset(dataset());
     colouring.setDataset(dataset()); // a new data set starts with type colours
     typeList.setDataset(dataset()); // and every type shown
     clipping.setDataset(dataset()); // and nothing clipped
     picker.setDataset($('dataset').value); // the server clears its highlight with the data set
+    bookmarks.setDataset($('dataset').value);
     playback = { ...playback, timestep: 0, playing: false };
     sendSettings();
     resetView();
@@ -288,7 +307,11 @@ function shareView() {
 }
 setInterval(shareView, 500);
 
+const triad = new Triad($('triad'));
+state.triad = () => (camera ? triad.snapshot(camera) : null);
+
 function tick() {
+  triad.draw(camera);
   if (viewportDirty && welcome) {
     const max = { w: welcome.maxWidth || 4096, h: welcome.maxHeight || 4096 };
     connection.send({ type: 'viewport', width: Math.min(canvas.width, max.w), height: Math.min(canvas.height, max.h), dpr: window.devicePixelRatio || 1 });

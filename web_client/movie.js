@@ -6,19 +6,33 @@
 export class MoviePanel {
   // `el`: { path, seconds, fps, size, start, cancel, progress, status }; `view()`: the view
   // state (as saving a picture takes it) and `dataset()`: the data set's description.
-  constructor(el, view, dataset) {
+  // `bookmarks()`: the data set's bookmarks (name, view), for a path through them.
+  constructor(el, view, dataset, bookmarks) {
     this.el = el;
     this.view = view;
     this.dataset = dataset;
+    this.bookmarks = bookmarks;
     this.job = null; // the last status the server gave
     this.timer = null;
     el.start.addEventListener('click', () => this.start());
     el.cancel.addEventListener('click', () => this.cancel());
   }
 
-  // The job's camera path: a closed orbit from the view, or the timesteps with the view held.
+  // The job's camera path: a closed orbit from the view, the timesteps with the view held, or a
+  // smooth flight through the bookmarks' cameras (and timesteps), evenly spaced in time.
   path(v, seconds) {
     const cam = v.camera;
+    if (this.el.path.value === 'bookmarks') {
+      const marks = this.bookmarks().filter((m) => m.view?.camera);
+      if (marks.length < 2) throw new Error('a path through the bookmarks needs two of them');
+      const keyframes = marks.map((m, i) => {
+        const c = m.view.camera;
+        const key = { time: (seconds * i) / (marks.length - 1), eye: c.eye, target: c.target, up: c.up || [0, 1, 0], fov: c.fov || 30 };
+        if (Number.isInteger(m.view.timestep)) key.timestep = m.view.timestep;
+        return key;
+      });
+      return { keyframes };
+    }
     if (this.el.path.value === 'timesteps') {
       const last = Math.max(0, (this.dataset()?.timesteps || 1) - 1);
       const key = (time, timestep) => ({ time, eye: cam.eye, target: cam.target, up: cam.up, fov: cam.fov, timestep });
@@ -33,9 +47,16 @@ export class MoviePanel {
     const seconds = Math.min(Math.max(Number(this.el.seconds.value) || 8, 0.5), 600);
     const fps = Number(this.el.fps.value) || 24;
     const [w, h] = this.el.size.value === 'view' ? [v.width, v.height] : this.el.size.value.split('x').map(Number);
+    let path;
+    try {
+      path = this.path(v, seconds);
+    } catch (e) {
+      this.show(e.message);
+      return;
+    }
     const body = {
-      dataset: v.dataset, path: this.path(v, seconds), fps, width: w, height: h, format: 'png', movie: 'mp4',
-      colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes, clip: v.clip,
+      dataset: v.dataset, path, fps, width: w, height: h, format: 'png', movie: 'mp4',
+      colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes, clip: v.clip, look: v.look, outline: v.outline,
       ambientOcclusion: v.ambientOcclusion !== 'off',
     };
     this.el.start.disabled = true;

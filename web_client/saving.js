@@ -22,7 +22,7 @@ export class Saver {
       dataset: v.dataset, timestep: v.timestep, camera: v.camera, format,
       width: Math.max(1, Math.round(v.width * scale)), height: Math.max(1, Math.round(v.height * scale)),
       colourBy: v.colourBy, colourMap: v.colourMap, colourRange: v.colourRange, hiddenTypes: v.hiddenTypes,
-      clip: v.clip,
+      clip: v.clip, look: v.look, outline: v.outline,
       ambientOcclusion: v.ambientOcclusion !== 'off', // a saved picture is a still
     };
     this.el.button.disabled = true;

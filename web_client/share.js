@@ -1,6 +1,6 @@
 // The view state in the page's address, so a copied link reopens the same picture: the data set,
 // timestep, camera (numbers written as JavaScript writes them: they read back exactly),
-// colouring, hidden types, clip and shading, as URL fragment parameters (the fragment never reaches the server; the access token,
+// colouring, hidden types and their look, clip and shading, as URL fragment parameters (the fragment never reaches the server; the access token,
 // when the page was opened with one there, is never written back).
 
 const num = (s) => (s === null || s === '' ? NaN : Number(s));
@@ -22,6 +22,8 @@ export function encodeView(v) {
   if (v.clip?.plane) p.set('plane', [...v.clip.plane.normal, v.clip.plane.offset].join(','));
   if (v.clip?.cap) p.set('cap', '1');
   if (v.ambientOcclusion) p.set('ao', v.ambientOcclusion);
+  if (v.look) p.set('look', JSON.stringify(v.look));
+  if (v.outline) p.set('outline', '1');
   if (v.colourBy) {
     p.set('colour', v.colourBy);
     p.set('map', v.colourMap);
@@ -47,6 +49,13 @@ export function decodeView(hash) {
   if (plane.length === 4 && plane.every(Number.isFinite) && Math.hypot(plane[0], plane[1], plane[2]) > 0) clip.plane = { normal: plane.slice(0, 3), offset: plane[3] };
   if (clip.slab || clip.plane) v.clip = clip;
   if (['off', 'stills', 'always'].includes(p.get('ao'))) v.ambientOcclusion = p.get('ao');
+  v.outline = p.get('outline') === '1';
+  try {
+    const look = JSON.parse(p.get('look') || 'null');
+    if (look && typeof look === 'object' && Number.isFinite(look.radiusScale)) v.look = look;
+  } catch (e) {
+    // a damaged link: the data's own look
+  }
   if (p.get('colour')) {
     v.colourBy = p.get('colour');
     v.colourMap = p.get('map') || 'viridis';

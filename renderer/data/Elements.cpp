@@ -32,6 +32,14 @@ constexpr std::array<ElementInfo, 48> kElements = {{
     {"Pt", 1.75f, rgb(0xd0d0e0)}, {"Au", 1.66f, rgb(0xffd123)}, {"Pb", 2.02f, rgb(0x575961)},
 }};
 
+// Covalent radii (A) of the elements above, in their order: Cordero et al., "Covalent radii
+// revisited", Dalton Trans. 2008 (C sp3; Mn, Fe, Co low spin).
+constexpr std::array<float, 48> kCovalent = {
+    0.31f, 0.28f, 1.28f, 0.96f, 0.84f, 0.76f, 0.71f, 0.66f, 0.57f, 0.58f, 1.66f, 1.41f, 1.21f, 1.11f, 1.07f, 1.05f,
+    1.02f, 1.06f, 2.03f, 1.76f, 1.60f, 1.39f, 1.39f, 1.32f, 1.26f, 1.24f, 1.32f, 1.22f, 1.22f, 1.20f, 1.19f, 1.20f,
+    1.20f, 1.16f, 2.20f, 1.95f, 1.75f, 1.54f, 1.45f, 1.44f, 1.39f, 1.39f, 1.40f, 2.44f, 1.62f, 1.36f, 1.36f, 1.46f,
+};
+
 bool equalsIgnoreCase(std::string_view a, std::string_view b) {
     if (a.size() != b.size()) return false;
     for (std::size_t i = 0; i < a.size(); ++i)
@@ -46,6 +54,30 @@ std::optional<ElementInfo> findElement(std::string_view symbol) {
     for (const ElementInfo& e : kElements)
         if (equalsIgnoreCase(e.symbol, symbol)) return e;
     return std::nullopt;
+}
+
+std::optional<float> covalentRadiusAngstrom(std::string_view symbol) {
+    for (std::size_t k = 0; k < kElements.size(); ++k)
+        if (equalsIgnoreCase(kElements[k].symbol, symbol)) return kCovalent[k];
+    return std::nullopt;
+}
+
+std::vector<ParticleType> restyledTypes(const std::vector<ParticleType>& types, const protocol::TypeLook& look) {
+    std::vector<ParticleType> out = types;
+    for (ParticleType& t : out) {
+        if (look.radii == protocol::RadiusSet::Covalent) {
+            const auto e = findElement(t.name);
+            const auto covalent = covalentRadiusAngstrom(t.name);
+            if (e && covalent) t.radius *= *covalent / e->vdwRadiusAngstrom;  // the loaded radius's units carry over
+        }
+        for (const protocol::TypeStyle& s : look.styles) {
+            if (s.name != t.name) continue;
+            if (s.colour) t.colour = glm::u8vec4((*s.colour)[0], (*s.colour)[1], (*s.colour)[2], 255);
+            if (s.radius) t.radius = static_cast<float>(*s.radius);
+        }
+        t.radius = static_cast<float>(t.radius * look.radiusScale);
+    }
+    return out;
 }
 
 std::optional<ElementInfo> elementFromAtomName(std::string_view name) {

@@ -226,6 +226,8 @@ public:
         const glm::dvec3 boxCentre = (b.box.lo + b.box.hi) * 0.5;
         if (std::max({std::abs(boxCentre.x), std::abs(boxCentre.y), std::abs(boxCentre.z)}) > 1e3)
             set.origin = glm::dvec3(std::round(boxCentre.x), std::round(boxCentre.y), std::round(boxCentre.z));
+        set.cell = SimulationCell{b.box.lo, {glm::dvec3(b.box.hi.x - b.box.lo.x, 0, 0), glm::dvec3(b.box.xy, b.box.hi.y - b.box.lo.y, 0),
+                                              glm::dvec3(b.box.xz, b.box.yz, b.box.hi.z - b.box.lo.z)}};
         const bool typed = m.type >= 0 || m.element >= 0;
         set.positions.resize(b.atoms);
         if (typed) set.typeIds.resize(b.atoms);

@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <array>
 #include <optional>
 #include <string>
 #include <vector>
@@ -86,11 +87,21 @@ inline bool fitsFloat(const glm::dvec3& p) {
     return std::abs(p.x) <= kMax && std::abs(p.y) <= kMax && std::abs(p.z) <= kMax;  // false for NaN too
 }
 
+// The simulation cell a file gives (world coordinates): a corner and three edge vectors, a
+// parallelepiped (LAMMPS's orthogonal and triclinic boxes, GROMACS's box vectors). What the
+// view's cell outline draws.
+struct SimulationCell {
+    glm::dvec3 corner{0.0};
+    std::array<glm::dvec3, 3> edges{};
+    bool operator==(const SimulationCell&) const = default;
+};
+
 struct ParticleSet {
     // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
     // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the
     // renderer works relative to it (FrameRenderer moves the camera into the set's frame).
     glm::dvec3 origin{0.0};
+    std::optional<SimulationCell> cell;  // where the file names one
     // Float positions, or (after quantizePositions) none here and 16-bit ones in `quantized`.
     ParticleArray<glm::vec3> positions;
     QuantizedPositions quantized;

@@ -432,6 +432,14 @@ public:
         }
         set.truncateParticles(kept);
         finishSet(set, typer.takeTypes(), options);
+        // The box line: v1(x) v2(y) v3(z) [v1(y) v1(z) v2(x) v2(z) v3(x) v3(y)], in nm.
+        LineCursor boxLine(file_.view(), name(), f.end, cur.lineNumber());
+        std::vector<std::string_view> tok;
+        double v[9] = {};
+        const std::size_t n = text::split(boxLine.next(), tok);
+        bool ok = n == 3 || n == 9;
+        for (std::size_t k = 0; k < n && ok; ++k) ok = text::parseNumber(tok[k], v[k]) && std::isfinite(v[k]);
+        if (ok) set.cell = SimulationCell{glm::dvec3(0.0), {glm::dvec3(v[0], v[3], v[4]), glm::dvec3(v[5], v[1], v[6]), glm::dvec3(v[7], v[8], v[2])}};
         return set;
     }
 

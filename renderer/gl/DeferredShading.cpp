@@ -14,6 +14,10 @@ DeferredShading::DeferredShading()
     aoProgram_ = gl::buildProgram({"fullscreen.vert", "ao.frag"}, view::shading::glslDefines());
     aoView_ = ViewUniforms(aoProgram_.id());
     aoReach_ = glGetUniformLocation(aoProgram_.id(), "uAoRadius");
+    outlineProgram_ = gl::buildProgram({"outline.vert", "outline.frag"}, view::shading::glslDefines());
+    outlineView_ = ViewUniforms(outlineProgram_.id());
+    outlineColour_ = glGetUniformLocation(outlineProgram_.id(), "uColour");
+    outlineVao_ = gl::VertexArray::create();
 }
 
 void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const Settings& s) {
@@ -47,7 +51,27 @@ void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const S
     glBindTextureUnit(3, target.occlusion());
     glBindTextureUnit(4, target.depth());
     glDrawArrays(GL_TRIANGLES, 0, 3);
+    if (!s.outline.empty()) drawOutline(target, view, s);
     glBindVertexArray(0);
+}
+
+void DeferredShading::drawOutline(GBuffer& target, const view::ViewParams& view, const Settings& s) {
+    const GLsizeiptr bytes = static_cast<GLsizeiptr>(s.outline.size() * sizeof(glm::vec3));
+    if (s.outline.size() > outlineCapacity_) {
+        outlineVertices_ = gl::makeBuffer(nullptr, bytes, GL_DYNAMIC_STORAGE_BIT);
+        outlineCapacity_ = s.outline.size();
+        glVertexArrayVertexBuffer(outlineVao_.id(), 0, outlineVertices_.id(), 0, sizeof(glm::vec3));
+        glEnableVertexArrayAttrib(outlineVao_.id(), 0);
+        glVertexArrayAttribFormat(outlineVao_.id(), 0, 3, GL_FLOAT, GL_FALSE, 0);
+        glVertexArrayAttribBinding(outlineVao_.id(), 0, 0);
+    }
+    glNamedBufferSubData(outlineVertices_.id(), 0, bytes, s.outline.data());
+    outlineView_.set(view, 0.0f);
+    glProgramUniform3f(outlineProgram_.id(), outlineColour_, s.outlineColour.r, s.outlineColour.g, s.outlineColour.b);
+    glUseProgram(outlineProgram_.id());
+    glBindTextureUnit(4, target.depth());
+    glBindVertexArray(outlineVao_.id());
+    glDrawArrays(GL_LINES, 0, static_cast<GLsizei>(s.outline.size()));
 }
 
 } // namespace glyphcast::gl

@@ -11,6 +11,7 @@
 
 #include <array>
 #include <cstdint>
+#include <vector>
 
 namespace glyphcast::gl {
 
@@ -28,12 +29,22 @@ public:
         glm::vec2 range{0.0f, 1.0f};
         std::array<std::uint32_t, 2> highlight{};  // glyph ids (particle index + 1; 0: none) drawn tinted and outlined
         float aoRadius = 0.0f;  // > 0: ambient occlusion within this reach (world units)
+        // Line segments drawn over the shaded frame where no sphere is nearer (the simulation
+        // cell's edges): vertex pairs relative to the eye in the scene's frame.
+        std::vector<glm::vec3> outline;
+        glm::vec3 outlineColour{0.85f, 0.87f, 0.9f};
     };
     void run(GBuffer& target, const view::ViewParams& view, const Settings& settings);
 
 private:
-    gl::Program program_, aoProgram_;
-    ViewUniforms view_, aoView_;
+    void drawOutline(GBuffer& target, const view::ViewParams& view, const Settings& settings);
+
+    gl::Program program_, aoProgram_, outlineProgram_;
+    ViewUniforms view_, aoView_, outlineView_;
+    GLint outlineColour_ = -1;
+    gl::Buffer outlineVertices_;
+    std::size_t outlineCapacity_ = 0;
+    gl::VertexArray outlineVao_;
     GLint background_, highlight_, column_, map_, range_, ao_, aoRadius_, aoReach_;
     gl::VertexArray vao_;
 };

@@ -1,5 +1,6 @@
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/view/ShadingModel.h"
+#include "renderer/data/Elements.h"
 
 #include "renderer/gl/Device.h"
 
@@ -10,10 +11,11 @@
 namespace glyphcast::gl {
 namespace {
 
-DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column, float aoRadius) {
+DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column, float aoRadius, const std::vector<glm::vec3>& outline) {
     DeferredShading::Settings d;
     d.background = s.background;
     d.aoRadius = aoRadius;
+    d.outline = outline;
     d.highlight = s.highlight;
     if (column) {
         d.column = true;
@@ -21,6 +23,31 @@ DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColu
         d.range = FrameRenderer::colourRangeOf(*column, s);
     }
     return d;
+}
+
+// The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
+// pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
+std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& camera) {
+    glm::dvec3 corner;
+    std::array<glm::dvec3, 3> e;
+    if (const auto& cell = scene.particles().cell) {
+        corner = cell->corner - scene.origin();
+        e = cell->edges;
+    } else {
+        const protocol::Box3 b = scene.bounds();
+        if (b.empty()) return {};
+        corner = b.lo;
+        e = {glm::dvec3(b.hi.x - b.lo.x, 0, 0), glm::dvec3(0, b.hi.y - b.lo.y, 0), glm::dvec3(0, 0, b.hi.z - b.lo.z)};
+    }
+    auto at = [&](int k) { return glm::vec3(corner + double(k & 1) * e[0] + double((k >> 1) & 1) * e[1] + double((k >> 2) & 1) * e[2] - camera.eye); };
+    std::vector<glm::vec3> lines;
+    for (int k = 0; k < 8; ++k)
+        for (int axis = 0; axis < 3; ++axis)
+            if (!(k & (1 << axis))) {
+                lines.push_back(at(k));
+                lines.push_back(at(k | (1 << axis)));
+            }
+    return lines;
 }
 
 // The hole fill reads at most this many particles a pixel (owners' blocks beyond are left out:
@@ -103,6 +130,7 @@ struct FrameRenderer::Frame {
     std::size_t pixels = 0;
     protocol::ClipRange clip;
     protocol::ClipPlanes clipPlanes;  // FrameSettings::clip in the scene's frame
+    ParticleLook look;                // FrameSettings::hiddenTypes and ::look, resolved for the scene
     view::Frustum frustum;
     bool cellCulling = false, vertexCulling = false, culling = false;
     const ScalarColumn* column = nullptr;  // what colours the glyphs (null: their colours)
@@ -226,16 +254,18 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     gbuffer_->setNormals(f.s.ambientOcclusion);
     lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * f.scene.particles().typicalRadius();
     const data::CellGrid& grid = f.scene.grid();
-    if (f.s.hiddenTypes != h.hiddenTypes_) {  // owners of a type hidden now must go; a type shown again may own pixels
+    if (f.s.hiddenTypes != h.hiddenTypes_ || !(f.s.look == h.look_)) {  // owners of a type hidden now must go; a type shown again may own pixels
         h.valid_ = false;
         h.hiddenTypes_ = f.s.hiddenTypes;
+        h.look_ = f.s.look;
     }
+    resolveLook(f);
     f.column = columnOf(f.scene, f.s);
     const std::uint64_t colouring = f.column ? f.column->id() : 0;
     if (f.scene.id() == h.sceneId_ && h.valid_ && colouring != h.colouring_) {
         // Another column (or none): last frame's owners and runners-up take its words in place.
-        culling_.recolour(f.scene.gpu(), f.column, h.occluders_, h.occluderCount_);
-        culling_.recolour(f.scene.gpu(), f.column, h.runnersUp_, h.runnersUpCount_);
+        culling_.recolour(f.scene.gpu(), f.column, f.look.typeTable, h.occluders_, h.occluderCount_);
+        culling_.recolour(f.scene.gpu(), f.column, f.look.typeTable, h.runnersUp_, h.runnersUpCount_);
         h.colouring_ = colouring;
     }
     if (f.scene.id() != h.sceneId_) {
@@ -251,7 +281,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
         h.boxes_.clear();
         for (const data::GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
-    f.clip = protocol::fitClipRange(f.camera, f.scene.bounds());
+    f.clip = protocol::fitClipRange(f.camera, f.scene.bounds().inflated(f.look.boxGrow));
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
     view_ = view::makeViewParams(f.camera, f.clip, width, height);
     f.clipPlanes = protocol::shifted(protocol::clipPlanes(f.s.clip), f.scene.origin());
@@ -266,6 +296,35 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.stats.particles = f.scene.particles().size();
 }
 
+// The frame's ParticleLook: its hidden types and, restyled, a type table of its own (uploaded
+// when it differs from the last one) and how far boxes grow: each sphere's radius may exceed
+// the one its cell's and block's boxes were fitted to by at most the largest growth of a type's
+// radius, or (own radii) the largest radius times the scale less one.
+void FrameRenderer::resolveLook(Frame& f) {
+    f.look = ParticleLook{};
+    f.look.hiddenTypes = f.s.hiddenTypes;
+    const protocol::TypeLook& look = f.s.look;
+    if (look.plain()) return;
+    const std::vector<data::ParticleType>& before = f.scene.particles().types;
+    const std::vector<data::ParticleType> after = data::restyledTypes(before, look);
+    std::array<glm::vec4, 256> table{};
+    float grow = 0.0f;
+    for (std::size_t t = 0; t < after.size() && t < table.size(); ++t) {
+        table[t] = glm::vec4(glm::vec3(after[t].colour) / 255.0f, after[t].radius);
+        grow = std::max(grow, after[t].radius - before[t].radius);
+    }
+    if (!f.scene.particles().radii.empty()) grow = std::max(grow, static_cast<float>((look.radiusScale - 1.0) * f.scene.maxRadius()));
+    if (!typeTable_.id() || table != uploadedTable_) {
+        if (!typeTable_.id()) typeTable_ = gl::makeBuffer(table.data(), sizeof table, GL_DYNAMIC_STORAGE_BIT);
+        else glNamedBufferSubData(typeTable_.id(), 0, sizeof table, table.data());
+        uploadedTable_ = table;
+    }
+    f.look.typeTable = typeTable_.id();
+    f.look.radiusScale = static_cast<float>(look.radiusScale);
+    // A hair more than the growth: the boxes are floats.
+    f.look.boxGrow = grow > 0.0f ? grow * 1.0001f + 1e-6f * f.scene.maxRadius() : 0.0f;
+}
+
 // Cells front to back; with cell culling, frustum-classified on the CPU: inside or crossing the
 // near plane drawn, in the frustum tested on the GPU (testCells), outside culled.
 void FrameRenderer::classifyCells(Frame& f) {
@@ -276,7 +335,8 @@ void FrameRenderer::classifyCells(Frame& f) {
     for (std::uint32_t c : f.h.order_.order()) {
         const data::GridCell& cell = grid.cells()[c];
         if (cell.count == 0) continue;
-        if (protocol::outside(f.clipPlanes, cell.bounds)) {  // in every mode: the clip is no culling
+        const protocol::Box3 bounds = f.look.boxGrow > 0 ? cell.bounds.inflated(f.look.boxGrow) : cell.bounds;
+        if (protocol::outside(f.clipPlanes, bounds)) {  // in every mode: the clip is no culling
             f.draw[c] = kClipped;
             ++f.stats.cellsClipped;
             continue;
@@ -285,14 +345,14 @@ void FrameRenderer::classifyCells(Frame& f) {
             f.draw[c] = kDraw;
             continue;
         }
-        const view::BoxClass k = view::classifyBox(f.frustum, cell.bounds);
+        const view::BoxClass k = view::classifyBox(f.frustum, bounds);
         if (k == view::BoxClass::Outside) continue;
         ++f.stats.cellsInFrustum;
         if (k == view::BoxClass::NearOrInside) {
             f.draw[c] = kDraw;
         } else {
             f.tested.push_back(c);
-            f.testBoxes.push_back({glm::vec3(cell.bounds.lo - f.camera.eye), glm::vec3(cell.bounds.hi - f.camera.eye)});
+            f.testBoxes.push_back({glm::vec3(bounds.lo - f.camera.eye), glm::vec3(bounds.hi - f.camera.eye)});
         }
     }
     if (!f.cellCulling) f.stats.cellsInFrustum = f.stats.cellsNonEmpty - f.stats.cellsClipped;
@@ -318,7 +378,8 @@ void FrameRenderer::seedIfFresh(Frame& f) {
         std::uint64_t taken = 0;
         for (std::uint32_t c : h.order_.order()) {
             const data::GridCell& cell = grid.cells()[c];
-            if (cell.count == 0 || view::classifyBox(f.frustum, cell.bounds) == view::BoxClass::Outside || protocol::outside(f.clipPlanes, cell.bounds)) continue;
+            const protocol::Box3 bounds = cell.bounds.inflated(f.look.boxGrow);
+            if (cell.count == 0 || view::classifyBox(f.frustum, bounds) == view::BoxClass::Outside || protocol::outside(f.clipPlanes, bounds)) continue;
             h.fill_.push_back({cell.begin, cell.count, cell.firstBlock});
             taken += cell.count;
             if (taken >= budget) break;
@@ -379,7 +440,7 @@ void FrameRenderer::adoptCarried(Frame& f) {
     GlyphCulling::Settings cs;
     cs.testView = false;  // every one, in view or not: the list and the bitset stay equal
     cs.column = f.column;
-    cs.hiddenTypes = f.s.hiddenTypes;
+    cs.look = f.look;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.ownerBits = h.bits_.bits.id();
     cs.ownersOnly = true;
@@ -429,7 +490,7 @@ void FrameRenderer::testCells(Frame& f) {
     if (f.hzb && moved && !h.fill_.empty()) {
         HoleFill::Settings fs;
         fs.ownerBits = h.bits_.bits.id();
-        fs.hiddenTypes = s.hiddenTypes;
+        fs.look = f.look;
         fs.splatThresholdPx = s.splatThresholdPx;
         if (s.cullChunkParticles) fs.chunkParticles = s.cullChunkParticles;
         holeFill_.run(f.scene, h.fill_, view_, fs, pyramid_);
@@ -476,7 +537,7 @@ void FrameRenderer::collectCandidates(Frame& f) {
     cs.testView = f.culling;
     cs.testHzb = f.vertexCulling;
     cs.column = f.column;
-    cs.hiddenTypes = f.s.hiddenTypes;
+    cs.look = f.look;
     cs.splatThresholdPx = f.s.splatThresholdPx;
     cs.hzb = f.hzb ? &pyramid_ : nullptr;
     cs.ownerBits = f.culling ? f.h.bits_.bits.id() : 0;
@@ -548,7 +609,8 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column, lastAoRadius_));
+    lastOutline_ = f.s.cellOutline ? cellEdges(f.scene, f.camera) : std::vector<glm::vec3>{};
+    shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column, lastAoRadius_, lastOutline_));
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);
     // Owners beyond the list's room (never seen: the lists share no particle, so there is at
@@ -610,7 +672,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     draw_.drawGlyphs(last_->occluders_, view_, s.splatThresholdPx, GL_GREATER, nullptr, splatPath(s, last_->lastSplats_), last_->occluderCount_,
                      gbuffer_.get());
     glQueryCounter(timestamps_[static_cast<int>(Stage::Glyphs)].id(), GL_TIMESTAMP);
-    shading_.run(*gbuffer_, view_, shadeSettings(s, last_->colouring_ ? lastColumn_ : nullptr, lastAoRadius_));
+    shading_.run(*gbuffer_, view_, shadeSettings(s, last_->colouring_ ? lastColumn_ : nullptr, lastAoRadius_, lastOutline_));
     glQueryCounter(timestamps_[static_cast<int>(Stage::Shading)].id(), GL_TIMESTAMP);
     stats.ownersDrawn = last_->occluderCount_;
     GLuint64 start = 0, glyphs = 0, shaded = 0;

@@ -2,6 +2,7 @@
 
 #include "protocol/Camera.h"
 #include "protocol/Clip.h"
+#include "protocol/TypeLook.h"
 #include "protocol/RenderOptions.h"
 #include "renderer/view/CellCulling.h"
 #include "renderer/view/Image.h"
@@ -86,11 +87,19 @@ struct FrameSettings {
     // The view's clip, in world coordinates: what lies outside is not drawn, and cells and blocks
     // wholly outside are skipped before any test (docs/RENDERING.md "Clip").
     protocol::Clip clip;
+    // How the types are drawn: every radius scaled, element types at covalent radii, per-type
+    // colours and radii by name (data::restyledTypes). Boxes grow to hold spheres grown past
+    // the radii they were fitted to, so the culling stays exact; a change starts the view's
+    // culling afresh.
+    protocol::TypeLook look;
     // Ambient occlusion in shading (docs/RENDERING.md "Ambient occlusion"): screen-space, from
     // the G-buffer's depth and normals, within aoRadius world units (0: kAoReachRadii typical
     // radii of the scene). Shading only: what is culled and drawn is the same.
     bool ambientOcclusion = false;
     float aoRadius = 0.0f;
+    // The simulation cell's edges (the file's cell, else the spheres' bounds) drawn over the
+    // frame where no sphere lies in front of them. Shading only.
+    bool cellOutline = false;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -143,6 +152,7 @@ private:
     bool valid_ = false;
     std::uint64_t colouring_ = 0;  // the column the glyph lists' words were resolved with (its id; 0: colours)
     std::array<std::uint32_t, 8> hiddenTypes_{};  // the types its owners were found without
+    protocol::TypeLook look_;                     // and the look they were drawn with
     std::size_t lastSplats_ = 0;   // splats the last frame drew (those of its pre-pass when computed)
     std::vector<ParticleRange> fill_;  // a first frame's hole fill: the nearest cells
     GlyphList runnersUp_;              // the next frame's hole fill: near misses and glyphs drawn that own no pixel
@@ -211,6 +221,7 @@ private:
     struct Frame;
     void begin(Frame& f, const protocol::Camera& worldCamera, int width, int height);
     void classifyCells(Frame& f);
+    void resolveLook(Frame& f);
     void seedIfFresh(Frame& f);
     // Last frame's owners of another timestep's scene found in f.scene by their keys, then made
     // this frame's pre-pass (FrameRenderer.cpp).
@@ -247,6 +258,9 @@ private:
     HoleFill holeFill_;
     std::unique_ptr<GBuffer> gbuffer_;
     float lastAoRadius_ = 0.0f;  // the last frame's reach (0: no occlusion), for renderOwners
+    std::vector<glm::vec3> lastOutline_;  // the last frame's cell edges (relative to its eye)
+    gl::Buffer typeTable_;        // a restyled frame's types (ParticleLook::typeTable)
+    std::array<glm::vec4, 256> uploadedTable_{};
     GlyphList glyphs_, spare_, reculled_;
     const GlyphList* drawn_ = nullptr;  // the last batch's drawn list (glyphs_ or reculled_) and count
     std::size_t drawnCount_ = 0;

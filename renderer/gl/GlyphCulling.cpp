@@ -27,7 +27,7 @@ GlyphCulling::GlyphCulling()
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
 }
 
-void GlyphCulling::recolour(const GpuParticles& particles, const ScalarColumn* column, GlyphList& list, std::size_t count) {
+void GlyphCulling::recolour(const GpuParticles& particles, const ScalarColumn* column, GLuint typeTable, GlyphList& list, std::size_t count) {
     if (count == 0) return;
     if (column && column->count() != particles.count()) column = nullptr;
     const GLuint p = recolourProgram_.id();
@@ -36,7 +36,7 @@ void GlyphCulling::recolour(const GpuParticles& particles, const ScalarColumn* c
     glProgramUniform1i(p, recolourHasColours_, particles.hasColours());
     glProgramUniform1i(p, recolourByScalar_, column != nullptr);
     glUseProgram(p);
-    glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, typeTable ? typeTable : particles.typeTable());
     glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 1, list.glyphs());
     glMemoryBarrier(GL_SHADER_STORAGE_BARRIER_BIT | GL_BUFFER_UPDATE_BARRIER_BIT);
     for (std::size_t k = 0; k < particles.chunkCount(); ++k) {
@@ -92,7 +92,7 @@ void GlyphCulling::run(const GpuParticles& particles, GLuint blockBoxes, const s
     walk.testBlocks = settings.testHzb;
     walk.ownerBits = settings.ownerBits;
     walk.column = settings.column;
-    walk.hiddenTypes = settings.hiddenTypes;
+    walk.look = settings.look;
     walk.splatThresholdPx = settings.splatThresholdPx;
     walk.chunkParticles = settings.chunkParticles;
     walk_.run(program_, particles, blockBoxes, ranges, view, walk, out.command());

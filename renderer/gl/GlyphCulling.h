@@ -24,7 +24,7 @@ public:
         bool testView = true;
         bool testHzb = false;
         const ScalarColumn* column = nullptr;  // the glyphs' words: its values (else their colours)
-        std::array<std::uint32_t, 8> hiddenTypes{};  // types whose particles are skipped
+        ParticleLook look;  // types skipped, their colours and radii
         float splatThresholdPx = 1.0f;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0
@@ -50,7 +50,8 @@ public:
 
     // The first `count` glyphs of `list` given the words of another colouring: `column`'s values
     // (null: the particles' colours), as run() would write them now (recolour.comp).
-    void recolour(const GpuParticles& particles, const ScalarColumn* column, GlyphList& list, std::size_t count);
+    // typeTable: the frame's (ParticleLook::typeTable; 0: the scene's own).
+    void recolour(const GpuParticles& particles, const ScalarColumn* column, GLuint typeTable, GlyphList& list, std::size_t count);
 
 private:
     ParticleProgram program_;  // cull.comp

@@ -39,7 +39,7 @@ void HoleFill::run(const Scene& scene, const std::vector<ParticleRange>& ranges,
     walk.hzb = &pyramid;
     walk.testBlocks = true;
     walk.ownerBits = settings.ownerBits;
-    walk.hiddenTypes = settings.hiddenTypes;
+    walk.look = settings.look;
     walk.splatThresholdPx = settings.splatThresholdPx;
     walk.chunkParticles = settings.chunkParticles;
     walk_.run(program_, scene.gpu(), scene.blockBoxes(), ranges, view, walk, stats_.id());

@@ -31,7 +31,7 @@ public:
 
     struct Settings {
         GLuint ownerBits = 0;  // particles drawn already (the pre-pass): skipped
-        std::array<std::uint32_t, 8> hiddenTypes{};  // types not drawn: no occluders either
+        ParticleLook look;  // types not drawn (no occluders either), their radii
         float splatThresholdPx = 1.0f;
         std::uint64_t chunkParticles = ParticleWalk::kChunkParticles;
     };

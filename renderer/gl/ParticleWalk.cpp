@@ -39,6 +39,7 @@ ParticleProgram::ParticleProgram(const char* file) : program_(buildWalkProgram(f
     skipOwners_ = glGetUniformLocation(p, "uSkipOwners");
     quantized_ = glGetUniformLocation(p, "uQuantized");
     listedMax_ = glGetUniformLocation(p, "uListedMax");
+    radiusScale_ = glGetUniformLocation(p, "uRadiusScale");
 }
 
 ParticleWalk::ParticleWalk()
@@ -46,6 +47,7 @@ ParticleWalk::ParticleWalk()
     itemBegin_ = glGetUniformLocation(blockProgram_.id(), "uItemBegin");
     itemCount_ = glGetUniformLocation(blockProgram_.id(), "uItemCount");
     blockTestHzb_ = glGetUniformLocation(blockProgram_.id(), "uTestHzb");
+    blockGrow_ = glGetUniformLocation(blockProgram_.id(), "uBoxGrow");
     glGetIntegerv(GL_SHADER_STORAGE_BUFFER_OFFSET_ALIGNMENT, &alignment_);
     const std::uint32_t zeros[4] = {0, 0, 0, 0};
     dummy_ = gl::makeBuffer(zeros, sizeof zeros);
@@ -63,10 +65,12 @@ void ParticleWalk::run(const ParticleProgram& program, const GpuParticles& parti
     glProgramUniform1i(p, g.hasColours_, particles.hasColours());
     const ScalarColumn* column = settings.column && settings.column->count() == particles.count() ? settings.column : nullptr;
     glProgramUniform1i(p, g.colourByScalar_, column != nullptr);
-    glProgramUniform4uiv(p, g.hiddenTypes_, 2, settings.hiddenTypes.data());
+    glProgramUniform4uiv(p, g.hiddenTypes_, 2, settings.look.hiddenTypes.data());
+    glProgramUniform1f(p, g.radiusScale_, settings.look.radiusScale);
+    glProgramUniform1f(bp, blockGrow_, settings.look.boxGrow);
     glProgramUniform1i(p, g.skipOwners_, settings.ownerBits != 0);
     glProgramUniform1i(p, g.quantized_, particles.quantized());
-    glBindBufferBase(GL_UNIFORM_BUFFER, 0, particles.typeTable());
+    glBindBufferBase(GL_UNIFORM_BUFFER, 0, settings.look.typeTable ? settings.look.typeTable : particles.typeTable());
     if (settings.hzb) {
         settings.hzb->bindFor(p);
         settings.hzb->bindFor(bp);

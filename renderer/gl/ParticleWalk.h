@@ -23,6 +23,17 @@ struct ParticleRange {
 
 // A per-glyph compute program built on particle_walk.glsl (cull.comp, fill.comp), with the
 // uniforms ParticleWalk sets looked up once.
+//
+// How the frame draws the particles' types: which it skips, the colours and radii it gives them
+// (a type table of the frame's own, or the scene's), a scale on particles' own radii, and how
+// far block boxes must grow to hold spheres grown past the radii they were fitted to.
+struct ParticleLook {
+    std::array<std::uint32_t, 8> hiddenTypes{};  // a bit a type index: its particles are skipped
+    GLuint typeTable = 0;       // 256 x vec4 (colour, radius), std140 (0: the scene's own)
+    float radiusScale = 1.0f;   // particles' own radii times this (a typeTable's radii come scaled)
+    float boxGrow = 0.0f;       // world units
+};
+
 class ParticleProgram {
 public:
     explicit ParticleProgram(const char* file);  // throws GlError
@@ -34,7 +45,7 @@ private:
     gl::Program program_;
     ViewUniforms view_;
     GLint positionShift_, typeShift_, radiusShift_, colourShift_, scalarShift_, hasTypes_, hasRadii_, hasColours_, colourByScalar_, hiddenTypes_,
-        particleBase_, skipOwners_, quantized_, listedMax_;
+        particleBase_, skipOwners_, quantized_, listedMax_, radiusScale_;
 };
 
 // Walks the particles of some ranges with a ParticleProgram, in work items of at most one block
@@ -55,7 +66,7 @@ public:
         GLuint ownerBits = 0;  // a bitset by particle index whose particles the program skips, or 0
         // The column whose values the program writes as the glyphs' words (null: their colours).
         const ScalarColumn* column = nullptr;
-        std::array<std::uint32_t, 8> hiddenTypes{};  // a bit a type index: its particles are skipped
+        ParticleLook look;
         float splatThresholdPx = 1.0f;
         std::uint64_t chunkParticles = kChunkParticles;  // smaller in tests, to run many chunks on small data
     };
@@ -71,7 +82,7 @@ private:
     gl::Program blockProgram_;  // cull_blocks.comp
     ViewUniforms blockView_;
     std::size_t groupLimit_;
-    GLint itemBegin_, itemCount_, blockTestHzb_;
+    GLint itemBegin_, itemCount_, blockTestHzb_, blockGrow_;
     gl::Buffer work_, listed_, dummy_;
     std::size_t workCapacity_ = 0;
     GLint alignment_ = 256;

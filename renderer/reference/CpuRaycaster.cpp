@@ -2,6 +2,7 @@
 
 #include "renderer/view/ShadingModel.h"
 #include "renderer/reference/RaySphere.h"
+#include "renderer/data/Elements.h"
 
 #include <glm/trigonometric.hpp>
 
@@ -129,8 +130,8 @@ bool clipRay(const View& v, const glm::dvec3& dir, double& tIn, double& tOut, in
 }
 
 // Particle i's colour before shading: its type's or its own, or the colour map of its scalar.
-glm::dvec3 baseColour(const data::ParticleSet& set, std::size_t i, const ReferenceSettings& settings) {
-    const data::ParticleType& type = set.types[set.typeOf(i)];
+glm::dvec3 baseColour(const data::ParticleSet& set, const std::vector<data::ParticleType>& types, std::size_t i, const ReferenceSettings& settings) {
+    const data::ParticleType& type = types[set.typeOf(i)];
     glm::dvec3 base = set.colours.empty() ? glm::dvec3(type.colour) / 255.0 : glm::dvec3(set.colours[i]) / 255.0;
     if (set.attribute) {
         const glm::dvec2 range = settings.colourRange.value_or(glm::dvec2(set.attribute->min, set.attribute->max));
@@ -309,13 +310,16 @@ ReferenceImage renderReference(const data::ParticleSet& set, const protocol::Cam
         v.viewPlanes[k] = glm::dvec4(v.rotation * plane.normal, plane.offset - glm::dot(plane.normal, camera.eye));
     }
     std::vector<glm::dvec4> drawn;  // what the ambient occlusion's rays may meet
+    const std::vector<data::ParticleType> types = data::restyledTypes(set.types, settings.look);
     for (std::size_t i = 0; i < set.size(); ++i) {
         const std::uint32_t type = set.typeOf(i);
         if ((settings.hiddenTypes[type >> 5] >> (type & 31u)) & 1u) continue;
         const glm::vec3 p = set.positionOf(i);
         const glm::dvec3 c = v.rotation * (glm::dvec3(p) - camera.eye);
-        drawSphere(target, v, p, c, set.radiusOf(i), i, baseColour(set, i, settings));
-        if (settings.ambientOcclusion && !clippedByCentre(v, p, set.radiusOf(i), false)) drawn.emplace_back(c, set.radiusOf(i));
+        // As the GPU has it: a type's radius from the restyled table, an own radius scaled in float.
+        const float r = set.radii.empty() ? types[type].radius : set.radii[i] * static_cast<float>(settings.look.radiusScale);
+        drawSphere(target, v, p, c, r, i, baseColour(set, types, i, settings));
+        if (settings.ambientOcclusion && !clippedByCentre(v, p, r, false)) drawn.emplace_back(c, r);
     }
     if (!settings.ambientOcclusion) {
         target.shadeAll([](const Sample&) { return 1.0; });

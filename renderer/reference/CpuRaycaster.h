@@ -2,6 +2,7 @@
 
 #include "protocol/Camera.h"
 #include "protocol/Clip.h"
+#include "protocol/TypeLook.h"
 #include "renderer/view/ColourMaps.h"
 #include "renderer/view/Image.h"
 #include "renderer/data/ParticleSet.h"
@@ -32,6 +33,7 @@ struct ReferenceSettings {
     std::optional<glm::dvec2> colourRange;
     std::array<std::uint32_t, 8> hiddenTypes{};  // as FrameSettings::hiddenTypes: not drawn
     protocol::Clip clip;  // as FrameSettings::clip (world coordinates)
+    protocol::TypeLook look;  // as FrameSettings::look
     // Ambient occlusion as FrameSettings has it, found by sampling: aoRays cosine-weighted rays
     // from each pixel's point, against every sphere drawn (aoRadius 0: the same default reach).
     bool ambientOcclusion = false;

@@ -34,12 +34,13 @@ layout(std430, binding = 13) buffer Listed { uint listedCount; uint listed[]; };
 uniform uint uItemBegin;  // this chunk's items: [uItemBegin, uItemBegin + uItemCount)
 uniform uint uItemCount;
 uniform bool uTestHzb;
+uniform float uBoxGrow;  // block boxes grow by this: the frame's radii outgrow those they were fitted to
 
 
 // Whether a block's box (which holds all its spheres) is entirely behind the HZB.
 bool blockHidden(uint block) {
-    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]);
-    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]);
+    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]) - uBoxGrow;
+    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]) + uBoxGrow;
     vec2 ndcLo = vec2(1e30), ndcHi = vec2(-1e30);
     float wMin = 1e30;
     for (int k = 0; k < 8; ++k) {
@@ -61,8 +62,8 @@ bool blockHidden(uint block) {
 // Whether a block's box lies wholly outside a clip plane: none of its spheres is kept (its
 // centres lie inside the box, and with caps its spheres do too).
 bool blockClipped(uint block) {
-    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]);
-    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]);
+    vec3 lo = vec3(blocks[6u * block], blocks[6u * block + 1u], blocks[6u * block + 2u]) - uBoxGrow;
+    vec3 hi = vec3(blocks[6u * block + 3u], blocks[6u * block + 4u], blocks[6u * block + 5u]) + uBoxGrow;
     for (int k = 0; k < uClipCount; ++k) {
         vec3 n = uClipScene[k].xyz;
         vec3 nearest = mix(hi, lo, greaterThanEqual(n, vec3(0.0)));

@@ -34,9 +34,10 @@ uniform bool uHasTypes, uHasRadii, uHasColours, uColourByScalar;
 uniform uint uParticleBase;  // particle index of the chunk's particle 0
 uniform bool uSkipOwners;
 uniform bool uQuantized;
-uniform uint uListedMax;
+uniform uint uListedMax;  // the chunk's work items: the list can hold no more (a guard, not a limit)
 // Types not drawn (a bit a type index, 256 of them): neither glyphs nor occluders.
-uniform uvec4 uHiddenTypes[2];  // the chunk's work items: the list can hold no more (a guard, not a limit)
+uniform uvec4 uHiddenTypes[2];
+uniform float uRadiusScale;  // particles' own radii times this (the type table's come scaled)
 
 uint halfword(uint h) { return (positionWords[h >> 1u] >> ((h & 1u) * 16u)) & 0xffffu; }
 
@@ -59,7 +60,7 @@ uint particleType(uint i) {
 
 bool typeHidden(uint type) { return (uHiddenTypes[type >> 7u][(type >> 5u) & 3u] & (1u << (type & 31u))) != 0u; }
 
-float particleRadius(uint i, uint type) { return uHasRadii ? radii[uRadiusShift + i] : typeColourRadius[type].w; }
+float particleRadius(uint i, uint type) { return uHasRadii ? radii[uRadiusShift + i] * uRadiusScale : typeColourRadius[type].w; }
 
 // The glyph's word: its RGBA8 colour (own or its type's), or with uColourByScalar the bits of
 // its column value, which the shading pass maps (the map and range are not needed here, so a

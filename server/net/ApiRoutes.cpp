@@ -1,9 +1,11 @@
 #include "server/net/ApiRoutes.h"
 
+#include "server/net/HttpText.h"
 #include "server/service/ApiRequests.h"
 
 #include <boost/json.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -93,6 +95,41 @@ Reply jobMovie(service::JobManager& jobs, const std::string& id) {
 }
 
 } // namespace
+
+Reply bookmarksReply(service::BookmarkStore& store, const service::RenderService& service, Method method, std::string_view target, const std::string& body) {
+    std::optional<std::string> dataset = queryParam(target, "dataset"), name = queryParam(target, "name");
+    std::string view;
+    if (method == Method::Post) {
+        boost::system::error_code ec;
+        const json::value v = json::parse(body, ec);
+        const json::object* o = v.if_object();
+        if (ec || !o) return Reply::error(protocol::ErrorCode::BadRequest, "POST {\"dataset\", \"name\", \"view\"}");
+        for (const auto& [key, value] : *o) {
+            if ((key == "dataset" || key == "name") && value.is_string()) (key == "dataset" ? dataset : name) = std::string(value.as_string());
+            else if (key == "view" && (value.is_object() || value.is_string())) view = json::serialize(value);
+            else return Reply::error(protocol::ErrorCode::BadRequest, "a bookmark is {\"dataset\": string, \"name\": string, \"view\": object or string}; not \"" + std::string(key) + "\"");
+        }
+        if (view.empty()) return Reply::error(protocol::ErrorCode::BadRequest, "a bookmark needs a \"view\" (an object or string)");
+    }
+    if (!dataset) return Reply::error(protocol::ErrorCode::BadRequest, "name the data set: ?dataset=NAME");
+    const auto datasets = service.datasets();
+    if (std::none_of(datasets.begin(), datasets.end(), [&](const protocol::DatasetInfo& d) { return d.name == *dataset; }))
+        return Reply::error(protocol::ErrorCode::UnknownDataset, "no data set named \"" + *dataset + "\"");
+    if (method == Method::Post) {
+        if (!name) return Reply::error(protocol::ErrorCode::BadRequest, "a bookmark needs a \"name\"");
+        if (auto e = store.put(*dataset, *name, view)) return Reply::error(e->code, e->message);
+    } else if (method == Method::Delete) {
+        if (!name) return Reply::error(protocol::ErrorCode::BadRequest, "name the bookmark: ?dataset=NAME&name=NAME");
+        if (!store.remove(*dataset, *name)) return Reply::error(protocol::ErrorCode::NotFound, "no bookmark \"" + *name + "\" of \"" + *dataset + "\"");
+    } else if (method != Method::Get && method != Method::Head) {
+        return Reply::error(protocol::ErrorCode::MethodNotAllowed, "GET, POST or DELETE here");
+    }
+    json::array marks;
+    for (const service::Bookmark& b : store.list(*dataset)) marks.push_back(json::object{{"name", b.name}, {"view", json::parse(b.view)}, {"saved_unix_ms", b.savedUnixMs}});
+    Reply res = Reply::json(json::serialize(json::object{{"dataset", *dataset}, {"bookmarks", std::move(marks)}}));
+    if (method == Method::Post) res.status = 201;
+    return res;
+}
 
 Reply datasetsReply(const service::RenderService& service) { return Reply::json(protocol::toJson(service.datasets())); }
 

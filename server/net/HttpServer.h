@@ -28,6 +28,8 @@ struct NetConfig {
     std::size_t maxUnauthenticated = 64;
     std::chrono::milliseconds requestTimeout{30000};  // to read a request, and (plus 1 ms a KiB) to write its answer
     std::chrono::milliseconds unauthenticatedTimeout{5000};
+    // Where /api/bookmarks keeps its bookmarks (empty: in memory only, gone with the server).
+    std::filesystem::path bookmarksFile;
     std::function<void(const std::string&)> log;
 };
 

@@ -104,6 +104,7 @@ private:
         if (auto id = archiveJob(path); id && req.method() == http::verb::get) return sendArchive(std::move(req), *id);
         if ((path == "/api/jobs" || path == "/api/jobs/") && req.method() == http::verb::post && server_.jobs) return submitJob(std::move(req));
         if (path.starts_with("/api/jobs")) return send(toResponse(req, jobsReply(server_.jobs, server_.service, methodOf(req), path, req.body())));
+        if (path == "/api/bookmarks") return send(toResponse(req, bookmarksReply(server_.bookmarks, server_.service, methodOf(req), req.target(), req.body())));
         send(handle(req));
     }
 

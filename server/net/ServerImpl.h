@@ -6,6 +6,7 @@
 
 #include "server/net/Access.h"
 #include "server/net/HttpServer.h"
+#include "server/service/Bookmarks.h"
 
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -37,6 +38,7 @@ struct HttpServer::Impl {
     NetConfig config;
     service::RenderService& service;
     service::JobManager* jobs = nullptr;  // optional: the /api/jobs endpoints answer 404 without it
+    service::BookmarkStore bookmarks;
     std::mutex mutex;
     std::map<WsSession*, std::weak_ptr<WsSession>> sockets;
     std::atomic<bool> stopping{false};
@@ -55,7 +57,7 @@ struct HttpServer::Impl {
     asio::thread_pool apiWork{1};
 
     Impl(NetConfig c, service::RenderService& s, service::JobManager* j)
-        : config(std::move(c)), service(s), jobs(j), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(asio::make_strand(ioc)) {}
+        : config(std::move(c)), service(s), jobs(j), bookmarks(config.bookmarksFile, config.log), access(config.token, config.allowOrigins, config.bind), ioc(std::max(1, config.ioThreads)), acceptor(asio::make_strand(ioc)) {}
 
     void log(const std::string& line) const {
         if (config.log) config.log(line);

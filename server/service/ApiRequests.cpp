@@ -92,9 +92,13 @@ std::optional<protocol::Error> parseCommon(const json::object& o, const std::vec
                     return bad("\"colourRange\" must be null (the timestep's own) or [lo, hi] of finite numbers, lo <= hi");
             }
             r.colourRange = range;
-        } else if (key == "ambientOcclusion") {
-            if (!value.is_bool()) return bad("\"ambientOcclusion\" must be true or false");
-            r.ambientOcclusion = value.get_bool();
+        } else if (key == "ambientOcclusion" || key == "outline") {
+            if (!value.is_bool()) return bad("\"" + std::string(key) + "\" must be true or false");
+            (key == "outline" ? r.outline : r.ambientOcclusion) = value.get_bool();
+        } else if (key == "look") {
+            protocol::TypeLookParseResult look = protocol::readTypeLook(value);
+            if (auto* e = std::get_if<std::string>(&look)) return bad(*e);
+            r.look = std::get<protocol::TypeLook>(look);
         } else if (key == "clip") {
             protocol::ClipParseResult clip = protocol::readClip(value);
             if (auto* e = std::get_if<std::string>(&clip)) return bad(*e);

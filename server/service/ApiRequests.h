@@ -15,7 +15,7 @@ namespace glyphcast::service {
 // data sets the server holds. A refusal carries the HTTP status (400, 404) and the message.
 
 // POST /api/render: {"dataset", "camera" | "view", "width", "height", "format", "quality",
-// "culling", "cellTest", "timestep", "colourBy", "colourMap", "colourRange", "hiddenTypes", "clip", "ambientOcclusion"}; all optional.
+// "culling", "cellTest", "timestep", "colourBy", "colourMap", "colourRange", "hiddenTypes", "clip", "ambientOcclusion", "look", "outline"}; all optional.
 std::variant<StillRequest, protocol::Error> parseRenderRequest(std::string_view body, const std::vector<protocol::DatasetInfo>& datasets,
                                                           const protocol::Limits& limits);
 

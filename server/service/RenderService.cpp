@@ -443,6 +443,8 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     frameSettings.highlight = detail::highlightGlyphs(shown, *scene, settings.highlight);
     frameSettings.hiddenTypes = detail::typeBits(*scene, settings.hiddenTypes);
     frameSettings.clip = settings.clip;
+    frameSettings.look = settings.look;
+    frameSettings.cellOutline = settings.outline;
     frameSettings.ambientOcclusion = settings.ambientOcclusion == protocol::AoMode::Always ||
                                      (settings.ambientOcclusion == protocol::AoMode::Stills && job.kind == FrameKind::Still);
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
@@ -523,6 +525,7 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
         gl::FrameSettings fs = detail::frameSettings(shown.settings.culling, shown.settings.cellTest, shown.column.get());
         fs.hiddenTypes = detail::typeBits(*shown.scene, shown.settings.hiddenTypes);  // what the viewer sees is what is picked
         fs.clip = shown.settings.clip;
+        fs.look = shown.settings.look;
         renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
         const std::uint32_t glyph = renderer.idAt(px, py);

@@ -60,6 +60,8 @@ struct StillRequest {
     std::vector<std::string> hiddenTypes;  // type names not drawn
     protocol::Clip clip;                   // world coordinates
     bool ambientOcclusion = false;
+    protocol::TypeLook look;
+    bool outline = false;
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     protocol::Camera camera;

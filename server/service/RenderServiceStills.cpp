@@ -84,6 +84,8 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
         gl::FrameSettings fs = frameSettings(r.culling, r.cellTest, found.column.get(), r.colourMap, r.colourRange);
         fs.hiddenTypes = detail::typeBits(scene, r.hiddenTypes);
         fs.clip = r.clip;
+        fs.look = r.look;
+        fs.cellOutline = r.outline;
         fs.ambientOcclusion = r.ambientOcclusion;
         renderer.render(scene, r.camera, r.width, r.height, fs, state.renderers.stillHistory(r.rendererKey));
         const view::Image image = renderer.read(r.format == protocol::ImageFormat::Exr);

@@ -20,6 +20,7 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
             next.highlight.clear();
             next.hiddenTypes.clear();
             next.clip = {};  // another data set's coordinates
+            next.look = {};  // and types
         }
     }
     const protocol::DatasetInfo& info = datasets.at(next.dataset);
@@ -47,6 +48,8 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.hiddenTypes) next.hiddenTypes = *st.hiddenTypes;  // names a timestep lacks hide nothing
     if (st.clip) next.clip = *st.clip;
     if (st.ambientOcclusion) next.ambientOcclusion = *st.ambientOcclusion;
+    if (st.outline) next.outline = *st.outline;
+    if (st.look) next.look = *st.look;  // styles of names the data lacks style nothing
     return next;
 }
 

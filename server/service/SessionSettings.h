@@ -32,6 +32,8 @@ struct SessionSettings {
     std::vector<std::string> hiddenTypes;  // type names not drawn
     protocol::Clip clip;                   // world coordinates
     protocol::AoMode ambientOcclusion = protocol::AoMode::Off;
+    protocol::TypeLook look;
+    bool outline = false;  // the simulation cell's edges
     bool operator==(const SessionSettings&) const = default;
 };
 

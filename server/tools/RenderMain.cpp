@@ -62,8 +62,11 @@ CommandLine makeCommandLine() {
         ("colour-map", CommandLine::value("MAP"), "viridis (default) | coolwarm | categorical, for --colour-by")
         ("colour-range", CommandLine::value("LO,HI"), "the values the map spans (default: the column's own range in the frame)")
         ("hide-types", CommandLine::value("A,B,..."), "type names not drawn (neither glyphs nor occluders: what they cover shows)")
+        ("outline", CommandLine::flag(), "the simulation cell's edges (the file's cell, else the data's bounds)")
         ("ao", CommandLine::flag(), "ambient occlusion in shading (screen-space: crevices darken)")
         ("ao-radius", CommandLine::value("R"), "the occlusion's reach in world units (default: 2 typical radii of the data)")
+        ("look", CommandLine::value("JSON"), "how the types are drawn, as the API takes it: '{\"radiusScale\": 0.5, \"radii\": \"covalent\", \"styles\": [{\"name\": \"O\", \"colour\": \"#ff2020\"}]}'")
+        ("radius-scale", CommandLine::value("S"), "every radius times S (0.01..100; with --look, its radiusScale)")
         ("clip", CommandLine::value("JSON"),
          "the view's clip, as the API takes it: '{\"slab\": {\"axis\": \"x\", \"range\": [LO, HI]}, \"plane\": {\"normal\": [X, Y, Z], \"offset\": D}, \"cap\": true}'")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
@@ -168,7 +171,17 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
         if (auto* e = std::get_if<std::string>(&clip)) usageError("--clip: " + *e);
         s.clip = std::get<protocol::Clip>(clip);
     }
+    if (auto v = cl.get("look")) {
+        boost::system::error_code ec;
+        const boost::json::value parsed = boost::json::parse(*v, ec);
+        if (ec) usageError("--look is not valid JSON: " + ec.message());
+        protocol::TypeLookParseResult look = protocol::readTypeLook(parsed);
+        if (auto* e = std::get_if<std::string>(&look)) usageError("--look: " + *e);
+        s.look = std::get<protocol::TypeLook>(look);
+    }
+    if (cl.has("radius-scale")) s.look.radiusScale = cl.number("radius-scale", protocol::kMinRadiusScale, protocol::kMaxRadiusScale, 1.0);
     s.ambientOcclusion = cl.has("ao") || cl.has("ao-radius");
+    s.cellOutline = cl.has("outline");
     if (cl.has("ao-radius")) s.aoRadius = static_cast<float>(cl.number("ao-radius", 1e-6, 1e9, 1.0));
     s.secondRound = !cl.has("one-round");
     s.exactTest = !cl.has("no-pixel-test");

@@ -95,9 +95,9 @@ try {
     return { orange, blue };
   });
   const both = await colours();
-  const typeNames = await page.locator('#type-list input').evaluateAll((bs) => bs.map((b) => b.dataset.type));
+  const typeNames = await page.locator('#type-list input[type="checkbox"]').evaluateAll((bs) => bs.map((b) => b.dataset.type));
   if (JSON.stringify(typeNames) !== JSON.stringify(['type 1', 'type 2'])) fail(`type list ${JSON.stringify(typeNames)}`);
-  await page.uncheck('#type-list input[data-type="type 2"]');
+  await page.uncheck('#type-list input[type="checkbox"][data-type="type 2"]');
   await until(async () => (await colours()).orange < both.orange / 100, 'hiding type 2 left its colour');
   await page.waitForFunction(() => window.glyphcast.lastFrame.still, null, { timeout: 30000 });
   const lower = await colours();
@@ -105,7 +105,24 @@ try {
     fail(`with type 2 hidden: ${JSON.stringify(lower)} against ${JSON.stringify(both)} (orange gone, blue more)`);
   await page.waitForFunction(() => decodeURIComponent(new URLSearchParams(location.hash.slice(1)).get('hide') || '') === 'type 2', null, { timeout: 5000 })
     .catch(() => fail(`the address does not name the hidden type: ${page.url()}`));
-  await page.check('#type-list input[data-type="type 2"]');
+  await page.check('#type-list input[type="checkbox"][data-type="type 2"]');
+  // Type 2 recoloured green through its picker: the orange goes, green comes; then every radius
+  // at half: the spheres cover less of the picture.
+  await until(async () => (await colours()).orange > both.orange / 2, 'type 2 did not come back');
+  await page.locator('#type-list input[type="color"][data-type="type 2"]').evaluate((e) => { e.value = '#20e040'; e.dispatchEvent(new Event('input', { bubbles: true })); });
+  const green = () => page.evaluate(() => {
+    const c = document.getElementById('view'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) n += d[i + 1] > 120 && d[i] < 100 && d[i + 2] < 100 ? 1 : 0;
+    return n;
+  });
+  await until(async () => (await green()) > both.orange / 2 && (await colours()).orange < both.orange / 100, 'the picked colour did not reach the picture');
+  const covered = async () => (await canvasHash(page)).lit;
+  const full = await covered();
+  await page.locator('#radius-scale').evaluate((e) => { e.value = String(Math.round(100 * Math.log10(0.5))); e.dispatchEvent(new Event('input', { bubbles: true })); });
+  await until(async () => (await covered()) < full * 0.6, 'half the radius did not shrink the spheres');
+  const look = await page.evaluate(() => window.glyphcast.view().look);
+  if (look?.radiusScale !== 0.5 || look.styles?.[0]?.colour !== '#20e040') fail(`the page's look ${JSON.stringify(look)}`);
   const errors = await page.evaluate(() => window.glyphcast.errors);
   if (errors.length) fail(`server errors: ${JSON.stringify(errors)}`);
   console.log(`type 2 hidden: ${JSON.stringify(lower)} against ${JSON.stringify(both)}; picked ids ${fa.atom.id} and ${fb.atom.id}, distance ${p.distance.toFixed(4)}, round trip ${p.lastMs?.toFixed(0)} ms; screenshot ${join(outputDir, 'browser-pick.png')}`);

@@ -1,7 +1,8 @@
 // Shading in the page, in headless Chromium against a live glyphcast-server on a generated
 // LAMMPS block of touching atoms: with ambient occlusion on stills (the page's default) the
 // crevices between atoms are darker than with plain shading (the mean brightness and the pixels
-// that darken are measured), and the still equals glyphcast-render --ao of the same view state.
+// that darken are measured), and the still equals glyphcast-render --ao of the same view state;
+// the cell outline comes over the picture; the axes triad turns with the camera.
 // Usage: node shade.test.mjs SERVER_EXE OUTPUT_DIR
 import { execFileSync } from 'node:child_process';
 import { readFileSync, writeFileSync } from 'node:fs';
@@ -65,9 +66,42 @@ try {
   }
   if (!(occluded.mean < plain.mean * 0.97)) fail(`mean luma ${occluded.mean.toFixed(2)} with AO, ${plain.mean.toFixed(2)} plain: AO does not darken`);
   if (darker < lit / 10) fail(`${darker} of ${lit} lit pixels darker by more than 8 with AO`);
+  // The cell outline: the box's edges come over the picture in the outline's grey-blue.
+  await page.check('#outline');
+  await nextStill();
+  await page.waitForFunction(() => location.hash.includes('outline=1'), null, { timeout: 10000 }).catch(() => fail('the address does not name the outline'));
+  const outlined = await page.evaluate(() => {
+    const c = document.getElementById('view'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let n = 0;
+    for (let i = 0; i < d.length; i += 4) n += Math.abs(d[i] - 217) <= 3 && Math.abs(d[i + 1] - 222) <= 3 && Math.abs(d[i + 2] - 230) <= 3 ? 1 : 0;
+    return n;
+  });
+  if (outlined < 300) fail(`${outlined} pixels in the outline's colour with the cell outline on`);
+  // The axes triad turns with the camera: x points right from the front, not after a quarter turn.
+  const triad = async () => page.evaluate(() => window.glyphcast.triad());
+  const first = await triad();
+  const box = await page.locator('#view').boundingBox();
+  await page.mouse.move(box.x + box.width * 0.6, box.y + box.height * 0.5);
+  await page.mouse.down();
+  for (let i = 1; i <= 6; i++) await page.mouse.move(box.x + box.width * 0.6 + i * 20, box.y + box.height * 0.5);
+  await page.mouse.up();
+  const turned = await triad();
+  if (Math.abs(turned.x[0] - first.x[0]) < 0.05) fail(`the triad did not turn: ${JSON.stringify(first)} then ${JSON.stringify(turned)}`);
+  const triadColours = await page.evaluate(() => {
+    const c = document.getElementById('triad'), d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
+    let red = 0, green = 0, blue = 0;
+    for (let i = 0; i < d.length; i += 4) {
+      if (d[i + 3] < 100) continue;
+      red += d[i] > 200 && d[i + 1] < 120 ? 1 : 0;
+      green += d[i + 1] > 180 && d[i] < 120 ? 1 : 0;
+      blue += d[i + 2] > 200 && d[i] < 120 && d[i + 1] < 160 ? 1 : 0;
+    }
+    return { red, green, blue };
+  });
+  if (!(triadColours.red > 5 && triadColours.green > 5 && triadColours.blue > 5)) fail(`the triad's axes: ${JSON.stringify(triadColours)}`);
   const errors = await page.evaluate(() => window.glyphcast.errors);
   if (errors.length) fail(`server errors: ${JSON.stringify(errors)}`);
-  console.log(`shade: mean luma ${occluded.mean.toFixed(2)} with AO, ${plain.mean.toFixed(2)} plain; ${darker} of ${lit} lit pixels darker by > 8; against glyphcast-render --ao ${JSON.stringify(compared)}`);
+  console.log(`shade: outline ${outlined} pixels, triad ${JSON.stringify(triadColours)}; mean luma ${occluded.mean.toFixed(2)} with AO, ${plain.mean.toFixed(2)} plain; ${darker} of ${lit} lit pixels darker by > 8; against glyphcast-render --ao ${JSON.stringify(compared)}`);
 } catch (e) {
   fail(e.stack || String(e));
 } finally {

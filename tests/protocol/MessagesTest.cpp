@@ -83,6 +83,10 @@ TEST(Messages, EachKindParses) {
     EXPECT_NE(rejected(R"({"type":"settings","clip":{"slab":{"axis":"x","range":[1,0]}}})").message.find("lo <= hi"), std::string::npos);
     EXPECT_EQ(parsed<Settings>(R"({"type":"settings","ambientOcclusion":"stills"})").ambientOcclusion, AoMode::Stills);
     rejected(R"({"type":"settings","ambientOcclusion":true})");
+    const Settings styled = parsed<Settings>(R"({"type":"settings","look":{"styles":[{"name":"O","colour":"#FF0000"}]}})");
+    ASSERT_TRUE(styled.look && styled.look->styles.size() == 1);
+    EXPECT_EQ(styled.look->styles[0].colour, (std::array<std::uint8_t, 3>{255, 0, 0}));
+    EXPECT_NE(rejected(R"({"type":"settings","look":{"styles":[{"name":"O","colour":"#F00"}]}})").message.find("#rrggbb"), std::string::npos);
     rejected(R"({"type":"settings","hiddenTypes":[")" + std::string(65, 'x') + R"("]})");
 }
 

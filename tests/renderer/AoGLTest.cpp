@@ -10,8 +10,10 @@
 #include "tests/support/GlSuite.h"
 #include "tests/support/TestSupport.h"
 
+#include <glm/trigonometric.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace glyphcast {
@@ -80,6 +82,62 @@ TEST_F(AoGL, ScreenSpaceOcclusionDarkensCrevicesTowardsTheSampledReference) {
             << protocol::cullingModeName(mode);
     }
     EXPECT_GT(withAo.glyphsDrawn(), 0u);
+}
+
+// The cell outline: drawn over the shaded frame where no sphere is nearer, so every pixel it
+// changes lies on a projected edge of the cell, in the outline's colour, and the glyphs drawn
+// are the same.
+TEST_F(AoGL, TheCellOutlineLiesOnTheCellsProjectedEdges) {
+    data::ParticleSet s = data::generateSynthetic({"fcc", 3000, 2, 1.0});
+    const protocol::Box3 b = s.sphereBounds();
+    s.cell = data::SimulationCell{b.lo - 1.0, {glm::dvec3(b.hi.x - b.lo.x + 2, 0, 0), glm::dvec3(0, b.hi.y - b.lo.y + 2, 0), glm::dvec3(1.5, 0, b.hi.z - b.lo.z + 2)}};
+    gl::Scene scene{data::ParticleSet(s)};
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b.inflated(3.0), double(kWidth) / kHeight);
+    gl::FrameSettings fs;
+    fs.background = kBackground;
+    gl::FrameRenderer r;
+    r.render(scene, cam, kWidth, kHeight, fs);
+    const view::Image plain = r.read();
+    const std::vector<std::uint32_t> ids = r.readIds();
+    fs.cellOutline = true;
+    r.render(scene, cam, kWidth, kHeight, fs);
+    const view::Image lined = r.read();
+    EXPECT_EQ(r.readIds(), ids) << "shading only";
+    // The edges projected (pixel coordinates, y down) with the camera's rotation and projection.
+    const glm::dmat3 rot = protocol::viewRotation(cam);
+    const double tanHalf = std::tan(glm::radians(cam.fovYDegrees) * 0.5), aspect = double(kWidth) / kHeight;
+    auto project = [&](const glm::dvec3& world) {
+        const glm::dvec3 v = rot * (world - cam.eye);
+        return glm::dvec2((v.x / -v.z / (aspect * tanHalf) * 0.5 + 0.5) * kWidth, (0.5 - v.y / -v.z / tanHalf * 0.5) * kHeight);
+    };
+    std::vector<std::pair<glm::dvec2, glm::dvec2>> edges;
+    for (int k = 0; k < 8; ++k)
+        for (int axis = 0; axis < 3; ++axis)
+            if (!(k & (1 << axis))) {
+                auto corner = [&](int c) { return s.cell->corner + double(c & 1) * s.cell->edges[0] + double((c >> 1) & 1) * s.cell->edges[1] + double((c >> 2) & 1) * s.cell->edges[2]; };
+                edges.emplace_back(project(corner(k)), project(corner(k | (1 << axis))));
+            }
+    auto distanceToEdges = [&](glm::dvec2 p) {
+        double best = 1e30;
+        for (const auto& [a, c] : edges) {
+            const glm::dvec2 d = c - a;
+            const double t = std::clamp(glm::dot(p - a, d) / glm::dot(d, d), 0.0, 1.0);
+            best = std::min(best, glm::length(p - (a + t * d)));
+        }
+        return best;
+    };
+    std::uint64_t changed = 0, offEdge = 0, offColour = 0;
+    for (int y = 0; y < kHeight; ++y)
+        for (int x = 0; x < kWidth; ++x) {
+            const std::size_t i = (static_cast<std::size_t>(y) * kWidth + x) * 4;
+            if (std::equal(plain.rgba.begin() + i, plain.rgba.begin() + i + 3, lined.rgba.begin() + i)) continue;
+            ++changed;
+            offEdge += distanceToEdges({x + 0.5, y + 0.5}) > 1.5;
+            offColour += std::abs(int(lined.rgba[i]) - 217) > 2 || std::abs(int(lined.rgba[i + 2]) - 230) > 2;
+        }
+    EXPECT_GT(changed, 300u) << "the outline shows";
+    EXPECT_EQ(offEdge, 0u) << "pixels changed off the cell's projected edges";
+    EXPECT_EQ(offColour, 0u) << "pixels changed to another colour than the outline's";
 }
 
 } // namespace

@@ -42,7 +42,13 @@ TEST(Lammps, ScaledUnwrappedAndTriclinic) {
     // Tilted cell: xlo 0, lx 10, xy 2, xz 1, yz 3; bounds are of the tilted box.
     const std::string tri = "ITEM: BOX BOUNDS xy xz yz pp pp pp\n0 13 2\n0 23 1\n0 30 3\n";
     const std::string triPath = dir.write("t.dump", header(0, 1, tri, "id type xs ys zs") + "1 1 0.5 0.5 0.5\n");
-    const glm::vec3 p = loadSet(triPath).positions[0];
+    const data::ParticleSet triSet = loadSet(triPath);
+    const glm::vec3 p = triSet.positions[0];
+    ASSERT_TRUE(triSet.cell) << "the simulation cell, for the outline";
+    EXPECT_EQ(triSet.cell->corner, glm::dvec3(0, 0, 0));
+    EXPECT_EQ(triSet.cell->edges[0], glm::dvec3(10, 0, 0));
+    EXPECT_EQ(triSet.cell->edges[1], glm::dvec3(2, 20, 0));
+    EXPECT_EQ(triSet.cell->edges[2], glm::dvec3(1, 3, 30));
     // x = xlo + xs lx + ys xy + zs xz = 0 + 5 + 1 + 0.5; y = ylo + ys ly + zs yz = 10 + 1.5; z = 15
     EXPECT_NEAR(p.x, 6.5f, 1e-5);
     EXPECT_NEAR(p.y, 11.5f, 1e-5);

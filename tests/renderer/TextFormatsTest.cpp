@@ -114,6 +114,10 @@ TEST(Gro, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {
     ASSERT_EQ(a.types.size(), 4u);
     EXPECT_EQ(a.types[2].name, "Na") << "types numbered in order of first appearance, as one pass would";
     EXPECT_NEAR(test::loadSet(path, 1).positions[0].x, 0.626f, 1e-4) << "the next frame after the parallel one";
+    ASSERT_TRUE(a.cell) << "the box line, for the outline";
+    EXPECT_EQ(a.cell->edges[0], glm::dvec3(9.973, 0, 0));
+    EXPECT_EQ(a.cell->edges[1], glm::dvec3(0, 15.838, 0));
+    EXPECT_EQ(a.cell->edges[2], glm::dvec3(0, 0, 3.0));
 }
 
 TEST(Xyz, EveryCoreParsesARunOfTheAtomsAndTheSetIsTheOneOfOnePass) {

@@ -20,7 +20,7 @@ TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     const protocol::Limits limits;
     auto r = service::parseRenderRequest(R"({"dataset":"run","timestep":3,"width":320,"height":200,"format":"jpeg","quality":70,
         "culling":"cell","cellTest":"queries","colourBy":"c_pe","colourMap":"coolwarm","colourRange":[-4,-2.5],"hiddenTypes":["type 2"],
-        "clip":{"slab":{"axis":"y","range":[1,2.5]},"cap":true},"ambientOcclusion":true,"camera":{"eye":[1,2,30],"target":[1,2,3],"fov":40}})", test::apiDatasets(), limits);
+        "clip":{"slab":{"axis":"y","range":[1,2.5]},"cap":true},"ambientOcclusion":true,"look":{"radiusScale":0.5,"radii":"covalent"},"camera":{"eye":[1,2,30],"target":[1,2,3],"fov":40}})", test::apiDatasets(), limits);
     ASSERT_TRUE(std::holds_alternative<service::StillRequest>(r)) << std::get<protocol::Error>(r).message;
     const auto& s = std::get<service::StillRequest>(r);
     EXPECT_EQ(s.dataset, 1u);
@@ -38,6 +38,8 @@ TEST(ApiRequests, ARenderRequestTakesEachFieldOnce) {
     EXPECT_EQ(s.clip.slab, (protocol::ClipSlab{1, 1.0, 2.5}));
     EXPECT_TRUE(s.clip.cap);
     EXPECT_TRUE(s.ambientOcclusion);
+    EXPECT_EQ(s.look.radiusScale, 0.5);
+    EXPECT_EQ(s.look.radii, protocol::RadiusSet::Covalent);
     EXPECT_TRUE(std::get<service::StillRequest>(service::parseRenderRequest(R"({"colourRange":null})", test::apiDatasets(), limits)).colourRange.automatic);
     EXPECT_EQ(s.camera.eye, glm::dvec3(1, 2, 30));
     EXPECT_EQ(s.camera.fovYDegrees, 40.0);
@@ -67,6 +69,7 @@ TEST(ApiRequests, RefusalsCarryTheirCodeAndSayWhy) {
         {R"({"colourBy":"vx"})", ErrorCode::BadRequest, "no column \"vx\""},
         {R"({"shading":"toon"})", ErrorCode::BadRequest, "unknown field \"shading\""},
         {R"({"hiddenTypes":[3]})", ErrorCode::BadRequest, "type names of at most 64 characters"},
+        {R"({"look":{"radiusScale":1000}})", ErrorCode::BadRequest, "\"look.radiusScale\" must be a number in 0.01..100"},
         {R"({"ambientOcclusion":"yes"})", ErrorCode::BadRequest, "\"ambientOcclusion\" must be true or false"},
         {R"({"clip":{"plane":{"normal":[0,0,0],"offset":1}}})", ErrorCode::BadRequest, "\"clip.plane.normal\" must be 3 finite numbers, not all 0"},
         {R"({"colourMap":"jet"})", ErrorCode::BadRequest, "\"colourMap\" must be viridis, coolwarm or categorical"},

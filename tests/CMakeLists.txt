@@ -148,32 +148,15 @@ add_dependencies(server_tests glyphcast-render glyphcast-loadtest glyphcast-soak
 find_program(NODE_EXECUTABLE node)
 find_program(CHROMIUM_EXECUTABLE chromium)
 if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
-  add_test(NAME browser.page
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/page.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.page PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.timeline
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/timeline.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.timeline PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.colour
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/colour.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.colour PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.pick
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/pick.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.pick PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.clip
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/clip.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.clip PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.shade
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/shade.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.shade PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
-  add_test(NAME browser.bookmarks
-           COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/bookmarks.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-  set_tests_properties(browser.bookmarks PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  set(browser_tests page timeline colour pick clip shade bookmarks)
   if(GLYPHCAST_HAVE_MP4)
-    add_test(NAME browser.movie
-             COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/movie.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
-    set_tests_properties(browser.movie PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+    list(APPEND browser_tests movie)  # the MP4 the page's movie job makes
   endif()
+  foreach(name IN LISTS browser_tests)
+    add_test(NAME browser.${name}
+             COMMAND ${NODE_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser/${name}.test.mjs $<TARGET_FILE:glyphcast-server> ${CMAKE_BINARY_DIR}/test-output)
+    set_tests_properties(browser.${name} PROPERTIES ENVIRONMENT "CHROMIUM=${CHROMIUM_EXECUTABLE}" TIMEOUT 300)
+  endforeach()
 else()
   message(STATUS "browser test off: needs node, chromium and tests/browser/node_modules (npm ci in tests/browser)")
 endif()

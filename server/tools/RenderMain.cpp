@@ -142,6 +142,23 @@ struct RenderArgs {
     std::size_t pathFrames = 0;
 };
 
+// An option whose value is JSON read by `read` (protocol's readClip, readTypeLook): the value,
+// nothing without the option, a usage error naming it for bad JSON or what `read` refuses.
+template <class Read>
+auto jsonOption(const CommandLine& cl, const char* name, Read read) {
+    using Value = std::variant_alternative_t<0, decltype(read(boost::json::value{}))>;
+    std::optional<Value> out;
+    const auto v = cl.get(name);
+    if (!v) return out;
+    boost::system::error_code ec;
+    const boost::json::value parsed = boost::json::parse(*v, ec);
+    if (ec) usageError(std::string("--") + name + " is not valid JSON: " + ec.message());
+    auto result = read(parsed);
+    if (auto* e = std::get_if<std::string>(&result)) usageError(std::string("--") + name + ": " + *e);
+    out = std::get<Value>(std::move(result));
+    return out;
+}
+
 // The options that only change how a frame is rendered (never its picture).
 gl::FrameSettings readFrameSettings(const CommandLine& cl) {
     gl::FrameSettings s;
@@ -163,22 +180,8 @@ gl::FrameSettings readFrameSettings(const CommandLine& cl) {
             usageError("--colour-range needs LO,HI: two finite numbers, LO <= HI");
         s.colourRange = glm::vec2(lo, hi);
     }
-    if (auto v = cl.get("clip")) {
-        boost::system::error_code ec;
-        const boost::json::value parsed = boost::json::parse(*v, ec);
-        if (ec) usageError("--clip is not valid JSON: " + ec.message());
-        protocol::ClipParseResult clip = protocol::readClip(parsed);
-        if (auto* e = std::get_if<std::string>(&clip)) usageError("--clip: " + *e);
-        s.clip = std::get<protocol::Clip>(clip);
-    }
-    if (auto v = cl.get("look")) {
-        boost::system::error_code ec;
-        const boost::json::value parsed = boost::json::parse(*v, ec);
-        if (ec) usageError("--look is not valid JSON: " + ec.message());
-        protocol::TypeLookParseResult look = protocol::readTypeLook(parsed);
-        if (auto* e = std::get_if<std::string>(&look)) usageError("--look: " + *e);
-        s.look = std::get<protocol::TypeLook>(look);
-    }
+    if (auto clip = jsonOption(cl, "clip", protocol::readClip)) s.clip = *clip;
+    if (auto look = jsonOption(cl, "look", protocol::readTypeLook)) s.look = *look;
     if (cl.has("radius-scale")) s.look.radiusScale = cl.number("radius-scale", protocol::kMinRadiusScale, protocol::kMaxRadiusScale, 1.0);
     s.ambientOcclusion = cl.has("ao") || cl.has("ao-radius");
     s.cellOutline = cl.has("outline");

@@ -1,6 +1,6 @@
 // How the types are drawn (FrameSettings::look): a global radius scale, covalent radii for
 // element types, per-type colours and radii, against the CPU reference with the same look; a
-// scale that grows spheres past the radii the boxes were fitted to keeps the culling exact (the
+// look that grows spheres past the radii their boxes were fitted to keeps the culling exact (the
 // boxes grow too), under a warm view whose look changes.
 
 #include "renderer/data/Elements.h"
@@ -75,8 +75,10 @@ TEST_F(LookGL, ScaledCovalentAndStyledTypesEqualTheReference) {
     EXPECT_NEAR(data::restyledTypes(s.types, styled)[2].radius, 2.5f, 1e-6f);
 }
 
-// Spheres grown past the radii their boxes were fitted to: the culled frames of an orbit equal
-// "none"'s pixel for pixel (but equal-depth ties), and a look changing under the warm view too.
+// A scale changing under a warm view on an orbit (up, then down): the culled frames equal
+// "none"'s pixel for pixel (but equal-depth ties). A uniform scale grows the spheres in front
+// as much as those behind, so this passes even with boxes that do not grow (tried); the test
+// that needs the boxes to grow is ATypeGrownThroughTheLayerInFrontOfItStaysDrawn below.
 TEST_F(LookGL, GrownSpheresKeepTheCullingExact) {
     data::ParticleSet sparse = data::generateSynthetic({"fcc", 20000, 6, 1.0});
     for (data::ParticleType& t : sparse.types) t.radius *= 0.5f;

@@ -252,7 +252,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     gbuffer_->setNormals(f.s.ambientOcclusion);
-    lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * f.scene.particles().typicalRadius();
+    lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * f.scene.typicalRadius();
     const data::CellGrid& grid = f.scene.grid();
     if (f.s.hiddenTypes != h.hiddenTypes_ || !(f.s.look == h.look_)) {  // owners of a type hidden now must go; a type shown again may own pixels
         h.valid_ = false;

@@ -50,6 +50,7 @@ Scene::Scene(data::PreparedFrame frame)
 void Scene::finishUpload() {
     // As set_.localSphereBounds(), without a pass over the set when radii are per type.
     maxRadius_ = set_.maxRadius();
+    typicalRadius_ = set_.typicalRadius();
     bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? protocol::Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
     blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(data::BlockBox)));
     static_assert(sizeof(data::BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");

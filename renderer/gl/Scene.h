@@ -31,6 +31,7 @@ public:
     const GpuParticles& gpu() const { return gpu_; }
     const protocol::Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
     float maxRadius() const { return maxRadius_; }             // the largest sphere's (as loaded)
+    float typicalRadius() const { return typicalRadius_; }     // ParticleSet::typicalRadius, once
     const glm::dvec3& origin() const { return set_.origin; }  // world = origin + local
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     // (first particle, first block) of each non-empty cell, in particle order: uvec2 each, for
@@ -73,7 +74,7 @@ private:
     std::shared_ptr<const data::SceneKeys> keys_;
     std::unique_ptr<ScalarColumn> ownColumn_;
     protocol::Box3 bounds_;
-    float maxRadius_ = 0.0f;
+    float maxRadius_ = 0.0f, typicalRadius_ = 1.0f;
     gl::Buffer blockBoxes_, cellStarts_;
     std::uint32_t cellStartCount_ = 0;
     std::uint64_t id_;

@@ -1,4 +1,4 @@
-# server/encode: image files and (later) frame encoders. No networking here.
+# server/encode: image files, frame and video encoders, movies. No networking here.
 add_library(glyphcast_encode STATIC
   encode/FrameEncoder.h
   encode/FrameEncoder.cpp
@@ -6,6 +6,8 @@ add_library(glyphcast_encode STATIC
   encode/ImageFile.cpp
   encode/MovieWriter.h
   encode/MovieWriter.cpp
+  encode/VideoEncoder.h
+  encode/VideoEncoder.cpp
 )
 target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_encode PUBLIC glyphcast_view PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)

@@ -1,0 +1,283 @@
+#include "server/encode/VideoEncoder.h"
+
+#ifdef GLYPHCAST_HAVE_MP4
+extern "C" {
+#include <libavcodec/avcodec.h>
+#include <libavutil/imgutils.h>
+#include <libavutil/opt.h>
+#include <libswscale/swscale.h>
+}
+#endif
+
+#include <algorithm>
+#include <cstring>
+#include <cstdio>
+#include <mutex>
+#include <thread>
+
+namespace glyphcast::encode {
+
+std::string h264CodecString(const std::vector<std::uint8_t>& packet) {
+    // The first NAL unit of type 7 (SPS): profile_idc, the constraint flags, level_idc.
+    for (std::size_t i = 0; i + 7 < packet.size(); ++i) {
+        if (packet[i] == 0 && packet[i + 1] == 0 && packet[i + 2] == 1 && (packet[i + 3] & 0x1f) == 7) {
+            char text[16];
+            std::snprintf(text, sizeof text, "avc1.%02X%02X%02X", packet[i + 4], packet[i + 5], packet[i + 6]);
+            return text;
+        }
+    }
+    return "";
+}
+
+#ifdef GLYPHCAST_HAVE_MP4
+
+namespace {
+
+std::string avError(int code) {
+    char text[AV_ERROR_MAX_STRING_SIZE] = {};
+    av_strerror(code, text, sizeof text);
+    return text;
+}
+
+const AVCodec* h264Encoder() { return avcodec_find_encoder_by_name("libx264"); }
+
+// libx264 reports each encoder's statistics when it closes, at libav's info level: a server
+// with many viewers keeps its log for what matters.
+void quietLibav() {
+    static std::once_flag once;
+    std::call_once(once, [] {
+        if (av_log_get_level() > AV_LOG_ERROR) av_log_set_level(AV_LOG_ERROR);
+    });
+}
+
+// The budget as x264's VBV: a cap of `kbps` over a buffer of half a second, so one frame may
+// take a few frames' share (a key frame) and the average still holds. No budget: a cap no
+// link reaches, so the VBV is on from the start and a later budget reconfigures it in place.
+constexpr int kNoBudgetKbps = 200000;
+void setBudget(AVCodecContext* c, int kbps) {
+    const std::int64_t cap = kbps > 0 ? kbps : kNoBudgetKbps;
+    c->rc_max_rate = cap * 1000;
+    c->rc_buffer_size = static_cast<int>(cap * 1000 / 2);
+}
+
+// BT.601 both ways, each side in full range (1) or limited (0); RGB is always full.
+void setRanges(SwsContext* scale, int sourceRange, int destinationRange) {
+    const int* bt601 = sws_getCoefficients(SWS_CS_ITU601);
+    sws_setColorspaceDetails(scale, bt601, sourceRange, bt601, destinationRange, 0, 1 << 16, 1 << 16);
+}
+
+} // namespace
+
+bool videoAvailable() { return h264Encoder() != nullptr && avcodec_find_decoder(AV_CODEC_ID_H264) != nullptr; }
+
+struct VideoEncoder::Impl {
+    AVCodecContext* codec = nullptr;
+    AVFrame* frame = nullptr;
+    AVPacket* packet = nullptr;
+    SwsContext* scale = nullptr;
+    std::vector<std::uint8_t> padded;  // an odd-sized frame with its last column/row repeated
+    Clock::time_point start{};
+    std::int64_t lastPts = -1;
+    int refs = 1;
+
+    ~Impl() {
+        sws_freeContext(scale);
+        av_packet_free(&packet);
+        av_frame_free(&frame);
+        avcodec_free_context(&codec);
+    }
+};
+
+VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) : impl_(std::make_unique<Impl>()), width_(width), height_(height) {
+    if (width < 1 || height < 1 || width > 8192 || height > 8192) throw VideoError("a video picture must be 1..8192 pixels a side");
+    const AVCodec* encoder = h264Encoder();
+    if (!encoder) throw VideoError("this libavcodec has no H.264 encoder (libx264)");
+    quietLibav();
+    Impl& m = *impl_;
+    const int w = (width + 1) & ~1, h = (height + 1) & ~1;
+    m.codec = avcodec_alloc_context3(encoder);
+    m.frame = av_frame_alloc();
+    m.packet = av_packet_alloc();
+    if (!m.codec || !m.frame || !m.packet) throw VideoError("H.264 encoder: out of memory");
+    m.codec->width = w;
+    m.codec->height = h;
+    m.codec->pix_fmt = AV_PIX_FMT_YUV420P;
+    m.codec->time_base = AVRational{1, 1000};  // milliseconds: frames come when a viewer asks
+    m.codec->framerate = AVRational{30, 1};    // a hint for the rate control's first frames
+    m.codec->gop_size = 600;                   // a key frame at least every 600 frames, else when asked
+    m.codec->max_b_frames = 0;
+    m.codec->thread_count = options.threads > 0 ? options.threads : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
+    // BT.601 in full range, as JPEG codes its colours: rendered frames use all 256 levels
+    // (limited range would round them to 220 and cost a PSNR of ~0.5 dB before any coding).
+    // Tagged, so the browser converts back with the same matrix and range.
+    m.codec->colorspace = AVCOL_SPC_SMPTE170M;
+    m.codec->color_primaries = AVCOL_PRI_SMPTE170M;
+    m.codec->color_trc = AVCOL_TRC_SMPTE170M;
+    m.codec->color_range = AVCOL_RANGE_JPEG;
+    setBudget(m.codec, options.maxKbps);
+    maxKbps_ = std::max(0, options.maxKbps);
+    av_opt_set(m.codec->priv_data, "preset", options.preset.c_str(), 0);
+    av_opt_set(m.codec->priv_data, "tune", "zerolatency", 0);
+    av_opt_set(m.codec->priv_data, "crf", std::to_string(std::clamp(options.crf, 0, 51)).c_str(), 0);
+    av_opt_set(m.codec->priv_data, "forced-idr", "1", 0);
+    // Every key frame carries its parameter sets (repeat-headers, x264's default without
+    // global headers); no access unit delimiters.
+    av_opt_set(m.codec->priv_data, "x264-params", "repeat-headers=1:aud=0", 0);
+    const int rc = avcodec_open2(m.codec, encoder, nullptr);
+    if (rc < 0) throw VideoError("H.264 encoder: " + avError(rc));
+    m.frame->format = AV_PIX_FMT_YUV420P;
+    m.frame->width = w;
+    m.frame->height = h;
+    if (av_frame_get_buffer(m.frame, 0) < 0) throw VideoError("H.264 encoder: out of memory");
+    m.scale = sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
+    if (!m.scale) throw VideoError("H.264 encoder: no RGBA to YUV 4:2:0 conversion");
+    setRanges(m.scale, 1, 1);
+    if (w != width || h != height) m.padded.resize(static_cast<std::size_t>(w) * h * 4);
+    m.refs = options.preset == "ultrafast" || options.preset == "superfast" || options.preset == "veryfast" ? 1 : 3;
+}
+
+VideoEncoder::~VideoEncoder() = default;
+
+void VideoEncoder::setMaxKbps(int kbps) {
+    kbps = std::max(0, kbps);
+    if (kbps == maxKbps_) return;
+    maxKbps_ = kbps;
+    setBudget(impl_->codec, kbps);  // libx264 reconfigures its VBV before the next frame
+}
+
+VideoPacket VideoEncoder::encode(const view::Image& image, Clock::time_point at, bool key) {
+    Impl& m = *impl_;
+    if (image.width != width_ || image.height != height_ || image.rgba.size() != static_cast<std::size_t>(width_) * height_ * 4)
+        throw VideoError("a " + std::to_string(image.width) + "x" + std::to_string(image.height) + " picture for a " + std::to_string(width_) + "x" +
+                         std::to_string(height_) + " video");
+    const auto t0 = Clock::now();
+    int rc = av_frame_make_writable(m.frame);
+    if (rc < 0) throw VideoError("H.264 encoder: " + avError(rc));
+    const int w = m.codec->width, h = m.codec->height;
+    const std::uint8_t* source = image.rgba.data();
+    if (!m.padded.empty()) {
+        const std::size_t row = static_cast<std::size_t>(width_) * 4, paddedRow = static_cast<std::size_t>(w) * 4;
+        for (int y = 0; y < h; ++y) {
+            std::uint8_t* out = m.padded.data() + y * paddedRow;
+            std::memcpy(out, source + std::min(y, height_ - 1) * row, row);
+            if (w != width_) std::memcpy(out + row, out + row - 4, 4);
+        }
+        source = m.padded.data();
+    }
+    const std::uint8_t* rows[1] = {source};
+    const int strides[1] = {w * 4};
+    sws_scale(m.scale, rows, strides, 0, h, m.frame->data, m.frame->linesize);
+    if (frames_ == 0) m.start = at;
+    // Milliseconds since the first frame, strictly increasing (two frames in one millisecond).
+    std::int64_t pts = std::chrono::duration_cast<std::chrono::milliseconds>(at - m.start).count();
+    pts = std::max(pts, m.lastPts + 1);
+    m.lastPts = pts;
+    m.frame->pts = pts;
+    m.frame->pict_type = key || frames_ == 0 ? AV_PICTURE_TYPE_I : AV_PICTURE_TYPE_NONE;
+    rc = avcodec_send_frame(m.codec, m.frame);
+    if (rc < 0) throw VideoError("H.264 encoder: " + avError(rc));
+    VideoPacket out;
+    // Zero latency: the picture comes straight back out.
+    while ((rc = avcodec_receive_packet(m.codec, m.packet)) == 0) {
+        out.bytes.insert(out.bytes.end(), m.packet->data, m.packet->data + m.packet->size);
+        out.key = out.key || (m.packet->flags & AV_PKT_FLAG_KEY);
+        av_packet_unref(m.packet);
+    }
+    if (rc != AVERROR(EAGAIN)) throw VideoError("H.264 encoder: " + avError(rc));
+    if (out.bytes.empty()) throw VideoError("H.264 encoder held a picture back (it must not: zero latency)");
+    ++frames_;
+    out.encodeMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+    return out;
+}
+
+std::uint64_t VideoEncoder::memoryBytes() const {
+    // x264's pictures are padded 32 pixels a side and kept with three half-pixel planes of
+    // luma beside the YUV: about 5.5 bytes a padded pixel; it holds its references, the one
+    // it encodes, the one it rebuilds and one spare. Then our converted and padded input.
+    const Impl& m = *impl_;
+    const std::uint64_t padded = static_cast<std::uint64_t>(m.codec->width + 64) * (m.codec->height + 64);
+    const std::uint64_t x264 = padded * 11 / 2 * static_cast<std::uint64_t>(m.refs + 3);
+    const std::uint64_t input = static_cast<std::uint64_t>(m.codec->width) * m.codec->height * 3 / 2 + m.padded.size();
+    return x264 + input;
+}
+
+struct VideoDecoder::Impl {
+    AVCodecContext* codec = nullptr;
+    AVFrame* frame = nullptr;
+    AVPacket* packet = nullptr;
+    SwsContext* scale = nullptr;
+    ~Impl() {
+        sws_freeContext(scale);
+        av_packet_free(&packet);
+        av_frame_free(&frame);
+        avcodec_free_context(&codec);
+    }
+};
+
+VideoDecoder::VideoDecoder() : impl_(std::make_unique<Impl>()) {
+    const AVCodec* decoder = avcodec_find_decoder(AV_CODEC_ID_H264);
+    if (!decoder) throw VideoError("this libavcodec has no H.264 decoder");
+    Impl& m = *impl_;
+    m.codec = avcodec_alloc_context3(decoder);
+    m.frame = av_frame_alloc();
+    m.packet = av_packet_alloc();
+    if (!m.codec || !m.frame || !m.packet) throw VideoError("H.264 decoder: out of memory");
+    m.codec->thread_count = 1;  // one picture in, the same picture out
+    m.codec->flags |= AV_CODEC_FLAG_LOW_DELAY;
+    m.codec->flags2 |= AV_CODEC_FLAG2_SHOW_ALL;  // don't wait for a key frame that never comes: fail below instead
+    m.codec->err_recognition = AV_EF_EXPLODE;
+    const int rc = avcodec_open2(m.codec, decoder, nullptr);
+    if (rc < 0) throw VideoError("H.264 decoder: " + avError(rc));
+}
+
+VideoDecoder::~VideoDecoder() = default;
+
+view::Image VideoDecoder::decode(const std::vector<std::uint8_t>& bytes, int width, int height) {
+    Impl& m = *impl_;
+    if (av_new_packet(m.packet, static_cast<int>(bytes.size())) < 0) throw VideoError("H.264 decoder: out of memory");
+    std::memcpy(m.packet->data, bytes.data(), bytes.size());
+    int rc = avcodec_send_packet(m.codec, m.packet);
+    av_packet_unref(m.packet);
+    if (rc < 0) throw VideoError("H.264 decoder: " + avError(rc));
+    rc = avcodec_receive_frame(m.codec, m.frame);
+    if (rc < 0) throw VideoError("H.264 decoder gave no picture: " + avError(rc));
+    if (m.frame->decode_error_flags || (m.frame->flags & AV_FRAME_FLAG_CORRUPT)) throw VideoError("H.264 decoder: a corrupt picture");
+    if (m.frame->width < width || m.frame->height < height) throw VideoError("H.264 decoder: a picture smaller than its frame");
+    view::Image out;
+    out.width = width;
+    out.height = height;
+    out.rgba.resize(static_cast<std::size_t>(width) * height * 4);
+    m.scale = sws_getCachedContext(m.scale, m.frame->width, m.frame->height, static_cast<AVPixelFormat>(m.frame->format), m.frame->width, m.frame->height,
+                                   AV_PIX_FMT_RGBA, SWS_BILINEAR, nullptr, nullptr, nullptr);
+    if (!m.scale) throw VideoError("H.264 decoder: no YUV to RGBA conversion");
+    setRanges(m.scale, m.frame->color_range == AVCOL_RANGE_JPEG ? 1 : 0, 1);
+    std::vector<std::uint8_t> full(static_cast<std::size_t>(m.frame->width) * m.frame->height * 4);
+    std::uint8_t* rows[1] = {full.data()};
+    const int strides[1] = {m.frame->width * 4};
+    sws_scale(m.scale, m.frame->data, m.frame->linesize, 0, m.frame->height, rows, strides);
+    for (int y = 0; y < height; ++y)
+        std::memcpy(out.rgba.data() + static_cast<std::size_t>(y) * width * 4, full.data() + static_cast<std::size_t>(y) * m.frame->width * 4,
+                    static_cast<std::size_t>(width) * 4);
+    av_frame_unref(m.frame);
+    return out;
+}
+
+#else
+
+bool videoAvailable() { return false; }
+struct VideoEncoder::Impl {};
+VideoEncoder::VideoEncoder(int, int, const VideoOptions&) {
+    throw VideoError("this glyphcast was built without video (libavcodec and libswscale: deploy/install-deps.sh)");
+}
+VideoEncoder::~VideoEncoder() = default;
+void VideoEncoder::setMaxKbps(int) {}
+VideoPacket VideoEncoder::encode(const view::Image&, Clock::time_point, bool) { return {}; }
+std::uint64_t VideoEncoder::memoryBytes() const { return 0; }
+struct VideoDecoder::Impl {};
+VideoDecoder::VideoDecoder() { throw VideoError("this glyphcast was built without video"); }
+VideoDecoder::~VideoDecoder() = default;
+view::Image VideoDecoder::decode(const std::vector<std::uint8_t>&, int, int) { return {}; }
+
+#endif
+
+} // namespace glyphcast::encode

@@ -31,6 +31,7 @@ std::array<std::uint8_t, FrameHeader::kBytes> encodeFrameHeader(const FrameHeade
     put(p + 28, h.height);
     p[32] = static_cast<std::uint8_t>(h.codec);
     p[33] = static_cast<std::uint8_t>(h.kind);
+    put(p + 34, static_cast<std::uint16_t>(h.keyFrame ? FrameHeader::kKeyFrame : 0));
     put(p + 36, h.renderMs);
     put(p + 40, h.encodeMs);
     put(p + 44, h.payloadBytes);
@@ -52,10 +53,14 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> m, st
     h.cameraSeq = get<std::uint64_t>(p + 16);
     h.width = get<std::uint32_t>(p + 24);
     h.height = get<std::uint32_t>(p + 28);
-    if (p[32] != 1 && p[32] != 2) return fail("unknown codec");
+    if (p[32] < 1 || p[32] > 3) return fail("unknown codec");
     if (p[33] > 1) return fail("unknown frame kind");
     h.codec = static_cast<Codec>(p[32]);
     h.kind = static_cast<FrameKind>(p[33]);
+    const std::uint16_t flags = get<std::uint16_t>(p + 34);
+    if (flags & ~FrameHeader::kKeyFrame) return fail("unknown frame flags");
+    h.keyFrame = flags & FrameHeader::kKeyFrame;
+    if (h.keyFrame && h.codec != Codec::H264) return fail("a key-frame flag on an image that is not video");
     h.renderMs = get<float>(p + 36);
     h.encodeMs = get<float>(p + 40);
     h.payloadBytes = get<std::uint32_t>(p + 44);

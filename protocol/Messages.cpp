@@ -57,6 +57,20 @@ std::optional<std::string> readChoice(const json::value& v, const char* name, st
     return std::string("\"") + name + "\" must be one of " + list;
 }
 
+// What a client decodes, most wanted first: names the server does not know are kept (and
+// passed over), so a newer page may offer more.
+std::optional<std::string> readCodecs(const json::value& v, std::vector<std::string>& out) {
+    const json::array* a = v.if_array();
+    if (!a || a->size() > 8) return std::string("\"codecs\" must be an array of at most 8 strings");
+    out.clear();
+    for (const json::value& c : *a) {
+        std::string codec;
+        if (auto e = readString(c, "codecs", 16, codec)) return e;
+        out.push_back(std::move(codec));
+    }
+    return std::nullopt;
+}
+
 std::string unknownField(std::string_view type, std::string_view key) {
     return "unknown field \"" + std::string(key) + "\" in a " + std::string(type) + " message";
 }
@@ -70,13 +84,7 @@ ParseResult parseHello(const json::object& o) {
         } else if (key == "client") {
             if (auto e = readString(value, "client", 256, h.client)) return bad(*e);
         } else if (key == "codecs") {
-            const json::array* a = value.if_array();
-            if (!a || a->size() > 8) return bad("\"codecs\" must be an array of at most 8 strings");
-            for (const json::value& c : *a) {
-                std::string codec;
-                if (auto e = readString(c, "codecs", 16, codec)) return bad(*e);
-                h.codecs.push_back(std::move(codec));
-            }
+            if (auto e = readCodecs(value, h.codecs)) return bad(*e);
         } else return bad(unknownField("hello", key));
     }
     return ClientMessage{std::move(h)};
@@ -210,6 +218,13 @@ ParseResult parseSettings(const json::object& o) {
                 ids.push_back(static_cast<std::uint32_t>(n));
             }
             s.highlight = std::move(ids);
+        } else if (key == "codecs") {
+            std::vector<std::string> codecs;
+            if (auto e = readCodecs(value, codecs)) return bad(*e);
+            s.codecs = std::move(codecs);
+        } else if (key == "maxKbps") {
+            if (auto e = readUint(value, "maxKbps", kMaxKbps, n)) return bad(*e);
+            s.maxKbps = static_cast<int>(n);
         } else return bad(unknownField("settings", key));
     }
     return ClientMessage{std::move(s)};
@@ -246,6 +261,12 @@ ParseResult parsePick(const json::object& o) {
     if (!haveX || !haveY || !haveSeq) return bad("a pick message needs \"x\", \"y\" and \"seq\"");
     // [0, 1]: a click on the image's last pixel row may round to 1; it is that row.
     return ClientMessage{p};
+}
+
+ParseResult parseKeyFrame(const json::object& o) {
+    for (const auto& [key, value] : o)
+        if (key != "type") return bad(unknownField("keyframe", key));
+    return ClientMessage{KeyFrameRequest{}};
 }
 
 ParseResult parsePing(const json::object& o) {
@@ -315,6 +336,7 @@ ParseResult parseClientMessage(std::string_view text, const Limits& limits) {
     if (t == "ack") return parseAck(*o);
     if (t == "ping") return parsePing(*o);
     if (t == "pick") return parsePick(*o);
+    if (t == "keyframe") return parseKeyFrame(*o);
     std::string name(t.data(), std::min<std::size_t>(t.size(), 32));
     return Error{ErrorCode::UnknownType, "unknown message type \"" + name + "\""};
 }

@@ -32,7 +32,7 @@ struct Limits {
 
 struct Hello {
     std::string token;                // may be empty when the socket is authenticated already
-    std::vector<std::string> codecs;  // what the client decodes: "jpeg", "png"
+    std::vector<std::string> codecs;  // what the client decodes, most wanted first: as Settings::codecs
     std::string client;               // free text, for logs
 };
 
@@ -83,7 +83,14 @@ struct Settings {
     // How the types are drawn (protocol/TypeLook.h): radius scale, radii, per-type styles; null plain.
     std::optional<TypeLook> look;
     std::optional<bool> outline;  // the simulation cell's edges drawn
+    // What the client decodes, most wanted first ("h264", "jpeg"): interactive frames come in
+    // the first the server encodes (Welcome::codecs), JPEG when none; unknown names are passed over.
+    std::optional<std::vector<std::string>> codecs;
+    // The stream's budget in kbit/s (0: none): video through its rate control, JPEG through
+    // its quality and scale.
+    std::optional<int> maxKbps;
 };
+inline constexpr std::uint64_t kMaxKbps = 1000000;
 inline constexpr std::size_t kMaxHighlights = 2;
 
 // Which particle is under a point of the view: x and y are fractions of the image's width and
@@ -98,11 +105,14 @@ struct Ack {
     std::uint64_t frame = 0;
 };
 
+// A video decoder lost its place (an error, a frame it never got): the next frame is a key frame.
+struct KeyFrameRequest {};
+
 struct Ping {
     double time = 0.0;  // echoed in the pong
 };
 
-using ClientMessage = std::variant<Hello, CameraUpdate, Viewport, Settings, Ack, Ping, Pick>;
+using ClientMessage = std::variant<Hello, CameraUpdate, Viewport, Settings, Ack, Ping, Pick, KeyFrameRequest>;
 using ParseResult = std::variant<ClientMessage, Error>;
 
 ParseResult parseClientMessage(std::string_view text, const Limits& limits = {});

@@ -114,12 +114,13 @@ endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
 glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp server/MovieWriterTest.cpp
-               service/BookmarksTest.cpp)
-target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode LibArchive::LibArchive)
+               server/VideoEncoderTest.cpp service/BookmarksTest.cpp)
+target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode glyphcast_reference LibArchive::LibArchive)
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
-glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp service/PickTest.cpp)
-target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode)
+glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp service/PickTest.cpp
+               service/VideoTest.cpp)
+target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode glyphcast_reference)
 
 # The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).
 add_test(NAME deploy.SlurmKeepsTheTokenPrivate

@@ -112,6 +112,13 @@ private:
                 helloTimer_.cancel();
                 start();
             }
+            // What the client decodes, whether its hello came before the welcome (a token) or
+            // after it (a cookie): as a settings message's codecs.
+            if (session_ && !hello->codecs.empty()) {
+                protocol::Settings codecs;
+                codecs.codecs = hello->codecs;
+                if (auto error = server_.service.apply(*session_, codecs)) queueText(protocol::toJson(*error));
+            }
             return read();
         }
         if (!authenticated_) return close(websocket::close_code::policy_error, "unauthorized");
@@ -129,7 +136,10 @@ private:
     }
 
     void queueFrame(std::shared_ptr<const std::string> message) {
-        pendingFrame_ = std::move(message);  // latest wins
+        // Latest wins. A video frame passed over leaves the client's decoder without the
+        // picture the next one refers to: the one after is a key frame.
+        if (pendingFrame_ && session_) server_.service.apply(*session_, protocol::KeyFrameRequest{});
+        pendingFrame_ = std::move(message);
         writeNext();
     }
 

@@ -23,6 +23,7 @@ EncodedImage encodeFrame(encode::FrameEncoder& encoder, const view::Image& image
 
 std::shared_ptr<std::string> frameMessage(protocol::FrameHeader header, const EncodedImage& image) {
     header.codec = image.codec;
+    header.keyFrame = image.keyFrame;
     header.payloadBytes = static_cast<std::uint32_t>(image.bytes.size());
     const auto headerBytes = protocol::encodeFrameHeader(header);
     auto message = std::make_shared<std::string>();

@@ -28,6 +28,7 @@ struct FrameEncoding {
 struct EncodedImage {
     std::vector<std::uint8_t> bytes;
     protocol::Codec codec = protocol::Codec::Jpeg;
+    bool keyFrame = false;  // video
     double encodeMs = 0;
 };
 

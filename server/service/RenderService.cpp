@@ -33,6 +33,7 @@ struct RenderService::Session : FramePacing {
     std::uint64_t seq = 0;
     int width = 0, height = 0;
     std::deque<protocol::Pick> picks;  // waiting for the render thread
+    bool keyFrameWanted = false;       // the client's video decoder lost its place
 };
 
 // What one session's frame renders: a snapshot of the session taken when it started.
@@ -41,6 +42,7 @@ struct RenderService::FrameJob {
     SessionSettings settings;
     protocol::Camera camera;
     FrameKind kind = FrameKind::Interactive;
+    bool keyFrame = false;  // video: a key frame was asked for
     int fullWidth = 0, fullHeight = 0;
 };
 
@@ -122,6 +124,9 @@ std::optional<protocol::Error> RenderService::apply(std::uint64_t id, const prot
         if (s.picks.size() >= kMaxQueuedPicks)
             return Error{ErrorCode::Unavailable, "pick " + std::to_string(p->seq) + " refused: " + std::to_string(kMaxQueuedPicks) + " picks are waiting"};
         s.picks.push_back(*p);
+    } else if (std::holds_alternative<protocol::KeyFrameRequest>(message)) {
+        s.keyFrameWanted = true;
+        changed();  // the viewer's picture is broken until the key frame comes
     } else if (const auto* st = std::get_if<protocol::Settings>(&message)) {
         auto next = applySettings(s.settings, *st, datasetInfo_);
         if (auto* e = std::get_if<Error>(&next)) return *e;
@@ -142,7 +147,8 @@ protocol::Welcome RenderService::welcome(std::uint64_t session) const {
     w.datasets = datasetInfo_;
     const auto it = sessions_.find(session);
     w.dataset = datasetInfo_[it != sessions_.end() ? it->second->settings.dataset : 0].name;
-    w.codecs = {"jpeg", "png"};
+    w.codecs = interactiveCodecs();
+    w.codecs.push_back("png");
     w.limits = config_.limits;
     w.renderer = renderer_;
     return w;
@@ -246,11 +252,13 @@ void RenderService::serve(RenderState& state) {
             for (std::uint64_t id : closed) {
                 state.renderers.forgetSession(id);  // GL objects: this thread
                 state.shown.erase(id);
+                state.videos.erase(id);
             }
             for (std::uint64_t key : released) state.renderers.forgetStills(key);
             const std::uint64_t gpuBytes = state.gpuBytes();
             lock.lock();
             stats_.gpuBytesNow(gpuBytes);  // /api/stats shows the memory given back, not the last frame's
+            stats_.videoEncodersNow(state.videos.size(), state.videoBytes());
             continue;
         }
         if (dataChanged_) {
@@ -370,6 +378,10 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
     job.fullWidth = s.width;
     job.fullHeight = s.height;
     job.frameId = nextFrame_++;
+    if (job.kind == FrameKind::Interactive) {
+        job.keyFrame = s.keyFrameWanted;
+        s.keyFrameWanted = false;
+    }
     s.rendering = true;
     lock.unlock();
     try {
@@ -450,7 +462,10 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    const EncodedImage encoded = encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, settings.interactiveQuality});
+    const EncodedImage encoded = job.kind == FrameKind::Interactive && settings.interactiveCodec == protocol::Codec::H264
+                                     ? encodeVideo(state, job, image, settings.maxKbps)
+                                     : encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, settings.interactiveQuality});
+    if (job.kind == FrameKind::Interactive && settings.interactiveCodec != protocol::Codec::H264) state.videos.erase(job.session);
     protocol::FrameHeader header;
     header.frameId = job.frameId;
     header.cameraSeq = job.seq;
@@ -483,10 +498,34 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     {
         std::lock_guard lock(mutex_);
         stats_.frameSent(Clock::now(), renderMs, encoded.encodeMs, job.kind == FrameKind::Still, message->size(), state.gpuBytes());
+        stats_.videoEncodersNow(state.videos.size(), state.videoBytes());
+        if (encoded.keyFrame) stats_.keyFrameSent();
     }
     finishFrame(s, job, true);
     s.frames(std::move(message));
     s.text(protocol::toJson(wire));
+}
+
+// The session's next video picture: its encoder made anew for a new size (the stream starts
+// again with a key frame), its budget updated in place. An encoder that failed is dropped, so
+// the next frame starts a new stream rather than continue a broken one.
+EncodedImage RenderService::encodeVideo(RenderState& state, const FrameJob& job, const view::Image& image, int maxKbps) {
+    std::unique_ptr<encode::VideoEncoder>& encoder = state.videos[job.session];
+    try {
+        if (!encoder || encoder->width() != image.width || encoder->height() != image.height)
+            encoder = std::make_unique<encode::VideoEncoder>(image.width, image.height, encode::VideoOptions{.maxKbps = maxKbps});
+        encoder->setMaxKbps(maxKbps);
+        encode::VideoPacket packet = encoder->encode(image, Clock::now(), job.keyFrame);
+        EncodedImage out;
+        out.bytes = std::move(packet.bytes);
+        out.codec = protocol::Codec::H264;
+        out.keyFrame = packet.key;
+        out.encodeMs = packet.encodeMs;
+        return out;
+    } catch (...) {
+        state.videos.erase(job.session);
+        throw;
+    }
 }
 
 std::optional<std::uint64_t> RenderService::sessionWithPick() const {

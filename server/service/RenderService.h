@@ -28,8 +28,13 @@
 namespace glyphcast::gl {
 class Scene;
 }
+namespace glyphcast::view {
+struct Image;
+}
 
 namespace glyphcast::service {
+
+struct EncodedImage;  // FrameMessage.h
 
 struct ServiceConfig {
     std::vector<DatasetSpec> datasets;
@@ -161,6 +166,7 @@ private:
     std::optional<std::uint64_t> sessionWithPick() const;
     void servePick(RenderState& state, std::uint64_t id);
     void sendFrame(RenderState& state, Session& s, const FrameJob& job);
+    EncodedImage encodeVideo(RenderState& state, const FrameJob& job, const view::Image& image, int maxKbps);
     void finishFrame(Session& s, const FrameJob& job, bool sent);
     void skipFrame(Session& s, const FrameJob& job, bool loading);
     void markAwaiting(Session& s, bool loading);

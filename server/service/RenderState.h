@@ -6,6 +6,7 @@
 #include "renderer/gl/EglContext.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "server/encode/FrameEncoder.h"
+#include "server/encode/VideoEncoder.h"
 #include "server/service/RenderService.h"
 #include "server/service/RendererPool.h"
 #include "server/service/TimestepCache.h"
@@ -46,6 +47,14 @@ struct RenderService::RenderState {
     // What each session was shown last (ShownFrame).
     using Shown = ShownFrame;
     std::map<std::uint64_t, Shown> shown;
+    // Each video session's encoder, made for its frames' size (a new size: a new encoder, which
+    // starts with a key frame); freed when the session closes or goes back to JPEG.
+    std::map<std::uint64_t, std::unique_ptr<encode::VideoEncoder>> videos;
+    std::uint64_t videoBytes() const {
+        std::uint64_t bytes = 0;
+        for (const auto& [id, v] : videos) bytes += v ? v->memoryBytes() : 0;
+        return bytes;
+    }
     std::uint64_t gpuBytes() const { return scenes->gpuBytes() + renderers.gpuBytes(); }
 };
 

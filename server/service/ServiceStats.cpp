@@ -45,6 +45,9 @@ StatsSnapshot ServiceStats::snapshot(Clock::time_point now, std::size_t sessions
     st.dropped = dropped_;
     st.bytesSent = bytesSent_;
     st.gpuBytes = gpuBytes_;
+    st.videoEncoders = videoEncoders_;
+    st.videoEncoderBytes = videoEncoderBytes_;
+    st.keyFrames = keyFrames_;
     st.hostBytes = residentBytes();
     std::vector<double> render, encode;
     std::size_t recent = 0;

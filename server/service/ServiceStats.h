@@ -21,6 +21,9 @@ struct StatsSnapshot {
     std::uint64_t bytesSent = 0;
     std::uint64_t hostBytes = 0;  // resident set
     std::uint64_t gpuBytes = 0;   // scenes, the shared frame buffers, every view's history
+    // The sessions' video encoders (VideoEncoder::memoryBytes), and how many; key frames sent.
+    std::uint64_t videoEncoderBytes = 0, keyFrames = 0;
+    std::size_t videoEncoders = 0;
     // The timestep cache (TimestepCache::Stats): its budget and what it holds, its loads.
     std::uint64_t cacheBudgetBytes = 0, cacheBytes = 0, cacheLoads = 0, cacheFailedLoads = 0, cacheEvictions = 0, cacheHits = 0, cacheMisses = 0;
     std::uint64_t cacheKeptLayouts = 0;
@@ -36,12 +39,18 @@ public:
     void frameSent(Clock::time_point now, double renderMs, double encodeMs, bool still, std::uint64_t bytes, std::uint64_t gpuBytes);
     void superseded() { ++dropped_; }  // a frame for a state that changed before it went out
     void gpuBytesNow(std::uint64_t gpuBytes) { gpuBytes_ = gpuBytes; }  // after histories were freed
+    void videoEncodersNow(std::size_t count, std::uint64_t bytes) {
+        videoEncoders_ = count;
+        videoEncoderBytes_ = bytes;
+    }
+    void keyFrameSent() { ++keyFrames_; }
     // `sessions` as given; host bytes read now.
     StatsSnapshot snapshot(Clock::time_point now, std::size_t sessions) const;
 
 private:
     std::deque<std::pair<Clock::time_point, double>> renderTimes_, encodeTimes_;
-    std::uint64_t frames_ = 0, stills_ = 0, dropped_ = 0, bytesSent_ = 0, gpuBytes_ = 0;
+    std::uint64_t frames_ = 0, stills_ = 0, dropped_ = 0, bytesSent_ = 0, gpuBytes_ = 0, videoEncoderBytes_ = 0, keyFrames_ = 0;
+    std::size_t videoEncoders_ = 0;
 };
 
 // The p-quantile (0..1) of `v`, nearest rank; 0 for none.

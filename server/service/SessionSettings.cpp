@@ -1,8 +1,24 @@
 #include "server/service/SessionSettings.h"
 
+#include "server/encode/VideoEncoder.h"
+
 #include <algorithm>
 
 namespace glyphcast::service {
+
+std::vector<std::string> interactiveCodecs() {
+    if (encode::videoAvailable()) return {"h264", "jpeg"};
+    return {"jpeg"};
+}
+
+protocol::Codec chooseInteractiveCodec(const std::vector<std::string>& wanted) {
+    const std::vector<std::string> ours = interactiveCodecs();
+    for (const std::string& name : wanted) {
+        if (std::find(ours.begin(), ours.end(), name) == ours.end()) continue;
+        return name == "h264" ? protocol::Codec::H264 : protocol::Codec::Jpeg;
+    }
+    return protocol::Codec::Jpeg;
+}
 
 std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettings& current, const protocol::Settings& st,
                                                              const std::vector<protocol::DatasetInfo>& datasets) {
@@ -50,6 +66,8 @@ std::variant<SessionSettings, protocol::Error> applySettings(const SessionSettin
     if (st.ambientOcclusion) next.ambientOcclusion = *st.ambientOcclusion;
     if (st.outline) next.outline = *st.outline;
     if (st.look) next.look = *st.look;  // styles of names the data lacks style nothing
+    if (st.codecs) next.interactiveCodec = chooseInteractiveCodec(*st.codecs);
+    if (st.maxKbps) next.maxKbps = *st.maxKbps;
     return next;
 }
 

@@ -3,6 +3,7 @@
 // What a session wants shown, and how a settings message changes it (checked against the data
 // sets the server holds). GL-free.
 
+#include "protocol/FrameHeader.h"
 #include "protocol/Messages.h"
 
 #include <cstdint>
@@ -34,8 +35,18 @@ struct SessionSettings {
     protocol::AoMode ambientOcclusion = protocol::AoMode::Off;
     protocol::TypeLook look;
     bool outline = false;  // the simulation cell's edges
+    // How interactive frames are coded: JPEG, or H.264 where the client decodes it and this
+    // build encodes it (Settings::codecs); and the stream's budget in kbit/s (0: none).
+    protocol::Codec interactiveCodec = protocol::Codec::Jpeg;
+    int maxKbps = 0;
     bool operator==(const SessionSettings&) const = default;
 };
+
+// What this build codes interactive frames in, most wanted first: "h264" where libavcodec
+// with libx264 is built in, then "jpeg" (Welcome::codecs adds "png", for stills).
+std::vector<std::string> interactiveCodecs();
+// The first of `wanted` (a client's list) that this build codes; JPEG when none is.
+protocol::Codec chooseInteractiveCodec(const std::vector<std::string>& wanted);
 
 // `current` changed by the fields `message` holds: a new data set starts at its timestep 0
 // with type colours and nothing highlighted; an unknown data set, a timestep past the set's last or a column it does

@@ -257,6 +257,19 @@ TEST(FrameHeaderTest, RoundTripsAndRejectsDamage) {
     damaged[32] = 9;
     EXPECT_FALSE(decodeFrameHeader(damaged, &error));
     EXPECT_FALSE(decodeFrameHeader(std::span<const std::uint8_t>(message.data(), 10), &error));
+    damaged = message;
+    damaged[4] = 1;  // version 1: no flags, no video
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error));
+    EXPECT_NE(error.find("version"), std::string::npos);
+    damaged = message;
+    damaged[34] = 1;
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error)) << "a key frame of a PNG";
+    damaged[32] = 3;
+    ASSERT_TRUE(decodeFrameHeader(damaged, &error)) << error;
+    EXPECT_TRUE(decodeFrameHeader(damaged)->keyFrame);
+    EXPECT_EQ(decodeFrameHeader(damaged)->codec, Codec::H264);
+    damaged[34] = 2;
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error)) << "flags this version does not know";
 }
 
 // One wording for what a data set cannot show, and one spelling of each render option.

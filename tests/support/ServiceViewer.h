@@ -17,6 +17,7 @@
 #include <mutex>
 #include <optional>
 #include <string>
+#include <utility>
 
 namespace glyphcast::test {
 
@@ -27,9 +28,11 @@ class Viewer {
 public:
     Viewer(service::RenderService& service) : service_(service), inbox_(std::make_shared<Inbox>()) {
         id_ = *service.openSession(
-            [inbox = inbox_](std::shared_ptr<const std::string>) {
+            [inbox = inbox_](std::shared_ptr<const std::string> message) {
                 std::lock_guard lock(inbox->mutex);
                 ++inbox->frames;
+                inbox->messages.push_back(std::move(message));
+                if (inbox->messages.size() > 64) inbox->messages.pop_front();
             },
             [inbox = inbox_](std::string text) {
                 {
@@ -83,12 +86,19 @@ public:
         }
     }
 
+    // The frame messages received since the last call (the latest 64 at most), oldest first.
+    std::deque<std::shared_ptr<const std::string>> takeFrames() {
+        std::lock_guard lock(inbox_->mutex);
+        return std::exchange(inbox_->messages, {});
+    }
+
 private:
     struct Inbox {
         std::mutex mutex;
         std::condition_variable cv;
         std::deque<boost::json::object> texts;
         std::size_t frames = 0;
+        std::deque<std::shared_ptr<const std::string>> messages;
     };
     service::RenderService& service_;
     std::shared_ptr<Inbox> inbox_;

@@ -149,7 +149,7 @@ add_dependencies(server_tests glyphcast-render glyphcast-loadtest glyphcast-soak
 find_program(NODE_EXECUTABLE node)
 find_program(CHROMIUM_EXECUTABLE chromium)
 if(NODE_EXECUTABLE AND CHROMIUM_EXECUTABLE AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/browser/node_modules/playwright-core)
-  set(browser_tests page timeline colour pick clip shade bookmarks)
+  set(browser_tests page timeline colour pick clip shade bookmarks video)
   if(GLYPHCAST_HAVE_MP4)
     list(APPEND browser_tests movie)  # the MP4 the page's movie job makes
   endif()

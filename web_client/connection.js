@@ -1,20 +1,24 @@
 // The WebSocket to glyphcast-server (docs/PROTOCOL.md): JSON text both ways, binary frames
-// from the server with a 48-byte little-endian header. Reconnects with exponential backoff,
+// from the server with a 48-byte little-endian header (version 2). Reconnects with exponential backoff,
 // except after a refusal (close code 1008: no or wrong token).
 export const HEADER_BYTES = 48;
 const MAGIC = 0x31464347; // "GCF1"
+const VERSION = 2;
+const CODECS = { 1: 'jpeg', 2: 'png', 3: 'h264' };
 
 export function parseFrame(buffer) {
   const v = new DataView(buffer);
   if (buffer.byteLength < HEADER_BYTES || v.getUint32(0, true) !== MAGIC) throw new Error('not a glyphcast frame');
+  if (v.getUint16(4, true) !== VERSION) throw new Error(`frame header version ${v.getUint16(4, true)}; this page reads ${VERSION}`);
   const header = {
     version: v.getUint16(4, true),
     frameId: Number(v.getBigUint64(8, true)),
     seq: Number(v.getBigUint64(16, true)),
     width: v.getUint32(24, true),
     height: v.getUint32(28, true),
-    codec: v.getUint8(32) === 2 ? 'png' : 'jpeg',
+    codec: CODECS[v.getUint8(32)] || 'unknown',
     still: v.getUint8(33) === 1,
+    keyFrame: (v.getUint16(34, true) & 1) === 1,
     renderMs: v.getFloat32(36, true),
     encodeMs: v.getFloat32(40, true),
     payloadBytes: v.getUint32(44, true),
@@ -24,8 +28,9 @@ export function parseFrame(buffer) {
 }
 
 export class Connection {
-  constructor(url, { token = '', onOpen, onText, onFrame, onState }) {
-    Object.assign(this, { url, token, onOpen, onText, onFrame, onState });
+  // codecs: what the page decodes, most wanted first (its hello says so; so do its settings).
+  constructor(url, { token = '', codecs = ['jpeg', 'png'], onOpen, onText, onFrame, onState }) {
+    Object.assign(this, { url, token, codecs, onOpen, onText, onFrame, onState });
     this.backoffMs = 500;
     this.refused = false;
     this.connect();
@@ -38,7 +43,7 @@ export class Connection {
     this.ws = ws;
     ws.onopen = () => {
       this.backoffMs = 500;
-      this.send({ type: 'hello', token: this.token, codecs: ['jpeg', 'png'], client: 'glyphcast-web' });
+      this.send({ type: 'hello', token: this.token, codecs: this.codecs, client: 'glyphcast-web' });
       this.onState?.('open');
       this.onOpen?.();
     };

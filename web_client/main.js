@@ -12,6 +12,7 @@ import { Clipping } from './clipping.js';
 import { MoviePanel } from './movie.js';
 import { Bookmarks } from './bookmarks.js';
 import { Triad } from './triad.js';
+import { VideoStream, videoSupported } from './video.js';
 
 const $ = (id) => document.getElementById(id);
 const canvas = $('view');
@@ -20,8 +21,17 @@ const overlay = new Overlay($('stats'), $('graph'));
 const status = $('status');
 
 // State visible to tests (tests/browser).
-const state = { framesReceived: 0, stillsReceived: 0, lastFrame: null, connection: 'connecting', errors: [], serverStats: [] };
+const state = { framesReceived: 0, stillsReceived: 0, lastFrame: null, connection: 'connecting', errors: [], serverStats: [],
+  videoFrames: 0, keyFrames: 0, videoErrors: 0, codecs: {} };
 window.glyphcast = state;
+
+// Interactive frames as video where this browser decodes H.264 (WebCodecs), else JPEG.
+const canDecodeVideo = await videoSupported();
+state.videoSupported = canDecodeVideo;
+const video = canDecodeVideo ? new VideoStream() : null;
+function wantedCodecs() {
+  return canDecodeVideo && $('stream').value !== 'jpeg' ? ['h264', 'jpeg'] : ['jpeg'];
+}
 
 let welcome = null;
 let camera = null;
@@ -111,6 +121,7 @@ const hashToken = new URLSearchParams(location.hash.slice(1)).get('token') || ''
 let linked = decodeView(location.hash); // the view a copied link names, applied once the data sets are known
 const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'ws'}://${location.host}/ws`, {
   token: hashToken,
+  codecs: [...wantedCodecs(), 'png'],
   onOpen: () => {
     viewportDirty = true;
     if (camera) cameraDirty = true;
@@ -171,10 +182,29 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
     let drawn;
     frameDrawn = new Promise((resolve) => (drawn = resolve));
     try {
-      const bitmap = await createImageBitmap(new Blob([payload], { type: header.codec === 'png' ? 'image/png' : 'image/jpeg' }));
       context.imageSmoothingEnabled = true;
-      context.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
-      bitmap.close();
+      if (header.codec === 'h264') {
+        let picture = null;
+        try {
+          picture = await video.decode(header, payload);
+        } catch (e) {
+          // Lost its place (or never had one): keep the last picture, ask for a key frame.
+          state.videoErrors += 1;
+          connection.send({ type: 'keyframe' });
+        }
+        if (picture) {
+          // The picture may be padded to even sizes: its top-left width x height is the frame.
+          context.drawImage(picture, 0, 0, header.width, header.height, 0, 0, canvas.width, canvas.height);
+          picture.close();
+          state.videoFrames += 1;
+          state.keyFrames += header.keyFrame ? 1 : 0;
+        }
+      } else {
+        const bitmap = await createImageBitmap(new Blob([payload], { type: header.codec === 'png' ? 'image/png' : 'image/jpeg' }));
+        context.drawImage(bitmap, 0, 0, canvas.width, canvas.height);
+        bitmap.close();
+      }
+      state.codecs[header.codec] = (state.codecs[header.codec] || 0) + 1;
     } finally {
       drawn();
       connection.send({ type: 'ack', frame: header.frameId }); // the server sends the next frame only after this
@@ -204,6 +234,8 @@ function sendSettings() {
     interactiveQuality: quality,
     interactiveScale: scale,
     stillFormat: $('still').value,
+    codecs: wantedCodecs(),
+    maxKbps: Number($('budget').value),
   });
 }
 

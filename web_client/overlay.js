@@ -1,4 +1,4 @@
-// The statistics overlay: fps, latency (camera sent to frame shown), KB per frame, cells
+// The statistics overlay: fps, latency (camera sent to frame shown), bit rate, KB per frame, cells
 // visible, glyphs drawn, server render/encode times, and a small frame-time graph.
 export class Overlay {
   constructor(textEl, graphEl) {
@@ -8,6 +8,7 @@ export class Overlay {
     this.frameTimes = [];
     this.latencies = [];
     this.arrivals = [];
+    this.arrivalBytes = []; // of the frames in this.arrivals
     this.server = {};
     this.last = null;
   }
@@ -16,7 +17,11 @@ export class Overlay {
     if (this.last !== null) this.frameTimes.push(now - this.last);
     this.last = now;
     this.arrivals.push(now);
-    while (this.arrivals.length && now - this.arrivals[0] > 1000) this.arrivals.shift();
+    this.arrivalBytes.push(bytes);
+    while (this.arrivals.length && now - this.arrivals[0] > 1000) {
+      this.arrivals.shift();
+      this.arrivalBytes.shift();
+    }
     if (latencyMs !== undefined) this.latencies.push(latencyMs);
     if (this.frameTimes.length > 100) this.frameTimes.shift();
     if (this.latencies.length > 30) this.latencies.shift();
@@ -36,8 +41,8 @@ export class Overlay {
     const h = this.header || {};
     const s = this.server;
     this.textEl.textContent =
-      `${this.arrivals.length} fps   latency ${p50.toFixed(0)} ms\n` +
-      `${((this.bytes || 0) / 1024).toFixed(0)} KB ${h.codec || ''} ${h.width || 0}x${h.height || 0}${h.still ? ' still' : ''}\n` +
+      `${this.arrivals.length} fps   latency ${p50.toFixed(0)} ms   ${((this.arrivalBytes.reduce((a, b) => a + b, 0) * 8) / 1e6).toFixed(1)} Mbit/s\n` +
+      `${((this.bytes || 0) / 1024).toFixed(0)} KB ${h.codec || ''}${h.keyFrame ? ' key' : ''} ${h.width || 0}x${h.height || 0}${h.still ? ' still' : ''}\n` +
       `render ${(h.renderMs || 0).toFixed(1)} ms, encode ${(h.encodeMs || 0).toFixed(1)} ms\n` +
       `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}` +
       (s.clipped ? `\nclipped ${s.clipped.toLocaleString()}` : '');

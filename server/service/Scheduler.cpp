@@ -9,7 +9,7 @@ bool frameDue(const FramePacing& s, SchedulerClock::time_point now, std::chrono:
     if (s.version != s.shownVersion) return true;
     if (s.awaitingLoad) return s.loadLanded;
     if (s.stillVersion != s.version) {
-        const auto at = s.changedAt + stillDelay;
+        const auto at = std::max(s.changedAt, s.shownAt) + stillDelay;
         if (now >= at) return true;
         *wakeAt = std::min(*wakeAt, at);
     }

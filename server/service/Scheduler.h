@@ -23,6 +23,10 @@ struct FramePacing {
     // Every change bumps `version`; a frame answers the version it started from.
     std::uint64_t version = 0, shownVersion = 0, stillVersion = 0;
     SchedulerClock::time_point changedAt;
+    // When the viewer acknowledged its last frame: the camera has been still for the still
+    // delay only once it has been that long since the viewer saw the frame and sent nothing new
+    // (a frame that takes longer than the delay to render or to arrive is no pause).
+    SchedulerClock::time_point shownAt;
     bool inFlight = false, rendering = false;  // sent and not acknowledged; being rendered
     std::uint64_t inFlightFrame = 0;
     // The timestep asked for is loading (the last frame showed an older one, or none went out):

@@ -94,6 +94,14 @@ TEST(Scheduler, ASessionIsDueForAChangeOrAStillOnceItsCameraRests) {
     EXPECT_FALSE(service::frameDue(s, t0 + 100ms, 300ms, &wake));
     EXPECT_EQ(wake, t0 + 300ms) << "the still is due when the camera has rested 300 ms";
     EXPECT_TRUE(service::frameDue(s, t0 + 300ms, 300ms, &never));
+    // A frame that reached the viewer 350 ms after the change (a slow render or link): the
+    // camera has rested only from then.
+    s.shownAt = t0 + 350ms;
+    wake = service::SchedulerClock::time_point::max();
+    EXPECT_FALSE(service::frameDue(s, t0 + 400ms, 300ms, &wake)) << "no pause yet: the viewer saw the frame 50 ms ago";
+    EXPECT_EQ(wake, t0 + 650ms);
+    EXPECT_TRUE(service::frameDue(s, t0 + 650ms, 300ms, &never));
+    s.shownAt = {};
     s.inFlight = true;
     EXPECT_FALSE(service::frameDue(s, t0 + 400ms, 300ms, &never)) << "not before the last frame is acknowledged";
     s.inFlight = false;

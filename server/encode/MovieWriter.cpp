@@ -1,5 +1,7 @@
 #include "server/encode/MovieWriter.h"
 
+#include "server/encode/Libav.h"
+
 #ifdef GLYPHCAST_HAVE_MP4
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -18,16 +20,9 @@ namespace glyphcast::encode {
 
 namespace {
 
-std::string avError(int code) {
-    char text[AV_ERROR_MAX_STRING_SIZE] = {};
-    av_strerror(code, text, sizeof text);
-    return text;
-}
+using detail::avError;
+using detail::h264Encoder;
 
-const AVCodec* h264Encoder() {
-    if (const AVCodec* c = avcodec_find_encoder_by_name("libx264")) return c;
-    return avcodec_find_encoder(AV_CODEC_ID_H264);
-}
 
 } // namespace
 
@@ -163,32 +158,23 @@ DecodedMovie decodeMovie(const std::filesystem::path& path) {
     AVFormatContext* format = nullptr;
     int rc = avformat_open_input(&format, path.c_str(), nullptr, nullptr);
     if (rc < 0) throw MovieError("cannot open " + path.string() + ": " + avError(rc));
-    struct Closer {
+    struct Closer : detail::CodecState {
+        explicit Closer(AVFormatContext** input) : f(input) {}
         AVFormatContext** f;
-        AVCodecContext* c = nullptr;
-        AVFrame* frame = nullptr;
-        AVPacket* packet = nullptr;
-        SwsContext* scale = nullptr;
-        ~Closer() {
-            sws_freeContext(scale);
-            av_packet_free(&packet);
-            av_frame_free(&frame);
-            avcodec_free_context(&c);
-            avformat_close_input(f);
-        }
+        ~Closer() { avformat_close_input(f); }
     } closer{&format};
     if ((rc = avformat_find_stream_info(format, nullptr)) < 0) throw MovieError(path.string() + ": " + avError(rc));
     const AVCodec* decoder = nullptr;
     const int stream = av_find_best_stream(format, AVMEDIA_TYPE_VIDEO, -1, -1, &decoder, 0);
     if (stream < 0 || !decoder) throw MovieError(path.string() + " holds no video this libavcodec decodes");
-    closer.c = avcodec_alloc_context3(decoder);
-    avcodec_parameters_to_context(closer.c, format->streams[stream]->codecpar);
-    if ((rc = avcodec_open2(closer.c, decoder, nullptr)) < 0) throw MovieError(path.string() + ": " + avError(rc));
+    closer.codec = avcodec_alloc_context3(decoder);
+    avcodec_parameters_to_context(closer.codec, format->streams[stream]->codecpar);
+    if ((rc = avcodec_open2(closer.codec, decoder, nullptr)) < 0) throw MovieError(path.string() + ": " + avError(rc));
     closer.frame = av_frame_alloc();
     closer.packet = av_packet_alloc();
     DecodedMovie out;
     auto drain = [&] {
-        while (avcodec_receive_frame(closer.c, closer.frame) == 0) {
+        while (avcodec_receive_frame(closer.codec, closer.frame) == 0) {
             if (out.frames++ == 0) {
                 out.width = closer.frame->width;
                 out.height = closer.frame->height;
@@ -204,10 +190,10 @@ DecodedMovie decodeMovie(const std::filesystem::path& path) {
         }
     };
     while (av_read_frame(format, closer.packet) >= 0) {
-        if (closer.packet->stream_index == stream && avcodec_send_packet(closer.c, closer.packet) == 0) drain();
+        if (closer.packet->stream_index == stream && avcodec_send_packet(closer.codec, closer.packet) == 0) drain();
         av_packet_unref(closer.packet);
     }
-    avcodec_send_packet(closer.c, nullptr);
+    avcodec_send_packet(closer.codec, nullptr);
     drain();
     return out;
 }

@@ -1,5 +1,7 @@
 #include "server/encode/VideoEncoder.h"
 
+#include "server/encode/Libav.h"
+
 #ifdef GLYPHCAST_HAVE_MP4
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -33,13 +35,11 @@ std::string h264CodecString(const std::vector<std::uint8_t>& packet) {
 
 namespace {
 
-std::string avError(int code) {
-    char text[AV_ERROR_MAX_STRING_SIZE] = {};
-    av_strerror(code, text, sizeof text);
-    return text;
-}
+using detail::avError;
 
+// libx264 alone: the stream's low-latency settings are its own options.
 const AVCodec* h264Encoder() { return avcodec_find_encoder_by_name("libx264"); }
+
 
 // libx264 reports each encoder's statistics when it closes, at libav's info level: a server
 // with many viewers keeps its log for what matters.
@@ -50,14 +50,17 @@ void quietLibav() {
     });
 }
 
-// The budget as x264's VBV: a cap of `kbps` over a buffer of half a second, so one frame may
-// take a few frames' share (a key frame) and the average still holds. No budget: a cap no
-// link reaches, so the VBV is on from the start and a later budget reconfigures it in place.
+// The budget as x264's VBV: a cap of `kbps` over a buffer of four frames' share (at the frame
+// rate x264 was told), so a key frame may take a few frames' share and the average still holds
+// within a few frames: a larger buffer lets a slow stream run over its budget for dozens of
+// frames, seconds on a slow link. No budget: a cap no link reaches, so the VBV is on from the
+// start and a later budget reconfigures it in place.
 constexpr int kNoBudgetKbps = 200000;
+constexpr int kBufferFrames = 4;
 void setBudget(AVCodecContext* c, int kbps) {
     const std::int64_t cap = kbps > 0 ? kbps : kNoBudgetKbps;
     c->rc_max_rate = cap * 1000;
-    c->rc_buffer_size = static_cast<int>(cap * 1000 / 2);
+    c->rc_buffer_size = static_cast<int>(cap * 1000 * kBufferFrames / VideoEncoder::kPaceFps);
 }
 
 // BT.601 both ways, each side in full range (1) or limited (0); RGB is always full.
@@ -70,22 +73,13 @@ void setRanges(SwsContext* scale, int sourceRange, int destinationRange) {
 
 bool videoAvailable() { return h264Encoder() != nullptr && avcodec_find_decoder(AV_CODEC_ID_H264) != nullptr; }
 
-struct VideoEncoder::Impl {
-    AVCodecContext* codec = nullptr;
-    AVFrame* frame = nullptr;
-    AVPacket* packet = nullptr;
-    SwsContext* scale = nullptr;
+struct VideoEncoder::Impl : detail::CodecState {
     std::vector<std::uint8_t> padded;  // an odd-sized frame with its last column/row repeated
-    Clock::time_point start{};
+    Clock::time_point start{}, last{};
     std::int64_t lastPts = -1;
     int refs = 1;
-
-    ~Impl() {
-        sws_freeContext(scale);
-        av_packet_free(&packet);
-        av_frame_free(&frame);
-        avcodec_free_context(&codec);
-    }
+    double intervalMs = 0;  // between frames, smoothed
+    int appliedKbps = -1;   // the VBV cap x264 was last given (0: none)
 };
 
 VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) : impl_(std::make_unique<Impl>()), width_(width), height_(height) {
@@ -103,7 +97,7 @@ VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) :
     m.codec->height = h;
     m.codec->pix_fmt = AV_PIX_FMT_YUV420P;
     m.codec->time_base = AVRational{1, 1000};  // milliseconds: frames come when a viewer asks
-    m.codec->framerate = AVRational{30, 1};    // a hint for the rate control's first frames
+    m.codec->framerate = AVRational{kPaceFps, 1};  // the rate control's frame rate (see pace())
     m.codec->gop_size = 600;                   // a key frame at least every 600 frames, else when asked
     m.codec->max_b_frames = 0;
     m.codec->thread_count = options.threads > 0 ? options.threads : static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
@@ -114,15 +108,18 @@ VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) :
     m.codec->color_primaries = AVCOL_PRI_SMPTE170M;
     m.codec->color_trc = AVCOL_TRC_SMPTE170M;
     m.codec->color_range = AVCOL_RANGE_JPEG;
-    setBudget(m.codec, options.maxKbps);
     maxKbps_ = std::max(0, options.maxKbps);
+    m.appliedKbps = maxKbps_;
+    setBudget(m.codec, maxKbps_);
     av_opt_set(m.codec->priv_data, "preset", options.preset.c_str(), 0);
     av_opt_set(m.codec->priv_data, "tune", "zerolatency", 0);
     av_opt_set(m.codec->priv_data, "crf", std::to_string(std::clamp(options.crf, 0, 51)).c_str(), 0);
     av_opt_set(m.codec->priv_data, "forced-idr", "1", 0);
     // Every key frame carries its parameter sets (repeat-headers, x264's default without
-    // global headers); no access unit delimiters.
-    av_opt_set(m.codec->priv_data, "x264-params", "repeat-headers=1:aud=0", 0);
+    // global headers); no access unit delimiters; key frames only when asked (or every
+    // gop_size), not where x264 sees a scene cut: a big change costs a big delta frame, not a
+    // key frame the budget did not plan for.
+    av_opt_set(m.codec->priv_data, "x264-params", "repeat-headers=1:aud=0:scenecut=0", 0);
     const int rc = avcodec_open2(m.codec, encoder, nullptr);
     if (rc < 0) throw VideoError("H.264 encoder: " + avError(rc));
     m.frame->format = AV_PIX_FMT_YUV420P;
@@ -138,11 +135,26 @@ VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) :
 
 VideoEncoder::~VideoEncoder() = default;
 
-void VideoEncoder::setMaxKbps(int kbps) {
-    kbps = std::max(0, kbps);
-    if (kbps == maxKbps_) return;
-    maxKbps_ = kbps;
-    setBudget(impl_->codec, kbps);  // libx264 reconfigures its VBV before the next frame
+void VideoEncoder::setMaxKbps(int kbps) { maxKbps_ = std::max(0, kbps); }
+
+// x264's VBV fills frame by frame at the frame rate it was told (kPaceFps), not by the frames'
+// times; frames come when a viewer asks, anywhere from 1 to 60 a second. A budget of B kbit/s
+// at the pace they come (one every intervalMs) is B * intervalMs / 1000 kbit a frame, which is
+// what a cap of B * intervalMs * kPaceFps / 1000 gives. Reconfigured in place (libx264 applies
+// it before the next frame) when it moved by more than 5%.
+void VideoEncoder::pace(Clock::time_point at) {
+    Impl& m = *impl_;
+    if (frames_ > 0) {
+        const double ms = std::max(1.0, std::chrono::duration<double, std::milli>(at - m.last).count());
+        m.intervalMs = m.intervalMs > 0 ? 0.75 * m.intervalMs + 0.25 * ms : ms;
+    }
+    m.last = at;
+    const double frames = m.intervalMs > 0 ? std::clamp(m.intervalMs * kPaceFps / 1000.0, 0.05, 100.0) : 1.0;
+    const int cap = maxKbps_ > 0 ? std::max(1, static_cast<int>(std::lround(maxKbps_ * frames))) : 0;
+    if (cap == m.appliedKbps) return;
+    if (m.appliedKbps > 0 && cap > 0 && std::abs(cap - m.appliedKbps) <= m.appliedKbps / 20) return;
+    m.appliedKbps = cap;
+    setBudget(m.codec, cap);
 }
 
 VideoPacket VideoEncoder::encode(const view::Image& image, Clock::time_point at, bool key) {
@@ -168,6 +180,7 @@ VideoPacket VideoEncoder::encode(const view::Image& image, Clock::time_point at,
     const int strides[1] = {w * 4};
     sws_scale(m.scale, rows, strides, 0, h, m.frame->data, m.frame->linesize);
     if (frames_ == 0) m.start = at;
+    pace(at);
     // Milliseconds since the first frame, strictly increasing (two frames in one millisecond).
     std::int64_t pts = std::chrono::duration_cast<std::chrono::milliseconds>(at - m.start).count();
     pts = std::max(pts, m.lastPts + 1);
@@ -201,18 +214,7 @@ std::uint64_t VideoEncoder::memoryBytes() const {
     return x264 + input;
 }
 
-struct VideoDecoder::Impl {
-    AVCodecContext* codec = nullptr;
-    AVFrame* frame = nullptr;
-    AVPacket* packet = nullptr;
-    SwsContext* scale = nullptr;
-    ~Impl() {
-        sws_freeContext(scale);
-        av_packet_free(&packet);
-        av_frame_free(&frame);
-        avcodec_free_context(&codec);
-    }
-};
+struct VideoDecoder::Impl : detail::CodecState {};
 
 VideoDecoder::VideoDecoder() : impl_(std::make_unique<Impl>()) {
     const AVCodec* decoder = avcodec_find_decoder(AV_CODEC_ID_H264);

@@ -60,8 +60,10 @@ public:
     // control spends the budget by wall-clock time, not by frame count); `key`: a key frame.
     // Throws VideoError.
     VideoPacket encode(const view::Image& frame, Clock::time_point at, bool key = false);
-    // A new budget (0: none), from the next frame on, without a key frame.
+    // A new budget (0: none), from the next frame on, without a key frame: kbit a second of
+    // wall-clock time, at whatever pace frames come.
     void setMaxKbps(int kbps);
+    static constexpr int kPaceFps = 30;
     int maxKbps() const { return maxKbps_; }
     int width() const { return width_; }
     int height() const { return height_; }
@@ -71,6 +73,7 @@ public:
     std::uint64_t memoryBytes() const;
 
 private:
+    void pace(Clock::time_point at);
     struct Impl;
     std::unique_ptr<Impl> impl_;
     int width_ = 0, height_ = 0;

@@ -93,11 +93,12 @@ TEST(VideoEncoder, AKeyFrameWhenAskedStartsAFreshDecoder) {
     EXPECT_THROW(encode::VideoEncoder(0, 10), encode::VideoError);
 }
 
-// Bytes a second of a 30 fps orbit whose every frame changes a lot (many discs, fast turns).
-double kbpsOf(encode::VideoEncoder& encoder, int frames, int first, Clock::time_point t0) {
+// Bytes a second of an orbit at `fps` whose every frame changes a lot (many discs, fast turns).
+double kbpsOf(encode::VideoEncoder& encoder, int frames, int first, Clock::time_point t0, double fps = 30) {
     std::size_t bytes = 0;
-    for (int k = first; k < first + frames; ++k) bytes += encoder.encode(discs(320, 240, k * 0.09, 400), t0 + std::chrono::milliseconds(k * 1000 / 30)).bytes.size();
-    return bytes * 8.0 / 1000.0 / (frames / 30.0);
+    for (int k = first; k < first + frames; ++k)
+        bytes += encoder.encode(discs(320, 240, k * 0.09, 400), t0 + std::chrono::milliseconds(static_cast<long>(k * 1000 / fps))).bytes.size();
+    return bytes * 8.0 / 1000.0 / (frames / fps);
 }
 
 TEST(VideoEncoder, TheBudgetHoldsTheRateAndChangesWithoutAKeyFrame) {
@@ -121,6 +122,19 @@ TEST(VideoEncoder, TheBudgetHoldsTheRateAndChangesWithoutAKeyFrame) {
     }
     EXPECT_EQ(keys, 0u);
     EXPECT_LT(bytes * 8.0 / 1000.0 / 1.5, budget / 2 * 1.15);
+}
+
+TEST(VideoEncoder, TheBudgetIsABudgetOfTimeWhateverThePaceOfFrames) {
+    if (!encode::videoAvailable()) GTEST_SKIP() << "built without video";
+    const auto t0 = Clock::now();
+    encode::VideoEncoder free(320, 240);
+    const double unbudgeted = kbpsOf(free, 40, 0, t0, 5);  // 5 frames a second: a slow renderer
+    const double budget = unbudgeted / 4;
+    encode::VideoEncoder held(320, 240, {.maxKbps = static_cast<int>(budget)});
+    kbpsOf(held, 10, 0, t0, 5);
+    const double steady = kbpsOf(held, 30, 10, t0, 5);
+    EXPECT_LT(steady, budget * 1.1) << "unbudgeted " << unbudgeted << " kbit/s";
+    EXPECT_GT(steady, budget * 0.5) << "a frame gets the budget of the time it took, not a 30th of a second's";
 }
 
 } // namespace

@@ -386,6 +386,8 @@ std::string toJson(const StatsMessage& s) {
                                         {"culling", cullingModeName(s.culling)},
                                         {"dataset", s.dataset},
                                         {"timestep", s.timestep},
+                                        {"budgetKbps", s.budgetKbps},
+                                        {"linkKbps", std::round(s.linkKbps)},
                                         {"colour", s.column.empty() ? json::value(nullptr)
                                                                     : json::value(json::object{{"column", s.column},
                                                                                                {"map", colourMapName(s.colourMap)},

@@ -172,6 +172,10 @@ struct StatsMessage {
     std::string column;
     ColourMap colourMap = ColourMap::Viridis;
     double colourLo = 0, colourHi = 0;
+    // The stream's budget for this frame in kbit/s (0: none): the viewer's maxKbps, or half
+    // its link's rate where that is lower; and the link's rate as measured (0: not limiting).
+    int budgetKbps = 0;
+    double linkKbps = 0;
 };
 
 // Where the timestep a session asked for stands when it cannot be shown yet:

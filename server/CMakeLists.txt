@@ -8,6 +8,7 @@ add_library(glyphcast_encode STATIC
   encode/MovieWriter.cpp
   encode/VideoEncoder.h
   encode/VideoEncoder.cpp
+  encode/Libav.h
 )
 target_include_directories(glyphcast_encode PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_encode PUBLIC glyphcast_view PRIVATE PkgConfig::OIIO PkgConfig::TURBOJPEG)
@@ -35,6 +36,8 @@ add_library(glyphcast_service STATIC
   service/FrameMessage.cpp
   service/ServiceStats.h
   service/ServiceStats.cpp
+  service/StreamBudget.h
+  service/StreamBudget.cpp
   service/Jobs.h
   service/Jobs.cpp
   service/JobInternals.h

@@ -114,7 +114,7 @@ endif()
 
 # The render service's GL-free parts (settings, statistics, frame messages), on their own.
 glyphcast_test(service_tests service/ServicePartsTest.cpp service/ApiRequestsTest.cpp service/TarTest.cpp server/MovieWriterTest.cpp
-               server/VideoEncoderTest.cpp service/BookmarksTest.cpp)
+               server/VideoEncoderTest.cpp service/BookmarksTest.cpp service/StreamBudgetTest.cpp)
 target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode glyphcast_reference LibArchive::LibArchive)
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).

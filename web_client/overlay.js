@@ -45,7 +45,8 @@ export class Overlay {
       `${((this.bytes || 0) / 1024).toFixed(0)} KB ${h.codec || ''}${h.keyFrame ? ' key' : ''} ${h.width || 0}x${h.height || 0}${h.still ? ' still' : ''}\n` +
       `render ${(h.renderMs || 0).toFixed(1)} ms, encode ${(h.encodeMs || 0).toFixed(1)} ms\n` +
       `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}` +
-      (s.clipped ? `\nclipped ${s.clipped.toLocaleString()}` : '');
+      (s.clipped ? `\nclipped ${s.clipped.toLocaleString()}` : '') +
+      (s.budgetKbps ? `\nbudget ${(s.budgetKbps / 1000).toFixed(1)} Mbit/s${s.linkKbps ? `, link ${(s.linkKbps / 1000).toFixed(1)}` : ''}` : '');
     const g = this.graph, w = this.graphEl.width, ht = this.graphEl.height;
     g.clearRect(0, 0, w, ht);
     g.strokeStyle = '#7ad';

@@ -10,6 +10,7 @@
 #include "server/encode/FrameEncoder.h"
 #include "server/service/FrameMessage.h"
 #include "server/service/RendererPool.h"
+#include "server/service/StreamBudget.h"
 
 #include <algorithm>
 #include <cmath>
@@ -34,6 +35,9 @@ struct RenderService::Session : FramePacing {
     int width = 0, height = 0;
     std::deque<protocol::Pick> picks;  // waiting for the render thread
     bool keyFrameWanted = false;       // the client's video decoder lost its place
+    LinkEstimator link;                // how fast its frames are acknowledged
+    JpegBudget jpegBudget;             // a JPEG stream's quality and scale under a budget
+    Clock::time_point lastSent{};      // its last interactive frame's
 };
 
 // What one session's frame renders: a snapshot of the session taken when it started.
@@ -44,6 +48,9 @@ struct RenderService::FrameJob {
     FrameKind kind = FrameKind::Interactive;
     bool keyFrame = false;  // video: a key frame was asked for
     int fullWidth = 0, fullHeight = 0;
+    int budgetKbps = 0;        // the stream's (StatsMessage::budgetKbps)
+    int jpegQuality = 80;      // interactive JPEG, under the budget
+    double budgetScale = 1.0;  // of the interactive scale, JPEG under the budget
 };
 
 RenderService::RenderService(ServiceConfig config) : config_(std::move(config)) {
@@ -119,7 +126,12 @@ std::optional<protocol::Error> RenderService::apply(std::uint64_t id, const prot
             changed();
         }
     } else if (const auto* a = std::get_if<protocol::Ack>(&message)) {
-        if (s.inFlight && a->frame == s.inFlightFrame) s.inFlight = false;
+        const auto now = Clock::now();
+        s.link.acked(a->frame, now);
+        if (s.inFlight && a->frame == s.inFlightFrame) {
+            s.inFlight = false;
+            s.shownAt = now;
+        }
     } else if (const auto* p = std::get_if<protocol::Pick>(&message)) {
         if (s.picks.size() >= kMaxQueuedPicks)
             return Error{ErrorCode::Unavailable, "pick " + std::to_string(p->seq) + " refused: " + std::to_string(kMaxQueuedPicks) + " picks are waiting"};
@@ -382,6 +394,9 @@ void RenderService::renderOne(RenderState& state, std::uint64_t id) {
         job.keyFrame = s.keyFrameWanted;
         s.keyFrameWanted = false;
     }
+    job.budgetKbps = s.link.budgetKbps(s.settings.maxKbps);
+    job.jpegQuality = s.jpegBudget.qualityFor(s.settings.interactiveQuality);
+    job.budgetScale = s.settings.interactiveCodec == protocol::Codec::Jpeg ? s.jpegBudget.scale : 1.0;
     s.rendering = true;
     lock.unlock();
     try {
@@ -446,7 +461,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     shown.height = job.fullHeight;
     shown.settings = settings;
 
-    const double scale = job.kind == FrameKind::Interactive ? settings.interactiveScale : 1.0;
+    const double scale = job.kind == FrameKind::Interactive ? settings.interactiveScale * job.budgetScale : 1.0;
     const int width = std::max(1, static_cast<int>(std::lround(job.fullWidth * scale)));
     const int height = std::max(1, static_cast<int>(std::lround(job.fullHeight * scale)));
     const auto t0 = Clock::now();
@@ -463,8 +478,8 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     const EncodedImage encoded = job.kind == FrameKind::Interactive && settings.interactiveCodec == protocol::Codec::H264
-                                     ? encodeVideo(state, job, image, settings.maxKbps)
-                                     : encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, settings.interactiveQuality});
+                                     ? encodeVideo(state, job, image, job.budgetKbps)
+                                     : encodeFrame(*state.encoder, image, job.kind, {settings.stillFormat, settings.stillQuality, job.jpegQuality});
     if (job.kind == FrameKind::Interactive && settings.interactiveCodec != protocol::Codec::H264) state.videos.erase(job.session);
     protocol::FrameHeader header;
     header.frameId = job.frameId;
@@ -485,6 +500,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     wire.glyphsDrawn = stats.glyphsDrawn();
     wire.cellsVisiblePercent = stats.cellsVisiblePercent();
     wire.clipped = stats.culledByClip;
+    wire.budgetKbps = job.budgetKbps;
     wire.culling = settings.culling;
     wire.dataset = datasetName(shows.dataset);
     wire.timestep = shows.timestep;
@@ -500,6 +516,14 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
         stats_.frameSent(Clock::now(), renderMs, encoded.encodeMs, job.kind == FrameKind::Still, message->size(), state.gpuBytes());
         stats_.videoEncodersNow(state.videos.size(), state.videoBytes());
         if (encoded.keyFrame) stats_.keyFrameSent();
+        const auto now = Clock::now();
+        s.link.sent(job.frameId, message->size(), now);
+        wire.linkKbps = s.link.kbps().value_or(0.0);
+        if (job.kind == FrameKind::Interactive) {
+            const double intervalMs = s.lastSent == Clock::time_point{} ? 33.0 : std::chrono::duration<double, std::milli>(now - s.lastSent).count();
+            if (encoded.codec == protocol::Codec::Jpeg) s.jpegBudget.update(message->size(), intervalMs, job.budgetKbps, settings.interactiveQuality);
+            s.lastSent = now;
+        }
     }
     finishFrame(s, job, true);
     s.frames(std::move(message));

@@ -12,6 +12,7 @@
 #include "renderer/gl/Scene.h"
 #include "server/encode/FrameEncoder.h"
 #include "server/encode/ImageFile.h"
+#include "server/encode/VideoEncoder.h"
 
 #include <algorithm>
 #include <chrono>
@@ -21,6 +22,8 @@
 #include <ctime>
 #include <fstream>
 #include <map>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -36,6 +39,9 @@ reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
 differ, share off by more than 3/255, largest difference). The splat threshold is measured
 again from eight times as far (glyphs of a pixel or two), against the reference there.
+The "orbit stream" rows code an orbit (a degree a frame, then a quarter), as the interactive
+stream would (JPEG q80; H.264 at quality targets), each frame against its own lossless image: bytes a
+frame (the mean, key frame included), encode ms, PSNR and SSIM (the medians over the orbit).
 Prints a Markdown table.)";
 
 using Clock = std::chrono::steady_clock;
@@ -146,6 +152,9 @@ struct AccuracyArgs {
     std::string spec = "synthetic:crack?n=300000", jsonPath, plotPath, viewName = "iso";
     protocol::ViewName view = protocol::ViewName::Iso;
     int width = 1024, height = 768, frames = 5, device = -1;
+    int orbitFrames = 60;  // the stream rows' orbit, a degree a frame
+    std::vector<std::string> only;  // groups measured (empty: all)
+    bool measures(const std::string& group) const { return only.empty() || std::find(only.begin(), only.end(), group) != only.end(); }
 };
 
 AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
@@ -155,6 +164,8 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
         ("size", CommandLine::value("WxH"), "image size (default 1024x768)")
         ("view", CommandLine::value("NAME"), "front | back | top | side | iso (default iso)")
         ("frames", CommandLine::value("K"), "timed frames per setting after 2 warm-up frames; the median (default 5)")
+        ("orbit-frames", CommandLine::value("N"), "frames of the stream rows' orbit, a degree a frame (default 60; 0: no stream rows)")
+        ("only", CommandLine::value("GROUPS"), "comma-separated groups to measure: render, grids, positions, encoding, streams, occlusion (default all)")
         ("json", CommandLine::value("FILE"), "also write the rows as JSON")
         ("plot", CommandLine::value("FILE.svg"), "also draw frame time against PSNR")
         ("egl-device", CommandLine::value("N"), "EGL device index");
@@ -168,6 +179,15 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
     if (!view) cl.fail("--view must be front, back, top, side or iso");
     a.view = *view;
     a.frames = static_cast<int>(std::clamp(cl.integer("frames", -1000000, 1000000, a.frames), 1l, 1000l));
+    a.orbitFrames = static_cast<int>(cl.integer("orbit-frames", 0, 3600, a.orbitFrames));
+    for (std::stringstream groups(cl.get("only", "")); groups.good();) {
+        std::string g;
+        std::getline(groups, g, ',');
+        if (g.empty()) continue;
+        if (g != "render" && g != "grids" && g != "positions" && g != "encoding" && g != "streams" && g != "occlusion")
+            cl.fail("--only takes render, grids, positions, encoding, streams and occlusion, not " + g);
+        a.only.push_back(g);
+    }
     a.jsonPath = cl.get("json", "");
     a.plotPath = cl.get("plot", "");
     a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
@@ -295,6 +315,94 @@ void measureEncodingAndResolution(Knobs& k) {
     }
 }
 
+// The interactive stream on an orbit, `step` degrees a frame, each frame against its own
+// lossless image: JPEG q80 (the default stream) and H.264 at quality targets `crfs` (video's
+// bytes depend on the motion, so one held view says nothing). Bytes are the mean a frame,
+// key frame included; encode time, PSNR and SSIM the median over the frames.
+void measureStreams(Knobs& k, double step, const std::vector<int>& crfs, bool veryfast) {
+    struct Stream {
+        std::string setting;
+        std::optional<int> crf;  // H.264; JPEG q80 without
+        std::string preset;
+        std::unique_ptr<encode::VideoEncoder> encoder;
+        std::unique_ptr<encode::VideoDecoder> decoder;
+        std::vector<double> ms;
+        std::vector<reference::ImageError> errors;
+        std::size_t bytes = 0;
+    };
+    std::vector<Stream> streams;
+    auto add = [&](std::string setting, std::optional<int> crf, std::string preset) {
+        Stream s;
+        s.setting = std::move(setting);
+        s.crf = crf;
+        s.preset = std::move(preset);
+        if (crf) {
+            s.encoder = std::make_unique<encode::VideoEncoder>(k.a.width, k.a.height, encode::VideoOptions{.crf = *crf, .preset = s.preset});
+            s.decoder = std::make_unique<encode::VideoDecoder>();
+        }
+        streams.push_back(std::move(s));
+    };
+    add("JPEG q80", std::nullopt, "");
+    for (int crf : crfs) add("H.264 crf " + std::to_string(crf), crf, "superfast");
+    if (veryfast) add("H.264 crf " + std::to_string(crfs.front()) + " veryfast", crfs.front(), "veryfast");
+    encode::FrameEncoder jpeg;
+    const gl::FrameSettings defaults;
+    std::vector<double> renderMs;
+    const auto start = Clock::now();
+    for (int f = 0; f < k.a.orbitFrames; ++f) {
+        const protocol::Camera c = protocol::orbit(k.camera, f * step * 3.14159265358979323846 / 180.0, 0.0);
+        const auto t0 = Clock::now();
+        k.renderer.render(k.scene, c, k.a.width, k.a.height, defaults);
+        const view::Image lossless = k.renderer.read();
+        renderMs.push_back(msSince(t0));
+        for (Stream& s : streams) {
+            view::Image shown;
+            const auto e0 = Clock::now();
+            if (s.crf) {
+                const encode::VideoPacket p = s.encoder->encode(lossless, start + std::chrono::milliseconds(33 * f));  // as if at 30 frames a second
+                s.ms.push_back(msSince(e0));
+                s.bytes += p.bytes.size();
+                shown = s.decoder->decode(p.bytes, k.a.width, k.a.height);
+            } else {
+                const std::vector<std::uint8_t> bytes = jpeg.jpeg(lossless, 80);
+                s.ms.push_back(msSince(e0));
+                s.bytes += bytes.size();
+                shown = encode::decodeImage(bytes);
+            }
+            s.errors.push_back(reference::compareToReference(shown, lossless));
+        }
+    }
+    const std::string knob = "orbit stream, " + fmt("%g", step) + " deg/frame";
+    for (Stream& s : streams) {
+        Row row{knob, s.setting, median(renderMs), median(s.ms), s.bytes / static_cast<std::size_t>(k.a.orbitFrames), {}};
+        auto medianOf = [&](auto field) {
+            std::vector<double> v;
+            for (const reference::ImageError& e : s.errors) v.push_back(static_cast<double>(field(e)));
+            return median(v);
+        };
+        row.error.psnr = medianOf([](const reference::ImageError& e) { return e.psnr; });
+        row.error.ssim = medianOf([](const reference::ImageError& e) { return e.ssim; });
+        row.error.differingShare = medianOf([](const reference::ImageError& e) { return e.differingShare; });
+        row.error.visibleShare = medianOf([](const reference::ImageError& e) { return e.visibleShare; });
+        row.error.largest = static_cast<int>(medianOf([](const reference::ImageError& e) { return e.largest; }));
+        std::fprintf(stderr, "  %-28s %-22s %6zu B %6.2f ms  PSNR %.1f (against the lossless frame)\n", row.knob.c_str(), row.setting.c_str(), row.bytes,
+                     row.encodeMs, row.error.psnr);
+        k.rows.push_back(std::move(row));
+    }
+}
+
+// The stream rows: a degree a frame (a brisk orbit) at a few quality targets, and a slow one.
+void measureStreams(Knobs& k) {
+    if (k.a.orbitFrames <= 0) return;
+    if (!encode::videoAvailable()) {
+        std::fprintf(stderr, "  (no video rows: built without libavcodec)\n");
+        return;
+    }
+    const int crf = encode::VideoOptions{}.crf;
+    measureStreams(k, 1.0, {crf, crf - 3, crf + 5}, true);
+    measureStreams(k, 0.25, {crf}, false);
+}
+
 // Ambient occlusion against its yardstick: the CPU reference's, sampled with 128 rays a pixel
 // against every sphere (renderer/reference/CpuRaycaster.h); plain shading against it too, for
 // the error the occlusion is there to remove.
@@ -352,11 +460,12 @@ int accuracy(const std::vector<std::string>& args) {
     referenceSettings.splatThresholdPx = 0.0f;
     Knobs k{a, set, scene, renderer, camera, timeRender(renderer, scene, camera, a.width, a.height, referenceSettings, a.frames), {}};
     k.add("reference", "all ray cast", k.reference);
-    measureRenderKnobs(k, referenceSettings);
-    measureGridsAndCaching(k);
-    const PositionsReport positions = measurePositions(k);
-    measureEncodingAndResolution(k);
-    measureOcclusion(k);
+    if (a.measures("render")) measureRenderKnobs(k, referenceSettings);
+    if (a.measures("grids")) measureGridsAndCaching(k);
+    const PositionsReport positions = a.measures("positions") ? measurePositions(k) : PositionsReport{};
+    if (a.measures("encoding")) measureEncodingAndResolution(k);
+    if (a.measures("streams")) measureStreams(k);
+    if (a.measures("occlusion")) measureOcclusion(k);
 
     char date[32];
     const std::time_t now = std::time(nullptr);

@@ -27,6 +27,7 @@
 #include <deque>
 #include <fstream>
 #include <memory>
+#include <numeric>
 #include <optional>
 #include <random>
 #include <sstream>
@@ -84,7 +85,7 @@ private:
                 if (status >= 400) what += " (HTTP " + std::to_string(status) + (status == 401 ? ": a wrong or missing token? --token" : "") + ")";
                 return self->fail(what);
             }
-            self->send(R"({"type":"hello","client":"glyphcast-loadtest","codecs":["jpeg","png"]})");
+            self->send(R"({"type":"hello","client":"glyphcast-loadtest","codecs":[)" + json::serialize(json::string(self->options_.codec)) + R"(,"png"]})");
             self->read();
         });
     }
@@ -102,10 +103,26 @@ private:
                 }
                 return self->fail("read: " + ec.message());
             }
+            if (self->ws_.got_binary() && self->options_.throttleKbps > 0) return self->throttled();
             if (self->ws_.got_binary()) self->onFrame();
             else self->onText(beast::buffers_to_string(self->buffer_.data()));
             self->buffer_.consume(self->buffer_.size());
             if (!self->closing_) self->read();
+        });
+    }
+
+    // A frame through the emulated slow link: taken when its bytes would have come through,
+    // the socket unread until then (the server's writes back up as they would).
+    void throttled() {
+        const auto now = Clock::now();
+        const auto transfer = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(buffer_.size() * 8.0 / (options_.throttleKbps * 1000.0)));
+        linkFree_ = std::max(linkFree_, now) + transfer;
+        throttle_.expires_at(linkFree_);
+        throttle_.async_wait([self = shared_from_this()](beast::error_code ec) {
+            if (ec || self->closing_) return;
+            self->onFrame();
+            self->buffer_.consume(self->buffer_.size());
+            self->read();
         });
     }
 
@@ -139,6 +156,10 @@ private:
         if (!glyphs || !cells || !glyphs->is_number() || !cells->is_number()) return fail("a stats message without glyphsDrawn and cellsVisiblePercent");
         result_.glyphsDrawn.push_back(glyphs->to_number<double>());
         result_.cellsVisiblePercent.push_back(cells->to_number<double>());
+        const json::value* budget = o.if_contains("budgetKbps");
+        const json::value* link = o.if_contains("linkKbps");
+        result_.budgetKbps.push_back(budget && budget->is_number() ? budget->to_number<double>() : 0.0);
+        result_.linkKbps.push_back(link && link->is_number() ? link->to_number<double>() : 0.0);
     }
 
     // A player: the frame of the timestep it asked for came; the next one, when its time is up.
@@ -186,6 +207,8 @@ private:
         std::string settings;
         if (!options_.dataset.empty()) settings += R"(,"dataset":)" + json::serialize(json::string(options_.dataset));
         if (options_.quality) settings += R"(,"interactiveQuality":)" + std::to_string(options_.quality);
+        settings += R"(,"codecs":[)" + json::serialize(json::string(options_.codec)) + "]";
+        if (options_.maxKbps) settings += R"(,"maxKbps":)" + std::to_string(options_.maxKbps);
         if (!settings.empty()) send(R"({"type":"settings")" + settings + "}");
         started_ = Clock::now();
         if (player_) {  // the camera held at its starting place; the timesteps change
@@ -214,6 +237,13 @@ private:
         if (now >= measureFrom_ && now < end_) {
             ++result_.frames;
             result_.bytes += buffer_.size();
+            ++result_.codecs[static_cast<int>(h->codec)];
+            if (h->kind == protocol::FrameKind::Interactive) {
+                result_.frameBytes.push_back(static_cast<double>(buffer_.size()));
+                result_.renderMs.push_back(h->renderMs);
+                result_.encodeMs.push_back(h->encodeMs);
+                result_.keyFrames += h->keyFrame;
+            }
             if (lastFrame_ >= measureFrom_) result_.intervalMs.push_back(std::chrono::duration<double, std::milli>(now - lastFrame_).count());
             if (latency >= 0) {
                 result_.latencyMs.push_back(latency);
@@ -247,6 +277,9 @@ private:
             std::normal_distribution<double> step(0.0, 0.05);
             yaw_ += step(random_);
             pitch_ = std::clamp(pitch_ + step(random_), -1.2, 1.2);
+        } else if (options_.degreesPerFrame > 0) {
+            yaw_ = index_ * 2.399963 + glm::radians(options_.degreesPerFrame) * static_cast<double>(seq_);
+            pitch_ = 0.3;
         } else {
             yaw_ = index_ * 2.399963 + glm::radians(30.0) * t;  // golden angle apart
             pitch_ = 0.3;
@@ -325,6 +358,7 @@ private:
             closing_ = true;
             result_.seconds = std::chrono::duration<double>(end_ - measureFrom_).count();
             timer_.cancel();
+            throttle_.cancel();
             if (endTimer_) endTimer_->cancel();
             beast::error_code ignored;
             beast::get_lowest_layer(ws_).socket().close(ignored);
@@ -336,8 +370,9 @@ private:
     const Options& options_;
     int index_;
     websocket::stream<beast::tcp_stream> ws_;
-    asio::steady_timer timer_;
+    asio::steady_timer timer_, throttle_{timer_.get_executor()};
     std::optional<asio::steady_timer> endTimer_;
+    Clock::time_point linkFree_{};  // the emulated link's: when it has carried what came
     tcp::resolver resolver_;
     beast::flat_buffer buffer_;
     websocket::response_type handshakeResponse_;
@@ -396,7 +431,7 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
 
     Phase p;
     p.clients = clients;
-    std::vector<double> fps, latency, overhead, glyphs, cells, intervals, viewerLatency, playerRates, steps;
+    std::vector<double> fps, latency, overhead, glyphs, cells, intervals, viewerLatency, playerRates, steps, frameBytes, renderMs, encodeMs, budgets, links;
     double bytes = 0;
     for (const auto& c : all) {
         ClientResult r = c->result();
@@ -410,6 +445,14 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
         glyphs.insert(glyphs.end(), r.glyphsDrawn.begin(), r.glyphsDrawn.end());
         cells.insert(cells.end(), r.cellsVisiblePercent.begin(), r.cellsVisiblePercent.end());
         bytes += static_cast<double>(r.bytes);
+        frameBytes.insert(frameBytes.end(), r.frameBytes.begin(), r.frameBytes.end());
+        renderMs.insert(renderMs.end(), r.renderMs.begin(), r.renderMs.end());
+        encodeMs.insert(encodeMs.end(), r.encodeMs.begin(), r.encodeMs.end());
+        budgets.insert(budgets.end(), r.budgetKbps.begin(), r.budgetKbps.end());
+        links.insert(links.end(), r.linkKbps.begin(), r.linkKbps.end());
+        p.keyFrames += r.keyFrames;
+        p.videoFrames += r.codecs.count(static_cast<int>(protocol::Codec::H264)) ? r.codecs.at(static_cast<int>(protocol::Codec::H264)) : 0;
+        p.jpegFrames += r.codecs.count(static_cast<int>(protocol::Codec::Jpeg)) ? r.codecs.at(static_cast<int>(protocol::Codec::Jpeg)) : 0;
         p.frames += r.frames;
         p.superseded += r.superseded;
         p.errors += r.errors;
@@ -435,6 +478,11 @@ Phase runPhase(const LoadTestOptions& options, int clients) {
     p.cellsP50 = interpolatedPercentile(cells, 0.5);
     p.cellsP95 = interpolatedPercentile(cells, 0.95);
     p.megabytesPerSecond = bytes / options.duration / 1e6;
+    p.bytesPerFrame = frameBytes.empty() ? 0.0 : std::accumulate(frameBytes.begin(), frameBytes.end(), 0.0) / static_cast<double>(frameBytes.size());
+    p.renderP50 = interpolatedPercentile(renderMs, 0.5);
+    p.encodeP50 = interpolatedPercentile(encodeMs, 0.5);
+    p.budgetP50 = interpolatedPercentile(budgets, 0.5);
+    p.linkP50 = interpolatedPercentile(links, 0.5);
     p.viewerIntervalP50 = interpolatedPercentile(intervals, 0.5);
     p.viewerIntervalP95 = interpolatedPercentile(intervals, 0.95);
     p.viewerLatencyP95 = interpolatedPercentile(viewerLatency, 0.95);

@@ -6,6 +6,7 @@
 #include "protocol/CameraPath.h"
 
 #include <cstdint>
+#include <map>
 #include <optional>
 #include <string>
 #include <vector>
@@ -32,6 +33,16 @@ struct LoadTestOptions {
     // timesteps a second (0: as fast as frames come), looping; the others move their camera.
     int players = 0;
     double playRate = 0;
+    // The interactive stream asked for: "jpeg" or "h264" (a server without video sends JPEG);
+    // its budget in kbit/s (0: none).
+    std::string codec = "jpeg";
+    int maxKbps = 0;
+    // > 0: the orbit turns this many degrees for each camera sent (frame-locked with --rate 0)
+    // instead of 30 degrees a second.
+    double degreesPerFrame = 0;
+    // > 0: each client reads as if through a link of this many kbit/s: a frame of B bytes is
+    // taken (and acknowledged) B * 8 / rate after the one before it at the earliest.
+    double throttleKbps = 0;
 };
 
 
@@ -47,6 +58,10 @@ struct ClientResult {
     std::uint64_t timestepsShown = 0;
     std::vector<double> stepMs;
     std::vector<double> latencyMs, overheadMs;
+    std::vector<double> renderMs, encodeMs, frameBytes;  // of each frame, as its header says
+    std::vector<double> budgetKbps, linkKbps;            // of each frame, as its stats say (0: none)
+    std::uint64_t keyFrames = 0;
+    std::map<int, std::uint64_t> codecs;  // frames by header codec number
     std::vector<double> glyphsDrawn, cellsVisiblePercent;  // of each frame, as its stats message says
     std::string firstError;
     double seconds = 0;  // measured span
@@ -60,6 +75,9 @@ struct Phase {
     double latencyP50 = 0, latencyP95 = 0, latencyP99 = 0, overheadP50 = 0;
     double glyphsP50 = 0, glyphsP95 = 0, cellsP50 = 0, cellsP95 = 0;  // the server's, a frame
     double megabytesPerSecond = 0;
+    double bytesPerFrame = 0, renderP50 = 0, encodeP50 = 0;  // interactive frames, from their headers
+    double budgetP50 = 0, linkP50 = 0;  // the server's budget and link estimate (kbit/s), from the stats
+    std::uint64_t keyFrames = 0, videoFrames = 0, jpegFrames = 0;
     std::uint64_t frames = 0, superseded = 0, errors = 0, starved = 0;
     // By role: the viewers' (moving cameras) frame intervals and latencies, the players'
     // timesteps a second (median of the players) and time from asking to shown.

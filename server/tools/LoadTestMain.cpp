@@ -56,6 +56,11 @@ CommandLine commandLine() {
          "camera updates per second (default 60, as requestAnimationFrame); 0: the next camera as soon as a frame arrives (measures pure "
          "latency)")
         ("quality", CommandLine::value("Q"), "interactive JPEG quality to ask for (default: the server's, 80)")
+        ("codec", CommandLine::value("NAME"), "the interactive stream to ask for: jpeg (default) or h264 (video; a server without it sends JPEG)")
+        ("max-kbps", CommandLine::value("K"), "the stream's budget in kbit/s to ask for (default 0: none)")
+        ("step", CommandLine::value("DEG"), "the orbit turns DEG degrees for each camera sent instead of 30 degrees a second (with --rate 0: per frame)")
+        ("throttle-kbps", CommandLine::value("K"),
+         "each client reads as if through a K kbit/s link: a frame is taken, and acknowledged, when its bytes would have come through")
         ("dataset", CommandLine::value("NAME"), "the data set to view (default: the server's first)")
         ("ramp", CommandLine::flag(),
          "1, 2, 4, ... clients (--duration each) until the median frame rate per client falls below --floor; reports the largest N "
@@ -90,6 +95,10 @@ void printPhase(const Phase& p, bool perClient) {
                 static_cast<unsigned long long>(p.errors),
                 p.starved ? ("; " + std::to_string(p.starved) + " clients got no frame in the window (lengthen --duration)").c_str() : "");
     std::printf("server a frame: glyphs drawn p50 %.0f, p95 %.0f; cells visible p50 %.1f%%, p95 %.1f%%\n", p.glyphsP50, p.glyphsP95, p.cellsP50, p.cellsP95);
+    std::printf("stream: %.0f bytes an interactive frame (mean), render p50 %.2f ms, encode p50 %.2f ms; %llu video frames (%llu key), %llu JPEG; "
+                "the server's budget p50 %.0f kbit/s, link p50 %.0f kbit/s (0: none)\n",
+                p.bytesPerFrame, p.renderP50, p.encodeP50, static_cast<unsigned long long>(p.videoFrames), static_cast<unsigned long long>(p.keyFrames),
+                static_cast<unsigned long long>(p.jpegFrames), p.budgetP50, p.linkP50);
     if (p.players)
         std::printf("players %d: %.2f timesteps/s (median), asked to shown p50 %.1f, p95 %.1f ms; viewers %d: frame interval p50 %.1f, p95 %.1f ms, "
                     "latency p95 %.1f ms\n",
@@ -123,6 +132,9 @@ json::object phaseJson(const Phase& p) {
                         {"glyphs_drawn", json::object{{"p50", p.glyphsP50}, {"p95", p.glyphsP95}}},
                         {"cells_visible_percent", json::object{{"p50", p.cellsP50}, {"p95", p.cellsP95}}},
                         {"megabytes_per_s", p.megabytesPerSecond},
+                        {"stream", json::object{{"bytes_per_frame", p.bytesPerFrame}, {"render_ms_p50", p.renderP50}, {"encode_ms_p50", p.encodeP50},
+                                                {"budget_kbps_p50", p.budgetP50}, {"link_kbps_p50", p.linkP50},
+                                                {"video_frames", p.videoFrames}, {"key_frames", p.keyFrames}, {"jpeg_frames", p.jpegFrames}}},
                         {"frames", p.frames},
                         {"superseded", p.superseded},
                         {"errors", p.errors},
@@ -154,6 +166,11 @@ Options readOptions(const CommandLine& cl) {
     cl.size("size", 8192, o.width, o.height);
     o.rate = cl.number("rate", 0, 1000, o.rate);
     o.quality = static_cast<int>(cl.number("quality", 1, 100, o.quality));
+    o.codec = cl.get("codec", o.codec);
+    if (o.codec != "jpeg" && o.codec != "h264") cl.fail("--codec must be jpeg or h264, got " + o.codec);
+    o.maxKbps = static_cast<int>(cl.number("max-kbps", 0, 1000000, 0));
+    o.degreesPerFrame = cl.number("step", 0, 360, 0);
+    o.throttleKbps = cl.number("throttle-kbps", 0, 1e7, 0);
     o.dataset = cl.get("dataset", o.dataset);
     o.ramp = cl.has("ramp");
     o.floor = cl.number("floor", 0.01, 1000, o.floor);
@@ -184,7 +201,8 @@ int main(int argc, char** argv) {
     std::printf("glyphcast-loadtest: %s:%s%s, %dx%d, camera %s at %s, %.0f s each (after %.0f s warm-up)\n", o.host.c_str(), o.port.c_str(),
                 o.target.c_str(), o.width, o.height, o.path.c_str(), o.rate > 0 ? (std::to_string(static_cast<int>(o.rate)) + " Hz").c_str() : "each frame",
                 o.duration, o.warmup);
-    json::object out{{"url", url}, {"size", json::array{o.width, o.height}}, {"path", o.path}, {"rate_hz", o.rate}, {"duration_s", o.duration}};
+    json::object out{{"url", url}, {"size", json::array{o.width, o.height}}, {"path", o.path}, {"rate_hz", o.rate}, {"duration_s", o.duration},
+                     {"codec", o.codec}, {"max_kbps", o.maxKbps}, {"step_degrees", o.degreesPerFrame}, {"throttle_kbps", o.throttleKbps}};
     std::uint64_t errors = 0;
     if (!o.ramp) {
         const Phase p = runPhase(o, o.clients);

@@ -69,7 +69,8 @@ export function canvasHash(page) {
 }
 
 // Pixels of two PNGs (data: URLs) that differ by more than 2 levels in a channel, of how many,
-// and how many of the first are lit; { size } when their sizes differ. Decoded by the page.
+// how many of the first are lit, and the PSNR (dB, over RGB); { size } when their sizes
+// differ. Decoded by the page.
 export function pngDiff(page, a, b) {
   return page.evaluate(async ([x0, y0]) => {
     const pixels = async (url) => {
@@ -80,12 +81,13 @@ export function pngDiff(page, a, b) {
     };
     const x = await pixels(x0), y = await pixels(y0);
     if (x.w !== y.w || x.h !== y.h) return { size: `${x.w}x${x.h} against ${y.w}x${y.h}` };
-    let differing = 0, lit = 0;
+    let differing = 0, lit = 0, se = 0;
     for (let i = 0; i < x.d.length; i += 4) {
       differing += Math.max(Math.abs(x.d[i] - y.d[i]), Math.abs(x.d[i + 1] - y.d[i + 1]), Math.abs(x.d[i + 2] - y.d[i + 2])) > 2 ? 1 : 0;
       lit += x.d[i] + x.d[i + 1] + x.d[i + 2] > 120 ? 1 : 0;
+      for (let c = 0; c < 3; c++) se += (x.d[i + c] - y.d[i + c]) ** 2;
     }
-    return { differing, lit, pixels: x.w * x.h };
+    return { differing, lit, pixels: x.w * x.h, psnr: 10 * Math.log10((255 * 255) / Math.max(se / (3 * x.w * x.h), 1e-9)) };
   }, [a, b]);
 }
 

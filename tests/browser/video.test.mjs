@@ -6,7 +6,7 @@
 import { execFileSync } from 'node:child_process';
 import { readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
-import { fail, start, pngUrl, canvasUrl } from './harness.mjs';
+import { fail, start, pngDiff, pngUrl, canvasUrl } from './harness.mjs';
 
 const [serverExe, outputDir = '.'] = process.argv.slice(2);
 if (!serverExe) throw new Error('usage: node video.test.mjs SERVER_EXE [OUTPUT_DIR]');
@@ -14,25 +14,6 @@ if (!serverExe) throw new Error('usage: node video.test.mjs SERVER_EXE [OUTPUT_D
 const spec = 'synthetic:crack?n=20000';
 // No still for a minute: the canvas keeps the last video picture.
 const { url, browser, page, close, work } = await start(serverExe, outputDir, ['--data', `crack=${spec}`, '--still-delay', '60000']);
-
-// PSNR (dB, RGB) of two same-sized images given as data: URLs, decoded by the page.
-const psnr = (a, b) => page.evaluate(async ([x0, y0]) => {
-  const pixels = async (u) => {
-    const bitmap = await createImageBitmap(await (await fetch(u)).blob());
-    const c = new OffscreenCanvas(bitmap.width, bitmap.height), g = c.getContext('2d');
-    g.drawImage(bitmap, 0, 0);
-    return { w: bitmap.width, h: bitmap.height, d: g.getImageData(0, 0, bitmap.width, bitmap.height).data };
-  };
-  const x = await pixels(x0), y = await pixels(y0);
-  if (x.w !== y.w || x.h !== y.h) return { size: `${x.w}x${x.h} against ${y.w}x${y.h}` };
-  let se = 0, n = 0, lit = 0;
-  for (let i = 0; i < x.d.length; i += 4) {
-    for (let c = 0; c < 3; c++) se += (x.d[i + c] - y.d[i + c]) ** 2;
-    n += 3;
-    lit += y.d[i] + y.d[i + 1] + y.d[i + 2] > 120 ? 1 : 0;
-  }
-  return { psnr: 10 * Math.log10((255 * 255) / Math.max(se / n, 1e-9)), lit, pixels: x.w * x.h };
-}, [a, b]);
 
 // Frames stop coming (the camera is still and no still is due).
 const settled = async (p) => {
@@ -73,10 +54,10 @@ try {
   const reference = join(work, 'reference.png');
   execFileSync(join(dirname(serverExe), 'glyphcast-render'), ['--data', spec, '--camera', JSON.stringify(view.camera), '--size', `${view.width}x${view.height}`,
     '--out', reference], { stdio: 'ignore' });
-  const e = await psnr(shown, pngUrl(readFileSync(reference)));
+  const e = await pngDiff(page, shown, pngUrl(readFileSync(reference)));
   // The server's own decode of this stream measures ~36 dB (tests/service/VideoTest.cpp > 30).
   if (e.size || !(e.psnr > 30)) fail(`the decoded video picture against glyphcast-render's lossless image: ${JSON.stringify(e)}`);
-  if (!(e.lit > e.pixels / 20)) fail(`the reference shows almost nothing (${e.lit} of ${e.pixels} lit): a test that proves nothing`);
+  if (!(e.lit > e.pixels / 20)) fail(`the picture shows almost nothing (${e.lit} of ${e.pixels} lit): a test that proves nothing`);
   console.log(`video picture against the lossless image: ${e.psnr.toFixed(1)} dB over ${e.pixels} pixels; ${s.video} frames, ${s.keys} key`);
   await page.screenshot({ path: join(outputDir, 'browser-video.png') });
 

@@ -4,6 +4,7 @@
 #include "protocol/CameraJson.h"
 #include "protocol/FrameHeader.h"
 #include "protocol/Messages.h"
+#include "server/encode/VideoEncoder.h"
 #include "server/encode/FrameEncoder.h"
 #include "server/encode/ImageFile.h"
 #include "server/net/HttpServer.h"
@@ -758,6 +759,40 @@ TEST_F(Server, TheLoadTestToolGetsFramesForEveryClientWithoutErrors) {
     std::stringstream refused;
     refused << again.rdbuf();
     EXPECT_NE(refused.str().find("401"), std::string::npos) << refused.str();
+}
+
+// The video stream through the network, as glyphcast-loadtest asks for it: H.264 frames, one
+// key frame a client, no JPEG; through an emulated slow link the server finds the link's rate
+// from its acknowledgements and sets the stream a budget under it.
+TEST_F(Server, TheLoadTestToolGetsVideoAndASlowLinkGetsABudget) {
+    if (!encode::videoAvailable()) GTEST_SKIP() << "built without video";
+    const std::string out = (test::outputDir() / "loadtest-video.json").string();
+    const std::string base = std::string(GLYPHCAST_LOADTEST_EXE) + " --url ws://127.0.0.1:" + std::to_string(port) + " --token " + kToken +
+                             " --size 96x72 --rate 0 --step 1 --codec h264 --clients 2 --json " + out;
+    auto run = [&](const std::string& extra) {
+        const std::string command = base + " " + extra + " > /dev/null";
+        EXPECT_EQ(std::system(command.c_str()), 0) << command;
+        std::ifstream in(out);
+        std::stringstream text;
+        text << in.rdbuf();
+        return json::parse(text.str()).at("result").as_object();
+    };
+    const json::object fast = run("--duration 2");
+    EXPECT_EQ(fast.at("errors").as_int64(), 0);
+    const json::object& stream = fast.at("stream").as_object();
+    EXPECT_GT(stream.at("video_frames").as_int64(), 4) << json::serialize(stream);
+    EXPECT_EQ(stream.at("jpeg_frames").as_int64(), 0);
+    EXPECT_LE(stream.at("key_frames").as_int64(), 2) << "a key frame a client, measured after the first second: at most";
+    EXPECT_EQ(stream.at("budget_kbps_p50").as_double(), 0.0) << "a fast link with no maxKbps: no budget";
+
+    // 100 kbit/s: a frame of a kilobyte or two takes 80 to 160 ms.
+    const json::object slow = run("--duration 3 --throttle-kbps 100");
+    EXPECT_EQ(slow.at("errors").as_int64(), 0);
+    const json::object& s2 = slow.at("stream").as_object();
+    EXPECT_GT(s2.at("link_kbps_p50").as_double(), 50.0) << json::serialize(s2);
+    EXPECT_LT(s2.at("link_kbps_p50").as_double(), 200.0) << json::serialize(s2);
+    EXPECT_GT(s2.at("budget_kbps_p50").as_double(), 0.0);
+    EXPECT_LE(s2.at("budget_kbps_p50").as_double(), s2.at("link_kbps_p50").as_double()) << "a budget under the link's rate";
 }
 
 // The fault soak in little: a few clients, short lives of every role, against this server (the

@@ -12,6 +12,7 @@ extern "C" {
 #endif
 
 #include <algorithm>
+#include <cstdlib>
 #include <cstring>
 #include <cstdio>
 #include <mutex>
@@ -264,9 +265,107 @@ view::Image VideoDecoder::decode(const std::vector<std::uint8_t>& bytes, int wid
     return out;
 }
 
+bool encoderAvailable(const std::string& name) { return avcodec_find_encoder_by_name(name.c_str()) != nullptr; }
+
+struct CodecTrial::Impl {
+    detail::CodecState encoder, decoder;
+    SwsContext* toRgb = nullptr;
+    std::int64_t pts = 0;
+    ~Impl() { sws_freeContext(toRgb); }
+};
+
+CodecTrial::CodecTrial(const std::string& name, const std::vector<std::pair<std::string, std::string>>& options, int width, int height)
+    : impl_(std::make_unique<Impl>()) {
+    const AVCodec* codec = avcodec_find_encoder_by_name(name.c_str());
+    if (!codec) throw VideoError("this libavcodec has no encoder " + name);
+    quietLibav();
+    ::setenv("SVT_LOG", "1", 0);  // SVT-AV1 prints its configuration unless told errors only
+    Impl& m = *impl_;
+    detail::CodecState& e = m.encoder;
+    e.codec = avcodec_alloc_context3(codec);
+    e.frame = av_frame_alloc();
+    e.packet = av_packet_alloc();
+    if (!e.codec || !e.frame || !e.packet) throw VideoError(name + ": out of memory");
+    e.codec->width = width & ~1;
+    e.codec->height = height & ~1;
+    e.codec->pix_fmt = AV_PIX_FMT_YUV420P;
+    e.codec->time_base = AVRational{1, 30};
+    e.codec->framerate = AVRational{30, 1};
+    e.codec->gop_size = 600;
+    e.codec->max_b_frames = 0;
+    e.codec->bit_rate = 0;  // constant quality where the options ask for it
+    e.codec->thread_count = static_cast<int>(std::clamp(std::thread::hardware_concurrency(), 1u, 4u));
+    for (const auto& [key, value] : options)
+        if (av_opt_set(e.codec->priv_data, key.c_str(), value.c_str(), 0) < 0) throw VideoError(name + " has no option " + key + "=" + value);
+    int rc = avcodec_open2(e.codec, codec, nullptr);
+    if (rc < 0) throw VideoError(name + ": " + avError(rc));
+    e.frame->format = AV_PIX_FMT_YUV420P;
+    e.frame->width = e.codec->width;
+    e.frame->height = e.codec->height;
+    if (av_frame_get_buffer(e.frame, 0) < 0) throw VideoError(name + ": out of memory");
+    e.scale = sws_getContext(e.codec->width, e.codec->height, AV_PIX_FMT_RGBA, e.codec->width, e.codec->height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
+                             nullptr, nullptr);
+    if (!e.scale) throw VideoError(name + ": no RGBA to YUV conversion");
+    setRanges(e.scale, 1, 1);  // full range both ways, as the stream's own
+    const AVCodec* decoderCodec = avcodec_find_decoder(e.codec->codec_id);
+    if (!decoderCodec) throw VideoError("no decoder for " + name + "'s codec");
+    detail::CodecState& d = m.decoder;
+    d.codec = avcodec_alloc_context3(decoderCodec);
+    d.frame = av_frame_alloc();
+    if (!d.codec || !d.frame) throw VideoError(name + ": out of memory");
+    d.codec->thread_count = 1;
+    rc = avcodec_open2(d.codec, decoderCodec, nullptr);
+    if (rc < 0) throw VideoError(name + "'s decoder: " + avError(rc));
+}
+
+CodecTrial::~CodecTrial() = default;
+
+std::size_t CodecTrial::encode(const view::Image& image, std::vector<view::Image>& decoded) {
+    Impl& m = *impl_;
+    detail::CodecState& e = m.encoder;
+    const int w = e.codec->width, h = e.codec->height;
+    if (image.width < w || image.height < h) throw VideoError("a picture smaller than the trial's");
+    av_frame_make_writable(e.frame);
+    const std::uint8_t* rows[1] = {image.rgba.data()};
+    const int strides[1] = {image.width * 4};
+    sws_scale(e.scale, rows, strides, 0, h, e.frame->data, e.frame->linesize);
+    e.frame->pts = m.pts++;
+    int rc = avcodec_send_frame(e.codec, e.frame);
+    if (rc < 0) throw VideoError(avError(rc));
+    std::size_t bytes = 0;
+    while (avcodec_receive_packet(e.codec, e.packet) == 0) {
+        bytes += static_cast<std::size_t>(e.packet->size);
+        avcodec_send_packet(m.decoder.codec, e.packet);
+        av_packet_unref(e.packet);
+        while (avcodec_receive_frame(m.decoder.codec, m.decoder.frame) == 0) {
+            AVFrame* f = m.decoder.frame;
+            m.toRgb = sws_getCachedContext(m.toRgb, f->width, f->height, static_cast<AVPixelFormat>(f->format), f->width, f->height, AV_PIX_FMT_RGBA,
+                                           SWS_BILINEAR, nullptr, nullptr, nullptr);
+            setRanges(m.toRgb, 1, 1);
+            view::Image out;
+            out.width = f->width;
+            out.height = f->height;
+            out.rgba.resize(static_cast<std::size_t>(f->width) * f->height * 4);
+            std::uint8_t* outRows[1] = {out.rgba.data()};
+            const int outStrides[1] = {f->width * 4};
+            sws_scale(m.toRgb, f->data, f->linesize, 0, f->height, outRows, outStrides);
+            decoded.push_back(std::move(out));
+            av_frame_unref(f);
+        }
+    }
+    return bytes;
+}
+
 #else
 
 bool videoAvailable() { return false; }
+bool encoderAvailable(const std::string&) { return false; }
+struct CodecTrial::Impl {};
+CodecTrial::CodecTrial(const std::string&, const std::vector<std::pair<std::string, std::string>>&, int, int) {
+    throw VideoError("this glyphcast was built without video");
+}
+CodecTrial::~CodecTrial() = default;
+std::size_t CodecTrial::encode(const view::Image&, std::vector<view::Image>&) { return 0; }
 struct VideoEncoder::Impl {};
 VideoEncoder::VideoEncoder(int, int, const VideoOptions&) {
     throw VideoError("this glyphcast was built without video (libavcodec and libswscale: deploy/install-deps.sh)");

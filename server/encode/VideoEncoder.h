@@ -18,6 +18,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace glyphcast::encode {
@@ -96,6 +97,24 @@ private:
     struct Impl;
     std::unique_ptr<Impl> impl_;
 };
+
+// Any libavcodec video encoder by name with its private options, 4:2:0 at 30 frames a second,
+// and a decoder of its codec: for comparing codecs (glyphcast-bench accuracy's stream rows), not
+// for serving. encode() gives one picture's bytes and appends the pictures the decoder gives
+// back so far (an encoder that holds pictures back gives fewer, later). Throws VideoError.
+class CodecTrial {
+public:
+    CodecTrial(const std::string& encoder, const std::vector<std::pair<std::string, std::string>>& options, int width, int height);
+    ~CodecTrial();
+    CodecTrial(const CodecTrial&) = delete;
+    CodecTrial& operator=(const CodecTrial&) = delete;
+    std::size_t encode(const view::Image& frame, std::vector<view::Image>& decoded);
+
+private:
+    struct Impl;
+    std::unique_ptr<Impl> impl_;
+};
+bool encoderAvailable(const std::string& name);
 
 // The codec string WebCodecs wants ("avc1.42E01F") from a key frame's sequence parameter set;
 // "" when the packet holds none.

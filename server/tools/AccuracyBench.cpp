@@ -24,6 +24,9 @@
 #include <map>
 #include <memory>
 #include <optional>
+#include <deque>
+#include <tuple>
+#include <utility>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -40,7 +43,8 @@ and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of
 differ, share off by more than 3/255, largest difference). The splat threshold is measured
 again from eight times as far (glyphs of a pixel or two), against the reference there.
 The "orbit stream" rows code an orbit (a degree a frame, then a quarter), as the interactive
-stream would (JPEG q80; H.264 at quality targets), each frame against its own lossless image: bytes a
+stream would (JPEG q80; H.264 at quality targets; VP9 and AV1 at their real-time settings, their encode times
+with decoding), each frame against its own lossless image: bytes a
 frame (the mean, key frame included), encode ms, PSNR and SSIM (the medians over the orbit).
 Prints a Markdown table.)";
 
@@ -326,6 +330,9 @@ void measureStreams(Knobs& k, double step, const std::vector<int>& crfs, bool ve
         std::string preset;
         std::unique_ptr<encode::VideoEncoder> encoder;
         std::unique_ptr<encode::VideoDecoder> decoder;
+        std::unique_ptr<encode::CodecTrial> trial;  // another codec, for comparison
+        std::deque<view::Image> waiting;             // lossless frames its decoder has not given back
+        std::vector<view::Image> decoded;
         std::vector<double> ms;
         std::vector<reference::ImageError> errors;
         std::size_t bytes = 0;
@@ -344,7 +351,24 @@ void measureStreams(Knobs& k, double step, const std::vector<int>& crfs, bool ve
     };
     add("JPEG q80", std::nullopt, "");
     for (int crf : crfs) add("H.264 crf " + std::to_string(crf), crf, "superfast");
-    if (veryfast) add("H.264 crf " + std::to_string(crfs.front()) + " veryfast", crfs.front(), "veryfast");
+    if (veryfast) {
+        add("H.264 crf " + std::to_string(crfs.front()) + " veryfast", crfs.front(), "veryfast");
+        // The other codecs WebCodecs decodes, at their real-time settings, for comparison: VP9
+        // (libvpx, realtime, cpu-used 8) and AV1 (SVT-AV1 preset 12 low delay; libaom realtime).
+        using Options = std::vector<std::pair<std::string, std::string>>;
+        const std::vector<std::tuple<std::string, std::string, Options>> others = {
+            {"VP9 realtime crf 30", "libvpx-vp9", {{"deadline", "realtime"}, {"cpu-used", "8"}, {"lag-in-frames", "0"}, {"row-mt", "1"}, {"crf", "30"}}},
+            {"VP9 realtime crf 36", "libvpx-vp9", {{"deadline", "realtime"}, {"cpu-used", "8"}, {"lag-in-frames", "0"}, {"row-mt", "1"}, {"crf", "36"}}},
+            {"AV1 SVT p12 crf 30", "libsvtav1", {{"preset", "12"}, {"crf", "30"}, {"svtav1-params", "pred-struct=1:lookahead=0"}}},
+            {"AV1 SVT p12 crf 36", "libsvtav1", {{"preset", "12"}, {"crf", "36"}, {"svtav1-params", "pred-struct=1:lookahead=0"}}},
+            {"AV1 aom realtime crf 30", "libaom-av1", {{"usage", "realtime"}, {"cpu-used", "8"}, {"lag-in-frames", "0"}, {"row-mt", "1"}, {"crf", "30"}}},
+        };
+        for (const auto& [setting, encoder, options] : others) {
+            if (!encode::encoderAvailable(encoder)) continue;
+            add(setting, std::nullopt, "");
+            streams.back().trial = std::make_unique<encode::CodecTrial>(encoder, options, k.a.width, k.a.height);
+        }
+    }
     encode::FrameEncoder jpeg;
     const gl::FrameSettings defaults;
     std::vector<double> renderMs;
@@ -358,6 +382,17 @@ void measureStreams(Knobs& k, double step, const std::vector<int>& crfs, bool ve
         for (Stream& s : streams) {
             view::Image shown;
             const auto e0 = Clock::now();
+            if (s.trial) {
+                s.bytes += s.trial->encode(lossless, s.decoded);  // decoding included: it cannot be told apart
+                s.ms.push_back(msSince(e0));
+                s.waiting.push_back(lossless);
+                for (const view::Image& d : s.decoded) {
+                    s.errors.push_back(reference::compareToReference(d, s.waiting.front()));
+                    s.waiting.pop_front();
+                }
+                s.decoded.clear();
+                continue;
+            }
             if (s.crf) {
                 const encode::VideoPacket p = s.encoder->encode(lossless, start + std::chrono::milliseconds(33 * f));  // as if at 30 frames a second
                 s.ms.push_back(msSince(e0));
@@ -374,6 +409,9 @@ void measureStreams(Knobs& k, double step, const std::vector<int>& crfs, bool ve
     }
     const std::string knob = "orbit stream, " + fmt("%g", step) + " deg/frame";
     for (Stream& s : streams) {
+        if (s.errors.empty()) continue;
+        // A codec that holds pictures back: how many it had not given back at the end.
+        if (!s.waiting.empty()) s.setting += " (" + std::to_string(s.waiting.size()) + " held back)";
         Row row{knob, s.setting, median(renderMs), median(s.ms), s.bytes / static_cast<std::size_t>(k.a.orbitFrames), {}};
         auto medianOf = [&](auto field) {
             std::vector<double> v;

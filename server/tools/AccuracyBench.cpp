@@ -42,7 +42,7 @@ reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
 differ, share off by more than 3/255, largest difference). The splat threshold is measured
 again from eight times as far (glyphs of a pixel or two), against the reference there.
-The "orbit stream" rows code an orbit (a degree a frame, then a quarter), as the interactive
+The "orbit stream" rows code an orbit (a degree a frame, then a quarter: --orbit-steps), as the interactive
 stream would (JPEG q80; H.264 at quality targets; VP9 and AV1 at their real-time settings, their encode times
 with decoding), each frame against its own lossless image: bytes a
 frame (the mean, key frame included), encode ms, PSNR and SSIM (the medians over the orbit).
@@ -157,6 +157,7 @@ struct AccuracyArgs {
     protocol::ViewName view = protocol::ViewName::Iso;
     int width = 1024, height = 768, frames = 5, device = -1;
     int orbitFrames = 60;  // the stream rows' orbit, a degree a frame
+    std::vector<double> orbitSteps{1.0, 0.25};  // degrees a frame: the first with every codec, the rest with the default
     std::vector<std::string> only;  // groups measured (empty: all)
     bool measures(const std::string& group) const { return only.empty() || std::find(only.begin(), only.end(), group) != only.end(); }
 };
@@ -169,6 +170,9 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
         ("view", CommandLine::value("NAME"), "front | back | top | side | iso (default iso)")
         ("frames", CommandLine::value("K"), "timed frames per setting after 2 warm-up frames; the median (default 5)")
         ("orbit-frames", CommandLine::value("N"), "frames of the stream rows' orbit, a degree a frame (default 60; 0: no stream rows)")
+        ("orbit-steps", CommandLine::value("DEGS"),
+         "comma-separated degrees a frame of the stream rows' orbits (default 1,0.25; 0: the camera held): every codec on the first, "
+         "JPEG and the default H.264 on the others")
         ("only", CommandLine::value("GROUPS"), "comma-separated groups to measure: render, grids, positions, encoding, streams, occlusion (default all)")
         ("json", CommandLine::value("FILE"), "also write the rows as JSON")
         ("plot", CommandLine::value("FILE.svg"), "also draw frame time against PSNR")
@@ -184,6 +188,17 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
     a.view = *view;
     a.frames = static_cast<int>(std::clamp(cl.integer("frames", -1000000, 1000000, a.frames), 1l, 1000l));
     a.orbitFrames = static_cast<int>(cl.integer("orbit-frames", 0, 3600, a.orbitFrames));
+    if (const std::optional<std::string> steps = cl.get("orbit-steps")) {
+        a.orbitSteps.clear();
+        std::stringstream list(*steps);
+        for (std::string step; std::getline(list, step, ',');) {
+            char* end = nullptr;
+            const double d = std::strtod(step.c_str(), &end);
+            if (step.empty() || *end || !(d >= 0 && d <= 90)) cl.fail("--orbit-steps takes degrees in [0, 90], not " + step);
+            a.orbitSteps.push_back(d);
+        }
+        if (a.orbitSteps.empty()) cl.fail("--orbit-steps needs a step");
+    }
     for (std::stringstream groups(cl.get("only", "")); groups.good();) {
         std::string g;
         std::getline(groups, g, ',');
@@ -437,8 +452,10 @@ void measureStreams(Knobs& k) {
         return;
     }
     const int crf = encode::VideoOptions{}.crf;
-    measureStreams(k, 1.0, {crf, crf - 3, crf + 5}, true);
-    measureStreams(k, 0.25, {crf}, false);
+    for (std::size_t i = 0; i < k.a.orbitSteps.size(); ++i) {
+        if (i == 0) measureStreams(k, k.a.orbitSteps[i], {crf, crf - 3, crf + 5}, true);
+        else measureStreams(k, k.a.orbitSteps[i], {crf}, false);
+    }
 }
 
 // Ambient occlusion against its yardstick: the CPU reference's, sampled with 128 rays a pixel

@@ -88,6 +88,15 @@ if(NOT GLYPHCAST_MP4 STREQUAL "OFF")
   endif()
 endif()
 message(STATUS "glyphcast: MP4 movies ${GLYPHCAST_HAVE_MP4}")
+# libyuv's SIMD RGBA to full-range YUV 4:2:0 for the video stream (~0.5 ms at 1024 x 768
+# against ~4 for a plain loop and swscale): used where found, a portable loop elsewhere.
+find_path(LIBYUV_INCLUDE_DIR libyuv.h)
+find_library(LIBYUV_LIBRARY yuv)
+set(GLYPHCAST_HAVE_LIBYUV OFF)
+if(LIBYUV_INCLUDE_DIR AND LIBYUV_LIBRARY)
+  set(GLYPHCAST_HAVE_LIBYUV ON)
+endif()
+message(STATUS "glyphcast: libyuv ${GLYPHCAST_HAVE_LIBYUV}")
 
 add_subdirectory(protocol)
 add_subdirectory(renderer)

@@ -27,6 +27,8 @@ packages=(
   # movie archives (tar) and MP4 movies (H.264: OpenImageIO already pulls in their runtime);
   # gzip and zstd dumps
   libarchive-dev libavformat-dev libavcodec-dev libswscale-dev libavutil-dev zlib1g-dev libzstd-dev
+  # the video stream's colour conversion (SIMD RGBA to YUV)
+  libyuv-dev
   # networking, JSON and command lines (Boost 1.81, not the 1.74 default)
   libboost1.81-dev libboost-json1.81-dev libboost-program-options1.81-dev
   # tests and benchmarks

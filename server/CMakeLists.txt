@@ -16,6 +16,11 @@ if(GLYPHCAST_HAVE_MP4)
   target_compile_definitions(glyphcast_encode PRIVATE GLYPHCAST_HAVE_MP4)
   target_link_libraries(glyphcast_encode PRIVATE PkgConfig::LIBAV)
 endif()
+if(GLYPHCAST_HAVE_LIBYUV)
+  target_compile_definitions(glyphcast_encode PRIVATE GLYPHCAST_HAVE_LIBYUV)
+  target_include_directories(glyphcast_encode PRIVATE ${LIBYUV_INCLUDE_DIR})
+  target_link_libraries(glyphcast_encode PRIVATE ${LIBYUV_LIBRARY})
+endif()
 glyphcast_warnings(glyphcast_encode)
 
 # server/service: the render thread that serves every session, and movie jobs (GL, no networking).

@@ -2,6 +2,10 @@
 
 #include "server/encode/Libav.h"
 
+#ifdef GLYPHCAST_HAVE_LIBYUV
+#include <libyuv/convert_from_argb.h>
+#endif
+
 #ifdef GLYPHCAST_HAVE_MP4
 extern "C" {
 #include <libavcodec/avcodec.h>
@@ -19,6 +23,52 @@ extern "C" {
 #include <thread>
 
 namespace glyphcast::encode {
+
+bool detail::haveLibyuv() {
+#ifdef GLYPHCAST_HAVE_LIBYUV
+    return true;
+#else
+    return false;
+#endif
+}
+
+// Fixed point with 16 fraction bits (JFIF's matrix); chroma from each 2 x 2 block's sums
+// (18 fraction bits), centred as JPEG's.
+void detail::rgbaToJ420(const std::uint8_t* rgba, int width, int height, std::uint8_t* yPlane, int yStride, std::uint8_t* uPlane, int uStride,
+                        std::uint8_t* vPlane, int vStride, int w, int h, bool portable) {
+    const std::size_t stride = static_cast<std::size_t>(width) * 4;
+#ifdef GLYPHCAST_HAVE_LIBYUV
+    if (!portable) {
+        // libyuv's "ABGR" is R, G, B, A in memory: ours. It fills width x height of luma and
+        // the chroma of every (odd-edged) 2 x 2 block; the padding repeats the last luma.
+        libyuv::ABGRToJ420(rgba, static_cast<int>(stride), yPlane, yStride, uPlane, uStride, vPlane, vStride, width, height);
+        for (int y = 0; y < height && w > width; ++y) yPlane[static_cast<std::ptrdiff_t>(y) * yStride + width] = yPlane[static_cast<std::ptrdiff_t>(y) * yStride + width - 1];
+        if (h > height) std::memcpy(yPlane + static_cast<std::ptrdiff_t>(height) * yStride, yPlane + static_cast<std::ptrdiff_t>(height - 1) * yStride, static_cast<std::size_t>(w));
+        return;
+    }
+#endif
+    (void)portable;
+    auto pixel = [&](int x, int y) { return rgba + static_cast<std::size_t>(std::min(y, height - 1)) * stride + static_cast<std::size_t>(std::min(x, width - 1)) * 4; };
+    for (int y = 0; y < h; y += 2) {
+        std::uint8_t* y0 = yPlane + static_cast<std::ptrdiff_t>(y) * yStride;
+        std::uint8_t* y1 = y0 + yStride;
+        std::uint8_t* cb = uPlane + static_cast<std::ptrdiff_t>(y / 2) * uStride;
+        std::uint8_t* cr = vPlane + static_cast<std::ptrdiff_t>(y / 2) * vStride;
+        for (int x = 0; x < w; x += 2) {
+            const std::uint8_t* p[4] = {pixel(x, y), pixel(x + 1, y), pixel(x, y + 1), pixel(x + 1, y + 1)};
+            std::uint8_t* ys[4] = {y0 + x, y0 + x + 1, y1 + x, y1 + x + 1};
+            int r = 0, g = 0, b = 0;
+            for (int k = 0; k < 4; ++k) {
+                *ys[k] = static_cast<std::uint8_t>((19595 * p[k][0] + 38470 * p[k][1] + 7471 * p[k][2] + 32768) >> 16);
+                r += p[k][0];
+                g += p[k][1];
+                b += p[k][2];
+            }
+            cb[x / 2] = static_cast<std::uint8_t>(std::clamp((-11059 * r - 21709 * g + 32768 * b + (128 << 18) + (1 << 17)) >> 18, 0, 255));
+            cr[x / 2] = static_cast<std::uint8_t>(std::clamp((32768 * r - 27439 * g - 5329 * b + (128 << 18) + (1 << 17)) >> 18, 0, 255));
+        }
+    }
+}
 
 std::string h264CodecString(const std::vector<std::uint8_t>& packet) {
     // The first NAL unit of type 7 (SPS): profile_idc, the constraint flags, level_idc.
@@ -70,12 +120,16 @@ void setRanges(SwsContext* scale, int sourceRange, int destinationRange) {
     sws_setColorspaceDetails(scale, bt601, sourceRange, bt601, destinationRange, 0, 1 << 16, 1 << 16);
 }
 
+void rgbaToYuv420(const std::uint8_t* rgba, int width, int height, AVFrame* out) {
+    detail::rgbaToJ420(rgba, width, height, out->data[0], out->linesize[0], out->data[1], out->linesize[1], out->data[2], out->linesize[2], out->width,
+                       out->height);
+}
+
 } // namespace
 
 bool videoAvailable() { return h264Encoder() != nullptr && avcodec_find_decoder(AV_CODEC_ID_H264) != nullptr; }
 
 struct VideoEncoder::Impl : detail::CodecState {
-    std::vector<std::uint8_t> padded;  // an odd-sized frame with its last column/row repeated
     Clock::time_point start{}, last{};
     std::int64_t lastPts = -1;
     int refs = 1;
@@ -127,10 +181,6 @@ VideoEncoder::VideoEncoder(int width, int height, const VideoOptions& options) :
     m.frame->width = w;
     m.frame->height = h;
     if (av_frame_get_buffer(m.frame, 0) < 0) throw VideoError("H.264 encoder: out of memory");
-    m.scale = sws_getContext(w, h, AV_PIX_FMT_RGBA, w, h, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr, nullptr, nullptr);
-    if (!m.scale) throw VideoError("H.264 encoder: no RGBA to YUV 4:2:0 conversion");
-    setRanges(m.scale, 1, 1);
-    if (w != width || h != height) m.padded.resize(static_cast<std::size_t>(w) * h * 4);
     m.refs = options.preset == "ultrafast" || options.preset == "superfast" || options.preset == "veryfast" ? 1 : 3;
 }
 
@@ -166,20 +216,7 @@ VideoPacket VideoEncoder::encode(const view::Image& image, Clock::time_point at,
     const auto t0 = Clock::now();
     int rc = av_frame_make_writable(m.frame);
     if (rc < 0) throw VideoError("H.264 encoder: " + avError(rc));
-    const int w = m.codec->width, h = m.codec->height;
-    const std::uint8_t* source = image.rgba.data();
-    if (!m.padded.empty()) {
-        const std::size_t row = static_cast<std::size_t>(width_) * 4, paddedRow = static_cast<std::size_t>(w) * 4;
-        for (int y = 0; y < h; ++y) {
-            std::uint8_t* out = m.padded.data() + y * paddedRow;
-            std::memcpy(out, source + std::min(y, height_ - 1) * row, row);
-            if (w != width_) std::memcpy(out + row, out + row - 4, 4);
-        }
-        source = m.padded.data();
-    }
-    const std::uint8_t* rows[1] = {source};
-    const int strides[1] = {w * 4};
-    sws_scale(m.scale, rows, strides, 0, h, m.frame->data, m.frame->linesize);
+    rgbaToYuv420(image.rgba.data(), width_, height_, m.frame);
     if (frames_ == 0) m.start = at;
     pace(at);
     // Milliseconds since the first frame, strictly increasing (two frames in one millisecond).
@@ -207,11 +244,11 @@ VideoPacket VideoEncoder::encode(const view::Image& image, Clock::time_point at,
 std::uint64_t VideoEncoder::memoryBytes() const {
     // x264's pictures are padded 32 pixels a side and kept with three half-pixel planes of
     // luma beside the YUV: about 5.5 bytes a padded pixel; it holds its references, the one
-    // it encodes, the one it rebuilds and one spare. Then our converted and padded input.
+    // it encodes, the one it rebuilds and one spare. Then our converted input.
     const Impl& m = *impl_;
     const std::uint64_t padded = static_cast<std::uint64_t>(m.codec->width + 64) * (m.codec->height + 64);
     const std::uint64_t x264 = padded * 11 / 2 * static_cast<std::uint64_t>(m.refs + 3);
-    const std::uint64_t input = static_cast<std::uint64_t>(m.codec->width) * m.codec->height * 3 / 2 + m.padded.size();
+    const std::uint64_t input = static_cast<std::uint64_t>(m.codec->width) * m.codec->height * 3 / 2;
     return x264 + input;
 }
 
@@ -303,10 +340,6 @@ CodecTrial::CodecTrial(const std::string& name, const std::vector<std::pair<std:
     e.frame->width = e.codec->width;
     e.frame->height = e.codec->height;
     if (av_frame_get_buffer(e.frame, 0) < 0) throw VideoError(name + ": out of memory");
-    e.scale = sws_getContext(e.codec->width, e.codec->height, AV_PIX_FMT_RGBA, e.codec->width, e.codec->height, AV_PIX_FMT_YUV420P, SWS_BILINEAR, nullptr,
-                             nullptr, nullptr);
-    if (!e.scale) throw VideoError(name + ": no RGBA to YUV conversion");
-    setRanges(e.scale, 1, 1);  // full range both ways, as the stream's own
     const AVCodec* decoderCodec = avcodec_find_decoder(e.codec->codec_id);
     if (!decoderCodec) throw VideoError("no decoder for " + name + "'s codec");
     detail::CodecState& d = m.decoder;
@@ -323,12 +356,9 @@ CodecTrial::~CodecTrial() = default;
 std::size_t CodecTrial::encode(const view::Image& image, std::vector<view::Image>& decoded) {
     Impl& m = *impl_;
     detail::CodecState& e = m.encoder;
-    const int w = e.codec->width, h = e.codec->height;
-    if (image.width < w || image.height < h) throw VideoError("a picture smaller than the trial's");
+    if (image.width < e.codec->width || image.height < e.codec->height) throw VideoError("a picture smaller than the trial's");
     av_frame_make_writable(e.frame);
-    const std::uint8_t* rows[1] = {image.rgba.data()};
-    const int strides[1] = {image.width * 4};
-    sws_scale(e.scale, rows, strides, 0, h, e.frame->data, e.frame->linesize);
+    rgbaToYuv420(image.rgba.data(), image.width, image.height, e.frame);  // full range, as the stream's own
     e.frame->pts = m.pts++;
     int rc = avcodec_send_frame(e.codec, e.frame);
     if (rc < 0) throw VideoError(avError(rc));

@@ -116,6 +116,15 @@ private:
 };
 bool encoderAvailable(const std::string& name);
 
+namespace detail {
+// RGBA8 (rows top-down, width x height) to full-range BT.601 YUV 4:2:0 planes of an even
+// w x h >= it (the last column and row repeated into the padding), chroma from 2 x 2 means:
+// through libyuv where it is built in, else (or `portable`) a plain loop. Tests compare the two.
+void rgbaToJ420(const std::uint8_t* rgba, int width, int height, std::uint8_t* y, int yStride, std::uint8_t* u, int uStride, std::uint8_t* v, int vStride,
+                int w, int h, bool portable = false);
+bool haveLibyuv();
+} // namespace detail
+
 // The codec string WebCodecs wants ("avc1.42E01F") from a key frame's sequence parameter set;
 // "" when the packet holds none.
 std::string h264CodecString(const std::vector<std::uint8_t>& keyFrame);

@@ -41,6 +41,40 @@ view::Image discs(int w, int h, double angle, int count = 60) {
     return img;
 }
 
+// The colour conversion in front of the encoder: libyuv's (where built in) and the portable
+// loop give the same full-range planes, within a level of rounding, padding included; white,
+// black and a saturated red land where JFIF's matrix puts them.
+TEST(VideoEncoder, TheColourConversionIsJfifsAndBothPathsAgree) {
+    const int width = 161, height = 97, w = 162, h = 98;
+    view::Image img = discs(width, height, 0.3, 80);
+    img.pixel(0, 0)[0] = img.pixel(0, 0)[1] = img.pixel(0, 0)[2] = 255;  // white in the first 2 x 2 block
+    img.pixel(1, 0)[0] = img.pixel(1, 0)[1] = img.pixel(1, 0)[2] = 255;
+    img.pixel(0, 1)[0] = img.pixel(0, 1)[1] = img.pixel(0, 1)[2] = 255;
+    img.pixel(1, 1)[0] = img.pixel(1, 1)[1] = img.pixel(1, 1)[2] = 255;
+    for (int y = 2; y < 4; ++y)
+        for (int x = 2; x < 4; ++x) {
+            img.pixel(x, y)[0] = 255;  // red in the second
+            img.pixel(x, y)[1] = img.pixel(x, y)[2] = 0;
+        }
+    struct Planes {
+        std::vector<std::uint8_t> y = std::vector<std::uint8_t>(162 * 98), u = std::vector<std::uint8_t>(81 * 49), v = std::vector<std::uint8_t>(81 * 49);
+    } fast, plain;
+    encode::detail::rgbaToJ420(img.rgba.data(), width, height, fast.y.data(), w, fast.u.data(), w / 2, fast.v.data(), w / 2, w, h);
+    encode::detail::rgbaToJ420(img.rgba.data(), width, height, plain.y.data(), w, plain.u.data(), w / 2, plain.v.data(), w / 2, w, h, true);
+    EXPECT_EQ(plain.y[0], 255);
+    EXPECT_EQ(plain.u[0], 128);
+    EXPECT_EQ(plain.v[0], 128);
+    EXPECT_EQ(plain.y[2 * w + 2], 76);   // 0.299 * 255
+    EXPECT_EQ(plain.u[1 * (w / 2) + 1], 85);   // 128 - 0.168736 * 255
+    EXPECT_EQ(plain.v[1 * (w / 2) + 1], 255);  // 128 + 0.5 * 255, clamped
+    EXPECT_EQ(plain.y[5 * w + width], plain.y[5 * w + width - 1]) << "the padded column repeats the last";
+    EXPECT_EQ(plain.y[height * w + 7], plain.y[(height - 1) * w + 7]) << "the padded row repeats the last";
+    int worst = 0;
+    for (std::size_t i = 0; i < fast.y.size(); ++i) worst = std::max(worst, std::abs(fast.y[i] - plain.y[i]));
+    for (std::size_t i = 0; i < fast.u.size(); ++i) worst = std::max({worst, std::abs(fast.u[i] - plain.u[i]), std::abs(fast.v[i] - plain.v[i])});
+    EXPECT_LE(worst, 2) << (encode::detail::haveLibyuv() ? "libyuv against the portable loop" : "the portable loop twice");
+}
+
 TEST(VideoEncoder, AnOrbitDecodesBackWithinTheCodecsLoss) {
     if (!encode::videoAvailable()) GTEST_SKIP() << "built without video";
     encode::VideoEncoder encoder(320, 240);

@@ -10,8 +10,10 @@ function(glyphcast_test name)
   add_executable(${name} ${ARGN})
   target_link_libraries(${name} PRIVATE glyphcast_test_support GTest::gtest_main)
   glyphcast_warnings(${name})
-  # Discovery runs at test time so a build without a working EGL still configures.
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+  # Discovery runs at test time so a build without a working EGL still configures. Its
+  # timeout is generous: a first start from a cold disk once took 47 s to load data_tests'
+  # libraries (HDF5, netCDF) where the default allows 5.
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120
                        PROPERTIES ENVIRONMENT "GLYPHCAST_TEST_OUTPUT=${CMAKE_BINARY_DIR}/test-output")
 endfunction()
 

@@ -98,6 +98,30 @@ if(LIBYUV_INCLUDE_DIR AND LIBYUV_LIBRARY)
 endif()
 message(STATUS "glyphcast: libyuv ${GLYPHCAST_HAVE_LIBYUV}")
 
+# Distributed rendering on MPI ranks with IceT's sort-last compositing (docs/DISTRIBUTED.md):
+# AUTO where MPI and IceT are found (deploy/install-deps.sh --profile mpi: Debian's openmpi,
+# paraview and paraview-dev, whose IceT headers sit under include/paraview-*/vtkicet), ON
+# requires them, OFF leaves them out. The single-node build needs neither.
+set(GLYPHCAST_MPI AUTO CACHE STRING "Render on MPI ranks with IceT compositing (AUTO, ON, OFF)")
+set(GLYPHCAST_HAVE_MPI OFF)
+if(NOT GLYPHCAST_MPI STREQUAL "OFF")
+  # The C API from C++ (not MPI-2's removed C++ bindings).
+  set(MPI_CXX_SKIP_MPICXX ON)
+  find_package(MPI QUIET COMPONENTS CXX)
+  file(GLOB icet_hints /usr/include/paraview-*/vtkicet/src/include)
+  find_path(ICET_INCLUDE_DIR IceT.h HINTS ${icet_hints})
+  find_path(ICET_CONFIG_DIR IceTConfig.h HINTS ${icet_hints})
+  find_library(ICET_CORE_LIBRARY NAMES IceTCore vtkIceTCore-pv5.11 vtkIceTCore-pv5.12 vtkIceTCore-pv5.10)
+  find_library(ICET_MPI_LIBRARY NAMES IceTMPI vtkIceTMPI-pv5.11 vtkIceTMPI-pv5.12 vtkIceTMPI-pv5.10)
+  if(MPI_CXX_FOUND AND ICET_INCLUDE_DIR AND ICET_CONFIG_DIR AND ICET_CORE_LIBRARY AND ICET_MPI_LIBRARY)
+    set(GLYPHCAST_HAVE_MPI ON)
+    find_program(GLYPHCAST_MPIEXEC NAMES mpirun mpiexec)
+  elseif(GLYPHCAST_MPI STREQUAL "ON")
+    message(FATAL_ERROR "GLYPHCAST_MPI=ON but MPI or IceT was not found (deploy/install-deps.sh --profile mpi)")
+  endif()
+endif()
+message(STATUS "glyphcast: MPI ranks with IceT ${GLYPHCAST_HAVE_MPI}")
+
 add_subdirectory(protocol)
 add_subdirectory(renderer)
 add_subdirectory(server)

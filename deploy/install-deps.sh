@@ -8,14 +8,20 @@
 #                                      trajectories, found by CMake when present), and what the
 #                                      loader tests write real files with: Debian's lammps,
 #                                      python3-h5py, python3-netcdf4 (deploy/test.sh)
+#   install-deps.sh --profile mpi      also Open MPI and IceT (Debian's paraview and paraview-dev:
+#                                      ~150 packages, 0.9 GB) for rendering on MPI ranks
+#                                      (docs/DISTRIBUTED.md); never python3-paraview, which
+#                                      conflicts with libboost1.81-dev
+# Profiles add up: --profile formats --profile mpi installs both.
 set -euo pipefail
 
-profile=base
-case "${1:-}" in
-  "") ;;
-  --profile) profile="${2:?--profile needs a name: sanitize or formats}" ;;
-  *) echo "usage: install-deps.sh [--profile sanitize|formats]" >&2; exit 2 ;;
-esac
+profiles=()
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --profile) profiles+=("${2:?--profile needs a name: sanitize, formats or mpi}"); shift 2 ;;
+    *) echo "usage: install-deps.sh [--profile sanitize|formats|mpi]..." >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   # toolchain
@@ -42,16 +48,20 @@ packages=(
 # bundles npm, and Debian's npm package would conflict with it).
 command -v npm >/dev/null 2>&1 || packages+=(nodejs npm)
 
+for profile in "${profiles[@]}"; do
 case "$profile" in
-  base) ;;
   # ASan, UBSan and libFuzzer come with clang's runtime package; llvm brings llvm-symbolizer for
   # the reports' stack traces.
   sanitize) packages+=(clang libclang-rt-14-dev llvm) ;;
   # libhdf5 and libnetcdf are heavy (~60 MB with their dependencies): the server reads H5MD and
   # NetCDF only where they are installed. python3-h5py/-netcdf4 and lammps write the test files.
   formats) packages+=(libhdf5-dev libnetcdf-dev python3-h5py python3-netcdf4 lammps) ;;
-  *) echo "install-deps: unknown profile $profile (known: sanitize, formats)" >&2; exit 2 ;;
+  # IceT's headers come with paraview-dev (include/paraview-5.11/vtkicet), its libraries with
+  # paraview (libvtkIceTCore/MPI-pv5.11); CMake finds them and builds the MPI tools and tests.
+  mpi) packages+=(libopenmpi-dev openmpi-bin paraview paraview-dev) ;;
+  *) echo "install-deps: unknown profile $profile (known: sanitize, formats, mpi)" >&2; exit 2 ;;
 esac
+done
 
 missing=()
 for p in "${packages[@]}"; do
@@ -59,7 +69,7 @@ for p in "${packages[@]}"; do
 done
 
 if [ ${#missing[@]} -eq 0 ]; then
-  echo "install-deps: all ${#packages[@]} packages present ($profile)"
+  echo "install-deps: all ${#packages[@]} packages present (${profiles[*]:-base})"
   exit 0
 fi
 

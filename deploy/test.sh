@@ -8,7 +8,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${GLYPHCAST_BUILD_DIR:-$root/build}"
 # The whole suite covers every trajectory format: their libraries and the tools that write
 # the loader tests' real files first (the run command, deploy/run.sh, stays without them).
-bash "$root/deploy/install-deps.sh" --profile formats
+bash "$root/deploy/install-deps.sh" --profile formats --profile mpi
 bash "$root/deploy/build.sh"
 # playwright-core for the browser test (pinned by tests/browser/package-lock.json).
 (cd "$root/tests/browser" && npm ci --no-audit --no-fund --loglevel=error)

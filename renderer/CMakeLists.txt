@@ -35,6 +35,9 @@ add_library(glyphcast_data STATIC
   data/TextFormats.h
   data/TextFormats.cpp
   data/TextScan.h
+  dist/DepthMap.h
+  dist/Partition.h
+  dist/Partition.cpp
 )
 target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm PRIVATE ZLIB::ZLIB PkgConfig::ZSTD)
 if(GLYPHCAST_HAVE_H5MD)
@@ -161,3 +164,20 @@ add_library(glyphcast_reference STATIC
 )
 target_link_libraries(glyphcast_reference PUBLIC glyphcast_view glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_reference)
+
+# renderer/dist: rendering on MPI ranks, composited by IceT (docs/DISTRIBUTED.md). Only with
+# GLYPHCAST_MPI; the partition and the depth map (GL- and MPI-free) are in glyphcast_data.
+if(GLYPHCAST_HAVE_MPI)
+  add_library(glyphcast_dist STATIC
+    dist/Compositor.h
+    dist/Compositor.cpp
+    dist/Ranks.h
+    dist/Ranks.cpp
+    dist/RankRenderer.h
+    dist/RankRenderer.cpp
+  )
+  target_include_directories(glyphcast_dist SYSTEM PRIVATE ${ICET_INCLUDE_DIR} ${ICET_CONFIG_DIR})
+  target_link_libraries(glyphcast_dist PUBLIC glyphcast_renderer MPI::MPI_CXX PRIVATE ${ICET_MPI_LIBRARY} ${ICET_CORE_LIBRARY})
+  target_compile_definitions(glyphcast_dist PUBLIC GLYPHCAST_HAVE_MPI)
+  glyphcast_warnings(glyphcast_dist)
+endif()

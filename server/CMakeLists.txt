@@ -67,6 +67,9 @@ glyphcast_warnings(glyphcast_cli)
 add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/RenderPath.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli Boost::json)
 glyphcast_warnings(glyphcast-render)
+if(GLYPHCAST_HAVE_MPI)
+  target_link_libraries(glyphcast-render PRIVATE glyphcast_dist)
+endif()
 
 add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp
                tools/InteractBench.cpp tools/Median.h)

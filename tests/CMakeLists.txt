@@ -28,6 +28,7 @@ glyphcast_test(data_tests
   renderer/LammpsTest.cpp
   renderer/LoaderTestUtil.h
   renderer/MmpldTest.cpp
+  renderer/PartitionTest.cpp
   renderer/QuantizeTest.cpp
   renderer/RaySphereTest.cpp
   renderer/ImageMetricsTest.cpp
@@ -72,6 +73,14 @@ endforeach()
 glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp
                       renderer/ClipGLTest.cpp renderer/AoGLTest.cpp renderer/LookGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Boost::json)
+
+# Rendering on MPI ranks (docs/DISTRIBUTED.md): glyphcast-render under mpirun against one
+# process. Only where the MPI build is on (deploy/install-deps.sh --profile mpi).
+if(GLYPHCAST_HAVE_MPI AND GLYPHCAST_MPIEXEC)
+  glyphcast_test(dist_tests dist/RanksTest.cpp)
+  target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}")
+  add_dependencies(dist_tests glyphcast-render)
+endif()
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
 target_link_libraries(cli_tests PRIVATE glyphcast_data glyphcast_cli Boost::json)

@@ -16,8 +16,10 @@ bash "$root/deploy/install-deps.sh" --profile sanitize
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON
 # -O1 and line tables only (less compile time and memory than -O2 -g; the reports' stack traces
-# keep file and line); assertions stay on.
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_SANITIZE=ON -DGLYPHCAST_WERROR=$werror \
+# keep file and line); assertions stay on. No MPI build here: Open MPI's own allocations at exit
+# would drown LeakSanitizer's report, and the ranks' tests run in the main suite (the partition
+# and depth map they rest on are in data_tests, which runs here too).
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_SANITIZE=ON -DGLYPHCAST_WERROR=$werror -DGLYPHCAST_MPI=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" > /dev/null
 start=$(date +%s)
 cmake --build "$build" --parallel "${GLYPHCAST_JOBS:-$(nproc)}"

@@ -15,7 +15,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$root/build-tsan}"
 
 bash "$root/deploy/install-deps.sh" --profile sanitize
-CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_TSAN=ON \
+CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_TSAN=ON -DGLYPHCAST_MPI=OFF \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" > /dev/null
 cmake --build "$build" --parallel "${GLYPHCAST_JOBS:-$(nproc)}" --target server_tests service_tests service_gl_tests net_tests data_tests
 c++ -shared -fPIC -O2 -o "$build/libkeep-loaded.so" "$root/tests/sanitizers/keep_loaded.cpp"

@@ -27,14 +27,14 @@ DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColu
 
 // The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
 // pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
-std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& camera) {
+std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Box3& bounds, const protocol::Camera& camera) {
     glm::dvec3 corner;
     std::array<glm::dvec3, 3> e;
     if (const auto& cell = scene.particles().cell) {
         corner = cell->corner - scene.origin();
         e = cell->edges;
     } else {
-        const protocol::Box3 b = scene.bounds();
+        const protocol::Box3& b = bounds;
         if (b.empty()) return {};
         corner = b.lo;
         e = {glm::dvec3(b.hi.x - b.lo.x, 0, 0), glm::dvec3(0, b.hi.y - b.lo.y, 0), glm::dvec3(0, 0, b.hi.z - b.lo.z)};
@@ -281,7 +281,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
         h.boxes_.clear();
         for (const data::GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
-    f.clip = protocol::fitClipRange(f.camera, f.scene.bounds().inflated(f.look.boxGrow));
+    f.clip = protocol::fitClipRange(f.camera, f.s.sceneBounds.value_or(f.scene.bounds()).inflated(f.look.boxGrow));
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
     view_ = view::makeViewParams(f.camera, f.clip, width, height);
     f.clipPlanes = protocol::shifted(protocol::clipPlanes(f.s.clip), f.scene.origin());
@@ -609,7 +609,7 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    lastOutline_ = f.s.cellOutline ? cellEdges(f.scene, f.camera) : std::vector<glm::vec3>{};
+    lastOutline_ = f.s.cellOutline ? cellEdges(f.scene, f.s.sceneBounds.value_or(f.scene.bounds()), f.camera) : std::vector<glm::vec3>{};
     shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column, lastAoRadius_, lastOutline_));
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);
@@ -660,6 +660,17 @@ void FrameRenderer::readTimings(Frame& f) {
 const ScalarColumn* FrameRenderer::columnOf(const Scene& scene, const FrameSettings& s) {
     if (s.column && s.column->count() == scene.particles().size()) return s.column;
     return s.colourByScalar ? scene.ownColumn() : nullptr;
+}
+
+void FrameRenderer::shadeAgain(const FrameSettings& s, bool columnWords) {
+    if (!gbuffer_) return;
+    DeferredShading::Settings d = shadeSettings(s, nullptr, lastAoRadius_, lastOutline_);
+    if (columnWords) {
+        d.column = true;
+        d.map = s.colourMap;
+        d.range = s.colourRange.value_or(glm::vec2(0.0f, 1.0f));
+    }
+    shading_.run(*gbuffer_, view_, d);
 }
 
 FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {

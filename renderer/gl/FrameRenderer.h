@@ -100,6 +100,10 @@ struct FrameSettings {
     // The simulation cell's edges (the file's cell, else the spheres' bounds) drawn over the
     // frame where no sphere lies in front of them. Shading only.
     bool cellOutline = false;
+    // A part of a bigger data set (one rank's, renderer/dist): the whole set's sphere bounds, in
+    // this scene's frame (relative to its origin), which the depth range and the cell outline are
+    // then fitted to instead of the scene's own, so that every part is drawn with one projection.
+    std::optional<protocol::Box3> sceneBounds;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };
@@ -190,6 +194,12 @@ public:
     // occluder list), drawn and shaded without any culling work, with the last frame's camera.
     // After an exact ("none") frame it is the lower bound every culling mode approaches.
     FrameStats renderOwners(const FrameSettings& settings);
+
+    // Shades the G-buffer again with the last frame's view and `settings`, after its layers were
+    // replaced (a composite of several ranks' G-buffers, renderer/dist): `columnWords` says that
+    // the words are column values, shown through settings.colourMap over settings.colourRange.
+    void shadeAgain(const FrameSettings& settings, bool columnWords);
+    GBuffer* target() { return gbuffer_.get(); }
 
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
     view::Image read(bool withDepth = false) const;

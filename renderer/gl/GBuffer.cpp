@@ -114,6 +114,41 @@ view::Image GBuffer::read(float nearPlane) const {
     return image;
 }
 
+GBufferLayers GBuffer::readLayers(bool normals) const {
+    GBufferLayers l;
+    l.width = width_;
+    l.height = height_;
+    const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+    const auto bytes = static_cast<GLsizei>(pixels * 4);
+    l.words.resize(pixels);
+    l.nDotV.resize(pixels);
+    l.ids.resize(pixels);
+    l.depth.resize(pixels);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glGetTextureImage(words_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bytes, l.words.data());
+    glGetTextureImage(nDotV_.id(), 0, GL_RED, GL_FLOAT, bytes, l.nDotV.data());
+    glGetTextureImage(ids_.id(), 0, GL_RED_INTEGER, GL_UNSIGNED_INT, bytes, l.ids.data());
+    glGetTextureImage(depth_.id(), 0, GL_DEPTH_COMPONENT, GL_FLOAT, bytes, l.depth.data());
+    if (normals) {
+        l.normals.resize(pixels);
+        glGetTextureImage(normals_.id(), 0, GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, bytes, l.normals.data());
+    }
+    return l;
+}
+
+void GBuffer::writeLayers(const GBufferLayers& l) {
+    const std::size_t pixels = static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_);
+    if (l.width != width_ || l.height != height_ || l.words.size() != pixels || l.nDotV.size() != pixels || l.ids.size() != pixels || l.depth.size() != pixels ||
+        (!l.normals.empty() && l.normals.size() != pixels))
+        throw GlError("G-buffer layers of another size");
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    glTextureSubImage2D(words_.id(), 0, 0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, l.words.data());
+    glTextureSubImage2D(nDotV_.id(), 0, 0, 0, width_, height_, GL_RED, GL_FLOAT, l.nDotV.data());
+    glTextureSubImage2D(ids_.id(), 0, 0, 0, width_, height_, GL_RED_INTEGER, GL_UNSIGNED_INT, l.ids.data());
+    glTextureSubImage2D(depth_.id(), 0, 0, 0, width_, height_, GL_DEPTH_COMPONENT, GL_FLOAT, l.depth.data());
+    if (!l.normals.empty()) glTextureSubImage2D(normals_.id(), 0, 0, 0, width_, height_, GL_RGBA, GL_UNSIGNED_INT_2_10_10_10_REV, l.normals.data());
+}
+
 std::vector<std::uint32_t> GBuffer::readIds() const {
     std::vector<std::uint32_t> ids(static_cast<std::size_t>(width_) * static_cast<std::size_t>(height_));
     glPixelStorei(GL_PACK_ALIGNMENT, 1);

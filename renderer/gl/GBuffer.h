@@ -5,7 +5,19 @@
 
 #include <glm/vec4.hpp>
 
+#include <cstdint>
+#include <vector>
+
 namespace glyphcast::gl {
+
+// The G-buffer's layers on the host, rows bottom-up as GL holds them: what a distributed frame
+// composites across ranks (renderer/dist) before shading. nDotV holds the floats' bits, normals
+// the packed RGB10A2 words (empty when not read).
+struct GBufferLayers {
+    int width = 0, height = 0;
+    std::vector<std::uint32_t> words, nDotV, ids, normals;
+    std::vector<float> depth;
+};
 
 // The frame's render targets: the G-buffer written by the glyph passes (the glyph's word R32UI:
 // its RGBA8 colour or its column value's bits, n.v R32F, particle id + 1 R32UI, reversed float
@@ -34,6 +46,10 @@ public:
 
     // The shaded colour (rows top-down) and, with nearPlane > 0, the view distance per pixel.
     view::Image read(float nearPlane = 0.0f) const;
+    // Every layer the glyph passes write (normals too with `normals`), and back: a composite
+    // written here is then shaded as the renderer's own frame (FrameRenderer::shadeAgain).
+    GBufferLayers readLayers(bool normals) const;
+    void writeLayers(const GBufferLayers& layers);
     // The particle index + 1 per pixel (0 = background), rows top-down.
     std::vector<std::uint32_t> readIds() const;
     // The same at one pixel (x right, y down from the top left): a pick reads one texel.

@@ -15,6 +15,12 @@
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/Scene.h"
 #include "server/encode/ImageFile.h"
+#include "renderer/dist/Launch.h"
+#ifdef GLYPHCAST_HAVE_MPI
+#include "renderer/dist/Partition.h"
+#include "renderer/dist/RankRenderer.h"
+#include "renderer/dist/Ranks.h"
+#endif
 
 #include <boost/json.hpp>
 
@@ -355,10 +361,133 @@ protocol::CameraPath readPath(const std::string& file) {
     return std::get<protocol::CameraPath>(parsed);
 }
 
+
+#ifdef GLYPHCAST_HAVE_MPI
+// Of every rank, gathered on rank 0: the median, least and most.
+struct Spread {
+    double min = 0, median = 0, max = 0;
+};
+Spread gatherSpread(double v, const dist::Ranks& ranks) {
+    std::vector<double> all(static_cast<std::size_t>(ranks.size()));
+    MPI_Gather(&v, 1, MPI_DOUBLE, all.data(), 1, MPI_DOUBLE, 0, ranks.comm());
+    Spread s;
+    if (ranks.rank() != 0) return s;
+    s.min = *std::min_element(all.begin(), all.end());
+    s.max = *std::max_element(all.begin(), all.end());
+    s.median = tools::median(all);
+    return s;
+}
+
+// glyphcast-render under mpirun (docs/DISTRIBUTED.md): each rank keeps the particles of its
+// region of space (a k-d split balanced by count), renders them with the whole set's projection,
+// and IceT composites the G-buffers by depth onto rank 0, which shades and writes the image. A
+// still (--frames K) or the cameras of a --path over the loaded timestep.
+int renderOnRanks(int argc, char** argv) {
+    dist::Ranks ranks(argc, argv);
+    CommandLine& cl = commandLine();
+    cl.parse(argc, argv);
+    RenderArgs a = readArgs(cl);
+    const bool root = ranks.rank() == 0;
+    // Every rank reads the file and keeps its share of the particles in file order (a rank's
+    // share of the rows), which then move to the ranks whose regions hold them.
+    std::optional<Loaded> loaded = load(a);
+    int ok = loaded ? 1 : 0;
+    MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, ranks.comm());
+    if (!ok) return 1;
+    data::ParticleSet& set = loaded->set;
+    a.frame = loaded->frame;
+    // The typical radius and the camera's bounds are the whole set's, as one process takes them.
+    const float typicalRadius = set.typicalRadius();
+    const protocol::Box3 bounds = set.sphereBounds();
+    const std::size_t total = set.size();
+    const auto r = static_cast<std::size_t>(ranks.rank()), n = static_cast<std::size_t>(ranks.size());
+    const std::size_t first = total * r / n, last = total * (r + 1) / n;
+    set.moveParticles(first, 0, last - first);
+    set.truncateParticles(last - first);
+    const auto t0 = Clock::now();
+    const dist::Partition partition = dist::balancedPartition(dist::reduceCentreBounds(set, ranks.comm()), ranks.size(), dist::binCounter(set, ranks.comm()));
+    dist::exchangeParticles(set, partition, ranks.comm());
+    const double exchangeMs = msSince(t0);
+    const protocol::Camera camera = chooseCamera(a, bounds);
+    try {
+        // On GPU nodes each rank takes the device of its local rank (--egl-device pins one).
+        int device = a.device;
+        gl::EglContext context(gl::EglOptions{device, false});
+        const glm::ivec3 grid = a.gridSpec.resolve(set.centreBounds());
+        const std::size_t kept = set.size();
+        gl::Scene scene(std::move(set), grid, a.positions);
+        const dist::WholeSet whole = dist::reduceWholeSet(scene.bounds(), scene.particles(), typicalRadius, ranks.comm());
+        dist::RankRenderer renderer(ranks.comm(), whole);
+        a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
+        a.frameSettings.background = glm::vec3(a.background);
+        for (const std::string& name : a.hiddenTypes) {
+            const std::vector<data::ParticleType>& types = scene.particles().types;
+            std::size_t k = 0;
+            while (k < types.size() && types[k].name != name) ++k;
+            if (k == types.size()) usageError("--hide-types: the data has no type \"" + name + "\"");
+            a.frameSettings.hiddenTypes[k >> 5] |= 1u << (k & 31u);
+        }
+        encode::ImageWriteOptions writeOptions;
+        writeOptions.jpegQuality = a.quality;
+        std::vector<protocol::CameraSample> cameras;
+        if (!a.pathArg.empty()) {
+            const protocol::CameraPath path = readPath(a.pathArg);
+            const std::size_t frames = a.pathFrames ? a.pathFrames : protocol::pathFrameCount(path, a.pathFps);
+            auto sampled = protocol::samplePath(path, frames, bounds, static_cast<double>(a.width) / a.height);
+            if (auto* e = std::get_if<std::string>(&sampled)) usageError("--path " + a.pathArg + ": " + *e);
+            cameras = std::get<std::vector<protocol::CameraSample>>(sampled);
+            for (const protocol::CameraSample& c : cameras)
+                if (c.timestep != a.frame) usageError("--path: on ranks a path stays on the loaded timestep (--frame)");
+        } else {
+            for (int f = 0; f < a.frames; ++f) cameras.push_back(protocol::CameraSample{0.0, camera, a.frame});
+        }
+        const Spread particles = gatherSpread(static_cast<double>(kept), ranks);
+        if (root)
+            std::printf("ranks     %d: %llu particles, %.0f to %.0f a rank (median %.0f); split and exchanged in %.1f ms\n", ranks.size(),
+                        static_cast<unsigned long long>(whole.particles), particles.min, particles.max, particles.median, exchangeMs);
+        std::vector<double> renderMs, compositeMs, totalMs;
+        for (std::size_t k = 0; k < cameras.size(); ++k) {
+            const dist::RankRenderer::Frame f = renderer.render(scene, cameras[k].camera, a.width, a.height, a.frameSettings);
+            // Each frame's slowest rank, and rank 0's whole frame.
+            const Spread local = gatherSpread(f.local.wallMs, ranks);
+            const Spread composite = gatherSpread(f.composite.compositeMs, ranks);
+            const Spread drawn = gatherSpread(static_cast<double>(f.local.glyphsDrawn()), ranks);
+            if (!root) continue;
+            renderMs.push_back(local.max);
+            compositeMs.push_back(composite.max);
+            totalMs.push_back(f.totalMs);
+            const std::string out = a.pathArg.empty() ? a.outPath : *tools::framePattern(a.outPath, k);
+            if (!a.pathArg.empty() || k + 1 == cameras.size()) {
+                encode::writeImageFile(out, renderer.read(encode::imageFormatForPath(out) == protocol::ImageFormat::Exr), writeOptions);
+                std::printf("frame %zu  render %.1f ms (slowest rank; fastest %.1f), read %.1f, composite %.1f (IceT %.1f, %llu B sent), shade %.1f, total %.1f ms; glyphs %.0f to %.0f a rank; wrote %s\n",
+                            k, local.max, local.min, f.readMs, composite.max, f.composite.icetCompositeMs,
+                            static_cast<unsigned long long>(f.composite.bytesSent), f.shadeMs, f.totalMs, drawn.min, drawn.max, out.c_str());
+            }
+        }
+        if (root && cameras.size() > 1)
+            std::printf("frames    %zu: median render %.1f ms (slowest rank), composite %.1f ms, total %.1f ms\n", cameras.size(), tools::median(renderMs),
+                        tools::median(compositeMs), tools::median(totalMs));
+    } catch (const std::exception& e) {
+        std::fprintf(stderr, "glyphcast-render (rank %d): %s\n", ranks.rank(), e.what());
+        MPI_Abort(ranks.comm(), 1);
+    }
+    return 0;
+}
+#endif
+
 } // namespace
 
 int main(int argc, char** argv) {
     glyphcast::tools::useHugePagesForMalloc(argv);
+#ifdef GLYPHCAST_HAVE_MPI
+    if (dist::launchedByMpi()) return renderOnRanks(argc, argv);
+#else
+    if (dist::launchedRanks() > 1) {
+        std::fprintf(stderr, "glyphcast-render: started on %d ranks, but built without MPI (cmake -DGLYPHCAST_MPI=ON; deploy/install-deps.sh --profile mpi)\n",
+                     dist::launchedRanks());
+        return 2;
+    }
+#endif
     CommandLine& cl = commandLine();
     cl.parse(argc, argv);
     if (cl.has("list-devices")) {

@@ -1,0 +1,172 @@
+#include "renderer/dist/Ranks.h"
+
+#include <algorithm>
+#include <array>
+#include <limits>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace glyphcast::dist {
+
+Ranks::Ranks(int& argc, char**& argv) {
+    int provided = 0;
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    MPI_Comm_dup(MPI_COMM_WORLD, &comm_);
+    MPI_Comm_rank(comm_, &rank_);
+    MPI_Comm_size(comm_, &size_);
+    MPI_Comm node = MPI_COMM_NULL;
+    MPI_Comm_split_type(comm_, MPI_COMM_TYPE_SHARED, rank_, MPI_INFO_NULL, &node);
+    MPI_Comm_rank(node, &localRank_);
+    MPI_Comm_free(&node);
+}
+
+Ranks::~Ranks() {
+    MPI_Comm_free(&comm_);
+    MPI_Finalize();
+}
+
+BinCounter binCounter(const data::ParticleSet& set, MPI_Comm comm) {
+    return [&set, comm](const Partition& p, const std::vector<BinQuery>& queries) {
+        std::vector<std::uint64_t> counts = countBinsOf(p, queries, [&](auto&& f) { set.forEachPosition([&](std::size_t, const glm::vec3& pos) { f(pos); }); });
+        MPI_Allreduce(MPI_IN_PLACE, counts.data(), static_cast<int>(counts.size()), MPI_UINT64_T, MPI_SUM, comm);
+        return counts;
+    };
+}
+
+namespace {
+
+// One element of T as an MPI type: counts stay particle counts (int), not bytes.
+template <class T>
+struct ElementType {
+    ElementType() {
+        MPI_Type_contiguous(static_cast<int>(sizeof(T)), MPI_BYTE, &type);
+        MPI_Type_commit(&type);
+    }
+    ~ElementType() { MPI_Type_free(&type); }
+    ElementType(const ElementType&) = delete;
+    ElementType& operator=(const ElementType&) = delete;
+    MPI_Datatype type = MPI_DATATYPE_NULL;
+};
+
+int asCount(std::size_t n) {
+    if (n > static_cast<std::size_t>(std::numeric_limits<int>::max())) throw std::runtime_error("more than 2^31 particles go between two ranks");
+    return static_cast<int>(n);
+}
+
+// The particles of each destination, in order: `order` lists source indices grouped by rank.
+struct Plan {
+    std::vector<std::size_t> order;
+    std::vector<int> sendCounts, sendOffsets, recvCounts, recvOffsets;
+    std::size_t received = 0;
+};
+
+template <class Array>
+void exchangeArray(Array& a, const Plan& plan, MPI_Comm comm) {
+    using T = typename Array::value_type;
+    std::vector<T> out(plan.order.size());
+    for (std::size_t i = 0; i < plan.order.size(); ++i) out[i] = a[plan.order[i]];
+    Array in;
+    in.resize(plan.received);
+    ElementType<T> type;
+    MPI_Alltoallv(out.data(), plan.sendCounts.data(), plan.sendOffsets.data(), type.type, in.data(), plan.recvCounts.data(), plan.recvOffsets.data(), type.type,
+                  comm);
+    a = std::move(in);
+}
+
+} // namespace
+
+void exchangeParticles(data::ParticleSet& set, const Partition& partition, MPI_Comm comm) {
+    if (set.isQuantized()) throw std::runtime_error("the particle exchange moves float positions only");
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    if (partition.ranks() != size) throw std::runtime_error("a partition of " + std::to_string(partition.ranks()) + " ranks on " + std::to_string(size));
+    // Every rank must hold the same arrays (and types), or the exchange would mix shapes.
+    const std::size_t n = set.size();
+    const std::array<std::uint64_t, 7> shape{n == 0 ? 0u : 1u, !set.typeIds.empty(), !set.radii.empty(), !set.colours.empty(), !set.keys.empty(),
+                                             set.attribute.has_value(), set.types.size()};
+    std::array<std::uint64_t, 7> lo = shape, hi = shape;
+    // Ranks without particles say nothing about their arrays.
+    if (n == 0) {
+        lo.fill(std::numeric_limits<std::uint64_t>::max());
+        hi.fill(0);
+    }
+    MPI_Allreduce(MPI_IN_PLACE, lo.data(), 7, MPI_UINT64_T, MPI_MIN, comm);
+    MPI_Allreduce(MPI_IN_PLACE, hi.data(), 7, MPI_UINT64_T, MPI_MAX, comm);
+    for (std::size_t k = 1; k < 7; ++k)
+        if (hi[0] && lo[k] != hi[k]) throw std::runtime_error("the ranks' shares hold different per-particle arrays or type tables");
+
+    Plan plan;
+    plan.sendCounts.assign(static_cast<std::size_t>(size), 0);
+    std::vector<int> dest(n);
+    set.forEachPosition([&](std::size_t i, const glm::vec3& p) {
+        dest[i] = partition.rankOf(p);
+        ++plan.sendCounts[static_cast<std::size_t>(dest[i])];
+    });
+    plan.sendOffsets.assign(static_cast<std::size_t>(size), 0);
+    for (int r = 1; r < size; ++r) plan.sendOffsets[static_cast<std::size_t>(r)] = plan.sendOffsets[static_cast<std::size_t>(r - 1)] + plan.sendCounts[static_cast<std::size_t>(r - 1)];
+    plan.order.resize(n);
+    std::vector<int> next = plan.sendOffsets;
+    for (std::size_t i = 0; i < n; ++i) plan.order[static_cast<std::size_t>(next[static_cast<std::size_t>(dest[i])]++)] = i;
+    plan.recvCounts.assign(static_cast<std::size_t>(size), 0);
+    MPI_Alltoall(plan.sendCounts.data(), 1, MPI_INT, plan.recvCounts.data(), 1, MPI_INT, comm);
+    plan.recvOffsets.assign(static_cast<std::size_t>(size), 0);
+    std::size_t received = 0;
+    for (int r = 0; r < size; ++r) {
+        plan.recvOffsets[static_cast<std::size_t>(r)] = asCount(received);
+        received += static_cast<std::size_t>(plan.recvCounts[static_cast<std::size_t>(r)]);
+    }
+    asCount(received);
+    plan.received = received;
+
+    // Ranks that held nothing take the arrays the others hold.
+    const bool any = hi[0] != 0;
+    auto exchangeIf = [&](auto& array, std::size_t k) {
+        if (any && hi[k]) exchangeArray(array, plan, comm);
+    };
+    exchangeArray(set.positions, plan, comm);
+    exchangeIf(set.typeIds, 1);
+    exchangeIf(set.radii, 2);
+    exchangeIf(set.colours, 3);
+    exchangeIf(set.keys, 4);
+    if (any && hi[5]) {
+        // The column's range is the whole set's: of every rank's share before the move.
+        std::array<float, 2> range{std::numeric_limits<float>::infinity(), std::numeric_limits<float>::infinity()};
+        if (n > 0) range = {set.attribute->min, -set.attribute->max};
+        MPI_Allreduce(MPI_IN_PLACE, range.data(), 2, MPI_FLOAT, MPI_MIN, comm);
+        if (!set.attribute) set.attribute.emplace();
+        exchangeArray(set.attribute->values, plan, comm);
+        set.attribute->min = range[0];
+        set.attribute->max = -range[1];
+    }
+    set.quantized = {};
+}
+
+protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm) {
+    const protocol::Box3 b = set.localCentreBounds();
+    std::array<double, 6> v{b.lo.x, b.lo.y, b.lo.z, -b.hi.x, -b.hi.y, -b.hi.z};
+    MPI_Allreduce(MPI_IN_PLACE, v.data(), 6, MPI_DOUBLE, MPI_MIN, comm);
+    return protocol::Box3{{v[0], v[1], v[2]}, {-v[3], -v[4], -v[5]}};
+}
+
+WholeSet reduceWholeSet(const protocol::Box3& localSphereBounds, const data::ParticleSet& set, float typicalRadiusOfRankZero, MPI_Comm comm) {
+    WholeSet w;
+    const protocol::Box3& s = localSphereBounds;
+    const protocol::Box3 c = set.localCentreBounds();
+    // Minima of lo and of -hi in one reduction; an empty box is (+inf, -inf) and drops out.
+    std::array<double, 12> v{s.lo.x, s.lo.y, s.lo.z, -s.hi.x, -s.hi.y, -s.hi.z, c.lo.x, c.lo.y, c.lo.z, -c.hi.x, -c.hi.y, -c.hi.z};
+    MPI_Allreduce(MPI_IN_PLACE, v.data(), 12, MPI_DOUBLE, MPI_MIN, comm);
+    w.sphereBounds = protocol::Box3{{v[0], v[1], v[2]}, {-v[3], -v[4], -v[5]}};
+    w.centreBounds = protocol::Box3{{v[6], v[7], v[8]}, {-v[9], -v[10], -v[11]}};
+    float r = typicalRadiusOfRankZero;
+    MPI_Bcast(&r, 1, MPI_FLOAT, 0, comm);
+    w.typicalRadius = r;
+    // exchangeParticles gave every rank the column and its whole range.
+    if (set.attribute) w.columnRange = glm::vec2(set.attribute->min, set.attribute->max);
+    std::uint64_t count = set.size();
+    MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UINT64_T, MPI_SUM, comm);
+    w.particles = count;
+    return w;
+}
+
+} // namespace glyphcast::dist

@@ -1,0 +1,67 @@
+#pragma once
+
+// MPI for a distributed run (docs/DISTRIBUTED.md): the ranks, the partition's counts, the
+// particles' exchange and the reductions that make every rank draw its part with the whole
+// set's projection. Built with GLYPHCAST_MPI only.
+
+#include "protocol/Box3.h"
+#include "renderer/data/ParticleSet.h"
+#include "renderer/dist/Partition.h"
+
+#include <mpi.h>
+
+#include <cstdint>
+#include <optional>
+
+#include <glm/vec2.hpp>
+
+namespace glyphcast::dist {
+
+// MPI for the life of the process: initialised on construction, finalised on destruction.
+// MPI_THREAD_FUNNELED: only the thread that made it calls MPI.
+class Ranks {
+public:
+    Ranks(int& argc, char**& argv);
+    ~Ranks();
+    Ranks(const Ranks&) = delete;
+    Ranks& operator=(const Ranks&) = delete;
+
+    int rank() const { return rank_; }
+    int size() const { return size_; }
+    MPI_Comm comm() const { return comm_; }
+    // Every rank's local rank on its node: which GPU (EGL device) it takes.
+    int localRank() const { return localRank_; }
+
+private:
+    MPI_Comm comm_ = MPI_COMM_NULL;
+    int rank_ = 0, size_ = 1, localRank_ = 0;
+};
+
+// The partition's bin counts of every rank's particles (an all-reduce), for balancedPartition.
+BinCounter binCounter(const data::ParticleSet& set, MPI_Comm comm);
+
+// Moves every particle of `set` to the rank whose region of `partition` holds it: one
+// all-to-all of the counts, then one for each per-particle array the set holds (every rank
+// must hold the same arrays and the same type table). Particles arrive in rank order, each
+// rank's in its order. Float positions only. Throws std::runtime_error where the ranks' sets
+// differ in shape.
+void exchangeParticles(data::ParticleSet& set, const Partition& partition, MPI_Comm comm);
+
+// What every rank draws with, taken over all ranks' parts: the spheres' bounds (relative to the
+// shared origin; the depth range and the cell outline fit them), the typical radius (of the
+// whole set's first particles, as one process takes it: rank 0's share comes first in the
+// file) and the scalar column's range.
+struct WholeSet {
+    protocol::Box3 sphereBounds;
+    protocol::Box3 centreBounds;
+    float typicalRadius = 1.0f;
+    std::optional<glm::vec2> columnRange;
+    std::uint64_t particles = 0;
+};
+// `localSphereBounds`: this rank's scene's (gl::Scene::bounds), empty where it holds none.
+WholeSet reduceWholeSet(const protocol::Box3& localSphereBounds, const data::ParticleSet& set, float typicalRadiusOfRankZero, MPI_Comm comm);
+
+// The whole set's bounds of particle centres (local frame) of every rank's share.
+protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm);
+
+} // namespace glyphcast::dist

@@ -38,6 +38,8 @@ add_library(glyphcast_data STATIC
   dist/DepthMap.h
   dist/Partition.h
   dist/Partition.cpp
+  dist/RegionSource.h
+  dist/RegionSource.cpp
 )
 target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm PRIVATE ZLIB::ZLIB PkgConfig::ZSTD)
 if(GLYPHCAST_HAVE_H5MD)

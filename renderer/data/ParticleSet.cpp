@@ -204,6 +204,18 @@ void ParticleSet::checkInvariants() const {
         if (t >= types.size()) fail("type id out of range");
 }
 
+WholeSetFacts ParticleSet::wholeFacts() const {
+    WholeSetFacts w;
+    // As gl::Scene takes its bounds: the centres inflated by the largest radius when the
+    // particles have no radii of their own, else each sphere's.
+    const protocol::Box3 centres = localCentreBounds();
+    w.localBounds = radii.empty() ? (centres.empty() ? protocol::Box3{} : centres.inflated(maxRadius())) : localSphereBounds();
+    w.sphereBounds = sphereBounds();
+    w.typicalRadius = typicalRadius();
+    w.particles = size();
+    return w;
+}
+
 void keepPlacesAsKeys(ParticleSet& set) {
     if (!set.keys.empty()) return;
     set.keysAreIds = false;

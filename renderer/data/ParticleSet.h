@@ -96,6 +96,16 @@ struct SimulationCell {
     bool operator==(const SimulationCell&) const = default;
 };
 
+// What one rank's part of a bigger set (renderer/dist) is drawn with: the whole set's, so that
+// every rank's part gets one projection (fitted to the whole set's bounds), one occlusion reach
+// and one cell outline, as one process drawing the whole set would.
+struct WholeSetFacts {
+    protocol::Box3 localBounds;   // the whole set's spheres relative to origin, as gl::Scene::bounds of it
+    protocol::Box3 sphereBounds;  // in world coordinates (ParticleSet::sphereBounds of it)
+    float typicalRadius = 1.0f;   // ParticleSet::typicalRadius of it
+    std::uint64_t particles = 0;
+};
+
 struct ParticleSet {
     // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
     // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the
@@ -120,6 +130,8 @@ struct ParticleSet {
 
     // Particles the loader dropped because a coordinate was NaN or Inf.
     std::uint64_t skippedNonFinite = 0;
+    // A part of a bigger set: that set's facts (nullopt: this set is whole).
+    std::optional<WholeSetFacts> whole;
 
     std::size_t size() const { return quantized.size() > 0 ? quantized.size() : positions.size(); }
     bool isQuantized() const { return quantized.size() > 0; }
@@ -155,6 +167,19 @@ struct ParticleSet {
     // array cut to `n`. What parallel loaders do after their runs (ParallelText.h).
     void moveParticles(std::size_t from, std::size_t to, std::size_t count);
     void truncateParticles(std::size_t n);
+    // Keeps the particles whose `keep(i, position)` is true, in order (float positions only).
+    template <class Keep>
+    void keepParticles(Keep&& keep) {
+        std::size_t kept = 0;
+        for (std::size_t i = 0; i < positions.size(); ++i)
+            if (keep(i, positions[i])) {
+                if (kept != i) moveParticles(i, kept, 1);
+                ++kept;
+            }
+        truncateParticles(kept);
+    }
+    // The facts of this set as a whole (WholeSetFacts), before it is cut into parts.
+    WholeSetFacts wholeFacts() const;
 
     // Drops typeIds when only one type is in use and re-indexes types to those in use.
     void compactTypes();

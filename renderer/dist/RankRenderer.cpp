@@ -12,22 +12,15 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 
 } // namespace
 
-RankRenderer::RankRenderer(MPI_Comm comm, const WholeSet& whole) : comm_(comm), whole_(whole), compositor_(comm) { MPI_Comm_rank(comm_, &rank_); }
+RankRenderer::RankRenderer(MPI_Comm comm) : comm_(comm), compositor_(comm) { MPI_Comm_rank(comm_, &rank_); }
 
-gl::FrameSettings RankRenderer::wholeSettings(gl::FrameSettings s) const {
-    s.sceneBounds = whole_.sphereBounds;
-    if (s.ambientOcclusion && !(s.aoRadius > 0.0f)) s.aoRadius = view::shading::kAoReachRadii * whole_.typicalRadius;
-    if (!s.colourRange && whole_.columnRange) s.colourRange = whole_.columnRange;
-    // Picked glyphs are named by their global id, which no rank's shading knows yet.
-    s.highlight = {};
-    return s;
-}
-
-RankRenderer::Frame RankRenderer::render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings) {
+RankRenderer::Frame RankRenderer::render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings,
+                                         gl::ViewHistory* history) {
     Frame f;
     const auto start = Clock::now();
-    const gl::FrameSettings s = wholeSettings(settings);
-    f.local = renderer_.render(scene, camera, width, height, s);
+    gl::FrameSettings s = settings;
+    s.highlight = {};  // picked glyphs are named by their global id, which no rank's shading knows yet
+    f.local = history ? renderer_.render(scene, camera, width, height, s, *history) : renderer_.render(scene, camera, width, height, s);
     auto t0 = Clock::now();
     gl::GBufferLayers layers = renderer_.target()->readLayers(s.ambientOcclusion);
     f.readMs = msSince(t0);
@@ -41,6 +34,23 @@ RankRenderer::Frame RankRenderer::render(gl::Scene& scene, const protocol::Camer
         width_ = width;
         height_ = height;
     }
+    f.totalMs = msSince(start);
+    return f;
+}
+
+RankRenderer::Frame RankRenderer::renderNothing(int width, int height, bool normals) {
+    Frame f;
+    const auto start = Clock::now();
+    gl::GBufferLayers layers;
+    layers.width = width;
+    layers.height = height;
+    const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
+    layers.words.assign(pixels, 0);
+    layers.nDotV.assign(pixels, 0);
+    layers.ids.assign(pixels, 0);
+    layers.depth.assign(pixels, 0.0f);
+    if (normals) layers.normals.assign(pixels, 0);
+    f.composite = compositor_.composite(layers, nullptr);
     f.totalMs = msSince(start);
     return f;
 }

@@ -14,11 +14,12 @@ namespace glyphcast::dist {
 // the data with the two-level culling into its G-buffer, with the whole set's projection; IceT
 // composites the G-buffers by depth onto rank 0, which shades the composite, so screen-space
 // passes (shading, ambient occlusion, the cell outline) see the whole frame. Each rank's
-// culling keeps its own history (its part's pixel owners). Collective: every rank renders
-// every frame, with the same camera, size and settings. Render thread only.
+// culling keeps its own history (its part's pixel owners). A part's scene carries the whole
+// set's facts (data::WholeSetFacts), so every part is drawn with one projection. Collective:
+// every rank renders every frame, with the same camera, size and settings. Render thread only.
 class RankRenderer {
 public:
-    RankRenderer(MPI_Comm comm, const WholeSet& whole);
+    explicit RankRenderer(MPI_Comm comm);
 
     struct Frame {
         gl::FrameStats local;        // this rank's part
@@ -27,11 +28,11 @@ public:
         double shadeMs = 0;          // rank 0: the composite written back and shaded
         double totalMs = 0;
     };
-    Frame render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings);
-
-    // What this rank's parts are drawn with: `settings` with the whole set's bounds, occlusion
-    // reach and column range.
-    gl::FrameSettings wholeSettings(gl::FrameSettings settings) const;
+    // With `history` (a viewer's, as FrameRenderer::render takes it) or the renderer's own.
+    Frame render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings, gl::ViewHistory* history = nullptr);
+    // Takes part in a frame without a scene (this rank has no part of it, or its load failed):
+    // an empty G-buffer composited with the others'.
+    Frame renderNothing(int width, int height, bool normals);
 
     // Rank 0, after a frame: the shaded image, and the glyph at (x, y) from the top left as
     // (rank << 32) | (particle index + 1) on that rank, 0 for the background.
@@ -42,7 +43,6 @@ public:
 private:
     MPI_Comm comm_;
     int rank_ = 0;
-    WholeSet whole_;
     gl::FrameRenderer renderer_;
     Compositor compositor_;
     std::vector<std::uint64_t> globalIds_;  // rank 0: GL row order

@@ -149,24 +149,4 @@ protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm) {
     return protocol::Box3{{v[0], v[1], v[2]}, {-v[3], -v[4], -v[5]}};
 }
 
-WholeSet reduceWholeSet(const protocol::Box3& localSphereBounds, const data::ParticleSet& set, float typicalRadiusOfRankZero, MPI_Comm comm) {
-    WholeSet w;
-    const protocol::Box3& s = localSphereBounds;
-    const protocol::Box3 c = set.localCentreBounds();
-    // Minima of lo and of -hi in one reduction; an empty box is (+inf, -inf) and drops out.
-    std::array<double, 12> v{s.lo.x, s.lo.y, s.lo.z, -s.hi.x, -s.hi.y, -s.hi.z, c.lo.x, c.lo.y, c.lo.z, -c.hi.x, -c.hi.y, -c.hi.z};
-    MPI_Allreduce(MPI_IN_PLACE, v.data(), 12, MPI_DOUBLE, MPI_MIN, comm);
-    w.sphereBounds = protocol::Box3{{v[0], v[1], v[2]}, {-v[3], -v[4], -v[5]}};
-    w.centreBounds = protocol::Box3{{v[6], v[7], v[8]}, {-v[9], -v[10], -v[11]}};
-    float r = typicalRadiusOfRankZero;
-    MPI_Bcast(&r, 1, MPI_FLOAT, 0, comm);
-    w.typicalRadius = r;
-    // exchangeParticles gave every rank the column and its whole range.
-    if (set.attribute) w.columnRange = glm::vec2(set.attribute->min, set.attribute->max);
-    std::uint64_t count = set.size();
-    MPI_Allreduce(MPI_IN_PLACE, &count, 1, MPI_UINT64_T, MPI_SUM, comm);
-    w.particles = count;
-    return w;
-}
-
 } // namespace glyphcast::dist

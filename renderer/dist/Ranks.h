@@ -11,9 +11,6 @@
 #include <mpi.h>
 
 #include <cstdint>
-#include <optional>
-
-#include <glm/vec2.hpp>
 
 namespace glyphcast::dist {
 
@@ -46,20 +43,6 @@ BinCounter binCounter(const data::ParticleSet& set, MPI_Comm comm);
 // rank's in its order. Float positions only. Throws std::runtime_error where the ranks' sets
 // differ in shape.
 void exchangeParticles(data::ParticleSet& set, const Partition& partition, MPI_Comm comm);
-
-// What every rank draws with, taken over all ranks' parts: the spheres' bounds (relative to the
-// shared origin; the depth range and the cell outline fit them), the typical radius (of the
-// whole set's first particles, as one process takes it: rank 0's share comes first in the
-// file) and the scalar column's range.
-struct WholeSet {
-    protocol::Box3 sphereBounds;
-    protocol::Box3 centreBounds;
-    float typicalRadius = 1.0f;
-    std::optional<glm::vec2> columnRange;
-    std::uint64_t particles = 0;
-};
-// `localSphereBounds`: this rank's scene's (gl::Scene::bounds), empty where it holds none.
-WholeSet reduceWholeSet(const protocol::Box3& localSphereBounds, const data::ParticleSet& set, float typicalRadiusOfRankZero, MPI_Comm comm);
 
 // The whole set's bounds of particle centres (local frame) of every rank's share.
 protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm);

@@ -27,14 +27,26 @@ DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColu
 
 // The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
 // pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
-std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Box3& bounds, const protocol::Camera& camera) {
+// The bounds a frame's projection and outline fit: the scene's, or where it is one rank's part of
+// a bigger set, the whole set's (data::WholeSetFacts), so every part is drawn alike.
+const protocol::Box3& frameBounds(const Scene& scene) {
+    const auto& whole = scene.particles().whole;
+    return whole ? whole->localBounds : scene.bounds();
+}
+
+float typicalRadiusOf(const Scene& scene) {
+    const auto& whole = scene.particles().whole;
+    return whole ? whole->typicalRadius : scene.typicalRadius();
+}
+
+std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& camera) {
     glm::dvec3 corner;
     std::array<glm::dvec3, 3> e;
     if (const auto& cell = scene.particles().cell) {
         corner = cell->corner - scene.origin();
         e = cell->edges;
     } else {
-        const protocol::Box3& b = bounds;
+        const protocol::Box3& b = frameBounds(scene);
         if (b.empty()) return {};
         corner = b.lo;
         e = {glm::dvec3(b.hi.x - b.lo.x, 0, 0), glm::dvec3(0, b.hi.y - b.lo.y, 0), glm::dvec3(0, 0, b.hi.z - b.lo.z)};
@@ -252,7 +264,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
     f.wallStart = std::chrono::steady_clock::now();
     if (!gbuffer_ || gbuffer_->width() != width || gbuffer_->height() != height) gbuffer_ = std::make_unique<GBuffer>(width, height);
     gbuffer_->setNormals(f.s.ambientOcclusion);
-    lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * f.scene.typicalRadius();
+    lastAoRadius_ = !f.s.ambientOcclusion ? 0.0f : f.s.aoRadius > 0.0f ? f.s.aoRadius : view::shading::kAoReachRadii * typicalRadiusOf(f.scene);
     const data::CellGrid& grid = f.scene.grid();
     if (f.s.hiddenTypes != h.hiddenTypes_ || !(f.s.look == h.look_)) {  // owners of a type hidden now must go; a type shown again may own pixels
         h.valid_ = false;
@@ -281,7 +293,7 @@ void FrameRenderer::begin(Frame& f, const protocol::Camera& worldCamera, int wid
         h.boxes_.clear();
         for (const data::GridCell& c : grid.cells()) h.boxes_.push_back(c.bounds);
     }
-    f.clip = protocol::fitClipRange(f.camera, f.s.sceneBounds.value_or(f.scene.bounds()).inflated(f.look.boxGrow));
+    f.clip = protocol::fitClipRange(f.camera, frameBounds(f.scene).inflated(f.look.boxGrow));
     if (f.s.nearPlane > 0) f.clip.nearPlane = f.s.nearPlane;
     view_ = view::makeViewParams(f.camera, f.clip, width, height);
     f.clipPlanes = protocol::shifted(protocol::clipPlanes(f.s.clip), f.scene.origin());
@@ -609,7 +621,7 @@ void FrameRenderer::cullAndDraw(Frame& f) {
 // Stage 4.2, then the next frame's occluders: the owners of the finished frame.
 void FrameRenderer::shadeAndKeepOwners(Frame& f) {
     ViewHistory& h = f.h;
-    lastOutline_ = f.s.cellOutline ? cellEdges(f.scene, f.s.sceneBounds.value_or(f.scene.bounds()), f.camera) : std::vector<glm::vec3>{};
+    lastOutline_ = f.s.cellOutline ? cellEdges(f.scene, f.camera) : std::vector<glm::vec3>{};
     shading_.run(*gbuffer_, view_, shadeSettings(f.s, f.column, lastAoRadius_, lastOutline_));
     stamp(f, Stage::Shading);
     foldOwners(f, drawn_, drawnCount_);

@@ -100,10 +100,6 @@ struct FrameSettings {
     // The simulation cell's edges (the file's cell, else the spheres' bounds) drawn over the
     // frame where no sphere lies in front of them. Shading only.
     bool cellOutline = false;
-    // A part of a bigger data set (one rank's, renderer/dist): the whole set's sphere bounds, in
-    // this scene's frame (relative to its origin), which the depth range and the cell outline are
-    // then fitted to instead of the scene's own, so that every part is drawn with one projection.
-    std::optional<protocol::Box3> sceneBounds;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };

@@ -396,9 +396,9 @@ int renderOnRanks(int argc, char** argv) {
     if (!ok) return 1;
     data::ParticleSet& set = loaded->set;
     a.frame = loaded->frame;
-    // The typical radius and the camera's bounds are the whole set's, as one process takes them.
-    const float typicalRadius = set.typicalRadius();
-    const protocol::Box3 bounds = set.sphereBounds();
+    // Each part is drawn with the whole set's bounds and typical radius, as one process would.
+    set.whole = set.wholeFacts();
+    const protocol::Box3 bounds = set.whole->sphereBounds;
     const std::size_t total = set.size();
     const auto r = static_cast<std::size_t>(ranks.rank()), n = static_cast<std::size_t>(ranks.size());
     const std::size_t first = total * r / n, last = total * (r + 1) / n;
@@ -416,8 +416,7 @@ int renderOnRanks(int argc, char** argv) {
         const glm::ivec3 grid = a.gridSpec.resolve(set.centreBounds());
         const std::size_t kept = set.size();
         gl::Scene scene(std::move(set), grid, a.positions);
-        const dist::WholeSet whole = dist::reduceWholeSet(scene.bounds(), scene.particles(), typicalRadius, ranks.comm());
-        dist::RankRenderer renderer(ranks.comm(), whole);
+        dist::RankRenderer renderer(ranks.comm());
         a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
         a.frameSettings.background = glm::vec3(a.background);
         for (const std::string& name : a.hiddenTypes) {
@@ -444,7 +443,7 @@ int renderOnRanks(int argc, char** argv) {
         const Spread particles = gatherSpread(static_cast<double>(kept), ranks);
         if (root)
             std::printf("ranks     %d: %llu particles, %.0f to %.0f a rank (median %.0f); split and exchanged in %.1f ms\n", ranks.size(),
-                        static_cast<unsigned long long>(whole.particles), particles.min, particles.max, particles.median, exchangeMs);
+                        static_cast<unsigned long long>(scene.particles().whole->particles), particles.min, particles.max, particles.median, exchangeMs);
         std::vector<double> renderMs, compositeMs, totalMs;
         for (std::size_t k = 0; k < cameras.size(); ++k) {
             const dist::RankRenderer::Frame f = renderer.render(scene, cameras[k].camera, a.width, a.height, a.frameSettings);

@@ -4,6 +4,7 @@
 #include "renderer/data/Synthetic.h"
 #include "renderer/dist/DepthMap.h"
 #include "renderer/dist/Partition.h"
+#include "renderer/dist/RegionSource.h"
 
 #include <gtest/gtest.h>
 
@@ -79,6 +80,40 @@ TEST(Partition, DegenerateSetsStillSplit) {
     const Partition empty = split({}, 2);
     EXPECT_TRUE(empty.finished());
     EXPECT_THROW(Partition(protocol::Box3{}, 0), std::invalid_argument);
+}
+
+TEST(RegionSource, RanksTogetherHoldEveryParticleOnceWithTheWholeSetsFacts) {
+    const std::string spec = "synthetic:ablation?n=30000";
+    data::LoadOptions options;
+    options.keepKeys = true;
+    auto openWhole = data::openSource(spec);
+    ASSERT_TRUE(std::holds_alternative<std::unique_ptr<data::ParticleSource>>(openWhole));
+    const data::ParticleSet whole = std::get<std::unique_ptr<data::ParticleSource>>(openWhole)->loadFrame(0, options);
+    const data::WholeSetFacts facts = whole.wholeFacts();
+    std::vector<int> seen(whole.size(), 0);
+    for (int rank = 0; rank < 3; ++rank) {
+        auto opened = data::openSource(spec);
+        RegionSource part(std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened)), rank, 3);
+        const data::ParticleSet set = part.loadFrame(0, options);
+        ASSERT_TRUE(set.whole);
+        EXPECT_EQ(set.whole->particles, whole.size());
+        EXPECT_EQ(set.whole->localBounds.lo, facts.localBounds.lo);
+        EXPECT_EQ(set.whole->localBounds.hi, facts.localBounds.hi);
+        EXPECT_EQ(set.whole->typicalRadius, facts.typicalRadius);
+        EXPECT_EQ(set.origin, whole.origin);
+        EXPECT_NEAR(static_cast<double>(set.size()), whole.size() / 3.0, 0.01 * whole.size());
+        ASSERT_EQ(set.keys.size(), set.size());
+        for (std::size_t i = 0; i < set.size(); ++i) {
+            const std::uint32_t k = set.keys[i];
+            ASSERT_LT(k, whole.size());
+            ++seen[k];
+            EXPECT_EQ(set.positions[i], whole.positions[k]);  // the key is its place in the whole timestep
+            EXPECT_EQ(set.typeOf(i), whole.typeOf(k));
+        }
+        ASSERT_TRUE(part.partition());
+        for (std::size_t i = 0; i < set.size(); ++i) EXPECT_EQ(part.partition()->rankOf(set.positions[i]), rank);
+    }
+    for (int n : seen) ASSERT_EQ(n, 1);
 }
 
 TEST(DepthMap, KeepsEveryDepthDistinctInReverseOrderAndNeverReachesTheBackground) {

@@ -173,6 +173,8 @@ if(GLYPHCAST_HAVE_MPI)
   add_library(glyphcast_dist STATIC
     dist/Compositor.h
     dist/Compositor.cpp
+    dist/OccluderShare.h
+    dist/OccluderShare.cpp
     dist/Ranks.h
     dist/Ranks.cpp
     dist/RankRenderer.h

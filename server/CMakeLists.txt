@@ -107,6 +107,13 @@ add_executable(glyphcast-server ServerMain.cpp tools/ServerBanner.h)
 target_link_libraries(glyphcast-server PRIVATE glyphcast_net glyphcast_service glyphcast_cli)
 target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client")
 glyphcast_warnings(glyphcast-server)
+# On MPI ranks (docs/DISTRIBUTED.md): rank 0 serves and draws through the other ranks.
+if(GLYPHCAST_HAVE_MPI)
+  add_library(glyphcast_ranks STATIC ranks/RankServer.h ranks/RankServer.cpp)
+  target_link_libraries(glyphcast_ranks PUBLIC glyphcast_service glyphcast_dist PRIVATE Boost::json)
+  glyphcast_warnings(glyphcast_ranks)
+  target_link_libraries(glyphcast-server PRIVATE glyphcast_ranks)
+endif()
 
 # The load-test tool: Beast WebSocket clients (its own translation unit, like the server's).
 add_executable(glyphcast-loadtest tools/LoadTestMain.cpp tools/LoadClient.h tools/LoadClient.cpp tools/WsUrl.h)

@@ -7,6 +7,10 @@
 #include "renderer/data/CellGrid.h"
 #include "server/net/HttpServer.h"
 #include "server/service/RenderService.h"
+#include "renderer/dist/Launch.h"
+#ifdef GLYPHCAST_HAVE_MPI
+#include "server/ranks/RankServer.h"
+#endif
 
 #include <chrono>
 #include <cstdio>
@@ -150,6 +154,17 @@ int main(int argc, char** argv) {
     // viewers that come and go leave the heap fragmented: 64 of them for 30 s left the server at
     // 744 MB after they had gone, 285 MB with this (docs/BENCHMARKS.md, "The fault soak").
     mallopt(M_MMAP_THRESHOLD, 1 << 20);
+#ifdef GLYPHCAST_HAVE_MPI
+    // Under mpirun: rank 0 serves and draws through every rank; the others draw its orders.
+    std::optional<dist::Ranks> ranks;
+    if (dist::launchedByMpi()) ranks.emplace(argc, argv);
+#else
+    if (dist::launchedRanks() > 1) {
+        std::fprintf(stderr, "glyphcast-server: started on %d ranks, but built without MPI (cmake -DGLYPHCAST_MPI=ON; deploy/install-deps.sh --profile mpi)\n",
+                     dist::launchedRanks());
+        return 2;
+    }
+#endif
     CommandLine cl = commandLine();
     cl.parse(argc, argv);
     service::ServiceConfig service;
@@ -189,6 +204,23 @@ int main(int argc, char** argv) {
     net.log = logLine;
     jobs.log = logLine;
 
+#ifdef GLYPHCAST_HAVE_MPI
+    std::shared_ptr<ranks::RankLink> link;
+    if (ranks) {
+        ranks::configureForRanks(service, *ranks);
+        if (ranks->rank() != 0) return ranks::runRankWorker(service, *ranks);
+        link = std::make_shared<ranks::RankLink>(*ranks);
+        service.draw = link;
+        logLine("ranks: " + std::to_string(ranks->size()) + ", each drawing its region of every data set; IceT composites onto this one");
+    }
+    // The other ranks end when rank 0 does, however it ends.
+    struct StopRanks {
+        std::shared_ptr<ranks::RankLink>& link;
+        ~StopRanks() {
+            if (link) link->stop();
+        }
+    } stopRanks{link};
+#endif
     try {
         service::RenderService renderService(service);
         std::optional<service::JobManager> jobManager;

@@ -78,8 +78,11 @@ target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Bo
 # process. Only where the MPI build is on (deploy/install-deps.sh --profile mpi).
 if(GLYPHCAST_HAVE_MPI AND GLYPHCAST_MPIEXEC)
   glyphcast_test(dist_tests dist/RanksTest.cpp)
-  target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}")
-  add_dependencies(dist_tests glyphcast-render)
+  target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}"
+                                                GLYPHCAST_SERVER_EXE="$<TARGET_FILE:glyphcast-server>" GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
+                                                GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}")
+  target_link_libraries(dist_tests PRIVATE Boost::json)
+  add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-loadtest)
 endif()
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
@@ -136,6 +139,10 @@ target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encod
 # The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).
 add_test(NAME deploy.SlurmKeepsTheTokenPrivate
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/slurm_token_test.sh ${PROJECT_SOURCE_DIR}/deploy/slurm/glyphcast.sbatch)
+
+# The multi-node script for MPI ranks, dry (bash -n, then stub srun and scontrol).
+add_test(NAME deploy.SlurmRanksStartsEveryRankAndTunnelsToTheFirstNode
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/deploy/slurm_ranks_test.sh ${PROJECT_SOURCE_DIR}/deploy/slurm/glyphcast-ranks.sbatch)
 
 # The systemd unit's jobs folder is writable under its ProtectSystem=strict.
 add_test(NAME deploy.SystemdJobsFolderIsWritable

@@ -12,23 +12,28 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 
 } // namespace
 
-RankRenderer::RankRenderer(MPI_Comm comm) : comm_(comm), compositor_(comm) { MPI_Comm_rank(comm_, &rank_); }
+RankRenderer::RankRenderer(MPI_Comm comm, bool shareOccluders) : comm_(comm), compositor_(comm) {
+    MPI_Comm_rank(comm_, &rank_);
+    if (shareOccluders) share_ = std::make_unique<OccluderShare>(comm_);
+}
 
-RankRenderer::Frame RankRenderer::render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings,
-                                         gl::ViewHistory* history) {
+RankRenderer::Frame RankRenderer::render(gl::FrameRenderer& renderer, gl::Scene& scene, const protocol::Camera& camera, int width, int height,
+                                         const gl::FrameSettings& settings, gl::ViewHistory* history) {
     Frame f;
     const auto start = Clock::now();
     gl::FrameSettings s = settings;
     s.highlight = {};  // picked glyphs are named by their global id, which no rank's shading knows yet
-    f.local = history ? renderer_.render(scene, camera, width, height, s, *history) : renderer_.render(scene, camera, width, height, s);
+    s.occluders = share_.get();
+    f.local = history ? renderer.render(scene, camera, width, height, s, *history) : renderer.render(scene, camera, width, height, s);
+    if (share_) f.shareMs = share_->lastMs();
     auto t0 = Clock::now();
-    gl::GBufferLayers layers = renderer_.target()->readLayers(s.ambientOcclusion);
+    gl::GBufferLayers layers = renderer.target()->readLayers(s.ambientOcclusion);
     f.readMs = msSince(t0);
     f.composite = compositor_.composite(layers, rank_ == 0 ? &globalIds_ : nullptr);
     if (rank_ == 0) {
         t0 = Clock::now();
-        renderer_.target()->writeLayers(layers);
-        renderer_.shadeAgain(s, gl::FrameRenderer::columnOf(scene, s) != nullptr);
+        renderer.target()->writeLayers(layers);
+        renderer.shadeAgain(s, gl::FrameRenderer::columnOf(scene, s) != nullptr);
         glFinish();
         f.shadeMs = msSince(t0);
         width_ = width;

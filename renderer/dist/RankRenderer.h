@@ -1,11 +1,13 @@
 #pragma once
 
 #include "renderer/dist/Compositor.h"
+#include "renderer/dist/OccluderShare.h"
 #include "renderer/dist/Ranks.h"
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/Scene.h"
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace glyphcast::dist {
@@ -19,32 +21,34 @@ namespace glyphcast::dist {
 // every rank renders every frame, with the same camera, size and settings. Render thread only.
 class RankRenderer {
 public:
-    explicit RankRenderer(MPI_Comm comm);
+    // `shareOccluders`: the ranks cull for each other (OccluderShare); else plain sort-last.
+    RankRenderer(MPI_Comm comm, bool shareOccluders);
 
     struct Frame {
         gl::FrameStats local;        // this rank's part
+        double shareMs = 0;          // the occluders' exchange (OccluderShare)
         double readMs = 0;           // its G-buffer to the host
         Compositor::Times composite;
         double shadeMs = 0;          // rank 0: the composite written back and shaded
         double totalMs = 0;
     };
-    // With `history` (a viewer's, as FrameRenderer::render takes it) or the renderer's own.
-    Frame render(gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings, gl::ViewHistory* history = nullptr);
+    // Into `renderer` (whose G-buffer and colour then hold the whole frame on rank 0), with
+    // `history` (a viewer's, as FrameRenderer::render takes it) or the renderer's own.
+    Frame render(gl::FrameRenderer& renderer, gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings,
+                 gl::ViewHistory* history = nullptr);
     // Takes part in a frame without a scene (this rank has no part of it, or its load failed):
     // an empty G-buffer composited with the others'.
     Frame renderNothing(int width, int height, bool normals);
 
-    // Rank 0, after a frame: the shaded image, and the glyph at (x, y) from the top left as
-    // (rank << 32) | (particle index + 1) on that rank, 0 for the background.
-    view::Image read(bool withDepth = false) const { return renderer_.read(withDepth); }
+    // Rank 0, after a frame: the glyph at (x, y) from the top left as (rank << 32) | (particle
+    // index + 1) on that rank, 0 for the background.
     std::uint64_t globalIdAt(int x, int y) const;
-    gl::FrameRenderer& renderer() { return renderer_; }
 
 private:
     MPI_Comm comm_;
     int rank_ = 0;
-    gl::FrameRenderer renderer_;
     Compositor compositor_;
+    std::unique_ptr<OccluderShare> share_;
     std::vector<std::uint64_t> globalIds_;  // rank 0: GL row order
     int width_ = 0, height_ = 0;
 };

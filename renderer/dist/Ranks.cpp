@@ -10,8 +10,14 @@
 namespace glyphcast::dist {
 
 Ranks::Ranks(int& argc, char**& argv) {
+    // Serialized: the server's render thread, not the one that starts MPI, makes its calls
+    // (never two threads at once).
     int provided = 0;
-    MPI_Init_thread(&argc, &argv, MPI_THREAD_FUNNELED, &provided);
+    MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
+    if (provided < MPI_THREAD_SERIALIZED) {
+        MPI_Finalize();
+        throw std::runtime_error("this MPI cannot be called from a thread other than the one that started it (MPI_THREAD_SERIALIZED)");
+    }
     MPI_Comm_dup(MPI_COMM_WORLD, &comm_);
     MPI_Comm_rank(comm_, &rank_);
     MPI_Comm_size(comm_, &size_);

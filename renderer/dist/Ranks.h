@@ -15,7 +15,7 @@
 namespace glyphcast::dist {
 
 // MPI for the life of the process: initialised on construction, finalised on destruction.
-// MPI_THREAD_FUNNELED: only the thread that made it calls MPI.
+// MPI_THREAD_SERIALIZED: any one thread at a time calls MPI (the server's render thread).
 class Ranks {
 public:
     Ranks(int& argc, char**& argv);

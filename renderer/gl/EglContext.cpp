@@ -54,12 +54,11 @@ EglContext::EglContext(const EglOptions& options) {
         display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[static_cast<std::size_t>(options.device)], nullptr);
         platform_ = "device " + std::to_string(options.device);
     } else if (!devices.empty()) {
-        std::size_t pick = 0;
+        std::vector<std::size_t> hardware;
         for (std::size_t i = 0; i < devices.size(); ++i)
-            if (!isSoftwareDevice(devices[i])) {
-                pick = i;
-                break;
-            }
+            if (!isSoftwareDevice(devices[i])) hardware.push_back(i);
+        std::size_t pick = 0;
+        if (!hardware.empty()) pick = hardware[options.hardwareIndex > 0 ? static_cast<std::size_t>(options.hardwareIndex) % hardware.size() : 0];
         display = eglGetPlatformDisplayEXT(EGL_PLATFORM_DEVICE_EXT, devices[pick], nullptr);
         platform_ = "device " + std::to_string(pick);
     }

@@ -6,6 +6,9 @@ namespace glyphcast::gl {
 
 struct EglOptions {
     int device = -1;     // index into the EGL devices; -1 picks a hardware device if any
+    // With device -1: the k-th hardware device, k = this modulo their count (an MPI rank's local
+    // rank: the ranks of a GPU node take its GPUs in turn); -1 the first.
+    int hardwareIndex = -1;
     bool debug = false;  // KHR_debug context with messages on stderr (on in debug builds)
 };
 

@@ -492,6 +492,8 @@ void FrameRenderer::testCells(Frame& f) {
     stamp(f, Stage::Queries);
     // Stage 3: HZB.
     f.hzb = f.vertexCulling || (f.cellCulling && s.cellTest == protocol::CellTestMethod::Hzb && !f.testBoxes.empty());
+    // Other ranks' occluders, into the pre-pass depth (every rank, every culled frame).
+    if (s.occluders && f.culling) s.occluders->exchange(*gbuffer_);
     if (f.hzb) pyramid_.build(gbuffer_->depth(), f.width, f.height);
     stamp(f, Stage::Pyramid);
     // The pre-pass's gaps filled with the depths of the glyphs just behind the owners. With the

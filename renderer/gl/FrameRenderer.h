@@ -41,6 +41,20 @@ enum class HoleFillMode { RunnersUp, OwnerBlocks, Off };
 std::optional<HoleFillMode> parseHoleFillMode(std::string_view name);
 std::string_view holeFillModeName(HoleFillMode mode);
 
+// Occluders of other processes drawing other parts of the same frame (MPI ranks, renderer/dist):
+// the culling then also skips what their glyphs hide. Called on every rank at the same point of
+// every culled frame (a collective).
+class OccluderExchange {
+public:
+    virtual ~OccluderExchange() = default;
+    // After the pre-pass (last frame's owners at their exact depth), before the pyramid: where
+    // the others' occluders lie nearer, `target` takes their depth with no glyph (id 0, so the
+    // composite takes the pixel from the rank that drew it), and a pre-pass glyph of this rank
+    // behind them leaves the pixel, so it is no owner next frame. The pyramid, the depth test
+    // and every culling test then see the others' occluders too.
+    virtual void exchange(GBuffer& target) = 0;
+};
+
 struct FrameSettings {
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
@@ -100,6 +114,9 @@ struct FrameSettings {
     // The simulation cell's edges (the file's cell, else the spheres' bounds) drawn over the
     // frame where no sphere lies in front of them. Shading only.
     bool cellOutline = false;
+    // On MPI ranks: the others' occluders, exchanged before the tests (null: this one's alone).
+    // Speed only: the composited image is the same.
+    OccluderExchange* occluders = nullptr;
 };
 
 enum class Stage : int { Prepass, Queries, Pyramid, Fill, CellTest, Upload, Cull, Glyphs, Shading, Occluders, Count };

@@ -135,7 +135,7 @@ Reply datasetsReply(const service::RenderService& service) { return Reply::json(
 
 Reply statsReply(const service::RenderService& service, std::chrono::steady_clock::time_point started) {
     const service::RenderService::Stats s = service.stats();
-    return Reply::json(json::serialize(json::object{
+    json::object out{
         {"sessions", s.sessions},
         {"fps", s.fps},
         {"frames", s.frames},
@@ -150,7 +150,18 @@ Reply statsReply(const service::RenderService& service, std::chrono::steady_cloc
                                {"loads", s.cacheLoads}, {"failed_loads", s.cacheFailedLoads}, {"evictions", s.cacheEvictions}, {"hits", s.cacheHits},
                                {"misses", s.cacheMisses}, {"load_ms_mean", s.cacheLoadMsMean}, {"kept_layouts", s.cacheKeptLayouts}}},
         {"renderer", service.rendererName()},
-        {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}}));
+        {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};
+    if (!s.ranks.empty()) {
+        // On MPI ranks: each rank's part of the frames and the composite (docs/DISTRIBUTED.md).
+        json::array ranks;
+        for (const auto& r : s.ranks)
+            ranks.push_back(json::object{{"rank", r.rank}, {"particles", r.particles}, {"render_ms", json::object{{"p50", r.renderP50}, {"p95", r.renderP95}}},
+                                         {"read_ms_p50", r.readP50}, {"composite_ms_p50", r.compositeP50}, {"glyphs_drawn_p50", r.glyphsP50}});
+        out["ranks"] = std::move(ranks);
+        out["composite"] = json::object{{"ms", json::object{{"p50", s.compositeP50}, {"p95", s.compositeP95}}}, {"shade_ms_p50", s.shadeP50},
+                                        {"bytes_sent_p50", s.compositeBytesP50}};
+    }
+    return Reply::json(json::serialize(out));
 }
 
 Reply jobsReply(service::JobManager* jobs, const service::RenderService& service, Method method, std::string_view path, const std::string& body) {

@@ -1,4 +1,5 @@
 #include "server/service/RenderService.h"
+#include "server/service/FrameDraw.h"
 #include "server/service/RenderState.h"
 
 #include "protocol/FrameHeader.h"
@@ -193,6 +194,7 @@ RenderService::Stats RenderService::stats() const {
         s.cacheMisses = c.misses;
         s.cacheLoadMsMean = c.loads ? c.totalLoadMs / static_cast<double>(c.loads) : 0.0;
     }
+    if (config_.draw) config_.draw->fillStats(s);
     return s;
 }
 
@@ -219,7 +221,9 @@ void RenderService::run(std::promise<void>* ready) {
 
 // The GL context, the encoder, and every data set's first frame.
 void RenderService::startUp(RenderState& state) {
-    state.context = std::make_unique<gl::EglContext>(gl::EglOptions{config_.eglDevice, false});
+    gl::EglOptions egl{config_.eglDevice, false};
+    egl.hardwareIndex = config_.eglHardwareIndex;
+    state.context = std::make_unique<gl::EglContext>(egl);
     state.encoder = std::make_unique<encode::FrameEncoder>();
     TimestepCacheConfig cache;
     cache.budgetBytes = config_.cacheBytes;
@@ -230,6 +234,7 @@ void RenderService::startUp(RenderState& state) {
     cache.keepLayouts = config_.keepLayouts;
     cache.log = [this](const std::string& line) { log(line); };
     cache.beforeLoad = config_.beforeLoad;
+    cache.wrapSource = config_.wrapSource;
     cache.changed = [this] {
         {
             std::lock_guard lock(mutex_);
@@ -263,10 +268,14 @@ void RenderService::serve(RenderState& state) {
             lock.unlock();
             for (std::uint64_t id : closed) {
                 state.renderers.forgetSession(id);  // GL objects: this thread
+                if (config_.draw) config_.draw->forget(ViewOf{false, id});
                 state.shown.erase(id);
                 state.videos.erase(id);
             }
-            for (std::uint64_t key : released) state.renderers.forgetStills(key);
+            for (std::uint64_t key : released) {
+                state.renderers.forgetStills(key);
+                if (config_.draw) config_.draw->forget(ViewOf{true, key});
+            }
             const std::uint64_t gpuBytes = state.gpuBytes();
             lock.lock();
             stats_.gpuBytesNow(gpuBytes);  // /api/stats shows the memory given back, not the last frame's
@@ -474,7 +483,8 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     frameSettings.cellOutline = settings.outline;
     frameSettings.ambientOcclusion = settings.ambientOcclusion == protocol::AoMode::Always ||
                                      (settings.ambientOcclusion == protocol::AoMode::Stills && job.kind == FrameKind::Still);
-    const glyphcast::gl::FrameStats stats = renderer.render(*scene, job.camera, width, height, frameSettings, state.renderers.sessionHistory(job.session));
+    const FrameOrder order{shows, ViewOf{false, job.session}, job.camera, width, height, frameSettings};
+    const glyphcast::gl::FrameStats stats = detail::drawFrame(config_.draw.get(), renderer, *scene, order, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     const EncodedImage encoded = job.kind == FrameKind::Interactive && settings.interactiveCodec == protocol::Codec::H264
@@ -589,9 +599,24 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
         fs.hiddenTypes = detail::typeBits(*shown.scene, shown.settings.hiddenTypes);  // what the viewer sees is what is picked
         fs.clip = shown.settings.clip;
         fs.look = shown.settings.look;
-        renderer.render(*shown.scene, camera, width, height, fs, state.renderers.sessionHistory(id));
+        detail::drawFrame(config_.draw.get(), renderer, *shown.scene, FrameOrder{shown.key, ViewOf{false, id}, camera, width, height, fs},
+                          state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
-        const std::uint32_t glyph = renderer.idAt(px, py);
+        std::uint32_t glyph = renderer.idAt(px, py);
+        if (config_.draw) {
+            // On ranks: the glyph of whichever rank drew the pixel; another's describes its particle.
+            const std::uint64_t global = config_.draw->globalIdAt(px, py);
+            glyph = static_cast<std::uint32_t>(global);
+            if (const int rank = static_cast<int>(global >> 32); glyph > 0 && rank != 0) {
+                if (auto described = config_.draw->describe(rank, shown.key, glyph - 1)) {
+                    described->seq = result.seq;
+                    described->dataset = result.dataset;
+                    described->timestep = result.timestep;
+                    result = std::move(*described);
+                }
+                glyph = 0;  // not a particle of this rank's scene
+            }
+        }
         if (glyph > 0 && glyph <= scene.particles().size()) {
             const std::size_t index = glyph - 1;
             const data::ParticleSet& set = scene.particles();

@@ -35,10 +35,12 @@ struct Image;
 namespace glyphcast::service {
 
 struct EncodedImage;  // FrameMessage.h
+class FrameDraw;      // FrameDraw.h
 
 struct ServiceConfig {
     std::vector<DatasetSpec> datasets;
     int eglDevice = -1;
+    int eglHardwareIndex = -1;  // EglOptions::hardwareIndex (an MPI rank's local rank)
     protocol::Limits limits;
     std::chrono::milliseconds stillDelay{300};  // camera still this long: one full-quality frame
     // An HTTP still that waited this long in the queue is answered 503 (Retry-After) instead of
@@ -53,6 +55,10 @@ struct ServiceConfig {
     bool keepLayouts = true;  // TimestepCacheConfig's
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
     std::function<void(const FrameKey&)> beforeLoad;  // TimestepCacheConfig's (tests)
+    // On MPI ranks (server/ranks): how frames are drawn, and each data set's source wrapped to
+    // the rank's part (TimestepCacheConfig::wrapSource). Null: this process draws everything.
+    std::shared_ptr<FrameDraw> draw;
+    std::function<std::unique_ptr<data::ParticleSource>(std::unique_ptr<data::ParticleSource>)> wrapSource;
 };
 
 // One image rendered off the interactive path: an HTTP still or a frame of a job.

@@ -7,6 +7,7 @@
 #include "renderer/gl/FrameRenderer.h"
 #include "server/encode/FrameEncoder.h"
 #include "server/encode/VideoEncoder.h"
+#include "server/service/FrameDraw.h"
 #include "server/service/RenderService.h"
 #include "server/service/RendererPool.h"
 #include "server/service/TimestepCache.h"
@@ -64,6 +65,13 @@ namespace detail {
 // and highlight: in the particles picked there, else through the scene's keys (an index, or a
 // linear search when the keys are too sparse for one: once per timestep shown).
 std::array<std::uint32_t, 2> highlightGlyphs(ShownFrame& shown, const gl::Scene& scene, const std::vector<std::uint32_t>& ids);
+
+// Draws `order` over `scene`: through `draw` on MPI ranks (every rank's part composited), else
+// with the renderer alone.
+inline gl::FrameStats drawFrame(FrameDraw* draw, gl::FrameRenderer& renderer, gl::Scene& scene, const FrameOrder& order, gl::ViewHistory& history) {
+    if (draw) return draw->draw(renderer, scene, order, history);
+    return renderer.render(scene, order.camera, order.width, order.height, order.settings, history);
+}
 
 // The bits of `scene`'s types named in `names` (FrameSettings::hiddenTypes).
 inline std::array<std::uint32_t, 8> typeBits(const gl::Scene& scene, const std::vector<std::string>& names) {

@@ -29,6 +29,16 @@ struct StatsSnapshot {
     std::uint64_t cacheKeptLayouts = 0;
     std::size_t cacheEntries = 0, cacheLoading = 0;
     double cacheLoadMsMean = 0;
+    // On MPI ranks (server/ranks): each rank's part of the frames (the last kTimesKept), and the
+    // composite's cost on rank 0. Empty on one process.
+    struct Rank {
+        int rank = 0;
+        std::uint64_t particles = 0;
+        double renderP50 = 0, renderP95 = 0, readP50 = 0, compositeP50 = 0, glyphsP50 = 0;
+    };
+    std::vector<Rank> ranks;
+    double compositeP50 = 0, compositeP95 = 0, shadeP50 = 0;
+    std::uint64_t compositeBytesP50 = 0;
 };
 
 class ServiceStats {

@@ -108,6 +108,7 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         auto opened = data::openSource(spec.spec);
         if (auto* e = std::get_if<data::DataError>(&opened)) throw std::runtime_error("data set \"" + spec.name + "\": " + e->what());
         dataset->source = std::move(std::get<std::unique_ptr<data::ParticleSource>>(opened));
+        if (config_.wrapSource) dataset->source = config_.wrapSource(std::move(dataset->source));
         std::size_t frame = 0;
         data::applySpecParams(data::parseDataSpec(spec.spec), dataset->options, frame);
         dataset->options.keepKeys = true;
@@ -129,8 +130,8 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         protocol::DatasetInfo& info = dataset->info;
         info.name = spec.name;
         info.source = spec.spec;
-        info.particles = set.size();
-        info.bounds = set.sphereBounds();
+        info.particles = set.whole ? set.whole->particles : set.size();
+        info.bounds = set.whole ? set.whole->sphereBounds : set.sphereBounds();
         info.colourBy = dataset->source->attributeNames();
         for (const data::ParticleType& t : set.types) info.types.push_back({t.name, {t.colour.r, t.colour.g, t.colour.b}});
         info.following = config_.poll.count() > 0 && dataset->source->followable();

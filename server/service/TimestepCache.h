@@ -73,6 +73,9 @@ struct TimestepCacheConfig {
     std::function<void()> changed;
     // Called on a loader thread as each load starts (tests hold loads back with it).
     std::function<void(const FrameKey&)> beforeLoad;
+    // Wraps each data set's source as it is opened: on MPI ranks, one that keeps the rank's part
+    // of every timestep (dist::RegionSource). A part's DatasetInfo names the whole set.
+    std::function<std::unique_ptr<data::ParticleSource>(std::unique_ptr<data::ParticleSource>)> wrapSource;
 };
 
 // The default budget: a quarter of the machine's memory, and never less than every data set's

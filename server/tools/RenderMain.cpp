@@ -109,6 +109,9 @@ CommandLine makeCommandLine() {
         ("sync-stages", CommandLine::flag(),
          "finish each stage before the next, so the per-stage GPU times are honest on llvmpipe (whose rasteriser runs behind); slower")
         ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)")
+        ("no-shared-occluders", CommandLine::flag(),
+         "under mpirun: plain sort-last, each rank culling only by its own glyphs (default: the ranks share a coarse depth image and cull for "
+         "each other; docs/DISTRIBUTED.md); the image is the same")
         ("list-devices", CommandLine::flag(), "print the EGL devices and exit");
     return cl;
 }
@@ -411,12 +414,14 @@ int renderOnRanks(int argc, char** argv) {
     const protocol::Camera camera = chooseCamera(a, bounds);
     try {
         // On GPU nodes each rank takes the device of its local rank (--egl-device pins one).
-        int device = a.device;
-        gl::EglContext context(gl::EglOptions{device, false});
+        gl::EglOptions egl{a.device, false};
+        egl.hardwareIndex = ranks.localRank();
+        gl::EglContext context(egl);
         const glm::ivec3 grid = a.gridSpec.resolve(set.centreBounds());
         const std::size_t kept = set.size();
         gl::Scene scene(std::move(set), grid, a.positions);
-        dist::RankRenderer renderer(ranks.comm());
+        gl::FrameRenderer renderer;
+        dist::RankRenderer ranker(ranks.comm(), !cl.has("no-shared-occluders"));
         a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
         a.frameSettings.background = glm::vec3(a.background);
         for (const std::string& name : a.hiddenTypes) {
@@ -446,11 +451,13 @@ int renderOnRanks(int argc, char** argv) {
                         static_cast<unsigned long long>(scene.particles().whole->particles), particles.min, particles.max, particles.median, exchangeMs);
         std::vector<double> renderMs, compositeMs, totalMs;
         for (std::size_t k = 0; k < cameras.size(); ++k) {
-            const dist::RankRenderer::Frame f = renderer.render(scene, cameras[k].camera, a.width, a.height, a.frameSettings);
+            const dist::RankRenderer::Frame f = ranker.render(renderer, scene, cameras[k].camera, a.width, a.height, a.frameSettings);
             // Each frame's slowest rank, and rank 0's whole frame.
             const Spread local = gatherSpread(f.local.wallMs, ranks);
             const Spread composite = gatherSpread(f.composite.compositeMs, ranks);
             const Spread drawn = gatherSpread(static_cast<double>(f.local.glyphsDrawn()), ranks);
+            double sums[2] = {static_cast<double>(f.local.glyphsDrawn()), static_cast<double>(f.local.candidates)};
+            MPI_Allreduce(MPI_IN_PLACE, sums, 2, MPI_DOUBLE, MPI_SUM, ranks.comm());
             if (!root) continue;
             renderMs.push_back(local.max);
             compositeMs.push_back(composite.max);
@@ -458,9 +465,9 @@ int renderOnRanks(int argc, char** argv) {
             const std::string out = a.pathArg.empty() ? a.outPath : *tools::framePattern(a.outPath, k);
             if (!a.pathArg.empty() || k + 1 == cameras.size()) {
                 encode::writeImageFile(out, renderer.read(encode::imageFormatForPath(out) == protocol::ImageFormat::Exr), writeOptions);
-                std::printf("frame %zu  render %.1f ms (slowest rank; fastest %.1f), read %.1f, composite %.1f (IceT %.1f, %llu B sent), shade %.1f, total %.1f ms; glyphs %.0f to %.0f a rank; wrote %s\n",
+                std::printf("frame %zu  render %.1f ms (slowest rank; fastest %.1f), read %.1f, composite %.1f (IceT %.1f, %llu B sent), shade %.1f, total %.1f ms; occluders shared in %.1f ms; glyphs %.0f to %.0f a rank, %.0f in all, of %.0f candidates; wrote %s\n",
                             k, local.max, local.min, f.readMs, composite.max, f.composite.icetCompositeMs,
-                            static_cast<unsigned long long>(f.composite.bytesSent), f.shadeMs, f.totalMs, drawn.min, drawn.max, out.c_str());
+                            static_cast<unsigned long long>(f.composite.bytesSent), f.shadeMs, f.totalMs, f.shareMs, drawn.min, drawn.max, sums[0], sums[1], out.c_str());
             }
         }
         if (root && cameras.size() > 1)

@@ -6,7 +6,12 @@
 #include "server/encode/ImageFile.h"
 #include "tests/support/TestSupport.h"
 
+#include <boost/json.hpp>
 #include <gtest/gtest.h>
+
+#include <chrono>
+#include <sstream>
+#include <thread>
 
 #include <cstdio>
 #include <fstream>
@@ -76,7 +81,8 @@ INSTANTIATE_TEST_SUITE_P(Stills, RanksMatchOneProcess,
                          ::testing::Values(Case{"crack_front", "--data 'synthetic:crack?n=20000'" + kSize},
                                            Case{"crack_iso_no_culling", "--data 'synthetic:crack?n=20000' --view iso --culling none" + kSize},
                                            Case{"ablation_top_ao_outline", "--data 'synthetic:ablation?n=20000' --view top --ao --outline" + kSize},
-                                           Case{"random_side_frames", "--data 'synthetic:random?n=15000' --view side --frames 3" + kSize}),
+                                           Case{"random_side_frames", "--data 'synthetic:random?n=15000' --view side --frames 3" + kSize},
+                                           Case{"crack_iso_plain_sort_last", "--data 'synthetic:crack?n=20000' --view iso --frames 3 --no-shared-occluders" + kSize}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
 // A moving camera: every frame of a short orbit, each rank's culling carrying its owners from
@@ -98,6 +104,34 @@ TEST(Ranks, AnOrbitMatchesOneProcessFrameByFrame) {
     }
 }
 
+// The total of "glyphs ... N in all" on a frame line of glyphcast-render on ranks.
+double glyphsInAll(const std::string& output) {
+    const std::size_t at = output.rfind(" in all,");
+    if (at == std::string::npos) return -1;
+    const std::size_t from = output.rfind(' ', at - 1);
+    return std::stod(output.substr(from + 1, at - from - 1));
+}
+
+// Ranks that cull for each other: looking along the split, the back rank's glyphs hide behind
+// the front rank's, and with the occluders shared it draws next to none of them; the image is
+// the same either way, and the same as one process's.
+TEST(Ranks, RanksCullWhatOtherRanksHideAndTheImageStaysTheSame) {
+    test::TempDir dir;
+    // The crack slab is widest along x: the first cut is across x, and this camera looks along it.
+    const std::string args = "--data 'synthetic:crack?n=20000' --camera '{\"eye\":[-400,40,20],\"target\":[75,38,18],\"up\":[0,1,0],\"fov\":30}' --frames 3" + kSize;
+    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + args + " --out " + dir.file("one.png"));
+    ASSERT_EQ(r.status, 0) << r.output;
+    const ToolRun shared = runCommand(onRanks(2) + " " + args + " --out " + dir.file("shared.png"));
+    ASSERT_EQ(shared.status, 0) << shared.output;
+    const ToolRun plain = runCommand(onRanks(2) + " " + args + " --no-shared-occluders --out " + dir.file("plain.png"));
+    ASSERT_EQ(plain.status, 0) << plain.output;
+    const double withShare = glyphsInAll(shared.output), without = glyphsInAll(plain.output);
+    ASSERT_GT(withShare, 0) << shared.output;
+    EXPECT_LT(withShare, 0.75 * without) << "shared " << withShare << " glyphs, plain sort-last " << without;
+    EXPECT_EQ(test::compareImages(readPng(dir.file("shared.png")), readPng(dir.file("one.png")), 0, 0, "ranks-shared").differing, 0u);
+    EXPECT_EQ(test::compareImages(readPng(dir.file("plain.png")), readPng(dir.file("one.png")), 0, 0, "ranks-plain").differing, 0u);
+}
+
 // The near/far 1e7 hard case on ranks: spheres from one radius to 10^7 radii away all survive
 // the depth map into IceT's order, none rounded to its background.
 TEST(Ranks, NearAndFarSpheresSurviveTheComposite) {
@@ -113,6 +147,100 @@ TEST(Ranks, NearAndFarSpheresSurviveTheComposite) {
     ASSERT_EQ(r.status, 0) << r.output;
     const test::ImageDiff d = test::compareImages(readPng(dir.file("two.png")), readPng(dir.file("one.png")), 0, 0, "ranks-nearfar");
     EXPECT_EQ(d.differing, 0u);
+}
+
+} // namespace
+} // namespace glyphcast
+
+namespace glyphcast {
+namespace {
+
+// glyphcast-server on 2 ranks: a still over HTTP equals one process's image of the same camera,
+// WebSocket viewers get their frames without errors, and /api/stats shows each rank's part.
+class RankServer : public ::testing::Test {
+protected:
+    void SetUp() override {
+        const std::string out = dir.file("server.out");
+        const std::string command = onServerRanks(2) + " --data 'synthetic:crack?n=20000' --port 0 --token none --jobs-dir none > " + out + " 2> " +
+                                    dir.file("server.err") + " & echo $! > " + dir.file("pid");
+        ASSERT_EQ(std::system(command.c_str()), 0);
+        for (int i = 0; i < 600 && port == 0; ++i) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(100));
+            std::ifstream in(out);
+            std::string line;
+            while (std::getline(in, line))
+                if (const auto at = line.find("on 127.0.0.1:"); at != std::string::npos) port = std::stoi(line.substr(at + 13));
+        }
+        ASSERT_NE(port, 0) << "the server on ranks did not start: " << slurp(dir.file("server.err"));
+    }
+    void TearDown() override {
+        std::ifstream pid(dir.file("pid"));
+        int p = 0;
+        if (pid >> p && p > 0) {
+            std::system(("kill -TERM " + std::to_string(p) + "; for i in $(seq 100); do kill -0 " + std::to_string(p) + " 2>/dev/null || break; sleep 0.1; done").c_str());
+        }
+        const std::string err = slurp(dir.file("server.err"));
+        // Rank 0 stopped the other rank's loop: it did not die under a signal or an abort.
+        EXPECT_EQ(err.find("MPI_ABORT"), std::string::npos) << err;
+        EXPECT_EQ(err.find("exited on signal"), std::string::npos) << err;
+    }
+    static std::string onServerRanks(int ranks) {
+        std::string launcher = onRanks(ranks);
+        return launcher.replace(launcher.rfind(GLYPHCAST_RENDER_EXE), std::string(GLYPHCAST_RENDER_EXE).size(), GLYPHCAST_SERVER_EXE);
+    }
+    static std::string slurp(const std::string& path) {
+        std::ifstream in(path);
+        std::stringstream s;
+        s << in.rdbuf();
+        return s.str();
+    }
+    // POSTs `body` to `target` (Debian's python, as the loader tests use it) into `file`.
+    int post(const std::string& target, const std::string& body, const std::string& file) const {
+        const std::string script = dir.write("post.py", "import sys, urllib.request\n"
+                                                        "r = urllib.request.urlopen(urllib.request.Request(sys.argv[1], data=sys.argv[2].encode(), method='POST'))\n"
+                                                        "open(sys.argv[3], 'wb').write(r.read())\n");
+        return std::system((std::string(GLYPHCAST_PYTHON) + " " + script + " http://127.0.0.1:" + std::to_string(port) + target + " '" + body + "' " + file).c_str());
+    }
+    int get(const std::string& target, const std::string& file) const {
+        const std::string script = dir.write("get.py", "import sys, urllib.request\nopen(sys.argv[2], 'wb').write(urllib.request.urlopen(sys.argv[1]).read())\n");
+        return std::system((std::string(GLYPHCAST_PYTHON) + " " + script + " http://127.0.0.1:" + std::to_string(port) + target + " " + file).c_str());
+    }
+    test::TempDir dir;
+    int port = 0;
+};
+
+TEST_F(RankServer, AStillEqualsOneProcessAndViewersGetFrames) {
+    const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
+    ASSERT_EQ(post("/api/render", R"({"dataset":"crack","width":160,"height":120,"format":"png","camera":)" + camera + "}", dir.file("still.png")), 0);
+    const ToolRun one = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --data 'synthetic:crack?n=20000' --size 160x120 --camera '" + camera + "' --out " + dir.file("one.png"));
+    ASSERT_EQ(one.status, 0) << one.output;
+    const test::ImageDiff d = test::compareImages(readPng(dir.file("still.png")), readPng(dir.file("one.png")), 0, 0, "rank-server-still");
+    EXPECT_EQ(d.differing, 0u);
+
+    const std::string json = dir.file("load.json");
+    const std::string load = std::string(GLYPHCAST_LOADTEST_EXE) + " --url ws://127.0.0.1:" + std::to_string(port) + "/ws --clients 2 --duration 2 --size 96x72 --json " +
+                             json + " > /dev/null";
+    ASSERT_EQ(std::system(load.c_str()), 0) << load;
+    const boost::json::object result = boost::json::parse(slurp(json)).at("result").as_object();
+    EXPECT_EQ(result.at("errors").as_int64(), 0);
+    for (const boost::json::value& c : result.at("per_client").as_array()) EXPECT_GT(c.at("frames").as_int64(), 0) << boost::json::serialize(c);
+
+    ASSERT_EQ(get("/api/stats", dir.file("stats.json")), 0);
+    const boost::json::object stats = boost::json::parse(slurp(dir.file("stats.json"))).as_object();
+    ASSERT_TRUE(stats.contains("ranks")) << boost::json::serialize(stats);
+    const boost::json::array& ranks = stats.at("ranks").as_array();
+    ASSERT_EQ(ranks.size(), 2u);
+    std::int64_t particles = 0;
+    for (const boost::json::value& r : ranks) {
+        particles += r.at("particles").as_int64();
+        EXPECT_GT(r.at("render_ms").at("p50").as_double(), 0.0);
+        EXPECT_GT(r.at("glyphs_drawn_p50").as_double(), 0.0);
+    }
+    EXPECT_EQ(particles, 20000);  // the ranks' parts are the whole set, each particle once
+    EXPECT_GT(stats.at("composite").at("ms").at("p50").as_double(), 0.0);
+    // The data set as clients see it is the whole set, not rank 0's part.
+    ASSERT_EQ(get("/api/datasets", dir.file("datasets.json")), 0);
+    EXPECT_EQ(boost::json::parse(slurp(dir.file("datasets.json"))).at("datasets").at(0).at("particles").as_int64(), 20000);
 }
 
 } // namespace

@@ -35,11 +35,6 @@ add_library(glyphcast_data STATIC
   data/TextFormats.h
   data/TextFormats.cpp
   data/TextScan.h
-  dist/DepthMap.h
-  dist/Partition.h
-  dist/Partition.cpp
-  dist/RegionSource.h
-  dist/RegionSource.cpp
 )
 target_link_libraries(glyphcast_data PUBLIC glyphcast_protocol glm::glm PRIVATE ZLIB::ZLIB PkgConfig::ZSTD)
 if(GLYPHCAST_HAVE_H5MD)
@@ -63,6 +58,8 @@ set(GLYPHCAST_SHADERS
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/common.glsl
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/cull_blocks.comp
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/depth_take.frag
+  ${CMAKE_CURRENT_SOURCE_DIR}/shaders/depth_tiles.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/empty.frag
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fill.comp
   ${CMAKE_CURRENT_SOURCE_DIR}/shaders/fullscreen.vert
@@ -118,6 +115,8 @@ add_library(glyphcast_renderer STATIC
   gl/DeferredShading.cpp
   gl/DepthPyramid.h
   gl/DepthPyramid.cpp
+  gl/DepthTiles.h
+  gl/DepthTiles.cpp
   gl/Device.h
   gl/Dispatch.h
   gl/EglContext.h
@@ -167,8 +166,19 @@ add_library(glyphcast_reference STATIC
 target_link_libraries(glyphcast_reference PUBLIC glyphcast_view glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_reference)
 
-# renderer/dist: rendering on MPI ranks, composited by IceT (docs/DISTRIBUTED.md). Only with
-# GLYPHCAST_MPI; the partition and the depth map (GL- and MPI-free) are in glyphcast_data.
+# renderer/dist: rendering on MPI ranks, composited by IceT (docs/DISTRIBUTED.md). Its GL- and
+# MPI-free parts (the split of space, the region a rank keeps, the depth IceT sees) always build,
+# and are tested without MPI; the rest only with GLYPHCAST_MPI.
+add_library(glyphcast_dist_parts STATIC
+  dist/DepthMap.h
+  dist/Launch.h
+  dist/Partition.h
+  dist/Partition.cpp
+  dist/RegionSource.h
+  dist/RegionSource.cpp
+)
+target_link_libraries(glyphcast_dist_parts PUBLIC glyphcast_data)
+glyphcast_warnings(glyphcast_dist_parts)
 if(GLYPHCAST_HAVE_MPI)
   add_library(glyphcast_dist STATIC
     dist/Compositor.h
@@ -181,7 +191,7 @@ if(GLYPHCAST_HAVE_MPI)
     dist/RankRenderer.cpp
   )
   target_include_directories(glyphcast_dist SYSTEM PRIVATE ${ICET_INCLUDE_DIR} ${ICET_CONFIG_DIR})
-  target_link_libraries(glyphcast_dist PUBLIC glyphcast_renderer MPI::MPI_CXX PRIVATE ${ICET_MPI_LIBRARY} ${ICET_CORE_LIBRARY})
+  target_link_libraries(glyphcast_dist PUBLIC glyphcast_dist_parts glyphcast_renderer MPI::MPI_CXX PRIVATE ${ICET_MPI_LIBRARY} ${ICET_CORE_LIBRARY})
   target_compile_definitions(glyphcast_dist PUBLIC GLYPHCAST_HAVE_MPI)
   glyphcast_warnings(glyphcast_dist)
 endif()

@@ -74,7 +74,10 @@ CommandLine commandLine() {
         ("loaders", CommandLine::value("N"), "threads loading timesteps beside rendering (default 2; each parses and grids on every core)")
         ("poll-ms", CommandLine::value("MS"), "how often growing trajectories are looked at for new timesteps (default 1000; 0: never)")
         ("io-threads", CommandLine::value("N"), "network threads (default 1)")
-        ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)");
+        ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)")
+        ("shared-occluders", CommandLine::flag(),
+         "under mpirun: the ranks share a coarse depth image of their pre-pass and cull what the others hide (default: plain sort-last; "
+         "docs/DISTRIBUTED.md); the image is the same");
     return cl;
 }
 
@@ -208,10 +211,12 @@ int main(int argc, char** argv) {
     std::shared_ptr<ranks::RankLink> link;
     if (ranks) {
         ranks::configureForRanks(service, *ranks);
-        if (ranks->rank() != 0) return ranks::runRankWorker(service, *ranks);
-        link = std::make_shared<ranks::RankLink>(*ranks);
+        const bool sharedOccluders = cl.has("shared-occluders");
+        if (ranks->rank() != 0) return ranks::runRankWorker(service, *ranks, sharedOccluders);
+        link = std::make_shared<ranks::RankLink>(*ranks, sharedOccluders);
         service.draw = link;
-        logLine("ranks: " + std::to_string(ranks->size()) + ", each drawing its region of every data set; IceT composites onto this one");
+        logLine("ranks: " + std::to_string(ranks->size()) + ", each drawing its region of every data set; IceT composites onto this one" +
+                (sharedOccluders ? "; the ranks share their occluders" : ""));
     }
     // The other ranks end when rank 0 does, however it ends.
     struct StopRanks {

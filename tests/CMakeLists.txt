@@ -35,7 +35,7 @@ glyphcast_test(data_tests
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )
-target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_reference glyphcast_view ZLIB::ZLIB PkgConfig::ZSTD)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_dist_parts glyphcast_reference glyphcast_view ZLIB::ZLIB PkgConfig::ZSTD)
 # Debian's lammps (deploy/install-deps.sh --profile formats) writes the real compressed dumps
 # the loaders are checked against; without it those tests are not built.
 find_program(GLYPHCAST_LAMMPS lmp)
@@ -80,7 +80,7 @@ if(GLYPHCAST_HAVE_MPI AND GLYPHCAST_MPIEXEC)
   glyphcast_test(dist_tests dist/RanksTest.cpp)
   target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}"
                                                 GLYPHCAST_SERVER_EXE="$<TARGET_FILE:glyphcast-server>" GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
-                                                GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}")
+                                                GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}" GLYPHCAST_WS_PICK="${CMAKE_CURRENT_SOURCE_DIR}/dist/ws_pick.py")
   target_link_libraries(dist_tests PRIVATE Boost::json)
   add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-loadtest)
 endif()

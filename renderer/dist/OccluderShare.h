@@ -1,5 +1,6 @@
 #pragma once
 
+#include "renderer/gl/DepthTiles.h"
 #include "renderer/gl/FrameRenderer.h"
 
 #include <mpi.h>
@@ -10,11 +11,12 @@
 namespace glyphcast::dist {
 
 // Ranks that cull for each other (docs/DISTRIBUTED.md). After the pre-pass, each rank reduces its
-// depth to tiles of `tile` x `tile` pixels, each the farthest depth of its pixels (the background
-// counting as infinitely far); one all-reduce takes each tile's nearest over the ranks: an
-// occluder of some rank lies at least that near at every pixel of the tile. Where that is nearer
-// than a pixel's own depth, the pixel takes it with no glyph (FrameRenderer's OccluderExchange):
-// the depth test, the pyramid and the culling tests then skip what other ranks' glyphs hide.
+// depth to tiles of `tile` x `tile` pixels on the GPU, each the farthest depth of its pixels (the
+// background counting as infinitely far); one all-reduce takes each tile's nearest over the
+// ranks: an occluder of some rank lies at least that near at every pixel of the tile. Where that
+// is nearer than a pixel's own depth, the pixel takes it with no glyph (gl::DepthTiles, through
+// the depth test): the depth test, the pyramid and the culling tests then skip what other ranks'
+// glyphs hide. Only the tiles cross to the host. Made and used on the render thread.
 // Exact: a glyph is skipped only behind another rank's pre-pass glyph, which that rank draws and
 // the composite keeps.
 class OccluderShare : public gl::OccluderExchange {
@@ -24,16 +26,14 @@ public:
     void exchange(gl::GBuffer& target) override;
 
     double lastMs() const { return lastMs_; }
-    std::size_t bytes() const { return bytes_; }        // of the last all-reduce, a rank
-    std::uint64_t lastTaken() const { return taken_; }  // pixels that took another rank's depth
+    std::size_t bytes() const { return bytes_; }  // of the last all-reduce, a rank
 
 private:
     MPI_Comm comm_;
     int tile_;
-    std::vector<float> tiles_;
+    gl::DepthTiles tiles_;
     double lastMs_ = 0;
     std::size_t bytes_ = 0;
-    std::uint64_t taken_ = 0;
 };
 
 } // namespace glyphcast::dist

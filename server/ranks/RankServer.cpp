@@ -179,14 +179,14 @@ void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks)
     if (config.eglDevice < 0) config.eglHardwareIndex = ranks.localRank();
 }
 
-RankLink::RankLink(dist::Ranks& ranks) : ranks_(ranks) {}
+RankLink::RankLink(dist::Ranks& ranks, bool sharedOccluders) : ranks_(ranks), sharedOccluders_(sharedOccluders) {}
 
 RankLink::~RankLink() = default;
 
 gl::FrameStats RankLink::draw(gl::FrameRenderer& renderer, gl::Scene& scene, const service::FrameOrder& order, gl::ViewHistory& history) {
     std::string text = json::serialize(json::object{{"op", "frame"}, {"order", orderJson(order)}});
     broadcastText(text, ranks_.comm());
-    if (!ranker_) ranker_ = std::make_unique<dist::RankRenderer>(ranks_.comm(), true);
+    if (!ranker_) ranker_ = std::make_unique<dist::RankRenderer>(ranks_.comm(), sharedOccluders_);
     const dist::RankRenderer::Frame f = ranker_->render(renderer, scene, order.camera, order.width, order.height, order.settings, &history);
     const std::vector<double> all = gatherFigures(f, scene.particles().size(), ranks_);
     FrameTimes t;
@@ -296,7 +296,7 @@ void RankLink::stop() {
     broadcastText(text, ranks_.comm());
 }
 
-int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks) {
+int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks, bool sharedOccluders) {
     const std::string me = "rank " + std::to_string(ranks.rank()) + ": ";
     auto log = [&](const std::string& line) {
         if (config.log) config.log(me + line);
@@ -346,7 +346,7 @@ int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks) {
                 continue;
             }
             service::FrameOrder order = readOrder(command.at("order").as_object());
-            if (!ranker) ranker = std::make_unique<dist::RankRenderer>(ranks.comm(), true);
+            if (!ranker) ranker = std::make_unique<dist::RankRenderer>(ranks.comm(), sharedOccluders);
             // Rank 0 drew from its own part of this timestep: this rank's loads too, if it lags.
             service::TimestepCache::Lookup found = scenes.acquire(order.key);
             while (found.state == service::TimestepCache::State::Loading) {

@@ -26,7 +26,9 @@ void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks)
 
 class RankLink : public service::FrameDraw {
 public:
-    explicit RankLink(dist::Ranks& ranks);
+    // `sharedOccluders`: the ranks cull for each other (dist::OccluderShare); the workers must
+    // be told the same.
+    RankLink(dist::Ranks& ranks, bool sharedOccluders);
     ~RankLink() override;
 
     gl::FrameStats draw(gl::FrameRenderer& renderer, gl::Scene& scene, const service::FrameOrder& order, gl::ViewHistory& history) override;
@@ -40,6 +42,7 @@ public:
 
 private:
     dist::Ranks& ranks_;
+    bool sharedOccluders_;
     std::unique_ptr<dist::RankRenderer> ranker_;  // made on the render thread with its first frame
     bool stopped_ = false;
     // The last kTimesKept frames: per rank, its render and read times and glyphs; rank 0's
@@ -56,6 +59,6 @@ private:
 
 // The loop of a rank other than 0, until rank 0's stop(): the same data sets as rank 0 (each
 // cut to this rank's region), and every frame rank 0 orders. Returns the process's exit status.
-int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks);
+int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks, bool sharedOccluders);
 
 } // namespace glyphcast::ranks

@@ -109,9 +109,9 @@ CommandLine makeCommandLine() {
         ("sync-stages", CommandLine::flag(),
          "finish each stage before the next, so the per-stage GPU times are honest on llvmpipe (whose rasteriser runs behind); slower")
         ("egl-device", CommandLine::value("N"), "EGL device index (default: the first hardware device, else software)")
-        ("no-shared-occluders", CommandLine::flag(),
-         "under mpirun: plain sort-last, each rank culling only by its own glyphs (default: the ranks share a coarse depth image and cull for "
-         "each other; docs/DISTRIBUTED.md); the image is the same")
+        ("shared-occluders", CommandLine::flag(),
+         "under mpirun: the ranks share a coarse depth image of their pre-pass and cull what the others hide (default: plain sort-last, each "
+         "rank culling by its own glyphs; docs/DISTRIBUTED.md); the image is the same")
         ("list-devices", CommandLine::flag(), "print the EGL devices and exit");
     return cl;
 }
@@ -421,7 +421,7 @@ int renderOnRanks(int argc, char** argv) {
         const std::size_t kept = set.size();
         gl::Scene scene(std::move(set), grid, a.positions);
         gl::FrameRenderer renderer;
-        dist::RankRenderer ranker(ranks.comm(), !cl.has("no-shared-occluders"));
+        dist::RankRenderer ranker(ranks.comm(), cl.has("shared-occluders"));
         a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
         a.frameSettings.background = glm::vec3(a.background);
         for (const std::string& name : a.hiddenTypes) {

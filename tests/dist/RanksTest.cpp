@@ -9,6 +9,7 @@
 #include <boost/json.hpp>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <sstream>
 #include <thread>
@@ -82,7 +83,8 @@ INSTANTIATE_TEST_SUITE_P(Stills, RanksMatchOneProcess,
                                            Case{"crack_iso_no_culling", "--data 'synthetic:crack?n=20000' --view iso --culling none" + kSize},
                                            Case{"ablation_top_ao_outline", "--data 'synthetic:ablation?n=20000' --view top --ao --outline" + kSize},
                                            Case{"random_side_frames", "--data 'synthetic:random?n=15000' --view side --frames 3" + kSize},
-                                           Case{"crack_iso_plain_sort_last", "--data 'synthetic:crack?n=20000' --view iso --frames 3 --no-shared-occluders" + kSize}),
+                                           Case{"crack_iso_shared_occluders", "--data 'synthetic:crack?n=20000' --view iso --frames 3 --shared-occluders" + kSize},
+                                           Case{"ablation_ao_shared_occluders", "--data 'synthetic:ablation?n=20000' --view front --ao --frames 3 --shared-occluders" + kSize}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
 // A moving camera: every frame of a short orbit, each rank's culling carrying its owners from
@@ -121,9 +123,9 @@ TEST(Ranks, RanksCullWhatOtherRanksHideAndTheImageStaysTheSame) {
     const std::string args = "--data 'synthetic:crack?n=20000' --camera '{\"eye\":[-400,40,20],\"target\":[75,38,18],\"up\":[0,1,0],\"fov\":30}' --frames 3" + kSize;
     ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + args + " --out " + dir.file("one.png"));
     ASSERT_EQ(r.status, 0) << r.output;
-    const ToolRun shared = runCommand(onRanks(2) + " " + args + " --out " + dir.file("shared.png"));
+    const ToolRun shared = runCommand(onRanks(2) + " " + args + " --shared-occluders --out " + dir.file("shared.png"));
     ASSERT_EQ(shared.status, 0) << shared.output;
-    const ToolRun plain = runCommand(onRanks(2) + " " + args + " --no-shared-occluders --out " + dir.file("plain.png"));
+    const ToolRun plain = runCommand(onRanks(2) + " " + args + " --out " + dir.file("plain.png"));
     ASSERT_EQ(plain.status, 0) << plain.output;
     const double withShare = glyphsInAll(shared.output), without = glyphsInAll(plain.output);
     ASSERT_GT(withShare, 0) << shared.output;
@@ -159,30 +161,37 @@ namespace {
 // WebSocket viewers get their frames without errors, and /api/stats shows each rank's part.
 class RankServer : public ::testing::Test {
 protected:
-    void SetUp() override {
-        const std::string out = dir.file("server.out");
-        const std::string command = onServerRanks(2) + " --data 'synthetic:crack?n=20000' --port 0 --token none --jobs-dir none > " + out + " 2> " +
-                                    dir.file("server.err") + " & echo $! > " + dir.file("pid");
-        ASSERT_EQ(std::system(command.c_str()), 0);
-        for (int i = 0; i < 600 && port == 0; ++i) {
+    // The ranks share their occluders here: the server's whole path, that included.
+    void SetUp() override { port = start(onServerRanks(2) + " --shared-occluders", "ranks"); }
+    // Starts a server (`launcher`: mpirun ... glyphcast-server, or glyphcast-server) on a free
+    // port; its output goes to TAG.out and TAG.err. Returns the port (0: it did not start).
+    int start(const std::string& launcher, const std::string& tag) {
+        const std::string out = dir.file(tag + ".out");
+        const std::string command = launcher + " --data 'synthetic:crack?n=20000' --port 0 --token none --jobs-dir none > " + out + " 2> " +
+                                    dir.file(tag + ".err") + " & echo $! > " + dir.file(tag + ".pid");
+        EXPECT_EQ(std::system(command.c_str()), 0);
+        tags.push_back(tag);
+        for (int i = 0; i < 600; ++i) {
             std::this_thread::sleep_for(std::chrono::milliseconds(100));
             std::ifstream in(out);
             std::string line;
             while (std::getline(in, line))
-                if (const auto at = line.find("on 127.0.0.1:"); at != std::string::npos) port = std::stoi(line.substr(at + 13));
+                if (const auto at = line.find("on 127.0.0.1:"); at != std::string::npos) return std::stoi(line.substr(at + 13));
         }
-        ASSERT_NE(port, 0) << "the server on ranks did not start: " << slurp(dir.file("server.err"));
+        ADD_FAILURE() << tag << " did not start: " << slurp(dir.file(tag + ".err"));
+        return 0;
     }
     void TearDown() override {
-        std::ifstream pid(dir.file("pid"));
-        int p = 0;
-        if (pid >> p && p > 0) {
-            std::system(("kill -TERM " + std::to_string(p) + "; for i in $(seq 100); do kill -0 " + std::to_string(p) + " 2>/dev/null || break; sleep 0.1; done").c_str());
+        for (const std::string& tag : tags) {
+            std::ifstream pid(dir.file(tag + ".pid"));
+            int p = 0;
+            if (pid >> p && p > 0)
+                std::system(("kill -TERM " + std::to_string(p) + "; for i in $(seq 100); do kill -0 " + std::to_string(p) + " 2>/dev/null || break; sleep 0.1; done").c_str());
+            const std::string err = slurp(dir.file(tag + ".err"));
+            // Rank 0 stopped the other ranks' loops: none died under a signal or an abort.
+            EXPECT_EQ(err.find("MPI_ABORT"), std::string::npos) << err;
+            EXPECT_EQ(err.find("exited on signal"), std::string::npos) << err;
         }
-        const std::string err = slurp(dir.file("server.err"));
-        // Rank 0 stopped the other rank's loop: it did not die under a signal or an abort.
-        EXPECT_EQ(err.find("MPI_ABORT"), std::string::npos) << err;
-        EXPECT_EQ(err.find("exited on signal"), std::string::npos) << err;
     }
     static std::string onServerRanks(int ranks) {
         std::string launcher = onRanks(ranks);
@@ -206,6 +215,7 @@ protected:
         return std::system((std::string(GLYPHCAST_PYTHON) + " " + script + " http://127.0.0.1:" + std::to_string(port) + target + " " + file).c_str());
     }
     test::TempDir dir;
+    std::vector<std::string> tags;
     int port = 0;
 };
 
@@ -241,6 +251,43 @@ TEST_F(RankServer, AStillEqualsOneProcessAndViewersGetFrames) {
     // The data set as clients see it is the whole set, not rank 0's part.
     ASSERT_EQ(get("/api/datasets", dir.file("datasets.json")), 0);
     EXPECT_EQ(boost::json::parse(slurp(dir.file("datasets.json"))).at("datasets").at(0).at("particles").as_int64(), 20000);
+}
+
+// A pick on ranks names the particle one process names at the same pixel: those of rank 0's
+// part and those another rank describes (the left and right of the slab, split across x).
+TEST_F(RankServer, PicksNameTheSameParticlesAsOneProcess) {
+    const int single = start(GLYPHCAST_SERVER_EXE, "one");
+    ASSERT_NE(single, 0);
+    const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
+    const std::string points = "0.2,0.5 0.35,0.45 0.5,0.5 0.65,0.55 0.8,0.5 0.02,0.02";
+    auto picks = [&](int p) {
+        const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' " + points);
+        EXPECT_EQ(r.status, 0) << r.output;
+        return r.status == 0 ? boost::json::parse(r.output).as_array() : boost::json::array{};
+    };
+    const boost::json::array ranks = picks(port), one = picks(single);
+    ASSERT_EQ(ranks.size(), 6u);
+    ASSERT_EQ(one.size(), 6u);
+    int hits = 0;
+    double lowest = 1e9, highest = -1e9;  // x of the picked centres
+    for (std::size_t i = 0; i < ranks.size(); ++i) {
+        const boost::json::object& a = ranks[i].as_object();
+        const boost::json::object& b = one[i].as_object();
+        ASSERT_EQ(a.at("hit").as_bool(), b.at("hit").as_bool()) << boost::json::serialize(a) << " vs " << boost::json::serialize(b);
+        if (!a.at("hit").as_bool()) continue;
+        ++hits;
+        EXPECT_EQ(a.at("id"), b.at("id")) << i;
+        EXPECT_EQ(a.at("typeName"), b.at("typeName")) << i;
+        EXPECT_EQ(a.at("position"), b.at("position")) << i;
+        EXPECT_EQ(a.at("radius"), b.at("radius")) << i;
+        const double x = a.at("position").as_array().at(0).to_number<double>();
+        lowest = std::min(lowest, x);
+        highest = std::max(highest, x);
+    }
+    EXPECT_GE(hits, 4);  // the corner is background; the rest hit spheres
+    // Both sides of the cut across x (the slab spans about 0..75): rank 0's part and rank 1's.
+    EXPECT_LT(lowest, 30.0);
+    EXPECT_GT(highest, 45.0);
 }
 
 } // namespace

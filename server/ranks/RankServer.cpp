@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <csignal>
 #include <cmath>
 #include <numeric>
@@ -184,10 +185,21 @@ RankLink::RankLink(dist::Ranks& ranks, bool sharedOccluders) : ranks_(ranks), sh
 RankLink::~RankLink() = default;
 
 gl::FrameStats RankLink::draw(gl::FrameRenderer& renderer, gl::Scene& scene, const service::FrameOrder& order, gl::ViewHistory& history) {
+    // What FrameRenderer would refuse is refused here, before any rank is told: a frame the
+    // ranks began together they must end together.
+    if (auto invalid = protocol::validateCamera(order.camera)) throw std::invalid_argument(*invalid);
+    if (order.width < 1 || order.height < 1) throw std::invalid_argument("frame size must be at least 1 x 1");
     std::string text = json::serialize(json::object{{"op", "frame"}, {"order", orderJson(order)}});
     broadcastText(text, ranks_.comm());
-    if (!ranker_) ranker_ = std::make_unique<dist::RankRenderer>(ranks_.comm(), sharedOccluders_);
-    const dist::RankRenderer::Frame f = ranker_->render(renderer, scene, order.camera, order.width, order.height, order.settings, &history);
+    dist::RankRenderer::Frame f;
+    try {
+        if (!ranker_) ranker_ = std::make_unique<dist::RankRenderer>(ranks_.comm(), sharedOccluders_);
+        f = ranker_->render(renderer, scene, order.camera, order.width, order.height, order.settings, &history);
+    } catch (const std::exception& e) {
+        // The other ranks wait in this frame's collectives: no rank can go on without this one.
+        std::fprintf(stderr, "glyphcast-server: rank 0 failed in a frame every rank draws (%s); ending every rank\n", e.what());
+        MPI_Abort(ranks_.comm(), 1);
+    }
     const std::vector<double> all = gatherFigures(f, scene.particles().size(), ranks_);
     FrameTimes t;
     std::vector<std::uint64_t> particles;
@@ -306,18 +318,9 @@ int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks, bool shared
     std::signal(SIGINT, SIG_IGN);
     std::signal(SIGTERM, SIG_IGN);
     try {
-        gl::EglOptions egl{config.eglDevice, false};
-        egl.hardwareIndex = config.eglHardwareIndex;
-        gl::EglContext context(egl);
-        service::TimestepCacheConfig cache;
-        cache.budgetBytes = config.cacheBytes;
-        cache.loaders = config.loaders;
-        cache.poll = config.poll;
-        cache.grid = config.grid;
-        cache.positions = config.positions;
-        cache.keepLayouts = config.keepLayouts;
+        gl::EglContext context(service::eglOptionsOf(config));
+        service::TimestepCacheConfig cache = service::cacheConfigOf(config);
         cache.log = log;
-        cache.wrapSource = config.wrapSource;
         service::TimestepCache scenes(config.datasets, std::move(cache));
         log("ready, " + context.renderer());
         service::RendererPool pool;

@@ -219,22 +219,32 @@ void RenderService::run(std::promise<void>* ready) {
     state.scenes->clear();
 }
 
+TimestepCacheConfig cacheConfigOf(const ServiceConfig& config) {
+    TimestepCacheConfig cache;
+    cache.budgetBytes = config.cacheBytes;
+    cache.loaders = config.loaders;
+    cache.poll = config.poll;
+    cache.grid = config.grid;
+    cache.positions = config.positions;
+    cache.keepLayouts = config.keepLayouts;
+    cache.log = config.log;
+    cache.beforeLoad = config.beforeLoad;
+    cache.wrapSource = config.wrapSource;
+    return cache;
+}
+
+gl::EglOptions eglOptionsOf(const ServiceConfig& config) {
+    gl::EglOptions egl{config.eglDevice, false};
+    egl.hardwareIndex = config.eglHardwareIndex;
+    return egl;
+}
+
 // The GL context, the encoder, and every data set's first frame.
 void RenderService::startUp(RenderState& state) {
-    gl::EglOptions egl{config_.eglDevice, false};
-    egl.hardwareIndex = config_.eglHardwareIndex;
-    state.context = std::make_unique<gl::EglContext>(egl);
+    state.context = std::make_unique<gl::EglContext>(eglOptionsOf(config_));
     state.encoder = std::make_unique<encode::FrameEncoder>();
-    TimestepCacheConfig cache;
-    cache.budgetBytes = config_.cacheBytes;
-    cache.loaders = config_.loaders;
-    cache.poll = config_.poll;
-    cache.grid = config_.grid;
-    cache.positions = config_.positions;
-    cache.keepLayouts = config_.keepLayouts;
+    TimestepCacheConfig cache = cacheConfigOf(config_);
     cache.log = [this](const std::string& line) { log(line); };
-    cache.beforeLoad = config_.beforeLoad;
-    cache.wrapSource = config_.wrapSource;
     cache.changed = [this] {
         {
             std::lock_guard lock(mutex_);

@@ -4,6 +4,7 @@
 #include "protocol/Messages.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Quantize.h"
+#include "renderer/gl/EglContext.h"
 #include "server/encode/ImageFile.h"
 #include "server/service/TimestepCache.h"
 #include "server/service/Scheduler.h"
@@ -60,6 +61,11 @@ struct ServiceConfig {
     std::shared_ptr<FrameDraw> draw;
     std::function<std::unique_ptr<data::ParticleSource>(std::unique_ptr<data::ParticleSource>)> wrapSource;
 };
+
+// The timestep cache and the GL context a service's config asks for (what every rank of a
+// server on MPI ranks makes alike, server/ranks).
+TimestepCacheConfig cacheConfigOf(const ServiceConfig& config);
+gl::EglOptions eglOptionsOf(const ServiceConfig& config);
 
 // One image rendered off the interactive path: an HTTP still or a frame of a job.
 struct StillRequest {

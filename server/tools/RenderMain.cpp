@@ -240,6 +240,18 @@ RenderArgs readArgs(const CommandLine& cl) {
     return a;
 }
 
+// The settings that need the data: the splat threshold, the background, --hide-types by type index.
+void completeFrameSettings(RenderArgs& a, const std::vector<data::ParticleType>& types) {
+    a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
+    a.frameSettings.background = glm::vec3(a.background);
+    for (const std::string& name : a.hiddenTypes) {
+        std::size_t k = 0;
+        while (k < types.size() && types[k].name != name) ++k;
+        if (k == types.size()) usageError("--hide-types: the data has no type \"" + name + "\"");
+        a.frameSettings.hiddenTypes[k >> 5] |= 1u << (k & 31u);
+    }
+}
+
 // The camera of a still: --camera, else the named --view of the data's bounds.
 protocol::Camera chooseCamera(const RenderArgs& a, const protocol::Box3& bounds) {
     if (!a.cameraArg.empty()) {
@@ -422,15 +434,7 @@ int renderOnRanks(int argc, char** argv) {
         gl::Scene scene(std::move(set), grid, a.positions);
         gl::FrameRenderer renderer;
         dist::RankRenderer ranker(ranks.comm(), cl.has("shared-occluders"));
-        a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
-        a.frameSettings.background = glm::vec3(a.background);
-        for (const std::string& name : a.hiddenTypes) {
-            const std::vector<data::ParticleType>& types = scene.particles().types;
-            std::size_t k = 0;
-            while (k < types.size() && types[k].name != name) ++k;
-            if (k == types.size()) usageError("--hide-types: the data has no type \"" + name + "\"");
-            a.frameSettings.hiddenTypes[k >> 5] |= 1u << (k & 31u);
-        }
+        completeFrameSettings(a, scene.particles().types);
         encode::ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = a.quality;
         std::vector<protocol::CameraSample> cameras;
@@ -524,15 +528,7 @@ int main(int argc, char** argv) {
         gl::FrameRenderer renderer;
         glFinish();
         t.uploadMs = msSince(t0);
-        a.frameSettings.splatThresholdPx = static_cast<float>(a.splat);
-        a.frameSettings.background = glm::vec3(a.background);
-        for (const std::string& name : a.hiddenTypes) {
-            const std::vector<data::ParticleType>& types = scene.particles().types;
-            std::size_t k = 0;
-            while (k < types.size() && types[k].name != name) ++k;
-            if (k == types.size()) usageError("--hide-types: the data has no type \"" + name + "\"");
-            a.frameSettings.hiddenTypes[k >> 5] |= 1u << (k & 31u);
-        }
+        completeFrameSettings(a, scene.particles().types);
         encode::ImageWriteOptions writeOptions;
         writeOptions.jpegQuality = a.quality;
         if (!a.pathArg.empty()) {

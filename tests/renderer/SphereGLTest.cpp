@@ -67,7 +67,8 @@ TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
     const std::vector<std::vector<std::string>> programs = {
         {"glyph.vert", "glyph.frag"}, {"fullscreen.vert", "shade.frag"}, {"cell_box.vert", "empty.frag"},
         {"cell_test.comp"}, {"cull.comp"}, {"cull_blocks.comp"}, {"hzb_build.comp"}, {"splats.comp"}, {"fullscreen.vert", "splat_resolve.frag"}, {"owners.comp"}, {"owner_bits.comp"}, {"occluders.comp"},
-        {"fill.comp"}, {"owner_blocks.comp"}, {"recull.comp"}, {"recolour.comp"}, {"fullscreen.vert", "ao.frag"}, {"outline.vert", "outline.frag"}};
+        {"fill.comp"}, {"owner_blocks.comp"}, {"recull.comp"}, {"recolour.comp"}, {"fullscreen.vert", "ao.frag"}, {"outline.vert", "outline.frag"},
+        {"depth_tiles.comp"}, {"fullscreen.vert", "depth_take.frag"}};
     std::size_t stages = 0;
     for (const auto& files : programs) {
         EXPECT_NO_THROW(gl::buildProgram(files, view::shading::glslDefines())) << files.front();
@@ -77,7 +78,7 @@ TEST_F(SphereGL, EveryEmbeddedShaderCompiles) {
     EXPECT_NO_THROW(gl::buildProgram({"fill.comp"}, view::shading::glslDefines() + "#define FILL_FROM_LIST 1\n")) << "fill.comp from a list";
     std::size_t shaderFiles = 0;
     for (const std::string& name : gl::embeddedShaderNames()) shaderFiles += name.ends_with(".glsl") ? 0 : 1;
-    EXPECT_EQ(shaderFiles, 22u) << "a new shader file should join the list above";
+    EXPECT_EQ(shaderFiles, 24u) << "a new shader file should join the list above";
     EXPECT_GE(stages, shaderFiles);
 }
 

@@ -33,7 +33,7 @@ RankRenderer::Frame RankRenderer::render(gl::FrameRenderer& renderer, gl::Scene&
     if (rank_ == 0) {
         t0 = Clock::now();
         renderer.target()->writeLayers(layers);
-        renderer.shadeAgain(s, gl::FrameRenderer::columnOf(scene, s) != nullptr);
+        renderer.shadeAgain(s);
         glFinish();
         f.shadeMs = msSince(t0);
         width_ = width;

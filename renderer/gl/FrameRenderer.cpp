@@ -25,10 +25,9 @@ DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColu
     return d;
 }
 
-// The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
-// pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
 // The bounds a frame's projection and outline fit: the scene's, or where it is one rank's part of
-// a bigger set, the whole set's (data::WholeSetFacts), so every part is drawn alike.
+// a bigger set, the whole set's (data::WholeSetFacts), so every part is drawn alike. The same for
+// the typical radius the occlusion's reach is measured in.
 const protocol::Box3& frameBounds(const Scene& scene) {
     const auto& whole = scene.particles().whole;
     return whole ? whole->localBounds : scene.bounds();
@@ -39,6 +38,8 @@ float typicalRadiusOf(const Scene& scene) {
     return whole ? whole->typicalRadius : scene.typicalRadius();
 }
 
+// The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
+// pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
 std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& camera) {
     glm::dvec3 corner;
     std::array<glm::dvec3, 3> e;
@@ -676,15 +677,8 @@ const ScalarColumn* FrameRenderer::columnOf(const Scene& scene, const FrameSetti
     return s.colourByScalar ? scene.ownColumn() : nullptr;
 }
 
-void FrameRenderer::shadeAgain(const FrameSettings& s, bool columnWords) {
-    if (!gbuffer_) return;
-    DeferredShading::Settings d = shadeSettings(s, nullptr, lastAoRadius_, lastOutline_);
-    if (columnWords) {
-        d.column = true;
-        d.map = s.colourMap;
-        d.range = s.colourRange.value_or(glm::vec2(0.0f, 1.0f));
-    }
-    shading_.run(*gbuffer_, view_, d);
+void FrameRenderer::shadeAgain(const FrameSettings& s) {
+    if (gbuffer_) shading_.run(*gbuffer_, view_, shadeSettings(s, lastColumn_, lastAoRadius_, lastOutline_));
 }
 
 FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {

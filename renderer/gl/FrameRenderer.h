@@ -208,10 +208,11 @@ public:
     // After an exact ("none") frame it is the lower bound every culling mode approaches.
     FrameStats renderOwners(const FrameSettings& settings);
 
-    // Shades the G-buffer again with the last frame's view and `settings`, after its layers were
-    // replaced (a composite of several ranks' G-buffers, renderer/dist): `columnWords` says that
-    // the words are column values, shown through settings.colourMap over settings.colourRange.
-    void shadeAgain(const FrameSettings& settings, bool columnWords);
+    // Shades the G-buffer again with the last frame's view, column (its words are that column's
+    // values, or colours without one) and `settings`, after its layers were replaced (a
+    // composite of several ranks' G-buffers, renderer/dist; a part's column has the whole
+    // set's range).
+    void shadeAgain(const FrameSettings& settings);
     GBuffer* target() { return gbuffer_.get(); }
 
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.

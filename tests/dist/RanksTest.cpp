@@ -83,6 +83,7 @@ INSTANTIATE_TEST_SUITE_P(Stills, RanksMatchOneProcess,
                                            Case{"crack_iso_no_culling", "--data 'synthetic:crack?n=20000' --view iso --culling none" + kSize},
                                            Case{"ablation_top_ao_outline", "--data 'synthetic:ablation?n=20000' --view top --ao --outline" + kSize},
                                            Case{"random_side_frames", "--data 'synthetic:random?n=15000' --view side --frames 3" + kSize},
+                                           Case{"crack_radial_column", "--data 'synthetic:crack?n=20000' --view iso --colour-by radial --colour-map coolwarm" + kSize},
                                            Case{"crack_iso_shared_occluders", "--data 'synthetic:crack?n=20000' --view iso --frames 3 --shared-occluders" + kSize},
                                            Case{"ablation_ao_shared_occluders", "--data 'synthetic:ablation?n=20000' --view front --ao --frames 3 --shared-occluders" + kSize}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
@@ -254,11 +255,20 @@ TEST_F(RankServer, AStillEqualsOneProcessAndViewersGetFrames) {
 }
 
 // A pick on ranks names the particle one process names at the same pixel: those of rank 0's
-// part and those another rank describes (the left and right of the slab, split across x).
-TEST_F(RankServer, PicksNameTheSameParticlesAsOneProcess) {
+// part and those another rank describes (the left and right of the slab, split across x). And a
+// still coloured by a column (each rank's part of it, with the whole timestep's range) equals one
+// process's.
+TEST_F(RankServer, PicksAndColouredStillsMatchOneProcess) {
     const int single = start(GLYPHCAST_SERVER_EXE, "one");
     ASSERT_NE(single, 0);
     const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
+    const std::string still = R"({"dataset":"crack","width":160,"height":120,"format":"png","colourBy":"radial","colourMap":"coolwarm","camera":)" + camera + "}";
+    ASSERT_EQ(post("/api/render", still, dir.file("ranks-radial.png")), 0);
+    const int ranksPort = port;
+    port = single;
+    ASSERT_EQ(post("/api/render", still, dir.file("one-radial.png")), 0);
+    port = ranksPort;
+    EXPECT_EQ(test::compareImages(readPng(dir.file("ranks-radial.png")), readPng(dir.file("one-radial.png")), 0, 0, "rank-server-radial").differing, 0u);
     const std::string points = "0.2,0.5 0.35,0.45 0.5,0.5 0.65,0.55 0.8,0.5 0.02,0.02";
     auto picks = [&](int p) {
         const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' " + points);

@@ -40,9 +40,10 @@ std::optional<double> LinkEstimator::fit() {
         sd += s.ms;
     }
     const double mb = sb / n, md = sd / n;
-    double vb = 0, cbd = 0;
+    double vb = 0, vd = 0, cbd = 0;
     for (const Sample& s : samples_) {
         vb += (s.kilobits - mb) * (s.kilobits - mb);
+        vd += (s.ms - md) * (s.ms - md);
         cbd += (s.kilobits - mb) * (s.ms - md);
     }
     // ms a kilobit: the fitted slope where the sizes spread enough to show one (a tenth of their
@@ -50,6 +51,9 @@ std::optional<double> LinkEstimator::fit() {
     double slope = -1;
     if (mb > 0 && std::sqrt(vb / n) > 0.1 * mb) {
         if (cbd <= 0) return std::nullopt;  // bigger frames no slower: not the link
+        // Sizes that explain little of the delays (a busy server's, a noisy network's) say nothing
+        // of the link: a slow link's delays follow the frames' sizes closely (r near 1).
+        if (cbd < kMinCorrelation * std::sqrt(vb * vd)) return std::nullopt;
         slope = cbd / vb;
         const double intercept = md - slope * mb;
         if (intercept >= 0) roundTripMs_ = intercept;

@@ -11,8 +11,8 @@
 // trip and the client's decode (the same for every frame), L the link's rate. A least-squares
 // line through the last frames' (b, d) gives both; frames that differ too little in size to
 // tell them apart are read with the last round trip found (none yet: 0, so the rate is a lower
-// bound). A link whose transfers are a small part of its delays is not what limits the
-// stream: no rate then.
+// bound). A link whose transfers are a small part of its delays, or whose delays the sizes
+// hardly explain (correlation under kMinCorrelation), is not what limits the stream: no rate then.
 
 #include <algorithm>
 #include <chrono>
@@ -28,6 +28,8 @@ public:
     using Clock = std::chrono::steady_clock;
     static constexpr std::size_t kSamples = 24;  // frames the line is fitted through
     static constexpr std::size_t kMinSamples = 6;
+    // The least correlation of the frames' sizes and delays a fitted rate is believed with.
+    static constexpr double kMinCorrelation = 0.5;
 
     void sent(std::uint64_t frame, std::size_t bytes, Clock::time_point at);
     // The frame's acknowledgement; one not sent last (or acknowledged already) is ignored.

@@ -63,6 +63,25 @@ TEST(LinkEstimator, AFastLinkIsNoLimitAndStrayAcksAreIgnored) {
     EXPECT_EQ(link.samples(), n);
 }
 
+// A fast link behind a busy server (the sanitizer build's, a loaded machine's): acknowledgements
+// come 5 to 40 ms late whatever the frame's size, so a line through them can find a slope by
+// chance. Sizes that hardly explain the delays are no link rate, and set no budget.
+TEST(LinkEstimator, DelaysTheSizesDoNotExplainAreNoLinkRate) {
+    LinkEstimator link;
+    Clock::time_point t = Clock::now();
+    const double noise[] = {31, 7, 22, 38, 5, 19, 27, 12, 40, 9, 25, 16};
+    for (int k = 0; k < 24; ++k) {
+        const std::size_t bytes = 1000 + 800 * static_cast<std::size_t>(k % 3);  // 8 to 21 kbit
+        link.sent(static_cast<std::uint64_t>(k + 1), bytes, t);
+        // A 1 Gbit/s link (microseconds a frame) and a delay of the server's.
+        t += microseconds(static_cast<long>(noise[k % 12] * 1000.0 + bytes * 8.0 / 1e6 * 1000.0) + 3000 * (k % 3));
+        link.acked(static_cast<std::uint64_t>(k + 1), t);
+        t += microseconds(30000);
+    }
+    EXPECT_FALSE(link.kbps()) << *link.kbps() << " kbit/s from noise";
+    EXPECT_EQ(link.budgetKbps(0), 0);
+}
+
 TEST(JpegBudget, QualityStepsDownThenResolutionAndBackUpResolutionFirst) {
     JpegBudget b;
     EXPECT_EQ(b.qualityFor(80), 80) << "no budget: the session's own";

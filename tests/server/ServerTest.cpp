@@ -783,7 +783,12 @@ TEST_F(Server, TheLoadTestToolGetsVideoAndASlowLinkGetsABudget) {
     EXPECT_GT(stream.at("video_frames").as_int64(), 4) << json::serialize(stream);
     EXPECT_EQ(stream.at("jpeg_frames").as_int64(), 0);
     EXPECT_LE(stream.at("key_frames").as_int64(), 2) << "a key frame a client, measured after the first second: at most";
-    EXPECT_EQ(stream.at("budget_kbps_p50").as_double(), 0.0) << "a fast link with no maxKbps: no budget";
+    // A fast link with no maxKbps: no budget, or where the path itself carries only a few
+    // Mbit/s (the sanitizer build's client and server process each byte slowly enough that the
+    // delays follow the frames' sizes: 1.7-2 Mbit/s seen in CI) a budget of that, far above
+    // what the 100 kbit/s link below gets.
+    const double fastBudget = stream.at("budget_kbps_p50").as_double();
+    EXPECT_TRUE(fastBudget == 0.0 || fastBudget >= 1000.0) << fastBudget << " kbit/s for a fast link with no maxKbps";
 
     // 100 kbit/s: a frame of a kilobyte or two takes 80 to 160 ms.
     const json::object slow = run("--duration 3 --throttle-kbps 100");

@@ -162,11 +162,7 @@ int main(int argc, char** argv) {
     std::optional<dist::Ranks> ranks;
     if (dist::launchedByMpi()) ranks.emplace(argc, argv);
 #else
-    if (dist::launchedRanks() > 1) {
-        std::fprintf(stderr, "glyphcast-server: started on %d ranks, but built without MPI (cmake -DGLYPHCAST_MPI=ON; deploy/install-deps.sh --profile mpi)\n",
-                     dist::launchedRanks());
-        return 2;
-    }
+    if (const int refused = dist::refuseRanksWithoutMpi("glyphcast-server")) return refused;
 #endif
     CommandLine cl = commandLine();
     cl.parse(argc, argv);

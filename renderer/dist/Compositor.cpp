@@ -90,17 +90,14 @@ Compositor::Times Compositor::composite(gl::GBufferLayers& layers, std::vector<s
     // The normals on the same depth: ties between ranks break the same way in both images.
     IceTImage normals = image;
     if (!layers.normals.empty()) {
-        // Copied out first: the next composite reuses IceT's buffers.
+        // Copied out first: the next composite reuses IceT's buffers. The normals travel on this
+        // rank's own depth again (depth_, as mapped above).
         if (rank_ == 0) {
-            const IceTFloat* c = icetImageGetColorcf(image);
-            std::memcpy(colour_.data(), c, pixels * 4 * sizeof(float));
-            const IceTFloat* d = icetImageGetDepthcf(image);
-            std::memcpy(depth_.data(), d, pixels * sizeof(float));
+            resultColour_.assign(icetImageGetColorcf(image), icetImageGetColorcf(image) + pixels * 4);
+            resultDepth_.assign(icetImageGetDepthcf(image), icetImageGetDepthcf(image) + pixels);
         }
-        std::vector<float> ownDepth(pixels);
-        for (std::size_t i = 0; i < pixels; ++i) ownDepth[i] = layers.ids[i] != 0 ? toIceTDepth(layers.depth[i]) : 1.0f;
         icetSetColorFormat(ICET_IMAGE_COLOR_RGBA_UBYTE);
-        normals = icetCompositeImage(layers.normals.data(), ownDepth.data(), nullptr, identity, identity, background);
+        normals = icetCompositeImage(layers.normals.data(), depth_.data(), nullptr, identity, identity, background);
         checkIceT("composite the normals");
         icetGetDoublev(ICET_COMPOSITE_TIME, &seconds);
         t.icetCompositeMs += seconds * 1e3;
@@ -111,8 +108,8 @@ Compositor::Times Compositor::composite(gl::GBufferLayers& layers, std::vector<s
     if (rank_ != 0) return t;
 
     t0 = Clock::now();
-    const float* c = layers.normals.empty() ? icetImageGetColorcf(image) : colour_.data();
-    const float* d = layers.normals.empty() ? icetImageGetDepthcf(image) : depth_.data();
+    const float* c = layers.normals.empty() ? icetImageGetColorcf(image) : resultColour_.data();
+    const float* d = layers.normals.empty() ? icetImageGetDepthcf(image) : resultDepth_.data();
     if (globalIds) globalIds->resize(pixels);
     for (std::size_t i = 0; i < pixels; ++i) {
         const bool glyph = d[i] < 1.0f;

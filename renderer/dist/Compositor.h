@@ -40,7 +40,8 @@ private:
     void* communicator_ = nullptr;  // IceTCommunicator
     void* context_ = nullptr;       // IceTContext
     int width_ = 0, height_ = 0;
-    std::vector<float> colour_, depth_;
+    std::vector<float> colour_, depth_;              // this rank's layers as IceT takes them
+    std::vector<float> resultColour_, resultDepth_;  // rank 0: the first composite, while the normals' runs
     std::vector<std::uint32_t> bytes_;
 };
 

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdio>
 #include <cstdlib>
 #include <string>
 
@@ -22,6 +23,15 @@ inline bool launchedByMpi() {
     for (const char* name : {"OMPI_COMM_WORLD_SIZE", "PMI_SIZE", "PMIX_RANK"})
         if (const char* v = std::getenv(name); v && *v) return true;
     return false;
+}
+
+// A tool built without MPI but started on several ranks: says so and gives the exit status (2);
+// 0 where it may go on as one process.
+inline int refuseRanksWithoutMpi(const char* tool) {
+    const int ranks = launchedRanks();
+    if (ranks <= 1) return 0;
+    std::fprintf(stderr, "%s: started on %d ranks, but built without MPI (cmake -DGLYPHCAST_MPI=ON; deploy/install-deps.sh --profile mpi)\n", tool, ranks);
+    return 2;
 }
 
 } // namespace glyphcast::dist

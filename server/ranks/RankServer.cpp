@@ -217,7 +217,8 @@ gl::FrameStats RankLink::draw(gl::FrameRenderer& renderer, gl::Scene& scene, con
     gl::FrameStats stats = f.local;
     stats.particles = 0;
     for (std::uint64_t p : particles) stats.particles += p;
-    stats.ownersDrawn = stats.rayCast = stats.splatted = 0;
+    // Every rank's glyphs, counted as drawn (ownersDrawn + rayCast + splatted is what is read).
+    stats.ownersDrawn = stats.splatted = 0;
     stats.rayCast = static_cast<std::uint64_t>(std::accumulate(t.glyphs.begin(), t.glyphs.end(), 0.0));
     {
         std::lock_guard lock(mutex_);

@@ -492,11 +492,7 @@ int main(int argc, char** argv) {
 #ifdef GLYPHCAST_HAVE_MPI
     if (dist::launchedByMpi()) return renderOnRanks(argc, argv);
 #else
-    if (dist::launchedRanks() > 1) {
-        std::fprintf(stderr, "glyphcast-render: started on %d ranks, but built without MPI (cmake -DGLYPHCAST_MPI=ON; deploy/install-deps.sh --profile mpi)\n",
-                     dist::launchedRanks());
-        return 2;
-    }
+    if (const int refused = dist::refuseRanksWithoutMpi("glyphcast-render")) return refused;
 #endif
     CommandLine& cl = commandLine();
     cl.parse(argc, argv);

@@ -109,6 +109,7 @@ PreparedFrame prepareFrame(ParticleSet set, glm::ivec3 gridResolution, PositionS
     checkSceneSize(set);
     PreparedFrame frame;
     frame.set = std::move(set);
+    frame.typicalRadius = frame.set.typicalRadius();
     GridBuildOptions options;
     options.threads = std::clamp(threads ? threads : std::thread::hardware_concurrency(), 1u, 16u);
     options.quantize = positions == PositionStorage::Quantized16 && frame.set.size() > 0;

@@ -45,6 +45,10 @@ struct PreparedFrame {
     CellGrid grid;
     QuantizeReport quantization;
     std::shared_ptr<const SceneKeys> keys;
+    // ParticleSet::typicalRadius of the set as it was given, before the grid sorted it: the
+    // first particles in the file's order (what a rank's part of the set is told, and what the
+    // CPU reference takes), not those the sort put first.
+    float typicalRadius = 1.0f;
     // Host bytes: the particle arrays, the block boxes, the cells and the keys (what
     // gl::Scene::hostBytes counts once it holds them).
     std::size_t hostBytes() const {

@@ -30,6 +30,7 @@ std::uint64_t nextSceneId() {
 // uploaded while the other threads finish the next ones; then the lattices, bounds and boxes.
 Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionStorage positions, unsigned threads, bool indexKeys)
     : set_(checkedSize(std::move(set))), gpu_(set_, set_.size() > 0 ? positions : data::PositionStorage::Float), id_(nextSceneId()) {
+    typicalRadius_ = set_.typicalRadius();  // in the file's order, before the grid sorts the set
     data::GridBuildOptions options;
     options.threads = threads;
     options.quantize = positions == data::PositionStorage::Quantized16 && set_.size() > 0;
@@ -43,14 +44,13 @@ Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionSto
 
 Scene::Scene(data::PreparedFrame frame)
     : set_(std::move(frame.set)), gpu_(set_), grid_(std::move(frame.grid)), quantization_(frame.quantization), keys_(std::move(frame.keys)),
-      id_(nextSceneId()) {
+      typicalRadius_(frame.typicalRadius), id_(nextSceneId()) {
     finishUpload();
 }
 
 void Scene::finishUpload() {
     // As set_.localSphereBounds(), without a pass over the set when radii are per type.
     maxRadius_ = set_.maxRadius();
-    typicalRadius_ = set_.typicalRadius();
     bounds_ = set_.radii.empty() ? (grid_.centreBounds().empty() ? protocol::Box3{} : grid_.centreBounds().inflated(set_.maxRadius())) : set_.localSphereBounds();
     blockBoxes_ = gl::makeBuffer(grid_.blocks().data(), static_cast<GLsizeiptr>(grid_.blocks().size() * sizeof(data::BlockBox)));
     static_assert(sizeof(data::BlockBox) == 24, "block boxes go to the GPU as 6 tightly packed floats");

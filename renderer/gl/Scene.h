@@ -31,7 +31,7 @@ public:
     const GpuParticles& gpu() const { return gpu_; }
     const protocol::Box3& bounds() const { return bounds_; }  // of the spheres, relative to origin()
     float maxRadius() const { return maxRadius_; }             // the largest sphere's (as loaded)
-    float typicalRadius() const { return typicalRadius_; }     // ParticleSet::typicalRadius, once
+    float typicalRadius() const { return typicalRadius_; }     // ParticleSet::typicalRadius in the file's order, once
     const glm::dvec3& origin() const { return set_.origin; }  // world = origin + local
     GLuint blockBoxes() const { return blockBoxes_.id(); }  // grid().blocks(), 6 floats each
     // (first particle, first block) of each non-empty cell, in particle order: uvec2 each, for

@@ -176,6 +176,8 @@ add_library(glyphcast_dist_parts STATIC
   dist/Partition.cpp
   dist/RegionSource.h
   dist/RegionSource.cpp
+  dist/Shares.h
+  dist/Shares.cpp
 )
 target_link_libraries(glyphcast_dist_parts PUBLIC glyphcast_data)
 glyphcast_warnings(glyphcast_dist_parts)

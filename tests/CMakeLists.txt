@@ -31,6 +31,7 @@ glyphcast_test(data_tests
   renderer/PartitionTest.cpp
   renderer/QuantizeTest.cpp
   renderer/RaySphereTest.cpp
+  renderer/SharesTest.cpp
   renderer/ImageMetricsTest.cpp
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp

@@ -209,6 +209,16 @@ public:
             textFrom = 0;
             textTo = inflated.size();
         }
+        // One rank's share of the lines (uncompressed dumps: a compressed one is read whole).
+        std::uint64_t firstLine = b.dataLine, lines = b.atoms;
+        const bool sharing = options.share && !z_;
+        if (sharing) {
+            const text::LineRange share = text::shareOfLines(body, textFrom, textTo, options.share->index, options.share->count);
+            textFrom = share.offset;
+            textTo = share.end;
+            lines = share.lines;
+            firstLine = 0;
+        }
         LineCursor cur(body, name(), textFrom, b.dataLine);
         if (m.x < 0) cur.fail("ITEM: ATOMS has no position columns (x y z, xu yu zu, xs ys zs or xsu ysu zsu)", b.dataLine - 1);
         int attributeColumn = -1;
@@ -229,19 +239,19 @@ public:
         set.cell = SimulationCell{b.box.lo, {glm::dvec3(b.box.hi.x - b.box.lo.x, 0, 0), glm::dvec3(b.box.xy, b.box.hi.y - b.box.lo.y, 0),
                                               glm::dvec3(b.box.xz, b.box.yz, b.box.hi.z - b.box.lo.z)}};
         const bool typed = m.type >= 0 || m.element >= 0;
-        set.positions.resize(b.atoms);
-        if (typed) set.typeIds.resize(b.atoms);
-        if (keepRadius) set.radii.resize(b.atoms);
-        if (options.keepKeys) set.keys.resize(b.atoms);
+        set.positions.resize(lines);
+        if (typed) set.typeIds.resize(lines);
+        if (keepRadius) set.radii.resize(lines);
+        if (options.keepKeys) set.keys.resize(lines);
         if (attributeColumn >= 0) {
             set.attribute = ParticleAttribute::accumulating(options.colourBy);
-            set.attribute->values.resize(b.atoms);
+            set.attribute->values.resize(lines);
         }
 
         // Every core parses a run of the lines into its slice of the arrays; the slices are
         // then closed up over the particles skipped, and the runs' element names merged.
         const std::vector<text::LineRange> runs =
-            text::splitLines(body, textFrom, textTo, b.dataLine, b.atoms, text::parseThreads(options.threads, textTo - textFrom));
+            text::splitLines(body, textFrom, textTo, firstLine, lines, text::parseThreads(options.threads, textTo - textFrom));
         std::vector<RunResult> results(runs.size());
         std::atomic<std::uint64_t> bytesDone{0};
         text::ProgressTicker ticker(options.progress, z_ ? body.size() : file_.size(), options.progressThresholdBytes);
@@ -288,7 +298,7 @@ public:
         set.truncateParticles(kept);
         if (keysLost) set.keys = {};
         set.keysAreIds = !set.keys.empty() && m.id >= 0;
-        if (set.attribute) set.attribute->finishRange();
+        if (set.attribute && !sharing) set.attribute->finishRange();
 
         const float defaultRadius = defaultRadius_;
         set.types.clear();
@@ -300,6 +310,21 @@ public:
                 set.types.push_back(ParticleType{"type " + std::to_string(t + 1), defaultRadius, categoricalColour(t)});
         }
         if (set.types.empty()) set.types.push_back(ParticleType{"type 1", defaultRadius, categoricalColour(0)});
+        if (sharing) {
+            // The type table, its radii and the compaction wait for every share's.
+            ShareFacts facts;
+            facts.rows = lines;
+            facts.namedTypes = m.element >= 0;
+            if (facts.namedTypes) facts.names = elements.names();
+            facts.keysLost = keysLost;
+            if (m.radius >= 0 || m.diameter >= 0) {
+                facts.radiusSum.assign(radiusSum.begin(), radiusSum.begin() + static_cast<std::ptrdiff_t>(set.types.size()));
+                facts.radiusRows.assign(radiusCount.begin(), radiusCount.begin() + static_cast<std::ptrdiff_t>(set.types.size()));
+            }
+            set.share = std::move(facts);
+            set.checkInvariants();
+            return set;
+        }
         if (m.radius >= 0 || m.diameter >= 0)
             for (std::size_t t = 0; t < set.types.size(); ++t)
                 if (radiusCount[t]) set.types[t].radius = static_cast<float>(radiusSum[t] / static_cast<double>(radiusCount[t]));

@@ -197,14 +197,26 @@ private:
         if (!options.colourBy.empty() && !anyIntensity)
             throw DataError(name(), "", "cannot colour by intensity: no list of this frame has intensities");
 
+        // One rank's share: particles [shareFirst, shareEnd) of the frame, over its lists.
+        std::uint64_t shareFirst = 0, shareEnd = total;
+        ShareFacts facts;
+        if (options.share) {
+            const std::uint64_t n = std::max(options.share->count, 1u), k = std::min<std::uint64_t>(options.share->index, n);
+            shareFirst = total / n * k + total % n * k / n;
+            shareEnd = k + 1 >= n ? total : total / n * (k + 1) + total % n * (k + 1) / n;
+            facts.rows = shareEnd - shareFirst;
+            facts.radiusSum.assign(lists.size(), 0.0);
+            facts.radiusRows.assign(lists.size(), 0);
+        }
+        const std::uint64_t rows = shareEnd - shareFirst;
         ParticleSet set;
         set.types.clear();
-        set.positions.reserve(total);
-        if (lists.size() > 1) set.typeIds.reserve(total);
-        if (keepRadius) set.radii.reserve(total);
-        if (keepColour) set.colours.reserve(total);
-        if (keepIntensity) set.attribute = ParticleAttribute::accumulating("intensity", total);
-        if (options.keepKeys) set.keys.reserve(total);
+        set.positions.reserve(rows);
+        if (lists.size() > 1) set.typeIds.reserve(rows);
+        if (keepRadius) set.radii.reserve(rows);
+        if (keepColour) set.colours.reserve(rows);
+        if (keepIntensity) set.attribute = ParticleAttribute::accumulating("intensity", rows);
+        if (options.keepKeys) set.keys.reserve(rows);
         text::ProgressTicker ticker(options.progress, file_.size(), options.progressThresholdBytes);
         std::uint64_t placeBase = 0;
 
@@ -214,9 +226,12 @@ private:
             type.name = "list" + std::to_string(li);
             type.radius = l.globalRadius > 0 ? l.globalRadius : 0.0f;
             type.colour = l.colourType == ColourType::None ? l.globalColour : categoricalColour(li);
-            float radiusSum = 0;
-            const char* p = file_.data() + l.dataOffset;
-            for (std::uint64_t i = 0; i < l.count; ++i, p += l.stride) {
+            double radiusSum = 0;
+            // This list's rows within the share (all of them when the frame is read whole).
+            const std::uint64_t from = std::clamp(shareFirst, placeBase, placeBase + l.count) - placeBase;
+            const std::uint64_t to = std::clamp(shareEnd, placeBase, placeBase + l.count) - placeBase;
+            const char* p = file_.data() + l.dataOffset + from * l.stride;
+            for (std::uint64_t i = from; i < to; ++i, p += l.stride) {
                 glm::vec3 pos;
                 float radius = type.radius;
                 switch (l.vertexType) {
@@ -239,7 +254,7 @@ private:
                 }
                 case VertexType::None: break;
                 }
-                const std::uint64_t place = placeBase + i;  // in the frame, over its lists, skipped ones counted
+                const std::uint64_t place = placeBase + i - shareFirst;  // in the frame (or share), over its lists, skipped ones counted
                 if (!std::isfinite(pos.x) || !std::isfinite(pos.y) || !std::isfinite(pos.z) || !std::isfinite(radius) || radius < 0) {
                     ++set.skippedNonFinite;
                     continue;
@@ -261,13 +276,20 @@ private:
             }
             // Lists with per-particle radii get their mean as the type radius, used when the
             // scene drops per-particle radii.
-            if (l.vertexType == VertexType::FloatXyzr && l.count > 0) type.radius = radiusSum / static_cast<float>(l.count);
+            if (l.vertexType == VertexType::FloatXyzr && l.count > 0) {
+                if (options.share) {
+                    facts.radiusSum[li] = radiusSum;
+                    facts.radiusRows[li] = to - from;
+                } else {
+                    type.radius = static_cast<float>(radiusSum / static_cast<double>(l.count));
+                }
+            }
             placeBase += l.count;
-            if (options.radius) type.radius = *options.radius;
+            if (options.radius && !options.share) type.radius = *options.radius;
             set.types.push_back(type);
         }
         if (set.types.empty()) set.types.push_back(ParticleType{});
-        if (set.attribute) set.attribute->finishRange();
+        if (set.attribute && !options.share) set.attribute->finishRange();
         // Prefer the range the lists declare, when they do.
         if (set.attribute) {
             bool declared = false;
@@ -285,6 +307,11 @@ private:
             }
         }
         ticker.finish();
+        if (options.share) {
+            set.share = std::move(facts);  // the types' compaction waits for every share's
+            set.checkInvariants();
+            return set;
+        }
         set.compactTypes();
         set.checkInvariants();
         return set;

@@ -35,6 +35,37 @@ void runParts(unsigned parts, const std::function<void(unsigned)>& f) {
         if (e) std::rethrow_exception(e);
 }
 
+LineRange shareOfLines(std::string_view text, std::size_t offset, std::size_t end, unsigned index, unsigned count) {
+    count = std::max(count, 1u);
+    index = std::min(index, count);
+    auto cut = [&](unsigned k) -> std::size_t {
+        if (k == 0) return offset;
+        if (k >= count) return end;
+        const std::size_t len = end - offset;
+        const std::size_t at = offset + len / count * k + len % count * k / count;  // len * k / count, without overflow
+        if (at == offset || text[at - 1] == '\n') return at;
+        const void* nl = std::memchr(text.data() + at, '\n', end - at);
+        return nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - text.data()) + 1 : end;
+    };
+    LineRange r;
+    r.offset = cut(index);
+    r.end = std::max(r.offset, cut(index + 1));
+    r.firstLine = 0;
+    if (r.end > r.offset) {
+        // A line begins at the share's first byte and after every newline but one that ends it.
+        r.lines = 1;
+        const char* p = text.data() + r.offset;
+        const char* stop = text.data() + r.end - 1;
+        while (p < stop) {
+            const void* nl = std::memchr(p, '\n', static_cast<std::size_t>(stop - p));
+            if (!nl) break;
+            ++r.lines;
+            p = static_cast<const char*>(nl) + 1;
+        }
+    }
+    return r;
+}
+
 std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std::size_t end, std::uint64_t firstLine, std::uint64_t lines, unsigned parts) {
     parts = static_cast<unsigned>(std::max<std::uint64_t>(1, std::min<std::uint64_t>(parts, lines)));
     // Cut points: every bytes/parts, moved on past the next newline.
@@ -70,7 +101,7 @@ std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std
         range.offset = cuts[r];
         range.end = cuts[r + 1];
         range.firstIndex = index;
-        range.firstLine = firstLine + index;
+        range.firstLine = firstLine ? firstLine + index : 0;
         // The last run takes what is left (its last line may have no newline).
         range.lines = r + 1 == runs ? lines - index : std::min(newlines[r], lines - index);
         index += range.lines;

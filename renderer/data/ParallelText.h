@@ -21,9 +21,16 @@ struct LineRange {
 };
 
 // The `lines` lines at bytes [offset, end) of `text` (the last may lack its newline), the first
-// numbered `firstLine`, cut into at most `parts` runs on line boundaries; newlines are counted
+// numbered `firstLine` (0: not numbered, nor are the runs), cut into at most `parts` runs on line boundaries; newlines are counted
 // on `parts` threads. Runs cover every line, in order.
 std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std::size_t end, std::uint64_t firstLine, std::uint64_t lines, unsigned parts);
+
+// Share `index` of `count` of the lines at bytes [offset, end) of `text` (one rank's part of a
+// timestep, LoadOptions::share): from the first line that begins at or after
+// offset + (end - offset) * index / count to where the next share begins, its lines counted.
+// Only the bytes of the share and of the lines its cuts fall in are read. firstIndex and
+// firstLine are 0: where the share begins among the timestep's lines is not known here.
+LineRange shareOfLines(std::string_view text, std::size_t offset, std::size_t end, unsigned index, unsigned count);
 
 // How many threads parse `bytes` of text: `asked` (0: the machine's hardware threads, at most
 // 16), fewer for small inputs (one per 2 MB) so a small file starts no threads.

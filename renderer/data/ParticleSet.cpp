@@ -160,12 +160,12 @@ void ParticleSet::truncateParticles(std::size_t n) {
 }
 
 void ParticleSet::compactTypes() {
-    if (typeIds.empty()) {
-        types.resize(1);
-        return;
-    }
-    std::array<std::uint32_t, 256> used{};
+    std::array<std::uint8_t, 256> used{};
     for (std::uint8_t t : typeIds) used[t] = 1;
+    compactTypes(used);
+}
+
+void ParticleSet::compactTypes(const std::array<std::uint8_t, 256>& used) {
     std::array<std::uint8_t, 256> remap{};
     std::vector<ParticleType> kept;
     for (std::size_t t = 0; t < types.size(); ++t) {

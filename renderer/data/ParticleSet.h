@@ -106,6 +106,27 @@ struct WholeSetFacts {
     std::uint64_t particles = 0;
 };
 
+// What a loader that read one share of a timestep (LoadOptions::share) leaves to the merge of
+// every share's (dist::finishShare): the set it returns holds the share's kept rows in file
+// order, its type table as the share alone met it (not compacted), keys that are file ids or
+// places counted from the share's first row, and its colour range as it accumulated (not
+// finished).
+struct ShareFacts {
+    std::uint64_t rows = 0;  // the timestep's rows this share read, the skipped ones counted
+    // Types numbered in order of first appearance of their names (element names): merged by name
+    // in share order and made with typeForElementName(name, index, elementScale). Else numbered
+    // by the file (a type column, MMPLD's lists): every share's table is a prefix of the longest.
+    bool namedTypes = false;
+    float elementScale = 1.0f;
+    std::vector<std::string> names;  // namedTypes: the names the share met, by its type ids
+    // Per type of the share's table: the sum of its particles' own radii and the rows it came
+    // from, whose mean over every share becomes the type's radius (no rows: the type keeps its
+    // radius). Empty where the types' radii are the loader's alone.
+    std::vector<double> radiusSum;
+    std::vector<std::uint64_t> radiusRows;
+    bool keysLost = false;  // an id did not fit a key: the merged keys are places among those kept
+};
+
 struct ParticleSet {
     // World position = origin + positions[i]. Loaders set an origin near data far from (0, 0, 0)
     // (a LAMMPS box centred at 1e7, say), so that float32 keeps sub-radius precision there; the
@@ -132,6 +153,8 @@ struct ParticleSet {
     std::uint64_t skippedNonFinite = 0;
     // A part of a bigger set: that set's facts (nullopt: this set is whole).
     std::optional<WholeSetFacts> whole;
+    // One share of a timestep as a loader read it, before the shares' merge (nullopt: not a share).
+    std::optional<ShareFacts> share;
 
     std::size_t size() const { return quantized.size() > 0 ? quantized.size() : positions.size(); }
     bool isQuantized() const { return quantized.size() > 0; }
@@ -183,6 +206,9 @@ struct ParticleSet {
 
     // Drops typeIds when only one type is in use and re-indexes types to those in use.
     void compactTypes();
+    // The same with the types in use given (used[t] != 0): what every share of a timestep does
+    // with the whole timestep's, so that each gets the one type table.
+    void compactTypes(const std::array<std::uint8_t, 256>& used);
     // Removes particles whose position or own radius is NaN or Inf (or whose radius is
     // negative), counting them in skippedNonFinite. Loaders skip them as they read; this is
     // for sets built in code, and what a Scene does to whatever it is given. Linear, in place.

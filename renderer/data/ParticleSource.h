@@ -19,6 +19,12 @@ namespace glyphcast::data {
 using ProgressFn = std::function<void(std::uint64_t, std::uint64_t)>;
 inline constexpr std::uint64_t kProgressThresholdBytes = 100ull << 20;
 
+// One of `count` about equal parts of a timestep's rows, in file order: what one MPI rank reads
+// (renderer/dist/Shares.h), so that no rank reads the whole timestep.
+struct LoadShare {
+    unsigned index = 0, count = 1;
+};
+
 // What the scene asks of a load: per-particle data is kept only when asked for and present.
 struct LoadOptions {
     std::string colourBy;            // a scalar column to keep as the colour attribute; "" = by type
@@ -29,6 +35,11 @@ struct LoadOptions {
     bool keepKeys = false;           // fill ParticleSet::keys (ids where the file has them)
     ProgressFn progress;
     std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
+    // Read only this share of the timestep's rows. A loader that can (uncompressed LAMMPS dumps,
+    // MMPLD, and series of them) returns the share with ParticleSet::share set: its type table,
+    // places, colour range and type compaction wait for every share's (dist::finishShare).
+    // One that cannot ignores it and returns the whole timestep (share unset).
+    std::optional<LoadShare> share;
 };
 
 // What a file says of one frame: the simulation's step number and its time, where it gives them.

@@ -71,8 +71,10 @@ inline bool parseReal(std::string_view token, Real& value) {
 // Walks lines of a mapped text; line numbers start at 1.
 class LineCursor {
 public:
+    // firstLine 0: the lines' numbers are not known (one rank's share of a timestep starts where
+    // no line was counted): errors name the byte where the line begins instead.
     LineCursor(std::string_view text, std::string source, std::size_t offset = 0, std::uint64_t firstLine = 1)
-        : text_(text), pos_(offset), line_(firstLine - 1), source_(std::move(source)) {}
+        : text_(text), pos_(offset), lineStart_(offset), line_(firstLine - 1), numbered_(firstLine > 0), source_(std::move(source)) {}
 
     bool atEnd() const { return pos_ >= text_.size(); }
     std::size_t offset() const { return pos_; }
@@ -81,6 +83,7 @@ public:
 
     // The next line without its terminator (and without a trailing '\r').
     std::string_view next() {
+        lineStart_ = pos_;
         const char* begin = text_.data() + pos_;
         const std::size_t remaining = text_.size() - pos_;
         const void* nl = std::memchr(begin, '\n', remaining);
@@ -101,6 +104,7 @@ public:
     bool skip(std::uint64_t count) {
         for (std::uint64_t i = 0; i < count; ++i) {
             if (atEnd()) return false;
+            lineStart_ = pos_;
             const void* nl = std::memchr(text_.data() + pos_, '\n', text_.size() - pos_);
             pos_ = nl ? static_cast<std::size_t>(static_cast<const char*>(nl) - text_.data()) + 1 : text_.size();
             ++line_;
@@ -110,13 +114,14 @@ public:
 
     [[noreturn]] void fail(const std::string& reason) const { fail(reason, line_); }
     [[noreturn]] void fail(const std::string& reason, std::uint64_t line) const {
-        throw DataError(source_, DataError::line(line), reason);
+        throw DataError(source_, numbered_ ? DataError::line(line) : DataError::byte(line > line_ ? pos_ : lineStart_), reason);
     }
 
 private:
     std::string_view text_;
-    std::size_t pos_;
+    std::size_t pos_, lineStart_;
     std::uint64_t line_;
+    bool numbered_;
     std::string source_;
 };
 

@@ -109,7 +109,7 @@ target_compile_definitions(glyphcast-server PRIVATE GLYPHCAST_WEB_ROOT="${PROJEC
 glyphcast_warnings(glyphcast-server)
 # On MPI ranks (docs/DISTRIBUTED.md): rank 0 serves and draws through the other ranks.
 if(GLYPHCAST_HAVE_MPI)
-  add_library(glyphcast_ranks STATIC ranks/RankServer.h ranks/RankServer.cpp)
+  add_library(glyphcast_ranks STATIC ranks/RankServer.h ranks/RankServer.cpp ranks/ShareLoads.h ranks/ShareLoads.cpp)
   target_link_libraries(glyphcast_ranks PUBLIC glyphcast_service glyphcast_dist PRIVATE Boost::json)
   glyphcast_warnings(glyphcast_ranks)
   target_link_libraries(glyphcast-server PRIVATE glyphcast_ranks)

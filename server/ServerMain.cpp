@@ -10,6 +10,7 @@
 #include "renderer/dist/Launch.h"
 #ifdef GLYPHCAST_HAVE_MPI
 #include "server/ranks/RankServer.h"
+#include "server/ranks/ShareLoads.h"
 #endif
 
 #include <chrono>
@@ -160,7 +161,8 @@ int main(int argc, char** argv) {
 #ifdef GLYPHCAST_HAVE_MPI
     // Under mpirun: rank 0 serves and draws through every rank; the others draw its orders.
     std::optional<dist::Ranks> ranks;
-    if (dist::launchedByMpi()) ranks.emplace(argc, argv);
+    // Multiple: the ranks' load threads (ranks::ShareLoads) call MPI beside the render thread.
+    if (dist::launchedByMpi()) ranks.emplace(argc, argv, MPI_THREAD_MULTIPLE);
 #else
     if (const int refused = dist::refuseRanksWithoutMpi("glyphcast-server")) return refused;
 #endif
@@ -205,22 +207,30 @@ int main(int argc, char** argv) {
 
 #ifdef GLYPHCAST_HAVE_MPI
     std::shared_ptr<ranks::RankLink> link;
+    std::unique_ptr<ranks::ShareLoads> loads;
     if (ranks) {
-        ranks::configureForRanks(service, *ranks);
+        // Each rank reads its share of every timestep where MPI lets threads call it at once;
+        // else each reads every timestep whole and keeps its region.
+        if (ranks->threadLevel() >= MPI_THREAD_MULTIPLE) loads = std::make_unique<ranks::ShareLoads>(*ranks);
+        else if (ranks->rank() == 0) logLine("ranks: this MPI has no MPI_THREAD_MULTIPLE: every rank reads each timestep whole");
+        ranks::configureForRanks(service, *ranks, loads.get());
         const bool sharedOccluders = cl.has("shared-occluders");
         if (ranks->rank() != 0) return ranks::runRankWorker(service, *ranks, sharedOccluders);
         link = std::make_shared<ranks::RankLink>(*ranks, sharedOccluders);
         service.draw = link;
-        logLine("ranks: " + std::to_string(ranks->size()) + ", each drawing its region of every data set; IceT composites onto this one" +
+        logLine("ranks: " + std::to_string(ranks->size()) + ", each drawing its region of every data set" +
+                (loads ? " and reading its share of each timestep" : "") + "; IceT composites onto this one" +
                 (sharedOccluders ? "; the ranks share their occluders" : ""));
     }
     // The other ranks end when rank 0 does, however it ends.
     struct StopRanks {
         std::shared_ptr<ranks::RankLink>& link;
+        std::unique_ptr<ranks::ShareLoads>& loads;
         ~StopRanks() {
             if (link) link->stop();
+            if (loads) loads->stop();
         }
-    } stopRanks{link};
+    } stopRanks{link, loads};
 #endif
     try {
         service::RenderService renderService(service);

@@ -81,9 +81,10 @@ if(GLYPHCAST_HAVE_MPI AND GLYPHCAST_MPIEXEC)
   glyphcast_test(dist_tests dist/RanksTest.cpp)
   target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}"
                                                 GLYPHCAST_SERVER_EXE="$<TARGET_FILE:glyphcast-server>" GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
-                                                GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}" GLYPHCAST_WS_PICK="${CMAKE_CURRENT_SOURCE_DIR}/dist/ws_pick.py")
+                                                GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}" GLYPHCAST_WS_PICK="${CMAKE_CURRENT_SOURCE_DIR}/dist/ws_pick.py"
+                                                GLYPHCAST_BENCH_EXE="$<TARGET_FILE:glyphcast-bench>")
   target_link_libraries(dist_tests PRIVATE Boost::json)
-  add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-loadtest)
+  add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-loadtest glyphcast-bench)
 endif()
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)

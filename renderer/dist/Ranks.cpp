@@ -1,23 +1,28 @@
 #include "renderer/dist/Ranks.h"
 
+#include "renderer/dist/Shares.h"
+
 #include <algorithm>
 #include <array>
 #include <limits>
+#include <optional>
 #include <stdexcept>
+#include <type_traits>
 #include <string>
 #include <vector>
 
 namespace glyphcast::dist {
 
-Ranks::Ranks(int& argc, char**& argv) {
-    // Serialized: the server's render thread, not the one that starts MPI, makes its calls
-    // (never two threads at once).
+Ranks::Ranks(int& argc, char**& argv, int threads) {
+    // Serialized at least: the server's render thread, not the one that starts MPI, makes its
+    // calls; multiple where the server's load threads make theirs beside it (ShareLoads).
     int provided = 0;
-    MPI_Init_thread(&argc, &argv, MPI_THREAD_SERIALIZED, &provided);
+    MPI_Init_thread(&argc, &argv, std::max(threads, static_cast<int>(MPI_THREAD_SERIALIZED)), &provided);
     if (provided < MPI_THREAD_SERIALIZED) {
         MPI_Finalize();
         throw std::runtime_error("this MPI cannot be called from a thread other than the one that started it (MPI_THREAD_SERIALIZED)");
     }
+    threadLevel_ = provided;
     MPI_Comm_dup(MPI_COMM_WORLD, &comm_);
     MPI_Comm_rank(comm_, &rank_);
     MPI_Comm_size(comm_, &size_);
@@ -30,6 +35,20 @@ Ranks::Ranks(int& argc, char**& argv) {
 Ranks::~Ranks() {
     MPI_Comm_free(&comm_);
     MPI_Finalize();
+}
+
+namespace {
+int asCountOf(std::uint64_t n) {
+    if (n > static_cast<std::uint64_t>(std::numeric_limits<int>::max())) throw std::runtime_error("a message past 2 GB between ranks");
+    return static_cast<int>(n);
+}
+} // namespace
+
+void broadcastText(std::string& text, MPI_Comm comm) {
+    std::uint64_t n = text.size();
+    MPI_Bcast(&n, 1, MPI_UINT64_T, 0, comm);
+    text.resize(n);
+    MPI_Bcast(text.data(), asCountOf(n), MPI_CHAR, 0, comm);
 }
 
 BinCounter binCounter(const data::ParticleSet& set, MPI_Comm comm) {
@@ -153,6 +172,107 @@ protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm) {
     std::array<double, 6> v{b.lo.x, b.lo.y, b.lo.z, -b.hi.x, -b.hi.y, -b.hi.z};
     MPI_Allreduce(MPI_IN_PLACE, v.data(), 6, MPI_DOUBLE, MPI_MIN, comm);
     return protocol::Box3{{v[0], v[1], v[2]}, {-v[3], -v[4], -v[5]}};
+}
+
+namespace {
+
+// Every rank's bytes, in rank order (an all-gather of lengths, then of the bytes).
+std::vector<std::string> allGatherBytes(const std::string& mine, MPI_Comm comm) {
+    int size = 1;
+    MPI_Comm_size(comm, &size);
+    const int n = asCount(mine.size());
+    std::vector<int> counts(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size), 0);
+    MPI_Allgather(&n, 1, MPI_INT, counts.data(), 1, MPI_INT, comm);
+    std::size_t total = 0;
+    for (int r = 0; r < size; ++r) {
+        offsets[static_cast<std::size_t>(r)] = asCount(total);
+        total += static_cast<std::size_t>(counts[static_cast<std::size_t>(r)]);
+    }
+    std::string all(asCount(total), '\0');
+    MPI_Allgatherv(mine.data(), n, MPI_CHAR, all.data(), counts.data(), offsets.data(), MPI_CHAR, comm);
+    std::vector<std::string> out;
+    for (int r = 0; r < size; ++r)
+        out.push_back(all.substr(static_cast<std::size_t>(offsets[static_cast<std::size_t>(r)]), static_cast<std::size_t>(counts[static_cast<std::size_t>(r)])));
+    return out;
+}
+
+// A failure on any rank becomes the same DataError on every rank: the lowest failing rank's.
+void agreeOnFailure(const std::optional<data::DataError>& error, MPI_Comm comm) {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    int failing = error ? rank : size;
+    MPI_Allreduce(MPI_IN_PLACE, &failing, 1, MPI_INT, MPI_MIN, comm);
+    if (failing == size) return;
+    std::string parts[3];
+    if (rank == failing) parts[0] = error->source(), parts[1] = error->where(), parts[2] = error->reason();
+    for (std::string& p : parts) {
+        std::uint64_t n = p.size();
+        MPI_Bcast(&n, 1, MPI_UINT64_T, failing, comm);
+        p.resize(n);
+        MPI_Bcast(p.data(), static_cast<int>(n), MPI_CHAR, failing, comm);
+    }
+    throw data::DataError(parts[0], parts[1], parts[2]);
+}
+
+} // namespace
+
+data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, const data::LoadOptions& options, MPI_Comm comm, bool* shared) {
+    int rank = 0, size = 1;
+    MPI_Comm_rank(comm, &rank);
+    MPI_Comm_size(comm, &size);
+    data::LoadOptions mine = options;
+    mine.share = data::LoadShare{static_cast<unsigned>(rank), static_cast<unsigned>(size)};
+    data::ParticleSet set;
+    std::optional<data::DataError> error;
+    try {
+        set = source.loadFrame(frame, mine);
+    } catch (const data::DataError& e) {
+        error = e;
+    } catch (const std::exception& e) {
+        error = data::DataError(source.name(), "", e.what());
+    }
+    agreeOnFailure(error, comm);
+    // Every rank read a share, or every rank read the timestep whole (one file, one reader).
+    int shares[2] = {set.share ? 1 : 0, set.share ? 1 : 0};
+    shares[1] = -shares[1];
+    MPI_Allreduce(MPI_IN_PLACE, shares, 2, MPI_INT, MPI_MIN, comm);
+    const bool allShared = shares[0] == 1, noneShared = shares[1] == 0;
+    if (!allShared && !noneShared) throw std::runtime_error("some ranks read a share of the timestep and some read it whole");
+    if (shared) *shared = allShared;
+    if (noneShared) {
+        // The whole timestep on every rank: its facts, then this rank's rows of it.
+        set.whole = set.wholeFacts();
+        if (options.keepKeys) data::keepPlacesAsKeys(set);
+        const std::size_t total = set.size(), r = static_cast<std::size_t>(rank), n = static_cast<std::size_t>(size);
+        const std::size_t first = total * r / n, last = total * (r + 1) / n;
+        set.moveParticles(first, 0, last - first);
+        set.truncateParticles(last - first);
+        return set;
+    }
+    std::vector<ShareSummary> all;
+    for (const std::string& bytes : allGatherBytes(encodeSummary(summarize(set)), comm)) all.push_back(decodeSummary(bytes));
+    std::optional<data::DataError> mergeError;
+    try {
+        finishShare(set, all, static_cast<std::size_t>(rank), options, source.name());
+    } catch (const data::DataError& e) {
+        mergeError = e;  // the same on every rank: they merge the same summaries
+    }
+    agreeOnFailure(mergeError, comm);
+    // The whole timestep's facts: bounds and counts of every share, the typical radius of its
+    // first particles (each slot written by one rank, so the sum is exact).
+    std::vector<float> slots;
+    typicalRadiusSlots(set, keptBefore(all, static_cast<std::size_t>(rank)), slots);
+    MPI_Allreduce(MPI_IN_PLACE, slots.data(), static_cast<int>(slots.size()), MPI_FLOAT, MPI_SUM, comm);
+    std::vector<data::WholeSetFacts> parts(static_cast<std::size_t>(size));
+    const data::WholeSetFacts own = set.wholeFacts();
+    static_assert(std::is_trivially_copyable_v<data::WholeSetFacts>);
+    MPI_Allgather(&own, sizeof own, MPI_BYTE, parts.data(), sizeof own, MPI_BYTE, comm);
+    std::uint64_t particles = 0;
+    for (const ShareSummary& s : all) particles += s.kept;
+    const data::WholeSetFacts whole = mergeWholeFacts(parts, typicalRadiusOf(slots, particles, set));
+    set.whole = whole;
+    return set;
 }
 
 } // namespace glyphcast::dist

@@ -1,4 +1,5 @@
 #include "server/ranks/RankServer.h"
+#include "server/ranks/ShareLoads.h"
 
 #include "renderer/dist/RegionSource.h"
 #include "renderer/gl/EglContext.h"
@@ -23,13 +24,7 @@ namespace {
 constexpr int kDescribeTag = 71;
 constexpr std::size_t kTimesKept = 2000;
 
-// Rank 0's text to every rank (its length first).
-void broadcastText(std::string& text, MPI_Comm comm) {
-    std::uint64_t n = text.size();
-    MPI_Bcast(&n, 1, MPI_UINT64_T, 0, comm);
-    text.resize(n);
-    MPI_Bcast(text.data(), static_cast<int>(n), MPI_CHAR, 0, comm);
-}
+using dist::broadcastText;
 
 json::array vec(const glm::dvec3& v) { return json::array{v.x, v.y, v.z}; }
 glm::dvec3 readVec(const json::value& v) {
@@ -172,11 +167,14 @@ json::object describeParticle(const gl::Scene& scene, std::uint32_t index, const
 
 } // namespace
 
-void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks) {
+void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks, ShareLoads* loads) {
     const int rank = ranks.rank(), size = ranks.size();
-    config.wrapSource = [rank, size](std::unique_ptr<data::ParticleSource> inner) -> std::unique_ptr<data::ParticleSource> {
-        return std::make_unique<dist::RegionSource>(std::move(inner), rank, size);
-    };
+    if (loads)
+        config.wrapSource = [loads](std::unique_ptr<data::ParticleSource> inner) { return loads->wrap(std::move(inner)); };
+    else
+        config.wrapSource = [rank, size](std::unique_ptr<data::ParticleSource> inner) -> std::unique_ptr<data::ParticleSource> {
+            return std::make_unique<dist::RegionSource>(std::move(inner), rank, size);
+        };
     if (config.eglDevice < 0) config.eglHardwareIndex = ranks.localRank();
 }
 

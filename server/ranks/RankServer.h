@@ -4,8 +4,9 @@
 // process does, and draws every frame through a RankLink: the frame's order goes to every other
 // rank (one broadcast), each rank renders its part of the data with its own culling history,
 // and IceT composites the G-buffers onto rank 0, which shades and encodes. The other ranks run
-// runRankWorker: a loop that takes the orders and draws them. Every rank reads each timestep
-// whole and keeps its region (dist::RegionSource), so loads need no collective.
+// runRankWorker: a loop that takes the orders and draws them. The ranks load each timestep
+// together, each reading its share of the rows (ShareLoads, on threads and a communicator of
+// their own).
 
 #include "renderer/dist/RankRenderer.h"
 #include "renderer/dist/Ranks.h"
@@ -20,9 +21,12 @@
 
 namespace glyphcast::ranks {
 
-// What every rank's service needs on ranks: each data set's source cut to the rank's region,
-// and the GPU of its local rank.
-void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks);
+class ShareLoads;
+
+// What every rank's service needs on ranks: each data set's source cut to the rank's region
+// (with `loads`, every timestep read in shares by the ranks together; without, read whole by
+// each rank: dist::RegionSource), and the GPU of its local rank.
+void configureForRanks(service::ServiceConfig& config, const dist::Ranks& ranks, ShareLoads* loads);
 
 class RankLink : public service::FrameDraw {
 public:

@@ -274,8 +274,8 @@ struct Loaded {
     double ms = 0;
 };
 
-std::optional<Loaded> load(const RenderArgs& a) {
-    const auto t0 = Clock::now();
+// --data opened, with the options and frame to load it with (no set yet).
+std::optional<Loaded> openData(const RenderArgs& a) {
     auto opened = data::openSource(a.dataSpec);
     if (auto* err = std::get_if<data::DataError>(&opened)) {
         std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
@@ -291,6 +291,14 @@ std::optional<Loaded> load(const RenderArgs& a) {
         std::fprintf(stderr, "\rloading %3.0f%%", 100.0 * static_cast<double>(done) / static_cast<double>(total));
         if (done == total) std::fputc('\n', stderr);
     };
+    return l;
+}
+
+std::optional<Loaded> load(const RenderArgs& a) {
+    const auto t0 = Clock::now();
+    std::optional<Loaded> opened = openData(a);
+    if (!opened) return std::nullopt;
+    Loaded& l = *opened;
     auto loaded = data::loadFrame(*l.source, l.frame, l.options);
     if (auto* err = std::get_if<data::DataError>(&loaded)) {
         std::fprintf(stderr, "glyphcast-render: %s\n", err->what());
@@ -302,7 +310,7 @@ std::optional<Loaded> load(const RenderArgs& a) {
         std::fprintf(stderr, "glyphcast-render: %s frame %zu holds no particles\n", l.source->name().c_str(), l.frame);
         return std::nullopt;
     }
-    return l;
+    return opened;
 }
 
 // What a still run measured, for its report.
@@ -403,26 +411,34 @@ int renderOnRanks(int argc, char** argv) {
     cl.parse(argc, argv);
     RenderArgs a = readArgs(cl);
     const bool root = ranks.rank() == 0;
-    // Every rank reads the file and keeps its share of the particles in file order (a rank's
-    // share of the rows), which then move to the ranks whose regions hold them.
-    std::optional<Loaded> loaded = load(a);
+    // Every rank reads its share of the timestep's rows where the format allows (else the whole
+    // timestep, keeping its share of the rows), which then move to the ranks whose regions hold them.
+    std::optional<Loaded> loaded = openData(a);
     int ok = loaded ? 1 : 0;
     MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, ranks.comm());
     if (!ok) return 1;
-    data::ParticleSet& set = loaded->set;
+    if (!root) loaded->options.progress = nullptr;
+    const auto t0 = Clock::now();
+    bool shared = false;
+    data::ParticleSet set;
+    try {
+        set = dist::loadShares(*loaded->source, loaded->frame, loaded->options, ranks.comm(), &shared);
+    } catch (const std::exception& e) {  // the same on every rank (loadShares agrees on failures)
+        if (root) std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
+        return 1;
+    }
+    const double readMs = msSince(t0);
+    if (set.whole->particles == 0) {
+        if (root) std::fprintf(stderr, "glyphcast-render: %s frame %zu holds no particles\n", loaded->source->name().c_str(), loaded->frame);
+        return 1;
+    }
     a.frame = loaded->frame;
     // Each part is drawn with the whole set's bounds and typical radius, as one process would.
-    set.whole = set.wholeFacts();
     const protocol::Box3 bounds = set.whole->sphereBounds;
-    const std::size_t total = set.size();
-    const auto r = static_cast<std::size_t>(ranks.rank()), n = static_cast<std::size_t>(ranks.size());
-    const std::size_t first = total * r / n, last = total * (r + 1) / n;
-    set.moveParticles(first, 0, last - first);
-    set.truncateParticles(last - first);
-    const auto t0 = Clock::now();
+    const auto t1 = Clock::now();
     const dist::Partition partition = dist::balancedPartition(dist::reduceCentreBounds(set, ranks.comm()), ranks.size(), dist::binCounter(set, ranks.comm()));
     dist::exchangeParticles(set, partition, ranks.comm());
-    const double exchangeMs = msSince(t0);
+    const double exchangeMs = msSince(t1);
     const protocol::Camera camera = chooseCamera(a, bounds);
     try {
         // On GPU nodes each rank takes the device of its local rank (--egl-device pins one).
@@ -451,8 +467,9 @@ int renderOnRanks(int argc, char** argv) {
         }
         const Spread particles = gatherSpread(static_cast<double>(kept), ranks);
         if (root)
-            std::printf("ranks     %d: %llu particles, %.0f to %.0f a rank (median %.0f); split and exchanged in %.1f ms\n", ranks.size(),
-                        static_cast<unsigned long long>(scene.particles().whole->particles), particles.min, particles.max, particles.median, exchangeMs);
+            std::printf("ranks     %d: %llu particles, %.0f to %.0f a rank (median %.0f); %s in %.1f ms, split and exchanged in %.1f ms\n", ranks.size(),
+                        static_cast<unsigned long long>(scene.particles().whole->particles), particles.min, particles.max, particles.median,
+                        shared ? "each read its share of the rows" : "each read the whole timestep", readMs, exchangeMs);
         std::vector<double> renderMs, compositeMs, totalMs;
         for (std::size_t k = 0; k < cameras.size(); ++k) {
             const dist::RankRenderer::Frame f = ranker.render(renderer, scene, cameras[k].camera, a.width, a.height, a.frameSettings);

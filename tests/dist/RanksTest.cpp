@@ -11,6 +11,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <vector>
 #include <sstream>
 #include <thread>
 
@@ -107,6 +109,64 @@ TEST(Ranks, AnOrbitMatchesOneProcessFrameByFrame) {
     }
 }
 
+// A LAMMPS dump as simulations write it, but hard on shares: element names met first in its
+// last rows, an element that is no element (a colour by its place in the table), radii of its
+// own, ids, a NaN row, a colour column.
+std::string elementDump(std::size_t atoms) {
+    std::string s = "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n" + std::to_string(atoms) +
+                    "\nITEM: BOX BOUNDS pp pp pp\n0 60\n0 30\n0 30\nITEM: ATOMS id element x y z radius c_pe\n";
+    char line[160];
+    for (std::size_t i = 0; i < atoms; ++i) {
+        const double t = static_cast<double>(i);
+        const char* e = i < atoms / 2 ? (i % 3 ? "C" : "O") : i < 3 * atoms / 4 ? (i % 2 ? "Xq" : "C") : (i % 5 ? "Fe" : "H");
+        if (i == atoms / 3) std::snprintf(line, sizeof line, "%zu N nan 1 1 0.5 -2\n", i + 1);
+        else
+            std::snprintf(line, sizeof line, "%zu %s %.4f %.4f %.4f %.3f %.5f\n", i + 1, e, std::fmod(t * 0.6180339887, 1.0) * 60, std::fmod(t * 0.7548776662, 1.0) * 30,
+                          std::fmod(t * 0.5698402910, 1.0) * 30, 0.4 + 0.3 * std::fmod(t * 0.41421356, 1.0), std::sin(0.001 * t));
+        s += line;
+    }
+    return s;
+}
+
+// Each rank reads its share of the file's rows (a byte range of the dump's atom lines, a run of
+// the MMPLD frame's particles), not the whole file, and the image is still the one process's.
+TEST(Ranks, RanksReadingTheirSharesOfTheFileDrawTheOneProcessImage) {
+    test::TempDir dir;
+    const std::string dump = dir.write("elements.lammpstrj", elementDump(20000));
+    const std::string mmpld = dir.file("crack.mmpld");
+    ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --format mmpld --particles 20000 --timesteps 2 --out " + mmpld);
+    ASSERT_EQ(r.status, 0) << r.output;
+    const std::vector<Case> cases{{"lammps_elements", "--data " + dump + " --view iso" + kSize},
+                                  {"lammps_colour", "--data " + dump + " --view front --colour-by c_pe --ao" + kSize},
+                                  {"mmpld_second_frame", "--data '" + mmpld + "?frame=1' --view side" + kSize}};
+    for (const Case& c : cases) {
+        const std::string one = dir.file(std::string(c.name) + "-one.png");
+        r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + c.args + " --out " + one);
+        ASSERT_EQ(r.status, 0) << r.output;
+        for (int ranks : {2, 3}) {
+            const std::string out = dir.file(std::string(c.name) + "-" + std::to_string(ranks) + ".png");
+            r = runCommand(onRanks(ranks) + " " + c.args + " --out " + out);
+            ASSERT_EQ(r.status, 0) << r.output;
+            EXPECT_NE(r.output.find("each read its share of the rows"), std::string::npos) << r.output;
+            const test::ImageDiff d = test::compareImages(readPng(out), readPng(one), 0, kTiePixels, std::string("ranks-share-") + c.name + "-" + std::to_string(ranks));
+            EXPECT_LE(d.differing, kTiePixels) << c.name << " on " << ranks << " ranks";
+        }
+    }
+}
+
+// A bad row in one rank's share fails every rank with that row's error, and nothing hangs.
+TEST(Ranks, ABadRowInOneSharesStopsEveryRankWithItsError) {
+    test::TempDir dir;
+    std::string dump = elementDump(3000);
+    const std::size_t at = dump.find("\n2500 ") + 1;
+    dump.replace(at, dump.find('\n', at) - at, "2500 C 1 one 1 0.5 0");
+    const std::string path = dir.write("bad.lammpstrj", dump);
+    const ToolRun r = runCommand(onRanks(2) + " --data " + path + kSize + " --out " + dir.file("bad.png"));
+    EXPECT_NE(r.status, 0);
+    EXPECT_NE(r.output.find("byte " + std::to_string(at)), std::string::npos) << r.output;
+    EXPECT_NE(r.output.find("cannot parse \"one\""), std::string::npos) << r.output;
+}
+
 // The total of "glyphs ... N in all" on a frame line of glyphcast-render on ranks.
 double glyphsInAll(const std::string& output) {
     const std::size_t at = output.rfind(" in all,");
@@ -166,9 +226,9 @@ protected:
     void SetUp() override { port = start(onServerRanks(2) + " --shared-occluders", "ranks"); }
     // Starts a server (`launcher`: mpirun ... glyphcast-server, or glyphcast-server) on a free
     // port; its output goes to TAG.out and TAG.err. Returns the port (0: it did not start).
-    int start(const std::string& launcher, const std::string& tag) {
+    int start(const std::string& launcher, const std::string& tag, const std::string& data = "'synthetic:crack?n=20000'") {
         const std::string out = dir.file(tag + ".out");
-        const std::string command = launcher + " --data 'synthetic:crack?n=20000' --port 0 --token none --jobs-dir none > " + out + " 2> " +
+        const std::string command = launcher + " --data " + data + " --port 0 --token none --jobs-dir none > " + out + " 2> " +
                                     dir.file(tag + ".err") + " & echo $! > " + dir.file(tag + ".pid");
         EXPECT_EQ(std::system(command.c_str()), 0);
         tags.push_back(tag);
@@ -298,6 +358,68 @@ TEST_F(RankServer, PicksAndColouredStillsMatchOneProcess) {
     // Both sides of the cut across x (the slab spans about 0..75): rank 0's part and rank 1's.
     EXPECT_LT(lowest, 30.0);
     EXPECT_GT(highest, 45.0);
+}
+
+// The server on ranks with a trajectory the ranks read in shares (a LAMMPS dump, every rank
+// its byte range of each timestep's atom lines, then the exchange): stills of the first and the
+// last timestep equal one process's, the ranks' parts add up to the timestep, and a pick names
+// the particle by the file's id as one process does.
+class RankServerShares : public RankServer {
+protected:
+    void SetUp() override {
+        trajectory = dir.file("traj.lammpstrj");
+        const ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --particles 20000 --timesteps 3 --out " + trajectory);
+        ASSERT_EQ(r.status, 0) << r.output;
+        port = start(onServerRanks(2), "ranks", "traj=" + trajectory);
+    }
+    std::string trajectory;
+};
+
+TEST_F(RankServerShares, EveryTimestepIsReadInSharesAndDrawnAsOneProcessDrawsIt) {
+    ASSERT_NE(port, 0);
+    const int single = start(GLYPHCAST_SERVER_EXE, "one", "traj=" + trajectory);
+    ASSERT_NE(single, 0);
+    const int ranksPort = port;
+    const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
+    for (int t : {2, 0}) {
+        const std::string still = R"({"dataset":"traj","timestep":)" + std::to_string(t) + R"(,"width":160,"height":120,"format":"png","camera":)" + camera + "}";
+        port = ranksPort;
+        ASSERT_EQ(post("/api/render", still, dir.file("ranks-" + std::to_string(t) + ".png")), 0);
+        port = single;
+        ASSERT_EQ(post("/api/render", still, dir.file("one-" + std::to_string(t) + ".png")), 0);
+        EXPECT_EQ(test::compareImages(readPng(dir.file("ranks-" + std::to_string(t) + ".png")), readPng(dir.file("one-" + std::to_string(t) + ".png")), 0, 0,
+                                      "rank-server-share-" + std::to_string(t))
+                      .differing,
+                  0u)
+            << "timestep " << t;
+    }
+    port = ranksPort;
+    ASSERT_EQ(get("/api/stats", dir.file("stats.json")), 0);
+    const boost::json::object stats = boost::json::parse(slurp(dir.file("stats.json"))).as_object();
+    std::int64_t particles = 0;
+    for (const boost::json::value& r : stats.at("ranks").as_array()) particles += r.at("particles").as_int64();
+    EXPECT_EQ(particles, 20000);
+    // Picks (on the first timestep, where a viewer starts) name the file's ids, as one process.
+    const std::string points = "0.3,0.5 0.5,0.5 0.7,0.5";
+    auto picks = [&](int p) {
+        const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' " + points);
+        EXPECT_EQ(r.status, 0) << r.output;
+        return r.status == 0 ? boost::json::parse(r.output).as_array() : boost::json::array{};
+    };
+    const boost::json::array ranks = picks(ranksPort), one = picks(single);
+    ASSERT_EQ(ranks.size(), one.size());
+    int hits = 0;
+    for (std::size_t i = 0; i < ranks.size(); ++i) {
+        const boost::json::object& a = ranks[i].as_object();
+        const boost::json::object& b = one[i].as_object();
+        ASSERT_EQ(a.at("hit").as_bool(), b.at("hit").as_bool()) << boost::json::serialize(a) << " vs " << boost::json::serialize(b);
+        if (!a.at("hit").as_bool()) continue;
+        ++hits;
+        for (const char* field : {"id", "idKind", "typeName", "position", "radius"}) EXPECT_EQ(a.at(field), b.at(field)) << field << " of pick " << i;
+    }
+    EXPECT_GE(hits, 2);
+    const std::string log = slurp(dir.file("ranks.err")) + slurp(dir.file("ranks.out"));
+    EXPECT_NE(log.find("reading its share of each timestep"), std::string::npos) << log;
 }
 
 } // namespace

@@ -6,6 +6,7 @@
 #include "renderer/gl/FrameRenderer.h"
 #include "renderer/gl/Scene.h"
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <vector>
@@ -34,17 +35,27 @@ public:
     };
     // Into `renderer` (whose G-buffer and colour then hold the whole frame on rank 0), with
     // `history` (a viewer's, as FrameRenderer::render takes it) or the renderer's own.
+    // `highlightKeys` (the same on every rank, at most 2): the particles drawn highlighted, by
+    // their keys (settings.highlight is ignored: it names glyphs of one part); each rank finds
+    // those it holds.
     Frame render(gl::FrameRenderer& renderer, gl::Scene& scene, const protocol::Camera& camera, int width, int height, const gl::FrameSettings& settings,
-                 gl::ViewHistory* history = nullptr);
+                 gl::ViewHistory* history = nullptr, const std::vector<std::uint32_t>& highlightKeys = {});
     // Takes part in a frame without a scene (this rank has no part of it, or its load failed):
     // an empty G-buffer composited with the others'.
-    Frame renderNothing(int width, int height, bool normals);
+    Frame renderNothing(int width, int height, bool normals, const std::vector<std::uint32_t>& highlightKeys = {});
 
     // Rank 0, after a frame: the glyph at (x, y) from the top left as (rank << 32) | (particle
     // index + 1) on that rank, 0 for the background.
     std::uint64_t globalIdAt(int x, int y) const;
 
 private:
+    // Every rank's glyph of each highlighted key, (rank << 32) | (index + 1) (0: no rank holds
+    // it), on rank 0; a collective where there are keys.
+    std::array<std::uint64_t, 2> gatherHighlights(const gl::Scene* scene, const std::vector<std::uint32_t>& keys) const;
+    // Rank 0: the composite's ids of the highlighted glyphs made marks the shading knows, in
+    // `settings.highlight`.
+    void markHighlights(gl::GBufferLayers& layers, const std::array<std::uint64_t, 2>& glyphs, gl::FrameSettings& settings) const;
+
     MPI_Comm comm_;
     int rank_ = 0;
     Compositor compositor_;

@@ -118,7 +118,8 @@ json::object orderJson(const service::FrameOrder& order) {
             {"fov", order.camera.fovYDegrees},
             {"width", order.width},
             {"height", order.height},
-            {"settings", settingsJson(order.settings)}};
+            {"settings", settingsJson(order.settings)},
+            {"highlight", json::value_from(order.highlightKeys)}};
 }
 
 service::FrameOrder readOrder(const json::object& o) {
@@ -132,6 +133,7 @@ service::FrameOrder readOrder(const json::object& o) {
     order.width = o.at("width").to_number<int>();
     order.height = o.at("height").to_number<int>();
     order.settings = readSettings(o.at("settings").as_object());
+    order.highlightKeys = json::value_to<std::vector<std::uint32_t>>(o.at("highlight"));
     return order;
 }
 
@@ -192,7 +194,7 @@ gl::FrameStats RankLink::draw(gl::FrameRenderer& renderer, gl::Scene& scene, con
     dist::RankRenderer::Frame f;
     try {
         if (!ranker_) ranker_ = std::make_unique<dist::RankRenderer>(ranks_.comm(), sharedOccluders_);
-        f = ranker_->render(renderer, scene, order.camera, order.width, order.height, order.settings, &history);
+        f = ranker_->render(renderer, scene, order.camera, order.width, order.height, order.settings, &history, order.highlightKeys);
     } catch (const std::exception& e) {
         // The other ranks wait in this frame's collectives: no rank can go on without this one.
         std::fprintf(stderr, "glyphcast-server: rank 0 failed in a frame every rank draws (%s); ending every rank\n", e.what());
@@ -360,11 +362,12 @@ int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks, bool shared
             if (found.scene) {
                 order.settings.column = found.column.get();
                 gl::ViewHistory& history = order.view.still ? pool.stillHistory(order.view.id) : pool.sessionHistory(order.view.id);
-                f = ranker->render(pool.rendererFor(order.width, order.height), *found.scene, order.camera, order.width, order.height, order.settings, &history);
+                f = ranker->render(pool.rendererFor(order.width, order.height), *found.scene, order.camera, order.width, order.height, order.settings, &history,
+                                   order.highlightKeys);
                 particles = found.scene->particles().size();
             } else {
                 log("timestep " + std::to_string(order.key.timestep) + " failed: " + found.error + "; drawing nothing of it");
-                f = ranker->renderNothing(order.width, order.height, order.settings.ambientOcclusion);
+                f = ranker->renderNothing(order.width, order.height, order.settings.ambientOcclusion, order.highlightKeys);
             }
             gatherFigures(f, particles, ranks);
         }

@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <optional>
+#include <vector>
 
 namespace glyphcast::service {
 
@@ -30,6 +31,9 @@ struct FrameOrder {
     protocol::Camera camera;
     int width = 0, height = 0;
     gl::FrameSettings settings;
+    // The particles drawn highlighted, by their keys (settings.highlight names glyphs of this
+    // process's part only): every rank finds its own.
+    std::vector<std::uint32_t> highlightKeys;
 };
 
 class FrameDraw {

@@ -493,7 +493,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     frameSettings.cellOutline = settings.outline;
     frameSettings.ambientOcclusion = settings.ambientOcclusion == protocol::AoMode::Always ||
                                      (settings.ambientOcclusion == protocol::AoMode::Stills && job.kind == FrameKind::Still);
-    const FrameOrder order{shows, ViewOf{false, job.session}, job.camera, width, height, frameSettings};
+    const FrameOrder order{shows, ViewOf{false, job.session}, job.camera, width, height, frameSettings, settings.highlight};
     const glyphcast::gl::FrameStats stats = detail::drawFrame(config_.draw.get(), renderer, *scene, order, state.renderers.sessionHistory(job.session));
     const view::Image image = renderer.read();
     const double renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
@@ -609,7 +609,7 @@ void RenderService::servePick(RenderState& state, std::uint64_t id) {
         fs.hiddenTypes = detail::typeBits(*shown.scene, shown.settings.hiddenTypes);  // what the viewer sees is what is picked
         fs.clip = shown.settings.clip;
         fs.look = shown.settings.look;
-        detail::drawFrame(config_.draw.get(), renderer, *shown.scene, FrameOrder{shown.key, ViewOf{false, id}, camera, width, height, fs},
+        detail::drawFrame(config_.draw.get(), renderer, *shown.scene, FrameOrder{shown.key, ViewOf{false, id}, camera, width, height, fs, {}},
                           state.renderers.sessionHistory(id));
         const int px = std::min(width - 1, static_cast<int>(pick.x * width)), py = std::min(height - 1, static_cast<int>(pick.y * height));
         std::uint32_t glyph = renderer.idAt(px, py);

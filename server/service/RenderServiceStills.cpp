@@ -87,7 +87,7 @@ StillResult RenderService::renderStillNow(RenderState& state, const StillRequest
         fs.look = r.look;
         fs.cellOutline = r.outline;
         fs.ambientOcclusion = r.ambientOcclusion;
-        detail::drawFrame(config_.draw.get(), renderer, scene, FrameOrder{{r.dataset, r.timestep, r.colourBy}, ViewOf{true, r.rendererKey}, r.camera, r.width, r.height, fs},
+        detail::drawFrame(config_.draw.get(), renderer, scene, FrameOrder{{r.dataset, r.timestep, r.colourBy}, ViewOf{true, r.rendererKey}, r.camera, r.width, r.height, fs, {}},
                           state.renderers.stillHistory(r.rendererKey));
         const view::Image image = renderer.read(r.format == protocol::ImageFormat::Exr);
         result.renderMs = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();

@@ -355,6 +355,21 @@ TEST_F(RankServer, PicksAndColouredStillsMatchOneProcess) {
         highest = std::max(highest, x);
     }
     EXPECT_GE(hits, 4);  // the corner is background; the rest hit spheres
+    // Two picked particles highlighted (one each side of the cut: rank 0's and rank 1's), in the
+    // still that follows: the same image as one process's.
+    for (int p : {port, single}) {
+        const std::string file = dir.file("highlight-" + std::to_string(p) + ".png");
+        const ToolRun r = runCommand("WS_PICK_STILL=" + file + " " + GLYPHCAST_PYTHON + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' 0.2,0.5 0.8,0.5");
+        ASSERT_EQ(r.status, 0) << r.output;
+    }
+    const view::Image lit = readPng(dir.file("highlight-" + std::to_string(port) + ".png"));
+    EXPECT_EQ(test::compareImages(lit, readPng(dir.file("highlight-" + std::to_string(single) + ".png")), 0, 0, "rank-server-highlight").differing, 0u);
+    // And the highlight is drawn: the still of a pick of the background (nothing highlighted)
+    // differs from it.
+    const std::string plain = dir.file("plain.png");
+    const ToolRun r = runCommand("WS_PICK_STILL=" + plain + " " + GLYPHCAST_PYTHON + " " + GLYPHCAST_WS_PICK + " " + std::to_string(port) + " 200 150 '" + camera + "' 0.02,0.02");
+    ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_GT(test::compareImages(lit, readPng(plain), 0, 1u << 30, "rank-server-unlit").differing, 20u);
     // Both sides of the cut across x (the slab spans about 0..75): rank 0's part and rank 1's.
     EXPECT_LT(lowest, 30.0);
     EXPECT_GT(highest, 45.0);

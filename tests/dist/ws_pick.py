@@ -4,6 +4,9 @@ opens ws://127.0.0.1:PORT/ws, says hello, sets a viewport and a camera, waits fo
 picks each point given and prints the server's pick answers as one JSON array.
 
   ws_pick.py PORT WIDTH HEIGHT CAMERA_JSON X,Y [X,Y ...]
+
+With WS_PICK_STILL set to a path, it then highlights the first two particles the picks hit and
+writes the payload of the next still (the image file) there.
 """
 
 import base64
@@ -64,8 +67,11 @@ def main():
     send_text(sock, json.dumps({"type": "viewport", "width": width, "height": height, "dpr": 1}))
     send_text(sock, json.dumps(dict(camera, type="camera", seq=1)))
     # A frame first: a pick answers what the view shows.
-    while recv_frame(sock)[0] != 2:
-        pass
+    while True:
+        op, payload = recv_frame(sock)
+        if op == 2:
+            first = struct.unpack_from("<Q", payload, 8)[0]
+            break
     # One at a time: a session may have at most 4 picks waiting.
     answers = {}
     for seq, (x, y) in enumerate(points):
@@ -78,6 +84,23 @@ def main():
                     answers[message["seq"]] = message
                 elif message.get("type") == "error":
                     raise SystemExit("error: " + payload.decode())
+    still = os.environ.get("WS_PICK_STILL")
+    if still:
+        ids = [a["id"] for a in (answers[k] for k in sorted(answers)) if a.get("hit")][:2]
+        send_text(sock, json.dumps({"type": "settings", "highlight": ids}))
+        send_text(sock, json.dumps(dict(camera, type="camera", seq=2)))
+        # The header (48 bytes): the frame id at 8, the camera seq at 16, the kind (1: still) at
+        # 33. Every frame acknowledged: the server sends the next only then.
+        send_text(sock, json.dumps({"type": "ack", "frame": first}))
+        while True:
+            op, payload = recv_frame(sock)
+            if op == 2:
+                send_text(sock, json.dumps({"type": "ack", "frame": struct.unpack_from("<Q", payload, 8)[0]}))
+                if struct.unpack_from("<Q", payload, 16)[0] == 2 and payload[33] == 1:
+                    open(still, "wb").write(payload[48:])
+                    break
+            if op == 1 and json.loads(payload).get("type") == "error":
+                raise SystemExit("error: " + payload.decode())
     print(json.dumps([answers[k] for k in sorted(answers)]))
 
 

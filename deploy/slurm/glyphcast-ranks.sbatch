@@ -19,8 +19,10 @@ exe="${GLYPHCAST_SERVER:-$root/build/server/glyphcast-server}"
 port="${GLYPHCAST_PORT:-$(( 20000 + RANDOM % 20000 ))}"
 login="${SLURM_SUBMIT_HOST:-login-node}"
 ranks="${SLURM_NTASKS:-1}"
-# srun places rank 0 on the job's first node (block distribution): that one serves.
-node="$(scontrol show hostnames "${SLURM_JOB_NODELIST:-$(hostname -s)}" | head -n 1)"
+# srun places rank 0 on the job's first node (block distribution): that one serves. sed reads
+# the whole list: `head -n 1` could close the pipe before scontrol is done, and under pipefail
+# its SIGPIPE would end this script without a word.
+node="$(scontrol show hostnames "${SLURM_JOB_NODELIST:-$(hostname -s)}" | sed -n 1p)"
 
 # The token file lives in the shared home: rank 0 reads it, as the laptop does through ssh.
 umask 077

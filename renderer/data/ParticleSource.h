@@ -35,8 +35,8 @@ struct LoadOptions {
     bool keepKeys = false;           // fill ParticleSet::keys (ids where the file has them)
     ProgressFn progress;
     std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
-    // Read only this share of the timestep's rows. A loader that can (uncompressed LAMMPS dumps,
-    // MMPLD, and series of them) returns the share with ParticleSet::share set: its type table,
+    // Read only this share of the timestep's rows. A loader that can (uncompressed LAMMPS dumps
+    // and XYZ files, MMPLD, and series of them) returns the share with ParticleSet::share set: its type table,
     // places, colour range and type compaction wait for every share's (dist::finishShare).
     // One that cannot ignores it and returns the whole timestep (share unset).
     std::optional<LoadShare> share;

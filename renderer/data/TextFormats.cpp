@@ -227,20 +227,32 @@ public:
         const Columns c{species, pos, radius, attribute, tokens, keepRadius, options.colourBy, options.keepKeys};
         ParticleSet set;
         // Far from (0, 0, 0) (beyond 1e3), the first kept atom's rounded position becomes the
-        // set's origin and positions are kept relative to it, at full float precision.
+        // set's origin and positions are kept relative to it, at full float precision. A rank
+        // reading its share finds the same origin: the frame's first lines are read by all.
         set.origin = originOf(cur, f.atoms, c);
-        set.positions.resize(f.atoms);
-        if (species >= 0) set.typeIds.resize(f.atoms);
-        if (keepRadius) set.radii.resize(f.atoms);
-        if (options.keepKeys) set.keys.resize(f.atoms);
+        // One rank's share of the atom lines (uncompressed files: a compressed one is read whole).
+        std::size_t textFrom = cur.offset(), textTo = f.end - base;
+        std::uint64_t firstLine = cur.lineNumber() + 1, lines = f.atoms;
+        const bool sharing = options.share && !z_;
+        if (sharing) {
+            const text::LineRange share = text::shareOfLines(body, textFrom, textTo, options.share->index, options.share->count);
+            textFrom = share.offset;
+            textTo = share.end;
+            lines = share.lines;
+            firstLine = 0;
+        }
+        set.positions.resize(lines);
+        if (species >= 0) set.typeIds.resize(lines);
+        if (keepRadius) set.radii.resize(lines);
+        if (options.keepKeys) set.keys.resize(lines);
         if (attribute >= 0) {
             set.attribute = ParticleAttribute::accumulating(options.colourBy);
-            set.attribute->values.resize(f.atoms);
+            set.attribute->values.resize(lines);
         }
         // Runs of whole lines on every core, each into its slice; then closed up and the runs'
         // species merged in order of first appearance (the set one pass would read).
         const std::vector<text::LineRange> runs =
-            text::splitLines(body, cur.offset(), f.end - base, cur.lineNumber() + 1, f.atoms, text::parseThreads(options.threads, f.end - base - cur.offset()));
+            text::splitLines(body, textFrom, textTo, firstLine, lines, text::parseThreads(options.threads, textTo - textFrom));
         std::vector<Run> results(runs.size());
         text::ProgressTicker ticker(options.progress, z_ ? body.size() : file_.size(), options.progressThresholdBytes);
         text::runParts(static_cast<unsigned>(runs.size()), [&](unsigned r) { parseRun(body, runs[r], c, set, results[r], r == 0 ? &ticker : nullptr, runs.size()); });
@@ -263,6 +275,18 @@ public:
             }
         }
         set.truncateParticles(kept);
+        if (sharing) {
+            // The species table and the compaction wait for every share's.
+            ShareFacts facts;
+            facts.rows = lines;
+            facts.namedTypes = species >= 0;
+            std::vector<ParticleType> types = typer.takeTypes();
+            for (const ParticleType& t : types) facts.names.push_back(t.name);
+            set.types = types.empty() ? std::vector<ParticleType>{ParticleType{}} : std::move(types);
+            set.share = std::move(facts);
+            set.checkInvariants();
+            return set;
+        }
         finishSet(set, typer.takeTypes(), options);
         return set;
     }

@@ -208,6 +208,7 @@ TEST(Ranks, NearAndFarSpheresSurviveTheComposite) {
     ASSERT_EQ(r.status, 0) << r.output;
     r = runCommand(onRanks(2) + " " + args + " --out " + dir.file("two.png"));
     ASSERT_EQ(r.status, 0) << r.output;
+    EXPECT_NE(r.output.find("each read its share of the rows"), std::string::npos) << r.output;  // an XYZ file's byte ranges
     const test::ImageDiff d = test::compareImages(readPng(dir.file("two.png")), readPng(dir.file("one.png")), 0, 0, "ranks-nearfar");
     EXPECT_EQ(d.differing, 0u);
 }

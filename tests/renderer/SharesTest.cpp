@@ -1,7 +1,8 @@
-// Reading a timestep in shares (renderer/dist/Shares.h, data::LoadOptions::share): MPI-free, the
-// shares read one after another on one process. Merged, they are the timestep read whole: the
-// same particles in the same order, the same type table (names met in other shares, types no
-// share but one uses, mean radii), keys, colour range, skipped rows, bounds and typical radius.
+// Reading a timestep in shares (renderer/dist/Shares.h, data::LoadOptions::share): LAMMPS
+// dumps, XYZ files and MMPLD frames, MPI-free, the shares read one after another on one
+// process. Merged, they are the timestep read whole: the same particles in the same order, the
+// same type table (names met in other shares, types no share but one uses, mean radii), keys,
+// colour range, skipped rows, bounds and typical radius.
 
 #include "renderer/data/Mmpld.h"
 #include "renderer/data/ParticleSource.h"
@@ -181,6 +182,28 @@ TEST(Shares, MmpldSharesAcrossListsMakeTheWholeFrame) {
     options.perParticleRadius = false;
     options.colourBy.clear();
     expectSharesMakeTheWhole(path, options, 6);
+}
+
+TEST(Shares, XyzSharesFarFromTheOriginMakeTheWholeFrame) {
+    // Species met first late, a radius and a colour column, a NaN row, and positions near 2e4:
+    // the origin comes from the first atom, which every share reads.
+    std::ostringstream s;
+    const std::size_t atoms = 700;
+    s << atoms << "\nProperties=species:S:1:pos:R:3:radius:R:1:charge:R:1\n";
+    for (std::size_t i = 0; i < atoms; ++i) {
+        const double t = static_cast<double>(i);
+        const char* e = i < 300 ? "O" : i < 500 ? (i % 2 ? "H" : "Zz") : "Cl";
+        if (i == 250) s << "O nan 0 0 1 0\n";
+        else s << e << ' ' << 20000.0 + std::fmod(t * 0.618, 1.0) * 30 << ' ' << -15000.0 + std::fmod(t * 0.754, 1.0) * 30 << ' ' << 3.0 + std::fmod(t * 0.57, 1.0) * 30
+               << ' ' << 0.3 + 0.01 * static_cast<double>(i % 50) << ' ' << std::cos(t) << "\n";
+    }
+    test::TempDir dir;
+    const std::string path = dir.write("far.xyz", s.str());
+    data::LoadOptions options;
+    options.keepKeys = true;
+    options.threads = 3;
+    options.colourBy = "charge";
+    for (unsigned n : kShareCounts) expectSharesMakeTheWhole(path, options, n);
 }
 
 TEST(Shares, ACompressedDumpIsReadWhole) {

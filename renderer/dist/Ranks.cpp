@@ -217,12 +217,12 @@ void agreeOnFailure(const std::optional<data::DataError>& error, MPI_Comm comm) 
 
 } // namespace
 
-data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, const data::LoadOptions& options, MPI_Comm comm, bool* shared) {
+data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, const data::LoadOptions& options, MPI_Comm comm, bool* shared, bool allowShares) {
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
     data::LoadOptions mine = options;
-    mine.share = data::LoadShare{static_cast<unsigned>(rank), static_cast<unsigned>(size)};
+    if (allowShares) mine.share = data::LoadShare{static_cast<unsigned>(rank), static_cast<unsigned>(size)};
     data::ParticleSet set;
     std::optional<data::DataError> error;
     try {

@@ -61,8 +61,10 @@ protocol::Box3 reduceCentreBounds(const data::ParticleSet& set, MPI_Comm comm);
 // process reading the timestep whole would, with the whole timestep's facts (set.whole). Where
 // the format does not allow it, every rank reads the timestep whole and keeps its share of the
 // rows. Either way this rank's rows, not yet its region: exchangeParticles moves them there.
-// `shared` (may be null) says which way it went. Throws data::DataError on every rank, with the
-// message of the lowest rank that failed, when any rank's read fails.
-data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, const data::LoadOptions& options, MPI_Comm comm, bool* shared = nullptr);
+// `shared` (may be null) says which way it went; `allowShares` false reads whole timesteps
+// always (for comparison). Throws data::DataError on every rank, with the message of the lowest
+// rank that failed, when any rank's read fails.
+data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, const data::LoadOptions& options, MPI_Comm comm, bool* shared = nullptr,
+                             bool allowShares = true);
 
 } // namespace glyphcast::dist

@@ -112,6 +112,9 @@ CommandLine makeCommandLine() {
         ("shared-occluders", CommandLine::flag(),
          "under mpirun: the ranks share a coarse depth image of their pre-pass and cull what the others hide (default: plain sort-last, each "
          "rank culling by its own glyphs; docs/DISTRIBUTED.md); the image is the same")
+        ("whole-timesteps", CommandLine::flag(),
+         "under mpirun: every rank reads the whole timestep and keeps its share of the rows (default: each reads only its share where the "
+         "format allows; for comparison, the image is the same)")
         ("list-devices", CommandLine::flag(), "print the EGL devices and exit");
     return cl;
 }
@@ -422,7 +425,7 @@ int renderOnRanks(int argc, char** argv) {
     bool shared = false;
     data::ParticleSet set;
     try {
-        set = dist::loadShares(*loaded->source, loaded->frame, loaded->options, ranks.comm(), &shared);
+        set = dist::loadShares(*loaded->source, loaded->frame, loaded->options, ranks.comm(), &shared, !cl.has("whole-timesteps"));
     } catch (const std::exception& e) {  // the same on every rank (loadShares agrees on failures)
         if (root) std::fprintf(stderr, "glyphcast-render: %s\n", e.what());
         return 1;

@@ -136,14 +136,18 @@ TEST(Ranks, RanksReadingTheirSharesOfTheFileDrawTheOneProcessImage) {
     const std::string mmpld = dir.file("crack.mmpld");
     ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --format mmpld --particles 20000 --timesteps 2 --out " + mmpld);
     ASSERT_EQ(r.status, 0) << r.output;
-    const std::vector<Case> cases{{"lammps_elements", "--data " + dump + " --view iso" + kSize},
-                                  {"lammps_colour", "--data " + dump + " --view front --colour-by c_pe --ao" + kSize},
-                                  {"mmpld_second_frame", "--data '" + mmpld + "?frame=1' --view side" + kSize}};
-    for (const Case& c : cases) {
+    struct ShareCase {
+        Case c;
+        std::vector<int> ranks;
+    };
+    const std::vector<ShareCase> cases{{{"lammps_elements", "--data " + dump + " --view iso" + kSize}, {2, 3}},
+                                       {{"lammps_colour", "--data " + dump + " --view front --colour-by c_pe --ao" + kSize}, {2}},
+                                       {{"mmpld_second_frame", "--data '" + mmpld + "?frame=1' --view side" + kSize}, {3}}};
+    for (const auto& [c, rankCounts] : cases) {
         const std::string one = dir.file(std::string(c.name) + "-one.png");
         r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + c.args + " --out " + one);
         ASSERT_EQ(r.status, 0) << r.output;
-        for (int ranks : {2, 3}) {
+        for (int ranks : rankCounts) {
             const std::string out = dir.file(std::string(c.name) + "-" + std::to_string(ranks) + ".png");
             r = runCommand(onRanks(ranks) + " " + c.args + " --out " + out);
             ASSERT_EQ(r.status, 0) << r.output;

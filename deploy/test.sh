@@ -9,7 +9,9 @@ build="${GLYPHCAST_BUILD_DIR:-$root/build}"
 # The whole suite covers every trajectory format: their libraries and the tools that write
 # the loader tests' real files first (the run command, deploy/run.sh, stays without them).
 bash "$root/deploy/install-deps.sh" --profile formats --profile mpi
-bash "$root/deploy/build.sh"
+# -g1: line tables for backtraces, not full debug information, which makes the heaviest
+# translation units ~25% slower to compile (CI's 30 minutes; deploy/run.sh keeps -g).
+bash "$root/deploy/build.sh" -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O2 -g1 -DNDEBUG"
 # playwright-core for the browser test (pinned by tests/browser/package-lock.json).
 (cd "$root/tests/browser" && npm ci --no-audit --no-fund --loglevel=error)
 # Configure again so CMake sees node_modules and registers the browser test.

@@ -2,8 +2,8 @@
 # The sanitizer pass (deploy/test.sh runs it after the normal suite, so CI does too): one clang
 # build with every library, tool and test under AddressSanitizer and UndefinedBehaviorSanitizer
 # serves both halves,
-#   1. the whole ctest suite but the browser test (the page is JS; the server it drives is the
-#      one the server tests run), with leak checking on, and
+#   1. the ctest suite but the browser tests, the benchmark tables and the longest culling
+#      orbits (below), with leak checking on, and
 #   2. every libFuzzer target for GLYPHCAST_FUZZ_SECONDS (default 20) over its seeds.
 # Usage: tests/sanitize.sh [BUILD_DIR] (default build-sanitize/). A report of either sanitizer
 # fails the run (UBSan does not recover: -fno-sanitize-recover).
@@ -33,7 +33,12 @@ export LSAN_OPTIONS="suppressions=$root/tests/sanitizers/lsan.supp"
 export UBSAN_OPTIONS="print_stacktrace=1"
 export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
 log="$build/sanitize-ctest.log"
-if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex '^browser\.' --output-log "$log"); then
+# Not here: the browser tests (the page is JS; the server they drive is the one the server tests
+# run), the benchmark tables (BenchCli: the bench tool's arithmetic over many renders), and the
+# four longest culling orbits (CullingGL: 75 s under ASan, the same host code, frame after frame,
+# as the culling tests that do run here).
+skip='^browser\.|^BenchCli\.|^CullingGL\.(TouchingSpheresOnOrbitsStayExact|ManyBindingChunksCullExactlyToo|CameraAtTheEdgeAndInsideTheData|DenseCrystalFromOutsideAlongAPathWithJumps)$'
+if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex "$skip" --output-log "$log"); then
   # LeakSanitizer stops every thread to scan for leaks at exit; now and then its tracer itself
   # crashes on a thread Mesa is tearing down ("Tracer caught signal 11 ... LeakSanitizer has
   # encountered a fatal error", seen once in 2026-12 on a GL test that had passed). That is no

@@ -210,15 +210,11 @@ public:
             textTo = inflated.size();
         }
         // One rank's share of the lines (uncompressed dumps: a compressed one is read whole).
-        std::uint64_t firstLine = b.dataLine, lines = b.atoms;
         const bool sharing = options.share && !z_;
-        if (sharing) {
-            const text::LineRange share = text::shareOfLines(body, textFrom, textTo, options.share->index, options.share->count);
-            textFrom = share.offset;
-            textTo = share.end;
-            lines = share.lines;
-            firstLine = 0;
-        }
+        const text::LineRange read = text::linesToRead(body, {textFrom, textTo, 0, b.dataLine, b.atoms}, sharing ? options.share : std::nullopt);
+        textFrom = read.offset;
+        textTo = read.end;
+        const std::uint64_t firstLine = read.firstLine, lines = read.lines;
         LineCursor cur(body, name(), textFrom, b.dataLine);
         if (m.x < 0) cur.fail("ITEM: ATOMS has no position columns (x y z, xu yu zu, xs ys zs or xsu ysu zsu)", b.dataLine - 1);
         int attributeColumn = -1;

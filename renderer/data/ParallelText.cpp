@@ -1,5 +1,7 @@
 #include "renderer/data/ParallelText.h"
 
+#include "renderer/data/ParticleSource.h"
+
 #include <algorithm>
 #include <cstring>
 #include <exception>
@@ -64,6 +66,10 @@ LineRange shareOfLines(std::string_view text, std::size_t offset, std::size_t en
         }
     }
     return r;
+}
+
+LineRange linesToRead(std::string_view text, const LineRange& whole, const std::optional<LoadShare>& share) {
+    return share ? shareOfLines(text, whole.offset, whole.end, share->index, share->count) : whole;
 }
 
 std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std::size_t end, std::uint64_t firstLine, std::uint64_t lines, unsigned parts) {

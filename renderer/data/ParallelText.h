@@ -7,9 +7,14 @@
 #include <cstdint>
 #include <functional>
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
+
+namespace glyphcast::data {
+struct LoadShare;
+}
 
 namespace glyphcast::data::text {
 
@@ -31,6 +36,10 @@ std::vector<LineRange> splitLines(std::string_view text, std::size_t offset, std
 // Only the bytes of the share and of the lines its cuts fall in are read. firstIndex and
 // firstLine are 0: where the share begins among the timestep's lines is not known here.
 LineRange shareOfLines(std::string_view text, std::size_t offset, std::size_t end, unsigned index, unsigned count);
+
+// The lines of `whole` (offset, end, firstLine, lines) a load reads: all of them, or where a
+// share is asked for (an MPI rank's, data::LoadOptions::share) that share (shareOfLines).
+LineRange linesToRead(std::string_view text, const LineRange& whole, const std::optional<LoadShare>& share);
 
 // How many threads parse `bytes` of text: `asked` (0: the machine's hardware threads, at most
 // 16), fewer for small inputs (one per 2 MB) so a small file starts no threads.

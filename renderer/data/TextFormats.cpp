@@ -231,16 +231,11 @@ public:
         // reading its share finds the same origin: the frame's first lines are read by all.
         set.origin = originOf(cur, f.atoms, c);
         // One rank's share of the atom lines (uncompressed files: a compressed one is read whole).
-        std::size_t textFrom = cur.offset(), textTo = f.end - base;
-        std::uint64_t firstLine = cur.lineNumber() + 1, lines = f.atoms;
         const bool sharing = options.share && !z_;
-        if (sharing) {
-            const text::LineRange share = text::shareOfLines(body, textFrom, textTo, options.share->index, options.share->count);
-            textFrom = share.offset;
-            textTo = share.end;
-            lines = share.lines;
-            firstLine = 0;
-        }
+        const text::LineRange read =
+            text::linesToRead(body, {cur.offset(), f.end - base, 0, cur.lineNumber() + 1, f.atoms}, sharing ? options.share : std::nullopt);
+        const std::size_t textFrom = read.offset, textTo = read.end;
+        const std::uint64_t firstLine = read.firstLine, lines = read.lines;
         set.positions.resize(lines);
         if (species >= 0) set.typeIds.resize(lines);
         if (keepRadius) set.radii.resize(lines);

@@ -82,7 +82,7 @@ private:
 template <class IO, class S>
 void fields(IO& io, S& s) {
     io.put(s.rows), io.put(s.kept), io.put(s.skipped);
-    io.put(s.keysLost), io.put(s.keysAreIds), io.put(s.hasKeys), io.put(s.namedTypes), io.put(s.elementScale);
+    io.put(s.keysLost), io.put(s.keysAreIds), io.put(s.namedTypes), io.put(s.elementScale);
     io.put(s.names), io.put(s.types), io.put(s.radiusSum), io.put(s.radiusRows), io.put(s.used);
     io.put(s.hasAttribute), io.put(s.attributeMin), io.put(s.attributeMax);
 }
@@ -107,7 +107,6 @@ ShareSummary summarize(const data::ParticleSet& share) {
     s.skipped = share.skippedNonFinite;
     s.keysLost = f.keysLost;
     s.keysAreIds = share.keysAreIds;
-    s.hasKeys = !share.keys.empty();
     s.namedTypes = f.namedTypes;
     s.elementScale = f.elementScale;
     s.names = f.names;

@@ -23,7 +23,7 @@ namespace glyphcast::dist {
 // What a share tells the other shares (every field a merge reads).
 struct ShareSummary {
     std::uint64_t rows = 0, kept = 0, skipped = 0;
-    bool keysLost = false, keysAreIds = false, hasKeys = false;
+    bool keysLost = false, keysAreIds = false;
     bool namedTypes = false;
     float elementScale = 1.0f;
     std::vector<std::string> names;         // namedTypes: by the share's type ids

@@ -276,6 +276,13 @@ protected:
                                                         "open(sys.argv[3], 'wb').write(r.read())\n");
         return std::system((std::string(GLYPHCAST_PYTHON) + " " + script + " http://127.0.0.1:" + std::to_string(port) + target + " '" + body + "' " + file).c_str());
     }
+    // The pick answers of a bare WebSocket viewer of `camera` at 200 x 150 on the server at
+    // `port` for each of `points` ("x,y x,y ...", fractions of the view).
+    static boost::json::array picks(int port, const std::string& camera, const std::string& points) {
+        const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(port) + " 200 150 '" + camera + "' " + points);
+        EXPECT_EQ(r.status, 0) << r.output;
+        return r.status == 0 ? boost::json::parse(r.output).as_array() : boost::json::array{};
+    }
     int get(const std::string& target, const std::string& file) const {
         const std::string script = dir.write("get.py", "import sys, urllib.request\nopen(sys.argv[2], 'wb').write(urllib.request.urlopen(sys.argv[1]).read())\n");
         return std::system((std::string(GLYPHCAST_PYTHON) + " " + script + " http://127.0.0.1:" + std::to_string(port) + target + " " + file).c_str());
@@ -335,12 +342,7 @@ TEST_F(RankServer, PicksAndColouredStillsMatchOneProcess) {
     port = ranksPort;
     EXPECT_EQ(test::compareImages(readPng(dir.file("ranks-radial.png")), readPng(dir.file("one-radial.png")), 0, 0, "rank-server-radial").differing, 0u);
     const std::string points = "0.2,0.5 0.35,0.45 0.5,0.5 0.65,0.55 0.8,0.5 0.02,0.02";
-    auto picks = [&](int p) {
-        const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' " + points);
-        EXPECT_EQ(r.status, 0) << r.output;
-        return r.status == 0 ? boost::json::parse(r.output).as_array() : boost::json::array{};
-    };
-    const boost::json::array ranks = picks(port), one = picks(single);
+    const boost::json::array ranks = picks(port, camera, points), one = picks(single, camera, points);
     ASSERT_EQ(ranks.size(), 6u);
     ASSERT_EQ(one.size(), 6u);
     int hits = 0;
@@ -421,12 +423,7 @@ TEST_F(RankServerShares, EveryTimestepIsReadInSharesAndDrawnAsOneProcessDrawsIt)
     EXPECT_EQ(particles, 20000);
     // Picks (on the first timestep, where a viewer starts) name the file's ids, as one process.
     const std::string points = "0.3,0.5 0.5,0.5 0.7,0.5";
-    auto picks = [&](int p) {
-        const ToolRun r = runCommand(std::string(GLYPHCAST_PYTHON) + " " + GLYPHCAST_WS_PICK + " " + std::to_string(p) + " 200 150 '" + camera + "' " + points);
-        EXPECT_EQ(r.status, 0) << r.output;
-        return r.status == 0 ? boost::json::parse(r.output).as_array() : boost::json::array{};
-    };
-    const boost::json::array ranks = picks(ranksPort), one = picks(single);
+    const boost::json::array ranks = picks(ranksPort, camera, points), one = picks(single, camera, points);
     ASSERT_EQ(ranks.size(), one.size());
     int hits = 0;
     for (std::size_t i = 0; i < ranks.size(); ++i) {

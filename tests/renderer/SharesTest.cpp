@@ -27,18 +27,18 @@ std::unique_ptr<data::ParticleSource> openOrFail(const std::string& path) {
 
 bool sameType(const data::ParticleType& a, const data::ParticleType& b) { return a.name == b.name && a.radius == b.radius && a.colour == b.colour; }
 
-// Reads `path`'s timestep 0 in `shares` shares, merges them as the ranks would, and checks the
-// merged shares against the timestep read whole.
-void expectSharesMakeTheWhole(const std::string& path, const data::LoadOptions& options, unsigned shares) {
+// Reads `path`'s timestep `frame` in `shares` shares, merges them as the ranks would, and checks
+// the merged shares against the timestep read whole.
+void expectSharesMakeTheWhole(const std::string& path, const data::LoadOptions& options, unsigned shares, std::size_t frame = 0) {
     SCOPED_TRACE(path + " in " + std::to_string(shares) + " shares");
     auto source = openOrFail(path);
-    const data::ParticleSet whole = source->loadFrame(0, options);
+    const data::ParticleSet whole = source->loadFrame(frame, options);
     std::vector<data::ParticleSet> parts;
     std::vector<ShareSummary> summaries;
     for (unsigned k = 0; k < shares; ++k) {
         data::LoadOptions o = options;
         o.share = data::LoadShare{k, shares};
-        parts.push_back(source->loadFrame(0, o));
+        parts.push_back(source->loadFrame(frame, o));
         ASSERT_TRUE(parts.back().share) << "share " << k << " was read whole";
         summaries.push_back(decodeSummary(encodeSummary(summarize(parts.back()))));
     }
@@ -204,6 +204,18 @@ TEST(Shares, XyzSharesFarFromTheOriginMakeTheWholeFrame) {
     options.threads = 3;
     options.colourBy = "charge";
     for (unsigned n : kShareCounts) expectSharesMakeTheWhole(path, options, n);
+}
+
+TEST(Shares, ASeriesOfOneFileATimestepSharesEachFile) {
+    // dump.*.lammpstrj: each timestep a file of its own, read in shares as that file's format is.
+    test::TempDir dir;
+    dir.write("dump.0.lammpstrj", elementDump(300));
+    dir.write("dump.100.lammpstrj", elementDump(500));
+    const std::string pattern = dir.file("dump.*.lammpstrj");
+    data::LoadOptions options;
+    options.keepKeys = true;
+    for (unsigned n : {2u, 3u})
+        for (std::size_t frame : {0u, 1u}) expectSharesMakeTheWhole(pattern, options, n, frame);
 }
 
 TEST(Shares, ACompressedDumpIsReadWhole) {

@@ -124,3 +124,11 @@ glyphcast_warnings(glyphcast-loadtest)
 add_executable(glyphcast-soak tools/SoakMain.cpp tools/Soak.h tools/SoakClient.cpp tools/WsUrl.h)
 target_link_libraries(glyphcast-soak PRIVATE glyphcast_net glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-soak)
+
+# The tests may take these two clients from another build instead (tests/sanitize.sh: the g++
+# one): they drive the server under test, which is what the sanitizers watch there, and under
+# ASan they are the two slowest translation units to compile (~55 s each on CI's machine).
+set(GLYPHCAST_CLIENT_TOOLS_DIR "" CACHE PATH "tests take glyphcast-loadtest and glyphcast-soak from this folder, not building them")
+if(GLYPHCAST_CLIENT_TOOLS_DIR)
+  set_target_properties(glyphcast-loadtest glyphcast-soak PROPERTIES EXCLUDE_FROM_ALL ON)
+endif()

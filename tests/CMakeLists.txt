@@ -75,16 +75,28 @@ glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp 
                       renderer/ClipGLTest.cpp renderer/AoGLTest.cpp renderer/LookGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Boost::json)
 
+# The load-test and soak clients the server tests drive it with: built here, or another build's
+# (GLYPHCAST_CLIENT_TOOLS_DIR, server/CMakeLists.txt).
+if(GLYPHCAST_CLIENT_TOOLS_DIR)
+  set(glyphcast_loadtest_exe "${GLYPHCAST_CLIENT_TOOLS_DIR}/glyphcast-loadtest")
+  set(glyphcast_soak_exe "${GLYPHCAST_CLIENT_TOOLS_DIR}/glyphcast-soak")
+  set(glyphcast_client_targets)
+else()
+  set(glyphcast_loadtest_exe "$<TARGET_FILE:glyphcast-loadtest>")
+  set(glyphcast_soak_exe "$<TARGET_FILE:glyphcast-soak>")
+  set(glyphcast_client_targets glyphcast-loadtest glyphcast-soak)
+endif()
+
 # Rendering on MPI ranks (docs/DISTRIBUTED.md): glyphcast-render under mpirun against one
 # process. Only where the MPI build is on (deploy/install-deps.sh --profile mpi).
 if(GLYPHCAST_HAVE_MPI AND GLYPHCAST_MPIEXEC)
   glyphcast_test(dist_tests dist/RanksTest.cpp)
   target_compile_definitions(dist_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>" GLYPHCAST_MPIEXEC="${GLYPHCAST_MPIEXEC}"
-                                                GLYPHCAST_SERVER_EXE="$<TARGET_FILE:glyphcast-server>" GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
+                                                GLYPHCAST_SERVER_EXE="$<TARGET_FILE:glyphcast-server>" GLYPHCAST_LOADTEST_EXE="${glyphcast_loadtest_exe}"
                                                 GLYPHCAST_PYTHON="${GLYPHCAST_SYSTEM_PYTHON}" GLYPHCAST_WS_PICK="${CMAKE_CURRENT_SOURCE_DIR}/dist/ws_pick.py"
                                                 GLYPHCAST_BENCH_EXE="$<TARGET_FILE:glyphcast-bench>")
   target_link_libraries(dist_tests PRIVATE Boost::json)
-  add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-loadtest glyphcast-bench)
+  add_dependencies(dist_tests glyphcast-render glyphcast-server glyphcast-bench ${glyphcast_client_targets})
 endif()
 
 glyphcast_test(cli_tests server/RenderCliTest.cpp server/CommandLineTest.cpp)
@@ -158,11 +170,11 @@ target_link_libraries(net_tests PRIVATE glyphcast_net)
 glyphcast_test(server_tests server/ServerTest.cpp)
 target_link_libraries(server_tests PRIVATE glyphcast_net glyphcast_service glyphcast_encode)
 target_compile_definitions(server_tests PRIVATE GLYPHCAST_RENDER_EXE="$<TARGET_FILE:glyphcast-render>"
-                                                GLYPHCAST_LOADTEST_EXE="$<TARGET_FILE:glyphcast-loadtest>"
-                                                GLYPHCAST_SOAK_EXE="$<TARGET_FILE:glyphcast-soak>"
+                                                GLYPHCAST_LOADTEST_EXE="${glyphcast_loadtest_exe}"
+                                                GLYPHCAST_SOAK_EXE="${glyphcast_soak_exe}"
                                                 GLYPHCAST_WEB_ROOT="${PROJECT_SOURCE_DIR}/web_client"
                                                 $<$<BOOL:${GLYPHCAST_SANITIZE}>:GLYPHCAST_SANITIZE>)  # one test cannot run under UBSan
-add_dependencies(server_tests glyphcast-render glyphcast-loadtest glyphcast-soak)
+add_dependencies(server_tests glyphcast-render ${glyphcast_client_targets})
 
 # The page in headless Chromium (playwright-core from npm, Debian's chromium), when both are
 # installed: deploy/test.sh installs them.

@@ -15,11 +15,18 @@ seconds="${GLYPHCAST_FUZZ_SECONDS:-20}"
 bash "$root/deploy/install-deps.sh" --profile sanitize
 werror=OFF
 [ -n "${CI:-}" ] && werror=ON
+# The load-test and soak clients, which the server tests drive the (instrumented) server with,
+# come from the normal build when deploy/test.sh made one: under ASan they are the two slowest
+# translation units. tests/tsan.sh runs them under ThreadSanitizer.
+clients=""
+normal="${GLYPHCAST_BUILD_DIR:-$root/build}/server"
+[ -x "$normal/glyphcast-loadtest" ] && [ -x "$normal/glyphcast-soak" ] && clients="$normal"
 # -O1 and line tables only (less compile time and memory than -O2 -g; the reports' stack traces
 # keep file and line); assertions stay on. No MPI build here: Open MPI's own allocations at exit
 # would drown LeakSanitizer's report, and the ranks' tests run in the main suite (the partition
 # and depth map they rest on are in data_tests, which runs here too).
 CC=clang CXX=clang++ cmake -S "$root" -B "$build" -G Ninja -DGLYPHCAST_SANITIZE=ON -DGLYPHCAST_WERROR=$werror -DGLYPHCAST_MPI=OFF \
+  -DGLYPHCAST_CLIENT_TOOLS_DIR="$clients" \
   -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -gline-tables-only" > /dev/null
 start=$(date +%s)
 cmake --build "$build" --parallel "${GLYPHCAST_JOBS:-$(nproc)}"

@@ -55,7 +55,9 @@ if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 6
      ! grep -qE "ERROR: (AddressSanitizer|LeakSanitizer: detected)|runtime error:|\[  FAILED  \]" "$log"; then
     echo "sanitize: LeakSanitizer's tracer crashed (not a report); running the failed tests again"
     again="$build/sanitize-rerun.log"
-    if ! (cd "$build" && ctest --output-on-failure --timeout 600 --rerun-failed --output-log "$again"); then
+    # The same --exclude-regex: ctest numbers the tests it selects, and --rerun-failed picks the
+    # failed ones by those numbers (without it, another test would run in a failed one's place).
+    if ! (cd "$build" && ctest --output-on-failure --timeout 600 --exclude-regex "$skip" --rerun-failed --output-log "$again"); then
       # The tracer can crash again on the same test: in CI, three GL tests of 2026-12-17 crashed
       # it twice in a row (new shaders being written to Mesa's shader cache as the process
       # exits, we think), though the tests passed and nothing was reported. Those run a third
@@ -63,7 +65,7 @@ if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 6
       if grep -q "LeakSanitizer has encountered a fatal error" "$again" &&
          ! grep -qE "ERROR: (AddressSanitizer|LeakSanitizer: detected)|runtime error:|\[  FAILED  \]" "$again"; then
         echo "sanitize: the tracer crashed again; the failed tests once more without the leak check"
-        (cd "$build" && ASAN_OPTIONS="detect_leaks=0:check_initialization_order=1:strict_init_order=1" ctest --output-on-failure --timeout 600 --rerun-failed)
+        (cd "$build" && ASAN_OPTIONS="detect_leaks=0:check_initialization_order=1:strict_init_order=1" ctest --output-on-failure --timeout 600 --exclude-regex "$skip" --rerun-failed)
       else
         exit 1
       fi

@@ -211,7 +211,7 @@ int main(int argc, char** argv) {
     if (ranks) {
         // Each rank reads its share of every timestep where MPI lets threads call it at once;
         // else each reads every timestep whole and keeps its region.
-        if (ranks->threadLevel() >= MPI_THREAD_MULTIPLE) loads = std::make_unique<ranks::ShareLoads>(*ranks);
+        if (ranks->threadLevel() >= MPI_THREAD_MULTIPLE) loads = std::make_unique<ranks::ShareLoads>(*ranks, logLine);
         else if (ranks->rank() == 0) logLine("ranks: this MPI has no MPI_THREAD_MULTIPLE: every rank reads each timestep whole");
         ranks::configureForRanks(service, *ranks, loads.get());
         const bool sharedOccluders = cl.has("shared-occluders");

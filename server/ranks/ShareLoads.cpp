@@ -70,7 +70,7 @@ private:
     std::size_t index_;
 };
 
-ShareLoads::ShareLoads(dist::Ranks& ranks) : ranks_(ranks) {
+ShareLoads::ShareLoads(dist::Ranks& ranks, std::function<void(const std::string&)> log) : ranks_(ranks), log_(std::move(log)) {
     if (ranks.threadLevel() < MPI_THREAD_MULTIPLE) throw std::logic_error("ShareLoads needs MPI_THREAD_MULTIPLE");
     MPI_Comm_dup(ranks.comm(), &comm_);
     thread_ = std::thread([this] { ranks_.rank() == 0 ? rootLoop() : workerLoop(); });
@@ -101,13 +101,6 @@ std::unique_ptr<data::ParticleSource> ShareLoads::wrap(std::unique_ptr<data::Par
     return source;
 }
 
-ShareLoads::Counts ShareLoads::counts() const {
-    std::lock_guard lock(mutex_);
-    Counts c = counts_;
-    c.waiting = held_.size();
-    return c;
-}
-
 data::ParticleSet ShareLoads::load(std::size_t dataset, std::size_t frame, const data::LoadOptions& options) {
     std::unique_lock lock(mutex_);
     const Key key{dataset, frame, options.colourBy};
@@ -119,7 +112,7 @@ data::ParticleSet ShareLoads::load(std::size_t dataset, std::size_t frame, const
         // An order for every rank, carried out by the load thread; rank 0's part comes back.
         if (stopped_) throw std::runtime_error("the ranks are stopping: no more loads");
         auto out = std::make_shared<std::optional<Part>>();
-        queue_.push_back(Request{dataset, frame, options, 0, false, out});
+        queue_.push_back(Request{dataset, frame, options, false, out});
         changed_.notify_all();
         changed_.wait(lock, [&] { return out->has_value(); });
         return result(std::move(**out));
@@ -136,9 +129,11 @@ data::ParticleSet ShareLoads::load(std::size_t dataset, std::size_t frame, const
         if (stopped_) throw std::runtime_error("the ranks stopped");
         if (!asked && loading_ != key && std::chrono::steady_clock::now() >= askAt) {
             const std::string ask = describeLoad(dataset, frame, options);
-            ++counts_.asked;
             asked = true;
             lock.unlock();
+            if (log_)
+                log_("rank " + std::to_string(ranks_.rank()) + ": timestep " + std::to_string(frame) + " of data set " + std::to_string(dataset) +
+                     " is not held here; asking rank 0 to load it again");
             MPI_Send(ask.data(), static_cast<int>(ask.size()), MPI_CHAR, 0, kAskTag, comm_);
             lock.lock();
             continue;
@@ -194,7 +189,6 @@ void ShareLoads::rootLoop() {
             r.options = readOptions(o.at("options").as_object());
             r.remote = true;
             std::lock_guard lock(mutex_);
-            ++counts_.asked;
             // Rank 0's own order of the same timestep, waiting, serves the asking rank as well.
             const bool queued = std::any_of(queue_.begin(), queue_.end(), [&](const Request& q) {
                 return q.dataset == r.dataset && q.frame == r.frame && q.options.colourBy == r.options.colourBy;
@@ -216,7 +210,6 @@ void ShareLoads::rootLoop() {
         Part part = carryOut(next->dataset, next->frame, next->options);
         std::lock_guard lock(mutex_);
         ++order_;
-        ++counts_.loads;
         if (!next->remote) *next->out = std::move(part);
         changed_.notify_all();
     }
@@ -242,7 +235,6 @@ void ShareLoads::workerLoop() {
         std::lock_guard lock(mutex_);
         loading_.reset();
         ++order_;
-        ++counts_.loads;
         held_.insert_or_assign(key, std::make_pair(order_, std::move(part)));
         while (held_.size() > kHeld) {
             auto oldest = held_.begin();

@@ -33,8 +33,9 @@ namespace glyphcast::ranks {
 
 class ShareLoads {
 public:
-    // On every rank, from the thread that started MPI, before any data set is opened.
-    explicit ShareLoads(dist::Ranks& ranks);
+    // On every rank, from the thread that started MPI, before any data set is opened. `log`
+    // (may be empty) hears of a rank asking for a timestep again.
+    explicit ShareLoads(dist::Ranks& ranks, std::function<void(const std::string&)> log = {});
     // Ends the load threads (rank 0 tells the others: call it there once rank 0's caches are gone).
     ~ShareLoads();
     ShareLoads(const ShareLoads&) = delete;
@@ -47,12 +48,6 @@ public:
     // Every rank wraps the same data sets in the same order (its TimestepCache opens them so).
     std::unique_ptr<data::ParticleSource> wrap(std::unique_ptr<data::ParticleSource> inner);
 
-    // Loads this rank took part in, and the parts the other ranks hold for their caches.
-    struct Counts {
-        std::uint64_t loads = 0, asked = 0, waiting = 0;
-    };
-    Counts counts() const;
-
 private:
     class Source;
     friend class Source;
@@ -61,7 +56,6 @@ private:
     struct Request {
         std::size_t dataset = 0, frame = 0;
         data::LoadOptions options;
-        std::uint64_t seen = 0;  // the last order the asking rank had taken part in
         bool remote = false;
         std::shared_ptr<std::optional<Part>> out;  // rank 0's own requests
     };
@@ -72,6 +66,7 @@ private:
     Part carryOut(std::size_t dataset, std::size_t frame, const data::LoadOptions& options);
 
     dist::Ranks& ranks_;
+    std::function<void(const std::string&)> log_;
     MPI_Comm comm_ = MPI_COMM_NULL;
     std::vector<Source*> sources_;  // by data set, owned by the caches
     std::mutex sourceMutex_;        // a load's read, or a source's refresh: not both at once
@@ -81,11 +76,9 @@ private:
     std::condition_variable changed_;
     bool stopped_ = false;
     std::deque<Request> queue_;                      // rank 0: its own requests
-    std::map<Key, std::uint64_t> lastOrder_;         // rank 0: the order that last loaded each key
     std::map<Key, std::pair<std::uint64_t, Part>> held_;  // other ranks: parts their caches have not taken
     std::optional<Key> loading_;                     // other ranks: the order being carried out
     std::uint64_t order_ = 0;                        // orders carried out
-    Counts counts_;
     std::thread thread_;
 };
 

@@ -439,5 +439,40 @@ TEST_F(RankServerShares, EveryTimestepIsReadInSharesAndDrawnAsOneProcessDrawsIt)
     EXPECT_NE(log.find("reading its share of each timestep"), std::string::npos) << log;
 }
 
+// A rank whose cache dropped a timestep that rank 0's still holds asks rank 0 to order its load
+// again: rank 1 gets a 1 MB cache (MPMD: each rank its own command line), rank 0 the default, so
+// going back to timestep 0 after three others finds it on rank 0 only. The still is still one
+// process's.
+class RankServerAsks : public RankServer {
+protected:
+    void SetUp() override {
+        trajectory = dir.file("traj.lammpstrj");
+        const ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --particles 20000 --timesteps 3 --out " + trajectory);
+        ASSERT_EQ(r.status, 0) << r.output;
+    }
+    std::string trajectory;
+};
+
+TEST_F(RankServerAsks, ARankMissingATimestepAsksRankZeroToLoadItAgain) {
+    const std::string server = GLYPHCAST_SERVER_EXE;
+    std::string launcher = onServerRanks(1);
+    launcher += " --data traj=" + trajectory + " --port 0 --token none --jobs-dir none : -np 1 " + server + " --cache-mb 1";
+    const int uneven = start(launcher, "uneven", "traj=" + trajectory);
+    ASSERT_NE(uneven, 0);
+    const int single = start(GLYPHCAST_SERVER_EXE, "one", "traj=" + trajectory);
+    ASSERT_NE(single, 0);
+    const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
+    auto still = [&](int at, int t, const std::string& file) {
+        port = at;
+        return post("/api/render", R"({"dataset":"traj","timestep":)" + std::to_string(t) + R"(,"width":96,"height":72,"format":"png","camera":)" + camera + "}", file);
+    };
+    for (int t : {1, 2, 0}) ASSERT_EQ(still(uneven, t, dir.file("walk.png")), 0) << t;
+    ASSERT_EQ(still(uneven, 1, dir.file("again.png")), 0);
+    ASSERT_EQ(still(single, 1, dir.file("one.png")), 0);
+    EXPECT_EQ(test::compareImages(readPng(dir.file("again.png")), readPng(dir.file("one.png")), 0, 0, "rank-server-asked").differing, 0u);
+    const std::string log = slurp(dir.file("uneven.err")) + slurp(dir.file("uneven.out"));
+    EXPECT_NE(log.find("rank 1: timestep 1 of data set 0 is not held here; asking rank 0 to load it again"), std::string::npos) << log;
+}
+
 } // namespace
 } // namespace glyphcast

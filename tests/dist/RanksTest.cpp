@@ -386,15 +386,23 @@ TEST_F(RankServer, PicksAndColouredStillsMatchOneProcess) {
 // its byte range of each timestep's atom lines, then the exchange): stills of the first and the
 // last timestep equal one process's, the ranks' parts add up to the timestep, and a pick names
 // the particle by the file's id as one process does.
-class RankServerShares : public RankServer {
+// A 3-timestep LAMMPS trajectory of 20000 atoms (glyphcast-bench trajectory), no server yet.
+class RankServerTrajectory : public RankServer {
 protected:
     void SetUp() override {
         trajectory = dir.file("traj.lammpstrj");
         const ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --particles 20000 --timesteps 3 --out " + trajectory);
         ASSERT_EQ(r.status, 0) << r.output;
-        port = start(onServerRanks(2), "ranks", "traj=" + trajectory);
     }
     std::string trajectory;
+};
+
+class RankServerShares : public RankServerTrajectory {
+protected:
+    void SetUp() override {
+        RankServerTrajectory::SetUp();
+        port = start(onServerRanks(2), "ranks", "traj=" + trajectory);
+    }
 };
 
 TEST_F(RankServerShares, EveryTimestepIsReadInSharesAndDrawnAsOneProcessDrawsIt) {
@@ -441,19 +449,9 @@ TEST_F(RankServerShares, EveryTimestepIsReadInSharesAndDrawnAsOneProcessDrawsIt)
 
 // A rank whose cache dropped a timestep that rank 0's still holds asks rank 0 to order its load
 // again: rank 1 gets a 1 MB cache (MPMD: each rank its own command line), rank 0 the default, so
-// going back to timestep 0 after three others finds it on rank 0 only. The still is still one
+// a still of timestep 1 after timesteps 2 and 0 finds it on rank 0 only. The still is still one
 // process's.
-class RankServerAsks : public RankServer {
-protected:
-    void SetUp() override {
-        trajectory = dir.file("traj.lammpstrj");
-        const ToolRun r = runCommand(std::string(GLYPHCAST_BENCH_EXE) + " trajectory --particles 20000 --timesteps 3 --out " + trajectory);
-        ASSERT_EQ(r.status, 0) << r.output;
-    }
-    std::string trajectory;
-};
-
-TEST_F(RankServerAsks, ARankMissingATimestepAsksRankZeroToLoadItAgain) {
+TEST_F(RankServerTrajectory, ARankMissingATimestepAsksRankZeroToLoadItAgain) {
     const std::string server = GLYPHCAST_SERVER_EXE;
     std::string launcher = onServerRanks(1);
     launcher += " --data traj=" + trajectory + " --port 0 --token none --jobs-dir none : -np 1 " + server + " --cache-mb 1";

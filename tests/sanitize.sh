@@ -2,8 +2,8 @@
 # The sanitizer pass (deploy/test.sh runs it after the normal suite, so CI does too): one clang
 # build with every library, tool and test under AddressSanitizer and UndefinedBehaviorSanitizer
 # serves both halves,
-#   1. the ctest suite but the browser tests, the benchmark tables and the longest culling
-#      orbits (below), with leak checking on, and
+#   1. the ctest suite but the browser tests, the benchmark tables and the culling's image
+#      tests (below), with leak checking on, and
 #   2. every libFuzzer target for GLYPHCAST_FUZZ_SECONDS (default 20) over its seeds.
 # Usage: tests/sanitize.sh [BUILD_DIR] (default build-sanitize/). A report of either sanitizer
 # fails the run (UBSan does not recover: -fno-sanitize-recover).
@@ -42,9 +42,10 @@ export MESA_SHADER_CACHE_DIR="$build/mesa-shader-cache"
 log="$build/sanitize-ctest.log"
 # Not here: the browser tests (the page is JS; the server they drive is the one the server tests
 # run), the benchmark tables (BenchCli: the bench tool's arithmetic over many renders), and the
-# four longest culling orbits (CullingGL: 75 s under ASan, the same host code, frame after frame,
-# as the culling tests that do run here).
-skip='^browser\.|^BenchCli\.|^CullingGL\.(TouchingSpheresOnOrbitsStayExact|ManyBindingChunksCullExactlyToo|CameraAtTheEdgeAndInsideTheData|DenseCrystalFromOutsideAlongAPathWithJumps)$'
+# culling's image-exactness suite (CullingGL, 145 s under ASan: the GPU's culling frame after
+# frame over the same host code the other GL, service and server tests run here), with the CLI
+# test that renders every culling mode.
+skip='^browser\.|^BenchCli\.|^CullingGL\.|^RenderCli\.CullingModesGiveTheSamePicture$'
 if ! (cd "$build" && ctest --output-on-failure --parallel "$(nproc)" --timeout 600 --exclude-regex "$skip" --output-log "$log"); then
   # LeakSanitizer stops every thread to scan for leaks at exit; now and then its tracer itself
   # crashes on a thread Mesa is tearing down ("Tracer caught signal 11 ... LeakSanitizer has

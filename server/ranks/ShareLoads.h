@@ -70,7 +70,9 @@ private:
     MPI_Comm comm_ = MPI_COMM_NULL;
     std::vector<Source*> sources_;  // by data set, owned by the caches
     std::mutex sourceMutex_;        // a load's read, or a source's refresh: not both at once
-    std::vector<std::optional<dist::Partition>> partitions_;  // each data set's, from its first load
+    // Each data set's, from its first load; a deque, so that wrap() adding one leaves the one a
+    // load is using where it is.
+    std::deque<std::optional<dist::Partition>> partitions_;
 
     mutable std::mutex mutex_;
     std::condition_variable changed_;

@@ -221,6 +221,9 @@ data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, co
     int rank = 0, size = 1;
     MPI_Comm_rank(comm, &rank);
     MPI_Comm_size(comm, &size);
+    // The source is not touched after the first collective below (the server's other ranks may
+    // close their data sets once rank 0 has its part).
+    const std::string name = source.name();
     data::LoadOptions mine = options;
     if (allowShares) mine.share = data::LoadShare{static_cast<unsigned>(rank), static_cast<unsigned>(size)};
     data::ParticleSet set;
@@ -230,7 +233,7 @@ data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, co
     } catch (const data::DataError& e) {
         error = e;
     } catch (const std::exception& e) {
-        error = data::DataError(source.name(), "", e.what());
+        error = data::DataError(name, "", e.what());
     }
     agreeOnFailure(error, comm);
     // Every rank read a share, or every rank read the timestep whole (one file, one reader).
@@ -254,7 +257,7 @@ data::ParticleSet loadShares(data::ParticleSource& source, std::size_t frame, co
     for (const std::string& bytes : allGatherBytes(encodeSummary(summarize(set)), comm)) all.push_back(decodeSummary(bytes));
     std::optional<data::DataError> mergeError;
     try {
-        finishShare(set, all, static_cast<std::size_t>(rank), options, source.name());
+        finishShare(set, all, static_cast<std::size_t>(rank), options, name);
     } catch (const data::DataError& e) {
         mergeError = e;  // the same on every rank: they merge the same summaries
     }

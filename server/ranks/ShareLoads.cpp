@@ -153,6 +153,7 @@ ShareLoads::Part ShareLoads::carryOut(std::size_t dataset, std::size_t frame, co
         partition = &partitions_[dataset];
     }
     std::lock_guard reading(sourceMutex_);
+    const std::string name = source->name();  // the source is not touched once rank 0 may be done
     try {
         data::ParticleSet set = dist::loadShares(*source, frame, options, comm_);
         if (set.whole->particles > 0) {
@@ -166,7 +167,7 @@ ShareLoads::Part ShareLoads::carryOut(std::size_t dataset, std::size_t frame, co
     } catch (const data::DataError& e) {
         return e;  // every rank has the same (loadShares agrees on failures)
     } catch (const std::exception& e) {
-        return data::DataError(source->name(), "", e.what());
+        return data::DataError(name, "", e.what());
     }
 }
 

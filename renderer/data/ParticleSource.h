@@ -36,9 +36,9 @@ struct LoadOptions {
     ProgressFn progress;
     std::uint64_t progressThresholdBytes = kProgressThresholdBytes;  // smaller inputs report nothing
     // Read only this share of the timestep's rows. A loader that can (uncompressed LAMMPS dumps
-    // and XYZ files, MMPLD, and series of them) returns the share with ParticleSet::share set: its type table,
-    // places, colour range and type compaction wait for every share's (dist::finishShare).
-    // One that cannot ignores it and returns the whole timestep (share unset).
+    // and XYZ files, MMPLD, and series of them) returns the share with ParticleSet::share set:
+    // its type table, places, colour range and type compaction wait for every share's
+    // (dist::finishShare). One that cannot ignores it and returns the whole timestep.
     std::optional<LoadShare> share;
 };
 

@@ -181,8 +181,7 @@ std::unique_ptr<ParticleSource> openOrThrow(std::string_view specText) {
     if (spec.location.rfind("synthetic:", 0) == 0) {
         SyntheticParams p;
         p.kind = spec.location.substr(10);
-        if (p.kind != "crack" && p.kind != "ablation" && p.kind != "random" && p.kind != "fcc")
-            throw DataError(spec.location, "", "unknown synthetic data set (known: crack, ablation, random, fcc)");
+        if (!isSyntheticKind(p.kind)) throw DataError(spec.location, "", kUnknownSyntheticKind);
         if (auto it = spec.params.find("n"); it != spec.params.end()) p.count = parseCount(spec.location, "n", it->second);
         if (auto it = spec.params.find("seed"); it != spec.params.end()) p.seed = parseCount(spec.location, "seed", it->second);
         if (auto it = spec.params.find("aspect"); it != spec.params.end()) {

@@ -185,7 +185,44 @@ ParticleSet fccBlock(const SyntheticParams& params, Rng& rng) {
     return set;
 }
 
+ParticleSet denseLiquid(const SyntheticParams& params, Rng& rng) {
+    // A cube at a molecular liquid's atom density (water's, 0.1 atoms per A^3: sites 2.15 A
+    // apart), each site moved by a gaussian of sigma 0.35 spacings so that no order is left, the
+    // atoms drawn as O, H, C and N (30, 50, 10, 10%) at their van der Waals radii, each radius
+    // spread by +-10%: overlapping spheres of four sizes, as a urea-water mixture looks.
+    constexpr double kSpacing = 2.15, kJitter = 0.35;
+    std::uint64_t m = static_cast<std::uint64_t>(std::ceil(std::cbrt(static_cast<double>(params.count))));
+    while (m * m * m < params.count) ++m;
+    auto gaussian = [&rng]() {
+        const double u = 1.0 - rng.uniform(), v = rng.uniform();
+        return std::sqrt(-2.0 * std::log(u)) * std::cos(2.0 * kPi * v);
+    };
+    ParticleSet set;
+    set.types = {ParticleType{"O", 1.52f, {230, 60, 50, 255}}, ParticleType{"H", 1.10f, {235, 235, 235, 255}}, ParticleType{"C", 1.70f, {90, 90, 90, 255}},
+                 ParticleType{"N", 1.55f, {60, 90, 230, 255}}};
+    set.positions.resize(params.count);
+    set.typeIds.resize(params.count);
+    set.radii.resize(params.count);
+    std::uint64_t n = 0;
+    for (std::uint64_t i = 0; i < m && n < params.count; ++i)
+        for (std::uint64_t j = 0; j < m && n < params.count; ++j)
+            for (std::uint64_t k = 0; k < m && n < params.count; ++k, ++n) {
+                const glm::dvec3 site(static_cast<double>(i), static_cast<double>(j), static_cast<double>(k));
+                set.positions[n] = glm::vec3((site + kJitter * glm::dvec3(gaussian(), gaussian(), gaussian())) * kSpacing);
+                const double pick = rng.uniform();
+                const std::uint8_t t = pick < 0.3 ? 0 : pick < 0.8 ? 1 : pick < 0.9 ? 2 : 3;
+                set.typeIds[n] = t;
+                set.radii[n] = static_cast<float>(set.types[t].radius * (0.9 + 0.2 * rng.uniform()));
+            }
+    set.compactTypes();
+    return set;
+}
+
 } // namespace
+
+bool isSyntheticKind(const std::string& kind) {
+    return kind == "crack" || kind == "ablation" || kind == "random" || kind == "fcc" || kind == "liquid";
+}
 
 ParticleSet generateSynthetic(const SyntheticParams& params) {
     const std::string source = "synthetic:" + params.kind;
@@ -198,7 +235,8 @@ ParticleSet generateSynthetic(const SyntheticParams& params) {
     else if (params.kind == "ablation") set = ablation(params, rng);
     else if (params.kind == "random") set = randomCloud(params, rng);
     else if (params.kind == "fcc") set = fccBlock(params, rng);
-    else throw DataError(source, "", "unknown synthetic data set (known: crack, ablation, random, fcc)");
+    else if (params.kind == "liquid") set = denseLiquid(params, rng);
+    else throw DataError(source, "", kUnknownSyntheticKind);
     set.checkInvariants();
     return set;
 }

@@ -16,6 +16,8 @@ namespace glyphcast::data {
 //   fcc:      a cube of jittered fcc crystal with lattice constant 1 and touching spheres
 //             (radius 1 / (2 sqrt 2)), whose one-pixel gaps show deeper layers: the data set of
 //             the ParaView comparison (docs/BENCHMARKS.md) and the moving-camera culling tests
+//   liquid:   a dense molecular liquid: no order, water's atom density, four types (O, H, C, N)
+//             at their van der Waals radii, each particle's radius spread by +-10%
 // Exactly `count` particles; the same (kind, count, seed, aspect) always gives the same set.
 struct SyntheticParams {
     std::string kind = "crack";
@@ -26,6 +28,10 @@ struct SyntheticParams {
 
 // Throws DataError for an unknown kind or a count that would not fit in memory.
 ParticleSet generateSynthetic(const SyntheticParams& params);
+
+// Whether `kind` names a synthetic set; the error that lists them when it does not.
+bool isSyntheticKind(const std::string& kind);
+inline constexpr const char* kUnknownSyntheticKind = "unknown synthetic data set (known: crack, ablation, random, fcc, liquid)";
 
 inline constexpr float kAluminiumLattice = 4.05f;
 inline constexpr float kAluminiumRadius = 1.43f;

@@ -3,11 +3,16 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <vector>
+
 namespace glyphcast {
 namespace {
 
 TEST(Synthetic, ExactCountsForEveryKind) {
-    for (const char* kind : {"crack", "ablation", "random"})
+    for (const char* kind : {"crack", "ablation", "random", "liquid"})
         for (std::uint64_t n : {1ull, 7ull, 1000ull, 54321ull}) {
             const data::ParticleSet s = data::generateSynthetic({kind, n, 3, 2.0});
             EXPECT_EQ(s.size(), n) << kind;
@@ -32,7 +37,7 @@ TEST(Synthetic, TheColumnsAreTheHeightAndTheDistanceFromTheCentre) {
 }
 
 TEST(Synthetic, DeterministicPerSeed) {
-    for (const char* kind : {"crack", "ablation", "random"}) {
+    for (const char* kind : {"crack", "ablation", "random", "liquid"}) {
         const data::ParticleSet a = data::generateSynthetic({kind, 20000, 11, 2.0});
         const data::ParticleSet b = data::generateSynthetic({kind, 20000, 11, 2.0});
         const data::ParticleSet c = data::generateSynthetic({kind, 20000, 12, 2.0});
@@ -76,6 +81,47 @@ TEST(Synthetic, CrackHasAGapAndTheCrystalIsDense) {
     const double volume = b.size().x * b.size().y * b.size().z;
     const double density = static_cast<double>(s.size()) / volume;
     EXPECT_NEAR(density, 4.0 / std::pow(data::kAluminiumLattice, 3), 0.15 * 4.0 / std::pow(data::kAluminiumLattice, 3));
+}
+
+TEST(Synthetic, TheLiquidIsDenseUnorderedAndSpreadInRadius) {
+    const data::ParticleSet s = data::generateSynthetic({"liquid", 27000, 5, 2.0});
+    ASSERT_EQ(s.types.size(), 4u);
+    ASSERT_EQ(s.radii.size(), s.size());
+    // Each radius within +-10% of its type's, and the spread used.
+    float lo = 10, hi = 0;
+    std::array<std::size_t, 4> counts{};
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        const float r = s.radii[i], t = s.types[s.typeOf(i)].radius;
+        EXPECT_GE(r, 0.9f * t - 1e-5f);
+        EXPECT_LE(r, 1.1f * t + 1e-5f);
+        lo = std::min(lo, r);
+        hi = std::max(hi, r);
+        ++counts[s.typeOf(i)];
+    }
+    EXPECT_LT(lo, 1.0f);  // H at its smallest
+    EXPECT_GT(hi, 1.8f);  // C at its largest
+    EXPECT_NEAR(static_cast<double>(counts[1]) / static_cast<double>(s.size()), 0.5, 0.02);  // half of the atoms H
+    // Water's atom density, about 0.1 an A^3, inside the block (away from its faces).
+    const protocol::Box3 b = s.centreBounds();
+    const glm::dvec3 lo3 = b.lo + 0.25 * b.size(), hi3 = b.hi - 0.25 * b.size();
+    std::size_t inside = 0;
+    for (const glm::vec3& p : s.positions)
+        if (glm::all(glm::greaterThanEqual(glm::dvec3(p), lo3)) && glm::all(glm::lessThanEqual(glm::dvec3(p), hi3))) ++inside;
+    const glm::dvec3 e = hi3 - lo3;
+    EXPECT_NEAR(static_cast<double>(inside) / (e.x * e.y * e.z), 0.1, 0.01);
+    // No order left: the nearest-neighbour distances spread (a lattice would give 2.15 A each).
+    std::vector<double> nearest;
+    for (std::size_t i = 0; i < s.size(); i += 97) {
+        double d = 1e9;
+        for (std::size_t j = 0; j < s.size(); ++j)
+            if (j != i) d = std::min(d, static_cast<double>(glm::distance(s.positions[i], s.positions[j])));
+        nearest.push_back(d);
+    }
+    double mean = 0, var = 0;
+    for (double d : nearest) mean += d / static_cast<double>(nearest.size());
+    for (double d : nearest) var += (d - mean) * (d - mean) / static_cast<double>(nearest.size());
+    EXPECT_GT(std::sqrt(var), 0.2) << "mean nearest neighbour " << mean;
+    EXPECT_LT(*std::min_element(nearest.begin(), nearest.end()), 1.5);
 }
 
 TEST(Synthetic, SpecParametersAndErrors) {

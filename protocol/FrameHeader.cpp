@@ -31,7 +31,8 @@ std::array<std::uint8_t, FrameHeader::kBytes> encodeFrameHeader(const FrameHeade
     put(p + 28, h.height);
     p[32] = static_cast<std::uint8_t>(h.codec);
     p[33] = static_cast<std::uint8_t>(h.kind);
-    put(p + 34, static_cast<std::uint16_t>(h.keyFrame ? FrameHeader::kKeyFrame : 0));
+    put(p + 34, static_cast<std::uint16_t>((h.keyFrame ? FrameHeader::kKeyFrame : 0) | (h.reducedScale ? FrameHeader::kReducedScale : 0) |
+                                            (h.splats ? FrameHeader::kSplats : 0) | (h.quantized ? FrameHeader::kQuantized : 0)));
     put(p + 36, h.renderMs);
     put(p + 40, h.encodeMs);
     put(p + 44, h.payloadBytes);
@@ -58,8 +59,11 @@ std::optional<FrameHeader> decodeFrameHeader(std::span<const std::uint8_t> m, st
     h.codec = static_cast<Codec>(p[32]);
     h.kind = static_cast<FrameKind>(p[33]);
     const std::uint16_t flags = get<std::uint16_t>(p + 34);
-    if (flags & ~FrameHeader::kKeyFrame) return fail("unknown frame flags");
+    if (flags & ~FrameHeader::kKnownFlags) return fail("unknown frame flags");
     h.keyFrame = flags & FrameHeader::kKeyFrame;
+    h.reducedScale = flags & FrameHeader::kReducedScale;
+    h.splats = flags & FrameHeader::kSplats;
+    h.quantized = flags & FrameHeader::kQuantized;
     if (h.keyFrame && h.codec != Codec::H264) return fail("a key-frame flag on an image that is not video");
     h.renderMs = get<float>(p + 36);
     h.encodeMs = get<float>(p + 40);

@@ -147,7 +147,7 @@ target_link_libraries(service_tests PRIVATE glyphcast_service glyphcast_encode g
 
 # The service's GL parts without the network: the timestep cache and movie jobs (llvmpipe).
 glyphcast_test(service_gl_tests service/ServiceGLTest.cpp service/TimestepCacheTest.cpp service/PlaybackTest.cpp service/PickTest.cpp
-               service/VideoTest.cpp)
+               service/VideoTest.cpp service/FidelityTest.cpp)
 target_link_libraries(service_gl_tests PRIVATE glyphcast_service glyphcast_encode glyphcast_reference)
 
 # The Slurm script keeps the token out of the job's output (a stub srun stands in for the server).

@@ -1,9 +1,9 @@
 // The WebSocket to glyphcast-server (docs/PROTOCOL.md): JSON text both ways, binary frames
-// from the server with a 48-byte little-endian header (version 2). Reconnects with exponential backoff,
+// from the server with a 48-byte little-endian header (version 3). Reconnects with exponential backoff,
 // except after a refusal (close code 1008: no or wrong token).
 export const HEADER_BYTES = 48;
 const MAGIC = 0x31464347; // "GCF1"
-const VERSION = 2;
+const VERSION = 3;
 const CODECS = { 1: 'jpeg', 2: 'png', 3: 'h264' };
 
 export function parseFrame(buffer) {
@@ -19,6 +19,10 @@ export function parseFrame(buffer) {
     codec: CODECS[v.getUint8(32)] || 'unknown',
     still: v.getUint8(33) === 1,
     keyFrame: (v.getUint16(34, true) & 1) === 1,
+    // What the picture gives up against the full-quality reference, besides a lossy codec.
+    reducedScale: (v.getUint16(34, true) & 2) !== 0, // rendered smaller, scaled up here
+    splats: (v.getUint16(34, true) & 4) !== 0, // some glyphs drawn as one-pixel splats
+    quantized: (v.getUint16(34, true) & 8) !== 0, // 16-bit positions
     renderMs: v.getFloat32(36, true),
     encodeMs: v.getFloat32(40, true),
     payloadBytes: v.getUint32(44, true),

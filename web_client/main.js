@@ -2,6 +2,7 @@
 import { viewOf, orbit, pan, dolly } from './camera.js';
 import { Connection } from './connection.js';
 import { Overlay } from './overlay.js';
+import { Fidelity } from './fidelity.js';
 import { Timeline } from './timeline.js';
 import { Picker } from './picking.js';
 import { Colouring } from './colouring.js';
@@ -18,6 +19,7 @@ const $ = (id) => document.getElementById(id);
 const canvas = $('view');
 const context = canvas.getContext('2d');
 const overlay = new Overlay($('stats'), $('graph'));
+const fidelity = new Fidelity($('fidelity'));
 const status = $('status');
 
 // State visible to tests (tests/browser).
@@ -214,6 +216,7 @@ const connection = new Connection(`${location.protocol === 'https:' ? 'wss' : 'w
     state.framesReceived += 1;
     state.stillsReceived += header.still ? 1 : 0;
     state.lastFrame = header;
+    fidelity.frame(header);
     overlay.frame(received, payload.byteLength, sent === undefined ? undefined : received - sent, header);
   },
 });

@@ -18,6 +18,15 @@ DeferredShading::DeferredShading()
     outlineView_ = ViewUniforms(outlineProgram_.id());
     outlineColour_ = glGetUniformLocation(outlineProgram_.id(), "uColour");
     outlineVao_ = gl::VertexArray::create();
+    const std::uint32_t zero = 0;
+    splatShown_ = gl::makeBuffer(&zero, sizeof zero, GL_DYNAMIC_STORAGE_BIT);
+}
+
+bool DeferredShading::splatsShown() const {
+    glMemoryBarrier(GL_BUFFER_UPDATE_BARRIER_BIT);
+    std::uint32_t shown = 0;
+    glGetNamedBufferSubData(splatShown_.id(), 0, sizeof shown, &shown);
+    return shown != 0;
 }
 
 void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const Settings& s) {
@@ -44,6 +53,9 @@ void DeferredShading::run(GBuffer& target, const view::ViewParams& view, const S
     glProgramUniform2f(p, range_, s.range.x, s.range.y);
     glProgramUniform1i(p, ao_, ao ? 1 : 0);
     glProgramUniform1f(p, aoRadius_, s.aoRadius);
+    const std::uint32_t zero = 0;
+    glNamedBufferSubData(splatShown_.id(), 0, sizeof zero, &zero);
+    glBindBufferBase(GL_SHADER_STORAGE_BUFFER, 5, splatShown_.id());
     glUseProgram(program_.id());
     glBindTextureUnit(0, target.words());
     glBindTextureUnit(1, target.nDotV());

@@ -35,6 +35,9 @@ public:
         glm::vec3 outlineColour{0.85f, 0.87f, 0.9f};
     };
     void run(GBuffer& target, const view::ViewParams& view, const Settings& settings);
+    // Whether a splat showed in the last run's picture (a pixel whose glyph was drawn as a
+    // splat, not ray cast). Reads back 4 bytes: waits for the shading.
+    bool splatsShown() const;
 
 private:
     void drawOutline(GBuffer& target, const view::ViewParams& view, const Settings& settings);
@@ -47,6 +50,7 @@ private:
     gl::VertexArray outlineVao_;
     GLint background_, highlight_, column_, map_, range_, ao_, aoRadius_, aoReach_;
     gl::VertexArray vao_;
+    gl::Buffer splatShown_;  // one uint, shade.frag's
 };
 
 } // namespace glyphcast::gl

@@ -222,6 +222,9 @@ public:
     // top left: what a pick reads.
     std::uint32_t idAt(int x, int y) const { return gbuffer_ ? gbuffer_->idAt(x, y) : 0; }
     const GlyphList& glyphs() const { return glyphs_; }
+    // Whether the last frame's picture shows a splat (a glyph narrower than the splat threshold
+    // drawn as one flat pixel): then it is not the reference's. Reads back 4 bytes.
+    bool splatsShown() const { return shading_.splatsShown(); }
     const GlyphList& occluders() const { return (last_ ? *last_ : own_).occluders_; }
     const view::ViewParams& view() const { return view_; }
     const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one

@@ -19,6 +19,9 @@ uniform bool uAo;
 uniform float uAoRadius;
 layout(binding = 3) uniform sampler2D uOpen;
 layout(binding = 4) uniform sampler2D uDepth;
+// Set to 1 where a splat shows (every writer writes the same value: no atomic needed), so the
+// frame can say it is not the reference's picture (DeferredShading::splatsShown).
+layout(std430, binding = 5) buffer SplatShown { uint splatShown; };
 
 layout(location = 0) out vec4 outColour;
 
@@ -55,6 +58,8 @@ float openness(ivec2 p) {
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
     uint id = texelFetch(uId, p, 0).r;
+    float nv = texelFetch(uNDotV, p, 0).r;
+    if (id != 0u && nv < -0.5) splatShown = 1u;
     bool anyHighlight = uHighlight != uvec2(0u);
     if (anyHighlight && !highlighted(id) && nearHighlight(p)) {
         outColour = vec4(kHighlight, 1.0);
@@ -67,7 +72,6 @@ void main() {
     uint word = texelFetch(uWord, p, 0).r;
     vec3 albedo = uColumn ? colourMap(uMap, uintBitsToFloat(word), uRange) : unpackUnorm4x8(word).rgb;
     if (anyHighlight && highlighted(id)) albedo = mix(albedo, kHighlight, 0.6);
-    float nv = texelFetch(uNDotV, p, 0).r;
     if (uAo) {
         float open = openness(p);
         outColour = vec4(nv < -0.5 ? shadeSplatOpen(albedo, open) : shadeOpen(albedo, nv, open), 1.0);

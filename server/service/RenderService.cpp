@@ -507,6 +507,9 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     header.width = static_cast<std::uint32_t>(width);
     header.height = static_cast<std::uint32_t>(height);
     header.kind = job.kind;
+    header.reducedScale = width != job.fullWidth || height != job.fullHeight;
+    header.splats = renderer.splatsShown();
+    header.quantized = scene->positionStorage() == data::PositionStorage::Quantized16;
     header.renderMs = static_cast<float>(renderMs);
     header.encodeMs = static_cast<float>(encoded.encodeMs);
     std::shared_ptr<std::string> message = frameMessage(header, encoded);

@@ -1,6 +1,7 @@
 // The page in headless Chromium against a live glyphcast-server: opens the URL with the
 // token, waits for frames, drags the view, and checks that new frames arrive and the canvas
-// changes. Saves a screenshot. Usage: node page.test.mjs SERVER_EXE OUTPUT_DIR
+// changes, and that the picture's indicator says "approximate" while dragging (naming the
+// codec, and the resolution at the fast preset) and "exact" on the still. Saves a screenshot. Usage: node page.test.mjs SERVER_EXE OUTPUT_DIR
 import { join } from 'node:path';
 import { fail, start, canvasHash as hashOf } from './harness.mjs';
 
@@ -14,15 +15,32 @@ try {
   const canvasHash = () => hashOf(page);
   const before = await canvasHash();
   if (before.lit < 1000) fail(`the first frame shows almost nothing (${before.lit} lit pixels)`);
+  // The picture's indicator: the still is the reference's picture ("exact"); every text it
+  // shows from here on is recorded.
+  const fidelity = () => page.evaluate(() => document.getElementById('fidelity').textContent);
+  if ((await fidelity()) !== 'exact') fail(`the first still's indicator says "${await fidelity()}", not "exact"`);
+  await page.evaluate(() => {
+    window.fidelityTexts = [];
+    new MutationObserver(() => window.fidelityTexts.push(document.getElementById('fidelity').textContent))
+      .observe(document.getElementById('fidelity'), { childList: true, characterData: true, subtree: true });
+  });
   const framesBefore = await page.evaluate(() => window.glyphcast.framesReceived);
   const statsBefore = await page.evaluate(() => window.glyphcast.serverStats.length);
   // Drag across the canvas: orbit.
-  await page.mouse.move(320, 240);
-  await page.mouse.down();
-  for (let i = 1; i <= 10; i++) await page.mouse.move(320 + i * 15, 240 + i * 3);
-  await page.mouse.up();
+  const drag = async () => {
+    const stills = await page.evaluate(() => window.glyphcast.stillsReceived);
+    await page.mouse.move(320, 240);
+    await page.mouse.down();
+    for (let i = 1; i <= 10; i++) await page.mouse.move(320 + i * 15, 240 + i * 3);
+    await page.mouse.up();
+    await page.waitForFunction((n) => window.glyphcast.stillsReceived > n, stills, { timeout: 60000 });
+  };
+  await drag();
   await page.waitForFunction((n) => window.glyphcast.framesReceived > n + 1, framesBefore, { timeout: 60000 });
-  await page.waitForFunction((n) => window.glyphcast.stillsReceived > n, await page.evaluate(() => window.glyphcast.stillsReceived), { timeout: 60000 });
+  // While dragging the indicator named the stream's codec; the still that followed cleared it.
+  const texts = await page.evaluate(() => window.fidelityTexts);
+  if (!texts.some((t) => /^approximate: .*(JPEG|H\.264)/.test(t))) fail(`the indicator never said the drag's frames were approximate: ${JSON.stringify(texts)}`);
+  if ((await fidelity()) !== 'exact') fail(`after the still the indicator says "${await fidelity()}": ${JSON.stringify(texts)}`);
   const after = await canvasHash();
   if (after.h === before.h) fail('the canvas did not change after the drag');
   // What the overlay shows for the frames of the drag: culling holds while the camera moves.
@@ -57,6 +75,14 @@ try {
     return n;
   });
   if (differing > 300) fail(`the still without culling differs from the culled one at ${differing} pixels`);
+  // The fast preset renders at half the resolution while moving: the indicator says so, and
+  // the still is full size and exact again.
+  await page.selectOption('#quality', '60,0.5');
+  await page.evaluate(() => { window.fidelityTexts = []; });
+  await drag();
+  const fast = await page.evaluate(() => window.fidelityTexts);
+  if (!fast.some((t) => /^approximate: \d+×\d+, scaled up/.test(t))) fail(`the indicator never named the reduced resolution: ${JSON.stringify(fast)}`);
+  if ((await fidelity()) !== 'exact') fail(`after the fast drag's still the indicator says "${await fidelity()}"`);
   const state = await page.evaluate(() => ({ ...window.glyphcast, lastFrame: window.glyphcast.lastFrame }));
   if (state.errors.length) fail(`server errors: ${JSON.stringify(state.errors)}`);
   await page.screenshot({ path: join(outputDir, 'browser-page.png') });

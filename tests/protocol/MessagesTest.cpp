@@ -268,8 +268,29 @@ TEST(FrameHeaderTest, RoundTripsAndRejectsDamage) {
     ASSERT_TRUE(decodeFrameHeader(damaged, &error)) << error;
     EXPECT_TRUE(decodeFrameHeader(damaged)->keyFrame);
     EXPECT_EQ(decodeFrameHeader(damaged)->codec, Codec::H264);
-    damaged[34] = 2;
+    damaged[34] = 16;
     EXPECT_FALSE(decodeFrameHeader(damaged, &error)) << "flags this version does not know";
+    EXPECT_NE(error.find("flags"), std::string::npos);
+    damaged = message;
+    damaged[4] = 2;  // version 2: no approximation flags
+    EXPECT_FALSE(decodeFrameHeader(damaged, &error));
+    // The approximation flags, each alone and together.
+    for (int bits = 0; bits < 8; ++bits) {
+        FrameHeader a = h;
+        a.reducedScale = bits & 1;
+        a.splats = bits & 2;
+        a.quantized = bits & 4;
+        const auto encoded = encodeFrameHeader(a);
+        std::vector<std::uint8_t> m(encoded.begin(), encoded.end());
+        m.insert(m.end(), {1, 2, 3, 4, 5});
+        EXPECT_EQ(m[34], bits << 1);
+        const auto got = decodeFrameHeader(m, &error);
+        ASSERT_TRUE(got) << error;
+        EXPECT_EQ(got->reducedScale, a.reducedScale);
+        EXPECT_EQ(got->splats, a.splats);
+        EXPECT_EQ(got->quantized, a.quantized);
+        EXPECT_FALSE(got->keyFrame);
+    }
 }
 
 // One wording for what a data set cannot show, and one spelling of each render option.

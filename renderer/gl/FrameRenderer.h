@@ -17,6 +17,7 @@
 #include "renderer/gl/OccluderUpdate.h"
 #include "renderer/gl/Scene.h"
 #include "renderer/view/ColourMaps.h"
+#include "renderer/view/ShadingModel.h"
 
 #include <array>
 #include <memory>
@@ -59,7 +60,7 @@ struct FrameSettings {
     protocol::CullingMode culling = protocol::CullingMode::Both;
     protocol::CellTestMethod cellTest = protocol::CellTestMethod::Hzb;
     bool caching = true;              // false: the visible cells' particles are uploaded every frame
-    float splatThresholdPx = 1.0f;
+    float splatThresholdPx = view::shading::kDefaultSplatThresholdPx;
     // What colours the glyphs: `column` (a column of the scene's particles, in its order), else
     // with colourByScalar the scene's own column (Scene::ownColumn) when it has one, else the
     // particles' own or type colours. A column shows through `colourMap` over `colourRange`

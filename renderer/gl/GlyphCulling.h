@@ -1,5 +1,6 @@
 #pragma once
 
+#include "renderer/view/ShadingModel.h"
 #include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlyphList.h"
@@ -25,7 +26,7 @@ public:
         bool testHzb = false;
         const ScalarColumn* column = nullptr;  // the glyphs' words: its values (else their colours)
         ParticleLook look;  // types skipped, their colours and radii
-        float splatThresholdPx = 1.0f;
+        float splatThresholdPx = view::shading::kDefaultSplatThresholdPx;
         const DepthPyramid* hzb = nullptr;  // required with testHzb
         GLuint ownerBits = 0;               // a bitset by particle index, or 0
         bool ownersOnly = false;            // with ownerBits: only the particles it marks (else those it does not)

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "renderer/view/ShadingModel.h"
 #include "renderer/view/ViewParams.h"
 #include "renderer/gl/DepthPyramid.h"
 #include "renderer/gl/GlObjects.h"
@@ -32,7 +33,7 @@ public:
     struct Settings {
         GLuint ownerBits = 0;  // particles drawn already (the pre-pass): skipped
         ParticleLook look;  // types not drawn (no occluders either), their radii
-        float splatThresholdPx = 1.0f;
+        float splatThresholdPx = view::shading::kDefaultSplatThresholdPx;
         std::uint64_t chunkParticles = ParticleWalk::kChunkParticles;
     };
     struct Counts {

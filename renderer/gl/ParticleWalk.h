@@ -1,5 +1,6 @@
 #pragma once
 
+#include "renderer/view/ShadingModel.h"
 #include "renderer/view/ViewParams.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/gl/DepthPyramid.h"
@@ -67,7 +68,7 @@ public:
         // The column whose values the program writes as the glyphs' words (null: their colours).
         const ScalarColumn* column = nullptr;
         ParticleLook look;
-        float splatThresholdPx = 1.0f;
+        float splatThresholdPx = view::shading::kDefaultSplatThresholdPx;
         std::uint64_t chunkParticles = kChunkParticles;  // smaller in tests, to run many chunks on small data
     };
 

@@ -5,6 +5,7 @@
 #include "protocol/TypeLook.h"
 #include "renderer/view/ColourMaps.h"
 #include "renderer/view/Image.h"
+#include "renderer/view/ShadingModel.h"
 #include "renderer/data/ParticleSet.h"
 
 #include <array>
@@ -24,7 +25,7 @@ struct ReferenceImage {
 };
 
 struct ReferenceSettings {
-    double splatThresholdPx = 1.0;
+    double splatThresholdPx = view::shading::kDefaultSplatThresholdPx;
     glm::dvec3 background{0.08, 0.09, 0.11};
     double nearPlane = 0.0;  // 0: fitted to the set's bounds, as glyphcast-render does
     // A set with a scalar attribute is coloured by it through this map over this range

@@ -15,8 +15,10 @@ inline constexpr float kShininess = 40.0f;
 
 // Glyphs whose projected diameter is below this many pixels are drawn as one flat splat: the
 // pixel holding the projected centre, at the sphere's nearest depth, with the mean shading of
-// the sphere's disc (splatShade).
-inline constexpr float kDefaultSplatThresholdPx = 1.0f;
+// the sphere's disc (splatShade). Half a pixel: on every data set and view of docs/ACCURACY.md
+// it leaves the picture the reference's, where 1 px changed a far view's sub-pixel glyphs by
+// 35-41 dB and bought no measurable time on llvmpipe.
+inline constexpr float kDefaultSplatThresholdPx = 0.5f;
 
 // shade() of the shaders: colour of a surface point with normal.view = nDotV, per channel.
 inline float shade(float base, float nDotV) {

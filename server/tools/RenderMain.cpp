@@ -76,7 +76,7 @@ CommandLine makeCommandLine() {
         ("clip", CommandLine::value("JSON"),
          "the view's clip, as the API takes it: '{\"slab\": {\"axis\": \"x\", \"range\": [LO, HI]}, \"plane\": {\"normal\": [X, Y, Z], \"offset\": D}, \"cap\": true}'")
         ("radius", CommandLine::value("R"), "one radius for every particle type")
-        ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (1)")
+        ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (0.5)")
         ("background", CommandLine::value("R,G,B"), "background colour in 0..1 (default 0.08,0.09,0.11)")
         ("quality", CommandLine::value("Q"), "JPEG quality 1..100 (default 92)")
         ("culling", CommandLine::value("MODE"), "none | cell | vertex | both (default both); the image is the same")

@@ -60,6 +60,7 @@ protected:
         none.culling = protocol::CullingMode::None;
         none.nearPlane = nearPlane;
         none.clip = settings.clip;
+        none.splatThresholdPx = settings.splatThresholdPx;
         gl::FrameSettings s = settings;
         s.nearPlane = nearPlane;
         std::uint64_t culledGlyphs = 0;
@@ -310,12 +311,18 @@ TEST_F(CullingGL, FarViewOfSplats) {
     protocol::Camera far = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
     far = protocol::dolly(far, 4.0);  // the glyphs become sub-pixel splats
     const std::vector<protocol::Camera> path = {far, protocol::orbit(far, 0.1, 0.05), protocol::orbit(far, 0.2, 0.1)};
+    // A 1 px threshold (the default is half that): most of these glyphs are splats.
+    constexpr float kThreshold = 1.0f;
     gl::FrameRenderer probe;
     gl::FrameSettings none;
     none.culling = protocol::CullingMode::None;
+    none.splatThresholdPx = kThreshold;
     const gl::FrameStats s = probe.render(scene, far, kWidth, kHeight, none);
     EXPECT_GT(s.splatted, s.rayCast) << "the view is meant to be mostly splats";
-    for (const gl::FrameSettings& m : allModes()) checkPath(scene, path, m, "splats");
+    for (gl::FrameSettings m : allModes()) {
+        m.splatThresholdPx = kThreshold;
+        checkPath(scene, path, m, "splats");
+    }
 }
 
 // Computed splats (SplatMode::Compute: splats.comp and a resolve), and splats drawn as GL_POINTS,

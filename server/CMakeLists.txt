@@ -71,7 +71,7 @@ if(GLYPHCAST_HAVE_MPI)
   target_link_libraries(glyphcast-render PRIVATE glyphcast_dist)
 endif()
 
-add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/AccuracyBench.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp
+add_executable(glyphcast-bench tools/BenchMain.cpp tools/Bench.h tools/Accuracy.h tools/AccuracyBench.cpp tools/AccuracyAcross.cpp tools/MemoryBench.cpp tools/TrajectoryWriter.cpp tools/TimestepBench.cpp
                tools/InteractBench.cpp tools/Median.h)
 target_link_libraries(glyphcast-bench PRIVATE glyphcast_service glyphcast_renderer glyphcast_reference glyphcast_encode glyphcast_protocol glyphcast_cli)
 glyphcast_warnings(glyphcast-bench)

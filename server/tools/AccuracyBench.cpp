@@ -1,5 +1,6 @@
 // glyphcast-bench accuracy: every speed knob's frame time against its image error. See --help.
 
+#include "server/tools/Accuracy.h"
 #include "server/tools/Bench.h"
 #include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
@@ -13,6 +14,7 @@
 #include "server/encode/FrameEncoder.h"
 #include "server/encode/ImageFile.h"
 #include "server/encode/VideoEncoder.h"
+#include "server/service/RenderService.h"
 
 #include <algorithm>
 #include <chrono>
@@ -36,17 +38,23 @@ namespace {
 
 constexpr const char* kSynopsis = R"(usage: glyphcast-bench accuracy [options]
 
-Each speed knob, varied alone from the defaults (culling both, HZB cell test, 1 px splat
+Each speed knob, varied alone from the defaults (culling both, HZB cell test, 0.5 px splat
 threshold, 15^3 grid, caching on, float positions, lossless, full resolution), against the full-quality
 reference (every glyph ray cast: splat threshold 0, no culling, lossless): frame time (render
 and read back, encode) and the error of what a viewer gets (PSNR, SSIM, share of pixels that
-differ, share off by more than 3/255, largest difference). The splat threshold is measured
-again from eight times as far (glyphs of a pixel or two), against the reference there.
+differ, share off by more than 3/255, largest difference).
+The first data set gets every knob from --view (the set framed whole); the splat threshold is
+measured again from eight times as far (glyphs of a pixel or two), against the reference there.
 The "orbit stream" rows code an orbit (a degree a frame, then a quarter: --orbit-steps), as the interactive
 stream would (JPEG q80; H.264 at quality targets; VP9 and AV1 at their real-time settings, their encode times
 with decoding), each frame against its own lossless image: bytes a
 frame (the mean, key frame included), encode ms, PSNR and SSIM (the medians over the orbit).
-Prints a Markdown table.)";
+Then every data set (--data, repeated; by default a crystal, a dense liquid and a plume over a
+slab) from a near view (a typical glyph --near-px wide at the front of the set) and a far one
+(--far-px wide at its centre): a few knobs against that view's reference, and a drag (--drag-frames
+frames of --drag-step degrees, from a still) as the page's presets send it, every frame as shown
+against the reference of its camera, and the still that follows.
+Prints Markdown tables.)";
 
 using Clock = std::chrono::steady_clock;
 
@@ -54,132 +62,87 @@ double msSince(Clock::time_point t) { return std::chrono::duration<double, std::
 
 using tools::median;
 
-struct Row {
-    std::string knob, setting;
-    double renderMs = 0, encodeMs = 0;
-    std::size_t bytes = 0;  // encoded frame, when encoded
-    reference::ImageError error;
-};
+using knobs::fmt;
+using knobs::psnrText;
+using knobs::Rendered;
+using knobs::Row;
+using knobs::timeRender;
 
-struct Rendered {
-    double ms = 0;
-    view::Image image;
-};
+std::string jsonNumber(double v, const char* format) { return std::isfinite(v) ? fmt(format, v) : std::string("null"); }
 
-// The same camera `frames` times after two warm-up frames (the culling modes then have last
-// frame's owners, as while a viewer holds still or moves slowly); render plus read back.
-Rendered timeRender(gl::FrameRenderer& renderer, gl::Scene& scene, const protocol::Camera& camera, int w, int h, const gl::FrameSettings& s, int frames) {
-    std::vector<double> times;
-    Rendered r;
-    for (int f = 0; f < frames + 2; ++f) {
-        const auto t0 = Clock::now();
-        renderer.render(scene, camera, w, h, s);
-        r.image = renderer.read();
-        if (f >= 2) times.push_back(msSince(t0));
-    }
-    r.ms = median(times);
-    return r;
+std::string rowJson(const Row& r) {
+    return "{\"knob\": \"" + r.knob + "\", \"setting\": \"" + r.setting + "\", \"render_ms\": " + fmt("%.3f", r.renderMs) +
+           ", \"encode_ms\": " + fmt("%.3f", r.encodeMs) + ", \"bytes\": " + std::to_string(r.bytes) + ", \"psnr_db\": " +
+           jsonNumber(r.error.psnr, "%.3f") + ", \"ssim\": " + fmt("%.5f", r.error.ssim) + ", \"differing_share\": " +
+           fmt("%.6f", r.error.differingShare) + ", \"visible_share\": " + fmt("%.6f", r.error.visibleShare) +
+           ", \"largest\": " + std::to_string(r.error.largest) + "}";
 }
 
-std::string fmt(const char* format, double v) {
-    char b[64];
-    std::snprintf(b, sizeof b, format, v);
-    return b;
-}
-
-std::string psnrText(double psnr) { return std::isinf(psnr) ? "exact" : fmt("%.1f", psnr); }
-
-void writeJson(const std::string& path, const std::vector<Row>& rows, const std::string& header) {
+// PSNR "null" where exact (JSON has no infinity).
+void writeJson(const std::string& path, const std::vector<Row>& rows, const std::vector<knobs::ViewCase>& cases, const std::string& header) {
     std::ofstream out(path);
     out << "{" << header << ",\n  \"rows\": [\n";
-    for (std::size_t i = 0; i < rows.size(); ++i) {
-        const Row& r = rows[i];
-        out << "    {\"knob\": \"" << r.knob << "\", \"setting\": \"" << r.setting << "\", \"render_ms\": " << r.renderMs
-            << ", \"encode_ms\": " << r.encodeMs << ", \"bytes\": " << r.bytes << ", \"psnr_db\": "
-            << (std::isinf(r.error.psnr) ? std::string("null") : fmt("%.3f", r.error.psnr)) << ", \"ssim\": " << fmt("%.5f", r.error.ssim)
-            << ", \"differing_share\": " << fmt("%.6f", r.error.differingShare) << ", \"visible_share\": " << fmt("%.6f", r.error.visibleShare)
-            << ", \"largest\": " << r.error.largest << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
+    for (std::size_t i = 0; i < rows.size(); ++i) out << "    " << rowJson(rows[i]) << (i + 1 < rows.size() ? "," : "") << "\n";
+    out << "  ],\n  \"views\": [\n";
+    for (std::size_t i = 0; i < cases.size(); ++i) {
+        const knobs::ViewCase& c = cases[i];
+        out << "    {\"data\": \"" << c.data << "\", \"view\": \"" << c.view << "\", \"glyph_px\": " << fmt("%.3g", c.frontPx) << ", \"rows\": [";
+        for (std::size_t j = 0; j < c.rows.size(); ++j) out << (j ? ", " : "") << rowJson(c.rows[j]);
+        out << "],\n     \"drag\": [";
+        for (std::size_t j = 0; j < c.motion.size(); ++j) {
+            const knobs::MotionRow& m = c.motion[j];
+            out << (j ? ", " : "") << "{\"stream\": \"" << m.stream << "\", \"render_ms\": " << fmt("%.3f", m.renderMs) << ", \"encode_ms\": "
+                << fmt("%.3f", m.encodeMs) << ", \"bytes\": " << m.bytes << ", \"psnr_db\": " << jsonNumber(m.psnr, "%.3f")
+                << ", \"worst_psnr_db\": " << jsonNumber(m.worstPsnr, "%.3f") << ", \"ssim\": " << fmt("%.5f", m.ssim)
+                << ", \"last_against_still_db\": " << jsonNumber(m.lastAgainstStill, "%.3f") << "}";
+        }
+        out << "],\n     \"still\": {\"render_ms\": " << fmt("%.3f", c.stillMs) << ", \"encode_ms\": " << fmt("%.3f", c.stillEncodeMs)
+            << ", \"psnr_db\": " << jsonNumber(c.still.psnr, "%.3f") << ", \"pixels_differing\": " << c.stillDiffering << ", \"ties\": " << c.stillTies
+            << "}, \"drag_pixels_differing\": " << c.dragDiffering << ", \"drag_ties\": " << c.dragTies << "}" << (i + 1 < cases.size() ? "," : "") << "\n";
     }
     out << "  ]\n}\n";
 }
 
-// Frame time (render + encode) against PSNR, one colour a knob; exact images at the top.
-void writePlot(const std::string& path, const std::vector<Row>& rows, const std::string& title) {
-    const double W = 860, H = 520, left = 70, right = 200, top = 40, bottom = 60;
-    double maxMs = 1;
-    for (const Row& r : rows) maxMs = std::max(maxMs, r.renderMs + r.encodeMs);
-    maxMs *= 1.08;
-    const double minDb = 20, maxDb = 62;  // "exact" is drawn at 60 dB
-    auto x = [&](double ms) { return left + (W - left - right) * ms / maxMs; };
-    auto y = [&](double db) { return top + (H - top - bottom) * (1.0 - (std::clamp(db, minDb, maxDb) - minDb) / (maxDb - minDb)); };
-    static const char* colours[] = {"#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b",
-                                    "#e377c2", "#7f7f7f", "#bcbd22", "#17becf", "#000000", "#aec7e8"};
-    constexpr int kColours = sizeof colours / sizeof colours[0];
-    std::map<std::string, int> knobColour;
-    for (const Row& r : rows)
-        if (!knobColour.count(r.knob)) knobColour[r.knob] = static_cast<int>(knobColour.size()) % kColours;
-    std::ofstream out(path);
-    out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << H << "\" font-family=\"sans-serif\" font-size=\"12\">\n";
-    out << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-    out << "<text x=\"" << left << "\" y=\"22\" font-size=\"14\">" << title << "</text>\n";
-    // Axes and grid.
-    for (double db = minDb; db <= 60; db += 10) {
-        out << "<line x1=\"" << left << "\" x2=\"" << W - right << "\" y1=\"" << y(db) << "\" y2=\"" << y(db) << "\" stroke=\"#ddd\"/>\n";
-        out << "<text x=\"" << left - 8 << "\" y=\"" << y(db) + 4 << "\" text-anchor=\"end\">" << (db >= 60 ? "exact" : fmt("%.0f", db)) << "</text>\n";
-    }
-    const double step = maxMs > 400 ? 100 : maxMs > 200 ? 50 : maxMs > 80 ? 20 : 10;
-    for (double ms = 0; ms <= maxMs; ms += step) {
-        out << "<line x1=\"" << x(ms) << "\" x2=\"" << x(ms) << "\" y1=\"" << top << "\" y2=\"" << H - bottom << "\" stroke=\"#eee\"/>\n";
-        out << "<text x=\"" << x(ms) << "\" y=\"" << H - bottom + 16 << "\" text-anchor=\"middle\">" << fmt("%.0f", ms) << "</text>\n";
-    }
-    out << "<text x=\"" << (left + W - right) / 2 << "\" y=\"" << H - 18 << "\" text-anchor=\"middle\">frame time, render + encode (ms)</text>\n";
-    out << "<text transform=\"translate(18," << (top + H - bottom) / 2 << ") rotate(-90)\" text-anchor=\"middle\">PSNR against the reference (dB)</text>\n";
-    for (const Row& r : rows) {
-        const double db = std::isinf(r.error.psnr) ? 60.0 : r.error.psnr;
-        const char* c = colours[knobColour[r.knob]];
-        out << "<circle cx=\"" << x(r.renderMs + r.encodeMs) << "\" cy=\"" << y(db) << "\" r=\"4\" fill=\"" << c << "\"><title>" << r.knob << " "
-            << r.setting << ": " << fmt("%.1f", r.renderMs + r.encodeMs) << " ms, " << psnrText(r.error.psnr) << "</title></circle>\n";
-        out << "<text x=\"" << x(r.renderMs + r.encodeMs) + 6 << "\" y=\"" << y(db) - 5 << "\" font-size=\"9\" fill=\"" << c << "\">" << r.setting
-            << "</text>\n";
-    }
-    int k = 0;
-    for (const auto& [knob, colour] : knobColour) {
-        const double ly = top + 14 + 18 * k++;
-        out << "<circle cx=\"" << W - right + 20 << "\" cy=\"" << ly - 4 << "\" r=\"5\" fill=\"" << colours[colour] << "\"/>\n";
-        out << "<text x=\"" << W - right + 30 << "\" y=\"" << ly << "\">" << knob << "</text>\n";
-    }
-    out << "</svg>\n";
-}
-
 // What the accuracy command line says, checked.
 struct AccuracyArgs {
-    std::string spec = "synthetic:crack?n=300000", jsonPath, plotPath, viewName = "iso";
+    std::vector<std::string> specs{"synthetic:crack?n=300000", "synthetic:liquid?n=300000", "synthetic:ablation?n=300000"};
+    std::string spec, jsonPath, plotPath, viewName = "iso";  // spec: the first
     protocol::ViewName view = protocol::ViewName::Iso;
     int width = 1024, height = 768, frames = 5, device = -1;
     int orbitFrames = 60;  // the stream rows' orbit, a degree a frame
     std::vector<double> orbitSteps{1.0, 0.25};  // degrees a frame: the first with every codec, the rest with the default
+    knobs::AcrossOptions across;
     std::vector<std::string> only;  // groups measured (empty: all)
     bool measures(const std::string& group) const { return only.empty() || std::find(only.begin(), only.end(), group) != only.end(); }
 };
 
+const char* const kGroups[] = {"render", "grids", "positions", "encoding", "streams", "occlusion", "across", "motion"};
+
 AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
     using tools::CommandLine;
     CommandLine cl("glyphcast-bench accuracy", kSynopsis);
-    cl.add()("data", CommandLine::value("SPEC"), "data set (default synthetic:crack?n=300000)")
+    cl.add()("data", CommandLine::value("SPEC"), "data set, repeated for several (default synthetic:crack, :liquid and :ablation, n=300000 each)")
         ("size", CommandLine::value("WxH"), "image size (default 1024x768)")
-        ("view", CommandLine::value("NAME"), "front | back | top | side | iso (default iso)")
+        ("view", CommandLine::value("NAME"), "the first set's knobs from front | back | top | side | iso (default iso)")
         ("frames", CommandLine::value("K"), "timed frames per setting after 2 warm-up frames; the median (default 5)")
         ("orbit-frames", CommandLine::value("N"), "frames of the stream rows' orbit, a degree a frame (default 60; 0: no stream rows)")
         ("orbit-steps", CommandLine::value("DEGS"),
          "comma-separated degrees a frame of the stream rows' orbits (default 1,0.25; 0: the camera held): every codec on the first, "
          "JPEG and the default H.264 on the others")
-        ("only", CommandLine::value("GROUPS"), "comma-separated groups to measure: render, grids, positions, encoding, streams, occlusion (default all)")
+        ("near-px", CommandLine::value("PX"), "a typical glyph's width at the front of the set in the near views (default 30)")
+        ("far-px", CommandLine::value("PX"), "a typical glyph's width at the set's centre in the far views (default 1)")
+        ("drag-frames", CommandLine::value("N"), "frames of each view's drag (default 16)")
+        ("drag-step", CommandLine::value("DEG"), "degrees a frame of the drag (default 2)")
+        ("only", CommandLine::value("GROUPS"),
+         "comma-separated groups to measure: render, grids, positions, encoding, streams, occlusion (the first set), across, motion "
+         "(every set; default all)")
         ("json", CommandLine::value("FILE"), "also write the rows as JSON")
-        ("plot", CommandLine::value("FILE.svg"), "also draw frame time against PSNR")
+        ("plot", CommandLine::value("FILE.svg"), "also draw frame time against PSNR, a panel a data set")
         ("egl-device", CommandLine::value("N"), "EGL device index");
     cl.parse(args);
     AccuracyArgs a;
-    a.spec = cl.get("data", a.spec);
+    if (const std::vector<std::string> specs = cl.all("data"); !specs.empty()) a.specs = specs;
+    a.spec = a.specs.front();
     cl.size("size", 8192, a.width, a.height);
     if (a.width < 8 || a.height < 8) cl.fail("--size needs WxH of at least 8x8");
     a.viewName = cl.get("view", a.viewName);
@@ -199,14 +162,23 @@ AccuracyArgs readAccuracyArgs(const std::vector<std::string>& args) {
         }
         if (a.orbitSteps.empty()) cl.fail("--orbit-steps needs a step");
     }
+    a.across.nearPx = cl.number("near-px", 0.1, 1000, a.across.nearPx);
+    a.across.farPx = cl.number("far-px", 0.1, 1000, a.across.farPx);
+    a.across.dragFrames = static_cast<int>(cl.integer("drag-frames", 1, 1000, a.across.dragFrames));
+    a.across.dragStepDegrees = cl.number("drag-step", 0, 90, a.across.dragStepDegrees);
     for (std::stringstream groups(cl.get("only", "")); groups.good();) {
         std::string g;
         std::getline(groups, g, ',');
         if (g.empty()) continue;
-        if (g != "render" && g != "grids" && g != "positions" && g != "encoding" && g != "streams" && g != "occlusion")
-            cl.fail("--only takes render, grids, positions, encoding, streams and occlusion, not " + g);
+        if (std::find(std::begin(kGroups), std::end(kGroups), g) == std::end(kGroups))
+            cl.fail("--only takes render, grids, positions, encoding, streams, occlusion, across and motion, not " + g);
         a.only.push_back(g);
     }
+    a.across.width = a.width;
+    a.across.height = a.height;
+    a.across.frames = a.frames;
+    a.across.knobs = a.measures("across");
+    a.across.motion = a.measures("motion");
     a.jsonPath = cl.get("json", "");
     a.plotPath = cl.get("plot", "");
     a.device = static_cast<int>(cl.integer("egl-device", 0, 64, a.device));
@@ -250,7 +222,7 @@ void measureRenderKnobs(Knobs& k, const gl::FrameSettings& referenceSettings) {
     for (float px : {0.0f, 0.5f, 1.0f, 2.0f, 4.0f}) {
         gl::FrameSettings s = defaults;
         s.splatThresholdPx = px;
-        k.add("splat threshold", fmt("%g px", px), k.render(s));
+        k.add("splat threshold", fmt("%g px", px) + (px == defaults.splatThresholdPx ? " (default)" : ""), k.render(s));
     }
     // The same from eight times as far, where glyphs are a pixel or two: splats matter there.
     const protocol::Camera far = protocol::dolly(k.camera, 8.0);
@@ -258,7 +230,7 @@ void measureRenderKnobs(Knobs& k, const gl::FrameSettings& referenceSettings) {
     for (float px : {0.5f, 1.0f, 2.0f, 4.0f}) {
         gl::FrameSettings s = defaults;
         s.splatThresholdPx = px;
-        k.add("splat threshold, far", fmt("%g px", px), k.render(k.renderer, k.scene, far, s), 0, 0, nullptr, &farReference.image);
+        k.add("splat threshold, far", fmt("%g px", px) + (px == defaults.splatThresholdPx ? " (default)" : ""), k.render(k.renderer, k.scene, far, s), 0, 0, nullptr, &farReference.image);
     }
 }
 
@@ -484,9 +456,49 @@ void printAccuracy(const Knobs& k, const PositionsReport& p, const std::string& 
         std::printf("| %s | %s | %.1f | %s | %s | %s | %.4f | %.2f%% | %.2f%% | %d |\n", r.knob.c_str(), r.setting.c_str(), r.renderMs,
                     r.encodeMs > 0 ? fmt("%.1f", r.encodeMs).c_str() : "", r.bytes ? std::to_string(r.bytes).c_str() : "", psnrText(r.error.psnr).c_str(),
                     r.error.ssim, 100.0 * r.error.differingShare, 100.0 * r.error.visibleShare, r.error.largest);
-    std::printf("\nPositions: float %.2f B/particle on the host, 16-bit %.2f (with the lattices); quantizing moved no centre more than "
-                "%.1e of its radius.\n",
-                p.floatBytes, p.quantizedBytes, p.largestMove);
+    if (p.floatBytes > 0)
+        std::printf("\nPositions: float %.2f B/particle on the host, 16-bit %.2f (with the lattices); quantizing moved no centre more than "
+                    "%.1e of its radius.\n",
+                    p.floatBytes, p.quantizedBytes, p.largestMove);
+}
+
+// The across table (a few knobs, every set and view) and the drags, with the still after each.
+void printAcross(const AccuracyArgs& a, const std::vector<knobs::ViewCase>& cases) {
+    if (cases.empty()) return;
+    if (a.across.knobs) {
+        std::printf("\nEvery data set, near (a typical glyph %g px wide at the set's front) and far (%g px at its centre), %dx%d:\n\n", a.across.nearPx,
+                    a.across.farPx, a.width, a.height);
+        std::printf("| data | view | knob | setting | render ms | encode ms | bytes | PSNR dB | SSIM | pixels differing | off by > 3/255 | largest |\n");
+        std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+        for (const knobs::ViewCase& c : cases)
+            for (const Row& r : c.rows)
+                std::printf("| %s | %s | %s | %s | %.1f | %s | %s | %s | %.4f | %.2f%% | %.2f%% | %d |\n", c.data.c_str(), c.view.c_str(), r.knob.c_str(),
+                            r.setting.c_str(), r.renderMs, r.encodeMs > 0 ? fmt("%.1f", r.encodeMs).c_str() : "",
+                            r.bytes ? std::to_string(r.bytes).c_str() : "", psnrText(r.error.psnr).c_str(), r.error.ssim, 100.0 * r.error.differingShare,
+                            100.0 * r.error.visibleShare, r.error.largest);
+    }
+    if (!a.across.motion) return;
+    const double stillDelayMs = static_cast<double>(service::ServiceConfig{}.stillDelay.count());
+    std::printf("\nDragging: %d frames of %g degrees about the view's centre from a still, the default culling carried from frame to frame; "
+                "every frame as the page shows it (decoded, scaled up) against the reference of its camera (median and worst PSNR, median SSIM), "
+                "the last one against the still that follows. Time to the still: the server's %.0f ms wait, then render and PNG.\n\n",
+                a.across.dragFrames, a.across.dragStepDegrees, stillDelayMs);
+    std::printf("| data | view | while moving | render ms | encode ms | bytes | PSNR dB | worst PSNR | SSIM | last frame against the still, dB |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|\n");
+    for (const knobs::ViewCase& c : cases) {
+        for (const knobs::MotionRow& m : c.motion)
+            std::printf("| %s | %s | %s | %.1f | %s | %s | %s | %s | %.4f | %s |\n", c.data.c_str(), c.view.c_str(), m.stream.c_str(), m.renderMs,
+                        m.encodeMs > 0 ? fmt("%.1f", m.encodeMs).c_str() : "", m.bytes ? std::to_string(m.bytes).c_str() : "", psnrText(m.psnr).c_str(),
+                        psnrText(m.worstPsnr).c_str(), m.ssim, psnrText(m.lastAgainstStill).c_str());
+        std::printf("| %s | %s | the still (PNG), %.0f ms after the drag | %.1f | %.1f | | %s | | %.4f | time to the still: %.0f ms |\n", c.data.c_str(),
+                    c.view.c_str(), stillDelayMs, c.stillMs, c.stillEncodeMs, psnrText(c.still.psnr).c_str(), c.still.ssim,
+                    stillDelayMs + c.stillMs + c.stillEncodeMs);
+    }
+    std::printf("\nWhere the rendered frames (before coding) and the stills differ from their references at all: pixels, and of those the "
+                "ones at the reference's depth (equal-depth ties, where the draw order picks one of two spheres that meet there):\n\n");
+    std::printf("| data | view | drag frames: pixels differing | of those, ties | still: pixels differing | of those, ties |\n|---|---|---|---|---|---|\n");
+    for (const knobs::ViewCase& c : cases)
+        std::printf("| %s | %s | %zu | %zu | %zu | %zu |\n", c.data.c_str(), c.view.c_str(), c.dragDiffering, c.dragTies, c.stillDiffering, c.stillTies);
 }
 
 data::ParticleSet loadSet(const std::string& spec) {
@@ -504,36 +516,48 @@ data::ParticleSet loadSet(const std::string& spec) {
 } // namespace
 
 int accuracy(const std::vector<std::string>& args) {
+    const auto started = Clock::now();
     const AccuracyArgs a = readAccuracyArgs(args);
     const data::ParticleSet set = loadSet(a.spec);
     const protocol::Camera camera = protocol::namedView(a.view, set.sphereBounds(), static_cast<double>(a.width) / a.height);
     gl::EglContext context(gl::EglOptions{a.device, false});
     gl::FrameRenderer renderer;
     gl::Scene scene(data::ParticleSet(set), {15, 15, 15});
-    gl::FrameSettings referenceSettings;
-    referenceSettings.culling = protocol::CullingMode::None;
-    referenceSettings.splatThresholdPx = 0.0f;
+    const gl::FrameSettings referenceSettings = knobs::referenceSettings();
     Knobs k{a, set, scene, renderer, camera, timeRender(renderer, scene, camera, a.width, a.height, referenceSettings, a.frames), {}};
-    k.add("reference", "all ray cast", k.reference);
+    const bool firstKnobs = a.measures("render") || a.measures("grids") || a.measures("positions") || a.measures("encoding") || a.measures("streams") ||
+                            a.measures("occlusion");
+    if (firstKnobs) k.add("reference", "all ray cast", k.reference);
     if (a.measures("render")) measureRenderKnobs(k, referenceSettings);
     if (a.measures("grids")) measureGridsAndCaching(k);
     const PositionsReport positions = a.measures("positions") ? measurePositions(k) : PositionsReport{};
     if (a.measures("encoding")) measureEncodingAndResolution(k);
     if (a.measures("streams")) measureStreams(k);
     if (a.measures("occlusion")) measureOcclusion(k);
+    std::vector<knobs::ViewCase> cases;
+    if (a.across.knobs || a.across.motion)
+        for (const std::string& spec : a.specs) {
+            const data::ParticleSet other = spec == a.spec ? data::ParticleSet(set) : loadSet(spec);
+            for (knobs::ViewCase& c : knobs::measureAcross(spec, other, a.across)) cases.push_back(std::move(c));
+        }
 
     char date[32];
     const std::time_t now = std::time(nullptr);
     std::strftime(date, sizeof date, "%Y-%m-%d", std::gmtime(&now));
-    printAccuracy(k, positions, context.renderer(), date);
+    if (firstKnobs) printAccuracy(k, positions, context.renderer(), date);
+    else std::printf("glyphcast-bench accuracy: %dx%d, %s, %s; median of %d frames\n", a.width, a.height, context.renderer().c_str(), date, a.frames);
+    printAcross(a, cases);
+    const double seconds = msSince(started) / 1000.0;
+    std::printf("\nThe run took %.0f s.\n", seconds);
     const std::string header = "\"data\": \"" + a.spec + "\", \"particles\": " + std::to_string(set.size()) + ", \"width\": " + std::to_string(a.width) +
                                ", \"height\": " + std::to_string(a.height) + ", \"view\": \"" + a.viewName + "\", \"renderer\": \"" + context.renderer() +
-                               "\", \"date\": \"" + date + "\", \"positions\": {\"float_bytes\": " + fmt("%.3f", positions.floatBytes) +
-                               ", \"quantized_bytes\": " + fmt("%.3f", positions.quantizedBytes) + ", \"largest_move_radii\": " +
-                               fmt("%.3g", positions.largestMove) + "}";
-    if (!a.jsonPath.empty()) writeJson(a.jsonPath, k.rows, header);
+                               "\", \"date\": \"" + date + "\", \"seconds\": " + fmt("%.1f", seconds) + ", \"positions\": {\"float_bytes\": " +
+                               fmt("%.3f", positions.floatBytes) + ", \"quantized_bytes\": " + fmt("%.3f", positions.quantizedBytes) +
+                               ", \"largest_move_radii\": " + fmt("%.3g", positions.largestMove) + "}";
+    if (!a.jsonPath.empty()) writeJson(a.jsonPath, k.rows, cases, header);
     if (!a.plotPath.empty())
-        writePlot(a.plotPath, k.rows, a.spec + ", " + std::to_string(a.width) + "x" + std::to_string(a.height) + ", " + context.renderer() + ", " + date);
+        knobs::writePlot(a.plotPath, k.rows, a.spec + ", view " + a.viewName + ", every knob", cases,
+                            std::to_string(a.width) + "x" + std::to_string(a.height) + ", " + context.renderer() + ", " + date);
     return 0;
 }
 

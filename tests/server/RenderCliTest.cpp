@@ -285,17 +285,52 @@ TEST(BenchCli, MemoryOfOneDataSetWithQuantizedPositions) {
 TEST(BenchCli, AccuracyTableCoversEveryKnob) {
     test::TempDir dir;
     const std::string json = dir.file("accuracy.json");
-    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "accuracy --data 'synthetic:crack?n=5000' --size 96x72 --frames 1 --json " + json);
+    const std::string plot = dir.file("accuracy.svg");
+    const CliRun r = runTool(GLYPHCAST_BENCH_EXE, "accuracy --data 'synthetic:crack?n=5000' --data 'synthetic:liquid?n=3000' --size 96x72 --frames 1 "
+                                                  "--orbit-frames 4 --drag-frames 2 --only render,positions,encoding,across,motion --json " + json + " --plot " + plot);
     ASSERT_EQ(r.status, 0) << r.output;
     for (const char* knob : {"| culling | both |", "| cell test | queries |", "| splat threshold | 2 px |", "| splat threshold, far | 4 px |",
-                             "| grid | 30^3 |", "| caching | off |", "| positions | 16-bit |", "| positions | 16-bit, caching off |", "| PNG level 1 |",
+                             "| splat threshold | 0.5 px (default) |",
+                             "| positions | 16-bit |", "| positions | 16-bit, caching off |", "| PNG level 1 |",
                              "| JPEG 4:2:0 | q80 |", "| JPEG 4:4:4 | q95 |", "| resolution scale | 0.50 |"})
         EXPECT_NE(r.output.find(knob), std::string::npos) << knob << "\n" << r.output;
+    EXPECT_EQ(r.output.find("| grid | 30^3 |"), std::string::npos) << "--only leaves the grids out";
+    // Every data set from a near and a far view, its knobs and its drag, and the still after it.
+    for (const char* set : {"synthetic:crack?n=5000", "synthetic:liquid?n=3000"})
+        for (const char* view : {"near", "far"}) {
+            const std::string at = std::string("| ") + set + " | " + view + " | ";
+            for (const char* row : {"reference | all ray cast | ", "splat threshold | 0.5 px (default) | ", "splat threshold | 1 px | ", "positions | 16-bit | ",
+                                    "JPEG 4:2:0 | q80 | ", "clipping | plane, capped | ", "clipping | plane, whole spheres | ", "ambient occlusion | screen-space | ",
+                                    "rendered, before coding | ",
+                                    "JPEG q80 (balanced) | ", "JPEG q60, half scale (fast) | ", "the still (PNG), 300 ms after the drag | "})
+                EXPECT_NE(r.output.find(at + row), std::string::npos) << at + row << "\n" << r.output;
+            // The reference against itself, and the default frame of a still camera: exact.
+            for (const char* exact : {"reference | all ray cast | ", "splat threshold | 0.5 px (default) | "}) {
+                const std::size_t line = r.output.find(at + exact);
+                ASSERT_NE(line, std::string::npos);
+                EXPECT_NE(r.output.substr(line, r.output.find('\n', line) - line).find("| exact | 1.0000 | 0.00% | 0.00% | 0 |"), std::string::npos)
+                    << r.output.substr(line, r.output.find('\n', line) - line);
+            }
+        }
+    EXPECT_NE(r.output.find("time to the still: "), std::string::npos);
+    EXPECT_NE(r.output.find("The run took "), std::string::npos);
+    // The plot has a panel for the first set's knobs and one a data set.
+    std::ifstream svg(plot);
+    const std::string drawing((std::istreambuf_iterator<char>(svg)), std::istreambuf_iterator<char>());
+    for (const char* title : {">synthetic:crack?n=5000, view iso, every knob<", ">synthetic:crack?n=5000<", ">synthetic:liquid?n=3000<"})
+        EXPECT_NE(drawing.find(title), std::string::npos) << title;
     EXPECT_NE(r.output.find("| culling | both | "), std::string::npos);
     std::ifstream in(json);
     const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     EXPECT_NE(text.find("\"knob\": \"positions\", \"setting\": \"16-bit\""), std::string::npos) << text;
     EXPECT_NE(text.find("\"quantized_bytes\": "), std::string::npos) << text;
+    const boost::json::object root = boost::json::parse(text).as_object();
+    const boost::json::array& views = root.at("views").as_array();
+    ASSERT_EQ(views.size(), 4u) << "two sets, near and far";
+    for (const boost::json::value& v : views) {
+        EXPECT_GE(v.at("drag").as_array().size(), 3u);
+        EXPECT_GT(v.at("still").at("render_ms").to_number<double>(), 0.0);
+    }
     // Culling is exact: its rows say so (PSNR "exact", no pixel differs).
     for (const char* mode : {"none", "cell", "vertex", "both"}) {
         const std::size_t at = r.output.find(std::string("| culling | ") + mode + " | ");

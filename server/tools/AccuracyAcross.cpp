@@ -10,7 +10,6 @@
 #include "server/encode/FrameEncoder.h"
 #include "server/encode/ImageFile.h"
 #include "server/encode/VideoEncoder.h"
-#include "server/service/RenderService.h"
 
 #include <algorithm>
 #include <chrono>
@@ -18,7 +17,6 @@
 #include <fstream>
 #include <map>
 #include <memory>
-#include <optional>
 
 namespace glyphcast::tools::knobs {
 namespace {

@@ -23,7 +23,6 @@
 #include <cstdlib>
 #include <ctime>
 #include <fstream>
-#include <map>
 #include <memory>
 #include <optional>
 #include <deque>

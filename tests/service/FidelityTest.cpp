@@ -12,10 +12,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <memory>
-#include <optional>
 #include <string>
+#include <vector>
 
 namespace glyphcast {
 namespace {
@@ -23,14 +24,15 @@ namespace {
 using namespace std::chrono_literals;
 using test::Viewer;
 
-std::optional<protocol::FrameHeader> lastHeader(Viewer& v) {
-    const auto frames = v.takeFrames();
-    if (frames.empty()) return std::nullopt;
-    const std::string& m = *frames.back();
-    std::string error;
-    auto h = protocol::decodeFrameHeader(std::span(reinterpret_cast<const std::uint8_t*>(m.data()), m.size()), &error);
-    EXPECT_TRUE(h) << error;
-    return h;
+std::vector<protocol::FrameHeader> headers(Viewer& v) {
+    std::vector<protocol::FrameHeader> out;
+    for (const auto& m : v.takeFrames()) {
+        std::string error;
+        const auto h = protocol::decodeFrameHeader(std::span(reinterpret_cast<const std::uint8_t*>(m->data()), m->size()), &error);
+        EXPECT_TRUE(h) << error;
+        if (h) out.push_back(*h);
+    }
+    return out;
 }
 
 class FidelityGL : public ::testing::Test {
@@ -46,17 +48,17 @@ protected:
     protocol::Camera view(double distance, double radians = 0.0) const {
         return protocol::orbit(protocol::dolly(protocol::namedView(protocol::ViewName::Iso, bounds_, 160.0 / 96.0), distance), radians, 0.0);
     }
-    // The frame the camera's move brings (interactive), then the still after it.
+    // The frame the camera's move brings (interactive), then the still after it (both taken
+    // by kind: under a sanitizer the still may already be in when the first stats are read).
     std::pair<protocol::FrameHeader, protocol::FrameHeader> moveAndStop(Viewer& v, const protocol::Camera& c) {
         v.show(c);
         EXPECT_TRUE(v.next("stats"));
-        const auto moving = lastHeader(v);
         EXPECT_TRUE(v.next("stats"));
-        const auto still = lastHeader(v);
-        EXPECT_TRUE(moving && still);
-        if (!moving || !still) return {};
-        EXPECT_EQ(moving->kind, protocol::FrameKind::Interactive);
-        EXPECT_EQ(still->kind, protocol::FrameKind::Still);
+        const std::vector<protocol::FrameHeader> frames = headers(v);
+        const auto moving = std::find_if(frames.begin(), frames.end(), [](const auto& h) { return h.kind == protocol::FrameKind::Interactive; });
+        const auto still = std::find_if(frames.rbegin(), frames.rend(), [](const auto& h) { return h.kind == protocol::FrameKind::Still; });
+        EXPECT_TRUE(moving != frames.end() && still != frames.rend()) << frames.size() << " frames";
+        if (moving == frames.end() || still == frames.rend()) return {};
         return {*moving, *still};
     }
     std::unique_ptr<service::RenderService> service_;
@@ -98,6 +100,7 @@ TEST_F(FidelityGL, AReducedScaleAndSplatsAreNamedAndTheStillIsExact) {
     v.apply(s);
     (void)v.next("stats");
     (void)v.next("stats");
+    (void)v.takeFrames();
     const auto [fullMoving, fullStill] = moveAndStop(v, view(0.6, 0.1));
     EXPECT_FALSE(fullMoving.reducedScale);
     EXPECT_EQ(fullMoving.codec, protocol::Codec::Jpeg);

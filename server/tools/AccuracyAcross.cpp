@@ -58,81 +58,96 @@ Ties countTies(const view::Image& got, const view::Image& want) {
 }
 
 // A drag through `cameras` from a still at the first (so the culling starts from a still's
-// owners, as a viewer's drag does), coded as `preset` says, each frame as shown (decoded,
-// scaled up as the page's canvas) against `references` (its camera's, read with depth; the
-// first unused); then the still at the last camera.
+// owners, as a viewer's drag does), rendered once at `scale` and coded as each of `presets`
+// (all of that scale) says, each frame as shown (decoded, scaled up as the page's canvas)
+// against `references` (its camera's, read with depth; the first unused); then the still at
+// the last camera.
 struct Drag {
-    MotionRow row;
+    std::vector<MotionRow> rows;  // one a preset
     Rendered still;
-    Ties frames;  // the rendered frames against their references, summed (the lossless preset)
+    Ties frames;  // the rendered frames against their references, summed
 };
-Drag drag(gl::Scene& scene, const std::vector<protocol::Camera>& cameras, const std::vector<view::Image>& references, const Preset& preset,
-          const AcrossOptions& o) {
-    const int w = std::max(1, static_cast<int>(std::lround(o.width * preset.scale)));
-    const int h = std::max(1, static_cast<int>(std::lround(o.height * preset.scale)));
+Drag drag(gl::Scene& scene, const std::vector<protocol::Camera>& cameras, const std::vector<view::Image>& references, const std::vector<Preset>& presets,
+          double scale, const AcrossOptions& o) {
+    const int w = std::max(1, static_cast<int>(std::lround(o.width * scale)));
+    const int h = std::max(1, static_cast<int>(std::lround(o.height * scale)));
     gl::FrameRenderer full, small;  // the server keeps a renderer a size and a history a viewer
-    gl::FrameRenderer& moving = preset.scale == 1.0 ? full : small;
+    gl::FrameRenderer& moving = scale == 1.0 ? full : small;
     gl::ViewHistory history;
     const gl::FrameSettings defaults;
     full.render(scene, cameras.front(), o.width, o.height, defaults, history);  // the still before the drag
-    encode::FrameEncoder jpeg;
-    std::unique_ptr<encode::VideoEncoder> video;
-    std::unique_ptr<encode::VideoDecoder> decoder;
-    if (!preset.lossless && preset.quality == 0) {
-        video = std::make_unique<encode::VideoEncoder>(w, h);
-        decoder = std::make_unique<encode::VideoDecoder>();
+    // What each preset codes with, and what it measured.
+    struct Coder {
+        const Preset* preset;
+        std::unique_ptr<encode::VideoEncoder> video;
+        std::unique_ptr<encode::VideoDecoder> decoder;
+        std::vector<double> encodeMs, psnr, ssim;
+        std::size_t bytes = 0;
+        view::Image lastShown;
+    };
+    std::vector<Coder> coders;
+    for (const Preset& p : presets) {
+        Coder c{&p, nullptr, nullptr, {}, {}, {}, 0, {}};
+        if (!p.lossless && p.quality == 0) {
+            c.video = std::make_unique<encode::VideoEncoder>(w, h);
+            c.decoder = std::make_unique<encode::VideoDecoder>();
+        }
+        coders.push_back(std::move(c));
     }
-    std::vector<double> renderMs, encodeMs, psnr, ssim;
-    std::size_t bytes = 0;
-    view::Image lastShown;
+    encode::FrameEncoder jpeg;
+    std::vector<double> renderMs;
     Drag d;
     const auto start = Clock::now();
     for (std::size_t f = 1; f < cameras.size(); ++f) {
         const auto t0 = Clock::now();
         moving.render(scene, cameras[f], w, h, defaults, history);
-        const view::Image image = moving.read(preset.lossless);
+        const view::Image image = moving.read();
         renderMs.push_back(msSince(t0));
-        view::Image shown;
-        const auto e0 = Clock::now();
-        if (preset.lossless) {
-            const Ties t = countTies(image, references[f]);
+        if (scale == 1.0) {  // where the rendered frame differs from the reference (untimed)
+            const Ties t = countTies(moving.read(true), references[f]);
             d.frames.differing += t.differing;
             d.frames.ties += t.ties;
-            shown = image;
-        } else if (video) {
-            const encode::VideoPacket p = video->encode(image, start + std::chrono::milliseconds(33 * static_cast<int>(f)));  // as at 30 frames a second
-            encodeMs.push_back(msSince(e0));
-            bytes += p.bytes.size();
-            shown = decoder->decode(p.bytes, w, h);
-        } else {
-            const std::vector<std::uint8_t> coded = jpeg.jpeg(image, preset.quality);
-            encodeMs.push_back(msSince(e0));
-            bytes += coded.size();
-            shown = encode::decodeImage(coded);
         }
-        if (shown.width != o.width || shown.height != o.height) shown = reference::resizeBilinear(shown, o.width, o.height);
-        const reference::ImageError e = reference::compareToReference(shown, references[f]);
-        psnr.push_back(std::isinf(e.psnr) ? 1e9 : e.psnr);
-        ssim.push_back(e.ssim);
-        lastShown = std::move(shown);
+        for (Coder& c : coders) {
+            view::Image shown;
+            const auto e0 = Clock::now();
+            if (c.preset->lossless) {
+                shown = image;
+            } else if (c.video) {
+                const encode::VideoPacket p = c.video->encode(image, start + std::chrono::milliseconds(33 * static_cast<int>(f)));  // as at 30 frames a second
+                c.encodeMs.push_back(msSince(e0));
+                c.bytes += p.bytes.size();
+                shown = c.decoder->decode(p.bytes, w, h);
+            } else {
+                const std::vector<std::uint8_t> coded = jpeg.jpeg(image, c.preset->quality);
+                c.encodeMs.push_back(msSince(e0));
+                c.bytes += coded.size();
+                shown = encode::decodeImage(coded);
+            }
+            if (shown.width != o.width || shown.height != o.height) shown = reference::resizeBilinear(shown, o.width, o.height);
+            const reference::ImageError e = reference::compareToReference(shown, references[f]);
+            c.psnr.push_back(e.psnr);  // +inf where exact: the median and the minimum take it as it is
+            c.ssim.push_back(e.ssim);
+            c.lastShown = std::move(shown);
+        }
     }
-    d.row.stream = preset.name;
-    d.row.renderMs = median(renderMs);
-    d.row.encodeMs = median(encodeMs);
-    d.row.bytes = cameras.size() > 1 ? bytes / (cameras.size() - 1) : 0;
-    d.row.psnr = median(psnr);
-    d.row.worstPsnr = *std::min_element(psnr.begin(), psnr.end());
-    d.row.ssim = median(ssim);
     // The still that follows: full resolution, lossless, the viewer's history carried on.
     const auto t0 = Clock::now();
     full.render(scene, cameras.back(), o.width, o.height, defaults, history);
     d.still.image = full.read(true);
     d.still.ms = msSince(t0);
-    const double againstStill = reference::compareToReference(lastShown, d.still.image).psnr;
-    d.row.lastAgainstStill = std::isinf(againstStill) ? 1e9 : againstStill;
-    for (double* v : {&d.row.psnr, &d.row.worstPsnr})
-        if (*v >= 1e9) *v = INFINITY;
-    if (d.row.lastAgainstStill >= 1e9) d.row.lastAgainstStill = INFINITY;
+    for (const Coder& c : coders) {
+        MotionRow row;
+        row.stream = c.preset->name;
+        row.renderMs = median(renderMs);
+        row.encodeMs = median(c.encodeMs);
+        row.bytes = cameras.size() > 1 ? c.bytes / (cameras.size() - 1) : 0;
+        row.psnr = median(c.psnr);
+        row.worstPsnr = *std::min_element(c.psnr.begin(), c.psnr.end());
+        row.ssim = median(c.ssim);
+        row.lastAgainstStill = reference::compareToReference(c.lastShown, d.still.image).psnr;
+        d.rows.push_back(std::move(row));
+    }
     return d;
 }
 
@@ -201,10 +216,13 @@ std::vector<ViewCase> measureAcross(const std::string& spec, const data::Particl
             gl::FrameSettings unculled;
             unculled.culling = protocol::CullingMode::None;
             add("culling", "none", render(renderer, scene, unculled));
+            // The default frame, rendered once: its splat row, and what is coded and compared below.
+            const Rendered frame = render(renderer, scene, defaults);
             for (float px : {0.0f, 0.5f, 1.0f, 2.0f}) {
                 gl::FrameSettings s;
                 s.splatThresholdPx = px;
-                add("splat threshold", fmt("%g px", px) + (px == defaults.splatThresholdPx ? " (default)" : ""), render(renderer, scene, s));
+                const bool isDefault = px == defaults.splatThresholdPx;
+                add("splat threshold", fmt("%g px", px) + (isDefault ? " (default)" : ""), isDefault ? frame : render(renderer, scene, s));
             }
             {
                 gl::Scene quantized(data::ParticleSet(set), {15, 15, 15}, data::PositionStorage::Quantized16);
@@ -213,7 +231,6 @@ std::vector<ViewCase> measureAcross(const std::string& spec, const data::Particl
             }
             // The default frame coded as the interactive stream's JPEG, and at the fast preset.
             encode::FrameEncoder encoder;
-            const Rendered frame = render(renderer, scene, defaults);
             for (int q : {80, 95}) {
                 const auto t0 = Clock::now();
                 const std::vector<std::uint8_t> bytes = encoder.jpeg(frame.image, q);
@@ -237,7 +254,7 @@ std::vector<ViewCase> measureAcross(const std::string& spec, const data::Particl
                 const view::Image sampled = reference::renderReference(set, camera, o.width, o.height, rs).image;
                 gl::FrameSettings occluded = defaults;
                 occluded.ambientOcclusion = true;
-                add("ambient occlusion", "off (vs sampled)", render(renderer, scene, defaults), 0, 0, nullptr, &sampled);
+                add("ambient occlusion", "off (vs sampled)", frame, 0, 0, nullptr, &sampled);
                 add("ambient occlusion", "screen-space", render(renderer, scene, occluded), 0, 0, nullptr, &sampled);
             }
             // A clip plane through the centre, spheres kept or removed by their centres and cut
@@ -265,25 +282,36 @@ std::vector<ViewCase> measureAcross(const std::string& spec, const data::Particl
                 referenceRenderer.render(scene, cameras.back(), o.width, o.height, reference);
                 references.push_back(f == 0 ? view::Image{} : referenceRenderer.read(true));
             }
-            for (const Preset& p : presets()) {
-                Drag d = drag(scene, cameras, references, p, o);
-                c.motion.push_back(d.row);
-                if (p.lossless) {
-                    c.stillMs = d.still.ms;
-                    encode::FrameEncoder encoder;
-                    const auto t0 = Clock::now();
-                    (void)encoder.png(d.still.image, 1);
-                    c.stillEncodeMs = msSince(t0);
-                    c.still = reference::compareToReference(d.still.image, references.back());
-                    const Ties still = countTies(d.still.image, references.back());
-                    c.stillDiffering = still.differing;
-                    c.stillTies = still.ties;
-                    c.dragDiffering = d.frames.differing;
-                    c.dragTies = d.frames.ties;
+            // The presets of one scale share one drag's frames (the full-resolution ones; the fast
+            // one renders its own); the still and the ties are the full-resolution drag's.
+            const std::vector<Preset> all = presets();
+            std::vector<double> scales;
+            for (const Preset& p : all)
+                if (std::find(scales.begin(), scales.end(), p.scale) == scales.end()) scales.push_back(p.scale);
+            for (double scale : scales) {
+                std::vector<Preset> group;
+                for (const Preset& p : all)
+                    if (p.scale == scale) group.push_back(p);
+                if (group.empty()) continue;
+                const Drag d = drag(scene, cameras, references, group, scale, o);
+                for (const MotionRow& row : d.rows) {
+                    c.motion.push_back(row);
+                    std::fprintf(stderr, "  %-10s %-5s drag, %-28s %6.1f + %5.1f ms  PSNR %s (worst %s), last frame against the still %s\n", c.data.c_str(),
+                                 c.view.c_str(), row.stream.c_str(), row.renderMs, row.encodeMs, psnrText(row.psnr).c_str(), psnrText(row.worstPsnr).c_str(),
+                                 psnrText(row.lastAgainstStill).c_str());
                 }
-                std::fprintf(stderr, "  %-10s %-5s drag, %-28s %6.1f + %5.1f ms  PSNR %s (worst %s), last frame against the still %s\n", c.data.c_str(),
-                             c.view.c_str(), p.name.c_str(), d.row.renderMs, d.row.encodeMs, psnrText(d.row.psnr).c_str(), psnrText(d.row.worstPsnr).c_str(),
-                             psnrText(d.row.lastAgainstStill).c_str());
+                if (scale != 1.0) continue;
+                c.stillMs = d.still.ms;
+                encode::FrameEncoder encoder;
+                const auto t0 = Clock::now();
+                (void)encoder.png(d.still.image, 1);
+                c.stillEncodeMs = msSince(t0);
+                c.still = reference::compareToReference(d.still.image, references.back());
+                const Ties still = countTies(d.still.image, references.back());
+                c.stillDiffering = still.differing;
+                c.stillTies = still.ties;
+                c.dragDiffering = d.frames.differing;
+                c.dragTies = d.frames.ties;
             }
         }
         printCase(c);

@@ -10,6 +10,7 @@ export function parseFrame(buffer) {
   const v = new DataView(buffer);
   if (buffer.byteLength < HEADER_BYTES || v.getUint32(0, true) !== MAGIC) throw new Error('not a glyphcast frame');
   if (v.getUint16(4, true) !== VERSION) throw new Error(`frame header version ${v.getUint16(4, true)}; this page reads ${VERSION}`);
+  const flags = v.getUint16(34, true);
   const header = {
     version: v.getUint16(4, true),
     frameId: Number(v.getBigUint64(8, true)),
@@ -18,11 +19,11 @@ export function parseFrame(buffer) {
     height: v.getUint32(28, true),
     codec: CODECS[v.getUint8(32)] || 'unknown',
     still: v.getUint8(33) === 1,
-    keyFrame: (v.getUint16(34, true) & 1) === 1,
+    keyFrame: (flags & 1) === 1,
     // What the picture gives up against the full-quality reference, besides a lossy codec.
-    reducedScale: (v.getUint16(34, true) & 2) !== 0, // rendered smaller, scaled up here
-    splats: (v.getUint16(34, true) & 4) !== 0, // some glyphs drawn as one-pixel splats
-    quantized: (v.getUint16(34, true) & 8) !== 0, // 16-bit positions
+    reducedScale: (flags & 2) !== 0, // rendered smaller, scaled up here
+    splats: (flags & 4) !== 0, // some glyphs drawn as one-pixel splats
+    quantized: (flags & 8) !== 0, // 16-bit positions
     renderMs: v.getFloat32(36, true),
     encodeMs: v.getFloat32(40, true),
     payloadBytes: v.getUint32(44, true),

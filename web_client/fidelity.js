@@ -1,6 +1,6 @@
 // Says whether the picture shown is the full-quality reference's (docs/ACCURACY.md): while the
 // camera moves the server sends JPEG or H.264, perhaps at a reduced resolution; glyphs narrower
-// than a pixel may be splats; positions may be 16-bit. The still that follows a drag says
+// than the splat threshold may be splats; positions may be 16-bit. The still that follows a drag says
 // "exact" when nothing of that is left.
 
 // What a frame's header says it gives up, in words (empty: the reference's picture).

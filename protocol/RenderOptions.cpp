@@ -37,6 +37,15 @@ std::optional<AoMode> parseAoMode(std::string_view name) {
 
 std::string_view aoModeName(AoMode mode) { return mode == AoMode::Off ? "off" : mode == AoMode::Stills ? "stills" : "always"; }
 
+std::optional<RendererKind> parseRendererKind(std::string_view name) {
+    if (name == "auto") return RendererKind::Auto;
+    if (name == "gl") return RendererKind::Gl;
+    if (name == "cpu") return RendererKind::Cpu;
+    return std::nullopt;
+}
+
+std::string_view rendererKindName(RendererKind kind) { return kind == RendererKind::Auto ? "auto" : kind == RendererKind::Gl ? "gl" : "cpu"; }
+
 std::optional<ColourMap> parseColourMap(std::string_view name) {
     if (name == "viridis") return ColourMap::Viridis;
     if (name == "coolwarm") return ColourMap::Coolwarm;

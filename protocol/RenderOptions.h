@@ -33,6 +33,14 @@ enum class AoMode { Off, Stills, Always };
 std::optional<AoMode> parseAoMode(std::string_view name);  // off | stills | always
 std::string_view aoModeName(AoMode mode);
 
+// Which engine draws the frames (docs/RENDERING.md, "The CPU renderer"): the GL path (a GPU,
+// with the occlusion culling), the CPU ray caster (a tree over the spheres, every core), or auto:
+// cpu where the EGL device is a software rasteriser (Mesa llvmpipe), gl on a GPU. Both draw the
+// same picture.
+enum class RendererKind { Auto, Gl, Cpu };
+std::optional<RendererKind> parseRendererKind(std::string_view name);  // auto | gl | cpu
+std::string_view rendererKindName(RendererKind kind);
+
 // A picture's file format: stills (the socket's and the HTTP API's), movie frames, the tools'
 // output files. Not the wire's Codec (FrameHeader.h), which numbers how one streamed frame's
 // bytes are coded and gets video codecs next; a still's bytes are a PNG or JPEG file either way.

@@ -98,6 +98,7 @@ add_library(glyphcast_view STATIC
   view/CellCulling.cpp
   view/ColourMaps.h
   view/ColourMaps.cpp
+  view/GBufferLayers.h
   view/Image.h
   view/ShadingModel.h
   view/ViewParams.h
@@ -106,6 +107,43 @@ add_library(glyphcast_view STATIC
 target_include_directories(glyphcast_view PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_view PUBLIC glyphcast_data glyphcast_protocol glm::glm)
 glyphcast_warnings(glyphcast_view)
+
+# renderer/cpu: the CPU renderer (docs/RENDERING.md, "The CPU renderer"): a tree over the grid's
+# blocks and a tiled ray caster that writes the G-buffer the GL shading pass reads. No GL.
+# Its inner loops are 8-lane vectors: AVX2 and FMA where the build machine runs them (a
+# glyphcast build runs where it was built: deploy/build.sh), plain arrays elsewhere.
+add_library(glyphcast_cpu STATIC
+  cpu/RayCaster.h
+  cpu/RayCaster.cpp
+  cpu/Shading.h
+  cpu/Shading.cpp
+  cpu/Simd.h
+  cpu/SphereTree.h
+  cpu/SphereTree.cpp
+)
+target_link_libraries(glyphcast_cpu PUBLIC glyphcast_view glyphcast_data glm::glm Threads::Threads)
+glyphcast_warnings(glyphcast_cpu)
+set(GLYPHCAST_CPU_AVX2 AUTO CACHE STRING "Build the CPU renderer's loops for AVX2 + FMA (AUTO: where this machine runs them; ON; OFF)")
+if(GLYPHCAST_CPU_AVX2 STREQUAL "AUTO")
+  include(CheckCXXSourceRuns)
+  set(CMAKE_REQUIRED_FLAGS "-mavx2 -mfma")
+  check_cxx_source_runs("
+    #include <immintrin.h>
+    int main() {
+      if (!__builtin_cpu_supports(\"avx2\") || !__builtin_cpu_supports(\"fma\")) return 1;
+      volatile float x = 2.0f;
+      __m256 v = _mm256_fmadd_ps(_mm256_set1_ps(x), _mm256_set1_ps(x), _mm256_set1_ps(x));
+      return _mm256_cvtss_f32(v) == 6.0f ? 0 : 1;
+    }" GLYPHCAST_HOST_RUNS_AVX2)
+  unset(CMAKE_REQUIRED_FLAGS)
+  set(cpu_avx2 ${GLYPHCAST_HOST_RUNS_AVX2})
+else()
+  set(cpu_avx2 ${GLYPHCAST_CPU_AVX2})
+endif()
+if(cpu_avx2)
+  set_source_files_properties(cpu/RayCaster.cpp PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
+endif()
+message(STATUS "glyphcast: CPU renderer loops for AVX2 + FMA: ${cpu_avx2}")
 
 # renderer/gl: the GL renderer itself (EGL context, passes).
 add_library(glyphcast_renderer STATIC
@@ -123,6 +161,8 @@ add_library(glyphcast_renderer STATIC
   gl/EglContext.cpp
   gl/FrameRenderer.h
   gl/FrameRenderer.cpp
+  gl/FrameParts.h
+  gl/FrameRendererCpu.cpp
   gl/GBuffer.h
   gl/GBuffer.cpp
   gl/GlError.h
@@ -151,7 +191,7 @@ add_library(glyphcast_renderer STATIC
   gl/ViewUniforms.cpp
   ${embedded}
 )
-target_link_libraries(glyphcast_renderer PUBLIC glyphcast_view glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)
+target_link_libraries(glyphcast_renderer PUBLIC glyphcast_cpu glyphcast_view glyphcast_data glyphcast_protocol PkgConfig::EPOXY glm::glm)
 glyphcast_warnings(glyphcast_renderer)
 
 # renderer/reference: a double-precision CPU ray caster with the same camera and shading, the

@@ -30,13 +30,14 @@ glyphcast_test(data_tests
   renderer/MmpldTest.cpp
   renderer/PartitionTest.cpp
   renderer/QuantizeTest.cpp
+  renderer/RayCasterTest.cpp
   renderer/RaySphereTest.cpp
   renderer/SharesTest.cpp
   renderer/ImageMetricsTest.cpp
   renderer/SyntheticTest.cpp
   renderer/TextFormatsTest.cpp
 )
-target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_dist_parts glyphcast_reference glyphcast_view ZLIB::ZLIB PkgConfig::ZSTD)
+target_link_libraries(data_tests PRIVATE glyphcast_data glyphcast_dist_parts glyphcast_reference glyphcast_view glyphcast_cpu ZLIB::ZLIB PkgConfig::ZSTD)
 # Debian's lammps (deploy/install-deps.sh --profile formats) writes the real compressed dumps
 # the loaders are checked against; without it those tests are not built.
 find_program(GLYPHCAST_LAMMPS lmp)

@@ -1,4 +1,5 @@
 #include "renderer/gl/FrameRenderer.h"
+#include "renderer/gl/FrameParts.h"
 #include "renderer/view/ShadingModel.h"
 #include "renderer/data/Elements.h"
 
@@ -6,10 +7,12 @@
 
 #include <algorithm>
 #include <chrono>
+#include <limits>
 #include <stdexcept>
 
 namespace glyphcast::gl {
-namespace {
+
+namespace detail {
 
 DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColumn* column, float aoRadius, const std::vector<glm::vec3>& outline) {
     DeferredShading::Settings d;
@@ -25,9 +28,6 @@ DeferredShading::Settings shadeSettings(const FrameSettings& s, const ScalarColu
     return d;
 }
 
-// The bounds a frame's projection and outline fit: the scene's, or where it is one rank's part of
-// a bigger set, the whole set's (data::WholeSetFacts), so every part is drawn alike. The same for
-// the typical radius the occlusion's reach is measured in.
 const protocol::Box3& frameBounds(const Scene& scene) {
     const auto& whole = scene.particles().whole;
     return whole ? whole->localBounds : scene.bounds();
@@ -38,8 +38,6 @@ float typicalRadiusOf(const Scene& scene) {
     return whole ? whole->typicalRadius : scene.typicalRadius();
 }
 
-// The 12 edges of the scene's simulation cell (the file's, else its spheres' bounds) as vertex
-// pairs relative to the eye (`camera` in the scene's frame), subtracted in double.
 std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& camera) {
     glm::dvec3 corner;
     std::array<glm::dvec3, 3> e;
@@ -62,6 +60,15 @@ std::vector<glm::vec3> cellEdges(const Scene& scene, const protocol::Camera& cam
             }
     return lines;
 }
+
+} // namespace detail
+
+using detail::cellEdges;
+using detail::frameBounds;
+using detail::shadeSettings;
+using detail::typicalRadiusOf;
+
+namespace {
 
 // The hole fill reads at most this many particles a pixel (owners' blocks beyond are left out:
 // any subset of current glyphs fills correctly, only less).
@@ -100,7 +107,13 @@ std::string_view stageName(Stage stage) {
     return names[static_cast<int>(stage)];
 }
 
-FrameRenderer::FrameRenderer() : software_(gl::softwareRasterizer()) {
+protocol::RendererKind FrameRenderer::resolve(protocol::RendererKind kind) {
+    if (kind != protocol::RendererKind::Auto) return kind;
+    return gl::softwareRasterizer() ? protocol::RendererKind::Cpu : protocol::RendererKind::Gl;
+}
+
+FrameRenderer::FrameRenderer(protocol::RendererKind engine, unsigned cpuThreads)
+    : software_(gl::softwareRasterizer()), engine_(resolve(engine)), caster_(cpuThreads) {
     // Depth 0..1 straight from z/w (no 0.5 bias): with a float buffer and depth = near / w this
     // keeps ~24 bits of relative precision at every distance.
     glClipControl(GL_LOWER_LEFT, GL_ZERO_TO_ONE);
@@ -231,6 +244,9 @@ FrameStats FrameRenderer::render(Scene& scene, const protocol::Camera& camera, i
 
 // The frame's stages in order (the class comment and docs/RENDERING.md).
 FrameStats FrameRenderer::render(Scene& scene, const protocol::Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h) {
+    if (engine_ == protocol::RendererKind::Cpu) return renderCpu(scene, worldCamera, width, height, s, h);
+    if (scene.residency() == Residency::Host) throw std::logic_error("a scene held on the host is drawn by the CPU renderer only");
+    hostFrame_ = false;
     Frame f(scene, h, s);
     begin(f, worldCamera, width, height);
     classifyCells(f);
@@ -678,6 +694,7 @@ const ScalarColumn* FrameRenderer::columnOf(const Scene& scene, const FrameSetti
 }
 
 void FrameRenderer::shadeAgain(const FrameSettings& s) {
+    target();  // a host-shaded CPU frame's layers go up first
     if (gbuffer_) shading_.run(*gbuffer_, view_, shadeSettings(s, lastColumn_, lastAoRadius_, lastOutline_));
 }
 
@@ -685,6 +702,7 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     const auto wallStart = std::chrono::steady_clock::now();
     FrameStats stats;
     if (!last_ || !gbuffer_) return stats;
+    hostFrame_ = false;
 
     glQueryCounter(timestamps_.back().id(), GL_TIMESTAMP);
     gbuffer_->bindForGlyphs(true);
@@ -705,7 +723,46 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
     return stats;
 }
 
-view::Image FrameRenderer::read(bool withDepth) const { return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f); }
+view::Image FrameRenderer::read(bool withDepth) const {
+    if (!hostFrame_) return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f);
+    view::Image image = hostImage_;
+    if (withDepth) {  // as GBuffer::read: view distances, rows top-down, +inf where empty
+        const int w = layers_.width, h = layers_.height;
+        image.viewDepth.resize(layers_.depth.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t from = static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+                const float d = layers_.depth[from];
+                image.viewDepth[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
+                    layers_.ids[from] != 0 && d > 0.0f ? view_.nearPlane / d : std::numeric_limits<float>::infinity();
+            }
+    }
+    return image;
+}
+
+std::vector<std::uint32_t> FrameRenderer::readIds() const {
+    if (!hostFrame_) return gbuffer_->readIds();
+    const int w = layers_.width, h = layers_.height;
+    std::vector<std::uint32_t> ids(layers_.ids.size());
+    for (int y = 0; y < h; ++y)
+        std::copy_n(layers_.ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w)), w,
+                    ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(w)));
+    return ids;
+}
+
+std::uint32_t FrameRenderer::idAt(int x, int y) const {
+    if (!hostFrame_) return gbuffer_ ? gbuffer_->idAt(x, y) : 0;
+    if (x < 0 || y < 0 || x >= layers_.width || y >= layers_.height) return 0;
+    return layers_.ids[static_cast<std::size_t>(layers_.height - 1 - y) * static_cast<std::size_t>(layers_.width) + static_cast<std::size_t>(x)];
+}
+
+GBuffer* FrameRenderer::target() {
+    if (hostFrame_ && gbuffer_) {
+        gbuffer_->writeLayers(layers_);
+        hostFrame_ = false;
+    }
+    return gbuffer_.get();
+}
 
 std::size_t FrameRenderer::gpuBytes() const {
     std::size_t bytes = glyphs_.gpuBytes() + spare_.gpuBytes() + own_.gpuBytes() + pyramid_.gpuBytes() + draw_.gpuBytes();

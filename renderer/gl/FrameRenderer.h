@@ -4,6 +4,7 @@
 #include "protocol/Clip.h"
 #include "protocol/TypeLook.h"
 #include "protocol/RenderOptions.h"
+#include "renderer/cpu/RayCaster.h"
 #include "renderer/view/CellCulling.h"
 #include "renderer/view/Image.h"
 #include "renderer/gl/CellTests.h"
@@ -147,6 +148,10 @@ struct FrameStats {
     // their keys, drawn as this frame's pre-pass (0: a cold start).
     std::uint64_t carriedOwners = 0;
     std::size_t batches = 0;        // of at most FrameSettings::batchGlyphs candidates each
+    // The CPU renderer's (RendererKind::Cpu): tiles of 8 x 8 rays cast, the tree's nodes and
+    // leaves they entered, and the spheres they tested (no culling stages: the fields above but
+    // the cells and particles stay 0).
+    std::uint64_t tiles = 0, treeNodes = 0, treeLeaves = 0, spheresTested = 0;
     std::array<double, static_cast<int>(Stage::Count)> gpuMs{};
     double gpuTotalMs = 0.0;
     double wallMs = 0.0;
@@ -191,7 +196,16 @@ private:
 // modes differ only in which hidden glyphs are skipped. Render thread only.
 class FrameRenderer {
 public:
-    FrameRenderer();  // throws GlError
+    // `engine`: the GL path, or the CPU ray caster (docs/RENDERING.md, "The CPU renderer") on
+    // `cpuThreads` threads (0: the machine's), whose G-buffer goes through the same shading, so
+    // ambient occlusion, the outline, colour maps, picks and highlights are the GL path's; Auto
+    // picks by the EGL device (resolve). Throws GlError.
+    explicit FrameRenderer(protocol::RendererKind engine = protocol::RendererKind::Gl, unsigned cpuThreads = 0);
+    // Auto resolved: cpu on a software rasteriser (Mesa llvmpipe), gl on a GPU; others as they are.
+    static protocol::RendererKind resolve(protocol::RendererKind kind);
+    protocol::RendererKind engine() const { return engine_; }  // Gl or Cpu
+    unsigned cpuThreads() const { return caster_.threads(); }
+    void setCpuThreads(unsigned threads) { caster_.setThreads(threads); }
 
     FrameStats render(Scene& scene, const protocol::Camera& camera, int width, int height, const FrameSettings& settings);
     // The same for one of several views sharing this renderer's buffers: `history` is that
@@ -214,18 +228,20 @@ public:
     // composite of several ranks' G-buffers, renderer/dist; a part's column has the whole
     // set's range).
     void shadeAgain(const FrameSettings& settings);
-    GBuffer* target() { return gbuffer_.get(); }
+    // The G-buffer (a CPU frame shaded on the host has its layers uploaded first; its shaded
+    // colour is then stale until shadeAgain).
+    GBuffer* target();
 
     // The last frame: shaded colour (and view distance), glyph ids, the drawn glyph list.
     view::Image read(bool withDepth = false) const;
-    std::vector<std::uint32_t> readIds() const { return gbuffer_->readIds(); }
+    std::vector<std::uint32_t> readIds() const;
     // The last frame's glyph id (particle index + 1; 0: background) at pixel (x, y), from the
     // top left: what a pick reads.
-    std::uint32_t idAt(int x, int y) const { return gbuffer_ ? gbuffer_->idAt(x, y) : 0; }
+    std::uint32_t idAt(int x, int y) const;
     const GlyphList& glyphs() const { return glyphs_; }
     // Whether the last frame's picture shows a splat (a glyph narrower than the splat threshold
     // drawn as one flat pixel): then it is not the reference's. Reads back 4 bytes.
-    bool splatsShown() const { return shading_.splatsShown(); }
+    bool splatsShown() const { return !hostFrame_ && shading_.splatsShown(); }
     const GlyphList& occluders() const { return (last_ ? *last_ : own_).occluders_; }
     const view::ViewParams& view() const { return view_; }
     const DepthPyramid& pyramid() const { return pyramid_; }  // of the last frame that built one
@@ -261,6 +277,9 @@ private:
     void cullAndDraw(Frame& f);
     void shadeAndKeepOwners(Frame& f);
     void readTimings(Frame& f);
+    // The CPU engine's frame (FrameRendererCpu.cpp): the tree ray cast into the G-buffer's
+    // layers on the host, uploaded, then shaded as the GL path's.
+    FrameStats renderCpu(Scene& scene, const protocol::Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h);
     void stamp(Frame& f, Stage stage);  // the end of a stage: timestamp (and with syncStages, its wall time)
     void foldOwners(Frame& f, const GlyphList* list, std::size_t count);
     // Culls one batch into a list of `capacity` glyphs (with the second round when it lets many
@@ -277,6 +296,13 @@ private:
     }
 
     bool software_;
+    protocol::RendererKind engine_;
+    cpu::RayCaster caster_;
+    view::GBufferLayers layers_;  // the CPU engine's G-buffer on the host, kept from frame to frame
+    // The last frame was the CPU engine's, shaded on the host (no ambient occlusion or outline):
+    // hostImage_ and layers_ are the frame; the GL G-buffer holds nothing of it.
+    bool hostFrame_ = false;
+    view::Image hostImage_;
     GlyphDraw draw_;
     GlyphCulling culling_;
     CellTests cellTests_;

@@ -1,5 +1,6 @@
 #pragma once
 
+#include "renderer/view/GBufferLayers.h"
 #include "renderer/view/Image.h"
 #include "renderer/gl/GlObjects.h"
 
@@ -10,14 +11,8 @@
 
 namespace glyphcast::gl {
 
-// The G-buffer's layers on the host, rows bottom-up as GL holds them: what a distributed frame
-// composites across ranks (renderer/dist) before shading. nDotV holds the floats' bits, normals
-// the packed RGB10A2 words (empty when not read).
-struct GBufferLayers {
-    int width = 0, height = 0;
-    std::vector<std::uint32_t> words, nDotV, ids, normals;
-    std::vector<float> depth;
-};
+// The G-buffer's layers on the host (renderer/view/GBufferLayers.h).
+using GBufferLayers = view::GBufferLayers;
 
 // The frame's render targets: the G-buffer written by the glyph passes (the glyph's word R32UI:
 // its RGBA8 colour or its column value's bits, n.v R32F, particle id + 1 R32UI, reversed float

@@ -13,8 +13,12 @@ std::uint64_t nextColumnId() {
 }
 } // namespace
 
-ScalarColumn::ScalarColumn(std::string name, const data::ParticleArray<float>& values, float lo, float hi, std::shared_ptr<const void> order)
+ScalarColumn::ScalarColumn(std::string name, const data::ParticleArray<float>& values, float lo, float hi, std::shared_ptr<const void> order, Residency residency)
     : name_(std::move(name)), count_(values.size()), range_(lo, hi), order_(std::move(order)), id_(nextColumnId()) {
+    if (residency == Residency::Host) {
+        host_.assign(values.begin(), values.end());
+        return;
+    }
     constexpr std::size_t chunk = GpuParticles::kChunkParticles;
     for (std::size_t first = 0; first < count_; first += chunk) {
         const std::size_t n = std::min(chunk, count_ - first);
@@ -24,6 +28,7 @@ ScalarColumn::ScalarColumn(std::string name, const data::ParticleArray<float>& v
 
 float ScalarColumn::valueAt(std::size_t i) const {
     if (i >= count_) throw std::out_of_range("particle " + std::to_string(i) + " of a column of " + std::to_string(count_));
+    if (!host_.empty()) return host_[i];
     constexpr std::size_t chunk = GpuParticles::kChunkParticles;
     float v = 0;
     glGetNamedBufferSubData(chunks_[i / chunk].id(), static_cast<GLintptr>((i % chunk) * sizeof(float)), sizeof v, &v);

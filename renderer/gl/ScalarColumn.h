@@ -23,7 +23,10 @@ public:
     // `values` in the scene's order; `lo`, `hi` the finite range (what "auto" shows). `order`
     // names the order they are in (the scene's keys: a column gathered for one scene's order is
     // not another's).
-    ScalarColumn(std::string name, const data::ParticleArray<float>& values, float lo, float hi, std::shared_ptr<const void> order = {});
+    // With Residency::Host the values stay on the host (a copy), for the CPU renderer, and no
+    // GPU buffer is made.
+    ScalarColumn(std::string name, const data::ParticleArray<float>& values, float lo, float hi, std::shared_ptr<const void> order = {},
+                 Residency residency = Residency::Gpu);
     ScalarColumn(const ScalarColumn&) = delete;
     ScalarColumn& operator=(const ScalarColumn&) = delete;
 
@@ -33,9 +36,12 @@ public:
     const std::shared_ptr<const void>& order() const { return order_; }
     std::size_t chunkCount() const { return chunks_.size(); }
     GLuint buffer(std::size_t k) const { return k < chunks_.size() ? chunks_[k].id() : 0; }
-    std::size_t gpuBytes() const { return count_ * sizeof(float); }
+    std::size_t gpuBytes() const { return chunks_.empty() ? 0 : count_ * sizeof(float); }
+    std::size_t hostBytes() const { return host_.size() * sizeof(float); }
+    // The values on the host (Residency::Host), else null.
+    const float* hostValues() const { return host_.empty() ? nullptr : host_.data(); }
     std::uint64_t id() const { return id_; }  // unique per column object
-    // Particle i's value, read back from the GPU (a pick's).
+    // Particle i's value, read back from the GPU or the host (a pick's).
     float valueAt(std::size_t i) const;
 
 private:
@@ -44,6 +50,7 @@ private:
     glm::vec2 range_;
     std::shared_ptr<const void> order_;
     std::vector<gl::Buffer> chunks_;
+    data::ParticleArray<float> host_;
     std::uint64_t id_;
 };
 

@@ -79,6 +79,10 @@ CommandLine makeCommandLine() {
         ("splat-threshold", CommandLine::value("PX"), "glyphs smaller than this many pixels are drawn as one-pixel splats (0.5)")
         ("background", CommandLine::value("R,G,B"), "background colour in 0..1 (default 0.08,0.09,0.11)")
         ("quality", CommandLine::value("Q"), "JPEG quality 1..100 (default 92)")
+        ("renderer", CommandLine::value("auto|gl|cpu"),
+         "the engine (default auto: cpu where the EGL device is a software rasteriser such as llvmpipe, gl on a GPU): the GL path with "
+         "occlusion culling, or the CPU ray caster (docs/RENDERING.md, \"The CPU renderer\"); the picture is the same")
+        ("cpu-threads", CommandLine::value("N"), "threads the CPU renderer casts rays on (default 0: every core)")
         ("culling", CommandLine::value("MODE"), "none | cell | vertex | both (default both); the image is the same")
         ("cell-test", CommandLine::value("METHOD"),
          "hzb | queries: cell boxes against the HZB in one compute dispatch, or one hardware occlusion query each (default hzb)")
@@ -148,6 +152,8 @@ struct RenderArgs {
     gl::FrameSettings frameSettings;
     data::GridSpec gridSpec;
     data::PositionStorage positions = data::PositionStorage::Float;
+    protocol::RendererKind renderer = protocol::RendererKind::Auto;
+    unsigned cpuThreads = 0;
     int frames = 1;
     std::string pathArg, statsJson;
     double pathFps = 24.0;
@@ -227,6 +233,8 @@ RenderArgs readArgs(const CommandLine& cl) {
     a.frameSettings = readFrameSettings(cl);
     a.gridSpec = cl.choice("grid", data::parseGridSpec, a.gridSpec, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
     a.positions = cl.choice("positions", data::parsePositionStorage, a.positions, "--positions must be float or 16bit");
+    a.renderer = cl.choice("renderer", protocol::parseRendererKind, a.renderer, "--renderer must be auto, gl or cpu");
+    a.cpuThreads = static_cast<unsigned>(cl.integer("cpu-threads", 0, 256, 0));
     a.frames = static_cast<int>(cl.integer("frames", 1, 1000, 1));
     a.pathArg = cl.get("path", "");
     a.statsJson = cl.get("stats-json", "");
@@ -340,6 +348,16 @@ void printStill(const RenderArgs& a, const data::ParticleSource& source, const S
     if (set.skipped) std::printf("; skipped %llu with NaN/Inf", static_cast<unsigned long long>(set.skipped));
     std::printf("\ncamera    %s\n", protocol::cameraToJson(camera).c_str());
     std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());
+    if (renderer.engine() == protocol::RendererKind::Cpu) {
+        std::printf("renderer  cpu: ray cast on %u threads, grid %dx%dx%d, tree %.2f B/particle\n", renderer.cpuThreads(), set.grid.x, set.grid.y, set.grid.z,
+                    scene.sphereTree() ? static_cast<double>(scene.sphereTree()->bytes()) / static_cast<double>(set.count) : 0.0);
+        std::printf("drew      %dx%d rays in %llu tiles: %llu tree nodes and %llu leaves entered, %llu spheres tested; cast %.1f ms, G-buffer upload %.1f ms, shading %.1f ms\n",
+                    a.width, a.height, static_cast<unsigned long long>(stats.tiles), static_cast<unsigned long long>(stats.treeNodes),
+                    static_cast<unsigned long long>(stats.treeLeaves), static_cast<unsigned long long>(stats.spheresTested),
+                    stats.gpuMs[static_cast<int>(gl::Stage::Glyphs)], stats.gpuMs[static_cast<int>(gl::Stage::Upload)],
+                    stats.gpuMs[static_cast<int>(gl::Stage::Shading)]);
+    } else {
+    std::printf("renderer  gl\n");
     std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
                 std::string(protocol::cullingModeName(a.frameSettings.culling)).c_str(), std::string(protocol::cellTestMethodName(a.frameSettings.cellTest)).c_str(),
                 set.grid.x, set.grid.y, set.grid.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), a.frames, a.frames);
@@ -357,6 +375,7 @@ void printStill(const RenderArgs& a, const data::ParticleSource& source, const S
     for (int i = 0; i < static_cast<int>(gl::Stage::Count); ++i)
         std::printf("%s%s %.1f", i ? ", " : "", std::string(gl::stageName(static_cast<gl::Stage>(i))).c_str(), stats.gpuMs[static_cast<std::size_t>(i)]);
     std::printf(" ms; total %.1f ms\n", stats.gpuTotalMs);
+    }
     std::printf("time      load %.1f ms, context %.1f ms, grid and upload %.1f ms, frame %.1f ms, readback %.1f ms, write %.1f ms\n", t.loadMs,
                 t.contextMs, t.uploadMs, stats.wallMs, t.readMs, t.writeMs);
     if (t.laterFrames.size() > 1) std::printf("frames    median of frames 2-%d: %.1f ms\n", a.frames, tools::median(t.laterFrames));
@@ -538,10 +557,12 @@ int main(int argc, char** argv) {
         facts.skipped = loaded->set.skippedNonFinite;
         facts.typeCount = loaded->set.types.size();
         facts.grid = a.gridSpec.resolve(loaded->set.centreBounds());
-        gl::Scene scene(std::move(loaded->set), facts.grid, a.positions);
+        const protocol::RendererKind engine = gl::FrameRenderer::resolve(a.renderer);
+        const gl::Residency residency = engine == protocol::RendererKind::Cpu ? gl::Residency::Host : gl::Residency::Gpu;
+        gl::Scene scene(std::move(loaded->set), facts.grid, a.positions, 0, true, residency);
         facts.hostBytes = scene.particles().bytesPerParticle();
         facts.gridMb = static_cast<double>(scene.hostBytes() - scene.particles().hostBytes()) / 1e6;
-        gl::FrameRenderer renderer;
+        gl::FrameRenderer renderer(engine, a.cpuThreads);
         glFinish();
         t.uploadMs = msSince(t0);
         completeFrameSettings(a, scene.particles().types);

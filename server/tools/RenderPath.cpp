@@ -39,7 +39,7 @@ public:
         data::ParticleSet set = std::move(std::get<data::ParticleSet>(loaded));
         const glm::ivec3 grid = job_.grid.resolve(set.centreBounds());
         other_.reset();
-        other_ = std::make_unique<gl::Scene>(std::move(set), grid, job_.positions);
+        other_ = std::make_unique<gl::Scene>(std::move(set), grid, job_.positions, 0, true, loaded_.residency());
         otherStep_ = step;
         loadMs_ += msSince(t0);
         return other_.get();

@@ -352,7 +352,8 @@ std::string toJson(const Welcome& w) {
                                         {"codecs", std::move(codecs)},
                                         {"maxWidth", w.limits.maxWidth},
                                         {"maxHeight", w.limits.maxHeight},
-                                        {"renderer", w.renderer}});
+                                        {"renderer", w.renderer},
+                                        {"engine", w.engine}});
 }
 
 std::string toJson(const PickResult& p) {

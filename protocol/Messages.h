@@ -152,7 +152,8 @@ struct Welcome {
     std::string dataset;          // the one this session shows
     std::vector<std::string> codecs;
     Limits limits;
-    std::string renderer;         // GL renderer string
+    std::string renderer;         // what draws the frames, in words: the engine and its device
+    std::string engine;           // "cpu" (the CPU ray caster) or "gl" (RendererKind)
 };
 
 // The "stats" text message that follows each frame (docs/PROTOCOL.md): what the page shows.

@@ -183,6 +183,7 @@ add_library(glyphcast_renderer STATIC
   gl/ScalarColumn.cpp
   gl/ParticleWalk.h
   gl/ParticleWalk.cpp
+  gl/Residency.h
   gl/Scene.h
   gl/Scene.cpp
   gl/ShaderProgram.h

@@ -55,6 +55,10 @@ CommandLine commandLine() {
         ("web-root", CommandLine::value("DIR"), "the web client files (default: the source tree's web_client)")
         ("max-sessions", CommandLine::value("N"), "concurrent viewers (default 16)")
         ("still-delay", CommandLine::value("MS"), "camera still this long before the full-quality frame (default 300)")
+        ("renderer", CommandLine::value("auto|gl|cpu"),
+         "the engine (default auto: cpu where the EGL device is a software rasteriser such as llvmpipe, gl on a GPU); the picture is the same "
+         "(docs/RENDERING.md, \"The CPU renderer\")")
+        ("cpu-threads", CommandLine::value("N"), "threads the CPU renderer casts rays on (default 0: every core; the loaders run beside them)")
         ("grid", CommandLine::value("N|NxMxK|auto"), "culling grid (default 15)")
         ("positions", CommandLine::value("float|16bit"),
          "how positions are held (default float); 16bit: 16-bit offsets on a lattice per block of 128 particles, 6 B instead of 12 "
@@ -193,6 +197,8 @@ int main(int argc, char** argv) {
     service.eglDevice = static_cast<int>(cl.integer("egl-device", 0, 64, service.eglDevice));
     service.grid = cl.choice("grid", data::parseGridSpec, service.grid, "--grid needs N, NxMxK with 1..1024 cells per axis, or auto");
     service.positions = cl.choice("positions", data::parsePositionStorage, service.positions, "--positions must be float or 16bit");
+    service.renderer = cl.choice("renderer", protocol::parseRendererKind, protocol::RendererKind::Auto, "--renderer must be auto, gl or cpu");
+    service.cpuThreads = static_cast<unsigned>(cl.integer("cpu-threads", 0, 256, 0));
     const std::string timestepGrid = cl.get("timestep-grid", "keep");
     if (timestepGrid != "keep" && timestepGrid != "sort") cl.fail("--timestep-grid must be keep or sort");
     service.keepLayouts = timestepGrid == "keep";
@@ -209,6 +215,9 @@ int main(int argc, char** argv) {
     std::shared_ptr<ranks::RankLink> link;
     std::unique_ptr<ranks::ShareLoads> loads;
     if (ranks) {
+        // Ranks draw with the GL path: the CPU renderer does not run on them yet.
+        if (service.renderer == protocol::RendererKind::Cpu) cl.fail("--renderer cpu does not run on MPI ranks yet: leave it out (or auto) there");
+        service.renderer = protocol::RendererKind::Gl;
         // Each rank reads its share of every timestep where MPI lets threads call it at once;
         // else each reads every timestep whole and keeps its region.
         if (ranks->threadLevel() >= MPI_THREAD_MULTIPLE) loads = std::make_unique<ranks::ShareLoads>(*ranks, logLine);

@@ -72,9 +72,15 @@ foreach(loader IN ITEMS "H5MD;h5py;H5md;libhdf5" "NETCDF;netCDF4;AmberNetcdf;lib
 endforeach()
 
 # GL: need an EGL context (llvmpipe is enough).
-glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp
+glyphcast_test(gl_tests renderer/CullingGLTest.cpp renderer/CpuEngineGLTest.cpp renderer/HardCasesGLTest.cpp renderer/SphereGLTest.cpp renderer/ColourGLTest.cpp
                       renderer/ClipGLTest.cpp renderer/AoGLTest.cpp renderer/LookGLTest.cpp)
 target_link_libraries(gl_tests PRIVATE glyphcast_renderer glyphcast_reference Boost::json)
+# The same image suites on the CPU renderer (GLYPHCAST_TEST_RENDERER=cpu, tests/support/GlSuite.h):
+# ctest's "cpu." tests, label cpu. Both engines must draw the same pictures.
+# CullingGL compares the GL path's culling modes with each other (CpuEngineGL compares the engines).
+gtest_discover_tests(gl_tests TEST_PREFIX "cpu." TEST_LIST gl_tests_cpu DISCOVERY_MODE PRE_TEST DISCOVERY_TIMEOUT 120 TEST_FILTER "-CullingGL.*:CpuEngineGL.*"
+                     PROPERTIES ENVIRONMENT "GLYPHCAST_TEST_OUTPUT=${CMAKE_BINARY_DIR}/test-output/cpu"
+                                ENVIRONMENT_MODIFICATION "GLYPHCAST_TEST_RENDERER=set:cpu" LABELS cpu)
 
 # The load-test and soak clients the server tests drive it with: built here, or another build's
 # (GLYPHCAST_CLIENT_TOOLS_DIR, server/CMakeLists.txt).

@@ -23,6 +23,8 @@ constexpr int kTile = 8;  // a tile is kTile x kTile pixels: a row of it is one 
 constexpr std::uint32_t kNoHit = 0xffffffffu;
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kStackDepth = 512;
+// Relative slack of a sphere's slopes against the tile's rays' (float rounding of both).
+constexpr float kSlack = 1e-5f;
 
 // One plane of a tile's frustum or its far bound, as the node test reads it: value = n . P - offset
 // with P the corner of a child's box farthest along n (`corner`: each axis' float index into a
@@ -60,6 +62,8 @@ struct Frame {
     const view::ViewParams& v;
     bool normals;
     view::GBufferLayers& out;
+    const ShadeSettings* shade;
+    view::Image* image;
     int width, height, tilesX, tilesY;
     glm::vec3 axis[3];     // the view's axes in the scene's frame: view x = axis[0] . (p - eye)
     glm::dvec3 eye;        // in the scene's frame
@@ -78,7 +82,8 @@ struct alignas(32) Tile {
     I8 bestId[kTile];
     F8 nx[kTile], ny[kTile], nz[kTile];
     int x0 = 0, y0 = 0, rows = 0, cols = 0;
-    float slopeX[kTile], slopeY[kTile];  // of the columns' and rows' pixel centres
+    alignas(32) float slopeX[kTile];  // of the columns' pixel centres
+    float slopeY[kTile];              // and the rows'
 };
 
 struct StackEntry {
@@ -106,17 +111,14 @@ struct Worker {
             t.slopeX[k] = slopes(t.x0 + k, 0).x;
             t.slopeY[k] = slopes(0, t.y0 + k).y;
         }
-        alignas(32) float dx[8], dy[8], dz[8];
+        // common.glsl's pixelRay: normalize(vec3(slope, -1)).
+        const F8 sx = load(t.slopeX);
         for (int r = 0; r < kTile; ++r) {
-            for (int k = 0; k < kTile; ++k) {
-                const glm::vec3 d = glm::normalize(glm::vec3(t.slopeX[k], t.slopeY[r], -1.0f));
-                dx[k] = d.x;
-                dy[k] = d.y;
-                dz[k] = d.z;
-            }
-            t.dx[r] = load(dx);
-            t.dy[r] = load(dy);
-            t.dz[r] = load(dz);
+            const F8 sy = splat(t.slopeY[r]);
+            const F8 inv = splat(1.0f) / sqrt(fmadd(sx, sx, fmadd(sy, sy, splat(1.0f))));
+            t.dx[r] = sx * inv;
+            t.dy[r] = sy * inv;
+            t.dz[r] = splat(0.0f) - inv;
             const bool rowIn = r < t.rows;
             t.bestW[r] = select(laneMask(rowIn ? (1 << t.cols) - 1 : 0), splat(kInf), splat(0.0f));
             t.bestId[r] = splatI(kNoHit);
@@ -190,46 +192,81 @@ struct Worker {
         write(t);
     }
 
+    // A leaf's spheres, eight lanes at once: drawn at all (type shown, inside the clip, radius,
+    // in front of the near plane) and within the tile's slopes; the few that are go to
+    // testSphere on the rows and columns they may cover.
     void castLeaf(Tile& t, std::uint32_t first, std::uint32_t meta) {
         ++stats.leaves;
         const data::ParticleSet& set = f.set;
         const view::ViewParams& v = f.v;
         const std::uint32_t count = SphereTree::leafCount(meta);
         const data::QuantBox* lattice = f.quantized ? &set.quantized.boxes[SphereTree::leafBlock(meta)] : nullptr;
-        for (std::uint32_t i = first; i < first + count; ++i) {
+        alignas(32) float px[8] = {}, py[8] = {}, pz[8] = {}, pr[8] = {};
+        int live = 0;
+        for (std::uint32_t k = 0; k < count; ++k) {
+            const std::uint32_t i = first + k;
             const std::uint32_t type = set.typeIds.empty() ? 0u : set.typeIds[i];
             if ((f.hidden[type >> 5] >> (type & 31u)) & 1u) continue;
             const float r = set.radii.empty() ? f.typeRadius[type] : set.radii[i] * f.look.radiusScale;
             const glm::vec3 p = lattice ? lattice->decode(set.quantized.offsets[i]) : set.positions[i];
             bool clipped = false;
-            for (int k = 0; k < v.clipCount; ++k) {
-                const glm::vec4& plane = v.clipScene[static_cast<std::size_t>(k)];
+            for (int c = 0; c < v.clipCount; ++c) {  // common.glsl glyphClipped
+                const glm::vec4& plane = v.clipScene[static_cast<std::size_t>(c)];
                 const float reach = v.clipCap ? r : 0.0f;
                 clipped = clipped || plane.x * p.x + plane.y * p.y + plane.z * p.z > plane.w + reach;
             }
             if (clipped) continue;
-            // As common.glsl's toView.
-            const glm::vec3 c = v.viewRotation * ((p - v.eyeHigh) - v.eyeLow);
-            const float w = -c.z;
-            if (!(r > 0.0f) || w + r <= v.nearPlane) continue;
-            int row0 = 0, row1 = t.rows - 1, lanes = (1 << t.cols) - 1;
-            if (w - r > v.nearPlane) {
-                // The slopes (u / w) the sphere spans: conservative from its box, no tangents.
-                const float inNear = 1.0f / (w - r), inFar = 1.0f / (w + r);
-                const float xl = c.x - r, xh = c.x + r, yl = c.y - r, yh = c.y + r;
-                const float sxl = xl * (xl < 0.0f ? inNear : inFar), sxh = xh * (xh > 0.0f ? inNear : inFar);
-                const float syl = yl * (yl < 0.0f ? inNear : inFar), syh = yh * (yh > 0.0f ? inNear : inFar);
-                const float slack = 1e-5f;
-                int c0 = 0, c1 = t.cols - 1;
-                while (c0 <= c1 && t.slopeX[c0] < sxl - slack * (1.0f + std::abs(sxl))) ++c0;
-                while (c1 >= c0 && t.slopeX[c1] > sxh + slack * (1.0f + std::abs(sxh))) --c1;
-                while (row0 <= row1 && t.slopeY[row0] < syl - slack * (1.0f + std::abs(syl))) ++row0;
-                while (row1 >= row0 && t.slopeY[row1] > syh + slack * (1.0f + std::abs(syh))) --row1;
+            px[k] = p.x;
+            py[k] = p.y;
+            pz[k] = p.z;
+            pr[k] = r;
+            live |= 1 << k;
+        }
+        if (!live) return;
+        // As common.glsl's toView: R ((p - eyeHigh) - eyeLow).
+        const glm::mat3& m = v.viewRotation;
+        const F8 x = (load(px) - splat(v.eyeHigh.x)) - splat(v.eyeLow.x), y = (load(py) - splat(v.eyeHigh.y)) - splat(v.eyeLow.y),
+                 z = (load(pz) - splat(v.eyeHigh.z)) - splat(v.eyeLow.z);
+        const F8 cx = fmadd(splat(m[0][0]), x, fmadd(splat(m[1][0]), y, splat(m[2][0]) * z));
+        const F8 cy = fmadd(splat(m[0][1]), x, fmadd(splat(m[1][1]), y, splat(m[2][1]) * z));
+        const F8 cz = fmadd(splat(m[0][2]), x, fmadd(splat(m[1][2]), y, splat(m[2][2]) * z));
+        const F8 r = load(pr), zero = splat(0.0f), nearW = splat(v.nearPlane);
+        const F8 w = zero - cz;
+        M8 drawn = laneMask(live) & (r > zero) & (w + r > nearW);
+        const M8 crossing = w - r <= nearW;  // the near plane cuts it: every pixel of the tile is a candidate
+        // The slopes (u / w) it spans, conservative from its box (no tangents), against the tile's.
+        const F8 inNear = splat(1.0f) / (w - r), inFar = splat(1.0f) / (w + r);
+        const F8 xl = cx - r, xh = cx + r, yl = cy - r, yh = cy + r;
+        const F8 sxl = xl * select(xl < zero, inNear, inFar), sxh = xh * select(xh > zero, inNear, inFar);
+        const F8 syl = yl * select(yl < zero, inNear, inFar), syh = yh * select(yh > zero, inNear, inFar);
+        auto widened = [zero](F8 s, float sign) { return fmadd(splat(sign * kSlack), splat(1.0f) + max(s, zero - s), s); };
+        const M8 overlaps = (widened(sxh, 1.0f) >= splat(t.slopeX[0])) & (widened(sxl, -1.0f) <= splat(t.slopeX[t.cols - 1])) &
+                            (widened(syh, 1.0f) >= splat(t.slopeY[0])) & (widened(syl, -1.0f) <= splat(t.slopeY[t.rows - 1]));
+        int candidates = bits(drawn & (crossing | overlaps));
+        if (!candidates) return;
+        alignas(32) float vx[8], vy[8], vz[8], lx[8], hx[8], ly[8], hy[8];
+        store(vx, cx);
+        store(vy, cy);
+        store(vz, cz);
+        store(lx, widened(sxl, -1.0f));
+        store(hx, widened(sxh, 1.0f));
+        store(ly, widened(syl, -1.0f));
+        store(hy, widened(syh, 1.0f));
+        const int crosses = bits(crossing);
+        while (candidates) {
+            const int k = std::countr_zero(static_cast<unsigned>(candidates));
+            candidates &= candidates - 1;
+            int row0 = 0, row1 = t.rows - 1, c0 = 0, c1 = t.cols - 1;
+            if (!((crosses >> k) & 1)) {
+                while (c0 <= c1 && t.slopeX[c0] < lx[k]) ++c0;
+                while (c1 >= c0 && t.slopeX[c1] > hx[k]) --c1;
+                while (row0 <= row1 && t.slopeY[row0] < ly[k]) ++row0;
+                while (row1 >= row0 && t.slopeY[row1] > hy[k]) --row1;
                 if (c0 > c1 || row0 > row1) continue;
-                lanes = ((1 << (c1 + 1)) - 1) & ~((1 << c0) - 1);
             }
             ++stats.spheres;
-            testSphere(t, c, r, i, row0, row1, laneMask(lanes));
+            const int lanes = ((1 << (c1 + 1)) - 1) & ~((1 << c0) - 1);
+            testSphere(t, glm::vec3(vx[k], vy[k], vz[k]), pr[k], first + static_cast<std::uint32_t>(k), row0, row1, laneMask(lanes));
         }
     }
 
@@ -327,21 +364,27 @@ struct Worker {
             store(dy, t.dy[r]);
             store(dz, t.dz[r]);
             const std::size_t row = static_cast<std::size_t>(t.y0 + r) * static_cast<std::size_t>(f.width) + static_cast<std::size_t>(t.x0);
+            std::uint8_t* rgba = f.shade ? f.image->rgba.data() + 4 * (static_cast<std::size_t>(f.height - 1 - t.y0 - r) * static_cast<std::size_t>(f.width) +
+                                                                        static_cast<std::size_t>(t.x0))
+                                         : nullptr;  // the image's rows run top-down
             for (int k = 0; k < t.cols; ++k) {
                 const std::size_t at = row + static_cast<std::size_t>(k);
                 if (id[k] == kNoHit) {
                     out.depth[at] = 0.0f;
                     out.ids[at] = out.words[at] = out.nDotV[at] = 0;
                     if (f.normals) out.normals[at] = 0;
+                    if (rgba) shadePixel(0, 0, 0.0f, *f.shade, rgba + 4 * k);
                     continue;
                 }
                 ++stats.hitPixels;
                 out.depth[at] = nearPlane / w[k];
                 out.ids[at] = id[k] + 1;
-                out.words[at] = wordOf(id[k]);
+                const std::uint32_t word = wordOf(id[k]);
+                out.words[at] = word;
                 const float nDotV = std::clamp(-(nx[k] * dx[k] + ny[k] * dy[k] + nz[k] * dz[k]), 0.0f, 1.0f);
                 out.nDotV[at] = std::bit_cast<std::uint32_t>(nDotV);
                 if (f.normals) out.normals[at] = packNormal(nx[k], ny[k], nz[k]);
+                if (rgba) shadePixel(id[k] + 1, word, nDotV, *f.shade, rgba + 4 * k);
             }
         }
     }
@@ -376,7 +419,7 @@ void RayCaster::setThreads(unsigned threads) {
 }
 
 CastStats RayCaster::cast(const SphereTree& tree, const data::ParticleSet& set, const CastLook& look, const view::ViewParams& v, bool normals,
-                          view::GBufferLayers& out) const {
+                          view::GBufferLayers& out, const ShadeSettings* shade, view::Image* image) const {
     const auto start = std::chrono::steady_clock::now();
     const int width = v.viewport.x, height = v.viewport.y;
     const std::size_t pixels = static_cast<std::size_t>(width) * static_cast<std::size_t>(height);
@@ -397,7 +440,13 @@ CastStats RayCaster::cast(const SphereTree& tree, const data::ParticleSet& set, 
         total.ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
         return total;
     }
-    Frame f{tree, set, look, v, normals, out, width, height, (width + kTile - 1) / kTile, (height + kTile - 1) / kTile, {}, {}, 4e-6f, 0.0f,
+    if (shade) {
+        image->width = width;
+        image->height = height;
+        image->rgba.resize(pixels * 4);
+        image->viewDepth.clear();
+    }
+    Frame f{tree, set, look, v, normals, out, shade, image, width, height, (width + kTile - 1) / kTile, (height + kTile - 1) / kTile, {}, {}, 4e-6f, 0.0f,
             set.isQuantized(), look.typeRadius.data(), look.hiddenTypes.data()};
     for (int a = 0; a < 3; ++a) f.axis[a] = glm::vec3(v.viewRotation[0][a], v.viewRotation[1][a], v.viewRotation[2][a]);
     f.eye = glm::dvec3(v.eyeHigh) + glm::dvec3(v.eyeLow);

@@ -1,6 +1,7 @@
 #pragma once
 
 #include "protocol/TypeLook.h"
+#include "renderer/cpu/Shading.h"
 #include "renderer/cpu/SphereTree.h"
 #include "renderer/data/ParticleSet.h"
 #include "renderer/view/GBufferLayers.h"
@@ -55,8 +56,10 @@ public:
     void setThreads(unsigned threads);
 
     // `normals`: also the view-space normals (what ambient occlusion reads). `out` is resized.
+    // With `shade`, each tile's pixels are also shaded into `image` as they are written
+    // (shadePixel: no highlight ring, which needs the pixels around; shadeLayers does it after).
     CastStats cast(const SphereTree& tree, const data::ParticleSet& set, const CastLook& look, const view::ViewParams& view, bool normals,
-                   view::GBufferLayers& out) const;
+                   view::GBufferLayers& out, const ShadeSettings* shade = nullptr, view::Image* image = nullptr) const;
 
 private:
     unsigned threads_;

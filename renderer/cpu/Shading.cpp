@@ -50,33 +50,40 @@ struct Shader {
         for (int x = 0; x < l.width; ++x, px += 4) {
             const std::size_t at = first + static_cast<std::size_t>(x);
             const std::uint32_t id = l.ids[at];
-            glm::vec3 c;
-            if (anyHighlight && !highlighted(id) && nearHighlight(x, y)) {
-                c = kHighlight;
-            } else if (id == 0) {
-                c = s.background;
-            } else {
-                const std::uint32_t word = l.words[at];
-                glm::vec3 albedo = s.column ? glm::vec3(view::colourOf(s.map, std::bit_cast<float>(word), s.range.x, s.range.y))
-                                            : glm::vec3(static_cast<float>(word & 0xffu), static_cast<float>((word >> 8) & 0xffu), static_cast<float>((word >> 16) & 0xffu)) / 255.0f;
-                if (anyHighlight && highlighted(id)) albedo = glm::mix(albedo, kHighlight, 0.6f);
-                const float nv = std::bit_cast<float>(l.nDotV[at]);
-                if (nv < -0.5f) {
-                    for (int k = 0; k < 3; ++k) c[k] = sm::shadeSplat(albedo[k]);
-                } else {
-                    const float d = std::max(nv, 0.0f), spec = sm::kSpecular * specularOf(d), lit = sm::kAmbient + sm::kDiffuse * d;
-                    c = albedo * lit + spec;
-                }
+            if (anyHighlight && !highlighted(id) && nearHighlight(x, y)) {  // the ring
+                px[0] = toByte(kHighlight.r);
+                px[1] = toByte(kHighlight.g);
+                px[2] = toByte(kHighlight.b);
+                px[3] = 255;
+                continue;
             }
-            px[0] = toByte(c.r);
-            px[1] = toByte(c.g);
-            px[2] = toByte(c.b);
-            px[3] = 255;
+            shadePixel(id, l.words[at], std::bit_cast<float>(l.nDotV[at]), s, px);
         }
     }
 };
 
 } // namespace
+
+void shadePixel(std::uint32_t id, std::uint32_t word, float nv, const ShadeSettings& s, std::uint8_t* px) {
+    glm::vec3 c;
+    if (id == 0) {
+        c = s.background;
+    } else {
+        glm::vec3 albedo = s.column ? glm::vec3(view::colourOf(s.map, std::bit_cast<float>(word), s.range.x, s.range.y))
+                                    : glm::vec3(static_cast<float>(word & 0xffu), static_cast<float>((word >> 8) & 0xffu), static_cast<float>((word >> 16) & 0xffu)) / 255.0f;
+        if (id == s.highlight[0] || id == s.highlight[1]) albedo = glm::mix(albedo, kHighlight, 0.6f);
+        if (nv < -0.5f) {
+            for (int k = 0; k < 3; ++k) c[k] = sm::shadeSplat(albedo[k]);
+        } else {
+            const float d = std::max(nv, 0.0f), spec = sm::kSpecular * specularOf(d), lit = sm::kAmbient + sm::kDiffuse * d;
+            c = albedo * lit + spec;
+        }
+    }
+    px[0] = toByte(c.r);
+    px[1] = toByte(c.g);
+    px[2] = toByte(c.b);
+    px[3] = 255;
+}
 
 void shadeLayers(const view::GBufferLayers& l, const ShadeSettings& s, view::Image& out, unsigned threads) {
     out.width = l.width;

@@ -23,6 +23,10 @@ struct ShadeSettings {
     std::array<std::uint32_t, 2> highlight{};  // glyph ids tinted and ringed (0: none)
 };
 
+// One pixel of shadeLayers but for the highlight's ring (which reads the pixels around): what
+// the ray caster shades a tile's pixels with as it writes them (RayCaster::cast).
+void shadePixel(std::uint32_t id, std::uint32_t word, float nDotV, const ShadeSettings& settings, std::uint8_t* rgba);
+
 // shade.frag on the host, on `threads` threads: the layers' pixels (rows bottom-up) shaded into
 // `out` (RGBA8, rows top-down, as gl::GBuffer::read gives it) with the one shading model
 // (view/ShadingModel.h): the CPU renderer's frames need no upload then. On llvmpipe the GL pass

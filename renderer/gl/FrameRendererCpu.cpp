@@ -30,7 +30,6 @@ FrameStats FrameRenderer::renderCpu(Scene& scene, const protocol::Camera& worldC
     lastAoRadius_ = !s.ambientOcclusion ? 0.0f : s.aoRadius > 0.0f ? s.aoRadius : view::shading::kAoReachRadii * detail::typicalRadiusOf(scene);
 
     const ScalarColumn* column = columnOf(scene, s);
-    if (column && !column->hostValues()) throw std::logic_error("the CPU renderer colours by a column held on the host (ScalarColumn with Residency::Host)");
     const cpu::CastLook look = cpu::makeCastLook(scene.particles(), s.look, s.hiddenTypes, scene.maxRadius(), column ? column->hostValues() : nullptr);
     protocol::ClipRange clip = protocol::fitClipRange(camera, detail::frameBounds(scene).inflated(look.boxGrow));
     if (s.nearPlane > 0) clip.nearPlane = s.nearPlane;
@@ -38,23 +37,27 @@ FrameStats FrameRenderer::renderCpu(Scene& scene, const protocol::Camera& worldC
     view::setClip(view_, protocol::shifted(protocol::clipPlanes(s.clip), scene.origin()), camera);
 
     const cpu::SphereTree& tree = scene.ensureSphereTree(caster_.threads());
-    const cpu::CastStats cast = caster_.cast(tree, scene.particles(), look, view_, s.ambientOcclusion, layers_);
-    const auto castEnd = std::chrono::steady_clock::now();
     lastOutline_ = s.cellOutline ? detail::cellEdges(scene, camera) : std::vector<glm::vec3>{};
     lastColumn_ = column;
     const DeferredShading::Settings shade = detail::shadeSettings(s, column, lastAoRadius_, lastOutline_);
     // Shading on the host where the frame needs nothing but shade.frag (on llvmpipe its pass costs
-    // more than the cast at 1024 x 1024); ambient occlusion and the outline read the G-buffer on GL.
+    // more than the cast at 1024 x 1024): as the tiles are written, or after them where the
+    // highlight's ring reads the pixels around. Ambient occlusion and the outline read the
+    // G-buffer on GL.
     hostFrame_ = !s.ambientOcclusion && !s.cellOutline;
+    cpu::ShadeSettings hs;
+    hs.background = shade.background;
+    hs.column = shade.column;
+    hs.map = shade.map;
+    hs.range = shade.range;
+    hs.highlight = shade.highlight;
+    const bool ring = hs.highlight[0] != 0 || hs.highlight[1] != 0;
+    const bool inTiles = hostFrame_ && !ring;
+    const cpu::CastStats cast = caster_.cast(tree, scene.particles(), look, view_, s.ambientOcclusion, layers_, inTiles ? &hs : nullptr, &hostImage_);
+    const auto castEnd = std::chrono::steady_clock::now();
     auto uploadEnd = castEnd;
     if (hostFrame_) {
-        cpu::ShadeSettings hs;
-        hs.background = shade.background;
-        hs.column = shade.column;
-        hs.map = shade.map;
-        hs.range = shade.range;
-        hs.highlight = shade.highlight;
-        cpu::shadeLayers(layers_, hs, hostImage_, caster_.threads());
+        if (ring) cpu::shadeLayers(layers_, hs, hostImage_, caster_.threads());
     } else {
         gbuffer_->writeLayers(layers_);
         if (s.syncStages) glFinish();
@@ -72,9 +75,9 @@ FrameStats FrameRenderer::renderCpu(Scene& scene, const protocol::Camera& worldC
     stats.treeNodes = cast.nodes;
     stats.treeLeaves = cast.leaves;
     stats.spheresTested = cast.spheres;
-    // The stages that ran, in wall time: the cast ("glyphs"), the G-buffer's upload (none when
-    // shaded on the host; its own time with syncStages, else what the driver took to accept it)
-    // and the shading.
+    // The stages that ran, in wall time: the cast ("glyphs", with the shading when it is done in
+    // the tiles), the G-buffer's upload (none when shaded on the host; its own time with
+    // syncStages, else what the driver took to accept it) and the shading.
     stats.gpuMs[static_cast<int>(Stage::Glyphs)] = cast.ms;
     const auto end = std::chrono::steady_clock::now();
     stats.gpuMs[static_cast<int>(Stage::Upload)] = std::chrono::duration<double, std::milli>(uploadEnd - castEnd).count();

@@ -3,16 +3,13 @@
 #include "renderer/data/ParticleSet.h"
 #include "renderer/data/Quantize.h"
 #include "renderer/gl/GlObjects.h"
+#include "renderer/gl/Residency.h"
 
 #include <cstddef>
 #include <cstdint>
 #include <vector>
 
 namespace glyphcast::gl {
-
-// Where a scene's particle arrays live for drawing: in GPU buffers (the GL path), or on the host
-// only (the CPU renderer, which reads the host arrays through its SphereTree: no GPU copy).
-enum class Residency { Gpu, Host };
 
 // A ParticleSet resident in GPU buffers, laid out exactly as on the host (float3 positions or
 // 16-bit ones with their lattices, a byte per type, optional radius and RGBA8 colour; a scalar

@@ -26,6 +26,18 @@ ScalarColumn::ScalarColumn(std::string name, const data::ParticleArray<float>& v
     }
 }
 
+const float* ScalarColumn::hostValues() const {
+    if (host_.empty() && count_ > 0) {
+        host_.resize(count_);
+        constexpr std::size_t chunk = GpuParticles::kChunkParticles;
+        for (std::size_t k = 0; k < chunks_.size(); ++k) {
+            const std::size_t n = std::min(chunk, count_ - k * chunk);
+            glGetNamedBufferSubData(chunks_[k].id(), 0, static_cast<GLsizeiptr>(n * sizeof(float)), host_.data() + k * chunk);
+        }
+    }
+    return host_.empty() ? nullptr : host_.data();
+}
+
 float ScalarColumn::valueAt(std::size_t i) const {
     if (i >= count_) throw std::out_of_range("particle " + std::to_string(i) + " of a column of " + std::to_string(count_));
     if (!host_.empty()) return host_[i];

@@ -38,8 +38,9 @@ public:
     GLuint buffer(std::size_t k) const { return k < chunks_.size() ? chunks_[k].id() : 0; }
     std::size_t gpuBytes() const { return chunks_.empty() ? 0 : count_ * sizeof(float); }
     std::size_t hostBytes() const { return host_.size() * sizeof(float); }
-    // The values on the host (Residency::Host), else null.
-    const float* hostValues() const { return host_.empty() ? nullptr : host_.data(); }
+    // The values on the host: a Residency::Host column's, else read back from the GPU once and
+    // kept (a GPU column drawn by the CPU renderer). Null for an empty column. Render thread only.
+    const float* hostValues() const;
     std::uint64_t id() const { return id_; }  // unique per column object
     // Particle i's value, read back from the GPU or the host (a pick's).
     float valueAt(std::size_t i) const;
@@ -50,7 +51,7 @@ private:
     glm::vec2 range_;
     std::shared_ptr<const void> order_;
     std::vector<gl::Buffer> chunks_;
-    data::ParticleArray<float> host_;
+    mutable data::ParticleArray<float> host_;
     std::uint64_t id_;
 };
 

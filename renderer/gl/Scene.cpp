@@ -3,6 +3,7 @@
 #include "renderer/gl/GlError.h"
 
 #include <atomic>
+#include <chrono>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -36,8 +37,10 @@ Scene::Scene(data::ParticleSet set, glm::ivec3 gridResolution, data::PositionSto
     options.quantize = positions == data::PositionStorage::Quantized16 && set_.size() > 0;
     options.report = &quantization_;
     if (residency_ == Residency::Gpu) options.finished = [this](std::uint64_t begin, std::uint64_t end) { gpu_.update(set_, begin, end - begin); };
+    const auto start = std::chrono::steady_clock::now();
     grid_ = data::CellGrid::build(set_, gridResolution, options);
     if (residency_ == Residency::Gpu) gpu_.finish(set_);
+    gridMs_ = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
     keys_ = data::takeSceneKeys(set_, indexKeys);
     if (residency_ == Residency::Host) tree_ = std::make_shared<const cpu::SphereTree>(cpu::SphereTree::build(set_, grid_, threads));
     finishUpload();

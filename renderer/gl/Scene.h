@@ -71,6 +71,9 @@ public:
     const data::QuantizeReport& quantization() const { return quantization_; }
     std::uint64_t id() const { return id_; }        // unique per Scene object
     Residency residency() const { return residency_; }
+    // How long the constructor took to build the grid (with the GPU upload it overlaps, for a
+    // GPU scene; 0 for a prepared frame, gridded before).
+    double gridMs() const { return gridMs_; }
     // The CPU renderer's tree over the spheres (null for a GPU scene until asked for).
     const cpu::SphereTree* sphereTree() const { return tree_.get(); }
     // The same, built now (on `threads`) when the scene has none: a GPU scene drawn by the CPU
@@ -80,6 +83,7 @@ public:
 private:
     void finishUpload();  // bounds, block boxes and cell starts, after the particles
     Residency residency_;
+    double gridMs_ = 0.0;
     data::ParticleSet set_;
     GpuParticles gpu_;
     data::CellGrid grid_;

@@ -150,6 +150,7 @@ Reply statsReply(const service::RenderService& service, std::chrono::steady_cloc
                                {"loads", s.cacheLoads}, {"failed_loads", s.cacheFailedLoads}, {"evictions", s.cacheEvictions}, {"hits", s.cacheHits},
                                {"misses", s.cacheMisses}, {"load_ms_mean", s.cacheLoadMsMean}, {"kept_layouts", s.cacheKeptLayouts}}},
         {"renderer", service.rendererName()},
+        {"engine", service.engineName()},
         {"uptime_s", std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count()}};
     if (!s.ranks.empty()) {
         // On MPI ranks: each rank's part of the frames and the composite (docs/DISTRIBUTED.md).

@@ -325,6 +325,7 @@ int runRankWorker(service::ServiceConfig config, dist::Ranks& ranks, bool shared
         service::TimestepCache scenes(config.datasets, std::move(cache));
         log("ready, " + context.renderer());
         service::RendererPool pool;
+        pool.setEngine(gl::FrameRenderer::resolve(config.renderer), config.cpuThreads);
         std::unique_ptr<dist::RankRenderer> ranker;
         for (;;) {
             std::string text;

@@ -164,6 +164,7 @@ protocol::Welcome RenderService::welcome(std::uint64_t session) const {
     w.codecs.push_back("png");
     w.limits = config_.limits;
     w.renderer = renderer_;
+    w.engine = engine_;
     return w;
 }
 
@@ -175,6 +176,11 @@ std::vector<protocol::DatasetInfo> RenderService::datasets() const {
 std::string RenderService::rendererName() const {
     std::lock_guard lock(mutex_);
     return renderer_;
+}
+
+std::string RenderService::engineName() const {
+    std::lock_guard lock(mutex_);
+    return engine_;
 }
 
 RenderService::Stats RenderService::stats() const {
@@ -226,6 +232,7 @@ TimestepCacheConfig cacheConfigOf(const ServiceConfig& config) {
     cache.poll = config.poll;
     cache.grid = config.grid;
     cache.positions = config.positions;
+    cache.residency = gl::FrameRenderer::resolve(config.renderer) == protocol::RendererKind::Cpu ? gl::Residency::Host : gl::Residency::Gpu;
     cache.keepLayouts = config.keepLayouts;
     cache.log = config.log;
     cache.beforeLoad = config.beforeLoad;
@@ -242,6 +249,8 @@ gl::EglOptions eglOptionsOf(const ServiceConfig& config) {
 // The GL context, the encoder, and every data set's first frame.
 void RenderService::startUp(RenderState& state) {
     state.context = std::make_unique<gl::EglContext>(eglOptionsOf(config_));
+    const protocol::RendererKind engine = gl::FrameRenderer::resolve(config_.renderer);
+    state.renderers.setEngine(engine, config_.cpuThreads);
     state.encoder = std::make_unique<encode::FrameEncoder>();
     TimestepCacheConfig cache = cacheConfigOf(config_);
     cache.log = [this](const std::string& line) { log(line); };
@@ -257,7 +266,13 @@ void RenderService::startUp(RenderState& state) {
     datasetInfo_ = state.scenes->infos();
     infosVersion_ = state.scenes->infosVersion();
     cache_ = state.scenes.get();
-    renderer_ = state.context->renderer();
+    engine_ = std::string(protocol::rendererKindName(engine));
+    if (engine == protocol::RendererKind::Cpu) {
+        const unsigned threads = cpu::RayCaster(config_.cpuThreads).threads();
+        renderer_ = "cpu ray caster, " + std::to_string(threads) + " thread" + (threads == 1 ? "" : "s");
+    } else {
+        renderer_ = "gl, " + state.context->renderer();
+    }
 }
 
 std::optional<std::uint64_t> RenderService::nextSession(Clock::time_point now, Clock::time_point* wakeAt) const {

@@ -53,6 +53,10 @@ struct ServiceConfig {
     std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
+    // The engine (gl::FrameRenderer): Auto resolves by the EGL device (cpu on a software
+    // rasteriser), and with cpu the cache holds scenes on the host with their trees.
+    protocol::RendererKind renderer = protocol::RendererKind::Gl;
+    unsigned cpuThreads = 0;  // the CPU renderer's ray casting threads (0: every core)
     bool keepLayouts = true;  // TimestepCacheConfig's
     std::function<void(const std::string&)> log;  // progress and errors, from any thread
     std::function<void(const FrameKey&)> beforeLoad;  // TimestepCacheConfig's (tests)
@@ -158,6 +162,8 @@ public:
     protocol::Welcome welcome(std::uint64_t session) const;
     std::vector<protocol::DatasetInfo> datasets() const;
     std::string rendererName() const;
+    // The engine drawing the frames once started: "cpu" or "gl".
+    std::string engineName() const;
     const ServiceConfig& config() const { return config_; }
 
     using Stats = StatsSnapshot;
@@ -209,7 +215,7 @@ private:
     std::vector<std::uint64_t> closed_;  // sessions whose renderers the render thread frees
     std::uint64_t nextSession_ = 1, lastServed_ = 0, nextFrame_ = 1;
     std::vector<protocol::DatasetInfo> datasetInfo_;
-    std::string renderer_;
+    std::string renderer_, engine_;
     ServiceStats stats_;  // under mutex_
     const TimestepCache* cache_ = nullptr;  // under mutex_: the render thread's, while it runs
     std::thread thread_;

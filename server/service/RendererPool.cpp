@@ -7,7 +7,7 @@ namespace glyphcast::service {
 gl::FrameRenderer& RendererPool::rendererFor(int width, int height) {
     auto it = std::find_if(renderers_.begin(), renderers_.end(), [&](const SizedRenderer& r) { return r.width == width && r.height == height; });
     if (it == renderers_.end()) {
-        if (renderers_.size() < kMaxRenderers) renderers_.push_front({width, height, std::make_unique<gl::FrameRenderer>()});
+        if (renderers_.size() < kMaxRenderers) renderers_.push_front({width, height, std::make_unique<gl::FrameRenderer>(engine_, cpuThreads_)});
         else {
             renderers_.splice(renderers_.begin(), renderers_, std::prev(renderers_.end()));
             renderers_.front().width = width;

@@ -21,6 +21,12 @@ public:
     // The renderer for frames of this size; the least recently used one takes a new size when
     // there are kMaxRenderers already (its buffers are reallocated).
     gl::FrameRenderer& rendererFor(int width, int height);
+    // What the renderers it makes draw with (gl::FrameRenderer's engine and CPU threads).
+    void setEngine(protocol::RendererKind engine, unsigned cpuThreads) {
+        engine_ = engine;
+        cpuThreads_ = cpuThreads;
+    }
+    protocol::RendererKind engine() const { return engine_; }
     gl::ViewHistory& sessionHistory(std::uint64_t session) { return sessions_[session]; }
     gl::ViewHistory& stillHistory(std::uint64_t rendererKey) { return stills_[rendererKey]; }
     void forgetSession(std::uint64_t session) { erase(sessions_, session); }
@@ -36,6 +42,8 @@ private:
     };
     void erase(std::map<std::uint64_t, gl::ViewHistory>& map, std::uint64_t key);
 
+    protocol::RendererKind engine_ = protocol::RendererKind::Gl;
+    unsigned cpuThreads_ = 0;
     std::list<SizedRenderer> renderers_;
     std::map<std::uint64_t, gl::ViewHistory> sessions_;  // by session
     std::map<std::uint64_t, gl::ViewHistory> stills_;    // by StillRequest::rendererKey

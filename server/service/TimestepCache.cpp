@@ -40,6 +40,7 @@ struct TimestepCache::PreparedColumn {
 struct TimestepCache::Entry {
     EntryState state = EntryState::Queued;
     std::unique_ptr<data::PreparedFrame> prepared;  // Prepared (null while it uploads)
+    std::shared_ptr<const cpu::SphereTree> tree;    // Prepared, for a host scene: its tree
     std::shared_ptr<gl::Scene> scene;               // Uploaded
     std::unique_ptr<PreparedColumn> preparedColumn;  // a column's, Prepared
     std::shared_ptr<gl::ScalarColumn> column;        // a column's, Uploaded
@@ -138,19 +139,19 @@ TimestepCache::TimestepCache(const std::vector<DatasetSpec>& datasets, TimestepC
         fillLabels(info, *dataset->source, 0);
         // The first timestep grids while it uploads (Scene's own constructor), on this thread.
         const glm::ivec3 grid = config_.grid.resolve(set.centreBounds());
-        auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads, dataset->indexKeys);
+        auto scene = std::make_shared<gl::Scene>(std::move(set), grid, config_.positions, config_.buildThreads, dataset->indexKeys, config_.residency);
         // The spec's colour= column, read with the positions, becomes the timestep's first column.
         if (std::unique_ptr<gl::ScalarColumn> own = scene->releaseOwnColumn()) {
             Entry column;
             column.state = EntryState::Uploaded;
-            column.bytes = own->gpuBytes();
+            column.bytes = own->gpuBytes() + own->hostBytes();
             column.column = std::shared_ptr<gl::ScalarColumn>(std::move(own));
             column.lastUse = ++useClock_;
             entries_.emplace(FrameKey{d, frame, dataset->options.colourBy}, std::move(column));
         }
         char line[256];
-        std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the GPU, in %.1f s%s", spec.name.c_str(),
-                      static_cast<unsigned long long>(info.particles), static_cast<double>(scene->gpuBytes()) / 1e6,
+        std::snprintf(line, sizeof line, "loaded %s: %llu particles, %.1f MB on the host, %.1f MB on the GPU, in %.1f s%s", spec.name.c_str(),
+                      static_cast<unsigned long long>(info.particles), static_cast<double>(scene->hostBytes()) / 1e6, static_cast<double>(scene->gpuBytes()) / 1e6,
                       std::chrono::duration<double>(Clock::now() - t0).count(), info.following ? " (following the file as it grows)" : "");
         log(line);
         Entry entry;
@@ -295,6 +296,7 @@ void TimestepCache::loaderLoop() {
         if (config_.beforeLoad) config_.beforeLoad(key);
         const auto t0 = Clock::now();
         std::unique_ptr<data::PreparedFrame> prepared;
+        std::shared_ptr<const cpu::SphereTree> tree;
         std::unique_ptr<PreparedColumn> preparedColumn;
         std::string error;
         try {
@@ -322,6 +324,8 @@ void TimestepCache::loaderLoop() {
                     preparedColumn->order = prepared->keys;
                 }
                 if (prepared->set.attribute) prepared->set.attribute.reset();
+                if (config_.residency == gl::Residency::Host)
+                    tree = std::make_shared<const cpu::SphereTree>(cpu::SphereTree::build(prepared->set, prepared->grid, config_.buildThreads));
             }
             if (column) {
                 const data::ParticleAttribute& a = *set.attribute;
@@ -356,8 +360,9 @@ void TimestepCache::loaderLoop() {
             if (prepared->grid.reuses() > 0) ++stats_.keptLayouts;
             // Counted as it will be once uploaded (the largest timestep's bytes, GPU included), so
             // a budget of k timesteps holds k of them whether uploaded or not.
-            e.bytes = std::max<std::uint64_t>(prepared->hostBytes(), d.frameBytes);
+            e.bytes = std::max<std::uint64_t>(prepared->hostBytes() + (tree ? tree->bytes() : 0), d.frameBytes);
             e.prepared = std::move(prepared);
+            e.tree = std::move(tree);
             ++stats_.loads;
             stats_.lastLoadMs = ms;
             stats_.totalLoadMs += ms;
@@ -379,7 +384,7 @@ void TimestepCache::loaderLoop() {
     }
 }
 
-bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<void>>& victims) {
+bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<const void>>& victims) {
     std::uint64_t held = bytesHeld();
     while (held + extra > budget_) {
         auto victim = entries_.end();
@@ -394,6 +399,7 @@ bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<vo
         // Freed outside the lock (munmap of a large set takes a while), on this (render) thread.
         if (victim->second.scene) victims.push_back(std::move(victim->second.scene));
         if (victim->second.prepared) victims.push_back(std::shared_ptr<data::PreparedFrame>(std::move(victim->second.prepared)));
+        if (victim->second.tree) victims.push_back(std::move(victim->second.tree));
         if (victim->second.column) victims.push_back(std::move(victim->second.column));
         if (victim->second.preparedColumn) victims.push_back(std::shared_ptr<PreparedColumn>(std::move(victim->second.preparedColumn)));
         entries_.erase(victim);
@@ -402,7 +408,7 @@ bool TimestepCache::makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<vo
     return true;
 }
 
-bool TimestepCache::ensure(const FrameKey& key, std::size_t rank, bool force, std::vector<std::shared_ptr<void>>& victims) {
+bool TimestepCache::ensure(const FrameKey& key, std::size_t rank, bool force, std::vector<std::shared_ptr<const void>>& victims) {
     if (!holds(key)) return true;  // acquire() says why; nothing to load
     if (auto it = entries_.find(key); it != entries_.end()) {
         it->second.rank = rank;
@@ -431,7 +437,7 @@ void TimestepCache::want(const std::vector<FrameKey>& nowShown, const std::vecto
         return out;
     };
     const std::vector<FrameKey> now = entriesOf(nowShown), next = entriesOf(nextShown);
-    std::vector<std::shared_ptr<void>> victims;
+    std::vector<std::shared_ptr<const void>> victims;
     {
         std::lock_guard lock(mutex_);
         wanted_.clear();
@@ -470,7 +476,7 @@ TimestepCache::Lookup TimestepCache::acquire(const FrameKey& key) {
 TimestepCache::Entry* TimestepCache::lookUp(const FrameKey& key, Lookup& out) {
     auto it = entries_.find(key);
     if (it == entries_.end()) {
-        std::vector<std::shared_ptr<void>> victims;  // none: forced loads evict nothing they could not
+        std::vector<std::shared_ptr<const void>> victims;  // none: forced loads evict nothing they could not
         ensure(key, 0, true, victims);
         entries_.at(key).rank = 0;
         ++stats_.misses;
@@ -507,6 +513,7 @@ TimestepCache::Entry* TimestepCache::lookUp(const FrameKey& key, Lookup& out) {
 TimestepCache::Lookup TimestepCache::acquireScene(const FrameKey& key) {
     Lookup out;
     std::unique_ptr<data::PreparedFrame> prepared;
+    std::shared_ptr<const cpu::SphereTree> tree;
     {
         std::lock_guard lock(mutex_);
         Entry* e = lookUp(key, out);
@@ -517,12 +524,13 @@ TimestepCache::Lookup TimestepCache::acquireScene(const FrameKey& key) {
             return out;
         }
         prepared = std::move(e->prepared);
+        tree = std::move(e->tree);
     }
-    // The upload, outside the lock (the loaders go on meanwhile).
+    // The upload, outside the lock (the loaders go on meanwhile); a host scene takes its tree.
     std::shared_ptr<gl::Scene> scene;
     std::string error;
     try {
-        scene = std::make_shared<gl::Scene>(std::move(*prepared));
+        scene = std::make_shared<gl::Scene>(std::move(*prepared), config_.residency, std::move(tree));
     } catch (const std::exception& ex) {
         error = std::string("upload failed: ") + ex.what();
     }
@@ -587,7 +595,7 @@ TimestepCache::Lookup TimestepCache::acquireColumn(const FrameKey& key, const st
     std::shared_ptr<gl::ScalarColumn> column;
     std::string error;
     try {
-        column = std::make_shared<gl::ScalarColumn>(prepared->name, prepared->values, prepared->lo, prepared->hi, prepared->order);
+        column = std::make_shared<gl::ScalarColumn>(prepared->name, prepared->values, prepared->lo, prepared->hi, prepared->order, config_.residency);
     } catch (const std::exception& ex) {
         error = std::string("upload failed: ") + ex.what();
     }
@@ -595,7 +603,7 @@ TimestepCache::Lookup TimestepCache::acquireColumn(const FrameKey& key, const st
     Entry& e = entries_.at(key);
     if (column) {
         e.state = EntryState::Uploaded;
-        e.bytes = column->gpuBytes();
+        e.bytes = column->gpuBytes() + column->hostBytes();
         e.column = column;
         out.state = State::Ready;
         out.column = std::move(column);

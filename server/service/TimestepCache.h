@@ -18,6 +18,7 @@
 #include "renderer/data/ParticleSource.h"
 #include "renderer/data/PreparedFrame.h"
 #include "renderer/data/Quantize.h"
+#include "renderer/gl/Residency.h"
 
 #include <chrono>
 #include <compare>
@@ -66,6 +67,9 @@ struct TimestepCacheConfig {
     bool keepLayouts = true;
     data::GridSpec grid;
     data::PositionStorage positions = data::PositionStorage::Float;
+    // Where scenes and columns are held: on the GPU (the GL path), or on the host with the CPU
+    // renderer's tree, which a loader thread builds with the timestep (never the render thread).
+    gl::Residency residency = gl::Residency::Gpu;
     std::chrono::milliseconds poll{1000};  // how often growing files are looked at; 0: never
     std::function<void(const std::string&)> log;  // load progress and errors, from any thread
     // A load ended or a data set changed: called on a loader or the poll thread, without the
@@ -145,9 +149,9 @@ private:
     void poll(Dataset& d);
     // Under mutex_: a load of `key` queued at `rank`; false when the budget has no room and
     // `force` is not set.
-    bool ensure(const FrameKey& key, std::size_t rank, bool force, std::vector<std::shared_ptr<void>>& victims);
+    bool ensure(const FrameKey& key, std::size_t rank, bool force, std::vector<std::shared_ptr<const void>>& victims);
     // Under mutex_: evicts until `extra` more bytes fit the budget; false when they cannot.
-    bool makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<void>>& victims);
+    bool makeRoom(std::uint64_t extra, std::vector<std::shared_ptr<const void>>& victims);
     bool holds(const FrameKey& key) const;  // under mutex_: the data set has that timestep and column
     // The render-thread halves of acquire(): the scene entry ({dataset, timestep, ""}) and a
     // column entry of that scene.

@@ -203,6 +203,8 @@ private:
             timesteps_ = static_cast<std::uint64_t>(d.at("timesteps").to_number<double>());
         }
         if (!found) return fail("the server holds no data set \"" + shown + "\"");
+        if (const json::value* r = o.if_contains("renderer"); r && r->is_string()) result_.renderer = r->as_string();
+        if (const json::value* e = o.if_contains("engine"); e && e->is_string()) result_.engine = e->as_string();
         send(R"({"type":"viewport","width":)" + std::to_string(options_.width) + R"(,"height":)" + std::to_string(options_.height) + "}");
         std::string settings;
         if (!options_.dataset.empty()) settings += R"(,"dataset":)" + json::serialize(json::string(options_.dataset));

@@ -65,6 +65,7 @@ struct ClientResult {
     std::vector<double> glyphsDrawn, cellsVisiblePercent;  // of each frame, as its stats message says
     std::string firstError;
     double seconds = 0;  // measured span
+    std::string renderer, engine;  // what the server's welcome says draws the frames
 };
 
 

@@ -94,6 +94,11 @@ void printPhase(const Phase& p, bool perClient) {
                 p.megabytesPerSecond, static_cast<unsigned long long>(p.frames), static_cast<unsigned long long>(p.superseded),
                 static_cast<unsigned long long>(p.errors),
                 p.starved ? ("; " + std::to_string(p.starved) + " clients got no frame in the window (lengthen --duration)").c_str() : "");
+    for (const ClientResult& r : p.results)
+        if (!r.renderer.empty()) {
+            std::printf("server renderer: %s (engine %s)\n", r.renderer.c_str(), r.engine.empty() ? "?" : r.engine.c_str());
+            break;
+        }
     std::printf("server a frame: glyphs drawn p50 %.0f, p95 %.0f; cells visible p50 %.1f%%, p95 %.1f%%\n", p.glyphsP50, p.glyphsP95, p.cellsP50, p.cellsP95);
     std::printf("stream: %.0f bytes an interactive frame (mean), render p50 %.2f ms, encode p50 %.2f ms; %llu video frames (%llu key), %llu JPEG; "
                 "the server's budget p50 %.0f kbit/s, link p50 %.0f kbit/s (0: none)\n",
@@ -124,7 +129,11 @@ json::object phaseJson(const Phase& p) {
                                        {"superseded", r.superseded},
                                        {"errors", r.errors},
                                        {"first_error", r.firstError}});
+    std::string engine;
+    for (const ClientResult& r : p.results)
+        if (!r.engine.empty()) engine = r.engine;
     return json::object{{"clients", p.clients},
+                        {"engine", engine},
                         {"fps_per_client_median", p.fpsPerClientMedian},
                         {"fps_total", p.fpsTotal},
                         {"latency_ms", json::object{{"p50", p.latencyP50}, {"p95", p.latencyP95}, {"p99", p.latencyP99}}},

@@ -349,15 +349,17 @@ void printStill(const RenderArgs& a, const data::ParticleSource& source, const S
     std::printf("\ncamera    %s\n", protocol::cameraToJson(camera).c_str());
     std::printf("gl        %s (%s), %s\n", context.renderer().c_str(), context.platform().c_str(), context.version().c_str());
     if (renderer.engine() == protocol::RendererKind::Cpu) {
-        std::printf("renderer  cpu: ray cast on %u threads, grid %dx%dx%d, tree %.2f B/particle\n", renderer.cpuThreads(), set.grid.x, set.grid.y, set.grid.z,
-                    scene.sphereTree() ? static_cast<double>(scene.sphereTree()->bytes()) / static_cast<double>(set.count) : 0.0);
+        const cpu::SphereTree* tree = scene.sphereTree();
+        std::printf("renderer  cpu: ray cast on %u threads, grid %dx%dx%d built in %.0f ms, tree %.2f B/particle built in %.0f ms\n", renderer.cpuThreads(),
+                    set.grid.x, set.grid.y, set.grid.z, scene.gridMs(), tree ? static_cast<double>(tree->bytes()) / static_cast<double>(set.count) : 0.0,
+                    tree ? tree->buildMs() : 0.0);
         std::printf("drew      %dx%d rays in %llu tiles: %llu tree nodes and %llu leaves entered, %llu spheres tested; cast %.1f ms, G-buffer upload %.1f ms, shading %.1f ms\n",
                     a.width, a.height, static_cast<unsigned long long>(stats.tiles), static_cast<unsigned long long>(stats.treeNodes),
                     static_cast<unsigned long long>(stats.treeLeaves), static_cast<unsigned long long>(stats.spheresTested),
                     stats.gpuMs[static_cast<int>(gl::Stage::Glyphs)], stats.gpuMs[static_cast<int>(gl::Stage::Upload)],
                     stats.gpuMs[static_cast<int>(gl::Stage::Shading)]);
     } else {
-    std::printf("renderer  gl\n");
+    std::printf("renderer  gl: grid %dx%dx%d built (and uploaded) in %.0f ms\n", set.grid.x, set.grid.y, set.grid.z, scene.gridMs());
     std::printf("culling   %s, cell test %s, grid %dx%dx%d: %zu of %zu non-empty cells visible (%.1f%%), frame %d of %d\n",
                 std::string(protocol::cullingModeName(a.frameSettings.culling)).c_str(), std::string(protocol::cellTestMethodName(a.frameSettings.cellTest)).c_str(),
                 set.grid.x, set.grid.y, set.grid.z, stats.cellsVisible, stats.cellsNonEmpty, stats.cellsVisiblePercent(), a.frames, a.frames);
@@ -432,6 +434,8 @@ int renderOnRanks(int argc, char** argv) {
     CommandLine& cl = commandLine();
     cl.parse(argc, argv);
     RenderArgs a = readArgs(cl);
+    // Ranks draw with the GL path: the CPU renderer does not run on them yet.
+    if (a.renderer == protocol::RendererKind::Cpu) usageError("--renderer cpu does not run on MPI ranks yet: leave it out (or auto) there");
     const bool root = ranks.rank() == 0;
     // Every rank reads its share of the timestep's rows where the format allows (else the whole
     // timestep, keeping its share of the rows), which then move to the ranks whose regions hold them.

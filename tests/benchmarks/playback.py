@@ -3,7 +3,7 @@
 
   tests/benchmarks/playback.py [--build build] [--atoms 1000000] [--timesteps 20] [--size 512x512]
                                [--duration 20] [--runs 3] [--work DIR] [--format lammps|mmpld]
-                               [--timestep-grid keep|sort|keep,sort]
+                               [--timestep-grid keep|sort|keep,sort] [--renderer auto|gl|cpu|gl,cpu]
 
 A synthetic 1M-atom, 20-timestep trajectory (glyphcast-bench trajectory; LAMMPS text, or MMPLD with
 --format mmpld) is served twice:
@@ -17,7 +17,8 @@ Ratios: the player's timesteps/s tight over roomy (>= 0.8: bound by rendering, n
 the viewer's p95 frame interval beside a player, tight over roomy (<= 1.25: it never waits for a
 load), and over the viewer alone. Medians over --runs, alternating the servers. With
 --timestep-grid keep,sort both ways of gridding a timestep (glyphcast-server --timestep-grid) are
-measured in the same run, alternating too, and a table is printed for each.
+measured in the same run, alternating too, and a table is printed for each; --renderer gl,cpu
+does the same for the two engines (glyphcast-server --renderer), and compares their players.
 """
 
 import argparse
@@ -83,7 +84,11 @@ def main():
     ap.add_argument("--work", default=tempfile.gettempdir())
     ap.add_argument("--format", default="lammps", choices=["lammps", "mmpld"])
     ap.add_argument("--timestep-grid", default="keep", help="keep, sort, or both: keep,sort")
+    ap.add_argument("--renderer", default="auto", help="auto, gl, cpu, or both: gl,cpu")
     a = ap.parse_args()
+    renderers = a.renderer.split(",")
+    if not renderers or any(r not in ("auto", "gl", "cpu") for r in renderers):
+        ap.error("--renderer takes auto, gl, cpu or gl,cpu")
     grids = a.timestep_grid.split(",")
     if not grids or any(g not in ("keep", "sort") for g in grids):
         ap.error("--timestep-grid takes keep, sort or keep,sort")
@@ -97,16 +102,16 @@ def main():
                        check=True)
 
     # One timestep's bytes in the cache (host and GPU), from a server holding only the first.
-    probe = Server(server_exe, data, [])
+    probe = Server(server_exe, data, ["--renderer", renderers[0]])
     step_bytes = probe.stats()["cache"]["bytes"]
     probe.stop()
     tight_mb = max(1, (5 * step_bytes) // (1 << 20))
     print(f"a timestep: {step_bytes / 1e6:.1f} MB in the cache; tight --cache-mb {tight_mb} (5 timesteps)")
 
-    results = {(g, k): [] for g in grids for k in ("tight", "roomy")}
+    results = {(e, g, k): [] for e in renderers for g in grids for k in ("tight", "roomy")}
     for run in range(a.runs):
-        for grid, kind in results:
-            s = Server(server_exe, data, ["--timestep-grid", grid] + (["--cache-mb", str(tight_mb)] if kind == "tight" else []))
+        for engine, grid, kind in results:
+            s = Server(server_exe, data, ["--renderer", engine, "--timestep-grid", grid] + (["--cache-mb", str(tight_mb)] if kind == "tight" else []))
             if kind == "roomy":  # every timestep in memory first
                 loadtest(load, s, a.size, max(10.0, 2.0 * a.timesteps / 3), 1, 1)
             r = {
@@ -116,17 +121,23 @@ def main():
                 "cache": s.stats()["cache"],
             }
             s.stop()
-            results[(grid, kind)].append(r)
-            print(f"run {run + 1} {grid} {kind}: viewer p95 {r['viewer']['viewers']['frame_interval_ms']['p95']:.1f} ms; player "
+            results[(engine, grid, kind)].append(r)
+            print(f"run {run + 1} {engine} {grid} {kind}: viewer p95 {r['viewer']['viewers']['frame_interval_ms']['p95']:.1f} ms; player "
                   f"{r['player']['players']['timesteps_per_s']:.2f} timesteps/s; beside a player the viewer's p95 "
                   f"{r['both']['viewers']['frame_interval_ms']['p95']:.1f} ms, the player {r['both']['players']['timesteps_per_s']:.2f}/s; "
                   f"cache loads {r['cache']['loads']} ({r['cache'].get('kept_layouts', 0)} on a kept layout), evictions {r['cache']['evictions']}", flush=True)
 
-    for grid in grids:
-        table(a, grid, {k: results[(grid, k)] for k in ("tight", "roomy")})
+    for engine in renderers:
+        for grid in grids:
+            table(a, engine, grid, {k: results[(engine, grid, k)] for k in ("tight", "roomy")})
+    if "gl" in renderers and "cpu" in renderers:
+        for grid in grids:
+            for kind in ("tight", "roomy"):
+                tps = {e: statistics.median(r["player"]["players"]["timesteps_per_s"] for r in results[(e, grid, kind)]) for e in ("gl", "cpu")}
+                print(f"player alone, {grid}, {kind}: cpu {tps['cpu']:.2f} timesteps/s against gl {tps['gl']:.2f}: {tps['cpu'] / tps['gl']:.2f}x")
 
 
-def table(a, grid, results):
+def table(a, engine, grid, results):
     def med(kind, f):
         return statistics.median(f(r) for r in results[kind])
 
@@ -138,7 +149,7 @@ def table(a, grid, results):
     beside50 = {k: med(k, lambda r: r["both"]["viewers"]["frame_interval_ms"]["p50"]) for k in results}
     both_play = {k: med(k, lambda r: r["both"]["players"]["timesteps_per_s"]) for k in results}
     print()
-    print(f"| {a.atoms} atoms, {a.timesteps} timesteps ({a.format}, --timestep-grid {grid}), {a.size} | cache of 5 timesteps | all in memory | ratio |")
+    print(f"| {a.atoms} atoms, {a.timesteps} timesteps ({a.format}, --renderer {engine}, --timestep-grid {grid}), {a.size} | cache of 5 timesteps | all in memory | ratio |")
     print("|---|---|---|---|")
     print(f"| player alone: timesteps/s (medians of {a.runs}) | {play['tight']:.2f} | {play['roomy']:.2f} | {play['tight'] / play['roomy']:.2f} |")
     print(f"| player alone: asked to shown p50, ms | {step['tight']:.1f} | {step['roomy']:.1f} | {step['tight'] / step['roomy']:.2f} |")

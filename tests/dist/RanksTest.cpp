@@ -65,7 +65,7 @@ TEST_P(RanksMatchOneProcess, TwoAndThreeRanks) {
     const Case& c = GetParam();
     test::TempDir dir;
     const std::string one = dir.file("one.png");
-    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + c.args + " --out " + one);
+    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl " + c.args + " --out " + one);
     ASSERT_EQ(r.status, 0) << r.output;
     const view::Image expected = readPng(one);
     for (int ranks : {2, 3}) {
@@ -96,7 +96,7 @@ TEST(Ranks, AnOrbitMatchesOneProcessFrameByFrame) {
     test::TempDir dir;
     const std::string path = dir.write("orbit.json", R"({"orbit":{"axis":[0,1,0],"degrees":20,"duration":1}})");
     const std::string args = "--data 'synthetic:fcc?n=20000' --path " + path + " --path-frames 4" + kSize;
-    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + args + " --out " + dir.file("one-%02d.png"));
+    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl " + args + " --out " + dir.file("one-%02d.png"));
     ASSERT_EQ(r.status, 0) << r.output;
     r = runCommand(onRanks(2) + " " + args + " --out " + dir.file("two-%02d.png"));
     ASSERT_EQ(r.status, 0) << r.output;
@@ -145,7 +145,7 @@ TEST(Ranks, RanksReadingTheirSharesOfTheFileDrawTheOneProcessImage) {
                                        {{"mmpld_second_frame", "--data '" + mmpld + "?frame=1' --view side" + kSize}, {3}}};
     for (const auto& [c, rankCounts] : cases) {
         const std::string one = dir.file(std::string(c.name) + "-one.png");
-        r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + c.args + " --out " + one);
+        r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl " + c.args + " --out " + one);
         ASSERT_EQ(r.status, 0) << r.output;
         for (int ranks : rankCounts) {
             const std::string out = dir.file(std::string(c.name) + "-" + std::to_string(ranks) + ".png");
@@ -186,7 +186,7 @@ TEST(Ranks, RanksCullWhatOtherRanksHideAndTheImageStaysTheSame) {
     test::TempDir dir;
     // The crack slab is widest along x: the first cut is across x, and this camera looks along it.
     const std::string args = "--data 'synthetic:crack?n=20000' --camera '{\"eye\":[-400,40,20],\"target\":[75,38,18],\"up\":[0,1,0],\"fov\":30}' --frames 3" + kSize;
-    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + args + " --out " + dir.file("one.png"));
+    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl " + args + " --out " + dir.file("one.png"));
     ASSERT_EQ(r.status, 0) << r.output;
     const ToolRun shared = runCommand(onRanks(2) + " " + args + " --shared-occluders --out " + dir.file("shared.png"));
     ASSERT_EQ(shared.status, 0) << shared.output;
@@ -208,7 +208,7 @@ TEST(Ranks, NearAndFarSpheresSurviveTheComposite) {
     xyz << "A 0 0 0\nA 0.5 0 -1e6\nA -2e5 1e5 -1e7\nA 3 1 -2\n";
     xyz.close();
     const std::string args = "--data " + dir.file("nearfar.xyz") + " --radius 1 --camera '{\"eye\":[0,0,8],\"target\":[0,0,0],\"up\":[0,1,0],\"fov\":40}'" + kSize;
-    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " " + args + " --out " + dir.file("one.png"));
+    ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl " + args + " --out " + dir.file("one.png"));
     ASSERT_EQ(r.status, 0) << r.output;
     r = runCommand(onRanks(2) + " " + args + " --out " + dir.file("two.png"));
     ASSERT_EQ(r.status, 0) << r.output;
@@ -233,7 +233,8 @@ protected:
     // port; its output goes to TAG.out and TAG.err. Returns the port (0: it did not start).
     int start(const std::string& launcher, const std::string& tag, const std::string& data = "'synthetic:crack?n=20000'") {
         const std::string out = dir.file(tag + ".out");
-        const std::string command = launcher + " --data " + data + " --port 0 --token none --jobs-dir none > " + out + " 2> " +
+        // The GL engine everywhere: ranks draw with it, and one process is compared with them.
+        const std::string command = launcher + " --renderer gl --data " + data + " --port 0 --token none --jobs-dir none > " + out + " 2> " +
                                     dir.file(tag + ".err") + " & echo $! > " + dir.file(tag + ".pid");
         EXPECT_EQ(std::system(command.c_str()), 0);
         tags.push_back(tag);
@@ -295,7 +296,7 @@ protected:
 TEST_F(RankServer, AStillEqualsOneProcessAndViewersGetFrames) {
     const std::string camera = R"({"eye":[40,30,160],"target":[40,20,10],"up":[0,1,0],"fov":35})";
     ASSERT_EQ(post("/api/render", R"({"dataset":"crack","width":160,"height":120,"format":"png","camera":)" + camera + "}", dir.file("still.png")), 0);
-    const ToolRun one = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --data 'synthetic:crack?n=20000' --size 160x120 --camera '" + camera + "' --out " + dir.file("one.png"));
+    const ToolRun one = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl --data 'synthetic:crack?n=20000' --size 160x120 --camera '" + camera + "' --out " + dir.file("one.png"));
     ASSERT_EQ(one.status, 0) << one.output;
     const test::ImageDiff d = test::compareImages(readPng(dir.file("still.png")), readPng(dir.file("one.png")), 0, 0, "rank-server-still");
     EXPECT_EQ(d.differing, 0u);

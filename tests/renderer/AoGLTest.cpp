@@ -53,7 +53,7 @@ TEST_F(AoGL, ScreenSpaceOcclusionDarkensCrevicesTowardsTheSampledReference) {
     gl::FrameSettings fs;
     fs.background = kBackground;
     fs.splatThresholdPx = 0;
-    gl::FrameRenderer r;
+    gl::FrameRenderer r(test::testEngine());
     r.render(scene, cam, kWidth, kHeight, fs);
     const view::Image plain = r.read();
     const std::vector<std::uint32_t> plainIds = r.readIds();
@@ -78,10 +78,14 @@ TEST_F(AoGL, ScreenSpaceOcclusionDarkensCrevicesTowardsTheSampledReference) {
         gl::FrameRenderer other;
         other.render(scene, cam, kWidth, kHeight, m);
         other.render(scene, cam, kWidth, kHeight, m);
-        EXPECT_LE(test::compareImages(other.read(), occluded, 0, kWidth * kHeight / 1000, "ao-modes").differing, static_cast<std::uint64_t>(kWidth * kHeight / 1000))
-            << protocol::cullingModeName(mode);
+        // Against the CPU renderer's frame: the GL path's, but for rounding at silhouettes and in the depths the occlusion reads.
+        const int tolerance = test::cpuEngine() ? 3 : 0;
+        const auto budget = static_cast<std::uint64_t>(kWidth * kHeight / (test::cpuEngine() ? 100 : 1000));
+        EXPECT_LE(test::compareImages(other.read(), occluded, tolerance, budget, "ao-modes").differing, budget) << protocol::cullingModeName(mode);
     }
-    EXPECT_GT(withAo.glyphsDrawn(), 0u);
+    if (!test::cpuEngine()) {
+        EXPECT_GT(withAo.glyphsDrawn(), 0u);
+    }
 }
 
 // The cell outline: drawn over the shaded frame where no sphere is nearer, so every pixel it
@@ -95,7 +99,7 @@ TEST_F(AoGL, TheCellOutlineLiesOnTheCellsProjectedEdges) {
     const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b.inflated(3.0), double(kWidth) / kHeight);
     gl::FrameSettings fs;
     fs.background = kBackground;
-    gl::FrameRenderer r;
+    gl::FrameRenderer r(test::testEngine());
     r.render(scene, cam, kWidth, kHeight, fs);
     const view::Image plain = r.read();
     const std::vector<std::uint32_t> ids = r.readIds();

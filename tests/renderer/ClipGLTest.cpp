@@ -101,12 +101,14 @@ TEST_F(ClipGL, SlabsAndPlanesWholeOrCutOpenEqualTheReference) {
         gl::FrameSettings fs;
         fs.background = kBackground;
         fs.clip = c.clip;
-        gl::FrameRenderer fresh;
+        gl::FrameRenderer fresh(test::testEngine());
         const gl::FrameStats stats = fresh.render(scene, cam, kWidth, kHeight, fs);
         const view::Image want = reference(s, cam, c.clip);
         expectReference(fresh.read(true), want, c.name);
         EXPECT_GT(test::compareImages(want, unclipped, 10, 0, "").differing, static_cast<std::uint64_t>(kWidth * kHeight / 50)) << c.name << ": the clip shows";
-        EXPECT_GT(stats.culledByClip, 0u) << c.name;
+        if (!test::cpuEngine()) {
+            EXPECT_GT(stats.culledByClip, 0u) << c.name;
+        }
         // By centre: no pixel shows a sphere whose centre lies outside.
         if (!c.clip.cap) {
             const protocol::ClipPlanes planes = protocol::clipPlanes(c.clip);
@@ -132,11 +134,14 @@ TEST_F(ClipGL, AClipChangingUnderAWarmViewStaysExact) {
     const data::ParticleSet s = spheres();
     gl::Scene scene{data::ParticleSet(s)};
     const protocol::Camera cam = test::lookAt(s.origin + glm::dvec3(-20, 10, 28), s.origin, 40);
-    gl::FrameRenderer warm;
+    gl::FrameRenderer warm(test::testEngine());
     gl::FrameSettings fs;
     fs.background = kBackground;
     warm.render(scene, cam, kWidth, kHeight, fs);
-    ASSERT_GT(warm.render(scene, cam, kWidth, kHeight, fs).ownersDrawn, 0u);
+    const gl::FrameStats settled = warm.render(scene, cam, kWidth, kHeight, fs);
+    if (!test::cpuEngine()) {
+        ASSERT_GT(settled.ownersDrawn, 0u);
+    }
     const double x0 = s.origin.x;
     for (const protocol::Clip& clip : {slab(0, x0 - 5.0, x0 + 2.0, true), slab(0, x0 - 5.0, x0 + 1.0, true), slab(0, x0 - 5.0, x0 + 1.0, false),
                                        plane({0, 0, 1}, 0.5, true), protocol::Clip{}}) {
@@ -151,6 +156,7 @@ TEST_F(ClipGL, AClipChangingUnderAWarmViewStaysExact) {
 // Cells and blocks wholly outside are dropped before any test, in every culling mode: a thin
 // slab into a crystal reads few of its particles, and the picture is that of "none".
 TEST_F(ClipGL, ASlabIntoACrystalReadsOnlyWhatItKeeps) {
+    if (test::cpuEngine()) GTEST_SKIP() << "what the GL path's culling reads: the CPU renderer reads no cells";
     gl::Scene scene(data::generateSynthetic({"fcc", 30000, 2, 1.0}));
     const protocol::Box3 b = scene.bounds();
     const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b, double(kWidth) / kHeight);

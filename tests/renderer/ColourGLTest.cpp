@@ -104,18 +104,21 @@ TEST_F(ColourGL, AnotherColumnRecoloursTheOwnersAndKeepsThem) {
     const data::ParticleAttribute phi = field(s, "phi", 1.0f), psi = field(s, "psi", -0.3f);
     const auto a = columnFor(scene, phi), b = columnFor(scene, psi);
     const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight);
-    gl::FrameRenderer warm;
+    gl::FrameRenderer warm(test::testEngine());
     gl::FrameSettings fs;
     fs.background = kBackground;
     fs.column = a.get();
     warm.render(scene, cam, kWidth, kHeight, fs);
     const gl::FrameStats settled = warm.render(scene, cam, kWidth, kHeight, fs);
-    ASSERT_GT(settled.ownersDrawn, 0u);
+    const bool gl = !test::cpuEngine();  // owners are the GL path's: the CPU renderer keeps none
+    if (gl) {
+        ASSERT_GT(settled.ownersDrawn, 0u);
+    }
     auto expect = [&](const data::ParticleSet& withColumn, view::ColourMap map, const char* what) {
         SCOPED_TRACE(what);
         const test::ImageDiff d = test::compareImages(warm.read(), reference(withColumn, cam, map).image, 3, kWidth * kHeight / 200, std::string("switch-") + what);
         EXPECT_LE(d.differing, static_cast<std::uint64_t>(kWidth * kHeight / 200)) << "largest difference " << d.largest;
-        gl::FrameRenderer fresh;  // what a renderer that never saw the other colouring draws
+        gl::FrameRenderer fresh(test::testEngine());  // what a renderer that never saw the other colouring draws
         fresh.render(scene, cam, kWidth, kHeight, fs);
         EXPECT_EQ(test::compareImages(warm.read(), fresh.read(), 0, 0, "").differing, 0u);
     };
@@ -123,18 +126,24 @@ TEST_F(ColourGL, AnotherColumnRecoloursTheOwnersAndKeepsThem) {
     withPsi.attribute = psi;
     fs.column = b.get();
     const gl::FrameStats switched = warm.render(scene, cam, kWidth, kHeight, fs);
-    EXPECT_EQ(switched.ownersDrawn, settled.ownersDrawn) << "the owners were kept, recoloured";
-    EXPECT_EQ(switched.fillParticles, settled.fillParticles) << "no first-frame seeding";
+    if (gl) {
+        EXPECT_EQ(switched.ownersDrawn, settled.ownersDrawn) << "the owners were kept, recoloured";
+        EXPECT_EQ(switched.fillParticles, settled.fillParticles) << "no first-frame seeding";
+    }
     expect(withPsi, view::ColourMap::Viridis, "to psi");
     fs.colourMap = view::ColourMap::Coolwarm;
     const gl::FrameStats remapped = warm.render(scene, cam, kWidth, kHeight, fs);
-    EXPECT_EQ(remapped.ownersDrawn, settled.ownersDrawn);
-    EXPECT_EQ(remapped.glyphsDrawn(), switched.glyphsDrawn()) << "a map is shading only";
+    if (gl) {
+        EXPECT_EQ(remapped.ownersDrawn, settled.ownersDrawn);
+        EXPECT_EQ(remapped.glyphsDrawn(), switched.glyphsDrawn()) << "a map is shading only";
+    }
     expect(withPsi, view::ColourMap::Coolwarm, "coolwarm");
     fs.column = nullptr;  // the type colours again
     fs.colourMap = view::ColourMap::Viridis;
     const gl::FrameStats types = warm.render(scene, cam, kWidth, kHeight, fs);
-    EXPECT_EQ(types.ownersDrawn, settled.ownersDrawn);
+    if (gl) {
+        EXPECT_EQ(types.ownersDrawn, settled.ownersDrawn);
+    }
     expect(s, view::ColourMap::Viridis, "types");
     EXPECT_FLOAT_EQ(b->valueAt(0), psi.values[scene.keys()->keyOf[0]]) << "a pick reads a column's value back";
 }
@@ -149,7 +158,7 @@ TEST_F(ColourGL, AHiddenTypeIsNeitherDrawnNorAnOccluder) {
     cam.eye = {0, 0, 40};
     cam.target = {0, 0, 0};
     cam.fovYDegrees = 40;
-    gl::FrameRenderer warm;
+    gl::FrameRenderer warm(test::testEngine());
     gl::FrameSettings fs;
     fs.background = kBackground;
     warm.render(scene, cam, kWidth, kHeight, fs);
@@ -173,7 +182,9 @@ TEST_F(ColourGL, AHiddenTypeIsNeitherDrawnNorAnOccluder) {
     std::size_t shownHidden = 0;
     for (std::uint32_t id : warm.readIds()) shownHidden += id != 0 && scene.particles().typeOf(id - 1) == 0;
     EXPECT_EQ(shownHidden, 0u) << "pixels showing a hidden type's glyph";
-    EXPECT_GT(hidden.glyphsDrawn(), 0u);
+    if (!test::cpuEngine()) {
+        EXPECT_GT(hidden.glyphsDrawn(), 0u);
+    }
     warm.render(scene, cam, kWidth, kHeight, fs);
     check("type 0 hidden, again");
     fs.hiddenTypes[0] = 0u;

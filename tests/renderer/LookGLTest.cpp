@@ -61,7 +61,7 @@ TEST_F(LookGL, ScaledCovalentAndStyledTypesEqualTheReference) {
         gl::FrameSettings fs;
         fs.background = kBackground;
         fs.look = look;
-        gl::FrameRenderer r;
+        gl::FrameRenderer r(test::testEngine());
         r.render(scene, cam, kWidth, kHeight, fs);
         expectReference(r, s, cam, look, name);
         std::uint64_t n = 0;
@@ -86,7 +86,8 @@ TEST_F(LookGL, GrownSpheresKeepTheCullingExact) {
     // Close in, so cells just off screen hold spheres that grow into view, and sparse (a
     // spacing of 3 radii), so that grown spheres poke out past the boxes of those before them.
     const protocol::Camera start = protocol::dolly(protocol::namedView(protocol::ViewName::Iso, scene.bounds(), double(kWidth) / kHeight), 0.45);
-    gl::FrameRenderer culled, none;
+    // The test engine against the GL path's unculled picture: on the CPU renderer, its grown boxes.
+    gl::FrameRenderer culled(test::testEngine()), none;
     gl::FrameSettings s, n;
     n.culling = protocol::CullingMode::None;
     for (int f = 0; f < 8; ++f) {
@@ -96,8 +97,11 @@ TEST_F(LookGL, GrownSpheresKeepTheCullingExact) {
         const gl::FrameStats st = culled.render(scene, cam, kWidth, kHeight, s);
         none.render(scene, cam, kWidth, kHeight, n);
         SCOPED_TRACE(testing::Message() << "frame " << f << ", scale " << scale);
-        EXPECT_LE(test::compareImages(culled.read(), none.read(), 0, kWidth * kHeight / 2000, "look-grown").differing, static_cast<std::uint64_t>(kWidth * kHeight / 2000));
-        if (f == 4) {
+        // The CPU renderer against the GL path: shading's rounding and silhouettes' aside.
+        const int tolerance = test::cpuEngine() ? 3 : 0;
+        const auto budget = static_cast<std::uint64_t>(kWidth * kHeight / (test::cpuEngine() ? 400 : 2000));
+        EXPECT_LE(test::compareImages(culled.read(), none.read(), tolerance, budget, "look-grown").differing, budget);
+        if (f == 4 && !test::cpuEngine()) {
             EXPECT_GT(st.culledByHzb, 0u) << "the culling still culls";
         }
     }
@@ -121,15 +125,16 @@ TEST_F(LookGL, ATypeGrownThroughTheLayerInFrontOfItStaysDrawn) {
     styled.look.styles = {{"b", std::nullopt, 3.0}};
     none = styled;
     none.culling = protocol::CullingMode::None;
-    gl::FrameRenderer culled, reference;
+    gl::FrameRenderer culled(test::testEngine()), reference;
     gl::FrameSettings plain;
     culled.render(scene, cam, kWidth, kHeight, plain);  // warm, with b hidden behind a
     culled.render(scene, cam, kWidth, kHeight, plain);
     for (int f = 0; f < 2; ++f) {
         culled.render(scene, cam, kWidth, kHeight, styled);
         reference.render(scene, cam, kWidth, kHeight, none);
-        EXPECT_LE(test::compareImages(culled.read(), reference.read(), 0, kWidth * kHeight / 2000, "look-layers").differing,
-                  static_cast<std::uint64_t>(kWidth * kHeight / 2000)) << "frame " << f;
+        const int tolerance = test::cpuEngine() ? 3 : 0;
+        const auto budget = static_cast<std::uint64_t>(kWidth * kHeight / (test::cpuEngine() ? 400 : 2000));
+        EXPECT_LE(test::compareImages(culled.read(), reference.read(), tolerance, budget, "look-layers").differing, budget) << "frame " << f;
     }
     std::uint64_t shownB = 0;
     for (std::uint32_t id : culled.readIds()) shownB += id != 0 && scene.particles().typeOf(id - 1) == 1;

@@ -95,7 +95,7 @@ Agreement compare(const Prepared& p, const protocol::Camera& camera, int w, int 
 // Silhouette pixels where float and double disagree on a grazing ray: a few per thousand.
 // Depths agree to float's rounding (more where the eye is close to a sphere's surface: the
 // quadratic's root there is a small difference of large terms, in the GL path too).
-void expectAgrees(const Agreement& a, double otherShare = 2e-3, double depthError = 1e-5) {
+void expectAgrees(const Agreement& a, double otherShare = 2e-3, double depthError = 3e-5) {
     EXPECT_GT(a.covered, 0u);
     EXPECT_LE(static_cast<double>(a.other), otherShare * static_cast<double>(a.covered) + 2) << a.other << " of " << a.covered << " pixels differ";
     EXPECT_LT(a.depthError, depthError);

@@ -253,6 +253,7 @@ TEST_F(SphereGL, APickNamesTheParticleTheReferenceShowsAndTheHighlightRingsIt) {
 }
 
 TEST_F(SphereGL, SubPixelGlyphsBecomeOneFlatSplatEach) {
+    if (test::cpuEngine()) GTEST_SKIP() << "splats are the GL path's: the CPU renderer ray casts every glyph";
     data::ParticleSet s;
     for (int i = 0; i < 50; ++i) s.positions.emplace_back(static_cast<float>(i % 10) * 10.0f, static_cast<float>(i / 10) * 10.0f, 0.0f);
     s.types = {{"dust", 0.01f, {100, 150, 200, 255}}};

@@ -103,10 +103,11 @@ TEST(RenderCli, JpegExrAndCameraJson) {
     EXPECT_EQ(encode::readImageFile(dir.file("a.exr")).height, 48);
 }
 
-// The culling flags change the speed and the statistics, never the picture (PNG is lossless).
+// The culling flags change the speed and the statistics, never the picture (PNG is lossless);
+// nor does the engine: the CPU renderer's is the GL path's but for silhouettes' rounding.
 TEST(RenderCli, CullingModesGiveTheSamePicture) {
     test::TempDir dir;
-    const std::string data = "--data 'synthetic:crack?n=30000' --view iso --size 200x150 --frames 2";
+    const std::string data = "--data 'synthetic:crack?n=30000' --view iso --size 200x150 --frames 2 --renderer gl --splat-threshold 0";
     const CliRun none = runRender(data + " --culling none --out " + dir.file("none.png"));
     ASSERT_EQ(none.status, 0) << none.output;
     const view::Image reference = encode::readImageFile(dir.file("none.png"));
@@ -118,6 +119,13 @@ TEST(RenderCli, CullingModesGiveTheSamePicture) {
         // Equal-depth ties may flip a handful of pixels (CullingGLTest checks their depths).
         EXPECT_LE(test::compareImages(encode::readImageFile(out), reference, 0, 20, "cli-" + std::to_string(mode.size())).differing, 20u) << mode;
     }
+    const CliRun cpu = runRender(data + " --renderer cpu --cpu-threads 2 --out " + dir.file("cpu.png"));
+    ASSERT_EQ(cpu.status, 0) << cpu.output;
+    EXPECT_NE(cpu.output.find("renderer  cpu: ray cast on 2 threads"), std::string::npos) << cpu.output;
+    EXPECT_LE(test::compareImages(encode::readImageFile(dir.file("cpu.png")), reference, 2, 40, "cli-cpu").differing, 40u);
+    const CliRun bad = runRender(data + " --renderer vulkan --out " + dir.file("x.png"));
+    EXPECT_EQ(bad.status, 2);
+    EXPECT_NE(bad.output.find("--renderer must be auto, gl or cpu"), std::string::npos) << bad.output;
 }
 
 // The view state's colour and type options: a map and a range change the picture of a column,
@@ -203,8 +211,8 @@ TEST(RenderCli, PathReportsEachFramesStatistics) {
     test::TempDir dir;
     const std::string path = dir.file("orbit.json"), stats = dir.file("stats.json");
     std::ofstream(path) << R"({"orbit":{"axis":[0,1,0],"degrees":12,"duration":3}})";
-    const CliRun r = runRender("--data 'synthetic:fcc?n=4000' --size 96x72 --path " + path + " --path-frames 4 --stats-json " + stats + " --out " +
-                               dir.file("f%02d.png"));
+    const CliRun r = runRender("--data 'synthetic:fcc?n=4000' --renderer gl --size 96x72 --path " + path + " --path-frames 4 --stats-json " + stats +
+                               " --out " + dir.file("f%02d.png"));
     ASSERT_EQ(r.status, 0) << r.output;
     for (int k = 0; k < 4; ++k) EXPECT_NE(r.output.find("frame " + std::to_string(k) + " "), std::string::npos) << r.output;
     EXPECT_NE(r.output.find("frames    median of frames 2-4: frame "), std::string::npos) << r.output;
@@ -224,6 +232,19 @@ TEST(RenderCli, PathReportsEachFramesStatistics) {
     }
     EXPECT_EQ(frames[0].as_object().at("owners_drawn_first").to_number<double>(), 0.0) << "a first frame has no owners yet";
     EXPECT_GT(frames[3].as_object().at("owners_drawn_first").to_number<double>(), 0.0);
+    // The CPU renderer's frames say what the ray cast did instead.
+    const CliRun cpu = runRender("--data 'synthetic:fcc?n=4000' --renderer cpu --size 96x72 --path " + path + " --path-frames 4 --stats-json " + stats +
+                                 " --out " + dir.file("c%02d.png"));
+    ASSERT_EQ(cpu.status, 0) << cpu.output;
+    EXPECT_NE(cpu.output.find("frame 3    ray cast 108 tiles"), std::string::npos) << cpu.output;  // 96 x 72 in tiles of 8 x 8
+    const boost::json::value cpuStats = boost::json::parse(readText(stats));
+    for (const boost::json::value& f : cpuStats.as_array()) {
+        const boost::json::object& o = f.as_object();
+        EXPECT_EQ(o.at("renderer").as_string(), "cpu");
+        EXPECT_EQ(o.at("tiles").to_number<double>(), 108.0);
+        EXPECT_GT(o.at("spheres_tested").to_number<double>(), 0.0);
+        EXPECT_LE(o.at("tree_leaves").to_number<double>(), o.at("spheres_tested").to_number<double>() * 8);
+    }
     const CliRun bad = runRender("--data synthetic:fcc --stats-json " + stats + " --out " + dir.file("a.png"));
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.output.find("--stats-json needs --path"), std::string::npos) << bad.output;

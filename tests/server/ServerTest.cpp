@@ -340,7 +340,7 @@ TEST_F(Server, ACameraGetsAJpegOfTheAskedSizeThenALosslessStillEqualToGlyphcastR
 
     // The same camera through glyphcast-render.
     const std::string out = (test::outputDir() / "server-still-reference.png").string();
-    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) +
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) +
                                 "' --size 320x240 --culling none --out " + out + " > /dev/null";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     const view::Image reference = encode::readImageFile(out);
@@ -544,7 +544,8 @@ json::object waitForJob(unsigned short port, const std::string& id, std::chrono:
 
 std::string renderReference(const protocol::Camera& cam, int w, int h, const std::string& name, const std::string& extra = "") {
     const std::string out = (test::outputDir() / name).string();
-    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) + "' --size " +
+    const std::string engine = extra.find("--renderer") == std::string::npos ? " --renderer gl" : "";  // the fixture's server is GL's
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + engine + " --data '" + kData + "' --camera '" + protocol::cameraToJson(cam) + "' --size " +
                                 std::to_string(w) + "x" + std::to_string(h) + extra + " --out " + out + " > /dev/null";
     EXPECT_EQ(std::system(command.c_str()), 0) << command;
     return out;
@@ -677,7 +678,7 @@ TEST_F(Server, AJobAndGlyphcastRenderPathRenderTheSameFrames) {
     std::filesystem::remove_all(dir);
     std::filesystem::create_directories(dir);
     std::ofstream(dir / "path.json") << path;
-    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --data '" + kData + "' --path " + (dir / "path.json").string() +
+    const std::string command = std::string(GLYPHCAST_RENDER_EXE) + " --renderer gl --data '" + kData + "' --path " + (dir / "path.json").string() +
                                 " --path-frames 4 --size 96x72 --out " + (dir / "f%03d.png").string() + " > /dev/null";
     ASSERT_EQ(std::system(command.c_str()), 0) << command;
     ASSERT_EQ(waitForJob(port, id).at("state").as_string(), "done");
@@ -939,6 +940,36 @@ TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
     EXPECT_TRUE(image.rgba == encode::readImageFile(renderReference(cam, 200, 150, "http-16bit-reference.png", " --positions 16bit")).rgba);
     EXPECT_FALSE(image.rgba == encode::readImageFile(renderReference(cam, 200, 150, "http-float-reference.png")).rgba)
         << "quantizing moves some silhouette pixels: an image equal to the float one means the option was not applied";
+}
+
+// --renderer cpu: scenes held on the host with their trees, frames ray cast; a still is
+// glyphcast-render --renderer cpu's image, and /api/stats says which engine runs.
+TEST(ServerOptions, TheCpuRendererServesGlyphcastRendersCpuImage) {
+    service::ServiceConfig sc;
+    sc.datasets = {{"crack", kData}};
+    sc.renderer = protocol::RendererKind::Cpu;
+    service::RenderService service(sc);
+    net::NetConfig nc;
+    nc.port = 0;
+    nc.token.reset();
+    nc.webRoot = GLYPHCAST_WEB_ROOT;
+    net::HttpServer server(nc, service);
+    std::thread thread([&] { server.run(); });
+    const protocol::Box3 b{{0, 0, 0}, {240, 120, 60}};
+    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b, 4.0 / 3.0);
+    const HttpReply r = request(server.port(), http::verb::post, "/api/render",
+                                R"({"width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
+    const HttpReply stats = request(server.port(), http::verb::get, "/api/stats");
+    server.stop();
+    thread.join();
+    service.stop();
+    ASSERT_EQ(r.status, http::status::ok) << r.body;
+    const view::Image image = decodeBody(r.body);
+    const std::string reference = renderReference(cam, 200, 150, "http-cpu-reference.png", " --renderer cpu");
+    EXPECT_TRUE(image.rgba == encode::readImageFile(reference).rgba) << "the CPU server's still differs from glyphcast-render --renderer cpu";
+    const json::object o = json::parse(stats.body).as_object();
+    EXPECT_EQ(o.at("engine").as_string(), "cpu");
+    EXPECT_EQ(std::string(o.at("renderer").as_string()).rfind("cpu ray caster, ", 0), 0u) << stats.body;
 }
 
 TEST(ServerLimits, AFullServerRefusesAndShutdownSaysGoingAway) {

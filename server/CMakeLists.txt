@@ -64,7 +64,8 @@ target_include_directories(glyphcast_cli PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(glyphcast_cli PUBLIC Boost::program_options)
 glyphcast_warnings(glyphcast_cli)
 
-add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/RenderPath.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h)
+add_executable(glyphcast-render tools/RenderMain.cpp tools/RenderPath.h tools/RenderPath.cpp tools/Median.h tools/HugePages.h tools/FrameStatsReport.h
+                                tools/PeakMemory.h)
 target_link_libraries(glyphcast-render PRIVATE glyphcast_encode glyphcast_renderer glyphcast_protocol glyphcast_cli Boost::json)
 glyphcast_warnings(glyphcast-render)
 if(GLYPHCAST_HAVE_MPI)

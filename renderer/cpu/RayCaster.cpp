@@ -70,6 +70,9 @@ struct Frame {
     float margin;          // relative slack of the box tests (float rounding of large coordinates)
     float sceneScale;      // the largest coordinate's magnitude the boxes hold
     bool quantized;
+    // A slope's pixel coordinate: x = slope toPixel.x + toPixel.z (pixel centres at integers),
+    // y likewise with .y and .w.
+    glm::vec4 toPixel;
     const float* typeRadius;
     const std::uint32_t* hidden;
 };
@@ -187,7 +190,10 @@ struct Worker {
                 found[j] = s;
             }
             if (top + count > kStackDepth) std::abort();  // a tree is at most a few dozen levels deep
-            for (int j = 0; j < count; ++j) stack[top++] = found[j];
+            for (int j = 0; j < count; ++j) {
+                prefetch(found[j]);
+                stack[top++] = found[j];
+            }
         }
         write(t);
     }
@@ -195,6 +201,21 @@ struct Worker {
     // A leaf's spheres, eight lanes at once: drawn at all (type shown, inside the clip, radius,
     // in front of the near plane) and within the tile's slopes; the few that are go to
     // testSphere on the rows and columns they may cover.
+    // What taking `e` will read, asked of memory now: the children are taken in a few steps,
+    // and a large set's nodes and particles are rarely in cache (10^8 spheres: 1 GB).
+    void prefetch(const StackEntry& e) const {
+        if (SphereTree::leafCount(e.meta) == SphereTree::kInner) {
+            const char* node = reinterpret_cast<const char*>(&f.tree.nodes()[e.child]);
+            for (int line = 0; line < 4; ++line) __builtin_prefetch(node + 64 * line);
+        } else if (f.quantized) {
+            __builtin_prefetch(&f.set.quantized.offsets[e.child]);
+            __builtin_prefetch(&f.set.quantized.boxes[SphereTree::leafBlock(e.meta)]);
+        } else {
+            __builtin_prefetch(&f.set.positions[e.child]);
+            __builtin_prefetch(reinterpret_cast<const char*>(&f.set.positions[e.child]) + 64);
+        }
+    }
+
     void castLeaf(Tile& t, std::uint32_t first, std::uint32_t meta) {
         ++stats.leaves;
         const data::ParticleSet& set = f.set;
@@ -258,10 +279,12 @@ struct Worker {
             candidates &= candidates - 1;
             int row0 = 0, row1 = t.rows - 1, c0 = 0, c1 = t.cols - 1;
             if (!((crosses >> k) & 1)) {
-                while (c0 <= c1 && t.slopeX[c0] < lx[k]) ++c0;
-                while (c1 >= c0 && t.slopeX[c1] > hx[k]) --c1;
-                while (row0 <= row1 && t.slopeY[row0] < ly[k]) ++row0;
-                while (row1 >= row0 && t.slopeY[row1] > hy[k]) --row1;
+                // The pixels whose centres' slopes lie within [lo, hi]: the slope's pixel
+                // coordinate, widened by a thousandth of a pixel (the ray test decides the rest).
+                c0 = std::max(c0, static_cast<int>(std::ceil(fmaf(lx[k], f.toPixel.x, f.toPixel.z) - 1e-3f)) - t.x0);
+                c1 = std::min(c1, static_cast<int>(std::floor(fmaf(hx[k], f.toPixel.x, f.toPixel.z) + 1e-3f)) - t.x0);
+                row0 = std::max(row0, static_cast<int>(std::ceil(fmaf(ly[k], f.toPixel.y, f.toPixel.w) - 1e-3f)) - t.y0);
+                row1 = std::min(row1, static_cast<int>(std::floor(fmaf(hy[k], f.toPixel.y, f.toPixel.w) + 1e-3f)) - t.y0);
                 if (c0 > c1 || row0 > row1) continue;
             }
             ++stats.spheres;
@@ -277,7 +300,11 @@ struct Worker {
         const F8 cc = splat(glm::dot(c, c) - r * r);
         const F8 nearW = splat(v.nearPlane), zero = splat(0.0f), minus = splat(-1.0f);
         const I8 ids = splatI(id);
+        // Rows whose pixels all hold a hit nearer than the sphere's nearest point are passed over
+        // (most of a row's rays, once a tile's first layer is in: the spheres behind it).
+        const float nearest = -c.z - r;
         for (int row = row0; row <= row1; ++row) {
+            if (nearest > hmax(select(cols, t.bestW[row], zero))) continue;
             const F8 dx = t.dx[row], dy = t.dy[row], dz = t.dz[row];
             const F8 b = fmadd(cx, dx, fmadd(cy, dy, cz * dz));
             const F8 lx = b * dx - cx, ly = b * dy - cy, lz = b * dz - cz;
@@ -447,7 +474,10 @@ CastStats RayCaster::cast(const SphereTree& tree, const data::ParticleSet& set, 
         image->viewDepth.clear();
     }
     Frame f{tree, set, look, v, normals, out, shade, image, width, height, (width + kTile - 1) / kTile, (height + kTile - 1) / kTile, {}, {}, 4e-6f, 0.0f,
-            set.isQuantized(), look.typeRadius.data(), look.hiddenTypes.data()};
+            set.isQuantized(), glm::vec4(0.0f), look.typeRadius.data(), look.hiddenTypes.data()};
+    // slope = ((x + 0.5) / W * 2 - 1) / projScale, so x = (slope projScale + 1) W / 2 - 0.5.
+    f.toPixel = glm::vec4(v.projScale.x * 0.5f * static_cast<float>(width), v.projScale.y * 0.5f * static_cast<float>(height), 0.5f * static_cast<float>(width) - 0.5f,
+                          0.5f * static_cast<float>(height) - 0.5f);
     for (int a = 0; a < 3; ++a) f.axis[a] = glm::vec3(v.viewRotation[0][a], v.viewRotation[1][a], v.viewRotation[2][a]);
     f.eye = glm::dvec3(v.eyeHigh) + glm::dvec3(v.eyeLow);
     glm::vec3 lo(kInf), hi(-kInf);
@@ -460,12 +490,28 @@ CastStats RayCaster::cast(const SphereTree& tree, const data::ParticleSet& set, 
     for (int a = 0; a < 3; ++a) f.sceneScale = std::max({f.sceneScale, std::abs(lo[a]), std::abs(hi[a])});
     f.sceneScale += look.boxGrow;
     const int tiles = f.tilesX * f.tilesY;
+    // Tiles in Morton order: the tiles a thread takes one after the other are neighbours in both
+    // directions, so the nodes and particles one read are still in cache for the next (a large
+    // set's tree and particles are far larger than any cache).
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> order;  // (Morton code, tile)
+    order.reserve(static_cast<std::size_t>(tiles));
+    for (int ty = 0; ty < f.tilesY; ++ty)
+        for (int tx = 0; tx < f.tilesX; ++tx) {
+            std::uint32_t code = 0;
+            for (int b = 0; b < 16; ++b)
+                code |= ((static_cast<std::uint32_t>(tx) >> b) & 1u) << (2 * b) | ((static_cast<std::uint32_t>(ty) >> b) & 1u) << (2 * b + 1);
+            order.emplace_back(code, static_cast<std::uint32_t>(ty * f.tilesX + tx));
+        }
+    std::sort(order.begin(), order.end());
     std::atomic<int> next{0};
     const unsigned threads = std::min<unsigned>(threads_, static_cast<unsigned>(tiles));
     std::vector<CastStats> parts(threads);
     auto work = [&](unsigned k) {
         auto worker = std::make_unique<Worker>(Worker{f, {}, {}});
-        for (int tile; (tile = next.fetch_add(1, std::memory_order_relaxed)) < tiles;) worker->castTile(tile % f.tilesX, tile / f.tilesX);
+        for (int i; (i = next.fetch_add(1, std::memory_order_relaxed)) < tiles;) {
+            const int tile = static_cast<int>(order[static_cast<std::size_t>(i)].second);
+            worker->castTile(tile % f.tilesX, tile / f.tilesX);
+        }
         parts[k] = worker->stats;
     };
     std::vector<std::thread> pool;

@@ -216,6 +216,14 @@ std::vector<ViewCase> measureAcross(const std::string& spec, const data::Particl
             gl::FrameSettings unculled;
             unculled.culling = protocol::CullingMode::None;
             add("culling", "none", render(renderer, scene, unculled));
+            // The other engine: the CPU ray caster (docs/RENDERING.md, "The CPU renderer"), on the
+            // same scene and on a host scene of 16-bit positions, as a server without a GPU holds it.
+            {
+                gl::FrameRenderer cpu(protocol::RendererKind::Cpu);
+                add("renderer", "cpu ray caster", render(cpu, scene, defaults));
+                gl::Scene host(data::ParticleSet(set), {15, 15, 15}, data::PositionStorage::Quantized16, 0, true, gl::Residency::Host);
+                add("renderer", "cpu, 16-bit positions", render(cpu, host, defaults));
+            }
             // The default frame, rendered once: its splat row, and what is coded and compared below.
             const Rendered frame = render(renderer, scene, defaults);
             for (float px : {0.0f, 0.5f, 1.0f, 2.0f}) {

@@ -85,6 +85,7 @@ struct Row {
     Measurement none, cell, vertex, both, uncached, oracle;
     Measurement orbit1, orbit5;  // "both" on 1- and 5-degree orbits from the row's camera
     Measurement held1, held5;    // each of those orbits' cameras held still (rendered twice, the second timed)
+    Measurement cpu, cpuOrbit1;  // the CPU renderer (docs/RENDERING.md), the camera held and on the 1-degree orbit
 };
 
 struct OrbitMeasurement {
@@ -137,8 +138,9 @@ Measurement fromFrames(const std::vector<gl::FrameStats>& frames) {
 // beside it, each of its cameras held still: an orbit sees more of some data than its first
 // camera does (a slab seen end-on shows its long faces once it turns), so the fair question,
 // whether culling holds while the camera moves, compares each frame with its own camera held.
-OrbitMeasurement measureOrbit(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, double degrees) {
-    gl::FrameRenderer moving, held;
+OrbitMeasurement measureOrbit(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, double degrees,
+                              protocol::RendererKind engine = protocol::RendererKind::Gl) {
+    gl::FrameRenderer moving(engine), held(engine);
     std::vector<gl::FrameStats> timed, still;
     for (int f = 0; f < frames; ++f) {
         const protocol::Camera c = protocol::orbit(cam, glm::radians(degrees * f), 0.0);
@@ -151,8 +153,9 @@ OrbitMeasurement measureOrbit(gl::Scene& scene, const protocol::Camera& cam, int
     return {fromFrames(timed), fromFrames(still)};
 }
 
-Measurement measure(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, bool oracle) {
-    gl::FrameRenderer r;
+Measurement measure(gl::Scene& scene, const protocol::Camera& cam, int size, const gl::FrameSettings& s, int frames, bool oracle,
+                    protocol::RendererKind engine = protocol::RendererKind::Gl) {
+    gl::FrameRenderer r(engine);
     std::vector<gl::FrameStats> timed;
     for (int f = 0; f < frames + 2; ++f) {
         const gl::FrameStats stats = r.render(scene, cam, size, size, s);
@@ -266,6 +269,7 @@ Row measureRow(gl::Scene& scene, const DataSetSpec& d, std::uint64_t count, cons
     s.caching = false;
     row.uncached = measure(scene, camera, a.size, s, a.frames, false);
     s.caching = true;
+    row.cpu = measure(scene, camera, a.size, s, a.frames, false, protocol::RendererKind::Cpu);
     if (a.orbitFrames > 0) {
         OrbitMeasurement o = measureOrbit(scene, camera, a.size, s, a.orbitFrames, 1.0);
         row.orbit1 = o.moving;
@@ -273,6 +277,7 @@ Row measureRow(gl::Scene& scene, const DataSetSpec& d, std::uint64_t count, cons
         o = measureOrbit(scene, camera, a.size, s, a.orbitFrames, 5.0);
         row.orbit5 = o.moving;
         row.held5 = o.held;
+        row.cpuOrbit1 = measureOrbit(scene, camera, a.size, s, a.orbitFrames, 1.0, protocol::RendererKind::Cpu).moving;
     }
     std::fprintf(stderr, "  %s %s: none %.2f fps, both %.2f fps, oracle %.2f fps; orbits %.1f / %.1f ms a frame (still %.1f)\n", row.set.c_str(),
                  row.view.c_str(), row.none.fps, row.both.fps, row.oracle.fps, row.orbit1.medianMs, row.orbit5.medianMs, row.both.medianMs);
@@ -280,30 +285,34 @@ Row measureRow(gl::Scene& scene, const DataSetSpec& d, std::uint64_t count, cons
 }
 
 void printTable8(const std::vector<Row>& rows, const Table8Args& a) {
-    std::printf("\n| data | particles | view | none | cell | vertex | both | both, no caching | oracle | cells visible %% | glyphs drawn | both / none | both ms / oracle ms |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+    std::printf("\n| data | particles | view | none | cell | vertex | both | both, no caching | oracle | cells visible %% | glyphs drawn | both / none | both ms / oracle ms "
+                "| cpu renderer | cpu / both |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     for (const Row& r : rows)
-        std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %llu | %.1fx | %.2f |\n", r.set.c_str(),
+        std::printf("| %s | %llu | %s | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f | %llu | %.1fx | %.2f | %.2f | %.2fx |\n", r.set.c_str(),
                     static_cast<unsigned long long>(r.particles), r.view.c_str(), r.none.fps, r.cell.fps, r.vertex.fps, r.both.fps, r.uncached.fps,
                     r.oracle.fps, r.both.last.cellsVisiblePercent(), static_cast<unsigned long long>(r.both.last.glyphsDrawn()),
-                    r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs);
-    std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s\n", a.frames,
-                "a frame of only the glyphs owning a pixel of the exact image.");
+                    r.none.medianMs / r.both.medianMs, r.both.medianMs / r.oracle.medianMs, r.cpu.fps, r.both.medianMs / r.cpu.medianMs);
+    std::printf("\nfps = 1000 / median frame wall time over %d frames after 2 warm-up frames. oracle: %s cpu renderer: the CPU ray caster, which culls "
+                "nothing (docs/RENDERING.md, \"The CPU renderer\").\n",
+                a.frames, "a frame of only the glyphs owning a pixel of the exact image.");
     if (a.orbitFrames == 0) return;
     std::printf("\nA moving camera (both): orbits of %d frames about the view's up axis, medians of frames %d-%d, beside the still camera.\n\n", a.orbitFrames,
                 kUncountedOrbitFrames + 1, a.orbitFrames);
     std::printf("\"still\": the row's camera held still; \"held\": each orbit camera held still (the median of those frames).\n\n");
     std::printf("| data | view | still ms | still glyphs | 1 deg ms | 1 deg glyphs | 1 deg / still ms | 1 deg / still glyphs | 1 deg / held ms | 1 deg / held glyphs "
-                "| 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | 5 deg / held ms | 5 deg / held glyphs | cells visible %% still / 1 / 5 deg |\n");
-    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
+                "| 5 deg ms | 5 deg glyphs | 5 deg / still ms | 5 deg / still glyphs | 5 deg / held ms | 5 deg / held glyphs | cells visible %% still / 1 / 5 deg "
+                "| cpu renderer 1 deg ms | 1 deg ms, both / cpu |\n");
+    std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
     auto ratio = [](double x, double y) { return y > 0 ? x / y : 0.0; };
     for (const Row& r : rows)
-        std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f / %.1f |\n",
+        std::printf("| %s | %s | %.1f | %.0f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f | %.0f | %.2f | %.2f | %.2f | %.2f | %.1f / %.1f / %.1f | %.1f | %.2fx |\n",
                     r.set.c_str(), r.view.c_str(), r.both.medianMs, r.both.medianGlyphs, r.orbit1.medianMs, r.orbit1.medianGlyphs,
                     ratio(r.orbit1.medianMs, r.both.medianMs), ratio(r.orbit1.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit1.medianMs, r.held1.medianMs),
                     ratio(r.orbit1.medianGlyphs, r.held1.medianGlyphs), r.orbit5.medianMs, r.orbit5.medianGlyphs, ratio(r.orbit5.medianMs, r.both.medianMs),
                     ratio(r.orbit5.medianGlyphs, r.both.medianGlyphs), ratio(r.orbit5.medianMs, r.held5.medianMs),
-                    ratio(r.orbit5.medianGlyphs, r.held5.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent);
+                    ratio(r.orbit5.medianGlyphs, r.held5.medianGlyphs), r.both.medianCellsPercent, r.orbit1.medianCellsPercent, r.orbit5.medianCellsPercent,
+                    r.cpuOrbit1.medianMs, ratio(r.orbit1.medianMs, r.cpuOrbit1.medianMs));
 }
 
 void writeTable8Json(const std::vector<Row>& rows, const Table8Args& a, const std::string& renderer) {
@@ -320,12 +329,14 @@ void writeTable8Json(const std::vector<Row>& rows, const Table8Args& a, const st
         writeMeasurement(out, "vertex", r.vertex, false);
         writeMeasurement(out, "both", r.both, false);
         writeMeasurement(out, "both_no_caching", r.uncached, false);
-        writeMeasurement(out, "oracle", r.oracle, a.orbitFrames == 0);
+        writeMeasurement(out, "oracle", r.oracle, false);
+        writeMeasurement(out, "cpu", r.cpu, a.orbitFrames == 0);
         if (a.orbitFrames > 0) {
             writeMeasurement(out, "both_orbit_1deg", r.orbit1, false);
             writeMeasurement(out, "both_orbit_1deg_held", r.held1, false);
             writeMeasurement(out, "both_orbit_5deg", r.orbit5, false);
-            writeMeasurement(out, "both_orbit_5deg_held", r.held5, true);
+            writeMeasurement(out, "both_orbit_5deg_held", r.held5, false);
+            writeMeasurement(out, "cpu_orbit_1deg", r.cpuOrbit1, true);
         }
         out << "    }" << (i + 1 < rows.size() ? ",\n" : "\n");
     }

@@ -1,6 +1,7 @@
 // glyphcast-bench memory: host and GPU bytes per particle for every loader and load option.
 
 #include "server/tools/Bench.h"
+#include "server/tools/PeakMemory.h"
 #include "server/tools/CommandLine.h"
 #include "server/tools/Median.h"
 
@@ -132,11 +133,7 @@ void writeMmpld(const std::string& path, std::size_t n, bool withRadiusAndColour
 } // namespace
 
 // Peak resident memory of this process so far, in bytes.
-double peakRssBytes() {
-    rusage u{};
-    getrusage(RUSAGE_SELF, &u);
-    return static_cast<double>(u.ru_maxrss) * 1024.0;
-}
+double peakRssBytes() { return peakResidentBytes(); }
 
 // --data SPEC --positions P: the build on 1 thread and on `threads`, then a frame; peak memory.
 int buildAndPeak(const std::string& spec, data::PositionStorage storage, unsigned threads, int runs) {

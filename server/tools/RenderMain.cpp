@@ -2,6 +2,7 @@
 
 #include "server/tools/CommandLine.h"
 #include "server/tools/HugePages.h"
+#include "server/tools/PeakMemory.h"
 #include "server/tools/RenderPath.h"
 #include "server/tools/Median.h"
 #include "protocol/CameraJson.h"
@@ -381,6 +382,7 @@ void printStill(const RenderArgs& a, const data::ParticleSource& source, const S
     std::printf("time      load %.1f ms, context %.1f ms, grid and upload %.1f ms, frame %.1f ms, readback %.1f ms, write %.1f ms\n", t.loadMs,
                 t.contextMs, t.uploadMs, stats.wallMs, t.readMs, t.writeMs);
     if (t.laterFrames.size() > 1) std::printf("frames    median of frames 2-%d: %.1f ms\n", a.frames, tools::median(t.laterFrames));
+    std::printf("memory    peak resident %.0f MB (VmHWM)\n", tools::peakResidentBytes() / 1e6);
     std::printf("wrote     %s\n", a.outPath.c_str());
 }
 

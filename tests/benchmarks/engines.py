@@ -16,40 +16,11 @@ Medians over --runs, and the ratios cpu over gl, printed as a markdown table.
 import argparse
 import json
 import os
-import socket
 import statistics
 import subprocess
 import tempfile
-import time
-import urllib.request
 
-
-def free_port():
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-class Server:
-    def __init__(self, exe, data, engine):
-        self.port = free_port()
-        self.proc = subprocess.Popen([exe, "--data", f"bench={data}", "--port", str(self.port), "--token", "none", "--jobs-dir", "none",
-                                      "--renderer", engine], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        for _ in range(1200):
-            try:
-                self.info = self.stats()
-                return
-            except OSError:
-                time.sleep(0.1)
-        raise RuntimeError("the server did not start")
-
-    def stats(self):
-        with urllib.request.urlopen(f"http://127.0.0.1:{self.port}/api/stats", timeout=5) as r:
-            return json.load(r)
-
-    def stop(self):
-        self.proc.terminate()
-        self.proc.wait(30)
+from playback import Server  # a glyphcast-server on a free port of 127.0.0.1, no token, no jobs
 
 
 def loadtest(exe, port, args):
@@ -78,8 +49,8 @@ def main():
     names = {}
     for run in range(a.runs):
         for engine in ("gl", "cpu"):
-            s = Server(server_exe, a.data, engine)
-            names[engine] = s.info.get("renderer", engine)
+            s = Server(server_exe, a.data, ["--renderer", engine])
+            names[engine] = s.stats().get("renderer", engine)
             loadtest(load, s.port, ["--clients", "1", "--duration", "3", "--size", a.size, "--rate", "0", "--step", "2"])  # warm: shaders, caches
             drag = loadtest(load, s.port, ["--clients", "1", "--duration", str(a.duration), "--size", a.size, "--rate", "0", "--step", "2"])
             crowd = loadtest(load, s.port, ["--clients", str(a.viewers), "--duration", str(a.duration), "--size", a.viewer_size])

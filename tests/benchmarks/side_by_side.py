@@ -73,14 +73,13 @@ def camera(lo, hi):
 
 
 def run(cmd, env=None):
-    """Runs cmd; returns (stdout, wall seconds, peak RSS in MB)."""
+    """Runs cmd; returns (stdout, wall seconds). Peak memory is each program's own (VmHWM): a
+    child's ru_maxrss would keep this process's, which holds the data, from before the exec."""
     t0 = time.monotonic()
-    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
-    out = p.stdout.read()
-    _, status, usage = os.wait4(p.pid, 0)
-    if status != 0:
-        sys.exit(f"failed ({status}): {' '.join(cmd)}\n{out}")
-    return out, time.monotonic() - t0, usage.ru_maxrss / 1024.0
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    if p.returncode != 0:
+        sys.exit(f"failed ({p.returncode}): {' '.join(cmd)}\n{p.stdout}")
+    return p.stdout, time.monotonic() - t0
 
 
 def number(pattern, text):
@@ -112,7 +111,7 @@ def main():
 
     if a.data:
         data, embree = a.data, False
-        orbit = {"orbit": {"axis": [0, 0, 1], "degrees": a.frames, "duration": a.frames, "fov": 30}}
+        orbit = {"orbit": {"axis": [0, 1, 0], "degrees": a.frames, "duration": a.frames, "fov": 30}}
         still = ["--view", "iso"]
     else:
         t0 = time.monotonic()
@@ -141,20 +140,20 @@ def main():
             args = ["./embree_spheres", "fcc.f32", str(RADIUS), *map(str, eye), *map(str, target), "30", str(a.size), str(a.frames + 1), "1"]
             for packets in ("0", "1"):
                 name = "embree, packets of 16" if packets == "1" else "embree, one ray at a time"
-                out, wall, rss = run(args, env=dict(os.environ, EMBREE_PACKETS=packets))
+                out, wall = run(args, env=dict(os.environ, EMBREE_PACKETS=packets))
                 add(name, "orbit_ms", number(r"median of frames [0-9.]+: ([0-9.]+) ms", out))
                 add(name, "build_ms", number(r"BVH build ([0-9.]+) ms", out))
-                add(name, "peak_rss_mb", rss)
+                add(name, "peak_rss_mb", number(r"peak resident ([0-9.]+) MB", out))
         for engine in renderers:
             name = f"glyphcast {engine}"
             common = [render, "--data", data, "--size", size, "--renderer", engine, "--positions", a.positions]
-            out, wall, rss = run(common + ["--path", "orbit.json", "--fps", "1", "--out", f"frames/{engine}%05d.png"])
+            out, wall = run(common + ["--path", "orbit.json", "--fps", "1", "--out", f"frames/{engine}%05d.png"])
             add(name, "orbit_ms", number(r"per frame \(median\) render and readback ([0-9.]+) ms", out))
-            out, wall, rss = run(common + still + ["--frames", "4", "--out", f"still-{engine}.png"])
+            out, wall = run(common + still + ["--frames", "4", "--out", f"still-{engine}.png"])
             add(name, "still_ms", number(r"median of frames 2-4: ([0-9.]+) ms", out))
-            add(name, "peak_rss_mb", rss)
-            out, wall, rss = run(common + still + ["--frames", "1", "--out", f"first-{engine}.png"])
-            load = number(r"load ([0-9.]+) ms", out)
+            add(name, "peak_rss_mb", number(r"peak resident ([0-9.]+) MB", out))
+            out, wall = run(common + still + ["--frames", "1", "--out", f"first-{engine}.png"])
+            load = number(r"time +load ([0-9.]+) ms", out)
             ready = number(r"grid and upload ([0-9.]+) ms", out)
             first = number(r"frame ([0-9.]+) ms, readback", out)
             add(name, "load_ms", load)

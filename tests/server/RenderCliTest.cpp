@@ -271,6 +271,15 @@ TEST(BenchCli, Table8HasMovingCameraColumns) {
         EXPECT_GT(m.at("median_glyphs_drawn").to_number<double>(), 0.0) << column;
         EXPECT_TRUE(m.at("last_frame").as_object().contains("cells_visible_percent")) << column;
     }
+    // The CPU renderer beside them: the same camera held and orbiting, its rays' statistics.
+    EXPECT_NE(r.output.find("| cpu renderer | cpu / both |"), std::string::npos) << r.output;
+    for (const char* column : {"cpu", "cpu_orbit_1deg"}) {
+        ASSERT_TRUE(row.contains(column)) << column;
+        const boost::json::object& m = row.at(column).as_object();
+        EXPECT_GT(m.at("median_ms").to_number<double>(), 0.0) << column;
+        EXPECT_EQ(m.at("last_frame").at("renderer").as_string(), "cpu") << column;
+        EXPECT_EQ(m.at("last_frame").at("tiles").to_number<double>(), 144.0) << column;  // 96 x 96 in tiles of 8 x 8
+    }
     const CliRun bad = runTool(GLYPHCAST_BENCH_EXE, "table8 --orbit-frames 2");
     EXPECT_EQ(bad.status, 2);
     EXPECT_NE(bad.output.find("--orbit-frames 0 or 3..1000"), std::string::npos) << bad.output;
@@ -320,7 +329,8 @@ TEST(BenchCli, AccuracyTableCoversEveryKnob) {
     for (const char* set : {"synthetic:crack?n=5000", "synthetic:liquid?n=3000"})
         for (const char* view : {"near", "far"}) {
             const std::string at = std::string("| ") + set + " | " + view + " | ";
-            for (const char* row : {"reference | all ray cast | ", "splat threshold | 0.5 px (default) | ", "splat threshold | 1 px | ", "positions | 16-bit | ",
+            for (const char* row : {"reference | all ray cast | ", "renderer | cpu ray caster | ", "renderer | cpu, 16-bit positions | ",
+                                    "splat threshold | 0.5 px (default) | ", "splat threshold | 1 px | ", "positions | 16-bit | ",
                                     "JPEG 4:2:0 | q80 | ", "clipping | plane, capped | ", "clipping | plane, whole spheres | ", "ambient occlusion | screen-space | ",
                                     "rendered, before coding | ",
                                     "JPEG q80 (balanced) | ", "JPEG q60, half scale (fast) | ", "the still (PNG), 300 ms after the drag | "})

@@ -917,10 +917,9 @@ TEST_F(Server, TheJobFolderSizeLimitDeletesTheOldestFinishedJobsFirst) {
 // Its own server of one seat: a second viewer is turned away; stopping the server closes
 // every WebSocket with "going away" (as SIGINT/SIGTERM do in glyphcast-server).
 // --positions 16bit: the server's scenes are quantized as glyphcast-render's are.
-TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
-    service::ServiceConfig sc;
-    sc.datasets = {{"crack", kData}};
-    sc.positions = data::PositionStorage::Quantized16;
+// A server of `sc` of its own: the answers to POST /api/render of an iso still at 200 x 150, and
+// to GET /api/stats after it.
+std::pair<HttpReply, HttpReply> isoStillOfItsOwn(const service::ServiceConfig& sc, protocol::Camera& cam) {
     service::RenderService service(sc);
     net::NetConfig nc;
     nc.port = 0;
@@ -929,12 +928,21 @@ TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
     net::HttpServer server(nc, service);
     std::thread thread([&] { server.run(); });
     const protocol::Box3 b{{0, 0, 0}, {240, 120, 60}};
-    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b, 4.0 / 3.0);
-    const HttpReply r = request(server.port(), http::verb::post, "/api/render",
-                                R"({"width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
+    cam = protocol::namedView(protocol::ViewName::Iso, b, 4.0 / 3.0);
+    HttpReply r = request(server.port(), http::verb::post, "/api/render", R"({"width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
+    HttpReply stats = request(server.port(), http::verb::get, "/api/stats");
     server.stop();
     thread.join();
     service.stop();
+    return {std::move(r), std::move(stats)};
+}
+
+TEST(ServerOptions, QuantizedPositionsServeTheSameImageAsGlyphcastRender) {
+    service::ServiceConfig sc;
+    sc.datasets = {{"crack", kData}};
+    sc.positions = data::PositionStorage::Quantized16;
+    protocol::Camera cam;
+    const HttpReply r = isoStillOfItsOwn(sc, cam).first;
     ASSERT_EQ(r.status, http::status::ok) << r.body;
     const view::Image image = decodeBody(r.body);
     EXPECT_TRUE(image.rgba == encode::readImageFile(renderReference(cam, 200, 150, "http-16bit-reference.png", " --positions 16bit")).rgba);
@@ -948,21 +956,8 @@ TEST(ServerOptions, TheCpuRendererServesGlyphcastRendersCpuImage) {
     service::ServiceConfig sc;
     sc.datasets = {{"crack", kData}};
     sc.renderer = protocol::RendererKind::Cpu;
-    service::RenderService service(sc);
-    net::NetConfig nc;
-    nc.port = 0;
-    nc.token.reset();
-    nc.webRoot = GLYPHCAST_WEB_ROOT;
-    net::HttpServer server(nc, service);
-    std::thread thread([&] { server.run(); });
-    const protocol::Box3 b{{0, 0, 0}, {240, 120, 60}};
-    const protocol::Camera cam = protocol::namedView(protocol::ViewName::Iso, b, 4.0 / 3.0);
-    const HttpReply r = request(server.port(), http::verb::post, "/api/render",
-                                R"({"width":200,"height":150,"format":"png","camera":)" + protocol::cameraToJson(cam) + "}");
-    const HttpReply stats = request(server.port(), http::verb::get, "/api/stats");
-    server.stop();
-    thread.join();
-    service.stop();
+    protocol::Camera cam;
+    const auto [r, stats] = isoStillOfItsOwn(sc, cam);
     ASSERT_EQ(r.status, http::status::ok) << r.body;
     const view::Image image = decodeBody(r.body);
     const std::string reference = renderReference(cam, 200, 150, "http-cpu-reference.png", " --renderer cpu");

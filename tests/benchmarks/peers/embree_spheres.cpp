@@ -21,7 +21,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <string>
-#include <sys/resource.h>
 #include <thread>
 #include <vector>
 
@@ -164,10 +163,13 @@ int main(int argc, char** argv) {
     }
     std::vector<double> later(times.begin() + (times.size() > 1 ? 1 : 0), times.end());
     std::sort(later.begin(), later.end());
-    rusage usage{};
-    getrusage(RUSAGE_SELF, &usage);
-    std::printf("RESULT embree%s median of frames %d..%d: %.1f ms; peak RSS %.0f MB\n", packets ? ", packets of 16," : "", times.size() > 1 ? 1 : 0, frames - 1,
-                later.empty() ? 0.0 : later[later.size() / 2], static_cast<double>(usage.ru_maxrss) / 1024.0);
+    // The peak of this address space (VmHWM), not getrusage's, which keeps a parent's from before exec.
+    double peakMb = 0;
+    std::ifstream status("/proc/self/status");
+    for (std::string line; std::getline(status, line);)
+        if (line.rfind("VmHWM:", 0) == 0) peakMb = std::stod(line.substr(6)) / 1024.0;
+    std::printf("RESULT embree%s median of frames %d..%d: %.1f ms; peak resident %.0f MB\n", packets ? ", packets of 16," : "", times.size() > 1 ? 1 : 0,
+                frames - 1, later.empty() ? 0.0 : later[later.size() / 2], peakMb);
     if (argc > 13) {
         std::ofstream out(argv[13], std::ios::binary);
         out << "P6\n" << size << " " << size << "\n255\n";

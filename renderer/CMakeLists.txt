@@ -113,6 +113,8 @@ glyphcast_warnings(glyphcast_view)
 # Its inner loops are 8-lane vectors: AVX2 and FMA where the build machine runs them (a
 # glyphcast build runs where it was built: deploy/build.sh), plain arrays elsewhere.
 add_library(glyphcast_cpu STATIC
+  cpu/CastLook.h
+  cpu/CastLook.cpp
   cpu/RayCaster.h
   cpu/RayCaster.cpp
   cpu/Shading.h

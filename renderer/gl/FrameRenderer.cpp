@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <chrono>
-#include <limits>
 #include <stdexcept>
 
 namespace glyphcast::gl {
@@ -724,44 +723,15 @@ FrameStats FrameRenderer::renderOwners(const FrameSettings& s) {
 }
 
 view::Image FrameRenderer::read(bool withDepth) const {
-    if (!hostFrame_) return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f);
-    view::Image image = hostImage_;
-    if (withDepth) {  // as GBuffer::read: view distances, rows top-down, +inf where empty
-        const int w = layers_.width, h = layers_.height;
-        image.viewDepth.resize(layers_.depth.size());
-        for (int y = 0; y < h; ++y)
-            for (int x = 0; x < w; ++x) {
-                const std::size_t from = static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
-                const float d = layers_.depth[from];
-                image.viewDepth[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
-                    layers_.ids[from] != 0 && d > 0.0f ? view_.nearPlane / d : std::numeric_limits<float>::infinity();
-            }
-    }
-    return image;
+    if (hostFrame_) return readHostFrame(withDepth);
+    return gbuffer_->read(withDepth ? view_.nearPlane : 0.0f);
 }
 
-std::vector<std::uint32_t> FrameRenderer::readIds() const {
-    if (!hostFrame_) return gbuffer_->readIds();
-    const int w = layers_.width, h = layers_.height;
-    std::vector<std::uint32_t> ids(layers_.ids.size());
-    for (int y = 0; y < h; ++y)
-        std::copy_n(layers_.ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w)), w,
-                    ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(w)));
-    return ids;
-}
+std::vector<std::uint32_t> FrameRenderer::readIds() const { return hostFrame_ ? hostIds() : gbuffer_->readIds(); }
 
 std::uint32_t FrameRenderer::idAt(int x, int y) const {
-    if (!hostFrame_) return gbuffer_ ? gbuffer_->idAt(x, y) : 0;
-    if (x < 0 || y < 0 || x >= layers_.width || y >= layers_.height) return 0;
-    return layers_.ids[static_cast<std::size_t>(layers_.height - 1 - y) * static_cast<std::size_t>(layers_.width) + static_cast<std::size_t>(x)];
-}
-
-GBuffer* FrameRenderer::target() {
-    if (hostFrame_ && gbuffer_) {
-        gbuffer_->writeLayers(layers_);
-        hostFrame_ = false;
-    }
-    return gbuffer_.get();
+    if (hostFrame_) return hostIdAt(x, y);
+    return gbuffer_ ? gbuffer_->idAt(x, y) : 0;
 }
 
 std::size_t FrameRenderer::gpuBytes() const {

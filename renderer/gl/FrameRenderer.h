@@ -280,6 +280,10 @@ private:
     // The CPU engine's frame (FrameRendererCpu.cpp): the tree ray cast into the G-buffer's
     // layers on the host, uploaded, then shaded as the GL path's.
     FrameStats renderCpu(Scene& scene, const protocol::Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h);
+    // read(), readIds() and idAt() of a frame shaded on the host (hostFrame_).
+    view::Image readHostFrame(bool withDepth) const;
+    std::vector<std::uint32_t> hostIds() const;
+    std::uint32_t hostIdAt(int x, int y) const;
     void stamp(Frame& f, Stage stage);  // the end of a stage: timestamp (and with syncStages, its wall time)
     void foldOwners(Frame& f, const GlyphList* list, std::size_t count);
     // Culls one batch into a list of `capacity` glyphs (with the second round when it lets many

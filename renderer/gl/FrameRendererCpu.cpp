@@ -7,7 +7,9 @@
 #include "renderer/cpu/Shading.h"
 #include "renderer/view/ShadingModel.h"
 
+#include <algorithm>
 #include <chrono>
+#include <limits>
 #include <stdexcept>
 
 namespace glyphcast::gl {
@@ -85,6 +87,46 @@ FrameStats FrameRenderer::renderCpu(Scene& scene, const protocol::Camera& worldC
     stats.wallMs = std::chrono::duration<double, std::milli>(end - wallStart).count();
     stats.gpuTotalMs = stats.wallMs;
     return stats;
+}
+
+
+// A CPU frame shaded on the host (hostFrame_): its image and layers are on the host already.
+view::Image FrameRenderer::readHostFrame(bool withDepth) const {
+    view::Image image = hostImage_;
+    if (withDepth) {  // as GBuffer::read: view distances, rows top-down, +inf where empty
+        const int w = layers_.width, h = layers_.height;
+        image.viewDepth.resize(layers_.depth.size());
+        for (int y = 0; y < h; ++y)
+            for (int x = 0; x < w; ++x) {
+                const std::size_t from = static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x);
+                const float d = layers_.depth[from];
+                image.viewDepth[static_cast<std::size_t>(y) * static_cast<std::size_t>(w) + static_cast<std::size_t>(x)] =
+                    layers_.ids[from] != 0 && d > 0.0f ? view_.nearPlane / d : std::numeric_limits<float>::infinity();
+            }
+    }
+    return image;
+}
+
+std::vector<std::uint32_t> FrameRenderer::hostIds() const {
+    const int w = layers_.width, h = layers_.height;
+    std::vector<std::uint32_t> ids(layers_.ids.size());
+    for (int y = 0; y < h; ++y)
+        std::copy_n(layers_.ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(h - 1 - y) * static_cast<std::size_t>(w)), w,
+                    ids.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y) * static_cast<std::size_t>(w)));
+    return ids;
+}
+
+std::uint32_t FrameRenderer::hostIdAt(int x, int y) const {
+    if (x < 0 || y < 0 || x >= layers_.width || y >= layers_.height) return 0;
+    return layers_.ids[static_cast<std::size_t>(layers_.height - 1 - y) * static_cast<std::size_t>(layers_.width) + static_cast<std::size_t>(x)];
+}
+
+GBuffer* FrameRenderer::target() {
+    if (hostFrame_ && gbuffer_) {
+        gbuffer_->writeLayers(layers_);
+        hostFrame_ = false;
+    }
+    return gbuffer_.get();
 }
 
 } // namespace glyphcast::gl

@@ -436,8 +436,9 @@ int renderOnRanks(int argc, char** argv) {
     CommandLine& cl = commandLine();
     cl.parse(argc, argv);
     RenderArgs a = readArgs(cl);
-    // Ranks draw with the GL path: the CPU renderer does not run on them yet.
-    if (a.renderer == protocol::RendererKind::Cpu) usageError("--renderer cpu does not run on MPI ranks yet: leave it out (or auto) there");
+    // On ranks auto is the GL path for now (what the ranks' tests compare); --renderer cpu ray
+    // casts each rank's region, and IceT composites its layers as the GL path's.
+    const protocol::RendererKind engine = a.renderer == protocol::RendererKind::Cpu ? protocol::RendererKind::Cpu : protocol::RendererKind::Gl;
     const bool root = ranks.rank() == 0;
     // Every rank reads its share of the timestep's rows where the format allows (else the whole
     // timestep, keeping its share of the rows), which then move to the ranks whose regions hold them.
@@ -475,8 +476,8 @@ int renderOnRanks(int argc, char** argv) {
         gl::EglContext context(egl);
         const glm::ivec3 grid = a.gridSpec.resolve(set.centreBounds());
         const std::size_t kept = set.size();
-        gl::Scene scene(std::move(set), grid, a.positions);
-        gl::FrameRenderer renderer;
+        gl::Scene scene(std::move(set), grid, a.positions, 0, true, engine == protocol::RendererKind::Cpu ? gl::Residency::Host : gl::Residency::Gpu);
+        gl::FrameRenderer renderer(engine, a.cpuThreads);
         dist::RankRenderer ranker(ranks.comm(), cl.has("shared-occluders"));
         completeFrameSettings(a, scene.particles().types);
         encode::ImageWriteOptions writeOptions;

@@ -90,6 +90,22 @@ INSTANTIATE_TEST_SUITE_P(Stills, RanksMatchOneProcess,
                                            Case{"ablation_ao_shared_occluders", "--data 'synthetic:ablation?n=20000' --view front --ao --frames 3 --shared-occluders" + kSize}),
                          [](const ::testing::TestParamInfo<Case>& p) { return std::string(p.param.name); });
 
+// The CPU renderer on ranks: each ray casts its region, IceT composites the layers, rank 0 shades
+// them on GL where one process shades on the host: the same picture but for one level of the
+// shading's rounding, a few silhouette pixels, and ties.
+TEST(Ranks, TheCpuRendererOnRanksDrawsOneProcessPicture) {
+    test::TempDir dir;
+    for (const std::string& args : {"--data 'synthetic:crack?n=20000' --view iso" + kSize, "--data 'synthetic:ablation?n=20000' --view top --ao --outline" + kSize}) {
+        ToolRun r = runCommand(std::string(GLYPHCAST_RENDER_EXE) + " --renderer cpu " + args + " --out " + dir.file("one.png"));
+        ASSERT_EQ(r.status, 0) << r.output;
+        r = runCommand(onRanks(2) + " --renderer cpu --cpu-threads 1 " + args + " --out " + dir.file("ranks.png"));
+        ASSERT_EQ(r.status, 0) << r.output;
+        EXPECT_NE(r.output.find("ranks     2:"), std::string::npos) << r.output;
+        const test::ImageDiff d = test::compareImages(readPng(dir.file("ranks.png")), readPng(dir.file("one.png")), 3, 40, "ranks-cpu");
+        EXPECT_LE(d.differing, 40u) << args << ": " << d.differing << " pixels differ, by up to " << d.largest;
+    }
+}
+
 // A moving camera: every frame of a short orbit, each rank's culling carrying its owners from
 // one frame to the next, against the one-process frames.
 TEST(Ranks, AnOrbitMatchesOneProcessFrameByFrame) {

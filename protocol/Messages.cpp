@@ -383,6 +383,7 @@ std::string toJson(const StatsMessage& s) {
                                         {"particles", s.particles},
                                         {"glyphsDrawn", s.glyphsDrawn},
                                         {"cellsVisiblePercent", s.cellsVisiblePercent},
+                                        {"spheresTested", s.spheresTested},
                                         {"clipped", s.clipped},
                                         {"culling", cullingModeName(s.culling)},
                                         {"dataset", s.dataset},

@@ -164,6 +164,7 @@ struct StatsMessage {
     std::uint64_t bytes = 0;
     std::uint64_t particles = 0, glyphsDrawn = 0;
     double cellsVisiblePercent = 0;
+    std::uint64_t spheresTested = 0;  // the CPU renderer's frames: what its rays tested (0: a GL frame, which counts glyphs)
     std::uint64_t clipped = 0;  // particles the view's clip removed (most in whole cells, never read)
     CullingMode culling = CullingMode::Both;
     std::string dataset;         // what the frame shows: the data set and its timestep, which

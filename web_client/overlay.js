@@ -44,7 +44,9 @@ export class Overlay {
       `${this.arrivals.length} fps   latency ${p50.toFixed(0)} ms   ${((this.arrivalBytes.reduce((a, b) => a + b, 0) * 8) / 1e6).toFixed(1)} Mbit/s\n` +
       `${((this.bytes || 0) / 1024).toFixed(0)} KB ${h.codec || ''}${h.keyFrame ? ' key' : ''} ${h.width || 0}x${h.height || 0}${h.still ? ' still' : ''}\n` +
       `render ${(h.renderMs || 0).toFixed(1)} ms, encode ${(h.encodeMs || 0).toFixed(1)} ms\n` +
-      `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}` +
+      // A CPU renderer's frame culls nothing: it says what its rays tested.
+      (s.spheresTested ? `ray cast, spheres tested ${s.spheresTested.toLocaleString()}`
+        : `cells visible ${(s.cellsVisiblePercent || 0).toFixed(1)}%   glyphs ${(s.glyphsDrawn || 0).toLocaleString()}`) +
       (s.clipped ? `\nclipped ${s.clipped.toLocaleString()}` : '') +
       (s.budgetKbps ? `\nbudget ${(s.budgetKbps / 1000).toFixed(1)} Mbit/s${s.linkKbps ? `, link ${(s.linkKbps / 1000).toFixed(1)}` : ''}` : '');
     const g = this.graph, w = this.graphEl.width, ht = this.graphEl.height;

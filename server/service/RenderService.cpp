@@ -537,6 +537,7 @@ void RenderService::sendFrame(RenderState& state, Session& s, const FrameJob& jo
     wire.particles = stats.particles;
     wire.glyphsDrawn = stats.glyphsDrawn();
     wire.cellsVisiblePercent = stats.cellsVisiblePercent();
+    wire.spheresTested = stats.spheresTested;
     wire.clipped = stats.culledByClip;
     wire.budgetKbps = job.budgetKbps;
     wire.culling = settings.culling;

@@ -7,7 +7,9 @@ import { fail, start, canvasHash as hashOf } from './harness.mjs';
 
 const [serverExe, outputDir = '.'] = process.argv.slice(2);
 if (!serverExe) throw new Error('usage: node page.test.mjs SERVER_EXE [OUTPUT_DIR]');
-const { url, page, close } = await start(serverExe, outputDir, ['--data', 'crack=synthetic:crack?n=30000', '--still-delay', '200']);
+// The GL path: what the overlay's statistics say while dragging is its culling (the CPU renderer,
+// which auto picks on llvmpipe, culls nothing; the other page tests run on it).
+const { url, page, close } = await start(serverExe, outputDir, ['--data', 'crack=synthetic:crack?n=30000', '--still-delay', '200', '--renderer', 'gl']);
 try {
   await page.goto(url);
   if (page.url().includes('token=')) fail(`the token stayed in the address bar: ${page.url()}`);

@@ -216,6 +216,8 @@ TEST(Messages, ServerMessagesAreJson) {
     stats.colourHi = 1.5;
     EXPECT_NE(toJson(stats).find(R"("colour":{"column":"c_pe","map":"coolwarm","range":[-3E0,1.5E0]})"), std::string::npos) << toJson(stats);
     EXPECT_NE(toJson(StatsMessage{}).find(R"("colour":null)"), std::string::npos) << "type colours";
+    stats.spheresTested = 629366;  // a CPU renderer's frame
+    EXPECT_NE(toJson(stats).find(R"("spheresTested":629366)"), std::string::npos) << toJson(stats);
     TimestepState t{"crack", 7, true, "lost"};
     EXPECT_EQ(toJson(t), R"({"type":"timestep","dataset":"crack","timestep":7,"state":"failed","message":"lost"})");
 }

@@ -278,7 +278,8 @@ private:
     void shadeAndKeepOwners(Frame& f);
     void readTimings(Frame& f);
     // The CPU engine's frame (FrameRendererCpu.cpp): the tree ray cast into the G-buffer's
-    // layers on the host, uploaded, then shaded as the GL path's.
+    // layers on the host and shaded there, or, with ambient occlusion or the outline, uploaded
+    // and shaded by the GL path's passes.
     FrameStats renderCpu(Scene& scene, const protocol::Camera& worldCamera, int width, int height, const FrameSettings& s, ViewHistory& h);
     // read(), readIds() and idAt() of a frame shaded on the host (hostFrame_).
     view::Image readHostFrame(bool withDepth) const;

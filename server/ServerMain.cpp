@@ -215,8 +215,9 @@ int main(int argc, char** argv) {
     std::shared_ptr<ranks::RankLink> link;
     std::unique_ptr<ranks::ShareLoads> loads;
     if (ranks) {
-        // Ranks draw with the GL path: the CPU renderer does not run on them yet.
-        if (service.renderer == protocol::RendererKind::Cpu) cl.fail("--renderer cpu does not run on MPI ranks yet: leave it out (or auto) there");
+        // The server's ranks draw with the GL path: its CPU renderer on ranks is not built yet
+        // (glyphcast-render's is, docs/DISTRIBUTED.md).
+        if (service.renderer == protocol::RendererKind::Cpu) cl.fail("--renderer cpu does not run on the server's MPI ranks yet: leave it out (or auto) there");
         service.renderer = protocol::RendererKind::Gl;
         // Each rank reads its share of every timestep where MPI lets threads call it at once;
         // else each reads every timestep whole and keeps its region.

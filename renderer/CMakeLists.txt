@@ -115,6 +115,7 @@ glyphcast_warnings(glyphcast_view)
 add_library(glyphcast_cpu STATIC
   cpu/CastLook.h
   cpu/CastLook.cpp
+  cpu/Parallel.h
   cpu/RayCaster.h
   cpu/RayCaster.cpp
   cpu/Shading.h
@@ -122,6 +123,7 @@ add_library(glyphcast_cpu STATIC
   cpu/Simd.h
   cpu/SphereTree.h
   cpu/SphereTree.cpp
+  cpu/TileOrder.h
 )
 target_link_libraries(glyphcast_cpu PUBLIC glyphcast_view glyphcast_data glm::glm Threads::Threads)
 glyphcast_warnings(glyphcast_cpu)
@@ -164,6 +166,7 @@ add_library(glyphcast_renderer STATIC
   gl/FrameRenderer.h
   gl/FrameRenderer.cpp
   gl/FrameParts.h
+  gl/FrameParts.cpp
   gl/FrameRendererCpu.cpp
   gl/GBuffer.h
   gl/GBuffer.cpp

@@ -1,11 +1,12 @@
 #include "renderer/cpu/RayCaster.h"
 
+#include "renderer/cpu/Parallel.h"
 #include "renderer/cpu/Simd.h"
+#include "renderer/cpu/TileOrder.h"
 
 #include <glm/geometric.hpp>
 
 #include <algorithm>
-#include <atomic>
 #include <bit>
 #include <chrono>
 #include <cmath>
@@ -468,36 +469,15 @@ CastStats RayCaster::cast(const SphereTree& tree, const data::ParticleSet& set, 
             }
     for (int a = 0; a < 3; ++a) f.sceneScale = std::max({f.sceneScale, std::abs(lo[a]), std::abs(hi[a])});
     f.sceneScale += look.boxGrow;
-    const int tiles = f.tilesX * f.tilesY;
-    // Tiles in Morton order: the tiles a thread takes one after the other are neighbours in both
-    // directions, so the nodes and particles one read are still in cache for the next (a large
-    // set's tree and particles are far larger than any cache).
-    std::vector<std::pair<std::uint32_t, std::uint32_t>> order;  // (Morton code, tile)
-    order.reserve(static_cast<std::size_t>(tiles));
-    for (int ty = 0; ty < f.tilesY; ++ty)
-        for (int tx = 0; tx < f.tilesX; ++tx) {
-            std::uint32_t code = 0;
-            for (int b = 0; b < 16; ++b)
-                code |= ((static_cast<std::uint32_t>(tx) >> b) & 1u) << (2 * b) | ((static_cast<std::uint32_t>(ty) >> b) & 1u) << (2 * b + 1);
-            order.emplace_back(code, static_cast<std::uint32_t>(ty * f.tilesX + tx));
-        }
-    std::sort(order.begin(), order.end());
-    std::atomic<int> next{0};
-    const unsigned threads = std::min<unsigned>(threads_, static_cast<unsigned>(tiles));
-    std::vector<CastStats> parts(threads);
-    auto work = [&](unsigned k) {
-        auto worker = std::make_unique<Worker>(Worker{f, {}, {}});
-        for (int i; (i = next.fetch_add(1, std::memory_order_relaxed)) < tiles;) {
-            const int tile = static_cast<int>(order[static_cast<std::size_t>(i)].second);
-            worker->castTile(tile % f.tilesX, tile / f.tilesX);
-        }
-        parts[k] = worker->stats;
-    };
-    std::vector<std::thread> pool;
-    for (unsigned k = 1; k < threads; ++k) pool.emplace_back(work, k);
-    work(0);
-    for (std::thread& t : pool) t.join();
-    for (const CastStats& s : parts) {
+    const std::vector<std::uint32_t> order = mortonTileOrder(f.tilesX, f.tilesY);
+    std::vector<std::unique_ptr<Worker>> workers(std::min<std::size_t>(threads_, order.size()));
+    for (auto& w : workers) w = std::make_unique<Worker>(Worker{f, {}, {}});
+    parallelFor(order.size(), threads_, [&](std::size_t i, unsigned thread) {
+        const int tile = static_cast<int>(order[i]);
+        workers[thread]->castTile(tile % f.tilesX, tile / f.tilesX);
+    });
+    for (const auto& w : workers) {
+        const CastStats& s = w->stats;
         total.tiles += s.tiles;
         total.nodes += s.nodes;
         total.leaves += s.leaves;

@@ -1,5 +1,6 @@
 #include "renderer/cpu/Shading.h"
 
+#include "renderer/cpu/Parallel.h"
 #include "renderer/view/ShadingModel.h"
 
 #include <glm/common.hpp>
@@ -7,7 +8,6 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
-#include <thread>
 #include <vector>
 
 namespace glyphcast::cpu {
@@ -91,15 +91,7 @@ void shadeLayers(const view::GBufferLayers& l, const ShadeSettings& s, view::Ima
     out.rgba.resize(static_cast<std::size_t>(l.width) * static_cast<std::size_t>(l.height) * 4);
     out.viewDepth.clear();
     const Shader shader{l, s, out};
-    threads = std::clamp(threads, 1u, static_cast<unsigned>(std::max(l.height, 1)));
-    // Interleaved rows: a frame's busy rows (the data's middle) spread over every thread.
-    auto work = [&](unsigned k) {
-        for (int y = static_cast<int>(k); y < l.height; y += static_cast<int>(threads)) shader.row(y);
-    };
-    std::vector<std::thread> pool;
-    for (unsigned k = 1; k < threads; ++k) pool.emplace_back(work, k);
-    work(0);
-    for (std::thread& t : pool) t.join();
+    parallelFor(static_cast<std::size_t>(std::max(l.height, 0)), threads, [&](std::size_t y, unsigned) { shader.row(static_cast<int>(y)); });
 }
 
 } // namespace glyphcast::cpu

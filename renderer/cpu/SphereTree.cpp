@@ -1,7 +1,8 @@
 #include "renderer/cpu/SphereTree.h"
 
+#include "renderer/cpu/Parallel.h"
+
 #include <algorithm>
-#include <atomic>
 #include <chrono>
 #include <limits>
 #include <thread>
@@ -80,20 +81,6 @@ unsigned threadsFor(unsigned threads) {
     return std::min(threads, 16u);
 }
 
-// Runs body(i) for i in [0, n) on `threads` threads, taking indices as they come.
-template <class Body>
-void parallelFor(std::size_t n, unsigned threads, const Body& body) {
-    threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(n, 1)));
-    std::atomic<std::size_t> next{0};
-    auto work = [&] {
-        for (std::size_t i; (i = next.fetch_add(1, std::memory_order_relaxed)) < n;) body(i);
-    };
-    std::vector<std::thread> pool;
-    for (unsigned t = 1; t < threads; ++t) pool.emplace_back(work);
-    work();
-    for (std::thread& t : pool) t.join();
-}
-
 } // namespace
 
 SphereTree SphereTree::build(const data::ParticleSet& set, const data::CellGrid& grid, unsigned threads) {
@@ -155,7 +142,7 @@ void SphereTree::layoutCells(const data::CellGrid& grid) {
 // its first level, then a level of nodes over each 8 nodes of the level below, up to its root.
 void SphereTree::fitCells(const data::ParticleSet& set, const data::CellGrid& grid, unsigned threads) {
     const bool quantized = set.isQuantized();
-    parallelFor(cellTrees_.size(), threads, [&](std::size_t t) {
+    parallelFor(cellTrees_.size(), threads, [&](std::size_t t, unsigned) {
         const CellTree& ct = cellTrees_[t];
         const data::GridCell& cell = grid.cells()[ct.cell];
         Node* level = nodes_.data() + ct.first;

@@ -4,6 +4,7 @@
 
 #include "renderer/cpu/RayCaster.h"
 #include "renderer/cpu/SphereTree.h"
+#include "renderer/cpu/TileOrder.h"
 #include "renderer/data/CellGrid.h"
 #include "renderer/data/Synthetic.h"
 #include "renderer/reference/CpuRaycaster.h"
@@ -11,6 +12,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 
@@ -144,6 +146,19 @@ TEST(SphereTree, EveryParticleIsInExactlyOneLeafWhoseBoxHoldsItsSphere) {
     // Bytes a particle: a 256 B node holds 8 leaves of 8, so about 4.6 B on big sets; here cells
     // of ~90 particles leave nodes part empty.
     EXPECT_LT(static_cast<double>(p.tree.bytes()) / static_cast<double>(p.set.size()), 10.0);
+}
+
+TEST(TileOrder, EveryTileOnceInMortonBlocks) {
+    for (const auto& [tx, ty] : {std::pair{128, 96}, std::pair{5, 3}, std::pair{1, 1}, std::pair{37, 2}}) {
+        const std::vector<std::uint32_t> order = cpu::mortonTileOrder(tx, ty);
+        ASSERT_EQ(order.size(), static_cast<std::size_t>(tx * ty));
+        std::vector<int> seen(order.size(), 0);
+        for (std::uint32_t t : order) ++seen.at(t);
+        EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), tx * ty);
+    }
+    // In a square of a power of two, the first four tiles are a 2 x 2 block.
+    const std::vector<std::uint32_t> order = cpu::mortonTileOrder(4, 4);
+    EXPECT_EQ(std::vector<std::uint32_t>(order.begin(), order.begin() + 4), (std::vector<std::uint32_t>{0, 1, 4, 5}));
 }
 
 TEST(RayCaster, ACrystalMatchesTheReference) {
